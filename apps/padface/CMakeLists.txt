@@ -1,0 +1,9 @@
+add_executable(padface
+  main.cc
+  cmd_emotion.cc
+  cmd_fit.cc
+  cmd_forward.cc
+)
+target_link_libraries(padface PRIVATE
+  padface_core padface_synth padface_inverse
+  CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

@@ -1,0 +1,78 @@
+#pragma once
+// The two versioned model files of the layered model, and their loaders.
+//
+// PepFapTemplates (models/pep_fap.json, schema "padface.pep_fap"): per PEP the
+// linear PEP-to-FAP template of Eq. 1 of the paper:
+//   F_key = PEP * fmax,   F_j = alpha_j * F_key  (j a non-key FAP of the group)
+// fmax is signed: its sign maps PEP = +1 onto the FAP direction that Table 1
+// describes (e.g. PEP 2.1 = +1 opens the eye, a negative F19).
+//
+// PadPepModel (models/pad_pep.json, schema "padface.pad_pep"): per PEP the
+// quadratic PAD-to-PEP model of Eq. 3:
+//   PEP_i = a_i . [P^2, A^2, D^2] + b_i . [P, A, D] + d_i
+// plus residual_sd, the standard deviation of that PEP's residual on
+// validation data, which the inverse uses as that PEP's weight.
+//
+// Loading validates every field and fails with "FILE: FIELD: what is wrong".
+// Unknown fields are rejected too, so that a typo cannot silently fall back
+// to a default. THREAD SAFETY: plain value types; loaders are reentrant.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "padface/core/peps.h"
+#include "padface/core/status.h"
+
+namespace padface {
+
+inline constexpr int kModelSchemaVersion = 1;
+
+struct FapAlpha {
+  int fap = 0;       // a FAP of the PEP's group other than the key FAP
+  double alpha = 0;  // in [-1, 1]
+};
+
+struct PepFapTemplate {
+  int key_fap = 0;              // must equal Info(pep).key_fap
+  double fmax = 0;              // signed, non-zero, in the key FAP's unit
+  std::vector<FapAlpha> alphas; // non-key FAPs, ascending FAP number
+  std::string source;           // provenance, e.g. "hand" or "calibrated"
+};
+
+struct PepFapTemplates {
+  std::string description;
+  std::array<PepFapTemplate, kPepCount> by_pep;  // indexed by PepId
+};
+
+struct PadPepCoefficients {
+  std::array<double, 3> a{};  // quadratic, for P^2, A^2, D^2
+  std::array<double, 3> b{};  // linear, for P, A, D
+  double d = 0.0;             // constant
+  double residual_sd = 1.0;   // > 0
+};
+
+struct PadPepModel {
+  std::string description;
+  int order = 2;  // 1: a is all zero; 2: quadratic
+  std::array<PadPepCoefficients, kPepCount> by_pep;  // indexed by PepId
+};
+
+// Parse from JSON text; `origin` names the file in messages.
+Expected<PepFapTemplates> ParsePepFapTemplates(const std::string& json_text,
+                                               const std::string& origin);
+Expected<PadPepModel> ParsePadPepModel(const std::string& json_text,
+                                       const std::string& origin);
+// Read a file and parse it.
+Expected<PepFapTemplates> LoadPepFapTemplates(const std::string& path);
+Expected<PadPepModel> LoadPadPepModel(const std::string& path);
+
+// Serialise (pretty-printed JSON, keys in PEP order).
+std::string ToJson(const PepFapTemplates& templates);
+std::string ToJson(const PadPepModel& model);
+
+// The defaults shipped in models/, compiled into the binary.
+const PepFapTemplates& DefaultPepFapTemplates();
+const PadPepModel& DefaultPadPepModel();
+
+}  // namespace padface

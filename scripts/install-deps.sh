@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs every build and run-time dependency of padface from Debian 12's archive.
+# Idempotent: when every package is already present it returns in about a second.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config ccache git
+  libopencv-dev opencv-data
+  libdlib-dev libdlib-data libblas-dev liblapack-dev
+  libceres-dev libeigen3-dev
+  libglfw3-dev libglm-dev
+  libv4l-dev v4l-utils
+  libegl-dev libegl1-mesa-dev libegl-mesa0 libgl-dev libgles-dev libgl1-mesa-dri libgbm-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
+  xvfb xauth
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "install-deps: installing ${#missing[@]} missing packages: ${missing[*]}"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
