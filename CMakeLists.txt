@@ -34,6 +34,7 @@ add_subdirectory(core)
 add_subdirectory(synth)
 add_subdirectory(inverse)
 add_subdirectory(apps/padface)
+add_subdirectory(bench)
 
 include(CTest)
 if(BUILD_TESTING)

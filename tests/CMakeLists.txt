@@ -1,6 +1,17 @@
 include(GoogleTest)
-add_executable(padface_unit_tests
+
+# Shared by every test executable: the data root and the source root.
+add_library(padface_test_support INTERFACE)
+target_compile_definitions(padface_test_support INTERFACE
+  PADFACE_TEST_DATA_ROOT="${PADFACE_DATA_ROOT}"
+  PADFACE_TEST_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
+target_include_directories(padface_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(padface_test_support INTERFACE GTest::gtest_main)
+
+# Foundation: core types, model files, forward model, fitting.
+add_executable(padface_core_tests
   core_test.cc
 )
-target_link_libraries(padface_unit_tests PRIVATE padface_core padface_synth padface_inverse GTest::gtest_main)
-gtest_discover_tests(padface_unit_tests)
+target_link_libraries(padface_core_tests PRIVATE
+  padface_core padface_synth padface_inverse padface_test_support)
+gtest_discover_tests(padface_core_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,8 @@
+# Benchmarks print figures; they are not tests (the machines are shared and
+# noisy). Run them with scripts/bench.sh. Compare figures as ratios measured
+# in one run.
+find_package(benchmark REQUIRED)
+
+add_executable(padface_bench_forward bench_forward.cc)
+target_link_libraries(padface_bench_forward PRIVATE
+  padface_core padface_synth benchmark::benchmark)
