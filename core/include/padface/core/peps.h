@@ -68,6 +68,14 @@ class Peps {
   std::array<double, kPepCount> v_{};
 };
 
+// A measurement of all 18 PEPs: each value with a confidence in [0, 1]
+// (0: not observed / missing, 1: fully trusted). Produced by tracking,
+// consumed by the inverse.
+struct PepObservation {
+  Peps value;
+  Peps confidence;
+};
+
 // Parses "1.1L=0.5,3.1=-0.2" into a Peps (others zero).
 Expected<Peps> ParsePepAssignments(const std::string& text);
 
