@@ -11,7 +11,14 @@ target_link_libraries(padface_test_support INTERFACE GTest::gtest_main)
 # Foundation: core types, model files, forward model, fitting.
 add_executable(padface_core_tests
   core_test.cc
+  forward_fit_test.cc
+  model_files_test.cc
 )
 target_link_libraries(padface_core_tests PRIVATE
-  padface_core padface_synth padface_inverse padface_test_support)
+  padface_core padface_synth padface_inverse padface_test_support
+  nlohmann_json::nlohmann_json)
 gtest_discover_tests(padface_core_tests DISCOVERY_TIMEOUT 60)
+
+# The CLI end to end: outputs and exit codes.
+add_test(NAME cli.foundation
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:padface> ${PROJECT_SOURCE_DIR})

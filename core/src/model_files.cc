@@ -73,7 +73,7 @@ Expected<Json> ParseHeader(const std::string& text, const Ctx& ctx,
   Json root;
   try {
     root = Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {
     return Error{ctx.origin + ": not valid JSON: " + e.what()};
   }
   if (!root.is_object()) return Error{ctx.origin + ": top level must be a JSON object"};

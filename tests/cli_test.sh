@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# End-to-end checks of the padface CLI: outputs and exit codes
+# (0 success, 1 failure, 2 bad usage). Usage: cli_test.sh PADFACE SOURCE_ROOT
+set -u
+PADFACE="$1"
+SRC="$2"
+TMP="$(mktemp -d)"
+trap 'rm -rf "$TMP"' EXIT
+passed=0
+failed=0
+
+check() {  # check NAME EXPECTED_RC CMD... ; stdout in $TMP/out, stderr in $TMP/err
+  local name="$1" want="$2"
+  shift 2
+  "$@" >"$TMP/out" 2>"$TMP/err"
+  local rc=$?
+  if [ "$rc" -ne "$want" ]; then
+    echo "FAIL $name: exit $rc, expected $want"; sed 's/^/  stderr: /' "$TMP/err" | head -5
+    failed=$((failed + 1)); return 1
+  fi
+  passed=$((passed + 1)); return 0
+}
+expect_out() {  # expect_out NAME REGEX (on stdout of the last check)
+  if grep -Eq -- "$2" "$TMP/out"; then passed=$((passed + 1)); else
+    echo "FAIL $1: stdout does not match '$2'"; sed 's/^/  stdout: /' "$TMP/out" | head -5
+    failed=$((failed + 1)); fi
+}
+expect_err() {
+  if grep -Eq -- "$2" "$TMP/err"; then passed=$((passed + 1)); else
+    echo "FAIL $1: stderr does not match '$2'"; sed 's/^/  stderr: /' "$TMP/err" | head -5
+    failed=$((failed + 1)); fi
+}
+
+check "emotion happy" 0 "$PADFACE" emotion happy
+[ "$(cat "$TMP/out")" = "0.55 0.24 0.28" ] && passed=$((passed + 1)) || {
+  echo "FAIL emotion happy printed '$(cat "$TMP/out")'"; failed=$((failed + 1)); }
+check "emotion rm:angry" 0 "$PADFACE" emotion rm:angry
+expect_out "emotion rm:angry" "^-0.51 0.59 0.25$"
+check "nearest words" 0 "$PADFACE" emotion 0.5,0.2,0.3 -n 2
+expect_out "nearest words" "^paper +Optimism +0.50 +0.21 +0.35 +0.051"
+check "nearest all vocabularies" 0 "$PADFACE" emotion 0.63,0.40,0.29 --vocab all -n 1
+expect_out "nearest jaffe" "^jaffe +HAP .* 0.000$"
+check "emotion list" 0 "$PADFACE" emotion --list --vocab jaffe
+[ "$(wc -l <"$TMP/out")" -eq 7 ] && passed=$((passed + 1)) || { echo "FAIL list count"; failed=$((failed + 1)); }
+check "unknown word" 1 "$PADFACE" emotion flabbergasted
+expect_err "unknown word" "unknown emotion word"
+check "bad PAD" 2 "$PADFACE" emotion 0.5,x,0.3
+check "bad vocab" 2 "$PADFACE" emotion happy --vocab klingon
+check "no subcommand" 2 "$PADFACE"
+check "unknown subcommand" 2 "$PADFACE" bogus
+check "unknown flag" 2 "$PADFACE" forward --emotion happy --bogus
+check "help" 0 "$PADFACE" --help
+for sub in emotion questionnaire forward fit; do
+  check "$sub --help" 0 "$PADFACE" "$sub" --help
+  expect_out "$sub --help" "Usage:"
+done
+
+check "questionnaire answers" 0 "$PADFACE" questionnaire --answers 3,1,-4,-1,2,2,2,-2,-1,0,0,3
+expect_out "questionnaire answers" "^0.3750 0.1875 -0.6250$"
+check "questionnaire out of range" 2 "$PADFACE" questionnaire --answers 5,0,0,0,0,0,0,0,0,0,0,0
+check "questionnaire interactive" 0 bash -c "printf '3\n1\n-4\n-1\n2\nseven\n2\n2\n-2\n-1\n0\n0\n3\n' | '$PADFACE' questionnaire"
+expect_out "questionnaire interactive" "^0.3750 0.1875 -0.6250$"
+expect_err "questionnaire re-asks" "please enter an integer"
+check "questionnaire input ends" 1 bash -c "printf '1\n2\n' | '$PADFACE' questionnaire"
+expect_err "questionnaire input ends" "after 2 of 12"
+
+check "forward happy" 0 "$PADFACE" forward --emotion happy
+expect_out "forward happy PEP table" "^3.2 +0.[0-9]+ +corners bent up"
+expect_out "forward happy FAP table" "^12 +raise_l_cornerlip"
+check "forward json" 0 "$PADFACE" forward --pad 0.3,-0.2,0.1 --json
+python3 -c "import json,sys; j=json.load(open('$TMP/out')); assert len(j['peps'])==18 and j['faps']" \
+  && passed=$((passed + 1)) || { echo "FAIL forward --json is not the expected JSON"; failed=$((failed + 1)); }
+check "forward out of box" 2 "$PADFACE" forward --pad 2,0,0
+check "forward no input" 2 "$PADFACE" forward
+check "forward both inputs" 2 "$PADFACE" forward --pad 0,0,0 --emotion happy
+check "forward missing model" 1 "$PADFACE" forward --emotion happy --pad-pep "$TMP/none.json"
+expect_err "forward missing model" "none.json"
+sed 's/"residual_sd": [0-9.e-]*/"residual_sd": -1/' "$SRC/models/pad_pep.json" >"$TMP/bad.json"
+check "forward malformed model" 1 "$PADFACE" forward --emotion happy --pad-pep "$TMP/bad.json"
+expect_err "forward malformed model" "bad.json: peps.1.1L.residual_sd: must be positive"
+
+# The recipe of the shipped model reproduces it (same forward output).
+check "fit prototypes" 0 "$PADFACE" fit "$SRC/models/prototypes.csv" --order 1 -o "$TMP/refit.json"
+"$PADFACE" forward --emotion sad --pad-pep "$TMP/refit.json" >"$TMP/a" 2>&1
+"$PADFACE" forward --emotion sad >"$TMP/b" 2>&1
+cmp -s "$TMP/a" "$TMP/b" && passed=$((passed + 1)) || { echo "FAIL refit model differs from shipped"; failed=$((failed + 1)); }
+check "fit missing rows" 1 "$PADFACE" fit "$TMP/nope.csv" -o "$TMP/x.json"
+[ ! -e "$TMP/x.json" ] && passed=$((passed + 1)) || { echo "FAIL fit wrote output on error"; failed=$((failed + 1)); }
+check "fit bad order" 2 "$PADFACE" fit "$SRC/models/prototypes.csv" --order 3 -o "$TMP/x.json"
+
+echo "cli: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
