@@ -13,6 +13,7 @@ add_executable(padface_core_tests
   core_test.cc
   forward_fit_test.cc
   model_files_test.cc
+  protocol_test.cc
 )
 target_link_libraries(padface_core_tests PRIVATE
   padface_core padface_synth padface_inverse padface_test_support

@@ -1,0 +1,64 @@
+#pragma once
+// The paper's evaluation protocol for the PAD -> PEP model (section 6.1):
+//  - a test set of `test_per_subject` images per subject, each of a
+//    different intended expression, drawn at random with a fixed seed;
+//  - the other images in k folds, each covering every subject;
+//  - per fold, the model trained on the other k-1 folds and validated on
+//    this one: per PEP the Pearson correlation of measured and predicted
+//    PEP; min / max / average over the folds;
+//  - the fold model "with the average fitting performance among all the 10
+//    iterations" (the one whose mean correlation is closest to the mean over
+//    folds) evaluated on the test set.
+// THREAD SAFETY: pure functions.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "padface/core/model_files.h"
+#include "padface/inverse/fit.h"
+
+namespace padface {
+
+struct SplitOptions {
+  int test_per_subject = 2;  // images per subject in the test set (paper: 2)
+  int folds = 10;            // validation folds (paper: 10)
+  uint64_t seed = 2007;      // drives every random choice; reported
+};
+
+struct PaperSplit {
+  std::vector<size_t> test;                // indices into the samples
+  std::vector<std::vector<size_t>> folds;  // the others, by fold
+};
+
+// Requires every sample to have a subject and a label. Fails when a subject
+// has fewer than `test_per_subject` distinct expressions or too few images
+// for the folds.
+Expected<PaperSplit> MakePaperSplit(const std::vector<PadPepSample>& samples,
+                                    const SplitOptions& options);
+
+struct CorrelationStats {
+  double min = 0, max = 0, avg = 0;  // over folds (NaN folds skipped)
+  double test = 0;                   // of the selected model on the test set
+  int valid_folds = 0;               // folds where the correlation exists
+};
+
+struct ProtocolResult {
+  ModelOrder order = ModelOrder::kQuadratic;
+  std::array<CorrelationStats, kPepCount> per_pep;
+  int selected_fold = -1;  // whose model was evaluated on the test set
+  // Per PEP, RMS of validation residuals pooled over all folds.
+  std::array<double, kPepCount> validation_residual_sd{};
+  PadPepModel selected_model;  // the selected fold's model
+};
+
+// Runs the protocol above. `peps_for_selection` are the PEPs whose mean
+// correlation picks the fold model (the paper's 12 by default).
+Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& samples,
+                                          const PaperSplit& split, ModelOrder order,
+                                          const std::vector<PepId>& peps_for_selection);
+
+// Mean of the non-NaN values (NaN when none).
+double MeanIgnoringNan(const std::vector<double>& v);
+
+}  // namespace padface

@@ -1,0 +1,167 @@
+#include "padface/inverse/protocol.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <random>
+#include <set>
+
+#include "padface/synth/forward.h"
+
+namespace padface {
+
+double MeanIgnoringNan(const std::vector<double>& v) {
+  double s = 0;
+  int n = 0;
+  for (double x : v) {
+    if (!std::isnan(x)) {
+      s += x;
+      ++n;
+    }
+  }
+  return n ? s / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+Expected<PaperSplit> MakePaperSplit(const std::vector<PadPepSample>& samples,
+                                    const SplitOptions& options) {
+  PADFACE_CHECK(options.test_per_subject >= 0 && options.folds >= 2, "bad split options");
+  // subject -> label -> sample indices (ordered maps: reproducible).
+  std::map<std::string, std::map<std::string, std::vector<size_t>>> by_subject;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (samples[i].subject.empty() || samples[i].label.empty()) {
+      return Error{"sample '" + samples[i].name + "' needs a subject and an expression label"};
+    }
+    by_subject[samples[i].subject][samples[i].label].push_back(i);
+  }
+  PaperSplit split;
+  std::set<size_t> test;
+  uint64_t salt = 0;
+  for (auto& [subject, labels] : by_subject) {
+    if (static_cast<int>(labels.size()) < options.test_per_subject) {
+      return Error{"subject " + subject + " has " + std::to_string(labels.size()) +
+                   " expressions, fewer than the " + std::to_string(options.test_per_subject) +
+                   " different ones the test set needs"};
+    }
+    std::vector<std::string> names;
+    for (const auto& [label, idx] : labels) names.push_back(label);
+    std::vector<size_t> order(names.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    SeededShuffle(&order, options.seed * 1000003ull + ++salt);
+    std::mt19937_64 pick(options.seed ^ (0x5851F42D4C957F2Dull * salt));
+    for (int t = 0; t < options.test_per_subject; ++t) {
+      const std::vector<size_t>& idx = labels[names[order[t]]];
+      test.insert(idx[pick() % idx.size()]);
+    }
+  }
+  split.test.assign(test.begin(), test.end());
+  std::vector<size_t> rest;
+  std::vector<std::string> groups;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (!test.count(i)) {
+      rest.push_back(i);
+      groups.push_back(samples[i].subject);
+    }
+  }
+  auto folds = GroupedKFold(groups, options.folds, options.seed);
+  if (!folds) return folds.error();
+  for (const auto& f : *folds) {
+    std::vector<size_t> mapped;
+    for (size_t j : f) mapped.push_back(rest[j]);
+    split.folds.push_back(std::move(mapped));
+  }
+  return split;
+}
+
+namespace {
+
+std::vector<PadPepSample> Subset(const std::vector<PadPepSample>& s, const std::vector<size_t>& idx) {
+  std::vector<PadPepSample> out;
+  for (size_t i : idx) out.push_back(s[i]);
+  return out;
+}
+
+// Per PEP correlation of measured and predicted (clamped model output), and
+// the residuals.
+std::array<double, kPepCount> Correlations(const PadPepModel& model,
+                                           const std::vector<PadPepSample>& rows,
+                                           std::array<std::vector<double>, kPepCount>* residuals) {
+  std::array<double, kPepCount> out{};
+  for (int p = 0; p < kPepCount; ++p) {
+    std::vector<double> measured, predicted;
+    for (const PadPepSample& r : rows) {
+      measured.push_back(r.peps[PepAt(p)]);
+      predicted.push_back(PadToPeps(model, r.pad)[PepAt(p)]);
+      if (residuals) (*residuals)[p].push_back(measured.back() - predicted.back());
+    }
+    out[p] = rows.size() >= 2 ? PearsonCorrelation(measured, predicted)
+                              : std::numeric_limits<double>::quiet_NaN();
+  }
+  return out;
+}
+
+}  // namespace
+
+Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& samples,
+                                          const PaperSplit& split, ModelOrder order,
+                                          const std::vector<PepId>& peps_for_selection) {
+  const int k = static_cast<int>(split.folds.size());
+  PADFACE_CHECK(k >= 2, "the protocol needs at least 2 folds");
+  ProtocolResult result;
+  result.order = order;
+  std::vector<PadPepModel> models;
+  std::vector<std::array<double, kPepCount>> fold_corr;
+  std::array<std::vector<double>, kPepCount> residuals;
+  for (int f = 0; f < k; ++f) {
+    std::vector<size_t> train;
+    for (int g = 0; g < k; ++g) {
+      if (g != f) train.insert(train.end(), split.folds[g].begin(), split.folds[g].end());
+    }
+    auto model = FitPadPepModel(Subset(samples, train), order, 1e-6);
+    if (!model) return Error{"fold " + std::to_string(f + 1) + ": " + model.error().message};
+    fold_corr.push_back(Correlations(*model, Subset(samples, split.folds[f]), &residuals));
+    models.push_back(*model);
+  }
+  // Min / max / avg over folds per PEP.
+  for (int p = 0; p < kPepCount; ++p) {
+    CorrelationStats& s = result.per_pep[p];
+    std::vector<double> v;
+    for (int f = 0; f < k; ++f) v.push_back(fold_corr[f][p]);
+    s.avg = MeanIgnoringNan(v);
+    s.min = std::numeric_limits<double>::quiet_NaN();
+    s.max = std::numeric_limits<double>::quiet_NaN();
+    for (double x : v) {
+      if (std::isnan(x)) continue;
+      s.valid_folds++;
+      s.min = std::isnan(s.min) ? x : std::min(s.min, x);
+      s.max = std::isnan(s.max) ? x : std::max(s.max, x);
+    }
+    double ss = 0;
+    for (double r : residuals[p]) ss += r * r;
+    result.validation_residual_sd[p] = residuals[p].empty() ? 1.0 : std::sqrt(ss / residuals[p].size());
+  }
+  // The fold model with the average performance.
+  std::vector<double> fold_mean(k);
+  for (int f = 0; f < k; ++f) {
+    std::vector<double> v;
+    for (PepId id : peps_for_selection) v.push_back(fold_corr[f][Index(id)]);
+    fold_mean[f] = MeanIgnoringNan(v);
+  }
+  const double overall = MeanIgnoringNan(fold_mean);
+  double best = std::numeric_limits<double>::infinity();
+  for (int f = 0; f < k; ++f) {
+    const double dist = std::isnan(fold_mean[f]) ? std::numeric_limits<double>::infinity()
+                                                 : std::abs(fold_mean[f] - overall);
+    if (dist < best) {
+      best = dist;
+      result.selected_fold = f;
+    }
+  }
+  if (result.selected_fold < 0) result.selected_fold = 0;
+  result.selected_model = models[result.selected_fold];
+  const auto test_corr = Correlations(result.selected_model, Subset(samples, split.test), nullptr);
+  for (int p = 0; p < kPepCount; ++p) result.per_pep[p].test = test_corr[p];
+  return result;
+}
+
+}  // namespace padface

@@ -1,0 +1,253 @@
+// PAD labelling rule, the paper's split and protocol, k-means and purity.
+#include <cmath>
+#include <map>
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "padface/core/csv.h"
+#include "padface/core/emotion_words.h"
+#include "padface/inverse/kmeans.h"
+#include "padface/inverse/pad_labels.h"
+#include "padface/inverse/protocol.h"
+#include "padface/synth/forward.h"
+#include "test_support.h"
+
+namespace padface {
+namespace {
+
+Pad Table6(const std::string& c) { return FindWord("jaffe:" + c)->pad; }
+
+TEST(PadLabels, UnratedItemsGetTheCategoryPad) {
+  auto labels = GradedPadLabels({{"HA", std::nullopt}, {"neutral", std::nullopt}}, {});
+  ASSERT_TRUE(labels.ok());
+  EXPECT_DOUBLE_EQ((*labels)[0].p, 0.63);
+  EXPECT_DOUBLE_EQ((*labels)[1].d, -0.07);
+}
+
+TEST(PadLabels, RejectsUnknownCategoriesAndBadRatings) {
+  EXPECT_FALSE(GradedPadLabels({{"XX", std::nullopt}}, {}).ok());
+  std::array<double, kRatedEmotions> r = {1, 1, 1, 1, 1, 6};
+  auto bad = GradedPadLabels({{"HA", r}}, {});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("1..5"), std::string::npos);
+}
+
+TEST(PadLabels, ImageRatedStronglyForTwoEmotionsLandsBetweenThem) {
+  // Ten happy images rated like typical JAFFE happy faces, and one also rated
+  // strongly for surprise.
+  std::vector<LabelItem> items;
+  const std::array<double, kRatedEmotions> typical = {4.5, 1.5, 1.5, 1.3, 1.3, 1.3};
+  for (int i = 0; i < 10; ++i) items.push_back({"HA", typical});
+  std::array<double, kRatedEmotions> mixed = typical;
+  mixed[2] = 4.6;  // SUR
+  items.push_back({"HA", mixed});
+  auto labels = GradedPadLabels(items, {});
+  ASSERT_TRUE(labels.ok());
+  const Pad hap = Table6("HAP"), sur = Table6("SUR"), got = labels->back();
+  // On the segment HAP-SUR: collinear and strictly between.
+  double t = -1;
+  for (int d = 0; d < 3; ++d) {
+    const double td = (got[d] - hap[d]) / (sur[d] - hap[d]);
+    if (t < 0) t = td;
+    EXPECT_NEAR(td, t, 0.02) << "dimension " << d;
+  }
+  EXPECT_GT(t, 0.1);
+  EXPECT_LT(t, 0.9);
+  // The typical ones stay near the category PAD.
+  EXPECT_LT(Distance((*labels)[0], hap), Distance(got, hap));
+}
+
+TEST(PadLabels, WeakerOwnEmotionMovesTowardNeutral) {
+  std::vector<LabelItem> items = {{"SU", std::array<double, 6>{2, 2, 5, 2, 2, 2}},
+                                  {"SU", std::array<double, 6>{2, 2, 3, 2, 2, 2}}};
+  auto labels = GradedPadLabels(items, {});
+  ASSERT_TRUE(labels.ok());
+  const Pad neu = Table6("NEU");
+  EXPECT_LT(Distance((*labels)[1], neu), Distance((*labels)[0], neu));
+}
+
+// The rule on the real JAFFE ratings: category means equal Table 6 and the
+// neutral images stay near NEU. Figures are printed for the README.
+TEST(PadLabels, JaffeCategoryMeansAndNeutralImages) {
+  PADFACE_REQUIRE_DATA_PATH(csv_path, "jaffe/jaffe_labels_with_ratings60.csv");
+  auto table = CsvTable::Load(csv_path);
+  ASSERT_TRUE(table.ok()) << table.error().message;
+  std::vector<LabelItem> items;
+  std::vector<std::string> cats;
+  for (size_t r = 0; r < table->rows(); ++r) {
+    std::array<double, kRatedEmotions> ratings{};
+    for (int k = 0; k < kRatedEmotions; ++k) {
+      ratings[k] = std::stod(table->At(r, *table->Column(kRatedEmotionNames[k])));
+    }
+    items.push_back({table->At(r, *table->Column("expression")), ratings});
+    cats.push_back(*CanonicalCategory(items.back().category));
+  }
+  ASSERT_EQ(items.size(), 213u);
+  auto labels = GradedPadLabels(items, {});
+  ASSERT_TRUE(labels.ok());
+  std::map<std::string, std::array<double, 4>> acc;
+  double neu_max = 0, neu_sum = 0;
+  int neu_n = 0;
+  for (size_t i = 0; i < items.size(); ++i) {
+    auto& a = acc[cats[i]];
+    for (int d = 0; d < 3; ++d) a[d] += (*labels)[i][d];
+    a[3] += 1;
+    if (cats[i] == "NEU") {
+      const double dist = Distance((*labels)[i], Table6("NEU"));
+      neu_max = std::max(neu_max, dist);
+      neu_sum += dist;
+      ++neu_n;
+    }
+  }
+  for (const auto& [c, a] : acc) {
+    const Pad mean{a[0] / a[3], a[1] / a[3], a[2] / a[3]};
+    std::printf("label mean %-4s %s  (Table 6 %s)\n", c.c_str(), FormatPad(mean, 3).c_str(),
+                FormatPad(Table6(c)).c_str());
+    EXPECT_LT(Distance(mean, Table6(c)), 0.02) << c;
+  }
+  std::printf("neutral images: mean distance to NEU %.3f, max %.3f\n", neu_sum / neu_n, neu_max);
+  EXPECT_LT(neu_sum / neu_n, 0.1);
+  EXPECT_LT(neu_max, 0.2);
+}
+
+// A JAFFE-like synthetic database: 10 subjects x 7 expressions x 3 images,
+// PEPs from a known quadratic model plus noise.
+std::vector<PadPepSample> SyntheticDatabase(const PadPepModel& truth, double noise, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const char* cats[] = {"AN", "DI", "FE", "HA", "NE", "SA", "SU"};
+  const char* words[] = {"ANG", "DIS", "FEAR", "HAP", "NEU", "SAD", "SUR"};
+  std::vector<PadPepSample> out;
+  for (int s = 0; s < 10; ++s) {
+    for (int c = 0; c < 7; ++c) {
+      for (int i = 0; i < 3; ++i) {
+        PadPepSample x;
+        x.subject = "S" + std::to_string(s);
+        x.label = cats[c];
+        x.name = x.subject + "." + x.label + std::to_string(i);
+        const Pad base = Table6(words[c]);
+        for (int d = 0; d < 3; ++d) x.pad[d] = std::clamp(base[d] + 0.15 * g(rng), -1.0, 1.0);
+        x.peps = PadToPeps(truth, x.pad);
+        for (double& v : x.peps.values()) v += noise * g(rng);
+        out.push_back(x);
+      }
+    }
+  }
+  return out;
+}
+
+PadPepModel RandomQuadraticModel(uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  PadPepModel m;
+  for (auto& c : m.by_pep) {
+    for (int k = 0; k < 3; ++k) {
+      c.a[k] = 0.5 * u(rng);
+      c.b[k] = 0.8 * u(rng);
+    }
+    c.d = 0.1 * u(rng);
+  }
+  return m;
+}
+
+TEST(Protocol, SplitFollowsThePaper) {
+  const auto samples = SyntheticDatabase(RandomQuadraticModel(1), 0.0, 2);
+  auto split = MakePaperSplit(samples, {});
+  ASSERT_TRUE(split.ok()) << split.error().message;
+  ASSERT_EQ(split->test.size(), 20u);
+  ASSERT_EQ(split->folds.size(), 10u);
+  // Test set: 2 per subject, of different expressions.
+  std::map<std::string, std::set<std::string>> test_labels;
+  std::map<std::string, int> test_count;
+  for (size_t i : split->test) {
+    test_labels[samples[i].subject].insert(samples[i].label);
+    test_count[samples[i].subject]++;
+  }
+  EXPECT_EQ(test_count.size(), 10u);
+  for (const auto& [s, n] : test_count) {
+    EXPECT_EQ(n, 2) << s;
+    EXPECT_EQ(test_labels[s].size(), 2u) << s;
+  }
+  // Folds: every subject in every fold; no image in two sets; all covered.
+  std::vector<int> seen(samples.size(), 0);
+  for (size_t i : split->test) seen[i]++;
+  for (const auto& f : split->folds) {
+    std::set<std::string> subjects;
+    for (size_t i : f) {
+      seen[i]++;
+      subjects.insert(samples[i].subject);
+    }
+    EXPECT_EQ(subjects.size(), 10u);
+  }
+  for (int c : seen) EXPECT_EQ(c, 1);
+  // Reproducible from the seed; another seed draws another test set.
+  EXPECT_EQ(split->test, MakePaperSplit(samples, {}).value().test);
+  SplitOptions other;
+  other.seed = 99;
+  EXPECT_NE(split->test, MakePaperSplit(samples, other).value().test);
+}
+
+TEST(Protocol, SplitFailsWithTooFewExpressions) {
+  auto samples = SyntheticDatabase(RandomQuadraticModel(1), 0.0, 2);
+  for (auto& s : samples) {
+    if (s.subject == "S3") s.label = "NE";
+  }
+  auto split = MakePaperSplit(samples, {});
+  ASSERT_FALSE(split.ok());
+  EXPECT_NE(split.error().message.find("S3"), std::string::npos);
+}
+
+TEST(Protocol, RecoversAKnownModelAndPrefersTheRightOrder) {
+  const PadPepModel truth = RandomQuadraticModel(5);
+  const auto samples = SyntheticDatabase(truth, 0.02, 6);
+  auto split = MakePaperSplit(samples, {});
+  ASSERT_TRUE(split.ok());
+  auto quad = RunPaperProtocol(samples, *split, ModelOrder::kQuadratic, PaperPeps());
+  auto lin = RunPaperProtocol(samples, *split, ModelOrder::kLinear, PaperPeps());
+  ASSERT_TRUE(quad.ok() && lin.ok());
+  std::vector<double> q, l;
+  for (int p = 0; p < kPepCount; ++p) {
+    const CorrelationStats& s = quad->per_pep[p];
+    EXPECT_EQ(s.valid_folds, 10);
+    EXPECT_LE(s.min, s.avg);
+    EXPECT_LE(s.avg, s.max);
+    q.push_back(s.avg);
+    l.push_back(lin->per_pep[p].avg);
+    // Validation residuals close to the noise level (0.02, plus clamping).
+    EXPECT_LT(quad->validation_residual_sd[p], 0.05);
+  }
+  EXPECT_GT(MeanIgnoringNan(q), MeanIgnoringNan(l));
+  EXPECT_GE(quad->selected_fold, 0);
+  EXPECT_LT(quad->selected_fold, 10);
+}
+
+TEST(KMeans, RecoversSeparatedClustersDeterministically) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g(0.0, 0.05);
+  std::vector<std::vector<double>> pts;
+  std::vector<std::string> labels;
+  for (int c = 0; c < 7; ++c) {
+    for (int i = 0; i < 20; ++i) {
+      std::vector<double> p(12, 0.0);
+      p[c] = 1.0;
+      for (double& v : p) v += g(rng);
+      pts.push_back(p);
+      labels.push_back("L" + std::to_string(c));
+    }
+  }
+  auto r = KMeans(pts, {});
+  ASSERT_TRUE(r.ok());
+  EXPECT_DOUBLE_EQ(Purity(r->assignment, labels), 1.0);
+  EXPECT_EQ(r->assignment, KMeans(pts, {}).value().assignment);
+  EXPECT_FALSE(KMeans({{1.0}, {2.0}}, {}).ok());
+}
+
+TEST(KMeans, PurityByHand) {
+  // Clusters {a,a,b} and {b,c}: majorities 2 + 1 = 3 of 5.
+  EXPECT_DOUBLE_EQ(Purity({0, 0, 0, 1, 1}, {"a", "a", "b", "b", "c"}), 0.6);
+}
+
+}  // namespace
+}  // namespace padface
