@@ -88,5 +88,41 @@ check "fit missing rows" 1 "$PADFACE" fit "$TMP/nope.csv" -o "$TMP/x.json"
 [ ! -e "$TMP/x.json" ] && passed=$((passed + 1)) || { echo "FAIL fit wrote output on error"; failed=$((failed + 1)); }
 check "fit bad order" 2 "$PADFACE" fit "$SRC/models/prototypes.csv" --order 3 -o "$TMP/x.json"
 
+# Train and cluster on a synthetic JAFFE-like database (10 subjects x 7
+# expressions x 3 images, PEPs from a random quadratic model + noise).
+python3 - "$TMP/db.csv" <<'PY'
+import random, sys
+random.seed(1)
+codes = ["1.1L","1.1R","1.2L","1.2R","1.3L","1.3R","2.1L","2.1R","2.2L","2.2R","2.3L","2.3R",
+         "3.1","3.2","3.3","3.4","4.1","4.2"]
+C = {'AN': (-0.59, 0.08, 0.47), 'DI': (-0.59, -0.01, 0.40), 'FE': (-0.08, 0.18, -0.39),
+     'HA': (0.63, 0.40, 0.29), 'NE': (0.03, -0.04, -0.07), 'SA': (-0.28, -0.12, -0.37),
+     'SU': (0.41, 0.55, 0.19)}
+coef = [[random.uniform(-1, 1) for _ in range(7)] for _ in codes]
+out = ["image,subject,expression,P,A,D," + ",".join(codes)]
+for s in range(10):
+    for e, c in C.items():
+        for i in range(3):
+            pad = [x + random.gauss(0, 0.1) for x in c]
+            peps = [max(-1, min(1, sum(k[j] * pad[j] ** 2 + k[3 + j] * pad[j] for j in range(3))
+                                + k[6] + random.gauss(0, 0.05))) for k in coef]
+            out.append(f"S{s}.{e}{i},S{s},{e}," + ",".join("%.4f" % x for x in pad + peps))
+open(sys.argv[1], "w").write("\n".join(out) + "\n")
+PY
+check "train" 0 "$PADFACE" train "$TMP/db.csv" -o "$TMP/trained.json" --report "$TMP/report.md"
+expect_out "train Table 7" "^\| \*\*Average \(paper's 12\)\*\* \| 0.38 \| 0.84 \| 0.66 \| 0.69 \| 0\.9[0-9]"
+expect_out "train order comparison" "second-order model fits better"
+grep -q "Test images:" "$TMP/report.md" && passed=$((passed + 1)) || { echo "FAIL train report"; failed=$((failed + 1)); }
+check "trained model loads" 0 "$PADFACE" forward --emotion happy --pad-pep "$TMP/trained.json"
+check "train is deterministic" 0 "$PADFACE" train "$TMP/db.csv" -o "$TMP/trained2.json"
+cmp -s "$TMP/trained.json" "$TMP/trained2.json" && passed=$((passed + 1)) || { echo "FAIL train not deterministic"; failed=$((failed + 1)); }
+check "cluster" 0 "$PADFACE" db cluster "$TMP/db.csv"
+expect_out "cluster purity" "^purity 0\.[6-9][0-9]+ .*paper's Table 4: 0.615"
+expect_out "cluster totals" "^\| Total \| 30 \| 30 \| 30 \| 30 \| 30 \| 30 \| 30 \| 210 \|"
+cut -d, -f1,3- "$TMP/db.csv" >"$TMP/nosubject.csv"
+check "train without subjects" 1 "$PADFACE" train "$TMP/nosubject.csv" -o "$TMP/x.json"
+expect_err "train without subjects" "needs a subject"
+check "db needs a subcommand" 2 "$PADFACE" db
+
 echo "cli: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -1,8 +1,10 @@
 add_executable(padface
   main.cc
+  cmd_db.cc
   cmd_emotion.cc
   cmd_fit.cc
   cmd_forward.cc
+  cmd_train.cc
 )
 target_link_libraries(padface PRIVATE
   padface_core padface_synth padface_inverse

@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   AddQuestionnaireCommand(app, &rc);
   AddForwardCommand(app, &rc);
   AddFitCommand(app, &rc);
+  AddTrainCommand(app, &rc);
+  AddDbCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
