@@ -15,6 +15,7 @@ add_library(padface_core
   src/csv.cc
   src/emotion_words.cc
   src/fapu.cc
+  src/fap_file.cc
   src/faps.cc
   src/io.cc
   src/model_files.cc

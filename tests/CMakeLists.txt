@@ -11,6 +11,7 @@ target_link_libraries(padface_test_support INTERFACE GTest::gtest_main)
 # Foundation: core types, model files, forward model, fitting.
 add_executable(padface_core_tests
   core_test.cc
+  fap_file_test.cc
   forward_fit_test.cc
   model_files_test.cc
   protocol_test.cc
