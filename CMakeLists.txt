@@ -33,6 +33,7 @@ find_package(fmt REQUIRED)
 add_subdirectory(core)
 add_subdirectory(synth)
 add_subdirectory(inverse)
+add_subdirectory(report)
 add_subdirectory(apps/padface)
 add_subdirectory(bench)
 

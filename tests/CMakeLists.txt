@@ -15,9 +15,10 @@ add_executable(padface_core_tests
   forward_fit_test.cc
   model_files_test.cc
   protocol_test.cc
+  svg_plot_test.cc
 )
 target_link_libraries(padface_core_tests PRIVATE
-  padface_core padface_synth padface_inverse padface_test_support
+  padface_core padface_synth padface_inverse padface_report padface_test_support
   nlohmann_json::nlohmann_json)
 gtest_discover_tests(padface_core_tests DISCOVERY_TIMEOUT 60)
 
