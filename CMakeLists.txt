@@ -29,11 +29,13 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 
 add_subdirectory(core)
 add_subdirectory(synth)
 add_subdirectory(inverse)
 add_subdirectory(report)
+include(capture/v4l2.cmake)
 add_subdirectory(apps/padface)
 add_subdirectory(bench)
 

@@ -25,3 +25,12 @@ gtest_discover_tests(padface_core_tests DISCOVERY_TIMEOUT 60)
 # The CLI end to end: outputs and exit codes.
 add_test(NAME cli.foundation
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:padface> ${PROJECT_SOURCE_DIR})
+
+# The V4L2 camera through a fake device (no camera or V4L2 in this kernel).
+add_executable(padface_camera_tests
+  fake_v4l2_device.cc
+  v4l2_camera_test.cc
+)
+target_link_libraries(padface_camera_tests PRIVATE
+  padface_camera padface_test_support opencv_imgproc opencv_imgcodecs)
+gtest_discover_tests(padface_camera_tests DISCOVERY_TIMEOUT 60)

@@ -50,7 +50,7 @@ check "no subcommand" 2 "$PADFACE"
 check "unknown subcommand" 2 "$PADFACE" bogus
 check "unknown flag" 2 "$PADFACE" forward --emotion happy --bogus
 check "help" 0 "$PADFACE" --help
-for sub in emotion questionnaire forward fit; do
+for sub in emotion questionnaire forward fit train cameras; do
   check "$sub --help" 0 "$PADFACE" "$sub" --help
   expect_out "$sub --help" "Usage:"
 done
@@ -123,6 +123,8 @@ cut -d, -f1,3- "$TMP/db.csv" >"$TMP/nosubject.csv"
 check "train without subjects" 1 "$PADFACE" train "$TMP/nosubject.csv" -o "$TMP/x.json"
 expect_err "train without subjects" "needs a subject"
 check "db needs a subcommand" 2 "$PADFACE" db
+check "cameras without devices" 0 "$PADFACE" cameras --dev-root "$TMP/nodev"
+expect_out "cameras without devices" "no cameras found"
 
 echo "cli: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -1,5 +1,6 @@
 add_executable(padface
   main.cc
+  cmd_cameras.cc
   cmd_db.cc
   cmd_emotion.cc
   cmd_fit.cc
@@ -7,5 +8,5 @@ add_executable(padface
   cmd_train.cc
 )
 target_link_libraries(padface PRIVATE
-  padface_core padface_synth padface_inverse
+  padface_core padface_synth padface_inverse padface_camera
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

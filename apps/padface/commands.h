@@ -17,5 +17,6 @@ void AddForwardCommand(CLI::App& app, int* rc);
 void AddFitCommand(CLI::App& app, int* rc);
 void AddTrainCommand(CLI::App& app, int* rc);
 void AddDbCommand(CLI::App& app, int* rc);
+void AddCamerasCommand(CLI::App& app, int* rc);
 
 }  // namespace padface::app

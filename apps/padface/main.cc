@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   AddFitCommand(app, &rc);
   AddTrainCommand(app, &rc);
   AddDbCommand(app, &rc);
+  AddCamerasCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
