@@ -3,7 +3,9 @@ add_executable(padface
   cmd_emotion.cc
   cmd_fit.cc
   cmd_forward.cc
+  cmd_track.cc
 )
 target_link_libraries(padface PRIVATE
-  padface_core padface_synth padface_inverse
+  padface_core padface_synth padface_inverse padface_capture padface_tracking
+  opencv_imgproc opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

@@ -1,0 +1,268 @@
+// padface track INPUT [-o out.csv] [--overlay out.mp4] [--neutral IMAGE...]:
+// video / image(s) -> per-frame tracking state, head pose, 68 landmarks and
+// the 18 PEPs with confidences.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "commands.h"
+#include "model_options.h"
+#include "padface/capture/frame_source.h"
+#include "padface/tracking/face_analyzer.h"
+
+namespace padface::app {
+namespace {
+
+struct TrackOptions {
+  std::string input;
+  std::string output;  // empty: stdout
+  std::string overlay;
+  std::vector<std::string> neutral;
+  double calibrate_s = 0;  // > 0: the first seconds are the neutral
+  std::string shape_model = kDefaultShapeModelPath;
+  bool no_filter = false;
+  bool no_pupils = false;
+  bool progress = false;
+  bool no_progress = false;
+  ModelPaths models;
+};
+
+std::string CsvHeader() {
+  std::string h = "frame,timestamp_s,state,confidence,yaw_rad,pitch_rad,roll_rad,tx_mm,ty_mm,tz_mm";
+  for (int i = 0; i < kLandmarkCount; ++i) h += fmt::format(",lm{}_x,lm{}_y", i, i);
+  for (const PepInfo& p : PepTable()) h += fmt::format(",{}", p.code);
+  for (const PepInfo& p : PepTable()) h += fmt::format(",{}_conf", p.code);
+  h += ",neutral\n";
+  return h;
+}
+
+std::string CsvRow(const FrameAnalysis& a) {
+  std::string r = fmt::format("{},{:.6f},{},{:.4f}", a.track.frame_index, a.track.timestamp_s,
+                              TrackStateName(a.track.state), a.track.confidence);
+  if (a.pose) {
+    r += fmt::format(",{:.5f},{:.5f},{:.5f},{:.2f},{:.2f},{:.2f}", a.pose->yaw_rad,
+                     a.pose->pitch_rad, a.pose->roll_rad, a.pose->translation_mm[0],
+                     a.pose->translation_mm[1], a.pose->translation_mm[2]);
+  } else {
+    r += ",,,,,,";
+  }
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    if (a.track.landmarks_px) {
+      r += fmt::format(",{:.2f},{:.2f}", (*a.track.landmarks_px)[i].x, (*a.track.landmarks_px)[i].y);
+    } else {
+      r += ",,";
+    }
+  }
+  for (int i = 0; i < kPepCount; ++i) {
+    r += a.has_peps ? fmt::format(",{:.4f}", a.peps.value[PepAt(i)]) : std::string(",");
+  }
+  for (int i = 0; i < kPepCount; ++i) {
+    r += fmt::format(",{:.3f}", a.has_peps ? a.peps.confidence[PepAt(i)] : 0.0);
+  }
+  r += fmt::format(",{}\n", NeutralModeName(a.neutral_mode));
+  return r;
+}
+
+void DrawOverlay(cv::Mat& img, const FrameAnalysis& a, const AnalyzerOptions& ao) {
+  const cv::Scalar green(0, 220, 0), red(0, 0, 255), blue(255, 80, 0), white(255, 255, 255);
+  const std::string state = TrackStateName(a.track.state);
+  cv::putText(img, fmt::format("{} {:.2f}", state, a.track.confidence), {8, 20},
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, a.track.landmarks_px ? green : red, 1, cv::LINE_AA);
+  if (a.track.landmarks_px) {
+    for (const Point2& p : *a.track.landmarks_px) {
+      cv::circle(img, cv::Point2d(p.x, p.y), 1, green, -1, cv::LINE_AA);
+    }
+  }
+  if (a.pupils_px) {
+    for (const Point2& p : {a.pupils_px->right, a.pupils_px->left}) {
+      cv::circle(img, cv::Point2d(p.x, p.y), 2, cv::Scalar(0, 255, 255), -1, cv::LINE_AA);
+    }
+  }
+  if (a.pose) {
+    const Point2 o = ProjectHeadPoint(*a.pose, {0, 0, 0}, img.cols, img.rows, ao.pose);
+    const std::array<std::array<double, 3>, 3> axes = {{{50, 0, 0}, {0, 50, 0}, {0, 0, 50}}};
+    const cv::Scalar colours[3] = {red, green, blue};
+    for (int k = 0; k < 3; ++k) {
+      const Point2 e = ProjectHeadPoint(*a.pose, axes[k], img.cols, img.rows, ao.pose);
+      cv::line(img, cv::Point2d(o.x, o.y), cv::Point2d(e.x, e.y), colours[k], 2, cv::LINE_AA);
+    }
+  }
+  if (a.has_peps) {
+    // PEP bars: centre line at x0, +-1 spans +-40 px; opacity by confidence.
+    const int x0 = img.cols - 60;
+    for (int i = 0; i < kPepCount; ++i) {
+      const int y = 14 + i * 13;
+      const double v = a.peps.value[PepAt(i)], c = a.peps.confidence[PepAt(i)];
+      const cv::Scalar col(60 + 195 * (1 - c), 200 * c + 55, 60);
+      cv::rectangle(img, cv::Point(x0, y - 4), cv::Point(x0 + static_cast<int>(std::lround(40 * v)), y + 4),
+                    col, -1);
+      cv::putText(img, std::string(Info(PepAt(i)).code), {x0 - 58, y + 4},
+                  cv::FONT_HERSHEY_PLAIN, 0.8, white, 1, cv::LINE_AA);
+      cv::line(img, cv::Point(x0, y - 5), cv::Point(x0, y + 5), white, 1);
+    }
+  }
+}
+
+int RunTrack(const TrackOptions& o) {
+  auto templates = LoadPepFap(o.models);
+  if (!templates) {
+    std::cerr << "padface track: " << templates.error().message << "\n";
+    return kExitFailure;
+  }
+  auto source = OpenFrameSource(o.input);
+  if (!source) {
+    std::cerr << "padface track: " << source.error().message << "\n";
+    return kExitFailure;
+  }
+  const SourceInfo info = (*source)->info();
+  AnalyzerOptions ao;
+  ao.tracker.shape_model_path = o.shape_model;
+  ao.filter = !o.no_filter;
+  ao.find_pupils = !o.no_pupils;
+  auto analyzer = FaceAnalyzer::Create(ao, *templates, NeutralEstimator::Stranger(DefaultNeutralFacePrior(), ao.stranger));
+  if (!analyzer) {
+    std::cerr << "padface track: " << analyzer.error().message << "\n";
+    return kExitFailure;
+  }
+  if (!o.neutral.empty()) {
+    std::vector<cv::Mat> images;
+    for (const std::string& p : o.neutral) {
+      auto img = ReadImageBgr(p);
+      if (!img) {
+        std::cerr << "padface track: --neutral: " << img.error().message << "\n";
+        return kExitFailure;
+      }
+      images.push_back(*img);
+    }
+    auto face = analyzer->NeutralFromImages(images, o.neutral);
+    if (!face) {
+      std::cerr << "padface track: --neutral: " << face.error().message << "\n";
+      return kExitFailure;
+    }
+    analyzer->neutral() = NeutralEstimator::Given(*face);
+  }
+
+  // Rows go out as they are made (flushed), so an error midway keeps them.
+  std::ofstream file;
+  std::ostream* out = &std::cout;
+  if (!o.output.empty()) {
+    file.open(o.output, std::ios::out | std::ios::trunc);
+    if (!file) {
+      std::cerr << "padface track: " << o.output << ": cannot open for writing\n";
+      return kExitFailure;
+    }
+    out = &file;
+  }
+  *out << CsvHeader();
+  cv::VideoWriter writer;
+  const bool show_progress = !o.no_progress && (o.progress || isatty(2)) && !info.is_still;
+
+  int frames = 0, with_face = 0;
+  bool calibrating = false;
+  std::string error;
+  while (true) {
+    auto next = (*source)->Next();
+    if (!next) {
+      error = next.error().message;
+      break;
+    }
+    if (!next->has_value()) break;
+    Frame& f = **next;
+    if (o.calibrate_s > 0 && f.index == 0) {
+      analyzer->neutral().BeginCalibration(f.timestamp_s);
+      calibrating = true;
+    }
+    if (calibrating && f.timestamp_s >= o.calibrate_s) {
+      Status s = analyzer->neutral().EndCalibration(f.timestamp_s);
+      calibrating = false;
+      if (!s) std::cerr << "padface track: calibration: " << s.error().message << " (using the stranger default)\n";
+    }
+    const FrameAnalysis a = analyzer->Analyze(f.image_bgr, f.index, f.timestamp_s, info.is_still);
+    ++frames;
+    if (a.track.landmarks_px) ++with_face;
+    *out << CsvRow(a);
+    if (frames % 25 == 0) out->flush();
+    if (!o.overlay.empty()) {
+      if (!writer.isOpened()) {
+        const double fps = info.fps > 0 ? info.fps : 25.0;
+        writer.open(o.overlay, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps,
+                    f.image_bgr.size());
+        if (!writer.isOpened()) {
+          error = o.overlay + ": cannot open the overlay video for writing";
+          break;
+        }
+      }
+      cv::Mat img = f.image_bgr.clone();
+      DrawOverlay(img, a, ao);
+      writer.write(img);
+    }
+    if (show_progress && info.frame_count > 0 && (frames % 10 == 0)) {
+      const double frac = std::min(1.0, static_cast<double>(frames) / info.frame_count);
+      const int w = 40, filled = static_cast<int>(frac * w);
+      std::fprintf(stderr, "\r[%s%s] %3d%% frame %d/%d", std::string(filled, '#').c_str(),
+                   std::string(w - filled, '.').c_str(), static_cast<int>(frac * 100), frames,
+                   info.frame_count);
+      std::fflush(stderr);
+    }
+  }
+  if (calibrating) {
+    Status s = analyzer->neutral().EndCalibration(0);
+    if (!s) std::cerr << "padface track: calibration: " << s.error().message << "\n";
+  }
+  if (show_progress) std::fprintf(stderr, "\n");
+  out->flush();
+  if (file.is_open()) file.close();
+  if (writer.isOpened()) writer.release();
+  if ((!o.output.empty() && file.fail())) {
+    std::cerr << "padface track: " << o.output << ": write failed\n";
+    return kExitFailure;
+  }
+  if (!error.empty()) {
+    std::cerr << "padface track: " << error << " (" << frames << " rows written)\n";
+    return kExitFailure;
+  }
+  if (with_face == 0) {
+    std::cerr << "padface track: no face found in " << o.input << " (" << frames
+              << " frames, all rows have state 'lost')\n";
+    return kExitOk;
+  }
+  std::cerr << fmt::format("padface track: {} frames, face in {} ({:.1f}%)\n", frames, with_face,
+                           100.0 * with_face / std::max(1, frames));
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddTrackCommand(CLI::App& app, int* rc) {
+  auto o = std::make_shared<TrackOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "track", "track a face in a video, image or image folder: landmarks, head pose, 18 PEPs");
+  sub->add_option("input", o->input, "video file, image, or folder of images")->required();
+  sub->add_option("-o,--output", o->output, "CSV output, one row per frame (default: stdout)");
+  sub->add_option("--overlay", o->overlay, "write a video with landmarks, head axes and PEP bars");
+  sub->add_option("--neutral", o->neutral, "neutral image(s) of the subject (default: estimated)")
+      ->expected(1, -1);
+  sub->add_option("--calibrate", o->calibrate_s,
+                  "the first SECONDS of the input show the subject's neutral face")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--shape-model", o->shape_model, "dlib 68-point shape model")
+      ->capture_default_str();
+  sub->add_flag("--no-filter", o->no_filter, "no temporal (One Euro) filter on the PEPs");
+  sub->add_flag("--no-pupils", o->no_pupils, "no pupil search (gaze PEPs get confidence 0)");
+  sub->add_flag("--progress", o->progress, "show a progress bar even when stderr is not a terminal");
+  sub->add_flag("--no-progress", o->no_progress, "never show a progress bar");
+  AddModelOptions(sub, &o->models);
+  sub->callback([o, rc] { *rc = RunTrack(*o); });
+}
+
+}  // namespace padface::app

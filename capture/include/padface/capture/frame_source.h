@@ -1,0 +1,77 @@
+#pragma once
+// Frame sources: where frames come from (video files, images, image folders;
+// later a V4L2 camera behind the same interface).
+//
+// WHAT THIS REPRESENTS: a FrameSource yields frames in order, each with its
+// index (0-based, consecutive), a timestamp in seconds from the start of the
+// source (video: the container's presentation time where it is known, else
+// index / fps; images: index / nominal_fps) and the image as 8-bit BGR.
+// Next() returns:
+//   - a Frame,
+//   - std::nullopt at the normal end of the source,
+//   - an Error when decoding failed; the frames yielded before it stay valid,
+//     and the message names the file and the index where decoding stopped.
+// A source is single-pass; the live camera will differ only in that Next()
+// blocks until the next frame.
+//
+// THREAD SAFETY: one thread per source; sources are move-only.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "padface/core/status.h"
+
+namespace padface {
+
+struct Frame {
+  int index = 0;                // 0-based, consecutive
+  double timestamp_s = 0.0;     // seconds since the first frame of the source
+  cv::Mat image_bgr;            // 8-bit, 3 channels, owned (not a view)
+};
+
+enum class SourceKind { kVideoFile, kImage, kImageSequence };
+
+struct SourceInfo {
+  SourceKind kind = SourceKind::kVideoFile;
+  std::string path;           // what was opened
+  int width_px = 0;           // of the first frame
+  int height_px = 0;
+  double fps = 0.0;           // nominal frames per second (0: unknown)
+  int frame_count = -1;       // container's count, an estimate; -1 unknown
+  bool is_still = false;      // single image(s): temporal filtering off
+};
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // The next frame, nullopt at the end, or an error naming the file.
+  virtual Expected<std::optional<Frame>> Next() = 0;
+  virtual const SourceInfo& info() const = 0;
+};
+
+struct SourceOptions {
+  // Timestamp step of image sequences and the fallback for videos without a
+  // usable frame rate, frames per second.
+  double image_sequence_fps = 25.0;
+};
+
+// Opens a video file, a single image or a folder of images (sorted by file
+// name; files OpenCV cannot read as images are skipped). Fails with a message
+// naming the path when it does not exist, is not readable, holds no decodable
+// frame, or is an empty folder.
+Expected<std::unique_ptr<FrameSource>> OpenFrameSource(const std::string& path,
+                                                       const SourceOptions& options = {});
+
+// The same, for an explicit list of image files (e.g. a glob the shell
+// expanded), in the given order.
+Expected<std::unique_ptr<FrameSource>> OpenImageList(const std::vector<std::string>& paths,
+                                                     const SourceOptions& options = {});
+
+// Reads one image as 8-bit BGR (grey and 16-bit images are converted).
+Expected<cv::Mat> ReadImageBgr(const std::string& path);
+
+}  // namespace padface

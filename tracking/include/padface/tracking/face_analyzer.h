@@ -1,0 +1,80 @@
+#pragma once
+// FaceAnalyzer: the tracking pipeline from a frame to PEPs, one stage after
+// the other (each stage is usable alone):
+//   frame (BGR, timestamp) --FaceTracker--> state, confidence, landmarks_px
+//     --EstimateHeadPose--> HeadPose --FindPupils--> pupils_px
+//     --NeutralEstimator (given / calibration / stranger)--> NeutralFace
+//     --MeasurePeps--> PepObservation --PepFilter (One Euro, videos only)-->
+// Video, image and (later) live modes share this one path; stills only
+// differ in exhaustive detection and no temporal filter.
+// THREAD SAFETY: one thread per analyzer; move-only.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "padface/core/model_files.h"
+#include "padface/tracking/eye_centre.h"
+#include "padface/tracking/face_tracker.h"
+#include "padface/tracking/head_pose.h"
+#include "padface/tracking/neutral.h"
+#include "padface/tracking/one_euro.h"
+#include "padface/tracking/pep_measure.h"
+
+namespace padface {
+
+struct AnalyzerOptions {
+  TrackerOptions tracker;
+  HeadPoseOptions pose;
+  EyeCentreOptions eyes;
+  PepMeasureOptions measure;
+  StrangerNeutralOptions stranger;
+  bool find_pupils = true;   // Timm & Barth gaze (2.2/2.3); off: zero confidence
+  bool filter = true;        // One Euro filter on PEPs (never on stills)
+  OneEuroOptions filter_options;
+};
+
+struct FrameAnalysis {
+  TrackResult track;
+  std::optional<HeadPose> pose;
+  std::optional<PupilPair> pupils_px;
+  // All 18 PEPs; every confidence 0 when no face or no neutral yet.
+  PepObservation peps;
+  bool has_peps = false;
+  NeutralMode neutral_mode = NeutralMode::kStranger;
+};
+
+class FaceAnalyzer {
+ public:
+  // `neutral`: the estimator to use (Given for a known subject, Stranger for
+  // anyone else); `templates`: Fmax and alpha (PepFapTemplates).
+  static Expected<FaceAnalyzer> Create(const AnalyzerOptions& options,
+                                       const PepFapTemplates& templates,
+                                       NeutralEstimator neutral);
+
+  FrameAnalysis Analyze(const cv::Mat& image_bgr, int frame_index, double timestamp_s,
+                        bool is_still);
+
+  // Neutral from neutral images of the subject (each analysed as a still;
+  // the median shape). Fails naming the image without a face.
+  Expected<NeutralFace> NeutralFromImages(const std::vector<cv::Mat>& images,
+                                          const std::vector<std::string>& names);
+
+  NeutralEstimator& neutral() { return neutral_; }
+  FaceTracker& tracker() { return tracker_; }
+  // Forgets the track, the filter state and a stranger's samples.
+  void Reset();
+
+ private:
+  FaceAnalyzer(AnalyzerOptions o, PepFapTemplates t, FaceTracker tracker, NeutralEstimator n);
+  AnalyzerOptions o_;
+  PepFapTemplates templates_;
+  FaceTracker tracker_;
+  NeutralEstimator neutral_;
+  PepFilter filter_;
+  std::optional<HeadPose> last_pose_;
+};
+
+}  // namespace padface

@@ -1,0 +1,131 @@
+#pragma once
+// FaceTracker: one face followed through a sequence of frames with dlib's HOG
+// frontal face detector and 68-point shape predictor (libdlib-data).
+//
+// WHAT THIS REPRESENTS: the per-sequence tracking state (the tracked face's
+// last landmarks and its box model) and the two dlib models, which it owns.
+// Per frame (Track):
+//   - while a face is tracked, the shape predictor runs in a box derived from
+//     the previous frame's landmarks (no detection). The face crop is
+//     resampled so the box is `predict_box_px` wide, which gives every face
+//     the same sub-pixel precision (dlib returns integer pixel positions).
+//   - failure is decided from evidence: a periodic verification (the HOG
+//     detector run on a small region around the tracked box, every
+//     `verify_interval_frames`), and at once when the landmarks jump or change
+//     scale abruptly. A failed verification triggers a full-frame detection;
+//     a face found near the tracked one keeps the track, none loses it.
+//   - without a track, a full-frame detection runs on a frame downscaled so
+//     that a face `min_face_width_px` wide meets the detector's 80 px window.
+//     With several faces, the one nearest the last tracked position (within
+//     `reacquire_gate_face_widths`) is taken, else the best-scoring one.
+// States: kReacquired on a frame where a new track starts (the first
+// detection too), kTracking while it holds, kLost when no face is tracked.
+// Confidence in [0, 1]: from the last detection/verification score, decaying
+// with the frames since it; 0 when lost.
+// Timestamps are inputs (seconds); the tracker never reads a clock.
+// THREAD SAFETY: one thread per tracker; move-only. The dlib models are not
+// shared between trackers.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "padface/core/landmarks.h"
+#include "padface/core/status.h"
+
+namespace padface {
+
+inline constexpr const char* kDefaultShapeModelPath =
+    "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
+
+enum class TrackState { kLost, kTracking, kReacquired };
+const char* TrackStateName(TrackState s);  // "lost", "tracking", "reacquired"
+
+struct FaceBox {  // image pixels
+  double left = 0, top = 0, width = 0, height = 0;
+  double cx() const { return left + width / 2; }
+  double cy() const { return top + height / 2; }
+};
+
+struct FaceDetection {
+  FaceBox box;        // full-frame pixels
+  double score = 0;   // HOG detector score (0 = the detector's threshold)
+};
+
+struct TrackerOptions {
+  std::string shape_model_path = kDefaultShapeModelPath;  // dlib 68-point model
+  // Smallest face width (full-frame pixels) a full detection must find; the
+  // detection image is downscaled by 80 / min_face_width_px when < 1.
+  double min_face_width_px = 120;
+  // HOG score threshold for full detections (dlib's own default is 0).
+  double detect_threshold = 0.0;
+  // Still images: retry at full resolution and then upsampled 2x
+  // (pyramid_up) when the downscaled detection finds nothing.
+  bool exhaustive_on_stills = true;
+  // Verification while tracking: every N frames, HOG on a region around the
+  // tracked box (the box resampled to ~100 px), threshold `verify_threshold`.
+  int verify_interval_frames = 4;
+  double verify_threshold = -0.6;
+  // Landmark evidence of failure: frame-to-frame jump of the face centre (in
+  // face widths) or change of face scale (ratio) beyond which verification
+  // runs at once.
+  double max_jump_face_widths = 0.35;
+  double max_scale_change = 0.25;
+  // Re-detection prefers a face within this many face widths of the last
+  // tracked position (the same person); beyond, the best-scoring face.
+  double reacquire_gate_face_widths = 1.5;
+  // Width of the face box after resampling for the shape predictor.
+  double predict_box_px = 256;
+};
+
+struct TrackResult {
+  int frame_index = 0;
+  double timestamp_s = 0;
+  TrackState state = TrackState::kLost;
+  double confidence = 0;                 // 0 when lost
+  std::optional<Landmarks68> landmarks_px;
+  FaceBox box;                           // box the landmarks were fitted in
+  bool detection_ran = false;            // a full-frame detection ran
+  bool verification_ran = false;         // a region verification ran
+  int faces_detected = 0;                // by the full detection, if it ran
+};
+
+class FaceTracker {
+ public:
+  // Loads the shape model; fails with a message naming the file when it is
+  // missing or not a dlib shape predictor.
+  static Expected<FaceTracker> Create(const TrackerOptions& options = {});
+  FaceTracker(FaceTracker&&) noexcept;
+  FaceTracker& operator=(FaceTracker&&) noexcept;
+  ~FaceTracker();
+
+  // Tracks one frame. `image` is 8-bit grey or BGR. Frame indices and
+  // timestamps must increase (checked); `is_still` enables the exhaustive
+  // detection of still images.
+  TrackResult Track(const cv::Mat& image, int frame_index, double timestamp_s,
+                    bool is_still = false);
+
+  // Forgets the tracked face (next frame detects afresh).
+  void Reset();
+
+  // Building blocks (stateless; the naive baseline and tests use them):
+  // full-frame detection at the options' scale, best score first.
+  std::vector<FaceDetection> Detect(const cv::Mat& gray, bool is_still = false);
+  // Shape prediction in `box` (full-frame pixels).
+  Landmarks68 FitLandmarks(const cv::Mat& gray, const FaceBox& box);
+  // The box the predictor expects for a face with these landmarks (the
+  // detector's framing, learned from the detections of this tracker).
+  FaceBox BoxFromLandmarks(const Landmarks68& landmarks_px) const;
+
+  const TrackerOptions& options() const;
+
+ private:
+  struct Impl;
+  explicit FaceTracker(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace padface

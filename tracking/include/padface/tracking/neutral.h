@@ -1,0 +1,119 @@
+#pragma once
+// The neutral face every PEP is measured against, in three modes:
+//   kGiven       a subject's neutral images (a database, `--neutral`), or the
+//                result of a calibration window;
+//   kCalibrating live use: "hold still, neutral" between BeginCalibration and
+//                EndCalibration, which then switches to kGiven;
+//   kStranger    nothing given: the neutral is estimated from the face seen
+//                so far and a population prior (NeutralFacePrior), per head-
+//                frame coordinate k:
+//                  neutral_k = mu_k + g_k (m_k - mu_k),
+//                  g_k = s_id_k^2 / (s_id_k^2 + s_expr_k^2 / n_eff),
+//                where m_k is the median of the person's observed shapes,
+//                mu_k the population mean, s_id_k the spread of neutral faces
+//                across people (identity), s_expr_k the spread of expressive
+//                faces around their own neutral, and n_eff = 1 +
+//                observed_seconds / expression_time_constant_s the number of
+//                effectively independent expressions seen. Rigid parts of the
+//                face (eye corners, nose, face outline: small s_expr) take the
+//                person's own shape at once; parts that expressions move
+//                (mouth, brows, lids) stay near the population until a long
+//                session has shown enough expressions for their median to be
+//                neutral. A clip that holds one expression therefore does not
+//                become "neutral" (the running-median failure), and the
+//                person's identity (face proportions) is not read as an
+//                expression (the population-average failure).
+// Memory is bounded: at most max_samples shapes are kept; when full, every
+// other one is dropped and the sampling interval doubles.
+// Time is an input; Reset() returns to the initial mode.
+// THREAD SAFETY: one thread per estimator.
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "padface/core/landmarks.h"
+#include "padface/core/status.h"
+#include "padface/tracking/head_pose.h"
+#include "padface/tracking/pep_measure.h"
+
+namespace padface {
+
+// Population statistics of neutral faces in the head frame (schema
+// "padface.neutral_face", models/neutral_face.json).
+struct NeutralFacePrior {
+  std::string description;
+  Landmarks68 mean_hf{};
+  std::array<Point2, kLandmarkCount> sd_identity{};    // per coordinate, > 0
+  std::array<Point2, kLandmarkCount> sd_expression{};  // per coordinate, > 0
+};
+Expected<NeutralFacePrior> ParseNeutralFacePrior(const std::string& json_text,
+                                                 const std::string& origin);
+Expected<NeutralFacePrior> LoadNeutralFacePrior(const std::string& path);
+std::string ToJson(const NeutralFacePrior& prior);
+// The prior shipped in models/neutral_face.json, compiled in.
+const NeutralFacePrior& DefaultNeutralFacePrior();
+
+enum class NeutralMode { kGiven, kCalibrating, kStranger };
+const char* NeutralModeName(NeutralMode m);
+
+struct StrangerNeutralOptions {
+  double sample_interval_s = 0.1;             // one shape kept per interval (initially)
+  int max_samples = 600;                      // bounded memory
+  double expression_time_constant_s = 10.0;   // see the file comment (n_eff)
+  double identity_sd_scale = 1.5;             // widens the prior's identity spread
+  double max_abs_yaw_rad = 0.35;              // frames turned further are not used
+  double max_abs_pitch_rad = 0.35;
+  double min_confidence = 0.5;                // tracker confidence needed to use a frame
+  // Gain applied to the median pupil position (gaze neutral = usual gaze).
+  double neutral_confidence = 0.7;            // NeutralFace::confidence of a stranger's
+};
+
+class NeutralEstimator {
+ public:
+  static NeutralEstimator Given(NeutralFace face);
+  static NeutralEstimator Stranger(NeutralFacePrior prior, const StrangerNeutralOptions& o = {});
+
+  // Starts collecting a calibration window (any mode); observations until
+  // EndCalibration form the neutral. EndCalibration fails (and restores the
+  // previous mode) with fewer than 3 usable frames.
+  void BeginCalibration(double timestamp_s);
+  Status EndCalibration(double timestamp_s);
+
+  // Feeds one tracked frame (head-frame landmarks, isotropic, as from
+  // ToHeadFrame). Frames with low confidence or a turned head are skipped.
+  void Observe(double timestamp_s, const Landmarks68& landmarks_hf,
+               const std::optional<PupilPair>& pupils_hf, const std::optional<HeadPose>& pose,
+               double confidence);
+
+  // The current neutral; nullopt while unknown (stranger before any usable
+  // frame, or a calibration that has not produced one).
+  const std::optional<NeutralFace>& Current() const { return current_; }
+  NeutralMode mode() const { return mode_; }
+  int samples() const { return static_cast<int>(samples_.size()); }
+  // Back to the state after construction.
+  void Reset();
+
+ private:
+  NeutralEstimator() = default;
+  void RebuildStranger();
+
+  NeutralMode mode_ = NeutralMode::kStranger;
+  NeutralMode initial_mode_ = NeutralMode::kStranger;
+  std::optional<NeutralFace> current_, initial_;
+  std::optional<NeutralFacePrior> prior_;
+  StrangerNeutralOptions o_;
+  // Stranger samples and calibration window.
+  std::vector<Landmarks68> samples_;
+  std::vector<PupilPair> pupil_samples_;
+  double interval_s_ = 0.1;
+  double next_sample_t_ = -1e300;
+  double first_t_ = 0, last_t_ = 0;
+  bool has_t_ = false;
+  std::vector<Landmarks68> calib_;
+  std::vector<PupilPair> calib_pupils_;
+  NeutralMode mode_before_calib_ = NeutralMode::kStranger;
+};
+
+}  // namespace padface

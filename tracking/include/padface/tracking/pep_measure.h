@@ -1,0 +1,173 @@
+#pragma once
+// PEP measurement from 2D landmarks: landmarks -> head frame -> MPEG-4 FDPs
+// -> observed FAPs (in the neutral face's FAPU) -> the 18 PEPs.
+//
+// Pure functions on value types; no images, no OpenCV, no dlib. The same
+// function serves the tracker (landmarks from dlib) and the avatar checks
+// (the avatar's landmarks projected to 2D).
+//
+// Frames and units:
+//   *_px  image pixels, x right, y down (the producer's image).
+//   *_hf  the HEAD FRAME: origin at the midpoint of the two eye centres (each
+//         eye centre = midpoint of its two corners, iBUG 36/39 and 42/45),
+//         x along the eye line toward the subject's LEFT (image right in a
+//         non-mirrored frontal view), y UP (MPEG-4, reference 1.2), unit =
+//         the distance between the two eye centres. This removes translation,
+//         scale and roll.
+//   FAP values are in the FAPU of the neutral face (Fapu measured in head-
+//   frame units); PEPs are unitless in [-1, 1].
+//
+// How a PEP is measured (DESIGN.md section 2, paper Table 3):
+//   1. Both the current and the neutral landmarks go to the head frame. The
+//      current face's vertical axis is rescaled so that its eye-line-to-nose-
+//      base distance (iBUG 31-35, FDP 9.15 region: rigid under expression)
+//      equals the neutral's, which undoes the first-order foreshortening of
+//      head pitch (yaw foreshortening is already undone by the eye-distance
+//      unit).
+//   2. FDPs are read off the landmarks (reference section 2, FdpPoint()) and
+//      each observable low-level FAP is its FDP's displacement from neutral
+//      along the FAP's direction, in the FAP's unit (e.g. F33 = rise of 4.3 in
+//      ENS; F19 = descent of 3.1 in IRISD; F53 = outward shift of 8.3 in MW).
+//   3. The PEPs whose templates move observable FAPs (1.1, 1.2, 1.3, 2.1,
+//      3.1, 3.2, 3.4, 4.1, 4.2) are the weighted least-squares solution of
+//      observed FAPs = template matrix * PEPs, where the template matrix is
+//      Eq. 1 of the paper: column p holds fmax_p at p's key FAP and
+//      alpha_j * fmax_p at its other FAPs (the PepFapTemplates given). The
+//      residuals are compared as head-frame distances, so each FAP counts by
+//      how far it moves the face. This reproduces Table 3 (e.g. 3.1 from the
+//      lip opening 8.1-8.2, 1.1 from the brow height) and separates the two
+//      brow PEPs that share FAPs 31/33/35 (1.1 raises the brow, 1.3 tilts it),
+//      and is exact for a face deformed by the templates themselves.
+//   4. Gaze 2.2/2.3 (FAPs 23-26, AU): from pupil centres when given (Timm &
+//      Barth, eye_centre.h): the pupil's offset from the eye-corner midpoint
+//      relative to the neutral's, as an eyeball rotation asin(offset / R)
+//      with R = eyeball_radius_eye_widths * eye width.
+//   5. 3.3 (lip pout, FAPs 16/17, a depth movement): 2D sees it only through
+//      the visible lip (vermilion) height, (8.1 - 2.2) + (2.3 - 8.2): a pout
+//      rolls the lips outward and shows more of them, sipping in hides them.
+//      Modelled as d(vermilion) = pout_vermilion_gain * (F16 + F17); low
+//      confidence (a proxy; a pure z push on a frontal orthographic render
+//      reads 0).
+//   6. value = clamp(raw, -1, 1). confidence = landmark confidence * neutral
+//      confidence * per-PEP observability * head-pose factor (falls with
+//      |yaw| and |pitch|, more on the side turned away) * 0.5 when |raw| > 1.5.
+// THREAD SAFETY: pure functions.
+
+#include <array>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include "padface/core/faps.h"
+#include "padface/core/fapu.h"
+#include "padface/core/landmarks.h"
+#include "padface/core/model_files.h"
+#include "padface/core/peps.h"
+#include "padface/core/status.h"
+#include "padface/tracking/head_pose.h"
+
+namespace padface {
+
+// The similarity transform from image pixels to the head frame.
+struct HeadFrameTransform {
+  Point2 origin_px;      // eye-centre midpoint
+  double roll_rad = 0;   // angle of the eye line in the image (image y down)
+  double scale_px = 1;   // eye-centre distance in pixels
+};
+
+// Requires the eye centres to be distinct (checked).
+HeadFrameTransform HeadFrameOf(const Landmarks68& landmarks_px);
+Point2 ToHeadFrame(const HeadFrameTransform& t, Point2 p_px);
+Point2 FromHeadFrame(const HeadFrameTransform& t, Point2 p_hf);
+Landmarks68 ToHeadFrame(const HeadFrameTransform& t, const Landmarks68& landmarks_px);
+inline Landmarks68 ToHeadFrame(const Landmarks68& landmarks_px) {
+  return ToHeadFrame(HeadFrameOf(landmarks_px), landmarks_px);
+}
+
+// An MPEG-4 feature point from iBUG-68 landmarks (reference section 2): the
+// mean of its landmark(s) (e.g. "3.1" = mean of 43, 44; "2.1" = 8). Returns
+// nullopt for a code that has no dlib counterpart. Works in any frame.
+std::optional<Point2> FdpPoint(const Landmarks68& landmarks, std::string_view code);
+// The codes FdpPoint knows, in table order.
+const std::vector<std::string_view>& FdpCodes();
+
+// Pupil centres, subject's right and left eye, in the frame of the landmarks
+// they go with; confidence in [0, 1] each (0: not found / eye closed).
+struct PupilPair {
+  Point2 right;
+  Point2 left;
+  double right_confidence = 0;
+  double left_confidence = 0;
+};
+
+// The neutral face that PEPs are measured against.
+struct NeutralFace {
+  Landmarks68 landmarks_hf;            // head frame
+  std::optional<PupilPair> pupils_hf;  // head frame, when known
+  Fapu fapu;                           // head-frame units (eye distance = 1)
+  double confidence = 1.0;             // trust in this neutral (stranger < 1)
+};
+
+// FAPU of a neutral face in head-frame units (reference 1.1): IRISD0 = mean
+// upper-to-lower lid distance (3.1-3.3, 3.2-3.4), ES0 = pupil distance
+// (eye-centre distance = 1 without pupils), ENS0 = eye line to 9.15, MNS0 =
+// 9.15 to 2.2, MW0 = 8.3-8.4. Fails on a degenerate face (a distance <= 0).
+Expected<Fapu> FapuOfNeutral(const Landmarks68& landmarks_hf,
+                             const std::optional<PupilPair>& pupils_hf);
+
+// A neutral face from one or more neutral shapes in the head frame (their
+// per-coordinate median) and optional pupils. Fails on none or a degenerate
+// face.
+Expected<NeutralFace> MakeNeutralFace(const std::vector<Landmarks68>& landmarks_hf,
+                                      const std::vector<PupilPair>& pupils_hf = {},
+                                      double confidence = 1.0);
+// Convenience: one neutral shape in pixels (e.g. a projected neutral avatar).
+Expected<NeutralFace> NeutralFaceFromPixels(const Landmarks68& landmarks_px,
+                                            const std::optional<PupilPair>& pupils_px = {});
+
+struct PepMeasureOptions {
+  // Rescale the current face's vertical axis to the neutral's eye-to-nose-
+  // base distance (undoes pitch foreshortening; see the file comment).
+  bool correct_foreshortening = true;  // default on
+  // |yaw| and |pitch| at which every confidence has fallen to 0 (radians).
+  double max_yaw_rad = 0.7;    // ~40 degrees
+  double max_pitch_rad = 0.6;  // ~34 degrees
+  // Eyeball radius as a fraction of the eye width (corner to corner):
+  // ~12 mm / ~28 mm.
+  double eyeball_radius_eye_widths = 0.43;
+  // Visible lip-height change per unit of (F16 + F17), both in MNS.
+  double pout_vermilion_gain = 0.5;
+  // Observability of each PEP in 2D landmarks (multiplies its confidence).
+  double gaze_observability = 0.8;           // horizontal; vertical gets 0.75x
+  double pout_observability = 0.35;          // 3.3: a 2D proxy of a depth move
+  double jaw_shift_observability = 0.6;      // 4.2: the chin contour is noisy
+  // Ridge (relative to the normal matrix's trace) for the least squares.
+  double ridge = 1e-6;
+};
+
+// Everything MeasurePeps derives, for diagnostics and the avatar checks.
+struct PepMeasurement {
+  PepObservation observation;   // values clamped to [-1, 1] with confidences
+  Peps raw;                     // unclamped values
+  Faps observed_faps;           // FAPs measured from the landmarks (FAPU)
+  Landmarks68 landmarks_hf;     // the current face in the head frame, after
+                                // the foreshortening correction
+  double vertical_scale = 1.0;  // the foreshortening correction applied
+};
+
+// Extra per-frame evidence; every field optional.
+struct PepMeasureExtras {
+  std::optional<PupilPair> pupils_px;  // same frame as the landmarks
+  std::optional<HeadPose> pose;        // for the confidence (and nothing else)
+  double landmark_confidence = 1.0;    // tracker's confidence in [0, 1]
+};
+
+// Measures all 18 PEPs of `landmarks_px` against `neutral` with the Fmax and
+// alpha of `templates` (see the file comment). Requires a non-degenerate
+// face (distinct eye centres) and a neutral made by the functions above.
+PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& neutral,
+                           const PepFapTemplates& templates,
+                           const PepMeasureExtras& extras = {},
+                           const PepMeasureOptions& options = {});
+
+}  // namespace padface

@@ -1,0 +1,110 @@
+#include "padface/tracking/face_analyzer.h"
+
+#include <opencv2/imgproc.hpp>
+
+namespace padface {
+
+Expected<FaceAnalyzer> FaceAnalyzer::Create(const AnalyzerOptions& options,
+                                            const PepFapTemplates& templates,
+                                            NeutralEstimator neutral) {
+  auto tracker = FaceTracker::Create(options.tracker);
+  if (!tracker) return tracker.error();
+  return FaceAnalyzer(options, templates, std::move(*tracker), std::move(neutral));
+}
+
+FaceAnalyzer::FaceAnalyzer(AnalyzerOptions o, PepFapTemplates t, FaceTracker tracker,
+                           NeutralEstimator n)
+    : o_(std::move(o)), templates_(std::move(t)), tracker_(std::move(tracker)),
+      neutral_(std::move(n)), filter_(o_.filter_options) {}
+
+void FaceAnalyzer::Reset() {
+  tracker_.Reset();
+  filter_.Reset();
+  neutral_.Reset();
+  last_pose_.reset();
+}
+
+FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, bool is_still) {
+  cv::Mat gray;
+  if (image.channels() == 1) {
+    gray = image;
+  } else {
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  }
+  FrameAnalysis a;
+  a.track = tracker_.Track(gray, index, t, is_still);
+  a.neutral_mode = neutral_.mode();
+  if (!a.track.landmarks_px) {
+    filter_.Reset();
+    last_pose_.reset();
+    return a;
+  }
+  const Landmarks68& l = *a.track.landmarks_px;
+  if (a.track.state == TrackState::kReacquired) {
+    filter_.Reset();
+    last_pose_.reset();
+  }
+  auto pose = EstimateHeadPose(l, gray.cols, gray.rows, last_pose_, o_.pose);
+  if (pose) {
+    a.pose = *pose;
+    last_pose_ = *pose;
+  } else {
+    last_pose_.reset();
+  }
+  if (o_.find_pupils) a.pupils_px = FindPupils(gray, l, o_.eyes);
+
+  const HeadFrameTransform hf = HeadFrameOf(l);
+  std::optional<PupilPair> pupils_hf;
+  if (a.pupils_px) {
+    PupilPair p = *a.pupils_px;
+    p.right = ToHeadFrame(hf, p.right);
+    p.left = ToHeadFrame(hf, p.left);
+    pupils_hf = p;
+  }
+  neutral_.Observe(t, ToHeadFrame(hf, l), pupils_hf, a.pose, a.track.confidence);
+  a.neutral_mode = neutral_.mode();
+  const auto& neutral = neutral_.Current();
+  if (!neutral) return a;
+
+  PepMeasureExtras extras;
+  extras.pupils_px = a.pupils_px;
+  extras.pose = a.pose;
+  extras.landmark_confidence = a.track.confidence;
+  PepObservation obs = MeasurePeps(l, *neutral, templates_, extras, o_.measure).observation;
+  if (o_.filter && !is_still) obs = filter_.Apply(t, obs);
+  a.peps = obs;
+  a.has_peps = true;
+  return a;
+}
+
+Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>& images,
+                                                      const std::vector<std::string>& names) {
+  std::vector<Landmarks68> shapes;
+  std::vector<PupilPair> pupils;
+  for (size_t i = 0; i < images.size(); ++i) {
+    tracker_.Reset();
+    cv::Mat gray;
+    if (images[i].channels() == 1) {
+      gray = images[i];
+    } else {
+      cv::cvtColor(images[i], gray, cv::COLOR_BGR2GRAY);
+    }
+    const TrackResult r = tracker_.Track(gray, 0, 0.0, true);
+    if (!r.landmarks_px) {
+      return Error{(i < names.size() ? names[i] : "neutral image " + std::to_string(i)) +
+                   ": no face found in the neutral image"};
+    }
+    const HeadFrameTransform hf = HeadFrameOf(*r.landmarks_px);
+    shapes.push_back(ToHeadFrame(hf, *r.landmarks_px));
+    if (o_.find_pupils) {
+      PupilPair p = FindPupils(gray, *r.landmarks_px, o_.eyes);
+      p.right = ToHeadFrame(hf, p.right);
+      p.left = ToHeadFrame(hf, p.left);
+      pupils.push_back(p);
+    }
+  }
+  tracker_.Reset();
+  return MakeNeutralFace(shapes, pupils, 1.0);
+}
+
+}  // namespace padface

@@ -1,0 +1,379 @@
+// FaceTracker: the only translation unit that includes dlib (it costs ~20 s
+// and 600 MB to compile; keep it that way).
+#include "padface/tracking/face_tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include <dlib/image_processing.h>
+#include <dlib/image_processing/frontal_face_detector.h>
+#include <dlib/opencv/cv_image.h>
+#include <opencv2/imgproc.hpp>
+
+#include "padface/tracking/pep_measure.h"
+
+namespace padface {
+
+const char* TrackStateName(TrackState s) {
+  switch (s) {
+    case TrackState::kLost: return "lost";
+    case TrackState::kTracking: return "tracking";
+    case TrackState::kReacquired: return "reacquired";
+  }
+  return "?";
+}
+
+namespace {
+
+cv::Mat ToGray(const cv::Mat& image) {
+  PADFACE_CHECK(!image.empty() && image.depth() == CV_8U, "image must be 8-bit and non-empty");
+  if (image.channels() == 1) return image;
+  cv::Mat g;
+  cv::cvtColor(image, g, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  return g;
+}
+
+double Iou(const FaceBox& a, const FaceBox& b) {
+  const double x0 = std::max(a.left, b.left), y0 = std::max(a.top, b.top);
+  const double x1 = std::min(a.left + a.width, b.left + b.width);
+  const double y1 = std::min(a.top + a.height, b.top + b.height);
+  const double inter = std::max(0.0, x1 - x0) * std::max(0.0, y1 - y0);
+  const double uni = a.width * a.height + b.width * b.height - inter;
+  return uni > 0 ? inter / uni : 0.0;
+}
+
+// Confidence from a HOG score: 0.73 at the detector's threshold (0), ~0.95
+// at 1, 0.5 at -0.5.
+double ScoreConfidence(double score) { return 1.0 / (1.0 + std::exp(-2.0 * (score + 0.5))); }
+
+// Where the detector's box sits relative to the landmarks, in the head frame
+// of the landmarks (eye-centre distance units): centre and width.
+struct BoxModel {
+  double cx_hf = 0.0;
+  double cy_hf = -0.75;
+  double width_hf = 2.45;
+};
+
+}  // namespace
+
+struct FaceTracker::Impl {
+  TrackerOptions options;
+  dlib::frontal_face_detector detector;
+  dlib::shape_predictor predictor;
+  BoxModel box_model;
+  int box_model_samples = 0;
+
+  // Track state.
+  bool tracking = false;
+  Landmarks68 last_landmarks{};
+  FaceBox last_box;
+  double last_score = 0.0;
+  int frames_since_verify = 0;
+  int last_index = -1;
+  double last_t = -1e300;
+  std::optional<FaceBox> last_seen_box;  // after a loss, for the identity gate
+
+  void ResetTrack() {
+    tracking = false;
+    frames_since_verify = 0;
+  }
+
+  std::vector<FaceDetection> DetectAt(const cv::Mat& gray, double scale, bool upsample,
+                                      double threshold) {
+    cv::Mat img = gray;
+    if (scale != 1.0) {
+      cv::resize(gray, img, cv::Size(), scale, scale, scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    }
+    if (!img.isContinuous()) img = img.clone();
+    std::vector<dlib::rect_detection> dets;
+    double s = scale;
+    if (upsample) {
+      dlib::array2d<unsigned char> up;
+      dlib::assign_image(up, dlib::cv_image<unsigned char>(img));
+      dlib::pyramid_up(up);
+      detector(up, dets, threshold);
+      s *= 2.0;
+    } else {
+      detector(dlib::cv_image<unsigned char>(img), dets, threshold);
+    }
+    std::vector<FaceDetection> out;
+    for (const auto& d : dets) {
+      FaceDetection f;
+      f.box = {d.rect.left() / s, d.rect.top() / s, (d.rect.width()) / s, (d.rect.height()) / s};
+      f.score = d.detection_confidence;
+      out.push_back(f);
+    }
+    std::sort(out.begin(), out.end(),
+              [](const FaceDetection& a, const FaceDetection& b) { return a.score > b.score; });
+    return out;
+  }
+
+  double DetectScale() const {
+    return std::min(1.0, 80.0 / std::max(1.0, options.min_face_width_px));
+  }
+
+  std::vector<FaceDetection> Detect(const cv::Mat& gray, bool is_still) {
+    auto dets = DetectAt(gray, DetectScale(), false, options.detect_threshold);
+    if (dets.empty() && is_still && options.exhaustive_on_stills) {
+      if (DetectScale() < 1.0) dets = DetectAt(gray, 1.0, false, options.detect_threshold);
+      if (dets.empty() && gray.cols * gray.rows <= 2000 * 2000) {
+        dets = DetectAt(gray, 1.0, true, options.detect_threshold);
+      }
+    }
+    return dets;
+  }
+
+  Landmarks68 Fit(const cv::Mat& gray, const FaceBox& box) {
+    // Crop around the box (the predictor samples pixels a little outside it)
+    // and resample so the box is predict_box_px wide.
+    const double s = options.predict_box_px / std::max(1.0, box.width);
+    const double margin = 0.35 * box.width;
+    cv::Rect roi(static_cast<int>(std::floor(box.left - margin)),
+                 static_cast<int>(std::floor(box.top - margin)),
+                 static_cast<int>(std::ceil(box.width + 2 * margin)),
+                 static_cast<int>(std::ceil(box.height + 2 * margin)));
+    roi &= cv::Rect(0, 0, gray.cols, gray.rows);
+    Landmarks68 l{};
+    if (roi.width < 2 || roi.height < 2) {
+      // The box left the image: place a degenerate-free guess (caller drops it).
+      for (int i = 0; i < kLandmarkCount; ++i) l[i] = {box.cx() + i * 1e-3, box.cy() + (i % 7) * 1e-3};
+      return l;
+    }
+    cv::Mat crop;
+    cv::resize(gray(roi), crop, cv::Size(), s, s, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    const dlib::rectangle r(static_cast<long>(std::lround((box.left - roi.x) * s)),
+                            static_cast<long>(std::lround((box.top - roi.y) * s)),
+                            static_cast<long>(std::lround((box.left + box.width - roi.x) * s)) - 1,
+                            static_cast<long>(std::lround((box.top + box.height - roi.y) * s)) - 1);
+    const dlib::full_object_detection shape = predictor(dlib::cv_image<unsigned char>(crop), r);
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      l[i] = {roi.x + shape.part(i).x() / s, roi.y + shape.part(i).y() / s};
+    }
+    return l;
+  }
+
+  FaceBox BoxFrom(const Landmarks68& l) const {
+    const HeadFrameTransform t = HeadFrameOf(l);
+    const Point2 c = FromHeadFrame(t, Point2{box_model.cx_hf, box_model.cy_hf});
+    const double w = box_model.width_hf * t.scale_px;
+    return {c.x - w / 2, c.y - w / 2, w, w};
+  }
+
+  // Learns the detector's framing from a detection and the landmarks fitted
+  // in it (running mean, first 50 detections).
+  void LearnBoxModel(const FaceBox& det, const Landmarks68& l) {
+    const HeadFrameTransform t = HeadFrameOf(l);
+    const Point2 c = ToHeadFrame(t, Point2{det.cx(), det.cy()});
+    const double w = det.width / t.scale_px;
+    if (!(w > 1.0 && w < 5.0)) return;  // implausible fit
+    if (box_model_samples < 50) ++box_model_samples;
+    const double a = 1.0 / box_model_samples;
+    box_model.cx_hf += a * (c.x - box_model.cx_hf);
+    box_model.cy_hf += a * (c.y - box_model.cy_hf);
+    box_model.width_hf += a * (w - box_model.width_hf);
+  }
+
+  // HOG on a region around `box`; best score of a detection overlapping it.
+  std::optional<double> Verify(const cv::Mat& gray, const FaceBox& box) {
+    const double margin = 0.45 * box.width;
+    cv::Rect roi(static_cast<int>(box.left - margin), static_cast<int>(box.top - margin),
+                 static_cast<int>(box.width + 2 * margin), static_cast<int>(box.height + 2 * margin));
+    roi &= cv::Rect(0, 0, gray.cols, gray.rows);
+    if (roi.width < 20 || roi.height < 20) return std::nullopt;
+    const double s = 100.0 / std::max(1.0, box.width);
+    cv::Mat crop;
+    cv::resize(gray(roi), crop, cv::Size(), s, s, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    std::vector<dlib::rect_detection> dets;
+    detector(dlib::cv_image<unsigned char>(crop), dets, options.verify_threshold);
+    std::optional<double> best;
+    const FaceBox local{(box.left - roi.x) * s, (box.top - roi.y) * s, box.width * s, box.height * s};
+    for (const auto& d : dets) {
+      const FaceBox b{static_cast<double>(d.rect.left()), static_cast<double>(d.rect.top()),
+                      static_cast<double>(d.rect.width()), static_cast<double>(d.rect.height())};
+      if (Iou(b, local) >= 0.25 && (!best || d.detection_confidence > *best)) {
+        best = d.detection_confidence;
+      }
+    }
+    return best;
+  }
+
+  // Full detection; picks the same person where possible.
+  std::optional<FaceDetection> Acquire(const cv::Mat& gray, bool is_still, TrackResult* r) {
+    auto dets = Detect(gray, is_still);
+    r->detection_ran = true;
+    r->faces_detected = static_cast<int>(dets.size());
+    if (dets.empty()) return std::nullopt;
+    if (last_seen_box) {
+      const FaceBox& lb = *last_seen_box;
+      const FaceDetection* nearest = nullptr;
+      double best_d = 1e300;
+      for (const auto& d : dets) {
+        const double dist = std::hypot(d.box.cx() - lb.cx(), d.box.cy() - lb.cy()) / lb.width;
+        const double size = std::abs(std::log(d.box.width / lb.width));
+        if (dist < options.reacquire_gate_face_widths && size < 0.5 && dist < best_d) {
+          best_d = dist;
+          nearest = &d;
+        }
+      }
+      if (nearest) return *nearest;
+    }
+    return dets.front();
+  }
+
+  bool LandmarksInImage(const Landmarks68& l, const cv::Mat& gray) const {
+    int inside = 0;
+    for (const Point2& p : l) {
+      if (p.x >= 0 && p.y >= 0 && p.x < gray.cols && p.y < gray.rows) ++inside;
+    }
+    return inside >= 48;
+  }
+
+  TrackResult Track(const cv::Mat& image, int index, double t, bool is_still) {
+    PADFACE_CHECK(index > last_index, "frame indices must increase");
+    PADFACE_CHECK(t >= last_t, "timestamps must not decrease");
+    last_index = index;
+    last_t = t;
+    const cv::Mat gray = ToGray(image);
+    TrackResult r;
+    r.frame_index = index;
+    r.timestamp_s = t;
+
+    if (tracking) {
+      const FaceBox box = BoxFrom(last_landmarks);
+      Landmarks68 l = Fit(gray, box);
+      const FaceBox nb = BoxFrom(l);
+      const double jump = std::hypot(nb.cx() - box.cx(), nb.cy() - box.cy()) / box.width;
+      const double scale = std::abs(std::log(nb.width / box.width));
+      const bool suspicious = jump > options.max_jump_face_widths ||
+                              scale > std::log1p(options.max_scale_change) ||
+                              !LandmarksInImage(l, gray);
+      ++frames_since_verify;
+      bool keep = true;
+      if (suspicious || frames_since_verify >= options.verify_interval_frames) {
+        r.verification_ran = true;
+        const auto score = suspicious ? std::nullopt : Verify(gray, nb);
+        if (score) {
+          last_score = *score;
+          frames_since_verify = 0;
+        } else {
+          // Failed: look again in the whole frame, near the tracked face.
+          last_seen_box = nb;
+          auto det = Acquire(gray, is_still, &r);
+          if (det) {
+            const double dist =
+                std::hypot(det->box.cx() - nb.cx(), det->box.cy() - nb.cy()) / nb.width;
+            l = Fit(gray, det->box);
+            LearnBoxModel(det->box, l);
+            last_score = det->score;
+            frames_since_verify = 0;
+            r.box = det->box;
+            keep = dist < options.reacquire_gate_face_widths;
+            if (!keep) {
+              // Another face: a new track starts here.
+              last_landmarks = l;
+              last_box = det->box;
+              r.state = TrackState::kReacquired;
+              r.confidence = ScoreConfidence(last_score);
+              r.landmarks_px = l;
+              return r;
+            }
+          } else {
+            keep = false;
+          }
+        }
+      }
+      if (keep) {
+        last_landmarks = l;
+        last_box = r.box.width > 0 ? r.box : box;
+        r.state = TrackState::kTracking;
+        r.box = last_box;
+        r.confidence = ScoreConfidence(last_score) *
+                       std::max(0.5, 1.0 - 0.03 * frames_since_verify);
+        r.landmarks_px = l;
+        return r;
+      }
+      ResetTrack();
+      r.state = TrackState::kLost;
+      r.confidence = 0;
+      return r;
+    }
+
+    auto det = Acquire(gray, is_still, &r);
+    if (!det) {
+      r.state = TrackState::kLost;
+      return r;
+    }
+    Landmarks68 l = Fit(gray, det->box);
+    LearnBoxModel(det->box, l);
+    tracking = true;
+    last_landmarks = l;
+    last_box = det->box;
+    last_seen_box = det->box;
+    last_score = det->score;
+    frames_since_verify = 0;
+    r.state = TrackState::kReacquired;
+    r.box = det->box;
+    r.confidence = ScoreConfidence(det->score);
+    r.landmarks_px = l;
+    return r;
+  }
+};
+
+Expected<FaceTracker> FaceTracker::Create(const TrackerOptions& options) {
+  if (!(options.min_face_width_px > 0) || options.verify_interval_frames < 1 ||
+      !(options.predict_box_px >= 64)) {
+    return Error{"tracker options: min_face_width_px > 0, verify_interval_frames >= 1 and "
+                 "predict_box_px >= 64 are required"};
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(options.shape_model_path, ec)) {
+    return Error{options.shape_model_path +
+                 ": shape model not found (install Debian's libdlib-data, or give the path of "
+                 "shape_predictor_68_face_landmarks.dat)"};
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  try {
+    dlib::deserialize(options.shape_model_path) >> impl->predictor;
+  } catch (const std::exception& e) {
+    return Error{options.shape_model_path + ": not a dlib shape predictor: " + e.what()};
+  }
+  if (impl->predictor.num_parts() != kLandmarkCount) {
+    return Error{options.shape_model_path + ": the model has " +
+                 std::to_string(impl->predictor.num_parts()) + " landmarks, 68 are needed"};
+  }
+  impl->detector = dlib::get_frontal_face_detector();
+  return FaceTracker(std::move(impl));
+}
+
+FaceTracker::FaceTracker(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+FaceTracker::FaceTracker(FaceTracker&&) noexcept = default;
+FaceTracker& FaceTracker::operator=(FaceTracker&&) noexcept = default;
+FaceTracker::~FaceTracker() = default;
+
+TrackResult FaceTracker::Track(const cv::Mat& image, int frame_index, double timestamp_s,
+                               bool is_still) {
+  return impl_->Track(image, frame_index, timestamp_s, is_still);
+}
+
+void FaceTracker::Reset() {
+  impl_->ResetTrack();
+  impl_->last_seen_box.reset();
+  impl_->last_index = -1;
+  impl_->last_t = -1e300;
+}
+
+std::vector<FaceDetection> FaceTracker::Detect(const cv::Mat& gray, bool is_still) {
+  return impl_->Detect(ToGray(gray), is_still);
+}
+
+Landmarks68 FaceTracker::FitLandmarks(const cv::Mat& gray, const FaceBox& box) {
+  return impl_->Fit(ToGray(gray), box);
+}
+
+FaceBox FaceTracker::BoxFromLandmarks(const Landmarks68& l) const { return impl_->BoxFrom(l); }
+
+const TrackerOptions& FaceTracker::options() const { return impl_->options; }
+
+}  // namespace padface

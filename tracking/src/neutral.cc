@@ -1,0 +1,232 @@
+#include "padface/tracking/neutral.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "padface/core/io.h"
+#include "padface_tracking_embedded.h"
+
+namespace padface {
+namespace {
+
+constexpr int kPriorSchemaVersion = 1;
+
+double MedianInPlace(std::vector<double>& v) {
+  const size_t n = v.size();
+  std::nth_element(v.begin(), v.begin() + n / 2, v.end());
+  double hi = v[n / 2];
+  if (n % 2) return hi;
+  const double lo = *std::max_element(v.begin(), v.begin() + n / 2);
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+const char* NeutralModeName(NeutralMode m) {
+  switch (m) {
+    case NeutralMode::kGiven: return "given";
+    case NeutralMode::kCalibrating: return "calibrating";
+    case NeutralMode::kStranger: return "stranger";
+  }
+  return "?";
+}
+
+Expected<NeutralFacePrior> ParseNeutralFacePrior(const std::string& text, const std::string& origin) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    return Error{origin + ": not valid JSON: " + e.what()};
+  }
+  try {
+    if (j.value("schema", "") != "padface.neutral_face") {
+      return Error{origin + ": schema: expected \"padface.neutral_face\""};
+    }
+    if (j.value("version", 0) != kPriorSchemaVersion) {
+      return Error{origin + ": version: expected " + std::to_string(kPriorSchemaVersion)};
+    }
+    NeutralFacePrior p;
+    p.description = j.value("description", "");
+    const auto read = [&](const char* key, auto* out) -> Status {
+      const auto& a = j.at(key);
+      if (!a.is_array() || a.size() != kLandmarkCount) {
+        return Error{origin + ": " + key + ": expected 68 [x, y] pairs"};
+      }
+      for (int i = 0; i < kLandmarkCount; ++i) {
+        const auto& q = a[i];
+        if (!q.is_array() || q.size() != 2 || !q[0].is_number() || !q[1].is_number()) {
+          return Error{origin + ": " + key + "[" + std::to_string(i) + "]: expected [x, y]"};
+        }
+        (*out)[i] = {q[0].get<double>(), q[1].get<double>()};
+      }
+      return Status::Ok();
+    };
+    if (Status s = read("mean", &p.mean_hf); !s) return s.error();
+    if (Status s = read("sd_identity", &p.sd_identity); !s) return s.error();
+    if (Status s = read("sd_expression", &p.sd_expression); !s) return s.error();
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      for (const auto* a : {&p.sd_identity, &p.sd_expression}) {
+        if (!((*a)[i].x > 0) || !((*a)[i].y > 0)) {
+          return Error{origin + ": landmark " + std::to_string(i) + ": standard deviations must be > 0"};
+        }
+      }
+    }
+    return p;
+  } catch (const std::exception& e) {
+    return Error{origin + ": " + e.what()};
+  }
+}
+
+Expected<NeutralFacePrior> LoadNeutralFacePrior(const std::string& path) {
+  auto text = ReadFile(path);
+  if (!text) return text.error();
+  return ParseNeutralFacePrior(*text, path);
+}
+
+std::string ToJson(const NeutralFacePrior& p) {
+  nlohmann::ordered_json j;
+  j["schema"] = "padface.neutral_face";
+  j["version"] = kPriorSchemaVersion;
+  j["description"] = p.description;
+  j["frame"] =
+      "head frame: origin midway between the eye centres (corner midpoints), x toward the "
+      "subject's left, y up, unit = eye-centre distance; iBUG-68 0-based order";
+  const auto arr = [](const auto& a) {
+    nlohmann::ordered_json out = nlohmann::ordered_json::array();
+    for (const Point2& q : a) {
+      out.push_back({std::round(q.x * 1e5) / 1e5, std::round(q.y * 1e5) / 1e5});
+    }
+    return out;
+  };
+  j["mean"] = arr(p.mean_hf);
+  j["sd_identity"] = arr(p.sd_identity);
+  j["sd_expression"] = arr(p.sd_expression);
+  return j.dump(1) + "\n";
+}
+
+const NeutralFacePrior& DefaultNeutralFacePrior() {
+  static const NeutralFacePrior kPrior = [] {
+    auto p = ParseNeutralFacePrior(embedded::kNeutralFaceJson, "models/neutral_face.json (built in)");
+    PADFACE_CHECK(p.ok(), "the built-in neutral face prior must parse");
+    return *p;
+  }();
+  return kPrior;
+}
+
+NeutralEstimator NeutralEstimator::Given(NeutralFace face) {
+  NeutralEstimator e;
+  e.mode_ = e.initial_mode_ = NeutralMode::kGiven;
+  e.current_ = e.initial_ = std::move(face);
+  return e;
+}
+
+NeutralEstimator NeutralEstimator::Stranger(NeutralFacePrior prior, const StrangerNeutralOptions& o) {
+  PADFACE_CHECK(o.sample_interval_s > 0 && o.max_samples >= 4 && o.expression_time_constant_s > 0,
+                "stranger neutral options out of range");
+  NeutralEstimator e;
+  e.mode_ = e.initial_mode_ = NeutralMode::kStranger;
+  e.prior_ = std::move(prior);
+  e.o_ = o;
+  e.interval_s_ = o.sample_interval_s;
+  return e;
+}
+
+void NeutralEstimator::Reset() {
+  mode_ = initial_mode_;
+  current_ = initial_;
+  samples_.clear();
+  pupil_samples_.clear();
+  calib_.clear();
+  calib_pupils_.clear();
+  interval_s_ = o_.sample_interval_s;
+  next_sample_t_ = -1e300;
+  has_t_ = false;
+  first_t_ = last_t_ = 0;
+}
+
+void NeutralEstimator::BeginCalibration(double) {
+  if (mode_ != NeutralMode::kCalibrating) mode_before_calib_ = mode_;
+  mode_ = NeutralMode::kCalibrating;
+  calib_.clear();
+  calib_pupils_.clear();
+}
+
+Status NeutralEstimator::EndCalibration(double) {
+  if (mode_ != NeutralMode::kCalibrating) return Error{"EndCalibration without BeginCalibration"};
+  if (calib_.size() < 3) {
+    mode_ = mode_before_calib_;
+    return Error{"calibration window held " + std::to_string(calib_.size()) +
+                 " usable frames; at least 3 frontal, tracked frames are needed"};
+  }
+  auto face = MakeNeutralFace(calib_, calib_pupils_, 0.95);
+  if (!face) {
+    mode_ = mode_before_calib_;
+    return face.error();
+  }
+  current_ = *face;
+  mode_ = NeutralMode::kGiven;
+  return Status::Ok();
+}
+
+void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optional<PupilPair>& pupils,
+                               const std::optional<HeadPose>& pose, double confidence) {
+  if (mode_ == NeutralMode::kGiven) return;
+  if (confidence < o_.min_confidence) return;
+  if (pose && (std::abs(pose->yaw_rad) > o_.max_abs_yaw_rad ||
+               std::abs(pose->pitch_rad) > o_.max_abs_pitch_rad)) {
+    return;
+  }
+  if (mode_ == NeutralMode::kCalibrating) {
+    calib_.push_back(hf);
+    if (pupils) calib_pupils_.push_back(*pupils);
+    return;
+  }
+  if (!has_t_) {
+    has_t_ = true;
+    first_t_ = t;
+  }
+  last_t_ = t;
+  if (t < next_sample_t_) return;
+  next_sample_t_ = t + interval_s_;
+  samples_.push_back(hf);
+  if (pupils) pupil_samples_.push_back(*pupils);
+  if (static_cast<int>(samples_.size()) >= o_.max_samples) {
+    // Decimate: keep every other sample, halve the sampling rate.
+    std::vector<Landmarks68> keep;
+    for (size_t i = 0; i < samples_.size(); i += 2) keep.push_back(samples_[i]);
+    samples_ = std::move(keep);
+    std::vector<PupilPair> keep_p;
+    for (size_t i = 0; i < pupil_samples_.size(); i += 2) keep_p.push_back(pupil_samples_[i]);
+    pupil_samples_ = std::move(keep_p);
+    interval_s_ *= 2;
+  }
+  RebuildStranger();
+}
+
+void NeutralEstimator::RebuildStranger() {
+  if (samples_.empty() || !prior_) return;
+  const double observed_s = std::max(0.0, last_t_ - first_t_);
+  const double n_eff = 1.0 + observed_s / o_.expression_time_constant_s;
+  Landmarks68 shape;
+  std::vector<double> xs(samples_.size()), ys(samples_.size());
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    for (size_t k = 0; k < samples_.size(); ++k) {
+      xs[k] = samples_[k][i].x;
+      ys[k] = samples_[k][i].y;
+    }
+    const double mx = MedianInPlace(xs), my = MedianInPlace(ys);
+    const Point2 mu = prior_->mean_hf[i];
+    const double sid_x = o_.identity_sd_scale * prior_->sd_identity[i].x;
+    const double sid_y = o_.identity_sd_scale * prior_->sd_identity[i].y;
+    const double sex = prior_->sd_expression[i].x, sey = prior_->sd_expression[i].y;
+    const double gx = sid_x * sid_x / (sid_x * sid_x + sex * sex / n_eff);
+    const double gy = sid_y * sid_y / (sid_y * sid_y + sey * sey / n_eff);
+    shape[i] = {mu.x + gx * (mx - mu.x), mu.y + gy * (my - mu.y)};
+  }
+  auto face = MakeNeutralFace({shape}, pupil_samples_, o_.neutral_confidence);
+  if (face) current_ = *face;
+}
+
+}  // namespace padface

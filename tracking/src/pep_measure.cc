@@ -1,0 +1,413 @@
+// PEP measurement from landmarks (see pep_measure.h for the method).
+#include "padface/tracking/pep_measure.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <Eigen/Dense>
+
+namespace padface {
+namespace {
+
+struct FdpDef {
+  std::string_view code;
+  std::array<int, 6> idx;
+  int n;
+};
+
+// Reference section 2 (0-based iBUG indices).
+const std::array<FdpDef, 41>& FdpDefs() {
+  static const std::array<FdpDef, 41> kDefs = {{
+      {"2.1", {8}, 1},          {"2.2", {62}, 1},         {"2.3", {66}, 1},
+      {"2.4", {64}, 1},         {"2.5", {60}, 1},         {"2.6", {63}, 1},
+      {"2.7", {61}, 1},         {"2.8", {65}, 1},         {"2.9", {67}, 1},
+      {"3.1", {43, 44}, 2},     {"3.2", {37, 38}, 2},     {"3.3", {46, 47}, 2},
+      {"3.4", {40, 41}, 2},     {"3.5", {42, 43, 44, 45, 46, 47}, 6},
+      {"3.6", {36, 37, 38, 39, 40, 41}, 6},
+      {"3.7", {45}, 1},         {"3.8", {39}, 1},         {"3.11", {42}, 1},
+      {"3.12", {36}, 1},        {"4.1", {22}, 1},         {"4.2", {21}, 1},
+      {"4.3", {24}, 1},         {"4.4", {19}, 1},         {"4.5", {26}, 1},
+      {"4.6", {17}, 1},         {"8.1", {51}, 1},         {"8.2", {57}, 1},
+      {"8.3", {54}, 1},         {"8.4", {48}, 1},         {"8.5", {53}, 1},
+      {"8.6", {49}, 1},         {"8.7", {55, 56}, 2},     {"8.8", {58, 59}, 2},
+      {"8.9", {50}, 1},         {"8.10", {52}, 1},        {"9.1", {35}, 1},
+      {"9.2", {31}, 1},         {"9.3", {30}, 1},         {"9.4", {32}, 1},
+      {"9.5", {34}, 1},         {"9.15", {33}, 1},
+  }};
+  return kDefs;
+}
+
+const FdpDef* FindFdp(std::string_view code) {
+  for (const FdpDef& d : FdpDefs()) {
+    if (d.code == code) return &d;
+  }
+  return nullptr;
+}
+
+Point2 MeanOf(const Landmarks68& l, const FdpDef& d) {
+  Point2 p;
+  for (int i = 0; i < d.n; ++i) {
+    p.x += l[d.idx[i]].x;
+    p.y += l[d.idx[i]].y;
+  }
+  p.x /= d.n;
+  p.y /= d.n;
+  return p;
+}
+
+Point2 Mid(Point2 a, Point2 b) { return {(a.x + b.x) / 2, (a.y + b.y) / 2}; }
+
+// One low-level FAP observable in 2D: its FDP and the in-plane direction.
+struct ObservedFap {
+  int fap;
+  const FdpDef* fdp;
+  int axis;      // 0: x, 1: y (head frame)
+  double sign;   // +1 / -1 along that axis for a positive FAP
+  double noise;  // relative landmark noise (1 = a typical inner-face point)
+};
+
+// The translation FAPs of groups 2 (jaw, inner lip), 3 (eyelids), 4 (brows)
+// and 8 (outer lip) that move in the image plane at an FDP with a dlib
+// counterpart; direction and FDP come from the FAP table of padface_core.
+const std::vector<ObservedFap>& ObservedFaps() {
+  static const std::vector<ObservedFap> kObs = [] {
+    std::vector<ObservedFap> v;
+    for (int n = 1; n <= kFapCount; ++n) {
+      const FapInfo& f = FapTable(n);
+      if (f.motion != FapMotion::kTranslation) continue;
+      if (f.group != 2 && f.group != 3 && f.group != 4 && f.group != 8) continue;
+      if (f.direction[2] != 0 || (f.direction[0] != 0) == (f.direction[1] != 0)) continue;
+      const FdpDef* d = FindFdp(f.fdp);
+      if (!d) continue;
+      const int axis = f.direction[0] != 0 ? 0 : 1;
+      // The jaw contour (chin) is the least precise point of the model.
+      const double noise = f.fdp == "2.1" ? 2.0 : 1.0;
+      v.push_back({n, d, axis, static_cast<double>(f.direction[axis]), noise});
+    }
+    return v;
+  }();
+  return kObs;
+}
+
+// PEPs solved by least squares over the observed FAPs (all but gaze and 3.3).
+bool SolvedByTemplates(PepId id) {
+  switch (id) {
+    case PepId::k2_2L: case PepId::k2_2R: case PepId::k2_3L: case PepId::k2_3R:
+    case PepId::k3_3:
+      return false;
+    default:
+      return true;
+  }
+}
+
+// Template matrix entry: the FAP `fap` produced by PEP = 1.
+double TemplateCoefficient(const PepFapTemplate& t, int fap) {
+  if (fap == t.key_fap) return t.fmax;
+  for (const FapAlpha& a : t.alphas) {
+    if (a.fap == fap) return a.alpha * t.fmax;
+  }
+  return 0.0;
+}
+
+double Clamp(double v, double lo, double hi) { return std::min(hi, std::max(lo, v)); }
+
+// Mean height of the lower nose (31-35) below the eye line, head frame.
+double NoseBaseDepth(const Landmarks68& hf) {
+  double y = 0;
+  for (int i = 31; i <= 35; ++i) y += hf[i].y;
+  return -y / 5.0;
+}
+
+enum class Side { kLeft, kRight, kCentre };
+Side SideOf(PepId id) {
+  const std::string_view c = Info(id).code;
+  if (c.back() == 'L') return Side::kLeft;
+  if (c.back() == 'R') return Side::kRight;
+  return Side::kCentre;
+}
+
+// Gaze of one eye: eyeball yaw (+ to the subject's left) and pitch (+ down),
+// radians, from the pupil's offset from the corner midpoint.
+struct EyeGaze {
+  double yaw = 0, pitch = 0;
+};
+Point2 PupilOffset(const Landmarks68& hf, Point2 pupil, bool left, double* eye_width) {
+  const Point2 a = hf[left ? 42 : 36];
+  const Point2 b = hf[left ? 45 : 39];
+  *eye_width = std::hypot(b.x - a.x, b.y - a.y);
+  const Point2 m = Mid(a, b);
+  return {pupil.x - m.x, pupil.y - m.y};
+}
+
+double LidOpening(const Landmarks68& hf, bool left) {
+  const Point2 up = left ? Mid(hf[43], hf[44]) : Mid(hf[37], hf[38]);
+  const Point2 lo = left ? Mid(hf[46], hf[47]) : Mid(hf[40], hf[41]);
+  return up.y - lo.y;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+HeadFrameTransform HeadFrameOf(const Landmarks68& l) {
+  const Point2 r = Mid(l[36], l[39]);
+  const Point2 lf = Mid(l[42], l[45]);
+  const double dx = lf.x - r.x, dy = lf.y - r.y;
+  const double d = std::hypot(dx, dy);
+  PADFACE_CHECK(std::isfinite(d) && d > 1e-9, "eye centres coincide: degenerate landmarks");
+  HeadFrameTransform t;
+  t.origin_px = Mid(r, lf);
+  t.roll_rad = std::atan2(dy, dx);
+  t.scale_px = d;
+  return t;
+}
+
+Point2 ToHeadFrame(const HeadFrameTransform& t, Point2 p) {
+  const double c = std::cos(t.roll_rad), s = std::sin(t.roll_rad);
+  const double dx = p.x - t.origin_px.x, dy = p.y - t.origin_px.y;
+  // Rotate by -roll (image frame), then flip y to point up.
+  const double u = c * dx + s * dy;
+  const double v = -s * dx + c * dy;
+  return {u / t.scale_px, -v / t.scale_px};
+}
+
+Point2 FromHeadFrame(const HeadFrameTransform& t, Point2 p) {
+  const double c = std::cos(t.roll_rad), s = std::sin(t.roll_rad);
+  const double u = p.x * t.scale_px, v = -p.y * t.scale_px;
+  return {t.origin_px.x + c * u - s * v, t.origin_px.y + s * u + c * v};
+}
+
+Landmarks68 ToHeadFrame(const HeadFrameTransform& t, const Landmarks68& l) {
+  Landmarks68 out;
+  for (int i = 0; i < kLandmarkCount; ++i) out[i] = ToHeadFrame(t, l[i]);
+  return out;
+}
+
+std::optional<Point2> FdpPoint(const Landmarks68& landmarks, std::string_view code) {
+  const FdpDef* d = FindFdp(code);
+  if (!d) return std::nullopt;
+  return MeanOf(landmarks, *d);
+}
+
+const std::vector<std::string_view>& FdpCodes() {
+  static const std::vector<std::string_view> kCodes = [] {
+    std::vector<std::string_view> v;
+    for (const FdpDef& d : FdpDefs()) v.push_back(d.code);
+    return v;
+  }();
+  return kCodes;
+}
+
+Expected<Fapu> FapuOfNeutral(const Landmarks68& hf, const std::optional<PupilPair>& pupils) {
+  const double irisd0 = 0.5 * (LidOpening(hf, true) + LidOpening(hf, false));
+  const Point2 rc = Mid(hf[36], hf[39]), lc = Mid(hf[42], hf[45]);
+  double es0 = std::hypot(lc.x - rc.x, lc.y - rc.y);
+  double eye_y = 0.5 * (rc.y + lc.y);
+  if (pupils) {
+    es0 = std::hypot(pupils->left.x - pupils->right.x, pupils->left.y - pupils->right.y);
+    eye_y = 0.5 * (pupils->left.y + pupils->right.y);
+  }
+  const double ens0 = eye_y - hf[33].y;
+  const double mns0 = hf[33].y - hf[62].y;
+  const double mw0 = hf[54].x - hf[48].x;
+  auto fapu = Fapu::FromReferenceDistances(irisd0, es0, ens0, mns0, mw0);
+  if (!fapu) {
+    return Error{"neutral face is degenerate (IRISD0 " + std::to_string(irisd0) + ", ES0 " +
+                 std::to_string(es0) + ", ENS0 " + std::to_string(ens0) + ", MNS0 " +
+                 std::to_string(mns0) + ", MW0 " + std::to_string(mw0) +
+                 " in eye distances; eyes closed or landmarks wrong?): " + fapu.error().message};
+  }
+  return fapu;
+}
+
+Expected<NeutralFace> MakeNeutralFace(const std::vector<Landmarks68>& shapes,
+                                      const std::vector<PupilPair>& pupils, double confidence) {
+  if (shapes.empty()) return Error{"no neutral face shapes given"};
+  NeutralFace n;
+  std::vector<double> xs(shapes.size()), ys(shapes.size());
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    for (size_t k = 0; k < shapes.size(); ++k) {
+      xs[k] = shapes[k][i].x;
+      ys[k] = shapes[k][i].y;
+    }
+    n.landmarks_hf[i] = {Median(xs), Median(ys)};
+  }
+  std::vector<PupilPair> good;
+  for (const PupilPair& p : pupils) {
+    if (p.left_confidence > 0.2 && p.right_confidence > 0.2) good.push_back(p);
+  }
+  if (!good.empty()) {
+    std::vector<double> a(good.size()), b(good.size()), c(good.size()), d(good.size()),
+        cr(good.size()), cl(good.size());
+    for (size_t k = 0; k < good.size(); ++k) {
+      a[k] = good[k].right.x; b[k] = good[k].right.y;
+      c[k] = good[k].left.x; d[k] = good[k].left.y;
+      cr[k] = good[k].right_confidence; cl[k] = good[k].left_confidence;
+    }
+    n.pupils_hf = PupilPair{{Median(a), Median(b)}, {Median(c), Median(d)}, Median(cr), Median(cl)};
+  }
+  auto fapu = FapuOfNeutral(n.landmarks_hf, n.pupils_hf);
+  if (!fapu) return fapu.error();
+  n.fapu = *fapu;
+  n.confidence = Clamp(confidence, 0.0, 1.0);
+  return n;
+}
+
+Expected<NeutralFace> NeutralFaceFromPixels(const Landmarks68& landmarks_px,
+                                            const std::optional<PupilPair>& pupils_px) {
+  const HeadFrameTransform t = HeadFrameOf(landmarks_px);
+  std::vector<PupilPair> pupils;
+  if (pupils_px) {
+    PupilPair p = *pupils_px;
+    p.right = ToHeadFrame(t, p.right);
+    p.left = ToHeadFrame(t, p.left);
+    pupils.push_back(p);
+  }
+  return MakeNeutralFace({ToHeadFrame(t, landmarks_px)}, pupils, 1.0);
+}
+
+PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& neutral,
+                           const PepFapTemplates& templates, const PepMeasureExtras& extras,
+                           const PepMeasureOptions& o) {
+  PepMeasurement m;
+  const HeadFrameTransform t = HeadFrameOf(landmarks_px);
+  Landmarks68 c = ToHeadFrame(t, landmarks_px);
+  const Landmarks68& n = neutral.landmarks_hf;
+  const Fapu& u = neutral.fapu;
+
+  // 1. Foreshortening: match the neutral's eye-to-nose-base distance.
+  double vscale = 1.0;
+  if (o.correct_foreshortening) {
+    const double cur = NoseBaseDepth(c), ref = NoseBaseDepth(n);
+    if (cur > 1e-6 && ref > 1e-6) vscale = Clamp(ref / cur, 0.6, 1.6);
+  }
+  for (Point2& p : c) p.y *= vscale;
+  m.vertical_scale = vscale;
+  m.landmarks_hf = c;
+
+  // 2. Observed FAPs.
+  const auto& obs = ObservedFaps();
+  for (const ObservedFap& f : obs) {
+    const Point2 pc = MeanOf(c, *f.fdp), pn = MeanOf(n, *f.fdp);
+    const double d = f.axis == 0 ? pc.x - pn.x : pc.y - pn.y;
+    m.observed_faps[f.fap] = f.sign * d / u.Unit(FapTable(f.fap).unit);
+  }
+
+  // 3. Least squares over the template matrix, residuals in head-frame
+  //    distance (FAP * unit / noise).
+  std::vector<PepId> solved;
+  for (int i = 0; i < kPepCount; ++i) {
+    if (SolvedByTemplates(PepAt(i))) solved.push_back(PepAt(i));
+  }
+  Eigen::MatrixXd A(obs.size(), solved.size());
+  Eigen::VectorXd b(obs.size());
+  for (size_t r = 0; r < obs.size(); ++r) {
+    const double unit = u.Unit(FapTable(obs[r].fap).unit);
+    const double w = unit / obs[r].noise;
+    b(r) = m.observed_faps[obs[r].fap] * w;
+    for (size_t k = 0; k < solved.size(); ++k) {
+      A(r, k) = TemplateCoefficient(templates.by_pep[Index(solved[k])], obs[r].fap) * w;
+    }
+  }
+  Eigen::MatrixXd N = A.transpose() * A;
+  const double lambda = o.ridge * std::max(N.trace() / N.rows(), 1e-12);
+  N.diagonal().array() += lambda;
+  const Eigen::VectorXd p = N.ldlt().solve(A.transpose() * b);
+  for (size_t k = 0; k < solved.size(); ++k) m.raw[solved[k]] = p(k);
+
+  // 4. Gaze from pupils.
+  double gaze_conf[2] = {0, 0};  // right, left
+  if (extras.pupils_px) {
+    const PupilPair& pp = *extras.pupils_px;
+    for (int side = 0; side < 2; ++side) {
+      const bool left = side == 1;
+      Point2 pupil = ToHeadFrame(t, left ? pp.left : pp.right);
+      pupil.y *= vscale;
+      double w_cur = 0, w_neu = 0;
+      const Point2 off = PupilOffset(c, pupil, left, &w_cur);
+      Point2 off_n{0, 0};
+      double neutral_factor = 0.7;  // neutral pupil position assumed centred
+      if (neutral.pupils_hf) {
+        off_n = PupilOffset(n, left ? neutral.pupils_hf->left : neutral.pupils_hf->right, left,
+                            &w_neu);
+        neutral_factor = 1.0;
+      }
+      const double radius = o.eyeball_radius_eye_widths * w_cur;
+      if (radius <= 1e-9) continue;
+      const double yaw = std::asin(Clamp((off.x - off_n.x) / radius, -1, 1));
+      const double pitch = std::asin(Clamp(-(off.y - off_n.y) / radius, -1, 1));
+      const int fap_yaw = left ? 23 : 24, fap_pitch = left ? 25 : 26;
+      m.observed_faps[fap_yaw] = yaw / u.au;
+      m.observed_faps[fap_pitch] = pitch / u.au;
+      const PepId gy = left ? PepId::k2_2L : PepId::k2_2R;
+      const PepId gp = left ? PepId::k2_3L : PepId::k2_3R;
+      m.raw[gy] = m.observed_faps[fap_yaw] / templates.by_pep[Index(gy)].fmax;
+      m.raw[gp] = m.observed_faps[fap_pitch] / templates.by_pep[Index(gp)].fmax;
+      // A closing eye hides the pupil.
+      const double open = LidOpening(n, left) > 1e-9
+                              ? Clamp(LidOpening(c, left) / LidOpening(n, left), 0, 1)
+                              : 0.0;
+      const double pc = left ? pp.left_confidence : pp.right_confidence;
+      gaze_conf[side] = Clamp(pc, 0, 1) * open * open * neutral_factor;
+    }
+  }
+
+  // 5. Lip pout proxy from the visible lip height.
+  {
+    const auto vermilion = [](const Landmarks68& l) {
+      return (l[51].y - l[62].y) + (l[66].y - l[57].y);
+    };
+    const PepFapTemplate& tp = templates.by_pep[Index(PepId::k3_3)];
+    const double alpha17 = TemplateCoefficient(tp, 17) / tp.fmax;
+    const double dv_mns = (vermilion(c) - vermilion(n)) / u.mns;
+    const double f16 = dv_mns / (o.pout_vermilion_gain * (1.0 + alpha17));
+    m.observed_faps[16] = f16;
+    m.observed_faps[17] = alpha17 * f16;
+    m.raw[PepId::k3_3] = f16 / tp.fmax;
+  }
+
+  // 6. Values and confidences.
+  double pose_all = 1.0, yaw_n = 0.0;
+  if (extras.pose) {
+    const double y = extras.pose->yaw_rad / o.max_yaw_rad;
+    const double pt = extras.pose->pitch_rad / o.max_pitch_rad;
+    pose_all = std::max(0.0, 1 - y * y) * std::max(0.0, 1 - pt * pt);
+    yaw_n = y;
+  }
+  const double base = Clamp(extras.landmark_confidence, 0, 1) * Clamp(neutral.confidence, 0, 1);
+  for (int i = 0; i < kPepCount; ++i) {
+    const PepId id = PepAt(i);
+    double obsv = 1.0;
+    switch (id) {
+      case PepId::k2_2L: obsv = o.gaze_observability * gaze_conf[1]; break;
+      case PepId::k2_2R: obsv = o.gaze_observability * gaze_conf[0]; break;
+      case PepId::k2_3L: obsv = 0.75 * o.gaze_observability * gaze_conf[1]; break;
+      case PepId::k2_3R: obsv = 0.75 * o.gaze_observability * gaze_conf[0]; break;
+      case PepId::k3_3: obsv = o.pout_observability; break;
+      case PepId::k4_2: obsv = o.jaw_shift_observability; break;
+      default: break;
+    }
+    // The side turned away from the camera (yaw > 0 turns the left side
+    // away) is seen at a grazing angle.
+    double side = 1.0;
+    if (SideOf(id) == Side::kLeft) side = Clamp(1 - std::max(0.0, yaw_n), 0, 1);
+    if (SideOf(id) == Side::kRight) side = Clamp(1 - std::max(0.0, -yaw_n), 0, 1);
+    const double raw = m.raw[id];
+    double conf = base * obsv * pose_all * side;
+    if (!std::isfinite(raw)) {
+      m.raw[id] = 0;
+      conf = 0;
+    }
+    if (std::abs(raw) > 1.5) conf *= 0.5;
+    m.observation.value[id] = Clamp(m.raw[id], -1, 1);
+    m.observation.confidence[id] = Clamp(conf, 0, 1);
+  }
+  return m;
+}
+
+}  // namespace padface
