@@ -18,5 +18,6 @@ void AddFitCommand(CLI::App& app, int* rc);
 void AddTrainCommand(CLI::App& app, int* rc);
 void AddDbCommand(CLI::App& app, int* rc);
 void AddCamerasCommand(CLI::App& app, int* rc);
+void AddTrackCommand(CLI::App& app, int* rc);
 
 }  // namespace padface::app

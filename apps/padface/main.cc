@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   AddTrainCommand(app, &rc);
   AddDbCommand(app, &rc);
   AddCamerasCommand(app, &rc);
+  AddTrackCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
