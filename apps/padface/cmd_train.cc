@@ -119,34 +119,18 @@ int RunTrain(const TrainOptions& o) {
     std::cerr << "padface train: " << samples.error().message << "\n";
     return kExitFailure;
   }
-  auto split = MakePaperSplit(*samples, o.split);
-  if (!split) {
-    std::cerr << "padface train: " << o.db << ": " << split.error().message << "\n";
-    return kExitFailure;
-  }
   const ModelOrder order = o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic;
-  const ModelOrder other_order = o.order == 1 ? ModelOrder::kQuadratic : ModelOrder::kLinear;
-  auto result = RunPaperProtocol(*samples, *split, order, PaperPeps());
-  auto other = RunPaperProtocol(*samples, *split, other_order, PaperPeps());
-  if (!result || !other) {
-    std::cerr << "padface train: " << (result ? other.error() : result.error()).message << "\n";
+  auto trained = TrainWithPaperProtocol(*samples, order, o.split);
+  if (!trained) {
+    std::cerr << "padface train: " << o.db << ": " << trained.error().message << "\n";
     return kExitFailure;
   }
-  // The shipped model: fitted on every image, with each PEP's residual
-  // spread from validation as its weight for the inverse.
-  auto model = FitPadPepModel(*samples, order, 1e-3);
-  if (!model) {
-    std::cerr << "padface train: " << model.error().message << "\n";
-    return kExitFailure;
-  }
-  for (int p = 0; p < kPepCount; ++p) {
-    model->by_pep[p].residual_sd = std::max(1e-3, result->validation_residual_sd[p]);
-  }
+  PadPepModel* model = &trained->model;
   model->description = fmt::format(
       "trained by 'padface train {} --order {} --seed {}' on {} images (all of them); "
       "residual_sd from {}-fold validation",
       o.db, o.order, o.split.seed, samples->size(), o.split.folds);
-  const std::string report = Report(o, *samples, *split, *result, *other);
+  const std::string report = Report(o, *samples, trained->split, trained->main, trained->other_order);
   if (!o.report.empty()) {
     if (Status s = WriteFileAtomic(o.report, report); !s) {
       std::cerr << "padface train: " << s.error().message << "\n";

@@ -124,6 +124,12 @@ Expected<std::vector<std::vector<size_t>>> GroupedKFold(
 Expected<std::vector<PadPepSample>> ReadPadPepSamples(const std::string& path) {
   auto table = CsvTable::Load(path);
   if (!table) return table.error();
+  return SamplesFromTable(*table);
+}
+
+Expected<std::vector<PadPepSample>> SamplesFromTable(const CsvTable& t) {
+  const CsvTable* table = &t;
+  const std::string& path = t.origin();
   auto col = [&](const char* a, const char* b = nullptr) {
     auto c = table->Column(a);
     if (!c && b) c = table->Column(b);

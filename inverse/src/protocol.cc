@@ -164,4 +164,26 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
   return result;
 }
 
+Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
+                                                ModelOrder order, const SplitOptions& split_options) {
+  TrainingResult out;
+  auto split = MakePaperSplit(samples, split_options);
+  if (!split) return split.error();
+  out.split = *split;
+  const ModelOrder other = order == ModelOrder::kLinear ? ModelOrder::kQuadratic : ModelOrder::kLinear;
+  auto main_result = RunPaperProtocol(samples, out.split, order, PaperPeps());
+  if (!main_result) return main_result.error();
+  auto other_result = RunPaperProtocol(samples, out.split, other, PaperPeps());
+  if (!other_result) return other_result.error();
+  out.main = *main_result;
+  out.other_order = *other_result;
+  auto model = FitPadPepModel(samples, order, 1e-3);
+  if (!model) return model.error();
+  for (int p = 0; p < kPepCount; ++p) {
+    model->by_pep[p].residual_sd = std::max(1e-3, out.main.validation_residual_sd[p]);
+  }
+  out.model = *model;
+  return out;
+}
+
 }  // namespace padface

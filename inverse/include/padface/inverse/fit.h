@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "padface/core/csv.h"
 #include "padface/core/model_files.h"
 #include "padface/core/pad.h"
 #include "padface/core/peps.h"
@@ -62,5 +63,7 @@ void SeededShuffle(std::vector<size_t>* v, uint64_t seed);
 // (1.1L ... 4.2); optional columns name/image, subject, expression/label.
 // Other columns are ignored.
 Expected<std::vector<PadPepSample>> ReadPadPepSamples(const std::string& path);
+// The same from a parsed table (messages name table.origin()).
+Expected<std::vector<PadPepSample>> SamplesFromTable(const CsvTable& table);
 
 }  // namespace padface

@@ -58,6 +58,20 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
                                           const PaperSplit& split, ModelOrder order,
                                           const std::vector<PepId>& peps_for_selection);
 
+// The whole training recipe of `padface train`: the paper's split, the
+// protocol for the chosen order and, on the same split, for the other order
+// (the paper's first- vs second-order comparison), and the model to ship:
+// fitted on every sample, each PEP's residual_sd taken from validation
+// (floored at 1e-3) as its weight for the inverse.
+struct TrainingResult {
+  PaperSplit split;
+  ProtocolResult main;         // the requested order
+  ProtocolResult other_order;  // the other order, same split
+  PadPepModel model;           // to ship (description left empty)
+};
+Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
+                                                ModelOrder order, const SplitOptions& split);
+
 // Mean of the non-NaN values (NaN when none).
 double MeanIgnoringNan(const std::vector<double>& v);
 
