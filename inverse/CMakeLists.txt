@@ -5,6 +5,7 @@ add_library(padface_inverse
   src/kmeans.cc
   src/pad_labels.cc
   src/protocol.cc
+  src/template_calibration.cc
 )
 target_include_directories(padface_inverse PUBLIC include)
-target_link_libraries(padface_inverse PUBLIC padface_core PRIVATE padface_synth Eigen3::Eigen)
+target_link_libraries(padface_inverse PUBLIC padface_core PRIVATE padface_synth Eigen3::Eigen fmt::fmt)

@@ -34,3 +34,9 @@ add_executable(padface_camera_tests
 target_link_libraries(padface_camera_tests PRIVATE
   padface_camera padface_test_support opencv_imgproc opencv_imgcodecs)
 gtest_discover_tests(padface_camera_tests DISCOVERY_TIMEOUT 60)
+
+# The pseudo expression database (JAFFE), calibration and the model recipe.
+add_executable(padface_database_tests database_test.cc)
+target_link_libraries(padface_database_tests PRIVATE
+  padface_database padface_inverse padface_test_support opencv_imgcodecs)
+gtest_discover_tests(padface_database_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

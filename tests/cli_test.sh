@@ -79,14 +79,10 @@ sed 's/"residual_sd": [0-9.e-]*/"residual_sd": -1/' "$SRC/models/pad_pep.json" >
 check "forward malformed model" 1 "$PADFACE" forward --emotion happy --pad-pep "$TMP/bad.json"
 expect_err "forward malformed model" "bad.json: peps.1.1L.residual_sd: must be positive"
 
-# The recipe of the shipped model reproduces it (same forward output).
-check "fit prototypes" 0 "$PADFACE" fit "$SRC/models/prototypes.csv" --order 1 -o "$TMP/refit.json"
-"$PADFACE" forward --emotion sad --pad-pep "$TMP/refit.json" >"$TMP/a" 2>&1
-"$PADFACE" forward --emotion sad >"$TMP/b" 2>&1
-cmp -s "$TMP/a" "$TMP/b" && passed=$((passed + 1)) || { echo "FAIL refit model differs from shipped"; failed=$((failed + 1)); }
+# fit on the synthetic database below writes a model that loads.
 check "fit missing rows" 1 "$PADFACE" fit "$TMP/nope.csv" -o "$TMP/x.json"
 [ ! -e "$TMP/x.json" ] && passed=$((passed + 1)) || { echo "FAIL fit wrote output on error"; failed=$((failed + 1)); }
-check "fit bad order" 2 "$PADFACE" fit "$SRC/models/prototypes.csv" --order 3 -o "$TMP/x.json"
+check "fit bad order" 2 "$PADFACE" fit "$TMP/nope.csv" --order 3 -o "$TMP/x.json"
 
 # Train and cluster on a synthetic JAFFE-like database (10 subjects x 7
 # expressions x 3 images, PEPs from a random quadratic model + noise).
@@ -109,6 +105,8 @@ for s in range(10):
             out.append(f"S{s}.{e}{i},S{s},{e}," + ",".join("%.4f" % x for x in pad + peps))
 open(sys.argv[1], "w").write("\n".join(out) + "\n")
 PY
+check "fit" 0 "$PADFACE" fit "$TMP/db.csv" --order 1 -o "$TMP/fitted.json"
+check "fitted model loads" 0 "$PADFACE" forward --emotion sad --pad-pep "$TMP/fitted.json"
 check "train" 0 "$PADFACE" train "$TMP/db.csv" -o "$TMP/trained.json" --report "$TMP/report.md"
 expect_out "train Table 7" "^\| \*\*Average \(paper's 12\)\*\* \| 0.38 \| 0.84 \| 0.66 \| 0.69 \| 0\.9[0-9]"
 expect_out "train order comparison" "second-order model fits better"

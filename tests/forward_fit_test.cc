@@ -234,24 +234,6 @@ TEST(Fit, SeededShuffleIsAPermutationAndReproducible) {
   EXPECT_NE(v, id);
 }
 
-// The shipped PAD -> PEP model is the output of its recorded recipe
-// (README: padface fit models/prototypes.csv --order 1), so it cannot drift.
-TEST(Fit, ShippedDefaultModelReproducesFromItsRecipe) {
-  auto samples = ReadPadPepSamples(test::SourceRoot() + "/models/prototypes.csv");
-  ASSERT_TRUE(samples.ok()) << samples.error().message;
-  auto model = FitPadPepModel(*samples, ModelOrder::kLinear, 0.1);
-  ASSERT_TRUE(model.ok());
-  const PadPepModel& shipped = DefaultPadPepModel();
-  EXPECT_EQ(shipped.order, 1);
-  for (int i = 0; i < kPepCount; ++i) {
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(model->by_pep[i].b[k], shipped.by_pep[i].b[k], 1e-9) << Info(PepAt(i)).code;
-    }
-    EXPECT_NEAR(model->by_pep[i].d, shipped.by_pep[i].d, 1e-9);
-    EXPECT_NEAR(model->by_pep[i].residual_sd, shipped.by_pep[i].residual_sd, 1e-9);
-  }
-}
-
 TEST(Fit, ReadSamplesReportsLineAndColumn) {
   const std::string path = ::testing::TempDir() + "/padface_rows.csv";
   std::string text = "P,A,D";

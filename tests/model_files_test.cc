@@ -210,6 +210,7 @@ TEST(ModelFiles, PadPepModelRejectsEveryKindOfError) {
   ExpectModelRejected(j.dump(), "peps.3.2.residual_sd", "positive");
   j = DefaultModelJson();
   j["order"] = 1;
+  for (auto& [code, p] : j["peps"].items()) p["a"] = Json::array({0.0, 0.0, 0.0});
   j["peps"]["3.2"]["a"] = Json::array({0.1, 0.0, 0.0});
   ExpectModelRejected(j.dump(), "peps.3.2.a", "first-order");
   j = DefaultModelJson();

@@ -9,6 +9,6 @@ add_executable(padface
   cmd_train.cc
 )
 target_link_libraries(padface PRIVATE
-  padface_core padface_synth padface_inverse padface_capture padface_tracking padface_camera
+  padface_core padface_synth padface_inverse padface_capture padface_tracking padface_camera padface_database
   opencv_imgproc opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

@@ -6,10 +6,17 @@
 #include <memory>
 #include <string>
 
+#include <unistd.h>
+
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "model_options.h"
+#include "padface/core/csv.h"
+#include "padface/core/io.h"
+#include "padface/database/database.h"
 #include "padface/inverse/fit.h"
+#include "padface/inverse/template_calibration.h"
 #include "padface/inverse/kmeans.h"
 #include "padface/inverse/pad_labels.h"
 
@@ -99,6 +106,106 @@ int RunCluster(const ClusterOptions& o) {
   return kExitOk;
 }
 
+struct BuildOptions {
+  std::string jaffe;
+  std::string list;
+  std::string output;
+  std::string pad_labels;
+  std::string rejected;
+  double label_gain = LabelOptions().gain;
+  ModelPaths models;
+};
+
+int RunBuild(const BuildOptions& o) {
+  auto entries = !o.jaffe.empty() ? ReadJaffeEntries(o.jaffe) : ReadListEntries(o.list);
+  if (!entries) {
+    std::cerr << "padface db build: " << entries.error().message << "\n";
+    return kExitFailure;
+  }
+  if (!o.pad_labels.empty()) {
+    if (Status s = ApplyPadLabels(o.pad_labels, &*entries); !s) {
+      std::cerr << "padface db build: " << s.error().message << "\n";
+      return kExitFailure;
+    }
+  }
+  auto templates = LoadPepFap(o.models);
+  if (!templates) {
+    std::cerr << "padface db build: " << templates.error().message << "\n";
+    return kExitFailure;
+  }
+  DbBuildOptions options;
+  options.labels.gain = o.label_gain;
+  const bool tty = ::isatty(2);
+  auto db = BuildDatabase(*entries, *templates, options, [tty](size_t done, size_t total) {
+    // A live counter on a terminal; a line per tenth in a log.
+    if (tty) {
+      std::cerr << fmt::format("\rpadface db build: {}/{} images", done, total) << std::flush;
+      if (done == total) std::cerr << "\n";
+    } else if (done == total || (done * 10 / total) != ((done - 1) * 10 / total)) {
+      std::cerr << fmt::format("padface db build: {}/{} images\n", done, total);
+    }
+  });
+  if (!db) {
+    std::cerr << "padface db build: " << db.error().message << "\n";
+    return kExitFailure;
+  }
+  for (const std::string& r : db->rejected) std::cerr << "  kept out: " << r << "\n";
+  if (!o.rejected.empty()) {
+    std::string text = "image,reason\n";
+    for (const std::string& r : db->rejected) {
+      const size_t colon = r.find(": ");
+      text += CsvField(r.substr(0, colon)) + "," + CsvField(r.substr(colon + 2)) + "\n";
+    }
+    if (Status s = WriteFileAtomic(o.rejected, text); !s) {
+      std::cerr << "padface db build: " << s.error().message << "\n";
+      return kExitFailure;
+    }
+  }
+  if (db->records.empty()) {
+    std::cerr << "padface db build: no image could be measured; nothing written\n";
+    return kExitFailure;
+  }
+  if (Status s = WriteFileAtomic(o.output, FormatDatabaseCsv(*db)); !s) {
+    std::cerr << "padface db build: " << s.error().message << "\n";
+    return kExitFailure;
+  }
+  std::cout << fmt::format("{} images measured, {} kept out -> {}\n", db->records.size(),
+                           db->rejected.size(), o.output);
+  return kExitOk;
+}
+
+struct CalibrateOptions {
+  std::string db;
+  std::string output;
+  ModelPaths models;
+  CalibrationOptions calibration;
+};
+
+int RunCalibrate(const CalibrateOptions& o) {
+  auto table = CsvTable::Load(o.db);
+  if (!table) {
+    std::cerr << "padface db calibrate: " << table.error().message << "\n";
+    return kExitFailure;
+  }
+  auto hand = LoadPepFap(o.models);
+  if (!hand) {
+    std::cerr << "padface db calibrate: " << hand.error().message << "\n";
+    return kExitFailure;
+  }
+  auto result = CalibrateTemplates(*table, *hand, o.calibration);
+  if (!result) {
+    std::cerr << "padface db calibrate: " << result.error().message << "\n";
+    return kExitFailure;
+  }
+  if (Status s = WriteFileAtomic(o.output, ToJson(result->templates)); !s) {
+    std::cerr << "padface db calibrate: " << s.error().message << "\n";
+    return kExitFailure;
+  }
+  for (const std::string& n : result->notes) std::cout << n << "\n";
+  std::cout << "templates -> " << o.output << "\n";
+  return kExitOk;
+}
+
 }  // namespace
 
 void AddDbCommand(CLI::App& app, int* rc) {
@@ -116,6 +223,43 @@ void AddDbCommand(CLI::App& app, int* rc) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   cluster->callback([o, rc] { *rc = RunCluster(*o); });
+
+  auto b = std::make_shared<BuildOptions>();
+  CLI::App* build = db->add_subcommand(
+      "build", "measure a labelled image collection (JAFFE, or any list) into a database CSV");
+  auto* jaffe = build->add_option("--jaffe", b->jaffe, "the JAFFE folder (images/ and the ratings CSV)");
+  auto* list = build->add_option("--list", b->list,
+                                 "CSV of image,subject,expression[,HAP..FEA ratings][,P,A,D]");
+  jaffe->excludes(list);
+  list->excludes(jaffe);
+  build->add_option("-o,--output", b->output, "database CSV to write")->required();
+  build->add_option("--pad-labels", b->pad_labels,
+                    "CSV of image and P,A,D or q1..q12 (questionnaire) labels, overriding the ratings");
+  build->add_option("--rejected", b->rejected, "CSV listing the images kept out and why");
+  build->add_option("--label-gain", b->label_gain, "gain of the rating-driven PAD label rule")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 2.0));
+  AddModelOptions(build, &b->models);
+  build->callback([b, rc, build] {
+    if (b->jaffe.empty() == b->list.empty()) {
+      std::cerr << "padface db build: give --jaffe DIR or --list FILE.csv\n" << build->help();
+      *rc = kExitUsage;
+      return;
+    }
+    *rc = RunBuild(*b);
+  });
+
+  auto c = std::make_shared<CalibrateOptions>();
+  CLI::App* calibrate = db->add_subcommand(
+      "calibrate", "calibrate the PEP-to-FAP templates (fmax, alpha) from a database's observed FAPs");
+  calibrate->add_option("db", c->db, "database CSV from 'padface db build'")->required();
+  calibrate->add_option("-o,--output", c->output, "template file to write")->required();
+  calibrate->add_option("--quantile", c->calibration.quantile,
+                        "quantile of |key FAP| over expressive images that becomes |fmax|")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 0.999));
+  AddModelOptions(calibrate, &c->models);
+  calibrate->callback([c, rc] { *rc = RunCalibrate(*c); });
 }
 
 }  // namespace padface::app

@@ -1,0 +1,315 @@
+#include "padface/database/database.h"
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <fmt/core.h>
+#include <opencv2/imgproc.hpp>
+
+#include "padface/capture/frame_source.h"
+#include "padface/core/csv.h"
+#include "padface/core/questionnaire.h"
+#include "padface/core/text.h"
+
+namespace padface {
+namespace fs = std::filesystem;
+
+bool IsNeutralExpression(const std::string& expression) {
+  auto c = CanonicalCategory(expression);
+  return c.ok() && *c == "NEU";
+}
+
+namespace {
+
+// Reads the optional rating columns of row r; nullopt when absent or empty.
+Expected<std::optional<std::array<double, kRatedEmotions>>> Ratings(const CsvTable& t, size_t r) {
+  std::array<double, kRatedEmotions> out{};
+  int present = 0;
+  for (int k = 0; k < kRatedEmotions; ++k) {
+    auto c = t.Column(kRatedEmotionNames[k]);
+    if (!c || t.At(r, *c).empty()) continue;
+    auto v = ParseDouble(t.At(r, *c));
+    if (!v) return Error{t.origin() + ":" + std::to_string(t.LineOf(r)) + ": " +
+                         kRatedEmotionNames[k] + ": " + v.error().message};
+    out[k] = *v;
+    ++present;
+  }
+  if (present == 0) return std::optional<std::array<double, kRatedEmotions>>();
+  if (present != kRatedEmotions) {
+    return Error{t.origin() + ":" + std::to_string(t.LineOf(r)) +
+                 ": give all six ratings (HAP SAD SUR ANG DIS FEA) or none"};
+  }
+  return std::optional<std::array<double, kRatedEmotions>>(out);
+}
+
+Expected<std::optional<Pad>> PadColumns(const CsvTable& t, size_t r) {
+  auto cp = t.Column("P"), ca = t.Column("A"), cd = t.Column("D");
+  if (!cp || !ca || !cd || t.At(r, *cp).empty()) return std::optional<Pad>();
+  Pad pad;
+  const size_t cols[3] = {*cp, *ca, *cd};
+  for (int k = 0; k < 3; ++k) {
+    auto v = ParseDouble(t.At(r, cols[k]));
+    if (!v) return Error{t.origin() + ":" + std::to_string(t.LineOf(r)) + ": " + v.error().message};
+    pad[k] = *v;
+  }
+  if (!pad.InUnitBox()) {
+    return Error{t.origin() + ":" + std::to_string(t.LineOf(r)) + ": PAD must lie in [-1, 1]^3"};
+  }
+  return std::optional<Pad>(pad);
+}
+
+}  // namespace
+
+Expected<std::vector<DbEntry>> ReadJaffeEntries(const std::string& dir) {
+  fs::path root(dir);
+  if (fs::exists(root / "images") && fs::is_directory(root / "images")) {
+    // the JAFFE folder itself
+  } else if (fs::exists(root.parent_path() / "jaffe_labels_with_ratings60.csv")) {
+    root = root.parent_path();
+  }
+  const fs::path csv = root / "jaffe_labels_with_ratings60.csv";
+  if (!fs::exists(csv)) {
+    return Error{dir + ": not a JAFFE folder (no jaffe_labels_with_ratings60.csv in it or beside it)"};
+  }
+  auto t = CsvTable::Load(csv.string());
+  if (!t) return t.error();
+  for (const char* col : {"file", "subject", "expression"}) {
+    if (!t->Column(col)) return Error{csv.string() + ": missing column " + col};
+  }
+  std::vector<DbEntry> out;
+  for (size_t r = 0; r < t->rows(); ++r) {
+    DbEntry e;
+    e.name = t->At(r, *t->Column("file"));
+    e.path = (root / "images" / e.name).string();
+    e.subject = t->At(r, *t->Column("subject"));
+    e.expression = t->At(r, *t->Column("expression"));
+    auto ratings = Ratings(*t, r);
+    if (!ratings) return ratings.error();
+    e.ratings = *ratings;
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+Expected<std::vector<DbEntry>> ReadListEntries(const std::string& list_csv) {
+  auto t = CsvTable::Load(list_csv);
+  if (!t) return t.error();
+  for (const char* col : {"image", "subject", "expression"}) {
+    if (!t->Column(col)) return Error{list_csv + ": missing column " + col};
+  }
+  const fs::path base = fs::path(list_csv).parent_path();
+  std::vector<DbEntry> out;
+  for (size_t r = 0; r < t->rows(); ++r) {
+    DbEntry e;
+    const fs::path p(t->At(r, *t->Column("image")));
+    e.path = p.is_absolute() ? p.string() : (base / p).string();
+    e.name = p.filename().string();
+    e.subject = t->At(r, *t->Column("subject"));
+    e.expression = t->At(r, *t->Column("expression"));
+    const std::string where = list_csv + ":" + std::to_string(t->LineOf(r));
+    if (e.subject.empty()) return Error{where + ": empty subject"};
+    if (auto c = CanonicalCategory(e.expression); !c) return Error{where + ": " + c.error().message};
+    auto ratings = Ratings(*t, r);
+    if (!ratings) return ratings.error();
+    e.ratings = *ratings;
+    auto pad = PadColumns(*t, r);
+    if (!pad) return pad.error();
+    e.pad = *pad;
+    out.push_back(std::move(e));
+  }
+  if (out.empty()) return Error{list_csv + ": no images listed"};
+  return out;
+}
+
+Status ApplyPadLabels(const std::string& labels_csv, std::vector<DbEntry>* entries) {
+  auto t = CsvTable::Load(labels_csv);
+  if (!t) return t.error();
+  auto ci = t->Column("image");
+  if (!ci) return Error{labels_csv + ": missing column image"};
+  std::map<std::string, DbEntry*> by_name;
+  for (DbEntry& e : *entries) by_name[e.name] = &e;
+  const bool questionnaire = t->Column("q1").has_value();
+  for (size_t r = 0; r < t->rows(); ++r) {
+    const std::string where = labels_csv + ":" + std::to_string(t->LineOf(r));
+    const std::string name = fs::path(t->At(r, *ci)).filename().string();
+    auto it = by_name.find(name);
+    if (it == by_name.end()) return Error{where + ": image " + name + " is not in the collection"};
+    if (questionnaire) {
+      std::string answers;
+      for (int q = 1; q <= kQuestionnaireItems; ++q) {
+        auto c = t->Column("q" + std::to_string(q));
+        if (!c) return Error{labels_csv + ": missing column q" + std::to_string(q)};
+        answers += (q > 1 ? "," : "") + t->At(r, *c);
+      }
+      auto pad = ScoreQuestionnaireText(answers);
+      if (!pad) return Error{where + ": " + pad.error().message};
+      it->second->pad = *pad;
+    } else {
+      auto pad = PadColumns(*t, r);
+      if (!pad) return pad.error();
+      if (!*pad) return Error{where + ": needs P, A, D or q1..q12"};
+      it->second->pad = **pad;
+    }
+  }
+  return Status::Ok();
+}
+
+namespace {
+
+struct Observed {
+  Landmarks68 landmarks_px;
+  std::optional<PupilPair> pupils_px;
+  std::optional<HeadPose> pose;
+  double confidence = 0;
+  Landmarks68 landmarks_hf;
+  std::optional<PupilPair> pupils_hf;
+};
+
+}  // namespace
+
+Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
+                                      const PepFapTemplates& templates,
+                                      const DbBuildOptions& options,
+                                      const std::function<void(size_t, size_t)>& progress) {
+  // 1. Labels, from the ratings and categories alone.
+  std::vector<LabelItem> items;
+  for (const DbEntry& e : entries) items.push_back({e.expression, e.ratings});
+  auto labels = GradedPadLabels(items, options.labels);
+  if (!labels) return labels.error();
+
+  auto tracker = FaceTracker::Create(options.tracker);
+  if (!tracker) return tracker.error();
+
+  // 2. Landmarks of every image, as a still.
+  DbBuildResult result;
+  std::vector<std::optional<Observed>> seen(entries.size());
+  for (size_t i = 0; i < entries.size(); ++i) {
+    const DbEntry& e = entries[i];
+    auto image = ReadImageBgr(e.path);
+    if (!image) {
+      result.rejected.push_back(e.name + ": " + image.error().message);
+    } else {
+      cv::Mat gray;
+      cv::cvtColor(*image, gray, cv::COLOR_BGR2GRAY);
+      tracker->Reset();
+      const TrackResult r = tracker->Track(gray, 0, 0.0, true);
+      if (!r.landmarks_px) {
+        result.rejected.push_back(e.name + ": no face found");
+      } else {
+        Observed o;
+        o.landmarks_px = *r.landmarks_px;
+        o.confidence = r.confidence;
+        if (auto pose = EstimateHeadPose(o.landmarks_px, gray.cols, gray.rows, std::nullopt)) {
+          o.pose = *pose;
+        }
+        const HeadFrameTransform hf = HeadFrameOf(o.landmarks_px);
+        o.landmarks_hf = ToHeadFrame(hf, o.landmarks_px);
+        if (options.find_pupils) {
+          PupilPair p = FindPupils(gray, o.landmarks_px, options.eyes);
+          o.pupils_px = p;
+          p.right = ToHeadFrame(hf, p.right);
+          p.left = ToHeadFrame(hf, p.left);
+          o.pupils_hf = p;
+        }
+        seen[i] = o;
+      }
+    }
+    if (progress) progress(i + 1, entries.size());
+  }
+
+  // 3. Per subject, the neutral images with a face.
+  std::map<std::string, std::vector<size_t>> neutrals;
+  for (size_t i = 0; i < entries.size(); ++i) {
+    if (seen[i] && IsNeutralExpression(entries[i].expression)) neutrals[entries[i].subject].push_back(i);
+  }
+  auto neutral_for = [&](size_t i) -> Expected<NeutralFace> {
+    std::vector<Landmarks68> shapes;
+    std::vector<PupilPair> pupils;
+    for (size_t j : neutrals[entries[i].subject]) {
+      if (options.leave_one_out_neutral && j == i && neutrals[entries[i].subject].size() > 1) continue;
+      shapes.push_back(seen[j]->landmarks_hf);
+      if (seen[j]->pupils_hf) pupils.push_back(*seen[j]->pupils_hf);
+    }
+    if (shapes.empty()) {
+      return Error{"subject " + entries[i].subject + " has no neutral (NE) image with a face"};
+    }
+    if (pupils.size() != shapes.size()) pupils.clear();
+    return MakeNeutralFace(shapes, pupils, 1.0);
+  };
+  std::map<std::string, NeutralFace> cache;
+
+  // 4. PEPs against the subject's neutral.
+  for (size_t i = 0; i < entries.size(); ++i) {
+    if (!seen[i]) continue;
+    const bool own = options.leave_one_out_neutral && IsNeutralExpression(entries[i].expression);
+    Expected<NeutralFace> neutral = Error{""};
+    const std::string key = own ? entries[i].subject + "\x1f" + entries[i].name : entries[i].subject;
+    if (auto it = cache.find(key); it != cache.end()) {
+      neutral = it->second;
+    } else {
+      neutral = neutral_for(i);
+      if (neutral) cache.emplace(key, *neutral);
+    }
+    if (!neutral) {
+      result.rejected.push_back(entries[i].name + ": " + neutral.error().message);
+      continue;
+    }
+    PepMeasureExtras extras;
+    extras.pupils_px = seen[i]->pupils_px;
+    extras.pose = seen[i]->pose;
+    extras.landmark_confidence = seen[i]->confidence;
+    DbRecord rec;
+    rec.entry = entries[i];
+    rec.pad = entries[i].pad ? *entries[i].pad : (*labels)[i];
+    rec.measurement = MeasurePeps(seen[i]->landmarks_px, *neutral, templates, extras, options.measure);
+    rec.track_confidence = seen[i]->confidence;
+    rec.pose = seen[i]->pose;
+    result.records.push_back(std::move(rec));
+  }
+  return result;
+}
+
+std::string FormatDatabaseCsv(const DbBuildResult& db) {
+  std::set<int> faps;
+  for (const DbRecord& r : db.records) {
+    for (int n = 3; n <= kFapCount; ++n) {
+      if (r.measurement.observed_faps[n] != 0.0) faps.insert(n);
+    }
+  }
+  std::ostringstream out;
+  out << "image,subject,expression";
+  for (const char* k : kRatedEmotionNames) out << "," << k;
+  out << ",P,A,D";
+  for (const PepInfo& p : PepTable()) out << "," << p.code;
+  for (const PepInfo& p : PepTable()) out << ",conf_" << p.code;
+  for (const PepInfo& p : PepTable()) out << ",raw_" << p.code;
+  for (int n : faps) out << ",F" << n;
+  out << ",track_confidence,yaw_deg,pitch_deg,roll_deg\n";
+  const double deg = 180.0 / M_PI;
+  for (const DbRecord& r : db.records) {
+    out << CsvField(r.entry.name) << "," << CsvField(r.entry.subject) << ","
+        << CsvField(r.entry.expression);
+    for (int k = 0; k < kRatedEmotions; ++k) {
+      out << "," << (r.entry.ratings ? fmt::format("{:.2f}", (*r.entry.ratings)[k]) : "");
+    }
+    out << fmt::format(",{:.4f},{:.4f},{:.4f}", r.pad.p, r.pad.a, r.pad.d);
+    const PepObservation& o = r.measurement.observation;
+    for (const PepInfo& p : PepTable()) out << fmt::format(",{:.5f}", o.value[p.id]);
+    for (const PepInfo& p : PepTable()) out << fmt::format(",{:.4f}", o.confidence[p.id]);
+    for (const PepInfo& p : PepTable()) out << fmt::format(",{:.5f}", r.measurement.raw[p.id]);
+    for (int n : faps) out << fmt::format(",{:.3f}", r.measurement.observed_faps[n]);
+    out << fmt::format(",{:.4f}", r.track_confidence);
+    if (r.pose) {
+      out << fmt::format(",{:.2f},{:.2f},{:.2f}\n", r.pose->yaw_rad * deg, r.pose->pitch_rad * deg,
+                         r.pose->roll_rad * deg);
+    } else {
+      out << ",,,\n";
+    }
+  }
+  return out.str();
+}
+
+}  // namespace padface

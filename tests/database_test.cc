@@ -1,0 +1,252 @@
+// The pseudo expression database: building it from JAFFE and from a list,
+// what is kept out and why, the questionnaire labels, template calibration,
+// and the recipe of the shipped models (so they cannot drift from it).
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "padface/core/emotion_words.h"
+#include "padface/database/database.h"
+#include "padface/inverse/protocol.h"
+#include "padface/inverse/template_calibration.h"
+#include "test_support.h"
+
+namespace padface {
+namespace {
+
+namespace fs = std::filesystem;
+
+PepFapTemplates HandTemplates() {
+  auto t = LoadPepFapTemplates(test::SourceRoot() + "/models/pep_fap_hand.json");
+  PADFACE_CHECK(t.ok(), "models/pep_fap_hand.json must load");
+  return *t;
+}
+
+// One JAFFE build shared by the tests below (about 10 s).
+const DbBuildResult& JaffeWithHandTemplates(const std::string& jaffe) {
+  static const DbBuildResult db = [&] {
+    auto entries = ReadJaffeEntries(jaffe);
+    PADFACE_CHECK(entries.ok(), "JAFFE entries");
+    auto r = BuildDatabase(*entries, HandTemplates(), {});
+    PADFACE_CHECK(r.ok(), "JAFFE build");
+    return *r;
+  }();
+  return db;
+}
+
+TEST(Database, JaffeBuildsEveryImageAgainstItsSubjectsNeutral) {
+  PADFACE_REQUIRE_DATA_PATH(jaffe, "jaffe");
+  const DbBuildResult& db = JaffeWithHandTemplates(jaffe);
+  EXPECT_EQ(db.records.size() + db.rejected.size(), 213u);
+  EXPECT_TRUE(db.rejected.empty()) << db.rejected.front();
+  // Neutral images, measured against the subject's other neutral images,
+  // stay near 0; expressive ones move.
+  double neutral = 0, expressive = 0;
+  int nn = 0, ne = 0;
+  for (const DbRecord& r : db.records) {
+    double s = 0;
+    for (PepId id : PaperPeps()) s += std::abs(r.measurement.observation.value[id]);
+    s /= 12;
+    if (IsNeutralExpression(r.entry.expression)) {
+      neutral += s;
+      ++nn;
+    } else {
+      expressive += s;
+      ++ne;
+    }
+    EXPECT_TRUE(r.pad.InUnitBox());
+    // FAPU-normalised key FAPs are present.
+    EXPECT_NE(r.measurement.observed_faps[33], 0.0) << r.entry.name;
+  }
+  std::printf("mean |PEP| over the paper's 12: neutral images %.3f, expressive %.3f\n",
+              neutral / nn, expressive / ne);
+  EXPECT_EQ(nn, 30);
+  EXPECT_LT(neutral / nn, 0.5 * expressive / ne);
+  // The CSV holds every record with the documented columns.
+  auto table = CsvTable::Parse(FormatDatabaseCsv(db), "db.csv");
+  ASSERT_TRUE(table.ok()) << table.error().message;
+  EXPECT_EQ(table->rows(), db.records.size());
+  for (const char* col : {"image", "subject", "expression", "HAP", "P", "3.1", "conf_3.1", "raw_3.1",
+                          "F33", "F5", "track_confidence", "yaw_deg"}) {
+    EXPECT_TRUE(table->Column(col)) << col;
+  }
+  auto samples = SamplesFromTable(*table);
+  ASSERT_TRUE(samples.ok()) << samples.error().message;
+  EXPECT_EQ(samples->front().subject, "KA");
+}
+
+TEST(Database, ListReportsImagesWithoutAFaceAndSubjectsWithoutANeutral) {
+  PADFACE_REQUIRE_DATA_PATH(images, "jaffe/images");
+  const fs::path dir = fs::path(::testing::TempDir()) / "padface_list";
+  fs::create_directories(dir);
+  cv::imwrite((dir / "blank.png").string(), cv::Mat(200, 200, CV_8UC3, cv::Scalar(128, 128, 128)));
+  std::ofstream list(dir / "list.csv");
+  list << "image,subject,expression\n"
+       << images << "/KA.NE1.26.tiff,KA,NE\n"
+       << images << "/KA.HA1.29.tiff,KA,HA\n"
+       << "blank.png,KA,SU\n"
+       << images << "/KL.HA1.158.tiff,KL,happy\n"
+       << "missing.png,KL,NE\n";
+  list.close();
+  auto entries = ReadListEntries((dir / "list.csv").string());
+  ASSERT_TRUE(entries.ok()) << entries.error().message;
+  ASSERT_EQ(entries->size(), 5u);
+  EXPECT_EQ((*entries)[2].path, (dir / "blank.png").string());
+  auto db = BuildDatabase(*entries, HandTemplates(), {});
+  ASSERT_TRUE(db.ok()) << db.error().message;
+  ASSERT_EQ(db->records.size(), 2u);  // KA's neutral (against itself: its only one) and happy
+  ASSERT_EQ(db->rejected.size(), 3u);
+  std::string all;
+  for (const auto& r : db->rejected) all += r + "\n";
+  EXPECT_NE(all.find("blank.png: no face found"), std::string::npos) << all;
+  EXPECT_NE(all.find("missing.png: "), std::string::npos) << all;
+  EXPECT_NE(all.find("KL.HA1.158.tiff: subject KL has no neutral"), std::string::npos) << all;
+  // Unrated images get the category PAD.
+  EXPECT_DOUBLE_EQ(db->records[1].pad.p, FindWord("jaffe:HAP")->pad.p);
+}
+
+TEST(Database, ListAndLabelFilesRejectBadInput) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "padface_badlist";
+  fs::create_directories(dir);
+  std::ofstream(dir / "nocol.csv") << "image,expression\na.png,NE\n";
+  std::ofstream(dir / "badcat.csv") << "image,subject,expression\na.png,S1,bliss\n";
+  std::ofstream(dir / "partial.csv") << "image,subject,expression,HAP,SAD\na.png,S1,HA,4,1\n";
+  auto nocol = ReadListEntries((dir / "nocol.csv").string());
+  ASSERT_FALSE(nocol.ok());
+  EXPECT_NE(nocol.error().message.find("missing column subject"), std::string::npos);
+  auto badcat = ReadListEntries((dir / "badcat.csv").string());
+  ASSERT_FALSE(badcat.ok());
+  EXPECT_NE(badcat.error().message.find("badcat.csv:2: unknown expression category 'bliss'"),
+            std::string::npos);
+  EXPECT_FALSE(ReadListEntries((dir / "partial.csv").string()).ok());
+  EXPECT_FALSE(ReadJaffeEntries((dir / "nowhere").string()).ok());
+}
+
+TEST(Database, QuestionnaireAndPadLabelFilesOverrideTheRatings) {
+  std::vector<DbEntry> entries(2);
+  entries[0].name = "a.png";
+  entries[1].name = "b.png";
+  const fs::path dir = fs::path(::testing::TempDir());
+  std::ofstream(dir / "q.csv") << "image,q1,q2,q3,q4,q5,q6,q7,q8,q9,q10,q11,q12\n"
+                                  "a.png,3,1,-4,-1,2,2,2,-2,-1,0,0,3\n";
+  std::ofstream(dir / "pad.csv") << "image,P,A,D\nb.png,0.1,-0.2,0.3\n";
+  std::ofstream(dir / "unknown.csv") << "image,P,A,D\nzzz.png,0.1,-0.2,0.3\n";
+  ASSERT_TRUE(ApplyPadLabels((dir / "q.csv").string(), &entries).ok());
+  ASSERT_TRUE(ApplyPadLabels((dir / "pad.csv").string(), &entries).ok());
+  ASSERT_TRUE(entries[0].pad && entries[1].pad);
+  EXPECT_DOUBLE_EQ(entries[0].pad->p, 0.375);  // scored as in core's questionnaire test
+  EXPECT_DOUBLE_EQ(entries[0].pad->d, -0.625);
+  EXPECT_DOUBLE_EQ(entries[1].pad->a, -0.2);
+  auto bad = ApplyPadLabels((dir / "unknown.csv").string(), &entries);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("zzz.png is not in the collection"), std::string::npos);
+}
+
+// Calibration recovers fmax and alpha from FAPs generated by known
+// templates, and keeps the hand values it is told to keep.
+TEST(Calibration, RecoversKnownTemplatesFromSyntheticFaps) {
+  std::string csv = "image,expression,F5,F10,F33,F31,F35\n";
+  for (int i = 0; i < 200; ++i) {
+    const double pep = -1.0 + 2.0 * ((i * 37) % 200) / 199.0;     // 3.1 in [-1, 1]
+    const double raise = std::sin(i * 0.7);                        // 1.1L
+    const double slant = std::cos(i * 1.3);                        // 1.3L
+    const double f5 = -600 * pep, f10 = 0.8 * f5;
+    const double f33 = 200 * raise + (-0.2) * 80 * slant;
+    const double f31 = 0.9 * 200 * raise + 80 * slant;
+    const double f35 = 0.5 * 200 * raise + (-0.9) * 80 * slant;
+    csv += "i" + std::to_string(i) + "," + (i < 10 ? "NE" : "HA") + "," + std::to_string(f5) + "," +
+           std::to_string(f10) + "," + std::to_string(f33) + "," + std::to_string(f31) + "," +
+           std::to_string(f35) + "\n";
+  }
+  auto table = CsvTable::Parse(csv, "synthetic.csv");
+  ASSERT_TRUE(table.ok());
+  CalibrationOptions o;
+  o.quantile = 0.999;
+  auto r = CalibrateTemplates(*table, DefaultPepFapTemplates(), o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const PepFapTemplate& t31 = r->templates.by_pep[Index(PepId::k3_1)];
+  EXPECT_NEAR(t31.fmax, -600, 6);  // sign from the hand template, size from the data
+  for (const FapAlpha& a : t31.alphas) {
+    if (a.fap == 10) {
+      EXPECT_NEAR(a.alpha, 0.8, 1e-6);
+    }
+  }
+  EXPECT_EQ(t31.source, "calibrated");
+  const PepFapTemplate& t11 = r->templates.by_pep[Index(PepId::k1_1L)];
+  EXPECT_GT(t11.fmax, 150);
+  for (const FapAlpha& a : t11.alphas) {
+    if (a.fap == 31) {
+      EXPECT_NEAR(a.alpha, 0.9, 0.15);
+    }
+    if (a.fap == 35) {
+      EXPECT_NEAR(a.alpha, 0.5, 0.15);
+    }
+  }
+  // The slant, with the raise projected out: outer end moves against the inner.
+  const PepFapTemplate& t13 = r->templates.by_pep[Index(PepId::k1_3L)];
+  for (const FapAlpha& a : t13.alphas) {
+    if (a.fap == 35) {
+      EXPECT_LT(a.alpha, -0.5);
+    }
+  }
+  // Kept by hand: gaze, pout, jaw shift; and PEPs whose key FAP is absent.
+  for (PepId id : {PepId::k2_2L, PepId::k3_3, PepId::k4_2, PepId::k3_2}) {
+    EXPECT_EQ(r->templates.by_pep[Index(id)].fmax, DefaultPepFapTemplates().by_pep[Index(id)].fmax);
+    EXPECT_EQ(r->templates.by_pep[Index(id)].source, "hand");
+  }
+  // The result is a valid template file.
+  EXPECT_TRUE(ParsePepFapTemplates(ToJson(r->templates), "calibrated").ok());
+}
+
+// The shipped models are the output of their recipe (README, and
+// scripts/train-models.sh): hand templates -> JAFFE database -> calibrated
+// templates -> JAFFE database -> trained PAD -> PEP model.
+TEST(Database, ShippedModelsReproduceFromTheirRecipe) {
+  PADFACE_REQUIRE_DATA_PATH(jaffe, "jaffe");
+  const DbBuildResult& db0 = JaffeWithHandTemplates(jaffe);
+  auto table0 = CsvTable::Parse(FormatDatabaseCsv(db0), "db_hand.csv");
+  ASSERT_TRUE(table0.ok());
+  auto calibrated = CalibrateTemplates(*table0, HandTemplates(), {});
+  ASSERT_TRUE(calibrated.ok());
+  auto shipped_t = LoadPepFapTemplates(test::SourceRoot() + "/models/pep_fap.json");
+  ASSERT_TRUE(shipped_t.ok()) << shipped_t.error().message;
+  for (int i = 0; i < kPepCount; ++i) {
+    const PepFapTemplate& a = calibrated->templates.by_pep[i];
+    const PepFapTemplate& b = shipped_t->by_pep[i];
+    EXPECT_NEAR(a.fmax, b.fmax, 0.01 * std::abs(b.fmax)) << Info(PepAt(i)).code;
+    ASSERT_EQ(a.alphas.size(), b.alphas.size());
+    for (size_t k = 0; k < a.alphas.size(); ++k) {
+      EXPECT_NEAR(a.alphas[k].alpha, b.alphas[k].alpha, 0.01) << Info(PepAt(i)).code;
+    }
+  }
+  auto entries = ReadJaffeEntries(jaffe);
+  ASSERT_TRUE(entries.ok());
+  auto db = BuildDatabase(*entries, *shipped_t, {});
+  ASSERT_TRUE(db.ok());
+  auto table = CsvTable::Parse(FormatDatabaseCsv(*db), "db.csv");
+  ASSERT_TRUE(table.ok());
+  auto samples = SamplesFromTable(*table);
+  ASSERT_TRUE(samples.ok());
+  auto trained = TrainWithPaperProtocol(*samples, ModelOrder::kQuadratic, {});
+  ASSERT_TRUE(trained.ok()) << trained.error().message;
+  auto shipped_m = LoadPadPepModel(test::SourceRoot() + "/models/pad_pep.json");
+  ASSERT_TRUE(shipped_m.ok()) << shipped_m.error().message;
+  EXPECT_EQ(shipped_m->order, 2);
+  for (int i = 0; i < kPepCount; ++i) {
+    const PadPepCoefficients& a = trained->model.by_pep[i];
+    const PadPepCoefficients& b = shipped_m->by_pep[i];
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(a.a[k], b.a[k], 0.02) << Info(PepAt(i)).code;
+      EXPECT_NEAR(a.b[k], b.b[k], 0.02) << Info(PepAt(i)).code;
+    }
+    EXPECT_NEAR(a.d, b.d, 0.02) << Info(PepAt(i)).code;
+    EXPECT_NEAR(a.residual_sd, b.residual_sd, 0.02) << Info(PepAt(i)).code;
+  }
+}
+
+}  // namespace
+}  // namespace padface
