@@ -1,6 +1,7 @@
 // Model files: round trip, shipped defaults, and every kind of malformed file
 // rejected with a message naming the file and the field.
 #include <cmath>
+#include <map>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -62,10 +63,23 @@ TEST(ModelFiles, ShippedFilesLoadAndRoundTrip) {
   EXPECT_EQ(ToJson(*m), ToJson(DefaultPadPepModel()));
 }
 
-TEST(ModelFiles, DefaultTemplatesAreSymmetricLeftRight) {
-  const PepFapTemplates& t = DefaultPepFapTemplates();
+// Both the hand-designed templates and the calibrated ones (calibration
+// pools the two sides).
+void ExpectSymmetric(const PepFapTemplates& t) {
   for (const PepInfo& p : PepTable()) {
-    if (p.mirror == p.id) continue;
+    if (p.mirror == p.id) {
+      // A central PEP moves mirrored FAPs alike (the key's mirror by 1).
+      const PepFapTemplate& c = t.by_pep[Index(p.id)];
+      std::map<int, double> alpha{{c.key_fap, 1.0}};
+      for (const FapAlpha& fa : c.alphas) alpha[fa.fap] = fa.alpha;
+      for (const auto& [fap, a] : alpha) {
+        const int m = FapTable(fap).mirror;
+        if (m != 0 && alpha.count(m)) {
+          EXPECT_EQ(a, alpha[m]) << p.code << " F" << fap;
+        }
+      }
+      continue;
+    }
     const PepFapTemplate& a = t.by_pep[Index(p.id)];
     const PepFapTemplate& b = t.by_pep[Index(p.mirror)];
     EXPECT_EQ(a.fmax, b.fmax) << p.code;
@@ -82,6 +96,13 @@ TEST(ModelFiles, DefaultTemplatesAreSymmetricLeftRight) {
       EXPECT_TRUE(found) << p.code << " F" << fa.fap << " has no mirrored alpha";
     }
   }
+}
+
+TEST(ModelFiles, ShippedTemplatesAreSymmetricLeftRight) {
+  ExpectSymmetric(DefaultPepFapTemplates());
+  auto hand = LoadPepFapTemplates(test::SourceRoot() + "/models/pep_fap_hand.json");
+  ASSERT_TRUE(hand.ok()) << hand.error().message;
+  ExpectSymmetric(*hand);
 }
 
 TEST(ModelFiles, MissingFileNamesThePath) {
@@ -135,8 +156,10 @@ TEST(ModelFiles, TemplatesRejectEveryKindOfError) {
   j["templates"]["3.1"]["fmax"] = "big";
   ExpectTemplatesRejected(j.dump(), "templates.3.1.fmax", "expected a number");
   // JSON has no NaN or infinity literal; an overflowing number is rejected.
-  std::string inf_text = DefaultTemplatesJson().dump();
-  const std::string fmax_key = "\"fmax\":-900.0";
+  Json big = DefaultTemplatesJson();
+  big["templates"]["3.1"]["fmax"] = 12345.0;
+  std::string inf_text = big.dump();
+  const std::string fmax_key = "\"fmax\":12345.0";
   ASSERT_NE(inf_text.find(fmax_key), std::string::npos);
   inf_text.replace(inf_text.find(fmax_key), fmax_key.size(), "\"fmax\":-1e999");
   ExpectTemplatesRejected(inf_text, "not valid JSON", "overflow");

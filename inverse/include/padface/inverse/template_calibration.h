@@ -14,6 +14,8 @@
 // first; 1.3 (the slant) is calibrated on what remains after projecting each
 // image's brow FAP vector off 1.1's calibrated direction, so that its alphas
 // describe the tilt rather than the raise.
+// Left/right pairs are calibrated once on both sides pooled (the right
+// side's FAPs read through their mirrors), so the templates stay symmetric.
 // Kept by hand (`keep_hand`): PEPs whose key FAP the database does not hold,
 // and those a still-photo database does not exercise: by default 2.2/2.3
 // (gaze: JAFFE looks straight ahead), 3.3 (lip depth: not visible in 2D) and
