@@ -166,7 +166,8 @@ TEST(Calibration, RecoversKnownTemplatesFromSyntheticFaps) {
   ASSERT_TRUE(table.ok());
   CalibrationOptions o;
   o.quantile = 0.999;
-  auto r = CalibrateTemplates(*table, DefaultPepFapTemplates(), o);
+  const PepFapTemplates hand = HandTemplates();
+  auto r = CalibrateTemplates(*table, hand, o);
   ASSERT_TRUE(r.ok()) << r.error().message;
   const PepFapTemplate& t31 = r->templates.by_pep[Index(PepId::k3_1)];
   EXPECT_NEAR(t31.fmax, -600, 6);  // sign from the hand template, size from the data
@@ -195,7 +196,7 @@ TEST(Calibration, RecoversKnownTemplatesFromSyntheticFaps) {
   }
   // Kept by hand: gaze, pout, jaw shift; and PEPs whose key FAP is absent.
   for (PepId id : {PepId::k2_2L, PepId::k3_3, PepId::k4_2, PepId::k3_2}) {
-    EXPECT_EQ(r->templates.by_pep[Index(id)].fmax, DefaultPepFapTemplates().by_pep[Index(id)].fmax);
+    EXPECT_EQ(r->templates.by_pep[Index(id)].fmax, hand.by_pep[Index(id)].fmax);
     EXPECT_EQ(r->templates.by_pep[Index(id)].source, "hand");
   }
   // The result is a valid template file.
