@@ -84,8 +84,8 @@ Expected<CalibrationResult> CalibrateTemplates(const CsvTable& db, const PepFapT
     }
     if (sided || has_pairs) sides.push_back(mirrored);
     const int key_mirror = FapTable(t.key_fap).mirror;
-    bool observed = true;
-    for (const auto& side : sides) observed = observed && fap.count(side.at(t.key_fap));
+    bool observed = false;  // on either side (a missing side pools as NaN)
+    for (const auto& side : sides) observed = observed || fap.count(side.at(t.key_fap));
     if (keep || !observed) {
       out.notes.push_back(fmt::format("{}: hand values kept ({})", name,
                                       keep ? "not exercised or not visible in 2D"
