@@ -29,6 +29,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(synth)

@@ -6,3 +6,6 @@ find_package(benchmark REQUIRED)
 add_executable(padface_bench_forward bench_forward.cc)
 target_link_libraries(padface_bench_forward PRIVATE
   padface_core padface_synth benchmark::benchmark)
+
+add_executable(padface_bench_inverse bench_inverse.cc)
+target_link_libraries(padface_bench_inverse PRIVATE padface_core padface_synth padface_inverse)

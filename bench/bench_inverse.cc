@@ -1,0 +1,136 @@
+// Estimator timings: microseconds per frame of PadEstimator / PadFilter on
+// one thread, multi-start included, with and without the covariance.
+// Prints median and p90 over a fixed set of synthetic frames (seeded):
+// a random quadratic model, PADs uniform in [-0.9, 0.9]^3, PEP noise of the
+// model's residual_sd, 1 outlier PEP in every 5th frame, 2 missing PEPs in
+// every 3rd. Not a test: the machine is shared; compare figures within a run.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "padface/core/model_files.h"
+#include "padface/inverse/estimator.h"
+#include "padface/synth/forward.h"
+
+namespace {
+
+using padface::Pad;
+using padface::PadPepModel;
+using padface::PepObservation;
+
+PadPepModel RandomModel(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> qa(-0.5, 0.5), lb(-1.0, 1.0), cd(-0.2, 0.2),
+      sd(0.05, 0.15);
+  PadPepModel m;
+  m.order = 2;
+  for (auto& c : m.by_pep) {
+    for (int k = 0; k < 3; ++k) {
+      c.a[k] = qa(rng);
+      c.b[k] = lb(rng);
+    }
+    c.d = cd(rng);
+    c.residual_sd = sd(rng);
+  }
+  return m;
+}
+
+std::vector<PepObservation> Frames(const PadPepModel& model, int count, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-0.9, 0.9);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, padface::kPepCount - 1);
+  std::vector<PepObservation> frames;
+  for (int f = 0; f < count; ++f) {
+    const Pad pad{u(rng), u(rng), u(rng)};
+    const padface::Peps clean = padface::PadToPeps(model, pad);
+    PepObservation o;
+    for (int i = 0; i < padface::kPepCount; ++i) {
+      const double v = clean[padface::PepAt(i)] + model.by_pep[i].residual_sd * g(rng);
+      o.value[padface::PepAt(i)] = std::clamp(v, -1.0, 1.0);
+      o.confidence[padface::PepAt(i)] = 1.0;
+    }
+    if (f % 5 == 0) o.value[padface::PepAt(pick(rng))] = 1.0;
+    if (f % 3 == 0) {
+      o.confidence[padface::PepAt(pick(rng))] = 0.0;
+      o.confidence[padface::PepAt(pick(rng))] = 0.0;
+    }
+    frames.push_back(o);
+  }
+  return frames;
+}
+
+struct Figures {
+  double median_us, p90_us;
+  double mean_solves;
+  double mean_iterations;
+};
+
+template <typename F>
+Figures Time(const std::vector<PepObservation>& frames, F&& estimate) {
+  std::vector<double> us;
+  double solves = 0, iterations = 0;
+  for (int rep = 0; rep < 2; ++rep) {  // first pass warms caches
+    us.clear();
+    solves = 0;
+    iterations = 0;
+    for (const PepObservation& o : frames) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const padface::PadEstimate e = estimate(o);
+      const auto t1 = std::chrono::steady_clock::now();
+      us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      solves += e.solver.local_solves + e.solver.bounded_solves;
+      iterations += e.solver.iterations;
+    }
+  }
+  std::sort(us.begin(), us.end());
+  return {us[us.size() / 2], us[us.size() * 9 / 10], solves / frames.size(),
+          iterations / frames.size()};
+}
+
+void Print(const char* what, const Figures& f) {
+  std::printf("%-58s median %7.1f us  p90 %7.1f us  (%.2f solves, %.1f iterations/frame)\n",
+              what, f.median_us, f.p90_us, f.mean_solves, f.mean_iterations);
+}
+
+}  // namespace
+
+int main() {
+  std::mt19937_64 rng(20261214);
+  const PadPepModel model = RandomModel(rng);
+  const std::vector<PepObservation> frames = Frames(model, 2000, rng);
+  std::printf("padface_bench_inverse: %zu frames, 18 PEPs, one thread\n", frames.size());
+
+  for (bool cov : {true, false}) {
+    padface::EstimatorOptions o;
+    o.compute_covariance = cov;
+    const auto est = padface::PadEstimator::Create(model, o);
+    if (!est) {
+      std::fprintf(stderr, "%s\n", est.error().message.c_str());
+      return 1;
+    }
+    Print(cov ? "per frame, multi-start, with covariance"
+              : "per frame, multi-start, without covariance",
+          Time(frames, [&](const PepObservation& obs) { return est->Estimate(obs); }));
+  }
+  {
+    const auto est = padface::PadEstimator::Create(model, {});
+    padface::PadFilterOptions fo;
+    fo.temporal = true;
+    auto filter = padface::PadFilter::Create(*est, fo);
+    double t = 0.0;
+    Print("PadFilter temporal (30 fps, warm start), with covariance",
+          Time(frames, [&](const PepObservation& obs) {
+            t += 1.0 / 30.0;
+            return *filter->Update(t, obs, true);
+          }));
+  }
+  {
+    const auto est = padface::PadEstimator::Create(padface::DefaultPadPepModel(), {});
+    std::mt19937_64 rng2(7);
+    const std::vector<PepObservation> f2 = Frames(padface::DefaultPadPepModel(), 2000, rng2);
+    Print("per frame, shipped default model, with covariance",
+          Time(f2, [&](const PepObservation& obs) { return est->Estimate(obs); }));
+  }
+  return 0;
+}

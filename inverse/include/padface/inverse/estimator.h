@@ -1,0 +1,225 @@
+#pragma once
+// The inverse: PAD from observed PEPs, per frame and over time.
+//
+// WHAT THIS REPRESENTS
+// PadEstimator finds, for one PepObservation, the PAD x in [-1, 1]^3 that
+// minimises (a MAP estimate under a Gaussian prior)
+//   E(x) = sum_i 1/2 c_i rho(z_i(x)^2) + 1/2 (x - m)^T Sigma0^-1 (x - m)
+// where, for every PEP i with confidence c_i >= min_confidence,
+//   z_i(x) = (f_i(x) - y_i) / sigma_i,  f_i = Eq. 3 of the paper (unclamped),
+//   sigma_i = the model's residual_sd of PEP i (its spread on validation data),
+//   rho     = the robust loss (Cauchy by default, scale in units of sigma_i),
+// and N(m, Sigma0) is the prior: the weak prior toward neutral (per frame), or
+// the previous frame's posterior carried forward in time (PadFilter).
+//
+// The forward model clamps PEPs to [-1, 1] (PadToPeps). The inverse compares
+// observations inside (-1, 1) with the unclamped model, and treats an
+// observation at the clamp (|y_i| >= 1 - saturation_margin) as censored: it
+// says only "the model's value is at least +1" (or at most -1), so its
+// residual is one-sided (see PepResidual in residuals.h). Noise-free data
+// from PadToPeps is therefore explained exactly by the true PAD.
+//
+// Global minimum: E can have several local minima (the model is quadratic, the
+// robust loss redescends). Each frame evaluates E on a coarse grid over the
+// box and runs local Levenberg-Marquardt descents (ceres::TinySolver on
+// FrameResiduals, the robust loss folded into the residuals: same E, no
+// allocation) from the distinct starts in this order: the warm start
+// (previous frame), the best grid point, a closed-form start (weighted linear
+// least squares in the lifted unknowns [P^2, A^2, D^2, P, A, D]), the other
+// local minima of the grid, the prior's mean. The descents are unbounded (the
+// model is defined everywhere and the prior keeps E coercive); when the best
+// one ends outside the box, a bounded ceres::Solve (PepResidual with
+// ceres::CauchyLoss/HuberLoss scaled by c_i, GaussianPadPrior, bounds
+// [-1, 1]) polishes it from its projection onto the box. Lowest E wins.
+//
+// Uncertainty: the 3x3 covariance is the inverse Gauss-Newton Hessian at the
+// solution, H = sum_i c_i rho'(z_i^2) grad z_i grad z_i^T + Sigma0^-1, which
+// is what ceres::Covariance computes for the Ceres problem (selectable, and
+// tested equal: CovarianceMethod::kCeres). With
+// no usable PEP (all confidences 0, or tracking lost) the estimate is the
+// prior's mean and its sigmas are the prior's width (neutral_sd per frame):
+// never a confident number. The covariance ignores the box bounds.
+//
+// THREAD SAFETY: PadEstimator is immutable after Create; Estimate is const and
+// may be called from several threads. PadFilter holds per-stream state: one
+// per stream, not shared between threads.
+
+#include <array>
+#include <limits>
+#include <string>
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "padface/core/emotion_words.h"
+#include "padface/core/model_files.h"
+#include "padface/core/pad.h"
+#include "padface/core/peps.h"
+#include "padface/core/status.h"
+
+namespace padface {
+
+enum class RobustLoss { kNone = 0, kHuber = 1, kCauchy = 2 };
+
+enum class CovarianceMethod {
+  kGaussNewton,  // the 3x3 Gauss-Newton Hessian inverted in Eigen (fast)
+  kCeres,        // ceres::Covariance (DENSE_SVD) on the bounded Ceres problem
+};
+
+struct EstimatorOptions {
+  // Robust loss on each PEP's normalised residual z_i (units of residual_sd).
+  RobustLoss loss = RobustLoss::kCauchy;
+  // Scale of the robust loss, in units of residual_sd. > 0.
+  double loss_scale = 3.0;
+  // Mean of the weak prior toward neutral. In [-1, 1]^3.
+  Pad neutral{0.0, 0.0, 0.0};
+  // Width (standard deviation per dimension) of the prior toward neutral; the
+  // sigma reported when no PEP is observed. > 0. (0.6 ~ the spread of a
+  // uniform distribution over [-1, 1], 0.577.)
+  double neutral_sd = 0.6;
+  // PEPs whose confidence is below this are missing. In [0, 1].
+  double min_confidence = 1e-6;
+  // An observation with |y| >= 1 - saturation_margin is at the clamp and
+  // censored. In [0, 0.5).
+  double saturation_margin = 1e-6;
+  // Multi-start: points per axis of the screening grid over [-1, 1]^3. >= 2.
+  int grid_points_per_axis = 5;
+  // Multi-start: at most this many local descents per frame. >= 1.
+  int max_local_solves = 3;
+  // Starts closer than this (Euclidean, PAD units) are merged. >= 0.
+  double start_merge_distance = 0.15;
+  // Levenberg-Marquardt iterations per local descent. >= 1.
+  int max_iterations = 50;
+  // Compute the 3x3 covariance (needed by PadFilter's temporal prior).
+  bool compute_covariance = true;
+  // How (same result; kCeres is ~10x slower).
+  CovarianceMethod covariance_method = CovarianceMethod::kGaussNewton;
+  // A PEP whose |z_i| at the solution exceeds this counts as an outlier in
+  // PadEstimate::outlier_peps (reporting only). > 0.
+  double outlier_z = 4.0;
+  // Vocabulary of PadEstimate::nearest_word.
+  Vocabulary vocabulary = Vocabulary::kPaper;
+
+  // Ok, or an error naming the first invalid field.
+  Status Validate() const;
+};
+
+// Solver statistics of one Estimate. The defaults say "not run".
+struct EstimateSolverSummary {
+  int starts_considered = 0;   // distinct starts after merging
+  int local_solves = 0;        // TinySolver descents run
+  int bounded_solves = 0;      // bounded ceres::Solve polishes run (0 or 1)
+  int iterations = 0;          // iterations of all of them together
+  bool converged = false;      // the winning solve stopped on a tolerance
+  bool covariance_ok = false;  // ceres::Covariance succeeded
+  std::string message = "not run";
+};
+
+// The estimate of one frame. The defaults say "not run".
+struct PadEstimate {
+  double timestamp_s = std::numeric_limits<double>::quiet_NaN();  // PadFilter only
+  Pad pad{};                              // MAP estimate, in [-1, 1]^3
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Constant(
+      std::numeric_limits<double>::quiet_NaN());  // rows/cols P, A, D
+  Pad sigma{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+            std::numeric_limits<double>::quiet_NaN()};  // sqrt(diag(covariance))
+  // Confidence-weighted RMS of z_i over the observed PEPs at the solution
+  // (1 ~ fits as well as the model's validation data); NaN when none observed.
+  double residual_rms = std::numeric_limits<double>::quiet_NaN();
+  double cost = std::numeric_limits<double>::quiet_NaN();  // E(x) at the solution
+  int observed_peps = 0;  // PEPs used (confidence >= min_confidence)
+  int outlier_peps = 0;   // observed PEPs with |z_i| > outlier_z
+  bool tracking_ok = false;
+  bool temporal_prior = false;  // the prior came from the previous frame
+  std::string_view nearest_word;  // in options.vocabulary; static storage
+  double nearest_distance = std::numeric_limits<double>::quiet_NaN();
+  EstimateSolverSummary solver;
+};
+
+// A Gaussian prior N(mean, covariance) on PAD. covariance: symmetric positive
+// definite 3x3.
+struct PadPrior {
+  Pad mean{};
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+};
+
+class PadEstimator {
+ public:
+  // Fails when the options are invalid or a model field is unusable
+  // (non-finite coefficient, residual_sd <= 0).
+  static Expected<PadEstimator> Create(const PadPepModel& model, const EstimatorOptions& options);
+
+  // The per-frame estimate under the prior toward neutral.
+  // warm_start: an extra start (e.g. the previous frame's PAD); may be null.
+  PadEstimate Estimate(const PepObservation& obs, const Pad* warm_start = nullptr) const;
+
+  // The estimate under any Gaussian prior. Requires prior.covariance SPD
+  // (checked).
+  PadEstimate Estimate(const PepObservation& obs, const PadPrior& prior,
+                       const Pad* warm_start) const;
+
+  // E(x) of the class comment for `obs` under `prior` at any x (not only in
+  // the box): what Estimate minimises. For tests and diagnostics.
+  double Objective(const PepObservation& obs, const PadPrior& prior, const Pad& x) const;
+
+  PadPrior NeutralPrior() const;
+  const EstimatorOptions& options() const { return options_; }
+  const PadPepModel& model() const { return model_; }
+
+ private:
+  PadEstimator(const PadPepModel& model, const EstimatorOptions& options)
+      : model_(model), options_(options) {}
+  PadPepModel model_;
+  EstimatorOptions options_;
+};
+
+struct PadFilterOptions {
+  // Temporal prior on (true) or per-frame estimates (false; the previous
+  // frame is then only a warm start).
+  bool temporal = false;
+  // PAD is modelled as an Ornstein-Uhlenbeck process around the neutral
+  // prior: it drifts by drift_sd_per_sqrt_s * sqrt(dt) over dt seconds and
+  // relaxes toward neutral with time constant tau = 2 neutral_sd^2 /
+  // drift_sd^2, so that its stationary spread is the neutral prior. Larger:
+  // more responsive, less smooth. > 0.
+  double drift_sd_per_sqrt_s = 1.0;
+
+  Status Validate() const;
+};
+
+// Per-stream estimates over time. Time is an input: timestamps (seconds,
+// any origin) must increase strictly between Updates until Reset.
+class PadFilter {
+ public:
+  // Fails when either options are invalid, or when temporal is on and the
+  // estimator does not compute covariances.
+  static Expected<PadFilter> Create(const PadEstimator& estimator,
+                                    const PadFilterOptions& options);
+
+  // One frame. tracking_ok false: the face was lost; the PEPs are ignored and
+  // the estimate is the prior (neutral, or the previous posterior carried
+  // forward: its sigmas grow with time toward neutral_sd). Fails on a
+  // non-finite timestamp or one not after the previous Update's.
+  Expected<PadEstimate> Update(double timestamp_s, const PepObservation& obs, bool tracking_ok);
+
+  // Forget the past: the next Update starts from the prior toward neutral.
+  void Reset();
+
+  // The prior the next Update at `timestamp_s` would use (requires a
+  // timestamp after the last Update's when the state is set).
+  PadPrior PredictPrior(double timestamp_s) const;
+
+  const PadFilterOptions& options() const { return options_; }
+
+ private:
+  PadFilter(const PadEstimator& estimator, const PadFilterOptions& options)
+      : estimator_(estimator), options_(options) {}
+  PadEstimator estimator_;
+  PadFilterOptions options_;
+  bool has_state_ = false;
+  double last_timestamp_s_ = 0.0;
+  Pad last_pad_{};
+  Eigen::Matrix3d last_covariance_ = Eigen::Matrix3d::Identity();
+};
+
+}  // namespace padface

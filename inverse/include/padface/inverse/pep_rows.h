@@ -1,0 +1,45 @@
+#pragma once
+// Rows of observed PEPs from a CSV table: the input of `padface estimate`.
+//
+// FORMAT (one header row, then one row per frame; '#' lines are comments):
+//   frame        optional; an integer frame number
+//   timestamp    optional; seconds (any origin), strictly increasing
+//   tracking_ok  optional; 1 or 0 (also true/false); 0 = face lost, PEPs ignored
+//   1.1L ... 4.2 the PEP values, one column per PEP code (PepFromCode
+//                spelling); at least one. Each in [-1, 1]; an empty cell, or a
+//                PEP without a column, is a missing observation (confidence 0).
+//   conf_1.1L .. optional confidence of that PEP, in [0, 1]; needs the PEP's
+//                column. Without it a present value has confidence 1.
+// Every other column is ignored (so `padface estimate` also reads tables that
+// carry extra columns, such as P, A, D of synthetic data).
+//
+// Errors name the file, the line and the column.
+// THREAD SAFETY: pure functions.
+
+#include <optional>
+#include <vector>
+
+#include "padface/core/csv.h"
+#include "padface/core/peps.h"
+#include "padface/core/status.h"
+
+namespace padface {
+
+struct PepRow {
+  size_t line = 0;                     // line in the file
+  std::optional<long> frame;           // when the table has a frame column
+  std::optional<double> timestamp_s;   // when the table has a timestamp column
+  bool tracking_ok = true;
+  PepObservation observation;          // confidence 0 = missing
+};
+
+struct PepRows {
+  bool has_frame = false;
+  bool has_timestamp = false;
+  std::vector<PepId> pep_columns;      // PEPs with a column, in file order
+  std::vector<PepRow> rows;
+};
+
+Expected<PepRows> ParsePepRows(const CsvTable& table);
+
+}  // namespace padface

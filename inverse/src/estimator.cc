@@ -1,0 +1,557 @@
+#include "padface/inverse/estimator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
+#include <ceres/tiny_solver_autodiff_function.h>
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+
+#include "padface/inverse/residuals.h"
+
+namespace padface {
+namespace {
+
+std::string Num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+// One PEP that takes part in a frame's fit.
+struct UsedPep {
+  int index;
+  double y;
+  double confidence;
+  PepCensoring censoring;
+};
+
+std::vector<UsedPep> UsedPeps(const PepObservation& obs, const EstimatorOptions& o) {
+  std::vector<UsedPep> used;
+  used.reserve(kPepCount);
+  for (int i = 0; i < kPepCount; ++i) {
+    const double c = obs.confidence[PepAt(i)];
+    const double y = obs.value[PepAt(i)];
+    PADFACE_CHECK(std::isfinite(c) && c >= 0.0 && c <= 1.0, "PEP confidence must be in [0, 1]");
+    if (c < o.min_confidence || c <= 0.0) continue;
+    PADFACE_CHECK(std::isfinite(y), "observed PEP must be finite");
+    PepCensoring cens = PepCensoring::kNone;
+    if (y >= 1.0 - o.saturation_margin) cens = PepCensoring::kAtLeast;
+    if (y <= -1.0 + o.saturation_margin) cens = PepCensoring::kAtMost;
+    used.push_back({i, y, c, cens});
+  }
+  return used;
+}
+
+// rho(s) of the loss (Ceres conventions: rho(s) ~ s for small s), and rho'(s).
+double Rho(const EstimatorOptions& o, double s) {
+  const double k = o.loss_scale, k2 = k * k;
+  switch (o.loss) {
+    case RobustLoss::kNone:
+      return s;
+    case RobustLoss::kHuber:
+      return s <= k2 ? s : 2.0 * k * std::sqrt(s) - k2;
+    case RobustLoss::kCauchy:
+      return k2 * std::log(1.0 + s / k2);
+  }
+  return s;
+}
+
+double RhoPrime(const EstimatorOptions& o, double s) {
+  const double k = o.loss_scale, k2 = k * k;
+  switch (o.loss) {
+    case RobustLoss::kNone:
+      return 1.0;
+    case RobustLoss::kHuber:
+      return s <= k2 ? 1.0 : k / std::sqrt(s);
+    case RobustLoss::kCauchy:
+      return 1.0 / (1.0 + s / k2);
+  }
+  return 1.0;
+}
+
+ceres::LossFunction* MakeLoss(const EstimatorOptions& o, double confidence) {
+  ceres::LossFunction* rho = nullptr;
+  switch (o.loss) {
+    case RobustLoss::kNone:
+      break;
+    case RobustLoss::kHuber:
+      rho = new ceres::HuberLoss(o.loss_scale);
+      break;
+    case RobustLoss::kCauchy:
+      rho = new ceres::CauchyLoss(o.loss_scale);
+      break;
+  }
+  if (confidence == 1.0) return rho;
+  return new ceres::ScaledLoss(rho, confidence, ceres::TAKE_OWNERSHIP);
+}
+
+// Normalised residual z_i, as PepResidual computes it (double only).
+double PepZ(const PadPepCoefficients& c, const UsedPep& u, const double* x) {
+  double z = 0.0;
+  PepResidual(c, u.y, u.censoring)(x, &z);
+  return z;
+}
+
+// Upper-triangular S with S^T S = covariance^-1.
+Eigen::Matrix3d SqrtInformation(const Eigen::Matrix3d& covariance) {
+  const Eigen::Matrix3d info = covariance.inverse();
+  const Eigen::LLT<Eigen::Matrix3d> llt(0.5 * (info + info.transpose()));
+  PADFACE_CHECK(llt.info() == Eigen::Success, "prior covariance must be positive definite");
+  return llt.matrixU();
+}
+
+double PriorCost(const PadPrior& prior, const Eigen::Matrix3d& s, const double* x) {
+  const Eigen::Vector3d r =
+      s * Eigen::Vector3d(x[0] - prior.mean.p, x[1] - prior.mean.a, x[2] - prior.mean.d);
+  return 0.5 * r.squaredNorm();
+}
+
+// The closed-form start: weighted linear least squares of the uncensored
+// PEPs in the lifted unknowns u = [P^2, A^2, D^2, P, A, D] (a ridge toward the
+// prior keeps it determined for linear models or few PEPs), x = clamp(u[3..5]).
+Pad LiftedLinearStart(const PadPepModel& model, const std::vector<UsedPep>& used,
+                      const PadPrior& prior, double neutral_sd) {
+  Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+  const double ridge = 1.0 / (neutral_sd * neutral_sd);
+  for (int k = 0; k < 3; ++k) {
+    const double m = prior.mean[k];
+    h(k, k) += ridge;
+    g(k) += ridge * (m * m + neutral_sd * neutral_sd);
+    h(3 + k, 3 + k) += ridge;
+    g(3 + k) += ridge * m;
+  }
+  for (const UsedPep& u : used) {
+    if (u.censoring != PepCensoring::kNone) continue;
+    const PadPepCoefficients& c = model.by_pep[u.index];
+    Eigen::Matrix<double, 6, 1> row;
+    row << c.a[0], c.a[1], c.a[2], c.b[0], c.b[1], c.b[2];
+    const double w = u.confidence / (c.residual_sd * c.residual_sd);
+    h += w * row * row.transpose();
+    g += w * row * (u.y - c.d);
+  }
+  const Eigen::Matrix<double, 6, 1> sol = h.ldlt().solve(g);
+  Pad x;
+  for (int k = 0; k < 3; ++k) {
+    x[k] = std::isfinite(sol(3 + k)) ? std::clamp(sol(3 + k), -1.0, 1.0) : prior.mean[k];
+  }
+  return x;
+}
+
+}  // namespace
+
+Status EstimatorOptions::Validate() const {
+  auto bad = [](const std::string& field, const std::string& what) {
+    return Status(Error{"estimator options: " + field + ": " + what});
+  };
+  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) {
+    return bad("loss_scale", "must be > 0, got " + Num(loss_scale));
+  }
+  if (!neutral.InUnitBox()) return bad("neutral", "must lie in [-1, 1]^3, got " + FormatPad(neutral));
+  if (!(neutral_sd > 0.0) || !std::isfinite(neutral_sd)) {
+    return bad("neutral_sd", "must be > 0, got " + Num(neutral_sd));
+  }
+  if (!(min_confidence >= 0.0 && min_confidence <= 1.0)) {
+    return bad("min_confidence", "must be in [0, 1], got " + Num(min_confidence));
+  }
+  if (!(saturation_margin >= 0.0 && saturation_margin < 0.5)) {
+    return bad("saturation_margin", "must be in [0, 0.5), got " + Num(saturation_margin));
+  }
+  if (grid_points_per_axis < 2 || grid_points_per_axis > 41) {
+    return bad("grid_points_per_axis", "must be in [2, 41], got " + std::to_string(grid_points_per_axis));
+  }
+  if (max_local_solves < 1) {
+    return bad("max_local_solves", "must be >= 1, got " + std::to_string(max_local_solves));
+  }
+  if (!(start_merge_distance >= 0.0) || !std::isfinite(start_merge_distance)) {
+    return bad("start_merge_distance", "must be >= 0, got " + Num(start_merge_distance));
+  }
+  if (max_iterations < 1) {
+    return bad("max_iterations", "must be >= 1, got " + std::to_string(max_iterations));
+  }
+  if (!(outlier_z > 0.0)) return bad("outlier_z", "must be > 0, got " + Num(outlier_z));
+  return Status::Ok();
+}
+
+Expected<PadEstimator> PadEstimator::Create(const PadPepModel& model,
+                                            const EstimatorOptions& options) {
+  if (Status s = options.Validate(); !s) return s.error();
+  for (int i = 0; i < kPepCount; ++i) {
+    const PadPepCoefficients& c = model.by_pep[i];
+    bool finite = std::isfinite(c.d);
+    for (int k = 0; k < 3; ++k) finite = finite && std::isfinite(c.a[k]) && std::isfinite(c.b[k]);
+    const std::string code(Info(PepAt(i)).code);
+    if (!finite) return Error{"PAD-PEP model: PEP " + code + ": non-finite coefficient"};
+    if (!(c.residual_sd > 0.0) || !std::isfinite(c.residual_sd)) {
+      return Error{"PAD-PEP model: PEP " + code + ": residual_sd must be > 0, got " +
+                   Num(c.residual_sd)};
+    }
+  }
+  return PadEstimator(model, options);
+}
+
+PadPrior PadEstimator::NeutralPrior() const {
+  PadPrior p;
+  p.mean = options_.neutral;
+  p.covariance = Eigen::Matrix3d::Identity() * (options_.neutral_sd * options_.neutral_sd);
+  return p;
+}
+
+double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
+                               const Pad& pad) const {
+  const std::vector<UsedPep> used = UsedPeps(obs, options_);
+  const double x[3] = {pad.p, pad.a, pad.d};
+  double e = PriorCost(prior, SqrtInformation(prior.covariance), x);
+  for (const UsedPep& u : used) {
+    const double z = PepZ(model_.by_pep[u.index], u, x);
+    e += 0.5 * u.confidence * Rho(options_, z * z);
+  }
+  return e;
+}
+
+PadEstimate PadEstimator::Estimate(const PepObservation& obs, const Pad* warm_start) const {
+  return Estimate(obs, NeutralPrior(), warm_start);
+}
+
+PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& prior,
+                                   const Pad* warm_start) const {
+  const EstimatorOptions& o = options_;
+  const std::vector<UsedPep> used = UsedPeps(obs, o);
+  const Eigen::Matrix3d sqrt_info = SqrtInformation(prior.covariance);
+
+  // --- Screening grid: E(x) at n^3 points. f_i is separable in P, A, D, so
+  // each PEP's value at a grid point is a sum of three per-axis terms.
+  const int n = o.grid_points_per_axis;
+  std::vector<double> axis(n);
+  for (int j = 0; j < n; ++j) axis[j] = -1.0 + 2.0 * j / (n - 1);
+  const int n3 = n * n * n;
+  std::vector<double> grid_cost(n3, 0.0);
+  {
+    // Cauchy terms of full-confidence PEPs: sum_i log(1 + t_i) is taken as the
+    // log of a running product (flushed before it can overflow), one log per
+    // point instead of one per PEP and point.
+    const bool cauchy = o.loss == RobustLoss::kCauchy;
+    const double k2 = o.loss_scale * o.loss_scale;
+    std::vector<double> product(n3, 1.0);
+    std::vector<double> term(3 * n);
+    std::vector<double> f_pa(n * n);
+    for (const UsedPep& u : used) {
+      const PadPepCoefficients& c = model_.by_pep[u.index];
+      for (int k = 0; k < 3; ++k) {
+        for (int j = 0; j < n; ++j) term[k * n + j] = (c.a[k] * axis[j] + c.b[k]) * axis[j];
+      }
+      for (int ip = 0; ip < n; ++ip) {
+        for (int ia = 0; ia < n; ++ia) f_pa[ip * n + ia] = c.d + term[ip] + term[n + ia];
+      }
+      const double inv_sd = 1.0 / c.residual_sd;
+      const double half_c = 0.5 * u.confidence;
+      const bool in_product = cauchy && u.confidence == 1.0;
+      int idx = 0;
+      for (int ip = 0; ip < n; ++ip) {
+        for (int ia = 0; ia < n; ++ia) {
+          const double fpa = f_pa[ip * n + ia];
+          for (int id = 0; id < n; ++id, ++idx) {
+            double diff = fpa + term[2 * n + id] - u.y;
+            if (u.censoring == PepCensoring::kAtLeast && diff > 0.0) diff = 0.0;
+            if (u.censoring == PepCensoring::kAtMost && diff < 0.0) diff = 0.0;
+            const double z = diff * inv_sd;
+            if (in_product) {
+              product[idx] *= 1.0 + z * z / k2;
+              if (product[idx] > 1e100) {
+                grid_cost[idx] += 0.5 * k2 * std::log(product[idx]);
+                product[idx] = 1.0;
+              }
+            } else {
+              grid_cost[idx] += half_c * Rho(o, z * z);
+            }
+          }
+        }
+      }
+    }
+    int idx = 0;
+    for (int ip = 0; ip < n; ++ip) {
+      for (int ia = 0; ia < n; ++ia) {
+        for (int id = 0; id < n; ++id, ++idx) {
+          const double x[3] = {axis[ip], axis[ia], axis[id]};
+          grid_cost[idx] += PriorCost(prior, sqrt_info, x);
+          if (cauchy) grid_cost[idx] += 0.5 * k2 * std::log(product[idx]);
+        }
+      }
+    }
+  }
+  // Local minima of the grid (no lower 6-neighbour), lowest first.
+  std::vector<int> grid_minima;
+  for (int ip = 0; ip < n; ++ip) {
+    for (int ia = 0; ia < n; ++ia) {
+      for (int id = 0; id < n; ++id) {
+        const int idx = (ip * n + ia) * n + id;
+        const double v = grid_cost[idx];
+        bool is_min = true;
+        const int nb[3] = {ip, ia, id};
+        for (int k = 0; k < 3 && is_min; ++k) {
+          for (int step : {-1, 1}) {
+            int q[3] = {nb[0], nb[1], nb[2]};
+            q[k] += step;
+            if (q[k] < 0 || q[k] >= n) continue;
+            if (grid_cost[(q[0] * n + q[1]) * n + q[2]] < v) {
+              is_min = false;
+              break;
+            }
+          }
+        }
+        if (is_min) grid_minima.push_back(idx);
+      }
+    }
+  }
+  std::sort(grid_minima.begin(), grid_minima.end(),
+            [&](int l, int r) { return grid_cost[l] < grid_cost[r]; });
+  auto grid_pad = [&](int idx) {
+    return Pad{axis[idx / (n * n)], axis[(idx / n) % n], axis[idx % n]};
+  };
+
+  // --- Starts, in order of preference, merged when close.
+  std::vector<Pad> starts;
+  auto add_start = [&](const Pad& s) {
+    Pad c{std::clamp(s.p, -1.0, 1.0), std::clamp(s.a, -1.0, 1.0), std::clamp(s.d, -1.0, 1.0)};
+    if (!c.IsFinite()) return;
+    for (const Pad& e : starts) {
+      if (Distance(e, c) <= o.start_merge_distance) return;
+    }
+    starts.push_back(c);
+  };
+  if (warm_start != nullptr) add_start(*warm_start);
+  if (!grid_minima.empty()) add_start(grid_pad(grid_minima.front()));
+  if (!used.empty()) add_start(LiftedLinearStart(model_, used, prior, o.neutral_sd));
+  for (size_t m = 1; m < grid_minima.size(); ++m) add_start(grid_pad(grid_minima[m]));
+  add_start(prior.mean);
+
+  // --- Local descents (TinySolver, unbounded) from the first starts.
+  FrameResiduals frame(static_cast<int>(o.loss), o.loss_scale, prior.mean, sqrt_info);
+  for (const UsedPep& u : used) {
+    frame.SetPep(u.index, model_.by_pep[u.index], u.y, u.censoring, u.confidence);
+  }
+  using AutoDiffFrame = ceres::TinySolverAutoDiffFunction<FrameResiduals, FrameResiduals::kResiduals, 3>;
+  const AutoDiffFrame frame_fn(frame);
+  ceres::TinySolver<AutoDiffFrame> tiny;
+  tiny.options.max_num_iterations = o.max_iterations;
+  tiny.options.gradient_tolerance = 1e-10;
+  tiny.options.parameter_tolerance = 1e-8;
+  tiny.options.function_tolerance = 1e-10;
+  tiny.options.cost_threshold = 0.0;
+
+  PadEstimate est;
+  est.solver.starts_considered = static_cast<int>(starts.size());
+  auto in_box = [](const Eigen::Vector3d& v) { return v.cwiseAbs().maxCoeff() <= 1.0; };
+  double best_cost = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d best = Eigen::Vector3d(prior.mean.p, prior.mean.a, prior.mean.d);
+  bool best_needs_polish = false;
+  std::vector<Pad> minima;  // where the descents so far ended
+  for (size_t s = 0; s < starts.size() && est.solver.local_solves < o.max_local_solves; ++s) {
+    // A start next to a minimum already found lies in its basin: skip it.
+    bool known = false;
+    for (const Pad& m : minima) known = known || Distance(m, starts[s]) <= o.start_merge_distance;
+    if (known) continue;
+    Eigen::Vector3d v(starts[s].p, starts[s].a, starts[s].d);
+    const auto& summary = tiny.Solve(frame_fn, &v);
+    ++est.solver.local_solves;
+    est.solver.iterations += summary.iterations;
+    if (!v.allFinite()) continue;
+    minima.push_back(Pad{v(0), v(1), v(2)});
+    double cost = summary.final_cost;
+    bool polish = false;
+    if (!in_box(v)) {  // project; E there bounds this basin's bounded minimum
+      v = v.cwiseMax(-1.0).cwiseMin(1.0);
+      double r[FrameResiduals::kResiduals];
+      frame(v.data(), r);
+      cost = 0.5 * Eigen::Map<Eigen::Matrix<double, FrameResiduals::kResiduals, 1>>(r).squaredNorm();
+      polish = true;
+    }
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = v;
+      best_needs_polish = polish;
+      est.solver.converged = summary.status != decltype(tiny)::HIT_MAX_ITERATIONS;
+      est.solver.message = polish ? "descent left the box" : "converged inside the box";
+    }
+  }
+
+  // --- The Ceres problem: one PepResidual per used PEP, the prior, the box.
+  double x[3] = {best(0), best(1), best(2)};
+  std::unique_ptr<ceres::Problem> problem;
+  auto build_problem = [&] {
+    problem = std::make_unique<ceres::Problem>();
+    for (const UsedPep& u : used) {
+      problem->AddResidualBlock(PepResidual::Create(model_.by_pep[u.index], u.y, u.censoring),
+                                MakeLoss(o, u.confidence), x);
+    }
+    problem->AddResidualBlock(GaussianPadPrior::Create(prior.mean, sqrt_info), nullptr, x);
+    for (int k = 0; k < 3; ++k) {
+      problem->SetParameterLowerBound(x, k, -1.0);
+      problem->SetParameterUpperBound(x, k, 1.0);
+    }
+  };
+  if (best_needs_polish) {
+    build_problem();
+    ceres::Solver::Options so;
+    so.minimizer_type = ceres::TRUST_REGION;
+    so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = o.max_iterations;
+    so.function_tolerance = 1e-14;
+    so.gradient_tolerance = 1e-14;
+    so.parameter_tolerance = 1e-12;
+    so.num_threads = 1;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, problem.get(), &summary);
+    ++est.solver.bounded_solves;
+    est.solver.iterations += static_cast<int>(summary.iterations.size());
+    if (summary.IsSolutionUsable() && summary.final_cost <= best_cost) {
+      best_cost = summary.final_cost;
+      best = Eigen::Vector3d(x[0], x[1], x[2]);
+      est.solver.converged = summary.termination_type == ceres::CONVERGENCE;
+      est.solver.message = "bounded Ceres solve: " + summary.message;
+    } else {
+      x[0] = best(0);
+      x[1] = best(1);
+      x[2] = best(2);
+    }
+  }
+  est.pad = Pad{best(0), best(1), best(2)};
+  est.cost = best_cost;
+  est.observed_peps = static_cast<int>(used.size());
+  est.tracking_ok = true;
+
+  // --- Fit residual, outliers and the Gauss-Newton Hessian at the solution.
+  Eigen::Matrix3d hessian = sqrt_info.transpose() * sqrt_info;
+  if (!used.empty()) {
+    double sum_cz2 = 0.0, sum_c = 0.0;
+    using Jet = ceres::Jet<double, 3>;
+    const Jet xj[3] = {Jet(x[0], 0), Jet(x[1], 1), Jet(x[2], 2)};
+    for (const UsedPep& u : used) {
+      Jet zj;
+      PepResidual(model_.by_pep[u.index], u.y, u.censoring)(xj, &zj);
+      const double z = zj.a;
+      sum_cz2 += u.confidence * z * z;
+      sum_c += u.confidence;
+      if (std::abs(z) > o.outlier_z) ++est.outlier_peps;
+      hessian += u.confidence * RhoPrime(o, z * z) * zj.v * zj.v.transpose();
+    }
+    est.residual_rms = std::sqrt(sum_cz2 / sum_c);
+  }
+
+  // --- Covariance at the solution.
+  if (o.compute_covariance) {
+    if (o.covariance_method == CovarianceMethod::kGaussNewton) {
+      const Eigen::LLT<Eigen::Matrix3d> llt(hessian);
+      if (llt.info() == Eigen::Success) {
+        est.covariance = llt.solve(Eigen::Matrix3d::Identity());
+        est.solver.covariance_ok = true;
+      }
+    } else {
+      if (!problem) build_problem();
+      ceres::Covariance::Options co;
+      co.algorithm_type = ceres::DENSE_SVD;
+      co.num_threads = 1;
+      co.apply_loss_function = true;
+      ceres::Covariance covariance(co);
+      std::vector<std::pair<const double*, const double*>> blocks = {{x, x}};
+      if (covariance.Compute(blocks, problem.get())) {
+        double c[9];
+        covariance.GetCovarianceBlock(x, x, c);
+        est.covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c);
+        est.solver.covariance_ok = true;
+      }
+    }
+    if (est.solver.covariance_ok) {
+      est.sigma = Pad{std::sqrt(est.covariance(0, 0)), std::sqrt(est.covariance(1, 1)),
+                      std::sqrt(est.covariance(2, 2))};
+    }
+  }
+
+  const WordMatch w = NearestWords(est.pad, o.vocabulary, 1).front();
+  est.nearest_word = w.word.name;
+  est.nearest_distance = w.distance;
+  return est;
+}
+
+// ---------------------------------------------------------------- PadFilter
+
+Status PadFilterOptions::Validate() const {
+  if (!(drift_sd_per_sqrt_s > 0.0) || !std::isfinite(drift_sd_per_sqrt_s)) {
+    return Error{"filter options: drift_sd_per_sqrt_s: must be > 0, got " +
+                 Num(drift_sd_per_sqrt_s)};
+  }
+  return Status::Ok();
+}
+
+Expected<PadFilter> PadFilter::Create(const PadEstimator& estimator,
+                                      const PadFilterOptions& options) {
+  if (Status s = options.Validate(); !s) return s.error();
+  if (options.temporal && !estimator.options().compute_covariance) {
+    return Error{"filter options: temporal: needs an estimator with compute_covariance"};
+  }
+  return PadFilter(estimator, options);
+}
+
+void PadFilter::Reset() {
+  has_state_ = false;
+  last_timestamp_s_ = 0.0;
+  last_pad_ = Pad{};
+  last_covariance_ = Eigen::Matrix3d::Identity();
+}
+
+PadPrior PadFilter::PredictPrior(double timestamp_s) const {
+  const PadPrior neutral = estimator_.NeutralPrior();
+  if (!options_.temporal || !has_state_) return neutral;
+  // Ornstein-Uhlenbeck transition over dt toward the neutral prior N(n, s^2 I):
+  //   mean = n + phi (x - n),  cov = phi^2 P + s^2 (1 - phi^2) I,
+  //   phi = exp(-dt / tau),    tau = 2 s^2 / q^2  (q: drift per sqrt(s)).
+  const double s2 = estimator_.options().neutral_sd * estimator_.options().neutral_sd;
+  const double q = options_.drift_sd_per_sqrt_s;
+  const double tau = 2.0 * s2 / (q * q);
+  const double dt = timestamp_s - last_timestamp_s_;
+  PADFACE_CHECK(dt > 0.0, "PredictPrior needs a timestamp after the last Update's");
+  const double phi = std::exp(-dt / tau);
+  PadPrior p;
+  for (int k = 0; k < 3; ++k) {
+    p.mean[k] = neutral.mean[k] + phi * (last_pad_[k] - neutral.mean[k]);
+  }
+  p.covariance = phi * phi * last_covariance_ +
+                 s2 * (1.0 - phi * phi) * Eigen::Matrix3d::Identity();
+  return p;
+}
+
+Expected<PadEstimate> PadFilter::Update(double timestamp_s, const PepObservation& obs,
+                                        bool tracking_ok) {
+  if (!std::isfinite(timestamp_s)) return Error{"timestamp is not finite"};
+  if (has_state_ && !(timestamp_s > last_timestamp_s_)) {
+    return Error{"timestamp " + Num(timestamp_s) + " s is not after the previous one (" +
+                 Num(last_timestamp_s_) + " s); call Reset() to start a new stream"};
+  }
+  PepObservation lost;  // every confidence 0
+  const PepObservation& used = tracking_ok ? obs : lost;
+  const PadPrior prior = PredictPrior(timestamp_s);
+  const Pad warm = last_pad_;
+  PadEstimate est = estimator_.Estimate(used, prior, has_state_ ? &warm : nullptr);
+  est.timestamp_s = timestamp_s;
+  est.tracking_ok = tracking_ok;
+  est.temporal_prior = options_.temporal && has_state_;
+  has_state_ = true;
+  last_timestamp_s_ = timestamp_s;
+  last_pad_ = est.pad;
+  if (est.solver.covariance_ok) {
+    last_covariance_ = est.covariance;
+  } else {
+    last_covariance_ = prior.covariance;  // no better knowledge than the prior
+  }
+  return est;
+}
+
+}  // namespace padface
