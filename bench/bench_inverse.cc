@@ -79,7 +79,7 @@ Figures Time(const std::vector<PepObservation>& frames, F&& estimate) {
       const padface::PadEstimate e = estimate(o);
       const auto t1 = std::chrono::steady_clock::now();
       us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-      solves += e.solver.local_solves + e.solver.bounded_solves;
+      solves += e.solver.local_solves;
       iterations += e.solver.iterations;
     }
   }

@@ -3,6 +3,7 @@ add_executable(padface
   cmd_emotion.cc
   cmd_fit.cc
   cmd_forward.cc
+  cmd_estimate.cc
 )
 target_link_libraries(padface PRIVATE
   padface_core padface_synth padface_inverse

@@ -317,19 +317,20 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
 
   // --- Starts, in order of preference, merged when close.
   std::vector<Pad> starts;
-  auto add_start = [&](const Pad& s) {
+  // The warm and closed-form starts are never merged away (they can be
+  // exact where the coarse grid is not).
+  auto add_start = [&](const Pad& s, bool mergeable) {
     Pad c{std::clamp(s.p, -1.0, 1.0), std::clamp(s.a, -1.0, 1.0), std::clamp(s.d, -1.0, 1.0)};
     if (!c.IsFinite()) return;
     for (const Pad& e : starts) {
-      if (Distance(e, c) <= o.start_merge_distance) return;
+      if (Distance(e, c) <= (mergeable ? o.start_merge_distance : 0.0)) return;
     }
     starts.push_back(c);
   };
-  if (warm_start != nullptr) add_start(*warm_start);
-  if (!grid_minima.empty()) add_start(grid_pad(grid_minima.front()));
-  if (!used.empty()) add_start(LiftedLinearStart(model_, used, prior, o.neutral_sd));
-  for (size_t m = 1; m < grid_minima.size(); ++m) add_start(grid_pad(grid_minima[m]));
-  add_start(prior.mean);
+  if (warm_start != nullptr) add_start(*warm_start, false);
+  if (!used.empty()) add_start(LiftedLinearStart(model_, used, prior, o.neutral_sd), false);
+  for (int m : grid_minima) add_start(grid_pad(m), true);
+  add_start(prior.mean, true);
 
   // --- Local descents (TinySolver, unbounded) from the first starts.
   FrameResiduals frame(static_cast<int>(o.loss), o.loss_scale, prior.mean, sqrt_info);
@@ -347,41 +348,70 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
 
   PadEstimate est;
   est.solver.starts_considered = static_cast<int>(starts.size());
-  auto in_box = [](const Eigen::Vector3d& v) { return v.cwiseAbs().maxCoeff() <= 1.0; };
   double best_cost = std::numeric_limits<double>::infinity();
   Eigen::Vector3d best = Eigen::Vector3d(prior.mean.p, prior.mean.a, prior.mean.d);
-  bool best_needs_polish = false;
   std::vector<Pad> minima;  // where the descents so far ended
   for (size_t s = 0; s < starts.size() && est.solver.local_solves < o.max_local_solves; ++s) {
     // A start next to a minimum already found lies in its basin: skip it.
     bool known = false;
     for (const Pad& m : minima) known = known || Distance(m, starts[s]) <= o.start_merge_distance;
     if (known) continue;
-    Eigen::Vector3d v(starts[s].p, starts[s].a, starts[s].d);
-    const auto& summary = tiny.Solve(frame_fn, &v);
     ++est.solver.local_solves;
-    est.solver.iterations += summary.iterations;
-    if (!v.allFinite()) continue;
-    minima.push_back(Pad{v(0), v(1), v(2)});
-    double cost = summary.final_cost;
-    bool polish = false;
-    if (!in_box(v)) {  // project; E there bounds this basin's bounded minimum
-      v = v.cwiseMax(-1.0).cwiseMin(1.0);
-      double r[FrameResiduals::kResiduals];
-      frame(v.data(), r);
-      cost = 0.5 * Eigen::Map<Eigen::Matrix<double, FrameResiduals::kResiduals, 1>>(r).squaredNorm();
-      polish = true;
+    // Active set for the box: descend; hold a coordinate that left the box at
+    // its bound and descend in the others; release a held one whose gradient
+    // points into the box (a negative KKT multiplier); until neither happens.
+    Eigen::Vector3d v(starts[s].p, starts[s].a, starts[s].d);
+    for (int k = 0; k < 3; ++k) frame.Release(k);
+    bool stopped_on_tolerance = false;
+    for (int round = 0; round < 8; ++round) {
+      const auto& summary = tiny.Solve(frame_fn, &v);
+      est.solver.iterations += summary.iterations;
+      stopped_on_tolerance = summary.status != decltype(tiny)::HIT_MAX_ITERATIONS;
+      if (!v.allFinite()) break;
+      bool changed = false;
+      for (int k = 0; k < 3; ++k) {
+        if (!frame.held(k) && std::abs(v(k)) > 1.0) {
+          v(k) = v(k) > 0 ? 1.0 : -1.0;
+          frame.Hold(k, v(k));
+          changed = true;
+        }
+      }
+      if (changed) continue;
+      // KKT: the gradient of E in each held coordinate, all released.
+      FrameResiduals free_frame = frame;
+      for (int k = 0; k < 3; ++k) free_frame.Release(k);
+      using Jet = ceres::Jet<double, 3>;
+      const Jet xj[3] = {Jet(v(0), 0), Jet(v(1), 1), Jet(v(2), 2)};
+      Jet r[FrameResiduals::kResiduals];
+      free_frame(xj, r);
+      Eigen::Vector3d grad = Eigen::Vector3d::Zero();
+      for (const Jet& ri : r) grad += ri.a * ri.v;
+      for (int k = 0; k < 3; ++k) {
+        if (frame.held(k) && grad(k) * v(k) > 0.0) {  // E falls moving inward
+          frame.Release(k);
+          changed = true;
+        }
+      }
+      if (!changed) break;
     }
+    for (int k = 0; k < 3; ++k) frame.Release(k);
+    if (!v.allFinite()) continue;
+    v = v.cwiseMax(-1.0).cwiseMin(1.0);
+    minima.push_back(Pad{v(0), v(1), v(2)});
+    double r[FrameResiduals::kResiduals];
+    frame(v.data(), r);
+    const double cost =
+        0.5 * Eigen::Map<Eigen::Matrix<double, FrameResiduals::kResiduals, 1>>(r).squaredNorm();
     if (cost < best_cost) {
       best_cost = cost;
       best = v;
-      best_needs_polish = polish;
-      est.solver.converged = summary.status != decltype(tiny)::HIT_MAX_ITERATIONS;
-      est.solver.message = polish ? "descent left the box" : "converged inside the box";
+      est.solver.converged = stopped_on_tolerance;
+      est.solver.message = stopped_on_tolerance ? "converged" : "hit max_iterations";
     }
   }
 
-  // --- The Ceres problem: one PepResidual per used PEP, the prior, the box.
+  // --- The Ceres problem (for ceres::Covariance): one PepResidual with its
+  // scaled robust loss per used PEP, the prior, the box.
   double x[3] = {best(0), best(1), best(2)};
   std::unique_ptr<ceres::Problem> problem;
   auto build_problem = [&] {
@@ -396,34 +426,15 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
       problem->SetParameterUpperBound(x, k, 1.0);
     }
   };
-  if (best_needs_polish) {
-    build_problem();
-    ceres::Solver::Options so;
-    so.minimizer_type = ceres::TRUST_REGION;
-    so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = o.max_iterations;
-    so.function_tolerance = 1e-14;
-    so.gradient_tolerance = 1e-14;
-    so.parameter_tolerance = 1e-12;
-    so.num_threads = 1;
-    so.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, problem.get(), &summary);
-    ++est.solver.bounded_solves;
-    est.solver.iterations += static_cast<int>(summary.iterations.size());
-    if (summary.IsSolutionUsable() && summary.final_cost <= best_cost) {
-      best_cost = summary.final_cost;
-      best = Eigen::Vector3d(x[0], x[1], x[2]);
-      est.solver.converged = summary.termination_type == ceres::CONVERGENCE;
-      est.solver.message = "bounded Ceres solve: " + summary.message;
-    } else {
-      x[0] = best(0);
-      x[1] = best(1);
-      x[2] = best(2);
-    }
+  if (!std::isfinite(best_cost)) {  // nothing usable (cannot happen with a prior): the prior's mean
+    best_cost = Objective(obs, prior, Pad{best(0), best(1), best(2)});
+    est.solver.message = "no descent usable; the prior's mean";
   }
+  x[0] = best(0);
+  x[1] = best(1);
+  x[2] = best(2);
   est.pad = Pad{best(0), best(1), best(2)};
+  for (int k = 0; k < 3; ++k) est.solver.at_bounds += std::abs(best(k)) >= 1.0;
   est.cost = best_cost;
   est.observed_peps = static_cast<int>(used.size());
   est.tracking_ok = true;

@@ -24,13 +24,16 @@
 // box and runs local Levenberg-Marquardt descents (ceres::TinySolver on
 // FrameResiduals, the robust loss folded into the residuals: same E, no
 // allocation) from the distinct starts in this order: the warm start
-// (previous frame), the best grid point, a closed-form start (weighted linear
-// least squares in the lifted unknowns [P^2, A^2, D^2, P, A, D]), the other
-// local minima of the grid, the prior's mean. The descents are unbounded (the
-// model is defined everywhere and the prior keeps E coercive); when the best
-// one ends outside the box, a bounded ceres::Solve (PepResidual with
-// ceres::CauchyLoss/HuberLoss scaled by c_i, GaussianPadPrior, bounds
-// [-1, 1]) polishes it from its projection onto the box. Lowest E wins.
+// (previous frame), a closed-form start (weighted linear least squares in
+// the lifted unknowns [P^2, A^2, D^2, P, A, D]), the local minima of the
+// grid from the lowest, the prior's mean; a start next to a minimum already
+// found is skipped. The box is kept by an active set: a coordinate that
+// leaves it is held at its bound while the others descend, and released when
+// E's gradient points back into the box. Lowest E wins. (ceres::Solve with
+// parameter bounds was tried: ~100 us per solve and slow to converge on a
+// bound; the Ceres problem of PepResidual + scaled Cauchy/Huber loss +
+// GaussianPadPrior + bounds is still built for ceres::Covariance, and tested
+// to have the same E.)
 //
 // Uncertainty: the 3x3 covariance is the inverse Gauss-Newton Hessian at the
 // solution, H = sum_i c_i rho'(z_i^2) grad z_i grad z_i^T + Sigma0^-1, which
@@ -85,7 +88,7 @@ struct EstimatorOptions {
   // Multi-start: points per axis of the screening grid over [-1, 1]^3. >= 2.
   int grid_points_per_axis = 5;
   // Multi-start: at most this many local descents per frame. >= 1.
-  int max_local_solves = 3;
+  int max_local_solves = 4;
   // Starts closer than this (Euclidean, PAD units) are merged. >= 0.
   double start_merge_distance = 0.15;
   // Levenberg-Marquardt iterations per local descent. >= 1.
@@ -107,10 +110,10 @@ struct EstimatorOptions {
 // Solver statistics of one Estimate. The defaults say "not run".
 struct EstimateSolverSummary {
   int starts_considered = 0;   // distinct starts after merging
-  int local_solves = 0;        // TinySolver descents run
-  int bounded_solves = 0;      // bounded ceres::Solve polishes run (0 or 1)
-  int iterations = 0;          // iterations of all of them together
-  bool converged = false;      // the winning solve stopped on a tolerance
+  int local_solves = 0;        // descents run (each with its active-set rounds)
+  int iterations = 0;          // TinySolver iterations of all of them together
+  int at_bounds = 0;           // coordinates of the answer on the box's bounds
+  bool converged = false;      // the winning descent stopped on a tolerance
   bool covariance_ok = false;  // ceres::Covariance succeeded
   std::string message = "not run";
 };

@@ -128,6 +128,8 @@ T RobustScale(int kind, double k, const T& s) {
 //   rt_i(x) = sqrt(c_i) z_i(x) sqrt(rho(z_i^2) / z_i^2),  i = 0..17
 //             (1/2 rt_i^2 = 1/2 c_i rho(z_i^2); rt_i = 0 for an unused PEP)
 //   rt_18..20(x) = S (x - m)                               the prior
+// For the box [-1, 1]^3 (an active-set method) some coordinates can be held
+// at a value: x_k is then replaced by that constant (zero derivative).
 class FrameResiduals {
  public:
   static constexpr int kResiduals = 21;
@@ -144,8 +146,17 @@ class FrameResiduals {
     sqrt_c_[i] = std::sqrt(confidence);
   }
 
+  void Hold(int k, double value) {
+    held_[k] = true;
+    held_value_[k] = value;
+  }
+  void Release(int k) { held_[k] = false; }
+  bool held(int k) const { return held_[k]; }
+
   template <typename T>
-  bool operator()(const T* x, T* r) const {
+  bool operator()(const T* x_in, T* r) const {
+    T x[3];
+    for (int k = 0; k < 3; ++k) x[k] = held_[k] ? T(held_value_[k]) : x_in[k];
     for (int i = 0; i < 18; ++i) {
       if (sqrt_c_[i] == 0.0) {
         r[i] = T(0.0);
@@ -164,6 +175,8 @@ class FrameResiduals {
   std::array<PepResidual, 18> peps_{};
   std::array<double, 18> sqrt_c_{};
   GaussianPadPrior prior_;
+  std::array<bool, 3> held_{false, false, false};
+  std::array<double, 3> held_value_{0.0, 0.0, 0.0};
 };
 
 }  // namespace padface

@@ -1,0 +1,149 @@
+// padface estimate --peps FILE.csv [-o OUT.csv]: PAD from rows of observed
+// PEPs (the inverse of the PAD -> PEP model), one PAD row per PEP row.
+//
+// Input: the format of padface/inverse/pep_rows.h (optional frame, timestamp,
+// tracking_ok; the PEP codes 1.1L ... 4.2, empty cell or absent column =
+// missing; optional conf_<code> in [0, 1]; other columns ignored).
+// Output CSV, one row per input row:
+//   frame,timestamp,tracking_ok,P,A,D,sigma_P,sigma_A,sigma_D,residual_rms,
+//   observed_peps,outlier_peps,nearest_word
+// frame: the input's, else the row index from 0; timestamp: the input's, else
+// frame / --fps. Without --temporal every row is estimated on its own (prior
+// toward neutral; rows may be unrelated); with --temporal the rows are one
+// clip in time order and the temporal prior links them (timestamps must
+// increase). The whole input is checked before anything is written, and the
+// output file is written atomically: on failure nothing is written.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include <fmt/core.h>
+
+#include "commands.h"
+#include "model_options.h"
+#include "padface/core/csv.h"
+#include "padface/core/emotion_words.h"
+#include "padface/core/io.h"
+#include "padface/inverse/estimator.h"
+#include "padface/inverse/pep_rows.h"
+
+namespace padface::app {
+namespace {
+
+struct EstimateOptions {
+  std::string peps;
+  std::string output;
+  bool temporal = false;
+  double fps = 30.0;
+  double drift = PadFilterOptions{}.drift_sd_per_sqrt_s;
+  std::string vocabulary = "paper";
+  ModelPaths models;
+};
+
+int RunEstimate(const EstimateOptions& o) {
+  const auto vocab = VocabularyFromName(o.vocabulary);
+  if (!vocab) {
+    std::cerr << "padface estimate: --vocabulary: unknown '" << o.vocabulary
+              << "' (paper, rm or jaffe)\n";
+    return kExitUsage;
+  }
+  auto model = LoadPadPep(o.models);
+  if (!model) {
+    std::cerr << "padface estimate: " << model.error().message << "\n";
+    return kExitFailure;
+  }
+  auto table = CsvTable::Load(o.peps);
+  if (!table) {
+    std::cerr << "padface estimate: " << table.error().message << "\n";
+    return kExitFailure;
+  }
+  auto rows = ParsePepRows(*table);
+  if (!rows) {
+    std::cerr << "padface estimate: " << rows.error().message << "\n";
+    return kExitFailure;
+  }
+  EstimatorOptions eo;
+  eo.vocabulary = *vocab;
+  auto estimator = PadEstimator::Create(*model, eo);
+  if (!estimator) {
+    std::cerr << "padface estimate: " << estimator.error().message << "\n";
+    return kExitFailure;
+  }
+  PadFilterOptions fo;
+  fo.temporal = true;
+  fo.drift_sd_per_sqrt_s = o.drift;
+  auto filter = PadFilter::Create(*estimator, fo);
+  if (!filter) {
+    std::cerr << "padface estimate: " << filter.error().message << "\n";
+    return kExitFailure;
+  }
+
+  std::string out =
+      "frame,timestamp,tracking_ok,P,A,D,sigma_P,sigma_A,sigma_D,residual_rms,observed_peps,"
+      "outlier_peps,nearest_word\n";
+  for (size_t r = 0; r < rows->rows.size(); ++r) {
+    const PepRow& row = rows->rows[r];
+    const long frame = row.frame ? *row.frame : static_cast<long>(r);
+    const double t = row.timestamp_s ? *row.timestamp_s : static_cast<double>(frame) / o.fps;
+    PadEstimate e;
+    if (o.temporal) {
+      auto u = filter->Update(t, row.observation, row.tracking_ok);
+      if (!u) {
+        std::cerr << "padface estimate: " << o.peps << ":" << row.line << ": " << u.error().message
+                  << "\n";
+        return kExitFailure;
+      }
+      e = *u;
+    } else {
+      e = row.tracking_ok ? estimator->Estimate(row.observation)
+                          : estimator->Estimate(PepObservation{});
+      e.tracking_ok = row.tracking_ok;
+    }
+    out += fmt::format("{},{:.6f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{},{},{},{}\n", frame,
+                       t, row.tracking_ok ? 1 : 0, e.pad.p, e.pad.a, e.pad.d, e.sigma.p, e.sigma.a,
+                       e.sigma.d,
+                       e.observed_peps > 0 ? fmt::format("{:.6f}", e.residual_rms) : std::string(),
+                       e.observed_peps, e.outlier_peps, CsvField(std::string(e.nearest_word)));
+  }
+  if (o.output.empty() || o.output == "-") {
+    std::fwrite(out.data(), 1, out.size(), stdout);
+    return kExitOk;
+  }
+  Status s = WriteFileAtomic(o.output, out);
+  if (!s) {
+    std::cerr << "padface estimate: " << s.error().message << "\n";
+    return kExitFailure;
+  }
+  std::cerr << fmt::format("padface estimate: {} rows -> {}\n", rows->rows.size(), o.output);
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddEstimateCommand(CLI::App& app, int* rc) {
+  auto opts = std::make_shared<EstimateOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "estimate", "the inverse: PAD (with sigmas, fit residual, nearest word) from rows of PEPs");
+  sub->add_option("--peps", opts->peps,
+                  "CSV of PEP rows: optional frame, timestamp (s), tracking_ok; PEP columns "
+                  "1.1L ... 4.2 (empty = missing); optional conf_1.1L ... in [0, 1]")
+      ->required();
+  sub->add_option("-o,--output", opts->output, "CSV to write (default: standard output)");
+  sub->add_flag("--temporal", opts->temporal,
+                "rows are one clip in time order: apply the temporal prior");
+  sub->add_option("--fps", opts->fps, "frame rate for timestamps when the input has none")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--drift", opts->drift,
+                  "temporal prior: PAD drift sd per sqrt(second); larger = more responsive")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--vocabulary", opts->vocabulary, "nearest word from: paper, rm, jaffe")
+      ->capture_default_str();
+  sub->add_option("--pad-pep", opts->models.pad_pep,
+                  "PAD-to-PEP model file (default: the shipped models/pad_pep.json)");
+  sub->callback([opts, rc] { *rc = RunEstimate(*opts); });
+}
+
+}  // namespace padface::app
