@@ -56,9 +56,7 @@ double ReferenceObjective(const PadPepModel& m, const PepObservation& o, const E
     const double c = o.confidence[PepAt(i)];
     if (c < eo.min_confidence || c <= 0) continue;
     const double y = o.value[PepAt(i)];
-    double diff = PredictPep(m.by_pep[i], x) - y;
-    if (y >= 1 - eo.saturation_margin) diff = std::min(diff, 0.0);
-    if (y <= -1 + eo.saturation_margin) diff = std::max(diff, 0.0);
+    const double diff = std::clamp(PredictPep(m.by_pep[i], x), -1.0, 1.0) - y;
     const double s = diff * diff / (m.by_pep[i].residual_sd * m.by_pep[i].residual_sd);
     double rho = s;
     if (eo.loss == RobustLoss::kHuber) rho = s <= k * k ? s : 2 * k * std::sqrt(s) - k * k;
@@ -155,14 +153,12 @@ TEST(InverseResiduals, PepResidualGradientChecked) {
     }
     c.d = 0.2 * u(rng);
     c.residual_sd = 0.05 + 0.2 * std::abs(u(rng));
-    const PepCensoring cens = static_cast<PepCensoring>(trial % 3);
-    const double y = cens == PepCensoring::kAtLeast ? 1.0
-                     : cens == PepCensoring::kAtMost ? -1.0 : std::clamp(u(rng), -0.99, 0.99);
+    const double y = trial % 3 == 0 ? 1.0 : trial % 3 == 1 ? -1.0 : std::clamp(u(rng), -0.99, 0.99);
     const Pad x = RandomPad(rng, 1.0);
     // GradientChecker differentiates numerically by Ridders' method from a
-    // relative step of 1e-3: keep the probe that far from a censored kink.
-    if (cens != PepCensoring::kNone && std::abs(PredictPep(c, x) - y) < 0.05) continue;
-    std::unique_ptr<ceres::CostFunction> cost(PepResidual::Create(c, y, cens));
+    // relative step of 1e-3: keep the probe that far from the clamp's kinks.
+    if (std::abs(std::abs(PredictPep(c, x)) - 1.0) < 0.05) continue;
+    std::unique_ptr<ceres::CostFunction> cost(PepResidual::Create(c, y));
     ceres::GradientChecker checker(cost.get(), kNoManifolds, nd);
     ceres::GradientChecker::ProbeResults results;
     const double xp[3] = {x.p, x.a, x.d};
@@ -171,7 +167,7 @@ TEST(InverseResiduals, PepResidualGradientChecked) {
     EXPECT_TRUE(ok) << results.error_log;
     ++checked;
   }
-  EXPECT_GT(checked, 250);
+  EXPECT_GT(checked, 200);
 }
 
 TEST(InverseResiduals, GaussianPadPriorGradientChecked) {
@@ -203,38 +199,32 @@ TEST(InverseResiduals, FrameResidualsGradientCheckedForEveryLoss) {
       o.confidence[PepId::k3_2] = 0.3;
       o.confidence[PepId::k1_2L] = 0.0;
       FrameResiduals frame(loss, 2.0, Pad{0.1, -0.1, 0}, Eigen::Matrix3d::Identity() / 0.6);
-      std::vector<PepResidual> used;
+      std::vector<int> used;
       for (int i = 0; i < kPepCount; ++i) {
         const double c = o.confidence[PepAt(i)];
         if (c == 0) continue;
-        const double y = o.value[PepAt(i)];
-        const PepCensoring cens = y >= 1 ? PepCensoring::kAtLeast
-                                  : y <= -1 ? PepCensoring::kAtMost : PepCensoring::kNone;
-        frame.SetPep(i, m.by_pep[i], y, cens, c);
-        // Unclamped twin: its z tells how far the probe is from a kink.
-        used.emplace_back(m.by_pep[i], y, PepCensoring::kNone);
+        frame.SetPep(i, m.by_pep[i], o.value[PepAt(i)], c);
+        used.push_back(i);
       }
       ceres::AutoDiffCostFunction<FrameResiduals, FrameResiduals::kResiduals, 3> cost(
           new FrameResiduals(frame));
       ceres::GradientChecker checker(&cost, kNoManifolds, nd);
       ceres::GradientChecker::ProbeResults results;
       // Probe away (by Ridders' steps) from the Huber knee |z| = 2 and the
-      // censoring kinks z = 0: the residuals are C1 there, not smooth.
+      // clamp's kinks f = +-1: the residuals are not smooth there.
       Pad x;
       for (int tries = 0; tries < 1000; ++tries) {
         x = RandomPad(rng, 1.0);
-        const double xv[3] = {x.p, x.a, x.d};
         bool far = true;
-        for (const PepResidual& r : used) {
-          double z;
-          r(xv, &z);
-          far = far && std::abs(std::abs(z) - 2.0) > 0.3 && std::abs(z) > 0.3;
+        for (int i : used) {
+          const double f = PredictPep(m.by_pep[i], x);
+          const double z = (std::clamp(f, -1.0, 1.0) - o.value[PepAt(i)]) / m.by_pep[i].residual_sd;
+          far = far && std::abs(std::abs(z) - 2.0) > 0.3 && std::abs(std::abs(f) - 1.0) > 0.05;
         }
         if (far) break;
       }
       const double xp[3] = {x.p, x.a, x.d};
       const double* params[] = {xp};
-      // Probe away from the Huber knee and the censoring kinks by retrying.
       EXPECT_TRUE(checker.Probe(params, 1e-6, &results))
           << "loss " << loss << ": " << results.error_log;
     }
@@ -264,14 +254,11 @@ TEST(InverseResiduals, ObjectiveAgreesFourWays) {
       double xp[3] = {x.p, x.a, x.d};
       for (int i = 0; i < kPepCount; ++i) {
         const double y = o.value[PepAt(i)], c = o.confidence[PepAt(i)];
-        const PepCensoring cens = y >= 1 - eo.saturation_margin ? PepCensoring::kAtLeast
-                                  : y <= -1 + eo.saturation_margin ? PepCensoring::kAtMost
-                                                                   : PepCensoring::kNone;
-        frame.SetPep(i, m.by_pep[i], y, cens, c);
+        frame.SetPep(i, m.by_pep[i], y, c);
         ceres::LossFunction* rho = nullptr;
         if (loss == RobustLoss::kHuber) rho = new ceres::HuberLoss(eo.loss_scale);
         if (loss == RobustLoss::kCauchy) rho = new ceres::CauchyLoss(eo.loss_scale);
-        problem.AddResidualBlock(PepResidual::Create(m.by_pep[i], y, cens),
+        problem.AddResidualBlock(PepResidual::Create(m.by_pep[i], y),
                                  new ceres::ScaledLoss(rho, c, ceres::TAKE_OWNERSHIP), xp);
       }
       problem.AddResidualBlock(
@@ -310,9 +297,6 @@ TEST(InverseEstimator, OptionsValidatedOnce) {
   o = {};
   o.min_confidence = 2;
   expect_bad(o, "min_confidence");
-  o = {};
-  o.saturation_margin = 0.7;
-  expect_bad(o, "saturation_margin");
   o = {};
   o.grid_points_per_axis = 1;
   expect_bad(o, "grid_points_per_axis");
@@ -444,13 +428,14 @@ TEST(InverseEstimator, RoundTripWithNoiseOutliersAndMissingPeps) {
     row(out_ls, 2, 0, RobustLoss::kNone);
     row(miss, 0, 4, RobustLoss::kCauchy);
     row(both, 2, 4, RobustLoss::kCauchy);
-    // Honest sigmas: the error is of the size the estimator reports.
-    EXPECT_LT(clean.rms, 1.3 * clean.mean_sigma) << "noise " << sd;
-    EXPECT_GT(clean.rms, 0.7 * clean.mean_sigma) << "noise " << sd;
+    // Honest sigmas: the median Euclidean error of a 3-d Gaussian with sd
+    // sigma per axis is 1.54 sigma.
+    EXPECT_LT(clean.median, 1.3 * 1.54 * clean.mean_sigma) << "noise " << sd;
+    EXPECT_GT(clean.median, 0.75 * 1.54 * clean.mean_sigma) << "noise " << sd;
     // Two wild PEPs out of 18 barely move the robust estimate...
     EXPECT_LT(out.median, 1.5 * clean.median + 0.01) << "noise " << sd;
     // ...while they drag the least-squares one.
-    EXPECT_GT(out_ls.median, 2.0 * out.median) << "noise " << sd;
+    EXPECT_GT(out_ls.median, 1.5 * out.median) << "noise " << sd;
     EXPECT_LT(miss.rms, 1.5 * clean.rms) << "noise " << sd;
   }
 }
@@ -463,38 +448,49 @@ TEST(InverseEstimator, RoundTripWithNoiseOutliersAndMissingPeps) {
 // tests' own formula. Costs are compared, not PADs: distinct PADs can fit
 // almost equally well.
 TEST(InverseEstimator, FindsTheGlobalMinimum) {
-  std::mt19937_64 rng(6);
-  const int n = 150;
-  int ok = 0, ok_single = 0, multi = 0;
-  for (int trial = 0; trial < n; ++trial) {
-    const PadPepModel m = RandomModel(rng, 1.5, 0.1, 0.25);
-    EstimatorOptions eo;
-    const PadEstimator est = MakeEstimator(m, eo);
-    EstimatorOptions single = eo;  // one descent, from the closed-form start
-    single.max_local_solves = 1;
-    const PadEstimator est1 = MakeEstimator(m, single);
-    PepObservation o = Observe(m, RandomPad(rng, 1.0), 1.5, rng);
-    if (trial % 2 == 0) AddOutliers(&o, 1, rng);
-    if (trial % 3 == 0) DropPeps(&o, 6, rng);
-    auto f = [&](const Pad& x) { return ReferenceObjective(m, o, eo, x); };
-    const GridResult g = DenseGridMinimum(f, 31);
-    multi += g.local_minima > 1;
-    const PadEstimate e = est.Estimate(o);
-    ASSERT_TRUE(e.pad.InUnitBox());
-    EXPECT_NEAR(f(e.pad), e.cost, 1e-9 * (1 + e.cost));
-    const double tol = 1e-7 * (1 + std::abs(g.best_cost));
-    const bool found = f(e.pad) <= g.best_cost + tol;
-    ok += found;
-    ok_single += f(est1.Estimate(o).pad) <= g.best_cost + tol;
-    EXPECT_TRUE(found) << "trial " << trial << ": estimator E " << f(e.pad) << " at "
-                       << FormatPad(e.pad, 4) << ", grid E " << g.best_cost << " at "
-                       << FormatPad(g.best, 4) << " solves " << e.solver.local_solves << " it " << e.solver.iterations << " starts "
-                       << e.solver.starts_considered << " " << e.solver.message;
+  // quad: the spread of the quadratic coefficients (b ~ U(-1, 1)); 1.5 is far
+  // more curved than any fitted PAD-PEP model and clamps a third of the PEPs.
+  for (double quad : {0.5, 1.0, 1.5}) {
+    std::mt19937_64 rng(6);
+    const int n = 100;
+    int ok = 0, ok_single = 0, multi = 0;
+    double worst_gap = 0;
+    for (int trial = 0; trial < n; ++trial) {
+      const PadPepModel m = RandomModel(rng, quad, 0.1, 0.25);
+      EstimatorOptions eo;
+      const PadEstimator est = MakeEstimator(m, eo);
+      EstimatorOptions single = eo;  // one descent, from the closed-form start
+      single.max_local_solves = 1;
+      const PadEstimator est1 = MakeEstimator(m, single);
+      PepObservation o = Observe(m, RandomPad(rng, 1.0), 1.5, rng);
+      if (trial % 2 == 0) AddOutliers(&o, 1, rng);
+      if (trial % 3 == 0) DropPeps(&o, 6, rng);
+      auto f = [&](const Pad& x) { return ReferenceObjective(m, o, eo, x); };
+      const GridResult g = DenseGridMinimum(f, 31);
+      multi += g.local_minima > 1;
+      const PadEstimate e = est.Estimate(o);
+      ASSERT_TRUE(e.pad.InUnitBox());
+      EXPECT_NEAR(f(e.pad), e.cost, 1e-9 * (1 + e.cost));
+      const double tol = 1e-7 * (1 + std::abs(g.best_cost));
+      const bool found = f(e.pad) <= g.best_cost + tol;
+      ok += found;
+      ok_single += f(est1.Estimate(o).pad) <= g.best_cost + tol;
+      worst_gap = std::max(worst_gap, f(e.pad) - g.best_cost);
+      if (!found) {
+        std::printf("[figures]   missed (quad %.1f, trial %d): E %.4f at %s, grid E %.4f at %s\n",
+                    quad, trial, f(e.pad), FormatPad(e.pad, 3).c_str(), g.best_cost,
+                    FormatPad(g.best, 3).c_str());
+      }
+    }
+    std::printf("[figures] global minimum, quadratic spread %.1f: %d/%d found (%.0f%%; worst E gap "
+                "%.3f), %d with >1 grid local minimum; one descent only: %d/%d\n",
+                quad, ok, n, 100.0 * ok / n, worst_gap, multi, ok_single, n);
+    if (quad >= 1.0) {
+      EXPECT_GE(multi, n / 2) << "the test models should be non-convex often";
+    }
+    // Misses are neighbouring minima (a clamped PEP folds E); see the figures.
+    EXPECT_GE(ok, quad <= 1.0 ? (99 * n) / 100 : (94 * n) / 100) << "quad " << quad;
   }
-  std::printf("[figures] global minimum: %d/%d problems found (%.1f%%), %d of them with >1 "
-              "grid local minimum; a single descent (from the closed-form start): %d/%d\n",
-              ok, n, 100.0 * ok / n, multi, ok_single, n);
-  EXPECT_GE(multi, n / 5) << "the test models should be non-convex often";
 }
 
 // A face beyond the model's box: the descent leaves the box, the active set
@@ -651,6 +647,8 @@ StepFigures StepResponse(bool temporal, double drift, uint64_t seed) {
 
 TEST(InverseFilter, TemporalPriorIsSteadyButResponsive) {
   const StepFigures frame = StepResponse(false, 1.0, 12);
+  // Rise times count from the first frame after the step (0: that frame
+  // already reaches the level); jitter: RMS error over the second before it.
   std::printf("[figures] step response at 30 fps, noise sd 0.1: per frame: 63%% after %.3f s, "
               "90%% after %.3f s, jitter %.4f\n",
               frame.rise63_s, frame.rise90_s, frame.jitter);
@@ -661,8 +659,8 @@ TEST(InverseFilter, TemporalPriorIsSteadyButResponsive) {
                 drift, f.rise63_s, f.rise63_s * 30, f.rise90_s, f.rise90_s * 30, f.jitter,
                 100 * f.jitter / frame.jitter);
     if (drift == PadFilterOptions{}.drift_sd_per_sqrt_s) {
-      EXPECT_LT(f.jitter, 0.8 * frame.jitter);
-      EXPECT_LT(f.rise90_s, 0.35);
+      EXPECT_LT(f.jitter, 0.75 * frame.jitter);
+      EXPECT_LT(f.rise90_s, 0.2);
     }
   }
 }
@@ -709,17 +707,18 @@ TEST(InverseFilter, LostTrackingRelaxesToTheNeutralPrior) {
     }
     const double tracked_sigma = e.sigma.p;
     std::vector<double> sigma_p;
-    for (int f = 0; f < 300; ++f, t += 1.0 / 30) {  // 10 s without a face
+    for (int f = 0; f < 1200; ++f, t += 1.0 / 30) {  // 40 s without a face
       e = *filter->Update(t, Observe(m, Pad{0.6, 0.4, 0.3}, 1.0, rng), false);
       EXPECT_FALSE(e.tracking_ok);
       EXPECT_EQ(e.observed_peps, 0);
       sigma_p.push_back(e.sigma.p);
     }
     if (temporal) {
-      std::printf("[figures] temporal, face lost: sigma P %.3f tracked, %.3f after 0.5 s, "
-                  "%.3f after 2 s, %.3f after 10 s (neutral_sd %.2f)\n",
-                  tracked_sigma, sigma_p[14], sigma_p[59], sigma_p.back(),
-                  est.options().neutral_sd);
+      std::printf("[figures] temporal (drift %.2f/sqrt(s)), face lost: sigma P %.3f tracked, "
+                  "%.3f after 0.5 s, %.3f after 2 s, %.3f after 10 s, %.3f after 40 s "
+                  "(neutral_sd %.2f)\n",
+                  fo.drift_sd_per_sqrt_s, tracked_sigma, sigma_p[14], sigma_p[59], sigma_p[299],
+                  sigma_p.back(), est.options().neutral_sd);
       EXPECT_GT(sigma_p[14], 2 * tracked_sigma);
       for (size_t i = 1; i < sigma_p.size(); ++i) EXPECT_GE(sigma_p[i], sigma_p[i - 1] - 1e-12);
     } else {

@@ -28,7 +28,6 @@ struct UsedPep {
   int index;
   double y;
   double confidence;
-  PepCensoring censoring;
 };
 
 std::vector<UsedPep> UsedPeps(const PepObservation& obs, const EstimatorOptions& o) {
@@ -40,10 +39,7 @@ std::vector<UsedPep> UsedPeps(const PepObservation& obs, const EstimatorOptions&
     PADFACE_CHECK(std::isfinite(c) && c >= 0.0 && c <= 1.0, "PEP confidence must be in [0, 1]");
     if (c < o.min_confidence || c <= 0.0) continue;
     PADFACE_CHECK(std::isfinite(y), "observed PEP must be finite");
-    PepCensoring cens = PepCensoring::kNone;
-    if (y >= 1.0 - o.saturation_margin) cens = PepCensoring::kAtLeast;
-    if (y <= -1.0 + o.saturation_margin) cens = PepCensoring::kAtMost;
-    used.push_back({i, y, c, cens});
+    used.push_back({i, y, c});
   }
   return used;
 }
@@ -94,7 +90,7 @@ ceres::LossFunction* MakeLoss(const EstimatorOptions& o, double confidence) {
 // Normalised residual z_i, as PepResidual computes it (double only).
 double PepZ(const PadPepCoefficients& c, const UsedPep& u, const double* x) {
   double z = 0.0;
-  PepResidual(c, u.y, u.censoring)(x, &z);
+  PepResidual(c, u.y)(x, &z);
   return z;
 }
 
@@ -112,8 +108,8 @@ double PriorCost(const PadPrior& prior, const Eigen::Matrix3d& s, const double* 
   return 0.5 * r.squaredNorm();
 }
 
-// The closed-form start: weighted linear least squares of the uncensored
-// PEPs in the lifted unknowns u = [P^2, A^2, D^2, P, A, D] (a ridge toward the
+// The closed-form start: weighted linear least squares of the PEPs inside
+// (-1, 1) in the lifted unknowns u = [P^2, A^2, D^2, P, A, D] (a ridge toward the
 // prior keeps it determined for linear models or few PEPs), x = clamp(u[3..5]).
 Pad LiftedLinearStart(const PadPepModel& model, const std::vector<UsedPep>& used,
                       const PadPrior& prior, double neutral_sd) {
@@ -128,7 +124,7 @@ Pad LiftedLinearStart(const PadPepModel& model, const std::vector<UsedPep>& used
     g(3 + k) += ridge * m;
   }
   for (const UsedPep& u : used) {
-    if (u.censoring != PepCensoring::kNone) continue;
+    if (std::abs(u.y) >= 1.0) continue;  // at the clamp: not a linear equation
     const PadPepCoefficients& c = model.by_pep[u.index];
     Eigen::Matrix<double, 6, 1> row;
     row << c.a[0], c.a[1], c.a[2], c.b[0], c.b[1], c.b[2];
@@ -159,9 +155,6 @@ Status EstimatorOptions::Validate() const {
   }
   if (!(min_confidence >= 0.0 && min_confidence <= 1.0)) {
     return bad("min_confidence", "must be in [0, 1], got " + Num(min_confidence));
-  }
-  if (!(saturation_margin >= 0.0 && saturation_margin < 0.5)) {
-    return bad("saturation_margin", "must be in [0, 0.5), got " + Num(saturation_margin));
   }
   if (grid_points_per_axis < 2 || grid_points_per_axis > 41) {
     return bad("grid_points_per_axis", "must be in [2, 41], got " + std::to_string(grid_points_per_axis));
@@ -257,10 +250,8 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
         for (int ia = 0; ia < n; ++ia) {
           const double fpa = f_pa[ip * n + ia];
           for (int id = 0; id < n; ++id, ++idx) {
-            double diff = fpa + term[2 * n + id] - u.y;
-            if (u.censoring == PepCensoring::kAtLeast && diff > 0.0) diff = 0.0;
-            if (u.censoring == PepCensoring::kAtMost && diff < 0.0) diff = 0.0;
-            const double z = diff * inv_sd;
+            const double f = std::clamp(fpa + term[2 * n + id], -1.0, 1.0);
+            const double z = (f - u.y) * inv_sd;
             if (in_product) {
               product[idx] *= 1.0 + z * z / k2;
               if (product[idx] > 1e100) {
@@ -335,7 +326,7 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
   // --- Local descents (TinySolver, unbounded) from the first starts.
   FrameResiduals frame(static_cast<int>(o.loss), o.loss_scale, prior.mean, sqrt_info);
   for (const UsedPep& u : used) {
-    frame.SetPep(u.index, model_.by_pep[u.index], u.y, u.censoring, u.confidence);
+    frame.SetPep(u.index, model_.by_pep[u.index], u.y, u.confidence);
   }
   using AutoDiffFrame = ceres::TinySolverAutoDiffFunction<FrameResiduals, FrameResiduals::kResiduals, 3>;
   const AutoDiffFrame frame_fn(frame);
@@ -417,7 +408,7 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
   auto build_problem = [&] {
     problem = std::make_unique<ceres::Problem>();
     for (const UsedPep& u : used) {
-      problem->AddResidualBlock(PepResidual::Create(model_.by_pep[u.index], u.y, u.censoring),
+      problem->AddResidualBlock(PepResidual::Create(model_.by_pep[u.index], u.y),
                                 MakeLoss(o, u.confidence), x);
     }
     problem->AddResidualBlock(GaussianPadPrior::Create(prior.mean, sqrt_info), nullptr, x);
@@ -447,7 +438,7 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
     const Jet xj[3] = {Jet(x[0], 0), Jet(x[1], 1), Jet(x[2], 2)};
     for (const UsedPep& u : used) {
       Jet zj;
-      PepResidual(model_.by_pep[u.index], u.y, u.censoring)(xj, &zj);
+      PepResidual(model_.by_pep[u.index], u.y)(xj, &zj);
       const double z = zj.a;
       sum_cz2 += u.confidence * z * z;
       sum_c += u.confidence;

@@ -6,18 +6,21 @@
 // minimises (a MAP estimate under a Gaussian prior)
 //   E(x) = sum_i 1/2 c_i rho(z_i(x)^2) + 1/2 (x - m)^T Sigma0^-1 (x - m)
 // where, for every PEP i with confidence c_i >= min_confidence,
-//   z_i(x) = (f_i(x) - y_i) / sigma_i,  f_i = Eq. 3 of the paper (unclamped),
+//   z_i(x) = (clamp(f_i(x), -1, 1) - y_i) / sigma_i,  f_i = Eq. 3 of the paper,
 //   sigma_i = the model's residual_sd of PEP i (its spread on validation data),
 //   rho     = the robust loss (Cauchy by default, scale in units of sigma_i),
 // and N(m, Sigma0) is the prior: the weak prior toward neutral (per frame), or
 // the previous frame's posterior carried forward in time (PadFilter).
 //
-// The forward model clamps PEPs to [-1, 1] (PadToPeps). The inverse compares
-// observations inside (-1, 1) with the unclamped model, and treats an
-// observation at the clamp (|y_i| >= 1 - saturation_margin) as censored: it
-// says only "the model's value is at least +1" (or at most -1), so its
-// residual is one-sided (see PepResidual in residuals.h). Noise-free data
-// from PadToPeps is therefore explained exactly by the true PAD.
+// The forward model clamps PEPs to [-1, 1] (PadToPeps), and so does the
+// inverse: it fits the clamped model, y_i = clamp(f_i(x)) + noise. An
+// observation at the clamp (y_i = +1) is met by every x whose model value
+// reaches +1 or beyond (a one-sided residual); where the model is beyond the
+// clamp, that PEP says nothing about x (zero derivative, no information in
+// the covariance). Noise-free data from PadToPeps is explained exactly by the
+// true PAD. (An unclamped model with one-sided residuals only for y at +-1
+// was tried first: noisy PEPs of a saturated face, y = 1 - |noise|, then
+// dragged the estimate and the sigmas were overconfident.)
 //
 // Global minimum: E can have several local minima (the model is quadratic, the
 // robust loss redescends). Each frame evaluates E on a coarse grid over the
@@ -82,15 +85,12 @@ struct EstimatorOptions {
   double neutral_sd = 0.6;
   // PEPs whose confidence is below this are missing. In [0, 1].
   double min_confidence = 1e-6;
-  // An observation with |y| >= 1 - saturation_margin is at the clamp and
-  // censored. In [0, 0.5).
-  double saturation_margin = 1e-6;
   // Multi-start: points per axis of the screening grid over [-1, 1]^3. >= 2.
-  int grid_points_per_axis = 5;
+  int grid_points_per_axis = 7;
   // Multi-start: at most this many local descents per frame. >= 1.
-  int max_local_solves = 4;
+  int max_local_solves = 6;
   // Starts closer than this (Euclidean, PAD units) are merged. >= 0.
-  double start_merge_distance = 0.15;
+  double start_merge_distance = 0.05;
   // Levenberg-Marquardt iterations per local descent. >= 1.
   int max_iterations = 50;
   // Compute the 3x3 covariance (needed by PadFilter's temporal prior).
@@ -185,7 +185,7 @@ struct PadFilterOptions {
   // relaxes toward neutral with time constant tau = 2 neutral_sd^2 /
   // drift_sd^2, so that its stationary spread is the neutral prior. Larger:
   // more responsive, less smooth. > 0.
-  double drift_sd_per_sqrt_s = 1.0;
+  double drift_sd_per_sqrt_s = 0.25;
 
   Status Validate() const;
 };

@@ -15,47 +15,35 @@
 
 namespace padface {
 
-// How an observed PEP relates to the clamp of the forward model
-// (PadToPeps clamps every PEP to [-1, 1]).
-enum class PepCensoring {
-  kNone,     // y inside (-1, 1): y is the model's value
-  kAtLeast,  // y at the +1 clamp: the model's unclamped value is >= y
-  kAtMost,   // y at the -1 clamp: the model's unclamped value is <= y
-};
-
-// One observed PEP i against the unclamped forward model (Eq. 3), in units of
-// the PEP's residual spread sigma_i (residual_sd of the model file):
+// One observed PEP i against the forward model exactly as PadToPeps defines
+// it (Eq. 3, clamped to [-1, 1]), in units of the PEP's residual spread
+// sigma_i (residual_sd of the model file):
 //   f_i(x) = a_i . [P^2, A^2, D^2] + b_i . [P, A, D] + d_i
-//   z_i(x) = (f_i(x) - y_i) / sigma_i            kNone
-//   z_i(x) = min(f_i(x) - y_i, 0) / sigma_i      kAtLeast (y_i = +1)
-//   z_i(x) = max(f_i(x) - y_i, 0) / sigma_i      kAtMost  (y_i = -1)
-// A clamped observation only says "at least +1" ("at most -1"), so its
-// residual is one-sided: zero once the model reaches beyond the clamp. z_i is
-// continuous everywhere; its derivative jumps at f_i = y_i for a censored PEP
-// (the cost z_i^2 stays C1). The PEP's confidence c_i and the robust loss rho
-// act through the loss function: cost_i = 1/2 c_i rho(z_i^2).
+//   z_i(x) = (clamp(f_i(x), -1, 1) - y_i) / sigma_i
+// An observation at the clamp (y_i = +1) is thus met by any x whose model
+// value reaches +1 or beyond (a one-sided residual), and a model value beyond
+// the clamp carries no information about x (zero derivative). z_i is
+// continuous; its derivative jumps where f_i = +-1. The PEP's confidence c_i
+// and the robust loss rho act through the loss function:
+// cost_i = 1/2 c_i rho(z_i^2).
 class PepResidual {
  public:
   PepResidual() = default;  // a zero model with sigma 1 (placeholder of an unused PEP)
-  PepResidual(const PadPepCoefficients& c, double observed, PepCensoring censoring)
-      : a_(c.a), b_(c.b), d_(c.d), inv_sd_(1.0 / c.residual_sd), y_(observed),
-        censoring_(censoring) {}
+  PepResidual(const PadPepCoefficients& c, double observed)
+      : a_(c.a), b_(c.b), d_(c.d), inv_sd_(1.0 / c.residual_sd), y_(observed) {}
 
   template <typename T>
   bool operator()(const T* x, T* z) const {
     T f = T(d_);
     for (int k = 0; k < 3; ++k) f += (a_[k] * x[k] + b_[k]) * x[k];
-    T diff = f - y_;
-    if (censoring_ == PepCensoring::kAtLeast && diff > 0.0) diff = T(0.0);
-    if (censoring_ == PepCensoring::kAtMost && diff < 0.0) diff = T(0.0);
-    z[0] = diff * inv_sd_;
+    if (f > 1.0) f = T(1.0);
+    if (f < -1.0) f = T(-1.0);
+    z[0] = (f - y_) * inv_sd_;
     return true;
   }
 
-  static ceres::CostFunction* Create(const PadPepCoefficients& c, double observed,
-                                     PepCensoring censoring) {
-    return new ceres::AutoDiffCostFunction<PepResidual, 1, 3>(
-        new PepResidual(c, observed, censoring));
+  static ceres::CostFunction* Create(const PadPepCoefficients& c, double observed) {
+    return new ceres::AutoDiffCostFunction<PepResidual, 1, 3>(new PepResidual(c, observed));
   }
 
  private:
@@ -64,7 +52,6 @@ class PepResidual {
   double d_ = 0.0;
   double inv_sd_ = 1.0;
   double y_ = 0.0;
-  PepCensoring censoring_ = PepCensoring::kNone;
 };
 
 // A Gaussian prior on PAD, N(m, Sigma), as a residual:
@@ -140,9 +127,8 @@ class FrameResiduals {
         prior_(prior_mean, prior_sqrt_information) {
     sqrt_c_.fill(0.0);
   }
-  void SetPep(int i, const PadPepCoefficients& c, double observed, PepCensoring censoring,
-              double confidence) {
-    peps_[i] = PepResidual(c, observed, censoring);
+  void SetPep(int i, const PadPepCoefficients& c, double observed, double confidence) {
+    peps_[i] = PepResidual(c, observed);
     sqrt_c_[i] = std::sqrt(confidence);
   }
 
