@@ -1,2 +1,202 @@
 // Tests of the PEP-row reader and of `padface estimate` (run as a process).
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
+
+#include "padface/core/csv.h"
+#include "padface/core/io.h"
+#include "padface/core/model_files.h"
+#include "padface/inverse/pep_rows.h"
+#include "padface/synth/forward.h"
+
+namespace padface {
+namespace {
+
+Expected<PepRows> Parse(const std::string& text) {
+  auto t = CsvTable::Parse(text, "in.csv");
+  if (!t) return t.error();
+  return ParsePepRows(*t);
+}
+
+TEST(InversePepRows, ReadsValuesConfidencesAndMissingPeps) {
+  auto r = Parse(
+      "frame,timestamp,tracking_ok,1.1L,conf_1.1L,3.2,P,note\n"
+      "7,0.25,1,0.5,0.8,-0.25,0.1,x\n"
+      "8,0.30,0,,0.5,1,0.2,y\n");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->rows.size(), 2u);
+  EXPECT_TRUE(r->has_frame && r->has_timestamp);
+  ASSERT_EQ(r->pep_columns.size(), 2u);  // P and note are not PEPs
+  const PepRow& a = r->rows[0];
+  EXPECT_EQ(a.line, 2u);
+  EXPECT_EQ(*a.frame, 7);
+  EXPECT_DOUBLE_EQ(*a.timestamp_s, 0.25);
+  EXPECT_TRUE(a.tracking_ok);
+  EXPECT_DOUBLE_EQ(a.observation.value[PepId::k1_1L], 0.5);
+  EXPECT_DOUBLE_EQ(a.observation.confidence[PepId::k1_1L], 0.8);
+  EXPECT_DOUBLE_EQ(a.observation.value[PepId::k3_2], -0.25);
+  EXPECT_DOUBLE_EQ(a.observation.confidence[PepId::k3_2], 1.0);  // no conf column
+  EXPECT_DOUBLE_EQ(a.observation.confidence[PepId::k4_2], 0.0);  // no column: missing
+  const PepRow& b = r->rows[1];
+  EXPECT_FALSE(b.tracking_ok);
+  EXPECT_DOUBLE_EQ(b.observation.confidence[PepId::k1_1L], 0.0);  // empty cell: missing
+  EXPECT_DOUBLE_EQ(b.observation.value[PepId::k3_2], 1.0);
+}
+
+TEST(InversePepRows, BadInputNamesLineAndColumn) {
+  struct Case {
+    const char* text;
+    const char* expect;  // substring of the message
+  };
+  const Case cases[] = {
+      {"1.1L,3.2\n0.1,0.2\n0.1,abc\n", "in.csv:3: column '3.2': PEP value must be a number"},
+      {"1.1L\n1.5\n", "in.csv:2: column '1.1L': PEP value must be in [-1, 1]"},
+      {"1.1L,conf_1.1L\n0.5,1.2\n", "in.csv:2: column 'conf_1.1L': confidence must be in [0, 1]"},
+      {"1.1L,conf_1.1L\n0.5,\n", "in.csv:2: column 'conf_1.1L': confidence must be a number"},
+      {"1.1L,conf_3.2\n0.5,1\n", "column 'conf_3.2': confidence of a PEP without a value column"},
+      {"1.1L,conf_9.9\n0.5,1\n", "column 'conf_9.9': no PEP code '9.9'"},
+      {"1.1L,1.1l\n0.5,0.5\n", "column '1.1l': duplicate PEP 1.1L"},
+      {"P,A,D\n0.1,0.2,0.3\n", "no PEP column"},
+      {"tracking_ok,1.1L\nyes,0.5\n", "in.csv:2: column 'tracking_ok': tracking_ok must be 1 or 0"},
+      {"frame,1.1L\n1.5,0.5\n", "in.csv:2: column 'frame': frame must be an integer"},
+      {"timestamp,1.1L\nnan,0.5\n", "in.csv:2: column 'timestamp': timestamp must be a number"},
+      {"1.1L,3.2\n0.1\n", "in.csv:2: expected 2 fields"},
+  };
+  for (const Case& c : cases) {
+    auto r = Parse(c.text);
+    ASSERT_FALSE(r.ok()) << c.text;
+    EXPECT_NE(r.error().message.find(c.expect), std::string::npos)
+        << "input:\n" << c.text << "message: " << r.error().message;
+  }
+}
+
+// ------------------------------------------------------------------ the command
+
+class EstimateCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("padface_inverse_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  void Write(const std::string& name, const std::string& text) const {
+    ASSERT_TRUE(WriteFileAtomic(Path(name), text).ok());
+  }
+  // Runs padface with `args`; returns the exit code, stderr+stdout in *out.
+  int Run(const std::string& args, std::string* out) const {
+    const std::string cmd = std::string(PADFACE_BIN) + " " + args + " 2>&1";
+    FILE* p = ::popen(cmd.c_str(), "r");
+    std::string text;
+    char buf[4096];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) text.append(buf, n);
+    const int status = ::pclose(p);
+    *out = text;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  // A clip of PEPs from the shipped model at known PADs, every 3rd row with
+  // PEP 2.1L missing.
+  std::string Clip(const std::vector<Pad>& pads) const {
+    std::string text = "frame,timestamp";
+    for (const PepInfo& info : PepTable()) text += "," + std::string(info.code);
+    text += "\n";
+    for (size_t f = 0; f < pads.size(); ++f) {
+      const Peps peps = PadToPeps(DefaultPadPepModel(), pads[f]);
+      text += std::to_string(f) + "," + std::to_string(f / 30.0);
+      for (const PepInfo& info : PepTable()) {
+        const bool missing = f % 3 == 0 && info.id == PepId::k2_1L;
+        text += "," + (missing ? std::string() : std::to_string(peps[info.id]));
+      }
+      text += "\n";
+    }
+    return text;
+  }
+
+  std::filesystem::path dir_;
+};
+
+TEST_F(EstimateCommand, WritesOnePadRowPerPepRow) {
+  const Pad happy{0.55, 0.24, 0.28}, sad{-0.4, -0.2, -0.3};
+  std::vector<Pad> pads(10, happy);
+  pads.insert(pads.end(), 10, sad);
+  Write("in.csv", Clip(pads));
+  for (const char* mode : {"", " --temporal"}) {
+    std::string out;
+    ASSERT_EQ(Run("estimate --peps " + Path("in.csv") + " -o " + Path("out.csv") + mode, &out), 0)
+        << out;
+    auto t = CsvTable::Load(Path("out.csv"));
+    ASSERT_TRUE(t.ok()) << t.error().message;
+    ASSERT_EQ(t->rows(), pads.size());
+    for (const char* col : {"frame", "timestamp", "tracking_ok", "P", "A", "D", "sigma_P",
+                            "sigma_A", "sigma_D", "residual_rms", "observed_peps",
+                            "outlier_peps", "nearest_word"}) {
+      ASSERT_TRUE(t->Column(col).has_value()) << col;
+    }
+    const size_t p = *t->Column("P"), sp = *t->Column("sigma_P"), obs = *t->Column("observed_peps");
+    for (size_t r = 0; r < t->rows(); ++r) {
+      const double truth = pads[r].p;
+      const double est = std::stod(t->At(r, p)), sigma = std::stod(t->At(r, sp));
+      EXPECT_GT(sigma, 0.0);
+      // Noise-free PEPs of the shipped model: within 3 sigma (the prior
+      // pulls a little). With --temporal the track lags a switch of
+      // expression by a few frames: check the settled ones only.
+      if (std::string(mode).empty() || r % 10 >= 6) {
+        EXPECT_NEAR(est, truth, 3 * sigma) << "row " << r << mode;
+      }
+      EXPECT_EQ(t->At(r, obs), r % 3 == 0 ? "17" : "18");
+    }
+  }
+}
+
+TEST_F(EstimateCommand, BadInputFailsNamingLineAndColumnAndWritesNothing) {
+  Write("bad.csv", "frame,1.1L,3.2\n0,0.1,0.2\n1,0.1,zzz\n");
+  Write("out.csv", "previous contents\n");
+  std::string out;
+  EXPECT_EQ(Run("estimate --peps " + Path("bad.csv") + " -o " + Path("out.csv"), &out), 1);
+  EXPECT_NE(out.find("bad.csv:3: column '3.2'"), std::string::npos) << out;
+  EXPECT_EQ(*ReadFile(Path("out.csv")), "previous contents\n");
+
+  // Time going backwards in a clip: only an error with --temporal.
+  Write("back.csv", "timestamp,1.1L\n0.0,0.1\n0.1,0.2\n0.05,0.2\n");
+  EXPECT_EQ(Run("estimate --temporal --peps " + Path("back.csv") + " -o " + Path("out.csv"), &out),
+            1);
+  EXPECT_NE(out.find("back.csv:4: timestamp 0.05 s is not after"), std::string::npos) << out;
+  EXPECT_EQ(*ReadFile(Path("out.csv")), "previous contents\n");
+  EXPECT_EQ(Run("estimate --peps " + Path("back.csv") + " -o " + Path("out.csv"), &out), 0) << out;
+
+  EXPECT_EQ(Run("estimate --peps " + Path("missing.csv"), &out), 1);
+  EXPECT_NE(out.find("missing.csv"), std::string::npos) << out;
+  EXPECT_EQ(Run("estimate", &out), 2);  // --peps is required
+  EXPECT_EQ(Run("estimate --peps " + Path("bad.csv") + " --vocabulary klingon", &out), 2);
+  Write("model.json", "{\"oops\": 1}");
+  EXPECT_EQ(Run("estimate --peps " + Path("back.csv") + " --pad-pep " + Path("model.json"), &out), 1);
+  EXPECT_NE(out.find("model.json"), std::string::npos) << out;
+}
+
+TEST_F(EstimateCommand, LostTrackingRowsGetThePrior) {
+  Write("lost.csv", "tracking_ok,1.1L,3.2\n1,0.6,0.5\n0,0.6,0.5\n");
+  std::string out;
+  ASSERT_EQ(Run("estimate --peps " + Path("lost.csv") + " -o " + Path("out.csv"), &out), 0) << out;
+  auto t = CsvTable::Load(Path("out.csv"));
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->At(1, *t->Column("tracking_ok")), "0");
+  EXPECT_EQ(t->At(1, *t->Column("observed_peps")), "0");
+  EXPECT_NEAR(std::stod(t->At(1, *t->Column("sigma_P"))), 0.6, 1e-6);
+  EXPECT_EQ(t->At(1, *t->Column("residual_rms")), "");
+}
+
+}  // namespace
+}  // namespace padface
