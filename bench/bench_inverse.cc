@@ -6,6 +6,7 @@
 // every 3rd. Not a test: the machine is shared; compare figures within a run.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <vector>
@@ -36,13 +37,19 @@ PadPepModel RandomModel(std::mt19937_64& rng) {
   return m;
 }
 
-std::vector<PepObservation> Frames(const PadPepModel& model, int count, std::mt19937_64& rng) {
+// smooth: PAD follows a slow closed path (a clip at 30 fps) instead of
+// independent uniform draws.
+std::vector<PepObservation> Frames(const PadPepModel& model, int count, std::mt19937_64& rng,
+                                   bool smooth = false) {
   std::uniform_real_distribution<double> u(-0.9, 0.9);
   std::normal_distribution<double> g(0.0, 1.0);
   std::uniform_int_distribution<int> pick(0, padface::kPepCount - 1);
   std::vector<PepObservation> frames;
   for (int f = 0; f < count; ++f) {
-    const Pad pad{u(rng), u(rng), u(rng)};
+    const double t = f / 30.0;
+    const Pad pad = smooth ? Pad{0.7 * std::sin(0.9 * t), 0.6 * std::sin(1.3 * t + 1.0),
+                                 0.5 * std::sin(0.7 * t + 2.0)}
+                           : Pad{u(rng), u(rng), u(rng)};
     const padface::Peps clean = padface::PadToPeps(model, pad);
     PepObservation o;
     for (int i = 0; i < padface::kPepCount; ++i) {
@@ -119,8 +126,9 @@ int main() {
     fo.temporal = true;
     auto filter = padface::PadFilter::Create(*est, fo);
     double t = 0.0;
-    Print("PadFilter temporal (30 fps, warm start), with covariance",
-          Time(frames, [&](const PepObservation& obs) {
+    const std::vector<PepObservation> clip = Frames(model, 2000, rng, true);
+    Print("PadFilter temporal, a smooth 30 fps clip, with covariance",
+          Time(clip, [&](const PepObservation& obs) {
             t += 1.0 / 30.0;
             return *filter->Update(t, obs, true);
           }));

@@ -227,51 +227,61 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
   std::vector<double> grid_cost(n3, 0.0);
   {
     // Cauchy terms of full-confidence PEPs: sum_i log(1 + t_i) is taken as the
-    // log of a running product (flushed before it can overflow), one log per
-    // point instead of one per PEP and point.
+    // log of a running product, one log per point for every 8 PEPs instead of
+    // one per PEP and point (8 factors stay below 1e130 for residual_sd >=
+    // 1e-8, far from overflow).
     const bool cauchy = o.loss == RobustLoss::kCauchy;
     const double k2 = o.loss_scale * o.loss_scale;
     std::vector<double> product(n3, 1.0);
     std::vector<double> term(3 * n);
     std::vector<double> f_pa(n * n);
+    int in_product = 0;
+    auto flush = [&] {
+      for (int idx = 0; idx < n3; ++idx) {
+        grid_cost[idx] += 0.5 * k2 * std::log(product[idx]);
+        product[idx] = 1.0;
+      }
+      in_product = 0;
+    };
     for (const UsedPep& u : used) {
       const PadPepCoefficients& c = model_.by_pep[u.index];
       for (int k = 0; k < 3; ++k) {
         for (int j = 0; j < n; ++j) term[k * n + j] = (c.a[k] * axis[j] + c.b[k]) * axis[j];
       }
       for (int ip = 0; ip < n; ++ip) {
-        for (int ia = 0; ia < n; ++ia) f_pa[ip * n + ia] = c.d + term[ip] + term[n + ia];
+        for (int ia = 0; ia < n; ++ia) f_pa[ip * n + ia] = c.d + term[ip] + term[n + ia] - u.y;
       }
       const double inv_sd = 1.0 / c.residual_sd;
-      const double half_c = 0.5 * u.confidence;
-      const bool in_product = cauchy && u.confidence == 1.0;
-      int idx = 0;
-      for (int ip = 0; ip < n; ++ip) {
-        for (int ia = 0; ia < n; ++ia) {
-          const double fpa = f_pa[ip * n + ia];
-          for (int id = 0; id < n; ++id, ++idx) {
-            const double f = std::clamp(fpa + term[2 * n + id], -1.0, 1.0);
-            const double z = (f - u.y) * inv_sd;
-            if (in_product) {
-              product[idx] *= 1.0 + z * z / k2;
-              if (product[idx] > 1e100) {
-                grid_cost[idx] += 0.5 * k2 * std::log(product[idx]);
-                product[idx] = 1.0;
-              }
-            } else {
-              grid_cost[idx] += half_c * Rho(o, z * z);
-            }
+      const double* td = &term[2 * n];
+      const double lo = -1.0 - u.y, hi = 1.0 - u.y;  // the clamp, shifted by y
+      if (cauchy && u.confidence == 1.0) {
+        const double s = inv_sd * inv_sd / k2;
+        for (int pa = 0; pa < n * n; ++pa) {
+          double* prod = &product[pa * n];
+          for (int id = 0; id < n; ++id) {
+            const double diff = std::min(std::max(f_pa[pa] + td[id], lo), hi);
+            prod[id] *= 1.0 + diff * diff * s;
+          }
+        }
+        if (++in_product == 8) flush();
+      } else {
+        const double half_c = 0.5 * u.confidence;
+        for (int pa = 0; pa < n * n; ++pa) {
+          for (int id = 0; id < n; ++id) {
+            const double diff = std::min(std::max(f_pa[pa] + td[id], lo), hi);
+            const double z = diff * inv_sd;
+            grid_cost[pa * n + id] += half_c * Rho(o, z * z);
           }
         }
       }
     }
+    if (in_product > 0) flush();
     int idx = 0;
     for (int ip = 0; ip < n; ++ip) {
       for (int ia = 0; ia < n; ++ia) {
         for (int id = 0; id < n; ++id, ++idx) {
           const double x[3] = {axis[ip], axis[ia], axis[id]};
           grid_cost[idx] += PriorCost(prior, sqrt_info, x);
-          if (cauchy) grid_cost[idx] += 0.5 * k2 * std::log(product[idx]);
         }
       }
     }

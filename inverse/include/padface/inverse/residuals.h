@@ -83,36 +83,64 @@ class GaussianPadPrior {
   Eigen::Matrix3d s_;
 };
 
-// sqrt(rho(s) / s) for the robust losses of the estimator (Ceres conventions:
-// rho(s) ~ s for small s; k the loss scale):
-//   none:   rho(s) = s
-//   Huber:  rho(s) = s                        for s <= k^2
-//           rho(s) = 2 k sqrt(s) - k^2        otherwise
-//   Cauchy: rho(s) = k^2 log(1 + s / k^2)     (series for s / k^2 < 1e-4)
+// The robust loss folded into a residual: g(z) = z sqrt(rho(z^2) / z^2), so
+// that g(z)^2 = rho(z^2) (Ceres conventions: rho(s) ~ s for small s; k the
+// loss scale), with its derivative g'(z):
+//   none:   rho(s) = s                     g = z, g' = 1
+//   Huber:  rho(s) = s          (s <= k^2) g = z, g' = 1
+//           rho(s) = 2k sqrt(s) - k^2      g = sign(z) sqrt(2k|z| - k^2),
+//                                          g' = k / sqrt(2k|z| - k^2)
+//   Cauchy: rho(s) = k^2 log(1 + s / k^2)  with t = z^2 / k^2, L = log(1 + t),
+//           h = sqrt(L / t):               g = z h,
+//                                          g' = h + t q / h,  q = d(L/t)/dt
+//           (series for t < 1e-4: L/t = 1 - t/2 + t^2/3, q = -1/2 + 2t/3).
 // kind: 0 none, 1 Huber, 2 Cauchy (RobustLoss of estimator.h).
-template <typename T>
-T RobustScale(int kind, double k, const T& s) {
-  const double k2 = k * k;
-  if (kind == 1) {
-    if (s <= k2) return T(1.0);
-    using std::sqrt;
-    return sqrt((2.0 * k * sqrt(s) - k2) / s);
+inline void FoldRobust(int kind, double k, double z, double* g, double* dg) {
+  if (kind == 1 && std::abs(z) > k) {
+    const double root = std::sqrt(2.0 * k * std::abs(z) - k * k);
+    *g = z > 0 ? root : -root;
+    *dg = k / root;
+    return;
   }
   if (kind == 2) {
-    using std::log;
-    using std::sqrt;
-    const T t = s / k2;
-    if (t < 1e-4) return sqrt(1.0 - t * (0.5 - t / 3.0));
-    return sqrt(log(1.0 + t) / t);  // log, not log1p: faster, and exact enough for t >= 1e-4
+    const double t = z * z / (k * k);
+    double l_over_t, q;
+    if (t < 1e-4) {
+      l_over_t = 1.0 - t * (0.5 - t / 3.0);
+      q = -0.5 + 2.0 * t / 3.0;
+    } else {
+      const double l = std::log(1.0 + t);
+      l_over_t = l / t;
+      q = (t / (1.0 + t) - l) / (t * t);
+    }
+    const double h = std::sqrt(l_over_t);
+    *g = z * h;
+    *dg = h + t * q / h;
+    return;
   }
-  return T(1.0);
+  *g = z;
+  *dg = 1.0;
+}
+
+inline double FoldRobust(int kind, double k, double z) {
+  double g, dg;
+  FoldRobust(kind, k, z, &g, &dg);
+  return g;
+}
+
+// For Jets, by the chain rule: g(z) with derivative g'(z) dz.
+template <typename S, int N>
+ceres::Jet<S, N> FoldRobust(int kind, double k, const ceres::Jet<S, N>& z) {
+  double g, dg;
+  FoldRobust(kind, k, z.a, &g, &dg);
+  return ceres::Jet<S, N>(g, dg * z.v);
 }
 
 // All residuals of one frame in a single functor, with the robust loss folded
 // into each PEP's residual, so that plain least squares (ceres::TinySolver)
 // minimises the same E(x) as the Ceres problem of PepResidual + loss +
 // GaussianPadPrior:
-//   rt_i(x) = sqrt(c_i) z_i(x) sqrt(rho(z_i^2) / z_i^2),  i = 0..17
+//   rt_i(x) = sqrt(c_i) g(z_i(x)),  g = FoldRobust,  i = 0..17
 //             (1/2 rt_i^2 = 1/2 c_i rho(z_i^2); rt_i = 0 for an unused PEP)
 //   rt_18..20(x) = S (x - m)                               the prior
 // For the box [-1, 1]^3 (an active-set method) some coordinates can be held
@@ -150,7 +178,7 @@ class FrameResiduals {
       }
       T z;
       peps_[i](x, &z);
-      r[i] = sqrt_c_[i] * z * RobustScale(loss_kind_, loss_scale_, T(z * z));
+      r[i] = sqrt_c_[i] * FoldRobust(loss_kind_, loss_scale_, z);
     }
     return prior_(x, r + 18);
   }
