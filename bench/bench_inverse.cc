@@ -107,6 +107,11 @@ int main() {
   const PadPepModel model = RandomModel(rng);
   const std::vector<PepObservation> frames = Frames(model, 2000, rng);
   std::printf("padface_bench_inverse: %zu frames, 18 PEPs, one thread\n", frames.size());
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {  // the machine is shared: say how busy
+    char line[128] = {0};
+    if (std::fgets(line, sizeof(line), f)) std::printf("load average at start: %s", line);
+    std::fclose(f);
+  }
 
   for (bool cov : {true, false}) {
     padface::EstimatorOptions o;
@@ -118,6 +123,13 @@ int main() {
     }
     Print(cov ? "per frame, multi-start, with covariance"
               : "per frame, multi-start, without covariance",
+          Time(frames, [&](const PepObservation& obs) { return est->Estimate(obs); }));
+  }
+  {
+    padface::EstimatorOptions o;
+    o.covariance_method = padface::CovarianceMethod::kCeres;
+    const auto est = padface::PadEstimator::Create(model, o);
+    Print("per frame, multi-start, covariance by ceres::Covariance",
           Time(frames, [&](const PepObservation& obs) { return est->Estimate(obs); }));
   }
   {

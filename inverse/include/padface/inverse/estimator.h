@@ -20,7 +20,8 @@
 // the covariance). Noise-free data from PadToPeps is explained exactly by the
 // true PAD. (An unclamped model with one-sided residuals only for y at +-1
 // was tried first: noisy PEPs of a saturated face, y = 1 - |noise|, then
-// dragged the estimate and the sigmas were overconfident.)
+// dragged the estimate, and only 64.8% / 92.3% of true PADs fell inside the
+// 1-/2-sigma intervals, against 68.6% / 95.3% now; inverse_estimator_test.)
 //
 // Global minimum: E can have several local minima (the model is quadratic, the
 // robust loss redescends). Each frame evaluates E on a coarse grid over the
@@ -33,18 +34,19 @@
 // found is skipped. The box is kept by an active set: a coordinate that
 // leaves it is held at its bound while the others descend, and released when
 // E's gradient points back into the box. Lowest E wins. (ceres::Solve with
-// parameter bounds was tried: ~100 us per solve and slow to converge on a
-// bound; the Ceres problem of PepResidual + scaled Cauchy/Huber loss +
+// parameter bounds was tried: ~100 us per solve on this problem, and it hit
+// its iteration limit on minima at a bound; the Ceres problem of PepResidual + scaled Cauchy/Huber loss +
 // GaussianPadPrior + bounds is still built for ceres::Covariance, and tested
 // to have the same E.)
 //
 // Uncertainty: the 3x3 covariance is the inverse Gauss-Newton Hessian at the
 // solution, H = sum_i c_i rho'(z_i^2) grad z_i grad z_i^T + Sigma0^-1, which
 // is what ceres::Covariance computes for the Ceres problem (selectable, and
-// tested equal: CovarianceMethod::kCeres). With
-// no usable PEP (all confidences 0, or tracking lost) the estimate is the
-// prior's mean and its sigmas are the prior's width (neutral_sd per frame):
-// never a confident number. The covariance ignores the box bounds.
+// tested equal: CovarianceMethod::kCeres). With no usable PEP (all
+// confidences 0, or tracking lost) the estimate is the prior's mean and its
+// sigmas are the prior's width (neutral_sd per frame): never a confident
+// number. The covariance ignores the box bounds (a PAD on a bound gets the
+// sigma of its curvature there).
 //
 // THREAD SAFETY: PadEstimator is immutable after Create; Estimate is const and
 // may be called from several threads. PadFilter holds per-stream state: one
@@ -85,7 +87,7 @@ struct EstimatorOptions {
   double neutral_sd = 0.6;
   // PEPs whose confidence is below this are missing. In [0, 1].
   double min_confidence = 1e-6;
-  // Multi-start: points per axis of the screening grid over [-1, 1]^3. >= 2.
+  // Multi-start: points per axis of the screening grid over [-1, 1]^3. In [2, 41].
   int grid_points_per_axis = 7;
   // Multi-start: at most this many local descents per frame. >= 1.
   int max_local_solves = 6;
@@ -95,7 +97,7 @@ struct EstimatorOptions {
   int max_iterations = 50;
   // Compute the 3x3 covariance (needed by PadFilter's temporal prior).
   bool compute_covariance = true;
-  // How (same result; kCeres is ~10x slower).
+  // How (same result; kCeres builds the Ceres problem: ~+25 us per frame).
   CovarianceMethod covariance_method = CovarianceMethod::kGaussNewton;
   // A PEP whose |z_i| at the solution exceeds this counts as an outlier in
   // PadEstimate::outlier_peps (reporting only). > 0.
@@ -114,7 +116,7 @@ struct EstimateSolverSummary {
   int iterations = 0;          // TinySolver iterations of all of them together
   int at_bounds = 0;           // coordinates of the answer on the box's bounds
   bool converged = false;      // the winning descent stopped on a tolerance
-  bool covariance_ok = false;  // ceres::Covariance succeeded
+  bool covariance_ok = false;  // the covariance was computed (Hessian positive definite)
   std::string message = "not run";
 };
 
@@ -153,6 +155,8 @@ class PadEstimator {
   static Expected<PadEstimator> Create(const PadPepModel& model, const EstimatorOptions& options);
 
   // The per-frame estimate under the prior toward neutral.
+  // Requires every confidence in [0, 1] and every value with a confidence
+  // >= min_confidence finite (checked: PADFACE_CHECK; parsers validate input).
   // warm_start: an extra start (e.g. the previous frame's PAD); may be null.
   PadEstimate Estimate(const PepObservation& obs, const Pad* warm_start = nullptr) const;
 
