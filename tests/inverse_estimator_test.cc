@@ -665,6 +665,51 @@ TEST(InverseFilter, TemporalPriorIsSteadyButResponsive) {
   }
 }
 
+// When PAD moves as the temporal prior assumes (the Ornstein-Uhlenbeck
+// process of PadFilterOptions), the filter's sigmas are honest too.
+TEST(InverseFilter, TemporalSigmasAreCalibrated) {
+  std::mt19937_64 rng(16);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const PadFilterOptions fo{true, 0.25};
+  const double s = EstimatorOptions{}.neutral_sd, q = fo.drift_sd_per_sqrt_s;
+  const double tau = 2 * s * s / (q * q), dt = 1.0 / 30;
+  const double phi = std::exp(-dt / tau), step_sd = s * std::sqrt(1 - phi * phi);
+  int in1 = 0, in2 = 0, total = 0;
+  double err_temporal = 0, err_frame = 0;
+  for (int clip = 0; clip < 20; ++clip) {
+    const PadPepModel m = RandomModel(rng, 0.4, 0.1, 0.2);
+    const PadEstimator est = MakeEstimator(m);
+    auto filter = PadFilter::Create(est, fo);
+    Pad truth = RandomPad(rng, 0.5);
+    for (int f = 0; f < 150; ++f) {
+      for (int k = 0; k < 3; ++k) {
+        truth[k] = std::clamp(phi * truth[k] + step_sd * g(rng), -0.95, 0.95);
+      }
+      const PepObservation o = Observe(m, truth, 1.0, rng);
+      const PadEstimate e = *filter->Update(f * dt, o, true);
+      const PadEstimate single = est.Estimate(o);
+      if (f < 30) continue;  // let the filter settle
+      for (int k = 0; k < 3; ++k) {
+        const double z = std::abs(e.pad[k] - truth[k]) / e.sigma[k];
+        in1 += z <= 1;
+        in2 += z <= 2;
+        ++total;
+        err_temporal += (e.pad[k] - truth[k]) * (e.pad[k] - truth[k]);
+        err_frame += (single.pad[k] - truth[k]) * (single.pad[k] - truth[k]);
+      }
+    }
+  }
+  const double f1 = double(in1) / total, f2 = double(in2) / total;
+  std::printf("[figures] temporal calibration (PAD drifting as the prior assumes, %d frames x 3): "
+              "inside 1 sigma %.1f%%, 2 sigma %.1f%%; RMS error temporal %.4f vs per frame %.4f\n",
+              total / 3, 100 * f1, 100 * f2, std::sqrt(err_temporal / total),
+              std::sqrt(err_frame / total));
+  EXPECT_GT(f1, 0.60);
+  EXPECT_LT(f1, 0.77);
+  EXPECT_GT(f2, 0.90);
+  EXPECT_LT(err_temporal, err_frame);
+}
+
 TEST(InverseFilter, TimeIsAnInputAndResetForgets) {
   std::mt19937_64 rng(13);
   const PadPepModel m = RandomModel(rng, 0.4, 0.1, 0.1);
