@@ -6,6 +6,7 @@
 // every 3rd. Not a test: the machine is shared; compare figures within a run.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -67,37 +68,50 @@ std::vector<PepObservation> Frames(const PadPepModel& model, int count, std::mt1
   return frames;
 }
 
+double ThreadCpuMicros() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
+}
+
 struct Figures {
-  double median_us, p90_us;
+  double median_us, p90_us;        // wall clock
+  double cpu_median_us, cpu_p90_us;  // this thread's CPU time (excludes being descheduled)
   double mean_solves;
   double mean_iterations;
 };
 
 template <typename F>
 Figures Time(const std::vector<PepObservation>& frames, F&& estimate) {
-  std::vector<double> us;
+  std::vector<double> us, cpu;
   double solves = 0, iterations = 0;
   for (int rep = 0; rep < 2; ++rep) {  // first pass warms caches
     us.clear();
+    cpu.clear();
     solves = 0;
     iterations = 0;
     for (const PepObservation& o : frames) {
+      const double c0 = ThreadCpuMicros();
       const auto t0 = std::chrono::steady_clock::now();
       const padface::PadEstimate e = estimate(o);
       const auto t1 = std::chrono::steady_clock::now();
+      cpu.push_back(ThreadCpuMicros() - c0);
       us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       solves += e.solver.local_solves;
       iterations += e.solver.iterations;
     }
   }
   std::sort(us.begin(), us.end());
-  return {us[us.size() / 2], us[us.size() * 9 / 10], solves / frames.size(),
-          iterations / frames.size()};
+  std::sort(cpu.begin(), cpu.end());
+  return {us[us.size() / 2], us[us.size() * 9 / 10], cpu[cpu.size() / 2], cpu[cpu.size() * 9 / 10],
+          solves / frames.size(), iterations / frames.size()};
 }
 
 void Print(const char* what, const Figures& f) {
-  std::printf("%-58s median %7.1f us  p90 %7.1f us  (%.2f solves, %.1f iterations/frame)\n",
-              what, f.median_us, f.p90_us, f.mean_solves, f.mean_iterations);
+  std::printf("%-58s wall median %6.1f us p90 %6.1f us | thread CPU median %6.1f us p90 %6.1f us"
+              " (%.2f descents, %.1f iterations/frame)\n",
+              what, f.median_us, f.p90_us, f.cpu_median_us, f.cpu_p90_us, f.mean_solves,
+              f.mean_iterations);
 }
 
 }  // namespace
