@@ -6,9 +6,9 @@
 // every 3rd. Not a test: the machine is shared; compare figures within a run.
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <random>
 #include <vector>
 
@@ -75,7 +75,7 @@ double ThreadCpuMicros() {
 }
 
 struct Figures {
-  double median_us, p90_us;        // wall clock
+  double median_us, p90_us;          // wall clock
   double cpu_median_us, cpu_p90_us;  // this thread's CPU time (excludes being descheduled)
   double mean_solves;
   double mean_iterations;
@@ -103,15 +103,15 @@ Figures Time(const std::vector<PepObservation>& frames, F&& estimate) {
   }
   std::sort(us.begin(), us.end());
   std::sort(cpu.begin(), cpu.end());
-  return {us[us.size() / 2], us[us.size() * 9 / 10], cpu[cpu.size() / 2], cpu[cpu.size() * 9 / 10],
-          solves / frames.size(), iterations / frames.size()};
+  return {us[us.size() / 2],        us[us.size() * 9 / 10], cpu[cpu.size() / 2],
+          cpu[cpu.size() * 9 / 10], solves / frames.size(), iterations / frames.size()};
 }
 
 void Print(const char* what, const Figures& f) {
-  std::printf("%-58s wall median %6.1f us p90 %6.1f us | thread CPU median %6.1f us p90 %6.1f us"
-              " (%.2f descents, %.1f iterations/frame)\n",
-              what, f.median_us, f.p90_us, f.cpu_median_us, f.cpu_p90_us, f.mean_solves,
-              f.mean_iterations);
+  std::printf(
+      "%-58s wall median %6.1f us p90 %6.1f us | thread CPU median %6.1f us p90 %6.1f us"
+      " (%.2f descents, %.1f iterations/frame)\n",
+      what, f.median_us, f.p90_us, f.cpu_median_us, f.cpu_p90_us, f.mean_solves, f.mean_iterations);
 }
 
 }  // namespace

@@ -1,15 +1,14 @@
 // Tests of the PEP-row reader and of `padface estimate` (run as a process).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include "padface/core/csv.h"
 #include "padface/core/io.h"
@@ -74,7 +73,8 @@ TEST(InversePepRows, BadInputNamesLineAndColumn) {
     auto r = Parse(c.text);
     ASSERT_FALSE(r.ok()) << c.text;
     EXPECT_NE(r.error().message.find(c.expect), std::string::npos)
-        << "input:\n" << c.text << "message: " << r.error().message;
+        << "input:\n"
+        << c.text << "message: " << r.error().message;
   }
 }
 
@@ -140,9 +140,9 @@ TEST_F(EstimateCommand, WritesOnePadRowPerPepRow) {
     auto t = CsvTable::Load(Path("out.csv"));
     ASSERT_TRUE(t.ok()) << t.error().message;
     ASSERT_EQ(t->rows(), pads.size());
-    for (const char* col : {"frame", "timestamp", "tracking_ok", "P", "A", "D", "sigma_P",
-                            "sigma_A", "sigma_D", "residual_rms", "observed_peps",
-                            "outlier_peps", "nearest_word"}) {
+    for (const char* col :
+         {"frame", "timestamp", "tracking_ok", "P", "A", "D", "sigma_P", "sigma_A", "sigma_D",
+          "residual_rms", "observed_peps", "outlier_peps", "nearest_word"}) {
       ASSERT_TRUE(t->Column(col).has_value()) << col;
     }
     const size_t p = *t->Column("P"), sp = *t->Column("sigma_P"), obs = *t->Column("observed_peps");
@@ -182,7 +182,8 @@ TEST_F(EstimateCommand, BadInputFailsNamingLineAndColumnAndWritesNothing) {
   EXPECT_EQ(Run("estimate", &out), 2);  // --peps is required
   EXPECT_EQ(Run("estimate --peps " + Path("bad.csv") + " --vocabulary klingon", &out), 2);
   Write("model.json", "{\"oops\": 1}");
-  EXPECT_EQ(Run("estimate --peps " + Path("back.csv") + " --pad-pep " + Path("model.json"), &out), 1);
+  EXPECT_EQ(Run("estimate --peps " + Path("back.csv") + " --pad-pep " + Path("model.json"), &out),
+            1);
   EXPECT_NE(out.find("model.json"), std::string::npos) << out;
 }
 

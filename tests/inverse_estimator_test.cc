@@ -1,6 +1,10 @@
 // Tests of the inverse (PadEstimator, PadFilter, the residual functors) on
 // synthetic models. Figures (errors, success rates, coverage, lag) are
 // printed with the prefix "[figures]" so that a run documents them.
+#include <ceres/ceres.h>
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -8,10 +12,6 @@
 #include <limits>
 #include <random>
 #include <vector>
-
-#include <ceres/ceres.h>
-#include <ceres/gradient_checker.h>
-#include <gtest/gtest.h>
 
 #include "inverse_synthetic.h"
 #include "padface/core/emotion_words.h"
@@ -358,13 +358,13 @@ TEST(InverseEstimator, NoiseFreeRecoveryInsideTheBox) {
     EXPECT_LT(err, kNoiseFreeTolerance)
         << "trial " << trial << " truth " << FormatPad(truth, 4) << " got " << FormatPad(e.pad, 8)
         << " E(truth) " << est.Objective(o, est.NeutralPrior(), truth) << " E(got) " << e.cost
-        << " solves " << e.solver.local_solves << " it "
-        << e.solver.iterations << " starts " << e.solver.starts_considered << " "
-        << e.solver.message;
+        << " solves " << e.solver.local_solves << " it " << e.solver.iterations << " starts "
+        << e.solver.starts_considered << " " << e.solver.message;
   }
-  std::printf("[figures] noise-free recovery: max |error| %.2e over 300 random models "
-              "(%.1f%% of PEPs clamped at +-1)\n",
-              max_err, 100.0 * clamped / total);
+  std::printf(
+      "[figures] noise-free recovery: max |error| %.2e over 300 random models "
+      "(%.1f%% of PEPs clamped at +-1)\n",
+      max_err, 100.0 * clamped / total);
   // With a realistic residual_sd (0.1) the weak prior toward neutral biases the
   // estimate slightly: report how much.
   std::vector<double> bias;
@@ -379,10 +379,10 @@ TEST(InverseEstimator, NoiseFreeRecoveryInsideTheBox) {
 }
 
 struct RoundTripFigures {
-  double rms;        // RMS error per dimension, over P, A, D
-  double median;     // median Euclidean error
-  double p90;        // 90th percentile Euclidean error
-  double mean_sigma; // mean reported sigma per dimension
+  double rms;         // RMS error per dimension, over P, A, D
+  double median;      // median Euclidean error
+  double p90;         // 90th percentile Euclidean error
+  double mean_sigma;  // mean reported sigma per dimension
 };
 
 RoundTripFigures RoundTrip(double sd, int outliers, int missing, RobustLoss loss, uint64_t seed) {
@@ -408,8 +408,9 @@ RoundTripFigures RoundTrip(double sd, int outliers, int missing, RobustLoss loss
 }
 
 TEST(InverseEstimator, RoundTripWithNoiseOutliersAndMissingPeps) {
-  std::printf("[figures] round trip PAD -> PEPs (random quadratic models, PAD uniform in "
-              "[-0.9, 0.9]^3, noise sd = residual_sd) -> PAD, 400 trials each:\n");
+  std::printf(
+      "[figures] round trip PAD -> PEPs (random quadratic models, PAD uniform in "
+      "[-0.9, 0.9]^3, noise sd = residual_sd) -> PAD, 400 trials each:\n");
   std::printf("[figures] %-6s %-9s %-8s %-7s %9s %9s %9s %11s\n", "noise", "outliers", "missing",
               "loss", "rms/dim", "median", "p90", "mean sigma");
   const char* names[] = {"none", "huber", "cauchy"};
@@ -482,9 +483,10 @@ TEST(InverseEstimator, FindsTheGlobalMinimum) {
                     FormatPad(g.best, 3).c_str());
       }
     }
-    std::printf("[figures] global minimum, quadratic spread %.1f: %d/%d found (%.0f%%; worst E gap "
-                "%.3f), %d with >1 grid local minimum; one descent only: %d/%d\n",
-                quad, ok, n, 100.0 * ok / n, worst_gap, multi, ok_single, n);
+    std::printf(
+        "[figures] global minimum, quadratic spread %.1f: %d/%d found (%.0f%%; worst E gap "
+        "%.3f), %d with >1 grid local minimum; one descent only: %d/%d\n",
+        quad, ok, n, 100.0 * ok / n, worst_gap, multi, ok_single, n);
     if (quad >= 1.0) {
       EXPECT_GE(multi, n / 2) << "the test models should be non-convex often";
     }
@@ -513,7 +515,8 @@ TEST(InverseEstimator, BoundedSolveWhenTheMinimumIsOutsideTheBox) {
   EXPECT_DOUBLE_EQ(e.pad.p, 1.0);
   EXPECT_TRUE(e.pad.InUnitBox());
   EstimatorOptions eo;
-  const GridResult g = DenseGridMinimum([&](const Pad& x) { return ReferenceObjective(m, o, eo, x); }, 21);
+  const GridResult g =
+      DenseGridMinimum([&](const Pad& x) { return ReferenceObjective(m, o, eo, x); }, 21);
   EXPECT_LE(e.cost, g.best_cost + 1e-7 * (1 + g.best_cost));
 }
 
@@ -533,7 +536,8 @@ TEST(InverseEstimator, CovarianceEqualsCeresCovariance) {
     ASSERT_TRUE(a.solver.covariance_ok && b.solver.covariance_ok);
     EXPECT_LT(Distance(a.pad, b.pad), 1e-12);
     EXPECT_LT((a.covariance - b.covariance).norm(), kCovarianceTolerance * b.covariance.norm())
-        << a.covariance << "\nvs ceres::Covariance\n" << b.covariance;
+        << a.covariance << "\nvs ceres::Covariance\n"
+        << b.covariance;
   }
 }
 
@@ -556,10 +560,11 @@ TEST(InverseEstimator, NoConfidenceGivesThePriorNeverAConfidentNumber) {
   const PadEstimate full = est.Estimate(o);
   for (int i = 0; i < kPepCount; ++i) o.confidence[PepAt(i)] = 0.01;
   const PadEstimate low = est.Estimate(o);
-  std::printf("[figures] sigma P/A/D: confidence 1: %.3f %.3f %.3f; 0.01: %.3f %.3f %.3f; "
-              "0: %.3f %.3f %.3f\n",
-              full.sigma.p, full.sigma.a, full.sigma.d, low.sigma.p, low.sigma.a, low.sigma.d,
-              none.sigma.p, none.sigma.a, none.sigma.d);
+  std::printf(
+      "[figures] sigma P/A/D: confidence 1: %.3f %.3f %.3f; 0.01: %.3f %.3f %.3f; "
+      "0: %.3f %.3f %.3f\n",
+      full.sigma.p, full.sigma.a, full.sigma.d, low.sigma.p, low.sigma.a, low.sigma.d, none.sigma.p,
+      none.sigma.a, none.sigma.d);
   for (int k = 0; k < 3; ++k) {
     EXPECT_GT(low.sigma[k], 5 * full.sigma[k]);
     EXPECT_LE(low.sigma[k], eo.neutral_sd + 1e-12);
@@ -588,10 +593,13 @@ TEST(InverseEstimator, SigmasAreCalibrated) {
       }
     }
     const double f1 = double(in1) / total, f2 = double(in2) / total;
-    std::printf("[figures] calibration (%s loss, 1500 frames x 3 dims): inside 1 sigma %.1f%%, "
-                "inside 2 sigma %.1f%% (Gaussian: 68.3%%, 95.4%%)\n",
-                loss == RobustLoss::kCauchy ? "cauchy" : loss == RobustLoss::kHuber ? "huber" : "no",
-                100 * f1, 100 * f2);
+    std::printf(
+        "[figures] calibration (%s loss, 1500 frames x 3 dims): inside 1 sigma %.1f%%, "
+        "inside 2 sigma %.1f%% (Gaussian: 68.3%%, 95.4%%)\n",
+        loss == RobustLoss::kCauchy  ? "cauchy"
+        : loss == RobustLoss::kHuber ? "huber"
+                                     : "no",
+        100 * f1, 100 * f2);
     EXPECT_GT(f1, 0.62);
     EXPECT_LT(f1, 0.76);
     EXPECT_GT(f2, 0.91);
@@ -649,15 +657,17 @@ TEST(InverseFilter, TemporalPriorIsSteadyButResponsive) {
   const StepFigures frame = StepResponse(false, 1.0, 12);
   // Rise times count from the first frame after the step (0: that frame
   // already reaches the level); jitter: RMS error over the second before it.
-  std::printf("[figures] step response at 30 fps, noise sd 0.1: per frame: 63%% after %.3f s, "
-              "90%% after %.3f s, jitter %.4f\n",
-              frame.rise63_s, frame.rise90_s, frame.jitter);
+  std::printf(
+      "[figures] step response at 30 fps, noise sd 0.1: per frame: 63%% after %.3f s, "
+      "90%% after %.3f s, jitter %.4f\n",
+      frame.rise63_s, frame.rise90_s, frame.jitter);
   for (double drift : {0.25, 0.5, 1.0, 2.0}) {
     const StepFigures f = StepResponse(true, drift, 12);
-    std::printf("[figures] temporal, drift %.2f/sqrt(s): 63%% after %.3f s (%.1f frames), 90%% "
-                "after %.3f s (%.1f frames), jitter %.4f (%.0f%% of per frame)\n",
-                drift, f.rise63_s, f.rise63_s * 30, f.rise90_s, f.rise90_s * 30, f.jitter,
-                100 * f.jitter / frame.jitter);
+    std::printf(
+        "[figures] temporal, drift %.2f/sqrt(s): 63%% after %.3f s (%.1f frames), 90%% "
+        "after %.3f s (%.1f frames), jitter %.4f (%.0f%% of per frame)\n",
+        drift, f.rise63_s, f.rise63_s * 30, f.rise90_s, f.rise90_s * 30, f.jitter,
+        100 * f.jitter / frame.jitter);
     if (drift == PadFilterOptions{}.drift_sd_per_sqrt_s) {
       EXPECT_LT(f.jitter, 0.75 * frame.jitter);
       EXPECT_LT(f.rise90_s, 0.2);
@@ -700,10 +710,10 @@ TEST(InverseFilter, TemporalSigmasAreCalibrated) {
     }
   }
   const double f1 = double(in1) / total, f2 = double(in2) / total;
-  std::printf("[figures] temporal calibration (PAD drifting as the prior assumes, %d frames x 3): "
-              "inside 1 sigma %.1f%%, 2 sigma %.1f%%; RMS error temporal %.4f vs per frame %.4f\n",
-              total / 3, 100 * f1, 100 * f2, std::sqrt(err_temporal / total),
-              std::sqrt(err_frame / total));
+  std::printf(
+      "[figures] temporal calibration (PAD drifting as the prior assumes, %d frames x 3): "
+      "inside 1 sigma %.1f%%, 2 sigma %.1f%%; RMS error temporal %.4f vs per frame %.4f\n",
+      total / 3, 100 * f1, 100 * f2, std::sqrt(err_temporal / total), std::sqrt(err_frame / total));
   EXPECT_GT(f1, 0.60);
   EXPECT_LT(f1, 0.77);
   EXPECT_GT(f2, 0.90);
@@ -759,11 +769,12 @@ TEST(InverseFilter, LostTrackingRelaxesToTheNeutralPrior) {
       sigma_p.push_back(e.sigma.p);
     }
     if (temporal) {
-      std::printf("[figures] temporal (drift %.2f/sqrt(s)), face lost: sigma P %.3f tracked, "
-                  "%.3f after 0.5 s, %.3f after 2 s, %.3f after 10 s, %.3f after 40 s "
-                  "(neutral_sd %.2f)\n",
-                  fo.drift_sd_per_sqrt_s, tracked_sigma, sigma_p[14], sigma_p[59], sigma_p[299],
-                  sigma_p.back(), est.options().neutral_sd);
+      std::printf(
+          "[figures] temporal (drift %.2f/sqrt(s)), face lost: sigma P %.3f tracked, "
+          "%.3f after 0.5 s, %.3f after 2 s, %.3f after 10 s, %.3f after 40 s "
+          "(neutral_sd %.2f)\n",
+          fo.drift_sd_per_sqrt_s, tracked_sigma, sigma_p[14], sigma_p[59], sigma_p[299],
+          sigma_p.back(), est.options().neutral_sd);
       EXPECT_GT(sigma_p[14], 2 * tracked_sigma);
       for (size_t i = 1; i < sigma_p.size(); ++i) EXPECT_GE(sigma_p[i], sigma_p[i - 1] - 1e-12);
     } else {

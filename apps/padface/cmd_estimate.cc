@@ -13,12 +13,12 @@
 // clip in time order and the temporal prior links them (timestamps must
 // increase). The whole input is checked before anything is written, and the
 // output file is written atomically: on failure nothing is written.
+#include <fmt/core.h>
+
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <string>
-
-#include <fmt/core.h>
 
 #include "commands.h"
 #include "model_options.h"
@@ -100,9 +100,9 @@ int RunEstimate(const EstimateOptions& o) {
                           : estimator->Estimate(PepObservation{});
       e.tracking_ok = row.tracking_ok;
     }
-    out += fmt::format("{},{:.6f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{},{},{},{}\n", frame,
-                       t, row.tracking_ok ? 1 : 0, e.pad.p, e.pad.a, e.pad.d, e.sigma.p, e.sigma.a,
-                       e.sigma.d,
+    out += fmt::format("{},{:.6f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{},{},{},{}\n",
+                       frame, t, row.tracking_ok ? 1 : 0, e.pad.p, e.pad.a, e.pad.d, e.sigma.p,
+                       e.sigma.a, e.sigma.d,
                        e.observed_peps > 0 ? fmt::format("{:.6f}", e.residual_rms) : std::string(),
                        e.observed_peps, e.outlier_peps, CsvField(std::string(e.nearest_word)));
   }

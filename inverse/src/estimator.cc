@@ -1,16 +1,16 @@
 #include "padface/inverse/estimator.h"
 
+#include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
+#include <ceres/tiny_solver_autodiff_function.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <ceres/ceres.h>
-#include <ceres/tiny_solver.h>
-#include <ceres/tiny_solver_autodiff_function.h>
-#include <Eigen/Cholesky>
-#include <Eigen/Dense>
 
 #include "padface/inverse/residuals.h"
 
@@ -149,7 +149,8 @@ Status EstimatorOptions::Validate() const {
   if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) {
     return bad("loss_scale", "must be > 0, got " + Num(loss_scale));
   }
-  if (!neutral.InUnitBox()) return bad("neutral", "must lie in [-1, 1]^3, got " + FormatPad(neutral));
+  if (!neutral.InUnitBox())
+    return bad("neutral", "must lie in [-1, 1]^3, got " + FormatPad(neutral));
   if (!(neutral_sd > 0.0) || !std::isfinite(neutral_sd)) {
     return bad("neutral_sd", "must be > 0, got " + Num(neutral_sd));
   }
@@ -157,7 +158,8 @@ Status EstimatorOptions::Validate() const {
     return bad("min_confidence", "must be in [0, 1], got " + Num(min_confidence));
   }
   if (grid_points_per_axis < 2 || grid_points_per_axis > 41) {
-    return bad("grid_points_per_axis", "must be in [2, 41], got " + std::to_string(grid_points_per_axis));
+    return bad("grid_points_per_axis",
+               "must be in [2, 41], got " + std::to_string(grid_points_per_axis));
   }
   if (max_local_solves < 1) {
     return bad("max_local_solves", "must be >= 1, got " + std::to_string(max_local_solves));
@@ -333,12 +335,13 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
   for (int m : grid_minima) add_start(grid_pad(m), true);
   add_start(prior.mean, true);
 
-  // --- Local descents (TinySolver, unbounded) from the first starts.
+  // --- Local descents (TinySolver, with an active set for the box) from the starts.
   FrameResiduals frame(static_cast<int>(o.loss), o.loss_scale, prior.mean, sqrt_info);
   for (const UsedPep& u : used) {
     frame.SetPep(u.index, model_.by_pep[u.index], u.y, u.confidence);
   }
-  using AutoDiffFrame = ceres::TinySolverAutoDiffFunction<FrameResiduals, FrameResiduals::kResiduals, 3>;
+  using AutoDiffFrame =
+      ceres::TinySolverAutoDiffFunction<FrameResiduals, FrameResiduals::kResiduals, 3>;
   const AutoDiffFrame frame_fn(frame);
   ceres::TinySolver<AutoDiffFrame> tiny;
   tiny.options.max_num_iterations = o.max_iterations;
@@ -535,8 +538,8 @@ PadPrior PadFilter::PredictPrior(double timestamp_s) const {
   for (int k = 0; k < 3; ++k) {
     p.mean[k] = neutral.mean[k] + phi * (last_pad_[k] - neutral.mean[k]);
   }
-  p.covariance = phi * phi * last_covariance_ +
-                 s2 * (1.0 - phi * phi) * Eigen::Matrix3d::Identity();
+  p.covariance =
+      phi * phi * last_covariance_ + s2 * (1.0 - phi * phi) * Eigen::Matrix3d::Identity();
   return p;
 }
 

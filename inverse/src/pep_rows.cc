@@ -64,13 +64,15 @@ Expected<PepRows> ParsePepRows(const CsvTable& table) {
     row.line = table.LineOf(r);
     if (frame_col) {
       auto v = ParseInt(table.At(r, *frame_col));
-      if (!v) return fail(*frame_col, "frame must be an integer, got '" + table.At(r, *frame_col) + "'");
+      if (!v)
+        return fail(*frame_col, "frame must be an integer, got '" + table.At(r, *frame_col) + "'");
       row.frame = *v;
     }
     if (time_col) {
       auto v = ParseDouble(table.At(r, *time_col));
-      if (!v) return fail(*time_col, "timestamp must be a number of seconds, got '" +
-                                         table.At(r, *time_col) + "'");
+      if (!v)
+        return fail(*time_col,
+                    "timestamp must be a number of seconds, got '" + table.At(r, *time_col) + "'");
       row.timestamp_s = *v;
     }
     if (track_col) {
@@ -80,7 +82,8 @@ Expected<PepRows> ParsePepRows(const CsvTable& table) {
       } else if (t == "0" || t == "false") {
         row.tracking_ok = false;
       } else {
-        return fail(*track_col, "tracking_ok must be 1 or 0, got '" + table.At(r, *track_col) + "'");
+        return fail(*track_col,
+                    "tracking_ok must be 1 or 0, got '" + table.At(r, *track_col) + "'");
       }
     }
     for (int i = 0; i < kPepCount; ++i) {

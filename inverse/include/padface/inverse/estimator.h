@@ -35,9 +35,9 @@
 // leaves it is held at its bound while the others descend, and released when
 // E's gradient points back into the box. Lowest E wins. (ceres::Solve with
 // parameter bounds was tried: ~100 us per solve on this problem, and it hit
-// its iteration limit on minima at a bound; the Ceres problem of PepResidual + scaled Cauchy/Huber loss +
-// GaussianPadPrior + bounds is still built for ceres::Covariance, and tested
-// to have the same E.)
+// its iteration limit on minima at a bound; the Ceres problem of PepResidual + scaled Cauchy/Huber
+// loss + GaussianPadPrior + bounds is still built for ceres::Covariance, and tested to have the
+// same E.)
 //
 // Uncertainty: the 3x3 covariance is the inverse Gauss-Newton Hessian at the
 // solution, H = sum_i c_i rho'(z_i^2) grad z_i grad z_i^T + Sigma0^-1, which
@@ -52,12 +52,11 @@
 // may be called from several threads. PadFilter holds per-stream state: one
 // per stream, not shared between threads.
 
+#include <Eigen/Core>
 #include <array>
 #include <limits>
 #include <string>
 #include <string_view>
-
-#include <Eigen/Core>
 
 #include "padface/core/emotion_words.h"
 #include "padface/core/model_files.h"
@@ -123,9 +122,9 @@ struct EstimateSolverSummary {
 // The estimate of one frame. The defaults say "not run".
 struct PadEstimate {
   double timestamp_s = std::numeric_limits<double>::quiet_NaN();  // PadFilter only
-  Pad pad{};                              // MAP estimate, in [-1, 1]^3
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Constant(
-      std::numeric_limits<double>::quiet_NaN());  // rows/cols P, A, D
+  Pad pad{};                                                      // MAP estimate, in [-1, 1]^3
+  Eigen::Matrix3d covariance =
+      Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());  // rows/cols P, A, D
   Pad sigma{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
             std::numeric_limits<double>::quiet_NaN()};  // sqrt(diag(covariance))
   // Confidence-weighted RMS of z_i over the observed PEPs at the solution
@@ -135,7 +134,7 @@ struct PadEstimate {
   int observed_peps = 0;  // PEPs used (confidence >= min_confidence)
   int outlier_peps = 0;   // observed PEPs with |z_i| > outlier_z
   bool tracking_ok = false;
-  bool temporal_prior = false;  // the prior came from the previous frame
+  bool temporal_prior = false;    // the prior came from the previous frame
   std::string_view nearest_word;  // in options.vocabulary; static storage
   double nearest_distance = std::numeric_limits<double>::quiet_NaN();
   EstimateSolverSummary solver;
@@ -200,8 +199,7 @@ class PadFilter {
  public:
   // Fails when either options are invalid, or when temporal is on and the
   // estimator does not compute covariances.
-  static Expected<PadFilter> Create(const PadEstimator& estimator,
-                                    const PadFilterOptions& options);
+  static Expected<PadFilter> Create(const PadEstimator& estimator, const PadFilterOptions& options);
 
   // One frame. tracking_ok false: the face was lost; the PEPs are ignored and
   // the estimate is the prior (neutral, or the previous posterior carried

@@ -26,17 +26,17 @@
 namespace padface {
 
 struct PepRow {
-  size_t line = 0;                     // line in the file
-  std::optional<long> frame;           // when the table has a frame column
-  std::optional<double> timestamp_s;   // when the table has a timestamp column
+  size_t line = 0;                    // line in the file
+  std::optional<long> frame;          // when the table has a frame column
+  std::optional<double> timestamp_s;  // when the table has a timestamp column
   bool tracking_ok = true;
-  PepObservation observation;          // confidence 0 = missing
+  PepObservation observation;  // confidence 0 = missing
 };
 
 struct PepRows {
   bool has_frame = false;
   bool has_timestamp = false;
-  std::vector<PepId> pep_columns;      // PEPs with a column, in file order
+  std::vector<PepId> pep_columns;  // PEPs with a column, in file order
   std::vector<PepRow> rows;
 };
 

@@ -4,11 +4,11 @@
 //
 // THREAD SAFETY: immutable functors.
 
+#include <ceres/ceres.h>
+
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
-
-#include <ceres/ceres.h>
-#include <Eigen/Core>
 
 #include "padface/core/model_files.h"
 #include "padface/core/pad.h"
@@ -151,8 +151,7 @@ class FrameResiduals {
 
   FrameResiduals(int loss_kind, double loss_scale, const Pad& prior_mean,
                  const Eigen::Matrix3d& prior_sqrt_information)
-      : loss_kind_(loss_kind), loss_scale_(loss_scale),
-        prior_(prior_mean, prior_sqrt_information) {
+      : loss_kind_(loss_kind), loss_scale_(loss_scale), prior_(prior_mean, prior_sqrt_information) {
     sqrt_c_.fill(0.0);
   }
   void SetPep(int i, const PadPepCoefficients& c, double observed, double confidence) {
