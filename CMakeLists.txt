@@ -30,6 +30,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(Ceres 2.1 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(synth)

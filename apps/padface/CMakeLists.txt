@@ -5,6 +5,7 @@ add_executable(padface
   cmd_emotion.cc
   cmd_fit.cc
   cmd_forward.cc
+  cmd_estimate.cc
   cmd_train.cc
 )
 target_link_libraries(padface PRIVATE

@@ -1,0 +1,195 @@
+#pragma once
+// The residuals of the inverse (PAD from PEPs), one small templated functor
+// each, for Ceres. x = [P, A, D] is the single 3-vector parameter block.
+//
+// THREAD SAFETY: immutable functors.
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+
+#include "padface/core/model_files.h"
+#include "padface/core/pad.h"
+
+namespace padface {
+
+// One observed PEP i against the forward model exactly as PadToPeps defines
+// it (Eq. 3, clamped to [-1, 1]), in units of the PEP's residual spread
+// sigma_i (residual_sd of the model file):
+//   f_i(x) = a_i . [P^2, A^2, D^2] + b_i . [P, A, D] + d_i
+//   z_i(x) = (clamp(f_i(x), -1, 1) - y_i) / sigma_i
+// An observation at the clamp (y_i = +1) is thus met by any x whose model
+// value reaches +1 or beyond (a one-sided residual), and a model value beyond
+// the clamp carries no information about x (zero derivative). z_i is
+// continuous; its derivative jumps where f_i = +-1. The PEP's confidence c_i
+// and the robust loss rho act through the loss function:
+// cost_i = 1/2 c_i rho(z_i^2).
+class PepResidual {
+ public:
+  PepResidual() = default;  // a zero model with sigma 1 (placeholder of an unused PEP)
+  PepResidual(const PadPepCoefficients& c, double observed)
+      : a_(c.a), b_(c.b), d_(c.d), inv_sd_(1.0 / c.residual_sd), y_(observed) {}
+
+  template <typename T>
+  bool operator()(const T* x, T* z) const {
+    T f = T(d_);
+    for (int k = 0; k < 3; ++k) f += (a_[k] * x[k] + b_[k]) * x[k];
+    if (f > 1.0) f = T(1.0);
+    if (f < -1.0) f = T(-1.0);
+    z[0] = (f - y_) * inv_sd_;
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const PadPepCoefficients& c, double observed) {
+    return new ceres::AutoDiffCostFunction<PepResidual, 1, 3>(new PepResidual(c, observed));
+  }
+
+ private:
+  std::array<double, 3> a_{};
+  std::array<double, 3> b_{};
+  double d_ = 0.0;
+  double inv_sd_ = 1.0;
+  double y_ = 0.0;
+};
+
+// A Gaussian prior on PAD, N(m, Sigma), as a residual:
+//   r(x) = S (x - m),   S^T S = Sigma^-1   (S: 3x3 square root of the information)
+//   cost = 1/2 |r|^2 = 1/2 (x - m)^T Sigma^-1 (x - m)
+// Used for the weak prior toward neutral (Sigma = prior_sd^2 I) and for the
+// temporal prior (the previous frame's posterior carried forward in time).
+class GaussianPadPrior {
+ public:
+  GaussianPadPrior(const Pad& mean, const Eigen::Matrix3d& sqrt_information)
+      : m_{mean.p, mean.a, mean.d}, s_(sqrt_information) {}
+
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    for (int i = 0; i < 3; ++i) {
+      r[i] = T(0.0);
+      for (int k = 0; k < 3; ++k) r[i] += s_(i, k) * (x[k] - m_[k]);
+    }
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Pad& mean, const Eigen::Matrix3d& sqrt_information) {
+    return new ceres::AutoDiffCostFunction<GaussianPadPrior, 3, 3>(
+        new GaussianPadPrior(mean, sqrt_information));
+  }
+
+ private:
+  std::array<double, 3> m_;
+  Eigen::Matrix3d s_;
+};
+
+// The robust loss folded into a residual: g(z) = z sqrt(rho(z^2) / z^2), so
+// that g(z)^2 = rho(z^2) (Ceres conventions: rho(s) ~ s for small s; k the
+// loss scale), with its derivative g'(z):
+//   none:   rho(s) = s                     g = z, g' = 1
+//   Huber:  rho(s) = s          (s <= k^2) g = z, g' = 1
+//           rho(s) = 2k sqrt(s) - k^2      g = sign(z) sqrt(2k|z| - k^2),
+//                                          g' = k / sqrt(2k|z| - k^2)
+//   Cauchy: rho(s) = k^2 log(1 + s / k^2)  with t = z^2 / k^2, L = log(1 + t),
+//           h = sqrt(L / t):               g = z h,
+//                                          g' = h + t q / h,  q = d(L/t)/dt
+//           (series for t < 1e-4: L/t = 1 - t/2 + t^2/3, q = -1/2 + 2t/3).
+// kind: 0 none, 1 Huber, 2 Cauchy (RobustLoss of estimator.h).
+inline void FoldRobust(int kind, double k, double z, double* g, double* dg) {
+  if (kind == 1 && std::abs(z) > k) {
+    const double root = std::sqrt(2.0 * k * std::abs(z) - k * k);
+    *g = z > 0 ? root : -root;
+    *dg = k / root;
+    return;
+  }
+  if (kind == 2) {
+    const double t = z * z / (k * k);
+    double l_over_t, q;
+    if (t < 1e-4) {
+      l_over_t = 1.0 - t * (0.5 - t / 3.0);
+      q = -0.5 + 2.0 * t / 3.0;
+    } else {
+      const double l = std::log(1.0 + t);
+      l_over_t = l / t;
+      q = (t / (1.0 + t) - l) / (t * t);
+    }
+    const double h = std::sqrt(l_over_t);
+    *g = z * h;
+    *dg = h + t * q / h;
+    return;
+  }
+  *g = z;
+  *dg = 1.0;
+}
+
+inline double FoldRobust(int kind, double k, double z) {
+  double g, dg;
+  FoldRobust(kind, k, z, &g, &dg);
+  return g;
+}
+
+// For Jets, by the chain rule: g(z) with derivative g'(z) dz.
+template <typename S, int N>
+ceres::Jet<S, N> FoldRobust(int kind, double k, const ceres::Jet<S, N>& z) {
+  double g, dg;
+  FoldRobust(kind, k, z.a, &g, &dg);
+  return ceres::Jet<S, N>(g, dg * z.v);
+}
+
+// All residuals of one frame in a single functor, with the robust loss folded
+// into each PEP's residual, so that plain least squares (ceres::TinySolver)
+// minimises the same E(x) as the Ceres problem of PepResidual + loss +
+// GaussianPadPrior:
+//   rt_i(x) = sqrt(c_i) g(z_i(x)),  g = FoldRobust,  i = 0..17
+//             (1/2 rt_i^2 = 1/2 c_i rho(z_i^2); rt_i = 0 for an unused PEP)
+//   rt_18..20(x) = S (x - m)                               the prior
+// For the box [-1, 1]^3 (an active-set method) some coordinates can be held
+// at a value: x_k is then replaced by that constant (zero derivative).
+class FrameResiduals {
+ public:
+  static constexpr int kResiduals = 21;
+
+  FrameResiduals(int loss_kind, double loss_scale, const Pad& prior_mean,
+                 const Eigen::Matrix3d& prior_sqrt_information)
+      : loss_kind_(loss_kind), loss_scale_(loss_scale), prior_(prior_mean, prior_sqrt_information) {
+    sqrt_c_.fill(0.0);
+  }
+  void SetPep(int i, const PadPepCoefficients& c, double observed, double confidence) {
+    peps_[i] = PepResidual(c, observed);
+    sqrt_c_[i] = std::sqrt(confidence);
+  }
+
+  void Hold(int k, double value) {
+    held_[k] = true;
+    held_value_[k] = value;
+  }
+  void Release(int k) { held_[k] = false; }
+  bool held(int k) const { return held_[k]; }
+
+  template <typename T>
+  bool operator()(const T* x_in, T* r) const {
+    T x[3];
+    for (int k = 0; k < 3; ++k) x[k] = held_[k] ? T(held_value_[k]) : x_in[k];
+    for (int i = 0; i < 18; ++i) {
+      if (sqrt_c_[i] == 0.0) {
+        r[i] = T(0.0);
+        continue;
+      }
+      T z;
+      peps_[i](x, &z);
+      r[i] = sqrt_c_[i] * FoldRobust(loss_kind_, loss_scale_, z);
+    }
+    return prior_(x, r + 18);
+  }
+
+ private:
+  int loss_kind_;
+  double loss_scale_;
+  std::array<PepResidual, 18> peps_{};
+  std::array<double, 18> sqrt_c_{};
+  GaussianPadPrior prior_;
+  std::array<bool, 3> held_{false, false, false};
+  std::array<double, 3> held_value_{0.0, 0.0, 0.0};
+};
+
+}  // namespace padface
