@@ -5,6 +5,7 @@ add_executable(padface
   cmd_emotion.cc
   cmd_fit.cc
   cmd_forward.cc
+  cmd_estimate.cc
   cmd_track.cc
   cmd_train.cc
 )
