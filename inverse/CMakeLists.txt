@@ -3,6 +3,7 @@
 add_library(padface_inverse
   src/fit.cc
   src/estimator.cc
+  src/evaluation.cc
   src/kmeans.cc
   src/pad_labels.cc
   src/pep_rows.cc

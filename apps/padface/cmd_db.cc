@@ -15,7 +15,9 @@
 #include "padface/core/csv.h"
 #include "padface/core/io.h"
 #include "padface/database/database.h"
+#include "padface/inverse/evaluation.h"
 #include "padface/inverse/fit.h"
+#include "padface/inverse/pep_rows.h"
 #include "padface/inverse/template_calibration.h"
 #include "padface/inverse/kmeans.h"
 #include "padface/inverse/pad_labels.h"
@@ -206,6 +208,58 @@ int RunCalibrate(const CalibrateOptions& o) {
   return kExitOk;
 }
 
+struct EvaluateOptions {
+  std::string db;
+  int order = 2;
+  bool label_prior = false;
+};
+
+// Paper's perceptual PAD correlations (section 6.2), for comparison.
+constexpr double kPaperPerceptual[3] = {0.89, 0.68, 0.70};
+
+int RunEvaluate(const EvaluateOptions& o) {
+  auto table = CsvTable::Load(o.db);
+  if (!table) {
+    std::cerr << "padface db evaluate: " << table.error().message << "\n";
+    return kExitFailure;
+  }
+  auto samples = SamplesFromTable(*table);
+  auto rows = ParsePepRows(*table);
+  if (!samples || !rows) {
+    std::cerr << "padface db evaluate: " << (samples ? rows.error() : samples.error()).message << "\n";
+    return kExitFailure;
+  }
+  std::vector<PepObservation> obs;
+  for (const PepRow& r : rows->rows) obs.push_back(r.observation);
+  auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic, {}, o.label_prior);
+  if (!result) {
+    std::cerr << "padface db evaluate: " << result.error().message << "\n";
+    return kExitFailure;
+  }
+  fmt::print("Subject-disjoint inverse on {} ({} images): train on the other subjects, estimate "
+             "each held-out subject's PAD from its PEPs.\n\n", o.db, samples->size());
+  fmt::print("| | P | A | D |\n|---|---|---|---|\n");
+  fmt::print("| correlation, estimated vs labelled PAD | {:.2f} | {:.2f} | {:.2f} |\n",
+             result->correlation[0], result->correlation[1], result->correlation[2]);
+  fmt::print("| paper: perceived vs intended PAD (section 6.2) | {:.2f} | {:.2f} | {:.2f} |\n",
+             kPaperPerceptual[0], kPaperPerceptual[1], kPaperPerceptual[2]);
+  fmt::print("| labels inside +-1 sigma | {:.0f}% | {:.0f}% | {:.0f}% |\n",
+             100 * result->within_1sigma[0], 100 * result->within_1sigma[1], 100 * result->within_1sigma[2]);
+  fmt::print("| labels inside +-2 sigma | {:.0f}% | {:.0f}% | {:.0f}% |\n\n",
+             100 * result->within_2sigma[0], 100 * result->within_2sigma[1], 100 * result->within_2sigma[2]);
+  fmt::print("nearest-category accuracy over the 7 expressions: {:.1f}%\n\n", 100 * result->category_accuracy);
+  static const char* kCats[] = {"ANG", "DIS", "FEAR", "HAP", "NEU", "SAD", "SUR"};
+  fmt::print("| intended \\ estimated |");
+  for (const char* c : kCats) fmt::print(" {} |", c);
+  fmt::print("\n|---|---|---|---|---|---|---|---|\n");
+  for (int a = 0; a < 7; ++a) {
+    fmt::print("| {} |", kCats[a]);
+    for (int b = 0; b < 7; ++b) fmt::print(" {} |", result->confusion[a][b]);
+    fmt::print("\n");
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 void AddDbCommand(CLI::App& app, int* rc) {
@@ -260,6 +314,15 @@ void AddDbCommand(CLI::App& app, int* rc) {
       ->check(CLI::Range(0.5, 0.999));
   AddModelOptions(calibrate, &c->models);
   calibrate->callback([c, rc] { *rc = RunCalibrate(*c); });
+
+  auto e = std::make_shared<EvaluateOptions>();
+  CLI::App* evaluate = db->add_subcommand(
+      "evaluate", "subject-disjoint accuracy of the inverse: PAD estimated from PEPs vs the labels");
+  evaluate->add_option("db", e->db, "database CSV from 'padface db build'")->required();
+  evaluate->add_option("--order", e->order, "model order 1 or 2")->capture_default_str()
+      ->check(CLI::IsMember({1, 2}));
+  evaluate->add_flag("--label-prior", e->label_prior, "prior = the training labels' PAD distribution");
+  evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 
 }  // namespace padface::app

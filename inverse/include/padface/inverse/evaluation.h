@@ -1,0 +1,49 @@
+#pragma once
+// Subject-disjoint accuracy of the inverse (DESIGN.md section 4, "Inverse
+// accuracy"): for each subject, the PAD -> PEP model is trained on the other
+// subjects only (TrainWithPaperProtocol, so its residual_sd comes from
+// validation within them), and the PAD of the held-out subject's images is
+// estimated from their measured PEPs (PadEstimator, per image, no temporal
+// prior). Reported against the images' PAD labels:
+//  - Pearson correlation of estimated and labelled P, A and D;
+//  - nearest-category accuracy: the Table 6 category (core kJaffe
+//    vocabulary) nearest to the estimate equals the intended expression;
+//  - calibration: the fraction of labels inside the estimate's +-1 sigma and
+//    +-2 sigma interval, per dimension (near 68% and 95% when the sigmas are
+//    honest).
+// THREAD SAFETY: pure function.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "padface/inverse/estimator.h"
+#include "padface/inverse/fit.h"
+
+namespace padface {
+
+struct HeldOutEstimate {
+  size_t sample = 0;     // index into the samples
+  PadEstimate estimate;  // PAD, sigmas, residual, nearest word
+  std::string nearest_category;  // in the JAFFE vocabulary
+};
+
+struct SubjectDisjointResult {
+  std::array<double, 3> correlation{};   // P, A, D
+  double category_accuracy = 0;          // over all images
+  std::array<double, 3> within_1sigma{};  // per dimension
+  std::array<double, 3> within_2sigma{};
+  std::vector<HeldOutEstimate> estimates;  // one per sample, in sample order
+  // confusion[intended][estimated], categories in Table 6 order
+  // (ANG DIS FEAR HAP NEU SAD SUR).
+  std::array<std::array<int, 7>, 7> confusion{};
+};
+
+// `observations[i]` are the measured PEPs (with confidences) of samples[i];
+// samples need subject and label. Fails when a subject cannot be held out
+// (the others do not support the protocol) or the sizes differ.
+Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
+    const std::vector<PadPepSample>& samples, const std::vector<PepObservation>& observations,
+    ModelOrder order, const EstimatorOptions& estimator_options, bool label_prior);
+
+}  // namespace padface

@@ -1,0 +1,87 @@
+#include "padface/inverse/evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "padface/core/emotion_words.h"
+#include "padface/inverse/pad_labels.h"
+#include "padface/inverse/protocol.h"
+
+namespace padface {
+
+Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
+    const std::vector<PadPepSample>& samples, const std::vector<PepObservation>& observations,
+    ModelOrder order, const EstimatorOptions& estimator_options, bool label_prior) {
+  if (samples.size() != observations.size()) {
+    return Error{"samples and observations differ in number"};
+  }
+  static const std::array<const char*, 7> kCats = {"ANG", "DIS", "FEAR", "HAP", "NEU", "SAD", "SUR"};
+  auto cat_index = [](const std::string& c) {
+    return static_cast<int>(std::find(kCats.begin(), kCats.end(), c) - kCats.begin());
+  };
+  std::set<std::string> subjects;
+  for (const PadPepSample& s : samples) subjects.insert(s.subject);
+  SubjectDisjointResult out;
+  out.estimates.resize(samples.size());
+  for (const std::string& held : subjects) {
+    std::vector<PadPepSample> train;
+    for (const PadPepSample& s : samples) {
+      if (s.subject != held) train.push_back(s);
+    }
+    auto trained = TrainWithPaperProtocol(train, order, {});
+    if (!trained) return Error{"holding out " + held + ": " + trained.error().message};
+    auto estimator = PadEstimator::Create(trained->model, estimator_options);
+    if (!estimator) return estimator.error();
+    PadPrior prior = estimator->NeutralPrior();
+    if (label_prior) {
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const PadPepSample& s : train) mean += Eigen::Vector3d(s.pad.p, s.pad.a, s.pad.d);
+      mean /= static_cast<double>(train.size());
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (const PadPepSample& s : train) {
+        const Eigen::Vector3d d = Eigen::Vector3d(s.pad.p, s.pad.a, s.pad.d) - mean;
+        cov += d * d.transpose();
+      }
+      cov /= static_cast<double>(train.size() - 1);
+      prior.mean = Pad{mean(0), mean(1), mean(2)};
+      prior.covariance = cov + 1e-4 * Eigen::Matrix3d::Identity();
+    }
+    for (size_t i = 0; i < samples.size(); ++i) {
+      if (samples[i].subject != held) continue;
+      HeldOutEstimate& h = out.estimates[i];
+      h.sample = i;
+      h.estimate = estimator->Estimate(observations[i], prior, nullptr);
+      h.nearest_category = std::string(NearestWords(h.estimate.pad, Vocabulary::kJaffe, 1)[0].word.name);
+    }
+  }
+  int correct = 0;
+  std::array<int, 3> in1{}, in2{};
+  std::array<std::vector<double>, 3> est, lab;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const PadEstimate& e = out.estimates[i].estimate;
+    auto intended = CanonicalCategory(samples[i].label);
+    if (!intended) return Error{"sample " + samples[i].name + ": " + intended.error().message};
+    const int a = cat_index(*intended), b = cat_index(out.estimates[i].nearest_category);
+    if (a < 7 && b < 7) out.confusion[a][b]++;
+    correct += *intended == out.estimates[i].nearest_category;
+    for (int d = 0; d < 3; ++d) {
+      est[d].push_back(e.pad[d]);
+      lab[d].push_back(samples[i].pad[d]);
+      const double z = std::abs(e.pad[d] - samples[i].pad[d]) / e.sigma[d];
+      in1[d] += z <= 1.0;
+      in2[d] += z <= 2.0;
+    }
+  }
+  const double n = static_cast<double>(samples.size());
+  out.category_accuracy = correct / n;
+  for (int d = 0; d < 3; ++d) {
+    out.correlation[d] = PearsonCorrelation(est[d], lab[d]);
+    out.within_1sigma[d] = in1[d] / n;
+    out.within_2sigma[d] = in2[d] / n;
+  }
+  return out;
+}
+
+}  // namespace padface
