@@ -15,3 +15,13 @@ add_executable(padface_core_tests
 target_link_libraries(padface_core_tests PRIVATE
   padface_core padface_synth padface_inverse padface_test_support)
 gtest_discover_tests(padface_core_tests DISCOVERY_TIMEOUT 60)
+
+# Tracking: capture, landmarks, head pose, neutral, PEPs (unit tests need no
+# data; tracking_data_test.cc skips without ../shared/data).
+add_executable(padface_tracking_tests
+  tracking_test.cc
+)
+target_link_libraries(padface_tracking_tests PRIVATE
+  padface_tracking padface_capture padface_synth padface_test_support
+  opencv_imgproc opencv_imgcodecs opencv_videoio)
+gtest_discover_tests(padface_tracking_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

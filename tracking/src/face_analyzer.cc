@@ -1,5 +1,7 @@
 #include "padface/tracking/face_analyzer.h"
 
+#include <algorithm>
+
 #include <opencv2/imgproc.hpp>
 
 namespace padface {
@@ -81,6 +83,7 @@ Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>
                                                       const std::vector<std::string>& names) {
   std::vector<Landmarks68> shapes;
   std::vector<PupilPair> pupils;
+  std::vector<double> yaws, pitches;
   for (size_t i = 0; i < images.size(); ++i) {
     tracker_.Reset();
     cv::Mat gray;
@@ -96,6 +99,11 @@ Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>
     }
     const HeadFrameTransform hf = HeadFrameOf(*r.landmarks_px);
     shapes.push_back(ToHeadFrame(hf, *r.landmarks_px));
+    auto pose = EstimateHeadPose(*r.landmarks_px, gray.cols, gray.rows, std::nullopt, o_.pose);
+    if (pose) {
+      yaws.push_back(pose->yaw_rad);
+      pitches.push_back(pose->pitch_rad);
+    }
     if (o_.find_pupils) {
       PupilPair p = FindPupils(gray, *r.landmarks_px, o_.eyes);
       p.right = ToHeadFrame(hf, p.right);
@@ -104,7 +112,14 @@ Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>
     }
   }
   tracker_.Reset();
-  return MakeNeutralFace(shapes, pupils, 1.0);
+  auto face = MakeNeutralFace(shapes, pupils, 1.0);
+  if (face && !yaws.empty()) {
+    std::sort(yaws.begin(), yaws.end());
+    std::sort(pitches.begin(), pitches.end());
+    face->yaw_rad = yaws[yaws.size() / 2];
+    face->pitch_rad = pitches[pitches.size() / 2];
+  }
+  return face;
 }
 
 }  // namespace padface

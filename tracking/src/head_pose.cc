@@ -70,6 +70,17 @@ void ToVectors(const HeadPose& p, cv::Vec3d* rvec, cv::Vec3d* tvec) {
 
 }  // namespace
 
+const std::array<std::array<double, 3>, kLandmarkCount>& HeadTemplateMm() {
+  static const std::array<std::array<double, 3>, kLandmarkCount> kT = [] {
+    std::array<std::array<double, 3>, kLandmarkCount> t{};
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      t[i] = {kHeadTemplate[i][0], kHeadTemplate[i][1], kHeadTemplate[i][2]};
+    }
+    return t;
+  }();
+  return kT;
+}
+
 Expected<HeadPose> EstimateHeadPose(const Landmarks68& l, int w, int h,
                                     const std::optional<HeadPose>& previous,
                                     const HeadPoseOptions& options) {

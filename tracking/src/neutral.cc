@@ -24,6 +24,27 @@ double MedianInPlace(std::vector<double>& v) {
 
 }  // namespace
 
+const std::vector<int>& RigidLandmarks() {
+  static const std::vector<int> kRigid = {0,  1,  15, 16, 27, 28, 29, 30, 31,
+                                          32, 33, 34, 35, 36, 39, 42, 45};
+  return kRigid;
+}
+
+Landmarks68 AlignRigid(const Landmarks68& from, const Landmarks68& to) {
+  // In the head frame the eye centres are fixed by construction (origin and
+  // unit); what the rigid points add is the face's vertical proportion:
+  // y' = a y about the eye line, fitted (least squares) on the nose (27-35).
+  double syy = 0, syt = 0;
+  for (int i = 27; i <= 35; ++i) {
+    syy += from[i].y * from[i].y;
+    syt += from[i].y * to[i].y;
+  }
+  const double a = syy > 1e-12 ? syt / syy : 1.0;
+  Landmarks68 out = from;
+  for (Point2& p : out) p.y *= a;
+  return out;
+}
+
 const char* NeutralModeName(NeutralMode m) {
   switch (m) {
     case NeutralMode::kGiven: return "given";
@@ -138,6 +159,8 @@ void NeutralEstimator::Reset() {
   current_ = initial_;
   samples_.clear();
   pupil_samples_.clear();
+  yaw_samples_.clear();
+  pitch_samples_.clear();
   calib_.clear();
   calib_pupils_.clear();
   interval_s_ = o_.sample_interval_s;
@@ -151,6 +174,8 @@ void NeutralEstimator::BeginCalibration(double) {
   mode_ = NeutralMode::kCalibrating;
   calib_.clear();
   calib_pupils_.clear();
+  calib_yaw_.clear();
+  calib_pitch_.clear();
 }
 
 Status NeutralEstimator::EndCalibration(double) {
@@ -164,6 +189,10 @@ Status NeutralEstimator::EndCalibration(double) {
   if (!face) {
     mode_ = mode_before_calib_;
     return face.error();
+  }
+  if (!calib_yaw_.empty()) {
+    face->yaw_rad = MedianInPlace(calib_yaw_);
+    face->pitch_rad = MedianInPlace(calib_pitch_);
   }
   current_ = *face;
   mode_ = NeutralMode::kGiven;
@@ -181,6 +210,10 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
   if (mode_ == NeutralMode::kCalibrating) {
     calib_.push_back(hf);
     if (pupils) calib_pupils_.push_back(*pupils);
+    if (pose) {
+      calib_yaw_.push_back(pose->yaw_rad);
+      calib_pitch_.push_back(pose->pitch_rad);
+    }
     return;
   }
   if (!has_t_) {
@@ -192,6 +225,10 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
   next_sample_t_ = t + interval_s_;
   samples_.push_back(hf);
   if (pupils) pupil_samples_.push_back(*pupils);
+  if (pose) {
+    yaw_samples_.push_back(pose->yaw_rad);
+    pitch_samples_.push_back(pose->pitch_rad);
+  }
   if (static_cast<int>(samples_.size()) >= o_.max_samples) {
     // Decimate: keep every other sample, halve the sampling rate.
     std::vector<Landmarks68> keep;
@@ -200,6 +237,11 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
     std::vector<PupilPair> keep_p;
     for (size_t i = 0; i < pupil_samples_.size(); i += 2) keep_p.push_back(pupil_samples_[i]);
     pupil_samples_ = std::move(keep_p);
+    for (auto* v : {&yaw_samples_, &pitch_samples_}) {
+      std::vector<double> k;
+      for (size_t i = 0; i < v->size(); i += 2) k.push_back((*v)[i]);
+      *v = std::move(k);
+    }
     interval_s_ *= 2;
   }
   RebuildStranger();
@@ -209,15 +251,19 @@ void NeutralEstimator::RebuildStranger() {
   if (samples_.empty() || !prior_) return;
   const double observed_s = std::max(0.0, last_t_ - first_t_);
   const double n_eff = 1.0 + observed_s / o_.expression_time_constant_s;
-  Landmarks68 shape;
+  Landmarks68 median, shape;
   std::vector<double> xs(samples_.size()), ys(samples_.size());
   for (int i = 0; i < kLandmarkCount; ++i) {
     for (size_t k = 0; k < samples_.size(); ++k) {
       xs[k] = samples_[k][i].x;
       ys[k] = samples_[k][i].y;
     }
-    const double mx = MedianInPlace(xs), my = MedianInPlace(ys);
-    const Point2 mu = prior_->mean_hf[i];
+    median[i] = {MedianInPlace(xs), MedianInPlace(ys)};
+  }
+  const Landmarks68 fitted = AlignRigid(prior_->mean_hf, median);
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    const double mx = median[i].x, my = median[i].y;
+    const Point2 mu = fitted[i];
     const double sid_x = o_.identity_sd_scale * prior_->sd_identity[i].x;
     const double sid_y = o_.identity_sd_scale * prior_->sd_identity[i].y;
     const double sex = prior_->sd_expression[i].x, sey = prior_->sd_expression[i].y;
@@ -226,7 +272,15 @@ void NeutralEstimator::RebuildStranger() {
     shape[i] = {mu.x + gx * (mx - mu.x), mu.y + gy * (my - mu.y)};
   }
   auto face = MakeNeutralFace({shape}, pupil_samples_, o_.neutral_confidence);
-  if (face) current_ = *face;
+  if (!face) return;
+  // The prior is frontal; the person's samples carry their usual pose, for
+  // the coordinates taken from them (rigid ones mostly).
+  if (!yaw_samples_.empty()) {
+    std::vector<double> y = yaw_samples_, p = pitch_samples_;
+    face->yaw_rad = MedianInPlace(y);
+    face->pitch_rad = MedianInPlace(p);
+  }
+  current_ = *face;
 }
 
 }  // namespace padface

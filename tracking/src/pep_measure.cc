@@ -277,16 +277,68 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
   PepMeasurement m;
   const HeadFrameTransform t = HeadFrameOf(landmarks_px);
   Landmarks68 c = ToHeadFrame(t, landmarks_px);
+  Landmarks68 c_view = c;  // not pose-corrected: the frame of the pupils
   const Landmarks68& n = neutral.landmarks_hf;
   const Fapu& u = neutral.fapu;
 
-  // 1. Foreshortening: match the neutral's eye-to-nose-base distance.
+  // 1. Pose correction (or foreshortening without a pose).
   double vscale = 1.0;
-  if (o.correct_foreshortening) {
+  if (o.correct_pose && extras.pose) {
+    const double yaw = extras.pose->yaw_rad - neutral.yaw_rad;
+    const double pitch = extras.pose->pitch_rad - neutral.pitch_rad;
+    const double cy = std::cos(yaw), sy = std::sin(yaw), cp = std::cos(pitch), sp = std::sin(pitch);
+    // R = Ry(yaw) Rx(pitch), first two rows (orthographic projection).
+    const double r00 = cy, r01 = sy * sp, r02 = sy * cp;
+    const double r10 = 0, r11 = cp, r12 = -sp;
+    const auto& tpl = HeadTemplateMm();
+    const double mm = 60.0;  // template eye-centre distance = 1 head-frame unit
+    // Camera distance in head-frame units (perspective); orthographic when
+    // unknown.
+    const double dist = extras.pose->translation_mm[2] > 0 ? extras.pose->translation_mm[2] / mm : 1e9;
+    // Neutral point (seen frontally, in perspective) -> posed view, image-
+    // like coordinates (y down) for HeadFrameOf.
+    const auto project = [&](double x, double y, double z) {
+      const double f0 = dist / (dist - z);  // the neutral's own perspective
+      x /= f0;
+      y /= f0;
+      const double X = r00 * x + r01 * y + r02 * z;
+      const double Y = r10 * x + r11 * y + r12 * z;
+      const double Z = -sy * x + cy * sp * y + cy * cp * z;
+      const double f = dist / (dist - Z);
+      return Point2{X * f, -Y * f};
+    };
+    Landmarks68 posed_img;
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      posed_img[i] = project(n[i].x, n[i].y, tpl[i][2] / mm);
+    }
+    const HeadFrameTransform tp = HeadFrameOf(posed_img);
+    bool ok = true;
+    Landmarks68 out = c;
+    for (int i = 0; i < kLandmarkCount && ok; ++i) {
+      const double z = tpl[i][2] / mm, e = 1e-3;
+      const Point2 p0 = ToHeadFrame(tp, posed_img[i]);
+      const Point2 px = ToHeadFrame(tp, project(n[i].x + e, n[i].y, z));
+      const Point2 py = ToHeadFrame(tp, project(n[i].x, n[i].y + e, z));
+      const double a = (px.x - p0.x) / e, b = (py.x - p0.x) / e;
+      const double cc = (px.y - p0.y) / e, d = (py.y - p0.y) / e;
+      const double det = a * d - b * cc;
+      if (!(std::abs(det) > 1e-6)) {
+        ok = false;
+        break;
+      }
+      const double dx = c[i].x - p0.x, dy = c[i].y - p0.y;
+      out[i] = {n[i].x + (d * dx - b * dy) / det, n[i].y + (-cc * dx + a * dy) / det};
+    }
+    if (ok) {
+      c = out;
+      m.pose_corrected = true;
+    }
+  } else if (o.correct_foreshortening) {
     const double cur = NoseBaseDepth(c), ref = NoseBaseDepth(n);
     if (cur > 1e-6 && ref > 1e-6) vscale = Clamp(ref / cur, 0.6, 1.6);
   }
   for (Point2& p : c) p.y *= vscale;
+  for (Point2& p : c_view) p.y *= vscale;
   m.vertical_scale = vscale;
   m.landmarks_hf = c;
 
@@ -329,7 +381,7 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
       Point2 pupil = ToHeadFrame(t, left ? pp.left : pp.right);
       pupil.y *= vscale;
       double w_cur = 0, w_neu = 0;
-      const Point2 off = PupilOffset(c, pupil, left, &w_cur);
+      const Point2 off = PupilOffset(c_view, pupil, left, &w_cur);
       Point2 off_n{0, 0};
       double neutral_factor = 0.7;  // neutral pupil position assumed centred
       if (neutral.pupils_hf) {
@@ -408,6 +460,38 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
     m.observation.confidence[id] = Clamp(conf, 0, 1);
   }
   return m;
+}
+
+Landmarks68 DisplaceLandmarks(const Landmarks68& neutral_px, const NeutralFace& neutral,
+                              const Faps& faps) {
+  const HeadFrameTransform t = HeadFrameOf(neutral_px);
+  Landmarks68 hf = ToHeadFrame(t, neutral_px);
+  std::array<Point2, kLandmarkCount> d{};
+  for (const ObservedFap& f : ObservedFaps()) {
+    const double v = faps[f.fap] * neutral.fapu.Unit(FapTable(f.fap).unit) * f.sign;
+    for (int i = 0; i < f.fdp->n; ++i) {
+      (f.axis == 0 ? d[f.fdp->idx[i]].x : d[f.fdp->idx[i]].y) += v;
+    }
+  }
+  const auto avg = [&](int a, int b) {
+    return Point2{(d[a].x + d[b].x) / 2, (d[a].y + d[b].y) / 2};
+  };
+  d[18] = avg(17, 19);
+  d[20] = avg(19, 21);
+  d[23] = avg(22, 24);
+  d[25] = avg(24, 26);
+  d[50] = avg(49, 51);
+  d[52] = avg(51, 53);
+  const double fall[] = {0.25, 0.5, 0.8};
+  for (int k = 0; k < 3; ++k) {
+    d[5 + k] = {d[8].x * fall[k], d[8].y * fall[k]};
+    d[11 - k] = {d[8].x * fall[k], d[8].y * fall[k]};
+  }
+  Landmarks68 out;
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    out[i] = FromHeadFrame(t, Point2{hf[i].x + d[i].x, hf[i].y + d[i].y});
+  }
+  return out;
 }
 
 }  // namespace padface

@@ -60,13 +60,23 @@ int main(int argc, char** argv) {
   }
   NeutralFacePrior p;
   const double k = static_cast<double>(subject_neutral.size());
+  Landmarks68 mean{};
   for (int i = 0; i < kLandmarkCount; ++i) {
-    double mx = 0, my = 0;
-    for (const auto& [s, l] : subject_neutral) { mx += l[i].x / k; my += l[i].y / k; }
+    for (const auto& [s, l] : subject_neutral) {
+      mean[i].x += l[i].x / k;
+      mean[i].y += l[i].y / k;
+    }
+  }
+  // Identity spread that remains after fitting the mean to each subject's
+  // rigid landmarks (what NeutralEstimator does for a stranger).
+  std::map<std::string, Landmarks68> fitted;
+  for (const auto& [s, l] : subject_neutral) fitted[s] = AlignRigid(mean, l);
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    const double mx = mean[i].x, my = mean[i].y;
     double vx = 0, vy = 0;
     for (const auto& [s, l] : subject_neutral) {
-      vx += (l[i].x - mx) * (l[i].x - mx) / (k - 1);
-      vy += (l[i].y - my) * (l[i].y - my) / (k - 1);
+      vx += std::pow(l[i].x - fitted[s][i].x, 2) / (k - 1);
+      vy += std::pow(l[i].y - fitted[s][i].y, 2) / (k - 1);
     }
     double ex = 0, ey = 0;
     int ne = 0;

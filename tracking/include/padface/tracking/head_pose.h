@@ -50,6 +50,11 @@ Expected<HeadPose> EstimateHeadPose(const Landmarks68& landmarks_px, int image_w
                                     int image_height_px, const std::optional<HeadPose>& previous,
                                     const HeadPoseOptions& options = {});
 
+// The project's 3D landmark template (an average adult head, millimetres,
+// head frame: x to the subject's left, y up, z toward the viewer; origin
+// midway between the inner eye corners; eye centres 60 mm apart). iBUG order.
+const std::array<std::array<double, 3>, kLandmarkCount>& HeadTemplateMm();
+
 // Projects the 3D template under `pose` (for tests and the overlay axes):
 // the 68 template points where the template defines them (non-rigid points
 // are placed by the template's average face), image pixels.

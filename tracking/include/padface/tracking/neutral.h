@@ -10,8 +10,10 @@
 //                  neutral_k = mu_k + g_k (m_k - mu_k),
 //                  g_k = s_id_k^2 / (s_id_k^2 + s_expr_k^2 / n_eff),
 //                where m_k is the median of the person's observed shapes,
-//                mu_k the population mean, s_id_k the spread of neutral faces
-//                across people (identity), s_expr_k the spread of expressive
+//                mu_k the population mean shape vertically fitted to the
+//                person's rigid landmarks (AlignRigid: face proportions),
+//                s_id_k the spread of neutral faces across people that
+//                remains after that fit (identity), s_expr_k the spread of expressive
 //                faces around their own neutral, and n_eff = 1 +
 //                observed_seconds / expression_time_constant_s the number of
 //                effectively independent expressions seen. Rigid parts of the
@@ -54,6 +56,16 @@ Expected<NeutralFacePrior> LoadNeutralFacePrior(const std::string& path);
 std::string ToJson(const NeutralFacePrior& prior);
 // The prior shipped in models/neutral_face.json, compiled in.
 const NeutralFacePrior& DefaultNeutralFacePrior();
+
+// The landmarks the estimator treats as identity-only (they do not move with
+// expression): upper face outline 0, 1, 15, 16; nose 27-35; eye corners 36,
+// 39, 42, 45.
+const std::vector<int>& RigidLandmarks();
+// The population shape stretched to a person's face proportions: the least-
+// squares vertical scaling y' = a y about the eye line (head frame; x is
+// fixed by the eye centres) taking the nose landmarks (27-35) of `from` onto those of `to`,
+// applied to every landmark of `from`.
+Landmarks68 AlignRigid(const Landmarks68& from, const Landmarks68& to);
 
 enum class NeutralMode { kGiven, kCalibrating, kStranger };
 const char* NeutralModeName(NeutralMode m);
@@ -107,12 +119,14 @@ class NeutralEstimator {
   // Stranger samples and calibration window.
   std::vector<Landmarks68> samples_;
   std::vector<PupilPair> pupil_samples_;
+  std::vector<double> yaw_samples_, pitch_samples_;
   double interval_s_ = 0.1;
   double next_sample_t_ = -1e300;
   double first_t_ = 0, last_t_ = 0;
   bool has_t_ = false;
   std::vector<Landmarks68> calib_;
   std::vector<PupilPair> calib_pupils_;
+  std::vector<double> calib_yaw_, calib_pitch_;
   NeutralMode mode_before_calib_ = NeutralMode::kStranger;
 };
 

@@ -18,12 +18,17 @@
 //   frame units); PEPs are unitless in [-1, 1].
 //
 // How a PEP is measured (DESIGN.md section 2, paper Table 3):
-//   1. Both the current and the neutral landmarks go to the head frame. The
-//      current face's vertical axis is rescaled so that its eye-line-to-nose-
-//      base distance (iBUG 31-35, FDP 9.15 region: rigid under expression)
-//      equals the neutral's, which undoes the first-order foreshortening of
-//      head pitch (yaw foreshortening is already undone by the eye-distance
-//      unit).
+//   1. Both the current and the neutral landmarks go to the head frame. With
+//      a head pose (extras.pose), the neutral shape is lifted to 3D with the
+//      depths of the project's head template (HeadTemplateMm), rotated by the
+//      current yaw/pitch relative to the neutral's, projected and put in its
+//      head frame (N'); each current point becomes n + A^-1 (c - N'), with A
+//      the 2x2 map of in-plane face displacements to the posed view. This
+//      removes what yaw and pitch do to the 2D shape (depth parallax and
+//      foreshortening). Without a pose, the current face's vertical axis is
+//      rescaled so that its eye-line-to-nose-base distance (iBUG 31-35)
+//      equals the neutral's (first-order pitch foreshortening; yaw's is
+//      undone by the eye-distance unit).
 //   2. FDPs are read off the landmarks (reference section 2, FdpPoint()) and
 //      each observable low-level FAP is its FDP's displacement from neutral
 //      along the FAP's direction, in the FAP's unit (e.g. F33 = rise of 4.3 in
@@ -106,6 +111,10 @@ struct NeutralFace {
   std::optional<PupilPair> pupils_hf;  // head frame, when known
   Fapu fapu;                           // head-frame units (eye distance = 1)
   double confidence = 1.0;             // trust in this neutral (stranger < 1)
+  // Head pose the neutral shape was seen in (0: frontal); MeasurePeps
+  // corrects for the current pose relative to it.
+  double yaw_rad = 0.0;
+  double pitch_rad = 0.0;
 };
 
 // FAPU of a neutral face in head-frame units (reference 1.1): IRISD0 = mean
@@ -126,8 +135,12 @@ Expected<NeutralFace> NeutralFaceFromPixels(const Landmarks68& landmarks_px,
                                             const std::optional<PupilPair>& pupils_px = {});
 
 struct PepMeasureOptions {
-  // Rescale the current face's vertical axis to the neutral's eye-to-nose-
-  // base distance (undoes pitch foreshortening; see the file comment).
+  // With a head pose: rotate the neutral shape (given the 3D template's
+  // depths) into the current pose relative to the neutral's, measure the
+  // displacement there and map it back to the frontal face plane.
+  bool correct_pose = true;  // default on
+  // Without a pose (or correct_pose off): rescale the current face's
+  // vertical axis to the neutral's eye-to-nose-base distance.
   bool correct_foreshortening = true;  // default on
   // |yaw| and |pitch| at which every confidence has fallen to 0 (radians).
   double max_yaw_rad = 0.7;    // ~40 degrees
@@ -142,7 +155,7 @@ struct PepMeasureOptions {
   double pout_observability = 0.35;          // 3.3: a 2D proxy of a depth move
   double jaw_shift_observability = 0.6;      // 4.2: the chin contour is noisy
   // Ridge (relative to the normal matrix's trace) for the least squares.
-  double ridge = 1e-6;
+  double ridge = 1e-9;
 };
 
 // Everything MeasurePeps derives, for diagnostics and the avatar checks.
@@ -153,6 +166,7 @@ struct PepMeasurement {
   Landmarks68 landmarks_hf;     // the current face in the head frame, after
                                 // the foreshortening correction
   double vertical_scale = 1.0;  // the foreshortening correction applied
+  bool pose_corrected = false;  // the pose correction was applied
 };
 
 // Extra per-frame evidence; every field optional.
@@ -169,5 +183,15 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
                            const PepFapTemplates& templates,
                            const PepMeasureExtras& extras = {},
                            const PepMeasureOptions& options = {});
+
+// The 2D forward model of the measurement (for synthetic ground truth and
+// tests): moves each FDP landmark of `neutral_px` by the in-plane FAPs of
+// `faps` (the same FDP/direction table MeasurePeps reads, in the FAPU of
+// `neutral`, i.e. of that face in the head frame) and carries the landmarks
+// between FDPs along (brow 18/20/23/25 and lip 50/52 by their neighbours'
+// mean, jaw 5-7/9-11 with the chin at 0.25/0.5/0.8). Depth FAPs (14, 16, 17)
+// and the eyeballs are not represented.
+Landmarks68 DisplaceLandmarks(const Landmarks68& neutral_px, const NeutralFace& neutral,
+                              const Faps& faps);
 
 }  // namespace padface
