@@ -20,6 +20,7 @@ gtest_discover_tests(padface_core_tests DISCOVERY_TIMEOUT 60)
 # data; tracking_data_test.cc skips without ../shared/data).
 add_executable(padface_tracking_tests
   tracking_test.cc
+  tracking_data_test.cc
 )
 target_link_libraries(padface_tracking_tests PRIVATE
   padface_tracking padface_capture padface_synth padface_test_support

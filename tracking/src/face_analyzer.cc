@@ -101,8 +101,8 @@ Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>
     shapes.push_back(ToHeadFrame(hf, *r.landmarks_px));
     auto pose = EstimateHeadPose(*r.landmarks_px, gray.cols, gray.rows, std::nullopt, o_.pose);
     if (pose) {
-      yaws.push_back(pose->yaw_rad);
-      pitches.push_back(pose->pitch_rad);
+      yaws.push_back(ViewYaw(*pose));
+      pitches.push_back(ViewPitch(*pose));
     }
     if (o_.find_pupils) {
       PupilPair p = FindPupils(gray, *r.landmarks_px, o_.eyes);

@@ -51,8 +51,8 @@ double ScoreConfidence(double score) { return 1.0 / (1.0 + std::exp(-2.0 * (scor
 // of the landmarks (eye-centre distance units): centre and width.
 struct BoxModel {
   double cx_hf = 0.0;
-  double cy_hf = -0.75;
-  double width_hf = 2.45;
+  double cy_hf = -0.48;
+  double width_hf = 2.44;
 };
 
 }  // namespace
@@ -124,31 +124,45 @@ struct FaceTracker::Impl {
     return dets;
   }
 
-  Landmarks68 Fit(const cv::Mat& gray, const FaceBox& box) {
-    // Crop around the box (the predictor samples pixels a little outside it)
-    // and resample so the box is predict_box_px wide.
+  // Shape prediction in `box`, on a crop resampled so the box is
+  // predict_box_px wide and rotated by -roll_rad so the face is upright (the
+  // predictor is trained on upright faces and is not rotation-equivariant).
+  Landmarks68 Fit(const cv::Mat& gray, const FaceBox& box, double roll_rad = 0.0) {
     const double s = options.predict_box_px / std::max(1.0, box.width);
-    const double margin = 0.35 * box.width;
-    cv::Rect roi(static_cast<int>(std::floor(box.left - margin)),
-                 static_cast<int>(std::floor(box.top - margin)),
-                 static_cast<int>(std::ceil(box.width + 2 * margin)),
-                 static_cast<int>(std::ceil(box.height + 2 * margin)));
-    roi &= cv::Rect(0, 0, gray.cols, gray.rows);
-    Landmarks68 l{};
-    if (roi.width < 2 || roi.height < 2) {
-      // The box left the image: place a degenerate-free guess (caller drops it).
-      for (int i = 0; i < kLandmarkCount; ++i) l[i] = {box.cx() + i * 1e-3, box.cy() + (i % 7) * 1e-3};
-      return l;
-    }
+    const double side = options.predict_box_px * 1.7;  // crop: the box plus a margin
+    const int n = static_cast<int>(std::ceil(side));
+    const double c = std::cos(roll_rad), sn = std::sin(roll_rad);
+    const double cx = box.cx(), cy = box.cy(), qc = n / 2.0;
+    // crop = s * R(-roll) * (p - centre) + qc
+    cv::Matx23d m(s * c, s * sn, 0, -s * sn, s * c, 0);
+    m(0, 2) = qc - (m(0, 0) * cx + m(0, 1) * cy);
+    m(1, 2) = qc - (m(1, 0) * cx + m(1, 1) * cy);
     cv::Mat crop;
-    cv::resize(gray(roi), crop, cv::Size(), s, s, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
-    const dlib::rectangle r(static_cast<long>(std::lround((box.left - roi.x) * s)),
-                            static_cast<long>(std::lround((box.top - roi.y) * s)),
-                            static_cast<long>(std::lround((box.left + box.width - roi.x) * s)) - 1,
-                            static_cast<long>(std::lround((box.top + box.height - roi.y) * s)) - 1);
+    cv::warpAffine(gray, crop, m, cv::Size(n, n), s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR,
+                   cv::BORDER_REPLICATE);
+    const double half_w = options.predict_box_px / 2, half_h = box.height * s / 2;
+    const dlib::rectangle r(static_cast<long>(std::lround(qc - half_w)), static_cast<long>(std::lround(qc - half_h)),
+                            static_cast<long>(std::lround(qc + half_w)) - 1,
+                            static_cast<long>(std::lround(qc + half_h)) - 1);
     const dlib::full_object_detection shape = predictor(dlib::cv_image<unsigned char>(crop), r);
+    Landmarks68 l{};
     for (int i = 0; i < kLandmarkCount; ++i) {
-      l[i] = {roi.x + shape.part(i).x() / s, roi.y + shape.part(i).y() / s};
+      const double u = (shape.part(i).x() - qc) / s, v = (shape.part(i).y() - qc) / s;
+      l[i] = {cx + c * u - sn * v, cy + sn * u + c * v};
+    }
+    return l;
+  }
+
+  // Fit in a detector box: a first fit gives the roll, a second fits the
+  // upright face when the head is tilted.
+  // Upright first; when the head is tilted, refit twice in the box and roll
+  // the previous fit implies (the detector's box is poor for tilted faces).
+  Landmarks68 FitDetected(const cv::Mat& gray, const FaceBox& box) {
+    Landmarks68 l = Fit(gray, box, 0.0);
+    for (int pass = 0; pass < 2; ++pass) {
+      const double roll = HeadFrameOf(l).roll_rad;
+      if (std::abs(roll) < 0.05) break;
+      l = Fit(gray, box, roll);
     }
     return l;
   }
@@ -174,8 +188,13 @@ struct FaceTracker::Impl {
     box_model.width_hf += a * (w - box_model.width_hf);
   }
 
-  // HOG on a region around `box`; best score of a detection overlapping it.
-  std::optional<double> Verify(const cv::Mat& gray, const FaceBox& box) {
+  // HOG on a region around `box`: the best detection overlapping it (IoU >=
+  // 0.25), in full-frame pixels, with its IoU with `box`.
+  struct Verified {
+    FaceDetection det;
+    double iou = 0;
+  };
+  std::optional<Verified> Verify(const cv::Mat& gray, const FaceBox& box) {
     const double margin = 0.45 * box.width;
     cv::Rect roi(static_cast<int>(box.left - margin), static_cast<int>(box.top - margin),
                  static_cast<int>(box.width + 2 * margin), static_cast<int>(box.height + 2 * margin));
@@ -186,13 +205,18 @@ struct FaceTracker::Impl {
     cv::resize(gray(roi), crop, cv::Size(), s, s, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
     std::vector<dlib::rect_detection> dets;
     detector(dlib::cv_image<unsigned char>(crop), dets, options.verify_threshold);
-    std::optional<double> best;
+    std::optional<Verified> best;
     const FaceBox local{(box.left - roi.x) * s, (box.top - roi.y) * s, box.width * s, box.height * s};
     for (const auto& d : dets) {
       const FaceBox b{static_cast<double>(d.rect.left()), static_cast<double>(d.rect.top()),
                       static_cast<double>(d.rect.width()), static_cast<double>(d.rect.height())};
-      if (Iou(b, local) >= 0.25 && (!best || d.detection_confidence > *best)) {
-        best = d.detection_confidence;
+      const double iou = Iou(b, local);
+      if (iou >= 0.25 && (!best || d.detection_confidence > best->det.score)) {
+        Verified v;
+        v.det.box = {roi.x + b.left / s, roi.y + b.top / s, b.width / s, b.height / s};
+        v.det.score = d.detection_confidence;
+        v.iou = iou;
+        best = v;
       }
     }
     return best;
@@ -241,7 +265,7 @@ struct FaceTracker::Impl {
 
     if (tracking) {
       const FaceBox box = BoxFrom(last_landmarks);
-      Landmarks68 l = Fit(gray, box);
+      Landmarks68 l = Fit(gray, box, HeadFrameOf(last_landmarks).roll_rad);
       const FaceBox nb = BoxFrom(l);
       const double jump = std::hypot(nb.cx() - box.cx(), nb.cy() - box.cy()) / box.width;
       const double scale = std::abs(std::log(nb.width / box.width));
@@ -252,10 +276,16 @@ struct FaceTracker::Impl {
       bool keep = true;
       if (suspicious || frames_since_verify >= options.verify_interval_frames) {
         r.verification_ran = true;
-        const auto score = suspicious ? std::nullopt : Verify(gray, nb);
-        if (score) {
-          last_score = *score;
+        const auto ver = suspicious ? std::nullopt : Verify(gray, nb);
+        if (ver) {
+          last_score = ver->det.score;
           frames_since_verify = 0;
+          if (ver->iou < 0.5) {
+            // The landmarks drift off the face the detector sees: re-anchor.
+            l = FitDetected(gray, ver->det.box);
+            r.box = ver->det.box;
+            r.reanchored = true;
+          }
         } else {
           // Failed: look again in the whole frame, near the tracked face.
           last_seen_box = nb;
@@ -263,8 +293,9 @@ struct FaceTracker::Impl {
           if (det) {
             const double dist =
                 std::hypot(det->box.cx() - nb.cx(), det->box.cy() - nb.cy()) / nb.width;
-            l = Fit(gray, det->box);
+            l = FitDetected(gray, det->box);
             LearnBoxModel(det->box, l);
+            r.reanchored = true;
             last_score = det->score;
             frames_since_verify = 0;
             r.box = det->box;
@@ -304,7 +335,7 @@ struct FaceTracker::Impl {
       r.state = TrackState::kLost;
       return r;
     }
-    Landmarks68 l = Fit(gray, det->box);
+    Landmarks68 l = FitDetected(gray, det->box);
     LearnBoxModel(det->box, l);
     tracking = true;
     last_landmarks = l;
@@ -369,7 +400,7 @@ std::vector<FaceDetection> FaceTracker::Detect(const cv::Mat& gray, bool is_stil
 }
 
 Landmarks68 FaceTracker::FitLandmarks(const cv::Mat& gray, const FaceBox& box) {
-  return impl_->Fit(ToGray(gray), box);
+  return impl_->FitDetected(ToGray(gray), box);
 }
 
 FaceBox FaceTracker::BoxFromLandmarks(const Landmarks68& l) const { return impl_->BoxFrom(l); }

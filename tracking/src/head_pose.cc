@@ -81,6 +81,15 @@ const std::array<std::array<double, 3>, kLandmarkCount>& HeadTemplateMm() {
   return kT;
 }
 
+double ViewYaw(const HeadPose& p) {
+  return p.translation_mm[2] > 0 ? p.yaw_rad + std::atan2(p.translation_mm[0], p.translation_mm[2])
+                                 : p.yaw_rad;
+}
+double ViewPitch(const HeadPose& p) {
+  return p.translation_mm[2] > 0 ? p.pitch_rad + std::atan2(p.translation_mm[1], p.translation_mm[2])
+                                 : p.pitch_rad;
+}
+
 Expected<HeadPose> EstimateHeadPose(const Landmarks68& l, int w, int h,
                                     const std::optional<HeadPose>& previous,
                                     const HeadPoseOptions& options) {

@@ -203,16 +203,16 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
                                const std::optional<HeadPose>& pose, double confidence) {
   if (mode_ == NeutralMode::kGiven) return;
   if (confidence < o_.min_confidence) return;
-  if (pose && (std::abs(pose->yaw_rad) > o_.max_abs_yaw_rad ||
-               std::abs(pose->pitch_rad) > o_.max_abs_pitch_rad)) {
+  if (pose && (std::abs(ViewYaw(*pose)) > o_.max_abs_yaw_rad ||
+               std::abs(ViewPitch(*pose)) > o_.max_abs_pitch_rad)) {
     return;
   }
   if (mode_ == NeutralMode::kCalibrating) {
     calib_.push_back(hf);
     if (pupils) calib_pupils_.push_back(*pupils);
     if (pose) {
-      calib_yaw_.push_back(pose->yaw_rad);
-      calib_pitch_.push_back(pose->pitch_rad);
+      calib_yaw_.push_back(ViewYaw(*pose));
+      calib_pitch_.push_back(ViewPitch(*pose));
     }
     return;
   }
@@ -226,8 +226,8 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
   samples_.push_back(hf);
   if (pupils) pupil_samples_.push_back(*pupils);
   if (pose) {
-    yaw_samples_.push_back(pose->yaw_rad);
-    pitch_samples_.push_back(pose->pitch_rad);
+    yaw_samples_.push_back(ViewYaw(*pose));
+    pitch_samples_.push_back(ViewPitch(*pose));
   }
   if (static_cast<int>(samples_.size()) >= o_.max_samples) {
     // Decimate: keep every other sample, halve the sampling rate.

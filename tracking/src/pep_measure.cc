@@ -284,8 +284,8 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
   // 1. Pose correction (or foreshortening without a pose).
   double vscale = 1.0;
   if (o.correct_pose && extras.pose) {
-    const double yaw = extras.pose->yaw_rad - neutral.yaw_rad;
-    const double pitch = extras.pose->pitch_rad - neutral.pitch_rad;
+    const double yaw = ViewYaw(*extras.pose) - neutral.yaw_rad;
+    const double pitch = ViewPitch(*extras.pose) - neutral.pitch_rad;
     const double cy = std::cos(yaw), sy = std::sin(yaw), cp = std::cos(pitch), sp = std::sin(pitch);
     // R = Ry(yaw) Rx(pitch), first two rows (orthographic projection).
     const double r00 = cy, r01 = sy * sp, r02 = sy * cp;
@@ -426,8 +426,8 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
   // 6. Values and confidences.
   double pose_all = 1.0, yaw_n = 0.0;
   if (extras.pose) {
-    const double y = extras.pose->yaw_rad / o.max_yaw_rad;
-    const double pt = extras.pose->pitch_rad / o.max_pitch_rad;
+    const double y = ViewYaw(*extras.pose) / o.max_yaw_rad;
+    const double pt = ViewPitch(*extras.pose) / o.max_pitch_rad;
     pose_all = std::max(0.0, 1 - y * y) * std::max(0.0, 1 - pt * pt);
     yaw_n = y;
   }

@@ -12,8 +12,10 @@
 //   - failure is decided from evidence: a periodic verification (the HOG
 //     detector run on a small region around the tracked box, every
 //     `verify_interval_frames`), and at once when the landmarks jump or change
-//     scale abruptly. A failed verification triggers a full-frame detection;
-//     a face found near the tracked one keeps the track, none loses it.
+//     scale abruptly. A verification whose detection overlaps the tracked box
+//     by less than IoU 0.5 re-anchors the landmarks in the detection (drift).
+//     A failed verification triggers a full-frame detection; a face found
+//     near the tracked one keeps the track, none loses it.
 //   - without a track, a full-frame detection runs on a frame downscaled so
 //     that a face `min_face_width_px` wide meets the detector's 80 px window.
 //     With several faces, the one nearest the last tracked position (within
@@ -91,6 +93,7 @@ struct TrackResult {
   bool detection_ran = false;            // a full-frame detection ran
   bool verification_ran = false;         // a region verification ran
   int faces_detected = 0;                // by the full detection, if it ran
+  bool reanchored = false;               // refitted in a new detection while tracking
 };
 
 class FaceTracker {
@@ -114,7 +117,8 @@ class FaceTracker {
   // Building blocks (stateless; the naive baseline and tests use them):
   // full-frame detection at the options' scale, best score first.
   std::vector<FaceDetection> Detect(const cv::Mat& gray, bool is_still = false);
-  // Shape prediction in `box` (full-frame pixels).
+  // Shape prediction in `box` (full-frame pixels): upright first, then
+  // refitted on a crop rotated by the face's roll when it is tilted.
   Landmarks68 FitLandmarks(const cv::Mat& gray, const FaceBox& box);
   // The box the predictor expects for a face with these landmarks (the
   // detector's framing, learned from the detections of this tracker).

@@ -55,6 +55,13 @@ Expected<HeadPose> EstimateHeadPose(const Landmarks68& landmarks_px, int image_w
 // midway between the inner eye corners; eye centres 60 mm apart). iBUG order.
 const std::array<std::array<double, 3>, kLandmarkCount>& HeadTemplateMm();
 
+// The head's yaw and pitch relative to the line of sight from the camera to
+// the head (what shapes its 2D image), rather than to the optical axis: a
+// frontal face off the image centre is seen slightly from the side.
+//   view_yaw = yaw + atan(tx / tz),  view_pitch = pitch + atan(ty / tz).
+double ViewYaw(const HeadPose& pose);
+double ViewPitch(const HeadPose& pose);
+
 // Projects the 3D template under `pose` (for tests and the overlay axes):
 // the 68 template points where the template defines them (non-rigid points
 // are placed by the template's average face), image pixels.

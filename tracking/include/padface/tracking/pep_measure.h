@@ -111,8 +111,9 @@ struct NeutralFace {
   std::optional<PupilPair> pupils_hf;  // head frame, when known
   Fapu fapu;                           // head-frame units (eye distance = 1)
   double confidence = 1.0;             // trust in this neutral (stranger < 1)
-  // Head pose the neutral shape was seen in (0: frontal); MeasurePeps
-  // corrects for the current pose relative to it.
+  // Head pose the neutral shape was seen in, relative to the line of sight
+  // (ViewYaw/ViewPitch; 0: frontal); MeasurePeps corrects for the current
+  // pose relative to it.
   double yaw_rad = 0.0;
   double pitch_rad = 0.0;
 };
