@@ -26,3 +26,12 @@ target_link_libraries(padface_tracking_tests PRIVATE
   padface_tracking padface_capture padface_synth padface_test_support
   opencv_imgproc opencv_imgcodecs opencv_videoio)
 gtest_discover_tests(padface_tracking_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# `padface track` end to end (runs the built binary).
+add_executable(padface_tracking_cli_tests tracking_cli_test.cc)
+target_link_libraries(padface_tracking_cli_tests PRIVATE
+  padface_test_support opencv_core opencv_imgcodecs opencv_videoio)
+target_compile_definitions(padface_tracking_cli_tests PRIVATE
+  PADFACE_BINARY="$<TARGET_FILE:padface>")
+add_dependencies(padface_tracking_cli_tests padface)
+gtest_discover_tests(padface_tracking_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

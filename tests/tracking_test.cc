@@ -2,6 +2,8 @@
 // measurement (exactness on template-deformed landmarks, invariance to
 // roll/scale/translation), head pose, One Euro, the neutral estimator and
 // frame sources on files made here.
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>

@@ -73,9 +73,24 @@ struct FaceTracker::Impl {
   int last_index = -1;
   double last_t = -1e300;
   std::optional<FaceBox> last_seen_box;  // after a loss, for the identity gate
+  cv::Mat last_thumb;                    // 16x16 of the tracked face region
+
+  // A 16x16 thumbnail of the box region: a scene cut or a face replaced by
+  // something else changes it abruptly, while the predictor's landmarks
+  // (which always look like a face) may not move at all.
+  cv::Mat Thumbnail(const cv::Mat& gray, const FaceBox& box) const {
+    cv::Rect roi(static_cast<int>(box.left), static_cast<int>(box.top), static_cast<int>(box.width),
+                 static_cast<int>(box.height));
+    roi &= cv::Rect(0, 0, gray.cols, gray.rows);
+    if (roi.width < 4 || roi.height < 4) return cv::Mat();
+    cv::Mat t;
+    cv::resize(gray(roi), t, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
+    return t;
+  }
 
   void ResetTrack() {
     tracking = false;
+    last_thumb = cv::Mat();
     frames_since_verify = 0;
   }
 
@@ -128,8 +143,20 @@ struct FaceTracker::Impl {
   // predict_box_px wide and rotated by -roll_rad so the face is upright (the
   // predictor is trained on upright faces and is not rotation-equivariant).
   Landmarks68 Fit(const cv::Mat& gray, const FaceBox& box, double roll_rad = 0.0) {
+    Landmarks68 l{};
+    if (std::abs(roll_rad) < 0.1 && box.width >= options.direct_min_box_px) {
+      // Upright and large enough: predict on the frame itself (no copy).
+      const dlib::rectangle r(std::lround(box.left), std::lround(box.top),
+                              std::lround(box.left + box.width) - 1,
+                              std::lround(box.top + box.height) - 1);
+      const dlib::full_object_detection shape = predictor(dlib::cv_image<unsigned char>(gray), r);
+      for (int i = 0; i < kLandmarkCount; ++i) {
+        l[i] = {static_cast<double>(shape.part(i).x()), static_cast<double>(shape.part(i).y())};
+      }
+      return l;
+    }
     const double s = options.predict_box_px / std::max(1.0, box.width);
-    const double side = options.predict_box_px * 1.7;  // crop: the box plus a margin
+    const double side = options.predict_box_px * 1.5;  // crop: the box plus a margin
     const int n = static_cast<int>(std::ceil(side));
     const double c = std::cos(roll_rad), sn = std::sin(roll_rad);
     const double cx = box.cx(), cy = box.cy(), qc = n / 2.0;
@@ -145,7 +172,6 @@ struct FaceTracker::Impl {
                             static_cast<long>(std::lround(qc + half_w)) - 1,
                             static_cast<long>(std::lround(qc + half_h)) - 1);
     const dlib::full_object_detection shape = predictor(dlib::cv_image<unsigned char>(crop), r);
-    Landmarks68 l{};
     for (int i = 0; i < kLandmarkCount; ++i) {
       const double u = (shape.part(i).x() - qc) / s, v = (shape.part(i).y() - qc) / s;
       l[i] = {cx + c * u - sn * v, cy + sn * u + c * v};
@@ -161,7 +187,7 @@ struct FaceTracker::Impl {
     Landmarks68 l = Fit(gray, box, 0.0);
     for (int pass = 0; pass < 2; ++pass) {
       const double roll = HeadFrameOf(l).roll_rad;
-      if (std::abs(roll) < 0.05) break;
+      if (std::abs(roll) < 0.1) break;
       l = Fit(gray, box, roll);
     }
     return l;
@@ -195,12 +221,12 @@ struct FaceTracker::Impl {
     double iou = 0;
   };
   std::optional<Verified> Verify(const cv::Mat& gray, const FaceBox& box) {
-    const double margin = 0.45 * box.width;
+    const double margin = 0.3 * box.width;
     cv::Rect roi(static_cast<int>(box.left - margin), static_cast<int>(box.top - margin),
                  static_cast<int>(box.width + 2 * margin), static_cast<int>(box.height + 2 * margin));
     roi &= cv::Rect(0, 0, gray.cols, gray.rows);
     if (roi.width < 20 || roi.height < 20) return std::nullopt;
-    const double s = 100.0 / std::max(1.0, box.width);
+    const double s = 92.0 / std::max(1.0, box.width);  // HOG window: 80 px
     cv::Mat crop;
     cv::resize(gray(roi), crop, cv::Size(), s, s, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
     std::vector<dlib::rect_detection> dets;
@@ -269,9 +295,13 @@ struct FaceTracker::Impl {
       const FaceBox nb = BoxFrom(l);
       const double jump = std::hypot(nb.cx() - box.cx(), nb.cy() - box.cy()) / box.width;
       const double scale = std::abs(std::log(nb.width / box.width));
+      const cv::Mat thumb = Thumbnail(gray, box);
+      const bool cut = !thumb.empty() && !last_thumb.empty() &&
+                       cv::norm(thumb, last_thumb, cv::NORM_L1) / thumb.total() > options.max_region_change;
+      last_thumb = thumb;
       const bool suspicious = jump > options.max_jump_face_widths ||
                               scale > std::log1p(options.max_scale_change) ||
-                              !LandmarksInImage(l, gray);
+                              !LandmarksInImage(l, gray) || cut;
       ++frames_since_verify;
       bool keep = true;
       if (suspicious || frames_since_verify >= options.verify_interval_frames) {
@@ -343,6 +373,7 @@ struct FaceTracker::Impl {
     last_seen_box = det->box;
     last_score = det->score;
     frames_since_verify = 0;
+    last_thumb = Thumbnail(gray, BoxFrom(l));
     r.state = TrackState::kReacquired;
     r.box = det->box;
     r.confidence = ScoreConfidence(det->score);
@@ -399,7 +430,9 @@ std::vector<FaceDetection> FaceTracker::Detect(const cv::Mat& gray, bool is_stil
   return impl_->Detect(ToGray(gray), is_still);
 }
 
-Landmarks68 FaceTracker::FitLandmarks(const cv::Mat& gray, const FaceBox& box) {
+Landmarks68 FaceTracker::FitLandmarks(const cv::Mat& gray, const FaceBox& box,
+                                      std::optional<double> roll_rad) {
+  if (roll_rad) return impl_->Fit(ToGray(gray), box, *roll_rad);
   return impl_->FitDetected(ToGray(gray), box);
 }
 

@@ -244,7 +244,9 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
     }
     interval_s_ *= 2;
   }
-  RebuildStranger();
+  // Rebuilding costs a median over all samples: every sample at first, then
+  // every 5th (the neutral changes slowly by then).
+  if (samples_.size() < 20 || samples_.size() % 5 == 0) RebuildStranger();
 }
 
 void NeutralEstimator::RebuildStranger() {

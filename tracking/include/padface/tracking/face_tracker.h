@@ -6,13 +6,14 @@
 // last landmarks and its box model) and the two dlib models, which it owns.
 // Per frame (Track):
 //   - while a face is tracked, the shape predictor runs in a box derived from
-//     the previous frame's landmarks (no detection). The face crop is
-//     resampled so the box is `predict_box_px` wide, which gives every face
-//     the same sub-pixel precision (dlib returns integer pixel positions).
+//     the previous frame's landmarks (no detection). Small or tilted faces
+//     are resampled to a crop where the box is `predict_box_px` wide and the
+//     face upright (dlib returns integer pixels and is trained on upright
+//     faces); others are predicted on the frame itself.
 //   - failure is decided from evidence: a periodic verification (the HOG
 //     detector run on a small region around the tracked box, every
 //     `verify_interval_frames`), and at once when the landmarks jump or change
-//     scale abruptly. A verification whose detection overlaps the tracked box
+//     scale abruptly or the face region's image changes abruptly. A verification whose detection overlaps the tracked box
 //     by less than IoU 0.5 re-anchors the landmarks in the detection (drift).
 //     A failed verification triggers a full-frame detection; a face found
 //     near the tracked one keeps the track, none loses it.
@@ -69,18 +70,25 @@ struct TrackerOptions {
   bool exhaustive_on_stills = true;
   // Verification while tracking: every N frames, HOG on a region around the
   // tracked box (the box resampled to ~100 px), threshold `verify_threshold`.
-  int verify_interval_frames = 4;
+  int verify_interval_frames = 5;
   double verify_threshold = -0.6;
   // Landmark evidence of failure: frame-to-frame jump of the face centre (in
   // face widths) or change of face scale (ratio) beyond which verification
   // runs at once.
   double max_jump_face_widths = 0.35;
   double max_scale_change = 0.25;
+  // Image evidence: mean absolute change (grey levels) of a 16x16 thumbnail
+  // of the face region between frames beyond which verification runs at
+  // once (scene cuts, a face replaced by something else).
+  double max_region_change = 35.0;
   // Re-detection prefers a face within this many face widths of the last
   // tracked position (the same person); beyond, the best-scoring face.
   double reacquire_gate_face_widths = 1.5;
-  // Width of the face box after resampling for the shape predictor.
+  // Faces narrower than direct_min_box_px, or tilted by more than ~6
+  // degrees, are resampled (box predict_box_px wide) and rotated upright
+  // for the shape predictor; others are predicted on the frame directly.
   double predict_box_px = 256;
+  double direct_min_box_px = 150;
 };
 
 struct TrackResult {
@@ -117,9 +125,12 @@ class FaceTracker {
   // Building blocks (stateless; the naive baseline and tests use them):
   // full-frame detection at the options' scale, best score first.
   std::vector<FaceDetection> Detect(const cv::Mat& gray, bool is_still = false);
-  // Shape prediction in `box` (full-frame pixels): upright first, then
-  // refitted on a crop rotated by the face's roll when it is tilted.
-  Landmarks68 FitLandmarks(const cv::Mat& gray, const FaceBox& box);
+  // Shape prediction in `box` (full-frame pixels). Without `roll_rad`:
+  // upright first, then refitted on a crop rotated by the face's roll when
+  // it is tilted (up to 3 predictions); with it: exactly one prediction at
+  // that roll.
+  Landmarks68 FitLandmarks(const cv::Mat& gray, const FaceBox& box,
+                           std::optional<double> roll_rad = std::nullopt);
   // The box the predictor expects for a face with these landmarks (the
   // detector's framing, learned from the detections of this tracker).
   FaceBox BoxFromLandmarks(const Landmarks68& landmarks_px) const;

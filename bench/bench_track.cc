@@ -1,0 +1,186 @@
+// padface_bench_track [CLIP]: throughput of tracking on a 640x480 clip, on
+// one core, with every compared figure measured in this one run:
+//   floor     decode + one shape prediction per frame (fixed box)
+//   naive     decode + HOG detection on the full frame + shape prediction,
+//             every frame (how dlib is usually called)
+//   tracker   decode + FaceTracker (box reuse, periodic verification)
+//   track     decode + the whole `padface track` pipeline (tracker, head
+//             pose, pupils, neutral, 18 PEPs, One Euro)
+// plus the start-up time to the first analysed frame and the peak resident
+// memory after 1 and after 4 passes over the clip (it must not grow).
+// The clip (default: ../shared/data/videos/clips/WolfgangLanger_Pexels.mp4,
+// 640x360) is letterboxed to 640x480 and re-encoded once to a temporary
+// file, so every variant decodes the same 640x480 video.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "padface/capture/frame_source.h"
+#include "padface/tracking/face_analyzer.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+double PeakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace padface;
+  const auto t_start = Clock::now();
+  cv::setNumThreads(1);
+  std::string clip = argc > 1 ? argv[1] : std::string(PADFACE_BENCH_DATA_ROOT) + "/videos/clips/WolfgangLanger_Pexels.mp4";
+  const std::string tmp = (std::filesystem::temp_directory_path() /
+                           ("padface_bench_640x480_" + std::to_string(::getpid()) + ".avi")).string();
+  int frames_written = 0;
+  {
+    auto src = OpenFrameSource(clip);
+    if (!src) {
+      std::fprintf(stderr, "bench_track: %s\n", src.error().message.c_str());
+      return 1;
+    }
+    cv::VideoWriter w(tmp, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(640, 480));
+    while (true) {
+      auto f = (*src)->Next();
+      if (!f || !f->has_value()) break;
+      const cv::Mat& im = (*f)->image_bgr;
+      const double s = std::min(640.0 / im.cols, 480.0 / im.rows);
+      cv::Mat r, canvas(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
+      cv::resize(im, r, cv::Size(), s, s, cv::INTER_AREA);
+      r.copyTo(canvas(cv::Rect((640 - r.cols) / 2, (480 - r.rows) / 2, r.cols, r.rows)));
+      w.write(canvas);
+      ++frames_written;
+    }
+  }
+  std::printf("clip: %s letterboxed to 640x480 MJPEG, %d frames; OpenCV threads: 1\n", clip.c_str(), frames_written);
+
+  const PepFapTemplates& tpl = DefaultPepFapTemplates();
+  // Each variant runs `rounds` times, interleaved with the others; the best
+  // round counts (the machine is shared: the best round is the least
+  // disturbed one).
+  const auto time_once = [&](int max_frames, auto&& per_frame, int* frames) {
+    auto src = OpenFrameSource(tmp);
+    if (!src) return 1e9;
+    int n = 0;
+    const auto t0 = Clock::now();
+    while (n < max_frames) {
+      auto f = (*src)->Next();
+      if (!f || !f->has_value()) break;
+      per_frame(**f);
+      ++n;
+    }
+    *frames = n;
+    return Seconds(t0, Clock::now()) / std::max(1, n);
+  };
+  // Start-up: process start to the first analysed frame of `track`.
+  auto analyzer = FaceAnalyzer::Create(AnalyzerOptions{}, tpl, NeutralEstimator::Stranger(DefaultNeutralFacePrior()));
+  if (!analyzer) {
+    std::fprintf(stderr, "bench_track: %s\n", analyzer.error().message.c_str());
+    return 1;
+  }
+  {
+    auto src = OpenFrameSource(tmp);
+    auto f = (*src)->Next();
+    const FrameAnalysis a = analyzer->Analyze((**f).image_bgr, 0, 0.0, false);
+    std::printf("start-up to the first analysed frame (model load, decoder open, first detection): %.3f s "
+                "(includes writing the 640x480 clip: %s)\n",
+                Seconds(t_start, Clock::now()), a.has_peps ? "face found" : "no face");
+  }
+  {
+    const auto t0 = Clock::now();
+    auto t2 = FaceTracker::Create();
+    std::printf("loading the 68-point shape model alone: %.3f s\n", Seconds(t0, Clock::now()));
+  }
+  auto tracker = FaceTracker::Create();
+  cv::Mat gray;
+  // The floor's fixed box: the first frame's detection.
+  FaceBox box;
+  {
+    auto src = OpenFrameSource(tmp);
+    auto f = (*src)->Next();
+    cv::cvtColor((**f).image_bgr, gray, cv::COLOR_BGR2GRAY);
+    auto d = tracker->Detect(gray);
+    if (d.empty()) {
+      std::fprintf(stderr, "bench_track: no face in the first frame\n");
+      return 1;
+    }
+    box = d.front().box;
+  }
+  TrackerOptions full_res;
+  full_res.min_face_width_px = 80;  // detector at full resolution
+  auto naive_tracker = FaceTracker::Create(full_res);
+  const int naive_frames = std::min(frames_written, 80);
+  const int rounds = 3;
+  double best[5] = {1e9, 1e9, 1e9, 1e9, 1e9};
+  int counts[5] = {0, 0, 0, 0, 0};
+  for (int round = 0; round < rounds; ++round) {
+    best[0] = std::min(best[0], time_once(frames_written, [&](const Frame&) {}, &counts[0]));
+    best[1] = std::min(best[1], time_once(frames_written, [&](const Frame& f) {
+      cv::cvtColor(f.image_bgr, gray, cv::COLOR_BGR2GRAY);
+      (void)tracker->FitLandmarks(gray, box, 0.0);  // exactly one prediction
+    }, &counts[1]));
+    best[2] = std::min(best[2], time_once(naive_frames, [&](const Frame& f) {
+      cv::cvtColor(f.image_bgr, gray, cv::COLOR_BGR2GRAY);
+      auto d = naive_tracker->Detect(gray);
+      if (!d.empty()) (void)naive_tracker->FitLandmarks(gray, d.front().box, 0.0);
+    }, &counts[2]));
+    tracker->Reset();
+    best[3] = std::min(best[3], time_once(frames_written, [&](const Frame& f) {
+      (void)tracker->Track(f.image_bgr, f.index, f.timestamp_s);
+    }, &counts[3]));
+    analyzer->Reset();
+    best[4] = std::min(best[4], time_once(frames_written, [&](const Frame& f) {
+      (void)analyzer->Analyze(f.image_bgr, f.index, f.timestamp_s, false);
+    }, &counts[4]));
+  }
+  const char* names[5] = {"decode", "floor", "naive", "tracker", "track"};
+  std::printf("throughput (one core, best of %d interleaved rounds):\n", rounds);
+  for (int k = 0; k < 5; ++k) {
+    std::printf("  %-8s %4d frames  %7.2f ms/frame  %7.1f fps\n", names[k], counts[k], 1000 * best[k], 1 / best[k]);
+  }
+  const double decode = 1 / best[0], floor = 1 / best[1], naive = 1 / best[2], trk = 1 / best[3],
+               track = 1 / best[4];
+  std::printf("ratios: track / naive = %.1fx (target >= 10x); floor / track = %.2fx (target <= 2x); "
+              "tracker / naive = %.1fx; floor / tracker = %.2fx; naive / floor = %.1fx (the ceiling of "
+              "track / naive); decode alone %.1f fps\n",
+              track / naive, floor / track, trk / naive, floor / trk, floor / naive, decode);
+
+  // Peak memory must not grow with clip length: 1 pass, then 3 more.
+  analyzer->Reset();
+  double t_offset = 0;
+  int idx = 0;
+  const auto pass = [&]() {
+    auto src = OpenFrameSource(tmp);
+    double last = 0;
+    while (true) {
+      auto f = (*src)->Next();
+      if (!f || !f->has_value()) break;
+      last = (**f).timestamp_s;
+      (void)analyzer->Analyze((**f).image_bgr, idx++, t_offset + last, false);
+    }
+    t_offset += last + 0.04;
+  };
+  pass();
+  const double rss1 = PeakRssMb();
+  for (int k = 0; k < 3; ++k) pass();
+  const double rss4 = PeakRssMb();
+  std::printf("peak resident memory: %.1f MB after 1 pass (%d frames), %.1f MB after 4 passes (%d frames)\n",
+              rss1, frames_written, rss4, idx);
+  std::filesystem::remove(tmp);
+  return 0;
+}

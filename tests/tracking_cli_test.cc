@@ -1,0 +1,138 @@
+// `padface track` end to end: exit codes, CSV shape, no-face input, bad and
+// truncated input (rows already computed are kept), the overlay video.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "test_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = -1;
+  std::string err;
+};
+
+CliRun Track(const std::string& args, const fs::path& dir) {
+  const std::string err_file = (dir / "stderr.txt").string();
+  const std::string cmd = std::string(PADFACE_BINARY) + " track " + args + " 2>" + err_file;
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err_file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.err = ss.str();
+  return r;
+}
+
+std::vector<std::vector<std::string>> ReadCsv(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(p);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string x;
+    while (std::getline(ss, x, ',')) f.push_back(x);
+    if (!line.empty() && line.back() == ',') f.push_back("");
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+class TrackCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("padface_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+constexpr int kColumns = 10 + 2 * 68 + 2 * 18 + 1;
+
+TEST_F(TrackCli, NoFaceWritesLostRowsAndExitsZero) {
+  cv::imwrite((dir_ / "blank.png").string(), cv::Mat(240, 320, CV_8UC3, cv::Scalar(90, 120, 150)));
+  const CliRun r = Track((dir_ / "blank.png").string() + " -o " + (dir_ / "out.csv").string(), dir_);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("no face found"), std::string::npos) << r.err;
+  const auto rows = ReadCsv(dir_ / "out.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].size(), static_cast<size_t>(kColumns));
+  EXPECT_EQ(rows[0][2], "state");
+  EXPECT_EQ(rows[1][2], "lost");
+}
+
+TEST_F(TrackCli, FaceImageGivesAllColumns) {
+  const char* astronaut = "/usr/lib/python3/dist-packages/skimage/data/astronaut.png";
+  if (!fs::exists(astronaut)) GTEST_SKIP() << astronaut << " missing (python3-skimage)";
+  const CliRun r = Track(std::string(astronaut) + " -o " + (dir_ / "out.csv").string() + " --neutral " + astronaut, dir_);
+  EXPECT_EQ(r.code, 0) << r.err;
+  const auto rows = ReadCsv(dir_ / "out.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  ASSERT_EQ(rows[1].size(), static_cast<size_t>(kColumns));
+  EXPECT_EQ(rows[1][2], "reacquired");
+  EXPECT_GT(std::stod(rows[1][3]), 0.5);          // confidence
+  EXPECT_FALSE(rows[1][9].empty());               // tz_mm
+  const double pep_3_1 = std::stod(rows[1][10 + 136 + 12]);
+  EXPECT_NEAR(pep_3_1, 0.0, 1e-3);                // its own neutral
+  EXPECT_EQ(rows[1].back(), "given");
+}
+
+TEST_F(TrackCli, MissingInputFailsNamingIt) {
+  const CliRun r = Track((dir_ / "nope.mp4").string() + " -o " + (dir_ / "out.csv").string(), dir_);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("nope.mp4"), std::string::npos) << r.err;
+  const CliRun u = Track("", dir_);
+  EXPECT_EQ(u.code, 2);
+}
+
+TEST_F(TrackCli, TruncatedVideoKeepsRowsAndOverlay) {
+  const fs::path full = dir_ / "noise.avi";
+  {
+    cv::VideoWriter w(full.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(160, 120));
+    ASSERT_TRUE(w.isOpened());
+    cv::RNG rng(5);
+    for (int i = 0; i < 60; ++i) {
+      cv::Mat m(120, 160, CV_8UC3);
+      rng.fill(m, cv::RNG::UNIFORM, 0, 255);
+      w.write(m);
+    }
+  }
+  // Whole file with overlay: 60 rows, 60 overlay frames.
+  CliRun r = Track(full.string() + " -o " + (dir_ / "a.csv").string() + " --overlay " + (dir_ / "ov.mp4").string(), dir_);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadCsv(dir_ / "a.csv").size(), 61u);
+  cv::VideoCapture ov((dir_ / "ov.mp4").string());
+  ASSERT_TRUE(ov.isOpened());
+  int n = 0;
+  cv::Mat f;
+  while (ov.read(f)) ++n;
+  EXPECT_EQ(n, 60);
+  // Cut at half: exit 1, the rows decoded before the cut are in the CSV.
+  std::ifstream in(full, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::ofstream(dir_ / "cut.avi", std::ios::binary).write(bytes.data(), bytes.size() / 2);
+  r = Track((dir_ / "cut.avi").string() + " -o " + (dir_ / "b.csv").string(), dir_);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("cut.avi"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("decoding stopped"), std::string::npos) << r.err;
+  const auto rows = ReadCsv(dir_ / "b.csv");
+  EXPECT_GT(rows.size(), 10u);
+  EXPECT_LT(rows.size(), 61u);
+}
+
+}  // namespace
