@@ -559,3 +559,71 @@ TEST(StrangerNeutral, CremaNeutralBiasAndHappySignal) {
 
 }  // namespace
 }  // namespace padface
+
+namespace padface {
+namespace {
+
+// Two faces: the tracker keeps the one it follows when a larger (better
+// scoring) face appears, and after a loss re-acquires the one nearest its
+// last position rather than the best-scoring one.
+TEST(MultipleFaces, FollowsTheSamePerson) {
+  if (!RequireAstronaut()) {
+    if (test::DataRequired()) FAIL() << kAstronaut << " missing (install python3-skimage)";
+    GTEST_SKIP() << kAstronaut << " missing (install python3-skimage)";
+  }
+  const cv::Mat photo = *ReadImageBgr(kAstronaut);
+  // Face crops: A small (left), B large (right).
+  const cv::Mat face = photo(cv::Rect(120, 20, 200, 240));
+  cv::Mat a, b;
+  cv::resize(face, a, cv::Size(), 1.0, 1.0);
+  cv::resize(face, b, cv::Size(), 1.4, 1.4);
+  const auto canvas = [&](bool with_a, bool with_b) {
+    cv::Mat c(400, 800, CV_8UC3, cv::Scalar(40, 40, 40));
+    if (with_a) a.copyTo(c(cv::Rect(60, 80, a.cols, a.rows)));
+    if (with_b) b.copyTo(c(cv::Rect(480, 30, b.cols, b.rows)));
+    return c;
+  };
+  FaceTracker& tracker = SharedTracker();
+  tracker.Reset();
+  int index = 0;
+  const auto step = [&](const cv::Mat& img) {
+    const TrackResult r = tracker.Track(img, index, index / 25.0);
+    ++index;
+    return r;
+  };
+  // The larger face scores higher on its own.
+  {
+    cv::Mat gray;
+    cv::cvtColor(canvas(true, true), gray, cv::COLOR_BGR2GRAY);
+    const auto dets = tracker.Detect(gray);
+    ASSERT_EQ(dets.size(), 2u);
+    ASSERT_GT(dets.front().box.cx(), 400) << "B is expected to score higher";
+  }
+  std::vector<double> xs;
+  for (int i = 0; i < 5; ++i) {
+    const TrackResult r = step(canvas(true, false));
+    ASSERT_TRUE(r.landmarks_px);
+    xs.push_back((*r.landmarks_px)[30].x);
+  }
+  for (int i = 0; i < 10; ++i) {
+    const TrackResult r = step(canvas(true, true));
+    ASSERT_TRUE(r.landmarks_px);
+    EXPECT_LT((*r.landmarks_px)[30].x, 400) << "frame " << index - 1 << ": jumped to the other face";
+  }
+  const TrackResult gone = step(cv::Mat(400, 800, CV_8UC3, cv::Scalar(0, 0, 0)));
+  EXPECT_EQ(gone.state, TrackState::kLost);
+  const TrackResult back = step(canvas(true, true));
+  EXPECT_EQ(back.state, TrackState::kReacquired);
+  EXPECT_EQ(back.faces_detected, 2);
+  ASSERT_TRUE(back.landmarks_px);
+  EXPECT_LT((*back.landmarks_px)[30].x, 400) << "re-acquired the other face";
+  // After Reset there is no identity to keep: the best-scoring face wins.
+  tracker.Reset();
+  index = 100;
+  const TrackResult fresh = step(canvas(true, true));
+  ASSERT_TRUE(fresh.landmarks_px);
+  EXPECT_GT((*fresh.landmarks_px)[30].x, 400);
+}
+
+}  // namespace
+}  // namespace padface
