@@ -1,7 +1,27 @@
-# padface_synth: the forward model (PAD -> PEP -> FAP). The avatar mesh, FAP
-# deformation and the OpenGL renderer join it in the avatar issue.
+# padface_synth: the forward model (PAD -> PEP -> FAP) and the avatar's CPU
+# half: procedural head mesh, FAP deformation, camera and landmark
+# projection. No GL, no OpenCV: testable anywhere.
 add_library(padface_synth
   src/forward.cc
+  src/avatar_build.cc
+  src/avatar_deform.cc
+  src/camera.cc
 )
 target_include_directories(padface_synth PUBLIC include)
-target_link_libraries(padface_synth PUBLIC padface_core)
+target_link_libraries(padface_synth PUBLIC padface_core Eigen3::Eigen)
+
+# padface_render: the GL half: OpenGL 3.3 core renderer with move-only RAII
+# handles, EGL surfaceless (headless) and GLFW window contexts, PNG and video
+# export (OpenCV).
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(glfw3 3.3 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+add_library(padface_render
+  src/gl_context.cc
+  src/renderer.cc
+  src/export.cc
+)
+target_include_directories(padface_render PUBLIC include PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(padface_render
+  PUBLIC padface_synth ${OpenCV_LIBS}
+  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw)

@@ -3,7 +3,8 @@ add_executable(padface
   cmd_emotion.cc
   cmd_fit.cc
   cmd_forward.cc
+  cmd_render.cc
 )
 target_link_libraries(padface PRIVATE
-  padface_core padface_synth padface_inverse
+  padface_core padface_synth padface_render padface_inverse
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

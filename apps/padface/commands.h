@@ -15,5 +15,6 @@ void AddEmotionCommand(CLI::App& app, int* rc);
 void AddQuestionnaireCommand(CLI::App& app, int* rc);
 void AddForwardCommand(CLI::App& app, int* rc);
 void AddFitCommand(CLI::App& app, int* rc);
+void AddRenderCommand(CLI::App& app, int* rc);
 
 }  // namespace padface::app

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   AddQuestionnaireCommand(app, &rc);
   AddForwardCommand(app, &rc);
   AddFitCommand(app, &rc);
+  AddRenderCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

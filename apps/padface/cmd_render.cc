@@ -1,0 +1,358 @@
+// padface render: draws the avatar for a PAD, an emotion word, PEPs or FAPs,
+// as a PNG, a labelled contact sheet (the paper's Figure 8) or a video of a
+// PAD/PEP trajectory; or shows it in a window.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/core.h>
+#include <opencv2/imgproc.hpp>
+
+#include "commands.h"
+#include "model_options.h"
+#include "padface/core/csv.h"
+#include "padface/core/emotion_words.h"
+#include "padface/core/text.h"
+#include "padface/synth/avatar.h"
+#include "padface/synth/camera.h"
+#include "padface/synth/export.h"
+#include "padface/synth/forward.h"
+#include "padface/synth/renderer.h"
+
+namespace padface::app {
+namespace {
+
+struct RenderCmdOptions {
+  std::string pad, emotion, pep, fap;
+  double yaw = 0, pitch = 0, roll = 0;
+  std::string size = "640x480";
+  std::string output;
+  bool sheet = false;
+  std::string trajectory;
+  double fps = 25.0;
+  bool window = false;
+  double seconds = 0.0;  // window: close after this long (0: when closed)
+  bool landmarks = false;
+  ModelPaths models;
+};
+
+Expected<Faps> ParseFapAssignments(const std::string& text) {
+  Faps f;
+  for (const std::string& part : SplitTrim(text, ',')) {
+    const auto eq = part.find('=');
+    if (eq == std::string::npos) return Error{"expected N=V, got '" + part + "'"};
+    auto n = ParseInt(Trim(part.substr(0, eq)));
+    if (!n || *n < 1 || *n > kFapCount) return Error{"FAP number must be 1..68 in '" + part + "'"};
+    auto v = ParseDouble(Trim(part.substr(eq + 1)));
+    if (!v) return Error{"bad value in '" + part + "': " + v.error().message};
+    f[static_cast<int>(*n)] = *v;
+  }
+  return f;
+}
+
+Expected<std::pair<int, int>> ParseSize(const std::string& s) {
+  const auto x = s.find('x');
+  if (x == std::string::npos) return Error{"--size must be WxH, got '" + s + "'"};
+  auto w = ParseInt(s.substr(0, x)), h = ParseInt(s.substr(x + 1));
+  if (!w || !h || *w < 64 || *h < 64 || *w > 4096 || *h > 4096)
+    return Error{"--size must be WxH with each in 64..4096, got '" + s + "'"};
+  return std::make_pair(static_cast<int>(*w), static_cast<int>(*h));
+}
+
+void DrawLandmarks(const Landmarks68& lm, cv::Mat* img) {
+  for (int k = 0; k < kLandmarkCount; ++k)
+    cv::circle(*img, cv::Point2d(lm[k].x, lm[k].y), 2, cv::Scalar(0, 255, 0), -1, cv::LINE_AA);
+}
+
+struct Models {
+  PadPepModel pad_pep;
+  PepFapTemplates pep_fap;
+};
+
+int Fail(const std::string& msg, int code = kExitFailure) {
+  std::cerr << "padface render: " << msg << "\n";
+  return code;
+}
+
+// A trajectory: times and per-sample PEPs, from CSV columns time + P,A,D or
+// time + PEP codes.
+struct Trajectory {
+  std::vector<double> t;
+  std::vector<Peps> peps;
+  std::vector<std::string> labels;
+};
+
+Expected<Trajectory> LoadTrajectory(const std::string& path, const Models& m) {
+  auto csv = CsvTable::Load(path);
+  if (!csv) return csv.error();
+  const auto tcol = csv->Column("time");
+  if (!tcol) return Error{path + ": needs a 'time' column (seconds)"};
+  const auto pc = csv->Column("P"), ac = csv->Column("A"), dc = csv->Column("D");
+  const bool pad_mode = pc && ac && dc;
+  std::vector<std::pair<PepId, size_t>> pep_cols;
+  for (size_t c = 0; c < csv->header().size(); ++c) {
+    if (auto id = PepFromCode(csv->header()[c])) pep_cols.push_back({*id, c});
+  }
+  if (!pad_mode && pep_cols.empty())
+    return Error{path + ": needs columns P,A,D or PEP codes (1.1L, 3.1, ...)"};
+  if (pad_mode && !pep_cols.empty())
+    return Error{path + ": give either P,A,D or PEP columns, not both"};
+  Trajectory tr;
+  for (size_t r = 0; r < csv->rows(); ++r) {
+    const std::string where = path + ":" + std::to_string(csv->LineOf(r));
+    auto t = ParseDouble(csv->At(r, *tcol));
+    if (!t) return Error{where + ": time: " + t.error().message};
+    if (!tr.t.empty() && *t <= tr.t.back()) return Error{where + ": time must increase"};
+    Peps peps;
+    if (pad_mode) {
+      Pad pad;
+      const size_t cols[3] = {*pc, *ac, *dc};
+      for (int i = 0; i < 3; ++i) {
+        auto v = ParseDouble(csv->At(r, cols[i]));
+        if (!v) return Error{where + ": " + v.error().message};
+        pad[i] = *v;
+      }
+      if (!pad.InUnitBox()) return Error{where + ": PAD must lie in [-1, 1]^3"};
+      peps = PadToPeps(m.pad_pep, pad);
+      tr.labels.push_back("PAD " + FormatPad(pad));
+    } else {
+      for (const auto& [id, c] : pep_cols) {
+        auto v = ParseDouble(csv->At(r, c));
+        if (!v) return Error{where + ": " + v.error().message};
+        if (std::abs(*v) > 1.0) return Error{where + ": PEP values must lie in [-1, 1]"};
+        peps[id] = *v;
+      }
+      tr.labels.push_back("");
+    }
+    tr.t.push_back(*t);
+    tr.peps.push_back(peps);
+  }
+  if (tr.t.empty()) return Error{path + ": no rows"};
+  return tr;
+}
+
+int RunRender(const RenderCmdOptions& o) {
+  auto size = ParseSize(o.size);
+  if (!size) return Fail(size.error().message, kExitUsage);
+  auto pad_pep = LoadPadPep(o.models);
+  if (!pad_pep) return Fail(pad_pep.error().message);
+  auto pep_fap = LoadPepFap(o.models);
+  if (!pep_fap) return Fail(pep_fap.error().message);
+  const Models models{*pad_pep, *pep_fap};
+
+  auto avatar = Avatar::Build();
+  if (!avatar) return Fail(avatar.error().message);
+  CameraOptions cam;
+  cam.width = size->first;
+  cam.height = size->second;
+  cam.yaw_deg = o.yaw;
+  cam.pitch_deg = o.pitch;
+  cam.roll_deg = o.roll;
+
+  if (o.sheet) {
+    auto hr = HeadlessRenderer::Create(*avatar);
+    if (!hr) return Fail(hr.error().message);
+    std::vector<SheetCell> cells;
+    CameraOptions cell_cam = cam;
+    if (o.size == "640x480") {  // the default: a compact cell
+      cell_cam.width = 300;
+      cell_cam.height = 330;
+    }
+    cell_cam.view_height_mm = 270;
+    cell_cam.look_at_mm = Eigen::Vector3d(0, -10, 40);
+    const Camera camera(cell_cam);
+    std::vector<EmotionWord> words;
+    // The paper's six basic emotions first (Figure 8 order), then the others.
+    for (auto n : {"Happy", "Surprise", "Sad", "Scared", "Angry", "Disgusting"})
+      if (auto w = FindWord(n)) words.push_back(*w);
+    for (const EmotionWord& w : Words(Vocabulary::kPaper)) {
+      bool have = false;
+      for (const auto& x : words) have = have || x.name == w.name;
+      if (!have) words.push_back(w);
+    }
+    {
+      SheetCell c;
+      auto img = hr->Render(Faps{}, camera);
+      if (!img) return Fail(img.error().message);
+      c.image = *img;
+      c.title = "Neutral";
+      c.subtitle = "P 0.00  A 0.00  D 0.00";
+      cells.push_back(c);
+    }
+    for (const EmotionWord& w : words) {
+      const Faps faps = PepsToFaps(models.pep_fap, PadToPeps(models.pad_pep, w.pad));
+      auto img = hr->Render(faps, camera);
+      if (!img) return Fail(img.error().message);
+      cells.push_back({*img, std::string(w.name),
+                       fmt::format("P {:.2f}  A {:.2f}  D {:.2f}", w.pad.p, w.pad.a, w.pad.d)});
+    }
+    auto sheet = ComposeSheet(cells, 5,
+                              "padface: PAD-driven expressions (paper Fig. 8 words; PAD under each)");
+    if (!sheet) return Fail(sheet.error().message);
+    Status s = WritePng(o.output, *sheet);
+    if (!s) return Fail(s.error().message);
+    fmt::print("wrote {} ({} expressions, {}x{})\n", o.output, cells.size(), sheet->cols, sheet->rows);
+    return kExitOk;
+  }
+
+  if (!o.trajectory.empty()) {
+    auto tr = LoadTrajectory(o.trajectory, models);
+    if (!tr) return Fail(tr.error().message);
+    auto hr = HeadlessRenderer::Create(*avatar);
+    if (!hr) return Fail(hr.error().message);
+    auto video = VideoExporter::Open(o.output, cam.width, cam.height, o.fps);
+    if (!video) return Fail(video.error().message);
+    const Camera camera(cam);
+    const double t0 = tr->t.front(), t1 = tr->t.back();
+    const int n = std::max(1, static_cast<int>(std::floor((t1 - t0) * o.fps)) + 1);
+    size_t seg = 0;
+    for (int f = 0; f < n; ++f) {
+      const double t = t0 + f / o.fps;
+      while (seg + 1 < tr->t.size() && tr->t[seg + 1] < t) ++seg;
+      Peps peps = tr->peps[seg];
+      if (seg + 1 < tr->t.size()) {
+        const double a = std::clamp((t - tr->t[seg]) / (tr->t[seg + 1] - tr->t[seg]), 0.0, 1.0);
+        for (int i = 0; i < kPepCount; ++i)
+          peps.values()[i] = (1 - a) * tr->peps[seg].values()[i] + a * tr->peps[seg + 1].values()[i];
+      }
+      auto img = hr->Render(PepsToFaps(models.pep_fap, peps), camera);
+      if (!img) return Fail(img.error().message);
+      cv::putText(*img, fmt::format("t {:.2f} s", t), cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX,
+                  0.6, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
+      Status s = video->Add(*img);
+      if (!s) return Fail(s.error().message);
+    }
+    Status s = video->Close();
+    if (!s) return Fail(s.error().message);
+    fmt::print("wrote {} ({} frames at {} fps, {}x{})\n", o.output, n, o.fps, cam.width, cam.height);
+    return kExitOk;
+  }
+
+  // One expression.
+  Faps faps;
+  std::string label = "neutral";
+  if (!o.pad.empty() || !o.emotion.empty()) {
+    Pad pad;
+    if (!o.pad.empty()) {
+      auto p = ParsePad(o.pad);
+      if (!p) return Fail("--pad: " + p.error().message, kExitUsage);
+      pad = *p;
+    } else {
+      auto w = FindWord(o.emotion);
+      if (!w) return Fail("--emotion: " + w.error().message);
+      pad = w->pad;
+    }
+    if (!pad.InUnitBox()) return Fail("PAD must lie in [-1, 1]^3", kExitUsage);
+    faps = PepsToFaps(models.pep_fap, PadToPeps(models.pad_pep, pad));
+    label = "PAD " + FormatPad(pad);
+  } else if (!o.pep.empty()) {
+    auto p = ParsePepAssignments(o.pep);
+    if (!p) return Fail("--pep: " + p.error().message, kExitUsage);
+    for (double v : p->values())
+      if (std::abs(v) > 1.0) return Fail("--pep: values must lie in [-1, 1]", kExitUsage);
+    faps = PepsToFaps(models.pep_fap, *p);
+    label = "PEP " + o.pep;
+  } else if (!o.fap.empty()) {
+    auto f = ParseFapAssignments(o.fap);
+    if (!f) return Fail("--fap: " + f.error().message, kExitUsage);
+    faps = *f;
+    label = "FAP " + o.fap;
+  }
+  const Camera camera(cam);
+  if (o.window) {
+    WindowOptions wo;
+    wo.width = cam.width;
+    wo.height = cam.height;
+    wo.title = "padface: " + label;
+    auto win = GlfwWindow::Create(wo);
+    if (!win) return Fail(win.error().message);
+    auto r = Renderer::Create(*avatar);
+    if (!r) return Fail(r.error().message);
+    AvatarFrame frame = avatar->NeutralFrame();
+    avatar->Deform(faps, &frame);
+    const auto start = std::chrono::steady_clock::now();
+    int frames = 0;
+    while (!(*win)->ShouldClose()) {
+      Status s = r->Draw(frame, camera);
+      if (!s) return Fail(s.error().message);
+      r->BlitToDefault((*win)->framebuffer_width(), (*win)->framebuffer_height());
+      (*win)->SwapBuffers();
+      (*win)->PollEvents();
+      ++frames;
+      const int key = (*win)->TakeKey();
+      if (key == 256 /* GLFW_KEY_ESCAPE */ || key == 'Q') break;
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (o.seconds > 0 && el >= o.seconds) break;
+    }
+    if (!o.output.empty()) {
+      auto img = r->ReadImage();
+      if (!img) return Fail(img.error().message);
+      Status s = WritePng(o.output, *img);
+      if (!s) return Fail(s.error().message);
+    }
+    fmt::print("window closed after {} frames ({})\n", frames, (*win)->Describe());
+    return kExitOk;
+  }
+  auto hr = HeadlessRenderer::Create(*avatar);
+  if (!hr) return Fail(hr.error().message);
+  AvatarFrame frame = avatar->NeutralFrame();
+  avatar->Deform(faps, &frame);
+  auto img = hr->Render(frame, camera);
+  if (!img) return Fail(img.error().message);
+  if (o.landmarks) DrawLandmarks(ProjectLandmarks(*avatar, frame, camera), &*img);
+  Status s = WritePng(o.output, *img);
+  if (!s) return Fail(s.error().message);
+  fmt::print("wrote {} ({}x{}, {})\n", o.output, cam.width, cam.height, label);
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app, int* rc) {
+  auto o = std::make_shared<RenderCmdOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "render", "draw the avatar: PAD / emotion word / PEPs / FAPs to PNG, a contact sheet, a video "
+                "or a window");
+  auto* pad = sub->add_option("--pad", o->pad, "P,A,D, each in [-1, 1]");
+  auto* emo = sub->add_option("--emotion", o->emotion, "an emotion word (happy, rm:angry, ...)");
+  auto* pep = sub->add_option("--pep", o->pep, "PEP values, e.g. 3.1=0.6,1.1L=0.5 (others 0)");
+  auto* fap = sub->add_option("--fap", o->fap, "raw MPEG-4 FAPs in avatar FAPU, e.g. 3=400,33=200");
+  auto* sheet = sub->add_flag("--sheet", o->sheet,
+                              "contact sheet of the paper's emotion words (Figure 8), PAD under each");
+  auto* traj = sub->add_option("--trajectory", o->trajectory,
+                               "CSV with columns time,P,A,D or time,<PEP codes> (seconds; "
+                               "linear interpolation) -> video (-o x.mp4)");
+  std::vector<CLI::Option*> inputs = {pad, emo, pep, fap, sheet, traj};
+  for (auto* a : inputs)
+    for (auto* b : inputs)
+      if (a != b) a->excludes(b);
+  sub->add_option("--yaw", o->yaw, "pose yaw, degrees (> 0: toward the avatar's left)");
+  sub->add_option("--pitch", o->pitch, "pose pitch, degrees (> 0: looks down)");
+  sub->add_option("--roll", o->roll, "pose roll, degrees (> 0: tilts toward its right)");
+  sub->add_option("--size", o->size, "image size WxH (default 640x480)");
+  sub->add_option("-o,--output", o->output, "output .png (or .mp4/.avi with --trajectory)");
+  sub->add_option("--fps", o->fps, "video frame rate for --trajectory (default 25)");
+  sub->add_flag("--window", o->window, "show in a GLFW window (needs a display) instead of a file");
+  sub->add_option("--seconds", o->seconds, "with --window: close after this many seconds");
+  sub->add_flag("--landmarks", o->landmarks, "draw the 68 projected landmarks on the PNG");
+  AddModelOptions(sub, &o->models);
+  sub->callback([o, rc, sub] {
+    if (o->output.empty() && !o->window) {
+      std::cerr << "padface render: give -o FILE (or --window)\n" << sub->help();
+      *rc = kExitUsage;
+      return;
+    }
+    if (o->window && (o->sheet || !o->trajectory.empty())) {
+      std::cerr << "padface render: --window shows one expression (not --sheet/--trajectory)\n";
+      *rc = kExitUsage;
+      return;
+    }
+    *rc = RunRender(*o);
+  });
+}
+
+}  // namespace padface::app

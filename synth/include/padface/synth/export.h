@@ -1,0 +1,46 @@
+#pragma once
+// Image and video export of rendered avatar frames (OpenCV at the edge).
+// THREAD SAFETY: VideoExporter is a single-owner object; functions reentrant.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "padface/core/status.h"
+
+namespace padface {
+
+// Writes a BGR8 image as PNG (atomically: temp file + rename).
+Status WritePng(const std::string& path, const cv::Mat& bgr);
+
+// A labelled contact sheet: images (all the same size) in a grid of
+// `columns`, each with up to two lines of text under it.
+struct SheetCell {
+  cv::Mat image;            // BGR8
+  std::string title;        // e.g. "Happy"
+  std::string subtitle;     // e.g. "P 0.55  A 0.24  D 0.28"
+};
+Expected<cv::Mat> ComposeSheet(const std::vector<SheetCell>& cells, int columns,
+                               const std::string& heading);
+
+// Writes BGR8 frames of one size to a video file (codec from the extension:
+// .mp4 -> mp4v, .avi -> MJPG).
+class VideoExporter {
+ public:
+  static Expected<VideoExporter> Open(const std::string& path, int width, int height, double fps);
+  Status Add(const cv::Mat& bgr);
+  // Finishes the file; also done by the destructor.
+  Status Close();
+  int frames() const { return frames_; }
+
+ private:
+  VideoExporter() = default;
+  std::unique_ptr<cv::VideoWriter> writer_;
+  std::string path_;
+  int width_ = 0, height_ = 0, frames_ = 0;
+};
+
+}  // namespace padface

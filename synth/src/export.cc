@@ -1,0 +1,97 @@
+// PNG, contact-sheet and video export.
+#include "padface/synth/export.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+namespace padface {
+
+Status WritePng(const std::string& path, const cv::Mat& bgr) {
+  if (bgr.empty() || bgr.type() != CV_8UC3) return Error{"WritePng: need a non-empty BGR8 image"};
+  std::vector<unsigned char> buf;
+  if (!cv::imencode(".png", bgr, buf)) return Error{"PNG encoding failed for " + path};
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) return Error{"cannot write " + tmp};
+  const bool ok = std::fwrite(buf.data(), 1, buf.size(), f) == buf.size();
+  std::fclose(f);
+  std::error_code ec;
+  if (!ok) {
+    std::filesystem::remove(tmp, ec);
+    return Error{"short write to " + tmp};
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return Error{"cannot rename " + tmp + " to " + path + ": " + ec.message()};
+  return Status::Ok();
+}
+
+Expected<cv::Mat> ComposeSheet(const std::vector<SheetCell>& cells, int columns,
+                               const std::string& heading) {
+  if (cells.empty()) return Error{"ComposeSheet: no cells"};
+  if (columns < 1) return Error{"ComposeSheet: columns must be >= 1"};
+  const cv::Size cell = cells[0].image.size();
+  for (const SheetCell& c : cells)
+    if (c.image.size() != cell || c.image.type() != CV_8UC3)
+      return Error{"ComposeSheet: cells must be BGR8 images of one size"};
+  const int rows = (static_cast<int>(cells.size()) + columns - 1) / columns;
+  const int text_h = 46, head_h = heading.empty() ? 0 : 40, pad = 6;
+  cv::Mat sheet(head_h + rows * (cell.height + text_h + pad) + pad,
+                columns * (cell.width + pad) + pad, CV_8UC3, cv::Scalar(250, 250, 250));
+  if (!heading.empty())
+    cv::putText(sheet, heading, cv::Point(pad + 4, 28), cv::FONT_HERSHEY_SIMPLEX, 0.75,
+                cv::Scalar(30, 30, 30), 2, cv::LINE_AA);
+  for (size_t i = 0; i < cells.size(); ++i) {
+    const int r = static_cast<int>(i) / columns, c = static_cast<int>(i) % columns;
+    const int x = pad + c * (cell.width + pad), y = head_h + pad + r * (cell.height + text_h + pad);
+    cells[i].image.copyTo(sheet(cv::Rect(x, y, cell.width, cell.height)));
+    auto centred = [&](const std::string& s, int yy, double scale, int thick) {
+      int base = 0;
+      const cv::Size ts = cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, thick, &base);
+      cv::putText(sheet, s, cv::Point(x + (cell.width - ts.width) / 2, yy),
+                  cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(25, 25, 25), thick, cv::LINE_AA);
+    };
+    centred(cells[i].title, y + cell.height + 19, 0.6, 2);
+    centred(cells[i].subtitle, y + cell.height + 39, 0.45, 1);
+  }
+  return sheet;
+}
+
+Expected<VideoExporter> VideoExporter::Open(const std::string& path, int width, int height,
+                                            double fps) {
+  if (width < 16 || height < 16) return Error{"video size must be at least 16x16"};
+  if (!(fps > 0 && fps <= 240)) return Error{"video fps must be in (0, 240]"};
+  const std::string ext = std::filesystem::path(path).extension().string();
+  int fourcc;
+  if (ext == ".mp4" || ext == ".m4v" || ext == ".mov") fourcc = cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+  else if (ext == ".avi") fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+  else return Error{"unsupported video extension '" + ext + "' (use .mp4 or .avi)"};
+  VideoExporter v;
+  v.writer_ = std::make_unique<cv::VideoWriter>(path, fourcc, fps, cv::Size(width, height), true);
+  if (!v.writer_->isOpened()) return Error{"cannot open video writer for " + path};
+  v.path_ = path;
+  v.width_ = width;
+  v.height_ = height;
+  return v;
+}
+
+Status VideoExporter::Add(const cv::Mat& bgr) {
+  if (!writer_) return Error{"video " + path_ + " is closed"};
+  if (bgr.cols != width_ || bgr.rows != height_ || bgr.type() != CV_8UC3)
+    return Error{"video frame must be BGR8 " + std::to_string(width_) + "x" + std::to_string(height_)};
+  writer_->write(bgr);
+  ++frames_;
+  return Status::Ok();
+}
+
+Status VideoExporter::Close() {
+  if (writer_) {
+    writer_->release();
+    writer_.reset();
+  }
+  return Status::Ok();
+}
+
+}  // namespace padface
