@@ -15,3 +15,10 @@ add_executable(padface_core_tests
 target_link_libraries(padface_core_tests PRIVATE
   padface_core padface_synth padface_inverse padface_test_support)
 gtest_discover_tests(padface_core_tests DISCOVERY_TIMEOUT 60)
+
+# Avatar geometry (no GL): mesh, FAP deformation, landmark projection.
+add_executable(padface_synth_tests
+  synth_avatar_test.cc
+)
+target_link_libraries(padface_synth_tests PRIVATE padface_synth padface_test_support)
+gtest_discover_tests(padface_synth_tests DISCOVERY_TIMEOUT 60)

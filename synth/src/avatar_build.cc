@@ -111,24 +111,28 @@ class HeadSurface {
   // Skull + neck radius along `dir` (no features).
   double BaseRadius(const Vector3d& dir) const {
     const double dx = dir.x(), dy = dir.y(), dz = dir.z();
-    const double taper = 1.0 - 0.30 * Smooth(-0.05, -0.75, dy);  // jaw narrower than the skull
-    const double a = 74.0 * taper;
-    const double b = dy > 0 ? 116.0 : 124.0;
-    const double c = dz > 0 ? (98.0 - 8.0 * Smooth(-0.1, -0.7, dy)) : 102.0;
+    const double taper = 1.0 - 0.16 * Smooth(-0.15, -0.8, dy);  // jaw narrower than the skull
+    const double a = 77.0 * taper;
+    const double b = dy > 0 ? 118.0 : 117.0;
+    const double c = dz > 0 ? 98.0 : 102.0;
     const double n = dz > 0 ? 2.5 : 2.1;   // flatter face, rounder back of the head
     const double m = 2.2;
     const double hz = std::pow(std::abs(dx / a), n) + std::pow(std::abs(dz / c), n);
     const double den = std::pow(std::pow(hz, m / n) + std::pow(std::abs(dy / b), m), 1.0 / m);
     double r = 1.0 / den;
     if (dy < 0) {  // neck: elliptic cylinder around the axis x = 0, z = -20
-      const double ax = 47.0, az = 45.0, zn = -20.0;
+      const double ax = 53.0, az = 50.0, zn = -22.0;
       const double cz = d_.centre.z() - zn;
       const double A = (dx / ax) * (dx / ax) + (dz / az) * (dz / az);
       const double B = 2.0 * cz * dz / (az * az);
       const double C = (cz / az) * (cz / az) - 1.0;
       const double disc = B * B - 4.0 * A * C;
       if (A > 1e-12 && disc > 0) {
-        const double t = (-B + std::sqrt(disc)) / (2.0 * A);
+        double t = (-B + std::sqrt(disc)) / (2.0 * A);
+        // Flare toward the shoulders below y = -150 (one fixed-point step).
+        const double y = d_.centre.y() + t * dy;
+        const double flare = 1.0 + 0.006 * std::max(0.0, -150.0 - y);
+        t *= flare;
         r = SMax(r, t, 16.0);
       }
     }
@@ -203,7 +207,8 @@ class HeadSurface {
     h += 9.0 * Gauss2(X, Y, 0, d_.y_mouth - 2, 27, 18) * front;
     h += 0.8 * (Gauss2(ax, Y, 5.0, d_.y_mouth + 12, 1.8, 5) - Gauss2(ax, Y, 0, d_.y_mouth + 12, 2.2, 5)) * front;
     h -= 2.2 * Gauss2(X, Y, 0, d_.y_mouth - 19, 14, 3.5) * front;
-    h += 8.0 * Gauss2(X, Y, 0, d_.y_mouth - 37, 14, 10) * front;
+    h += 19.0 * Gauss2(X, Y, 0, d_.y_mouth - 35, 17, 10) * front;   // chin
+    h += 7.0 * Gauss2(X, Y, 0, d_.y_mouth - 22, 24, 9) * front;     // lower lip support
     h -= 1.5 * Gauss2(ax, Y, 29, d_.y_mouth - 1, 3.5, 4) * front;   // corner dimples
     // Lips (mouth-local layout coordinates: exact along the slit).
     {
@@ -228,35 +233,34 @@ class HeadSurface {
         height = std::max(height, 1.0);
         const double t = std::abs(dv) / height;
         double f = 0.0;
-        if (t < 1.0) f = amp * std::pow(std::sin(kPi * (0.15 + 0.85 * t)), 0.6) * (1 - 0.25 * t);
+        if (t < 1.0) {  // zero at the seam (both lips meet there) and at the border
+          const double s0 = std::pow(std::sin(kPi * 0.15), 0.6);
+          f = amp * (std::pow(std::sin(kPi * (0.15 + 0.85 * t)), 0.6) - s0 * (1 - t)) * (1 - 0.25 * t);
+        }
         f += 0.5 * std::exp(-std::pow((t - 1.0) / 0.12, 2));            // white roll
         f -= 3.4 * std::pow(std::max(0.0, 1 - t / 0.32), 2);            // roll in at the seam
         h += f * taper * front;
         e.lip = taper > 0.2 ? Clamp01((1.08 - t) / 0.16) * Smooth(1.1, 0.9, std::abs(u)) : 0;
       }
     }
-    // Hair volume and ears.
-    h += 6.0 * HairAmount(X, Y, Z);
+    // Front features are heights along +z (a height field over the skull),
+    // so they do not shift the layout vertically; hair and ears are radial.
+    double hr = 6.0 * HairAmount(X, Y, Z);
     {
       const double ear = std::exp(-std::pow((Y + 10) / 17.0, 2) - std::pow((Z + 4) / 9.5, 2)) *
                          Smooth(45, 62, ax);
-      h += 12.0 * ear;
+      hr += 12.0 * ear;
     }
-    double r = r0 + h;
-    // Lids: hug the eyeballs.
+    Vector3d p = d_.centre + (r0 + hr) * dir + Vector3d(0, 0, h);
+    // Lids: hug the eyeballs (a height field over the eyeball fronts).
     for (int sgn : {1, -1}) {
       const Vector3d ec(sgn * eye_centre_l.x(), eye_centre_l.y(), eye_centre_l.z());
       const double R = d_.eyeball_r + 1.0;
-      const Vector3d oc = d_.centre - ec;
-      const double b = oc.dot(dir);
-      const double c = oc.squaredNorm() - R * R;
-      const double disc = b * b - c;
-      if (disc > 0) {
-        const double t_hit = -b + std::sqrt(disc);  // far (front) intersection
-        r = SMax(r, t_hit, 1.6);
-      }
+      const double dx = p.x() - ec.x(), dy = p.y() - ec.y();
+      const double q = R * R - dx * dx - dy * dy;
+      if (q > 0 && p.z() > ec.z() - 4.0) p.z() = SMax(p.z(), ec.z() + std::sqrt(q), 1.6);
     }
-    e.p = d_.centre + r * dir;
+    e.p = p;
     return e;
   }
 
@@ -270,7 +274,7 @@ class HeadSurface {
                                : side_line + (back_line - side_line) * Smooth(10, -45, Z);
     const double wline = Z > 40 ? side_line + (front_line - side_line) * Smooth(40, 75, Z) : line;
     (void)wline;
-    return Smooth(line - 3.0, line + 5.0, Y);
+    return Smooth(line - 5.0, line + 6.0, Y);
   }
 
   // Eye-local horizontal coordinate: -1 at the inner corner, +1 at the outer.
@@ -422,7 +426,7 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
     const int k = j - half;
     theta[j] = k >= 0 ? th_pos[k] : -th_pos[-k];
   }
-  const double phi_bot = -78.0 * kPi / 180, phi_top = 87.0 * kPi / 180;
+  const double phi_bot = -84.0 * kPi / 180, phi_top = 87.0 * kPi / 180;
   std::vector<double> phi = DensitySamples(phi_bot, phi_top, R - 1, [](double p) {
     const double deg = p * 180 / kPi;
     return 1.0 + 3.8 * Smooth(-66, -56, deg) * Smooth(26, 16, deg) +
@@ -628,21 +632,23 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
   fdp_pair("8.7", border_row(jm_q, false) * C + jm_q);
   const int jm_o = col_of_x(i_m, d.mouth_half_width + 2.0);
   fdp_pair("8.3", i_m * C + jm_o);
-  // Chin: 2.10 (boss) and 2.1 (lowest point of the front chin contour).
+  // Chin: 2.1 is the bottom of the frontal chin outline (walking down the
+  // midline from the mouth, the first vertex whose normal turns away from
+  // the viewer); 2.10 is the chin boss.
   {
     int chin = 0;
-    double ymin = 1e9;
-    for (int i = 0; i < R; ++i) {
+    for (int i = i_m - 1; i > 0; --i) {
       const int v = i * C + jm_c;
-      if (P[v].z() > 40 && P[v].y() < ymin && P[v].y() > -160) { ymin = P[v].y(); chin = v; }
+      chin = v;
+      if (head.normals[v].z() < 0.45f && head.normals[v].y() < 0 && head.positions[v].y() < d.y_mouth - 28) break;
     }
     fdp("2.1", chin);
     int boss = 0;
     double bd = 1e9;
     for (int i = 0; i < R; ++i) {
       const int v = i * C + jm_c;
-      if (P[v].z() > 40 && std::abs(P[v].y() - (d.y_mouth - 35)) < bd) {
-        bd = std::abs(P[v].y() - (d.y_mouth - 35));
+      if (P[v].z() > 40 && std::abs(P[v].y() - (d.y_mouth - 26)) < bd) {
+        bd = std::abs(P[v].y() - (d.y_mouth - 26));
         boss = v;
       }
     }
@@ -778,7 +784,7 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
 
   // ---- Colours --------------------------------------------------------------
   {
-    const Vector4f skin = Srgb(238, 190, 162, 0.22f);
+    const Vector4f skin = Srgb(226, 168, 136, 0.22f);
     const Vector4f lip = Srgb(196, 96, 96, 0.55f);
     const Vector4f brow = Srgb(74, 50, 36, 0.08f);
     const Vector4f hair = Srgb(70, 46, 32, 0.12f);
@@ -841,7 +847,7 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
   }
   const double z_lip = P[F("2.2")].z();
   const double ym = P[F("2.2")].y();
-  const double z_teeth = z_lip - 7.5;
+  const double z_teeth = z_lip - 9.5;
   av.parts_[static_cast<int>(PartId::kUpperTeeth)] =
       TeethArch(ym + 9.5, ym - 0.6, z_teeth, 23.0, 15.0, 3.5, true);
   av.parts_[static_cast<int>(PartId::kLowerTeeth)] =

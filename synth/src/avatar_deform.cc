@@ -135,16 +135,22 @@ void Avatar::Deform(const Faps& faps, AvatarFrame* frame) const {
 
   // 3. Jaw (F3 rotation with condyle glide, F14 thrust, F15 shift).
   const Vector3f chin0 = p0[*FdpVertex("2.1")];
-  auto jaw_transform = [&](double drop_mm) {
+  auto jaw_transform = [&](double drop_mm, bool glide_on = true) {
+    if (drop_mm == 0.0 && Val(faps, 14) == 0.0 && Val(faps, 15) == 0.0)
+      return Eigen::Affine3f(Eigen::Affine3f::Identity());
     const float dy = chin0.y() - jaw_pivot_.y(), dz = chin0.z() - jaw_pivot_.z();
     const float r = std::hypot(dy, dz);
     const float beta = std::atan2(dz, dy);
-    const float arg = std::max(-1.f, std::min(1.f, static_cast<float>((dy - drop_mm) / r)));
+    // Beyond what a rotation can give (the chin straight below the condyle),
+    // the rest of the drop is a translation, so 2.1 stays exact.
+    const float raw = static_cast<float>((dy - drop_mm) / r);
+    const float arg = std::max(-1.f, std::min(1.f, raw));
+    const float extra = (raw < -1.f ? (-1.f - raw) : (raw > 1.f ? (1.f - raw) : 0.f)) * r;
     const float ang = std::acos(arg) - beta;
     const Eigen::Matrix3f rot = AngleAxisf(ang, Vector3f::UnitX()).toRotationMatrix();
     const Vector3f rotated = jaw_pivot_ + rot * (chin0 - jaw_pivot_);
-    const float glide = chin0.z() - rotated.z();
-    Eigen::Affine3f t = Eigen::Translation3f(jaw_pivot_ + Vector3f(0, 0, glide)) * rot *
+    const float glide = glide_on ? chin0.z() - rotated.z() : 0.f;
+    Eigen::Affine3f t = Eigen::Translation3f(jaw_pivot_ + Vector3f(0, -extra, glide)) * rot *
                         Eigen::Translation3f(-jaw_pivot_);
     const Vector3f shift =
         static_cast<float>(Val(faps, 14) * fapu_.mns) * Dir(FapTable(14)) +
@@ -210,8 +216,9 @@ void Avatar::Deform(const Faps& faps, AvatarFrame* frame) const {
     const Eigen::Matrix3f rot = (AngleAxisf(yaw, Dir(FapTable(yaw_fap))) *
                                  AngleAxisf(pitch, Dir(FapTable(pitch_fap))))
                                     .toRotationMatrix();
-    frame->part_transforms[static_cast<int>(eye == 0 ? PartId::kEyeL : PartId::kEyeR)] =
-        Eigen::Translation3f(eye_c[eye]) * rot;
+    Eigen::Affine3f et = Eigen::Affine3f(Eigen::Translation3f(eye_c[eye]));
+    if (yaw != 0.f || pitch != 0.f) et.linear() = rot;
+    frame->part_transforms[static_cast<int>(eye == 0 ? PartId::kEyeL : PartId::kEyeR)] = et;
     const float rmin = eyeball_radius_ + lid_clearance_;
     for (std::uint32_t v : eye_region_[eye]) {
       const Vector3f d = p[v] - eye_c[eye];
@@ -232,7 +239,7 @@ void Avatar::Deform(const Faps& faps, AvatarFrame* frame) const {
     const int u = *FdpVertex("2.3");
     const double lip_drop = std::max(0.0, static_cast<double>(p0[u].y() - p[u].y()));
     const double drop = std::max({f3 * fapu_.mns, 0.8 * lip_drop, 0.0});
-    const Eigen::Affine3f lower = jaw_transform(drop);
+    const Eigen::Affine3f lower = jaw_transform(drop, /*glide_on=*/false);
     frame->part_transforms[static_cast<int>(PartId::kLowerTeeth)] = lower;
     frame->part_transforms[static_cast<int>(PartId::kTongue)] = lower;
     frame->part_transforms[static_cast<int>(PartId::kUpperTeeth)] = Eigen::Affine3f::Identity();

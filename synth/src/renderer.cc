@@ -47,6 +47,7 @@ uniform vec3 uEye;          // camera position, world
 uniform vec3 uIris;         // linear RGB
 uniform float uIrisCos;     // cos of the iris angular radius on the eyeball
 uniform float uPupilCos;    // cos of the pupil angular radius
+uniform int uSymmetric;     // 1: symmetric lights
 out vec4 fragColor;
 
 vec3 toLinear(vec3 c) { return pow(c, vec3(2.2)); }
@@ -55,9 +56,13 @@ vec3 shade(vec3 albedo, vec3 n, float spec, float shininess, float wrap) {
   vec3 v = normalize(uEye - vWorld);
   vec3 lk = normalize(vec3(-0.45, 0.55, 0.75));   // key, upper left (viewer's left)
   vec3 lf = normalize(vec3(0.65, 0.05, 0.55));    // fill, right
+  if (uSymmetric == 1) {
+    lk = normalize(vec3(0.0, 0.55, 0.85));
+    lf = normalize(vec3(0.0, -0.2, 1.0));
+  }
   vec3 lr = normalize(vec3(0.2, 0.5, -0.8));      // rim, behind
-  vec3 ck = vec3(1.00, 0.95, 0.88) * 2.2;
-  vec3 cf = vec3(0.70, 0.78, 0.95) * 0.75;
+  vec3 ck = vec3(1.00, 0.95, 0.88) * 1.55;
+  vec3 cf = vec3(0.70, 0.78, 0.95) * 0.55;
   vec3 cr = vec3(0.9, 0.9, 1.0) * 0.9;
   float dk = max(0.0, (dot(n, lk) + wrap) / (1.0 + wrap));
   float df = max(0.0, (dot(n, lf) + wrap) / (1.0 + wrap));
@@ -336,6 +341,7 @@ Status Renderer::Draw(const AvatarFrame& frame, const Camera& camera) {
   glUniform3f(im.loc("uEye"), eye.x(), eye.y(), eye.z());
   const Eigen::Vector3f iris = im.options.iris_colour;
   glUniform3f(im.loc("uIris"), iris.x(), iris.y(), iris.z());
+  glUniform1i(im.loc("uSymmetric"), im.options.symmetric_lights ? 1 : 0);
   const AvatarOptions defaults;
   const float iris_sin = static_cast<float>(defaults.iris_radius_mm / defaults.eyeball_radius_mm);
   const float pupil_sin0 = 0.42f * iris_sin;
@@ -390,6 +396,19 @@ void Renderer::BlitToDefault(int width, int height) const {
   const int x0 = (width - w) / 2, y0 = (height - h) / 2;
   glBlitFramebuffer(0, 0, im.width, im.height, x0, y0, x0 + w, y0 + h, GL_COLOR_BUFFER_BIT, GL_LINEAR);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+Expected<cv::Mat> Renderer::ReadDefault(int width, int height) const {
+  cv::Mat rgba(height, width, CV_8UC4);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  glReadBuffer(GL_BACK);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
+  if (glGetError() != GL_NO_ERROR) return Error{"glReadPixels (default framebuffer) failed"};
+  cv::Mat bgr;
+  cv::cvtColor(rgba, bgr, cv::COLOR_RGBA2BGR);
+  cv::flip(bgr, bgr, 0);
+  return bgr;
 }
 
 Expected<HeadlessRenderer> HeadlessRenderer::Create(const Avatar& avatar,

@@ -29,6 +29,9 @@ struct RenderOptions {
   Eigen::Vector3f background_top{0.78f, 0.82f, 0.87f};     // sRGB, vertical gradient
   Eigen::Vector3f background_bottom{0.52f, 0.57f, 0.64f};  // sRGB
   Eigen::Vector3f iris_colour{0.30f, 0.45f, 0.62f};         // sRGB
+  // false: studio lights (warm key from the upper left, cool fill from the
+  // right); true: left/right symmetric lights (for symmetry tests).
+  bool symmetric_lights = false;
 };
 
 class Renderer {
@@ -47,6 +50,8 @@ class Renderer {
   Expected<cv::Mat> ReadImage() const;
   // Copies the last Draw() to the default framebuffer (a window), scaled.
   void BlitToDefault(int width, int height) const;
+  // Reads the default framebuffer's back buffer (a window), BGR8.
+  Expected<cv::Mat> ReadDefault(int width, int height) const;
   // GL_RENDERER / GL_VERSION of the current context.
   static std::string GlDescription();
 
