@@ -22,3 +22,23 @@ add_executable(padface_synth_tests
 )
 target_link_libraries(padface_synth_tests PRIVATE padface_synth padface_test_support)
 gtest_discover_tests(padface_synth_tests DISCOVERY_TIMEOUT 60)
+
+# Avatar rendering, headless (EGL surfaceless + Mesa llvmpipe): images,
+# goldens (tests/golden/), export. Failures save images under golden_failures/.
+add_executable(padface_render_tests
+  render_test.cc
+)
+target_link_libraries(padface_render_tests PRIVATE padface_render padface_test_support)
+target_compile_definitions(padface_render_tests PRIVATE
+  PADFACE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/golden_failures")
+gtest_discover_tests(padface_render_tests DISCOVERY_TIMEOUT 60)
+
+# The GLFW window provider needs a display: run under xvfb-run -a.
+add_executable(padface_window_tests
+  render_window_test.cc
+)
+target_link_libraries(padface_window_tests PRIVATE padface_render padface_test_support)
+find_program(PADFACE_XVFB_RUN xvfb-run REQUIRED)
+add_test(NAME RenderWindow.GlfwWindowShowsTheAvatar
+         COMMAND ${PADFACE_XVFB_RUN} -a -s "-screen 0 640x480x24"
+                 $<TARGET_FILE:padface_window_tests>)

@@ -705,20 +705,38 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
   auto single = [](int v) { LandmarkAnchor a; a.vertex = {v, v}; return a; };
   auto& L = av.landmarks_;
   {
-    // Jaw contour 0-16: support points of the frontal outline.
-    const double cy = -42.0;
+    // Jaw contour 0-16: the frontal outline of the face below the eye line,
+    // sampled in polar bins around (0, cy), points at equal arc length from
+    // the eye-line level (0 / 16) to the chin bottom (8 = FDP 2.1).
+    const double cy = -30.0;
     const double ychin = P[F("2.1")].y();
-    for (int k = 0; k <= 16; ++k) {
-      const double a = (168.0 + 12.75 * k) * kPi / 180;
-      const Vector2d dir(std::cos(a), std::sin(a));
-      int best = 0;
-      double bs = -1e18;
-      for (int v = 0; v < pole; ++v) {
-        if (P[v].z() < 18 || P[v].y() < ychin - 0.01 || P[v].y() > 10) continue;
-        const double s = dir.dot(Vector2d(P[v].x(), P[v].y() - cy));
-        if (s > bs) { bs = s; best = v; }
-      }
-      L[k] = single(k == 8 ? F("2.1") : best);
+    const int bins = 116;  // 1 degree each, from 156 (up-left) to 272 degrees
+    std::vector<int> far_v(bins, -1);
+    std::vector<double> far_r(bins, -1);
+    for (int v = 0; v < pole; ++v) {
+      if (P[v].z() < 18 || P[v].y() < ychin - 0.5 || P[v].y() > 6 || P[v].x() > 0.5) continue;
+      double ang = std::atan2(P[v].y() - cy, P[v].x()) * 180 / kPi;
+      if (ang < 0) ang += 360;
+      const int b = static_cast<int>(std::floor(ang - 156.0));
+      if (b < 0 || b >= bins) continue;
+      const double r = std::hypot(P[v].x(), P[v].y() - cy);
+      if (r > far_r[b]) { far_r[b] = r; far_v[b] = v; }
+    }
+    std::vector<int> outline;
+    for (int b = 0; b < bins; ++b)
+      if (far_v[b] >= 0) outline.push_back(far_v[b]);
+    outline.push_back(F("2.1"));
+    std::vector<double> arc(outline.size(), 0.0);
+    for (size_t i = 1; i < outline.size(); ++i)
+      arc[i] = arc[i - 1] + std::hypot(P[outline[i]].x() - P[outline[i - 1]].x(),
+                                       P[outline[i]].y() - P[outline[i - 1]].y());
+    for (int k = 0; k <= 8; ++k) {
+      const double target = arc.back() * k / 8.0;
+      size_t i = 0;
+      while (i + 1 < arc.size() && arc[i] < target) ++i;
+      const int v = k == 8 ? F("2.1") : outline[i];
+      L[k] = single(v);
+      L[16 - k] = single(av.mirror_[v]);
     }
     // Brows: right 17 (outer) .. 21 (inner); left 22 (inner) .. 26 (outer).
     const double ts[5] = {0.0, 0.22, 0.45, 0.72, 1.0};
