@@ -6,3 +6,7 @@ find_package(benchmark REQUIRED)
 add_executable(padface_bench_forward bench_forward.cc)
 target_link_libraries(padface_bench_forward PRIVATE
   padface_core padface_synth benchmark::benchmark)
+
+add_executable(padface_bench_render bench_render.cc)
+target_link_libraries(padface_bench_render PRIVATE
+  padface_core padface_synth padface_render benchmark::benchmark)
