@@ -10,3 +10,9 @@ target_link_libraries(padface_bench_forward PRIVATE
 add_executable(padface_bench_render bench_render.cc)
 target_link_libraries(padface_bench_render PRIVATE
   padface_core padface_synth padface_render benchmark::benchmark)
+
+# Does dlib find the avatar? (the only target that includes dlib)
+find_package(dlib REQUIRED)
+add_executable(padface_bench_render_dlib bench_render_dlib.cc)
+target_link_libraries(padface_bench_render_dlib PRIVATE
+  padface_core padface_synth padface_render dlib::dlib)

@@ -871,10 +871,10 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
   av.parts_[static_cast<int>(PartId::kLowerTeeth)] =
       TeethArch(ym - 1.0, ym - 10.5, z_teeth - 2.0, 21.0, 14.0, 3.5, false);
   av.parts_[static_cast<int>(PartId::kTongue)] =
-      Ellipsoid(Vector3d(0, ym - 9.5, z_lip - 24), Vector3d(16, 5.5, 17), 16, 24,
+      Ellipsoid(Vector3d(0, ym - 10.0, z_lip - 31), Vector3d(16, 5.0, 16), 16, 24,
                 Srgb(190, 92, 96, 0.5f), false);
   {
-    MeshPart m = Ellipsoid(Vector3d(0, ym - 3, z_lip - 26), Vector3d(27, 15, 24), 20, 28,
+    MeshPart m = Ellipsoid(Vector3d(0, ym - 3, z_lip - 33), Vector3d(27, 15, 22.5), 20, 28,
                            Srgb(70, 22, 26, 0.05f), false);
     av.parts_[static_cast<int>(PartId::kMouth)] = std::move(m);
   }

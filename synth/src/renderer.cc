@@ -342,8 +342,10 @@ Status Renderer::Draw(const AvatarFrame& frame, const Camera& camera) {
   const Eigen::Vector3f iris = im.options.iris_colour;
   glUniform3f(im.loc("uIris"), iris.x(), iris.y(), iris.z());
   glUniform1i(im.loc("uSymmetric"), im.options.symmetric_lights ? 1 : 0);
-  const AvatarOptions defaults;
-  const float iris_sin = static_cast<float>(defaults.iris_radius_mm / defaults.eyeball_radius_mm);
+  // The drawn iris is a little larger than the lid opening (the lids cover
+  // its top and bottom, as on most faces); FAPU IRISD0 is measured from the
+  // lids (3.1.y - 3.3.y), as the standard defines it.
+  const float iris_sin = 7.0f / 13.0f;
   const float pupil_sin0 = 0.42f * iris_sin;
   for (int k = 0; k < kPartCount; ++k) {
     GpuPart& gp = im.parts[k];

@@ -21,8 +21,8 @@ struct CameraOptions {
   int width = 640;             // image width, pixels
   int height = 480;            // image height, pixels
   double fov_y_deg = 16.0;     // vertical field of view
-  double view_height_mm = 300; // height of the head-frame region filling the image height
-  Eigen::Vector3d look_at_mm{0.0, -18.0, 40.0};  // head-frame point at the image centre
+  double view_height_mm = 285; // height of the head-frame region filling the image height
+  Eigen::Vector3d look_at_mm{0.0, -8.0, 40.0};  // head-frame point at the image centre
   // Pose of the avatar (degrees), with MPEG-4 signs: yaw > 0 turns toward the
   // avatar's own left, pitch > 0 looks down, roll > 0 tilts toward its right.
   double yaw_deg = 0.0;
