@@ -25,7 +25,7 @@ namespace {
 constexpr double kSymmetryMeanAbsLevels = 1.0;   // image vs its mirror, symmetric lights
 constexpr double kChangedLevel = 25.0;           // a pixel "changed" above this
 constexpr double kChangedInsideFraction = 0.9;   // of changed pixels inside the expected region
-constexpr double kGoldenMeanAbsLevels = 1.5;     // mean |actual - golden| over all channels
+constexpr double kGoldenMeanAbsLevels = 1.0;     // mean |actual - golden| over all channels (happy vs neutral: 1.47)
 constexpr double kGoldenOutlierLevel = 48.0;     // a pixel is an outlier above this...
 constexpr double kGoldenOutlierFraction = 0.005; // ...and at most this fraction may be
 

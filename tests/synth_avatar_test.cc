@@ -414,6 +414,43 @@ TEST(AvatarProjection, MouthOpenFapWidensTheProjectedInnerLipGapAsPredicted) {
   EXPECT_GT(ly[30].x, l0[30].x + 10);
 }
 
+// For each PEP that 2D landmarks observe, its key FAP moves the landmark of
+// its FDP in the image by Fmax x FAPU (pinhole scale at that depth): what the
+// tracker's PEP measurement will read back.
+TEST(AvatarProjection, KeyFapOfEachObservablePepMovesItsLandmarkAsPredicted) {
+  const Avatar& a = TheAvatar();
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  const CameraOptions co;
+  const Camera cam(co);
+  const double focal_px = co.height / 2.0 / std::tan(co.fov_y_deg * M_PI / 360.0);
+  struct Case { PepId pep; int landmark; const char* fdp; };
+  const Case cases[] = {{PepId::k1_1L, 24, "4.3"}, {PepId::k1_1R, 19, "4.4"},
+                        {PepId::k1_2L, 22, "4.1"}, {PepId::k1_2R, 21, "4.2"},
+                        {PepId::k3_1, 66, "2.3"},  {PepId::k3_2, 64, "2.4"},
+                        {PepId::k3_4, 64, "2.4"},  {PepId::k4_1, 8, "2.1"},
+                        {PepId::k4_2, 8, "2.1"}};
+  const Landmarks68 lm0 = ProjectLandmarks(a, Faps{}, cam);
+  for (const Case& c : cases) {
+    Peps p;
+    p[c.pep] = 0.7;
+    Faps only_key;  // the key FAP alone (the template's other FAPs move other FDPs)
+    const int key = Info(c.pep).key_fap;
+    only_key[key] = PepsToFaps(t, p)[key];
+    const FapInfo& f = FapTable(key);
+    ASSERT_EQ(std::string(f.fdp), c.fdp);
+    const Landmarks68 lm1 = ProjectLandmarks(a, only_key, cam);
+    const double depth = cam.eye_position_world().z() - a.FdpPosition(a.NeutralFrame(), c.fdp)->z();
+    const double mm = only_key[key] * a.fapu().Unit(f.unit);
+    const double ex = mm * f.direction[0] * focal_px / depth;
+    const double ey = -mm * f.direction[1] * focal_px / depth;  // image y is down
+    const double dx = lm1[c.landmark].x - lm0[c.landmark].x, dy = lm1[c.landmark].y - lm0[c.landmark].y;
+    const double tol = 0.04 * std::hypot(ex, ey) + 0.05;  // perspective of the z change
+    EXPECT_NEAR(dx, ex, tol) << Info(c.pep).code << " landmark " << c.landmark;
+    EXPECT_NEAR(dy, ey, tol) << Info(c.pep).code << " landmark " << c.landmark;
+    EXPECT_GT(std::hypot(dx, dy), 1.0) << Info(c.pep).code << " must be visible in 2D";
+  }
+}
+
 TEST(AvatarOptionsTest, InvalidOptionsAreRejectedWithAMessage) {
   AvatarOptions o;
   o.columns = 95;
