@@ -121,7 +121,7 @@ class HeadSurface {
     const double den = std::pow(std::pow(hz, m / n) + std::pow(std::abs(dy / b), m), 1.0 / m);
     double r = 1.0 / den;
     if (dy < 0) {  // neck: elliptic cylinder around the axis x = 0, z = -20
-      const double ax = 53.0, az = 50.0, zn = -22.0;
+      const double ax = 57.0, az = 53.0, zn = -24.0;
       const double cz = d_.centre.z() - zn;
       const double A = (dx / ax) * (dx / ax) + (dz / az) * (dz / az);
       const double B = 2.0 * cz * dz / (az * az);
@@ -270,11 +270,10 @@ class HeadSurface {
     const double front_line = 52.0 + 0.006 * X * X;
     const double side_line = 22.0;
     const double back_line = -48.0;
-    const double line = Z > 40 ? front_line + (side_line - front_line) * Smooth(75, 40, Z)
-                               : side_line + (back_line - side_line) * Smooth(10, -45, Z);
-    const double wline = Z > 40 ? side_line + (front_line - side_line) * Smooth(40, 75, Z) : line;
-    (void)wline;
-    return Smooth(line - 5.0, line + 6.0, Y);
+    // Blend the three levels smoothly with depth (no corner at Z = 40).
+    const double wf = Smooth(30.0, 78.0, Z), wb = Smooth(15.0, -45.0, Z);
+    const double line = front_line * wf + back_line * wb + side_line * (1.0 - wf - wb);
+    return Smooth(line - 6.0, line + 7.0, Y);
   }
 
   // Eye-local horizontal coordinate: -1 at the inner corner, +1 at the outer.
@@ -419,7 +418,7 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
   // ---- Grid layout ----------------------------------------------------------
   const int C = o.columns, half = C / 2, R = o.rows;
   const std::vector<double> th_pos = DensitySamples(0.0, kPi, half, [](double t) {
-    return 1.0 + 3.2 * std::exp(-std::pow(t / 0.75, 2));
+    return 1.0 + 3.0 * std::exp(-std::pow(t / 0.95, 2));
   });
   std::vector<double> theta(C);
   for (int j = 0; j < C; ++j) {

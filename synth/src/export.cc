@@ -12,7 +12,8 @@ namespace padface {
 Status WritePng(const std::string& path, const cv::Mat& bgr) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return Error{"WritePng: need a non-empty BGR8 image"};
   std::vector<unsigned char> buf;
-  if (!cv::imencode(".png", bgr, buf)) return Error{"PNG encoding failed for " + path};
+  if (!cv::imencode(".png", bgr, buf, {cv::IMWRITE_PNG_COMPRESSION, 6}))
+    return Error{"PNG encoding failed for " + path};
   const std::string tmp = path + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) return Error{"cannot write " + tmp};
