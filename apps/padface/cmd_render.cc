@@ -154,7 +154,9 @@ int RunRender(const RenderCmdOptions& o) {
   cam.roll_deg = o.roll;
 
   if (o.sheet) {
-    auto hr = HeadlessRenderer::Create(*avatar);
+    RenderOptions ro;  // a flat background: a calmer, smaller sheet
+    ro.background_top = ro.background_bottom = Eigen::Vector3f(0.80f, 0.83f, 0.87f);
+    auto hr = HeadlessRenderer::Create(*avatar, ro);
     if (!hr) return Fail(hr.error().message);
     std::vector<SheetCell> cells;
     CameraOptions cell_cam = cam;
@@ -180,7 +182,7 @@ int RunRender(const RenderCmdOptions& o) {
       if (!img) return Fail(img.error().message);
       c.image = *img;
       c.title = "Neutral";
-      c.subtitle = "P 0.00  A 0.00  D 0.00";
+      c.subtitle = "P 0.00 A 0.00 D 0.00";
       cells.push_back(c);
     }
     for (const EmotionWord& w : words) {
@@ -188,7 +190,7 @@ int RunRender(const RenderCmdOptions& o) {
       auto img = hr->Render(faps, camera);
       if (!img) return Fail(img.error().message);
       cells.push_back({*img, std::string(w.name),
-                       fmt::format("P {:.2f}  A {:.2f}  D {:.2f}", w.pad.p, w.pad.a, w.pad.d)});
+                       fmt::format("P {:.2f} A {:.2f} D {:.2f}", w.pad.p, w.pad.a, w.pad.d)});
     }
     auto sheet = ComposeSheet(cells, 5,
                               "padface: PAD-driven expressions (paper Fig. 8 words; PAD under each)");

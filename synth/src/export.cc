@@ -41,16 +41,25 @@ Expected<cv::Mat> ComposeSheet(const std::vector<SheetCell>& cells, int columns,
   const int text_h = 46, head_h = heading.empty() ? 0 : 40, pad = 6;
   cv::Mat sheet(head_h + rows * (cell.height + text_h + pad) + pad,
                 columns * (cell.width + pad) + pad, CV_8UC3, cv::Scalar(250, 250, 250));
-  if (!heading.empty())
-    cv::putText(sheet, heading, cv::Point(pad + 4, 28), cv::FONT_HERSHEY_SIMPLEX, 0.75,
+  if (!heading.empty()) {
+    double scale = 0.75;
+    int base = 0;
+    const cv::Size ts = cv::getTextSize(heading, cv::FONT_HERSHEY_SIMPLEX, scale, 2, &base);
+    if (ts.width > sheet.cols - 2 * pad - 8) scale *= static_cast<double>(sheet.cols - 2 * pad - 8) / ts.width;
+    cv::putText(sheet, heading, cv::Point(pad + 4, 28), cv::FONT_HERSHEY_SIMPLEX, scale,
                 cv::Scalar(30, 30, 30), 2, cv::LINE_AA);
+  }
   for (size_t i = 0; i < cells.size(); ++i) {
     const int r = static_cast<int>(i) / columns, c = static_cast<int>(i) % columns;
     const int x = pad + c * (cell.width + pad), y = head_h + pad + r * (cell.height + text_h + pad);
     cells[i].image.copyTo(sheet(cv::Rect(x, y, cell.width, cell.height)));
     auto centred = [&](const std::string& s, int yy, double scale, int thick) {
       int base = 0;
-      const cv::Size ts = cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, thick, &base);
+      cv::Size ts = cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, thick, &base);
+      if (ts.width > cell.width - 4) {  // shrink to fit the cell
+        scale *= static_cast<double>(cell.width - 4) / ts.width;
+        ts = cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, thick, &base);
+      }
       cv::putText(sheet, s, cv::Point(x + (cell.width - ts.width) / 2, yy),
                   cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(25, 25, 25), thick, cv::LINE_AA);
     };
