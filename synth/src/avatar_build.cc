@@ -247,9 +247,13 @@ class HeadSurface {
     // so they do not shift the layout vertically; hair and ears are radial.
     double hr = 6.0 * HairAmount(X, Y, Z);
     {
-      const double ear = std::exp(-std::pow((Y + 10) / 17.0, 2) - std::pow((Z + 4) / 9.5, 2)) *
-                         Smooth(45, 62, ax);
-      hr += 12.0 * ear;
+      // Ears: a flat disc standing off the side of the head, with a hollow
+      // concha and a raised helix rim (in the side plane: y and z).
+      const double rho = EarRho(Y, Z);
+      const double side = Smooth(42, 60, ax);
+      const double ear = 12.0 * Smooth(1.12, 0.92, rho) - 4.5 * std::exp(-std::pow((rho - 0.38) / 0.22, 2)) +
+                         1.8 * std::exp(-std::pow((rho - 0.86) / 0.07, 2));
+      hr += ear * side;
     }
     Vector3d p = d_.centre + (r0 + hr) * dir + Vector3d(0, 0, h);
     // Lids: hug the eyeballs (a height field over the eyeball fronts).
@@ -264,6 +268,12 @@ class HeadSurface {
     return e;
   }
 
+  // Elliptic radius in the side plane around the ear centre (1 at its rim).
+  static double EarRho(double Y, double Z) {
+    const double ey = (Y + 12.0) / 25.0, ez = (Z + 4.0) / 13.0;
+    return std::sqrt(ey * ey + ez * ez);
+  }
+
   double HairAmount(double X, double Y, double Z) const {
     // Hairline height as a function of depth: high on the forehead, above the
     // ears at the sides, low at the nape.
@@ -273,7 +283,8 @@ class HeadSurface {
     // Blend the three levels smoothly with depth (no corner at Z = 40).
     const double wf = Smooth(30.0, 78.0, Z), wb = Smooth(15.0, -45.0, Z);
     const double line = front_line * wf + back_line * wb + side_line * (1.0 - wf - wb);
-    return Smooth(line - 6.0, line + 7.0, Y);
+    const double clear_ear = 1.0 - Smooth(1.45, 1.1, EarRho(Y, Z)) * Smooth(40, 58, std::abs(X));
+    return Smooth(line - 6.0, line + 7.0, Y) * clear_ear;
   }
 
   // Eye-local horizontal coordinate: -1 at the inner corner, +1 at the outer.
