@@ -1,6 +1,7 @@
 // Geometry tests of the avatar (no GL): neutral, exact FAP motion at the
 // FDPs, mirror symmetry, lips and lids never passing through each other,
 // finite at the range limits, landmark projection.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -120,10 +121,13 @@ TEST(AvatarDeform, EachFapMovesItsFdpByValueTimesFapuAlongItsDirection) {
   const Avatar& a = TheAvatar();
   const std::vector<int> faps = TranslationFapsWithFdp();
   // All FAPs of the 18 PEP templates that translate must be among them.
-  for (const PepInfo& p : PepTable())
-    for (int n : p.group)
-      if (n != 0 && FapTable(n).motion == FapMotion::kTranslation)
+  for (const PepInfo& p : PepTable()) {
+    for (int n : p.group) {
+      if (n != 0 && FapTable(n).motion == FapMotion::kTranslation) {
         EXPECT_NE(std::find(faps.begin(), faps.end(), n), faps.end()) << "F" << n;
+      }
+    }
+  }
   const AvatarFrame neutral = a.NeutralFrame();
   int checked = 0;
   for (int n : faps) {
@@ -204,8 +208,24 @@ TEST(AvatarDeform, EyeballsAndHeadRotateByValueTimesAu) {
     const std::string pupil = eye == 0 ? "3.5" : "3.6";
     const Vector3f g = (*a.FdpPosition(out, pupil) - a.eye_centre(eye)).normalized();
     EXPECT_NEAR(std::acos(std::clamp(g.z(), -1.f, 1.f)), 0.2f, 1e-4f) << "F" << n;
-    if (n <= 24) EXPECT_GT(g.x(), 0.1f) << "F" << n << " > 0 looks toward the face's left";
-    if (n >= 25) EXPECT_LT(g.y(), -0.1f) << "F" << n << " > 0 looks down";
+    if (n <= 24) {
+      EXPECT_GT(g.x(), 0.1f) << "F" << n << " > 0 looks toward the face's left";
+    } else {
+      EXPECT_LT(g.y(), -0.1f) << "F" << n << " > 0 looks down";
+    }
+  }
+  for (int n : {27, 28}) {  // eyeball thrust: the pupil moves forward by value x ES
+    Faps f;
+    f[n] = 200;
+    const std::string pupil = n == 27 ? "3.5" : "3.6";
+    const Vector3f d = *a.FdpPosition(DeformWith(f), pupil) - *a.FdpPosition(a.NeutralFrame(), pupil);
+    EXPECT_NEAR((d - Vector3f(0, 0, 200 * a.fapu().es)).norm(), 0.f, kExactMm) << "F" << n;
+  }
+  {
+    Faps f;
+    f[29] = 300;  // pupil dilation
+    EXPECT_GT(DeformWith(f).pupil_scale_l, 1.2f);
+    EXPECT_EQ(DeformWith(f).pupil_scale_r, 1.f);
   }
   for (int n : {48, 49, 50}) {
     Faps f;

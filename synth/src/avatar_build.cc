@@ -250,10 +250,10 @@ class HeadSurface {
       // Ears: a flat disc standing off the side of the head, with a hollow
       // concha and a raised helix rim (in the side plane: y and z).
       const double rho = EarRho(Y, Z);
-      const double side = Smooth(42, 60, ax);
+      const double ear_side = Smooth(42, 60, ax);
       const double ear = 12.0 * Smooth(1.12, 0.92, rho) - 4.5 * std::exp(-std::pow((rho - 0.38) / 0.22, 2)) +
                          1.8 * std::exp(-std::pow((rho - 0.86) / 0.07, 2));
-      hr += ear * side;
+      hr += ear * ear_side;
     }
     Vector3d p = d_.centre + (r0 + hr) * dir + Vector3d(0, 0, h);
     // Lids: hug the eyeballs (a height field over the eyeball fronts).

@@ -203,8 +203,6 @@ void Avatar::Deform(const Faps& faps, AvatarFrame* frame) const {
   }
 
   // 5. Eyeballs: gaze, thrust, and lids kept outside the eyeball.
-  const Eigen::Affine3f* head_tf = nullptr;
-  (void)head_tf;
   Vector3f eye_c[2];
   for (int eye = 0; eye < 2; ++eye) {
     const int yaw_fap = eye == 0 ? 23 : 24, pitch_fap = eye == 0 ? 25 : 26;
