@@ -42,3 +42,15 @@ find_program(PADFACE_XVFB_RUN xvfb-run REQUIRED)
 add_test(NAME RenderWindow.GlfwWindowShowsTheAvatar
          COMMAND ${PADFACE_XVFB_RUN} -a -s "-screen 0 640x480x24"
                  $<TARGET_FILE:padface_window_tests>)
+
+# padface render from the command line: files written, exit codes.
+set(_cli_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_render)
+file(MAKE_DIRECTORY ${_cli_dir})
+add_test(NAME cli.render.png_with_pose
+         COMMAND sh -c "$<TARGET_FILE:padface> render --emotion happy --yaw 20 --size 200x160 -o ${_cli_dir}/happy.png && test -s ${_cli_dir}/happy.png")
+add_test(NAME cli.render.sheet
+         COMMAND sh -c "$<TARGET_FILE:padface> render --sheet --size 120x130 -o ${_cli_dir}/sheet.png && test -s ${_cli_dir}/sheet.png")
+add_test(NAME cli.render.trajectory_pad_and_pep
+         COMMAND sh -c "printf 'time,P,A,D\\n0,0,0,0\\n0.4,0.55,0.24,0.28\\n' > ${_cli_dir}/pad.csv && printf 'time,3.1,1.1L,1.1R\\n0,0,0,0\\n0.3,0.8,1,1\\n' > ${_cli_dir}/pep.csv && $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/pad.csv --size 160x120 --fps 10 -o ${_cli_dir}/pad.mp4 && $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/pep.csv --size 160x120 --fps 10 -o ${_cli_dir}/pep.avi && test -s ${_cli_dir}/pad.mp4 && test -s ${_cli_dir}/pep.avi")
+add_test(NAME cli.render.bad_input_exit_codes
+         COMMAND sh -c "$<TARGET_FILE:padface> render --size 10x10 -o ${_cli_dir}/x.png; test $? -eq 2 || exit 1; $<TARGET_FILE:padface> render --pep 3.1=2 -o ${_cli_dir}/x.png; test $? -eq 2 || exit 1; $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/missing.csv -o ${_cli_dir}/x.mp4; test $? -eq 1 || exit 1; printf 'time,Q\\n0,1\\n' > ${_cli_dir}/bad.csv; $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/bad.csv -o ${_cli_dir}/x.mp4; test $? -eq 1 || exit 1; $<TARGET_FILE:padface> render --emotion happy; test $? -eq 2")
