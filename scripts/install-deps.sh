@@ -11,6 +11,7 @@ PACKAGES=(
   libglfw3-dev libglm-dev
   libv4l-dev v4l-utils
   libegl-dev libegl1-mesa-dev libegl-mesa0 libgl-dev libgles-dev libgl1-mesa-dri libgbm-dev
+  libopengl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   xvfb xauth
