@@ -29,6 +29,7 @@ namespace {
 struct RenderCmdOptions {
   std::string pad, emotion, pep, fap;
   double yaw = 0, pitch = 0, roll = 0;
+  double zoom = 1.0;
   std::string size = "640x480";
   std::string output;
   bool sheet = false;
@@ -152,6 +153,9 @@ int RunRender(const RenderCmdOptions& o) {
   cam.yaw_deg = o.yaw;
   cam.pitch_deg = o.pitch;
   cam.roll_deg = o.roll;
+  if (!(o.zoom >= 0.5 && o.zoom <= 8.0)) return Fail("--zoom must be in [0.5, 8]", kExitUsage);
+  cam.view_height_mm /= o.zoom;
+  if (o.zoom > 1.0) cam.look_at_mm = Eigen::Vector3d(0, -25, 60);  // centre on the face
 
   if (o.sheet) {
     RenderOptions ro;  // a flat background: a calmer, smaller sheet
@@ -336,6 +340,7 @@ void AddRenderCommand(CLI::App& app, int* rc) {
   sub->add_option("--pitch", o->pitch, "pose pitch, degrees (> 0: looks down)");
   sub->add_option("--roll", o->roll, "pose roll, degrees (> 0: tilts toward its right)");
   sub->add_option("--size", o->size, "image size WxH (default 640x480)");
+  sub->add_option("--zoom", o->zoom, "zoom factor, 1 = the whole head (default), 2 = the face");
   sub->add_option("-o,--output", o->output, "output .png (or .mp4/.avi with --trajectory)");
   sub->add_option("--fps", o->fps, "video frame rate for --trajectory (default 25)");
   sub->add_flag("--window", o->window, "show in a GLFW window (needs a display) instead of a file");

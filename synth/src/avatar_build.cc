@@ -827,6 +827,12 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
       c = Mix(c, blush, 0.55 * Gauss2(ax, p.y(), 42, -30, 10, 8) * (p.z() > 0));
       c = Mix(c, Srgb(226, 170, 150, 0.2f), 0.5 * Gauss2(ax, p.y(), d.eye_x, 6, 11, 5) * (p.z() > 0));
       c = Mix(c, lip, lip_amount[v]);
+      // Upper-lid crease: a soft darker arc above the upper lid.
+      if (p.z() > 40 && p.y() > 3.0) {
+        const double rho = std::hypot((ax - d.eye_x) / 14.5, (p.y() - 0.5) / 10.0);
+        c = Mix(c, Srgb(178, 120, 104, 0.2f), 0.55 * std::exp(-std::pow((rho - 1.0) / 0.07, 2)) *
+                                                   Smooth(3.0, 7.0, p.y()));
+      }
       // Brows.
       if (p.z() > 20) {
         double best = 1e9, bt = 0;
