@@ -251,8 +251,8 @@ class HeadSurface {
       // concha and a raised helix rim (in the side plane: y and z).
       const double rho = EarRho(Y, Z);
       const double ear_side = Smooth(42, 60, ax);
-      const double ear = 12.0 * Smooth(1.12, 0.92, rho) - 4.5 * std::exp(-std::pow((rho - 0.38) / 0.22, 2)) +
-                         1.8 * std::exp(-std::pow((rho - 0.86) / 0.07, 2));
+      const double ear = 10.0 * Smooth(1.12, 0.9, rho) - 4.0 * std::exp(-std::pow((rho - 0.38) / 0.24, 2)) +
+                         1.6 * std::exp(-std::pow((rho - 0.84) / 0.09, 2));
       hr += ear * ear_side;
     }
     Vector3d p = d_.centre + (r0 + hr) * dir + Vector3d(0, 0, h);
@@ -429,7 +429,7 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
   // ---- Grid layout ----------------------------------------------------------
   const int C = o.columns, half = C / 2, R = o.rows;
   const std::vector<double> th_pos = DensitySamples(0.0, kPi, half, [](double t) {
-    return 1.0 + 3.0 * std::exp(-std::pow(t / 0.95, 2));
+    return 1.0 + 3.0 * std::exp(-std::pow(t / 0.95, 2)) + 1.6 * std::exp(-std::pow((t - 1.55) / 0.3, 2));  // face, ears
   });
   std::vector<double> theta(C);
   for (int j = 0; j < C; ++j) {

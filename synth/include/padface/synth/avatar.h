@@ -67,7 +67,7 @@ enum class PartId : int { kHead, kEyeL, kEyeR, kUpperTeeth, kLowerTeeth, kTongue
 inline constexpr int kPartCount = 7;
 
 struct AvatarOptions {
-  int columns = 232;        // head grid columns around the head (even, >= 96)
+  int columns = 248;        // head grid columns around the head (even, >= 96)
   int rows = 176;           // head grid rows from the neck to the crown (>= 80)
   double eyeball_radius_mm = 13.0;  // cartoon-sized eyes (a human eye is ~12)
   double iris_radius_mm = 6.0;      // neutral lids are tangent to the iris
