@@ -1,6 +1,14 @@
 // padface render: draws the avatar for a PAD, an emotion word, PEPs or FAPs,
 // as a PNG, a labelled contact sheet (the paper's Figure 8) or a video of a
 // PAD/PEP trajectory; or shows it in a window.
+//
+// Trajectory CSV (--trajectory FILE.csv -o out.mp4|out.avi), a header row and
+// one row per key frame, times strictly increasing:
+//   time,P,A,D               seconds; PAD each in [-1, 1] (-> PEPs by Eq. 3)
+//   time,3.1,1.1L,1.1R,...   seconds; any subset of the 18 PEP codes, each in
+//                            [-1, 1], the others 0
+// Frames are rendered at --fps from the first to the last time, the PEPs
+// linearly interpolated between key frames (in PEP space, also for PAD rows).
 #include <algorithm>
 #include <cmath>
 #include <iostream>

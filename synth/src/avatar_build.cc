@@ -871,6 +871,7 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
 
   // ---- Rigid parts ----------------------------------------------------------
   av.eyeball_radius_ = static_cast<float>(d.eyeball_r);
+  av.iris_radius_ = static_cast<float>(d.iris_r);
   av.eye_centre_[0] = S.eye_centre_l.cast<float>();
   av.eye_centre_[1] = Vector3f(-S.eye_centre_l.x(), S.eye_centre_l.y(), S.eye_centre_l.z());
   for (int side = 0; side < 2; ++side) {

@@ -345,7 +345,7 @@ Status Renderer::Draw(const AvatarFrame& frame, const Camera& camera) {
   // The drawn iris is a little larger than the lid opening (the lids cover
   // its top and bottom, as on most faces); FAPU IRISD0 is measured from the
   // lids (3.1.y - 3.3.y), as the standard defines it.
-  const float iris_sin = 7.0f / 13.0f;
+  const float iris_sin = std::min(0.8f, (im.avatar->iris_radius() + 1.0f) / im.avatar->eyeball_radius());
   const float pupil_sin0 = 0.42f * iris_sin;
   for (int k = 0; k < kPartCount; ++k) {
     GpuPart& gp = im.parts[k];

@@ -129,6 +129,9 @@ class Avatar {
   // Rotation centre of F48-F50 (FDP 7.1) and the eyeball centres, head frame.
   Eigen::Vector3f head_pivot() const { return head_pivot_; }
   Eigen::Vector3f eye_centre(int side) const { return eye_centre_[side]; }  // 0 left, 1 right
+  float eyeball_radius() const { return eyeball_radius_; }  // mm
+  // Half the neutral lid opening (the lids are tangent to this iris), mm.
+  float iris_radius() const { return iris_radius_; }
 
   // A frame holding the neutral face (also: storage for Deform).
   AvatarFrame NeutralFrame() const;
@@ -187,6 +190,7 @@ class Avatar {
   Eigen::Vector3f jaw_pivot_ = Eigen::Vector3f::Zero();
   Eigen::Vector3f eye_centre_[2];
   float eyeball_radius_ = 13.f;
+  float iris_radius_ = 6.f;
   float lid_clearance_ = 0.6f;
 };
 
