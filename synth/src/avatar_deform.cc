@@ -170,8 +170,8 @@ void Avatar::Deform(const Faps& faps, AvatarFrame* frame) const {
   // 4. Contacts: lids, then lips.
   for (int eye = 0; eye < 2; ++eye) {
     const auto& pairs = lid_pairs_[eye];
-    float du[64], dl[64];
-    const size_t n = std::min<size_t>(pairs.size(), 64);
+    const size_t n = pairs.size();
+    std::vector<float> du(n), dl(n);
     bool any = false;
     for (size_t c = 0; c < n; ++c) {
       const int u = pairs[c][0], l = pairs[c][1];
