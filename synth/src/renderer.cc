@@ -31,7 +31,7 @@ void main() {
   vec4 w = m * vec4(aPos, 1.0);
   vWorld = w.xyz;
   vNormal = mat3(m) * aNormal;   // rigid transforms only: no inverse transpose needed
-  vColor = aColor;
+  vColor = vec4(pow(aColor.rgb, vec3(2.2)), aColor.a);   // sRGB -> linear, per vertex
   vAux = aAux;
   gl_Position = uProj * uView * w;
 }
@@ -84,7 +84,7 @@ void main() {
       return;
     }
     float spec = vColor.a;
-    lin = shade(toLinear(vColor.rgb), n, spec * 0.35, mix(12.0, 40.0, spec), 0.35);
+    lin = shade(vColor.rgb, n, spec * 0.35, mix(12.0, 40.0, spec), 0.35);
   } else if (uMode == 1) {
     vec3 a = normalize(vAux);
     vec3 sclera = toLinear(vec3(0.96, 0.95, 0.93));
@@ -112,9 +112,9 @@ void main() {
     c *= mix(1.0, 0.25, smoothstep(0.2, 0.9, abs(u)));   // deeper in the mouth: darker
     lin = shade(c, n, 0.6, 50.0, 0.2) * 0.8;
   } else if (uMode == 3) {
-    lin = shade(toLinear(vColor.rgb), n, 0.4, 30.0, 0.3) * 0.45;
+    lin = shade(vColor.rgb, n, 0.4, 30.0, 0.3) * 0.45;
   } else {
-    lin = toLinear(vColor.rgb) * 0.35;
+    lin = vColor.rgb * 0.35;
   }
   fragColor = vec4(pow(max(lin, vec3(0.0)), vec3(1.0 / 2.2)), 1.0);
 }
@@ -176,6 +176,8 @@ struct GpuPart {
   gl::Buffer ebo;
   GLsizei index_count = 0;
   int mode = 0;
+  gl::Buffer interior_ebo;      // head only: triangles whose inside can show
+  GLsizei interior_count = 0;
 };
 
 }  // namespace
@@ -299,6 +301,24 @@ Expected<Renderer> Renderer::Create(const Avatar& avatar, const RenderOptions& o
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, m.indices.size() * sizeof(std::uint32_t),
                  m.indices.data(), GL_STATIC_DRAW);
     gp.index_count = static_cast<GLsizei>(m.indices.size());
+    if (k == static_cast<int>(PartId::kHead)) {
+      // The inside of the skin can only be seen through the mouth and the lid
+      // gaps: keep the triangles near them for the back-face pass.
+      const Eigen::Vector3f mouth = *avatar.FdpPosition(avatar.NeutralFrame(), "2.2");
+      std::vector<std::uint32_t> inner;
+      for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+        const Eigen::Vector3f& p = m.positions[m.indices[t]];
+        const bool near = (p - mouth).norm() < 45.f || (p - avatar.eye_centre(0)).norm() < 26.f ||
+                          (p - avatar.eye_centre(1)).norm() < 26.f;
+        if (near) inner.insert(inner.end(), {m.indices[t], m.indices[t + 1], m.indices[t + 2]});
+      }
+      gp.interior_ebo = gl::MakeBuffer();
+      glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gp.interior_ebo.get());
+      glBufferData(GL_ELEMENT_ARRAY_BUFFER, inner.size() * sizeof(std::uint32_t), inner.data(),
+                   GL_STATIC_DRAW);
+      gp.interior_count = static_cast<GLsizei>(inner.size());
+      glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gp.ebo.get());  // the VAO keeps the full list
+    }
     glBindVertexArray(0);
   }
   if (glGetError() != GL_NO_ERROR) return Error{"OpenGL error while uploading the avatar"};
@@ -347,7 +367,11 @@ Status Renderer::Draw(const AvatarFrame& frame, const Camera& camera) {
   // lids (3.1.y - 3.3.y), as the standard defines it.
   const float iris_sin = std::min(0.8f, (im.avatar->iris_radius() + 1.0f) / im.avatar->eyeball_radius());
   const float pupil_sin0 = 0.42f * iris_sin;
-  for (int k = 0; k < kPartCount; ++k) {
+  // Draw order for early depth rejection: the skin's front faces first (they
+  // hide most of everything else), then the closed rigid parts with back-face
+  // culling, then the skin's back faces (the dark inside seen through the
+  // mouth and the lid gaps), which mostly fail the depth test.
+  auto draw_part = [&](int k, bool interior = false) {
     GpuPart& gp = im.parts[k];
     const Eigen::Matrix4f part = frame.part_transforms[k].matrix();
     glUniformMatrix4fv(im.loc("uPart"), 1, GL_FALSE, part.data());
@@ -357,8 +381,30 @@ Status Renderer::Draw(const AvatarFrame& frame, const Camera& camera) {
     glUniform1f(im.loc("uIrisCos"), std::sqrt(1.f - iris_sin * iris_sin));
     glUniform1f(im.loc("uPupilCos"), std::sqrt(1.f - psin * psin));
     glBindVertexArray(gp.vao.get());
-    glDrawElements(GL_TRIANGLES, gp.index_count, GL_UNSIGNED_INT, nullptr);
+    if (interior) {
+      glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gp.interior_ebo.get());
+      glDrawElements(GL_TRIANGLES, gp.interior_count, GL_UNSIGNED_INT, nullptr);
+      glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gp.ebo.get());
+    } else {
+      glDrawElements(GL_TRIANGLES, gp.index_count, GL_UNSIGNED_INT, nullptr);
+    }
+  };
+  glEnable(GL_CULL_FACE);
+  glFrontFace(GL_CCW);
+  glCullFace(GL_BACK);
+  draw_part(static_cast<int>(PartId::kHead));
+  for (int k = 1; k < kPartCount; ++k) {
+    // The mouth cavity is seen from inside: draw both faces; teeth bands are open tubes.
+    const bool closed = k == static_cast<int>(PartId::kEyeL) || k == static_cast<int>(PartId::kEyeR) ||
+                        k == static_cast<int>(PartId::kTongue);
+    if (closed) glEnable(GL_CULL_FACE); else glDisable(GL_CULL_FACE);
+    draw_part(k);
   }
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_FRONT);
+  draw_part(static_cast<int>(PartId::kHead), /*interior=*/true);
+  glCullFace(GL_BACK);
+  glDisable(GL_CULL_FACE);
   glBindVertexArray(0);
   // Resolve.
   glBindFramebuffer(GL_READ_FRAMEBUFFER, im.msaa_fbo.get());
