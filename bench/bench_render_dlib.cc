@@ -3,6 +3,7 @@
 // landmarks land relative to the avatar's own projected landmarks?
 // Usage: padface_bench_render_dlib [shape_predictor_68_face_landmarks.dat]
 // The only translation unit of padface that includes dlib.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -79,8 +80,14 @@ int main(int argc, char** argv) {
     const std::string out = std::string("/tmp/padface_dlib_") + (c.name[0]) + std::to_string(static_cast<int>(c.yaw)) + ".png";
     (void)WritePng(out, *img);
   }
-  std::printf("(mean distance in pixels between dlib's and the avatar's projected landmarks; face "
-              "height ~%d px; overlays: green = avatar, red = dlib, in /tmp/padface_dlib_*.png)\n",
-              static_cast<int>(480 * 230 / 285));
+  {
+    const Landmarks68 n = ProjectLandmarks(*avatar, Faps{}, Camera(CameraOptions{}));
+    double top = 1e9;
+    for (int k = 17; k <= 26; ++k) top = std::min(top, n[k].y);
+    std::printf("(mean distance in pixels between dlib's and the avatar's projected landmarks; "
+                "neutral brow-to-chin height %.0f px, eye-corner distance %.0f px; overlays: green = "
+                "avatar, red = dlib, in /tmp/padface_dlib_*.png)\n",
+                n[8].y - top, n[45].x - n[36].x);
+  }
   return 0;
 }
