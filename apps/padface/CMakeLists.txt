@@ -6,8 +6,9 @@ add_executable(padface
   cmd_fit.cc
   cmd_forward.cc
   cmd_estimate.cc
+  cmd_render.cc
   cmd_train.cc
 )
 target_link_libraries(padface PRIVATE
-  padface_core padface_synth padface_inverse padface_camera
+  padface_core padface_synth padface_render padface_inverse padface_camera
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

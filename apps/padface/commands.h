@@ -19,5 +19,6 @@ void AddTrainCommand(CLI::App& app, int* rc);
 void AddDbCommand(CLI::App& app, int* rc);
 void AddCamerasCommand(CLI::App& app, int* rc);
 void AddEstimateCommand(CLI::App& app, int* rc);
+void AddRenderCommand(CLI::App& app, int* rc);
 
 }  // namespace padface::app

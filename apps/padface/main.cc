@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   AddDbCommand(app, &rc);
   AddCamerasCommand(app, &rc);
   AddEstimateCommand(app, &rc);
+  AddRenderCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
