@@ -16,3 +16,12 @@ target_link_libraries(padface_bench_track PRIVATE
   padface_tracking padface_capture opencv_imgproc opencv_videoio)
 target_compile_definitions(padface_bench_track PRIVATE
   PADFACE_BENCH_DATA_ROOT="${PADFACE_DATA_ROOT}")
+
+add_executable(padface_bench_render bench_render.cc)
+target_link_libraries(padface_bench_render PRIVATE
+  padface_core padface_synth padface_render benchmark::benchmark)
+
+# Does dlib find the avatar? (the only target that includes dlib)
+add_executable(padface_bench_render_dlib bench_render_dlib.cc)
+target_link_libraries(padface_bench_render_dlib PRIVATE
+  padface_core padface_synth padface_render dlib::dlib)

@@ -20,5 +20,6 @@ void AddDbCommand(CLI::App& app, int* rc);
 void AddCamerasCommand(CLI::App& app, int* rc);
 void AddTrackCommand(CLI::App& app, int* rc);
 void AddEstimateCommand(CLI::App& app, int* rc);
+void AddRenderCommand(CLI::App& app, int* rc);
 
 }  // namespace padface::app

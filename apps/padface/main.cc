@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   AddCamerasCommand(app, &rc);
   AddTrackCommand(app, &rc);
   AddEstimateCommand(app, &rc);
+  AddRenderCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
