@@ -87,7 +87,9 @@ int main(int argc, char** argv) {
     *frames = n;
     return Seconds(t0, Clock::now()) / std::max(1, n);
   };
-  // Start-up: process start to the first analysed frame of `track`.
+  // Start-up: creating the analyzer (loading the shape model) to the first
+  // analysed frame of `track` (decoder open, first full detection).
+  const auto t_create = Clock::now();
   auto analyzer = FaceAnalyzer::Create(AnalyzerOptions{}, tpl, NeutralEstimator::Stranger(DefaultNeutralFacePrior()));
   if (!analyzer) {
     std::fprintf(stderr, "bench_track: %s\n", analyzer.error().message.c_str());
@@ -98,14 +100,20 @@ int main(int argc, char** argv) {
     auto f = (*src)->Next();
     const FrameAnalysis a = analyzer->Analyze((**f).image_bgr, 0, 0.0, false);
     std::printf("start-up to the first analysed frame (model load, decoder open, first detection): %.3f s "
-                "(includes writing the 640x480 clip: %s)\n",
-                Seconds(t_start, Clock::now()), a.has_peps ? "face found" : "no face");
+                "(%s); process start incl. writing the 640x480 clip: %.3f s\n",
+                Seconds(t_create, Clock::now()), a.has_peps ? "face found" : "no face",
+                Seconds(t_start, Clock::now()));
   }
   {
     const auto t0 = Clock::now();
     auto t2 = FaceTracker::Create();
     std::printf("loading the 68-point shape model alone: %.3f s\n", Seconds(t0, Clock::now()));
   }
+  // The floor predicts on the frame directly (no resampling), the cheapest
+  // possible call of the shape predictor.
+  TrackerOptions direct;
+  direct.direct_min_box_px = 0;
+  auto floor_tracker = FaceTracker::Create(direct);
   auto tracker = FaceTracker::Create();
   cv::Mat gray;
   // The floor's fixed box: the first frame's detection.
@@ -132,7 +140,7 @@ int main(int argc, char** argv) {
     best[0] = std::min(best[0], time_once(frames_written, [&](const Frame&) {}, &counts[0]));
     best[1] = std::min(best[1], time_once(frames_written, [&](const Frame& f) {
       cv::cvtColor(f.image_bgr, gray, cv::COLOR_BGR2GRAY);
-      (void)tracker->FitLandmarks(gray, box, 0.0);  // exactly one prediction
+      (void)floor_tracker->FitLandmarks(gray, box, 0.0);  // exactly one prediction
     }, &counts[1]));
     best[2] = std::min(best[2], time_once(naive_frames, [&](const Frame& f) {
       cv::cvtColor(f.image_bgr, gray, cv::COLOR_BGR2GRAY);
@@ -179,8 +187,9 @@ int main(int argc, char** argv) {
   const double rss1 = PeakRssMb();
   for (int k = 0; k < 3; ++k) pass();
   const double rss4 = PeakRssMb();
-  std::printf("peak resident memory: %.1f MB after 1 pass (%d frames), %.1f MB after 4 passes (%d frames)\n",
-              rss1, frames_written, rss4, idx);
+  std::printf("peak resident memory (this process holds 4 shape models, ~100 MB each): %.1f MB after 1 "
+              "pass (%d frames), %.1f MB after 4 passes (%d frames): growth %.1f MB\n",
+              rss1, frames_written, rss4, idx, rss4 - rss1);
   std::filesystem::remove(tmp);
   return 0;
 }
