@@ -40,7 +40,9 @@ struct FrameAnalysis {
   TrackResult track;
   std::optional<HeadPose> pose;
   std::optional<PupilPair> pupils_px;
-  // All 18 PEPs; every confidence 0 when no face or no neutral yet.
+  // All 18 PEPs; has_peps is false when there is no face or no neutral yet
+  // (a stranger before the first usable frame, or during a calibration
+  // window that started without a neutral).
   PepObservation peps;
   bool has_peps = false;
   NeutralMode neutral_mode = NeutralMode::kStranger;

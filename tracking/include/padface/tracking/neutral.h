@@ -78,8 +78,9 @@ struct StrangerNeutralOptions {
   double max_abs_yaw_rad = 0.35;              // frames turned further are not used
   double max_abs_pitch_rad = 0.35;
   double min_confidence = 0.5;                // tracker confidence needed to use a frame
-  // Gain applied to the median pupil position (gaze neutral = usual gaze).
-  double neutral_confidence = 0.7;            // NeutralFace::confidence of a stranger's
+  // NeutralFace::confidence of a stranger's neutral (its pupils are the
+  // median observed pupils: the usual gaze is taken as straight ahead).
+  double neutral_confidence = 0.7;
 };
 
 class NeutralEstimator {
