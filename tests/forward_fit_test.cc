@@ -41,8 +41,12 @@ TEST(Forward, PadToPepsClampsToUnitRange) {
 
 double Fmax(PepId id) { return DefaultPepFapTemplates().by_pep[Index(id)].fmax; }
 
+// The signs of the hand-designed set, key and non-key FAPs; the shipped
+// (calibrated) set keeps the key FAP signs (checked below).
 TEST(Forward, TemplateSignsMatchTable1AndTheFapDirections) {
-  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto hand = LoadPepFapTemplates(test::SourceRoot() + "/models/pep_fap_hand.json");
+  ASSERT_TRUE(hand.ok()) << hand.error().message;
+  const PepFapTemplates& t = *hand;
   auto fap_of = [&](PepId id, int fap) { return PepToFaps(t, id, 1.0)[fap]; };
   EXPECT_GT(fap_of(PepId::k1_1L, 33), 0);  // brow raised: raise_l_m_eyebrow up
   EXPECT_GT(fap_of(PepId::k1_1R, 34), 0);
@@ -75,7 +79,17 @@ TEST(Forward, TemplateSignsMatchTable1AndTheFapDirections) {
         EXPECT_TRUE(InGroup(p.id, n)) << p.code << " moves F" << n;
       }
     }
-    EXPECT_EQ(f[p.key_fap], Fmax(p.id)) << p.code;  // Eq. 1: F_key = PEP * Fmax
+    EXPECT_EQ(f[p.key_fap], t.by_pep[Index(p.id)].fmax) << p.code;  // Eq. 1: F_key = PEP * Fmax
+  }
+}
+
+TEST(Forward, ShippedTemplatesKeepTheKeyFapSigns) {
+  auto hand = LoadPepFapTemplates(test::SourceRoot() + "/models/pep_fap_hand.json");
+  ASSERT_TRUE(hand.ok());
+  for (const PepInfo& p : PepTable()) {
+    EXPECT_EQ(std::signbit(DefaultPepFapTemplates().by_pep[Index(p.id)].fmax),
+              std::signbit(hand->by_pep[Index(p.id)].fmax))
+        << p.code;
   }
 }
 

@@ -10,6 +10,8 @@
 #include <random>
 
 #include <gtest/gtest.h>
+
+#include "padface/core/model_files.h"
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -24,6 +26,19 @@
 
 namespace padface {
 namespace {
+
+// The tracking tests are stated against the hand-designed templates
+// (models/pep_fap_hand.json), whose values they were validated with; the
+// shipped, JAFFE-calibrated set is covered by the database tests.
+const PepFapTemplates& HandTemplates() {
+  static const PepFapTemplates t = [] {
+    auto r = LoadPepFapTemplates(std::string(PADFACE_TEST_SOURCE_ROOT) + "/models/pep_fap_hand.json");
+    PADFACE_CHECK(r.ok(), "models/pep_fap_hand.json must load");
+    return *r;
+  }();
+  return t;
+}
+
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kW = 640, kH = 480;
@@ -86,7 +101,7 @@ TEST(PepMeasure, NeutralReadsZero) {
   const Landmarks68 l = FrontalNeutralPx();
   auto n = NeutralFaceFromPixels(l);
   ASSERT_TRUE(n.ok()) << n.error().message;
-  const PepMeasurement m = MeasurePeps(l, *n, DefaultPepFapTemplates());
+  const PepMeasurement m = MeasurePeps(l, *n, HandTemplates());
   for (int i = 0; i < kPepCount; ++i) EXPECT_NEAR(m.raw[PepAt(i)], 0.0, 1e-9) << Info(PepAt(i)).code;
 }
 
@@ -94,7 +109,7 @@ TEST(PepMeasure, ExactOnTemplateDeformedLandmarks) {
   const Landmarks68 l = FrontalNeutralPx();
   auto n = NeutralFaceFromPixels(l);
   ASSERT_TRUE(n.ok());
-  const PepFapTemplates& tpl = DefaultPepFapTemplates();
+  const PepFapTemplates& tpl = HandTemplates();
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-0.8, 0.8);
   for (int trial = 0; trial < 20; ++trial) {
@@ -123,7 +138,7 @@ TEST(PepMeasure, GazeFromPupils) {
   PupilPair neutral_pupils{mid(36, 39), mid(42, 45), 1, 1};
   auto n = NeutralFaceFromPixels(l, neutral_pupils);
   ASSERT_TRUE(n.ok());
-  const PepFapTemplates& tpl = DefaultPepFapTemplates();
+  const PepFapTemplates& tpl = HandTemplates();
   // Look 15 degrees to the subject's left (image right) and 10 degrees down.
   const PepMeasureOptions o;
   const double r = o.eyeball_radius_eye_widths * eye_w;
@@ -156,7 +171,7 @@ TEST(PepMeasure, PoutProxyAndConfidences) {
   const double e = HeadFrameOf(l).scale_px * 0.05;
   pout[51].y -= e;
   pout[57].y += e;
-  const PepMeasurement m = MeasurePeps(pout, *n, DefaultPepFapTemplates());
+  const PepMeasurement m = MeasurePeps(pout, *n, HandTemplates());
   EXPECT_GT(m.raw[PepId::k3_3], 0.1);
   EXPECT_LT(m.observation.confidence[PepId::k3_3], 0.5);
   EXPECT_NEAR(m.observation.confidence[PepId::k3_1], 1.0, 1e-9);
@@ -164,7 +179,7 @@ TEST(PepMeasure, PoutProxyAndConfidences) {
   PepMeasureExtras ex;
   ex.pose = HeadPose{};
   ex.pose->yaw_rad = 0.35;
-  const PepMeasurement t = MeasurePeps(l, *n, DefaultPepFapTemplates(), ex);
+  const PepMeasurement t = MeasurePeps(l, *n, HandTemplates(), ex);
   EXPECT_LT(t.observation.confidence[PepId::k1_1L], t.observation.confidence[PepId::k1_1R]);
   EXPECT_LT(t.observation.confidence[PepId::k1_1R], 1.0);
 }
@@ -184,8 +199,8 @@ TEST(PepMeasure, HeadPitchIsNotAnExpression) {
   off.correct_pose = false;
   PepMeasureExtras ex;
   ex.pose = p;
-  const PepMeasurement a = MeasurePeps(l1, *n, DefaultPepFapTemplates(), ex);
-  const PepMeasurement b = MeasurePeps(l1, *n, DefaultPepFapTemplates(), ex, off);
+  const PepMeasurement a = MeasurePeps(l1, *n, HandTemplates(), ex);
+  const PepMeasurement b = MeasurePeps(l1, *n, HandTemplates(), ex, off);
   EXPECT_TRUE(a.pose_corrected);
   double sa = 0, sb = 0;
   for (int i = 0; i < kPepCount; ++i) {
