@@ -110,3 +110,10 @@ add_test(NAME cli.render.trajectory_pad_and_pep
          COMMAND sh -c "printf 'time,P,A,D\\n0,0,0,0\\n0.4,0.55,0.24,0.28\\n' > ${_cli_dir}/pad.csv && printf 'time,3.1,1.1L,1.1R\\n0,0,0,0\\n0.3,0.8,1,1\\n' > ${_cli_dir}/pep.csv && $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/pad.csv --size 160x120 --fps 10 -o ${_cli_dir}/pad.mp4 && $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/pep.csv --size 160x120 --fps 10 -o ${_cli_dir}/pep.avi && test -s ${_cli_dir}/pad.mp4 && test -s ${_cli_dir}/pep.avi")
 add_test(NAME cli.render.bad_input_exit_codes
          COMMAND sh -c "$<TARGET_FILE:padface> render --size 10x10 -o ${_cli_dir}/x.png; test $? -eq 2 || exit 1; $<TARGET_FILE:padface> render --pep 3.1=2 -o ${_cli_dir}/x.png; test $? -eq 2 || exit 1; $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/missing.csv -o ${_cli_dir}/x.mp4; test $? -eq 1 || exit 1; printf 'time,Q\\n0,1\\n' > ${_cli_dir}/bad.csv; $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/bad.csv -o ${_cli_dir}/x.mp4; test $? -eq 1 || exit 1; $<TARGET_FILE:padface> render --emotion happy; test $? -eq 2")
+
+# The avatar and the tracker agree: drawn PEPs are read back from the
+# avatar's projected landmarks.
+add_executable(padface_consistency_tests consistency_test.cc)
+target_link_libraries(padface_consistency_tests PRIVATE
+  padface_synth padface_tracking padface_test_support)
+gtest_discover_tests(padface_consistency_tests DISCOVERY_TIMEOUT 60)

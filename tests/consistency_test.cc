@@ -1,0 +1,91 @@
+// Consistency of the avatar and the tracker: PEPs drawn on the avatar
+// (PEP -> FAP -> mesh -> 68 projected landmarks) are read back by the
+// tracker's PEP measurement (landmarks -> FDPs -> FAPs -> PEPs), for the
+// PEPs that 2D points observe. This is what makes "the PEPs we measure" and
+// "the PEPs we draw" the same quantities.
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "padface/core/model_files.h"
+#include "padface/synth/avatar.h"
+#include "padface/synth/camera.h"
+#include "padface/synth/forward.h"
+#include "padface/tracking/pep_measure.h"
+
+namespace padface {
+namespace {
+
+// Per PEP, the largest error |measured - drawn| allowed for a single PEP
+// drawn at |value| <= 0.6 on the frontal avatar (measured: worst 0.014, for
+// 3.2; mean 0.003). The measurement is exact for landmarks moved by the
+// templates themselves; the avatar differs by perspective and by the lip and
+// lid contact that moves points the templates do not.
+constexpr double kSinglePepTolerance = 0.03;
+constexpr double kMeanTolerance = 0.01;
+
+const Avatar& TheAvatar() {
+  static const Avatar a = [] {
+    auto r = Avatar::Build();
+    PADFACE_CHECK(r.ok(), "avatar");
+    return std::move(*r);
+  }();
+  return a;
+}
+
+TEST(AvatarTrackerConsistency, DrawnPepsAreReadBack) {
+  const Avatar& avatar = TheAvatar();
+  const Camera camera{CameraOptions{}};
+  const PepFapTemplates& templates = DefaultPepFapTemplates();
+  const Landmarks68 neutral_px = ProjectLandmarks(avatar, Faps{}, camera);
+  auto neutral = NeutralFaceFromPixels(neutral_px);
+  ASSERT_TRUE(neutral.ok()) << neutral.error().message;
+  const PepId observed[] = {PepId::k1_1L, PepId::k1_1R, PepId::k1_2L, PepId::k1_2R, PepId::k1_3L,
+                            PepId::k1_3R, PepId::k2_1L, PepId::k2_1R, PepId::k3_1,  PepId::k3_2,
+                            PepId::k3_4,  PepId::k4_1,  PepId::k4_2};
+  double sum = 0;
+  int n = 0;
+  for (PepId id : observed) {
+    double worst = 0;
+    for (double v : {-0.6, -0.3, 0.3, 0.6}) {
+      if (id == PepId::k3_1 && v < 0) continue;  // lips already touch: "closing" presses them
+      if (id == PepId::k4_1 && v < 0) continue;  // F3 is unidirectional: the jaw cannot rise
+      Peps drawn;
+      drawn[id] = v;
+      const Landmarks68 px = ProjectLandmarks(avatar, PepsToFaps(templates, drawn), camera);
+      const PepMeasurement m = MeasurePeps(px, *neutral, templates);
+      const double err = std::abs(m.raw[id] - v);
+      worst = std::max(worst, err);
+      sum += err;
+      ++n;
+      EXPECT_LT(err, kSinglePepTolerance) << Info(id).code << " drawn " << v << " read " << m.raw[id];
+      EXPECT_EQ(std::signbit(m.raw[id]), std::signbit(v)) << Info(id).code << " drawn " << v;
+    }
+    std::printf("  PEP %-4s worst |read - drawn| %.3f\n", std::string(Info(id).code).c_str(), worst);
+  }
+  std::printf("mean |read - drawn| over %d single-PEP renders: %.3f\n", n, sum / n);
+  EXPECT_LT(sum / n, kMeanTolerance);
+}
+
+TEST(AvatarTrackerConsistency, ForwardPathExpressionsAreReadBack) {
+  const Avatar& avatar = TheAvatar();
+  const Camera camera{CameraOptions{}};
+  const Landmarks68 neutral_px = ProjectLandmarks(avatar, Faps{}, camera);
+  auto neutral = NeutralFaceFromPixels(neutral_px);
+  ASSERT_TRUE(neutral.ok());
+  for (const Pad pad : {Pad{0.55, 0.24, 0.28}, Pad{-0.40, 0.22, 0.12}, Pad{0.34, 0.34, 0.04}}) {
+    Peps drawn = PadToPeps(DefaultPadPepModel(), pad);
+    // Unobservable in 2D landmarks: gaze (no pupils here) and the lip pout.
+    for (PepId id : {PepId::k2_2L, PepId::k2_2R, PepId::k2_3L, PepId::k2_3R, PepId::k3_3}) drawn[id] = 0;
+    const Landmarks68 px = ProjectLandmarks(avatar, PepsToFaps(DefaultPepFapTemplates(), drawn), camera);
+    const PepMeasurement m = MeasurePeps(px, *neutral, DefaultPepFapTemplates());
+    double worst = 0;
+    for (PepId id : PaperPeps()) worst = std::max(worst, std::abs(m.raw[id] - drawn[id]));
+    std::printf("PAD %s: worst |read - drawn| over the paper's 12 PEPs %.3f\n", FormatPad(pad).c_str(), worst);
+    EXPECT_LT(worst, kSinglePepTolerance) << FormatPad(pad);  // measured <= 0.016
+  }
+}
+
+}  // namespace
+}  // namespace padface
