@@ -117,3 +117,8 @@ add_executable(padface_consistency_tests consistency_test.cc)
 target_link_libraries(padface_consistency_tests PRIVATE
   padface_synth padface_tracking padface_test_support)
 gtest_discover_tests(padface_consistency_tests DISCOVERY_TIMEOUT 60)
+
+# padface analyze on the CREMA-D clips (real data; skips without it).
+add_test(NAME cli.analyze.crema_d
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analyze_test.sh $<TARGET_FILE:padface> ${PADFACE_DATA_ROOT})
+set_tests_properties(cli.analyze.crema_d PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -1,5 +1,6 @@
 add_executable(padface
   main.cc
+  cmd_analyze.cc
   cmd_cameras.cc
   cmd_db.cc
   cmd_emotion.cc

@@ -15,6 +15,7 @@ void AddEmotionCommand(CLI::App& app, int* rc);
 void AddQuestionnaireCommand(CLI::App& app, int* rc);
 void AddForwardCommand(CLI::App& app, int* rc);
 void AddFitCommand(CLI::App& app, int* rc);
+void AddAnalyzeCommand(CLI::App& app, int* rc);
 void AddTrainCommand(CLI::App& app, int* rc);
 void AddDbCommand(CLI::App& app, int* rc);
 void AddCamerasCommand(CLI::App& app, int* rc);

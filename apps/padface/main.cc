@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   AddQuestionnaireCommand(app, &rc);
   AddForwardCommand(app, &rc);
   AddFitCommand(app, &rc);
+  AddAnalyzeCommand(app, &rc);
   AddTrainCommand(app, &rc);
   AddDbCommand(app, &rc);
   AddCamerasCommand(app, &rc);

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# padface analyze end to end on the CREMA-D clips (real data): one CSV per
+# clip with every frame, PAD and sigmas, and the HAP clip with the highest
+# mean P. Exit 77 (skip) without the data unless PADFACE_REQUIRE_DATA=1.
+# Usage: analyze_test.sh PADFACE DATA_ROOT
+set -u
+PADFACE="$1"
+DATA="${PADFACE_DATA:-$2}"
+DIR="$DATA/videos/crema-d"
+if [ ! -d "$DIR" ]; then
+  if [ "${PADFACE_REQUIRE_DATA:-0}" = 1 ]; then echo "FAIL: required data missing: $DIR"; exit 1; fi
+  echo "SKIP: $DIR not found (set PADFACE_DATA)"; exit 77
+fi
+TMP="$(mktemp -d)"
+trap 'rm -rf "$TMP"' EXIT
+passed=0; failed=0
+ok() { passed=$((passed + 1)); }
+bad() { echo "FAIL: $*"; failed=$((failed + 1)); }
+"$PADFACE" analyze "$DIR"/*.flv -o "$TMP" --jsonl >"$TMP/summary.txt" 2>"$TMP/log.txt" && ok || bad "analyze exit $?"
+cat "$TMP/summary.txt"
+for emo in ANG DIS FEA HAP NEU SAD; do
+  f="$TMP/1001_DFA_${emo}_XX.pad.csv"
+  [ -s "$f" ] && ok || { bad "$f missing"; continue; }
+  rows=$(($(wc -l <"$f") - 1))
+  [ "$rows" -ge 50 ] && ok || bad "$emo: only $rows rows"
+  head -1 "$f" | grep -q "P,A,D,sigma_P,sigma_A,sigma_D,residual,nearest_word" && ok || bad "$emo: header"
+  [ "$(wc -l <"$TMP/1001_DFA_${emo}_XX.pad.jsonl")" -eq "$rows" ] && ok || bad "$emo: jsonl rows"
+done
+best=$(awk 'NR > 1 && $1 ~ /^1001/ { if ($4 > m || m == "") { m = $4; b = $1 } } END { print b }' "$TMP/summary.txt")
+[ "$best" = "1001_DFA_HAP_XX.flv" ] && ok || bad "highest mean P is $best, not HAP"
+"$PADFACE" analyze "$TMP/none.mp4" -o "$TMP" >/dev/null 2>&1
+[ $? -eq 1 ] && ok || bad "missing input must exit 1"
+echo "analyze: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
