@@ -6,7 +6,7 @@ target_compile_definitions(padface_test_support INTERFACE
   PADFACE_TEST_DATA_ROOT="${PADFACE_DATA_ROOT}"
   PADFACE_TEST_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 target_include_directories(padface_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(padface_test_support INTERFACE GTest::gtest_main)
+target_link_libraries(padface_test_support INTERFACE GTest::gtest_main padface_core)
 
 # Foundation: core types, model files, forward model, fitting.
 add_executable(padface_core_tests

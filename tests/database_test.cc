@@ -20,11 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-PepFapTemplates HandTemplates() {
-  auto t = LoadPepFapTemplates(test::SourceRoot() + "/models/pep_fap_hand.json");
-  PADFACE_CHECK(t.ok(), "models/pep_fap_hand.json must load");
-  return *t;
-}
+using test::HandTemplates;
 
 // One JAFFE build shared by the tests below (about 10 s).
 const DbBuildResult& JaffeWithHandTemplates(const std::string& jaffe) {

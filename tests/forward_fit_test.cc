@@ -44,9 +44,7 @@ double Fmax(PepId id) { return DefaultPepFapTemplates().by_pep[Index(id)].fmax; 
 // The signs of the hand-designed set, key and non-key FAPs; the shipped
 // (calibrated) set keeps the key FAP signs (checked below).
 TEST(Forward, TemplateSignsMatchTable1AndTheFapDirections) {
-  auto hand = LoadPepFapTemplates(test::SourceRoot() + "/models/pep_fap_hand.json");
-  ASSERT_TRUE(hand.ok()) << hand.error().message;
-  const PepFapTemplates& t = *hand;
+  const PepFapTemplates& t = test::HandTemplates();
   auto fap_of = [&](PepId id, int fap) { return PepToFaps(t, id, 1.0)[fap]; };
   EXPECT_GT(fap_of(PepId::k1_1L, 33), 0);  // brow raised: raise_l_m_eyebrow up
   EXPECT_GT(fap_of(PepId::k1_1R, 34), 0);
@@ -84,11 +82,9 @@ TEST(Forward, TemplateSignsMatchTable1AndTheFapDirections) {
 }
 
 TEST(Forward, ShippedTemplatesKeepTheKeyFapSigns) {
-  auto hand = LoadPepFapTemplates(test::SourceRoot() + "/models/pep_fap_hand.json");
-  ASSERT_TRUE(hand.ok());
   for (const PepInfo& p : PepTable()) {
     EXPECT_EQ(std::signbit(DefaultPepFapTemplates().by_pep[Index(p.id)].fmax),
-              std::signbit(hand->by_pep[Index(p.id)].fmax))
+              std::signbit(test::HandTemplates().by_pep[Index(p.id)].fmax))
         << p.code;
   }
 }

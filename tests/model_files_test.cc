@@ -100,9 +100,7 @@ void ExpectSymmetric(const PepFapTemplates& t) {
 
 TEST(ModelFiles, ShippedTemplatesAreSymmetricLeftRight) {
   ExpectSymmetric(DefaultPepFapTemplates());
-  auto hand = LoadPepFapTemplates(test::SourceRoot() + "/models/pep_fap_hand.json");
-  ASSERT_TRUE(hand.ok()) << hand.error().message;
-  ExpectSymmetric(*hand);
+  ExpectSymmetric(test::HandTemplates());
 }
 
 TEST(ModelFiles, MissingFileNamesThePath) {

@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include "padface/core/model_files.h"
+
 namespace padface::test {
 
 inline std::string DataRoot() {
@@ -31,6 +33,18 @@ inline bool DataRequired() {
 
 // Source tree root (for models/, recordings/).
 inline std::string SourceRoot() { return PADFACE_TEST_SOURCE_ROOT; }
+
+// The hand-designed PEP-to-FAP templates (models/pep_fap_hand.json). Tests
+// whose expectations are stated against those values use them; the shipped,
+// JAFFE-calibrated set is covered by the database tests.
+inline const PepFapTemplates& HandTemplates() {
+  static const PepFapTemplates t = [] {
+    auto r = LoadPepFapTemplates(SourceRoot() + "/models/pep_fap_hand.json");
+    PADFACE_CHECK(r.ok(), "models/pep_fap_hand.json must load");
+    return *r;
+  }();
+  return t;
+}
 
 }  // namespace padface::test
 

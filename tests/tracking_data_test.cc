@@ -31,17 +31,7 @@
 namespace padface {
 namespace {
 
-// The tracking tests are stated against the hand-designed templates
-// (models/pep_fap_hand.json), whose values they were validated with; the
-// shipped, JAFFE-calibrated set is covered by the database tests.
-const PepFapTemplates& HandTemplates() {
-  static const PepFapTemplates t = [] {
-    auto r = LoadPepFapTemplates(std::string(PADFACE_TEST_SOURCE_ROOT) + "/models/pep_fap_hand.json");
-    PADFACE_CHECK(r.ok(), "models/pep_fap_hand.json must load");
-    return *r;
-  }();
-  return t;
-}
+using test::HandTemplates;
 
 
 namespace fs = std::filesystem;

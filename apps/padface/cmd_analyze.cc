@@ -20,6 +20,7 @@
 
 #include "commands.h"
 #include "model_options.h"
+#include "neutral_images.h"
 #include "padface/capture/frame_source.h"
 #include "padface/inverse/estimator.h"
 #include "padface/tracking/face_analyzer.h"
@@ -76,21 +77,10 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     return s;
   }
   if (!o.neutral.empty()) {
-    std::vector<cv::Mat> images;
-    for (const std::string& p : o.neutral) {
-      auto img = ReadImageBgr(p);
-      if (!img) {
-        s.error = "--neutral: " + img.error().message;
-        return s;
-      }
-      images.push_back(*img);
-    }
-    auto face = analyzer->NeutralFromImages(images, o.neutral);
-    if (!face) {
-      s.error = "--neutral: " + face.error().message;
+    if (Status st = UseNeutralImages(*analyzer, o.neutral); !st) {
+      s.error = st.error().message;
       return s;
     }
-    analyzer->neutral() = NeutralEstimator::Given(*face);
   }
   auto estimator = PadEstimator::Create(model, {});
   if (!estimator) {

@@ -17,6 +17,7 @@
 
 #include "commands.h"
 #include "model_options.h"
+#include "neutral_images.h"
 #include "padface/capture/frame_source.h"
 #include "padface/tracking/face_analyzer.h"
 
@@ -135,21 +136,10 @@ int RunTrack(const TrackOptions& o) {
     return kExitFailure;
   }
   if (!o.neutral.empty()) {
-    std::vector<cv::Mat> images;
-    for (const std::string& p : o.neutral) {
-      auto img = ReadImageBgr(p);
-      if (!img) {
-        std::cerr << "padface track: --neutral: " << img.error().message << "\n";
-        return kExitFailure;
-      }
-      images.push_back(*img);
-    }
-    auto face = analyzer->NeutralFromImages(images, o.neutral);
-    if (!face) {
-      std::cerr << "padface track: --neutral: " << face.error().message << "\n";
+    if (Status st = UseNeutralImages(*analyzer, o.neutral); !st) {
+      std::cerr << "padface track: " << st.error().message << "\n";
       return kExitFailure;
     }
-    analyzer->neutral() = NeutralEstimator::Given(*face);
   }
 
   // Rows go out as they are made (flushed), so an error midway keeps them.
