@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include "fake_v4l2_device.h"
+#include "padface/capture/camera_source.h"
 #include "padface/capture/v4l2_camera.h"
 
 namespace padface {
@@ -209,6 +210,44 @@ TEST(V4l2Camera, ListsNodesAndStableNames) {
   EXPECT_EQ(paths[2].target, fs::canonical(root / "video0").string());
   EXPECT_EQ(paths[3].target, fs::canonical(root / "video0").string());
   EXPECT_TRUE(ListCameraPaths((root / "nothing").string()).empty());
+}
+
+// The camera as a FrameSource: indices, timestamps relative to the first
+// frame (from the driver), dropped frames counted, and an unplug that ends
+// the stream with a message saying so.
+TEST(CameraSource, YieldsTimestampedFramesAndEndsOnUnplug) {
+  FakeDeviceSpec s = Webcam();
+  s.dropped_sequences = {2};
+  s.unplug_after_frames = 5;
+  auto src = CameraSource::Open(OneDevice(s), "/dev/video0");
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  EXPECT_EQ((*src)->info().kind, SourceKind::kCamera);
+  EXPECT_EQ((*src)->info().width_px, 640);
+  EXPECT_FALSE((*src)->info().is_still);
+  std::vector<double> t;
+  for (int i = 0; i < 5; ++i) {
+    auto f = (*src)->Next();
+    ASSERT_TRUE(f.ok() && f->has_value()) << (f.ok() ? "end" : f.error().message);
+    EXPECT_EQ((*f)->index, i);
+    t.push_back((*f)->timestamp_s);
+  }
+  // Sequences 0 1 3 4 5 at 30 fps: the gap shows in the timestamps.
+  EXPECT_NEAR(t[0], 0.0, 1e-9);
+  EXPECT_NEAR(t[2], 3 / 30.0, 2e-6);
+  EXPECT_NEAR(t[4], 5 / 30.0, 2e-6);
+  EXPECT_EQ((*src)->dropped_frames(), 1u);
+  auto end = (*src)->Next();
+  ASSERT_FALSE(end.ok());
+  EXPECT_NE(end.error().message.find("unplugged after 5 frames"), std::string::npos);
+  EXPECT_TRUE((*src)->unplugged());
+}
+
+TEST(CameraSource, OpenFailsWithTheCamerasMessage) {
+  FakeDeviceSpec s = Webcam();
+  s.busy = true;
+  auto src = CameraSource::Open(OneDevice(s), "/dev/video0");
+  ASSERT_FALSE(src.ok());
+  EXPECT_NE(src.error().message.find("busy"), std::string::npos);
 }
 
 }  // namespace

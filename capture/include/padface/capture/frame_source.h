@@ -33,7 +33,7 @@ struct Frame {
   cv::Mat image_bgr;            // 8-bit, 3 channels, owned (not a view)
 };
 
-enum class SourceKind { kVideoFile, kImage, kImageSequence };
+enum class SourceKind { kVideoFile, kImage, kImageSequence, kCamera };
 
 struct SourceInfo {
   SourceKind kind = SourceKind::kVideoFile;
