@@ -233,6 +233,10 @@ TEST(Database, ShippedModelsReproduceFromTheirRecipe) {
   auto shipped_m = LoadPadPepModel(test::SourceRoot() + "/models/pad_pep.json");
   ASSERT_TRUE(shipped_m.ok()) << shipped_m.error().message;
   EXPECT_EQ(shipped_m->order, 2);
+  for (int d = 0; d < 3; ++d) {
+    EXPECT_NEAR(trained->model.pad_misfit_sd[d], shipped_m->pad_misfit_sd[d], 0.02) << "misfit " << d;
+    EXPECT_GT(shipped_m->pad_misfit_sd[d], 0.0);  // real data: the fit covariance alone is too small
+  }
   for (int i = 0; i < kPepCount; ++i) {
     const PadPepCoefficients& a = trained->model.by_pep[i];
     const PadPepCoefficients& b = shipped_m->by_pep[i];

@@ -235,6 +235,12 @@ TEST(ModelFiles, PadPepModelRejectsEveryKindOfError) {
   j["peps"]["3.2"]["a"] = Json::array({0.1, 0.0, 0.0});
   ExpectModelRejected(j.dump(), "peps.3.2.a", "first-order");
   j = DefaultModelJson();
+  j["pad_misfit_sd"] = Json::array({0.1, -0.2, 0.3});
+  ExpectModelRejected(j.dump(), "pad_misfit_sd", ">= 0");
+  j = DefaultModelJson();
+  j["pad_misfit_sd"] = Json::array({0.1, 0.2});
+  ExpectModelRejected(j.dump(), "pad_misfit_sd", "expected 3 numbers");
+  j = DefaultModelJson();
   j["peps"]["3.2"]["bee"] = 1;
   ExpectModelRejected(j.dump(), "peps.3.2.bee", "unknown field");
 }

@@ -197,7 +197,8 @@ Expected<PadPepModel> ParsePadPepModel(const std::string& json_text,
   const Ctx ctx{origin};
   auto root = ParseHeader(json_text, ctx, "padface.pad_pep");
   if (!root) return root.error();
-  Status keys = CheckKeys(ctx, "", *root, {"schema", "version", "description", "order", "peps"});
+  Status keys = CheckKeys(ctx, "", *root,
+                          {"schema", "version", "description", "order", "peps", "pad_misfit_sd"});
   if (!keys) return keys.error();
   PadPepModel out;
   out.description = DescriptionOf(*root);
@@ -207,6 +208,14 @@ Expected<PadPepModel> ParsePadPepModel(const std::string& json_text,
     return ctx.Fail("order", "expected 1 (linear) or 2 (quadratic), got " + (*order)->dump());
   }
   out.order = (*order)->get<int>();
+  if (auto misfit = root->find("pad_misfit_sd"); misfit != root->end()) {
+    auto v = Vec3(ctx, "pad_misfit_sd", *misfit);
+    if (!v) return v.error();
+    for (double x : *v) {
+      if (x < 0) return ctx.Fail("pad_misfit_sd", "must be >= 0");
+    }
+    out.pad_misfit_sd = *v;
+  }
   auto peps = Member(ctx, "", *root, "peps");
   if (!peps) return peps.error();
   Status s = ForEachPep(ctx, "peps", **peps, [&](PepId id, const std::string& path,
@@ -280,6 +289,7 @@ std::string ToJson(const PadPepModel& model) {
   root["version"] = kModelSchemaVersion;
   root["description"] = model.description;
   root["order"] = model.order;
+  root["pad_misfit_sd"] = model.pad_misfit_sd;
   Json peps = Json::object();
   for (int i = 0; i < kPepCount; ++i) {
     const PadPepCoefficients& c = model.by_pep[i];

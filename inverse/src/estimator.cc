@@ -485,8 +485,15 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
       }
     }
     if (est.solver.covariance_ok) {
-      est.sigma = Pad{std::sqrt(est.covariance(0, 0)), std::sqrt(est.covariance(1, 1)),
-                      std::sqrt(est.covariance(2, 2))};
+      // Reported sigma: the fit's uncertainty and the model's misfit from
+      // validation (PadPepModel::pad_misfit_sd), independent. The covariance
+      // itself stays the fit's (the temporal prior carries it forward). With
+      // no PEP observed the estimate is the prior alone: no misfit to add.
+      const std::array<double, 3> m =
+          used.empty() ? std::array<double, 3>{} : model_.pad_misfit_sd;
+      est.sigma = Pad{std::sqrt(est.covariance(0, 0) + m[0] * m[0]),
+                      std::sqrt(est.covariance(1, 1) + m[1] * m[1]),
+                      std::sqrt(est.covariance(2, 2) + m[2] * m[2])};
     }
   }
 

@@ -7,6 +7,7 @@
 #include <random>
 #include <set>
 
+#include "padface/inverse/estimator.h"
 #include "padface/synth/forward.h"
 
 namespace padface {
@@ -181,6 +182,39 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
   if (!model) return model.error();
   for (int p = 0; p < kPepCount; ++p) {
     model->by_pep[p].residual_sd = std::max(1e-3, out.main.validation_residual_sd[p]);
+  }
+  // Model misfit in PAD: invert each validation fold with the model of the
+  // other folds (weights from validation) and keep, per dimension, the error
+  // variance the fit covariance does not explain.
+  std::array<double, 3> err2{}, fit2{};
+  size_t n = 0;
+  const int k = static_cast<int>(out.split.folds.size());
+  for (int f = 0; f < k; ++f) {
+    std::vector<PadPepSample> train;
+    for (int g = 0; g < k; ++g) {
+      if (g == f) continue;
+      for (size_t i : out.split.folds[g]) train.push_back(samples[i]);
+    }
+    auto fold_model = FitPadPepModel(train, order, 1e-3);
+    if (!fold_model) return fold_model.error();
+    for (int p = 0; p < kPepCount; ++p) fold_model->by_pep[p].residual_sd = model->by_pep[p].residual_sd;
+    auto estimator = PadEstimator::Create(*fold_model, {});
+    if (!estimator) return estimator.error();
+    for (size_t i : out.split.folds[f]) {
+      PepObservation obs;
+      obs.value = samples[i].peps;
+      for (double& c : obs.confidence.values()) c = 1.0;
+      const PadEstimate e = estimator->Estimate(obs);
+      for (int d = 0; d < 3; ++d) {
+        const double err = e.pad[d] - samples[i].pad[d];
+        err2[d] += err * err;
+        fit2[d] += e.sigma[d] * e.sigma[d];
+      }
+      ++n;
+    }
+  }
+  for (int d = 0; d < 3; ++d) {
+    model->pad_misfit_sd[d] = n ? std::sqrt(std::max(0.0, (err2[d] - fit2[d]) / n)) : 0.0;
   }
   out.model = *model;
   return out;

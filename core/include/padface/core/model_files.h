@@ -56,6 +56,12 @@ struct PadPepModel {
   std::string description;
   int order = 2;  // 1: a is all zero; 2: quadratic
   std::array<PadPepCoefficients, kPepCount> by_pep;  // indexed by PepId
+  // Per dimension (P, A, D), the spread of the inverse's error on validation
+  // data beyond what its fit covariance explains (model misfit: label noise,
+  // PEP errors shared across PEPs). Added to the reported sigmas so that they
+  // stay honest on real data. Optional in the file ("pad_misfit_sd"); 0 when
+  // absent.
+  std::array<double, 3> pad_misfit_sd{};
 };
 
 // Parse from JSON text; `origin` names the file in messages.

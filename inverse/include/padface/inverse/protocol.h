@@ -62,7 +62,9 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
 // protocol for the chosen order and, on the same split, for the other order
 // (the paper's first- vs second-order comparison), and the model to ship:
 // fitted on every sample, each PEP's residual_sd taken from validation
-// (floored at 1e-3) as its weight for the inverse.
+// (floored at 1e-3) as its weight for the inverse, and the model's misfit in
+// PAD (pad_misfit_sd) from inverting each validation fold with the model of
+// the other folds.
 struct TrainingResult {
   PaperSplit split;
   ProtocolResult main;         // the requested order
