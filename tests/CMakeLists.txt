@@ -45,6 +45,7 @@ gtest_discover_tests(padface_database_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIME
 add_executable(padface_inverse_tests
   inverse_estimator_test.cc
   inverse_cli_test.cc
+  analyze_outputs_test.cc
 )
 target_link_libraries(padface_inverse_tests PRIVATE
   padface_core padface_synth padface_inverse padface_test_support)
@@ -122,3 +123,9 @@ gtest_discover_tests(padface_consistency_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.analyze.crema_d
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analyze_test.sh $<TARGET_FILE:padface> ${PADFACE_DATA_ROOT})
 set_tests_properties(cli.analyze.crema_d PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# padface analyze on a folder: bad files, --report index, resume and --force
+# (the bundled recording; no external data).
+add_test(NAME cli.analyze.batch
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analyze_batch_test.sh $<TARGET_FILE:padface> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.analyze.batch PROPERTIES TIMEOUT 600)

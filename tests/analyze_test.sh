@@ -16,7 +16,7 @@ trap 'rm -rf "$TMP"' EXIT
 passed=0; failed=0
 ok() { passed=$((passed + 1)); }
 bad() { echo "FAIL: $*"; failed=$((failed + 1)); }
-"$PADFACE" analyze "$DIR"/*.flv -o "$TMP" --jsonl >"$TMP/summary.txt" 2>"$TMP/log.txt" && ok || bad "analyze exit $?"
+"$PADFACE" analyze "$DIR"/*.flv -o "$TMP" --jsonl --fap --report >"$TMP/summary.txt" 2>"$TMP/log.txt" && ok || bad "analyze exit $?"
 cat "$TMP/summary.txt"
 for emo in ANG DIS FEA HAP NEU SAD; do
   f="$TMP/1001_DFA_${emo}_XX.pad.csv"
@@ -25,7 +25,12 @@ for emo in ANG DIS FEA HAP NEU SAD; do
   [ "$rows" -ge 50 ] && ok || bad "$emo: only $rows rows"
   head -1 "$f" | grep -q "P,A,D,sigma_P,sigma_A,sigma_D,residual,nearest_word" && ok || bad "$emo: header"
   [ "$(wc -l <"$TMP/1001_DFA_${emo}_XX.pad.jsonl")" -eq "$rows" ] && ok || bad "$emo: jsonl rows"
+  [ "$(grep -v '^#' "$TMP/1001_DFA_${emo}_XX.fap" | head -1 | awk '{ print $4 }')" = "$rows" ] && ok || bad "$emo: fap frames"
+  h="$TMP/1001_DFA_${emo}_XX.html"
+  grep -q "<svg" "$h" && grep -q 'src="1001_DFA_'"$emo"'_XX.kf1.avatar.jpg"' "$h" && ok || bad "$emo: report"
+  [ -s "$TMP/1001_DFA_${emo}_XX.kf1.face.jpg" ] && ok || bad "$emo: keyframe image"
 done
+[ "$(grep -c 'href="1001_DFA_' "$TMP/index.html")" -eq 6 ] && ok || bad "index.html does not link the 6 pages"
 best=$(awk 'NR > 1 && $1 ~ /^1001/ { if ($4 > m || m == "") { m = $4; b = $1 } } END { print b }' "$TMP/summary.txt")
 [ "$best" = "1001_DFA_HAP_XX.flv" ] && ok || bad "highest mean P is $best, not HAP"
 "$PADFACE" analyze "$TMP/none.mp4" -o "$TMP" >/dev/null 2>&1

@@ -14,5 +14,5 @@ add_executable(padface
 target_link_libraries(padface PRIVATE
   padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
   padface_camera padface_database
-  opencv_imgproc opencv_videoio
+  padface_report opencv_imgproc opencv_imgcodecs opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

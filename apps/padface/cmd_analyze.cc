@@ -1,16 +1,32 @@
 // padface analyze INPUT... [-o DIR]: video files or images -> tracking ->
 // PEPs -> PAD (the Ceres inverse with its temporal prior), one CSV per input
 // (and JSON Lines with --jsonl). Several inputs run in parallel.
+//
+// Outputs per input, named by the input's stem, in DIR:
+//   <stem>.pad.csv     one row per frame (flushed as it goes)
+//   <stem>.pad.jsonl   --jsonl
+//   <stem>.fap         --fap: the re-synthesised animation (estimated PAD ->
+//                      PEPs -> FAPs per frame, at the input's frame rate)
+//   <stem>.html        --report: plots, summary, keyframes
+//   <stem>.kf<N>.face.jpg / .avatar.jpg   the report's keyframe images
+//   <stem>.done        written last, when the input finished without error;
+//                      a re-run skips such inputs unless --force
+// A folder input expands to the video files in it (sorted); a folder without
+// video files is read as an image sequence. With --report and several
+// inputs, DIR/index.html links the pages.
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,7 +37,17 @@
 #include "commands.h"
 #include "model_options.h"
 #include "neutral_images.h"
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "padface/capture/frame_source.h"
+#include "padface/core/fap_file.h"
+#include "padface/core/io.h"
+#include "padface/report/analysis_page.h"
+#include "padface/synth/avatar.h"
+#include "padface/synth/camera.h"
+#include "padface/synth/forward.h"
+#include "padface/synth/renderer.h"
 #include "padface/inverse/estimator.h"
 #include "padface/tracking/face_analyzer.h"
 
@@ -36,6 +62,10 @@ struct AnalyzeOptions {
   std::string output_dir = ".";
   std::vector<std::string> neutral;
   bool jsonl = false;
+  bool fap = false;
+  bool report = false;
+  bool force = false;
+  int keyframes = 5;
   bool no_temporal = false;
   double drift = PadFilterOptions().drift_sd_per_sqrt_s;
   int jobs = 0;
@@ -50,20 +80,166 @@ std::string Header() {
 }
 
 struct FileSummary {
-  std::string input, csv;
+  std::string input, csv, html;
   int frames = 0, tracked = 0;
   Pad mean{};
   std::string error;
   bool interrupted = false;
+  bool skipped = false;  // already done in an earlier run
 };
+
+std::filesystem::path OutPath(const AnalyzeOptions& o, const std::string& input,
+                              const std::string& suffix) {
+  return std::filesystem::path(o.output_dir) / (std::filesystem::path(input).stem().string() + suffix);
+}
+
+// The avatar, built once; rendering is serialised (one EGL context at a time).
+struct AvatarRendering {
+  Avatar avatar;
+  std::mutex mutex;
+};
+
+// A bounded, evenly spaced sample of the frames for the report's keyframes:
+// every `stride`-th frame, the stride doubling when the buffer is full.
+struct KeyframeCandidate {
+  int frame = 0;
+  double t = 0;
+  Pad pad{};
+  std::string word;
+  bool has_face = false;
+  cv::Mat face;  // the frame cropped to the face, landmarks drawn, BGR8
+};
+
+class KeyframeSampler {
+ public:
+  void Offer(int index, const std::function<KeyframeCandidate()>& make) {
+    if (index % stride_ != 0) return;
+    kept_.push_back(make());
+    if (kept_.size() >= kCapacity) {
+      std::vector<KeyframeCandidate> half;
+      for (size_t i = 0; i < kept_.size(); i += 2) half.push_back(std::move(kept_[i]));
+      kept_ = std::move(half);
+      stride_ *= 2;
+    }
+  }
+  // Up to `n` candidates evenly spaced in time, those with a face preferred.
+  std::vector<KeyframeCandidate> Pick(int n) const {
+    std::vector<const KeyframeCandidate*> pool;
+    for (const auto& k : kept_)
+      if (k.has_face) pool.push_back(&k);
+    if (pool.empty())
+      for (const auto& k : kept_) pool.push_back(&k);
+    std::vector<KeyframeCandidate> out;
+    const int m = std::min<int>(n, static_cast<int>(pool.size()));
+    for (int i = 0; i < m; ++i) {
+      const size_t j = m == 1 ? 0 : static_cast<size_t>(std::lround(i * (pool.size() - 1.0) / (m - 1)));
+      if (!out.empty() && out.back().frame == pool[j]->frame) continue;
+      out.push_back(*pool[j]);
+    }
+    return out;
+  }
+
+ private:
+  static constexpr size_t kCapacity = 64;
+  int stride_ = 1;
+  std::vector<KeyframeCandidate> kept_;
+};
+
+constexpr int kThumbPx = 240;
+
+// The face region (landmarks' box, enlarged) scaled to kThumbPx high, with
+// the landmarks drawn; the whole frame when there are none.
+cv::Mat FaceThumbnail(const cv::Mat& bgr, const std::optional<Landmarks68>& lm) {
+  cv::Rect roi(0, 0, bgr.cols, bgr.rows);
+  cv::Mat img = bgr.clone();
+  if (lm) {
+    double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+    for (int k = 0; k < kLandmarkCount; ++k) {
+      x0 = std::min(x0, (*lm)[k].x); x1 = std::max(x1, (*lm)[k].x);
+      y0 = std::min(y0, (*lm)[k].y); y1 = std::max(y1, (*lm)[k].y);
+    }
+    const double side = 1.5 * std::max(x1 - x0, y1 - y0);
+    const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2 - 0.08 * side;
+    roi = cv::Rect(static_cast<int>(cx - side / 2), static_cast<int>(cy - side / 2),
+                   static_cast<int>(side), static_cast<int>(side)) & roi;
+    const int r = std::max(1, static_cast<int>(std::lround(side / 160)));
+    for (int k = 0; k < kLandmarkCount; ++k)
+      cv::circle(img, cv::Point2d((*lm)[k].x, (*lm)[k].y), r, cv::Scalar(0, 255, 0), -1, cv::LINE_AA);
+  }
+  if (roi.width < 8 || roi.height < 8) roi = cv::Rect(0, 0, bgr.cols, bgr.rows);
+  cv::Mat out;
+  const double scale = static_cast<double>(kThumbPx) / roi.height;
+  cv::resize(img(roi), out, cv::Size(std::max(1, static_cast<int>(std::lround(roi.width * scale))), kThumbPx),
+             0, 0, cv::INTER_AREA);
+  return out;
+}
+
+Status WriteJpeg(const std::filesystem::path& path, const cv::Mat& bgr) {
+  std::vector<uchar> buf;
+  if (!cv::imencode(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, 88}))
+    return Error{path.string() + ": JPEG encoding failed"};
+  return WriteFileAtomic(path.string(), std::string(buf.begin(), buf.end()));
+}
+
+// True when an earlier run finished `input` with every output asked for now.
+bool AlreadyDone(const AnalyzeOptions& o, const std::string& input) {
+  namespace fs = std::filesystem;
+  return fs::exists(OutPath(o, input, ".done")) && fs::exists(OutPath(o, input, ".pad.csv")) &&
+         (!o.jsonl || fs::exists(OutPath(o, input, ".pad.jsonl"))) &&
+         (!o.fap || fs::exists(OutPath(o, input, ".fap"))) &&
+         (!o.report || fs::exists(OutPath(o, input, ".html")));
+}
+
+// The report's keyframe images and page for one input.
+Status WriteReport(const AnalyzeOptions& o, const std::string& input, AnalysisPage page,
+                   const std::vector<KeyframeCandidate>& keys, const PepFapTemplates& templates,
+                   const PadPepModel& model, AvatarRendering* rendering) {
+  const std::string stem = std::filesystem::path(input).stem().string();
+  {
+    std::lock_guard<std::mutex> lock(rendering->mutex);
+    auto hr = HeadlessRenderer::Create(rendering->avatar);
+    if (!hr) return Error{"report: " + hr.error().message};
+    CameraOptions co;
+    co.width = co.height = kThumbPx;
+    co.view_height_mm /= 2.0;  // the face, as `padface render --zoom 2`
+    co.look_at_mm = Eigen::Vector3d(0, -25, 60);
+    const Camera camera(co);
+    for (size_t i = 0; i < keys.size(); ++i) {
+      const KeyframeCandidate& k = keys[i];
+      auto img = hr->Render(PepsToFaps(templates, PadToPeps(model, k.pad)), camera);
+      if (!img) return Error{"report: " + img.error().message};
+      PageKeyframe pk;
+      pk.frame = k.frame;
+      pk.t = k.t;
+      pk.p = k.pad.p;
+      pk.a = k.pad.a;
+      pk.d = k.pad.d;
+      pk.word = k.word;
+      pk.face_image = fmt::format("{}.kf{}.face.jpg", stem, i + 1);
+      pk.avatar_image = fmt::format("{}.kf{}.avatar.jpg", stem, i + 1);
+      const std::filesystem::path dir(o.output_dir);
+      if (Status st = WriteJpeg(dir / pk.face_image, k.face); !st) return st;
+      if (Status st = WriteJpeg(dir / pk.avatar_image, *img); !st) return st;
+      page.keyframes.push_back(pk);
+    }
+  }
+  return WriteFileAtomic(OutPath(o, input, ".html").string(), AnalysisPageHtml(page));
+}
 
 FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
                        const PepFapTemplates& templates, const PadPepModel& model,
-                       std::mutex* log) {
+                       AvatarRendering* rendering, std::mutex* log) {
   FileSummary s;
   s.input = input;
   const std::string stem = std::filesystem::path(input).stem().string();
-  s.csv = (std::filesystem::path(o.output_dir) / (stem + ".pad.csv")).string();
+  s.csv = OutPath(o, input, ".pad.csv").string();
+  if (o.report) s.html = OutPath(o, input, ".html").string();
+  if (!o.force && AlreadyDone(o, input)) {
+    s.skipped = true;
+    return s;
+  }
+  std::error_code rm_ec;
+  std::filesystem::remove(OutPath(o, input, ".done"), rm_ec);
   auto source = OpenFrameSource(input);
   if (!source) {
     s.error = source.error().message;
@@ -104,6 +280,15 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
   }
   if (o.jsonl) jsonl.open((std::filesystem::path(o.output_dir) / (stem + ".pad.jsonl")).string());
   csv << Header();
+  FapStream fap;
+  fap.name = stem;
+  fap.fps = info.fps > 0 ? info.fps : SourceOptions().image_sequence_fps;
+  AnalysisPage page;
+  page.input = std::filesystem::path(input).filename().string();
+  page.csv = stem + ".pad.csv";
+  if (o.fap) page.fap = stem + ".fap";
+  page.fps = info.fps;
+  KeyframeSampler sampler;
   const double deg = 180.0 / M_PI;
   double last_t = -1e300;
   int next_report = 10;
@@ -160,6 +345,38 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
       csv.flush();
       if (jsonl.is_open()) jsonl.flush();
     }
+    if (o.fap) {
+      FapFrame ff;
+      ff.number = f.index;
+      ff.faps = PepsToFaps(templates, PadToPeps(model, e.pad));
+      fap.frames.push_back(ff);
+    }
+    if (o.report) {
+      PageFrame pf;
+      pf.frame = f.index;
+      pf.t = f.timestamp_s;
+      pf.p = e.pad.p;
+      pf.a = e.pad.a;
+      pf.d = e.pad.d;
+      pf.sigma_p = e.sigma.p;
+      pf.sigma_a = e.sigma.a;
+      pf.sigma_d = e.sigma.d;
+      pf.state = TrackStateName(a.track.state);
+      pf.confidence = a.track.confidence;
+      pf.word = std::string(e.nearest_word);
+      pf.has_face = ok;
+      page.frames.push_back(pf);
+      sampler.Offer(f.index, [&] {
+        KeyframeCandidate k;
+        k.frame = f.index;
+        k.t = f.timestamp_s;
+        k.pad = e.pad;
+        k.word = pf.word;
+        k.has_face = ok;
+        k.face = FaceThumbnail(f.image_bgr, a.track.landmarks_px);
+        return k;
+      });
+    }
     if (ok) {
       ++s.tracked;
       for (int d = 0; d < 3; ++d) s.mean[d] += e.pad[d];
@@ -176,10 +393,86 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
   if (s.tracked > 0) {
     for (int d = 0; d < 3; ++d) s.mean[d] /= s.tracked;
   }
+  if (!csv) s.error = s.csv + ": write failed";
+  if (!s.error.empty() || s.interrupted) return s;
+  if (s.frames == 0) {
+    s.error = "no frames";
+    return s;
+  }
+  if (o.fap) {
+    if (Status st = SaveFapFile(OutPath(o, input, ".fap").string(), fap); !st) {
+      s.error = st.error().message;
+      return s;
+    }
+  }
+  if (o.report) {
+    if (Status st = WriteReport(o, input, std::move(page), sampler.Pick(o.keyframes), templates,
+                                model, rendering);
+        !st) {
+      s.error = st.error().message;
+      return s;
+    }
+  }
+  if (Status st = WriteFileAtomic(OutPath(o, input, ".done").string(),
+                                  fmt::format("frames {}\ntracked {}\n", s.frames, s.tracked));
+      !st) {
+    s.error = st.error().message;
+  }
   return s;
 }
 
-int RunAnalyze(const AnalyzeOptions& o) {
+// Folders holding video files expand to those files (sorted by name); other
+// inputs stay as they are (a folder of images is one image sequence).
+std::vector<std::string> ExpandInputs(const std::vector<std::string>& inputs) {
+  static const std::vector<std::string> kVideo = {".mp4", ".avi", ".mov", ".mkv", ".flv",
+                                                  ".webm", ".m4v", ".mpg", ".mpeg", ".wmv"};
+  std::vector<std::string> out;
+  for (const std::string& in : inputs) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(in, ec)) {
+      out.push_back(in);
+      continue;
+    }
+    std::vector<std::string> videos;
+    for (const auto& entry : std::filesystem::directory_iterator(in, ec)) {
+      if (!entry.is_regular_file(ec)) continue;
+      std::string ext = entry.path().extension().string();
+      std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+      if (std::find(kVideo.begin(), kVideo.end(), ext) != kVideo.end()) videos.push_back(entry.path().string());
+    }
+    std::sort(videos.begin(), videos.end());
+    if (videos.empty()) {
+      out.push_back(in);
+    } else {
+      out.insert(out.end(), videos.begin(), videos.end());
+    }
+  }
+  return out;
+}
+
+int RunAnalyze(const AnalyzeOptions& options) {
+  AnalyzeOptions o = options;
+  o.inputs = ExpandInputs(options.inputs);
+  {
+    // Outputs are named by stem: two inputs with one stem would overwrite each other.
+    std::vector<std::string> stems;
+    for (const std::string& in : o.inputs) stems.push_back(std::filesystem::path(in).stem().string());
+    std::sort(stems.begin(), stems.end());
+    if (auto dup = std::adjacent_find(stems.begin(), stems.end()); dup != stems.end()) {
+      std::cerr << "padface analyze: two inputs named '" << *dup
+                << "': their outputs would collide; analyse them into different -o folders\n";
+      return kExitUsage;
+    }
+  }
+  std::unique_ptr<AvatarRendering> rendering;
+  if (o.report) {
+    auto avatar = Avatar::Build();
+    if (!avatar) {
+      std::cerr << "padface analyze: " << avatar.error().message << "\n";
+      return kExitFailure;
+    }
+    rendering.reset(new AvatarRendering{std::move(*avatar), {}});
+  }
   auto templates = LoadPepFap(o.models);
   auto model = LoadPadPep(o.models);
   if (!templates || !model) {
@@ -199,19 +492,24 @@ int RunAnalyze(const AnalyzeOptions& o) {
                                                           static_cast<int>(std::thread::hardware_concurrency())));
   std::vector<FileSummary> results(o.inputs.size());
   std::atomic<size_t> next{0};
+  size_t finished = 0;  // guarded by `log`
   std::mutex log;
   std::vector<std::thread> pool;
   for (int j = 0; j < jobs; ++j) {
     pool.emplace_back([&] {
       for (size_t i = next++; i < o.inputs.size(); i = next++) {
-        results[i] = AnalyzeOne(o, o.inputs[i], *templates, *model, &log);
+        results[i] = AnalyzeOne(o, o.inputs[i], *templates, *model, rendering.get(), &log);
         std::lock_guard<std::mutex> lock(log);
         const FileSummary& r = results[i];
-        if (!r.error.empty()) {
-          std::cerr << "padface analyze: " << r.input << ": " << r.error << "\n";
+        const std::string count = fmt::format("[{}/{}]", ++finished, o.inputs.size());
+        if (r.skipped) {
+          std::cerr << fmt::format("padface analyze: {} {}: already done, skipped (--force redoes it)\n",
+                                   count, r.input);
+        } else if (!r.error.empty()) {
+          std::cerr << "padface analyze: " << count << " " << r.input << ": " << r.error << "\n";
         } else {
-          std::cerr << fmt::format("padface analyze: {}: done, {} frames, face in {}\n", r.input,
-                                   r.frames, r.tracked);
+          std::cerr << fmt::format("padface analyze: {} {}: done, {} frames, face in {}\n", count,
+                                   r.input, r.frames, r.tracked);
         }
       }
     });
@@ -220,12 +518,37 @@ int RunAnalyze(const AnalyzeOptions& o) {
   int failed = 0;
   fmt::print("{:<40} {:>7} {:>7} {:>7} {:>7} {:>7}  {}\n", "input", "frames", "tracked", "P", "A",
              "D", "csv");
+  std::vector<IndexEntry> index;
   for (const FileSummary& r : results) {
     if (!r.error.empty()) ++failed;
-    fmt::print("{:<40} {:>7} {:>7} {:7.3f} {:7.3f} {:7.3f}  {}{}\n",
-               std::filesystem::path(r.input).filename().string(), r.frames, r.tracked, r.mean.p,
-               r.mean.a, r.mean.d, r.frames > 0 ? r.csv : "-",
-               r.error.empty() ? "" : "  (error: " + r.error + ")");
+    const std::string name = std::filesystem::path(r.input).filename().string();
+    if (r.skipped) {
+      fmt::print("{:<40} {:>7} {:>7} {:>7} {:>7} {:>7}  {}  (already done)\n", name, "-", "-", "-",
+                 "-", "-", r.csv);
+    } else {
+      fmt::print("{:<40} {:>7} {:>7} {:7.3f} {:7.3f} {:7.3f}  {}{}\n", name, r.frames, r.tracked,
+                 r.mean.p, r.mean.a, r.mean.d, r.frames > 0 ? r.csv : "-",
+                 r.error.empty() ? "" : "  (error: " + r.error + ")");
+    }
+    IndexEntry e;
+    e.input = name;
+    if (!r.html.empty() && std::filesystem::exists(r.html))
+      e.html = std::filesystem::path(r.html).filename().string();
+    e.status = r.skipped ? "skipped (already done)" : r.error.empty() ? "done" : "error: " + r.error;
+    e.has_summary = !r.skipped && r.error.empty();
+    e.frames = r.frames;
+    e.with_face = r.tracked;
+    e.mean_p = r.mean.p;
+    e.mean_a = r.mean.a;
+    e.mean_d = r.mean.d;
+    index.push_back(e);
+  }
+  if (o.report && o.inputs.size() > 1 && !g_interrupted) {
+    const std::string path = (std::filesystem::path(o.output_dir) / "index.html").string();
+    if (Status st = WriteFileAtomic(path, BatchIndexHtml(index)); !st) {
+      std::cerr << "padface analyze: " << st.error().message << "\n";
+      ++failed;
+    }
   }
   if (g_interrupted) {
     std::cerr << "padface analyze: interrupted; the rows computed so far are in the CSVs\n";
@@ -241,9 +564,18 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
   CLI::App* sub = app.add_subcommand(
       "analyze", "PAD with sigmas per frame from video files or images: one CSV per input");
   sub->add_option("inputs", o->inputs, "video files, images or image folders")->required();
-  sub->add_option("-o,--output-dir", o->output_dir, "folder for <input>.pad.csv")->capture_default_str();
+  sub->add_option("-o,--output-dir", o->output_dir, "folder for the outputs (<input>.pad.csv, ...)")->capture_default_str();
   sub->add_option("--neutral", o->neutral, "neutral image(s) of the person (else the stranger default)");
   sub->add_flag("--jsonl", o->jsonl, "also write <input>.pad.jsonl (JSON Lines)");
+  sub->add_flag("--fap", o->fap,
+                "also write <input>.fap: the re-synthesised animation (MPEG-4 FAP text file)");
+  sub->add_flag("--report", o->report,
+                "also write <input>.html (plots, summary, keyframes with the avatar; index.html "
+                "for several inputs)");
+  sub->add_option("--keyframes", o->keyframes, "keyframes per report")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 12));
+  sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
   sub->add_flag("--no-temporal", o->no_temporal, "per-frame PAD, no temporal prior");
   sub->add_option("--drift", o->drift, "temporal prior: PAD drift per sqrt(second)")
       ->capture_default_str()
