@@ -73,5 +73,18 @@ else
     bad "resume: $(($(wc -l <"$TMP/int/a_clip.pad.csv") - 1)) rows, want $rows (interrupted at $partial)"
   [ -f "$TMP/int/a_clip.done" ] && ok || bad "resume: no .done"
 fi
+# --resynth: one input only (usage error 2 otherwise); the video holds every
+# frame, and padface finds the face in it again (its left panel is the input).
+"$PADFACE" analyze "$IN/a_clip.mp4" "$IN/b_broken.mp4" -o "$TMP/rs" --resynth "$TMP/rs.mp4" >/dev/null 2>&1
+rc=$?
+[ "$rc" -eq 2 ] && ok || bad "--resynth with two inputs: exit $rc, want 2"
+"$PADFACE" analyze "$IN/a_clip.mp4" -o "$TMP/rs" --resynth "$TMP/rs/resynth.mp4" >/dev/null 2>&1 && ok ||
+  bad "--resynth: exit $?"
+[ -s "$TMP/rs/resynth.mp4" ] && ok || bad "--resynth: no video"
+"$PADFACE" analyze "$TMP/rs/resynth.mp4" -o "$TMP/rs" >"$TMP/s5.txt" 2>/dev/null && ok || bad "re-analysis of the resynth video failed"
+frames=$(awk '$1 == "resynth.mp4" { print $2 }' "$TMP/s5.txt")
+tracked=$(awk '$1 == "resynth.mp4" { print $3 }' "$TMP/s5.txt")
+[ "$frames" = "$rows" ] && ok || bad "--resynth: $frames frames, want $rows"
+[ "${tracked:-0}" -ge $((rows * 9 / 10)) ] && ok || bad "--resynth: face found in only $tracked of $frames frames"
 echo "analyze batch: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

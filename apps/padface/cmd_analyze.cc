@@ -9,6 +9,8 @@
 //                      PEPs -> FAPs per frame, at the input's frame rate)
 //   <stem>.html        --report: plots, summary, keyframes
 //   <stem>.kf<N>.face.jpg / .avatar.jpg   the report's keyframe images
+//   --resynth FILE     (one input) a video: the input | the input with its
+//                      landmarks | the avatar at the estimated PAD
 //   <stem>.done        written last, when the input finished without error;
 //                      a re-run skips such inputs unless --force
 // A folder input expands to the video files in it (sorted); a folder without
@@ -46,6 +48,7 @@
 #include "padface/report/analysis_page.h"
 #include "padface/synth/avatar.h"
 #include "padface/synth/camera.h"
+#include "padface/synth/export.h"
 #include "padface/synth/forward.h"
 #include "padface/synth/renderer.h"
 #include "padface/inverse/estimator.h"
@@ -66,6 +69,7 @@ struct AnalyzeOptions {
   bool report = false;
   bool force = false;
   int keyframes = 5;
+  std::string resynth;  // output video; empty: none
   bool no_temporal = false;
   double drift = PadFilterOptions().drift_sd_per_sqrt_s;
   int jobs = 0;
@@ -174,6 +178,33 @@ cv::Mat FaceThumbnail(const cv::Mat& bgr, const std::optional<Landmarks68>& lm) 
   return out;
 }
 
+constexpr int kResynthPx = 360;
+
+// One frame of --resynth: the input, the input with its landmarks and the
+// avatar, each kResynthPx high, side by side.
+cv::Mat ResynthFrame(const cv::Mat& bgr, const std::optional<Landmarks68>& lm, const cv::Mat& avatar,
+                     const std::string& label) {
+  const double scale = static_cast<double>(kResynthPx) / bgr.rows;
+  cv::Mat in;
+  cv::resize(bgr, in, cv::Size(std::max(2, static_cast<int>(std::lround(bgr.cols * scale))) & ~1, kResynthPx), 0,
+             0, cv::INTER_AREA);
+  cv::Mat marked = in.clone();
+  if (lm) {
+    for (int k = 0; k < kLandmarkCount; ++k)
+      cv::circle(marked, cv::Point2d((*lm)[k].x * scale, (*lm)[k].y * scale), 2, cv::Scalar(0, 255, 0), -1,
+                 cv::LINE_AA);
+  } else {
+    cv::putText(marked, "no face", cv::Point(10, 30), cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(0, 0, 255), 2,
+                cv::LINE_AA);
+  }
+  cv::Mat av = avatar.clone();
+  cv::putText(av, label, cv::Point(8, kResynthPx - 12), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(20, 20, 20), 1,
+              cv::LINE_AA);
+  cv::Mat out;
+  cv::hconcat(std::vector<cv::Mat>{in, marked, av}, out);
+  return out;
+}
+
 Status WriteJpeg(const std::filesystem::path& path, const cv::Mat& bgr) {
   std::vector<uchar> buf;
   if (!cv::imencode(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, 88}))
@@ -187,7 +218,8 @@ bool AlreadyDone(const AnalyzeOptions& o, const std::string& input) {
   return fs::exists(OutPath(o, input, ".done")) && fs::exists(OutPath(o, input, ".pad.csv")) &&
          (!o.jsonl || fs::exists(OutPath(o, input, ".pad.jsonl"))) &&
          (!o.fap || fs::exists(OutPath(o, input, ".fap"))) &&
-         (!o.report || fs::exists(OutPath(o, input, ".html")));
+         (!o.report || fs::exists(OutPath(o, input, ".html"))) &&
+         (o.resynth.empty() || fs::exists(o.resynth));
 }
 
 // The report's keyframe images and page for one input.
@@ -289,6 +321,22 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
   if (o.fap) page.fap = stem + ".fap";
   page.fps = info.fps;
   KeyframeSampler sampler;
+  std::optional<HeadlessRenderer> resynth_renderer;
+  std::optional<VideoExporter> resynth_video;
+  std::optional<Camera> resynth_camera;
+  if (!o.resynth.empty()) {
+    auto hr = HeadlessRenderer::Create(rendering->avatar);
+    if (!hr) {
+      s.error = "--resynth: " + hr.error().message;
+      return s;
+    }
+    resynth_renderer.emplace(std::move(*hr));
+    CameraOptions co;
+    co.width = co.height = kResynthPx;
+    co.view_height_mm /= 1.6;
+    co.look_at_mm = Eigen::Vector3d(0, -20, 55);
+    resynth_camera.emplace(co);
+  }
   const double deg = 180.0 / M_PI;
   double last_t = -1e300;
   int next_report = 10;
@@ -351,6 +399,28 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
       ff.faps = PepsToFaps(templates, PadToPeps(model, e.pad));
       fap.frames.push_back(ff);
     }
+    if (resynth_renderer) {
+      auto img = resynth_renderer->Render(PepsToFaps(templates, PadToPeps(model, e.pad)), *resynth_camera);
+      if (!img) {
+        s.error = "--resynth: " + img.error().message;
+        break;
+      }
+      const cv::Mat frame = ResynthFrame(f.image_bgr, a.track.landmarks_px, *img,
+                                         fmt::format("P {:.2f} A {:.2f} D {:.2f} {}", e.pad.p, e.pad.a,
+                                                     e.pad.d, e.nearest_word));
+      if (!resynth_video) {
+        auto v = VideoExporter::Open(o.resynth, frame.cols, frame.rows, fap.fps);
+        if (!v) {
+          s.error = "--resynth: " + v.error().message;
+          break;
+        }
+        resynth_video.emplace(std::move(*v));
+      }
+      if (Status st = resynth_video->Add(frame); !st) {
+        s.error = "--resynth: " + st.error().message;
+        break;
+      }
+    }
     if (o.report) {
       PageFrame pf;
       pf.frame = f.index;
@@ -394,6 +464,10 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     for (int d = 0; d < 3; ++d) s.mean[d] /= s.tracked;
   }
   if (!csv) s.error = s.csv + ": write failed";
+  if (resynth_video) {
+    if (Status st = resynth_video->Close(); !st && s.error.empty()) s.error = "--resynth: " + st.error().message;
+  }
+  resynth_renderer.reset();  // one GL context per thread at a time
   if (!s.error.empty() || s.interrupted) return s;
   if (s.frames == 0) {
     s.error = "no frames";
@@ -464,8 +538,13 @@ int RunAnalyze(const AnalyzeOptions& options) {
       return kExitUsage;
     }
   }
+  if (!o.resynth.empty() && o.inputs.size() != 1) {
+    std::cerr << "padface analyze: --resynth writes one video: give exactly one input (got "
+              << o.inputs.size() << ")\n";
+    return kExitUsage;
+  }
   std::unique_ptr<AvatarRendering> rendering;
-  if (o.report) {
+  if (o.report || !o.resynth.empty()) {
     auto avatar = Avatar::Build();
     if (!avatar) {
       std::cerr << "padface analyze: " << avatar.error().message << "\n";
@@ -575,6 +654,9 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
   sub->add_option("--keyframes", o->keyframes, "keyframes per report")
       ->capture_default_str()
       ->check(CLI::Range(1, 12));
+  sub->add_option("--resynth", o->resynth,
+                  "video (.mp4/.avi) of the input | its landmarks | the avatar at the estimated PAD "
+                  "(one input)");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
   sub->add_flag("--no-temporal", o->no_temporal, "per-frame PAD, no temporal prior");
   sub->add_option("--drift", o->drift, "temporal prior: PAD drift per sqrt(second)")

@@ -17,9 +17,9 @@ h1{font-size:22px;margin-bottom:4px}h2{font-size:17px;margin-top:28px;border-bot
 table{border-collapse:collapse}td,th{padding:3px 10px;text-align:left;border-bottom:1px solid #eee}
 th{background:#f4f4f4}.num{text-align:right;font-variant-numeric:tabular-nums}
 .meta{color:#666;font-size:13px}.kf{display:inline-block;margin:0 14px 14px 0;vertical-align:top;
-font-size:13px}.kf img{height:200px;border:1px solid #bbb;margin-right:2px}
+font-size:13px}.kf img{height:170px;border:1px solid #bbb;margin-right:2px}
 .bar{display:inline-block;height:10px;background:#4a7ab8;vertical-align:middle}
-.legend span{display:inline-block;margin-right:14px}.sw{display:inline-block;width:12px;height:12px;
+.legend span{display:inline-block;margin-right:8px}.row{display:flex;gap:28px;align-items:flex-start;flex-wrap:wrap}.sw{display:inline-block;width:12px;height:12px;
 vertical-align:middle;margin-right:4px}
 </style>)";
 
@@ -95,7 +95,7 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
                                                "\">" + HtmlEscape(page.fap) + "</a> (MPEG-4 FAP)");
 
   // Summary.
-  h += "<h2 id=\"summary\">Summary</h2>\n<table><tr><th>mean P</th><th>mean A</th><th>mean D</th></tr>\n";
+  h += "<h2 id=\"summary\">Summary</h2>\n<div class=\"row\"><div><table><tr><th>mean P</th><th>mean A</th><th>mean D</th></tr>\n";
   if (sum.with_face > 0) {
     h += fmt::format("<tr><td class=\"num\">{:.3f}</td><td class=\"num\">{:.3f}</td><td class=\"num\">{:.3f}</td></tr>\n",
                      sum.mean_p, sum.mean_a, sum.mean_d);
@@ -103,6 +103,11 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
     h += "<tr><td colspan=\"3\">no frame with a face</td></tr>\n";
   }
   h += "</table>\n<p class=\"meta\">Mean over the frames with a face.</p>\n";
+  h += "<table><tr><th>tracking state</th><th class=\"num\">time (s)</th></tr>\n";
+  for (const auto& [state, sec] : sum.state_seconds)
+    h += fmt::format("<tr><td><span class=\"sw\" style=\"background:{}\"></span>{}</td><td class=\"num\">{:.2f}</td></tr>\n",
+                     StateColor(state), HtmlEscape(state), sec);
+  h += "</table></div><div>\n";
   const double face_time = [&] {
     double t = 0;
     for (const auto& w : sum.word_seconds) t += w.second;
@@ -115,11 +120,7 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
                      "<td><span class=\"bar\" style=\"width:{:.0f}px\"></span></td></tr>\n",
                      HtmlEscape(word), sec, 100 * share, 200 * share);
   }
-  h += "</table>\n<table style=\"margin-top:10px\"><tr><th>tracking state</th><th class=\"num\">time (s)</th></tr>\n";
-  for (const auto& [state, sec] : sum.state_seconds)
-    h += fmt::format("<tr><td><span class=\"sw\" style=\"background:{}\"></span>{}</td><td class=\"num\">{:.2f}</td></tr>\n",
-                     StateColor(state), HtmlEscape(state), sec);
-  h += "</table>\n";
+  h += "</table></div></div>\n";
 
   // Plots.
   std::vector<TimelineSegment> timeline;
@@ -133,7 +134,7 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
     }
   }
   PlotSeries ps{"P (pleasure)", "#d62728", {}, {}, {}}, as{"A (arousal)", "#1f77b4", {}, {}, {}},
-      ds{"D (dominance)", "#2ca02c", {}, {}, {}}, cs{"tracking confidence", "#555555", {}, {}, {}};
+      ds{"D (dominance)", "#2ca02c", {}, {}, {}}, cs{"confidence", "#555555", {}, {}, {}};
   for (const PageFrame& f : page.frames) {
     ps.x.push_back(f.t); ps.y.push_back(f.p); ps.sigma.push_back(f.sigma_p);
     as.x.push_back(f.t); as.y.push_back(f.a); as.sigma.push_back(f.sigma_a);
@@ -151,13 +152,10 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
     po.x_max = page.frames.back().t + dt.back();
   }
   h += "<h2 id=\"timeline\">PAD over time</h2>\n" + SvgLinePlot({ps, as, ds}, po) + "\n";
-  h += "<p class=\"legend meta\">";
-  for (const auto& s : {ps, as, ds})
-    h += "<span><span class=\"sw\" style=\"background:" + s.color + "\"></span>" + HtmlEscape(s.name) + "</span>";
-  h += "&nbsp; strip under the plot: tracking state (";
-  for (const char* s : {"tracking", "reacquired", "lost"})
-    h += std::string("<span class=\"sw\" style=\"background:") + StateColor(s) + "\"></span>" + s + " ";
-  h += ")</p>\n";
+  h += "<p class=\"legend meta\">Strip under the plots: tracking state: ";
+  for (const char* st : {"tracking", "reacquired", "lost"})
+    h += std::string("<span><span class=\"sw\" style=\"background:") + StateColor(st) + "\"></span>" + st + "</span>";
+  h += "</p>\n";
   PlotOptions co = po;
   co.height_px = 170;
   co.title = "Tracking confidence";
