@@ -10,6 +10,7 @@ target_link_libraries(padface_test_support INTERFACE GTest::gtest_main padface_c
 
 # Foundation: core types, model files, forward model, fitting.
 add_executable(padface_core_tests
+  analysis_page_test.cc
   core_test.cc
   fap_file_test.cc
   forward_fit_test.cc

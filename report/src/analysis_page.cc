@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include <fmt/core.h>
@@ -136,9 +137,11 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
   PlotSeries ps{"P (pleasure)", "#d62728", {}, {}, {}}, as{"A (arousal)", "#1f77b4", {}, {}, {}},
       ds{"D (dominance)", "#2ca02c", {}, {}, {}}, cs{"confidence", "#555555", {}, {}, {}};
   for (const PageFrame& f : page.frames) {
-    ps.x.push_back(f.t); ps.y.push_back(f.p); ps.sigma.push_back(f.sigma_p);
-    as.x.push_back(f.t); as.y.push_back(f.a); as.sigma.push_back(f.sigma_a);
-    ds.x.push_back(f.t); ds.y.push_back(f.d); ds.sigma.push_back(f.sigma_d);
+    // No face: a gap (the estimate there is only the temporal prior).
+    const double gap = std::numeric_limits<double>::quiet_NaN();
+    ps.x.push_back(f.t); ps.y.push_back(f.has_face ? f.p : gap); ps.sigma.push_back(f.sigma_p);
+    as.x.push_back(f.t); as.y.push_back(f.has_face ? f.a : gap); as.sigma.push_back(f.sigma_a);
+    ds.x.push_back(f.t); ds.y.push_back(f.has_face ? f.d : gap); ds.sigma.push_back(f.sigma_d);
     cs.x.push_back(f.t); cs.y.push_back(f.confidence);
   }
   PlotOptions po;
@@ -152,7 +155,8 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
     po.x_max = page.frames.back().t + dt.back();
   }
   h += "<h2 id=\"timeline\">PAD over time</h2>\n" + SvgLinePlot({ps, as, ds}, po) + "\n";
-  h += "<p class=\"legend meta\">Strip under the plots: tracking state: ";
+  h += "<p class=\"legend meta\">Gaps: no face measured (the CSV keeps the temporal prior's estimate "
+       "there). Strip under the plots: tracking state: ";
   for (const char* st : {"tracking", "reacquired", "lost"})
     h += std::string("<span><span class=\"sw\" style=\"background:") + StateColor(st) + "\"></span>" + st + "</span>";
   h += "</p>\n";
