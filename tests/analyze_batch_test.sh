@@ -45,6 +45,12 @@ grep -q "a_clip.mp4: already done, skipped" "$TMP/l2.txt" && ok || bad "re-run d
 [ "$(stat -c %Y.%s "$OUT/a_clip.pad.csv")" = "$before" ] && ok || bad "re-run rewrote a_clip.pad.csv"
 grep -q "skipped" "$OUT/index.html" && ok || bad "index does not show the skip"
 
+# Other settings redo it too (the .done marker records them).
+"$PADFACE" analyze "$IN/a_clip.mp4" -o "$OUT" --drift 0.3 >/dev/null 2>"$TMP/l6.txt"
+grep -q "skipped" "$TMP/l6.txt" && bad "a run with another --drift skipped a_clip" || ok
+before=$(stat -c %Y.%s "$OUT/a_clip.pad.csv")
+sleep 1
+
 # --force redoes it, with the same rows (the analysis is deterministic).
 "$PADFACE" analyze "$IN/a_clip.mp4" -o "$OUT" --force >"$TMP/s3.txt" 2>"$TMP/l3.txt"
 rc=$?

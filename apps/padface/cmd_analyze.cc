@@ -212,10 +212,22 @@ Status WriteJpeg(const std::filesystem::path& path, const cv::Mat& bgr) {
   return WriteFileAtomic(path.string(), std::string(buf.begin(), buf.end()));
 }
 
-// True when an earlier run finished `input` with every output asked for now.
+// What the results depend on besides the input, as written in <stem>.done:
+// a re-run with other settings redoes the input.
+std::string Settings(const AnalyzeOptions& o) {
+  std::string neutral;
+  for (const std::string& n : o.neutral) neutral += " " + n;
+  return fmt::format("neutral{}\ntemporal {}\ndrift {}\npad_pep {}\npep_fap {}\n", neutral,
+                     o.no_temporal ? 0 : 1, o.drift, o.models.pad_pep, o.models.pep_fap);
+}
+
+// True when an earlier run with the same settings finished `input` with every
+// output asked for now.
 bool AlreadyDone(const AnalyzeOptions& o, const std::string& input) {
   namespace fs = std::filesystem;
-  return fs::exists(OutPath(o, input, ".done")) && fs::exists(OutPath(o, input, ".pad.csv")) &&
+  auto done = ReadFile(OutPath(o, input, ".done").string());
+  if (!done || done->find(Settings(o)) == std::string::npos) return false;
+  return fs::exists(OutPath(o, input, ".pad.csv")) &&
          (!o.jsonl || fs::exists(OutPath(o, input, ".pad.jsonl"))) &&
          (!o.fap || fs::exists(OutPath(o, input, ".fap"))) &&
          (!o.report || fs::exists(OutPath(o, input, ".html"))) &&
@@ -488,7 +500,7 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     }
   }
   if (Status st = WriteFileAtomic(OutPath(o, input, ".done").string(),
-                                  fmt::format("frames {}\ntracked {}\n", s.frames, s.tracked));
+                                  fmt::format("frames {}\ntracked {}\n{}", s.frames, s.tracked, Settings(o)));
       !st) {
     s.error = st.error().message;
   }
