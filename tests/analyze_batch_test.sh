@@ -79,6 +79,12 @@ else
     bad "resume: $(($(wc -l <"$TMP/int/a_clip.pad.csv") - 1)) rows, want $rows (interrupted at $partial)"
   [ -f "$TMP/int/a_clip.done" ] && ok || bad "resume: no .done"
 fi
+# Two inputs with one stem would overwrite each other's outputs: usage error.
+mkdir -p "$TMP/other"; cp "$IN/a_clip.mp4" "$TMP/other/a_clip.mp4"
+"$PADFACE" analyze "$IN/a_clip.mp4" "$TMP/other/a_clip.mp4" -o "$TMP/dup" >/dev/null 2>"$TMP/l7.txt"
+rc=$?
+[ "$rc" -eq 2 ] && grep -q "a_clip" "$TMP/l7.txt" && ok || bad "two inputs with one stem: exit $rc, want 2"
+
 # --resynth: one input only (usage error 2 otherwise); the video holds every
 # frame, and padface finds the face in it again (its left panel is the input).
 "$PADFACE" analyze "$IN/a_clip.mp4" "$IN/b_broken.mp4" -o "$TMP/rs" --resynth "$TMP/rs.mp4" >/dev/null 2>&1
