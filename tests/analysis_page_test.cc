@@ -1,9 +1,9 @@
 // The analyze report's summary and page (report/analysis_page.h), no I/O.
+#include "padface/report/analysis_page.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "padface/report/analysis_page.h"
 
 namespace padface {
 namespace {
@@ -31,7 +31,7 @@ TEST(AnalysisPage, SummaryWeighsFramesByTheirDuration) {
   EXPECT_EQ(s.frames, 3);
   EXPECT_EQ(s.with_face, 2);
   EXPECT_NEAR(s.duration_s, 0.5, 1e-12);
-  EXPECT_NEAR(s.mean_p, 0.1, 1e-12);   // frames with a face only
+  EXPECT_NEAR(s.mean_p, 0.1, 1e-12);  // frames with a face only
   EXPECT_NEAR(s.mean_a, -0.1, 1e-12);
   ASSERT_EQ(s.word_seconds.size(), 2u);  // the no-face frame's word is not counted
   EXPECT_EQ(s.word_seconds[0].first, "Happy");
@@ -49,7 +49,8 @@ TEST(AnalysisPage, HtmlIsSelfContainedAndEscaped) {
   page.csv = "a.pad.csv";
   page.fps = 25;
   for (int i = 0; i < 20; ++i) page.frames.push_back(F(i / 25.0, 0.3, "tracking", "Happy", true));
-  page.keyframes.push_back({3, 0.12, 0.3, -0.3, 0.5, "Happy", "a.kf1.face.jpg", "a.kf1.avatar.jpg"});
+  page.keyframes.push_back(
+      {3, 0.12, 0.3, -0.3, 0.5, "Happy", "a.kf1.face.jpg", "a.kf1.avatar.jpg"});
   const std::string h = AnalysisPageHtml(page);
   EXPECT_NE(h.find("a&lt;b&gt;.mp4"), std::string::npos);
   EXPECT_EQ(h.find("a<b>"), std::string::npos);
@@ -58,8 +59,9 @@ TEST(AnalysisPage, HtmlIsSelfContainedAndEscaped) {
   EXPECT_NE(h.find("src=\"a.kf1.avatar.jpg\""), std::string::npos);
   EXPECT_NE(h.find("0.300"), std::string::npos);  // mean P
   EXPECT_EQ(h.find("<script"), std::string::npos);
-  const std::string index = BatchIndexHtml({{"x.mp4", "x.html", "done", 20, 20, 0.3, -0.3, 0.5, true},
-                                            {"y.mp4", "", "error: cannot open", 0, 0, 0, 0, 0, false}});
+  const std::string index =
+      BatchIndexHtml({{"x.mp4", "x.html", "done", 20, 20, 0.3, -0.3, 0.5, true},
+                      {"y.mp4", "", "error: cannot open", 0, 0, 0, 0, 0, false}});
   EXPECT_NE(index.find("href=\"x.html\""), std::string::npos);
   EXPECT_NE(index.find("error: cannot open"), std::string::npos);
 }

@@ -41,8 +41,8 @@ class AnalyzeOutputs : public ::testing::Test {
                                      ("padface_analyze_outputs_" + std::to_string(::getpid())));
     std::filesystem::create_directories(*dir_);
     rc_ = RunPadface("analyze " + test::SourceRoot() + "/recordings/avatar_pad_track.mp4 -o " +
-                  dir_->string() + " --fap --report",
-              &log_);
+                         dir_->string() + " --fap --report",
+                     &log_);
   }
   static void TearDownTestSuite() {
     std::filesystem::remove_all(*dir_);
@@ -106,13 +106,16 @@ TEST_F(AnalyzeOutputs, ReportIsCompleteAndSelfContained) {
   EXPECT_NE(html->find("nearest emotion word"), std::string::npos);
   EXPECT_EQ(html->find("<script"), std::string::npos);
   // No network: nothing fetched (the SVG namespace URI is a name, not a fetch).
-  for (const char* fetch : {"src=\"http", "href=\"http", "src=\"//", "href=\"//", "<link", "@import", "url("})
+  for (const char* fetch :
+       {"src=\"http", "href=\"http", "src=\"//", "href=\"//", "<link", "@import", "url("})
     EXPECT_EQ(html->find(fetch), std::string::npos) << fetch;
   const std::regex src("src=\"([^\"]+)\"");
   int images = 0, avatars = 0;
-  for (auto it = std::sregex_iterator(html->begin(), html->end(), src); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(html->begin(), html->end(), src);
+       it != std::sregex_iterator(); ++it) {
     const std::string name = (*it)[1];
-    EXPECT_EQ(name.find('/'), std::string::npos) << name << ": must be a relative file beside the page";
+    EXPECT_EQ(name.find('/'), std::string::npos)
+        << name << ": must be a relative file beside the page";
     EXPECT_TRUE(std::filesystem::is_regular_file(Path(name))) << name;
     EXPECT_GT(std::filesystem::file_size(Path(name)), 1000u) << name;
     ++images;

@@ -1,11 +1,11 @@
 #include "padface/report/analysis_page.h"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
-
-#include <fmt/core.h>
 
 #include "padface/report/svg_plot.h"
 
@@ -49,7 +49,8 @@ std::vector<double> Durations(const AnalysisPage& page) {
 
 std::vector<std::pair<std::string, double>> Sorted(const std::map<std::string, double>& m) {
   std::vector<std::pair<std::string, double>> v(m.begin(), m.end());
-  std::stable_sort(v.begin(), v.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
+  std::stable_sort(v.begin(), v.end(),
+                   [](const auto& x, const auto& y) { return x.second > y.second; });
   return v;
 }
 
@@ -84,42 +85,52 @@ AnalysisSummary Summarize(const AnalysisPage& page) {
 std::string AnalysisPageHtml(const AnalysisPage& page) {
   const AnalysisSummary sum = Summarize(page);
   const std::vector<double> dt = Durations(page);
-  std::string h = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>padface: " +
-                  HtmlEscape(page.input) + "</title>\n" + kStyle + "</head><body>\n";
+  std::string h =
+      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>padface: " +
+      HtmlEscape(page.input) + "</title>\n" + kStyle + "</head><body>\n";
   h += "<h1>padface analysis: " + HtmlEscape(page.input) + "</h1>\n";
-  h += fmt::format("<p class=\"meta\">{} frames, {:.2f} s{}; face measured in {} frames ({:.0f}%). "
-                   "Per-frame data: <a href=\"{}\">{}</a>{}</p>\n",
-                   sum.frames, sum.duration_s, page.fps > 0 ? fmt::format(" at {:.2f} fps", page.fps) : "",
-                   sum.with_face, sum.frames ? 100.0 * sum.with_face / sum.frames : 0.0,
-                   HtmlEscape(page.csv), HtmlEscape(page.csv),
-                   page.fap.empty() ? "" : ", re-synthesised animation: <a href=\"" + HtmlEscape(page.fap) +
-                                               "\">" + HtmlEscape(page.fap) + "</a> (MPEG-4 FAP)");
+  h += fmt::format(
+      "<p class=\"meta\">{} frames, {:.2f} s{}; face measured in {} frames ({:.0f}%). "
+      "Per-frame data: <a href=\"{}\">{}</a>{}</p>\n",
+      sum.frames, sum.duration_s, page.fps > 0 ? fmt::format(" at {:.2f} fps", page.fps) : "",
+      sum.with_face, sum.frames ? 100.0 * sum.with_face / sum.frames : 0.0, HtmlEscape(page.csv),
+      HtmlEscape(page.csv),
+      page.fap.empty() ? ""
+                       : ", re-synthesised animation: <a href=\"" + HtmlEscape(page.fap) + "\">" +
+                             HtmlEscape(page.fap) + "</a> (MPEG-4 FAP)");
 
   // Summary.
-  h += "<h2 id=\"summary\">Summary</h2>\n<div class=\"row\"><div><table><tr><th>mean P</th><th>mean A</th><th>mean D</th></tr>\n";
+  h += "<h2 id=\"summary\">Summary</h2>\n<div class=\"row\"><div><table><tr><th>mean "
+       "P</th><th>mean A</th><th>mean D</th></tr>\n";
   if (sum.with_face > 0) {
-    h += fmt::format("<tr><td class=\"num\">{:.3f}</td><td class=\"num\">{:.3f}</td><td class=\"num\">{:.3f}</td></tr>\n",
-                     sum.mean_p, sum.mean_a, sum.mean_d);
+    h += fmt::format(
+        "<tr><td class=\"num\">{:.3f}</td><td class=\"num\">{:.3f}</td><td "
+        "class=\"num\">{:.3f}</td></tr>\n",
+        sum.mean_p, sum.mean_a, sum.mean_d);
   } else {
     h += "<tr><td colspan=\"3\">no frame with a face</td></tr>\n";
   }
   h += "</table>\n<p class=\"meta\">Mean over the frames with a face.</p>\n";
   h += "<table><tr><th>tracking state</th><th class=\"num\">time (s)</th></tr>\n";
   for (const auto& [state, sec] : sum.state_seconds)
-    h += fmt::format("<tr><td><span class=\"sw\" style=\"background:{}\"></span>{}</td><td class=\"num\">{:.2f}</td></tr>\n",
-                     StateColor(state), HtmlEscape(state), sec);
+    h += fmt::format(
+        "<tr><td><span class=\"sw\" style=\"background:{}\"></span>{}</td><td "
+        "class=\"num\">{:.2f}</td></tr>\n",
+        StateColor(state), HtmlEscape(state), sec);
   h += "</table></div><div>\n";
   const double face_time = [&] {
     double t = 0;
     for (const auto& w : sum.word_seconds) t += w.second;
     return t;
   }();
-  h += "<table><tr><th>nearest emotion word</th><th class=\"num\">time (s)</th><th class=\"num\">share</th><th></th></tr>\n";
+  h += "<table><tr><th>nearest emotion word</th><th class=\"num\">time (s)</th><th "
+       "class=\"num\">share</th><th></th></tr>\n";
   for (const auto& [word, sec] : sum.word_seconds) {
     const double share = face_time > 0 ? sec / face_time : 0;
-    h += fmt::format("<tr><td>{}</td><td class=\"num\">{:.2f}</td><td class=\"num\">{:.0f}%</td>"
-                     "<td><span class=\"bar\" style=\"width:{:.0f}px\"></span></td></tr>\n",
-                     HtmlEscape(word), sec, 100 * share, 200 * share);
+    h += fmt::format(
+        "<tr><td>{}</td><td class=\"num\">{:.2f}</td><td class=\"num\">{:.0f}%</td>"
+        "<td><span class=\"bar\" style=\"width:{:.0f}px\"></span></td></tr>\n",
+        HtmlEscape(word), sec, 100 * share, 200 * share);
   }
   h += "</table></div></div>\n";
 
@@ -139,10 +150,17 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
   for (const PageFrame& f : page.frames) {
     // No face: a gap (the estimate there is only the temporal prior).
     const double gap = std::numeric_limits<double>::quiet_NaN();
-    ps.x.push_back(f.t); ps.y.push_back(f.has_face ? f.p : gap); ps.sigma.push_back(f.sigma_p);
-    as.x.push_back(f.t); as.y.push_back(f.has_face ? f.a : gap); as.sigma.push_back(f.sigma_a);
-    ds.x.push_back(f.t); ds.y.push_back(f.has_face ? f.d : gap); ds.sigma.push_back(f.sigma_d);
-    cs.x.push_back(f.t); cs.y.push_back(f.confidence);
+    ps.x.push_back(f.t);
+    ps.y.push_back(f.has_face ? f.p : gap);
+    ps.sigma.push_back(f.sigma_p);
+    as.x.push_back(f.t);
+    as.y.push_back(f.has_face ? f.a : gap);
+    as.sigma.push_back(f.sigma_a);
+    ds.x.push_back(f.t);
+    ds.y.push_back(f.has_face ? f.d : gap);
+    ds.sigma.push_back(f.sigma_d);
+    cs.x.push_back(f.t);
+    cs.y.push_back(f.confidence);
   }
   PlotOptions po;
   po.width_px = 1000;
@@ -155,10 +173,12 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
     po.x_max = page.frames.back().t + dt.back();
   }
   h += "<h2 id=\"timeline\">PAD over time</h2>\n" + SvgLinePlot({ps, as, ds}, po) + "\n";
-  h += "<p class=\"legend meta\">Gaps: no face measured (the CSV keeps the temporal prior's estimate "
+  h += "<p class=\"legend meta\">Gaps: no face measured (the CSV keeps the temporal prior's "
+       "estimate "
        "there). Strip under the plots: tracking state: ";
   for (const char* st : {"tracking", "reacquired", "lost"})
-    h += std::string("<span><span class=\"sw\" style=\"background:") + StateColor(st) + "\"></span>" + st + "</span>";
+    h += std::string("<span><span class=\"sw\" style=\"background:") + StateColor(st) +
+         "\"></span>" + st + "</span>";
   h += "</p>\n";
   PlotOptions co = po;
   co.height_px = 170;
@@ -172,31 +192,40 @@ std::string AnalysisPageHtml(const AnalysisPage& page) {
   h += "<h2 id=\"keyframes\">Keyframes: the face and the avatar's re-synthesis</h2>\n";
   if (page.keyframes.empty()) h += "<p>No keyframes.</p>\n";
   for (const PageKeyframe& k : page.keyframes) {
-    h += fmt::format("<div class=\"kf\"><img src=\"{}\" alt=\"input frame {}\"><img src=\"{}\" "
-                     "alt=\"avatar at frame {}\"><br>frame {}, t {:.2f} s: P {:.2f} A {:.2f} D {:.2f} "
-                     "({})</div>\n",
-                     HtmlEscape(k.face_image), k.frame, HtmlEscape(k.avatar_image), k.frame, k.frame, k.t,
-                     k.p, k.a, k.d, HtmlEscape(k.word));
+    h += fmt::format(
+        "<div class=\"kf\"><img src=\"{}\" alt=\"input frame {}\"><img src=\"{}\" "
+        "alt=\"avatar at frame {}\"><br>frame {}, t {:.2f} s: P {:.2f} A {:.2f} D {:.2f} "
+        "({})</div>\n",
+        HtmlEscape(k.face_image), k.frame, HtmlEscape(k.avatar_image), k.frame, k.frame, k.t, k.p,
+        k.a, k.d, HtmlEscape(k.word));
   }
   h += "<p class=\"meta\">Made by padface analyze --report.</p>\n</body></html>\n";
   return h;
 }
 
 std::string BatchIndexHtml(const std::vector<IndexEntry>& entries) {
-  std::string h = std::string("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
-                              "<title>padface analysis</title>\n") + kStyle + "</head><body>\n";
+  std::string h = std::string(
+                      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
+                      "<title>padface analysis</title>\n") +
+                  kStyle + "</head><body>\n";
   h += fmt::format("<h1>padface analysis: {} inputs</h1>\n", entries.size());
-  h += "<table><tr><th>input</th><th>status</th><th class=\"num\">frames</th><th class=\"num\">with face</th>"
-       "<th class=\"num\">mean P</th><th class=\"num\">mean A</th><th class=\"num\">mean D</th></tr>\n";
+  h += "<table><tr><th>input</th><th>status</th><th class=\"num\">frames</th><th "
+       "class=\"num\">with face</th>"
+       "<th class=\"num\">mean P</th><th class=\"num\">mean A</th><th class=\"num\">mean "
+       "D</th></tr>\n";
   for (const IndexEntry& e : entries) {
-    const std::string name = e.html.empty() ? HtmlEscape(e.input)
-                                            : "<a href=\"" + HtmlEscape(e.html) + "\">" + HtmlEscape(e.input) + "</a>";
+    const std::string name =
+        e.html.empty() ? HtmlEscape(e.input)
+                       : "<a href=\"" + HtmlEscape(e.html) + "\">" + HtmlEscape(e.input) + "</a>";
     if (e.has_summary) {
-      h += fmt::format("<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
-                       "<td class=\"num\">{:.3f}</td><td class=\"num\">{:.3f}</td><td class=\"num\">{:.3f}</td></tr>\n",
-                       name, HtmlEscape(e.status), e.frames, e.with_face, e.mean_p, e.mean_a, e.mean_d);
+      h += fmt::format(
+          "<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
+          "<td class=\"num\">{:.3f}</td><td class=\"num\">{:.3f}</td><td "
+          "class=\"num\">{:.3f}</td></tr>\n",
+          name, HtmlEscape(e.status), e.frames, e.with_face, e.mean_p, e.mean_a, e.mean_d);
     } else {
-      h += fmt::format("<tr><td>{}</td><td>{}</td><td colspan=\"5\"></td></tr>\n", name, HtmlEscape(e.status));
+      h += fmt::format("<tr><td>{}</td><td>{}</td><td colspan=\"5\"></td></tr>\n", name,
+                       HtmlEscape(e.status));
     }
   }
   h += "</table>\n</body></html>\n";

@@ -16,13 +16,13 @@ namespace padface {
 
 struct PageFrame {
   int frame = 0;
-  double t = 0;                        // seconds
-  double p = 0, a = 0, d = 0;          // estimated PAD
+  double t = 0;                // seconds
+  double p = 0, a = 0, d = 0;  // estimated PAD
   double sigma_p = 0, sigma_a = 0, sigma_d = 0;
-  std::string state;                   // "tracking", "reacquired", "lost"
-  double confidence = 0;               // tracking confidence, [0, 1]
-  std::string word;                    // nearest emotion word
-  bool has_face = false;               // PEPs were measured in this frame
+  std::string state;      // "tracking", "reacquired", "lost"
+  double confidence = 0;  // tracking confidence, [0, 1]
+  std::string word;       // nearest emotion word
+  bool has_face = false;  // PEPs were measured in this frame
 };
 
 struct PageKeyframe {
@@ -35,10 +35,10 @@ struct PageKeyframe {
 };
 
 struct AnalysisPage {
-  std::string input;       // shown as the title
-  std::string csv;         // relative file name of the per-frame CSV
-  std::string fap;         // relative file name of the .fap, or empty
-  double fps = 0;          // nominal input frame rate (0: unknown)
+  std::string input;                    // shown as the title
+  std::string csv;                      // relative file name of the per-frame CSV
+  std::string fap;                      // relative file name of the .fap, or empty
+  double fps = 0;                       // nominal input frame rate (0: unknown)
   std::vector<PageFrame> frames;        // in time order
   std::vector<PageKeyframe> keyframes;  // in time order
 };
@@ -46,7 +46,7 @@ struct AnalysisPage {
 struct AnalysisSummary {
   int frames = 0, with_face = 0;
   double duration_s = 0;
-  double mean_p = 0, mean_a = 0, mean_d = 0;  // over frames with a face
+  double mean_p = 0, mean_a = 0, mean_d = 0;                  // over frames with a face
   std::vector<std::pair<std::string, double>> word_seconds;   // frames with a face, longest first
   std::vector<std::pair<std::string, double>> state_seconds;  // all frames, longest first
 };
