@@ -23,15 +23,7 @@ namespace padface {
 namespace {
 
 int RunPadface(const std::string& args, std::string* out) {
-  const std::string cmd = std::string(PADFACE_BIN) + " " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  std::string text;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) text.append(buf, n);
-  const int status = ::pclose(p);
-  *out = text;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return test::RunCommand(std::string(PADFACE_BIN) + " " + args, out);
 }
 
 class AnalyzeOutputs : public ::testing::Test {

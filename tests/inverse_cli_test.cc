@@ -17,6 +17,7 @@
 #include "padface/inverse/pep_rows.h"
 #include "padface/synth/forward.h"
 #include "inverse_synthetic.h"
+#include "test_support.h"
 
 namespace padface {
 namespace {
@@ -103,15 +104,7 @@ class EstimateCommand : public ::testing::Test {
   }
   // Runs padface with `args`; returns the exit code, stderr+stdout in *out.
   int Run(const std::string& args, std::string* out) const {
-    const std::string cmd = std::string(PADFACE_BIN) + " " + args + " 2>&1";
-    FILE* p = ::popen(cmd.c_str(), "r");
-    std::string text;
-    char buf[4096];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) text.append(buf, n);
-    const int status = ::pclose(p);
-    *out = text;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return test::RunCommand(std::string(PADFACE_BIN) + " " + args, out);
   }
 
   // A clip of PEPs from the synthetic model at known PADs, every 3rd row with

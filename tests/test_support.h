@@ -7,11 +7,13 @@
 // in). Where it is missing, a test that needs it SKIPS with a clear message,
 // unless PADFACE_REQUIRE_DATA=1 (set by .ci/run), where it FAILS.
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include "padface/core/model_files.h"
 
@@ -33,6 +35,21 @@ inline bool DataRequired() {
 
 // Source tree root (for models/, recordings/).
 inline std::string SourceRoot() { return PADFACE_TEST_SOURCE_ROOT; }
+
+// Runs a shell command line; returns its exit code (-1 if it did not exit
+// normally), its stdout and stderr together in *out.
+inline int RunCommand(const std::string& command_line, std::string* out) {
+  FILE* p = ::popen((command_line + " 2>&1").c_str(), "r");
+  std::string text;
+  if (p) {
+    char buf[4096];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) text.append(buf, n);
+  }
+  const int status = p ? ::pclose(p) : -1;
+  *out = text;
+  return status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
 
 // The hand-designed PEP-to-FAP templates (models/pep_fap_hand.json). Tests
 // whose expectations are stated against those values use them; the shipped,

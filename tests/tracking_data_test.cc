@@ -248,9 +248,24 @@ cv::Mat WarpPiecewiseAffine(const cv::Mat& src, const Landmarks68& from, const L
   return out;
 }
 
-bool RequireAstronaut() {
-  if (fs::exists(kAstronaut)) return true;
-  return false;
+// Skips (or fails, when data is required) without the public-domain photo.
+#define PADFACE_REQUIRE_ASTRONAUT()                                                   \
+  do {                                                                                \
+    if (!fs::exists(kAstronaut)) {                                                    \
+      if (test::DataRequired()) FAIL() << kAstronaut << " missing (install python3-skimage)"; \
+      GTEST_SKIP() << kAstronaut << " missing (install python3-skimage)";             \
+    }                                                                                 \
+  } while (0)
+
+// A still-image analyzer whose given neutral is `photo` itself.
+Expected<FaceAnalyzer> AnalyzerWithPhotoAsNeutral(const cv::Mat& photo) {
+  auto analyzer = FaceAnalyzer::Create(StillOptions(), HandTemplates(),
+                                       NeutralEstimator::Stranger(DefaultNeutralFacePrior()));
+  if (!analyzer) return analyzer.error();
+  auto neutral = analyzer->NeutralFromImages({photo}, {kAstronaut});
+  if (!neutral) return neutral.error();
+  analyzer->neutral() = NeutralEstimator::Given(*neutral);
+  return analyzer;
 }
 
 std::string fmt_pep(PepId id, double truth, double measured) {
@@ -265,17 +280,12 @@ struct SyntheticCase {
 };
 
 TEST(SyntheticWarp, RecoversKnownPeps) {
-  if (!RequireAstronaut()) {
-    if (test::DataRequired()) FAIL() << kAstronaut << " missing (install python3-skimage)";
-    GTEST_SKIP() << kAstronaut << " missing (install python3-skimage)";
-  }
+  PADFACE_REQUIRE_ASTRONAUT();
   const cv::Mat photo = *ReadImageBgr(kAstronaut);
-  auto analyzer = FaceAnalyzer::Create(StillOptions(), HandTemplates(),
-                                       NeutralEstimator::Stranger(DefaultNeutralFacePrior()));
-  ASSERT_TRUE(analyzer.ok());
-  auto neutral = analyzer->NeutralFromImages({photo}, {kAstronaut});
-  ASSERT_TRUE(neutral.ok()) << neutral.error().message;
-  analyzer->neutral() = NeutralEstimator::Given(*neutral);
+  auto analyzer = AnalyzerWithPhotoAsNeutral(photo);
+  ASSERT_TRUE(analyzer.ok()) << analyzer.error().message;
+  ASSERT_TRUE(analyzer->neutral().Current());
+  const NeutralFace neutral = *analyzer->neutral().Current();
   analyzer->Reset();
   const FrameAnalysis base = analyzer->Analyze(photo, 0, 0, true);
   ASSERT_TRUE(base.track.landmarks_px);
@@ -308,7 +318,7 @@ TEST(SyntheticWarp, RecoversKnownPeps) {
   for (const SyntheticCase& c : cases) {
     Peps truth;
     for (const auto& [id, v] : c.peps) truth[id] = v;
-    const Landmarks68 moved = DisplaceLandmarks(l0, *neutral, PepsToFaps(HandTemplates(), truth));
+    const Landmarks68 moved = DisplaceLandmarks(l0, neutral, PepsToFaps(HandTemplates(), truth));
     const cv::Mat warped = WarpPiecewiseAffine(photo, l0, moved);
     analyzer->Reset();
     const FrameAnalysis a = analyzer->Analyze(warped, 0, 0, true);
@@ -339,17 +349,10 @@ TEST(SyntheticWarp, RecoversKnownPeps) {
 }
 
 TEST(SyntheticWarp, HeadRollScaleTranslationIsNoExpression) {
-  if (!RequireAstronaut()) {
-    if (test::DataRequired()) FAIL() << kAstronaut << " missing (install python3-skimage)";
-    GTEST_SKIP() << kAstronaut << " missing (install python3-skimage)";
-  }
+  PADFACE_REQUIRE_ASTRONAUT();
   const cv::Mat photo = *ReadImageBgr(kAstronaut);
-  auto analyzer = FaceAnalyzer::Create(StillOptions(), HandTemplates(),
-                                       NeutralEstimator::Stranger(DefaultNeutralFacePrior()));
-  ASSERT_TRUE(analyzer.ok());
-  auto neutral = analyzer->NeutralFromImages({photo}, {kAstronaut});
-  ASSERT_TRUE(neutral.ok());
-  analyzer->neutral() = NeutralEstimator::Given(*neutral);
+  auto analyzer = AnalyzerWithPhotoAsNeutral(photo);
+  ASSERT_TRUE(analyzer.ok()) << analyzer.error().message;
   struct Motion { const char* name; double angle_deg, scale, tx, ty; };
   double worst = 0;
   std::printf("rigid image motions of the neutral photo: max |PEP| over the 13 landmark PEPs\n");
@@ -574,10 +577,7 @@ namespace {
 // scoring) face appears, and after a loss re-acquires the one nearest its
 // last position rather than the best-scoring one.
 TEST(MultipleFaces, FollowsTheSamePerson) {
-  if (!RequireAstronaut()) {
-    if (test::DataRequired()) FAIL() << kAstronaut << " missing (install python3-skimage)";
-    GTEST_SKIP() << kAstronaut << " missing (install python3-skimage)";
-  }
+  PADFACE_REQUIRE_ASTRONAUT();
   const cv::Mat photo = *ReadImageBgr(kAstronaut);
   // Face crops: A small (left), B large (right).
   const cv::Mat face = photo(cv::Rect(120, 20, 200, 240));
