@@ -1,6 +1,7 @@
 add_executable(padface
   main.cc
   cmd_analyze.cc
+  frame_pipeline.cc
   cmd_cameras.cc
   cmd_db.cc
   cmd_emotion.cc

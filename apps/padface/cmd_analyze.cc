@@ -16,42 +16,40 @@
 // A folder input expands to the video files in it (sorted); a folder without
 // video files is read as an image sequence. With --report and several
 // inputs, DIR/index.html links the pages.
+#include <fmt/core.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include <fmt/core.h>
-#include <nlohmann/json.hpp>
-
 #include "commands.h"
+#include "frame_pipeline.h"
 #include "model_options.h"
-#include "neutral_images.h"
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include "padface/capture/frame_source.h"
 #include "padface/core/fap_file.h"
 #include "padface/core/io.h"
+#include "padface/inverse/estimator.h"
 #include "padface/report/analysis_page.h"
 #include "padface/synth/avatar.h"
 #include "padface/synth/camera.h"
 #include "padface/synth/export.h"
 #include "padface/synth/forward.h"
 #include "padface/synth/renderer.h"
-#include "padface/inverse/estimator.h"
 #include "padface/tracking/face_analyzer.h"
 
 namespace padface::app {
@@ -76,13 +74,6 @@ struct AnalyzeOptions {
   ModelPaths models;
 };
 
-std::string Header() {
-  std::string h = "frame,timestamp,state,confidence,yaw_deg,pitch_deg,roll_deg";
-  for (const PepInfo& p : PepTable()) h += "," + std::string(p.code);
-  for (const PepInfo& p : PepTable()) h += ",conf_" + std::string(p.code);
-  return h + ",P,A,D,sigma_P,sigma_A,sigma_D,residual,nearest_word,neutral_mode\n";
-}
-
 struct FileSummary {
   std::string input, csv, html;
   int frames = 0, tracked = 0;
@@ -94,7 +85,8 @@ struct FileSummary {
 
 std::filesystem::path OutPath(const AnalyzeOptions& o, const std::string& input,
                               const std::string& suffix) {
-  return std::filesystem::path(o.output_dir) / (std::filesystem::path(input).stem().string() + suffix);
+  return std::filesystem::path(o.output_dir) /
+         (std::filesystem::path(input).stem().string() + suffix);
 }
 
 // The avatar, built once; rendering is serialised (one EGL context at a time).
@@ -136,7 +128,8 @@ class KeyframeSampler {
     std::vector<KeyframeCandidate> out;
     const int m = std::min<int>(n, static_cast<int>(pool.size()));
     for (int i = 0; i < m; ++i) {
-      const size_t j = m == 1 ? 0 : static_cast<size_t>(std::lround(i * (pool.size() - 1.0) / (m - 1)));
+      const size_t j =
+          m == 1 ? 0 : static_cast<size_t>(std::lround(i * (pool.size() - 1.0) / (m - 1)));
       if (!out.empty() && out.back().frame == pool[j]->frame) continue;
       out.push_back(*pool[j]);
     }
@@ -159,22 +152,27 @@ cv::Mat FaceThumbnail(const cv::Mat& bgr, const std::optional<Landmarks68>& lm) 
   if (lm) {
     double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
     for (int k = 0; k < kLandmarkCount; ++k) {
-      x0 = std::min(x0, (*lm)[k].x); x1 = std::max(x1, (*lm)[k].x);
-      y0 = std::min(y0, (*lm)[k].y); y1 = std::max(y1, (*lm)[k].y);
+      x0 = std::min(x0, (*lm)[k].x);
+      x1 = std::max(x1, (*lm)[k].x);
+      y0 = std::min(y0, (*lm)[k].y);
+      y1 = std::max(y1, (*lm)[k].y);
     }
     const double side = 1.5 * std::max(x1 - x0, y1 - y0);
     const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2 - 0.08 * side;
     roi = cv::Rect(static_cast<int>(cx - side / 2), static_cast<int>(cy - side / 2),
-                   static_cast<int>(side), static_cast<int>(side)) & roi;
+                   static_cast<int>(side), static_cast<int>(side)) &
+          roi;
     const int r = std::max(1, static_cast<int>(std::lround(side / 160)));
     for (int k = 0; k < kLandmarkCount; ++k)
-      cv::circle(img, cv::Point2d((*lm)[k].x, (*lm)[k].y), r, cv::Scalar(0, 255, 0), -1, cv::LINE_AA);
+      cv::circle(img, cv::Point2d((*lm)[k].x, (*lm)[k].y), r, cv::Scalar(0, 255, 0), -1,
+                 cv::LINE_AA);
   }
   if (roi.width < 8 || roi.height < 8) roi = cv::Rect(0, 0, bgr.cols, bgr.rows);
   cv::Mat out;
   const double scale = static_cast<double>(kThumbPx) / roi.height;
-  cv::resize(img(roi), out, cv::Size(std::max(1, static_cast<int>(std::lround(roi.width * scale))), kThumbPx),
-             0, 0, cv::INTER_AREA);
+  cv::resize(img(roi), out,
+             cv::Size(std::max(1, static_cast<int>(std::lround(roi.width * scale))), kThumbPx), 0,
+             0, cv::INTER_AREA);
   return out;
 }
 
@@ -182,24 +180,26 @@ constexpr int kResynthPx = 360;
 
 // One frame of --resynth: the input, the input with its landmarks and the
 // avatar, each kResynthPx high, side by side.
-cv::Mat ResynthFrame(const cv::Mat& bgr, const std::optional<Landmarks68>& lm, const cv::Mat& avatar,
-                     const std::string& label) {
+cv::Mat ResynthFrame(const cv::Mat& bgr, const std::optional<Landmarks68>& lm,
+                     const cv::Mat& avatar, const std::string& label) {
   const double scale = static_cast<double>(kResynthPx) / bgr.rows;
   cv::Mat in;
-  cv::resize(bgr, in, cv::Size(std::max(2, static_cast<int>(std::lround(bgr.cols * scale))) & ~1, kResynthPx), 0,
-             0, cv::INTER_AREA);
+  cv::resize(
+      bgr, in,
+      cv::Size(std::max(2, static_cast<int>(std::lround(bgr.cols * scale))) & ~1, kResynthPx), 0, 0,
+      cv::INTER_AREA);
   cv::Mat marked = in.clone();
   if (lm) {
     for (int k = 0; k < kLandmarkCount; ++k)
-      cv::circle(marked, cv::Point2d((*lm)[k].x * scale, (*lm)[k].y * scale), 2, cv::Scalar(0, 255, 0), -1,
-                 cv::LINE_AA);
+      cv::circle(marked, cv::Point2d((*lm)[k].x * scale, (*lm)[k].y * scale), 2,
+                 cv::Scalar(0, 255, 0), -1, cv::LINE_AA);
   } else {
-    cv::putText(marked, "no face", cv::Point(10, 30), cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(0, 0, 255), 2,
-                cv::LINE_AA);
+    cv::putText(marked, "no face", cv::Point(10, 30), cv::FONT_HERSHEY_SIMPLEX, 0.8,
+                cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
   }
   cv::Mat av = avatar.clone();
-  cv::putText(av, label, cv::Point(8, kResynthPx - 12), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(20, 20, 20), 1,
-              cv::LINE_AA);
+  cv::putText(av, label, cv::Point(8, kResynthPx - 12), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
   cv::Mat out;
   cv::hconcat(std::vector<cv::Mat>{in, marked, av}, out);
   return out;
@@ -290,29 +290,13 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     return s;
   }
   const SourceInfo info = (*source)->info();
-  AnalyzerOptions ao;
-  auto analyzer = FaceAnalyzer::Create(ao, templates, NeutralEstimator::Stranger(DefaultNeutralFacePrior(), ao.stranger));
-  if (!analyzer) {
-    s.error = analyzer.error().message;
-    return s;
-  }
-  if (!o.neutral.empty()) {
-    if (Status st = UseNeutralImages(*analyzer, o.neutral); !st) {
-      s.error = st.error().message;
-      return s;
-    }
-  }
-  auto estimator = PadEstimator::Create(model, {});
-  if (!estimator) {
-    s.error = estimator.error().message;
-    return s;
-  }
-  PadFilterOptions fo;
-  fo.temporal = !o.no_temporal && !info.is_still;
-  fo.drift_sd_per_sqrt_s = o.drift;
-  auto filter = PadFilter::Create(*estimator, fo);
-  if (!filter) {
-    s.error = filter.error().message;
+  PipelineOptions po;
+  po.neutral_images = o.neutral;
+  po.temporal = !o.no_temporal;
+  po.drift_sd_per_sqrt_s = o.drift;
+  auto pipeline = FramePipeline::Create(po, templates, model, info.is_still);
+  if (!pipeline) {
+    s.error = pipeline.error().message;
     return s;
   }
   // Rows are flushed as they go, so an interruption keeps what was computed.
@@ -323,7 +307,7 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     return s;
   }
   if (o.jsonl) jsonl.open((std::filesystem::path(o.output_dir) / (stem + ".pad.jsonl")).string());
-  csv << Header();
+  csv << PadCsvHeader();
   FapStream fap;
   fap.name = stem;
   fap.fps = info.fps > 0 ? info.fps : SourceOptions().image_sequence_fps;
@@ -349,8 +333,6 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     co.look_at_mm = Eigen::Vector3d(0, -20, 55);
     resynth_camera.emplace(co);
   }
-  const double deg = 180.0 / M_PI;
-  double last_t = -1e300;
   int next_report = 10;
   while (!g_interrupted) {
     auto next = (*source)->Next();
@@ -360,47 +342,17 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     }
     if (!next->has_value()) break;
     const Frame& f = **next;
-    const FrameAnalysis a = analyzer->Analyze(f.image_bgr, f.index, f.timestamp_s, info.is_still);
-    // Stills of a folder carry increasing nominal timestamps; guard anyway.
-    const double t = std::max(f.timestamp_s, last_t + 1e-6);
-    last_t = t;
-    const bool ok = a.has_peps && a.track.landmarks_px.has_value();
-    auto est = filter->Update(t, a.peps, ok);
-    if (!est) {
-      s.error = est.error().message;
+    auto processed = pipeline->Process(f);
+    if (!processed) {
+      s.error = processed.error().message;
       break;
     }
+    const FrameAnalysis& a = processed->analysis;
+    const PadEstimate& e = processed->estimate;
+    const bool ok = processed->ok;
     ++s.frames;
-    std::string row = fmt::format("{},{:.6f},{},{:.4f}", f.index, f.timestamp_s,
-                                  TrackStateName(a.track.state), a.track.confidence);
-    if (a.pose) {
-      row += fmt::format(",{:.2f},{:.2f},{:.2f}", a.pose->yaw_rad * deg, a.pose->pitch_rad * deg,
-                         a.pose->roll_rad * deg);
-    } else {
-      row += ",,,";
-    }
-    for (const PepInfo& p : PepTable()) row += fmt::format(",{:.5f}", a.peps.value[p.id]);
-    for (const PepInfo& p : PepTable()) row += fmt::format(",{:.4f}", a.peps.confidence[p.id]);
-    const PadEstimate& e = *est;
-    row += fmt::format(",{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{},{},{}\n", e.pad.p, e.pad.a,
-                       e.pad.d, e.sigma.p, e.sigma.a, e.sigma.d,
-                       std::isnan(e.residual_rms) ? std::string() : fmt::format("{:.4f}", e.residual_rms),
-                       e.nearest_word, NeutralModeName(a.neutral_mode));
-    csv << row;
-    if (jsonl.is_open()) {
-      nlohmann::ordered_json j;
-      j["frame"] = f.index;
-      j["timestamp"] = f.timestamp_s;
-      j["state"] = TrackStateName(a.track.state);
-      j["confidence"] = a.track.confidence;
-      nlohmann::ordered_json peps = nlohmann::ordered_json::object();
-      for (const PepInfo& p : PepTable()) peps[std::string(p.code)] = a.peps.value[p.id];
-      j["peps"] = peps;
-      j["pad"] = {e.pad.p, e.pad.a, e.pad.d};
-      j["sigma"] = {e.sigma.p, e.sigma.a, e.sigma.d};
-      j["nearest_word"] = std::string(e.nearest_word);
-      jsonl << j.dump() << "\n";
-    }
+    csv << PadCsvRow(f, *processed);
+    if (jsonl.is_open()) jsonl << PadJsonRow(f, *processed).dump() << "\n";
     if (s.frames % 25 == 0) {
       csv.flush();
       if (jsonl.is_open()) jsonl.flush();
@@ -412,14 +364,15 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
       fap.frames.push_back(ff);
     }
     if (resynth_renderer) {
-      auto img = resynth_renderer->Render(PepsToFaps(templates, PadToPeps(model, e.pad)), *resynth_camera);
+      auto img =
+          resynth_renderer->Render(PepsToFaps(templates, PadToPeps(model, e.pad)), *resynth_camera);
       if (!img) {
         s.error = "--resynth: " + img.error().message;
         break;
       }
-      const cv::Mat frame = ResynthFrame(f.image_bgr, a.track.landmarks_px, *img,
-                                         fmt::format("P {:.2f} A {:.2f} D {:.2f} {}", e.pad.p, e.pad.a,
-                                                     e.pad.d, e.nearest_word));
+      const cv::Mat frame = ResynthFrame(
+          f.image_bgr, a.track.landmarks_px, *img,
+          fmt::format("P {:.2f} A {:.2f} D {:.2f} {}", e.pad.p, e.pad.a, e.pad.d, e.nearest_word));
       if (!resynth_video) {
         auto v = VideoExporter::Open(o.resynth, frame.cols, frame.rows, fap.fps);
         if (!v) {
@@ -477,7 +430,8 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
   }
   if (!csv) s.error = s.csv + ": write failed";
   if (resynth_video) {
-    if (Status st = resynth_video->Close(); !st && s.error.empty()) s.error = "--resynth: " + st.error().message;
+    if (Status st = resynth_video->Close(); !st && s.error.empty())
+      s.error = "--resynth: " + st.error().message;
   }
   resynth_renderer.reset();  // one GL context per thread at a time
   if (!s.error.empty() || s.interrupted) return s;
@@ -499,8 +453,9 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
       return s;
     }
   }
-  if (Status st = WriteFileAtomic(OutPath(o, input, ".done").string(),
-                                  fmt::format("frames {}\ntracked {}\n{}", s.frames, s.tracked, Settings(o)));
+  if (Status st = WriteFileAtomic(
+          OutPath(o, input, ".done").string(),
+          fmt::format("frames {}\ntracked {}\n{}", s.frames, s.tracked, Settings(o)));
       !st) {
     s.error = st.error().message;
   }
@@ -510,7 +465,7 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
 // Folders holding video files expand to those files (sorted by name); other
 // inputs stay as they are (a folder of images is one image sequence).
 std::vector<std::string> ExpandInputs(const std::vector<std::string>& inputs) {
-  static const std::vector<std::string> kVideo = {".mp4", ".avi", ".mov", ".mkv", ".flv",
+  static const std::vector<std::string> kVideo = {".mp4",  ".avi", ".mov", ".mkv",  ".flv",
                                                   ".webm", ".m4v", ".mpg", ".mpeg", ".wmv"};
   std::vector<std::string> out;
   for (const std::string& in : inputs) {
@@ -523,8 +478,10 @@ std::vector<std::string> ExpandInputs(const std::vector<std::string>& inputs) {
     for (const auto& entry : std::filesystem::directory_iterator(in, ec)) {
       if (!entry.is_regular_file(ec)) continue;
       std::string ext = entry.path().extension().string();
-      std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-      if (std::find(kVideo.begin(), kVideo.end(), ext) != kVideo.end()) videos.push_back(entry.path().string());
+      std::transform(ext.begin(), ext.end(), ext.begin(),
+                     [](unsigned char c) { return std::tolower(c); });
+      if (std::find(kVideo.begin(), kVideo.end(), ext) != kVideo.end())
+        videos.push_back(entry.path().string());
     }
     std::sort(videos.begin(), videos.end());
     if (videos.empty()) {
@@ -542,7 +499,8 @@ int RunAnalyze(const AnalyzeOptions& options) {
   {
     // Outputs are named by stem: two inputs with one stem would overwrite each other.
     std::vector<std::string> stems;
-    for (const std::string& in : o.inputs) stems.push_back(std::filesystem::path(in).stem().string());
+    for (const std::string& in : o.inputs)
+      stems.push_back(std::filesystem::path(in).stem().string());
     std::sort(stems.begin(), stems.end());
     if (auto dup = std::adjacent_find(stems.begin(), stems.end()); dup != stems.end()) {
       std::cerr << "padface analyze: two inputs named '" << *dup
@@ -567,7 +525,8 @@ int RunAnalyze(const AnalyzeOptions& options) {
   auto templates = LoadPepFap(o.models);
   auto model = LoadPadPep(o.models);
   if (!templates || !model) {
-    std::cerr << "padface analyze: " << (templates ? model.error() : templates.error()).message << "\n";
+    std::cerr << "padface analyze: " << (templates ? model.error() : templates.error()).message
+              << "\n";
     return kExitFailure;
   }
   std::error_code ec;
@@ -578,9 +537,11 @@ int RunAnalyze(const AnalyzeOptions& options) {
   }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  const int jobs = o.jobs > 0 ? o.jobs
-                              : std::max(1, std::min<int>(static_cast<int>(o.inputs.size()),
-                                                          static_cast<int>(std::thread::hardware_concurrency())));
+  const int jobs =
+      o.jobs > 0
+          ? o.jobs
+          : std::max(1, std::min<int>(static_cast<int>(o.inputs.size()),
+                                      static_cast<int>(std::thread::hardware_concurrency())));
   std::vector<FileSummary> results(o.inputs.size());
   std::atomic<size_t> next{0};
   size_t finished = 0;  // guarded by `log`
@@ -594,8 +555,9 @@ int RunAnalyze(const AnalyzeOptions& options) {
         const FileSummary& r = results[i];
         const std::string count = fmt::format("[{}/{}]", ++finished, o.inputs.size());
         if (r.skipped) {
-          std::cerr << fmt::format("padface analyze: {} {}: already done, skipped (--force redoes it)\n",
-                                   count, r.input);
+          std::cerr << fmt::format(
+              "padface analyze: {} {}: already done, skipped (--force redoes it)\n", count,
+              r.input);
         } else if (!r.error.empty()) {
           std::cerr << "padface analyze: " << count << " " << r.input << ": " << r.error << "\n";
         } else {
@@ -625,7 +587,9 @@ int RunAnalyze(const AnalyzeOptions& options) {
     e.input = name;
     if (!r.html.empty() && std::filesystem::exists(r.html))
       e.html = std::filesystem::path(r.html).filename().string();
-    e.status = r.skipped ? "skipped (already done)" : r.error.empty() ? "done" : "error: " + r.error;
+    e.status = r.skipped         ? "skipped (already done)"
+               : r.error.empty() ? "done"
+                                 : "error: " + r.error;
     e.has_summary = !r.skipped && r.error.empty();
     e.frames = r.frames;
     e.with_face = r.tracked;
@@ -655,8 +619,10 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
   CLI::App* sub = app.add_subcommand(
       "analyze", "PAD with sigmas per frame from video files or images: one CSV per input");
   sub->add_option("inputs", o->inputs, "video files, images or image folders")->required();
-  sub->add_option("-o,--output-dir", o->output_dir, "folder for the outputs (<input>.pad.csv, ...)")->capture_default_str();
-  sub->add_option("--neutral", o->neutral, "neutral image(s) of the person (else the stranger default)");
+  sub->add_option("-o,--output-dir", o->output_dir, "folder for the outputs (<input>.pad.csv, ...)")
+      ->capture_default_str();
+  sub->add_option("--neutral", o->neutral,
+                  "neutral image(s) of the person (else the stranger default)");
   sub->add_flag("--jsonl", o->jsonl, "also write <input>.pad.jsonl (JSON Lines)");
   sub->add_flag("--fap", o->fap,
                 "also write <input>.fap: the re-synthesised animation (MPEG-4 FAP text file)");
@@ -666,9 +632,10 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
   sub->add_option("--keyframes", o->keyframes, "keyframes per report")
       ->capture_default_str()
       ->check(CLI::Range(1, 12));
-  sub->add_option("--resynth", o->resynth,
-                  "video (.mp4/.avi) of the input | its landmarks | the avatar at the estimated PAD "
-                  "(one input)");
+  sub->add_option(
+      "--resynth", o->resynth,
+      "video (.mp4/.avi) of the input | its landmarks | the avatar at the estimated PAD "
+      "(one input)");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
   sub->add_flag("--no-temporal", o->no_temporal, "per-frame PAD, no temporal prior");
   sub->add_option("--drift", o->drift, "temporal prior: PAD drift per sqrt(second)")

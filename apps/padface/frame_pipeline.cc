@@ -1,0 +1,96 @@
+#include "frame_pipeline.h"
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "neutral_images.h"
+
+namespace padface::app {
+
+Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
+                                              const PepFapTemplates& templates,
+                                              const PadPepModel& model, bool is_still) {
+  auto analyzer = FaceAnalyzer::Create(
+      options.analyzer, templates,
+      NeutralEstimator::Stranger(DefaultNeutralFacePrior(), options.analyzer.stranger));
+  if (!analyzer) return analyzer.error();
+  if (!options.neutral_images.empty()) {
+    if (Status st = UseNeutralImages(*analyzer, options.neutral_images); !st) return st.error();
+  }
+  auto estimator = PadEstimator::Create(model, {});
+  if (!estimator) return estimator.error();
+  PadFilterOptions fo;
+  fo.temporal = options.temporal && !is_still;
+  fo.drift_sd_per_sqrt_s = options.drift_sd_per_sqrt_s;
+  auto filter = PadFilter::Create(*estimator, fo);
+  if (!filter) return filter.error();
+  return FramePipeline(std::move(*analyzer), std::move(*filter), is_still);
+}
+
+Expected<PipelineFrame> FramePipeline::Process(const Frame& f) {
+  PipelineFrame out;
+  out.analysis = analyzer_.Analyze(f.image_bgr, f.index, f.timestamp_s, is_still_);
+  // Stills of a folder carry increasing nominal timestamps; guard anyway.
+  const double t = std::max(f.timestamp_s, last_t_ + 1e-6);
+  last_t_ = t;
+  out.ok = out.analysis.has_peps && out.analysis.track.landmarks_px.has_value();
+  auto est = filter_.Update(t, out.analysis.peps, out.ok);
+  if (!est) return est.error();
+  out.estimate = std::move(*est);
+  return out;
+}
+
+void FramePipeline::Reset() {
+  analyzer_.Reset();
+  filter_.Reset();
+}
+
+std::string PadCsvHeader() {
+  std::string h = "frame,timestamp,state,confidence,yaw_deg,pitch_deg,roll_deg";
+  for (const PepInfo& p : PepTable()) h += "," + std::string(p.code);
+  for (const PepInfo& p : PepTable()) h += ",conf_" + std::string(p.code);
+  return h + ",P,A,D,sigma_P,sigma_A,sigma_D,residual,nearest_word,neutral_mode\n";
+}
+
+std::string PadCsvRow(const Frame& f, const PipelineFrame& p) {
+  const FrameAnalysis& a = p.analysis;
+  const PadEstimate& e = p.estimate;
+  constexpr double kDeg = 180.0 / M_PI;
+  std::string row = fmt::format("{},{:.6f},{},{:.4f}", f.index, f.timestamp_s,
+                                TrackStateName(a.track.state), a.track.confidence);
+  if (a.pose) {
+    row += fmt::format(",{:.2f},{:.2f},{:.2f}", a.pose->yaw_rad * kDeg, a.pose->pitch_rad * kDeg,
+                       a.pose->roll_rad * kDeg);
+  } else {
+    row += ",,,";
+  }
+  for (const PepInfo& pi : PepTable()) row += fmt::format(",{:.5f}", a.peps.value[pi.id]);
+  for (const PepInfo& pi : PepTable()) row += fmt::format(",{:.4f}", a.peps.confidence[pi.id]);
+  row += fmt::format(
+      ",{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{},{},{}\n", e.pad.p, e.pad.a, e.pad.d, e.sigma.p,
+      e.sigma.a, e.sigma.d,
+      std::isnan(e.residual_rms) ? std::string() : fmt::format("{:.4f}", e.residual_rms),
+      e.nearest_word, NeutralModeName(a.neutral_mode));
+  return row;
+}
+
+nlohmann::ordered_json PadJsonRow(const Frame& f, const PipelineFrame& p) {
+  const FrameAnalysis& a = p.analysis;
+  const PadEstimate& e = p.estimate;
+  nlohmann::ordered_json j;
+  j["frame"] = f.index;
+  j["timestamp"] = f.timestamp_s;
+  j["state"] = TrackStateName(a.track.state);
+  j["confidence"] = a.track.confidence;
+  nlohmann::ordered_json peps = nlohmann::ordered_json::object();
+  for (const PepInfo& pi : PepTable()) peps[std::string(pi.code)] = a.peps.value[pi.id];
+  j["peps"] = peps;
+  j["pad"] = {e.pad.p, e.pad.a, e.pad.d};
+  j["sigma"] = {e.sigma.p, e.sigma.a, e.sigma.d};
+  j["nearest_word"] = std::string(e.nearest_word);
+  return j;
+}
+
+}  // namespace padface::app

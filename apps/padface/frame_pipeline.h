@@ -1,0 +1,65 @@
+#pragma once
+// FramePipeline: one frame in, tracking + PEPs + PAD out. The per-frame path
+// that analyze, replay and live share, so that the three cannot drift apart:
+//   Frame --FaceAnalyzer--> FrameAnalysis (state, landmarks, pose, PEPs)
+//         --PadFilter (Ceres inverse + temporal prior)--> PadEstimate
+// and the one CSV / JSON Lines row format of a processed frame.
+// THREAD SAFETY: one thread per pipeline; move-only.
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "padface/capture/frame_source.h"
+#include "padface/core/model_files.h"
+#include "padface/core/status.h"
+#include "padface/inverse/estimator.h"
+#include "padface/tracking/face_analyzer.h"
+
+namespace padface::app {
+
+struct PipelineOptions {
+  std::vector<std::string> neutral_images;  // empty: the stranger default
+  bool temporal = true;                     // PAD temporal prior (never on stills)
+  double drift_sd_per_sqrt_s = PadFilterOptions().drift_sd_per_sqrt_s;
+  AnalyzerOptions analyzer;
+};
+
+struct PipelineFrame {
+  FrameAnalysis analysis;
+  PadEstimate estimate;
+  bool ok = false;  // a face with PEPs was measured and used
+};
+
+class FramePipeline {
+ public:
+  // is_still: the input is a single image or an image folder (exhaustive
+  // detection, no temporal filters). Fails with the neutral image or model
+  // that is unusable.
+  static Expected<FramePipeline> Create(const PipelineOptions& options,
+                                        const PepFapTemplates& templates, const PadPepModel& model,
+                                        bool is_still);
+
+  // Timestamps must increase; a repeated one is nudged forward by 1 us.
+  Expected<PipelineFrame> Process(const Frame& frame);
+
+  FaceAnalyzer& analyzer() { return analyzer_; }
+  // Forget the track and the PAD state (e.g. after a camera came back).
+  void Reset();
+
+ private:
+  FramePipeline(FaceAnalyzer analyzer, PadFilter filter, bool is_still)
+      : analyzer_(std::move(analyzer)), filter_(std::move(filter)), is_still_(is_still) {}
+  FaceAnalyzer analyzer_;
+  PadFilter filter_;
+  bool is_still_;
+  double last_t_ = -1e300;
+};
+
+// The per-frame CSV (header ends with a newline; a row too).
+std::string PadCsvHeader();
+std::string PadCsvRow(const Frame& frame, const PipelineFrame& p);
+// The same frame as one JSON object (for --jsonl).
+nlohmann::ordered_json PadJsonRow(const Frame& frame, const PipelineFrame& p);
+
+}  // namespace padface::app
