@@ -25,3 +25,10 @@ target_link_libraries(padface_bench_render PRIVATE
 add_executable(padface_bench_render_dlib bench_render_dlib.cc)
 target_link_libraries(padface_bench_render_dlib PRIVATE
   padface_core padface_synth padface_render dlib::dlib)
+
+# The live loop: fps and frame-arrival-to-avatar-drawn latency at 640x480
+# (re-runs itself under xvfb-run without a display).
+add_executable(padface_bench_live bench_live.cc)
+target_link_libraries(padface_bench_live PRIVATE padface_live opencv_imgproc opencv_videoio)
+target_compile_definitions(padface_bench_live PRIVATE
+  PADFACE_BENCH_DATA_ROOT="${PADFACE_DATA_ROOT}")

@@ -20,6 +20,7 @@ add_library(padface_render
   src/gl_context.cc
   src/renderer.cc
   src/export.cc
+  src/window_image.cc
 )
 target_include_directories(padface_render PUBLIC include PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(padface_render

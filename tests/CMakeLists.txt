@@ -130,3 +130,14 @@ set_tests_properties(cli.analyze.crema_d PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 
 add_test(NAME cli.analyze.batch
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analyze_batch_test.sh $<TARGET_FILE:padface> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.analyze.batch PROPERTIES TIMEOUT 600)
+
+# The live puppeteer and recording: mailbox, session keys and modes, the
+# lossless recorder, `padface record`, and `padface live` in a window (it
+# runs xvfb-run itself) and without a display. Data tests skip without data.
+add_executable(padface_live_tests live_test.cc)
+target_link_libraries(padface_live_tests PRIVATE
+  padface_live padface_test_support opencv_imgcodecs opencv_videoio nlohmann_json::nlohmann_json)
+target_compile_definitions(padface_live_tests PRIVATE
+  PADFACE_BIN="$<TARGET_FILE:padface>" PADFACE_XVFB_RUN="${PADFACE_XVFB_RUN}")
+add_dependencies(padface_live_tests padface)
+gtest_discover_tests(padface_live_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

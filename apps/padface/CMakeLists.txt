@@ -1,7 +1,6 @@
 add_executable(padface
   main.cc
   cmd_analyze.cc
-  frame_pipeline.cc
   cmd_cameras.cc
   cmd_db.cc
   cmd_emotion.cc
@@ -11,9 +10,25 @@ add_executable(padface
   cmd_render.cc
   cmd_track.cc
   cmd_train.cc
+  cmd_live.cc
+  cmd_record.cc
 )
 target_link_libraries(padface PRIVATE
   padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
   padface_camera padface_database
-  padface_report opencv_imgproc opencv_imgcodecs opencv_videoio
+  padface_live padface_report opencv_imgproc opencv_imgcodecs opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+
+# padface_live: the per-frame pipeline and the live loop (window, threads,
+# panels, recording), shared by the padface binary, its tests and bench_live.
+add_library(padface_live STATIC
+  frame_pipeline.cc
+  live_capture.cc
+  live_loop.cc
+  live_session.cc
+  live_view.cc
+)
+target_include_directories(padface_live PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(padface_live PUBLIC
+  padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
+  padface_camera opencv_imgproc fmt::fmt nlohmann_json::nlohmann_json)

@@ -39,6 +39,7 @@
 
 #include "commands.h"
 #include "frame_pipeline.h"
+#include "live_view.h"
 #include "model_options.h"
 #include "padface/capture/frame_source.h"
 #include "padface/core/fap_file.h"
@@ -176,34 +177,7 @@ cv::Mat FaceThumbnail(const cv::Mat& bgr, const std::optional<Landmarks68>& lm) 
   return out;
 }
 
-constexpr int kResynthPx = 360;
-
-// One frame of --resynth: the input, the input with its landmarks and the
-// avatar, each kResynthPx high, side by side.
-cv::Mat ResynthFrame(const cv::Mat& bgr, const std::optional<Landmarks68>& lm,
-                     const cv::Mat& avatar, const std::string& label) {
-  const double scale = static_cast<double>(kResynthPx) / bgr.rows;
-  cv::Mat in;
-  cv::resize(
-      bgr, in,
-      cv::Size(std::max(2, static_cast<int>(std::lround(bgr.cols * scale))) & ~1, kResynthPx), 0, 0,
-      cv::INTER_AREA);
-  cv::Mat marked = in.clone();
-  if (lm) {
-    for (int k = 0; k < kLandmarkCount; ++k)
-      cv::circle(marked, cv::Point2d((*lm)[k].x * scale, (*lm)[k].y * scale), 2,
-                 cv::Scalar(0, 255, 0), -1, cv::LINE_AA);
-  } else {
-    cv::putText(marked, "no face", cv::Point(10, 30), cv::FONT_HERSHEY_SIMPLEX, 0.8,
-                cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
-  }
-  cv::Mat av = avatar.clone();
-  cv::putText(av, label, cv::Point(8, kResynthPx - 12), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-              cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
-  cv::Mat out;
-  cv::hconcat(std::vector<cv::Mat>{in, marked, av}, out);
-  return out;
-}
+constexpr int kResynthPx = kSideBySidePx;
 
 Status WriteJpeg(const std::filesystem::path& path, const cv::Mat& bgr) {
   std::vector<uchar> buf;
@@ -370,7 +344,7 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
         s.error = "--resynth: " + img.error().message;
         break;
       }
-      const cv::Mat frame = ResynthFrame(
+      const cv::Mat frame = SideBySideFrame(
           f.image_bgr, a.track.landmarks_px, *img,
           fmt::format("P {:.2f} A {:.2f} D {:.2f} {}", e.pad.p, e.pad.a, e.pad.d, e.nearest_word));
       if (!resynth_video) {

@@ -22,5 +22,7 @@ void AddCamerasCommand(CLI::App& app, int* rc);
 void AddTrackCommand(CLI::App& app, int* rc);
 void AddEstimateCommand(CLI::App& app, int* rc);
 void AddRenderCommand(CLI::App& app, int* rc);
+void AddLiveCommand(CLI::App& app, int* rc);
+void AddRecordCommand(CLI::App& app, int* rc);
 
 }  // namespace padface::app

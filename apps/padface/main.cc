@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   AddTrackCommand(app, &rc);
   AddEstimateCommand(app, &rc);
   AddRenderCommand(app, &rc);
+  AddLiveCommand(app, &rc);
+  AddRecordCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

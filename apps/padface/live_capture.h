@@ -1,0 +1,33 @@
+#pragma once
+// The live loop's input: a V4L2 camera (--camera DEV) or a video file played
+// as if it were one (--source FILE), plus what a recording of it records
+// about it (RecordingSource). Kept in its own translation unit: the V4L2
+// camera's CameraOptions and the avatar camera's share a name.
+// THREAD SAFETY: plain functions; the returned source is single-threaded.
+
+#include <memory>
+#include <string>
+
+#include "padface/capture/frame_source.h"
+#include "padface/capture/recording_writer.h"
+
+namespace padface::app {
+
+struct LiveInput {
+  std::string camera;  // device path (/dev/video0, /dev/v4l/by-id/...); or
+  std::string file;    // a video file
+  bool is_camera() const { return !camera.empty(); }
+  const std::string& path() const { return is_camera() ? camera : file; }
+};
+
+struct OpenedInput {
+  std::unique_ptr<FrameSource> source;
+  RecordingSource recording;  // kind, format, size, rate, camera identity
+};
+
+// Opens the camera (640x480 at 30 fps asked; the nearest mode is taken) or
+// the file. Fails with the camera's or the file's message (missing, busy,
+// not a capture device, no usable format, undecodable).
+Expected<OpenedInput> OpenLiveInput(const LiveInput& input);
+
+}  // namespace padface::app

@@ -1,0 +1,73 @@
+#pragma once
+// The live puppeteer loop behind `padface live` (and its benchmark).
+//
+// With a display: one GLFW window, three threads, newest frame wins:
+//   capture thread   source.Next() (a file is paced by its timestamps, as a
+//                    camera would deliver it), recording (r key / --record)
+//       --Mailbox<Captured>-->
+//   processing thread FramePipeline (landmarks, pose, PEPs, PAD + sigmas),
+//                    neutral calibration (n key)
+//       --Mailbox<Processed>-->
+//   main thread      keys (LiveSession), avatar (Renderer), window panels
+//                    (ComposeLiveWindow -> WindowImage), screenshot.
+// A stage that is slower than its input sees the newest frame; the frames it
+// skipped are counted (dropped). A camera that goes away leaves the window
+// up with "camera disconnected, waiting" and is reopened every second.
+// Without a display (or with headless): every frame of the source, in order,
+// through the same pipeline into the side-by-side video (input | landmarks
+// and head axes | avatar) rendered with EGL.
+// THREAD SAFETY: RunLive is called from the main thread (GLFW's rule).
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "live_capture.h"
+#include "live_session.h"
+#include "padface/core/model_files.h"
+
+namespace padface::app {
+
+struct LiveOptions {
+  LiveInput input;
+  LiveSessionOptions session;
+  std::vector<std::string> neutral;  // --neutral images (else the stranger default)
+  double seconds = 0;      // > 0: stop after this long (wall clock; headless: source time)
+  bool loop = false;       // --source: start again at the end
+  std::string screenshot;  // PNG of the last window frame, written on exit
+  std::string record;      // first recording's path (empty: out/recordings/live-N.mkv)
+  std::string output = "out/live.mp4";  // the no-display video
+  bool headless = false;                // the no-display path even with a display
+  double calibration_s = 2.0;           // n: neutral calibration window, seconds
+};
+
+struct LiveStats {
+  bool windowed = false;
+  std::string gl;        // the GL context's description
+  std::string output;    // headless: the video written
+  int captured = 0;      // frames read from the source
+  int processed = 0;     // frames through the pipeline
+  int drawn = 0;         // avatar frames drawn
+  uint64_t dropped = 0;  // frames skipped (capture->processing and processing->render)
+  double wall_s = 0;
+  double fps = 0;  // drawn / wall_s
+  double latency_median_ms = std::numeric_limits<double>::quiet_NaN();
+  double latency_p95_ms = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::string> recordings;  // files recorded (each with its .json sidecar)
+  std::string screenshot;
+};
+
+// True when DISPLAY or WAYLAND_DISPLAY is set.
+bool HaveDisplay();
+
+// Runs the loop until q/Esc, --seconds, or the end of the source. Fails
+// (before any window) when the input, the neutral images or the models are
+// unusable; later failures (GL, recording) also end it with an error.
+Expected<LiveStats> RunLive(const LiveOptions& options, const PepFapTemplates& templates,
+                            const PadPepModel& model);
+
+// The n-th recording's path: `first` for n = 0, else with "-<n+1>" before
+// the extension; empty `first`: out/recordings/live-<n+1>.mkv.
+std::string RecordingPath(const std::string& first, int n);
+
+}  // namespace padface::app

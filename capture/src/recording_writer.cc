@@ -1,0 +1,109 @@
+#include "padface/capture/recording_writer.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "padface/core/io.h"
+
+namespace padface {
+
+std::string RecordingSidecarPath(const std::string& video_path) { return video_path + ".json"; }
+
+struct RecordingWriter::Impl {
+  std::string path;
+  RecordingSource source;
+  RecordingWriterOptions options;
+  cv::VideoWriter video;
+  std::vector<double> timestamps_s;
+  std::vector<int> source_index;
+  double first_timestamp_s = 0.0;
+  bool closed = false;
+
+  std::string Sidecar() const {
+    nlohmann::ordered_json src;
+    src["kind"] = source.is_camera ? "camera" : "file";
+    src["path"] = source.path;
+    src["pixel_format"] = source.pixel_format;
+    src["width"] = source.width_px;
+    src["height"] = source.height_px;
+    src["fps"] = source.fps;
+    if (source.camera) {
+      src["camera"] = {{"driver", source.camera->driver},
+                       {"card", source.camera->card},
+                       {"bus_info", source.camera->bus_info}};
+    }
+    nlohmann::ordered_json j;
+    j["schema"] = "padface.recording";
+    j["version"] = 1;
+    j["padface_version"] = PADFACE_VERSION;
+    j["source"] = src;
+    j["codec"] = "FFV1";
+    j["container"] = "matroska";
+    j["frame_count"] = timestamps_s.size();
+    j["timestamps_s"] = timestamps_s;
+    j["source_frame_index"] = source_index;
+    return j.dump() + "\n";
+  }
+  Status WriteSidecar() const { return WriteFileAtomic(RecordingSidecarPath(path), Sidecar()); }
+};
+
+RecordingWriter::RecordingWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+RecordingWriter::RecordingWriter(RecordingWriter&&) noexcept = default;
+RecordingWriter& RecordingWriter::operator=(RecordingWriter&&) noexcept = default;
+RecordingWriter::~RecordingWriter() {
+  if (impl_) (void)Close();
+}
+
+Expected<RecordingWriter> RecordingWriter::Open(const std::string& video_path,
+                                                const RecordingSource& source,
+                                                const RecordingWriterOptions& options) {
+  if (source.width_px <= 0 || source.height_px <= 0 || !(source.fps > 0) ||
+      !std::isfinite(source.fps))
+    return Error{video_path + ": recording needs a frame size and a frame rate (got " +
+                 std::to_string(source.width_px) + "x" + std::to_string(source.height_px) + " at " +
+                 std::to_string(source.fps) + " fps)"};
+  if (options.flush_every_frames < 1) return Error{"flush_every_frames must be >= 1"};
+  auto impl = std::make_unique<Impl>();
+  impl->path = video_path;
+  impl->source = source;
+  impl->options = options;
+  impl->video.open(video_path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
+                   source.fps, cv::Size(source.width_px, source.height_px), true);
+  if (!impl->video.isOpened())
+    return Error{video_path +
+                 ": cannot write FFV1/Matroska here (is the folder writable, and is OpenCV "
+                 "built with FFmpeg?)"};
+  return RecordingWriter(std::move(impl));
+}
+
+Status RecordingWriter::Add(const cv::Mat& image_bgr, double timestamp_s, int source_frame_index) {
+  Impl& m = *impl_;
+  if (m.closed) return Error{m.path + ": recording already closed"};
+  if (image_bgr.type() != CV_8UC3 || image_bgr.cols != m.source.width_px ||
+      image_bgr.rows != m.source.height_px)
+    return Error{m.path + ": frame " + std::to_string(source_frame_index) + " is " +
+                 std::to_string(image_bgr.cols) + "x" + std::to_string(image_bgr.rows) +
+                 ", the recording " + std::to_string(m.source.width_px) + "x" +
+                 std::to_string(m.source.height_px) + " BGR8"};
+  if (m.timestamps_s.empty()) m.first_timestamp_s = timestamp_s;
+  m.video.write(image_bgr);
+  m.timestamps_s.push_back(timestamp_s - m.first_timestamp_s);
+  m.source_index.push_back(source_frame_index);
+  if (m.timestamps_s.size() % static_cast<size_t>(m.options.flush_every_frames) == 0)
+    return m.WriteSidecar();
+  return Status::Ok();
+}
+
+Status RecordingWriter::Close() {
+  Impl& m = *impl_;
+  if (m.closed) return Status::Ok();
+  m.closed = true;
+  m.video.release();
+  return m.WriteSidecar();
+}
+
+int RecordingWriter::frame_count() const { return static_cast<int>(impl_->timestamps_s.size()); }
+const std::string& RecordingWriter::video_path() const { return impl_->path; }
+
+}  // namespace padface
