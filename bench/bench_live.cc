@@ -91,6 +91,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   Print("window (GLFW, 3 threads, paced)", *w);
+  fmt::print("window: per drawn frame: avatar {:.1f} ms, panels + window {:.1f} ms (medians)\n",
+             w->avatar_ms_median, w->present_ms_median);
   fmt::print("window: GL {}\n", w->gl);
   o.headless = true;
   o.output = (fs::temp_directory_path() / "padface_bench_live.mp4").string();

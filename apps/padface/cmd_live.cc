@@ -64,6 +64,9 @@ int RunLiveCommand(LiveCmdOptions& c) {
   if (std::isfinite(s.latency_median_ms))
     fmt::print("live: latency frame arrival -> avatar drawn: median {:.1f} ms, p95 {:.1f} ms\n",
                s.latency_median_ms, s.latency_p95_ms);
+  if (std::isfinite(s.avatar_ms_median))
+    fmt::print("live: per drawn frame: avatar {:.1f} ms, panels + window {:.1f} ms (medians)\n",
+               s.avatar_ms_median, s.present_ms_median);
   for (const std::string& r : s.recordings) fmt::print("live: recorded {} (+ {}.json)\n", r, r);
   if (!s.screenshot.empty()) fmt::print("live: screenshot {}\n", s.screenshot);
   fmt::print("live: GL {}\n", s.gl);

@@ -34,8 +34,9 @@ using Clock = std::chrono::steady_clock;
 // The window's avatar is rendered at this size and scaled up to its panel:
 // llvmpipe's render + readback time grows with the pixels (about 76 ms at
 // 640x480 with 4x MSAA on the 2-core machine).
-constexpr int kAvatarRenderWidth = 480;
-constexpr int kAvatarRenderHeight = 360;
+constexpr int kAvatarRenderWidth = 400;
+constexpr int kAvatarRenderHeight = 300;
+constexpr int kAvatarSamples = 2;  // MSAA
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
@@ -72,8 +73,8 @@ CameraOptions AvatarCamera(int width, int height, const AvatarPose& pose) {
   CameraOptions co;
   co.width = width;
   co.height = height;
-  co.view_height_mm /= 1.6;
-  co.look_at_mm = Eigen::Vector3d(0, -20, 55);
+  co.view_height_mm /= width > height ? 1.2 : 1.6;
+  co.look_at_mm = Eigen::Vector3d(0, width > height ? -12 : -20, 55);
   co.yaw_deg = std::clamp(pose.yaw_deg, -60.0, 60.0);
   co.pitch_deg = std::clamp(pose.pitch_deg, -45.0, 45.0);
   co.roll_deg = std::clamp(pose.roll_deg, -45.0, 45.0);
@@ -88,6 +89,12 @@ AvatarPose PoseOf(const LiveSession& session, const FrameAnalysis& a) {
 std::optional<Peps> MeasuredPeps(const FrameAnalysis& a) {
   if (!a.has_peps) return std::nullopt;
   return a.peps.value;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
 }
 
 void Percentiles(std::vector<double> v, LiveStats* s) {
@@ -348,7 +355,9 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
   stats.gl = win->Describe();
   auto avatar = Avatar::Build();
   if (!avatar) return avatar.error();
-  auto renderer = Renderer::Create(*avatar);
+  RenderOptions ro;
+  ro.samples = kAvatarSamples;
+  auto renderer = Renderer::Create(*avatar, ro);
   if (!renderer) return renderer.error();
   auto blit = WindowImage::Create();
   if (!blit) return blit.error();
@@ -359,7 +368,7 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
   std::thread processing(ProcessLoop, std::cref(o), std::move(pipeline), &sh);
 
   AvatarFrame avatar_frame = avatar->NeutralFrame();
-  std::vector<double> latencies;
+  std::vector<double> latencies, avatar_ms, present_ms;
   std::deque<Clock::time_point> recent;  // draw times of the last second
   std::deque<double> recent_latency;
   std::optional<Processed> last;
@@ -394,13 +403,15 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
     if (!r && sh.results.closed()) break;  // the source ended (or failed)
     const bool periodic = Seconds(now - last_present) > 0.25 || status != status_shown;
     if (!r && !periodic) continue;
+    const auto t_avatar = Clock::now();
     if (r) {
       last = std::move(r);
       const FrameAnalysis& a = last->result.analysis;
       avatar->Deform(PepsToFaps(templates, session.AvatarPeps(model, last->result.estimate.pad,
                                                               MeasuredPeps(a))),
                      &avatar_frame);
-      const Camera camera(AvatarCamera(kAvatarRenderWidth, kAvatarRenderHeight, PoseOf(session, a)));
+      const Camera camera(
+          AvatarCamera(kAvatarRenderWidth, kAvatarRenderHeight, PoseOf(session, a)));
       if (failure = renderer->Draw(avatar_frame, camera); !failure) break;
       auto img = renderer->ReadImage();
       if (!img) {
@@ -408,7 +419,9 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
         break;
       }
       avatar_img = std::move(*img);
+      avatar_ms.push_back(1e3 * Seconds(Clock::now() - t_avatar));
     }
+    const auto t_present = Clock::now();
     LiveView v;
     if (last) {
       v.camera_bgr = last->frame.image_bgr.clone();
@@ -439,6 +452,7 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
       break;
     win->SwapBuffers();
     last_present = Clock::now();
+    present_ms.push_back(1e3 * Seconds(last_present - t_present));
     status_shown = status;
     if (r) {
       ++stats.drawn;
@@ -472,6 +486,8 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
   stats.dropped = sh.frames.dropped() + sh.results.dropped();
   stats.recordings = sh.recordings;
   stats.fps = stats.drawn / std::max(1e-9, stats.wall_s);
+  stats.avatar_ms_median = Median(avatar_ms);
+  stats.present_ms_median = Median(present_ms);
   Percentiles(std::move(latencies), &stats);
   if (!sh.error.empty()) return Error{sh.error};
   if (!failure) return failure.error();

@@ -53,6 +53,8 @@ struct LiveStats {
   double fps = 0;  // drawn / wall_s
   double latency_median_ms = std::numeric_limits<double>::quiet_NaN();
   double latency_p95_ms = std::numeric_limits<double>::quiet_NaN();
+  double avatar_ms_median = std::numeric_limits<double>::quiet_NaN();   // deform+draw+read
+  double present_ms_median = std::numeric_limits<double>::quiet_NaN();  // compose+show+swap
   std::vector<std::string> recordings;  // files recorded (each with its .json sidecar)
   std::string screenshot;
 };
