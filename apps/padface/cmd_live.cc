@@ -64,6 +64,9 @@ int RunLiveCommand(LiveCmdOptions& c) {
   if (std::isfinite(s.latency_median_ms))
     fmt::print("live: latency frame arrival -> avatar drawn: median {:.1f} ms, p95 {:.1f} ms\n",
                s.latency_median_ms, s.latency_p95_ms);
+  if (s.disconnects > 0)
+    fmt::print("live: the camera went away {} time(s), came back {} time(s)\n", s.disconnects,
+               s.reconnects);
   if (std::isfinite(s.avatar_ms_median))
     fmt::print("live: per drawn frame: avatar {:.1f} ms, panels + window {:.1f} ms (medians)\n",
                s.avatar_ms_median, s.present_ms_median);

@@ -9,7 +9,7 @@ namespace padface::app {
 Expected<OpenedInput> OpenLiveInput(const LiveInput& input) {
   OpenedInput out;
   if (input.is_camera()) {
-    auto cam = CameraSource::Open(MakeKernelV4l2Io(), input.camera);
+    auto cam = CameraSource::Open(input.io ? input.io : MakeKernelV4l2Io(), input.camera);
     if (!cam) return cam.error();
     const V4l2Camera& c = (*cam)->camera();
     out.recording.is_camera = true;

@@ -10,12 +10,14 @@
 
 #include "padface/capture/frame_source.h"
 #include "padface/capture/recording_writer.h"
+#include "padface/capture/v4l2_io.h"
 
 namespace padface::app {
 
 struct LiveInput {
-  std::string camera;  // device path (/dev/video0, /dev/v4l/by-id/...); or
-  std::string file;    // a video file
+  std::string camera;          // device path (/dev/video0, /dev/v4l/by-id/...); or
+  std::string file;            // a video file
+  std::shared_ptr<V4l2Io> io;  // cameras: null = the kernel (libv4l2); tests: a fake device
   bool is_camera() const { return !camera.empty(); }
   const std::string& path() const { return is_camera() ? camera : file; }
 };

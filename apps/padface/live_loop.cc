@@ -192,6 +192,7 @@ struct Shared {
   std::atomic<bool> record_wanted{false};
   std::atomic<int> neutral_requests{0};
   std::atomic<int> reconnects{0};  // processing resets its state when this changes
+  std::atomic<int> disconnects{0};
   std::atomic<bool> source_ended{false};
   std::atomic<int> captured{0}, processed{0};
   Mailbox<Captured> frames;
@@ -250,6 +251,7 @@ void CaptureLoop(const LiveOptions& o, OpenedInput input, Shared* sh) {
       if (o.input.is_camera()) {
         close_writer();
         input.source.reset();
+        ++sh->disconnects;
         continue;
       }
       sh->Fail(next.error().message);
@@ -482,6 +484,8 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
     }
   }
   stats.captured = sh.captured;
+  stats.disconnects = sh.disconnects;
+  stats.reconnects = sh.reconnects;
   stats.processed = sh.processed;
   stats.dropped = sh.frames.dropped() + sh.results.dropped();
   stats.recordings = sh.recordings;

@@ -49,6 +49,8 @@ struct LiveStats {
   int processed = 0;     // frames through the pipeline
   int drawn = 0;         // avatar frames drawn
   uint64_t dropped = 0;  // frames skipped (capture->processing and processing->render)
+  int disconnects = 0;   // the camera went away while streaming
+  int reconnects = 0;    // ... and was opened again
   double wall_s = 0;
   double fps = 0;  // drawn / wall_s
   double latency_median_ms = std::numeric_limits<double>::quiet_NaN();
