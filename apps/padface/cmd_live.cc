@@ -7,7 +7,9 @@
 // video instead (input | landmarks | avatar) and says where it went.
 #include <fmt/core.h>
 
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <iostream>
 #include <memory>
 
@@ -17,6 +19,9 @@
 
 namespace padface::app {
 namespace {
+
+std::atomic<bool> g_interrupted{false};
+void OnSignal(int) { g_interrupted = true; }
 
 struct LiveCmdOptions {
   LiveOptions live;
@@ -44,6 +49,10 @@ int RunLiveCommand(LiveCmdOptions& c) {
               << "\n";
     return kExitFailure;
   }
+  // Ctrl-C ends like q: recordings closed, screenshot and figures written.
+  o.interrupted = &g_interrupted;
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
   auto stats = RunLive(o, *templates, *model);
   if (!stats) {
     std::cerr << "padface live: " << stats.error().message << "\n";

@@ -136,7 +136,7 @@ Expected<LiveStats> RunHeadless(const LiveOptions& o, OpenedInput input, FramePi
   }
   std::vector<double> latencies;
   const auto start = Clock::now();
-  while (true) {
+  while (!(o.interrupted && *o.interrupted)) {
     auto next = input.source->Next();
     if (!next) return next.error();
     if (!next->has_value()) break;
@@ -393,7 +393,7 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
           break;
       }
     }
-    if (session.quit()) break;
+    if (session.quit() || (o.interrupted && *o.interrupted)) break;
     const auto now = Clock::now();
     if (o.seconds > 0 && Seconds(now - start) >= o.seconds) break;
     {

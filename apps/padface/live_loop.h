@@ -18,6 +18,7 @@
 // and head axes | avatar) rendered with EGL.
 // THREAD SAFETY: RunLive is called from the main thread (GLFW's rule).
 
+#include <atomic>
 #include <limits>
 #include <string>
 #include <vector>
