@@ -73,8 +73,8 @@ CameraOptions AvatarCamera(int width, int height, const AvatarPose& pose) {
   CameraOptions co;
   co.width = width;
   co.height = height;
-  co.view_height_mm /= width > height ? 1.2 : 1.6;
-  co.look_at_mm = Eigen::Vector3d(0, width > height ? -12 : -20, 55);
+  co.view_height_mm /= 1.25;  // head and neck
+  co.look_at_mm = Eigen::Vector3d(0, -12, 55);
   co.yaw_deg = std::clamp(pose.yaw_deg, -60.0, 60.0);
   co.pitch_deg = std::clamp(pose.pitch_deg, -45.0, 45.0);
   co.roll_deg = std::clamp(pose.roll_deg, -45.0, 45.0);
@@ -156,12 +156,16 @@ Expected<LiveStats> RunHeadless(const LiveOptions& o, OpenedInput input, FramePi
     auto img = hr->Render(PepsToFaps(templates, peps), camera);
     if (!img) return img.error();
     const PadEstimate& e = p->estimate;
-    const cv::Mat frame =
+    cv::Mat frame =
         SideBySideFrame(f.image_bgr, a.track.landmarks_px, *img,
-                        fmt::format("P {:+.2f}+-{:.2f} A {:+.2f}+-{:.2f} D {:+.2f}+-{:.2f} {} ({})",
-                                    e.pad.p, e.sigma.p, e.pad.a, e.sigma.a, e.pad.d, e.sigma.d,
-                                    e.nearest_word, LiveModeName(session.mode())),
+                        fmt::format("P{:+.2f} A{:+.2f} D{:+.2f} sd {:.2f} {:.2f} {:.2f}", e.pad.p,
+                                    e.pad.a, e.pad.d, e.sigma.p, e.sigma.a, e.sigma.d),
                         a.pose);
+    cv::putText(frame,
+                fmt::format("{} ({})", e.tracking_ok ? std::string(e.nearest_word) : "no face",
+                            LiveModeName(session.mode())),
+                cv::Point(frame.cols - kSideBySidePx + 8, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6,
+                cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
     if (!video) {
       auto v = VideoExporter::Open(o.output, frame.cols, frame.rows, input.recording.fps);
       if (!v) return v.error();
