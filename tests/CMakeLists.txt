@@ -142,11 +142,12 @@ target_compile_definitions(padface_live_tests PRIVATE
 add_dependencies(padface_live_tests padface)
 gtest_discover_tests(padface_live_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
-# The live window with a fake camera unplugged mid-stream (under xvfb-run).
+# The live window with a fake camera unplugged mid-stream, a busy one, and a
+# fake camera recorded with its identity (under xvfb-run).
 add_executable(padface_live_window_tests fake_v4l2_device.cc live_window_test.cc)
 target_link_libraries(padface_live_window_tests PRIVATE
-  padface_live padface_test_support opencv_imgproc opencv_imgcodecs)
-add_test(NAME LiveWindow.FakeCameraUnplugAndBusy
+  padface_live padface_test_support opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+add_test(NAME LiveWindow.FakeCamera
          COMMAND ${PADFACE_XVFB_RUN} -a -s "-screen 0 1280x720x24"
                  $<TARGET_FILE:padface_live_window_tests>)
-set_tests_properties(LiveWindow.FakeCameraUnplugAndBusy PROPERTIES TIMEOUT 120)
+set_tests_properties(LiveWindow.FakeCamera PROPERTIES TIMEOUT 120)
