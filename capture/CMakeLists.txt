@@ -2,8 +2,10 @@
 # yield timestamped BGR frames. Depends on OpenCV (core, imgcodecs, videoio).
 add_library(padface_capture
   src/frame_source.cc
+  src/recording.cc
 )
 target_include_directories(padface_capture PUBLIC include)
 target_link_libraries(padface_capture
   PUBLIC padface_core opencv_core
-  PRIVATE padface_warnings opencv_imgproc opencv_imgcodecs opencv_videoio)
+  PRIVATE padface_warnings opencv_imgproc opencv_imgcodecs opencv_videoio
+  nlohmann_json::nlohmann_json)
