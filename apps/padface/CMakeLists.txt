@@ -11,6 +11,7 @@ add_executable(padface
   cmd_render.cc
   cmd_track.cc
   cmd_train.cc
+  cmd_replay.cc
 )
 target_link_libraries(padface PRIVATE
   padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking

@@ -22,5 +22,6 @@ void AddCamerasCommand(CLI::App& app, int* rc);
 void AddTrackCommand(CLI::App& app, int* rc);
 void AddEstimateCommand(CLI::App& app, int* rc);
 void AddRenderCommand(CLI::App& app, int* rc);
+void AddReplayCommand(CLI::App& app, int* rc);
 
 }  // namespace padface::app

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   AddTrackCommand(app, &rc);
   AddEstimateCommand(app, &rc);
   AddRenderCommand(app, &rc);
+  AddReplayCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
