@@ -130,3 +130,39 @@ set_tests_properties(cli.analyze.crema_d PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 
 add_test(NAME cli.analyze.batch
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analyze_batch_test.sh $<TARGET_FILE:padface> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.analyze.batch PROPERTIES TIMEOUT 600)
+
+# Recordings: the sidecar reader (capture/recording.h) on small FFV1 clips
+# written by the test.
+add_executable(padface_recording_tests recording_test.cc)
+target_link_libraries(padface_recording_tests PRIVATE
+  padface_capture padface_test_support opencv_core opencv_videoio)
+gtest_discover_tests(padface_recording_tests DISCOVERY_TIMEOUT 60)
+
+# The generator of recordings/warped_astronaut.mp4 (run by hand, output committed).
+add_executable(make_warped_clip make_warped_clip.cc)
+target_link_libraries(make_warped_clip PRIVATE
+  padface_tracking padface_capture padface_synth padface_core
+  nlohmann_json::nlohmann_json fmt::fmt opencv_imgproc opencv_videoio)
+
+# padface replay: determinism, --compare, --tol, --update-golden, sidecars,
+# and a perturbed model that must fail the comparison.
+add_test(NAME cli.replay
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_test.sh $<TARGET_FILE:padface> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.replay PROPERTIES TIMEOUT 600)
+
+# The regression suite: one test per clip of recordings/regression.json
+# (ctest -L regression). Clips from the data root skip without it.
+set(_manifest ${PROJECT_SOURCE_DIR}/recordings/regression.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_manifest})
+file(READ ${_manifest} _manifest_json)
+string(JSON _clips LENGTH "${_manifest_json}" clips)
+math(EXPR _last "${_clips} - 1")
+foreach(_i RANGE ${_last})
+  string(JSON _name GET "${_manifest_json}" clips ${_i} name)
+  string(JSON _clip GET "${_manifest_json}" clips ${_i} clip)
+  add_test(NAME regression.${_name}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression_test.sh $<TARGET_FILE:padface>
+                   ${_manifest} ${_name} ${_clip} ${PADFACE_DATA_ROOT})
+  set_tests_properties(regression.${_name} PROPERTIES
+    LABELS regression SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()
