@@ -24,5 +24,6 @@ void AddEstimateCommand(CLI::App& app, int* rc);
 void AddRenderCommand(CLI::App& app, int* rc);
 void AddLiveCommand(CLI::App& app, int* rc);
 void AddRecordCommand(CLI::App& app, int* rc);
+void AddReplayCommand(CLI::App& app, int* rc);
 
 }  // namespace padface::app

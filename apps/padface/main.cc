@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   AddRenderCommand(app, &rc);
   AddLiveCommand(app, &rc);
   AddRecordCommand(app, &rc);
+  AddReplayCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

@@ -8,8 +8,6 @@
 
 namespace padface {
 
-std::string RecordingSidecarPath(const std::string& video_path) { return video_path + ".json"; }
-
 struct RecordingWriter::Impl {
   std::string path;
   RecordingSource source;

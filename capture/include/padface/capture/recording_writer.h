@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "padface/capture/recording.h"  // RecordingSidecarPath: clip.mkv -> clip.mkv.json
 #include "padface/core/status.h"
 
 namespace padface {
@@ -47,9 +48,6 @@ struct RecordingSource {
 struct RecordingWriterOptions {
   int flush_every_frames = 30;  // sidecar rewritten this often (>= 1)
 };
-
-// The sidecar's path for a video: clip.mkv -> clip.mkv.json.
-std::string RecordingSidecarPath(const std::string& video_path);
 
 class RecordingWriter {
  public:
