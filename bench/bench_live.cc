@@ -85,15 +85,22 @@ int main(int argc, char** argv) {
   LiveOptions o;
   o.input.file = src;
   o.seconds = seconds;
-  auto w = RunLive(o, templates, model);
-  if (!w) {
-    fmt::print(stderr, "bench_live: window: {}\n", w.error().message);
-    return 1;
+  // The window with its default light avatar mesh, then with the full one.
+  for (const bool full : {false, true}) {
+    o.full_avatar = full;
+    const char* what =
+        full ? "window, full avatar mesh (--full-avatar)" : "window (GLFW, 3 threads, paced)";
+    auto w = RunLive(o, templates, model);
+    if (!w) {
+      fmt::print(stderr, "bench_live: {}: {}\n", what, w.error().message);
+      return 1;
+    }
+    Print(what, *w);
+    fmt::print("{}: per drawn frame: avatar {:.1f} ms, panels + window {:.1f} ms (medians)\n", what,
+               w->avatar_ms_median, w->present_ms_median);
+    if (!full) fmt::print("window: GL {}\n", w->gl);
   }
-  Print("window (GLFW, 3 threads, paced)", *w);
-  fmt::print("window: per drawn frame: avatar {:.1f} ms, panels + window {:.1f} ms (medians)\n",
-             w->avatar_ms_median, w->present_ms_median);
-  fmt::print("window: GL {}\n", w->gl);
+  o.full_avatar = false;
   o.headless = true;
   o.output = (fs::temp_directory_path() / "padface_bench_live.mp4").string();
   auto h = RunLive(o, templates, model);

@@ -110,6 +110,9 @@ void AddLiveCommand(CLI::App& app, int* rc) {
   sub->add_option("--record", o.record,
                   "record from the start to this .mkv (FFV1 + .json sidecar); r toggles");
   sub->add_flag("--loop", o.loop, "with --source: play the file again at its end");
+  sub->add_flag("--full-avatar", o.full_avatar,
+                "window: the full 44k-vertex avatar mesh (default: an 11k-vertex grid, faster "
+                "on software GL)");
   sub->add_flag("--headless", o.headless, "write the side-by-side video even with a display");
   sub->add_option("-o,--output", o.output, "the side-by-side video without a display")
       ->capture_default_str();

@@ -37,6 +37,9 @@ using Clock = std::chrono::steady_clock;
 constexpr int kAvatarRenderWidth = 400;
 constexpr int kAvatarRenderHeight = 300;
 constexpr int kAvatarSamples = 2;  // MSAA
+// The window's lighter head grid (LiveOptions::full_avatar false).
+constexpr int kLiveAvatarColumns = 128;
+constexpr int kLiveAvatarRows = 90;
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
@@ -359,7 +362,12 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
   LiveStats stats;
   stats.windowed = true;
   stats.gl = win->Describe();
-  auto avatar = Avatar::Build();
+  AvatarOptions avatar_options;
+  if (!o.full_avatar) {
+    avatar_options.columns = kLiveAvatarColumns;
+    avatar_options.rows = kLiveAvatarRows;
+  }
+  auto avatar = Avatar::Build(avatar_options);
   if (!avatar) return avatar.error();
   RenderOptions ro;
   ro.samples = kAvatarSamples;

@@ -37,9 +37,13 @@ struct LiveOptions {
   bool loop = false;       // --source: start again at the end
   std::string screenshot;  // PNG of the last window frame, written on exit
   std::string record;      // first recording's path (empty: out/recordings/live-N.mkv)
-  std::string output = "out/live.mp4";             // the no-display video
-  bool headless = false;                           // the no-display path even with a display
-  double calibration_s = 2.0;                      // n: neutral calibration window, seconds
+  std::string output = "out/live.mp4";  // the no-display video
+  bool headless = false;                // the no-display path even with a display
+  double calibration_s = 2.0;           // n: neutral calibration window, seconds
+  // The window's avatar mesh: the full head grid (AvatarOptions' 248 x 176,
+  // 44k vertices), else a 128 x 90 grid (11k vertices) that llvmpipe draws
+  // about 2.5x faster; the FDPs stay exact either way.
+  bool full_avatar = false;
   const std::atomic<bool>* interrupted = nullptr;  // when set (SIGINT): stop as with q
 };
 
