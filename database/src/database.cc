@@ -1,13 +1,14 @@
 #include "padface/database/database.h"
 
+#include <fmt/core.h>
+
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <sstream>
-
-#include <fmt/core.h>
-#include <opencv2/imgproc.hpp>
 
 #include "padface/capture/frame_source.h"
 #include "padface/core/csv.h"
@@ -32,8 +33,9 @@ Expected<std::optional<std::array<double, kRatedEmotions>>> Ratings(const CsvTab
     auto c = t.Column(kRatedEmotionNames[k]);
     if (!c || t.At(r, *c).empty()) continue;
     auto v = ParseDouble(t.At(r, *c));
-    if (!v) return Error{t.origin() + ":" + std::to_string(t.LineOf(r)) + ": " +
-                         kRatedEmotionNames[k] + ": " + v.error().message};
+    if (!v)
+      return Error{t.origin() + ":" + std::to_string(t.LineOf(r)) + ": " + kRatedEmotionNames[k] +
+                   ": " + v.error().message};
     out[k] = *v;
     ++present;
   }
@@ -72,7 +74,8 @@ Expected<std::vector<DbEntry>> ReadJaffeEntries(const std::string& dir) {
   }
   const fs::path csv = root / "jaffe_labels_with_ratings60.csv";
   if (!fs::exists(csv)) {
-    return Error{dir + ": not a JAFFE folder (no jaffe_labels_with_ratings60.csv in it or beside it)"};
+    return Error{dir +
+                 ": not a JAFFE folder (no jaffe_labels_with_ratings60.csv in it or beside it)"};
   }
   auto t = CsvTable::Load(csv.string());
   if (!t) return t.error();
@@ -111,7 +114,8 @@ Expected<std::vector<DbEntry>> ReadListEntries(const std::string& list_csv) {
     e.expression = t->At(r, *t->Column("expression"));
     const std::string where = list_csv + ":" + std::to_string(t->LineOf(r));
     if (e.subject.empty()) return Error{where + ": empty subject"};
-    if (auto c = CanonicalCategory(e.expression); !c) return Error{where + ": " + c.error().message};
+    if (auto c = CanonicalCategory(e.expression); !c)
+      return Error{where + ": " + c.error().message};
     auto ratings = Ratings(*t, r);
     if (!ratings) return ratings.error();
     e.ratings = *ratings;
@@ -223,21 +227,42 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
   // 3. Per subject, the neutral images with a face.
   std::map<std::string, std::vector<size_t>> neutrals;
   for (size_t i = 0; i < entries.size(); ++i) {
-    if (seen[i] && IsNeutralExpression(entries[i].expression)) neutrals[entries[i].subject].push_back(i);
+    if (seen[i] && IsNeutralExpression(entries[i].expression))
+      neutrals[entries[i].subject].push_back(i);
   }
   auto neutral_for = [&](size_t i) -> Expected<NeutralFace> {
     std::vector<Landmarks68> shapes;
     std::vector<PupilPair> pupils;
+    std::vector<HeadPose> poses;
     for (size_t j : neutrals[entries[i].subject]) {
-      if (options.leave_one_out_neutral && j == i && neutrals[entries[i].subject].size() > 1) continue;
+      if (options.leave_one_out_neutral && j == i && neutrals[entries[i].subject].size() > 1)
+        continue;
       shapes.push_back(seen[j]->landmarks_hf);
       if (seen[j]->pupils_hf) pupils.push_back(*seen[j]->pupils_hf);
+      if (seen[j]->pose) poses.push_back(*seen[j]->pose);
     }
     if (shapes.empty()) {
       return Error{"subject " + entries[i].subject + " has no neutral (NE) image with a face"};
     }
     if (pupils.size() != shapes.size()) pupils.clear();
-    return MakeNeutralFace(shapes, pupils, 1.0);
+    auto face = MakeNeutralFace(shapes, pupils, 1.0);
+    // The pose the neutral was seen in (median over its images), as the
+    // analyzer does: MeasurePeps corrects for the pose relative to it, and a
+    // subject photographed with her head a little down (JAFFE: up to ~8
+    // degrees of pitch) is not an expression.
+    if (face && poses.size() == shapes.size()) {
+      std::vector<double> yaws, pitches;
+      for (const HeadPose& p : poses) {
+        yaws.push_back(ViewYaw(p));
+        pitches.push_back(ViewPitch(p));
+      }
+      std::sort(yaws.begin(), yaws.end());
+      std::sort(pitches.begin(), pitches.end());
+      const size_t m = yaws.size();
+      face->yaw_rad = m % 2 ? yaws[m / 2] : 0.5 * (yaws[m / 2 - 1] + yaws[m / 2]);
+      face->pitch_rad = m % 2 ? pitches[m / 2] : 0.5 * (pitches[m / 2 - 1] + pitches[m / 2]);
+    }
+    return face;
   };
   std::map<std::string, NeutralFace> cache;
 
@@ -246,7 +271,8 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
     if (!seen[i]) continue;
     const bool own = options.leave_one_out_neutral && IsNeutralExpression(entries[i].expression);
     Expected<NeutralFace> neutral = Error{""};
-    const std::string key = own ? entries[i].subject + "\x1f" + entries[i].name : entries[i].subject;
+    const std::string key =
+        own ? entries[i].subject + "\x1f" + entries[i].name : entries[i].subject;
     if (auto it = cache.find(key); it != cache.end()) {
       neutral = it->second;
     } else {
@@ -264,7 +290,8 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
     DbRecord rec;
     rec.entry = entries[i];
     rec.pad = entries[i].pad ? *entries[i].pad : (*labels)[i];
-    rec.measurement = MeasurePeps(seen[i]->landmarks_px, *neutral, templates, extras, options.measure);
+    rec.measurement =
+        MeasurePeps(seen[i]->landmarks_px, *neutral, templates, extras, options.measure);
     rec.track_confidence = seen[i]->confidence;
     rec.pose = seen[i]->pose;
     result.records.push_back(std::move(rec));
