@@ -2,13 +2,13 @@
 // and 600 MB to compile; keep it that way).
 #include "padface/tracking/face_tracker.h"
 
-#include <algorithm>
-#include <cmath>
-#include <filesystem>
-
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
 #include <dlib/opencv/cv_image.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
 #include <opencv2/imgproc.hpp>
 
 #include "padface/tracking/pep_measure.h"
@@ -17,9 +17,12 @@ namespace padface {
 
 const char* TrackStateName(TrackState s) {
   switch (s) {
-    case TrackState::kLost: return "lost";
-    case TrackState::kTracking: return "tracking";
-    case TrackState::kReacquired: return "reacquired";
+    case TrackState::kLost:
+      return "lost";
+    case TrackState::kTracking:
+      return "tracking";
+    case TrackState::kReacquired:
+      return "reacquired";
   }
   return "?";
 }
@@ -61,6 +64,7 @@ struct FaceTracker::Impl {
   TrackerOptions options;
   dlib::frontal_face_detector detector;
   dlib::shape_predictor predictor;
+  bool refining_still = false;  // the frame being tracked is a refined still
   BoxModel box_model;
   int box_model_samples = 0;
 
@@ -98,7 +102,8 @@ struct FaceTracker::Impl {
                                       double threshold) {
     cv::Mat img = gray;
     if (scale != 1.0) {
-      cv::resize(gray, img, cv::Size(), scale, scale, scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+      cv::resize(gray, img, cv::Size(), scale, scale,
+                 scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
     }
     if (!img.isContinuous()) img = img.clone();
     std::vector<dlib::rect_detection> dets;
@@ -144,7 +149,8 @@ struct FaceTracker::Impl {
   // predictor is trained on upright faces and is not rotation-equivariant).
   Landmarks68 Fit(const cv::Mat& gray, const FaceBox& box, double roll_rad = 0.0) {
     Landmarks68 l{};
-    if (std::abs(roll_rad) < 0.1 && box.width >= options.direct_min_box_px) {
+    const bool refine = refining_still;
+    if (!refine && std::abs(roll_rad) < 0.1 && box.width >= options.direct_min_box_px) {
       // Upright and large enough: predict on the frame itself (no copy).
       const dlib::rectangle r(std::lround(box.left), std::lround(box.top),
                               std::lround(box.left + box.width) - 1,
@@ -168,12 +174,57 @@ struct FaceTracker::Impl {
     cv::warpAffine(gray, crop, m, cv::Size(n, n), s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR,
                    cv::BORDER_REPLICATE);
     const double half_w = options.predict_box_px / 2, half_h = box.height * s / 2;
-    const dlib::rectangle r(static_cast<long>(std::lround(qc - half_w)), static_cast<long>(std::lround(qc - half_h)),
+    const dlib::rectangle r(static_cast<long>(std::lround(qc - half_w)),
+                            static_cast<long>(std::lround(qc - half_h)),
                             static_cast<long>(std::lround(qc + half_w)) - 1,
                             static_cast<long>(std::lround(qc + half_h)) - 1);
     const dlib::full_object_detection shape = predictor(dlib::cv_image<unsigned char>(crop), r);
+    std::array<Point2, kLandmarkCount> q;
     for (int i = 0; i < kLandmarkCount; ++i) {
-      const double u = (shape.part(i).x() - qc) / s, v = (shape.part(i).y() - qc) / s;
+      q[i] = {static_cast<double>(shape.part(i).x()), static_cast<double>(shape.part(i).y())};
+    }
+    if (refine) {
+      // Averaging over the predictor's start: the box and the box shifted by
+      // 4% of its width left, right, up and down, each on the crop and on its
+      // mirror (the landmarks mirrored back, iBUG left/right pairs swapped):
+      // 10 predictions. (Box scale jitter, +-6%, was tried: as good on JAFFE
+      // but it shrank the synthetic-warp brow movements by half.)
+      static const std::array<int, kLandmarkCount> kMirror = [] {
+        std::array<int, kLandmarkCount> m{};
+        for (int i = 0; i < kLandmarkCount; ++i) m[i] = i;
+        const int pairs[][2] = {{0, 16},  {1, 15},  {2, 14},  {3, 13},  {4, 12},  {5, 11},
+                                {6, 10},  {7, 9},   {17, 26}, {18, 25}, {19, 24}, {20, 23},
+                                {21, 22}, {31, 35}, {32, 34}, {36, 45}, {37, 44}, {38, 43},
+                                {39, 42}, {40, 47}, {41, 46}, {48, 54}, {49, 53}, {50, 52},
+                                {55, 59}, {56, 58}, {60, 64}, {61, 63}, {65, 67}};
+        for (const auto& p : pairs) {
+          m[p[0]] = p[1];
+          m[p[1]] = p[0];
+        }
+        return m;
+      }();
+      cv::Mat flipped;
+      cv::flip(crop, flipped, 1);
+      std::array<Point2, kLandmarkCount> sum{};
+      int count = 0;
+      const double shifts[5][2] = {{0, 0}, {0.04, 0}, {-0.04, 0}, {0, 0.04}, {0, -0.04}};
+      for (const auto& sh : shifts) {
+        const long dx = std::lround(sh[0] * r.width()), dy = std::lround(sh[1] * r.width());
+        const dlib::rectangle rk(r.left() + dx, r.top() + dy, r.right() + dx, r.bottom() + dy);
+        const dlib::rectangle rf(n - 1 - rk.right(), rk.top(), n - 1 - rk.left(), rk.bottom());
+        const dlib::full_object_detection a = predictor(dlib::cv_image<unsigned char>(crop), rk);
+        const dlib::full_object_detection f = predictor(dlib::cv_image<unsigned char>(flipped), rf);
+        for (int i = 0; i < kLandmarkCount; ++i) {
+          const auto& pf = f.part(kMirror[i]);
+          sum[i].x += a.part(i).x() + (n - 1 - static_cast<double>(pf.x()));
+          sum[i].y += a.part(i).y() + static_cast<double>(pf.y());
+        }
+        count += 2;
+      }
+      for (int i = 0; i < kLandmarkCount; ++i) q[i] = {sum[i].x / count, sum[i].y / count};
+    }
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      const double u = (q[i].x - qc) / s, v = (q[i].y - qc) / s;
       l[i] = {cx + c * u - sn * v, cy + sn * u + c * v};
     }
     return l;
@@ -223,7 +274,8 @@ struct FaceTracker::Impl {
   std::optional<Verified> Verify(const cv::Mat& gray, const FaceBox& box) {
     const double margin = 0.3 * box.width;
     cv::Rect roi(static_cast<int>(box.left - margin), static_cast<int>(box.top - margin),
-                 static_cast<int>(box.width + 2 * margin), static_cast<int>(box.height + 2 * margin));
+                 static_cast<int>(box.width + 2 * margin),
+                 static_cast<int>(box.height + 2 * margin));
     roi &= cv::Rect(0, 0, gray.cols, gray.rows);
     if (roi.width < 20 || roi.height < 20) return std::nullopt;
     const double s = 92.0 / std::max(1.0, box.width);  // HOG window: 80 px
@@ -232,7 +284,8 @@ struct FaceTracker::Impl {
     std::vector<dlib::rect_detection> dets;
     detector(dlib::cv_image<unsigned char>(crop), dets, options.verify_threshold);
     std::optional<Verified> best;
-    const FaceBox local{(box.left - roi.x) * s, (box.top - roi.y) * s, box.width * s, box.height * s};
+    const FaceBox local{(box.left - roi.x) * s, (box.top - roi.y) * s, box.width * s,
+                        box.height * s};
     for (const auto& d : dets) {
       const FaceBox b{static_cast<double>(d.rect.left()), static_cast<double>(d.rect.top()),
                       static_cast<double>(d.rect.width()), static_cast<double>(d.rect.height())};
@@ -282,6 +335,7 @@ struct FaceTracker::Impl {
   TrackResult Track(const cv::Mat& image, int index, double t, bool is_still) {
     PADFACE_CHECK(index > last_index, "frame indices must increase");
     PADFACE_CHECK(t >= last_t, "timestamps must not decrease");
+    refining_still = is_still && options.refine_stills;
     last_index = index;
     last_t = t;
     const cv::Mat gray = ToGray(image);
@@ -296,8 +350,9 @@ struct FaceTracker::Impl {
       const double jump = std::hypot(nb.cx() - box.cx(), nb.cy() - box.cy()) / box.width;
       const double scale = std::abs(std::log(nb.width / box.width));
       const cv::Mat thumb = Thumbnail(gray, box);
-      const bool cut = !thumb.empty() && !last_thumb.empty() &&
-                       cv::norm(thumb, last_thumb, cv::NORM_L1) / thumb.total() > options.max_region_change;
+      const bool cut =
+          !thumb.empty() && !last_thumb.empty() &&
+          cv::norm(thumb, last_thumb, cv::NORM_L1) / thumb.total() > options.max_region_change;
       last_thumb = thumb;
       const bool suspicious = jump > options.max_jump_face_widths ||
                               scale > std::log1p(options.max_scale_change) ||
@@ -349,8 +404,8 @@ struct FaceTracker::Impl {
         last_box = r.box.width > 0 ? r.box : box;
         r.state = TrackState::kTracking;
         r.box = last_box;
-        r.confidence = ScoreConfidence(last_score) *
-                       std::max(0.5, 1.0 - 0.03 * frames_since_verify);
+        r.confidence =
+            ScoreConfidence(last_score) * std::max(0.5, 1.0 - 0.03 * frames_since_verify);
         r.landmarks_px = l;
         return r;
       }
@@ -385,8 +440,9 @@ struct FaceTracker::Impl {
 Expected<FaceTracker> FaceTracker::Create(const TrackerOptions& options) {
   if (!(options.min_face_width_px > 0) || options.verify_interval_frames < 1 ||
       !(options.predict_box_px >= 64)) {
-    return Error{"tracker options: min_face_width_px > 0, verify_interval_frames >= 1 and "
-                 "predict_box_px >= 64 are required"};
+    return Error{
+        "tracker options: min_face_width_px > 0, verify_interval_frames >= 1 and "
+        "predict_box_px >= 64 are required"};
   }
   std::error_code ec;
   if (!std::filesystem::is_regular_file(options.shape_model_path, ec)) {
@@ -432,6 +488,7 @@ std::vector<FaceDetection> FaceTracker::Detect(const cv::Mat& gray, bool is_stil
 
 Landmarks68 FaceTracker::FitLandmarks(const cv::Mat& gray, const FaceBox& box,
                                       std::optional<double> roll_rad) {
+  impl_->refining_still = false;
   if (roll_rad) return impl_->Fit(ToGray(gray), box, *roll_rad);
   return impl_->FitDetected(ToGray(gray), box);
 }

@@ -13,10 +13,10 @@
 //   - failure is decided from evidence: a periodic verification (the HOG
 //     detector run on a small region around the tracked box, every
 //     `verify_interval_frames`), and at once when the landmarks jump or change
-//     scale abruptly or the face region's image changes abruptly. A verification whose detection overlaps the tracked box
-//     by less than IoU 0.5 re-anchors the landmarks in the detection (drift).
-//     A failed verification triggers a full-frame detection; a face found
-//     near the tracked one keeps the track, none loses it.
+//     scale abruptly or the face region's image changes abruptly. A verification whose detection
+//     overlaps the tracked box by less than IoU 0.5 re-anchors the landmarks in the detection
+//     (drift). A failed verification triggers a full-frame detection; a face found near the tracked
+//     one keeps the track, none loses it.
 //   - without a track, a full-frame detection runs on a frame downscaled so
 //     that a face `min_face_width_px` wide meets the detector's 80 px window.
 //     With several faces, the one nearest the last tracked position (within
@@ -30,11 +30,10 @@
 // shared between trackers.
 
 #include <memory>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core/mat.hpp>
 
 #include "padface/core/landmarks.h"
 #include "padface/core/status.h"
@@ -54,8 +53,8 @@ struct FaceBox {  // image pixels
 };
 
 struct FaceDetection {
-  FaceBox box;        // full-frame pixels
-  double score = 0;   // HOG detector score (0 = the detector's threshold)
+  FaceBox box;       // full-frame pixels
+  double score = 0;  // HOG detector score (0 = the detector's threshold)
 };
 
 struct TrackerOptions {
@@ -89,19 +88,30 @@ struct TrackerOptions {
   // for the shape predictor; others are predicted on the frame directly.
   double predict_box_px = 256;
   double direct_min_box_px = 150;
+  // Still images (Track with is_still): always predict on the resampled crop
+  // (sub-pixel landmarks: dlib returns whole pixels of the image it runs on,
+  // ~1/60 of the eye distance on a JAFFE face) and average 10 predictions:
+  // the box and the box shifted by 4% of its width in 4 directions, each on
+  // the crop and on its mirror image (the cascade's result depends on its
+  // start; averaging cancels part of that noise and of any left/right bias).
+  // ~10x the shape-prediction cost of a still; video frames are not refined
+  // (throughput). On JAFFE: Table 7 validation average 0.673 -> 0.688,
+  // subject-disjoint D correlation 0.59 -> 0.63; synthetic-warp mean error
+  // 0.080 -> 0.060 (README, Results).
+  bool refine_stills = true;
 };
 
 struct TrackResult {
   int frame_index = 0;
   double timestamp_s = 0;
   TrackState state = TrackState::kLost;
-  double confidence = 0;                 // 0 when lost
+  double confidence = 0;  // 0 when lost
   std::optional<Landmarks68> landmarks_px;
-  FaceBox box;                           // box the landmarks were fitted in
-  bool detection_ran = false;            // a full-frame detection ran
-  bool verification_ran = false;         // a region verification ran
-  int faces_detected = 0;                // by the full detection, if it ran
-  bool reanchored = false;               // refitted in a new detection while tracking
+  FaceBox box;                    // box the landmarks were fitted in
+  bool detection_ran = false;     // a full-frame detection ran
+  bool verification_ran = false;  // a region verification ran
+  int faces_detected = 0;         // by the full detection, if it ran
+  bool reanchored = false;        // refitted in a new detection while tracking
 };
 
 class FaceTracker {
