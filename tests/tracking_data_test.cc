@@ -559,8 +559,11 @@ TEST(StrangerNeutral, CremaNeutralBiasAndHappySignal) {
   EXPECT_LT(res["stranger (ours)"]["NEU"].first, res["population"]["NEU"].first);
   EXPECT_LT(std::abs(p("stranger (ours)", "NEU")), std::abs(p("population", "NEU")));
   // With the JAFFE-trained model (models/pad_pep.json) the stranger neutral
-  // leaves a bias of about -0.3 in P on this clip (population: -0.55).
-  EXPECT_LT(std::abs(p("stranger (ours)", "NEU")), 0.35);
+  // leaves a bias of about -0.35 in P on this clip (population: -0.65; with
+  // the first model -0.30 / -0.55: the PEPs are the same, the retrained
+  // model reads them more strongly). The bound is the model's reading of
+  // that bias, on the 0.05 grid.
+  EXPECT_LT(std::abs(p("stranger (ours)", "NEU")), 0.4);
   // HAP vs NEU: ours keeps more of the happy-minus-neutral P difference than
   // the running median, which turns a held expression into "neutral".
   EXPECT_GT(p("stranger (ours)", "HAP") - p("stranger (ours)", "NEU"),

@@ -1,10 +1,11 @@
 // PEP measurement from landmarks (see pep_measure.h for the method).
 #include "padface/tracking/pep_measure.h"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <string>
+
+#include <Eigen/Dense>
 
 namespace padface {
 namespace {
@@ -18,47 +19,21 @@ struct FdpDef {
 // Reference section 2 (0-based iBUG indices).
 const std::array<FdpDef, 41>& FdpDefs() {
   static const std::array<FdpDef, 41> kDefs = {{
-      {"2.1", {8}, 1},
-      {"2.2", {62}, 1},
-      {"2.3", {66}, 1},
-      {"2.4", {64}, 1},
-      {"2.5", {60}, 1},
-      {"2.6", {63}, 1},
-      {"2.7", {61}, 1},
-      {"2.8", {65}, 1},
-      {"2.9", {67}, 1},
-      {"3.1", {43, 44}, 2},
-      {"3.2", {37, 38}, 2},
-      {"3.3", {46, 47}, 2},
-      {"3.4", {40, 41}, 2},
-      {"3.5", {42, 43, 44, 45, 46, 47}, 6},
+      {"2.1", {8}, 1},          {"2.2", {62}, 1},         {"2.3", {66}, 1},
+      {"2.4", {64}, 1},         {"2.5", {60}, 1},         {"2.6", {63}, 1},
+      {"2.7", {61}, 1},         {"2.8", {65}, 1},         {"2.9", {67}, 1},
+      {"3.1", {43, 44}, 2},     {"3.2", {37, 38}, 2},     {"3.3", {46, 47}, 2},
+      {"3.4", {40, 41}, 2},     {"3.5", {42, 43, 44, 45, 46, 47}, 6},
       {"3.6", {36, 37, 38, 39, 40, 41}, 6},
-      {"3.7", {45}, 1},
-      {"3.8", {39}, 1},
-      {"3.11", {42}, 1},
-      {"3.12", {36}, 1},
-      {"4.1", {22}, 1},
-      {"4.2", {21}, 1},
-      {"4.3", {24}, 1},
-      {"4.4", {19}, 1},
-      {"4.5", {26}, 1},
-      {"4.6", {17}, 1},
-      {"8.1", {51}, 1},
-      {"8.2", {57}, 1},
-      {"8.3", {54}, 1},
-      {"8.4", {48}, 1},
-      {"8.5", {53}, 1},
-      {"8.6", {49}, 1},
-      {"8.7", {55, 56}, 2},
-      {"8.8", {58, 59}, 2},
-      {"8.9", {50}, 1},
-      {"8.10", {52}, 1},
-      {"9.1", {35}, 1},
-      {"9.2", {31}, 1},
-      {"9.3", {30}, 1},
-      {"9.4", {32}, 1},
-      {"9.5", {34}, 1},
-      {"9.15", {33}, 1},
+      {"3.7", {45}, 1},         {"3.8", {39}, 1},         {"3.11", {42}, 1},
+      {"3.12", {36}, 1},        {"4.1", {22}, 1},         {"4.2", {21}, 1},
+      {"4.3", {24}, 1},         {"4.4", {19}, 1},         {"4.5", {26}, 1},
+      {"4.6", {17}, 1},         {"8.1", {51}, 1},         {"8.2", {57}, 1},
+      {"8.3", {54}, 1},         {"8.4", {48}, 1},         {"8.5", {53}, 1},
+      {"8.6", {49}, 1},         {"8.7", {55, 56}, 2},     {"8.8", {58, 59}, 2},
+      {"8.9", {50}, 1},         {"8.10", {52}, 1},        {"9.1", {35}, 1},
+      {"9.2", {31}, 1},         {"9.3", {30}, 1},         {"9.4", {32}, 1},
+      {"9.5", {34}, 1},         {"9.15", {33}, 1},
   }};
   return kDefs;
 }
@@ -118,10 +93,7 @@ const std::vector<ObservedFap>& ObservedFaps() {
 // PEPs solved by least squares over the observed FAPs (all but gaze and 3.3).
 bool SolvedByTemplates(PepId id) {
   switch (id) {
-    case PepId::k2_2L:
-    case PepId::k2_2R:
-    case PepId::k2_3L:
-    case PepId::k2_3R:
+    case PepId::k2_2L: case PepId::k2_2R: case PepId::k2_3L: case PepId::k2_3R:
     case PepId::k3_3:
       return false;
     default:
@@ -172,16 +144,6 @@ double LidOpening(const Landmarks68& hf, bool left) {
   const Point2 up = left ? Mid(hf[43], hf[44]) : Mid(hf[37], hf[38]);
   const Point2 lo = left ? Mid(hf[46], hf[47]) : Mid(hf[40], hf[41]);
   return up.y - lo.y;
-}
-
-// A relative pose angle with its small values (landmark-pose noise, and
-// expression read as pose: an opening mouth tilts the fitted head) shrunk
-// to 0: v * smoothstep((|v| - b) / b), i.e. 0 below b, v itself from 2b on,
-// continuous in between.
-double PoseDeadband(double v, double b) {
-  if (!(b > 0)) return v;
-  const double t = Clamp((std::abs(v) - b) / b, 0.0, 1.0);
-  return v * t * t * (3 - 2 * t);
 }
 
 double Median(std::vector<double> v) {
@@ -283,12 +245,9 @@ Expected<NeutralFace> MakeNeutralFace(const std::vector<Landmarks68>& shapes,
     std::vector<double> a(good.size()), b(good.size()), c(good.size()), d(good.size()),
         cr(good.size()), cl(good.size());
     for (size_t k = 0; k < good.size(); ++k) {
-      a[k] = good[k].right.x;
-      b[k] = good[k].right.y;
-      c[k] = good[k].left.x;
-      d[k] = good[k].left.y;
-      cr[k] = good[k].right_confidence;
-      cl[k] = good[k].left_confidence;
+      a[k] = good[k].right.x; b[k] = good[k].right.y;
+      c[k] = good[k].left.x; d[k] = good[k].left.y;
+      cr[k] = good[k].right_confidence; cl[k] = good[k].left_confidence;
     }
     n.pupils_hf = PupilPair{{Median(a), Median(b)}, {Median(c), Median(d)}, Median(cr), Median(cl)};
   }
@@ -325,9 +284,8 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
   // 1. Pose correction (or foreshortening without a pose).
   double vscale = 1.0;
   if (o.correct_pose && extras.pose) {
-    const double yaw = PoseDeadband(ViewYaw(*extras.pose) - neutral.yaw_rad, o.pose_deadband_rad);
-    const double pitch =
-        PoseDeadband(ViewPitch(*extras.pose) - neutral.pitch_rad, o.pose_deadband_rad);
+    const double yaw = ViewYaw(*extras.pose) - neutral.yaw_rad;
+    const double pitch = ViewPitch(*extras.pose) - neutral.pitch_rad;
     const double cy = std::cos(yaw), sy = std::sin(yaw), cp = std::cos(pitch), sp = std::sin(pitch);
     // R = Ry(yaw) Rx(pitch), first two rows (orthographic projection).
     const double r00 = cy, r01 = sy * sp, r02 = sy * cp;
@@ -336,8 +294,7 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
     const double mm = 60.0;  // template eye-centre distance = 1 head-frame unit
     // Camera distance in head-frame units (perspective); orthographic when
     // unknown.
-    const double dist =
-        extras.pose->translation_mm[2] > 0 ? extras.pose->translation_mm[2] / mm : 1e9;
+    const double dist = extras.pose->translation_mm[2] > 0 ? extras.pose->translation_mm[2] / mm : 1e9;
     // Neutral point (seen frontally, in perspective) -> posed view, image-
     // like coordinates (y down) for HeadFrameOf.
     const auto project = [&](double x, double y, double z) {
@@ -414,6 +371,7 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
   N.diagonal().array() += lambda;
   const Eigen::VectorXd p = N.ldlt().solve(A.transpose() * b);
   for (size_t k = 0; k < solved.size(); ++k) m.raw[solved[k]] = p(k);
+
   // 4. Gaze from pupils.
   double gaze_conf[2] = {0, 0};  // right, left
   if (extras.pupils_px) {
@@ -427,8 +385,8 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
       Point2 off_n{0, 0};
       double neutral_factor = 0.7;  // neutral pupil position assumed centred
       if (neutral.pupils_hf) {
-        off_n =
-            PupilOffset(n, left ? neutral.pupils_hf->left : neutral.pupils_hf->right, left, &w_neu);
+        off_n = PupilOffset(n, left ? neutral.pupils_hf->left : neutral.pupils_hf->right, left,
+                            &w_neu);
         neutral_factor = 1.0;
       }
       const double radius = o.eyeball_radius_eye_widths * w_cur;
@@ -443,8 +401,9 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
       m.raw[gy] = m.observed_faps[fap_yaw] / templates.by_pep[Index(gy)].fmax;
       m.raw[gp] = m.observed_faps[fap_pitch] / templates.by_pep[Index(gp)].fmax;
       // A closing eye hides the pupil.
-      const double open =
-          LidOpening(n, left) > 1e-9 ? Clamp(LidOpening(c, left) / LidOpening(n, left), 0, 1) : 0.0;
+      const double open = LidOpening(n, left) > 1e-9
+                              ? Clamp(LidOpening(c, left) / LidOpening(n, left), 0, 1)
+                              : 0.0;
       const double pc = left ? pp.left_confidence : pp.right_confidence;
       gaze_conf[side] = Clamp(pc, 0, 1) * open * open * neutral_factor;
     }
@@ -477,26 +436,13 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
     const PepId id = PepAt(i);
     double obsv = 1.0;
     switch (id) {
-      case PepId::k2_2L:
-        obsv = o.gaze_observability * gaze_conf[1];
-        break;
-      case PepId::k2_2R:
-        obsv = o.gaze_observability * gaze_conf[0];
-        break;
-      case PepId::k2_3L:
-        obsv = 0.75 * o.gaze_observability * gaze_conf[1];
-        break;
-      case PepId::k2_3R:
-        obsv = 0.75 * o.gaze_observability * gaze_conf[0];
-        break;
-      case PepId::k3_3:
-        obsv = o.pout_observability;
-        break;
-      case PepId::k4_2:
-        obsv = o.jaw_shift_observability;
-        break;
-      default:
-        break;
+      case PepId::k2_2L: obsv = o.gaze_observability * gaze_conf[1]; break;
+      case PepId::k2_2R: obsv = o.gaze_observability * gaze_conf[0]; break;
+      case PepId::k2_3L: obsv = 0.75 * o.gaze_observability * gaze_conf[1]; break;
+      case PepId::k2_3R: obsv = 0.75 * o.gaze_observability * gaze_conf[0]; break;
+      case PepId::k3_3: obsv = o.pout_observability; break;
+      case PepId::k4_2: obsv = o.jaw_shift_observability; break;
+      default: break;
     }
     // The side turned away from the camera (yaw > 0 turns the left side
     // away) is seen at a grazing angle.

@@ -95,9 +95,8 @@ struct TrackerOptions {
   // the crop and on its mirror image (the cascade's result depends on its
   // start; averaging cancels part of that noise and of any left/right bias).
   // ~10x the shape-prediction cost of a still; video frames are not refined
-  // (throughput). On JAFFE: Table 7 validation average 0.673 -> 0.688,
-  // subject-disjoint D correlation 0.59 -> 0.63; synthetic-warp mean error
-  // 0.080 -> 0.060 (README, Results).
+  // (throughput). On JAFFE: Table 7 validation average 0.65 -> 0.70,
+  // subject-disjoint D correlation 0.47 -> 0.66 (README, Results).
   bool refine_stills = true;
 };
 

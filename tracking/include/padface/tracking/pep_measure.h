@@ -21,9 +21,7 @@
 //   1. Both the current and the neutral landmarks go to the head frame. With
 //      a head pose (extras.pose), the neutral shape is lifted to 3D with the
 //      depths of the project's head template (HeadTemplateMm), rotated by the
-//      current yaw/pitch relative to the neutral's (small relative angles,
-//      below pose_deadband_rad, are taken as noise and not corrected),
-//      projected and put in its
+//      current yaw/pitch relative to the neutral's, projected and put in its
 //      head frame (N'); each current point becomes n + A^-1 (c - N'), with A
 //      the 2x2 map of in-plane face displacements to the posed view. This
 //      removes what yaw and pitch do to the 2D shape (depth parallax and
@@ -77,9 +75,9 @@ namespace padface {
 
 // The similarity transform from image pixels to the head frame.
 struct HeadFrameTransform {
-  Point2 origin_px;     // eye-centre midpoint
-  double roll_rad = 0;  // angle of the eye line in the image (image y down)
-  double scale_px = 1;  // eye-centre distance in pixels
+  Point2 origin_px;      // eye-centre midpoint
+  double roll_rad = 0;   // angle of the eye line in the image (image y down)
+  double scale_px = 1;   // eye-centre distance in pixels
 };
 
 // Requires the eye centres to be distinct (checked).
@@ -142,14 +140,6 @@ struct PepMeasureOptions {
   // depths) into the current pose relative to the neutral's, measure the
   // displacement there and map it back to the frontal face plane.
   bool correct_pose = true;  // default on
-  // Relative yaw/pitch below this are not corrected, from twice this on
-  // fully, smoothly in between (PoseDeadband in the .cc). Landmark-fitted
-  // poses of near-frontal stills carry a few degrees of noise and of
-  // expression read as pose (an open mouth tilts the fitted head); correcting
-  // those moved the brows and the chin by more than it fixed. 0 corrects every
-  // pose. (JAFFE, relative poses sd 1-4 degrees: Table 7 validation average
-  // 0.68 with 0 -> 0.69 with 0.1, purity 0.54 -> 0.62.)
-  double pose_deadband_rad = 0.1;  // ~6 degrees
   // Without a pose (or correct_pose off): rescale the current face's
   // vertical axis to the neutral's eye-to-nose-base distance.
   bool correct_foreshortening = true;  // default on
@@ -162,9 +152,9 @@ struct PepMeasureOptions {
   // Visible lip-height change per unit of (F16 + F17), both in MNS.
   double pout_vermilion_gain = 0.5;
   // Observability of each PEP in 2D landmarks (multiplies its confidence).
-  double gaze_observability = 0.8;       // horizontal; vertical gets 0.75x
-  double pout_observability = 0.35;      // 3.3: a 2D proxy of a depth move
-  double jaw_shift_observability = 0.6;  // 4.2: the chin contour is noisy
+  double gaze_observability = 0.8;           // horizontal; vertical gets 0.75x
+  double pout_observability = 0.35;          // 3.3: a 2D proxy of a depth move
+  double jaw_shift_observability = 0.6;      // 4.2: the chin contour is noisy
   // Ridge (relative to the normal matrix's trace) for the least squares.
   double ridge = 1e-9;
 };
@@ -191,7 +181,8 @@ struct PepMeasureExtras {
 // alpha of `templates` (see the file comment). Requires a non-degenerate
 // face (distinct eye centres) and a neutral made by the functions above.
 PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& neutral,
-                           const PepFapTemplates& templates, const PepMeasureExtras& extras = {},
+                           const PepFapTemplates& templates,
+                           const PepMeasureExtras& extras = {},
                            const PepMeasureOptions& options = {});
 
 // The 2D forward model of the measurement (for synthetic ground truth and
