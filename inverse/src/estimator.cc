@@ -210,6 +210,9 @@ double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
   return e;
 }
 
+// Tolerances of the screening descents (the polish uses 1e-10 / 1e-8 / 1e-10).
+constexpr double kScreeningTolerance = 1e-4;
+
 PadEstimate PadEstimator::Estimate(const PepObservation& obs, const Pad* warm_start) const {
   return Estimate(obs, NeutralPrior(), warm_start);
 }
@@ -355,28 +358,24 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
   double best_cost = std::numeric_limits<double>::infinity();
   Eigen::Vector3d best = Eigen::Vector3d(prior.mean.p, prior.mean.a, prior.mean.d);
   std::vector<Pad> minima;  // where the descents so far ended
-  for (size_t s = 0; s < starts.size() && est.solver.local_solves < o.max_local_solves; ++s) {
-    // A start next to a minimum already found lies in its basin: skip it.
-    bool known = false;
-    for (const Pad& m : minima) known = known || Distance(m, starts[s]) <= o.start_merge_distance;
-    if (known) continue;
-    ++est.solver.local_solves;
-    // Active set for the box: descend; hold a coordinate that left the box at
-    // its bound and descend in the others; release a held one whose gradient
-    // points into the box (a negative KKT multiplier); until neither happens.
-    Eigen::Vector3d v(starts[s].p, starts[s].a, starts[s].d);
+  // One descent from v with the active set for the box: descend; hold a
+  // coordinate that left the box at its bound and descend in the others;
+  // release a held one whose gradient points into the box (a negative KKT
+  // multiplier); until neither happens. Returns whether it stopped on a
+  // tolerance; v ends inside the box (or non-finite).
+  auto descend = [&](Eigen::Vector3d* v) {
     for (int k = 0; k < 3; ++k) frame.Release(k);
     bool stopped_on_tolerance = false;
     for (int round = 0; round < 8; ++round) {
-      const auto& summary = tiny.Solve(frame_fn, &v);
+      const auto& summary = tiny.Solve(frame_fn, v);
       est.solver.iterations += summary.iterations;
       stopped_on_tolerance = summary.status != decltype(tiny)::HIT_MAX_ITERATIONS;
-      if (!v.allFinite()) break;
+      if (!v->allFinite()) break;
       bool changed = false;
       for (int k = 0; k < 3; ++k) {
-        if (!frame.held(k) && std::abs(v(k)) > 1.0) {
-          v(k) = v(k) > 0 ? 1.0 : -1.0;
-          frame.Hold(k, v(k));
+        if (!frame.held(k) && std::abs((*v)(k)) > 1.0) {
+          (*v)(k) = (*v)(k) > 0 ? 1.0 : -1.0;
+          frame.Hold(k, (*v)(k));
           changed = true;
         }
       }
@@ -385,13 +384,13 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
       FrameResiduals free_frame = frame;
       for (int k = 0; k < 3; ++k) free_frame.Release(k);
       using Jet = ceres::Jet<double, 3>;
-      const Jet xj[3] = {Jet(v(0), 0), Jet(v(1), 1), Jet(v(2), 2)};
+      const Jet xj[3] = {Jet((*v)(0), 0), Jet((*v)(1), 1), Jet((*v)(2), 2)};
       Jet r[FrameResiduals::kResiduals];
       free_frame(xj, r);
       Eigen::Vector3d grad = Eigen::Vector3d::Zero();
       for (const Jet& ri : r) grad += ri.a * ri.v;
       for (int k = 0; k < 3; ++k) {
-        if (frame.held(k) && grad(k) * v(k) > 0.0) {  // E falls moving inward
+        if (frame.held(k) && grad(k) * (*v)(k) > 0.0) {  // E falls moving inward
           frame.Release(k);
           changed = true;
         }
@@ -399,19 +398,46 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
       if (!changed) break;
     }
     for (int k = 0; k < 3; ++k) frame.Release(k);
-    if (!v.allFinite()) continue;
-    v = v.cwiseMax(-1.0).cwiseMin(1.0);
-    minima.push_back(Pad{v(0), v(1), v(2)});
+    if (v->allFinite()) *v = v->cwiseMax(-1.0).cwiseMin(1.0);
+    return stopped_on_tolerance;
+  };
+  auto cost_at = [&](const Eigen::Vector3d& v) {
     double r[FrameResiduals::kResiduals];
     frame(v.data(), r);
-    const double cost =
-        0.5 * Eigen::Map<Eigen::Matrix<double, FrameResiduals::kResiduals, 1>>(r).squaredNorm();
+    return 0.5 * Eigen::Map<Eigen::Matrix<double, FrameResiduals::kResiduals, 1>>(r).squaredNorm();
+  };
+  // Screening descents stop on looser tolerances (they only have to find the
+  // basins and rank them); the winner is then polished with the tight ones.
+  const auto tight = tiny.options;
+  tiny.options.gradient_tolerance = kScreeningTolerance;
+  tiny.options.parameter_tolerance = kScreeningTolerance;
+  tiny.options.function_tolerance = kScreeningTolerance;
+  for (size_t s = 0; s < starts.size() && est.solver.local_solves < o.max_local_solves; ++s) {
+    // A start next to a minimum already found lies in its basin: skip it.
+    bool known = false;
+    for (const Pad& m : minima) known = known || Distance(m, starts[s]) <= o.start_merge_distance;
+    if (known) continue;
+    ++est.solver.local_solves;
+    Eigen::Vector3d v(starts[s].p, starts[s].a, starts[s].d);
+    descend(&v);
+    if (!v.allFinite()) continue;
+    minima.push_back(Pad{v(0), v(1), v(2)});
+    const double cost = cost_at(v);
     if (cost < best_cost) {
       best_cost = cost;
       best = v;
-      est.solver.converged = stopped_on_tolerance;
-      est.solver.message = stopped_on_tolerance ? "converged" : "hit max_iterations";
     }
+  }
+  tiny.options = tight;
+  if (std::isfinite(best_cost)) {
+    Eigen::Vector3d v = best;
+    const bool stopped_on_tolerance = descend(&v);
+    if (v.allFinite() && cost_at(v) <= best_cost) {
+      best = v;
+      best_cost = cost_at(v);
+    }
+    est.solver.converged = stopped_on_tolerance;
+    est.solver.message = stopped_on_tolerance ? "converged" : "hit max_iterations";
   }
 
   // --- The Ceres problem (for ceres::Covariance): one PepResidual with its
@@ -489,8 +515,7 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
       // validation (PadPepModel::pad_misfit_sd), independent. The covariance
       // itself stays the fit's (the temporal prior carries it forward). With
       // no PEP observed the estimate is the prior alone: no misfit to add.
-      const std::array<double, 3> m =
-          used.empty() ? std::array<double, 3>{} : model_.pad_misfit_sd;
+      const std::array<double, 3> m = used.empty() ? std::array<double, 3>{} : model_.pad_misfit_sd;
       est.sigma = Pad{std::sqrt(est.covariance(0, 0) + m[0] * m[0]),
                       std::sqrt(est.covariance(1, 1) + m[1] * m[1]),
                       std::sqrt(est.covariance(2, 2) + m[2] * m[2])};
