@@ -62,15 +62,13 @@ void OnSignal(int) { g_interrupted = true; }
 struct AnalyzeOptions {
   std::vector<std::string> inputs;
   std::string output_dir = ".";
-  std::vector<std::string> neutral;
   bool jsonl = false;
   bool fap = false;
   bool report = false;
   bool force = false;
   int keyframes = 5;
-  std::string resynth;  // output video; empty: none
-  bool no_temporal = false;
-  double drift = PadFilterOptions().drift_sd_per_sqrt_s;
+  std::string resynth;       // output video; empty: none
+  PipelineOptions pipeline;  // --neutral, --no-temporal, --drift
   int jobs = 0;
   ModelPaths models;
 };
@@ -190,9 +188,10 @@ Status WriteJpeg(const std::filesystem::path& path, const cv::Mat& bgr) {
 // a re-run with other settings redoes the input.
 std::string Settings(const AnalyzeOptions& o) {
   std::string neutral;
-  for (const std::string& n : o.neutral) neutral += " " + n;
+  for (const std::string& n : o.pipeline.neutral_images) neutral += " " + n;
   return fmt::format("neutral{}\ntemporal {}\ndrift {}\npad_pep {}\npep_fap {}\n", neutral,
-                     o.no_temporal ? 0 : 1, o.drift, o.models.pad_pep, o.models.pep_fap);
+                     o.pipeline.temporal ? 1 : 0, o.pipeline.drift_sd_per_sqrt_s, o.models.pad_pep,
+                     o.models.pep_fap);
 }
 
 // True when an earlier run with the same settings finished `input` with every
@@ -264,11 +263,7 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     return s;
   }
   const SourceInfo info = (*source)->info();
-  PipelineOptions po;
-  po.neutral_images = o.neutral;
-  po.temporal = !o.no_temporal;
-  po.drift_sd_per_sqrt_s = o.drift;
-  auto pipeline = FramePipeline::Create(po, templates, model, info.is_still);
+  auto pipeline = FramePipeline::Create(o.pipeline, templates, model, info.is_still);
   if (!pipeline) {
     s.error = pipeline.error().message;
     return s;
@@ -331,15 +326,17 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
       csv.flush();
       if (jsonl.is_open()) jsonl.flush();
     }
+    // The re-synthesised expression, for --fap and --resynth.
+    const Faps resynth_faps =
+        (o.fap || resynth_renderer) ? PepsToFaps(templates, PadToPeps(model, e.pad)) : Faps{};
     if (o.fap) {
       FapFrame ff;
       ff.number = f.index;
-      ff.faps = PepsToFaps(templates, PadToPeps(model, e.pad));
+      ff.faps = resynth_faps;
       fap.frames.push_back(ff);
     }
     if (resynth_renderer) {
-      auto img =
-          resynth_renderer->Render(PepsToFaps(templates, PadToPeps(model, e.pad)), *resynth_camera);
+      auto img = resynth_renderer->Render(resynth_faps, *resynth_camera);
       if (!img) {
         s.error = "--resynth: " + img.error().message;
         break;
@@ -595,8 +592,7 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
   sub->add_option("inputs", o->inputs, "video files, images or image folders")->required();
   sub->add_option("-o,--output-dir", o->output_dir, "folder for the outputs (<input>.pad.csv, ...)")
       ->capture_default_str();
-  sub->add_option("--neutral", o->neutral,
-                  "neutral image(s) of the person (else the stranger default)");
+  AddPipelineFlags(sub, &o->pipeline);
   sub->add_flag("--jsonl", o->jsonl, "also write <input>.pad.jsonl (JSON Lines)");
   sub->add_flag("--fap", o->fap,
                 "also write <input>.fap: the re-synthesised animation (MPEG-4 FAP text file)");
@@ -611,10 +607,6 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
       "video (.mp4/.avi) of the input | its landmarks | the avatar at the estimated PAD "
       "(one input)");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
-  sub->add_flag("--no-temporal", o->no_temporal, "per-frame PAD, no temporal prior");
-  sub->add_option("--drift", o->drift, "temporal prior: PAD drift per sqrt(second)")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
   sub->add_option("-j,--jobs", o->jobs, "inputs analysed in parallel (default: cores)");
   AddModelOptions(sub, &o->models);
   sub->callback([o, rc] { *rc = RunAnalyze(*o); });

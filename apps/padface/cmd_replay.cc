@@ -44,6 +44,7 @@
 #include "padface/capture/recording.h"
 #include "padface/core/csv.h"
 #include "padface/core/io.h"
+#include "padface/core/text.h"
 
 namespace padface::app {
 namespace {
@@ -113,23 +114,18 @@ bool IsQuantity(const std::string& name) {
 // "pep=0.02,pad=0.05" over *t. Fails naming the bad item.
 Status ParseTolerances(const std::string& text, Tolerances* t) {
   if (text.empty()) return {};
-  size_t start = 0;
-  while (start <= text.size()) {
-    const size_t end = std::min(text.find(',', start), text.size());
-    const std::string item = text.substr(start, end - start);
+  for (const std::string& item : SplitTrim(text, ',')) {
     const size_t eq = item.find('=');
     if (eq == std::string::npos)
       return Error{"--tol: '" + item + "' is not QUANTITY=VALUE (quantities: " + KnownQuantities() +
                    ")"};
-    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    const std::string key = Trim(item.substr(0, eq)), value = Trim(item.substr(eq + 1));
     if (!IsQuantity(key))
       return Error{"--tol: unknown quantity '" + key + "' (quantities: " + KnownQuantities() + ")"};
-    char* stop = nullptr;
-    const double v = std::strtod(value.c_str(), &stop);
-    if (value.empty() || *stop != '\0' || !std::isfinite(v) || v < 0)
+    auto v = ParseDouble(value);
+    if (!v || *v < 0)
       return Error{"--tol: '" + key + "=" + value + "': the tolerance must be a number >= 0"};
-    (*t)[key] = v;
-    start = end + 1;
+    (*t)[key] = *v;
   }
   return {};
 }
@@ -155,10 +151,8 @@ struct ReplayOptions {
   std::string manifest;
   std::vector<std::string> entries;
   std::string data_root;
-  std::vector<std::string> neutral;
-  bool no_temporal = false;
-  double drift = PadFilterOptions().drift_sd_per_sqrt_s;
-  bool no_pep_filter = false;
+  // --neutral, --no-temporal, --drift, and --no-pep-filter (analyzer.filter).
+  PipelineOptions pipeline;
   ModelPaths models;
 };
 
@@ -167,12 +161,7 @@ Expected<ReplayResult> Replay(const ReplayOptions& o, const std::string& clip,
   const auto start = std::chrono::steady_clock::now();
   auto source = OpenRecording(clip);
   if (!source) return source.error();
-  PipelineOptions po;
-  po.neutral_images = o.neutral;
-  po.temporal = !o.no_temporal;
-  po.drift_sd_per_sqrt_s = o.drift;
-  po.analyzer.filter = !o.no_pep_filter;
-  auto pipeline = FramePipeline::Create(po, templates, model, (*source)->info().is_still);
+  auto pipeline = FramePipeline::Create(o.pipeline, templates, model, (*source)->info().is_still);
   if (!pipeline) return pipeline.error();
   ReplayResult r;
   r.sidecar = HasRecordingSidecar(clip);
@@ -609,14 +598,10 @@ void AddReplayCommand(CLI::App& app, int* rc) {
   sub->add_option("--data-root", o->data_root,
                   "where 'data:' clips of the manifest are (default: $PADFACE_DATA, else "
                   "../shared/data beside the checkout)");
-  sub->add_option("--neutral", o->neutral,
-                  "neutral image(s) of the person (else the stranger default)");
-  sub->add_flag("--no-temporal", o->no_temporal, "per-frame PAD, no temporal prior");
-  sub->add_option("--drift", o->drift, "temporal prior: PAD drift per sqrt(second)")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  sub->add_flag("--no-pep-filter", o->no_pep_filter,
-                "tracking: no One Euro filter on the measured PEPs");
+  AddPipelineFlags(sub, &o->pipeline);
+  sub->add_flag_callback(
+      "--no-pep-filter", [o] { o->pipeline.analyzer.filter = false; },
+      "tracking: no One Euro filter on the measured PEPs");
   AddModelOptions(sub, &o->models);
   sub->callback([o, rc] { *rc = RunReplay(*o); });
 }

@@ -47,6 +47,18 @@ void FramePipeline::Reset() {
   filter_.Reset();
 }
 
+void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
+  sub->add_option("--neutral", options->neutral_images,
+                  "neutral image(s) of the person (else the stranger default)");
+  sub->add_flag_callback(
+      "--no-temporal", [options] { options->temporal = false; },
+      "per-frame PAD, no temporal prior");
+  sub->add_option("--drift", options->drift_sd_per_sqrt_s,
+                  "temporal prior: PAD drift per sqrt(second)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+}
+
 std::string PadCsvHeader() {
   std::string h = "frame,timestamp,state,confidence,yaw_deg,pitch_deg,roll_deg";
   for (const PepInfo& p : PepTable()) h += "," + std::string(p.code);

@@ -6,6 +6,7 @@
 // and the one CSV / JSON Lines row format of a processed frame.
 // THREAD SAFETY: one thread per pipeline; move-only.
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -24,6 +25,10 @@ struct PipelineOptions {
   double drift_sd_per_sqrt_s = PadFilterOptions().drift_sd_per_sqrt_s;
   AnalyzerOptions analyzer;
 };
+
+// --neutral, --no-temporal and --drift, the flags of the commands that run
+// the pipeline over whole clips (analyze, replay), bound to *options.
+void AddPipelineFlags(CLI::App* sub, PipelineOptions* options);
 
 struct PipelineFrame {
   FrameAnalysis analysis;
