@@ -231,6 +231,83 @@ TEST(InverseResiduals, FrameResidualsGradientCheckedForEveryLoss) {
   }
 }
 
+// FrameObjective (the screening descents' E with its exact derivatives):
+// its value is the reference E, its gradient J^T r of FrameResiduals by
+// automatic differentiation, its Hessian the derivative of that gradient
+// (central differences), for every loss, with low-confidence PEPs, outliers
+// and PEPs beyond the clamp.
+TEST(InverseResiduals, FrameObjectiveDerivativesMatchAutodiff) {
+  std::mt19937_64 rng(32);
+  using Jet = ceres::Jet<double, 3>;
+  int clamped = 0, checked = 0;
+  for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    EstimatorOptions eo;
+    eo.loss = loss;
+    eo.loss_scale = 2.0;
+    for (int trial = 0; trial < 60; ++trial) {
+      const PadPepModel m = RandomModel(rng, 0.8, 0.05, 0.2);
+      PepObservation o = Observe(m, RandomPad(rng, 0.9), 1.0, rng);
+      AddOutliers(&o, 2, rng);
+      o.confidence[PepId::k3_2] = 0.3;
+      o.confidence[PepId::k1_2L] = 0.0;
+      const Pad mean{0.1, -0.1, 0.05};
+      Eigen::Matrix3d s = Eigen::Matrix3d::Identity() / 0.6;
+      s(0, 1) = 0.3;
+      FrameResiduals frame(static_cast<int>(loss), eo.loss_scale, mean, s);
+      FrameObjective objective(static_cast<int>(loss), eo.loss_scale, mean, s.transpose() * s);
+      for (int i = 0; i < kPepCount; ++i) {
+        const double c = o.confidence[PepAt(i)];
+        if (c == 0) continue;
+        frame.SetPep(i, m.by_pep[i], o.value[PepAt(i)], c);
+        objective.AddPep(m.by_pep[i], o.value[PepAt(i)], c);
+      }
+      // Away from the Huber knee and the clamp's kinks (not smooth there).
+      Pad x;
+      for (int tries = 0; tries < 1000; ++tries) {
+        x = RandomPad(rng, 1.0);
+        bool far = true;
+        for (int i = 0; i < kPepCount; ++i) {
+          if (o.confidence[PepAt(i)] == 0) continue;
+          const double f = PredictPep(m.by_pep[i], x);
+          const double z = (std::clamp(f, -1.0, 1.0) - o.value[PepAt(i)]) / m.by_pep[i].residual_sd;
+          far = far && std::abs(std::abs(z) - 2.0) > 0.05 && std::abs(std::abs(f) - 1.0) > 1e-3;
+        }
+        if (far) break;
+      }
+      for (int i = 0; i < kPepCount; ++i) clamped += std::abs(PredictPep(m.by_pep[i], x)) > 1.0;
+      const Eigen::Vector3d xv(x.p, x.a, x.d);
+      const Jet xj[3] = {Jet(x.p, 0), Jet(x.a, 1), Jet(x.d, 2)};
+      Jet r[FrameResiduals::kResiduals];
+      frame(xj, r);
+      double e_auto = 0;
+      Eigen::Vector3d g_auto = Eigen::Vector3d::Zero();
+      for (const Jet& ri : r) {
+        e_auto += 0.5 * ri.a * ri.a;
+        g_auto += ri.a * ri.v;
+      }
+      EXPECT_NEAR(objective.Value(xv), e_auto, 1e-10 * (1 + e_auto));
+      Eigen::Vector3d g;
+      Eigen::Matrix3d h;
+      objective.Derivatives(xv, &g, &h);
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(g(k), g_auto(k), 1e-8 * (1 + g_auto.norm()));
+      const double step = 1e-6;
+      for (int k = 0; k < 3; ++k) {
+        Eigen::Vector3d gp, gm;
+        Eigen::Matrix3d unused;
+        objective.Derivatives(xv + step * Eigen::Vector3d::Unit(k), &gp, &unused);
+        objective.Derivatives(xv - step * Eigen::Vector3d::Unit(k), &gm, &unused);
+        const Eigen::Vector3d column = (gp - gm) / (2 * step);
+        for (int j = 0; j < 3; ++j) {
+          EXPECT_NEAR(h(j, k), column(j), 1e-4 * (1 + h.norm())) << "loss " << int(loss) << " trial " << trial;
+        }
+      }
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 180);
+  EXPECT_GT(clamped, 20);  // PEPs beyond the clamp were part of it
+}
+
 // The estimator's E, 1/2 |FrameResiduals|^2, the Ceres problem's cost and the
 // tests' reference formula agree at arbitrary points.
 TEST(InverseResiduals, ObjectiveAgreesFourWays) {

@@ -140,6 +140,93 @@ Pad LiftedLinearStart(const PadPepModel& model, const std::vector<UsedPep>& used
   return x;
 }
 
+// Longest step of a screening descent, in PAD units.
+constexpr double kMaxScreeningStep = 0.2;
+
+// A screening descent: projected Newton on E over the box [-1, 1]^3, from
+// `x`. Each iteration: the active set (coordinates at a bound whose gradient
+// points out of the box) is held; the Newton step of the free coordinates
+// comes from the exact Hessian, damped (mu I added) until positive definite;
+// a backtracking (Armijo) line search along the step, projected onto the
+// box. Stops when the step falls below `step_tolerance`, after
+// `max_iterations`, or (*joined) as soon as the iterate comes within
+// `merge_distance` of a minimum in `known` with E not below that minimum's
+// (known_cost): it has entered that basin. (An iterate below a minimum's E
+// can never end there: every step lowers E.)
+// Returns the end point (in the box) and counts iterations into *iterations.
+Eigen::Vector3d ScreeningDescent(const FrameObjective& f, Eigen::Vector3d x,
+                                 const std::vector<Pad>& known,
+                                 const std::vector<double>& known_cost, double merge_distance,
+                                 int max_iterations, double step_tolerance, int* iterations,
+                                 bool* joined, double* value) {
+  *joined = false;
+  x = x.cwiseMax(-1.0).cwiseMin(1.0);
+  double e = f.Value(x);
+  for (int it = 0; it < max_iterations; ++it) {
+    ++*iterations;
+    Eigen::Vector3d g;
+    Eigen::Matrix3d h;
+    f.Derivatives(x, &g, &h);
+    bool free[3];
+    for (int k = 0; k < 3; ++k) free[k] = !((x(k) <= -1.0 && g(k) > 0.0) || (x(k) >= 1.0 && g(k) < 0.0));
+    Eigen::Vector3d gf = g;
+    for (int k = 0; k < 3; ++k) {
+      if (free[k]) continue;
+      gf(k) = 0.0;
+      h.row(k).setZero();
+      h.col(k).setZero();
+      h(k, k) = 1.0;
+    }
+    if (gf.lpNorm<Eigen::Infinity>() < 1e-12) break;  // a KKT point
+    // Damped Newton direction: H + mu I positive definite.
+    double mu = 0.0;
+    const double scale = 1e-6 * (1.0 + h.diagonal().cwiseAbs().maxCoeff());
+    Eigen::Vector3d d = -gf;  // steepest descent if no damping helps
+    for (int attempt = 0; attempt < 40; ++attempt) {
+      const Eigen::LLT<Eigen::Matrix3d> llt(h + mu * Eigen::Matrix3d::Identity());
+      if (llt.info() == Eigen::Success) {
+        const Eigen::Vector3d newton = -llt.solve(gf);
+        if (newton.allFinite() && newton.dot(gf) < 0.0) {
+          d = newton;
+          break;
+        }
+      }
+      mu = mu == 0.0 ? scale : 4.0 * mu;
+    }
+    // At most kMaxScreeningStep per iteration (a trust region: a full Newton
+    // step can leap over the start's basin), then backtracking along the
+    // projected step.
+    if (d.norm() > kMaxScreeningStep) d *= kMaxScreeningStep / d.norm();
+    double alpha = 1.0;
+    Eigen::Vector3d xn;
+    double en = e;
+    bool accepted = false;
+    for (int ls = 0; ls < 30; ++ls, alpha *= 0.5) {
+      xn = (x + alpha * d).cwiseMax(-1.0).cwiseMin(1.0);
+      en = f.Value(xn);
+      if (en <= e + 1e-4 * g.dot(xn - x)) {
+        accepted = true;
+        break;
+      }
+    }
+    if (!accepted) break;  // no descent left at this precision
+    const double step = (xn - x).norm();
+    x = xn;
+    e = en;
+    if (step < step_tolerance) break;
+    const Pad here{x(0), x(1), x(2)};
+    for (size_t j = 0; j < known.size(); ++j) {
+      if (e >= known_cost[j] && Distance(known[j], here) <= merge_distance) {
+        *joined = true;
+        *value = e;
+        return x;
+      }
+    }
+  }
+  *value = e;
+  return x;
+}
+
 }  // namespace
 
 Status EstimatorOptions::Validate() const {
@@ -210,7 +297,9 @@ double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
   return e;
 }
 
-// Tolerances of the screening descents (the polish uses 1e-10 / 1e-8 / 1e-10).
+// Step (PAD units) below which a screening descent stops; Newton's next step
+// would be far smaller. (The polish uses TinySolver's tolerances 1e-10 /
+// 1e-8 / 1e-10.)
 constexpr double kScreeningTolerance = 1e-4;
 
 PadEstimate PadEstimator::Estimate(const PepObservation& obs, const Pad* warm_start) const {
@@ -358,6 +447,7 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
   double best_cost = std::numeric_limits<double>::infinity();
   Eigen::Vector3d best = Eigen::Vector3d(prior.mean.p, prior.mean.a, prior.mean.d);
   std::vector<Pad> minima;  // where the descents so far ended
+  std::vector<double> minima_cost;  // E there
   // One descent from v with the active set for the box: descend; hold a
   // coordinate that left the box at its bound and descend in the others;
   // release a held one whose gradient points into the box (a negative KKT
@@ -406,30 +496,34 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
     frame(v.data(), r);
     return 0.5 * Eigen::Map<Eigen::Matrix<double, FrameResiduals::kResiduals, 1>>(r).squaredNorm();
   };
-  // Screening descents stop on looser tolerances (they only have to find the
-  // basins and rank them); the winner is then polished with the tight ones.
-  const auto tight = tiny.options;
-  tiny.options.gradient_tolerance = kScreeningTolerance;
-  tiny.options.parameter_tolerance = kScreeningTolerance;
-  tiny.options.function_tolerance = kScreeningTolerance;
+  // Screening descents (projected Newton on FrameObjective: exact
+  // derivatives, no logarithm but one per line-search point) find the
+  // basins and rank them; the winner is then polished by TinySolver.
+  FrameObjective objective(static_cast<int>(o.loss), o.loss_scale, prior.mean,
+                           sqrt_info.transpose() * sqrt_info);
+  for (const UsedPep& u : used) objective.AddPep(model_.by_pep[u.index], u.y, u.confidence);
   for (size_t s = 0; s < starts.size() && est.solver.local_solves < o.max_local_solves; ++s) {
     // A start next to a minimum already found lies in its basin: skip it.
     bool known = false;
     for (const Pad& m : minima) known = known || Distance(m, starts[s]) <= o.start_merge_distance;
     if (known) continue;
     ++est.solver.local_solves;
-    Eigen::Vector3d v(starts[s].p, starts[s].a, starts[s].d);
-    descend(&v);
-    if (!v.allFinite()) continue;
+    bool joined = false;
+    double cost = 0.0;
+    const Eigen::Vector3d v = ScreeningDescent(
+        objective, Eigen::Vector3d(starts[s].p, starts[s].a, starts[s].d), minima, minima_cost,
+        o.start_merge_distance, o.max_iterations, kScreeningTolerance, &est.solver.iterations,
+        &joined, &cost);
+    if (joined || !v.allFinite() || !std::isfinite(cost)) continue;
     minima.push_back(Pad{v(0), v(1), v(2)});
-    const double cost = cost_at(v);
+    minima_cost.push_back(cost);
     if (cost < best_cost) {
       best_cost = cost;
       best = v;
     }
   }
-  tiny.options = tight;
   if (std::isfinite(best_cost)) {
+    best_cost = cost_at(best);  // the same E, as TinySolver's residuals give it
     Eigen::Vector3d v = best;
     const bool stopped_on_tolerance = descend(&v);
     if (v.allFinite() && cost_at(v) <= best_cost) {

@@ -25,19 +25,28 @@
 //
 // Global minimum: E can have several local minima (the model is quadratic, the
 // robust loss redescends). Each frame evaluates E on a coarse grid over the
-// box and runs local Levenberg-Marquardt descents (ceres::TinySolver on
-// FrameResiduals, the robust loss folded into the residuals: same E, no
-// allocation) from the distinct starts in this order: the warm start
-// (previous frame), a closed-form start (weighted linear least squares in
-// the lifted unknowns [P^2, A^2, D^2, P, A, D]), the local minima of the
-// grid from the lowest, the prior's mean; a start next to a minimum already
-// found is skipped. The box is kept by an active set: a coordinate that
-// leaves it is held at its bound while the others descend, and released when
-// E's gradient points back into the box. Lowest E wins. (ceres::Solve with
-// parameter bounds was tried: ~100 us per solve on this problem, and it hit
-// its iteration limit on minima at a bound; the Ceres problem of PepResidual + scaled Cauchy/Huber
-// loss + GaussianPadPrior + bounds is still built for ceres::Covariance, and tested to have the
-// same E.)
+// box and runs screening descents from the distinct starts in this order:
+// the warm start (previous frame), a closed-form start (weighted linear
+// least squares in the lifted unknowns [P^2, A^2, D^2, P, A, D]), the local
+// minima of the grid from the lowest, the prior's mean; a start next to a
+// minimum already found is skipped, and a descent stops as soon as it
+// reaches one (within start_merge_distance, E not below that minimum's).
+// A screening descent is a projected Newton method on FrameObjective
+// (residuals.h: E with its exact gradient and Hessian, which need no
+// logarithm): the Newton step damped until the Hessian is positive definite,
+// at most 0.2 PAD units long, an Armijo line search along it projected onto
+// the box, coordinates at a bound with the gradient pointing out held. The
+// lowest minimum is then polished by Levenberg-Marquardt (ceres::TinySolver
+// on FrameResiduals, the robust loss folded into the residuals: same E, no
+// allocation), the box kept by an active set: a coordinate that leaves it is
+// held at its bound while the others descend, and released when E's gradient
+// points back into the box. (TinySolver for the screening too, as before:
+// 2x to 3x slower per frame for the same minima, since every iteration takes
+// a logarithm per PEP. ceres::Solve with parameter bounds was tried: ~100 us
+// per solve on this problem, and it hit its iteration limit on minima at a
+// bound; the Ceres problem of PepResidual + scaled Cauchy/Huber loss +
+// GaussianPadPrior + bounds is still built for ceres::Covariance, and tested
+// to have the same E.)
 //
 // Uncertainty: the 3x3 covariance is the inverse Gauss-Newton Hessian at the
 // solution, H = sum_i c_i rho'(z_i^2) grad z_i grad z_i^T + Sigma0^-1, which
@@ -92,7 +101,8 @@ struct EstimatorOptions {
   int max_local_solves = 6;
   // Starts closer than this (Euclidean, PAD units) are merged. >= 0.
   double start_merge_distance = 0.05;
-  // Levenberg-Marquardt iterations per local descent. >= 1.
+  // Iterations per local descent (screening Newton, and the Levenberg-Marquardt
+  // polish). >= 1.
   int max_iterations = 50;
   // Compute the 3x3 covariance (needed by PadFilter's temporal prior).
   bool compute_covariance = true;
@@ -112,7 +122,7 @@ struct EstimatorOptions {
 struct EstimateSolverSummary {
   int starts_considered = 0;   // distinct starts after merging
   int local_solves = 0;        // descents run (each with its active-set rounds)
-  int iterations = 0;          // TinySolver iterations of all of them together
+  int iterations = 0;          // of all descents together (screening Newton + TinySolver polish)
   int at_bounds = 0;           // coordinates of the answer on the box's bounds
   bool converged = false;      // the winning descent stopped on a tolerance
   bool covariance_ok = false;  // the covariance was computed (Hessian positive definite)

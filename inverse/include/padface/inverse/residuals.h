@@ -7,6 +7,7 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -31,6 +32,21 @@ class PepResidual {
   PepResidual() = default;  // a zero model with sigma 1 (placeholder of an unused PEP)
   PepResidual(const PadPepCoefficients& c, double observed)
       : a_(c.a), b_(c.b), d_(c.d), inv_sd_(1.0 / c.residual_sd), y_(observed) {}
+
+  // z_i and, in closed form, dz_i/dx_k = (2 a_ik x_k + b_ik) / sigma_i where
+  // -1 <= f_i <= 1 (0 beyond the clamp, as the templated operator gives).
+  // Returns false beyond the clamp (where z_i does not depend on x).
+  bool Evaluate(const double* x, double* z, double* dz) const {
+    double f = d_;
+    for (int k = 0; k < 3; ++k) f += (a_[k] * x[k] + b_[k]) * x[k];
+    const bool clamped = f > 1.0 || f < -1.0;
+    f = std::clamp(f, -1.0, 1.0);
+    *z = (f - y_) * inv_sd_;
+    for (int k = 0; k < 3; ++k) dz[k] = clamped ? 0.0 : (2.0 * a_[k] * x[k] + b_[k]) * inv_sd_;
+    return !clamped;
+  }
+  const std::array<double, 3>& a() const { return a_; }
+  double inv_sd() const { return inv_sd_; }
 
   template <typename T>
   bool operator()(const T* x, T* z) const {
@@ -190,6 +206,110 @@ class FrameResiduals {
   GaussianPadPrior prior_;
   std::array<bool, 3> held_{false, false, false};
   std::array<double, 3> held_value_{0.0, 0.0, 0.0};
+};
+
+// E(x) of one frame (estimator.h; the same E as 1/2 |FrameResiduals|^2) with
+// its exact gradient and Hessian, for the screening descents of the
+// estimator (a projected Newton method):
+//   E(x)      = sum_i 1/2 c_i rho(s_i) + 1/2 (x - m)^T L (x - m),   s_i = z_i(x)^2
+//   grad E(x) = sum_i c_i rho'(s_i) z_i grad z_i + L (x - m)
+//   hess E(x) = sum_i c_i [(rho'(s_i) + 2 s_i rho''(s_i)) grad z_i grad z_i^T
+//                          + rho'(s_i) z_i hess z_i] + L
+// with z_i of PepResidual, grad z_i = (2 a_i o x + b_i) / sigma_i and
+// hess z_i = diag(2 a_i) / sigma_i (both 0 where the clamp holds f_i), L the
+// prior's information (S^T S), and rho, rho', rho'' (k the loss scale):
+//   none:   s,                   1,                 0
+//   Huber:  s,                   1,                 0                 (s <= k^2)
+//           2k sqrt(s) - k^2,    k / sqrt(s),       -k / (2 s^1.5)    (s > k^2)
+//   Cauchy: k^2 log(1 + s/k^2),  1 / (1 + s/k^2),   -1 / (k^2 (1 + s/k^2)^2)
+// The derivatives take no logarithm; Value() takes one for all the
+// full-confidence Cauchy terms together (the log of their product).
+class FrameObjective {
+ public:
+  FrameObjective(int loss_kind, double loss_scale, const Pad& prior_mean,
+                 const Eigen::Matrix3d& prior_information)
+      : loss_kind_(loss_kind),
+        k2_(loss_scale * loss_scale),
+        m_(prior_mean.p, prior_mean.a, prior_mean.d),
+        info_(prior_information) {}
+
+  // At most 18 PEPs (checked by the caller); confidence in (0, 1].
+  void AddPep(const PadPepCoefficients& c, double observed, double confidence) {
+    terms_[count_++] = Term{PepResidual(c, observed), confidence};
+  }
+
+  double Value(const Eigen::Vector3d& x) const {
+    const Eigen::Vector3d dx = x - m_;
+    double e = 0.5 * dx.dot(info_ * dx);
+    double product = 1.0;  // of (1 + s_i / k^2) over full-confidence Cauchy terms
+    for (int i = 0; i < count_; ++i) {
+      const Term& t = terms_[i];
+      double z, dz[3];
+      t.r.Evaluate(x.data(), &z, dz);
+      const double s = z * z;
+      if (loss_kind_ == 2 && t.c == 1.0) {
+        product *= 1.0 + s / k2_;
+        if (product > 1e100) {
+          e += 0.5 * k2_ * std::log(product);
+          product = 1.0;
+        }
+        continue;
+      }
+      e += 0.5 * t.c * Rho(s);
+    }
+    return e + 0.5 * k2_ * std::log(product);
+  }
+
+  void Derivatives(const Eigen::Vector3d& x, Eigen::Vector3d* gradient,
+                   Eigen::Matrix3d* hessian) const {
+    *gradient = info_ * (x - m_);
+    *hessian = info_;
+    for (int i = 0; i < count_; ++i) {
+      const Term& t = terms_[i];
+      double z, dz[3];
+      if (!t.r.Evaluate(x.data(), &z, dz)) continue;  // held by the clamp
+      const double s = z * z;
+      double r1, r2;
+      RhoDerivatives(s, &r1, &r2);
+      const Eigen::Vector3d gz(dz[0], dz[1], dz[2]);
+      *gradient += (t.c * r1 * z) * gz;
+      *hessian += (t.c * (r1 + 2.0 * s * r2)) * gz * gz.transpose();
+      const double curvature = t.c * r1 * z * t.r.inv_sd() * 2.0;
+      for (int k = 0; k < 3; ++k) (*hessian)(k, k) += curvature * t.r.a()[k];
+    }
+  }
+
+ private:
+  struct Term {
+    PepResidual r;
+    double c = 0.0;
+  };
+  double Rho(double s) const {
+    if (loss_kind_ == 1 && s > k2_) return 2.0 * std::sqrt(k2_ * s) - k2_;
+    if (loss_kind_ == 2) return k2_ * std::log1p(s / k2_);
+    return s;
+  }
+  void RhoDerivatives(double s, double* r1, double* r2) const {
+    if (loss_kind_ == 1 && s > k2_) {
+      const double root = std::sqrt(s);
+      *r1 = std::sqrt(k2_) / root;
+      *r2 = -0.5 * *r1 / s;
+    } else if (loss_kind_ == 2) {
+      const double q = 1.0 / (1.0 + s / k2_);
+      *r1 = q;
+      *r2 = -q * q / k2_;
+    } else {
+      *r1 = 1.0;
+      *r2 = 0.0;
+    }
+  }
+
+  int loss_kind_;
+  double k2_;
+  Eigen::Vector3d m_;
+  Eigen::Matrix3d info_;
+  std::array<Term, 18> terms_{};
+  int count_ = 0;
 };
 
 }  // namespace padface
