@@ -188,16 +188,23 @@ TEST(InverseResiduals, GaussianPadPriorGradientChecked) {
   }
 }
 
+// A noisy observation of a random PAD with two outliers, one PEP at
+// confidence 0.3 and one missing.
+PepObservation MixedObservation(const PadPepModel& m, std::mt19937_64& rng) {
+  PepObservation o = Observe(m, RandomPad(rng, 0.9), 1.0, rng);
+  AddOutliers(&o, 2, rng);
+  o.confidence[PepId::k3_2] = 0.3;
+  o.confidence[PepId::k1_2L] = 0.0;
+  return o;
+}
+
 TEST(InverseResiduals, FrameResidualsGradientCheckedForEveryLoss) {
   std::mt19937_64 rng(3);
   const ceres::NumericDiffOptions nd = CheckerOptions();
   for (int loss = 0; loss < 3; ++loss) {
     for (int trial = 0; trial < 40; ++trial) {
       const PadPepModel m = RandomModel(rng, 0.5, 0.05, 0.2);
-      PepObservation o = Observe(m, RandomPad(rng, 0.9), 1.0, rng);
-      AddOutliers(&o, 2, rng);
-      o.confidence[PepId::k3_2] = 0.3;
-      o.confidence[PepId::k1_2L] = 0.0;
+      const PepObservation o = MixedObservation(m, rng);
       FrameResiduals frame(loss, 2.0, Pad{0.1, -0.1, 0}, Eigen::Matrix3d::Identity() / 0.6);
       std::vector<int> used;
       for (int i = 0; i < kPepCount; ++i) {
@@ -246,10 +253,7 @@ TEST(InverseResiduals, FrameObjectiveDerivativesMatchAutodiff) {
     eo.loss_scale = 2.0;
     for (int trial = 0; trial < 60; ++trial) {
       const PadPepModel m = RandomModel(rng, 0.8, 0.05, 0.2);
-      PepObservation o = Observe(m, RandomPad(rng, 0.9), 1.0, rng);
-      AddOutliers(&o, 2, rng);
-      o.confidence[PepId::k3_2] = 0.3;
-      o.confidence[PepId::k1_2L] = 0.0;
+      const PepObservation o = MixedObservation(m, rng);
       const Pad mean{0.1, -0.1, 0.05};
       Eigen::Matrix3d s = Eigen::Matrix3d::Identity() / 0.6;
       s(0, 1) = 0.3;
