@@ -13,7 +13,7 @@ target_link_libraries(padface_bench_inverse PRIVATE padface_core padface_synth p
 # Tracking throughput vs the naive baseline and the floor, start-up, memory.
 add_executable(padface_bench_track bench_track.cc)
 target_link_libraries(padface_bench_track PRIVATE
-  padface_tracking padface_capture opencv_imgproc opencv_videoio)
+  padface_tracking padface_capture padface_live opencv_imgproc opencv_videoio)
 target_compile_definitions(padface_bench_track PRIVATE
   PADFACE_BENCH_DATA_ROOT="${PADFACE_DATA_ROOT}")
 

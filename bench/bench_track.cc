@@ -6,6 +6,10 @@
 //   tracker   decode + FaceTracker (box reuse, periodic verification)
 //   track     decode + the whole `padface track` pipeline (tracker, head
 //             pose, pupils, neutral, 18 PEPs, One Euro)
+//   analyze   decode + the per-frame work of `padface analyze`: the
+//             FramePipeline it runs (track, then PAD with covariance by the
+//             Ceres inverse under the temporal prior, the shipped model) and
+//             the CSV row (not written: the disk is not measured)
 // plus the start-up time to the first analysed frame and the peak resident
 // memory after 1 and after 4 passes over the clip (it must not grow).
 // The clip (default: ../shared/data/videos/clips/WolfgangLanger_Pexels.mp4,
@@ -23,6 +27,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "frame_pipeline.h"
 #include "padface/capture/frame_source.h"
 #include "padface/tracking/face_analyzer.h"
 
@@ -133,9 +138,15 @@ int main(int argc, char** argv) {
   full_res.min_face_width_px = 80;  // detector at full resolution
   auto naive_tracker = FaceTracker::Create(full_res);
   const int naive_frames = std::min(frames_written, 80);
+  auto pipeline = app::FramePipeline::Create(app::PipelineOptions{}, tpl, DefaultPadPepModel(), false);
+  if (!pipeline) {
+    std::fprintf(stderr, "bench_track: %s\n", pipeline.error().message.c_str());
+    return 1;
+  }
   const int rounds = 3;
-  double best[5] = {1e9, 1e9, 1e9, 1e9, 1e9};
-  int counts[5] = {0, 0, 0, 0, 0};
+  double best[6] = {1e9, 1e9, 1e9, 1e9, 1e9, 1e9};
+  int counts[6] = {0, 0, 0, 0, 0, 0};
+  size_t csv_bytes = 0;
   for (int round = 0; round < rounds; ++round) {
     best[0] = std::min(best[0], time_once(frames_written, [&](const Frame&) {}, &counts[0]));
     best[1] = std::min(best[1], time_once(frames_written, [&](const Frame& f) {
@@ -155,10 +166,15 @@ int main(int argc, char** argv) {
     best[4] = std::min(best[4], time_once(frames_written, [&](const Frame& f) {
       (void)analyzer->Analyze(f.image_bgr, f.index, f.timestamp_s, false);
     }, &counts[4]));
+    pipeline->Reset();
+    best[5] = std::min(best[5], time_once(frames_written, [&](const Frame& f) {
+      auto p = pipeline->Process(f);
+      if (p) csv_bytes += app::PadCsvRow(f, *p).size();
+    }, &counts[5]));
   }
-  const char* names[5] = {"decode", "floor", "naive", "tracker", "track"};
+  const char* names[6] = {"decode", "floor", "naive", "tracker", "track", "analyze"};
   std::printf("throughput (one core, best of %d interleaved rounds):\n", rounds);
-  for (int k = 0; k < 5; ++k) {
+  for (int k = 0; k < 6; ++k) {
     std::printf("  %-8s %4d frames  %7.2f ms/frame  %7.1f fps\n", names[k], counts[k], 1000 * best[k], 1 / best[k]);
   }
   const double decode = 1 / best[0], floor = 1 / best[1], naive = 1 / best[2], trk = 1 / best[3],
@@ -167,6 +183,9 @@ int main(int argc, char** argv) {
               "tracker / naive = %.1fx; floor / tracker = %.2fx; naive / floor = %.1fx (the ceiling of "
               "track / naive); decode alone %.1f fps\n",
               track / naive, floor / track, trk / naive, floor / trk, floor / naive, decode);
+  std::printf("analyze end to end (decode, track, PEPs, PAD with sigmas, CSV row): %.1f fps; the PAD "
+              "inverse and the row add %.2f ms/frame to track (%zu CSV bytes formatted)\n",
+              1 / best[5], 1000 * (best[5] - best[4]), csv_bytes);
 
   // Peak memory must not grow with clip length: 1 pass, then 3 more.
   analyzer->Reset();
@@ -187,7 +206,7 @@ int main(int argc, char** argv) {
   const double rss1 = PeakRssMb();
   for (int k = 0; k < 3; ++k) pass();
   const double rss4 = PeakRssMb();
-  std::printf("peak resident memory (this process holds 4 shape models, ~100 MB each): %.1f MB after 1 "
+  std::printf("peak resident memory (this process holds 5 shape models, ~100 MB each): %.1f MB after 1 "
               "pass (%d frames), %.1f MB after 4 passes (%d frames): growth %.1f MB\n",
               rss1, frames_written, rss4, idx, rss4 - rss1);
   std::filesystem::remove(tmp);
