@@ -1,6 +1,7 @@
 // Forward model (Eq. 3 and Eq. 1) and least-squares fitting with the
 // protocol helpers (k-fold, Pearson).
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -179,6 +180,48 @@ TEST(Fit, LinearOrderHasNoQuadraticTermAndQuadraticFitsQuadraticDataBetter) {
   auto exact = FitPep(l.pads, l.y, ModelOrder::kLinear);
   ASSERT_TRUE(exact.ok());
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(exact->b[k], l.truth.b[k], 1e-10);
+}
+
+TEST(Fit, QuadraticRidgeShrinksTheQuadraticTermTowardTheLinearFit) {
+  const Synthetic s = MakeSynthetic(200, 0.01, 13, true);
+  auto plain = FitPep(s.pads, s.y, ModelOrder::kQuadratic);
+  auto zero = FitPep(s.pads, s.y, ModelOrder::kQuadratic, 0.0);
+  auto lin = FitPep(s.pads, s.y, ModelOrder::kLinear);
+  ASSERT_TRUE(plain.ok() && zero.ok() && lin.ok());
+  // Ridge 0 is plain least squares, bit for bit.
+  EXPECT_EQ(zero->a, plain->a);
+  EXPECT_EQ(zero->b, plain->b);
+  EXPECT_EQ(zero->d, plain->d);
+  EXPECT_EQ(zero->residual_sd, plain->residual_sd);
+  // Growing ridge: |a| falls, the in-sample residual grows (it stays the RMS
+  // of the data residual: the penalty rows are not counted).
+  double last_norm = std::numeric_limits<double>::infinity(), last_sd = 0.0;
+  for (double ridge : {0.0, 0.001, 0.01, 0.1, 1.0, 10.0}) {
+    auto c = FitPep(s.pads, s.y, ModelOrder::kQuadratic, ridge);
+    ASSERT_TRUE(c.ok());
+    const double norm = std::hypot(c->a[0], c->a[1], c->a[2]);
+    EXPECT_LT(norm, last_norm) << ridge;
+    EXPECT_GE(c->residual_sd, last_sd) << ridge;
+    last_norm = norm;
+    last_sd = c->residual_sd;
+  }
+  // A huge ridge approaches the linear fit; an infinite one is the linear fit.
+  auto huge = FitPep(s.pads, s.y, ModelOrder::kQuadratic, 1e9);
+  auto inf = FitPep(s.pads, s.y, ModelOrder::kQuadratic, std::numeric_limits<double>::infinity());
+  ASSERT_TRUE(huge.ok() && inf.ok());
+  EXPECT_EQ(inf->a, (std::array<double, 3>{0, 0, 0}));
+  EXPECT_EQ(inf->b, lin->b);
+  EXPECT_EQ(inf->d, lin->d);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(huge->a[k], 0.0, 1e-6);
+    EXPECT_NEAR(huge->b[k], lin->b[k], 1e-6);
+  }
+  EXPECT_NEAR(huge->d, lin->d, 1e-6);
+  // The linear order has no quadratic coefficients to shrink.
+  auto lin_ridge = FitPep(s.pads, s.y, ModelOrder::kLinear, 0.5);
+  ASSERT_TRUE(lin_ridge.ok());
+  EXPECT_EQ(lin_ridge->b, lin->b);
+  EXPECT_EQ(lin_ridge->d, lin->d);
 }
 
 TEST(Fit, UnderdeterminedRowsFail) {

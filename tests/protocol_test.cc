@@ -8,6 +8,7 @@
 
 #include "padface/core/csv.h"
 #include "padface/core/emotion_words.h"
+#include "padface/inverse/evaluation.h"
 #include "padface/inverse/kmeans.h"
 #include "padface/inverse/pad_labels.h"
 #include "padface/inverse/protocol.h"
@@ -221,6 +222,62 @@ TEST(Protocol, RecoversAKnownModelAndPrefersTheRightOrder) {
   EXPECT_GT(MeanIgnoringNan(q), MeanIgnoringNan(l));
   EXPECT_GE(quad->selected_fold, 0);
   EXPECT_LT(quad->selected_fold, 10);
+}
+
+std::vector<PepObservation> FullConfidence(const std::vector<PadPepSample>& samples) {
+  std::vector<PepObservation> out;
+  for (const PadPepSample& s : samples) {
+    PepObservation o;
+    o.value = s.peps;
+    for (double& c : o.confidence.values()) c = 1.0;
+    out.push_back(o);
+  }
+  return out;
+}
+
+TEST(Protocol, NestedRidgeChoiceScoresEveryCandidateAndKeepsTheBest) {
+  // A truly quadratic model with little noise: a strong ridge hurts.
+  const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.02, 6);
+  const auto obs = FullConfidence(samples);
+  auto choice = ChooseQuadraticRidge(samples, obs, ModelOrder::kQuadratic, {}, false, {10.0, 0.0});
+  ASSERT_TRUE(choice.ok()) << choice.error().message;
+  ASSERT_EQ(choice->scores.size(), 2u);
+  EXPECT_GT(choice->scores[1], choice->scores[0]);
+  EXPECT_EQ(choice->ridge, 0.0);
+  EXPECT_GT(choice->scores[1], 0.8);  // mean correlation of the nested estimates
+  // Bad inputs.
+  EXPECT_FALSE(ChooseQuadraticRidge(samples, obs, ModelOrder::kQuadratic, {}, false, {}).ok());
+  EXPECT_FALSE(ChooseQuadraticRidge(samples, obs, ModelOrder::kQuadratic, {}, false, {-1.0}).ok());
+  std::vector<PadPepSample> two;
+  for (const PadPepSample& s : samples) {
+    if (s.subject == "S0" || s.subject == "S1") two.push_back(s);
+  }
+  EXPECT_FALSE(
+      ChooseQuadraticRidge(two, FullConfidence(two), ModelOrder::kQuadratic, {}, false, {0.0}).ok());
+  EXPECT_FALSE(ChooseQuadraticRidge(samples, FullConfidence(two), ModelOrder::kQuadratic, {}, false,
+                                    {0.0})
+                   .ok());
+}
+
+TEST(Protocol, SubjectDisjointEvaluationWithARidgeOfZeroIsThePlainOne) {
+  const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.05, 7);
+  const auto obs = FullConfidence(samples);
+  auto plain = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, false);
+  auto zero = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, false, {0.0});
+  auto ridged = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, false, {1.0});
+  ASSERT_TRUE(plain.ok() && zero.ok() && ridged.ok());
+  ASSERT_EQ(plain->estimates.size(), zero->estimates.size());
+  bool any_differs = false;
+  for (size_t i = 0; i < plain->estimates.size(); ++i) {
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_EQ(plain->estimates[i].estimate.pad[d], zero->estimates[i].estimate.pad[d]) << i;
+      any_differs = any_differs ||
+                    plain->estimates[i].estimate.pad[d] != ridged->estimates[i].estimate.pad[d];
+    }
+  }
+  EXPECT_TRUE(any_differs);
+  EXPECT_EQ(zero->ridge_by_subject.size(), 10u);
+  for (const auto& [subject, r] : ridged->ridge_by_subject) EXPECT_EQ(r, 1.0) << subject;
 }
 
 TEST(KMeans, RecoversSeparatedClustersDeterministically) {

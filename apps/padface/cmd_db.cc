@@ -14,6 +14,7 @@
 #include "model_options.h"
 #include "padface/core/csv.h"
 #include "padface/core/io.h"
+#include "padface/core/text.h"
 #include "padface/database/database.h"
 #include "padface/inverse/evaluation.h"
 #include "padface/inverse/fit.h"
@@ -212,7 +213,12 @@ struct EvaluateOptions {
   std::string db;
   int order = 2;
   bool label_prior = false;
+  std::string ridge;  // empty: none; "auto": kRidgeGrid; else comma-separated values
 };
+
+// Candidates of `--ridge auto` (FitPep's quadratic_ridge), chosen per held-out
+// subject by nested leave-one-subject-out over the training subjects.
+constexpr double kRidgeGrid[] = {0.0, 0.003, 0.01, 0.03, 0.1, 0.3};
 
 // Paper's perceptual PAD correlations (section 6.2), for comparison.
 constexpr double kPaperPerceptual[3] = {0.89, 0.68, 0.70};
@@ -231,7 +237,20 @@ int RunEvaluate(const EvaluateOptions& o) {
   }
   std::vector<PepObservation> obs;
   for (const PepRow& r : rows->rows) obs.push_back(r.observation);
-  auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic, {}, o.label_prior);
+  std::vector<double> ridge;
+  if (o.ridge == "auto") {
+    ridge.assign(std::begin(kRidgeGrid), std::end(kRidgeGrid));
+  } else if (!o.ridge.empty()) {
+    for (const std::string& t : SplitTrim(o.ridge, ',')) {
+      auto v = ParseDouble(t);
+      if (!v || !(*v >= 0.0)) {
+        std::cerr << "padface db evaluate: --ridge: '" << t << "' is not a number >= 0\n";
+        return kExitUsage;
+      }
+      ridge.push_back(*v);
+    }
+  }
+  auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic, {}, o.label_prior, ridge);
   if (!result) {
     std::cerr << "padface db evaluate: " << result.error().message << "\n";
     return kExitFailure;
@@ -248,6 +267,11 @@ int RunEvaluate(const EvaluateOptions& o) {
   fmt::print("| labels inside +-2 sigma | {:.0f}% | {:.0f}% | {:.0f}% |\n\n",
              100 * result->within_2sigma[0], 100 * result->within_2sigma[1], 100 * result->within_2sigma[2]);
   fmt::print("nearest-category accuracy over the 7 expressions: {:.1f}%\n\n", 100 * result->category_accuracy);
+  if (!ridge.empty()) {
+    fmt::print("ridge on the quadratic coefficients, per held-out subject{}:", ridge.size() > 1 ? " (nested choice)" : "");
+    for (const auto& [subject, r] : result->ridge_by_subject) fmt::print(" {} {:g}", subject, r);
+    fmt::print("\n\n");
+  }
   static const char* kCats[] = {"ANG", "DIS", "FEAR", "HAP", "NEU", "SAD", "SUR"};
   fmt::print("| intended \\ estimated |");
   for (const char* c : kCats) fmt::print(" {} |", c);
@@ -322,6 +346,10 @@ void AddDbCommand(CLI::App& app, int* rc) {
   evaluate->add_option("--order", e->order, "model order 1 or 2")->capture_default_str()
       ->check(CLI::IsMember({1, 2}));
   evaluate->add_flag("--label-prior", e->label_prior, "prior = the training labels' PAD distribution");
+  evaluate->add_option("--ridge", e->ridge,
+                       "ridge on the quadratic coefficients: a value, comma-separated candidates "
+                       "chosen per held-out subject by nested leave-one-subject-out, or auto "
+                       "(0,0.003,0.01,0.03,0.1,0.3)");
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 

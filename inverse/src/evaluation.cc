@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -10,10 +11,79 @@
 #include "padface/inverse/protocol.h"
 
 namespace padface {
+namespace {
+
+// N(mean, covariance) of the samples' PAD labels (+1e-4 I).
+PadPrior LabelPrior(const std::vector<PadPepSample>& train) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const PadPepSample& s : train) mean += Eigen::Vector3d(s.pad.p, s.pad.a, s.pad.d);
+  mean /= static_cast<double>(train.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const PadPepSample& s : train) {
+    const Eigen::Vector3d d = Eigen::Vector3d(s.pad.p, s.pad.a, s.pad.d) - mean;
+    cov += d * d.transpose();
+  }
+  cov /= static_cast<double>(train.size() - 1);
+  PadPrior prior;
+  prior.mean = Pad{mean(0), mean(1), mean(2)};
+  prior.covariance = cov + 1e-4 * Eigen::Matrix3d::Identity();
+  return prior;
+}
+
+}  // namespace
+
+Expected<RidgeChoice> ChooseQuadraticRidge(const std::vector<PadPepSample>& samples,
+                                           const std::vector<PepObservation>& observations,
+                                           ModelOrder order, const EstimatorOptions& estimator_options,
+                                           bool label_prior, const std::vector<double>& candidates) {
+  if (samples.size() != observations.size()) {
+    return Error{"samples and observations differ in number"};
+  }
+  if (candidates.empty()) return Error{"no ridge candidates"};
+  for (double r : candidates) {
+    if (!(r >= 0.0)) return Error{"ridge candidates must be >= 0"};
+  }
+  std::set<std::string> subjects;
+  for (const PadPepSample& s : samples) subjects.insert(s.subject);
+  if (subjects.size() < 3) return Error{"the nested ridge choice needs at least 3 subjects"};
+  RidgeChoice out;
+  double best = -std::numeric_limits<double>::infinity();
+  for (double ridge : candidates) {
+    std::array<std::vector<double>, 3> est, lab;
+    for (const std::string& left_out : subjects) {
+      std::vector<PadPepSample> train;
+      for (const PadPepSample& s : samples) {
+        if (s.subject != left_out) train.push_back(s);
+      }
+      auto trained = TrainWithPaperProtocol(train, order, {}, ridge);
+      if (!trained) return Error{"leaving out " + left_out + ": " + trained.error().message};
+      auto estimator = PadEstimator::Create(trained->model, estimator_options);
+      if (!estimator) return estimator.error();
+      const PadPrior prior = label_prior ? LabelPrior(train) : estimator->NeutralPrior();
+      for (size_t i = 0; i < samples.size(); ++i) {
+        if (samples[i].subject != left_out) continue;
+        const PadEstimate e = estimator->Estimate(observations[i], prior, nullptr);
+        for (int d = 0; d < 3; ++d) {
+          est[d].push_back(e.pad[d]);
+          lab[d].push_back(samples[i].pad[d]);
+        }
+      }
+    }
+    double score = 0.0;
+    for (int d = 0; d < 3; ++d) score += PearsonCorrelation(est[d], lab[d]) / 3.0;
+    out.scores.push_back(score);
+    if (score > best) {  // NaN never wins
+      best = score;
+      out.ridge = ridge;
+    }
+  }
+  return out;
+}
 
 Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
     const std::vector<PadPepSample>& samples, const std::vector<PepObservation>& observations,
-    ModelOrder order, const EstimatorOptions& estimator_options, bool label_prior) {
+    ModelOrder order, const EstimatorOptions& estimator_options, bool label_prior,
+    const std::vector<double>& ridge_candidates) {
   if (samples.size() != observations.size()) {
     return Error{"samples and observations differ in number"};
   }
@@ -30,24 +100,23 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
     for (const PadPepSample& s : samples) {
       if (s.subject != held) train.push_back(s);
     }
-    auto trained = TrainWithPaperProtocol(train, order, {});
+    double ridge = ridge_candidates.size() == 1 ? ridge_candidates[0] : 0.0;
+    if (ridge_candidates.size() > 1) {
+      std::vector<PepObservation> train_obs;
+      for (size_t i = 0; i < samples.size(); ++i) {
+        if (samples[i].subject != held) train_obs.push_back(observations[i]);
+      }
+      auto choice = ChooseQuadraticRidge(train, train_obs, order, estimator_options, label_prior,
+                                         ridge_candidates);
+      if (!choice) return Error{"holding out " + held + ": " + choice.error().message};
+      ridge = choice->ridge;
+    }
+    out.ridge_by_subject[held] = ridge;
+    auto trained = TrainWithPaperProtocol(train, order, {}, ridge);
     if (!trained) return Error{"holding out " + held + ": " + trained.error().message};
     auto estimator = PadEstimator::Create(trained->model, estimator_options);
     if (!estimator) return estimator.error();
-    PadPrior prior = estimator->NeutralPrior();
-    if (label_prior) {
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (const PadPepSample& s : train) mean += Eigen::Vector3d(s.pad.p, s.pad.a, s.pad.d);
-      mean /= static_cast<double>(train.size());
-      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-      for (const PadPepSample& s : train) {
-        const Eigen::Vector3d d = Eigen::Vector3d(s.pad.p, s.pad.a, s.pad.d) - mean;
-        cov += d * d.transpose();
-      }
-      cov /= static_cast<double>(train.size() - 1);
-      prior.mean = Pad{mean(0), mean(1), mean(2)};
-      prior.covariance = cov + 1e-4 * Eigen::Matrix3d::Identity();
-    }
+    const PadPrior prior = label_prior ? LabelPrior(train) : estimator->NeutralPrior();
     for (size_t i = 0; i < samples.size(); ++i) {
       if (samples[i].subject != held) continue;
       HeldOutEstimate& h = out.estimates[i];

@@ -15,17 +15,28 @@ namespace padface {
 
 Expected<PadPepCoefficients> FitPep(const std::vector<Pad>& pads,
                                     const std::vector<double>& pep,
-                                    ModelOrder order) {
+                                    ModelOrder order, double quadratic_ridge) {
   PADFACE_CHECK(pads.size() == pep.size(), "FitPep: pads and pep differ in size");
+  PADFACE_CHECK(quadratic_ridge >= 0.0, "FitPep: quadratic_ridge must be >= 0");
+  if (order == ModelOrder::kQuadratic && std::isinf(quadratic_ridge)) {
+    return FitPep(pads, pep, ModelOrder::kLinear);
+  }
+  const bool ridge = order == ModelOrder::kQuadratic && quadratic_ridge > 0.0;
   const int cols = order == ModelOrder::kQuadratic ? 7 : 4;
   const int n = static_cast<int>(pads.size());
   if (n < cols) {
     return Error{"fitting needs at least " + std::to_string(cols) + " rows, got " +
                  std::to_string(n)};
   }
-  // Design matrix: [P^2 A^2 D^2] (quadratic only), [P A D], 1.
-  Eigen::MatrixXd x(n, cols);
-  Eigen::VectorXd y(n);
+  // Design matrix: [P^2 A^2 D^2] (quadratic only), [P A D], 1; with a ridge,
+  // three more rows sqrt(ridge N) e_k (k: the quadratic columns) against 0.
+  Eigen::MatrixXd x(n + (ridge ? 3 : 0), cols);
+  Eigen::VectorXd y(n + (ridge ? 3 : 0));
+  if (ridge) {
+    x.bottomRows(3).setZero();
+    y.tail(3).setZero();
+    for (int k = 0; k < 3; ++k) x(n + k, k) = std::sqrt(quadratic_ridge * n);
+  }
   for (int r = 0; r < n; ++r) {
     int c = 0;
     if (order == ModelOrder::kQuadratic) {
@@ -49,12 +60,13 @@ Expected<PadPepCoefficients> FitPep(const std::vector<Pad>& pads,
   }
   for (int k = 0; k < 3; ++k) out.b[k] = beta(c++);
   out.d = beta(c);
-  out.residual_sd = std::sqrt((x * beta - y).squaredNorm() / n);
+  out.residual_sd = std::sqrt((x.topRows(n) * beta - y.head(n)).squaredNorm() / n);
   return out;
 }
 
 Expected<PadPepModel> FitPadPepModel(const std::vector<PadPepSample>& samples,
-                                     ModelOrder order, double min_residual_sd) {
+                                     ModelOrder order, double min_residual_sd,
+                                     double quadratic_ridge) {
   PADFACE_CHECK(min_residual_sd > 0, "min_residual_sd must be positive");
   std::vector<Pad> pads;
   for (const PadPepSample& s : samples) pads.push_back(s.pad);
@@ -63,7 +75,7 @@ Expected<PadPepModel> FitPadPepModel(const std::vector<PadPepSample>& samples,
   for (int i = 0; i < kPepCount; ++i) {
     std::vector<double> y;
     for (const PadPepSample& s : samples) y.push_back(s.peps[PepAt(i)]);
-    auto c = FitPep(pads, y, order);
+    auto c = FitPep(pads, y, order, quadratic_ridge);
     if (!c) return Error{"PEP " + std::string(Info(PepAt(i)).code) + ": " + c.error().message};
     c->residual_sd = std::max(c->residual_sd, min_residual_sd);
     model.by_pep[i] = *c;

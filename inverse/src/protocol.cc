@@ -105,7 +105,8 @@ std::array<double, kPepCount> Correlations(const PadPepModel& model,
 
 Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& samples,
                                           const PaperSplit& split, ModelOrder order,
-                                          const std::vector<PepId>& peps_for_selection) {
+                                          const std::vector<PepId>& peps_for_selection,
+                                          double quadratic_ridge) {
   const int k = static_cast<int>(split.folds.size());
   PADFACE_CHECK(k >= 2, "the protocol needs at least 2 folds");
   ProtocolResult result;
@@ -118,7 +119,7 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
     for (int g = 0; g < k; ++g) {
       if (g != f) train.insert(train.end(), split.folds[g].begin(), split.folds[g].end());
     }
-    auto model = FitPadPepModel(Subset(samples, train), order, 1e-6);
+    auto model = FitPadPepModel(Subset(samples, train), order, 1e-6, quadratic_ridge);
     if (!model) return Error{"fold " + std::to_string(f + 1) + ": " + model.error().message};
     fold_corr.push_back(Correlations(*model, Subset(samples, split.folds[f]), &residuals));
     models.push_back(*model);
@@ -166,19 +167,20 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
 }
 
 Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
-                                                ModelOrder order, const SplitOptions& split_options) {
+                                                ModelOrder order, const SplitOptions& split_options,
+                                                double quadratic_ridge) {
   TrainingResult out;
   auto split = MakePaperSplit(samples, split_options);
   if (!split) return split.error();
   out.split = *split;
   const ModelOrder other = order == ModelOrder::kLinear ? ModelOrder::kQuadratic : ModelOrder::kLinear;
-  auto main_result = RunPaperProtocol(samples, out.split, order, PaperPeps());
+  auto main_result = RunPaperProtocol(samples, out.split, order, PaperPeps(), quadratic_ridge);
   if (!main_result) return main_result.error();
-  auto other_result = RunPaperProtocol(samples, out.split, other, PaperPeps());
+  auto other_result = RunPaperProtocol(samples, out.split, other, PaperPeps(), quadratic_ridge);
   if (!other_result) return other_result.error();
   out.main = *main_result;
   out.other_order = *other_result;
-  auto model = FitPadPepModel(samples, order, 1e-3);
+  auto model = FitPadPepModel(samples, order, 1e-3, quadratic_ridge);
   if (!model) return model.error();
   for (int p = 0; p < kPepCount; ++p) {
     model->by_pep[p].residual_sd = std::max(1e-3, out.main.validation_residual_sd[p]);
@@ -195,7 +197,7 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
       if (g == f) continue;
       for (size_t i : out.split.folds[g]) train.push_back(samples[i]);
     }
-    auto fold_model = FitPadPepModel(train, order, 1e-3);
+    auto fold_model = FitPadPepModel(train, order, 1e-3, quadratic_ridge);
     if (!fold_model) return fold_model.error();
     for (int p = 0; p < kPepCount; ++p) fold_model->by_pep[p].residual_sd = model->by_pep[p].residual_sd;
     auto estimator = PadEstimator::Create(*fold_model, {});

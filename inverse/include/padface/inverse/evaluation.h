@@ -11,9 +11,14 @@
 //  - calibration: the fraction of labels inside the estimate's +-1 sigma and
 //    +-2 sigma interval, per dimension (near 68% and 95% when the sigmas are
 //    honest).
+// Optionally the quadratic coefficients are fitted with a ridge (FitPep),
+// chosen per held-out subject by a nested leave-one-subject-out over the
+// training subjects only (ChooseQuadraticRidge), so the figure stays a test
+// figure.
 // THREAD SAFETY: pure function.
 
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -37,13 +42,36 @@ struct SubjectDisjointResult {
   // confusion[intended][estimated], categories in Table 6 order
   // (ANG DIS FEAR HAP NEU SAD SUR).
   std::array<std::array<int, 7>, 7> confusion{};
+  // The ridge used for each held-out subject (0 without ridge candidates).
+  std::map<std::string, double> ridge_by_subject;
 };
 
+// The nested choice of the ridge on the quadratic coefficients: for each
+// candidate (>= 0), leave one subject of `samples` out at a time, train on the
+// others (TrainWithPaperProtocol with that ridge), estimate the left-out
+// subject's images from `observations` (same prior as EvaluateSubjectDisjoint:
+// neutral, or the training labels' distribution); the score is the mean over
+// P, A and D of the Pearson correlation of the pooled estimates with the
+// labels. Returns the candidate with the highest score (the first of equal
+// ones) and every score, in candidate order. Needs >= 3 subjects and at least
+// one candidate.
+struct RidgeChoice {
+  double ridge = 0.0;
+  std::vector<double> scores;
+};
+Expected<RidgeChoice> ChooseQuadraticRidge(const std::vector<PadPepSample>& samples,
+                                           const std::vector<PepObservation>& observations,
+                                           ModelOrder order, const EstimatorOptions& estimator_options,
+                                           bool label_prior, const std::vector<double>& candidates);
+
 // `observations[i]` are the measured PEPs (with confidences) of samples[i];
-// samples need subject and label. Fails when a subject cannot be held out
-// (the others do not support the protocol) or the sizes differ.
+// samples need subject and label. ridge_candidates: empty, no ridge; one
+// value, that ridge; several, ChooseQuadraticRidge on the training subjects of
+// each held-out subject. Fails when a subject cannot be held out (the others
+// do not support the protocol) or the sizes differ.
 Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
     const std::vector<PadPepSample>& samples, const std::vector<PepObservation>& observations,
-    ModelOrder order, const EstimatorOptions& estimator_options, bool label_prior);
+    ModelOrder order, const EstimatorOptions& estimator_options, bool label_prior,
+    const std::vector<double>& ridge_candidates = {});
 
 }  // namespace padface

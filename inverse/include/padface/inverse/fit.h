@@ -34,15 +34,20 @@ enum class ModelOrder { kLinear = 1, kQuadratic = 2 };
 // f = b.[P,A,D] + d (kLinear, 4 unknowns, a = 0). residual_sd is the RMS of
 // the in-sample residual. Fails when the rows cannot determine the
 // coefficients (too few rows, or PADs that are collinear).
+// quadratic_ridge (kQuadratic only; >= 0): adds the Tikhonov penalty
+// quadratic_ridge * N * |a|^2 (N rows), shrinking the quadratic coefficients
+// toward 0 (labels that cluster at a few category points determine them
+// poorly); 0 is plain least squares, +infinity the linear fit.
 Expected<PadPepCoefficients> FitPep(const std::vector<Pad>& pads,
                                     const std::vector<double>& pep,
-                                    ModelOrder order);
+                                    ModelOrder order, double quadratic_ridge = 0.0);
 
-// FitPep for each of the 18 PEPs; residual_sd is floored at
-// `min_residual_sd` (> 0) so that a PEP the rows never move keeps a finite
-// weight in the inverse.
+// FitPep for each of the 18 PEPs (same quadratic_ridge for all); residual_sd
+// is floored at `min_residual_sd` (> 0) so that a PEP the rows never move
+// keeps a finite weight in the inverse.
 Expected<PadPepModel> FitPadPepModel(const std::vector<PadPepSample>& samples,
-                                     ModelOrder order, double min_residual_sd);
+                                     ModelOrder order, double min_residual_sd,
+                                     double quadratic_ridge = 0.0);
 
 // Pearson correlation of x and y (same size >= 2). NaN when either has zero
 // variance.

@@ -53,10 +53,12 @@ struct ProtocolResult {
 };
 
 // Runs the protocol above. `peps_for_selection` are the PEPs whose mean
-// correlation picks the fold model (the paper's 12 by default).
+// correlation picks the fold model (the paper's 12 by default). Every fit uses
+// `quadratic_ridge` (FitPep; 0: plain least squares as in the paper).
 Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& samples,
                                           const PaperSplit& split, ModelOrder order,
-                                          const std::vector<PepId>& peps_for_selection);
+                                          const std::vector<PepId>& peps_for_selection,
+                                          double quadratic_ridge = 0.0);
 
 // The whole training recipe of `padface train`: the paper's split, the
 // protocol for the chosen order and, on the same split, for the other order
@@ -64,7 +66,8 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
 // fitted on every sample, each PEP's residual_sd taken from validation
 // (floored at 1e-3) as its weight for the inverse, and the model's misfit in
 // PAD (pad_misfit_sd) from inverting each validation fold with the model of
-// the other folds.
+// the other folds. Every quadratic fit (folds, misfit folds, the shipped
+// model) uses `quadratic_ridge` (FitPep; 0: none).
 struct TrainingResult {
   PaperSplit split;
   ProtocolResult main;         // the requested order
@@ -72,7 +75,8 @@ struct TrainingResult {
   PadPepModel model;           // to ship (description left empty)
 };
 Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
-                                                ModelOrder order, const SplitOptions& split);
+                                                ModelOrder order, const SplitOptions& split,
+                                                double quadratic_ridge = 0.0);
 
 // Mean of the non-NaN values (NaN when none).
 double MeanIgnoringNan(const std::vector<double>& v);
