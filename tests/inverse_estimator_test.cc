@@ -571,6 +571,37 @@ TEST(InverseEstimator, NoConfidenceGivesThePriorNeverAConfidentNumber) {
   }
 }
 
+TEST(InverseEstimator, MixturePriorIsTheBestComponentsEstimate) {
+  std::mt19937_64 rng(21);
+  const PadPepModel m = RandomModel(rng, 0.5, 0.1, 0.1);
+  const PadEstimator est = MakeEstimator(m);
+  const Pad truth{0.5, 0.3, -0.4};
+  const PepObservation o = Observe(m, truth, 1.0, rng);
+  PadPrior near, far;
+  near.mean = Pad{0.45, 0.35, -0.3};
+  near.covariance = 0.04 * Eigen::Matrix3d::Identity();
+  far.mean = Pad{-0.6, -0.5, 0.5};
+  far.covariance = 0.02 * Eigen::Matrix3d::Identity();
+  // One component: the Gaussian estimate, cost shifted by -log w + 1/2 log|Sigma|.
+  const PadEstimate single = est.Estimate(o, near, nullptr);
+  const PadEstimate one = est.Estimate(o, PadPriorMixture{{0.5}, {near}}, nullptr);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(one.pad[k], single.pad[k]);
+  EXPECT_NEAR(one.cost, single.cost - std::log(0.5) + 0.5 * std::log(0.04 * 0.04 * 0.04), 1e-9);
+  // Two components: the data pick the one they agree with, whatever the order.
+  const PadEstimate two = est.Estimate(o, PadPriorMixture{{0.5, 0.5}, {far, near}}, nullptr);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(two.pad[k], single.pad[k]);
+  EXPECT_LT(Distance(two.pad, truth), 0.2);
+  // No PEP observed: the mean of the component with the largest w / sqrt|Sigma|
+  // (far: 0.1 / 0.02^1.5 = 35, near: 0.9 / 0.04^1.5 = 113).
+  PepObservation none = o;
+  for (int i = 0; i < kPepCount; ++i) none.confidence[PepAt(i)] = 0.0;
+  const PadEstimate prior_only = est.Estimate(none, PadPriorMixture{{0.1, 0.9}, {far, near}}, nullptr);
+  EXPECT_LT(Distance(prior_only.pad, near.mean), kNoiseFreeTolerance);
+  // Same weight: the narrower component has the higher density.
+  const PadEstimate narrow = est.Estimate(none, PadPriorMixture{{0.5, 0.5}, {far, near}}, nullptr);
+  EXPECT_LT(Distance(narrow.pad, far.mean), kNoiseFreeTolerance);
+}
+
 // Fraction of true PADs inside the reported 1-sigma and 2-sigma intervals when
 // the noise is what the model's residual_sd says.
 TEST(InverseEstimator, SigmasAreCalibrated) {

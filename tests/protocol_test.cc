@@ -239,32 +239,37 @@ TEST(Protocol, NestedRidgeChoiceScoresEveryCandidateAndKeepsTheBest) {
   // A truly quadratic model with little noise: a strong ridge hurts.
   const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.02, 6);
   const auto obs = FullConfidence(samples);
-  auto choice = ChooseQuadraticRidge(samples, obs, ModelOrder::kQuadratic, {}, false, {10.0, 0.0});
+  auto choice = ChooseQuadraticRidge(samples, obs, ModelOrder::kQuadratic, {},
+                                     EvaluationPrior::kNeutral, {10.0, 0.0});
   ASSERT_TRUE(choice.ok()) << choice.error().message;
   ASSERT_EQ(choice->scores.size(), 2u);
   EXPECT_GT(choice->scores[1], choice->scores[0]);
   EXPECT_EQ(choice->ridge, 0.0);
   EXPECT_GT(choice->scores[1], 0.8);  // mean correlation of the nested estimates
   // Bad inputs.
-  EXPECT_FALSE(ChooseQuadraticRidge(samples, obs, ModelOrder::kQuadratic, {}, false, {}).ok());
-  EXPECT_FALSE(ChooseQuadraticRidge(samples, obs, ModelOrder::kQuadratic, {}, false, {-1.0}).ok());
+  const EvaluationPrior neutral = EvaluationPrior::kNeutral;
+  EXPECT_FALSE(ChooseQuadraticRidge(samples, obs, ModelOrder::kQuadratic, {}, neutral, {}).ok());
+  EXPECT_FALSE(ChooseQuadraticRidge(samples, obs, ModelOrder::kQuadratic, {}, neutral, {-1.0}).ok());
   std::vector<PadPepSample> two;
   for (const PadPepSample& s : samples) {
     if (s.subject == "S0" || s.subject == "S1") two.push_back(s);
   }
   EXPECT_FALSE(
-      ChooseQuadraticRidge(two, FullConfidence(two), ModelOrder::kQuadratic, {}, false, {0.0}).ok());
-  EXPECT_FALSE(ChooseQuadraticRidge(samples, FullConfidence(two), ModelOrder::kQuadratic, {}, false,
-                                    {0.0})
-                   .ok());
+      ChooseQuadraticRidge(two, FullConfidence(two), ModelOrder::kQuadratic, {}, neutral, {0.0}).ok());
+  EXPECT_FALSE(
+      ChooseQuadraticRidge(samples, FullConfidence(two), ModelOrder::kQuadratic, {}, neutral, {0.0})
+          .ok());
 }
 
 TEST(Protocol, SubjectDisjointEvaluationWithARidgeOfZeroIsThePlainOne) {
   const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.05, 7);
   const auto obs = FullConfidence(samples);
-  auto plain = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, false);
-  auto zero = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, false, {0.0});
-  auto ridged = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, false, {1.0});
+  SubjectDisjointOptions zero_ridge, unit_ridge;
+  zero_ridge.ridge_candidates = {0.0};
+  unit_ridge.ridge_candidates = {1.0};
+  auto plain = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {});
+  auto zero = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, zero_ridge);
+  auto ridged = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, unit_ridge);
   ASSERT_TRUE(plain.ok() && zero.ok() && ridged.ok());
   ASSERT_EQ(plain->estimates.size(), zero->estimates.size());
   bool any_differs = false;
@@ -278,6 +283,47 @@ TEST(Protocol, SubjectDisjointEvaluationWithARidgeOfZeroIsThePlainOne) {
   EXPECT_TRUE(any_differs);
   EXPECT_EQ(zero->ridge_by_subject.size(), 10u);
   for (const auto& [subject, r] : ridged->ridge_by_subject) EXPECT_EQ(r, 1.0) << subject;
+}
+
+TEST(Protocol, LabelPriorsFromTheTrainingLabels) {
+  const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.02, 8);
+  const PadPriorMixture mix = LabelMixturePrior(samples);
+  ASSERT_EQ(mix.components.size(), 7u);  // AN DI FE HA NE SA SU, in label order
+  ASSERT_EQ(mix.weights.size(), 7u);
+  const char* words[] = {"ANG", "DIS", "FEAR", "HAP", "NEU", "SAD", "SUR"};
+  for (int c = 0; c < 7; ++c) {
+    EXPECT_NEAR(mix.weights[c], 1.0 / 7.0, 1e-12);
+    // 30 labels per category drawn with sd 0.15 around the Table 6 point.
+    EXPECT_LT(Distance(mix.components[c].mean, Table6(words[c])), 0.1) << words[c];
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(std::sqrt(mix.components[c].covariance(k, k)), 0.15, 0.06);
+  }
+  // One Gaussian over all labels: wider than any category.
+  const PadPrior g = LabelGaussianPrior(samples);
+  for (int k = 0; k < 3; ++k) EXPECT_GT(g.covariance(k, k), mix.components[0].covariance(k, k));
+  // A label with a single sample: covariance 1e-4 I.
+  std::vector<PadPepSample> one(samples.begin(), samples.begin() + 1);
+  const PadPriorMixture single = LabelMixturePrior(one);
+  ASSERT_EQ(single.components.size(), 1u);
+  EXPECT_TRUE(single.components[0].covariance.isApprox(1e-4 * Eigen::Matrix3d::Identity()));
+}
+
+TEST(Protocol, SubjectDisjointEvaluationUnderTheLabelMixturePrior) {
+  const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.05, 7);
+  const auto obs = FullConfidence(samples);
+  SubjectDisjointOptions mixture;
+  mixture.prior = EvaluationPrior::kLabelMixture;
+  auto plain = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {});
+  auto mixed = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, mixture);
+  ASSERT_TRUE(plain.ok() && mixed.ok());
+  std::printf("[figures] synthetic subject-disjoint: neutral prior %.3f %.3f %.3f, %.1f%%; "
+              "label mixture %.3f %.3f %.3f, %.1f%%\n",
+              plain->correlation[0], plain->correlation[1], plain->correlation[2],
+              100 * plain->category_accuracy, mixed->correlation[0], mixed->correlation[1],
+              mixed->correlation[2], 100 * mixed->category_accuracy);
+  // The labels cluster at the categories: the mixture prior classifies at
+  // least as well as the weak neutral prior.
+  EXPECT_GE(mixed->category_accuracy, plain->category_accuracy);
+  for (int d = 0; d < 3; ++d) EXPECT_GT(mixed->correlation[d], 0.8);
 }
 
 TEST(KMeans, RecoversSeparatedClustersDeterministically) {

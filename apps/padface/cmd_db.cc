@@ -212,7 +212,8 @@ int RunCalibrate(const CalibrateOptions& o) {
 struct EvaluateOptions {
   std::string db;
   int order = 2;
-  bool label_prior = false;
+  bool label_prior = false;  // = --prior label
+  std::string prior = "neutral";
   std::string ridge;  // empty: none; "auto": kRidgeGrid; else comma-separated values
 };
 
@@ -250,7 +251,15 @@ int RunEvaluate(const EvaluateOptions& o) {
       ridge.push_back(*v);
     }
   }
-  auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic, {}, o.label_prior, ridge);
+  SubjectDisjointOptions eo;
+  eo.ridge_candidates = ridge;
+  if (o.label_prior || o.prior == "label") eo.prior = EvaluationPrior::kLabelGaussian;
+  if (o.prior == "mixture") eo.prior = EvaluationPrior::kLabelMixture;
+  if (o.label_prior && o.prior == "mixture") {
+    std::cerr << "padface db evaluate: --label-prior and --prior mixture exclude each other\n";
+    return kExitUsage;
+  }
+  auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic, {}, eo);
   if (!result) {
     std::cerr << "padface db evaluate: " << result.error().message << "\n";
     return kExitFailure;
@@ -345,7 +354,13 @@ void AddDbCommand(CLI::App& app, int* rc) {
   evaluate->add_option("db", e->db, "database CSV from 'padface db build'")->required();
   evaluate->add_option("--order", e->order, "model order 1 or 2")->capture_default_str()
       ->check(CLI::IsMember({1, 2}));
-  evaluate->add_flag("--label-prior", e->label_prior, "prior = the training labels' PAD distribution");
+  evaluate->add_flag("--label-prior", e->label_prior, "the same as --prior label");
+  evaluate->add_option("--prior", e->prior,
+                       "prior of the estimates: neutral (the estimator's), label (one Gaussian fitted "
+                       "to the training labels' PAD) or mixture (one Gaussian per expression category "
+                       "of the training labels)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"neutral", "label", "mixture"}));
   evaluate->add_option("--ridge", e->ridge,
                        "ridge on the quadratic coefficients: a value, comma-separated candidates "
                        "chosen per held-out subject by nested leave-one-subject-out, or auto "

@@ -528,6 +528,27 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
   return est;
 }
 
+PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPriorMixture& prior,
+                                   const Pad* warm_start) const {
+  PADFACE_CHECK(!prior.components.empty() && prior.weights.size() == prior.components.size(),
+                "a prior mixture needs one weight per component and at least one component");
+  PadEstimate best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < prior.components.size(); ++k) {
+    const double w = prior.weights[k];
+    PADFACE_CHECK(std::isfinite(w) && w > 0.0, "prior mixture weights must be > 0");
+    const double det = prior.components[k].covariance.determinant();
+    PADFACE_CHECK(std::isfinite(det) && det > 0.0, "prior covariance must be positive definite");
+    PadEstimate e = Estimate(obs, prior.components[k], warm_start);
+    e.cost += -std::log(w) + 0.5 * std::log(det);
+    if (k == 0 || e.cost < best_cost) {
+      best_cost = e.cost;
+      best = std::move(e);
+    }
+  }
+  return best;
+}
+
 // ---------------------------------------------------------------- PadFilter
 
 Status PadFilterOptions::Validate() const {

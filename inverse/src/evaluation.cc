@@ -13,17 +13,18 @@
 namespace padface {
 namespace {
 
-// N(mean, covariance) of the samples' PAD labels (+1e-4 I).
-PadPrior LabelPrior(const std::vector<PadPepSample>& train) {
+// Mean and covariance (+1e-4 I; n - 1 denominator, 0 for one sample) of the
+// PADs of samples[idx].
+PadPrior GaussianOf(const std::vector<PadPepSample>& samples, const std::vector<size_t>& idx) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const PadPepSample& s : train) mean += Eigen::Vector3d(s.pad.p, s.pad.a, s.pad.d);
-  mean /= static_cast<double>(train.size());
+  for (size_t i : idx) mean += Eigen::Vector3d(samples[i].pad.p, samples[i].pad.a, samples[i].pad.d);
+  mean /= static_cast<double>(idx.size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const PadPepSample& s : train) {
-    const Eigen::Vector3d d = Eigen::Vector3d(s.pad.p, s.pad.a, s.pad.d) - mean;
+  for (size_t i : idx) {
+    const Eigen::Vector3d d = Eigen::Vector3d(samples[i].pad.p, samples[i].pad.a, samples[i].pad.d) - mean;
     cov += d * d.transpose();
   }
-  cov /= static_cast<double>(train.size() - 1);
+  if (idx.size() > 1) cov /= static_cast<double>(idx.size() - 1);
   PadPrior prior;
   prior.mean = Pad{mean(0), mean(1), mean(2)};
   prior.covariance = cov + 1e-4 * Eigen::Matrix3d::Identity();
@@ -32,10 +33,59 @@ PadPrior LabelPrior(const std::vector<PadPepSample>& train) {
 
 }  // namespace
 
+PadPrior LabelGaussianPrior(const std::vector<PadPepSample>& samples) {
+  PADFACE_CHECK(samples.size() >= 2, "a label prior needs at least 2 samples");
+  std::vector<size_t> all(samples.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  return GaussianOf(samples, all);
+}
+
+PadPriorMixture LabelMixturePrior(const std::vector<PadPepSample>& samples) {
+  PADFACE_CHECK(!samples.empty(), "a label mixture prior needs samples");
+  std::map<std::string, std::vector<size_t>> by_label;
+  for (size_t i = 0; i < samples.size(); ++i) by_label[samples[i].label].push_back(i);
+  PadPriorMixture mixture;
+  for (const auto& [label, idx] : by_label) {
+    mixture.weights.push_back(static_cast<double>(idx.size()) / samples.size());
+    mixture.components.push_back(GaussianOf(samples, idx));
+  }
+  return mixture;
+}
+
+PadEstimate EstimateWithPrior(const PadEstimator& estimator, const PepObservation& obs,
+                              EvaluationPrior prior, const std::vector<PadPepSample>& train) {
+  switch (prior) {
+    case EvaluationPrior::kNeutral:
+      break;
+    case EvaluationPrior::kLabelGaussian:
+      return estimator.Estimate(obs, LabelGaussianPrior(train), nullptr);
+    case EvaluationPrior::kLabelMixture:
+      return estimator.Estimate(obs, LabelMixturePrior(train), nullptr);
+  }
+  return estimator.Estimate(obs, estimator.NeutralPrior(), nullptr);
+}
+
+namespace {
+
+// TrainWithPaperProtocol with pad_misfit_sd measured under `prior`.
+Expected<TrainingResult> Train(const std::vector<PadPepSample>& train, ModelOrder order,
+                               double ridge, EvaluationPrior prior) {
+  MisfitInverse inverse;
+  if (prior != EvaluationPrior::kNeutral) {
+    inverse = [prior](const PadEstimator& e, const PepObservation& obs,
+                      const std::vector<PadPepSample>& fold_train) {
+      return EstimateWithPrior(e, obs, prior, fold_train);
+    };
+  }
+  return TrainWithPaperProtocol(train, order, {}, ridge, inverse);
+}
+
+}  // namespace
+
 Expected<RidgeChoice> ChooseQuadraticRidge(const std::vector<PadPepSample>& samples,
                                            const std::vector<PepObservation>& observations,
                                            ModelOrder order, const EstimatorOptions& estimator_options,
-                                           bool label_prior, const std::vector<double>& candidates) {
+                                           EvaluationPrior prior, const std::vector<double>& candidates) {
   if (samples.size() != observations.size()) {
     return Error{"samples and observations differ in number"};
   }
@@ -55,14 +105,13 @@ Expected<RidgeChoice> ChooseQuadraticRidge(const std::vector<PadPepSample>& samp
       for (const PadPepSample& s : samples) {
         if (s.subject != left_out) train.push_back(s);
       }
-      auto trained = TrainWithPaperProtocol(train, order, {}, ridge);
+      auto trained = Train(train, order, ridge, prior);
       if (!trained) return Error{"leaving out " + left_out + ": " + trained.error().message};
       auto estimator = PadEstimator::Create(trained->model, estimator_options);
       if (!estimator) return estimator.error();
-      const PadPrior prior = label_prior ? LabelPrior(train) : estimator->NeutralPrior();
       for (size_t i = 0; i < samples.size(); ++i) {
         if (samples[i].subject != left_out) continue;
-        const PadEstimate e = estimator->Estimate(observations[i], prior, nullptr);
+        const PadEstimate e = EstimateWithPrior(*estimator, observations[i], prior, train);
         for (int d = 0; d < 3; ++d) {
           est[d].push_back(e.pad[d]);
           lab[d].push_back(samples[i].pad[d]);
@@ -82,8 +131,9 @@ Expected<RidgeChoice> ChooseQuadraticRidge(const std::vector<PadPepSample>& samp
 
 Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
     const std::vector<PadPepSample>& samples, const std::vector<PepObservation>& observations,
-    ModelOrder order, const EstimatorOptions& estimator_options, bool label_prior,
-    const std::vector<double>& ridge_candidates) {
+    ModelOrder order, const EstimatorOptions& estimator_options,
+    const SubjectDisjointOptions& options) {
+  const std::vector<double>& ridge_candidates = options.ridge_candidates;
   if (samples.size() != observations.size()) {
     return Error{"samples and observations differ in number"};
   }
@@ -106,22 +156,21 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
       for (size_t i = 0; i < samples.size(); ++i) {
         if (samples[i].subject != held) train_obs.push_back(observations[i]);
       }
-      auto choice = ChooseQuadraticRidge(train, train_obs, order, estimator_options, label_prior,
+      auto choice = ChooseQuadraticRidge(train, train_obs, order, estimator_options, options.prior,
                                          ridge_candidates);
       if (!choice) return Error{"holding out " + held + ": " + choice.error().message};
       ridge = choice->ridge;
     }
     out.ridge_by_subject[held] = ridge;
-    auto trained = TrainWithPaperProtocol(train, order, {}, ridge);
+    auto trained = Train(train, order, ridge, options.prior);
     if (!trained) return Error{"holding out " + held + ": " + trained.error().message};
     auto estimator = PadEstimator::Create(trained->model, estimator_options);
     if (!estimator) return estimator.error();
-    const PadPrior prior = label_prior ? LabelPrior(train) : estimator->NeutralPrior();
     for (size_t i = 0; i < samples.size(); ++i) {
       if (samples[i].subject != held) continue;
       HeldOutEstimate& h = out.estimates[i];
       h.sample = i;
-      h.estimate = estimator->Estimate(observations[i], prior, nullptr);
+      h.estimate = EstimateWithPrior(*estimator, observations[i], options.prior, train);
       h.nearest_category = std::string(NearestWords(h.estimate.pad, Vocabulary::kJaffe, 1)[0].word.name);
     }
   }

@@ -168,7 +168,8 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
 
 Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
                                                 ModelOrder order, const SplitOptions& split_options,
-                                                double quadratic_ridge) {
+                                                double quadratic_ridge,
+                                                const MisfitInverse& misfit_inverse) {
   TrainingResult out;
   auto split = MakePaperSplit(samples, split_options);
   if (!split) return split.error();
@@ -206,7 +207,8 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
       PepObservation obs;
       obs.value = samples[i].peps;
       for (double& c : obs.confidence.values()) c = 1.0;
-      const PadEstimate e = estimator->Estimate(obs);
+      const PadEstimate e = misfit_inverse ? misfit_inverse(*estimator, obs, train)
+                                           : estimator->Estimate(obs);
       for (int d = 0; d < 3; ++d) {
         const double err = e.pad[d] - samples[i].pad[d];
         err2[d] += err * err;

@@ -57,6 +57,7 @@
 #include <limits>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "padface/core/emotion_words.h"
 #include "padface/core/model_files.h"
@@ -147,6 +148,15 @@ struct PadPrior {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
 };
 
+// A mixture of Gaussian priors, sum_k w_k N(mean_k, covariance_k), e.g. one
+// component per expression category of the training labels (posed PADs
+// cluster at the categories). weights > 0 (need not sum to 1), one per
+// component, at least one component.
+struct PadPriorMixture {
+  std::vector<double> weights;
+  std::vector<PadPrior> components;
+};
+
 class PadEstimator {
  public:
   // Fails when the options are invalid or a model field is unusable
@@ -162,6 +172,18 @@ class PadEstimator {
   // The estimate under any Gaussian prior. Requires prior.covariance SPD
   // (checked).
   PadEstimate Estimate(const PepObservation& obs, const PadPrior& prior,
+                       const Pad* warm_start) const;
+
+  // The estimate under a mixture prior, with the mixture's density replaced
+  // by its largest weighted component (hard assignment):
+  //   E(x) = sum_i 1/2 c_i rho(z_i^2)
+  //          + min_k [1/2 (x - m_k)^T Sigma_k^-1 (x - m_k) - log w_k + 1/2 log|Sigma_k|],
+  // which is -log of the mixture density up to at most log K. Minimised
+  // exactly as one Estimate per component (each its own global search) and
+  // the lowest E kept; the result (covariance, sigmas, solver summary) is the
+  // winning component's, cost is E above. Costs K single-prior estimates.
+  // Requires a valid mixture (checked: sizes, weights > 0, SPD covariances).
+  PadEstimate Estimate(const PepObservation& obs, const PadPriorMixture& prior,
                        const Pad* warm_start) const;
 
   // E(x) of the class comment for `obs` under `prior` at any x (not only in

@@ -11,6 +11,11 @@
 //  - calibration: the fraction of labels inside the estimate's +-1 sigma and
 //    +-2 sigma interval, per dimension (near 68% and 95% when the sigmas are
 //    honest).
+// The prior of each estimate is the estimator's prior toward neutral, or one
+// built from the training subjects' labels only: their PAD distribution as
+// one Gaussian, or as a mixture with one Gaussian per expression category
+// (LabelMixturePrior). The training's pad_misfit_sd is then measured with the
+// same kind of prior (built from the other folds' labels).
 // Optionally the quadratic coefficients are fitted with a ridge (FitPep),
 // chosen per held-out subject by a nested leave-one-subject-out over the
 // training subjects only (ChooseQuadraticRidge), so the figure stays a test
@@ -46,15 +51,40 @@ struct SubjectDisjointResult {
   std::map<std::string, double> ridge_by_subject;
 };
 
+enum class EvaluationPrior {
+  kNeutral,        // the estimator's prior toward neutral
+  kLabelGaussian,  // LabelGaussianPrior of the training samples
+  kLabelMixture,   // LabelMixturePrior of the training samples
+};
+
+struct SubjectDisjointOptions {
+  EvaluationPrior prior = EvaluationPrior::kNeutral;
+  // Ridge on the quadratic coefficients (FitPep): empty, none; one value,
+  // that ridge; several, ChooseQuadraticRidge per held-out subject on its
+  // training subjects.
+  std::vector<double> ridge_candidates;
+};
+
+// N(mean, covariance + 1e-4 I) of the samples' PAD labels (>= 2 samples).
+PadPrior LabelGaussianPrior(const std::vector<PadPepSample>& samples);
+// One component per expression label of the samples (ordered by label):
+// weight = its share of the samples, mean and covariance (+ 1e-4 I) of its
+// PAD labels (a label with one sample: covariance 1e-4 I). Needs >= 1 sample.
+PadPriorMixture LabelMixturePrior(const std::vector<PadPepSample>& samples);
+
+// The estimate of `obs` by `estimator` under `prior`, built from `train`'s
+// labels for the label priors.
+PadEstimate EstimateWithPrior(const PadEstimator& estimator, const PepObservation& obs,
+                              EvaluationPrior prior, const std::vector<PadPepSample>& train);
+
 // The nested choice of the ridge on the quadratic coefficients: for each
 // candidate (>= 0), leave one subject of `samples` out at a time, train on the
 // others (TrainWithPaperProtocol with that ridge), estimate the left-out
-// subject's images from `observations` (same prior as EvaluateSubjectDisjoint:
-// neutral, or the training labels' distribution); the score is the mean over
-// P, A and D of the Pearson correlation of the pooled estimates with the
-// labels. Returns the candidate with the highest score (the first of equal
-// ones) and every score, in candidate order. Needs >= 3 subjects and at least
-// one candidate.
+// subject's images from `observations` under `prior` (built from the others'
+// labels); the score is the mean over P, A and D of the Pearson correlation
+// of the pooled estimates with the labels. Returns the candidate with the
+// highest score (the first of equal ones) and every score, in candidate
+// order. Needs >= 3 subjects and at least one candidate.
 struct RidgeChoice {
   double ridge = 0.0;
   std::vector<double> scores;
@@ -62,16 +92,14 @@ struct RidgeChoice {
 Expected<RidgeChoice> ChooseQuadraticRidge(const std::vector<PadPepSample>& samples,
                                            const std::vector<PepObservation>& observations,
                                            ModelOrder order, const EstimatorOptions& estimator_options,
-                                           bool label_prior, const std::vector<double>& candidates);
+                                           EvaluationPrior prior, const std::vector<double>& candidates);
 
 // `observations[i]` are the measured PEPs (with confidences) of samples[i];
-// samples need subject and label. ridge_candidates: empty, no ridge; one
-// value, that ridge; several, ChooseQuadraticRidge on the training subjects of
-// each held-out subject. Fails when a subject cannot be held out (the others
-// do not support the protocol) or the sizes differ.
+// samples need subject and label. Fails when a subject cannot be held out
+// (the others do not support the protocol) or the sizes differ.
 Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
     const std::vector<PadPepSample>& samples, const std::vector<PepObservation>& observations,
-    ModelOrder order, const EstimatorOptions& estimator_options, bool label_prior,
-    const std::vector<double>& ridge_candidates = {});
+    ModelOrder order, const EstimatorOptions& estimator_options,
+    const SubjectDisjointOptions& options = {});
 
 }  // namespace padface

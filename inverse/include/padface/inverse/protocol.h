@@ -13,9 +13,11 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "padface/core/model_files.h"
+#include "padface/inverse/estimator.h"
 #include "padface/inverse/fit.h"
 
 namespace padface {
@@ -74,9 +76,16 @@ struct TrainingResult {
   ProtocolResult other_order;  // the other order, same split
   PadPepModel model;           // to ship (description left empty)
 };
+// misfit_inverse: how a validation image is inverted for pad_misfit_sd, given
+// the estimator of the other folds' model, the image's PEPs (confidence 1)
+// and the other folds' samples (e.g. for a prior from their labels); empty:
+// Estimate under the neutral prior.
+using MisfitInverse = std::function<PadEstimate(const PadEstimator&, const PepObservation&,
+                                                const std::vector<PadPepSample>&)>;
 Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
                                                 ModelOrder order, const SplitOptions& split,
-                                                double quadratic_ridge = 0.0);
+                                                double quadratic_ridge = 0.0,
+                                                const MisfitInverse& misfit_inverse = {});
 
 // Mean of the non-NaN values (NaN when none).
 double MeanIgnoringNan(const std::vector<double>& v);
