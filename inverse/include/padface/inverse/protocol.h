@@ -13,9 +13,11 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "padface/core/model_files.h"
+#include "padface/inverse/estimator.h"
 #include "padface/inverse/fit.h"
 
 namespace padface {
@@ -53,10 +55,12 @@ struct ProtocolResult {
 };
 
 // Runs the protocol above. `peps_for_selection` are the PEPs whose mean
-// correlation picks the fold model (the paper's 12 by default).
+// correlation picks the fold model (the paper's 12 by default). Every fit uses
+// `quadratic_ridge` (FitPep; 0: plain least squares as in the paper).
 Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& samples,
                                           const PaperSplit& split, ModelOrder order,
-                                          const std::vector<PepId>& peps_for_selection);
+                                          const std::vector<PepId>& peps_for_selection,
+                                          double quadratic_ridge = 0.0);
 
 // The whole training recipe of `padface train`: the paper's split, the
 // protocol for the chosen order and, on the same split, for the other order
@@ -64,15 +68,24 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
 // fitted on every sample, each PEP's residual_sd taken from validation
 // (floored at 1e-3) as its weight for the inverse, and the model's misfit in
 // PAD (pad_misfit_sd) from inverting each validation fold with the model of
-// the other folds.
+// the other folds. Every quadratic fit (folds, misfit folds, the shipped
+// model) uses `quadratic_ridge` (FitPep; 0: none).
 struct TrainingResult {
   PaperSplit split;
   ProtocolResult main;         // the requested order
   ProtocolResult other_order;  // the other order, same split
   PadPepModel model;           // to ship (description left empty)
 };
+// misfit_inverse: how a validation image is inverted for pad_misfit_sd, given
+// the estimator of the other folds' model, the image's PEPs (confidence 1)
+// and the other folds' samples (e.g. for a prior from their labels); empty:
+// Estimate under the neutral prior.
+using MisfitInverse = std::function<PadEstimate(const PadEstimator&, const PepObservation&,
+                                                const std::vector<PadPepSample>&)>;
 Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
-                                                ModelOrder order, const SplitOptions& split);
+                                                ModelOrder order, const SplitOptions& split,
+                                                double quadratic_ridge = 0.0,
+                                                const MisfitInverse& misfit_inverse = {});
 
 // Mean of the non-NaN values (NaN when none).
 double MeanIgnoringNan(const std::vector<double>& v);
