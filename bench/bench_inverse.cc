@@ -165,6 +165,15 @@ int main() {
     const std::vector<PepObservation> f2 = Frames(padface::DefaultPadPepModel(), 2000, rng2);
     Print("per frame, shipped default model, with covariance",
           Time(f2, [&](const PepObservation& obs) { return est->Estimate(obs); }));
+    padface::EstimatorOptions categories;
+    categories.prior = padface::PriorKind::kCategories;
+    const auto cat = padface::PadEstimator::Create(padface::DefaultPadPepModel(), categories);
+    if (cat) {
+      std::printf("(category prior: %zu components, one estimate each)\n",
+                  cat->CategoryPrior().components.size());
+      Print("per frame, shipped model, category prior",
+            Time(f2, [&](const PepObservation& obs) { return cat->Estimate(obs); }));
+    }
   }
   return 0;
 }

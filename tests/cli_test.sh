@@ -112,6 +112,11 @@ expect_out "train Table 7" "^\| \*\*Average \(paper's 12\)\*\* \| 0.38 \| 0.84 \
 expect_out "train order comparison" "second-order model fits better"
 grep -q "Test images:" "$TMP/report.md" && passed=$((passed + 1)) || { echo "FAIL train report"; failed=$((failed + 1)); }
 check "trained model loads" 0 "$PADFACE" forward --emotion happy --pad-pep "$TMP/trained.json"
+grep -q '"category_prior"' "$TMP/trained.json" && passed=$((passed + 1)) || { echo "FAIL trained model has no category prior"; failed=$((failed + 1)); }
+check "estimate, category prior" 0 "$PADFACE" estimate --peps "$TMP/db.csv" --pad-pep "$TMP/trained.json" --prior categories
+expect_out "estimate, category prior" "^0,0\.000000,1,-?[0-9]"
+check "category prior is per frame" 2 "$PADFACE" estimate --peps "$TMP/db.csv" --pad-pep "$TMP/trained.json" --prior categories --temporal
+expect_err "category prior is per frame" "per-frame prior"
 check "train is deterministic" 0 "$PADFACE" train "$TMP/db.csv" -o "$TMP/trained2.json"
 cmp -s "$TMP/trained.json" "$TMP/trained2.json" && passed=$((passed + 1)) || { echo "FAIL train not deterministic"; failed=$((failed + 1)); }
 check "cluster" 0 "$PADFACE" db cluster "$TMP/db.csv"

@@ -683,6 +683,50 @@ TEST(InverseEstimator, MixturePriorIsTheBestComponentsEstimate) {
   EXPECT_LT(Distance(narrow.pad, far.mean), kNoiseFreeTolerance);
 }
 
+// PriorKind::kCategories: the model's category prior as the per-frame prior,
+// with the category misfit in the sigmas; refused without one and by the
+// temporal filter; the prior toward neutral when nothing is observed.
+TEST(InverseEstimator, CategoryPriorOfTheModel) {
+  std::mt19937_64 rng(22);
+  PadPepModel m = RandomModel(rng, 0.5, 0.1, 0.1);
+  EstimatorOptions eo;
+  eo.prior = PriorKind::kCategories;
+  auto refused = PadEstimator::Create(m, eo);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("category prior"), std::string::npos) << refused.error().message;
+
+  m.category_prior = {{"far", 0.5, {-0.6, -0.5, 0.5}, {0.02, 0, 0, 0, 0.02, 0, 0, 0, 0.02}},
+                      {"near", 0.5, {0.45, 0.35, -0.3}, {0.04, 0, 0, 0, 0.04, 0, 0, 0, 0.04}}};
+  m.pad_misfit_sd = {0.3, 0.3, 0.3};
+  m.category_prior_misfit_sd = {0.05, 0.06, 0.07};
+  const PadEstimator est = MakeEstimator(m, eo);
+  const PadEstimator neutral = MakeEstimator(m);
+  ASSERT_EQ(est.CategoryPrior().components.size(), 2u);
+  const PepObservation o = Observe(m, Pad{0.5, 0.3, -0.4}, 1.0, rng);
+  const PadEstimate e = est.Estimate(o);
+  const PadEstimate ref = neutral.Estimate(o, est.CategoryPrior(), nullptr);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(e.pad[k], ref.pad[k]);
+    // The same fit covariance; the sigma adds the category misfit, not pad_misfit_sd.
+    EXPECT_NEAR(e.sigma[k] * e.sigma[k],
+                e.covariance(k, k) + m.category_prior_misfit_sd[k] * m.category_prior_misfit_sd[k], 1e-12);
+  }
+  EXPECT_LT(Distance(e.pad, Pad{0.45, 0.35, -0.3}), 0.2);
+  // Nothing observed: the prior toward neutral (not a confident category).
+  const PadEstimate lost = est.Estimate(PepObservation{});
+  EXPECT_LT(Distance(lost.pad, eo.neutral), 1e-12);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(lost.sigma[k], eo.neutral_sd, 1e-12);
+  // Per frame only.
+  PadFilterOptions temporal;
+  temporal.temporal = true;
+  EXPECT_FALSE(PadFilter::Create(est, temporal).ok());
+  auto per_frame = PadFilter::Create(est, PadFilterOptions{});
+  ASSERT_TRUE(per_frame.ok());
+  const auto u = per_frame->Update(0.0, o, true);
+  ASSERT_TRUE(u.ok());
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(u->pad[k], e.pad[k]);
+}
+
 // Fraction of true PADs inside the reported 1-sigma and 2-sigma intervals when
 // the noise is what the model's residual_sd says.
 TEST(InverseEstimator, SigmasAreCalibrated) {

@@ -245,6 +245,64 @@ TEST(ModelFiles, PadPepModelRejectsEveryKindOfError) {
   ExpectModelRejected(j.dump(), "peps.3.2.bee", "unknown field");
 }
 
+// A model with a two-component category prior, as JSON.
+Json ModelWithCategoryPrior() {
+  PadPepModel m = DefaultPadPepModel();
+  m.category_prior = {
+      {"HAP", 0.6, {0.6, 0.4, 0.3}, {0.01, 0.002, 0, 0.002, 0.02, 0, 0, 0, 0.03}},
+      {"SAD", 0.4, {-0.3, -0.1, -0.4}, {0.02, 0, 0, 0, 0.02, 0, 0, 0, 0.02}},
+  };
+  m.category_prior_misfit_sd = {0.1, 0.2, 0.3};
+  return Json::parse(ToJson(m));
+}
+
+TEST(ModelFiles, CategoryPriorRoundTripsAndIsValidated) {
+  const Json j = ModelWithCategoryPrior();
+  auto m = ParsePadPepModel(j.dump(), "prior.json");
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  ASSERT_EQ(m->category_prior.size(), 2u);
+  EXPECT_EQ(m->category_prior[1].category, "SAD");
+  EXPECT_DOUBLE_EQ(m->category_prior[0].weight, 0.6);
+  EXPECT_DOUBLE_EQ(m->category_prior[0].mean[2], 0.3);
+  EXPECT_DOUBLE_EQ(m->category_prior[0].covariance[3], 0.002);
+  EXPECT_DOUBLE_EQ(m->category_prior_misfit_sd[2], 0.3);
+  EXPECT_EQ(ToJson(*m), j.dump(2) + "\n");  // serialised again byte for byte
+  // Without the field: no prior (older files still load).
+  Json none = j;
+  none.erase("category_prior");
+  auto m0 = ParsePadPepModel(none.dump(), "none.json");
+  ASSERT_TRUE(m0.ok());
+  EXPECT_TRUE(m0->category_prior.empty());
+
+  Json b = j;
+  b["category_prior"]["components"][0]["weight"] = 0;
+  ExpectModelRejected(b.dump(), "category_prior.components[0].weight", "> 0");
+  b = j;
+  b["category_prior"]["components"][1]["category"] = "HAP";
+  ExpectModelRejected(b.dump(), "category_prior.components[1].category", "twice");
+  b = j;
+  b["category_prior"]["components"][1]["mean"] = Json::array({0.1, 1.5, 0});
+  ExpectModelRejected(b.dump(), "category_prior.components[1].mean", "[-1, 1]");
+  b = j;
+  b["category_prior"]["components"][0]["covariance"][0][1] = 0.5;
+  ExpectModelRejected(b.dump(), "category_prior.components[0].covariance", "symmetric");
+  b = j;
+  b["category_prior"]["components"][0]["covariance"][2][2] = -0.1;
+  ExpectModelRejected(b.dump(), "category_prior.components[0].covariance", "positive definite");
+  b = j;
+  b["category_prior"]["components"][0]["covariance"][1] = Json::array({0.1, 0.2});
+  ExpectModelRejected(b.dump(), "category_prior.components[0].covariance[1]", "expected 3 numbers");
+  b = j;
+  b["category_prior"]["components"] = Json::array();
+  ExpectModelRejected(b.dump(), "category_prior.components", "non-empty");
+  b = j;
+  b["category_prior"].erase("pad_misfit_sd");
+  ExpectModelRejected(b.dump(), "category_prior.pad_misfit_sd", "missing");
+  b = j;
+  b["category_prior"]["components"][0]["colour"] = 1;
+  ExpectModelRejected(b.dump(), "category_prior.components[0].colour", "unknown field");
+}
+
 TEST(ModelFiles, AtomicWriteReplacesWholeFile) {
   const std::string path = ::testing::TempDir() + "/padface_atomic.json";
   ASSERT_TRUE(WriteFileAtomic(path, "first").ok());

@@ -307,6 +307,33 @@ TEST(Protocol, LabelPriorsFromTheTrainingLabels) {
   EXPECT_TRUE(single.components[0].covariance.isApprox(1e-4 * Eigen::Matrix3d::Identity()));
 }
 
+// padface train's model carries the category prior of all its samples and
+// the misfit of estimates under it (measured like pad_misfit_sd).
+TEST(Protocol, TrainingStoresTheCategoryPrior) {
+  const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.05, 7);
+  auto trained = TrainWithPaperProtocol(samples, ModelOrder::kQuadratic, {});
+  ASSERT_TRUE(trained.ok()) << trained.error().message;
+  const PadPepModel& m = trained->model;
+  const PadPriorMixture mix = LabelMixturePrior(samples);
+  ASSERT_EQ(m.category_prior.size(), mix.components.size());
+  for (size_t c = 0; c < mix.components.size(); ++c) {
+    EXPECT_EQ(m.category_prior[c].weight, mix.weights[c]);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(m.category_prior[c].mean[k], mix.components[c].mean[k]);
+  }
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GE(m.category_prior_misfit_sd[k], 0.0);
+    EXPECT_LT(m.category_prior_misfit_sd[k], 0.5);
+  }
+  EXPECT_NE(m.category_prior_misfit_sd, m.pad_misfit_sd);  // measured under its own prior
+  std::printf("[figures] synthetic training: pad_misfit_sd %.3f %.3f %.3f, category prior misfit "
+              "%.3f %.3f %.3f\n", m.pad_misfit_sd[0], m.pad_misfit_sd[1], m.pad_misfit_sd[2],
+              m.category_prior_misfit_sd[0], m.category_prior_misfit_sd[1], m.category_prior_misfit_sd[2]);
+  // Unlabelled samples: no category prior.
+  auto unlabelled = samples;
+  for (auto& s : unlabelled) s.label.clear();
+  EXPECT_TRUE(CategoryPriorOf(unlabelled).empty());
+}
+
 TEST(Protocol, SubjectDisjointEvaluationUnderTheLabelMixturePrior) {
   const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.05, 7);
   const auto obs = FullConfidence(samples);

@@ -254,9 +254,9 @@ int RunEvaluate(const EvaluateOptions& o) {
   SubjectDisjointOptions eo;
   eo.ridge_candidates = ridge;
   if (o.label_prior || o.prior == "label") eo.prior = EvaluationPrior::kLabelGaussian;
-  if (o.prior == "mixture") eo.prior = EvaluationPrior::kLabelMixture;
-  if (o.label_prior && o.prior == "mixture") {
-    std::cerr << "padface db evaluate: --label-prior and --prior mixture exclude each other\n";
+  if (o.prior == "categories") eo.prior = EvaluationPrior::kLabelMixture;
+  if (o.label_prior && o.prior == "categories") {
+    std::cerr << "padface db evaluate: --label-prior and --prior categories exclude each other\n";
     return kExitUsage;
   }
   auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic, {}, eo);
@@ -357,10 +357,10 @@ void AddDbCommand(CLI::App& app, int* rc) {
   evaluate->add_flag("--label-prior", e->label_prior, "the same as --prior label");
   evaluate->add_option("--prior", e->prior,
                        "prior of the estimates: neutral (the estimator's), label (one Gaussian fitted "
-                       "to the training labels' PAD) or mixture (one Gaussian per expression category "
-                       "of the training labels)")
+                       "to the training labels' PAD) or categories (one Gaussian per expression "
+                       "category of the training labels, as padface train stores it in the model)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"neutral", "label", "mixture"}));
+      ->check(CLI::IsMember({"neutral", "label", "categories"}));
   evaluate->add_option("--ridge", e->ridge,
                        "ridge on the quadratic coefficients: a value, comma-separated candidates "
                        "chosen per held-out subject by nested leave-one-subject-out, or auto "

@@ -21,6 +21,7 @@
 #include <string>
 
 #include "commands.h"
+#include "frame_pipeline.h"
 #include "model_options.h"
 #include "padface/core/csv.h"
 #include "padface/core/emotion_words.h"
@@ -38,6 +39,7 @@ struct EstimateOptions {
   double fps = 30.0;
   double drift = PadFilterOptions{}.drift_sd_per_sqrt_s;
   std::string vocabulary = "paper";
+  PriorKind prior = PriorKind::kNeutral;
   ModelPaths models;
 };
 
@@ -63,15 +65,20 @@ int RunEstimate(const EstimateOptions& o) {
     std::cerr << "padface estimate: " << rows.error().message << "\n";
     return kExitFailure;
   }
+  if (o.temporal && o.prior == PriorKind::kCategories) {
+    std::cerr << "padface estimate: --prior categories is a per-frame prior: drop --temporal\n";
+    return kExitUsage;
+  }
   EstimatorOptions eo;
   eo.vocabulary = *vocab;
+  eo.prior = o.prior;
   auto estimator = PadEstimator::Create(*model, eo);
   if (!estimator) {
     std::cerr << "padface estimate: " << estimator.error().message << "\n";
     return kExitFailure;
   }
   PadFilterOptions fo;
-  fo.temporal = true;
+  fo.temporal = o.temporal;
   fo.drift_sd_per_sqrt_s = o.drift;
   auto filter = PadFilter::Create(*estimator, fo);
   if (!filter) {
@@ -141,6 +148,7 @@ void AddEstimateCommand(CLI::App& app, int* rc) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--vocabulary", opts->vocabulary, "nearest word from: paper, rm, jaffe")
       ->capture_default_str();
+  AddPriorFlag(sub, &opts->prior, "");
   sub->add_option("--pad-pep", opts->models.pad_pep,
                   "PAD-to-PEP model file (default: the shipped models/pad_pep.json)");
   sub->callback([opts, rc] { *rc = RunEstimate(*opts); });

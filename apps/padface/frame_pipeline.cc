@@ -19,7 +19,12 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   if (!options.neutral_images.empty()) {
     if (Status st = UseNeutralImages(*analyzer, options.neutral_images); !st) return st.error();
   }
-  auto estimator = PadEstimator::Create(model, {});
+  if (options.prior == PriorKind::kCategories && options.temporal && !is_still) {
+    return Error{"--prior categories is a per-frame prior: add --no-temporal"};
+  }
+  EstimatorOptions eo;
+  eo.prior = options.prior;
+  auto estimator = PadEstimator::Create(model, eo);
   if (!estimator) return estimator.error();
   PadFilterOptions fo;
   fo.temporal = options.temporal && !is_still;
@@ -57,6 +62,19 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
                   "temporal prior: PAD drift per sqrt(second)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  AddPriorFlag(sub, &options->prior, " (categories: per frame, needs --no-temporal on video)");
+}
+
+void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {
+  sub->add_option_function<std::string>(
+         "--prior",
+         [prior](const std::string& name) {
+           *prior = name == "categories" ? PriorKind::kCategories : PriorKind::kNeutral;
+         },
+         "per-frame PAD prior: neutral (weak, toward neutral; default) or categories (the "
+         "model's category prior: one Gaussian per expression category of its training "
+         "labels)" + what)
+      ->check(CLI::IsMember({"neutral", "categories"}));
 }
 
 std::string PadCsvHeader() {

@@ -23,12 +23,18 @@ struct PipelineOptions {
   std::vector<std::string> neutral_images;  // empty: the stranger default
   bool temporal = true;                     // PAD temporal prior (never on stills)
   double drift_sd_per_sqrt_s = PadFilterOptions().drift_sd_per_sqrt_s;
+  // Per-frame prior; kCategories needs temporal off or stills (Create fails
+  // otherwise) and a model with a category prior.
+  PriorKind prior = PriorKind::kNeutral;
   AnalyzerOptions analyzer;
 };
 
-// --neutral, --no-temporal and --drift, the flags of the commands that run
-// the pipeline over whole clips (analyze, replay), bound to *options.
+// --neutral, --no-temporal, --drift and --prior, the flags of the commands
+// that run the pipeline over whole clips (analyze, replay), bound to *options.
 void AddPipelineFlags(CLI::App* sub, PipelineOptions* options);
+
+// --prior NAME (neutral or categories) bound to *prior; `what` ends the help.
+void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what);
 
 struct PipelineFrame {
   FrameAnalysis analysis;

@@ -192,13 +192,101 @@ Expected<PepFapTemplates> ParsePepFapTemplates(const std::string& json_text,
   return out;
 }
 
+namespace {
+
+// "category_prior": {"pad_misfit_sd": [P, A, D], "components": [{"category":
+// "HAP", "weight": w, "mean": [P, A, D], "covariance": [[...], [...], [...]]},
+// ...]}.
+Status ParseCategoryPrior(const Ctx& ctx, const Json& j, PadPepModel* out) {
+  const std::string field = "category_prior";
+  if (!j.is_object()) return ctx.Fail(field, "expected an object");
+  Status keys = CheckKeys(ctx, field, j, {"components", "pad_misfit_sd"});
+  if (!keys) return keys;
+  auto misfit = Member(ctx, field, j, "pad_misfit_sd");
+  if (!misfit) return misfit.error();
+  auto mv = Vec3(ctx, field + ".pad_misfit_sd", **misfit);
+  if (!mv) return mv.error();
+  for (double x : *mv) {
+    if (x < 0) return ctx.Fail(field + ".pad_misfit_sd", "must be >= 0");
+  }
+  out->category_prior_misfit_sd = *mv;
+  auto comps = Member(ctx, field, j, "components");
+  if (!comps) return comps.error();
+  if (!(*comps)->is_array() || (*comps)->empty()) {
+    return ctx.Fail(field + ".components", "expected a non-empty array");
+  }
+  for (size_t n = 0; n < (*comps)->size(); ++n) {
+    const Json& c = (**comps)[n];
+    const std::string path = field + ".components[" + std::to_string(n) + "]";
+    if (!c.is_object()) return ctx.Fail(path, "expected an object");
+    Status k = CheckKeys(ctx, path, c, {"category", "weight", "mean", "covariance"});
+    if (!k) return k;
+    CategoryPriorComponent comp;
+    auto cat = Member(ctx, path, c, "category");
+    if (!cat) return cat.error();
+    if (!(*cat)->is_string() || (*cat)->get<std::string>().empty()) {
+      return ctx.Fail(path + ".category", "expected a non-empty string");
+    }
+    comp.category = (*cat)->get<std::string>();
+    for (const CategoryPriorComponent& other : out->category_prior) {
+      if (other.category == comp.category) {
+        return ctx.Fail(path + ".category", "'" + comp.category + "' appears twice");
+      }
+    }
+    auto w = Member(ctx, path, c, "weight");
+    if (!w) return w.error();
+    auto wv = Number(ctx, path + ".weight", **w);
+    if (!wv) return wv.error();
+    if (!(*wv > 0.0)) return ctx.Fail(path + ".weight", "must be > 0, got " + (*w)->dump());
+    comp.weight = *wv;
+    auto mean = Member(ctx, path, c, "mean");
+    if (!mean) return mean.error();
+    auto meanv = Vec3(ctx, path + ".mean", **mean);
+    if (!meanv) return meanv.error();
+    for (double x : *meanv) {
+      if (x < -1.0 || x > 1.0) return ctx.Fail(path + ".mean", "must lie in [-1, 1]^3");
+    }
+    comp.mean = *meanv;
+    auto cov = Member(ctx, path, c, "covariance");
+    if (!cov) return cov.error();
+    if (!(*cov)->is_array() || (*cov)->size() != 3) {
+      return ctx.Fail(path + ".covariance", "expected 3 rows of 3 numbers");
+    }
+    for (int r = 0; r < 3; ++r) {
+      auto row = Vec3(ctx, path + ".covariance[" + std::to_string(r) + "]", (**cov)[r]);
+      if (!row) return row.error();
+      for (int q = 0; q < 3; ++q) comp.covariance[3 * r + q] = (*row)[q];
+    }
+    const auto& m = comp.covariance;
+    for (int r = 0; r < 3; ++r) {
+      for (int q = 0; q < r; ++q) {
+        if (std::abs(m[3 * r + q] - m[3 * q + r]) > 1e-9 * (std::abs(m[3 * r + q]) + 1e-12)) {
+          return ctx.Fail(path + ".covariance", "must be symmetric");
+        }
+      }
+    }
+    // Positive definite: the leading principal minors are positive.
+    const double m1 = m[0], m2 = m[0] * m[4] - m[1] * m[3];
+    const double m3 = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+                      m[2] * (m[3] * m[7] - m[4] * m[6]);
+    if (!(m1 > 0.0 && m2 > 0.0 && m3 > 0.0)) {
+      return ctx.Fail(path + ".covariance", "must be positive definite");
+    }
+    out->category_prior.push_back(comp);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 Expected<PadPepModel> ParsePadPepModel(const std::string& json_text,
                                        const std::string& origin) {
   const Ctx ctx{origin};
   auto root = ParseHeader(json_text, ctx, "padface.pad_pep");
   if (!root) return root.error();
   Status keys = CheckKeys(ctx, "", *root,
-                          {"schema", "version", "description", "order", "peps", "pad_misfit_sd"});
+                          {"schema", "version", "description", "order", "peps", "pad_misfit_sd",
+                           "category_prior"});
   if (!keys) return keys.error();
   PadPepModel out;
   out.description = DescriptionOf(*root);
@@ -215,6 +303,10 @@ Expected<PadPepModel> ParsePadPepModel(const std::string& json_text,
       if (x < 0) return ctx.Fail("pad_misfit_sd", "must be >= 0");
     }
     out.pad_misfit_sd = *v;
+  }
+  if (auto prior = root->find("category_prior"); prior != root->end()) {
+    Status ps = ParseCategoryPrior(ctx, *prior, &out);
+    if (!ps) return ps.error();
   }
   auto peps = Member(ctx, "", *root, "peps");
   if (!peps) return peps.error();
@@ -290,6 +382,24 @@ std::string ToJson(const PadPepModel& model) {
   root["description"] = model.description;
   root["order"] = model.order;
   root["pad_misfit_sd"] = model.pad_misfit_sd;
+  if (!model.category_prior.empty()) {
+    Json comps = Json::array();
+    for (const CategoryPriorComponent& c : model.category_prior) {
+      Json e = Json::object();
+      e["category"] = c.category;
+      e["weight"] = c.weight;
+      e["mean"] = c.mean;
+      Json cov = Json::array();
+      for (int r = 0; r < 3; ++r) {
+        cov.push_back(std::array<double, 3>{c.covariance[3 * r], c.covariance[3 * r + 1],
+                                            c.covariance[3 * r + 2]});
+      }
+      e["covariance"] = cov;
+      comps.push_back(e);
+    }
+    root["category_prior"] = Json{{"pad_misfit_sd", model.category_prior_misfit_sd},
+                                  {"components", comps}};
+  }
   Json peps = Json::object();
   for (int i = 0; i < kPepCount; ++i) {
     const PadPepCoefficients& c = model.by_pep[i];

@@ -275,7 +275,19 @@ Expected<PadEstimator> PadEstimator::Create(const PadPepModel& model,
                    Num(c.residual_sd)};
     }
   }
-  return PadEstimator(model, options);
+  PadEstimator est(model, options);
+  for (const CategoryPriorComponent& c : model.category_prior) {
+    PadPrior p;
+    p.mean = Pad{c.mean[0], c.mean[1], c.mean[2]};
+    p.covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.covariance.data());
+    est.categories_.weights.push_back(c.weight);
+    est.categories_.components.push_back(p);
+  }
+  if (options.prior == PriorKind::kCategories && est.categories_.components.empty()) {
+    return Error{"estimator options: prior: the category prior needs a PAD-PEP model with one "
+                 "(\"category_prior\", written by 'padface train' from labelled data)"};
+  }
+  return est;
 }
 
 PadPrior PadEstimator::NeutralPrior() const {
@@ -303,11 +315,19 @@ double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
 constexpr double kScreeningTolerance = 1e-4;
 
 PadEstimate PadEstimator::Estimate(const PepObservation& obs, const Pad* warm_start) const {
-  return Estimate(obs, NeutralPrior(), warm_start);
+  if (options_.prior == PriorKind::kCategories && !UsedPeps(obs, options_).empty()) {
+    return SolveMixture(obs, categories_, warm_start, model_.category_prior_misfit_sd);
+  }
+  return Solve(obs, NeutralPrior(), warm_start, model_.pad_misfit_sd);
 }
 
 PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& prior,
                                    const Pad* warm_start) const {
+  return Solve(obs, prior, warm_start, model_.pad_misfit_sd);
+}
+
+PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior,
+                                const Pad* warm_start, const std::array<double, 3>& misfit) const {
   const EstimatorOptions& o = options_;
   const std::vector<UsedPep> used = UsedPeps(obs, o);
   const Eigen::Matrix3d sqrt_info = SqrtInformation(prior.covariance);
@@ -609,7 +629,7 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
       // validation (PadPepModel::pad_misfit_sd), independent. The covariance
       // itself stays the fit's (the temporal prior carries it forward). With
       // no PEP observed the estimate is the prior alone: no misfit to add.
-      const std::array<double, 3> m = used.empty() ? std::array<double, 3>{} : model_.pad_misfit_sd;
+      const std::array<double, 3> m = used.empty() ? std::array<double, 3>{} : misfit;
       est.sigma = Pad{std::sqrt(est.covariance(0, 0) + m[0] * m[0]),
                       std::sqrt(est.covariance(1, 1) + m[1] * m[1]),
                       std::sqrt(est.covariance(2, 2) + m[2] * m[2])};
@@ -624,6 +644,12 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
 
 PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPriorMixture& prior,
                                    const Pad* warm_start) const {
+  return SolveMixture(obs, prior, warm_start, model_.pad_misfit_sd);
+}
+
+PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPriorMixture& prior,
+                                       const Pad* warm_start,
+                                       const std::array<double, 3>& misfit) const {
   PADFACE_CHECK(!prior.components.empty() && prior.weights.size() == prior.components.size(),
                 "a prior mixture needs one weight per component and at least one component");
   PadEstimate best;
@@ -633,7 +659,7 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPriorMixt
     PADFACE_CHECK(std::isfinite(w) && w > 0.0, "prior mixture weights must be > 0");
     const double det = prior.components[k].covariance.determinant();
     PADFACE_CHECK(std::isfinite(det) && det > 0.0, "prior covariance must be positive definite");
-    PadEstimate e = Estimate(obs, prior.components[k], warm_start);
+    PadEstimate e = Solve(obs, prior.components[k], warm_start, misfit);
     e.cost += -std::log(w) + 0.5 * std::log(det);
     if (k == 0 || e.cost < best_cost) {
       best_cost = e.cost;
@@ -656,6 +682,10 @@ Status PadFilterOptions::Validate() const {
 Expected<PadFilter> PadFilter::Create(const PadEstimator& estimator,
                                       const PadFilterOptions& options) {
   if (Status s = options.Validate(); !s) return s.error();
+  if (options.temporal && estimator.options().prior == PriorKind::kCategories) {
+    return Error{"filter options: temporal: the category prior is per frame; turn the temporal "
+                 "prior off to use it"};
+  }
   if (options.temporal && !estimator.options().compute_covariance) {
     return Error{"filter options: temporal: needs an estimator with compute_covariance"};
   }
@@ -701,7 +731,9 @@ Expected<PadEstimate> PadFilter::Update(double timestamp_s, const PepObservation
   const PepObservation& used = tracking_ok ? obs : lost;
   const PadPrior prior = PredictPrior(timestamp_s);
   const Pad warm = last_pad_;
-  PadEstimate est = estimator_.Estimate(used, prior, has_state_ ? &warm : nullptr);
+  PadEstimate est = options_.temporal
+                        ? estimator_.Estimate(used, prior, has_state_ ? &warm : nullptr)
+                        : estimator_.Estimate(used, has_state_ ? &warm : nullptr);
   est.timestamp_s = timestamp_s;
   est.tracking_ok = tracking_ok;
   est.temporal_prior = options_.temporal && has_state_;

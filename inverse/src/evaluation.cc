@@ -42,13 +42,15 @@ PadPrior LabelGaussianPrior(const std::vector<PadPepSample>& samples) {
 
 PadPriorMixture LabelMixturePrior(const std::vector<PadPepSample>& samples) {
   PADFACE_CHECK(!samples.empty(), "a label mixture prior needs samples");
-  std::map<std::string, std::vector<size_t>> by_label;
-  for (size_t i = 0; i < samples.size(); ++i) by_label[samples[i].label].push_back(i);
   PadPriorMixture mixture;
-  for (const auto& [label, idx] : by_label) {
-    mixture.weights.push_back(static_cast<double>(idx.size()) / samples.size());
-    mixture.components.push_back(GaussianOf(samples, idx));
+  for (const CategoryPriorComponent& c : CategoryPriorOf(samples)) {
+    PadPrior p;
+    p.mean = Pad{c.mean[0], c.mean[1], c.mean[2]};
+    p.covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.covariance.data());
+    mixture.weights.push_back(c.weight);
+    mixture.components.push_back(p);
   }
+  PADFACE_CHECK(!mixture.components.empty(), "a label mixture prior needs labelled samples");
   return mixture;
 }
 
@@ -60,6 +62,9 @@ PadEstimate EstimateWithPrior(const PadEstimator& estimator, const PepObservatio
     case EvaluationPrior::kLabelGaussian:
       return estimator.Estimate(obs, LabelGaussianPrior(train), nullptr);
     case EvaluationPrior::kLabelMixture:
+      // The shipped path: the model's category prior (CategoryPriorOf the
+      // training samples) and its misfit, when the estimator has it.
+      if (estimator.options().prior == PriorKind::kCategories) return estimator.Estimate(obs, nullptr);
       return estimator.Estimate(obs, LabelMixturePrior(train), nullptr);
   }
   return estimator.Estimate(obs, estimator.NeutralPrior(), nullptr);
@@ -67,11 +72,19 @@ PadEstimate EstimateWithPrior(const PadEstimator& estimator, const PepObservatio
 
 namespace {
 
+// The estimator options for `prior`: the label mixture is the model's
+// category prior (TrainWithPaperProtocol puts CategoryPriorOf the training
+// samples into the model).
+EstimatorOptions OptionsFor(EstimatorOptions o, EvaluationPrior prior) {
+  if (prior == EvaluationPrior::kLabelMixture) o.prior = PriorKind::kCategories;
+  return o;
+}
+
 // TrainWithPaperProtocol with pad_misfit_sd measured under `prior`.
 Expected<TrainingResult> Train(const std::vector<PadPepSample>& train, ModelOrder order,
                                double ridge, EvaluationPrior prior) {
-  MisfitInverse inverse;
-  if (prior != EvaluationPrior::kNeutral) {
+  MisfitInverse inverse;  // the category prior's misfit is the model's own
+  if (prior == EvaluationPrior::kLabelGaussian) {
     inverse = [prior](const PadEstimator& e, const PepObservation& obs,
                       const std::vector<PadPepSample>& fold_train) {
       return EstimateWithPrior(e, obs, prior, fold_train);
@@ -107,7 +120,7 @@ Expected<RidgeChoice> ChooseQuadraticRidge(const std::vector<PadPepSample>& samp
       }
       auto trained = Train(train, order, ridge, prior);
       if (!trained) return Error{"leaving out " + left_out + ": " + trained.error().message};
-      auto estimator = PadEstimator::Create(trained->model, estimator_options);
+      auto estimator = PadEstimator::Create(trained->model, OptionsFor(estimator_options, prior));
       if (!estimator) return estimator.error();
       for (size_t i = 0; i < samples.size(); ++i) {
         if (samples[i].subject != left_out) continue;
@@ -164,7 +177,8 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
     out.ridge_by_subject[held] = ridge;
     auto trained = Train(train, order, ridge, options.prior);
     if (!trained) return Error{"holding out " + held + ": " + trained.error().message};
-    auto estimator = PadEstimator::Create(trained->model, estimator_options);
+    auto estimator =
+        PadEstimator::Create(trained->model, OptionsFor(estimator_options, options.prior));
     if (!estimator) return estimator.error();
     for (size_t i = 0; i < samples.size(); ++i) {
       if (samples[i].subject != held) continue;

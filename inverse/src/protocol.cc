@@ -166,6 +166,34 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
   return result;
 }
 
+std::vector<CategoryPriorComponent> CategoryPriorOf(const std::vector<PadPepSample>& samples) {
+  std::map<std::string, std::vector<size_t>> by_label;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (samples[i].label.empty()) return {};
+    by_label[samples[i].label].push_back(i);
+  }
+  std::vector<CategoryPriorComponent> out;
+  for (const auto& [label, idx] : by_label) {
+    CategoryPriorComponent c;
+    c.category = label;
+    c.weight = static_cast<double>(idx.size()) / samples.size();
+    for (size_t i : idx) {
+      for (int d = 0; d < 3; ++d) c.mean[d] += samples[i].pad[d] / idx.size();
+    }
+    for (size_t i : idx) {
+      for (int r = 0; r < 3; ++r) {
+        for (int q = 0; q < 3; ++q) {
+          c.covariance[3 * r + q] += (samples[i].pad[r] - c.mean[r]) * (samples[i].pad[q] - c.mean[q]) /
+                                     std::max<double>(1.0, idx.size() - 1.0);
+        }
+      }
+    }
+    for (int r = 0; r < 3; ++r) c.covariance[4 * r] += 1e-4;
+    out.push_back(c);
+  }
+  return out;
+}
+
 Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
                                                 ModelOrder order, const SplitOptions& split_options,
                                                 double quadratic_ridge,
@@ -186,10 +214,13 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
   for (int p = 0; p < kPepCount; ++p) {
     model->by_pep[p].residual_sd = std::max(1e-3, out.main.validation_residual_sd[p]);
   }
+  model->category_prior = CategoryPriorOf(samples);
+  const bool categories = !model->category_prior.empty();
   // Model misfit in PAD: invert each validation fold with the model of the
   // other folds (weights from validation) and keep, per dimension, the error
-  // variance the fit covariance does not explain.
-  std::array<double, 3> err2{}, fit2{};
+  // variance the fit covariance does not explain; the same under the
+  // category prior of the other folds' labels.
+  std::array<double, 3> err2{}, fit2{}, err2c{}, fit2c{};
   size_t n = 0;
   const int k = static_cast<int>(out.split.folds.size());
   for (int f = 0; f < k; ++f) {
@@ -203,22 +234,34 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
     for (int p = 0; p < kPepCount; ++p) fold_model->by_pep[p].residual_sd = model->by_pep[p].residual_sd;
     auto estimator = PadEstimator::Create(*fold_model, {});
     if (!estimator) return estimator.error();
+    fold_model->category_prior = CategoryPriorOf(train);
+    EstimatorOptions per_category;
+    per_category.prior = PriorKind::kCategories;
+    auto category_estimator =
+        categories ? PadEstimator::Create(*fold_model, per_category) : estimator;
+    if (!category_estimator) return category_estimator.error();
     for (size_t i : out.split.folds[f]) {
       PepObservation obs;
       obs.value = samples[i].peps;
       for (double& c : obs.confidence.values()) c = 1.0;
       const PadEstimate e = misfit_inverse ? misfit_inverse(*estimator, obs, train)
                                            : estimator->Estimate(obs);
+      const PadEstimate ec = categories ? category_estimator->Estimate(obs) : e;
       for (int d = 0; d < 3; ++d) {
         const double err = e.pad[d] - samples[i].pad[d];
         err2[d] += err * err;
         fit2[d] += e.sigma[d] * e.sigma[d];
+        const double errc = ec.pad[d] - samples[i].pad[d];
+        err2c[d] += errc * errc;
+        fit2c[d] += ec.sigma[d] * ec.sigma[d];
       }
       ++n;
     }
   }
   for (int d = 0; d < 3; ++d) {
     model->pad_misfit_sd[d] = n ? std::sqrt(std::max(0.0, (err2[d] - fit2[d]) / n)) : 0.0;
+    model->category_prior_misfit_sd[d] =
+        n && categories ? std::sqrt(std::max(0.0, (err2c[d] - fit2c[d]) / n)) : 0.0;
   }
   out.model = *model;
   return out;

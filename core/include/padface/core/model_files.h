@@ -11,7 +11,10 @@
 // quadratic PAD-to-PEP model of Eq. 3:
 //   PEP_i = a_i . [P^2, A^2, D^2] + b_i . [P, A, D] + d_i
 // plus residual_sd, the standard deviation of that PEP's residual on
-// validation data, which the inverse uses as that PEP's weight.
+// validation data, which the inverse uses as that PEP's weight, and
+// optionally the category prior: the training labels' PAD as a mixture of
+// one Gaussian per expression category (the inverse's optional per-frame
+// prior, EstimatorOptions::prior).
 //
 // Loading validates every field and fails with "FILE: FIELD: what is wrong".
 // Unknown fields are rejected too, so that a typo cannot silently fall back
@@ -52,6 +55,15 @@ struct PadPepCoefficients {
   double residual_sd = 1.0;   // > 0
 };
 
+// One component of the category prior: the PAD labels of one expression
+// category of the training data.
+struct CategoryPriorComponent {
+  std::string category;                // e.g. "HAP"; unique within the prior
+  double weight = 0.0;                 // > 0: the category's share of the images
+  std::array<double, 3> mean{};        // P, A, D, in [-1, 1]
+  std::array<double, 9> covariance{};  // row-major 3x3, symmetric positive definite
+};
+
 struct PadPepModel {
   std::string description;
   int order = 2;  // 1: a is all zero; 2: quadratic
@@ -62,6 +74,11 @@ struct PadPepModel {
   // stay honest on real data. Optional in the file ("pad_misfit_sd"); 0 when
   // absent.
   std::array<double, 3> pad_misfit_sd{};
+  // The category prior (optional in the file: "category_prior" with
+  // "components" and its own "pad_misfit_sd", the misfit of estimates under
+  // that prior, measured the same way). Empty when absent.
+  std::vector<CategoryPriorComponent> category_prior;
+  std::array<double, 3> category_prior_misfit_sd{};
 };
 
 // Parse from JSON text; `origin` names the file in messages.

@@ -78,6 +78,16 @@ namespace padface {
 
 enum class RobustLoss { kNone = 0, kHuber = 1, kCauchy = 2 };
 
+// The prior of per-frame estimates (Estimate(obs, warm_start), PadFilter
+// without the temporal prior).
+enum class PriorKind {
+  kNeutral,     // the weak prior toward neutral, N(neutral, neutral_sd^2 I)
+  kCategories,  // the model's category prior (PadPepModel::category_prior):
+                // one Gaussian per expression category of the training labels,
+                // as a mixture (Estimate(obs, PadPriorMixture, ...)); with no
+                // PEP observed, the prior toward neutral
+};
+
 enum class CovarianceMethod {
   kGaussNewton,  // the 3x3 Gauss-Newton Hessian inverted in Eigen (fast)
   kCeres,        // ceres::Covariance (DENSE_SVD) on the bounded Ceres problem
@@ -88,6 +98,10 @@ struct EstimatorOptions {
   RobustLoss loss = RobustLoss::kCauchy;
   // Scale of the robust loss, in units of residual_sd. > 0.
   double loss_scale = 3.0;
+  // Prior of per-frame estimates. kCategories needs a model with a
+  // category prior (Create fails otherwise) and is per frame only (PadFilter
+  // refuses it with the temporal prior).
+  PriorKind prior = PriorKind::kNeutral;
   // Mean of the weak prior toward neutral. In [-1, 1]^3.
   Pad neutral{0.0, 0.0, 0.0};
   // Width (standard deviation per dimension) of the prior toward neutral; the
@@ -173,7 +187,9 @@ class PadEstimator {
   // (non-finite coefficient, residual_sd <= 0).
   static Expected<PadEstimator> Create(const PadPepModel& model, const EstimatorOptions& options);
 
-  // The per-frame estimate under the prior toward neutral.
+  // The per-frame estimate under options().prior (the prior toward neutral by
+  // default). With kCategories the reported sigmas add the model's
+  // category_prior_misfit_sd instead of pad_misfit_sd.
   // Requires every confidence in [0, 1] and every value with a confidence
   // >= min_confidence finite (checked: PADFACE_CHECK; parsers validate input).
   // warm_start: an extra start (e.g. the previous frame's PAD); may be null.
@@ -201,14 +217,22 @@ class PadEstimator {
   double Objective(const PepObservation& obs, const PadPrior& prior, const Pad& x) const;
 
   PadPrior NeutralPrior() const;
+  // The model's category prior as a mixture (empty without one).
+  const PadPriorMixture& CategoryPrior() const { return categories_; }
   const EstimatorOptions& options() const { return options_; }
   const PadPepModel& model() const { return model_; }
 
  private:
   PadEstimator(const PadPepModel& model, const EstimatorOptions& options)
       : model_(model), options_(options) {}
+  // Estimate under `prior`, reporting sigmas with `misfit` added.
+  PadEstimate Solve(const PepObservation& obs, const PadPrior& prior, const Pad* warm_start,
+                    const std::array<double, 3>& misfit) const;
+  PadEstimate SolveMixture(const PepObservation& obs, const PadPriorMixture& prior,
+                           const Pad* warm_start, const std::array<double, 3>& misfit) const;
   PadPepModel model_;
   EstimatorOptions options_;
+  PadPriorMixture categories_;
 };
 
 struct PadFilterOptions {

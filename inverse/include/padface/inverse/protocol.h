@@ -68,7 +68,9 @@ Expected<ProtocolResult> RunPaperProtocol(const std::vector<PadPepSample>& sampl
 // fitted on every sample, each PEP's residual_sd taken from validation
 // (floored at 1e-3) as its weight for the inverse, and the model's misfit in
 // PAD (pad_misfit_sd) from inverting each validation fold with the model of
-// the other folds. Every quadratic fit (folds, misfit folds, the shipped
+// the other folds. With labelled samples the model also gets the category
+// prior (CategoryPriorOf all samples) and its misfit (category_prior_misfit_sd,
+// the same inversion under the other folds' category prior). Every quadratic fit (folds, misfit folds, the shipped
 // model) uses `quadratic_ridge` (FitPep; 0: none).
 struct TrainingResult {
   PaperSplit split;
@@ -86,6 +88,12 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
                                                 ModelOrder order, const SplitOptions& split,
                                                 double quadratic_ridge = 0.0,
                                                 const MisfitInverse& misfit_inverse = {});
+
+// The category prior of labelled samples: one component per label (ordered by
+// label), weight = its share of the samples, mean and covariance (n - 1
+// denominator, + 1e-4 I; a label with one sample: 1e-4 I) of its PAD labels.
+// Empty when any sample has no label.
+std::vector<CategoryPriorComponent> CategoryPriorOf(const std::vector<PadPepSample>& samples);
 
 // Mean of the non-NaN values (NaN when none).
 double MeanIgnoringNan(const std::vector<double>& v);
