@@ -683,6 +683,43 @@ TEST(InverseEstimator, MixturePriorIsTheBestComponentsEstimate) {
   EXPECT_LT(Distance(narrow.pad, far.mean), kNoiseFreeTolerance);
 }
 
+// The mixture estimate solves in full only the components whose one
+// screening descent comes near the best: it must find the same answer as
+// solving every component in full.
+TEST(InverseEstimator, MixtureScreeningFindsTheExhaustiveAnswer) {
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(0.05, 0.2);
+  int same = 0, solved = 0, trials = 200;
+  for (int trial = 0; trial < trials; ++trial) {
+    const PadPepModel m = RandomModel(rng, 0.5, 0.05, 0.2);
+    const PadEstimator est = MakeEstimator(m);
+    PadPriorMixture mix;
+    for (int k = 0; k < 7; ++k) {
+      PadPrior c;
+      c.mean = RandomPad(rng, 0.7);
+      c.covariance = Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseAbs2().asDiagonal();
+      mix.components.push_back(c);
+      mix.weights.push_back(0.5 + u(rng));
+    }
+    PepObservation o = Observe(m, trial % 2 ? mix.components[trial % 7].mean : RandomPad(rng, 0.9),
+                               1.0, rng);
+    if (trial % 3 == 0) DropPeps(&o, 6, rng);
+    double exhaustive = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 7; ++k) {
+      const double c = est.Estimate(o, mix.components[k], nullptr).cost - std::log(mix.weights[k]) +
+                       0.5 * std::log(mix.components[k].covariance.determinant());
+      exhaustive = std::min(exhaustive, c);
+    }
+    const PadEstimate e = est.Estimate(o, mix, nullptr);
+    same += std::abs(e.cost - exhaustive) <= 1e-9 * (1 + std::abs(exhaustive));
+    solved += e.solver.local_solves > 0;
+  }
+  std::printf("[figures] mixture prior, 7 components: screened answer = exhaustive in %d/%d\n", same,
+              trials);
+  EXPECT_EQ(solved, trials);
+  EXPECT_GE(same, (98 * trials) / 100);
+}
+
 // PriorKind::kCategories: the model's category prior as the per-frame prior,
 // with the category misfit in the sigmas; refused without one and by the
 // temporal filter; the prior toward neutral when nothing is observed.

@@ -309,6 +309,10 @@ double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
   return e;
 }
 
+// A mixture component is solved in full when one descent from its mean
+// comes within this of the best component's (E units: a density ratio e^3).
+constexpr double kMixtureMargin = 3.0;
+
 // Step (PAD units) below which a screening descent stops; Newton's next step
 // would be far smaller. (The polish uses TinySolver's tolerances 1e-10 /
 // 1e-8 / 1e-10.)
@@ -652,16 +656,41 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
                                        const std::array<double, 3>& misfit) const {
   PADFACE_CHECK(!prior.components.empty() && prior.weights.size() == prior.components.size(),
                 "a prior mixture needs one weight per component and at least one component");
-  PadEstimate best;
-  double best_cost = std::numeric_limits<double>::infinity();
-  for (size_t k = 0; k < prior.components.size(); ++k) {
+  const size_t n = prior.components.size();
+  // Screening: per component k, one Newton descent from its mean on
+  // E_k(x) = E(x) under N(m_k, Sigma_k), plus c_k = -log w_k + 1/2 log|Sigma_k|.
+  // The components whose screened E_k + c_k lies within kMixtureMargin of
+  // the lowest are then solved in full (multi-start, polish, covariance);
+  // the lowest wins.
+  const std::vector<UsedPep> used = UsedPeps(obs, options_);
+  std::vector<double> offset(n), screened(n);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < n; ++k) {
     const double w = prior.weights[k];
     PADFACE_CHECK(std::isfinite(w) && w > 0.0, "prior mixture weights must be > 0");
-    const double det = prior.components[k].covariance.determinant();
+    const PadPrior& c = prior.components[k];
+    const double det = c.covariance.determinant();
     PADFACE_CHECK(std::isfinite(det) && det > 0.0, "prior covariance must be positive definite");
+    offset[k] = -std::log(w) + 0.5 * std::log(det);
+    const Eigen::Matrix3d s = SqrtInformation(c.covariance);
+    FrameObjective objective(static_cast<int>(options_.loss), options_.loss_scale, c.mean,
+                             s.transpose() * s);
+    for (const UsedPep& u : used) objective.AddPep(model_.by_pep[u.index], u.y, u.confidence);
+    int iterations = 0;
+    bool joined = false;
+    double value = 0.0;
+    ScreeningDescent(objective, Eigen::Vector3d(c.mean.p, c.mean.a, c.mean.d), {}, {}, 0.0,
+                     options_.max_iterations, kScreeningTolerance, &iterations, &joined, &value);
+    screened[k] = value + offset[k];
+    lowest = std::min(lowest, screened[k]);
+  }
+  PadEstimate best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < n; ++k) {
+    if (!(screened[k] <= lowest + kMixtureMargin)) continue;
     PadEstimate e = Solve(obs, prior.components[k], warm_start, misfit);
-    e.cost += -std::log(w) + 0.5 * std::log(det);
-    if (k == 0 || e.cost < best_cost) {
+    e.cost += offset[k];
+    if (e.cost < best_cost) {
       best_cost = e.cost;
       best = std::move(e);
     }

@@ -204,10 +204,12 @@ class PadEstimator {
   // by its largest weighted component (hard assignment):
   //   E(x) = sum_i 1/2 c_i rho(z_i^2)
   //          + min_k [1/2 (x - m_k)^T Sigma_k^-1 (x - m_k) - log w_k + 1/2 log|Sigma_k|],
-  // which is -log of the mixture density up to at most log K. Minimised
-  // exactly as one Estimate per component (each its own global search) and
-  // the lowest E kept; the result (covariance, sigmas, solver summary) is the
-  // winning component's, cost is E above. Costs K single-prior estimates.
+  // which is -log of the mixture density up to at most log K. Minimised as
+  // the lowest of the components' own estimates (each its own global
+  // search); only the components that one screening descent from their mean
+  // brings within 3 (E units) of the best are solved in full (tested to give
+  // the exhaustive answer). The result (covariance, sigmas, solver summary)
+  // is the winning component's; cost is E above.
   // Requires a valid mixture (checked: sizes, weights > 0, SPD covariances).
   PadEstimate Estimate(const PepObservation& obs, const PadPriorMixture& prior,
                        const Pad* warm_start) const;
