@@ -684,18 +684,39 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
     screened[k] = value + offset[k];
     lowest = std::min(lowest, screened[k]);
   }
-  PadEstimate best;
-  double best_cost = std::numeric_limits<double>::infinity();
+  std::vector<PadEstimate> solved;
+  size_t best = 0;
   for (size_t k = 0; k < n; ++k) {
     if (!(screened[k] <= lowest + kMixtureMargin)) continue;
     PadEstimate e = Solve(obs, prior.components[k], warm_start, misfit);
     e.cost += offset[k];
-    if (e.cost < best_cost) {
-      best_cost = e.cost;
-      best = std::move(e);
-    }
+    if (solved.empty() || e.cost < solved[best].cost) best = solved.size();
+    solved.push_back(std::move(e));
   }
-  return best;
+  PadEstimate out = solved[best];
+  // Uncertainty: which component explains the frame is uncertain too. The
+  // reported covariance is the second moment about the answer x* of the
+  // solved components' estimates, each weighted by its responsibility
+  // r_k ~ exp(-E_k) (Laplace: each a Gaussian N(x_k, C_k)):
+  //   C = sum_k r_k [C_k + (x_k - x*)(x_k - x*)^T].
+  // Components not solved in full (E more than 3 above the best) are left out.
+  if (!used.empty() && out.solver.covariance_ok && solved.size() > 1) {
+    double total = 0.0;
+    Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+    const Eigen::Vector3d x(out.pad.p, out.pad.a, out.pad.d);
+    for (const PadEstimate& e : solved) {
+      if (!e.solver.covariance_ok) continue;
+      const double r = std::exp(-(e.cost - out.cost));
+      const Eigen::Vector3d d = Eigen::Vector3d(e.pad.p, e.pad.a, e.pad.d) - x;
+      c += r * (e.covariance + d * d.transpose());
+      total += r;
+    }
+    out.covariance = c / total;
+    out.sigma = Pad{std::sqrt(out.covariance(0, 0) + misfit[0] * misfit[0]),
+                    std::sqrt(out.covariance(1, 1) + misfit[1] * misfit[1]),
+                    std::sqrt(out.covariance(2, 2) + misfit[2] * misfit[2])};
+  }
+  return out;
 }
 
 // ---------------------------------------------------------------- PadFilter
