@@ -310,8 +310,8 @@ double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
 }
 
 // A mixture component is solved in full when one descent from its mean
-// comes within this of the best component's (E units: a density ratio e^3).
-constexpr double kMixtureMargin = 3.0;
+// comes within this of the best component's (E units: a density ratio e).
+constexpr double kMixtureMargin = 1.0;
 
 // Step (PAD units) below which a screening descent stops; Newton's next step
 // would be far smaller. (The polish uses TinySolver's tolerances 1e-10 /
@@ -664,6 +664,9 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
   // the lowest wins.
   const std::vector<UsedPep> used = UsedPeps(obs, options_);
   std::vector<double> offset(n), screened(n);
+  std::vector<Eigen::Vector3d> screened_x(n);
+  std::vector<Eigen::Matrix3d> screened_cov(n);
+  std::vector<bool> screened_cov_ok(n, false);
   double lowest = std::numeric_limits<double>::infinity();
   for (size_t k = 0; k < n; ++k) {
     const double w = prior.weights[k];
@@ -679,36 +682,53 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
     int iterations = 0;
     bool joined = false;
     double value = 0.0;
-    ScreeningDescent(objective, Eigen::Vector3d(c.mean.p, c.mean.a, c.mean.d), {}, {}, 0.0,
-                     options_.max_iterations, kScreeningTolerance, &iterations, &joined, &value);
+    screened_x[k] =
+        ScreeningDescent(objective, Eigen::Vector3d(c.mean.p, c.mean.a, c.mean.d), {}, {}, 0.0,
+                         options_.max_iterations, kScreeningTolerance, &iterations, &joined, &value);
     screened[k] = value + offset[k];
+    // Laplace approximation of the component's posterior there (for the
+    // covariance below): the inverse of E_k's exact Hessian.
+    Eigen::Vector3d g;
+    Eigen::Matrix3d h;
+    objective.Derivatives(screened_x[k], &g, &h);
+    const Eigen::LLT<Eigen::Matrix3d> llt(h);
+    if (llt.info() == Eigen::Success) {
+      screened_cov[k] = llt.solve(Eigen::Matrix3d::Identity());
+      screened_cov_ok[k] = true;
+    }
     lowest = std::min(lowest, screened[k]);
   }
-  std::vector<PadEstimate> solved;
-  size_t best = 0;
+  std::vector<PadEstimate> solved(n);
+  std::vector<bool> is_solved(n, false);
+  size_t best = n;
   for (size_t k = 0; k < n; ++k) {
     if (!(screened[k] <= lowest + kMixtureMargin)) continue;
-    PadEstimate e = Solve(obs, prior.components[k], warm_start, misfit);
-    e.cost += offset[k];
-    if (solved.empty() || e.cost < solved[best].cost) best = solved.size();
-    solved.push_back(std::move(e));
+    solved[k] = Solve(obs, prior.components[k], warm_start, misfit);
+    solved[k].cost += offset[k];
+    is_solved[k] = true;
+    if (best == n || solved[k].cost < solved[best].cost) best = k;
   }
   PadEstimate out = solved[best];
   // Uncertainty: which component explains the frame is uncertain too. The
-  // reported covariance is the second moment about the answer x* of the
-  // solved components' estimates, each weighted by its responsibility
-  // r_k ~ exp(-E_k) (Laplace: each a Gaussian N(x_k, C_k)):
-  //   C = sum_k r_k [C_k + (x_k - x*)(x_k - x*)^T].
-  // Components not solved in full (E more than 3 above the best) are left out.
-  if (!used.empty() && out.solver.covariance_ok && solved.size() > 1) {
+  // reported covariance is the second moment about the answer x* of every
+  // component's estimate x_k, weighted by its responsibility
+  // r_k ~ exp(-(E_k + c_k)) (Laplace: each a Gaussian N(x_k, C_k)):
+  //   C = sum_k r_k [C_k + (x_k - x*)(x_k - x*)^T],
+  // with the full solve's x_k, E_k, C_k where there is one, else the
+  // screening descent's end, E_k there and its exact Hessian's inverse.
+  if (!used.empty() && out.solver.covariance_ok) {
     double total = 0.0;
     Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
     const Eigen::Vector3d x(out.pad.p, out.pad.a, out.pad.d);
-    for (const PadEstimate& e : solved) {
-      if (!e.solver.covariance_ok) continue;
-      const double r = std::exp(-(e.cost - out.cost));
-      const Eigen::Vector3d d = Eigen::Vector3d(e.pad.p, e.pad.a, e.pad.d) - x;
-      c += r * (e.covariance + d * d.transpose());
+    for (size_t k = 0; k < n; ++k) {
+      const bool full = is_solved[k] && solved[k].solver.covariance_ok;
+      if (!full && !screened_cov_ok[k]) continue;
+      const double cost = full ? solved[k].cost : screened[k];
+      const Eigen::Vector3d xk =
+          full ? Eigen::Vector3d(solved[k].pad.p, solved[k].pad.a, solved[k].pad.d) : screened_x[k];
+      const double r = std::exp(-(cost - out.cost));
+      const Eigen::Vector3d d = xk - x;
+      c += r * ((full ? solved[k].covariance : screened_cov[k]) + d * d.transpose());
       total += r;
     }
     out.covariance = c / total;

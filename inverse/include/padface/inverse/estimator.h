@@ -207,9 +207,12 @@ class PadEstimator {
   // which is -log of the mixture density up to at most log K. Minimised as
   // the lowest of the components' own estimates (each its own global
   // search); only the components that one screening descent from their mean
-  // brings within 3 (E units) of the best are solved in full (tested to give
-  // the exhaustive answer). The result (covariance, sigmas, solver summary)
-  // is the winning component's; cost is E above.
+  // brings within 1 (E units) of the best are solved in full (tested to give
+  // the exhaustive answer). The result (PAD, solver summary) is the winning
+  // component's; the covariance (and the sigmas from it) is the
+  // responsibility-weighted second moment of every component's estimate
+  // about the answer (which component explains the frame is uncertain too);
+  // cost is E above.
   // Requires a valid mixture (checked: sizes, weights > 0, SPD covariances).
   PadEstimate Estimate(const PepObservation& obs, const PadPriorMixture& prior,
                        const Pad* warm_start) const;
