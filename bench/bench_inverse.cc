@@ -169,7 +169,7 @@ int main() {
     categories.prior = padface::PriorKind::kCategories;
     const auto cat = padface::PadEstimator::Create(padface::DefaultPadPepModel(), categories);
     if (cat) {
-      std::printf("(category prior: %zu components, one estimate each)\n",
+      std::printf("(category prior: %zu components, one screening descent each; full solves within 1 of the best)\n",
                   cat->CategoryPrior().components.size());
       Print("per frame, shipped model, category prior",
             Time(f2, [&](const PepObservation& obs) { return cat->Estimate(obs); }));
