@@ -708,6 +708,12 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
     is_solved[k] = true;
     if (best == n || solved[k].cost < solved[best].cost) best = k;
   }
+  if (best == n) {  // no finite screening value (cannot happen with finite input): the first
+    best = 0;
+    solved[0] = Solve(obs, prior.components[0], warm_start, misfit);
+    solved[0].cost += offset[0];
+    is_solved[0] = true;
+  }
   PadEstimate out = solved[best];
   // Uncertainty: which component explains the frame is uncertain too. The
   // reported covariance is the second moment about the answer x* of every
