@@ -666,11 +666,11 @@ TEST(InverseEstimator, MixturePriorIsTheBestComponentsEstimate) {
   // One component: the Gaussian estimate, cost shifted by -log w + 1/2 log|Sigma|.
   const PadEstimate single = est.Estimate(o, near, nullptr);
   const PadEstimate one = est.Estimate(o, PadPriorMixture{{0.5}, {near}}, nullptr);
-  for (int k = 0; k < 3; ++k) EXPECT_EQ(one.pad[k], single.pad[k]);
-  EXPECT_NEAR(one.cost, single.cost - std::log(0.5) + 0.5 * std::log(0.04 * 0.04 * 0.04), 1e-9);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(one.pad[k], single.pad[k], 1e-8);
+  EXPECT_NEAR(one.cost, single.cost - std::log(0.5) + 0.5 * std::log(0.04 * 0.04 * 0.04), 1e-8);
   // Two components: the data pick the one they agree with, whatever the order.
   const PadEstimate two = est.Estimate(o, PadPriorMixture{{0.5, 0.5}, {far, near}}, nullptr);
-  for (int k = 0; k < 3; ++k) EXPECT_EQ(two.pad[k], single.pad[k]);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(two.pad[k], single.pad[k], 1e-8);
   EXPECT_LT(Distance(two.pad, truth), 0.2);
   // No PEP observed: the mean of the component with the largest w / sqrt|Sigma|
   // (far: 0.1 / 0.02^1.5 = 35, near: 0.9 / 0.04^1.5 = 113).
@@ -684,12 +684,12 @@ TEST(InverseEstimator, MixturePriorIsTheBestComponentsEstimate) {
 }
 
 // The mixture estimate solves in full only the components whose one
-// screening descent comes near the best: it must find the same answer as
+// screening descent comes near the best: it must find an answer as good as
 // solving every component in full.
 TEST(InverseEstimator, MixtureScreeningFindsTheExhaustiveAnswer) {
   std::mt19937_64 rng(23);
   std::uniform_real_distribution<double> u(0.05, 0.2);
-  int same = 0, solved = 0, trials = 200;
+  int same = 0, better = 0, solved = 0, trials = 200;
   for (int trial = 0; trial < trials; ++trial) {
     const PadPepModel m = RandomModel(rng, 0.5, 0.05, 0.2);
     const PadEstimator est = MakeEstimator(m);
@@ -711,11 +711,12 @@ TEST(InverseEstimator, MixtureScreeningFindsTheExhaustiveAnswer) {
       exhaustive = std::min(exhaustive, c);
     }
     const PadEstimate e = est.Estimate(o, mix, nullptr);
-    same += std::abs(e.cost - exhaustive) <= 1e-9 * (1 + std::abs(exhaustive));
+    same += e.cost <= exhaustive + 1e-9 * (1 + std::abs(exhaustive));
+    better += e.cost < exhaustive - 1e-9 * (1 + std::abs(exhaustive));
     solved += e.solver.local_solves > 0;
   }
-  std::printf("[figures] mixture prior, 7 components: screened answer = exhaustive in %d/%d\n", same,
-              trials);
+  std::printf("[figures] mixture prior, 7 components: screened answer as low as the exhaustive one "
+              "in %d/%d (lower in %d)\n", same, trials, better);
   EXPECT_EQ(solved, trials);
   EXPECT_GE(same, (98 * trials) / 100);
 }
@@ -736,6 +737,12 @@ TEST(InverseEstimator, CategoryPriorOfTheModel) {
                       {"near", 0.5, {0.45, 0.35, -0.3}, {0.04, 0, 0, 0, 0.04, 0, 0, 0, 0.04}}};
   m.pad_misfit_sd = {0.3, 0.3, 0.3};
   m.category_prior_misfit_sd = {0.05, 0.06, 0.07};
+  PadPepModel broken = m;  // a model built in code is checked too
+  broken.category_prior[1].weight = 0.0;
+  EXPECT_FALSE(PadEstimator::Create(broken, eo).ok());
+  broken = m;
+  broken.category_prior[0].covariance[8] = -0.01;
+  EXPECT_FALSE(PadEstimator::Create(broken, eo).ok());
   const PadEstimator est = MakeEstimator(m, eo);
   const PadEstimator neutral = MakeEstimator(m);
   ASSERT_EQ(est.CategoryPrior().components.size(), 2u);

@@ -328,6 +328,21 @@ TEST(Protocol, TrainingStoresTheCategoryPrior) {
   std::printf("[figures] synthetic training: pad_misfit_sd %.3f %.3f %.3f, category prior misfit "
               "%.3f %.3f %.3f\n", m.pad_misfit_sd[0], m.pad_misfit_sd[1], m.pad_misfit_sd[2],
               m.category_prior_misfit_sd[0], m.category_prior_misfit_sd[1], m.category_prior_misfit_sd[2]);
+  // Labels all at the box's corner give a mean exactly there (summed, then
+  // divided once), so the model file written from them loads again.
+  for (int count : {9, 11, 18, 21}) {
+    std::vector<PadPepSample> corner(count);
+    for (PadPepSample& s : corner) {
+      s.label = "HA";
+      s.pad = Pad{1.0, 1.0, -1.0};
+    }
+    const auto prior = CategoryPriorOf(corner);
+    ASSERT_EQ(prior.size(), 1u);
+    EXPECT_EQ(prior[0].mean, (std::array<double, 3>{1.0, 1.0, -1.0})) << count;
+    PadPepModel with = DefaultPadPepModel();
+    with.category_prior = prior;
+    EXPECT_TRUE(ParsePadPepModel(ToJson(with), "corner.json").ok()) << count;
+  }
   // Unlabelled samples: no category prior.
   auto unlabelled = samples;
   for (auto& s : unlabelled) s.label.clear();

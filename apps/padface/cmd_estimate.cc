@@ -44,6 +44,10 @@ struct EstimateOptions {
 };
 
 int RunEstimate(const EstimateOptions& o) {
+  if (o.temporal && o.prior == PriorKind::kCategories) {
+    std::cerr << "padface estimate: --prior categories is a per-frame prior: drop --temporal\n";
+    return kExitUsage;
+  }
   const auto vocab = VocabularyFromName(o.vocabulary);
   if (!vocab) {
     std::cerr << "padface estimate: --vocabulary: unknown '" << o.vocabulary
@@ -64,10 +68,6 @@ int RunEstimate(const EstimateOptions& o) {
   if (!rows) {
     std::cerr << "padface estimate: " << rows.error().message << "\n";
     return kExitFailure;
-  }
-  if (o.temporal && o.prior == PriorKind::kCategories) {
-    std::cerr << "padface estimate: --prior categories is a per-frame prior: drop --temporal\n";
-    return kExitUsage;
   }
   EstimatorOptions eo;
   eo.vocabulary = *vocab;

@@ -260,7 +260,8 @@ Status ParseCategoryPrior(const Ctx& ctx, const Json& j, PadPepModel* out) {
     const auto& m = comp.covariance;
     for (int r = 0; r < 3; ++r) {
       for (int q = 0; q < r; ++q) {
-        if (std::abs(m[3 * r + q] - m[3 * q + r]) > 1e-9 * (std::abs(m[3 * r + q]) + 1e-12)) {
+        const double scale = std::max(std::abs(m[3 * r + q]), std::abs(m[3 * q + r]));
+        if (std::abs(m[3 * r + q] - m[3 * q + r]) > 1e-9 * scale + 1e-15) {
           return ctx.Fail(path + ".covariance", "must be symmetric");
         }
       }

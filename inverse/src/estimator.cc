@@ -204,7 +204,8 @@ Eigen::Vector3d ScreeningDescent(const FrameObjective& f, Eigen::Vector3d x,
     for (int ls = 0; ls < 30; ++ls, alpha *= 0.5) {
       xn = (x + alpha * d).cwiseMax(-1.0).cwiseMin(1.0);
       en = f.Value(xn);
-      if (en <= e + 1e-4 * g.dot(xn - x)) {
+      // Armijo, and strictly lower (the projection can make g.(xn - x) > 0).
+      if (en < e && en <= e + 1e-4 * g.dot(xn - x)) {
         accepted = true;
         break;
       }
@@ -280,6 +281,15 @@ Expected<PadEstimator> PadEstimator::Create(const PadPepModel& model,
     PadPrior p;
     p.mean = Pad{c.mean[0], c.mean[1], c.mean[2]};
     p.covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.covariance.data());
+    // The model file validates these; a model built in code may not be.
+    const Eigen::LLT<Eigen::Matrix3d> llt(p.covariance);
+    const bool spd = p.covariance.allFinite() && p.covariance.isApprox(p.covariance.transpose()) &&
+                     llt.info() == Eigen::Success && p.covariance.determinant() > 0.0;
+    if (!(std::isfinite(c.weight) && c.weight > 0.0) || !p.mean.InUnitBox() || !spd) {
+      return Error{"PAD-PEP model: category prior '" + c.category +
+                   "': needs a weight > 0, a mean in [-1, 1]^3 and a symmetric positive "
+                   "definite covariance"};
+    }
     est.categories_.weights.push_back(c.weight);
     est.categories_.components.push_back(p);
   }
@@ -664,6 +674,7 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
   // the lowest wins.
   const std::vector<UsedPep> used = UsedPeps(obs, options_);
   std::vector<double> offset(n), screened(n);
+  int screening_iterations = 0;
   std::vector<Eigen::Vector3d> screened_x(n);
   std::vector<Eigen::Matrix3d> screened_cov(n);
   std::vector<bool> screened_cov_ok(n, false);
@@ -679,13 +690,14 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
     FrameObjective objective(static_cast<int>(options_.loss), options_.loss_scale, c.mean,
                              s.transpose() * s);
     for (const UsedPep& u : used) objective.AddPep(model_.by_pep[u.index], u.y, u.confidence);
-    int iterations = 0;
     bool joined = false;
     double value = 0.0;
-    screened_x[k] =
-        ScreeningDescent(objective, Eigen::Vector3d(c.mean.p, c.mean.a, c.mean.d), {}, {}, 0.0,
-                         options_.max_iterations, kScreeningTolerance, &iterations, &joined, &value);
+    screened_x[k] = ScreeningDescent(objective, Eigen::Vector3d(c.mean.p, c.mean.a, c.mean.d), {},
+                                     {}, 0.0, options_.max_iterations, kScreeningTolerance,
+                                     &screening_iterations, &joined, &value);
     screened[k] = value + offset[k];
+    lowest = std::min(lowest, screened[k]);
+    if (!options_.compute_covariance) continue;
     // Laplace approximation of the component's posterior there (for the
     // covariance below): the inverse of E_k's exact Hessian.
     Eigen::Vector3d g;
@@ -696,13 +708,15 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
       screened_cov[k] = llt.solve(Eigen::Matrix3d::Identity());
       screened_cov_ok[k] = true;
     }
-    lowest = std::min(lowest, screened[k]);
   }
   std::vector<PadEstimate> solved(n);
   std::vector<bool> is_solved(n, false);
   size_t best = n;
   for (size_t k = 0; k < n; ++k) {
     if (!(screened[k] <= lowest + kMixtureMargin)) continue;
+    // (Its own multi-start. Adding the screening's end point as a start was
+    // tried: it lost the exhaustive answer in 3 of 200 random tests, against
+    // none without; the weights below stay <= 1 either way.)
     solved[k] = Solve(obs, prior.components[k], warm_start, misfit);
     solved[k].cost += offset[k];
     is_solved[k] = true;
@@ -715,14 +729,21 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
     is_solved[0] = true;
   }
   PadEstimate out = solved[best];
+  out.solver.iterations += screening_iterations;
   // Uncertainty: which component explains the frame is uncertain too. The
   // reported covariance is the second moment about the answer x* of every
-  // component's estimate x_k, weighted by its responsibility
-  // r_k ~ exp(-(E_k + c_k)) (Laplace: each a Gaussian N(x_k, C_k)):
+  // component's estimate x_k (each taken as a Gaussian N(x_k, C_k)),
+  // weighted by r_k ~ exp(-(E_k + c_k)), the objective's own weight of that
+  // component (no Laplace evidence factor |C_k|^1/2):
   //   C = sum_k r_k [C_k + (x_k - x*)(x_k - x*)^T],
   // with the full solve's x_k, E_k, C_k where there is one, else the
   // screening descent's end, E_k there and its exact Hessian's inverse.
   if (!used.empty() && out.solver.covariance_ok) {
+    double lowest_used = out.cost;  // weights relative to the lowest E: none exceeds 1
+    for (size_t k = 0; k < n; ++k) {
+      if (is_solved[k] && solved[k].solver.covariance_ok) lowest_used = std::min(lowest_used, solved[k].cost);
+      else if (screened_cov_ok[k]) lowest_used = std::min(lowest_used, screened[k]);
+    }
     double total = 0.0;
     Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
     const Eigen::Vector3d x(out.pad.p, out.pad.a, out.pad.d);
@@ -732,7 +753,7 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
       const double cost = full ? solved[k].cost : screened[k];
       const Eigen::Vector3d xk =
           full ? Eigen::Vector3d(solved[k].pad.p, solved[k].pad.a, solved[k].pad.d) : screened_x[k];
-      const double r = std::exp(-(cost - out.cost));
+      const double r = std::exp(-(cost - lowest_used));
       const Eigen::Vector3d d = xk - x;
       c += r * ((full ? solved[k].covariance : screened_cov[k]) + d * d.transpose());
       total += r;

@@ -178,8 +178,11 @@ std::vector<CategoryPriorComponent> CategoryPriorOf(const std::vector<PadPepSamp
     c.category = label;
     c.weight = static_cast<double>(idx.size()) / samples.size();
     for (size_t i : idx) {
-      for (int d = 0; d < 3; ++d) c.mean[d] += samples[i].pad[d] / idx.size();
+      for (int d = 0; d < 3; ++d) c.mean[d] += samples[i].pad[d];
     }
+    // Divided once and clamped: labels all at +-1 must give a mean at +-1
+    // exactly (the model file requires the box).
+    for (int d = 0; d < 3; ++d) c.mean[d] = std::clamp(c.mean[d] / idx.size(), -1.0, 1.0);
     for (size_t i : idx) {
       for (int r = 0; r < 3; ++r) {
         for (int q = 0; q < 3; ++q) {
