@@ -44,31 +44,15 @@ std::vector<UsedPep> UsedPeps(const PepObservation& obs, const EstimatorOptions&
   return used;
 }
 
-// rho(s) of the loss (Ceres conventions: rho(s) ~ s for small s), and rho'(s).
+// rho(s) of the options' loss (residuals.h), and rho'(s).
 double Rho(const EstimatorOptions& o, double s) {
-  const double k = o.loss_scale, k2 = k * k;
-  switch (o.loss) {
-    case RobustLoss::kNone:
-      return s;
-    case RobustLoss::kHuber:
-      return s <= k2 ? s : 2.0 * k * std::sqrt(s) - k2;
-    case RobustLoss::kCauchy:
-      return k2 * std::log(1.0 + s / k2);
-  }
-  return s;
+  return RobustRho(static_cast<int>(o.loss), o.loss_scale, s);
 }
 
 double RhoPrime(const EstimatorOptions& o, double s) {
-  const double k = o.loss_scale, k2 = k * k;
-  switch (o.loss) {
-    case RobustLoss::kNone:
-      return 1.0;
-    case RobustLoss::kHuber:
-      return s <= k2 ? 1.0 : k / std::sqrt(s);
-    case RobustLoss::kCauchy:
-      return 1.0 / (1.0 + s / k2);
-  }
-  return 1.0;
+  double r1, r2;
+  RobustRhoDerivatives(static_cast<int>(o.loss), o.loss_scale, s, &r1, &r2);
+  return r1;
 }
 
 ceres::LossFunction* MakeLoss(const EstimatorOptions& o, double confidence) {
@@ -230,6 +214,18 @@ Eigen::Vector3d ScreeningDescent(const FrameObjective& f, Eigen::Vector3d x,
 
 }  // namespace
 
+PadPriorMixture MixtureOf(const std::vector<CategoryPriorComponent>& components) {
+  PadPriorMixture mixture;
+  for (const CategoryPriorComponent& c : components) {
+    PadPrior p;
+    p.mean = Pad{c.mean[0], c.mean[1], c.mean[2]};
+    p.covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.covariance.data());
+    mixture.weights.push_back(c.weight);
+    mixture.components.push_back(p);
+  }
+  return mixture;
+}
+
 Status EstimatorOptions::Validate() const {
   auto bad = [](const std::string& field, const std::string& what) {
     return Status(Error{"estimator options: " + field + ": " + what});
@@ -277,21 +273,19 @@ Expected<PadEstimator> PadEstimator::Create(const PadPepModel& model,
     }
   }
   PadEstimator est(model, options);
-  for (const CategoryPriorComponent& c : model.category_prior) {
-    PadPrior p;
-    p.mean = Pad{c.mean[0], c.mean[1], c.mean[2]};
-    p.covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.covariance.data());
+  est.categories_ = MixtureOf(model.category_prior);
+  for (size_t k = 0; k < model.category_prior.size(); ++k) {
     // The model file validates these; a model built in code may not be.
+    const double w = est.categories_.weights[k];
+    const PadPrior& p = est.categories_.components[k];
     const Eigen::LLT<Eigen::Matrix3d> llt(p.covariance);
     const bool spd = p.covariance.allFinite() && p.covariance.isApprox(p.covariance.transpose()) &&
                      llt.info() == Eigen::Success && p.covariance.determinant() > 0.0;
-    if (!(std::isfinite(c.weight) && c.weight > 0.0) || !p.mean.InUnitBox() || !spd) {
-      return Error{"PAD-PEP model: category prior '" + c.category +
+    if (!(std::isfinite(w) && w > 0.0) || !p.mean.InUnitBox() || !spd) {
+      return Error{"PAD-PEP model: category prior '" + model.category_prior[k].category +
                    "': needs a weight > 0, a mean in [-1, 1]^3 and a symmetric positive "
                    "definite covariance"};
     }
-    est.categories_.weights.push_back(c.weight);
-    est.categories_.components.push_back(p);
   }
   if (options.prior == PriorKind::kCategories && est.categories_.components.empty()) {
     return Error{"estimator options: prior: the category prior needs a PAD-PEP model with one "

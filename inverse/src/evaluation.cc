@@ -11,45 +11,17 @@
 #include "padface/inverse/protocol.h"
 
 namespace padface {
-namespace {
-
-// Mean and covariance (+1e-4 I; n - 1 denominator, 0 for one sample) of the
-// PADs of samples[idx].
-PadPrior GaussianOf(const std::vector<PadPepSample>& samples, const std::vector<size_t>& idx) {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (size_t i : idx) mean += Eigen::Vector3d(samples[i].pad.p, samples[i].pad.a, samples[i].pad.d);
-  mean /= static_cast<double>(idx.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (size_t i : idx) {
-    const Eigen::Vector3d d = Eigen::Vector3d(samples[i].pad.p, samples[i].pad.a, samples[i].pad.d) - mean;
-    cov += d * d.transpose();
-  }
-  if (idx.size() > 1) cov /= static_cast<double>(idx.size() - 1);
-  PadPrior prior;
-  prior.mean = Pad{mean(0), mean(1), mean(2)};
-  prior.covariance = cov + 1e-4 * Eigen::Matrix3d::Identity();
-  return prior;
-}
-
-}  // namespace
-
 PadPrior LabelGaussianPrior(const std::vector<PadPepSample>& samples) {
   PADFACE_CHECK(samples.size() >= 2, "a label prior needs at least 2 samples");
-  std::vector<size_t> all(samples.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
-  return GaussianOf(samples, all);
+  // One category holding every sample: CategoryPriorOf's mean and covariance.
+  std::vector<PadPepSample> one = samples;
+  for (PadPepSample& s : one) s.label = "all";
+  return MixtureOf(CategoryPriorOf(one)).components.front();
 }
 
 PadPriorMixture LabelMixturePrior(const std::vector<PadPepSample>& samples) {
   PADFACE_CHECK(!samples.empty(), "a label mixture prior needs samples");
-  PadPriorMixture mixture;
-  for (const CategoryPriorComponent& c : CategoryPriorOf(samples)) {
-    PadPrior p;
-    p.mean = Pad{c.mean[0], c.mean[1], c.mean[2]};
-    p.covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.covariance.data());
-    mixture.weights.push_back(c.weight);
-    mixture.components.push_back(p);
-  }
+  PadPriorMixture mixture = MixtureOf(CategoryPriorOf(samples));
   PADFACE_CHECK(!mixture.components.empty(), "a label mixture prior needs labelled samples");
   return mixture;
 }

@@ -181,6 +181,10 @@ struct PadPriorMixture {
   std::vector<PadPrior> components;
 };
 
+// A model file's category prior as a mixture: weight w_k, N(mean_k,
+// covariance_k) per component, in the same order (not validated here).
+PadPriorMixture MixtureOf(const std::vector<CategoryPriorComponent>& components);
+
 class PadEstimator {
  public:
   // Fails when the options are invalid or a model field is unusable

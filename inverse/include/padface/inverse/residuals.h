@@ -138,6 +138,32 @@ inline void FoldRobust(int kind, double k, double z, double* g, double* dg) {
   *dg = 1.0;
 }
 
+// rho(s) of the robust loss itself, and its first two derivatives (Ceres
+// conventions, k the loss scale, kind as for FoldRobust; the formulas are
+// tabled at FrameObjective below). The estimator's E, its grid and its
+// Gauss-Newton covariance use these, and FrameObjective's derivatives.
+inline double RobustRho(int kind, double k, double s) {
+  const double k2 = k * k;
+  if (kind == 1 && s > k2) return 2.0 * k * std::sqrt(s) - k2;
+  if (kind == 2) return k2 * std::log(1.0 + s / k2);
+  return s;
+}
+
+inline void RobustRhoDerivatives(int kind, double k, double s, double* r1, double* r2) {
+  const double k2 = k * k;
+  if (kind == 1 && s > k2) {
+    *r1 = k / std::sqrt(s);
+    *r2 = -0.5 * *r1 / s;
+  } else if (kind == 2) {
+    const double q = 1.0 / (1.0 + s / k2);
+    *r1 = q;
+    *r2 = -q * q / k2;
+  } else {
+    *r1 = 1.0;
+    *r2 = 0.0;
+  }
+}
+
 inline double FoldRobust(int kind, double k, double z) {
   double g, dg;
   FoldRobust(kind, k, z, &g, &dg);
@@ -229,6 +255,7 @@ class FrameObjective {
   FrameObjective(int loss_kind, double loss_scale, const Pad& prior_mean,
                  const Eigen::Matrix3d& prior_information)
       : loss_kind_(loss_kind),
+        k_(loss_scale),
         k2_(loss_scale * loss_scale),
         m_(prior_mean.p, prior_mean.a, prior_mean.d),
         info_(prior_information) {}
@@ -255,7 +282,7 @@ class FrameObjective {
         }
         continue;
       }
-      e += 0.5 * t.c * Rho(s);
+      e += 0.5 * t.c * RobustRho(loss_kind_, k_, s);
     }
     return e + 0.5 * k2_ * std::log(product);
   }
@@ -270,7 +297,7 @@ class FrameObjective {
       if (!t.r.Evaluate(x.data(), &z, dz)) continue;  // held by the clamp
       const double s = z * z;
       double r1, r2;
-      RhoDerivatives(s, &r1, &r2);
+      RobustRhoDerivatives(loss_kind_, k_, s, &r1, &r2);
       const Eigen::Vector3d gz(dz[0], dz[1], dz[2]);
       *gradient += (t.c * r1 * z) * gz;
       *hessian += (t.c * (r1 + 2.0 * s * r2)) * gz * gz.transpose();
@@ -284,27 +311,9 @@ class FrameObjective {
     PepResidual r;
     double c = 0.0;
   };
-  double Rho(double s) const {
-    if (loss_kind_ == 1 && s > k2_) return 2.0 * std::sqrt(k2_ * s) - k2_;
-    if (loss_kind_ == 2) return k2_ * std::log1p(s / k2_);
-    return s;
-  }
-  void RhoDerivatives(double s, double* r1, double* r2) const {
-    if (loss_kind_ == 1 && s > k2_) {
-      const double root = std::sqrt(s);
-      *r1 = std::sqrt(k2_) / root;
-      *r2 = -0.5 * *r1 / s;
-    } else if (loss_kind_ == 2) {
-      const double q = 1.0 / (1.0 + s / k2_);
-      *r1 = q;
-      *r2 = -q * q / k2_;
-    } else {
-      *r1 = 1.0;
-      *r2 = 0.0;
-    }
-  }
 
   int loss_kind_;
+  double k_;
   double k2_;
   Eigen::Vector3d m_;
   Eigen::Matrix3d info_;
