@@ -65,6 +65,13 @@ target_link_libraries(padface_tracking_tests PRIVATE
   opencv_imgproc opencv_imgcodecs opencv_videoio)
 gtest_discover_tests(padface_tracking_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+# The shape model: cached vs dlib-loaded landmarks, the cache's life cycle,
+# one model shared by trackers on several threads.
+add_executable(padface_shape_model_tests shape_model_test.cc)
+target_link_libraries(padface_shape_model_tests PRIVATE
+  padface_tracking padface_capture padface_test_support opencv_imgproc opencv_imgcodecs)
+gtest_discover_tests(padface_shape_model_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
 # `padface track` end to end (runs the built binary).
 add_executable(padface_tracking_cli_tests tracking_cli_test.cc)
 target_link_libraries(padface_tracking_cli_tests PRIVATE

@@ -3,7 +3,8 @@
 # temporal filtering.
 #
 # pep_measure.cc is pure (padface_core + Eigen): the avatar checks use it
-# without images. face_tracker.cc is the only dlib translation unit.
+# without images. face_tracker.cc (the HOG detector) and shape_model.cc (the
+# shape predictor's header only) are the dlib translation units.
 
 set(_neutral_face ${PROJECT_SOURCE_DIR}/models/neutral_face.json)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_neutral_face})
@@ -19,6 +20,7 @@ add_library(padface_tracking
   src/neutral.cc
   src/one_euro.cc
   src/pep_measure.cc
+  src/shape_model.cc
 )
 target_include_directories(padface_tracking
   PUBLIC include
@@ -42,5 +44,6 @@ check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") && _
                       PADFACE_CPU_HAS_AVX2)
 option(PADFACE_TRACKING_AVX2 "Compile the dlib translation unit with -O3 and AVX2/FMA" ${PADFACE_CPU_HAS_AVX2})
 if(PADFACE_TRACKING_AVX2)
-  set_source_files_properties(src/face_tracker.cc PROPERTIES COMPILE_OPTIONS "-O3;-mavx2;-mfma")
+  set_source_files_properties(src/face_tracker.cc src/shape_model.cc
+                              PROPERTIES COMPILE_OPTIONS "-O3;-mavx2;-mfma")
 endif()

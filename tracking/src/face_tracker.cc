@@ -1,14 +1,13 @@
-// FaceTracker: the only translation unit that includes dlib (it costs ~20 s
-// and 600 MB to compile; keep it that way).
+// FaceTracker: the translation unit that includes dlib's HOG detector (it
+// costs ~20 s and 600 MB to compile; keep it the only one). The shape
+// predictor is ShapeModel (shape_model.cc).
 #include "padface/tracking/face_tracker.h"
 
-#include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
 #include <dlib/opencv/cv_image.h>
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <opencv2/imgproc.hpp>
 
 #include "padface/tracking/pep_measure.h"
@@ -62,8 +61,8 @@ struct BoxModel {
 
 struct FaceTracker::Impl {
   TrackerOptions options;
-  dlib::frontal_face_detector detector;
-  dlib::shape_predictor predictor;
+  dlib::frontal_face_detector detector;  // this tracker's copy (its operator() is not const)
+  std::shared_ptr<const ShapeModel> model;  // shared, read-only
   bool refining_still = false;  // the frame being tracked is a refined still
   BoxModel box_model;
   int box_model_samples = 0;
@@ -152,14 +151,9 @@ struct FaceTracker::Impl {
     const bool refine = refining_still;
     if (!refine && std::abs(roll_rad) < 0.1 && box.width >= options.direct_min_box_px) {
       // Upright and large enough: predict on the frame itself (no copy).
-      const dlib::rectangle r(std::lround(box.left), std::lround(box.top),
-                              std::lround(box.left + box.width) - 1,
-                              std::lround(box.top + box.height) - 1);
-      const dlib::full_object_detection shape = predictor(dlib::cv_image<unsigned char>(gray), r);
-      for (int i = 0; i < kLandmarkCount; ++i) {
-        l[i] = {static_cast<double>(shape.part(i).x()), static_cast<double>(shape.part(i).y())};
-      }
-      return l;
+      const PixelRect r{std::lround(box.left), std::lround(box.top),
+                        std::lround(box.left + box.width) - 1, std::lround(box.top + box.height) - 1};
+      return model->Predict(gray, r);
     }
     const double s = options.predict_box_px / std::max(1.0, box.width);
     const double side = options.predict_box_px * 1.5;  // crop: the box plus a margin
@@ -174,15 +168,9 @@ struct FaceTracker::Impl {
     cv::warpAffine(gray, crop, m, cv::Size(n, n), s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR,
                    cv::BORDER_REPLICATE);
     const double half_w = options.predict_box_px / 2, half_h = box.height * s / 2;
-    const dlib::rectangle r(static_cast<long>(std::lround(qc - half_w)),
-                            static_cast<long>(std::lround(qc - half_h)),
-                            static_cast<long>(std::lround(qc + half_w)) - 1,
-                            static_cast<long>(std::lround(qc + half_h)) - 1);
-    const dlib::full_object_detection shape = predictor(dlib::cv_image<unsigned char>(crop), r);
-    std::array<Point2, kLandmarkCount> q;
-    for (int i = 0; i < kLandmarkCount; ++i) {
-      q[i] = {static_cast<double>(shape.part(i).x()), static_cast<double>(shape.part(i).y())};
-    }
+    const PixelRect r{std::lround(qc - half_w), std::lround(qc - half_h),
+                      std::lround(qc + half_w) - 1, std::lround(qc + half_h) - 1};
+    std::array<Point2, kLandmarkCount> q = model->Predict(crop, r);
     if (refine) {
       // Averaging over the predictor's start: the box and the box shifted by
       // 4% of its width left, right, up and down, each on the crop and on its
@@ -209,15 +197,16 @@ struct FaceTracker::Impl {
       int count = 0;
       const double shifts[5][2] = {{0, 0}, {0.04, 0}, {-0.04, 0}, {0, 0.04}, {0, -0.04}};
       for (const auto& sh : shifts) {
-        const long dx = std::lround(sh[0] * r.width()), dy = std::lround(sh[1] * r.width());
-        const dlib::rectangle rk(r.left() + dx, r.top() + dy, r.right() + dx, r.bottom() + dy);
-        const dlib::rectangle rf(n - 1 - rk.right(), rk.top(), n - 1 - rk.left(), rk.bottom());
-        const dlib::full_object_detection a = predictor(dlib::cv_image<unsigned char>(crop), rk);
-        const dlib::full_object_detection f = predictor(dlib::cv_image<unsigned char>(flipped), rf);
+        const long width = r.right - r.left + 1;  // dlib's rectangle::width()
+        const long dx = std::lround(sh[0] * width), dy = std::lround(sh[1] * width);
+        const PixelRect rk{r.left + dx, r.top + dy, r.right + dx, r.bottom + dy};
+        const PixelRect rf{n - 1 - rk.right, rk.top, n - 1 - rk.left, rk.bottom};
+        const Landmarks68 a = model->Predict(crop, rk);
+        const Landmarks68 f = model->Predict(flipped, rf);
         for (int i = 0; i < kLandmarkCount; ++i) {
-          const auto& pf = f.part(kMirror[i]);
-          sum[i].x += a.part(i).x() + (n - 1 - static_cast<double>(pf.x()));
-          sum[i].y += a.part(i).y() + static_cast<double>(pf.y());
+          const Point2& pf = f[kMirror[i]];
+          sum[i].x += a[i].x + (n - 1 - pf.x);
+          sum[i].y += a[i].y + pf.y;
         }
         count += 2;
       }
@@ -437,31 +426,36 @@ struct FaceTracker::Impl {
   }
 };
 
-Expected<FaceTracker> FaceTracker::Create(const TrackerOptions& options) {
+namespace {
+Status CheckTrackerOptions(const TrackerOptions& options) {
   if (!(options.min_face_width_px > 0) || options.verify_interval_frames < 1 ||
       !(options.predict_box_px >= 64)) {
     return Error{
         "tracker options: min_face_width_px > 0, verify_interval_frames >= 1 and "
         "predict_box_px >= 64 are required"};
   }
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(options.shape_model_path, ec)) {
-    return Error{options.shape_model_path +
-                 ": shape model not found (install Debian's libdlib-data, or give the path of "
-                 "shape_predictor_68_face_landmarks.dat)"};
-  }
+  return Status{};
+}
+}  // namespace
+
+Expected<FaceTracker> FaceTracker::Create(const TrackerOptions& options) {
+  if (Status s = CheckTrackerOptions(options); !s.ok()) return s.error();
+  auto model = ShapeModel::Shared(options.shape_model_path);
+  if (!model) return model.error();
+  return Create(options, *model);
+}
+
+Expected<FaceTracker> FaceTracker::Create(const TrackerOptions& options,
+                                          std::shared_ptr<const ShapeModel> model) {
+  if (Status s = CheckTrackerOptions(options); !s.ok()) return s.error();
+  PADFACE_CHECK(model != nullptr, "FaceTracker::Create needs a shape model");
+  // dlib builds its detector from an embedded serialised model; build it once
+  // per process and copy it (a copy is a few hundred KB of filters).
+  static const dlib::frontal_face_detector kDetector = dlib::get_frontal_face_detector();
   auto impl = std::make_unique<Impl>();
   impl->options = options;
-  try {
-    dlib::deserialize(options.shape_model_path) >> impl->predictor;
-  } catch (const std::exception& e) {
-    return Error{options.shape_model_path + ": not a dlib shape predictor: " + e.what()};
-  }
-  if (impl->predictor.num_parts() != kLandmarkCount) {
-    return Error{options.shape_model_path + ": the model has " +
-                 std::to_string(impl->predictor.num_parts()) + " landmarks, 68 are needed"};
-  }
-  impl->detector = dlib::get_frontal_face_detector();
+  impl->model = std::move(model);
+  impl->detector = kDetector;
   return FaceTracker(std::move(impl));
 }
 

@@ -26,8 +26,10 @@
 // Confidence in [0, 1]: from the last detection/verification score, decaying
 // with the frames since it; 0 when lost.
 // Timestamps are inputs (seconds); the tracker never reads a clock.
-// THREAD SAFETY: one thread per tracker; move-only. The dlib models are not
-// shared between trackers.
+// THREAD SAFETY: one thread per tracker; move-only. Trackers share the shape
+// model (ShapeModel, read-only: loaded once per process, any number of
+// trackers on any threads use it at once); each has its own copy of the HOG
+// detector (dlib's detector is not const while it runs).
 
 #include <memory>
 #include <opencv2/core/mat.hpp>
@@ -37,6 +39,7 @@
 
 #include "padface/core/landmarks.h"
 #include "padface/core/status.h"
+#include "padface/tracking/shape_model.h"
 
 namespace padface {
 
@@ -115,9 +118,15 @@ struct TrackResult {
 
 class FaceTracker {
  public:
-  // Loads the shape model; fails with a message naming the file when it is
-  // missing or not a dlib shape predictor.
+  // Uses the process-wide shape model of options.shape_model_path
+  // (ShapeModel::Shared: loaded by the first tracker, from its cache); fails
+  // with a message naming the file when it is missing or not a dlib shape
+  // predictor.
   static Expected<FaceTracker> Create(const TrackerOptions& options = {});
+  // With a given model (options.shape_model_path is then not read).
+  // Requires: model non-null.
+  static Expected<FaceTracker> Create(const TrackerOptions& options,
+                                      std::shared_ptr<const ShapeModel> model);
   FaceTracker(FaceTracker&&) noexcept;
   FaceTracker& operator=(FaceTracker&&) noexcept;
   ~FaceTracker();

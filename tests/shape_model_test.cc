@@ -1,0 +1,255 @@
+// ShapeModel: the flat, cached shape predictor against dlib's own one loaded
+// from the .dat (identical landmarks), the cache's life cycle (written once,
+// reused, rebuilt when missing, stale, damaged or of another version; kept in
+// memory when it cannot be written), bad model files, and concurrent use
+// (one model shared by trackers on several threads).
+#include <sys/stat.h>
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "padface/capture/frame_source.h"
+#include "padface/tracking/face_tracker.h"
+#include "padface/tracking/shape_model.h"
+#include "test_support.h"
+
+namespace padface {
+namespace {
+
+namespace fs = std::filesystem;
+using Source = ShapeModelLoadInfo::Source;
+
+// A fresh directory under the build's temporary directory, removed at the end.
+class TempDir {
+ public:
+  TempDir() {
+    path_ = fs::temp_directory_path() /
+            ("padface_shape_test_" + std::to_string(::getpid()) + "_" + std::to_string(next_++));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::permissions(path_, fs::perms::owner_all, ec);
+    fs::remove_all(path_, ec);
+  }
+  std::string str() const { return path_.string(); }
+  fs::path path() const { return path_; }
+
+ private:
+  static inline int next_ = 0;
+  fs::path path_;
+};
+
+// The first `n` frames of a clip, grey.
+std::vector<cv::Mat> GreyFrames(const std::string& clip, int n) {
+  std::vector<cv::Mat> out;
+  auto src = OpenFrameSource(clip);
+  if (!src) return out;
+  while (static_cast<int>(out.size()) < n) {
+    auto f = (*src)->Next();
+    if (!f || !f->has_value()) break;
+    cv::Mat g;
+    cv::cvtColor((**f).image_bgr, g, cv::COLOR_BGR2GRAY);
+    out.push_back(g);
+  }
+  return out;
+}
+
+TEST(ShapeModel, CachedModelGivesDlibsLandmarksExactly) {
+  PADFACE_REQUIRE_DATA_PATH(clip, "videos/crema-d/1001_DFA_HAP_XX.flv");
+  TempDir dir;
+  auto reference = DlibShapePredictor::Load(kDefaultShapeModelPath);
+  ASSERT_TRUE(reference.ok()) << reference.error().message;
+  auto rebuilt = ShapeModel::Load(kDefaultShapeModelPath, dir.str());
+  ASSERT_TRUE(rebuilt.ok()) << rebuilt.error().message;
+  EXPECT_EQ((*rebuilt)->load_info().source, Source::kRebuilt) << (*rebuilt)->load_info().note;
+  auto cached = ShapeModel::Load(kDefaultShapeModelPath, dir.str());
+  ASSERT_TRUE(cached.ok()) << cached.error().message;
+  EXPECT_EQ((*cached)->load_info().source, Source::kCache) << (*cached)->load_info().note;
+  auto memory = ShapeModel::Load(kDefaultShapeModelPath, "");
+  ASSERT_TRUE(memory.ok()) << memory.error().message;
+  EXPECT_EQ((*memory)->load_info().source, Source::kMemory);
+  std::printf("shape model load: rebuilt %.2f s, from the cache %.3f s, no cache %.2f s\n",
+              (*rebuilt)->load_info().seconds, (*cached)->load_info().seconds,
+              (*memory)->load_info().seconds);
+
+  // Real faces at the detector's box, boxes jittered in position and size
+  // (the cascade visits other pixels and leaves), boxes partly outside the
+  // image (dlib reads 0 there) and a pure-noise image.
+  std::vector<cv::Mat> frames = GreyFrames(clip, 12);
+  ASSERT_FALSE(frames.empty());
+  auto tracker = FaceTracker::Create();
+  ASSERT_TRUE(tracker.ok()) << tracker.error().message;
+  const auto dets = tracker->Detect(frames[0]);
+  ASSERT_FALSE(dets.empty());
+  const FaceBox face = dets.front().box;
+  cv::Mat noise(240, 320, CV_8UC1);
+  cv::randu(noise, 0, 256);
+  frames.push_back(noise);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.25, 0.25);
+  int compared = 0, differing = 0;
+  for (const cv::Mat& g : frames) {
+    for (int k = 0; k < 20; ++k) {
+      const double w = face.width * (1 + (k == 0 ? 0 : jitter(rng)));
+      const double x = face.left + (k == 0 ? 0 : jitter(rng) * face.width) - (k == 19 ? face.left + w / 2 : 0);
+      const double y = face.top + (k == 0 ? 0 : jitter(rng) * face.width);
+      const PixelRect r{std::lround(x), std::lround(y), std::lround(x + w) - 1, std::lround(y + w) - 1};
+      const Landmarks68 want = reference->Predict(g, r);
+      for (const auto* model : {&*rebuilt, &*cached, &*memory}) {
+        const Landmarks68 got = (*model)->Predict(g, r);
+        ++compared;
+        for (int i = 0; i < kLandmarkCount; ++i) {
+          if (got[i].x != want[i].x || got[i].y != want[i].y) {
+            ++differing;
+            break;
+          }
+        }
+      }
+    }
+  }
+  std::printf("%d predictions compared with dlib's, %d differ\n", compared, differing);
+  EXPECT_EQ(differing, 0);
+}
+
+TEST(ShapeModel, CacheRebuiltWhenMissingStaleDamagedOrOfAnotherVersion) {
+  TempDir dir;
+  // A private copy of the .dat, so that it can be changed.
+  const std::string dat = (dir.path() / "shape_predictor_68_face_landmarks.dat").string();
+  fs::copy_file(kDefaultShapeModelPath, dat);
+  const std::string cache_dir = (dir.path() / "cache").string();
+  const auto load = [&](Source want, const std::string& note_has) {
+    auto m = ShapeModel::Load(dat, cache_dir);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    EXPECT_EQ((*m)->load_info().source, want)
+        << ShapeModelSourceName((*m)->load_info().source) << ": " << (*m)->load_info().note;
+    EXPECT_NE((*m)->load_info().note.find(note_has), std::string::npos) << (*m)->load_info().note;
+  };
+  load(Source::kRebuilt, "no cache yet");
+  load(Source::kCache, "");
+  std::vector<fs::path> caches;
+  for (const auto& e : fs::directory_iterator(cache_dir)) caches.push_back(e.path());
+  ASSERT_EQ(caches.size(), 1u) << "one cache file, no temporary left";
+  const fs::path cache = caches[0];
+  EXPECT_NE(cache.filename().string().find("shape_predictor_68_face_landmarks-"), std::string::npos);
+  const auto poke = [&](std::streamoff at, char value) {
+    std::fstream f(cache, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(at);
+    f.put(value);
+  };
+  poke(fs::file_size(cache) - 5, 0x55);  // a leaf value
+  load(Source::kRebuilt, "damaged");
+  poke(8, 99);  // the format version
+  load(Source::kRebuilt, "format version 99");
+  fs::resize_file(cache, 1000);
+  load(Source::kRebuilt, "size does not match");
+  {  // the .dat changes (dlib ignores what follows the model): stale
+    std::ofstream(dat, std::ios::app | std::ios::binary) << '\n';
+  }
+  load(Source::kRebuilt, "stale");
+  load(Source::kCache, "");
+}
+
+TEST(ShapeModel, UnwritableCacheDirectoryKeepsTheModelInMemory) {
+  if (::geteuid() == 0) {
+    // root writes anywhere: a regular file where the directory should be.
+    TempDir dir;
+    const std::string not_a_dir = (dir.path() / "file").string();
+    std::ofstream(not_a_dir) << "x";
+    auto m = ShapeModel::Load(kDefaultShapeModelPath, not_a_dir);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    EXPECT_EQ((*m)->load_info().source, Source::kMemory);
+    EXPECT_NE((*m)->load_info().note.find("not cached"), std::string::npos) << (*m)->load_info().note;
+    return;
+  }
+  TempDir dir;
+  fs::permissions(dir.path(), fs::perms::owner_read | fs::perms::owner_exec);
+  auto m = ShapeModel::Load(kDefaultShapeModelPath, dir.str());
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  EXPECT_EQ((*m)->load_info().source, Source::kMemory);
+}
+
+TEST(ShapeModel, BadModelFilesFailNamingTheFile) {
+  TempDir dir;
+  const std::string missing = dir.str() + "/missing.dat";
+  auto a = ShapeModel::Load(missing, dir.str());
+  ASSERT_FALSE(a.ok());
+  EXPECT_NE(a.error().message.find(missing), std::string::npos) << a.error().message;
+  EXPECT_NE(a.error().message.find("not found"), std::string::npos) << a.error().message;
+  const std::string text = dir.str() + "/text.dat";
+  std::ofstream(text) << "not a model\n";
+  auto b = ShapeModel::Load(text, dir.str());
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.error().message.find(text + ": not a dlib shape predictor"), std::string::npos)
+      << b.error().message;
+  auto t = FaceTracker::Create([&] {
+    TrackerOptions o;
+    o.shape_model_path = text;
+    return o;
+  }());
+  ASSERT_FALSE(t.ok());
+  EXPECT_NE(t.error().message.find(text), std::string::npos) << t.error().message;
+}
+
+TEST(ShapeModel, SharedOncePerProcessAndUsedByManyThreadsAtOnce) {
+  PADFACE_REQUIRE_DATA_PATH(clip, "videos/crema-d/1001_DFA_ANG_XX.flv");
+  // Shared() from several threads at once: one load, one object.
+  std::vector<std::shared_ptr<const ShapeModel>> got(4);
+  {
+    std::vector<std::thread> ts;
+    for (size_t k = 0; k < got.size(); ++k) {
+      ts.emplace_back([&, k] {
+        auto m = ShapeModel::Shared(kDefaultShapeModelPath);
+        if (m) got[k] = *m;
+      });
+    }
+    for (auto& t : ts) t.join();
+  }
+  for (const auto& m : got) {
+    ASSERT_NE(m, nullptr);
+    EXPECT_EQ(m.get(), got[0].get());
+  }
+  // Trackers on four threads, one model: every thread's landmarks equal the
+  // ones of a tracker run alone.
+  std::vector<cv::Mat> frames = GreyFrames(clip, 40);
+  ASSERT_GE(frames.size(), 20u);
+  const auto track_all = [&](std::vector<Landmarks68>* out) {
+    auto tracker = FaceTracker::Create(TrackerOptions{}, got[0]);
+    if (!tracker) return;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const TrackResult r = tracker->Track(frames[i], static_cast<int>(i), i / 30.0);
+      out->push_back(r.landmarks_px.value_or(Landmarks68{}));
+    }
+  };
+  std::vector<Landmarks68> alone;
+  track_all(&alone);
+  ASSERT_EQ(alone.size(), frames.size());
+  std::vector<std::vector<Landmarks68>> parallel(4);
+  {
+    std::vector<std::thread> ts;
+    for (auto& p : parallel) ts.emplace_back(track_all, &p);
+    for (auto& t : ts) t.join();
+  }
+  for (const auto& p : parallel) {
+    ASSERT_EQ(p.size(), alone.size());
+    for (size_t i = 0; i < p.size(); ++i) {
+      for (int k = 0; k < kLandmarkCount; ++k) {
+        ASSERT_EQ(p[i][k].x, alone[i][k].x) << "frame " << i << " landmark " << k;
+        ASSERT_EQ(p[i][k].y, alone[i][k].y) << "frame " << i << " landmark " << k;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace padface

@@ -1,0 +1,108 @@
+#pragma once
+// ShapeModel: dlib's 68-point shape predictor (the cascade of regression trees
+// of Kazemi & Sullivan, CVPR 2014, as trained in Debian's libdlib-data), loaded
+// once per process and shared read-only by every tracker and thread.
+//
+// WHAT THIS REPRESENTS: the trained predictor, immutable once loaded. The
+// trees live in one flat block: a binary cache file memory-mapped read-only
+// (the split features and leaf vectors as raw floats, so nothing is parsed at
+// start-up), written once from dlib's .dat. Prediction walks the trees exactly
+// as dlib::shape_predictor does and calls dlib's own feature extraction, so
+// the landmarks are identical to the .dat loaded by dlib (tested).
+//
+// THE CACHE: `<cache_dir>/<stem>-<path hash>.v<N>.padface-shape`. Its header
+// carries a format version, the source .dat's size and a 64-bit hash of its
+// bytes, and a hash of the payload. Load uses it when all of them match and
+// rebuilds it (parse the .dat with dlib, write to a temporary file, rename)
+// when it is missing, of another version, stale (the .dat changed) or
+// corrupt. Concurrent processes may rebuild at once: the rename is atomic and
+// both write the same bytes. When the cache cannot be written the flat block is
+// kept in memory and LoadInfo says why.
+//
+// THREAD SAFETY: every member is const after Load; any number of threads may
+// call Predict on one object at once (no shared scratch). Share it as
+// std::shared_ptr<const ShapeModel>. Shared() is safe to call from any thread.
+
+#include <cstdint>
+#include <memory>
+#include <opencv2/core/mat.hpp>
+#include <string>
+
+#include "padface/core/landmarks.h"
+#include "padface/core/status.h"
+
+namespace padface {
+
+// A box in whole pixels, corners inclusive (dlib's rectangle).
+struct PixelRect {
+  long left = 0, top = 0, right = -1, bottom = -1;
+};
+
+// How Load obtained the model (for benchmarks and diagnostics).
+struct ShapeModelLoadInfo {
+  enum class Source {
+    kCache,    // the cache file was valid and mapped
+    kRebuilt,  // the .dat was parsed and the cache (re)written, then mapped
+    kMemory,   // the .dat was parsed; no cache (none asked for, or not writable)
+  };
+  Source source = Source::kMemory;
+  std::string cache_path;  // empty without a cache directory
+  std::string note;        // why it was rebuilt or not cached; empty when kCache
+  double seconds = 0;      // wall time of Load
+};
+const char* ShapeModelSourceName(ShapeModelLoadInfo::Source s);  // "cache", "rebuilt", "memory"
+
+class ShapeModel {
+ public:
+  // Loads `dat_path` (dlib's shape_predictor_68_face_landmarks.dat or another
+  // 68-point predictor) through the cache in `cache_dir` (created if missing;
+  // empty: no cache, the .dat is parsed every time). Fails naming the file when
+  // the .dat is missing, is not a dlib shape predictor, has another number of
+  // landmarks or trees of unequal depth.
+  static Expected<std::shared_ptr<const ShapeModel>> Load(const std::string& dat_path,
+                                                          const std::string& cache_dir);
+
+  // The process-wide model of `dat_path` through DefaultShapeCacheDir(): the
+  // first call loads it, later calls (from any thread) return the same object;
+  // it stays loaded until the process ends. A failed load is not remembered.
+  static Expected<std::shared_ptr<const ShapeModel>> Shared(const std::string& dat_path);
+
+  ~ShapeModel();
+  ShapeModel(const ShapeModel&) = delete;
+  ShapeModel& operator=(const ShapeModel&) = delete;
+
+  // The 68 landmarks (whole pixels of `gray`, as dlib returns them) of the face
+  // in `box`. Requires: `gray` 8-bit, one channel, non-empty (checked).
+  Landmarks68 Predict(const cv::Mat& gray, const PixelRect& box) const;
+
+  const ShapeModelLoadInfo& load_info() const;
+  const std::string& dat_path() const;
+
+ private:
+  struct Data;
+  explicit ShapeModel(std::unique_ptr<Data> data);
+  std::unique_ptr<Data> data_;
+};
+
+// $PADFACE_CACHE_DIR if set (an empty value turns the cache off), else
+// $XDG_CACHE_HOME/padface, else $HOME/.cache/padface, else "" (no cache).
+std::string DefaultShapeCacheDir();
+
+// dlib::shape_predictor loaded from the .dat by dlib itself (no cache): the
+// reference the cached model is tested against. Same thread-safety as
+// ShapeModel (dlib's operator() is const).
+class DlibShapePredictor {
+ public:
+  static Expected<DlibShapePredictor> Load(const std::string& dat_path);
+  DlibShapePredictor(DlibShapePredictor&&) noexcept;
+  DlibShapePredictor& operator=(DlibShapePredictor&&) noexcept;
+  ~DlibShapePredictor();
+  Landmarks68 Predict(const cv::Mat& gray, const PixelRect& box) const;
+
+ private:
+  struct Impl;
+  explicit DlibShapePredictor(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace padface

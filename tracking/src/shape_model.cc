@@ -1,0 +1,622 @@
+// ShapeModel: dlib's shape predictor in one flat, memory-mapped block. Includes
+// only dlib's shape-predictor header (not the HOG detector), so this unit
+// compiles in a few seconds; it gets the same -O3/AVX2 flags as
+// face_tracker.cc (tracking/CMakeLists.txt) so dlib's feature extraction is
+// compiled identically to the predictor it replaces.
+#include "padface/tracking/shape_model.h"
+
+#include <dlib/image_processing/shape_predictor.h>
+#include <dlib/opencv/cv_image.h>
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace padface {
+
+const char* ShapeModelSourceName(ShapeModelLoadInfo::Source s) {
+  switch (s) {
+    case ShapeModelLoadInfo::Source::kCache:
+      return "cache";
+    case ShapeModelLoadInfo::Source::kRebuilt:
+      return "rebuilt";
+    case ShapeModelLoadInfo::Source::kMemory:
+      return "memory";
+  }
+  return "?";
+}
+
+namespace {
+
+// dlib::shape_predictor keeps its trained data private and has no accessors.
+// Naming a private member in an explicit instantiation is not access-checked
+// (C++17 [temp.explicit]/14), which lets this unit read the four members to
+// write the cache; nothing else touches dlib's internals.
+template <typename Tag, typename Tag::type Member>
+struct PrivateMember {
+  friend typename Tag::type Get(Tag) { return Member; }
+};
+struct InitialShapeTag {
+  using type = dlib::matrix<float, 0, 1> dlib::shape_predictor::*;
+  friend type Get(InitialShapeTag);
+};
+struct ForestsTag {
+  using type = std::vector<std::vector<dlib::impl::regression_tree>> dlib::shape_predictor::*;
+  friend type Get(ForestsTag);
+};
+struct AnchorsTag {
+  using type = std::vector<std::vector<unsigned long>> dlib::shape_predictor::*;
+  friend type Get(AnchorsTag);
+};
+struct DeltasTag {
+  using type = std::vector<std::vector<dlib::vector<float, 2>>> dlib::shape_predictor::*;
+  friend type Get(DeltasTag);
+};
+template struct PrivateMember<InitialShapeTag, &dlib::shape_predictor::initial_shape>;
+template struct PrivateMember<ForestsTag, &dlib::shape_predictor::forests>;
+template struct PrivateMember<AnchorsTag, &dlib::shape_predictor::anchor_idx>;
+template struct PrivateMember<DeltasTag, &dlib::shape_predictor::deltas>;
+
+// 64-bit hash of a byte stream: four independent multiply-rotate lanes over
+// 32-byte blocks (a few GB/s), then a splitmix64 finaliser. Detects a changed
+// or damaged file; not cryptographic.
+class Hash64 {
+ public:
+  void Update(const unsigned char* p, size_t n) {
+    total_ += n;
+    while (n > 0) {
+      if (tail_n_ == 0 && n >= 32) {
+        const size_t blocks = n / 32;
+        for (size_t b = 0; b < blocks; ++b) Block(p + 32 * b);
+        p += 32 * blocks;
+        n -= 32 * blocks;
+        continue;
+      }
+      const size_t take = std::min(n, 32 - tail_n_);
+      std::memcpy(tail_ + tail_n_, p, take);
+      tail_n_ += take;
+      p += take;
+      n -= take;
+      if (tail_n_ == 32) {
+        Block(tail_);
+        tail_n_ = 0;
+      }
+    }
+  }
+  uint64_t Final() const {
+    Hash64 h = *this;
+    if (h.tail_n_ > 0) {
+      std::memset(h.tail_ + h.tail_n_, 0, 32 - h.tail_n_);
+      h.Block(h.tail_);
+    }
+    uint64_t x = h.total_;
+    for (uint64_t v : h.v_) x = SplitMix(x ^ v);
+    return x;
+  }
+
+ private:
+  static uint64_t Rotl(uint64_t x, int r) { return (x << r) | (x >> (64 - r)); }
+  static uint64_t SplitMix(uint64_t x) {
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+  }
+  void Block(const unsigned char* p) {
+    for (int k = 0; k < 4; ++k) {
+      uint64_t w;
+      std::memcpy(&w, p + 8 * k, 8);
+      v_[k] = Rotl(v_[k] ^ (w * 0x9E3779B97F4A7C15ull), 31) * 0xC2B2AE3D27D4EB4Full;
+    }
+  }
+  uint64_t v_[4] = {0x243F6A8885A308D3ull, 0x13198A2E03707344ull, 0xA4093822299F31D0ull,
+                    0x082EFA98EC4E6C89ull};
+  uint64_t total_ = 0;
+  unsigned char tail_[32] = {};
+  size_t tail_n_ = 0;
+};
+
+Expected<uint64_t> HashFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return Error{path + ": cannot be read: " + std::strerror(errno)};
+  std::vector<unsigned char> buf(1 << 20);
+  Hash64 h;
+  while (true) {
+    const ssize_t n = ::read(fd, buf.data(), buf.size());
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      return Error{path + ": read failed: " + why};
+    }
+    if (n == 0) break;
+    h.Update(buf.data(), static_cast<size_t>(n));
+  }
+  ::close(fd);
+  return h.Final();
+}
+
+constexpr uint32_t kCacheVersion = 1;
+constexpr char kMagic[8] = {'P', 'A', 'D', 'F', 'S', 'H', 'P', '\n'};
+constexpr size_t kPayloadOffset = 128;
+
+struct CacheHeader {
+  char magic[8];
+  uint32_t version;
+  uint32_t header_bytes;
+  uint64_t source_size;
+  uint64_t source_hash;
+  uint64_t payload_bytes;
+  uint64_t payload_hash;
+  uint32_t parts;     // landmarks
+  uint32_t cascades;  // cascade levels
+  uint32_t trees;     // trees per cascade level
+  uint32_t splits;    // split nodes per tree (leaves = splits + 1)
+  uint32_t pixels;    // feature pixels per cascade level
+  uint32_t reserved[3];
+};
+static_assert(sizeof(CacheHeader) == 80 && sizeof(CacheHeader) <= kPayloadOffset);
+
+struct SplitRecord {
+  uint32_t idx1, idx2;
+  float thresh;
+};
+static_assert(sizeof(SplitRecord) == 12);
+
+// Byte offsets (from the payload start) of the five arrays, each 64-aligned.
+struct Layout {
+  size_t initial_shape, anchors, deltas, splits, leaves, bytes;
+  static size_t Align(size_t x) { return (x + 63) / 64 * 64; }
+  static Layout Of(const CacheHeader& h) {
+    Layout l{};
+    const size_t dims = 2 * size_t{h.parts};
+    const size_t cf = size_t{h.cascades} * h.pixels, ct = size_t{h.cascades} * h.trees;
+    l.initial_shape = 0;
+    l.anchors = Align(l.initial_shape + dims * sizeof(float));
+    l.deltas = Align(l.anchors + cf * sizeof(uint32_t));
+    l.splits = Align(l.deltas + cf * 2 * sizeof(float));
+    l.leaves = Align(l.splits + ct * h.splits * sizeof(SplitRecord));
+    l.bytes = l.leaves + ct * (size_t{h.splits} + 1) * dims * sizeof(float);
+    return l;
+  }
+};
+
+// The cache file image (header + payload) of a dlib predictor; fails when
+// the predictor's forests are not regular (every tree of one depth, every
+// level with as many trees and pixels) or hold non-finite values.
+Expected<std::vector<unsigned char>> Flatten(const dlib::shape_predictor& sp, const std::string& dat,
+                                             uint64_t source_size, uint64_t source_hash) {
+  const auto& initial = sp.*Get(InitialShapeTag{});
+  const auto& forests = sp.*Get(ForestsTag{});
+  const auto& anchors = sp.*Get(AnchorsTag{});
+  const auto& deltas = sp.*Get(DeltasTag{});
+  CacheHeader h{};
+  std::memcpy(h.magic, kMagic, sizeof(kMagic));
+  h.version = kCacheVersion;
+  h.header_bytes = sizeof(CacheHeader);
+  h.source_size = source_size;
+  h.source_hash = source_hash;
+  h.parts = static_cast<uint32_t>(initial.size() / 2);
+  h.cascades = static_cast<uint32_t>(forests.size());
+  const auto irregular = [&](const std::string& what) {
+    return Error{dat + ": the shape predictor's " + what +
+                 " (the flat model needs every tree of one depth and every cascade level alike)"};
+  };
+  if (h.cascades == 0 || forests[0].empty() || anchors.size() != forests.size() ||
+      deltas.size() != forests.size()) {
+    return irregular("cascade levels are empty or inconsistent");
+  }
+  h.trees = static_cast<uint32_t>(forests[0].size());
+  h.splits = static_cast<uint32_t>(forests[0][0].splits.size());
+  h.pixels = static_cast<uint32_t>(anchors[0].size());
+  const size_t dims = initial.size();
+  for (size_t c = 0; c < forests.size(); ++c) {
+    if (forests[c].size() != h.trees) return irregular("levels have different numbers of trees");
+    if (anchors[c].size() != h.pixels || deltas[c].size() != h.pixels) {
+      return irregular("levels have different numbers of feature pixels");
+    }
+    for (const auto& tree : forests[c]) {
+      if (tree.splits.size() != h.splits || tree.leaf_values.size() != h.splits + 1u) {
+        return irregular("trees have different depths");
+      }
+      for (const auto& leaf : tree.leaf_values) {
+        if (static_cast<size_t>(leaf.size()) != dims) return irregular("leaves have the wrong size");
+      }
+    }
+  }
+  const Layout l = Layout::Of(h);
+  h.payload_bytes = l.bytes;
+  std::vector<unsigned char> file(kPayloadOffset + l.bytes, 0);
+  unsigned char* payload = file.data() + kPayloadOffset;
+  const auto bad = [&](const std::string& what) {
+    return Error{dat + ": the shape predictor holds " + what};
+  };
+  float* shape = reinterpret_cast<float*>(payload + l.initial_shape);
+  for (size_t k = 0; k < dims; ++k) {
+    shape[k] = initial(static_cast<long>(k));
+    if (!std::isfinite(shape[k])) return bad("a non-finite mean shape");
+  }
+  uint32_t* anchor = reinterpret_cast<uint32_t*>(payload + l.anchors);
+  float* delta = reinterpret_cast<float*>(payload + l.deltas);
+  SplitRecord* split = reinterpret_cast<SplitRecord*>(payload + l.splits);
+  float* leaves = reinterpret_cast<float*>(payload + l.leaves);
+  for (size_t c = 0; c < forests.size(); ++c) {
+    for (size_t i = 0; i < h.pixels; ++i) {
+      if (anchors[c][i] >= h.parts) return bad("a feature anchored to no landmark");
+      *anchor++ = static_cast<uint32_t>(anchors[c][i]);
+      *delta++ = deltas[c][i].x();
+      *delta++ = deltas[c][i].y();
+    }
+    for (const auto& tree : forests[c]) {
+      for (const auto& s : tree.splits) {
+        if (s.idx1 >= h.pixels || s.idx2 >= h.pixels || !std::isfinite(s.thresh)) {
+          return bad("a split on a pixel it does not have");
+        }
+        *split++ = {static_cast<uint32_t>(s.idx1), static_cast<uint32_t>(s.idx2), s.thresh};
+      }
+      for (const auto& leaf : tree.leaf_values) {
+        for (size_t k = 0; k < dims; ++k) {
+          const float v = leaf(static_cast<long>(k));
+          if (!std::isfinite(v)) return bad("a non-finite leaf value");
+          *leaves++ = v;
+        }
+      }
+    }
+  }
+  Hash64 ph;
+  ph.Update(payload, l.bytes);
+  h.payload_hash = ph.Final();
+  std::memcpy(file.data(), &h, sizeof(h));
+  return file;
+}
+
+// Writes `bytes` to `path` through a temporary file in the same directory
+// and an atomic rename (a reader never sees a half-written cache).
+Status WriteAtomically(const std::string& path, const std::vector<unsigned char>& bytes) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." +
+                          std::to_string(std::hash<std::thread::id>{}(std::this_thread::get_id()));
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return Error{tmp + ": cannot be created: " + std::strerror(errno)};
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      return Error{tmp + ": write failed: " + why};
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::close(fd) != 0 || ::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    return Error{path + ": cannot be written: " + why};
+  }
+  return Status{};
+}
+
+}  // namespace
+
+struct ShapeModel::Data {
+  std::string dat_path;
+  ShapeModelLoadInfo info;
+  // The file image: mapped (map != nullptr) or owned in `memory`.
+  void* map = nullptr;
+  size_t map_bytes = 0;
+  std::vector<unsigned char> memory;
+  CacheHeader header{};
+  const SplitRecord* splits = nullptr;
+  const float* leaves = nullptr;
+  // Small arrays in the types dlib's feature extraction takes.
+  dlib::matrix<float, 0, 1> initial_shape;
+  std::vector<std::vector<unsigned long>> anchor_idx;
+  std::vector<std::vector<dlib::vector<float, 2>>> deltas;
+
+  ~Data() {
+    if (map) ::munmap(map, map_bytes);
+  }
+
+  // Points the arrays into the file image `base` (`bytes` long) after
+  // checking its header against the source; `why` says what failed.
+  bool Attach(const unsigned char* base, size_t bytes, uint64_t source_size, uint64_t source_hash,
+              std::string* why) {
+    if (bytes < kPayloadOffset) {
+      *why = "the cache is truncated";
+      return false;
+    }
+    std::memcpy(&header, base, sizeof(header));
+    const CacheHeader& h = header;
+    if (std::memcmp(h.magic, kMagic, sizeof(kMagic)) != 0) {
+      *why = "the cache is not a padface shape cache";
+      return false;
+    }
+    if (h.version != kCacheVersion || h.header_bytes != sizeof(CacheHeader)) {
+      *why = "the cache has format version " + std::to_string(h.version) + ", this build reads " +
+             std::to_string(kCacheVersion);
+      return false;
+    }
+    if (h.source_size != source_size || h.source_hash != source_hash) {
+      *why = "the cache is stale (the .dat's size or hash changed)";
+      return false;
+    }
+    if (h.parts != kLandmarkCount || h.cascades == 0 || h.trees == 0 || h.pixels == 0 ||
+        h.splits == 0 || h.splits > 1023) {
+      *why = "the cache's dimensions are implausible";
+      return false;
+    }
+    const Layout l = Layout::Of(h);
+    if (h.payload_bytes != l.bytes || bytes != kPayloadOffset + l.bytes) {
+      *why = "the cache's size does not match its header";
+      return false;
+    }
+    const unsigned char* payload = base + kPayloadOffset;
+    Hash64 ph;
+    ph.Update(payload, l.bytes);
+    if (ph.Final() != h.payload_hash) {
+      *why = "the cache is damaged (payload hash mismatch)";
+      return false;
+    }
+    splits = reinterpret_cast<const SplitRecord*>(payload + l.splits);
+    leaves = reinterpret_cast<const float*>(payload + l.leaves);
+    const size_t n_splits = size_t{h.cascades} * h.trees * h.splits;
+    for (size_t i = 0; i < n_splits; ++i) {
+      if (splits[i].idx1 >= h.pixels || splits[i].idx2 >= h.pixels) {
+        *why = "the cache holds a split on a pixel it does not have";
+        return false;
+      }
+    }
+    const float* shape = reinterpret_cast<const float*>(payload + l.initial_shape);
+    initial_shape.set_size(2 * h.parts);
+    for (uint32_t k = 0; k < 2 * h.parts; ++k) initial_shape(k) = shape[k];
+    const uint32_t* anchor = reinterpret_cast<const uint32_t*>(payload + l.anchors);
+    const float* delta = reinterpret_cast<const float*>(payload + l.deltas);
+    anchor_idx.assign(h.cascades, std::vector<unsigned long>(h.pixels));
+    deltas.assign(h.cascades, std::vector<dlib::vector<float, 2>>(h.pixels));
+    for (uint32_t c = 0; c < h.cascades; ++c) {
+      for (uint32_t i = 0; i < h.pixels; ++i) {
+        if (*anchor >= h.parts) {
+          *why = "the cache holds a feature anchored to no landmark";
+          return false;
+        }
+        anchor_idx[c][i] = *anchor++;
+        deltas[c][i] = dlib::vector<float, 2>(delta[0], delta[1]);
+        delta += 2;
+      }
+    }
+    return true;
+  }
+
+  // Maps `path` read-only and attaches it; false (with `why`) when missing or invalid.
+  bool MapFile(const std::string& path, uint64_t source_size, uint64_t source_hash,
+               std::string* why) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+      *why = "no cache yet";
+      return false;
+    }
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || st.st_size < static_cast<off_t>(kPayloadOffset)) {
+      ::close(fd);
+      *why = "the cache is truncated";
+      return false;
+    }
+    void* m = ::mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+    ::close(fd);
+    if (m == MAP_FAILED) {
+      *why = std::string("the cache cannot be mapped: ") + std::strerror(errno);
+      return false;
+    }
+    map = m;
+    map_bytes = static_cast<size_t>(st.st_size);
+    if (!Attach(static_cast<const unsigned char*>(m), map_bytes, source_size, source_hash, why)) {
+      ::munmap(map, map_bytes);
+      map = nullptr;
+      map_bytes = 0;
+      return false;
+    }
+    return true;
+  }
+};
+
+namespace {
+
+Expected<dlib::shape_predictor> ParseDat(const std::string& dat_path) {
+  dlib::shape_predictor sp;
+  try {
+    dlib::deserialize(dat_path) >> sp;
+  } catch (const std::exception& e) {
+    return Error{dat_path + ": not a dlib shape predictor: " + e.what()};
+  }
+  if (sp.num_parts() != kLandmarkCount) {
+    return Error{dat_path + ": the model has " + std::to_string(sp.num_parts()) +
+                 " landmarks, 68 are needed"};
+  }
+  return sp;
+}
+
+Status CheckDat(const std::string& dat_path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(dat_path, ec)) {
+    return Error{dat_path +
+                 ": shape model not found (install Debian's libdlib-data, or give the path of "
+                 "shape_predictor_68_face_landmarks.dat)"};
+  }
+  return Status{};
+}
+
+// The cache file of `dat_path` in `cache_dir`: the .dat's stem and a hash of
+// its absolute path (two .dat files of one name do not share a cache).
+std::string CachePath(const std::string& dat_path, const std::string& cache_dir) {
+  std::error_code ec;
+  const std::filesystem::path abs = std::filesystem::absolute(dat_path, ec);
+  const std::string key = ec ? dat_path : abs.lexically_normal().string();
+  Hash64 h;
+  h.Update(reinterpret_cast<const unsigned char*>(key.data()), key.size());
+  char hex[17];
+  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(h.Final()));
+  return (std::filesystem::path(cache_dir) /
+          (std::filesystem::path(dat_path).stem().string() + "-" + std::string(hex, 8) + ".v" +
+           std::to_string(kCacheVersion) + ".padface-shape"))
+      .string();
+}
+
+}  // namespace
+
+ShapeModel::ShapeModel(std::unique_ptr<Data> data) : data_(std::move(data)) {}
+ShapeModel::~ShapeModel() = default;
+
+Expected<std::shared_ptr<const ShapeModel>> ShapeModel::Load(const std::string& dat_path,
+                                                             const std::string& cache_dir) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (Status s = CheckDat(dat_path); !s.ok()) return s.error();
+  std::error_code ec;
+  const uint64_t size = std::filesystem::file_size(dat_path, ec);
+  if (ec) return Error{dat_path + ": cannot be read: " + ec.message()};
+  auto hash = HashFile(dat_path);
+  if (!hash) return hash.error();
+  auto data = std::make_unique<Data>();
+  data->dat_path = dat_path;
+  std::string why = "no cache directory";
+  if (!cache_dir.empty()) {
+    data->info.cache_path = CachePath(dat_path, cache_dir);
+    if (data->MapFile(data->info.cache_path, size, *hash, &why)) {
+      data->info.source = ShapeModelLoadInfo::Source::kCache;
+    }
+  }
+  if (!data->splits) {
+    auto sp = ParseDat(dat_path);
+    if (!sp) return sp.error();
+    auto file = Flatten(*sp, dat_path, size, *hash);
+    if (!file) return file.error();
+    data->info.source = ShapeModelLoadInfo::Source::kMemory;
+    data->info.note = why;
+    if (!cache_dir.empty()) {
+      std::filesystem::create_directories(cache_dir, ec);
+      const Status written = WriteAtomically(data->info.cache_path, *file);
+      std::string map_why;
+      if (written.ok() && data->MapFile(data->info.cache_path, size, *hash, &map_why)) {
+        data->info.source = ShapeModelLoadInfo::Source::kRebuilt;
+      } else {
+        data->info.note += "; not cached: " + (written.ok() ? map_why : written.error().message);
+      }
+    }
+    if (!data->splits) {
+      data->memory = std::move(*file);
+      std::string attach_why;
+      const bool attached =
+          data->Attach(data->memory.data(), data->memory.size(), size, *hash, &attach_why);
+      PADFACE_CHECK(attached, ("a freshly flattened shape model must attach: " + attach_why).c_str());
+    }
+  }
+  data->info.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return std::shared_ptr<const ShapeModel>(new ShapeModel(std::move(data)));
+}
+
+Expected<std::shared_ptr<const ShapeModel>> ShapeModel::Shared(const std::string& dat_path) {
+  static std::mutex mu;
+  static std::map<std::string, std::shared_ptr<const ShapeModel>> loaded;
+  const std::string cache_dir = DefaultShapeCacheDir();
+  const std::string key = dat_path + '\n' + cache_dir;
+  std::lock_guard<std::mutex> lock(mu);  // one load at a time; others wait for it
+  if (auto it = loaded.find(key); it != loaded.end()) return it->second;
+  auto model = Load(dat_path, cache_dir);
+  if (model) loaded.emplace(key, *model);
+  return model;
+}
+
+Landmarks68 ShapeModel::Predict(const cv::Mat& gray, const PixelRect& box) const {
+  PADFACE_CHECK(!gray.empty() && gray.type() == CV_8UC1, "ShapeModel::Predict needs 8-bit grey");
+  const Data& d = *data_;
+  const CacheHeader& h = d.header;
+  const dlib::cv_image<unsigned char> img(gray);
+  const dlib::rectangle rect(box.left, box.top, box.right, box.bottom);
+  // dlib::shape_predictor::operator(), over the flat trees: per cascade level
+  // the feature pixels are read relative to the current shape, then every
+  // tree adds the leaf its splits select (left when the pixel difference
+  // exceeds the threshold; dlib's heap numbering: children 2i+1, 2i+2).
+  dlib::matrix<float, 0, 1> current = d.initial_shape;
+  std::vector<float> pixels;
+  const size_t dims = 2 * size_t{h.parts}, leaves_per_tree = size_t{h.splits} + 1;
+  float* cur = &current(0);
+  for (uint32_t c = 0; c < h.cascades; ++c) {
+    dlib::impl::extract_feature_pixel_values(img, rect, current, d.initial_shape, d.anchor_idx[c],
+                                             d.deltas[c], pixels);
+    for (uint32_t t = 0; t < h.trees; ++t) {
+      const size_t tree = size_t{c} * h.trees + t;
+      const SplitRecord* s = d.splits + tree * h.splits;
+      uint32_t i = 0;
+      while (i < h.splits) {
+        i = pixels[s[i].idx1] - pixels[s[i].idx2] > s[i].thresh ? 2 * i + 1 : 2 * i + 2;
+      }
+      const float* leaf = d.leaves + (tree * leaves_per_tree + (i - h.splits)) * dims;
+      for (size_t k = 0; k < dims; ++k) cur[k] += leaf[k];
+    }
+  }
+  const dlib::point_transform_affine to_img = dlib::impl::unnormalizing_tform(rect);
+  Landmarks68 l{};
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    const dlib::point p = to_img(dlib::impl::location(current, i));
+    l[i] = {static_cast<double>(p.x()), static_cast<double>(p.y())};
+  }
+  return l;
+}
+
+const ShapeModelLoadInfo& ShapeModel::load_info() const { return data_->info; }
+const std::string& ShapeModel::dat_path() const { return data_->dat_path; }
+
+std::string DefaultShapeCacheDir() {
+  if (const char* d = std::getenv("PADFACE_CACHE_DIR")) return d;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) {
+    return (std::filesystem::path(x) / "padface").string();
+  }
+  if (const char* home = std::getenv("HOME"); home && *home) {
+    return (std::filesystem::path(home) / ".cache" / "padface").string();
+  }
+  return "";
+}
+
+struct DlibShapePredictor::Impl {
+  dlib::shape_predictor sp;
+};
+
+Expected<DlibShapePredictor> DlibShapePredictor::Load(const std::string& dat_path) {
+  if (Status s = CheckDat(dat_path); !s.ok()) return s.error();
+  auto sp = ParseDat(dat_path);
+  if (!sp) return sp.error();
+  auto impl = std::make_unique<Impl>();
+  impl->sp = std::move(*sp);
+  return DlibShapePredictor(std::move(impl));
+}
+
+DlibShapePredictor::DlibShapePredictor(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+DlibShapePredictor::DlibShapePredictor(DlibShapePredictor&&) noexcept = default;
+DlibShapePredictor& DlibShapePredictor::operator=(DlibShapePredictor&&) noexcept = default;
+DlibShapePredictor::~DlibShapePredictor() = default;
+
+Landmarks68 DlibShapePredictor::Predict(const cv::Mat& gray, const PixelRect& box) const {
+  PADFACE_CHECK(!gray.empty() && gray.type() == CV_8UC1, "DlibShapePredictor needs 8-bit grey");
+  const dlib::full_object_detection shape = impl_->sp(
+      dlib::cv_image<unsigned char>(gray), dlib::rectangle(box.left, box.top, box.right, box.bottom));
+  Landmarks68 l{};
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    l[i] = {static_cast<double>(shape.part(i).x()), static_cast<double>(shape.part(i).y())};
+  }
+  return l;
+}
+
+}  // namespace padface
