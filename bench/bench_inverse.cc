@@ -173,6 +173,23 @@ int main() {
                   cat->CategoryPrior().components.size());
       Print("per frame, shipped model, category prior",
             Time(f2, [&](const PepObservation& obs) { return cat->Estimate(obs); }));
+      // Over time: a smooth 30 fps clip of the shipped model, the weak
+      // temporal prior against the category filter, in the same run.
+      std::mt19937_64 rng3(8);
+      const std::vector<PepObservation> clip =
+          Frames(padface::DefaultPadPepModel(), 2000, rng3, true);
+      for (bool category : {false, true}) {
+        padface::PadFilterOptions fo;
+        fo.temporal = true;
+        auto filter = padface::PadFilter::Create(category ? *cat : *est, fo);
+        double t = 0.0;
+        Print(category ? "category filter, shipped model, smooth 30 fps clip"
+                       : "PadFilter temporal, shipped model, smooth 30 fps clip",
+              Time(clip, [&](const PepObservation& obs) {
+                t += 1.0 / 30.0;
+                return *filter->Update(t, obs, true);
+              }));
+      }
     }
   }
   return 0;

@@ -2,6 +2,7 @@
 # protocol helpers, PAD labels, k-means, and the Ceres PAD estimator.
 add_library(padface_inverse
   src/fit.cc
+  src/category_filter.cc
   src/estimator.cc
   src/evaluation.cc
   src/kmeans.cc

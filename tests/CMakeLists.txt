@@ -54,6 +54,12 @@ target_compile_definitions(padface_inverse_tests PRIVATE PADFACE_BIN="$<TARGET_F
 add_dependencies(padface_inverse_tests padface)
 gtest_discover_tests(padface_inverse_tests DISCOVERY_TIMEOUT 60)
 
+# The category prior over time (CategoryFilter): pure maths, no binary.
+add_executable(padface_category_filter_tests category_filter_test.cc)
+target_link_libraries(padface_category_filter_tests PRIVATE
+  padface_core padface_synth padface_inverse padface_test_support)
+gtest_discover_tests(padface_category_filter_tests DISCOVERY_TIMEOUT 60)
+
 # Tracking: capture, landmarks, head pose, neutral, PEPs (unit tests need no
 # data; tracking_data_test.cc skips without ../shared/data).
 add_executable(padface_tracking_tests

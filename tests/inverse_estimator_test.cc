@@ -722,8 +722,9 @@ TEST(InverseEstimator, MixtureScreeningFindsTheExhaustiveAnswer) {
 }
 
 // PriorKind::kCategories: the model's category prior as the per-frame prior,
-// with the category misfit in the sigmas; refused without one and by the
-// temporal filter; the prior toward neutral when nothing is observed.
+// with the category misfit in the sigmas; refused without one; the category
+// filter with the temporal prior; the prior toward neutral when nothing is
+// observed.
 TEST(InverseEstimator, CategoryPriorOfTheModel) {
   std::mt19937_64 rng(22);
   PadPepModel m = RandomModel(rng, 0.5, 0.1, 0.1);
@@ -760,10 +761,12 @@ TEST(InverseEstimator, CategoryPriorOfTheModel) {
   const PadEstimate lost = est.Estimate(PepObservation{});
   EXPECT_LT(Distance(lost.pad, eo.neutral), 1e-12);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(lost.sigma[k], eo.neutral_sd, 1e-12);
-  // Per frame only.
+  // With the temporal prior: the category filter (category_filter_test.cc).
   PadFilterOptions temporal;
   temporal.temporal = true;
-  EXPECT_FALSE(PadFilter::Create(est, temporal).ok());
+  auto over_time = PadFilter::Create(est, temporal);
+  ASSERT_TRUE(over_time.ok());
+  EXPECT_NE(over_time->category_filter(), nullptr);
   auto per_frame = PadFilter::Create(est, PadFilterOptions{});
   ASSERT_TRUE(per_frame.ok());
   const auto u = per_frame->Update(0.0, o, true);
@@ -880,7 +883,9 @@ TEST(InverseFilter, TemporalPriorIsSteadyButResponsive) {
 TEST(InverseFilter, TemporalSigmasAreCalibrated) {
   std::mt19937_64 rng(16);
   std::normal_distribution<double> g(0.0, 1.0);
-  const PadFilterOptions fo{true, 0.25};
+  PadFilterOptions fo;
+  fo.temporal = true;
+  fo.drift_sd_per_sqrt_s = 0.25;
   const double s = EstimatorOptions{}.neutral_sd, q = fo.drift_sd_per_sqrt_s;
   const double tau = 2 * s * s / (q * q), dt = 1.0 / 30;
   const double phi = std::exp(-dt / tau), step_sd = s * std::sqrt(1 - phi * phi);

@@ -191,7 +191,11 @@ std::string Settings(const AnalyzeOptions& o) {
   for (const std::string& n : o.pipeline.neutral_images) neutral += " " + n;
   return fmt::format("neutral{}\ntemporal {}\ndrift {}\npad_pep {}\npep_fap {}\n", neutral,
                      o.pipeline.temporal ? 1 : 0, o.pipeline.drift_sd_per_sqrt_s, o.models.pad_pep,
-                     o.models.pep_fap);
+                     o.models.pep_fap) +
+         fmt::format("prior {}\ncategory_hold {}\ncategory_tau {}\n",
+                     o.pipeline.prior == PriorKind::kCategories ? "categories" : "neutral",
+                     o.pipeline.categories.category_hold_s,
+                     o.pipeline.categories.pad_time_constant_s);
 }
 
 // True when an earlier run with the same settings finished `input` with every

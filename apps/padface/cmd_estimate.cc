@@ -40,14 +40,11 @@ struct EstimateOptions {
   double drift = PadFilterOptions{}.drift_sd_per_sqrt_s;
   std::string vocabulary = "paper";
   PriorKind prior = PriorKind::kNeutral;
+  CategoryFilterOptions categories;  // --temporal with --prior categories
   ModelPaths models;
 };
 
 int RunEstimate(const EstimateOptions& o) {
-  if (o.temporal && o.prior == PriorKind::kCategories) {
-    std::cerr << "padface estimate: --prior categories is a per-frame prior: drop --temporal\n";
-    return kExitUsage;
-  }
   const auto vocab = VocabularyFromName(o.vocabulary);
   if (!vocab) {
     std::cerr << "padface estimate: --vocabulary: unknown '" << o.vocabulary
@@ -80,6 +77,7 @@ int RunEstimate(const EstimateOptions& o) {
   PadFilterOptions fo;
   fo.temporal = o.temporal;
   fo.drift_sd_per_sqrt_s = o.drift;
+  fo.categories = o.categories;
   auto filter = PadFilter::Create(*estimator, fo);
   if (!filter) {
     std::cerr << "padface estimate: " << filter.error().message << "\n";
@@ -146,6 +144,15 @@ void AddEstimateCommand(CLI::App& app, int* rc) {
                   "temporal prior: PAD drift sd per sqrt(second); larger = more responsive")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sub->add_option("--category-hold", opts->categories.category_hold_s,
+                  "--temporal --prior categories: mean seconds in one category (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--category-tau", opts->categories.pad_time_constant_s,
+                  "--temporal --prior categories: PAD time constant within a category, seconds "
+                  "(0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--vocabulary", opts->vocabulary, "nearest word from: paper, rm, jaffe")
       ->capture_default_str();
   AddPriorFlag(sub, &opts->prior, "");

@@ -19,9 +19,6 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   if (!options.neutral_images.empty()) {
     if (Status st = UseNeutralImages(*analyzer, options.neutral_images); !st) return st.error();
   }
-  if (options.prior == PriorKind::kCategories && options.temporal && !is_still) {
-    return Error{"--prior categories is a per-frame prior: add --no-temporal"};
-  }
   EstimatorOptions eo;
   eo.prior = options.prior;
   auto estimator = PadEstimator::Create(model, eo);
@@ -29,6 +26,7 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   PadFilterOptions fo;
   fo.temporal = options.temporal && !is_still;
   fo.drift_sd_per_sqrt_s = options.drift_sd_per_sqrt_s;
+  fo.categories = options.categories;
   auto filter = PadFilter::Create(*estimator, fo);
   if (!filter) return filter.error();
   return FramePipeline(std::move(*analyzer), std::move(*filter), is_still);
@@ -62,7 +60,18 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
                   "temporal prior: PAD drift per sqrt(second)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  AddPriorFlag(sub, &options->prior, " (categories: per frame, needs --no-temporal on video)");
+  sub->add_option("--category-hold", options->categories.category_hold_s,
+                  "category prior over time: mean seconds in one category (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--category-tau", options->categories.pad_time_constant_s,
+                  "category prior over time: PAD time constant within a category, seconds "
+                  "(0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  AddPriorFlag(sub, &options->prior,
+               " (categories on video: the category filter, a switching filter over the "
+               "categories; per frame with --no-temporal)");
 }
 
 void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {

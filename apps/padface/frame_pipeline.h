@@ -2,7 +2,8 @@
 // FramePipeline: one frame in, tracking + PEPs + PAD out. The per-frame path
 // that analyze, replay and live share, so that the three cannot drift apart:
 //   Frame --FaceAnalyzer--> FrameAnalysis (state, landmarks, pose, PEPs)
-//         --PadFilter (Ceres inverse + temporal prior)--> PadEstimate
+//         --PadFilter (Ceres inverse + temporal prior, or the category
+//           filter under the category prior)--> PadEstimate
 // and the one CSV / JSON Lines row format of a processed frame.
 // THREAD SAFETY: one thread per pipeline; move-only.
 
@@ -23,13 +24,15 @@ struct PipelineOptions {
   std::vector<std::string> neutral_images;  // empty: the stranger default
   bool temporal = true;                     // PAD temporal prior (never on stills)
   double drift_sd_per_sqrt_s = PadFilterOptions().drift_sd_per_sqrt_s;
-  // Per-frame prior; kCategories needs temporal off or stills (Create fails
-  // otherwise) and a model with a category prior.
+  // PAD prior; kCategories needs a model with a category prior. With the
+  // temporal prior on video it is the category filter (CategoryFilter).
   PriorKind prior = PriorKind::kNeutral;
+  CategoryFilterOptions categories;  // the category filter's time constants
   AnalyzerOptions analyzer;
 };
 
-// --neutral, --no-temporal, --drift and --prior, the flags of the commands
+// --neutral, --no-temporal, --drift, --prior, --category-hold and
+// --category-tau, the flags of the commands
 // that run the pipeline over whole clips (analyze, replay), bound to *options.
 void AddPipelineFlags(CLI::App* sub, PipelineOptions* options);
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "padface/inverse/category_filter.h"
 #include "padface/inverse/residuals.h"
 
 namespace padface {
@@ -658,6 +659,12 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPriorMixt
 PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPriorMixture& prior,
                                        const Pad* warm_start,
                                        const std::array<double, 3>& misfit) const {
+  return EstimateMixture(obs, prior, warm_start, misfit).estimate;
+}
+
+MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
+                                              const PadPriorMixture& prior, const Pad* warm_start,
+                                              const std::array<double, 3>& misfit_sd) const {
   PADFACE_CHECK(!prior.components.empty() && prior.weights.size() == prior.components.size(),
                 "a prior mixture needs one weight per component and at least one component");
   const size_t n = prior.components.size();
@@ -711,18 +718,34 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
     // (Its own multi-start. Adding the screening's end point as a start was
     // tried: it lost the exhaustive answer in 3 of 200 random tests, against
     // none without; the weights below stay <= 1 either way.)
-    solved[k] = Solve(obs, prior.components[k], warm_start, misfit);
+    solved[k] = Solve(obs, prior.components[k], warm_start, misfit_sd);
     solved[k].cost += offset[k];
     is_solved[k] = true;
     if (best == n || solved[k].cost < solved[best].cost) best = k;
   }
   if (best == n) {  // no finite screening value (cannot happen with finite input): the first
     best = 0;
-    solved[0] = Solve(obs, prior.components[0], warm_start, misfit);
+    solved[0] = Solve(obs, prior.components[0], warm_start, misfit_sd);
     solved[0].cost += offset[0];
     is_solved[0] = true;
   }
-  PadEstimate out = solved[best];
+  MixtureEstimate result;
+  result.winner = best;
+  result.components.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    MixtureComponentEstimate& ce = result.components[k];
+    // The full solve where it has a covariance, else the screening's end
+    // point and its exact Hessian's inverse.
+    const bool full = is_solved[k] && solved[k].solver.covariance_ok;
+    const bool from_solve = full || (is_solved[k] && !screened_cov_ok[k]);
+    ce.solved_in_full = from_solve;
+    ce.score = from_solve ? solved[k].cost : screened[k];
+    ce.pad = from_solve ? solved[k].pad : Pad{screened_x[k](0), screened_x[k](1), screened_x[k](2)};
+    ce.covariance_ok = full || screened_cov_ok[k];
+    if (ce.covariance_ok) ce.covariance = full ? solved[k].covariance : screened_cov[k];
+  }
+  PadEstimate& out = result.estimate;
+  out = solved[best];
   out.solver.iterations += screening_iterations;
   // Uncertainty: which component explains the frame is uncertain too. The
   // reported covariance is the second moment about the answer x* of every
@@ -734,30 +757,25 @@ PadEstimate PadEstimator::SolveMixture(const PepObservation& obs, const PadPrior
   // screening descent's end, E_k there and its exact Hessian's inverse.
   if (!used.empty() && out.solver.covariance_ok) {
     double lowest_used = out.cost;  // weights relative to the lowest E: none exceeds 1
-    for (size_t k = 0; k < n; ++k) {
-      if (is_solved[k] && solved[k].solver.covariance_ok) lowest_used = std::min(lowest_used, solved[k].cost);
-      else if (screened_cov_ok[k]) lowest_used = std::min(lowest_used, screened[k]);
+    for (const MixtureComponentEstimate& ce : result.components) {
+      if (ce.covariance_ok) lowest_used = std::min(lowest_used, ce.score);
     }
     double total = 0.0;
     Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
     const Eigen::Vector3d x(out.pad.p, out.pad.a, out.pad.d);
-    for (size_t k = 0; k < n; ++k) {
-      const bool full = is_solved[k] && solved[k].solver.covariance_ok;
-      if (!full && !screened_cov_ok[k]) continue;
-      const double cost = full ? solved[k].cost : screened[k];
-      const Eigen::Vector3d xk =
-          full ? Eigen::Vector3d(solved[k].pad.p, solved[k].pad.a, solved[k].pad.d) : screened_x[k];
-      const double r = std::exp(-(cost - lowest_used));
-      const Eigen::Vector3d d = xk - x;
-      c += r * ((full ? solved[k].covariance : screened_cov[k]) + d * d.transpose());
+    for (const MixtureComponentEstimate& ce : result.components) {
+      if (!ce.covariance_ok) continue;
+      const double r = std::exp(-(ce.score - lowest_used));
+      const Eigen::Vector3d d = Eigen::Vector3d(ce.pad.p, ce.pad.a, ce.pad.d) - x;
+      c += r * (ce.covariance + d * d.transpose());
       total += r;
     }
     out.covariance = c / total;
-    out.sigma = Pad{std::sqrt(out.covariance(0, 0) + misfit[0] * misfit[0]),
-                    std::sqrt(out.covariance(1, 1) + misfit[1] * misfit[1]),
-                    std::sqrt(out.covariance(2, 2) + misfit[2] * misfit[2])};
+    out.sigma = Pad{std::sqrt(out.covariance(0, 0) + misfit_sd[0] * misfit_sd[0]),
+                    std::sqrt(out.covariance(1, 1) + misfit_sd[1] * misfit_sd[1]),
+                    std::sqrt(out.covariance(2, 2) + misfit_sd[2] * misfit_sd[2])};
   }
-  return out;
+  return result;
 }
 
 // ---------------------------------------------------------------- PadFilter
@@ -767,20 +785,28 @@ Status PadFilterOptions::Validate() const {
     return Error{"filter options: drift_sd_per_sqrt_s: must be > 0, got " +
                  Num(drift_sd_per_sqrt_s)};
   }
-  return Status::Ok();
+  return categories.Validate();
 }
+
+PadFilter::PadFilter(const PadEstimator& estimator, const PadFilterOptions& options)
+    : estimator_(estimator), options_(options) {}
+PadFilter::PadFilter(PadFilter&&) noexcept = default;
+PadFilter& PadFilter::operator=(PadFilter&&) noexcept = default;
+PadFilter::~PadFilter() = default;
 
 Expected<PadFilter> PadFilter::Create(const PadEstimator& estimator,
                                       const PadFilterOptions& options) {
   if (Status s = options.Validate(); !s) return s.error();
-  if (options.temporal && estimator.options().prior == PriorKind::kCategories) {
-    return Error{"filter options: temporal: the category prior is per frame; turn the temporal "
-                 "prior off to use it"};
-  }
   if (options.temporal && !estimator.options().compute_covariance) {
     return Error{"filter options: temporal: needs an estimator with compute_covariance"};
   }
-  return PadFilter(estimator, options);
+  PadFilter filter(estimator, options);
+  if (options.temporal && estimator.options().prior == PriorKind::kCategories) {
+    auto category = CategoryFilter::Create(estimator, options.categories);
+    if (!category) return category.error();
+    filter.category_ = std::make_unique<CategoryFilter>(std::move(*category));
+  }
+  return filter;
 }
 
 void PadFilter::Reset() {
@@ -788,9 +814,30 @@ void PadFilter::Reset() {
   last_timestamp_s_ = 0.0;
   last_pad_ = Pad{};
   last_covariance_ = Eigen::Matrix3d::Identity();
+  if (category_) category_->Reset();
 }
 
 PadPrior PadFilter::PredictPrior(double timestamp_s) const {
+  if (category_) {
+    const PadPriorMixture m = category_->PredictPrior(timestamp_s);
+    double total = 0.0;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < m.components.size(); ++k) {
+      total += m.weights[k];
+      mean += m.weights[k] * Eigen::Vector3d(m.components[k].mean.p, m.components[k].mean.a,
+                                             m.components[k].mean.d);
+    }
+    mean /= total;
+    PadPrior p;
+    p.mean = Pad{mean(0), mean(1), mean(2)};
+    p.covariance.setZero();
+    for (size_t k = 0; k < m.components.size(); ++k) {
+      const Eigen::Vector3d d = Eigen::Vector3d(m.components[k].mean.p, m.components[k].mean.a,
+                                                m.components[k].mean.d) - mean;
+      p.covariance += m.weights[k] / total * (m.components[k].covariance + d * d.transpose());
+    }
+    return p;
+  }
   const PadPrior neutral = estimator_.NeutralPrior();
   if (!options_.temporal || !has_state_) return neutral;
   // Ornstein-Uhlenbeck transition over dt toward the neutral prior N(n, s^2 I):
@@ -813,6 +860,7 @@ PadPrior PadFilter::PredictPrior(double timestamp_s) const {
 
 Expected<PadEstimate> PadFilter::Update(double timestamp_s, const PepObservation& obs,
                                         bool tracking_ok) {
+  if (category_) return category_->Update(timestamp_s, obs, tracking_ok);
   if (!std::isfinite(timestamp_s)) return Error{"timestamp is not finite"};
   if (has_state_ && !(timestamp_s > last_timestamp_s_)) {
     return Error{"timestamp " + Num(timestamp_s) + " s is not after the previous one (" +

@@ -64,6 +64,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <limits>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -181,6 +182,28 @@ struct PadPriorMixture {
   std::vector<PadPrior> components;
 };
 
+// One component of a mixture estimate (PadEstimator::EstimateMixture).
+struct MixtureComponentEstimate {
+  // The component's minimum: its full solve (multi-start, polish), or, when
+  // it was not solved in full, the end of one screening descent from its mean.
+  Pad pad{};
+  // The fit covariance there (no misfit added): the full solve's, else the
+  // inverse of E_k's exact Hessian at the descent's end. Valid when
+  // covariance_ok.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+  bool covariance_ok = false;
+  bool solved_in_full = false;
+  // E_k(pad) - log w_k + 1/2 log|Sigma_k|: the mixture objective there.
+  double score = std::numeric_limits<double>::quiet_NaN();
+};
+
+// A mixture estimate with every component's part.
+struct MixtureEstimate {
+  PadEstimate estimate;  // what Estimate(obs, mixture, ...) returns
+  std::vector<MixtureComponentEstimate> components;  // in the mixture's order
+  size_t winner = 0;  // the component whose minimum is the estimate
+};
+
 // A model file's category prior as a mixture: weight w_k, N(mean_k,
 // covariance_k) per component, in the same order (not validated here).
 PadPriorMixture MixtureOf(const std::vector<CategoryPriorComponent>& components);
@@ -221,6 +244,14 @@ class PadEstimator {
   PadEstimate Estimate(const PepObservation& obs, const PadPriorMixture& prior,
                        const Pad* warm_start) const;
 
+  // The same as Estimate(obs, prior, warm_start), with every component's
+  // minimum, covariance and score (for filters that carry the components in
+  // time, e.g. CategoryFilter), and misfit_sd (per dimension, >= 0) added to
+  // the reported sigmas.
+  MixtureEstimate EstimateMixture(const PepObservation& obs, const PadPriorMixture& prior,
+                                  const Pad* warm_start,
+                                  const std::array<double, 3>& misfit_sd) const;
+
   // E(x) of the class comment for `obs` under `prior` at any x (not only in
   // the box): what Estimate minimises. For tests and diagnostics.
   double Objective(const PepObservation& obs, const PadPrior& prior, const Pad& x) const;
@@ -244,9 +275,35 @@ class PadEstimator {
   PadPriorMixture categories_;
 };
 
+// The temporal model of CategoryFilter (category_filter.h): which
+// expression category the face is in, and a PAD per category, over time.
+struct CategoryFilterOptions {
+  // Mean time in one category, seconds. Between frames dt apart the category
+  // is kept with probability exp(-dt / category_hold_s), else redrawn from the
+  // category prior's weights (which may draw the same one again; the PAD of a
+  // redrawn category starts from that category's Gaussian). 0: the category
+  // is not coupled in time. >= 0, finite. (0.3 s: flicker between categories
+  // shorter than ~9 frames at 30 fps is damped; longer holds smoothed more
+  // but read the bundled recordings and CREMA-D less accurately: README,
+  // "The category prior on video".)
+  double category_hold_s = 0.3;
+  // Time constant of PAD within a category, seconds: an Ornstein-Uhlenbeck
+  // process toward the category's mean whose stationary spread is the
+  // category's covariance. 0: PAD is not coupled in time (each frame starts
+  // from the category's Gaussian). >= 0, finite. (0.1 s: about 3 frames.)
+  double pad_time_constant_s = 0.1;
+
+  Status Validate() const;
+};
+
+class CategoryFilter;
+
 struct PadFilterOptions {
   // Temporal prior on (true) or per-frame estimates (false; the previous
-  // frame is then only a warm start).
+  // frame is then only a warm start). With the category prior (estimator
+  // prior kCategories) the temporal prior is CategoryFilter's switching
+  // model (options `categories`); with the prior toward neutral, the
+  // Ornstein-Uhlenbeck process below.
   bool temporal = false;
   // PAD is modelled as an Ornstein-Uhlenbeck process around the neutral
   // prior: it drifts by drift_sd_per_sqrt_s * sqrt(dt) over dt seconds and
@@ -254,17 +311,23 @@ struct PadFilterOptions {
   // drift_sd^2, so that its stationary spread is the neutral prior. Larger:
   // more responsive, less smooth. > 0.
   double drift_sd_per_sqrt_s = 0.25;
+  // The category prior's temporal model (temporal on, prior kCategories).
+  CategoryFilterOptions categories;
 
   Status Validate() const;
 };
 
 // Per-stream estimates over time. Time is an input: timestamps (seconds,
 // any origin) must increase strictly between Updates until Reset.
+// Under the category prior with temporal on, Update is CategoryFilter's.
 class PadFilter {
  public:
   // Fails when either options are invalid, or when temporal is on and the
   // estimator does not compute covariances.
   static Expected<PadFilter> Create(const PadEstimator& estimator, const PadFilterOptions& options);
+  PadFilter(PadFilter&&) noexcept;
+  PadFilter& operator=(PadFilter&&) noexcept;
+  ~PadFilter();
 
   // One frame. tracking_ok false: the face was lost; the PEPs are ignored and
   // the estimate is the prior (neutral, or the previous posterior carried
@@ -276,16 +339,19 @@ class PadFilter {
   void Reset();
 
   // The prior the next Update at `timestamp_s` would use (requires a
-  // timestamp after the last Update's when the state is set).
+  // timestamp after the last Update's when the state is set). Under the
+  // category filter: the mean and covariance of its predicted mixture.
   PadPrior PredictPrior(double timestamp_s) const;
 
   const PadFilterOptions& options() const { return options_; }
+  // The category filter in use (temporal on, category prior), else null.
+  const CategoryFilter* category_filter() const { return category_.get(); }
 
  private:
-  PadFilter(const PadEstimator& estimator, const PadFilterOptions& options)
-      : estimator_(estimator), options_(options) {}
+  PadFilter(const PadEstimator& estimator, const PadFilterOptions& options);
   PadEstimator estimator_;
   PadFilterOptions options_;
+  std::unique_ptr<CategoryFilter> category_;
   bool has_state_ = false;
   double last_timestamp_s_ = 0.0;
   Pad last_pad_{};
