@@ -33,6 +33,24 @@ done
 [ "$(grep -c 'href="1001_DFA_' "$TMP/index.html")" -eq 6 ] && ok || bad "index.html does not link the 6 pages"
 best=$(awk 'NR > 1 && $1 ~ /^1001/ { if ($4 > m || m == "") { m = $4; b = $1 } } END { print b }' "$TMP/summary.txt")
 [ "$best" = "1001_DFA_HAP_XX.flv" ] && ok || bad "highest mean P is $best, not HAP"
+# The category prior on video (the category filter): accepted with the
+# temporal prior, HAP still the highest mean P, and steadier than the weak
+# temporal default on the same clips (median |second difference| of PAD).
+"$PADFACE" analyze "$DIR"/*.flv -o "$TMP/cat" --prior categories >"$TMP/cat.txt" 2>&1 && ok || bad "analyze --prior categories exit $?"
+best=$(awk 'NR > 1 && $1 ~ /^1001/ { if ($4 > m || m == "") { m = $4; b = $1 } } END { print b }' "$TMP/cat.txt")
+[ "$best" = "1001_DFA_HAP_XX.flv" ] && ok || bad "category filter: highest mean P is $best, not HAP"
+python3 - "$TMP" "$TMP/cat" <<'PY' && ok || bad "category filter not steadier than the weak temporal default"
+import csv, glob, os, statistics, sys
+def jitter(d):
+    out = []
+    for f in sorted(glob.glob(os.path.join(d, "*.pad.csv"))):
+        r = [tuple(float(x[k]) for k in "PAD") for x in csv.DictReader(open(f)) if x["residual"]]
+        out += [abs(r[i][k] - 2 * r[i - 1][k] + r[i - 2][k]) for i in range(2, len(r)) for k in range(3)]
+    return statistics.median(out)
+weak, cat = jitter(sys.argv[1]), jitter(sys.argv[2])
+print(f"median |second difference| of PAD: weak temporal {weak:.4f}, category filter {cat:.4f}")
+sys.exit(0 if cat < weak else 1)
+PY
 "$PADFACE" analyze "$TMP/none.mp4" -o "$TMP" >/dev/null 2>&1
 [ $? -eq 1 ] && ok || bad "missing input must exit 1"
 echo "analyze: $passed passed, $failed failed"

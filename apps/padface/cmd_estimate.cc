@@ -144,15 +144,7 @@ void AddEstimateCommand(CLI::App& app, int* rc) {
                   "temporal prior: PAD drift sd per sqrt(second); larger = more responsive")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  sub->add_option("--category-hold", opts->categories.category_hold_s,
-                  "--temporal --prior categories: mean seconds in one category (0: none)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  sub->add_option("--category-tau", opts->categories.pad_time_constant_s,
-                  "--temporal --prior categories: PAD time constant within a category, seconds "
-                  "(0: none)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+  AddCategoryFilterFlags(sub, &opts->categories, "--temporal --prior categories");
   sub->add_option("--vocabulary", opts->vocabulary, "nearest word from: paper, rm, jaffe")
       ->capture_default_str();
   AddPriorFlag(sub, &opts->prior, "");

@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "frame_pipeline.h"
 #include "live_loop.h"
 #include "model_options.h"
 
@@ -104,6 +105,8 @@ void AddLiveCommand(CLI::App& app, int* rc) {
       ->capture_default_str();
   sub->add_flag("--mirror", o.session.mirror, "the avatar as the user's mirror image");
   sub->add_option("--neutral", o.neutral, "neutral image(s) of the person");
+  AddPriorFlag(sub, &o.prior, " (categories: the category filter)");
+  AddCategoryFilterFlags(sub, &o.categories, "--prior categories");
   sub->add_option("--seconds", o.seconds, "stop after this many seconds")
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--screenshot", o.screenshot, "write the last window frame as PNG on exit");

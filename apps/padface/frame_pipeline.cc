@@ -60,18 +60,23 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
                   "temporal prior: PAD drift per sqrt(second)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  sub->add_option("--category-hold", options->categories.category_hold_s,
-                  "category prior over time: mean seconds in one category (0: none)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  sub->add_option("--category-tau", options->categories.pad_time_constant_s,
-                  "category prior over time: PAD time constant within a category, seconds "
-                  "(0: none)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+  AddCategoryFilterFlags(sub, &options->categories, "--prior categories on video");
   AddPriorFlag(sub, &options->prior,
                " (categories on video: the category filter, a switching filter over the "
                "categories; per frame with --no-temporal)");
+}
+
+void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
+                            const std::string& when) {
+  sub->add_option("--category-hold", options->category_hold_s,
+                  when + ": the category filter's mean seconds in one category (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--category-tau", options->pad_time_constant_s,
+                  when + ": the category filter's PAD time constant within a category, "
+                  "seconds (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
 }
 
 void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {
@@ -80,7 +85,7 @@ void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {
          [prior](const std::string& name) {
            *prior = name == "categories" ? PriorKind::kCategories : PriorKind::kNeutral;
          },
-         "per-frame PAD prior: neutral (weak, toward neutral; default) or categories (the "
+         "PAD prior: neutral (weak, toward neutral; default) or categories (the "
          "model's category prior: one Gaussian per expression category of its training "
          "labels)" + what)
       ->check(CLI::IsMember({"neutral", "categories"}));

@@ -36,6 +36,10 @@ struct PipelineOptions {
 // that run the pipeline over whole clips (analyze, replay), bound to *options.
 void AddPipelineFlags(CLI::App* sub, PipelineOptions* options);
 
+// --category-hold and --category-tau bound to *options; `when` starts the help.
+void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
+                            const std::string& when);
+
 // --prior NAME (neutral or categories) bound to *prior; `what` ends the help.
 void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what);
 

@@ -112,6 +112,8 @@ Expected<FramePipeline> MakePipeline(const LiveOptions& o, const PepFapTemplates
                                      const PadPepModel& model) {
   PipelineOptions po;
   po.neutral_images = o.neutral;
+  po.prior = o.prior;
+  po.categories = o.categories;
   return FramePipeline::Create(po, templates, model, /*is_still=*/false);
 }
 

@@ -26,6 +26,7 @@
 #include "live_capture.h"
 #include "live_session.h"
 #include "padface/core/model_files.h"
+#include "padface/inverse/estimator.h"
 
 namespace padface::app {
 
@@ -33,6 +34,8 @@ struct LiveOptions {
   LiveInput input;
   LiveSessionOptions session;
   std::vector<std::string> neutral;  // --neutral images (else the stranger default)
+  PriorKind prior = PriorKind::kNeutral;  // --prior (categories: the category filter)
+  CategoryFilterOptions categories;       // --category-hold, --category-tau
   double seconds = 0;      // > 0: stop after this long (wall clock; headless: source time)
   bool loop = false;       // --source: start again at the end
   std::string screenshot;  // PNG of the last window frame, written on exit

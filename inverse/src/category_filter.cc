@@ -4,18 +4,13 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 
+#include <fmt/core.h>
+
 namespace padface {
 namespace {
-
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%g", v);
-  return buf;
-}
 
 Eigen::Vector3d Vec(const Pad& p) { return Eigen::Vector3d(p.p, p.a, p.d); }
 Pad PadOf(const Eigen::Vector3d& v) { return Pad{v(0), v(1), v(2)}; }
@@ -28,7 +23,7 @@ double Persistence(double dt, double tau) { return tau > 0.0 ? std::exp(-dt / ta
 Status CategoryFilterOptions::Validate() const {
   auto bad = [](const std::string& field, double v) {
     return Status(Error{"category filter options: " + field + ": must be >= 0 and finite, got " +
-                        Num(v)});
+                        fmt::format("{:g}", v)});
   };
   if (!(category_hold_s >= 0.0) || !std::isfinite(category_hold_s)) {
     return bad("category_hold_s", category_hold_s);
@@ -114,8 +109,8 @@ Expected<PadEstimate> CategoryFilter::Update(double timestamp_s, const PepObserv
                                              bool tracking_ok) {
   if (!std::isfinite(timestamp_s)) return Error{"timestamp is not finite"};
   if (has_state_ && !(timestamp_s > last_timestamp_s_)) {
-    return Error{"timestamp " + Num(timestamp_s) + " s is not after the previous one (" +
-                 Num(last_timestamp_s_) + " s); call Reset() to start a new stream"};
+    return Error{"timestamp " + fmt::format("{:g}", timestamp_s) + " s is not after the previous one (" +
+                 fmt::format("{:g}", last_timestamp_s_) + " s); call Reset() to start a new stream"};
   }
   const double min_c = estimator_.options().min_confidence;
   bool any_pep = false;
