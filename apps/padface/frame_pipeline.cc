@@ -19,9 +19,6 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   if (!options.neutral_images.empty()) {
     if (Status st = UseNeutralImages(*analyzer, options.neutral_images); !st) return st.error();
   }
-  if (options.prior == PriorKind::kCategories && options.temporal && !is_still) {
-    return Error{"--prior categories is a per-frame prior: add --no-temporal"};
-  }
   EstimatorOptions eo;
   eo.prior = options.prior;
   auto estimator = PadEstimator::Create(model, eo);
@@ -29,6 +26,7 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   PadFilterOptions fo;
   fo.temporal = options.temporal && !is_still;
   fo.drift_sd_per_sqrt_s = options.drift_sd_per_sqrt_s;
+  fo.categories = options.categories;
   auto filter = PadFilter::Create(*estimator, fo);
   if (!filter) return filter.error();
   return FramePipeline(std::move(*analyzer), std::move(*filter), is_still);
@@ -62,7 +60,23 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
                   "temporal prior: PAD drift per sqrt(second)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  AddPriorFlag(sub, &options->prior, " (categories: per frame, needs --no-temporal on video)");
+  AddCategoryFilterFlags(sub, &options->categories, "--prior categories on video");
+  AddPriorFlag(sub, &options->prior,
+               " (categories on video: the category filter, a switching filter over the "
+               "categories; per frame with --no-temporal)");
+}
+
+void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
+                            const std::string& when) {
+  sub->add_option("--category-hold", options->category_hold_s,
+                  when + ": the category filter's mean seconds in one category (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--category-tau", options->pad_time_constant_s,
+                  when + ": the category filter's PAD time constant within a category, "
+                  "seconds (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
 }
 
 void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {
@@ -71,7 +85,7 @@ void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {
          [prior](const std::string& name) {
            *prior = name == "categories" ? PriorKind::kCategories : PriorKind::kNeutral;
          },
-         "per-frame PAD prior: neutral (weak, toward neutral; default) or categories (the "
+         "PAD prior: neutral (weak, toward neutral; default) or categories (the "
          "model's category prior: one Gaussian per expression category of its training "
          "labels)" + what)
       ->check(CLI::IsMember({"neutral", "categories"}));
