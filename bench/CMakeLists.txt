@@ -32,3 +32,14 @@ add_executable(padface_bench_live bench_live.cc)
 target_link_libraries(padface_bench_live PRIVATE padface_live opencv_imgproc opencv_videoio)
 target_compile_definitions(padface_bench_live PRIVATE
   PADFACE_BENCH_DATA_ROOT="${PADFACE_DATA_ROOT}")
+
+# Soak: a recording through the full pipeline in a loop; RSS, descriptors and
+# per-frame time per interval (scripts/soak.sh).
+add_executable(padface_soak soak.cc)
+target_link_libraries(padface_soak PRIVATE padface_live padface_capture)
+
+# Live soak: the live loop on a fake camera unplugged every 30 s (scripts/soak.sh).
+add_executable(padface_soak_live soak_live.cc ${PROJECT_SOURCE_DIR}/tests/fake_v4l2_device.cc)
+target_include_directories(padface_soak_live PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(padface_soak_live PRIVATE padface_live padface_camera opencv_imgproc
+                      opencv_imgcodecs)

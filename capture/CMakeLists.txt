@@ -4,6 +4,7 @@ add_library(padface_capture
   src/frame_source.cc
   src/recording_writer.cc
   src/recording.cc
+  src/video_check.cc
 )
 target_include_directories(padface_capture PUBLIC include)
 target_link_libraries(padface_capture

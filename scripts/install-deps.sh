@@ -16,6 +16,7 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   xvfb xauth
   python3-skimage
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -25,4 +25,4 @@ add_library(padface_render
 target_include_directories(padface_render PUBLIC include PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(padface_render
   PUBLIC padface_synth ${OpenCV_LIBS}
-  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw)
+  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw padface_capture)

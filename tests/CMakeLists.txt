@@ -154,6 +154,31 @@ set_tests_properties(LiveWindow.FakeCamera PROPERTIES TIMEOUT 120)
 
 # Recordings: the sidecar reader (capture/recording.h) on small FFV1 clips
 # written by the test.
+add_executable(padface_reliability_tests reliability_test.cc)
+target_link_libraries(padface_reliability_tests PRIVATE
+  padface_capture padface_test_support opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+gtest_discover_tests(padface_reliability_tests DISCOVERY_TIMEOUT 60)
+
+# The README's Reliability table: every bad-input kind, its exit code and message.
+add_test(NAME cli.bad_input
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.sh $<TARGET_FILE:padface>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reliability_table.md)
+set_tests_properties(cli.bad_input PROPERTIES TIMEOUT 600)
+
+# Interrupted video writers stay playable: kill mid-write, then decode.
+add_executable(video_frames video_frames.cc)
+target_link_libraries(video_frames PRIVATE opencv_core opencv_videoio)
+add_test(NAME cli.interrupt
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh $<TARGET_FILE:padface>
+                 $<TARGET_FILE:video_frames> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.interrupt PROPERTIES TIMEOUT 600)
+
+# Write failures on a full file system (a tmpfs; needs root, else skipped).
+add_test(NAME cli.full_disk
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/full_disk_test.sh $<TARGET_FILE:padface>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.full_disk PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+
 add_executable(padface_recording_tests recording_test.cc)
 target_link_libraries(padface_recording_tests PRIVATE
   padface_capture padface_test_support opencv_core opencv_videoio)

@@ -1,8 +1,10 @@
 #include "fake_v4l2_device.h"
 
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <thread>
 
 #include <linux/videodev2.h>
 #include <sys/mman.h>
@@ -218,6 +220,7 @@ int FakeV4l2Device::Ioctl(int fd, unsigned long request, void* arg) {
     }
     case VIDIOC_STREAMON:
       o.streaming = true;
+      o.streaming_since = std::chrono::steady_clock::now();
       return 0;
     case VIDIOC_STREAMOFF:
       o.streaming = false;
@@ -256,7 +259,14 @@ int FakeV4l2Device::Poll(int fd, int) {
     errno = ENODEV;
     return -1;
   }
-  return it->second.streaming ? 1 : 0;
+  const Open_& o = it->second;
+  if (o.streaming && devices_.at(o.path).real_time) {
+    // The next frame is due delivered / fps after streaming began.
+    std::this_thread::sleep_until(
+        o.streaming_since + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(o.delivered / o.fps)));
+  }
+  return o.streaming ? 1 : 0;
 }
 
 }  // namespace padface::test

@@ -7,6 +7,7 @@
 // buffers filled with a test pattern encoded as MJPEG or YUYV, and can
 // simulate a missing or busy device, dropped frames and an unplug.
 
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <set>
@@ -39,6 +40,7 @@ struct FakeDeviceSpec {
   std::set<uint32_t> dropped_sequences;  // the driver skips these sequence numbers
   double start_timestamp_s = 1000.0;
   bool corrupt_frames = false;     // MJPEG buffers hold garbage
+  bool real_time = false;          // poll waits for each frame's time (at the format's fps)
 };
 
 // The test pattern of frame `sequence`: a colour that changes per frame.
@@ -69,6 +71,7 @@ class FakeV4l2Device final : public V4l2Io {
     bool streaming = false;
     uint32_t next_sequence = 0;
     int delivered = 0;
+    std::chrono::steady_clock::time_point streaming_since;
   };
   bool Gone(const Open_& o) const;
   void Fill(Open_& o, uint32_t index, uint32_t sequence);

@@ -22,7 +22,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -80,6 +82,7 @@ struct FileSummary {
   std::string error;
   bool interrupted = false;
   bool skipped = false;  // already done in an earlier run
+  bool not_started = false;  // an interrupt came before this input began
 };
 
 std::filesystem::path OutPath(const AnalyzeOptions& o, const std::string& input,
@@ -194,17 +197,41 @@ std::string Settings(const AnalyzeOptions& o) {
                      o.models.pep_fap);
 }
 
-// True when an earlier run with the same settings finished `input` with every
-// output asked for now.
+// The outputs of `input` that <stem>.done vouches for.
+std::vector<std::string> DoneOutputs(const AnalyzeOptions& o, const std::string& input) {
+  std::vector<std::string> out = {OutPath(o, input, ".pad.csv").string()};
+  if (o.jsonl) out.push_back(OutPath(o, input, ".pad.jsonl").string());
+  if (o.fap) out.push_back(OutPath(o, input, ".fap").string());
+  if (o.report) out.push_back(OutPath(o, input, ".html").string());
+  if (!o.resynth.empty()) out.push_back(o.resynth);
+  return out;
+}
+
+// What <stem>.done records: the settings' digest, the input's and each
+// output's, so a resume never trusts a stale or foreign result (another
+// input with the same stem, changed settings, an output rewritten or cut
+// short by another run). Fails when a file cannot be read.
+Expected<std::string> DoneRecord(const AnalyzeOptions& o, const std::string& input) {
+  auto in = FileDigest(input);
+  if (!in) return in.error();
+  std::string r = fmt::format("settings {}\ninput {}\n", DigestHex(Settings(o)), *in);
+  for (const std::string& out : DoneOutputs(o, input)) {
+    auto d = FileDigest(out);
+    if (!d) return d.error();
+    r += fmt::format("output {} {}\n", std::filesystem::path(out).filename().string(), *d);
+  }
+  return r;
+}
+
+// True when an earlier run with the same settings finished this very input
+// and every output asked for now is the one it wrote (digests in <stem>.done).
 bool AlreadyDone(const AnalyzeOptions& o, const std::string& input) {
-  namespace fs = std::filesystem;
   auto done = ReadFile(OutPath(o, input, ".done").string());
   if (!done || done->find(Settings(o)) == std::string::npos) return false;
-  return fs::exists(OutPath(o, input, ".pad.csv")) &&
-         (!o.jsonl || fs::exists(OutPath(o, input, ".pad.jsonl"))) &&
-         (!o.fap || fs::exists(OutPath(o, input, ".fap"))) &&
-         (!o.report || fs::exists(OutPath(o, input, ".html"))) &&
-         (o.resynth.empty() || fs::exists(o.resynth));
+  std::error_code ec;
+  if (std::filesystem::is_directory(input, ec)) return false;  // an image folder: no digest
+  auto now = DoneRecord(o, input);
+  return now && done->find(*now) != std::string::npos;
 }
 
 // The report's keyframe images and page for one input.
@@ -257,6 +284,12 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
   }
   std::error_code rm_ec;
   std::filesystem::remove(OutPath(o, input, ".done"), rm_ec);
+  for (const std::string& out : DoneOutputs(o, input)) {
+    if (Status st = CheckOutputNotInput(out, "-o", o.inputs); !st) {
+      s.error = st.error().message;
+      return s;
+    }
+  }
   auto source = OpenFrameSource(input);
   if (!source) {
     s.error = source.error().message;
@@ -272,7 +305,7 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
   std::ofstream csv(s.csv, std::ios::out | std::ios::trunc);
   std::ofstream jsonl;
   if (!csv) {
-    s.error = s.csv + ": cannot open for writing";
+    s.error = s.csv + ": cannot open for writing: " + std::strerror(errno);
     return s;
   }
   if (o.jsonl) jsonl.open((std::filesystem::path(o.output_dir) / (stem + ".pad.jsonl")).string());
@@ -424,9 +457,18 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
       return s;
     }
   }
+  std::string digests;
+  if (!std::filesystem::is_directory(input, rm_ec)) {
+    auto record = DoneRecord(o, input);
+    if (!record) {
+      s.error = record.error().message;
+      return s;
+    }
+    digests = *record;
+  }
   if (Status st = WriteFileAtomic(
           OutPath(o, input, ".done").string(),
-          fmt::format("frames {}\ntracked {}\n{}", s.frames, s.tracked, Settings(o)));
+          fmt::format("frames {}\ntracked {}\n{}{}", s.frames, s.tracked, Settings(o), digests));
       !st) {
     s.error = st.error().message;
   }
@@ -479,6 +521,10 @@ int RunAnalyze(const AnalyzeOptions& options) {
       return kExitUsage;
     }
   }
+  if (Status st = CheckOutputNotInput(o.resynth, "--resynth", o.inputs); !st) {
+    std::cerr << "padface analyze: " << st.error().message << "\n";
+    return kExitUsage;
+  }
   if (!o.resynth.empty() && o.inputs.size() != 1) {
     std::cerr << "padface analyze: --resynth writes one video: give exactly one input (got "
               << o.inputs.size() << ")\n";
@@ -506,13 +552,19 @@ int RunAnalyze(const AnalyzeOptions& options) {
     std::cerr << "padface analyze: " << o.output_dir << ": " << ec.message() << "\n";
     return kExitFailure;
   }
+  // Two runs into one folder would interleave their rows: the second refuses.
+  auto folder_lock = OutputLock::Acquire(o.output_dir, false);
+  if (!folder_lock) {
+    std::cerr << "padface analyze: " << folder_lock.error().message << "\n";
+    return kExitFailure;
+  }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  const int jobs =
-      o.jobs > 0
-          ? o.jobs
-          : std::max(1, std::min<int>(static_cast<int>(o.inputs.size()),
-                                      static_cast<int>(std::thread::hardware_concurrency())));
+  // More threads than inputs would only idle.
+  const int jobs = std::max(
+      1, std::min<int>(static_cast<int>(o.inputs.size()),
+                       o.jobs > 0 ? o.jobs
+                                  : static_cast<int>(std::thread::hardware_concurrency())));
   std::vector<FileSummary> results(o.inputs.size());
   std::atomic<size_t> next{0};
   size_t finished = 0;  // guarded by `log`
@@ -521,11 +573,21 @@ int RunAnalyze(const AnalyzeOptions& options) {
   for (int j = 0; j < jobs; ++j) {
     pool.emplace_back([&] {
       for (size_t i = next++; i < o.inputs.size(); i = next++) {
+        if (g_interrupted) {  // an input not begun is not opened, nor reported done
+          results[i].input = o.inputs[i];
+          results[i].not_started = true;
+          results[i].error = "not started (interrupted)";
+          continue;
+        }
         results[i] = AnalyzeOne(o, o.inputs[i], *templates, *model, rendering.get(), &log);
         std::lock_guard<std::mutex> lock(log);
         const FileSummary& r = results[i];
         const std::string count = fmt::format("[{}/{}]", ++finished, o.inputs.size());
-        if (r.skipped) {
+        if (r.interrupted && r.error.empty()) {
+          std::cerr << fmt::format(
+              "padface analyze: {} {}: interrupted after {} frames (rows kept; not marked done)\n",
+              count, r.input, r.frames);
+        } else if (r.skipped) {
           std::cerr << fmt::format(
               "padface analyze: {} {}: already done, skipped (--force redoes it)\n", count,
               r.input);
@@ -607,7 +669,8 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
       "video (.mp4/.avi) of the input | its landmarks | the avatar at the estimated PAD "
       "(one input)");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
-  sub->add_option("-j,--jobs", o->jobs, "inputs analysed in parallel (default: cores)");
+  sub->add_option("-j,--jobs", o->jobs, "inputs analysed in parallel (default: cores)")
+      ->check(CLI::Range(0, 256));
   AddModelOptions(sub, &o->models);
   sub->callback([o, rc] { *rc = RunAnalyze(*o); });
 }

@@ -23,6 +23,7 @@
 #include "commands.h"
 #include "frame_pipeline.h"
 #include "model_options.h"
+#include "number_options.h"
 #include "padface/core/csv.h"
 #include "padface/core/emotion_words.h"
 #include "padface/core/io.h"
@@ -52,6 +53,10 @@ int RunEstimate(const EstimateOptions& o) {
   if (!vocab) {
     std::cerr << "padface estimate: --vocabulary: unknown '" << o.vocabulary
               << "' (paper, rm or jaffe)\n";
+    return kExitUsage;
+  }
+  if (Status st = CheckOutputNotInput(o.output, "-o", {o.peps, o.models.pad_pep}); !st) {
+    std::cerr << "padface estimate: " << st.error().message << "\n";
     return kExitUsage;
   }
   auto model = LoadPadPep(o.models);
@@ -113,16 +118,13 @@ int RunEstimate(const EstimateOptions& o) {
                        e.observed_peps > 0 ? fmt::format("{:.6f}", e.residual_rms) : std::string(),
                        e.observed_peps, e.outlier_peps, CsvField(std::string(e.nearest_word)));
   }
-  if (o.output.empty() || o.output == "-") {
-    std::fwrite(out.data(), 1, out.size(), stdout);
-    return kExitOk;
-  }
-  Status s = WriteFileAtomic(o.output, out);
+  Status s = WriteFileAtomic(o.output.empty() ? "-" : o.output, out);
   if (!s) {
     std::cerr << "padface estimate: " << s.error().message << "\n";
     return kExitFailure;
   }
-  std::cerr << fmt::format("padface estimate: {} rows -> {}\n", rows->rows.size(), o.output);
+  if (!o.output.empty() && o.output != "-")
+    std::cerr << fmt::format("padface estimate: {} rows -> {}\n", rows->rows.size(), o.output);
   return kExitOk;
 }
 
@@ -141,11 +143,11 @@ void AddEstimateCommand(CLI::App& app, int* rc) {
                 "rows are one clip in time order: apply the temporal prior");
   sub->add_option("--fps", opts->fps, "frame rate for timestamps when the input has none")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   sub->add_option("--drift", opts->drift,
                   "temporal prior: PAD drift sd per sqrt(second); larger = more responsive")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   sub->add_option("--vocabulary", opts->vocabulary, "nearest word from: paper, rm, jaffe")
       ->capture_default_str();
   AddPriorFlag(sub, &opts->prior, "");

@@ -7,6 +7,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "number_options.h"
 #include "padface/core/io.h"
 #include "padface/inverse/fit.h"
 
@@ -65,7 +66,7 @@ void AddFitCommand(CLI::App& app, int* rc) {
   sub->add_option("--min-residual-sd", opts->min_residual_sd,
                   "floor of each PEP's residual spread (its weight in the inverse)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   sub->add_option("--description", opts->description, "description stored in the model file");
   sub->callback([opts, rc] { *rc = RunFit(*opts); });
 }

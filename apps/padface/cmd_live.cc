@@ -16,6 +16,9 @@
 #include "commands.h"
 #include "live_loop.h"
 #include "model_options.h"
+#include "number_options.h"
+#include "padface/capture/recording.h"
+#include "padface/core/io.h"
 
 namespace padface::app {
 namespace {
@@ -34,6 +37,16 @@ int RunLiveCommand(LiveCmdOptions& c) {
   if (o.input.camera.empty() == o.input.file.empty()) {
     std::cerr << "padface live: give one of --camera DEV or --source FILE\n";
     return kExitUsage;
+  }
+  {
+    const std::vector<std::string> inputs = {o.input.file, RecordingSidecarPath(o.input.file)};
+    for (const auto& [out, option] : {std::pair{o.output, "-o"}, {o.record, "--record"},
+                                      {o.screenshot, "--screenshot"}}) {
+      if (Status st = CheckOutputNotInput(out, option, inputs); !st) {
+        std::cerr << "padface live: " << st.error().message << "\n";
+        return kExitUsage;
+      }
+    }
   }
   auto mode = ParseLiveMode(c.mode);
   if (!mode) {
@@ -105,7 +118,7 @@ void AddLiveCommand(CLI::App& app, int* rc) {
   sub->add_flag("--mirror", o.session.mirror, "the avatar as the user's mirror image");
   sub->add_option("--neutral", o.neutral, "neutral image(s) of the person");
   sub->add_option("--seconds", o.seconds, "stop after this many seconds")
-      ->check(CLI::NonNegativeNumber);
+      ->check(FiniteNonNegative());
   sub->add_option("--screenshot", o.screenshot, "write the last window frame as PNG on exit");
   sub->add_option("--record", o.record,
                   "record from the start to this .mkv (FFV1 + .json sidecar); r toggles");
@@ -118,7 +131,7 @@ void AddLiveCommand(CLI::App& app, int* rc) {
       ->capture_default_str();
   sub->add_option("--calibration-seconds", o.calibration_s, "n key: neutral calibration window")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   AddModelOptions(sub, &c->models);
   sub->callback([c, rc] { *rc = RunLiveCommand(*c); });
 }

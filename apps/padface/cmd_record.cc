@@ -13,7 +13,9 @@
 
 #include "commands.h"
 #include "live_capture.h"
+#include "number_options.h"
 #include "padface/capture/recording_writer.h"
+#include "padface/core/io.h"
 
 namespace padface::app {
 namespace {
@@ -31,6 +33,15 @@ int RunRecord(const RecordCmdOptions& o) {
   if (o.input.camera.empty() == o.input.file.empty()) {
     std::cerr << "padface record: give one of --camera DEV or --source FILE\n";
     return kExitUsage;
+  }
+  {
+    const std::vector<std::string> inputs = {o.input.file, RecordingSidecarPath(o.input.file)};
+    for (const std::string& out : {o.output, RecordingSidecarPath(o.output)}) {
+      if (Status st = CheckOutputNotInput(out, "-o", inputs); !st) {
+        std::cerr << "padface record: " << st.error().message << "\n";
+        return kExitUsage;
+      }
+    }
   }
   auto in = OpenLiveInput(o.input);
   if (!in) {
@@ -92,7 +103,7 @@ void AddRecordCommand(CLI::App& app, int* rc) {
   sub->add_option("--source", o->input.file, "a video file")->excludes(cam);
   sub->add_option("-o,--output", o->output, "the recording (.mkv)")->required();
   sub->add_option("--seconds", o->seconds, "stop after this many seconds of frames")
-      ->check(CLI::NonNegativeNumber);
+      ->check(FiniteNonNegative());
   sub->callback([o, rc] { *rc = RunRecord(*o); });
 }
 

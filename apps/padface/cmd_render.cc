@@ -10,11 +10,13 @@
 // Frames are rendered at --fps from the first to the last time, the PEPs
 // linearly interpolated between key frames (in PEP space, also for PAD rows).
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <iostream>
 #include <memory>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include <fmt/core.h>
@@ -24,12 +26,14 @@
 #include "model_options.h"
 #include "padface/core/csv.h"
 #include "padface/core/emotion_words.h"
+#include "padface/core/io.h"
 #include "padface/core/text.h"
 #include "padface/synth/avatar.h"
 #include "padface/synth/camera.h"
 #include "padface/synth/export.h"
 #include "padface/synth/forward.h"
 #include "padface/synth/renderer.h"
+#include "stop_signal.h"
 
 namespace padface::app {
 namespace {
@@ -104,7 +108,13 @@ Expected<Trajectory> LoadTrajectory(const std::string& path, const Models& m) {
   const bool pad_mode = pc && ac && dc;
   std::vector<std::pair<PepId, size_t>> pep_cols;
   for (size_t c = 0; c < csv->header().size(); ++c) {
-    if (auto id = PepFromCode(csv->header()[c])) pep_cols.push_back({*id, c});
+    const std::string& name = csv->header()[c];
+    if (auto id = PepFromCode(name)) {
+      pep_cols.push_back({*id, c});
+    } else if (!name.empty() && std::isdigit(static_cast<unsigned char>(name[0]))) {
+      return Error{path + ": header: column " + std::to_string(c + 1) + " '" + name +
+                   "' is not a PEP code (expected 1.1L, 1.1R, ..., 4.2)"};
+    }
   }
   if (!pad_mode && pep_cols.empty())
     return Error{path + ": needs columns P,A,D or PEP codes (1.1L, 3.1, ...)"};
@@ -144,9 +154,21 @@ Expected<Trajectory> LoadTrajectory(const std::string& path, const Models& m) {
   return tr;
 }
 
+// The longest video --trajectory renders (about 67 minutes at 25 fps).
+constexpr double kMaxTrajectoryFrames = 100000;
+
 int RunRender(const RenderCmdOptions& o) {
   auto size = ParseSize(o.size);
   if (!size) return Fail(size.error().message, kExitUsage);
+  for (const auto& [name, v, lo, hi] :
+       {std::tuple{"--yaw", o.yaw, -90.0, 90.0}, {"--pitch", o.pitch, -90.0, 90.0},
+        {"--roll", o.roll, -180.0, 180.0}, {"--fps", o.fps, 1e-3, 240.0},
+        {"--seconds", o.seconds, 0.0, 1e6}}) {
+    if (Status st = CheckNumberOption(name, v, lo, hi); !st)
+      return Fail(st.error().message, kExitUsage);
+  }
+  if (Status st = CheckOutputNotInput(o.output, "-o", {o.trajectory}); !st)
+    return Fail(st.error().message, kExitUsage);
   auto pad_pep = LoadPadPep(o.models);
   if (!pad_pep) return Fail(pad_pep.error().message);
   auto pep_fap = LoadPepFap(o.models);
@@ -222,9 +244,16 @@ int RunRender(const RenderCmdOptions& o) {
     if (!video) return Fail(video.error().message);
     const Camera camera(cam);
     const double t0 = tr->t.front(), t1 = tr->t.back();
-    const int n = std::max(1, static_cast<int>(std::floor((t1 - t0) * o.fps)) + 1);
+    const double frames = std::floor((t1 - t0) * o.fps) + 1;
+    if (!(frames <= kMaxTrajectoryFrames))
+      return Fail(fmt::format("{}: the trajectory spans {:.6g} s: {:.6g} frames at {:g} fps, more "
+                              "than the limit of {:g} frames",
+                              o.trajectory, t1 - t0, frames, o.fps, kMaxTrajectoryFrames));
+    const int n = std::max(1, static_cast<int>(frames));
     size_t seg = 0;
-    for (int f = 0; f < n; ++f) {
+    InstallStopSignals();
+    int f = 0;
+    for (; f < n && !StopRequested(); ++f) {
       const double t = t0 + f / o.fps;
       while (seg + 1 < tr->t.size() && tr->t[seg + 1] < t) ++seg;
       Peps peps = tr->peps[seg];
@@ -242,6 +271,9 @@ int RunRender(const RenderCmdOptions& o) {
     }
     Status s = video->Close();
     if (!s) return Fail(s.error().message);
+    if (StopRequested())
+      return Fail(fmt::format("interrupted: {} written with the first {} of {} frames", o.output,
+                              f, n));
     fmt::print("wrote {} ({} frames at {} fps, {}x{})\n", o.output, n, o.fps, cam.width, cam.height);
     return kExitOk;
   }

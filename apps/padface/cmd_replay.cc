@@ -123,8 +123,9 @@ Status ParseTolerances(const std::string& text, Tolerances* t) {
     if (!IsQuantity(key))
       return Error{"--tol: unknown quantity '" + key + "' (quantities: " + KnownQuantities() + ")"};
     auto v = ParseDouble(value);
-    if (!v || *v < 0)
-      return Error{"--tol: '" + key + "=" + value + "': the tolerance must be a number >= 0"};
+    if (!v || !(*v >= 0 && *v <= 1e6))
+      return Error{"--tol: '" + key + "=" + value + "': the tolerance must be a number in [0, 1e6]" +
+                   (v ? "" : " (" + v.error().message + ")")};
     (*t)[key] = *v;
   }
   return {};
@@ -219,13 +220,18 @@ struct Comparison {
   std::map<std::string, Drift> drift;
 };
 
+// A finite number, else nullopt (empty, text, NaN or infinite: a NaN must
+// never compare as "within tolerance").
 std::optional<double> Number(const std::string& s) {
   if (s.empty()) return std::nullopt;
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
-  if (*end != '\0') return std::nullopt;
+  if (*end != '\0' || !std::isfinite(v)) return std::nullopt;
   return v;
 }
+
+// A cell that claims a value it does not hold: NaN, infinite or not a number.
+bool NotFinite(const std::string& s) { return !s.empty() && !Number(s); }
 
 Expected<Comparison> Compare(const CsvTable& golden, const CsvTable& actual) {
   Comparison c;
@@ -264,9 +270,11 @@ Expected<Comparison> Compare(const CsvTable& golden, const CsvTable& actual) {
       for (const std::string& name : ColumnsOf(q.name)) {
         const std::string& gt = golden.At(r, col[name].first);
         const std::string& at = actual.At(r, col[name].second);
-        if (gt == at) continue;
+        // Equal text passes only for finite numbers or two empty cells: a NaN
+        // in the golden or the replay is a failure, never a pass.
+        if (gt == at && !NotFinite(gt)) continue;
         const auto gv = Number(gt), av = Number(at);
-        const double diff = gv && av ? std::abs(*gv - *av) : INFINITY;  // one side missing
+        const double diff = gv && av ? std::abs(*gv - *av) : INFINITY;  // missing or not finite
         if (!differs) ++d.frames_differing;
         differs = true;
         if (diff > d.max || d.frame < 0) {
@@ -330,6 +338,13 @@ struct ClipJob {
 // 0 pass, 1 fail.
 int RunClip(const ReplayOptions& o, const ClipJob& job, const PepFapTemplates& templates,
             const PadPepModel& model) {
+  const std::vector<std::string> inputs = {job.clip, RecordingSidecarPath(job.clip)};
+  for (const auto& [path, option] : {std::pair{job.csv_out, "--csv"}, {job.golden, "--compare"}}) {
+    if (Status st = CheckOutputNotInput(path, option, inputs); !st) {
+      std::cerr << "padface replay: " << job.name << ": " << st.error().message << "\n";
+      return kExitFailure;
+    }
+  }
   auto r = Replay(o, job.clip, templates, model);
   if (!r) {
     std::cerr << "padface replay: " << r.error().message << "\n";
@@ -425,9 +440,10 @@ Expected<std::vector<ClipJob>> LoadManifest(const std::string& path, const std::
   auto text = ReadFile(path);
   if (!text) return text.error();
   nlohmann::json j;
+  if (Status st = CheckJsonNesting(*text, kMaxJsonNesting, path); !st) return st.error();
   try {
     j = nlohmann::json::parse(*text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // syntax, and numbers beyond a double
     return Error{path + ": not valid JSON: " + e.what()};
   }
   if (!j.is_object() || !j.contains("clips") || !j["clips"].is_array())
@@ -459,8 +475,8 @@ Expected<std::vector<ClipJob>> LoadManifest(const std::string& path, const std::
         if (!IsQuantity(k))
           return Error{where + ": tolerances: unknown quantity '" + k +
                        "' (quantities: " + KnownQuantities() + ")"};
-        if (!v.is_number() || v.get<double>() < 0)
-          return Error{where + ": tolerances." + k + " must be a number >= 0"};
+        if (!v.is_number() || !(v.get<double>() >= 0 && v.get<double>() <= 1e6))
+          return Error{where + ": tolerances." + k + " must be a number in [0, 1e6]"};
         job.tol[k] = v.get<double>();
       }
     }

@@ -4,7 +4,10 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <optional>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -18,8 +21,12 @@
 #include "commands.h"
 #include "model_options.h"
 #include "neutral_images.h"
+#include "number_options.h"
 #include "padface/capture/frame_source.h"
+#include "padface/core/io.h"
+#include "padface/synth/export.h"
 #include "padface/tracking/face_analyzer.h"
+#include "stop_signal.h"
 
 namespace padface::app {
 namespace {
@@ -115,6 +122,16 @@ void DrawOverlay(cv::Mat& img, const FrameAnalysis& a, const AnalyzerOptions& ao
 }
 
 int RunTrack(const TrackOptions& o) {
+  {
+    std::vector<std::string> inputs = o.neutral;
+    inputs.push_back(o.input);
+    for (const auto& [path, option] : {std::pair{o.output, "-o"}, {o.overlay, "--overlay"}}) {
+      if (Status st = CheckOutputNotInput(path, option, inputs); !st) {
+        std::cerr << "padface track: " << st.error().message << "\n";
+        return kExitUsage;
+      }
+    }
+  }
   auto templates = LoadPepFap(o.models);
   if (!templates) {
     std::cerr << "padface track: " << templates.error().message << "\n";
@@ -143,24 +160,35 @@ int RunTrack(const TrackOptions& o) {
   }
 
   // Rows go out as they are made (flushed), so an error midway keeps them.
+  // -o FILE: written beside FILE and renamed over it at the end (also after
+  // an error or an interrupt, with the rows made so far).
   std::ofstream file;
   std::ostream* out = &std::cout;
-  if (!o.output.empty()) {
-    file.open(o.output, std::ios::out | std::ios::trunc);
+  std::optional<AtomicOutput> csv_out;
+  if (!o.output.empty() && o.output != "-") {
+    auto a = AtomicOutput::Begin(o.output);
+    if (!a) {
+      std::cerr << "padface track: " << a.error().message << "\n";
+      return kExitFailure;
+    }
+    csv_out.emplace(std::move(*a));
+    file.open(csv_out->write_path(), std::ios::out | std::ios::trunc);
     if (!file) {
-      std::cerr << "padface track: " << o.output << ": cannot open for writing\n";
+      std::cerr << "padface track: " << o.output << ": cannot open for writing: "
+                << std::strerror(errno) << "\n";
       return kExitFailure;
     }
     out = &file;
   }
   *out << CsvHeader();
-  cv::VideoWriter writer;
+  std::optional<VideoExporter> writer;
+  InstallStopSignals();
   const bool show_progress = !o.no_progress && (o.progress || isatty(2)) && !info.is_still;
 
   int frames = 0, with_face = 0;
   bool calibrating = false;
   std::string error;
-  while (true) {
+  while (!StopRequested()) {
     auto next = (*source)->Next();
     if (!next) {
       error = next.error().message;
@@ -183,18 +211,21 @@ int RunTrack(const TrackOptions& o) {
     *out << CsvRow(a);
     if (frames % 25 == 0) out->flush();
     if (!o.overlay.empty()) {
-      if (!writer.isOpened()) {
+      if (!writer) {
         const double fps = info.fps > 0 ? info.fps : 25.0;
-        writer.open(o.overlay, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps,
-                    f.image_bgr.size());
-        if (!writer.isOpened()) {
-          error = o.overlay + ": cannot open the overlay video for writing";
+        auto v = VideoExporter::Open(o.overlay, f.image_bgr.cols, f.image_bgr.rows, fps);
+        if (!v) {
+          error = "--overlay: " + v.error().message;
           break;
         }
+        writer.emplace(std::move(*v));
       }
       cv::Mat img = f.image_bgr.clone();
       DrawOverlay(img, a, ao);
-      writer.write(img);
+      if (Status st = writer->Add(img); !st) {
+        error = "--overlay: " + st.error().message;
+        break;
+      }
     }
     if (show_progress && info.frame_count > 0 && (frames % 10 == 0)) {
       const double frac = std::min(1.0, static_cast<double>(frames) / info.frame_count);
@@ -212,9 +243,23 @@ int RunTrack(const TrackOptions& o) {
   if (show_progress) std::fprintf(stderr, "\n");
   out->flush();
   if (file.is_open()) file.close();
-  if (writer.isOpened()) writer.release();
-  if ((!o.output.empty() && file.fail())) {
-    std::cerr << "padface track: " << o.output << ": write failed\n";
+  if (writer) {
+    if (Status st = writer->Close(); !st && error.empty()) error = "--overlay: " + st.error().message;
+  }
+  if (csv_out && file.fail()) {
+    std::cerr << "padface track: " << o.output << ": write failed: " << std::strerror(errno)
+              << "\n";
+    return kExitFailure;
+  }
+  if (csv_out) {
+    if (Status st = csv_out->Commit(); !st) {
+      std::cerr << "padface track: " << st.error().message << "\n";
+      return kExitFailure;
+    }
+  }
+  if (StopRequested()) {
+    std::cerr << "padface track: interrupted after " << frames
+              << " frames; the rows and video so far are written\n";
     return kExitFailure;
   }
   if (!error.empty()) {
@@ -244,7 +289,7 @@ void AddTrackCommand(CLI::App& app, int* rc) {
       ->expected(1, -1);
   sub->add_option("--calibrate", o->calibrate_s,
                   "the first SECONDS of the input show the subject's neutral face")
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   sub->add_option("--shape-model", o->shape_model, "dlib 68-point shape model")
       ->capture_default_str();
   sub->add_flag("--no-filter", o->no_filter, "no temporal (One Euro) filter on the PEPs");

@@ -6,6 +6,8 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.h"
+#include "number_options.h"
+#include "padface/core/io.h"
 
 int main(int argc, char** argv) {
   using namespace padface::app;
@@ -29,6 +31,7 @@ int main(int argc, char** argv) {
   AddLiveCommand(app, &rc);
   AddRecordCommand(app, &rc);
   AddReplayCommand(app, &rc);
+  RequireFiniteFloats(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -50,6 +53,10 @@ int main(int argc, char** argv) {
     std::cerr << "run 'padface --help' for usage\n";
     return kExitUsage;
   }
-  std::fflush(stdout);
+  // A full disk or a closed pipe on stdout is a failure, not a silent loss.
+  if (padface::Status st = padface::FlushStdout(); !st) {
+    std::cerr << "padface: " << st.error().message << "\n";
+    return rc == kExitOk ? kExitFailure : rc;
+  }
   return rc;
 }

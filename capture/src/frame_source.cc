@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <system_error>
@@ -17,6 +18,18 @@ namespace padface {
 namespace {
 
 namespace fs = std::filesystem;
+
+Status CheckImageSize(long width, long height, const std::string& what) {
+  if (width > kMaxImageSide || height > kMaxImageSide ||
+      (width > 0 && height > kMaxImagePixels / width)) {
+    return Error{what + " is " + std::to_string(width) + "x" + std::to_string(height) +
+                 " pixels, over the limit of " + std::to_string(kMaxImagePixels / 1000000) +
+                 " megapixels (" + std::to_string(kMaxImageSide) +
+                 " per side); refused before decoding"};
+  }
+  return Status::Ok();
+}
+
 
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
@@ -164,6 +177,12 @@ Expected<std::unique_ptr<FrameSource>> OpenVideo(const std::string& path,
   if (!cap.isOpened()) {
     return Error{path + ": not a video or image that OpenCV's FFmpeg backend can decode"};
   }
+  const double w = cap.get(cv::CAP_PROP_FRAME_WIDTH), h = cap.get(cv::CAP_PROP_FRAME_HEIGHT);
+  if (std::isfinite(w) && std::isfinite(h)) {
+    if (Status st = CheckImageSize(static_cast<long>(w), static_cast<long>(h), path + ": the video");
+        !st)
+      return st.error();
+  }
   cv::Mat first;
   if (!cap.read(first) || first.empty()) {
     return Error{path + ": the video holds no decodable frame (corrupt or truncated file?)"};
@@ -185,9 +204,95 @@ Expected<std::unique_ptr<FrameSource>> OpenVideo(const std::string& path,
 
 }  // namespace
 
+namespace {
+
+uint32_t Be32(std::string_view b, size_t i) {
+  return (uint32_t(uint8_t(b[i])) << 24) | (uint32_t(uint8_t(b[i + 1])) << 16) |
+         (uint32_t(uint8_t(b[i + 2])) << 8) | uint32_t(uint8_t(b[i + 3]));
+}
+uint32_t Be16(std::string_view b, size_t i) {
+  return (uint32_t(uint8_t(b[i])) << 8) | uint32_t(uint8_t(b[i + 1]));
+}
+int64_t Le32(std::string_view b, size_t i) {
+  return static_cast<int32_t>(uint32_t(uint8_t(b[i])) | (uint32_t(uint8_t(b[i + 1])) << 8) |
+                              (uint32_t(uint8_t(b[i + 2])) << 16) |
+                              (uint32_t(uint8_t(b[i + 3])) << 24));
+}
+
+// Netpbm: "P1".."P7"-style magic, then width and height as decimal numbers
+// (comments after '#').
+std::optional<ImageSize> PnmSize(std::string_view b) {
+  size_t i = 2;
+  long v[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    for (;;) {
+      while (i < b.size() && std::isspace(static_cast<unsigned char>(b[i]))) ++i;
+      if (i < b.size() && b[i] == '#') {
+        while (i < b.size() && b[i] != '\n') ++i;
+        continue;
+      }
+      break;
+    }
+    if (i >= b.size() || !std::isdigit(static_cast<unsigned char>(b[i]))) return std::nullopt;
+    while (i < b.size() && std::isdigit(static_cast<unsigned char>(b[i]))) {
+      if (v[k] > 1000000000L) return ImageSize{1L << 40, 1L << 40};  // absurd: over any limit
+      v[k] = v[k] * 10 + (b[i++] - '0');
+    }
+  }
+  return ImageSize{v[0], v[1]};
+}
+
+}  // namespace
+
+std::optional<ImageSize> PeekImageSize(std::string_view b) {
+  if (b.size() >= 24 && b.substr(0, 8) == "\x89PNG\r\n\x1a\n" && b.substr(12, 4) == "IHDR")
+    return ImageSize{Be32(b, 16), Be32(b, 20)};
+  if (b.size() >= 26 && b.substr(0, 2) == "BM") {
+    const int64_t w = Le32(b, 18), h = Le32(b, 22);
+    return ImageSize{std::abs(w), std::abs(h)};  // negative height: top-down rows
+  }
+  if (b.size() >= 3 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return PnmSize(b);
+  if (b.size() >= 4 && uint8_t(b[0]) == 0xFF && uint8_t(b[1]) == 0xD8) {
+    // JPEG: walk the marker segments to the first start-of-frame.
+    size_t i = 2;
+    while (i + 4 <= b.size()) {
+      if (uint8_t(b[i]) != 0xFF) return std::nullopt;
+      const uint8_t m = uint8_t(b[i + 1]);
+      if (m == 0xFF) {
+        ++i;
+        continue;
+      }
+      if (m == 0xD8 || m == 0x01 || (m >= 0xD0 && m <= 0xD7)) {
+        i += 2;
+        continue;
+      }
+      const uint32_t len = Be16(b, i + 2);
+      const bool sof = m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC;
+      if (sof) {
+        if (i + 9 > b.size()) return std::nullopt;
+        return ImageSize{Be16(b, i + 7), Be16(b, i + 5)};
+      }
+      if (len < 2) return std::nullopt;
+      i += 2 + len;
+    }
+  }
+  return std::nullopt;
+}
+
 Expected<cv::Mat> ReadImageBgr(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return Error{path + ": no such image file"};
+  {
+    // The header's claimed size, before OpenCV allocates for it.
+    std::ifstream in(path, std::ios::binary);
+    std::string head(1 << 16, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<size_t>(in.gcount()));
+    if (auto size = PeekImageSize(head)) {
+      if (Status st = CheckImageSize(size->width, size->height, path + ": the image"); !st)
+        return st.error();
+    }
+  }
   cv::Mat m;
   try {
     m = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);

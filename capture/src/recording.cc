@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "padface/core/io.h"
+#include "padface/core/text.h"
 
 namespace padface {
 namespace {
@@ -27,6 +28,27 @@ Expected<const json*> Field(const json& obj, const std::string& name, const std:
     return Error{origin + ": field '" + where + name + "' must be " + expected + " (got " +
                  it->type_name() + ")"};
   return &*it;
+}
+
+// Limits of the sidecar's numbers (documented in recording.h).
+constexpr int64_t kMaxSidePx = 16384;
+constexpr int64_t kMaxFrames = 100000000;
+constexpr double kMaxTimestampS = 1e7;  // about 116 days
+constexpr double kMaxFps = 1000;
+
+// An integer field within [lo, hi] (JSON integers past 64 bits and numbers
+// written with a fraction or exponent are refused, not truncated).
+Expected<int64_t> IntField(const json& obj, const std::string& name, const std::string& where,
+                           const std::string& origin, int64_t lo, int64_t hi) {
+  auto f = Field(obj, name, where, origin, &json::is_number_integer, "an integer");
+  if (!f) return f.error();
+  const json& v = **f;
+  const bool fits = v.is_number_unsigned() ? v.get<uint64_t>() <= static_cast<uint64_t>(hi)
+                                           : v.get<int64_t>() >= lo && v.get<int64_t>() <= hi;
+  if (!fits || v.get<int64_t>() < lo)
+    return Error{origin + ": field '" + where + name + "' must be in [" + std::to_string(lo) +
+                 ", " + std::to_string(hi) + "] (got " + v.dump() + ")"};
+  return v.get<int64_t>();
 }
 
 class RecordingSource final : public FrameSource {
@@ -85,9 +107,10 @@ bool HasRecordingSidecar(const std::string& video_path) {
 Expected<RecordingSidecar> ParseRecordingSidecar(const std::string& json_text,
                                                  const std::string& origin) {
   json j;
+  if (Status st = CheckJsonNesting(json_text, kMaxJsonNesting, origin); !st) return st.error();
   try {
     j = json::parse(json_text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax, and numbers beyond a double (1e400)
     return Error{origin + ": not valid JSON: " + e.what()};
   }
   if (!j.is_object()) return Error{origin + ": must hold a JSON object"};
@@ -99,8 +122,8 @@ Expected<RecordingSidecar> ParseRecordingSidecar(const std::string& json_text,
                  "', expected '" + kSchema + "' (not a padface recording sidecar)"};
   auto version = Field(j, "version", "", origin, &json::is_number_integer, "an integer");
   if (!version) return version.error();
-  if ((*version)->get<int>() != kVersion)
-    return Error{origin + ": field 'version' is " + std::to_string((*version)->get<int>()) +
+  if (**version != kVersion)
+    return Error{origin + ": field 'version' is " + (*version)->dump() +
                  "; this padface reads version " + std::to_string(kVersion)};
   if (auto v = Field(j, "padface_version", "", origin, &json::is_string, "a string"); v) {
     s.padface_version = (*v)->get<std::string>();
@@ -123,16 +146,16 @@ Expected<RecordingSidecar> ParseRecordingSidecar(const std::string& json_text,
       s.pixel_format = it->get<std::string>();
     for (const auto& [name, out] :
          {std::pair<const char*, int*>{"width", &s.width_px}, {"height", &s.height_px}}) {
-      auto f = Field(src, name, "source.", origin, &json::is_number_integer, "an integer");
+      auto f = IntField(src, name, "source.", origin, 1, kMaxSidePx);
       if (!f) return f.error();
-      *out = (*f)->get<int>();
-      if (*out <= 0) return Error{origin + ": field 'source." + name + "' must be positive"};
+      *out = static_cast<int>(*f);
     }
     auto fps = Field(src, "fps", "source.", origin, &json::is_number, "a number");
     if (!fps) return fps.error();
     s.fps = (*fps)->get<double>();
-    if (!(s.fps >= 0 && std::isfinite(s.fps)))
-      return Error{origin + ": field 'source.fps' must be a non-negative number"};
+    if (!(s.fps >= 0 && s.fps <= kMaxFps))
+      return Error{origin + ": field 'source.fps' must be in [0, " + FormatNumber(kMaxFps) +
+                   "] (0: unknown), got " + FormatNumber(s.fps)};
     if (auto it = src.find("camera"); it != src.end()) s.camera_json = it->dump();
   }
   if (auto f = Field(j, "codec", "", origin, &json::is_string, "a string"); f) {
@@ -145,12 +168,9 @@ Expected<RecordingSidecar> ParseRecordingSidecar(const std::string& json_text,
   } else {
     return f.error();
   }
-  auto count = Field(j, "frame_count", "", origin, &json::is_number_integer, "an integer");
+  auto count = IntField(j, "frame_count", "", origin, 1, kMaxFrames);
   if (!count) return count.error();
-  s.frame_count = (*count)->get<int>();
-  if (s.frame_count <= 0)
-    return Error{origin + ": field 'frame_count' must be positive (got " +
-                 std::to_string(s.frame_count) + ")"};
+  s.frame_count = static_cast<int>(*count);
   auto ts = Field(j, "timestamps_s", "", origin, &json::is_array, "an array");
   if (!ts) return ts.error();
   for (size_t i = 0; i < (*ts)->size(); ++i) {
@@ -159,9 +179,13 @@ Expected<RecordingSidecar> ParseRecordingSidecar(const std::string& json_text,
       return Error{origin + ": field 'timestamps_s[" + std::to_string(i) +
                    "]' must be a finite number"};
     const double v = t.get<double>();
+    if (!(std::abs(v) <= kMaxTimestampS))
+      return Error{origin + ": field 'timestamps_s[" + std::to_string(i) + "]' must be in [-" +
+                   FormatNumber(kMaxTimestampS) + ", " + FormatNumber(kMaxTimestampS) +
+                   "] seconds, got " + FormatNumber(v)};
     if (i > 0 && !(v > s.timestamps_s.back()))
       return Error{origin + ": field 'timestamps_s' must increase: [" + std::to_string(i) + "] = " +
-                   std::to_string(v) + " follows " + std::to_string(s.timestamps_s.back())};
+                   FormatNumber(v) + " follows " + FormatNumber(s.timestamps_s.back())};
     s.timestamps_s.push_back(v);
   }
   if (static_cast<int>(s.timestamps_s.size()) != s.frame_count)
@@ -170,10 +194,12 @@ Expected<RecordingSidecar> ParseRecordingSidecar(const std::string& json_text,
   if (auto it = j.find("source_frame_index"); it != j.end()) {
     if (!it->is_array()) return Error{origin + ": field 'source_frame_index' must be an array"};
     for (size_t i = 0; i < it->size(); ++i) {
-      if (!(*it)[i].is_number_integer())
+      const json& v = (*it)[i];
+      if (!v.is_number_integer() || (v.is_number_unsigned() && v.get<uint64_t>() > INT64_MAX) ||
+          v.get<int64_t>() < 0)
         return Error{origin + ": field 'source_frame_index[" + std::to_string(i) +
-                     "]' must be an integer"};
-      s.source_frame_index.push_back((*it)[i].get<int64_t>());
+                     "]' must be an integer >= 0 (got " + v.dump() + ")"};
+      s.source_frame_index.push_back(v.get<int64_t>());
     }
     if (static_cast<int>(s.source_frame_index.size()) != s.frame_count)
       return Error{origin + ": field 'source_frame_index' has " +
@@ -195,6 +221,12 @@ Expected<std::unique_ptr<FrameSource>> OpenRecording(const std::string& video_pa
   if (!video) return video.error();
   if ((*video)->info().kind != SourceKind::kVideoFile)
     return Error{video_path + ": a recording must be a video file"};
+  const SourceInfo& vi = (*video)->info();
+  if (vi.width_px != sidecar->width_px || vi.height_px != sidecar->height_px)
+    return Error{sidecar_path + ": fields 'source.width' x 'source.height' are " +
+                 std::to_string(sidecar->width_px) + "x" + std::to_string(sidecar->height_px) +
+                 " but the clip " + video_path + " is " + std::to_string(vi.width_px) + "x" +
+                 std::to_string(vi.height_px) + " (a sidecar of another clip?)"};
   return std::unique_ptr<FrameSource>(
       std::make_unique<RecordingSource>(std::move(*video), std::move(*sidecar), sidecar_path));
 }

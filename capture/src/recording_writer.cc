@@ -1,9 +1,16 @@
 #include "padface/capture/recording_writer.h"
 
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <filesystem>
+#include <optional>
+#include <sys/stat.h>
+
+#include "padface/capture/video_check.h"
 #include "padface/core/io.h"
 
 namespace padface {
@@ -17,6 +24,11 @@ struct RecordingWriter::Impl {
   std::vector<int> source_index;
   double first_timestamp_s = 0.0;
   bool closed = false;
+  // Set when `path` already held a file: the new recording (and its sidecar)
+  // is written beside it and renamed over it only once complete.
+  std::optional<AtomicOutput> replace;
+
+  std::string WritePath() const { return replace ? replace->write_path() : path; }
 
   std::string Sidecar() const {
     nlohmann::ordered_json src;
@@ -43,7 +55,10 @@ struct RecordingWriter::Impl {
     j["source_frame_index"] = source_index;
     return j.dump() + "\n";
   }
-  Status WriteSidecar() const { return WriteFileAtomic(RecordingSidecarPath(path), Sidecar()); }
+  // The sidecar beside the file being written (the final one once renamed).
+  Status WriteSidecar() const {
+    return WriteFileAtomic(RecordingSidecarPath(WritePath()), Sidecar());
+  }
 };
 
 RecordingWriter::RecordingWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -62,11 +77,25 @@ Expected<RecordingWriter> RecordingWriter::Open(const std::string& video_path,
                  std::to_string(source.width_px) + "x" + std::to_string(source.height_px) + " at " +
                  std::to_string(source.fps) + " fps)"};
   if (options.flush_every_frames < 1) return Error{"flush_every_frames must be >= 1"};
+  std::string ext = std::filesystem::path(video_path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".mkv")
+    return Error{video_path + ": a recording is FFV1 in Matroska: name it .mkv (got '" + ext +
+                 "')"};
   auto impl = std::make_unique<Impl>();
   impl->path = video_path;
   impl->source = source;
   impl->options = options;
-  impl->video.open(video_path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
+  struct stat st;
+  if (::stat(video_path.c_str(), &st) == 0) {
+    if (!S_ISREG(st.st_mode)) return Error{video_path + ": not a regular file"};
+    auto out = AtomicOutput::Begin(video_path);
+    if (!out) return out.error();
+    impl->replace.emplace(std::move(*out));
+  } else if (std::filesystem::path(video_path).filename().string().size() > 250) {
+    return Error{video_path + ": cannot write: file name too long (the sidecar adds .json)"};
+  }
+  impl->video.open(impl->WritePath(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
                    source.fps, cv::Size(source.width_px, source.height_px), true);
   if (!impl->video.isOpened())
     return Error{video_path +
@@ -98,7 +127,22 @@ Status RecordingWriter::Close() {
   if (m.closed) return Status::Ok();
   m.closed = true;
   m.video.release();
-  return m.WriteSidecar();
+  if (m.timestamps_s.empty()) {
+    if (m.replace) {
+      (void)std::remove(RecordingSidecarPath(m.WritePath()).c_str());
+      m.replace->Abort();
+    }
+    return Status::Ok();
+  }
+  // OpenCV's writer reports nothing on close: a full disk shows here.
+  if (Status st = VerifyVideoFile(m.WritePath(), m.path, static_cast<int>(m.timestamps_s.size()));
+      !st)
+    return st;
+  if (!m.replace) return m.WriteSidecar();
+  const std::string tmp_sidecar = RecordingSidecarPath(m.WritePath());
+  if (Status st = m.replace->Commit(); !st) return st;
+  (void)std::remove(tmp_sidecar.c_str());
+  return WriteFileAtomic(RecordingSidecarPath(m.path), m.Sidecar());
 }
 
 int RecordingWriter::frame_count() const { return static_cast<int>(impl_->timestamps_s.size()); }

@@ -18,6 +18,9 @@ namespace {
 
 using Json = nlohmann::json;
 
+// The documented range of a PEP's residual_sd (PEPs live in [-1, 1]).
+constexpr double kMinResidualSd = 1e-6, kMaxResidualSd = 10.0;
+
 // Carries the file name and the field path into every message.
 struct Ctx {
   std::string origin;
@@ -27,6 +30,25 @@ struct Ctx {
 };
 
 std::string TypeName(const Json& j) { return j.type_name(); }
+
+// A value for a message: scalars as written, arrays and objects by type only
+// (dumping a hostile, deeply nested value would recurse without bound).
+std::string Preview(const Json& j) {
+  if (j.is_structured()) return "an " + TypeName(j);
+  std::string s = j.dump();
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+// An integer field that fits in [lo, hi]; 2^32 + 1 is refused, not truncated to 1.
+Expected<int> Integer(const Ctx& ctx, const std::string& field, const Json& j, int lo, int hi,
+                      const std::string& what) {
+  if (!j.is_number_integer()) return ctx.Fail(field, "expected " + what + ", got " + Preview(j));
+  const bool fits = j.is_number_unsigned() ? j.get<uint64_t>() <= static_cast<uint64_t>(hi)
+                                           : (j.get<int64_t>() >= lo && j.get<int64_t>() <= hi);
+  if (!fits || j.get<int64_t>() < lo) return ctx.Fail(field, "expected " + what + ", got " + Preview(j));
+  return static_cast<int>(j.get<int64_t>());
+}
 
 Status CheckKeys(const Ctx& ctx, const std::string& field, const Json& obj,
                  const std::set<std::string>& allowed) {
@@ -70,6 +92,7 @@ Expected<std::array<double, 3>> Vec3(const Ctx& ctx, const std::string& field,
 
 Expected<Json> ParseHeader(const std::string& text, const Ctx& ctx,
                            const std::string& schema) {
+  if (Status st = CheckJsonNesting(text, kMaxJsonNesting, ctx.origin); !st) return st.error();
   Json root;
   try {
     root = Json::parse(text);
@@ -80,13 +103,13 @@ Expected<Json> ParseHeader(const std::string& text, const Ctx& ctx,
   auto s = Member(ctx, "", root, "schema");
   if (!s) return s.error();
   if (!(*s)->is_string() || (*s)->get<std::string>() != schema) {
-    return ctx.Fail("schema", "expected \"" + schema + "\", got " + (*s)->dump());
+    return ctx.Fail("schema", "expected \"" + schema + "\", got " + Preview(**s));
   }
   auto v = Member(ctx, "", root, "version");
   if (!v) return v.error();
   if (!(*v)->is_number_integer()) return ctx.Fail("version", "expected an integer");
-  if ((*v)->get<int>() != kModelSchemaVersion) {
-    return ctx.Fail("version", "unsupported version " + (*v)->dump() +
+  if (**v != kModelSchemaVersion) {
+    return ctx.Fail("version", "unsupported version " + Preview(**v) +
                                    " (this padface reads version " +
                                    std::to_string(kModelSchemaVersion) + ")");
   }
@@ -142,9 +165,10 @@ Expected<PepFapTemplates> ParsePepFapTemplates(const std::string& json_text,
     PepFapTemplate& tpl = out.by_pep[Index(id)];
     auto key = Member(ctx, path, t, "key_fap");
     if (!key) return key.error();
-    if (!(*key)->is_number_integer()) return ctx.Fail(path + ".key_fap", "expected an integer FAP number");
-    tpl.key_fap = (*key)->get<int>();
-    if (tpl.key_fap < 1 || tpl.key_fap > kFapCount) {
+    auto key_fap = Integer(ctx, path + ".key_fap", **key, 1, 1 << 30, "an integer FAP number (1..68)");
+    if (!key_fap) return key_fap.error();
+    tpl.key_fap = *key_fap;
+    if (tpl.key_fap > kFapCount) {
       return ctx.Fail(path + ".key_fap", "unknown FAP " + std::to_string(tpl.key_fap) + " (FAPs are 1..68)");
     }
     if (tpl.key_fap != Info(id).key_fap) {
@@ -180,7 +204,7 @@ Expected<PepFapTemplates> ParsePepFapTemplates(const std::string& json_text,
       auto av = Number(ctx, apath, *it);
       if (!av) return av.error();
       if (*av < -1.0 || *av > 1.0) {
-        return ctx.Fail(apath, "alpha must be in [-1, 1] (paper Eq. 1), got " + it->dump());
+        return ctx.Fail(apath, "alpha must be in [-1, 1] (paper Eq. 1), got " + Preview(*it));
       }
       tpl.alphas.push_back({fap, *av});
     }
@@ -237,7 +261,7 @@ Status ParseCategoryPrior(const Ctx& ctx, const Json& j, PadPepModel* out) {
     if (!w) return w.error();
     auto wv = Number(ctx, path + ".weight", **w);
     if (!wv) return wv.error();
-    if (!(*wv > 0.0)) return ctx.Fail(path + ".weight", "must be > 0, got " + (*w)->dump());
+    if (!(*wv > 0.0)) return ctx.Fail(path + ".weight", "must be > 0, got " + Preview(**w));
     comp.weight = *wv;
     auto mean = Member(ctx, path, c, "mean");
     if (!mean) return mean.error();
@@ -293,10 +317,9 @@ Expected<PadPepModel> ParsePadPepModel(const std::string& json_text,
   out.description = DescriptionOf(*root);
   auto order = Member(ctx, "", *root, "order");
   if (!order) return order.error();
-  if (!(*order)->is_number_integer() || ((*order)->get<int>() != 1 && (*order)->get<int>() != 2)) {
-    return ctx.Fail("order", "expected 1 (linear) or 2 (quadratic), got " + (*order)->dump());
-  }
-  out.order = (*order)->get<int>();
+  auto order_value = Integer(ctx, "order", **order, 1, 2, "1 (linear) or 2 (quadratic)");
+  if (!order_value) return order_value.error();
+  out.order = *order_value;
   if (auto misfit = root->find("pad_misfit_sd"); misfit != root->end()) {
     auto v = Vec3(ctx, "pad_misfit_sd", *misfit);
     if (!v) return v.error();
@@ -332,7 +355,12 @@ Expected<PadPepModel> ParsePadPepModel(const std::string& json_text,
     if (!r) return r.error();
     auto rv = Number(ctx, path + ".residual_sd", **r);
     if (!rv) return rv.error();
-    if (*rv <= 0.0) return ctx.Fail(path + ".residual_sd", "must be positive, got " + (*r)->dump());
+    if (*rv <= 0.0) return ctx.Fail(path + ".residual_sd", "must be positive, got " + Preview(**r));
+    // Residuals are divided by it: a tiny sd turns every residual into inf.
+    if (*rv < kMinResidualSd || *rv > kMaxResidualSd)
+      return ctx.Fail(path + ".residual_sd", "must be in [" + FormatNumber(kMinResidualSd) + ", " +
+                                                 FormatNumber(kMaxResidualSd) + "], got " +
+                                                 Preview(**r));
     c.residual_sd = *rv;
     if (out.order == 1 && (c.a[0] != 0.0 || c.a[1] != 0.0 || c.a[2] != 0.0)) {
       return ctx.Fail(path + ".a", "must be all zero in a first-order (order 1) model");

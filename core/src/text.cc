@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 namespace padface {
@@ -41,10 +42,16 @@ Expected<double> ParseDouble(std::string_view text) {
   errno = 0;
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
-  if (end != s.c_str() + s.size() || errno == ERANGE) {
-    return Error{"'" + s + "' is not a number"};
+  if (end != s.c_str() + s.size()) return Error{"'" + s + "' is not a number"};
+  if (!std::isfinite(v)) {
+    return Error{"'" + s + "' is " +
+                 (errno == ERANGE ? "too large (beyond the range of a double, about 1.8e308)"
+                                  : "not a finite number")};
   }
-  if (!std::isfinite(v)) return Error{"'" + s + "' is not a finite number"};
+  if (errno == ERANGE && v == 0.0 && s.find_first_of("123456789") != std::string::npos) {
+    return Error{"'" + s + "' is too small in magnitude (below the range of a double, about "
+                 "2.2e-308): write 0 if zero is meant"};
+  }
   return v;
 }
 
@@ -54,10 +61,43 @@ Expected<long> ParseInt(std::string_view text) {
   errno = 0;
   char* end = nullptr;
   const long v = std::strtol(s.c_str(), &end, 10);
-  if (end != s.c_str() + s.size() || errno == ERANGE) {
-    return Error{"'" + s + "' is not an integer"};
-  }
+  if (end != s.c_str() + s.size()) return Error{"'" + s + "' is not an integer"};
+  if (errno == ERANGE) return Error{"'" + s + "' is out of the range of integers"};
   return v;
+}
+
+std::string FormatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+Status CheckNumberOption(const std::string& name, double value, double lo, double hi) {
+  if (std::isfinite(value) && value >= lo && value <= hi) return Status::Ok();
+  return Error{name + ": must be a finite number in [" + FormatNumber(lo) + ", " + FormatNumber(hi) +
+               "], got " + FormatNumber(value)};
+}
+
+Status CheckJsonNesting(std::string_view text, int max_depth, const std::string& origin) {
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_depth) {
+        return Error{origin + ": JSON nested deeper than " + std::to_string(max_depth) +
+                     " levels (at byte " + std::to_string(i) + "); not a padface file"};
+      }
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return Status::Ok();
 }
 
 }  // namespace padface

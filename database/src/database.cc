@@ -113,6 +113,7 @@ Expected<std::vector<DbEntry>> ReadListEntries(const std::string& list_csv) {
     e.subject = t->At(r, *t->Column("subject"));
     e.expression = t->At(r, *t->Column("expression"));
     const std::string where = list_csv + ":" + std::to_string(t->LineOf(r));
+    e.origin = where;
     if (e.subject.empty()) return Error{where + ": empty subject"};
     if (auto c = CanonicalCategory(e.expression); !c)
       return Error{where + ": " + c.error().message};
@@ -194,14 +195,16 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
     const DbEntry& e = entries[i];
     auto image = ReadImageBgr(e.path);
     if (!image) {
-      result.rejected.push_back(e.name + ": " + image.error().message);
+      result.rejected.push_back(e.name + ": " + image.error().message +
+                                (e.origin.empty() ? "" : " (listed at " + e.origin + ")"));
     } else {
       cv::Mat gray;
       cv::cvtColor(*image, gray, cv::COLOR_BGR2GRAY);
       tracker->Reset();
       const TrackResult r = tracker->Track(gray, 0, 0.0, true);
       if (!r.landmarks_px) {
-        result.rejected.push_back(e.name + ": no face found");
+        result.rejected.push_back(e.name + ": no face found" +
+                                  (e.origin.empty() ? "" : " (listed at " + e.origin + ")"));
       } else {
         Observed o;
         o.landmarks_px = *r.landmarks_px;

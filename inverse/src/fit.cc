@@ -167,6 +167,10 @@ Expected<std::vector<PadPepSample>> SamplesFromTable(const CsvTable& t) {
       if (!v) return Error{where + ": " + table->header()[pad_cols[k]] + ": " + v.error().message};
       s.pad[k] = *v;
     }
+    // An absurd PAD (1e300) would only surface later as "rank 0" in the fit.
+    if (!s.pad.InUnitBox())
+      return Error{where + ": P, A, D must lie in [-1, 1], got " + table->At(r, *cp) + ", " +
+                   table->At(r, *ca) + ", " + table->At(r, *cd)};
     for (int i = 0; i < kPepCount; ++i) {
       auto v = ParseDouble(table->At(r, pep_cols[i]));
       if (!v) return Error{where + ": PEP " + std::string(Info(PepAt(i)).code) + ": " + v.error().message};

@@ -1,6 +1,7 @@
 #include "padface/inverse/pep_rows.h"
 
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <string>
 
@@ -41,6 +42,9 @@ Expected<PepRows> ParsePepRows(const CsvTable& table) {
       if (value_col[Index(*id)]) return dup("PEP " + std::string(Info(*id).code));
       value_col[Index(*id)] = c;
       out.pep_columns.push_back(*id);
+    } else if (!name.empty() && std::isdigit(static_cast<unsigned char>(name[0]))) {
+      return Error{origin + ": header: column " + std::to_string(c + 1) + " '" + name +
+                   "' is not a PEP code (expected 1.1L, 1.1R, ..., 4.2)"};
     }
   }
   if (out.pep_columns.empty()) {
@@ -71,8 +75,7 @@ Expected<PepRows> ParsePepRows(const CsvTable& table) {
     if (time_col) {
       auto v = ParseDouble(table.At(r, *time_col));
       if (!v)
-        return fail(*time_col,
-                    "timestamp must be a number of seconds, got '" + table.At(r, *time_col) + "'");
+        return fail(*time_col, "timestamp must be a number of seconds: " + v.error().message);
       row.timestamp_s = *v;
     }
     if (track_col) {
@@ -91,7 +94,7 @@ Expected<PepRows> ParsePepRows(const CsvTable& table) {
       const std::string& cell = table.At(r, *value_col[i]);
       if (cell.empty()) continue;  // missing
       auto v = ParseDouble(cell);
-      if (!v) return fail(*value_col[i], "PEP value must be a number, got '" + cell + "'");
+      if (!v) return fail(*value_col[i], "PEP value must be a number: " + v.error().message);
       if (!(std::abs(*v) <= 1.0)) {
         return fail(*value_col[i], "PEP value must be in [-1, 1], got " + cell);
       }
@@ -99,7 +102,7 @@ Expected<PepRows> ParsePepRows(const CsvTable& table) {
       if (conf_col[i]) {
         const std::string& cc = table.At(r, *conf_col[i]);
         auto c = ParseDouble(cc);
-        if (!c) return fail(*conf_col[i], "confidence must be a number, got '" + cc + "'");
+        if (!c) return fail(*conf_col[i], "confidence must be a number: " + c.error().message);
         if (!(*c >= 0.0 && *c <= 1.0)) {
           return fail(*conf_col[i], "confidence must be in [0, 1], got " + cc);
         }

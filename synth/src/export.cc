@@ -4,8 +4,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <sys/stat.h>
+
 #include <cstdio>
 #include <filesystem>
+
+#include "padface/capture/video_check.h"
 
 namespace padface {
 
@@ -14,19 +18,7 @@ Status WritePng(const std::string& path, const cv::Mat& bgr) {
   std::vector<unsigned char> buf;
   if (!cv::imencode(".png", bgr, buf, {cv::IMWRITE_PNG_COMPRESSION, 6}))
     return Error{"PNG encoding failed for " + path};
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) return Error{"cannot write " + tmp};
-  const bool ok = std::fwrite(buf.data(), 1, buf.size(), f) == buf.size();
-  std::fclose(f);
-  std::error_code ec;
-  if (!ok) {
-    std::filesystem::remove(tmp, ec);
-    return Error{"short write to " + tmp};
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return Error{"cannot rename " + tmp + " to " + path + ": " + ec.message()};
-  return Status::Ok();
+  return WriteFileAtomic(path, std::string(buf.begin(), buf.end()));
 }
 
 Expected<cv::Mat> ComposeSheet(const std::vector<SheetCell>& cells, int columns,
@@ -78,9 +70,13 @@ Expected<VideoExporter> VideoExporter::Open(const std::string& path, int width, 
   if (ext == ".mp4" || ext == ".m4v" || ext == ".mov") fourcc = cv::VideoWriter::fourcc('m', 'p', '4', 'v');
   else if (ext == ".avi") fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
   else return Error{"unsupported video extension '" + ext + "' (use .mp4 or .avi)"};
+  auto out = AtomicOutput::Begin(path);
+  if (!out) return out.error();
   VideoExporter v;
-  v.writer_ = std::make_unique<cv::VideoWriter>(path, fourcc, fps, cv::Size(width, height), true);
-  if (!v.writer_->isOpened()) return Error{"cannot open video writer for " + path};
+  v.output_ = std::make_unique<AtomicOutput>(std::move(*out));
+  v.writer_ = std::make_unique<cv::VideoWriter>(v.output_->write_path(), cv::CAP_FFMPEG, fourcc,
+                                                fps, cv::Size(width, height), true);
+  if (!v.writer_->isOpened()) return Error{path + ": cannot open a video writer"};
   v.path_ = path;
   v.width_ = width;
   v.height_ = height;
@@ -97,11 +93,19 @@ Status VideoExporter::Add(const cv::Mat& bgr) {
 }
 
 Status VideoExporter::Close() {
-  if (writer_) {
-    writer_->release();
-    writer_.reset();
+  if (!writer_) return Status::Ok();
+  writer_->release();
+  writer_.reset();
+  struct stat st;
+  const bool regular =
+      ::stat(output_->write_path().c_str(), &st) == 0 && S_ISREG(st.st_mode);
+  if (regular) {
+    if (Status s = VerifyVideoFile(output_->write_path(), path_, frames_); !s) {
+      output_->Abort();
+      return s;
+    }
   }
-  return Status::Ok();
+  return output_->Commit();
 }
 
 }  // namespace padface

@@ -19,6 +19,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -71,7 +72,22 @@ Expected<std::unique_ptr<FrameSource>> OpenFrameSource(const std::string& path,
 Expected<std::unique_ptr<FrameSource>> OpenImageList(const std::vector<std::string>& paths,
                                                      const SourceOptions& options = {});
 
+// The decoded-size limit: an image or video frame is refused before it is
+// decoded (allocated) when its header claims more pixels or a longer side.
+inline constexpr long kMaxImagePixels = 40L * 1000 * 1000;  // 40 megapixels
+inline constexpr int kMaxImageSide = 16384;
+
+// The width and height an image file's header claims (PNG, JPEG, BMP, PNM),
+// from its first bytes (4 KB suffice for PNG, BMP and PNM; JPEG may need
+// more); nullopt for other formats or a header that cannot be read.
+struct ImageSize {
+  long width = 0, height = 0;
+};
+std::optional<ImageSize> PeekImageSize(std::string_view bytes);
+
 // Reads one image as 8-bit BGR (grey and 16-bit images are converted).
+// Refuses an image whose header claims more than kMaxImagePixels (or a side
+// longer than kMaxImageSide) before decoding it.
 Expected<cv::Mat> ReadImageBgr(const std::string& path);
 
 }  // namespace padface

@@ -1,6 +1,8 @@
 #pragma once
 // A small CSV table: a header row naming the columns, then data rows.
-// Fields may be double-quoted ("a,b" and "" for a quote). Used for every
+// Fields may be double-quoted ("a,b", "" for a quote, line breaks inside).
+// Records end in LF, CRLF or CR; a leading UTF-8 byte order mark is skipped;
+// blank lines and lines starting with '#' are skipped. Used for every
 // tabular file padface reads (PAD/PEP rows, image lists, ratings).
 
 #include <optional>
@@ -24,6 +26,10 @@ class CsvTable {
   const std::string& At(size_t row, size_t col) const { return rows_[row][col]; }
   // Line number in the file of data row `row` (for messages).
   size_t LineOf(size_t row) const { return lines_[row]; }
+  // "FILE:LINE: column N 'NAME'", for messages about one cell.
+  std::string Where(size_t row, size_t col) const;
+  // The cell as a finite number; fails naming file, line and column.
+  Expected<double> Number(size_t row, size_t col) const;
   const std::string& origin() const { return origin_; }
 
  private:
@@ -33,7 +39,7 @@ class CsvTable {
   std::vector<size_t> lines_;
 };
 
-// Quotes a field if it holds a comma, quote or newline.
+// Quotes a field if it holds a comma, quote, line break or edge whitespace.
 std::string CsvField(const std::string& field);
 
 }  // namespace padface

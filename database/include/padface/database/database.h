@@ -40,6 +40,7 @@ struct DbEntry {
   std::string expression;  // category as given; NE (or "neutral") = neutral
   std::optional<std::array<double, kRatedEmotions>> ratings;  // HAP SAD SUR ANG DIS FEA, 1..5
   std::optional<Pad> pad;  // a given PAD label (questionnaire path); overrides ratings
+  std::string origin;      // "list.csv:LINE" where it was listed, for messages
 };
 
 // JAFFE: `dir` is the JAFFE folder (holding images/ and

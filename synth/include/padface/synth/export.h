@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "padface/core/io.h"
 #include "padface/core/status.h"
 
 namespace padface {
@@ -27,18 +28,23 @@ Expected<cv::Mat> ComposeSheet(const std::vector<SheetCell>& cells, int columns,
                                const std::string& heading);
 
 // Writes BGR8 frames of one size to a video file (codec from the extension:
-// .mp4 -> mp4v, .avi -> MJPG).
+// .mp4 -> mp4v, .avi -> MJPG). The frames go to a temporary file beside the
+// path; Close() finishes the container, checks the file decodes and holds
+// every frame (a full disk is an error, not a broken file) and renames it
+// over the path, so an existing file is only replaced by a complete one.
+// Destroyed without Close() (an error) the partial file is removed.
 class VideoExporter {
  public:
   static Expected<VideoExporter> Open(const std::string& path, int width, int height, double fps);
   Status Add(const cv::Mat& bgr);
-  // Finishes the file; also done by the destructor.
+  // Finishes, checks and renames the file (above). Requires frames() > 0.
   Status Close();
   int frames() const { return frames_; }
 
  private:
   VideoExporter() = default;
   std::unique_ptr<cv::VideoWriter> writer_;
+  std::unique_ptr<AtomicOutput> output_;
   std::string path_;
   int width_ = 0, height_ = 0, frames_ = 0;
 };
