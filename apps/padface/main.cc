@@ -26,6 +26,8 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.h"
+#include "number_options.h"
+#include "padface/core/io.h"
 
 namespace {
 
@@ -112,6 +114,7 @@ int main(int argc, char** argv) {
     return kExitOk;
   }
 #endif
+  RequireFiniteFloats(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -133,6 +136,10 @@ int main(int argc, char** argv) {
     std::cerr << "run 'padface --help' for usage\n";
     return kExitUsage;
   }
-  std::fflush(stdout);
+  // A full disk or a closed pipe on stdout is a failure, not a silent loss.
+  if (padface::Status st = padface::FlushStdout(); !st) {
+    std::cerr << "padface: " << st.error().message << "\n";
+    return rc == kExitOk ? kExitFailure : rc;
+  }
   return rc;
 }
