@@ -3,15 +3,22 @@
 // paced at the clip's real rate) to the avatar drawn for it in the window
 // (median, p95), plus the frames dropped by newest-wins. Runs the real
 // window loop; without a display it re-runs itself under xvfb-run. Also the
-// no-display path (every frame, EGL, side-by-side video) for comparison.
+// no-display path (every frame, EGL, side-by-side video) for comparison. The
+// window runs twice: as the machine is, and "under load" with one core kept
+// busy by a child process this benchmark starts (a spinning loop), as on a
+// user's laptop that is doing something else.
 // Usage: padface_bench_live [CLIP] [SECONDS]   (default: the data root's
 //        videos/clips/WolfgangLanger_Pexels.mp4, resized to 640x480; 10 s)
 #include <fmt/core.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <string>
@@ -43,6 +50,29 @@ std::string Make640x480(const std::string& clip, int max_frames) {
   }
   return out;
 }
+
+// A child process spinning on one core until the returned guard ends it.
+class BusyCore {
+ public:
+  BusyCore() {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      volatile unsigned long x = 0;
+      for (;;) x = x + 1;
+    }
+  }
+  ~BusyCore() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  BusyCore(const BusyCore&) = delete;
+  BusyCore& operator=(const BusyCore&) = delete;
+
+ private:
+  pid_t pid_ = -1;
+};
 
 void Print(const char* what, const LiveStats& s) {
   fmt::print(
@@ -85,20 +115,31 @@ int main(int argc, char** argv) {
   LiveOptions o;
   o.input.file = src;
   o.seconds = seconds;
-  // The window with its default light avatar mesh, then with the full one.
-  for (const bool full : {false, true}) {
+  // The window with its default light avatar mesh, then under load, then
+  // with the full mesh.
+  for (const int row : {0, 1, 2}) {
+    const bool full = row == 2, loaded = row == 1;
     o.full_avatar = full;
-    const char* what =
-        full ? "window, full avatar mesh (--full-avatar)" : "window (GLFW, 3 threads, paced)";
+    const char* what = full     ? "window, full avatar mesh (--full-avatar)"
+                       : loaded ? "window under load (one core kept busy by another process)"
+                                : "window (GLFW, 3 threads, paced)";
+    std::optional<BusyCore> busy;
+    if (loaded) busy.emplace();
     auto w = RunLive(o, templates, model);
+    busy.reset();
     if (!w) {
       fmt::print(stderr, "bench_live: {}: {}\n", what, w.error().message);
       return 1;
     }
     Print(what, *w);
-    fmt::print("{}: per drawn frame: avatar {:.1f} ms, panels + window {:.1f} ms (medians)\n", what,
-               w->avatar_ms_median, w->present_ms_median);
-    if (!full) fmt::print("window: GL {}\n", w->gl);
+    fmt::print(
+        "{}: per drawn frame: avatar {:.1f} ms (of which mesh deformation {:.1f} ms), panels + "
+        "window {:.1f} ms (medians); avatar level of detail at the end {} ({}), {} unchanged "
+        "avatars not redrawn\n",
+        what, w->avatar_ms_median, w->deform_ms_median, w->present_ms_median, w->avatar_level,
+        w->avatar_detail, w->avatar_redraws_skipped);
+    if (row == 0) fmt::print("window: GL {}\n", w->gl);
+    std::fflush(stdout);
   }
   o.full_avatar = false;
   o.headless = true;

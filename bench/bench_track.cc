@@ -30,6 +30,7 @@
 #include "frame_pipeline.h"
 #include "padface/capture/frame_source.h"
 #include "padface/tracking/face_analyzer.h"
+#include "padface/tracking/shape_model.h"
 
 namespace {
 
@@ -110,15 +111,29 @@ int main(int argc, char** argv) {
                 Seconds(t_start, Clock::now()));
   }
   {
-    const auto t0 = Clock::now();
-    auto t2 = FaceTracker::Create();
-    std::printf("loading the 68-point shape model alone: %.3f s\n", Seconds(t0, Clock::now()));
+    // The analyzer above took the process-wide model (ShapeModel::Shared);
+    // these load it again on their own: from the cache, and from the .dat
+    // parsed by dlib (what every tracker did before the cache).
+    auto cached = ShapeModel::Load(kDefaultShapeModelPath, DefaultShapeCacheDir());
+    auto parsed = ShapeModel::Load(kDefaultShapeModelPath, "");
+    if (!cached || !parsed) {
+      std::fprintf(stderr, "bench_track: %s\n",
+                   (cached ? parsed.error() : cached.error()).message.c_str());
+      return 1;
+    }
+    std::printf("loading the 68-point shape model alone: %.3f s from its cache (%s, %s), %.3f s "
+                "from the .dat parsed by dlib\n",
+                (*cached)->load_info().seconds, ShapeModelSourceName((*cached)->load_info().source),
+                (*cached)->load_info().cache_path.c_str(), (*parsed)->load_info().seconds);
   }
   // The floor predicts on the frame directly (no resampling), the cheapest
   // possible call of the shape predictor.
   TrackerOptions direct;
   direct.direct_min_box_px = 0;
   auto floor_tracker = FaceTracker::Create(direct);
+  // The same one prediction on the resampled crop the tracker uses for faces
+  // narrower than direct_min_box_px (warpAffine to a 384 px square).
+  auto crop_tracker = FaceTracker::Create();
   auto tracker = FaceTracker::Create();
   cv::Mat gray;
   // The floor's fixed box: the first frame's detection.
@@ -144,8 +159,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   const int rounds = 3;
-  double best[6] = {1e9, 1e9, 1e9, 1e9, 1e9, 1e9};
-  int counts[6] = {0, 0, 0, 0, 0, 0};
+  double best[7] = {1e9, 1e9, 1e9, 1e9, 1e9, 1e9, 1e9};
+  int counts[7] = {0, 0, 0, 0, 0, 0, 0};
   size_t csv_bytes = 0;
   for (int round = 0; round < rounds; ++round) {
     best[0] = std::min(best[0], time_once(frames_written, [&](const Frame&) {}, &counts[0]));
@@ -171,10 +186,14 @@ int main(int argc, char** argv) {
       auto p = pipeline->Process(f);
       if (p) csv_bytes += app::PadCsvRow(f, *p).size();
     }, &counts[5]));
+    best[6] = std::min(best[6], time_once(frames_written, [&](const Frame& f) {
+      cv::cvtColor(f.image_bgr, gray, cv::COLOR_BGR2GRAY);
+      (void)crop_tracker->FitLandmarks(gray, box, 0.0);
+    }, &counts[6]));
   }
-  const char* names[6] = {"decode", "floor", "naive", "tracker", "track", "analyze"};
+  const char* names[7] = {"decode", "floor", "naive", "tracker", "track", "analyze", "floor_rs"};
   std::printf("throughput (one core, best of %d interleaved rounds):\n", rounds);
-  for (int k = 0; k < 6; ++k) {
+  for (int k = 0; k < 7; ++k) {
     std::printf("  %-8s %4d frames  %7.2f ms/frame  %7.1f fps\n", names[k], counts[k], 1000 * best[k], 1 / best[k]);
   }
   const double decode = 1 / best[0], floor = 1 / best[1], naive = 1 / best[2], trk = 1 / best[3],
@@ -183,6 +202,13 @@ int main(int argc, char** argv) {
               "tracker / naive = %.1fx; floor / tracker = %.2fx; naive / floor = %.1fx (the ceiling of "
               "track / naive); decode alone %.1f fps\n",
               track / naive, floor / track, trk / naive, floor / trk, floor / naive, decode);
+  std::printf("where tracker's time over the floor goes (ms/frame): resampling the face to the "
+              "predictor's crop %.2f (floor_rs - floor; face %.0f px wide, direct above %.0f px), "
+              "the rest of FaceTracker::Track (thumbnail, box, verification every %d frames, grey "
+              "conversion of the BGR frame) %.2f; tracker / floor = %.2fx\n",
+              1000 * (best[6] - best[1]), box.width, TrackerOptions().direct_min_box_px,
+              TrackerOptions().verify_interval_frames, 1000 * (best[3] - best[6]),
+              best[3] / best[1]);
   std::printf("analyze end to end (decode, track, PEPs, PAD with sigmas, CSV row): %.1f fps; the PAD "
               "inverse and the row add %.2f ms/frame to track (%zu CSV bytes formatted)\n",
               1 / best[5], 1000 * (best[5] - best[4]), csv_bytes);
@@ -206,7 +232,7 @@ int main(int argc, char** argv) {
   const double rss1 = PeakRssMb();
   for (int k = 0; k < 3; ++k) pass();
   const double rss4 = PeakRssMb();
-  std::printf("peak resident memory (this process holds 5 shape models, ~100 MB each): %.1f MB after 1 "
+  std::printf("peak resident memory (one shape model shared by this process's 5 trackers): %.1f MB after 1 "
               "pass (%d frames), %.1f MB after 4 passes (%d frames): growth %.1f MB\n",
               rss1, frames_written, rss4, idx, rss4 - rss1);
   std::filesystem::remove(tmp);

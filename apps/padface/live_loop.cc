@@ -31,15 +31,50 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The window's avatar is rendered at this size and scaled up to its panel:
-// llvmpipe's render + readback time grows with the pixels (about 76 ms at
-// 640x480 with 4x MSAA on the 2-core machine).
-constexpr int kAvatarRenderWidth = 400;
-constexpr int kAvatarRenderHeight = 300;
+// The window's avatar: levels of detail, each a head grid and a render size
+// (scaled up to the panel). llvmpipe's draw + readback time grows with the
+// vertices and the pixels (about 76 ms at 640x480 with 4x MSAA on the 2-core
+// machine, several times that when another process keeps a core busy). The
+// level starts at 0 and steps down while the recent draws exceed
+// kAvatarBudgetMs, back up when they take less than a third of it.
+// Level 0's grid is the lighter 128 x 90 one (11k vertices), or AvatarOptions'
+// full one with LiveOptions::full_avatar; the coarsest is Avatar's minimum.
+struct AvatarDetail {
+  int columns, rows;  // head grid (0: AvatarOptions' full grid)
+  cv::Size size;      // render size
+};
+constexpr int kAvatarLevels = 3;
+const AvatarDetail kAvatarDetail[kAvatarLevels] = {
+    {128, 90, {400, 300}}, {96, 80, {320, 240}}, {96, 80, {240, 180}}};
+const AvatarDetail kFullAvatarDetail[kAvatarLevels] = {
+    {0, 0, {400, 300}}, {128, 90, {320, 240}}, {96, 80, {240, 180}}};
+constexpr double kAvatarBudgetMs = 30;
 constexpr int kAvatarSamples = 2;  // MSAA
-// The window's lighter head grid (LiveOptions::full_avatar false).
-constexpr int kLiveAvatarColumns = 128;
-constexpr int kLiveAvatarRows = 90;
+
+// One level of detail's avatar, renderer and frame, built when first used
+// (the GL context must be current).
+struct AvatarLevel {
+  std::unique_ptr<Avatar> avatar;
+  std::optional<Renderer> renderer;
+  AvatarFrame frame;
+};
+Status BuildAvatarLevel(const AvatarDetail& d, AvatarLevel* level) {
+  AvatarOptions ao;
+  if (d.columns > 0) {
+    ao.columns = d.columns;
+    ao.rows = d.rows;
+  }
+  auto avatar = Avatar::Build(ao);
+  if (!avatar) return avatar.error();
+  level->avatar = std::make_unique<Avatar>(std::move(*avatar));
+  RenderOptions ro;
+  ro.samples = kAvatarSamples;
+  auto renderer = Renderer::Create(*level->avatar, ro);
+  if (!renderer) return renderer.error();
+  level->renderer.emplace(std::move(*renderer));
+  level->frame = level->avatar->NeutralFrame();
+  return Status::Ok();
+}
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
@@ -106,6 +141,35 @@ void Percentiles(std::vector<double> v, LiveStats* s) {
   s->latency_median_ms = v[v.size() / 2];
   s->latency_p95_ms =
       v[std::min(v.size() - 1, static_cast<size_t>(std::ceil(0.95 * v.size())) - 1)];
+}
+
+// Chooses the avatar's render size (an index into kAvatarRenderSizes) from
+// the draw times of the current level: down one level when the median of the
+// last 5 exceeds the budget, up one when it is under a third of it (the
+// larger size then costs ~1.8x more pixels, still within budget).
+class AvatarLevelOfDetail {
+ public:
+  int level() const { return level_; }
+  void Add(double ms) {
+    recent_.push_back(ms);
+    if (recent_.size() < 5) return;
+    const double m = Median(recent_);
+    recent_.clear();
+    if (m > kAvatarBudgetMs && level_ + 1 < kAvatarLevels) ++level_;
+    else if (m < kAvatarBudgetMs / 3 && level_ > 0) --level_;
+  }
+
+ private:
+  int level_ = 0;
+  std::vector<double> recent_;
+};
+
+// The avatar drawn from these FAPs and pose looks the same.
+bool SameAvatar(const Faps& a, const AvatarPose& pa, const Faps& b, const AvatarPose& pb) {
+  for (int n = 1; n <= kFapCount; ++n) {
+    if (a[n] != b[n]) return false;
+  }
+  return pa.yaw_deg == pb.yaw_deg && pa.pitch_deg == pb.pitch_deg && pa.roll_deg == pb.roll_deg;
 }
 
 Expected<FramePipeline> MakePipeline(const LiveOptions& o, const PepFapTemplates& templates,
@@ -362,17 +426,9 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
   LiveStats stats;
   stats.windowed = true;
   stats.gl = win->Describe();
-  AvatarOptions avatar_options;
-  if (!o.full_avatar) {
-    avatar_options.columns = kLiveAvatarColumns;
-    avatar_options.rows = kLiveAvatarRows;
-  }
-  auto avatar = Avatar::Build(avatar_options);
-  if (!avatar) return avatar.error();
-  RenderOptions ro;
-  ro.samples = kAvatarSamples;
-  auto renderer = Renderer::Create(*avatar, ro);
-  if (!renderer) return renderer.error();
+  const AvatarDetail* detail = o.full_avatar ? kFullAvatarDetail : kAvatarDetail;
+  std::array<AvatarLevel, kAvatarLevels> levels;
+  if (Status st = BuildAvatarLevel(detail[0], &levels[0]); !st) return st.error();
   auto blit = WindowImage::Create();
   if (!blit) return blit.error();
   LiveSession session(o.session);
@@ -381,8 +437,10 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
   std::thread capture(CaptureLoop, std::cref(o), std::move(input), &sh);
   std::thread processing(ProcessLoop, std::cref(o), std::move(pipeline), &sh);
 
-  AvatarFrame avatar_frame = avatar->NeutralFrame();
-  std::vector<double> latencies, avatar_ms, present_ms;
+  AvatarLevelOfDetail lod;
+  // The last drawn avatar's inputs: an unchanged one is not drawn again.
+  std::optional<std::pair<Faps, AvatarPose>> drawn_inputs;
+  std::vector<double> latencies, avatar_ms, deform_ms, present_ms;
   std::deque<Clock::time_point> recent;  // draw times of the last second
   std::deque<double> recent_latency;
   std::optional<Processed> last;
@@ -421,19 +479,34 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
     if (r) {
       last = std::move(r);
       const FrameAnalysis& a = last->result.analysis;
-      avatar->Deform(PepsToFaps(templates, session.AvatarPeps(model, last->result.estimate.pad,
-                                                              MeasuredPeps(a))),
-                     &avatar_frame);
-      const Camera camera(
-          AvatarCamera(kAvatarRenderWidth, kAvatarRenderHeight, PoseOf(session, a)));
-      if (failure = renderer->Draw(avatar_frame, camera); !failure) break;
-      auto img = renderer->ReadImage();
-      if (!img) {
-        failure = img.error();
-        break;
+      const Faps faps = PepsToFaps(
+          templates, session.AvatarPeps(model, last->result.estimate.pad, MeasuredPeps(a)));
+      const AvatarPose pose = PoseOf(session, a);
+      const int k = lod.level();
+      const cv::Size size = detail[k].size;
+      if (!drawn_inputs || !SameAvatar(drawn_inputs->first, drawn_inputs->second, faps, pose) ||
+          avatar_img.size() != size) {
+        AvatarLevel& level = levels[k];
+        if (!level.avatar) {
+          if (failure = BuildAvatarLevel(detail[k], &level); !failure) break;
+        }
+        level.avatar->Deform(faps, &level.frame);
+        deform_ms.push_back(1e3 * Seconds(Clock::now() - t_avatar));
+        const Camera camera(AvatarCamera(size.width, size.height, pose));
+        if (failure = level.renderer->Draw(level.frame, camera); !failure) break;
+        auto img = level.renderer->ReadImage();
+        if (!img) {
+          failure = img.error();
+          break;
+        }
+        avatar_img = std::move(*img);
+        drawn_inputs.emplace(faps, pose);
+        const double ms = 1e3 * Seconds(Clock::now() - t_avatar);
+        avatar_ms.push_back(ms);
+        lod.Add(ms);
+      } else {
+        ++stats.avatar_redraws_skipped;
       }
-      avatar_img = std::move(*img);
-      avatar_ms.push_back(1e3 * Seconds(Clock::now() - t_avatar));
     }
     const auto t_present = Clock::now();
     LiveView v;
@@ -486,7 +559,7 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
     // The last window frame, drawn again and read back from the window.
     failure = blit->Show(composite, win->framebuffer_width(), win->framebuffer_height());
     if (failure) {
-      auto shot = renderer->ReadDefault(win->framebuffer_width(), win->framebuffer_height());
+      auto shot = levels[0].renderer->ReadDefault(win->framebuffer_width(), win->framebuffer_height());
       if (!shot) {
         failure = shot.error();
       } else {
@@ -503,6 +576,15 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
   stats.recordings = sh.recordings;
   stats.fps = stats.drawn / std::max(1e-9, stats.wall_s);
   stats.avatar_ms_median = Median(avatar_ms);
+  stats.avatar_level = lod.level();
+  {
+    const AvatarDetail& d = detail[lod.level()];
+    stats.avatar_detail = fmt::format("{}, rendered at {}x{}",
+                                      d.columns > 0 ? fmt::format("{}x{} head grid", d.columns, d.rows)
+                                                    : std::string("full head grid"),
+                                      d.size.width, d.size.height);
+  }
+  stats.deform_ms_median = Median(deform_ms);
   stats.present_ms_median = Median(present_ms);
   Percentiles(std::move(latencies), &stats);
   if (!sh.error.empty()) return Error{sh.error};

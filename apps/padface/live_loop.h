@@ -42,7 +42,9 @@ struct LiveOptions {
   double calibration_s = 2.0;           // n: neutral calibration window, seconds
   // The window's avatar mesh: the full head grid (AvatarOptions' 248 x 176,
   // 44k vertices), else a 128 x 90 grid (11k vertices) that llvmpipe draws
-  // about 2.5x faster; the FDPs stay exact either way.
+  // about 2.5x faster; the FDPs stay exact either way. While the draw is slow
+  // (a busy machine) the window steps down to coarser grids and smaller
+  // render sizes (levels of detail, live_loop.cc).
   bool full_avatar = false;
   const std::atomic<bool>* interrupted = nullptr;  // when set (SIGINT): stop as with q
 };
@@ -63,6 +65,10 @@ struct LiveStats {
   double latency_p95_ms = std::numeric_limits<double>::quiet_NaN();
   double avatar_ms_median = std::numeric_limits<double>::quiet_NaN();   // deform+draw+read
   double present_ms_median = std::numeric_limits<double>::quiet_NaN();  // compose+show+swap
+  double deform_ms_median = std::numeric_limits<double>::quiet_NaN();   // of which deform (CPU)
+  int avatar_redraws_skipped = 0;  // results whose avatar was unchanged (not drawn again)
+  int avatar_level = 0;            // window: the avatar's level of detail at the end (0: finest)
+  std::string avatar_detail;       // ... described: head grid and render size
   std::vector<std::string> recordings;  // files recorded (each with its .json sidecar)
   std::string screenshot;
 };
