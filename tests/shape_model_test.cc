@@ -251,5 +251,30 @@ TEST(ShapeModel, SharedOncePerProcessAndUsedByManyThreadsAtOnce) {
   }
 }
 
+TEST(FaceDetectorCache, WrittenOnceThenReadBackAsTheSameDetector) {
+  TempDir dir;
+  const FaceDetectorLoadInfo decoded = LoadFaceDetector(dir.str());
+  EXPECT_FALSE(decoded.from_cache);
+  ASSERT_TRUE(fs::exists(decoded.cache_path)) << decoded.cache_path;
+  const FaceDetectorLoadInfo cached = LoadFaceDetector(dir.str());
+  EXPECT_TRUE(cached.from_cache);
+  EXPECT_EQ(cached.serialized, decoded.serialized) << "the cached detector differs from dlib's";
+  std::printf("face detector load: decoded by dlib %.3f s, from the cache %.3f s\n",
+              decoded.seconds, cached.seconds);
+  {  // damaged: decoded again and rewritten
+    std::fstream f(cached.cache_path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(cached.cache_path) / 2));
+    f.put('\x5a');
+  }
+  const FaceDetectorLoadInfo redone = LoadFaceDetector(dir.str());
+  EXPECT_FALSE(redone.from_cache);
+  EXPECT_EQ(redone.serialized, decoded.serialized);
+  EXPECT_TRUE(LoadFaceDetector(dir.str()).from_cache);
+  const FaceDetectorLoadInfo none = LoadFaceDetector("");
+  EXPECT_FALSE(none.from_cache);
+  EXPECT_TRUE(none.cache_path.empty());
+  EXPECT_EQ(none.serialized, decoded.serialized);
+}
+
 }  // namespace
 }  // namespace padface

@@ -4,12 +4,20 @@
 #include "padface/tracking/face_tracker.h"
 
 #include <dlib/image_processing/frontal_face_detector.h>
+#include <dlib/revision.h>
 #include <dlib/opencv/cv_image.h>
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
+#include "hash64.h"
+#include "padface/core/io.h"
 #include "padface/tracking/pep_measure.h"
 
 namespace padface {
@@ -427,6 +435,68 @@ struct FaceTracker::Impl {
 };
 
 namespace {
+
+// The detector cache: magic, then the 64-bit hash of the payload (dlib's
+// serialisation of the decoded detector).
+constexpr char kDetectorMagic[8] = {'P', 'A', 'D', 'F', 'H', 'O', 'G', '\n'};
+
+// dlib's frontal face detector, from the cache when it is valid, else
+// decoded from the compressed model compiled into dlib and cached.
+dlib::frontal_face_detector LoadDetector(const std::string& cache_dir, FaceDetectorLoadInfo* info) {
+  const auto t0 = std::chrono::steady_clock::now();
+  dlib::frontal_face_detector d;
+  info->cache_path = FaceDetectorCachePath(cache_dir);
+  info->from_cache = false;
+  std::string file;
+  if (!info->cache_path.empty()) {
+    std::ifstream in(info->cache_path, std::ios::binary);
+    file.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  if (file.size() > 16 && std::memcmp(file.data(), kDetectorMagic, 8) == 0) {
+    uint64_t want;
+    std::memcpy(&want, file.data() + 8, 8);
+    Hash64 h;
+    h.Update(reinterpret_cast<const unsigned char*>(file.data()) + 16, file.size() - 16);
+    if (h.Final() == want) {
+      try {
+        std::istringstream payload(file.substr(16));
+        dlib::deserialize(d, payload);
+        info->from_cache = true;
+      } catch (const std::exception&) {
+        info->from_cache = false;
+      }
+    }
+  }
+  if (!info->from_cache) {
+    d = dlib::get_frontal_face_detector();
+    if (!info->cache_path.empty()) {
+      std::ostringstream payload;
+      dlib::serialize(d, payload);
+      const std::string bytes = payload.str();
+      Hash64 h;
+      h.Update(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
+      const uint64_t hash = h.Final();
+      std::error_code ec;
+      std::filesystem::create_directories(cache_dir, ec);
+      // Best effort: without a cache the next process decodes again.
+      (void)WriteFileAtomic(info->cache_path, std::string(kDetectorMagic, 8) +
+                                                  std::string(reinterpret_cast<const char*>(&hash), 8) +
+                                                  bytes);
+    }
+  }
+  info->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return d;
+}
+
+// The process-wide detector the trackers copy (loaded by the first).
+const dlib::frontal_face_detector& SharedDetector() {
+  static const dlib::frontal_face_detector d = [] {
+    FaceDetectorLoadInfo info;
+    return LoadDetector(DefaultShapeCacheDir(), &info);
+  }();
+  return d;
+}
+
 Status CheckTrackerOptions(const TrackerOptions& options) {
   if (!(options.min_face_width_px > 0) || options.verify_interval_frames < 1 ||
       !(options.predict_box_px >= 64)) {
@@ -449,13 +519,10 @@ Expected<FaceTracker> FaceTracker::Create(const TrackerOptions& options,
                                           std::shared_ptr<const ShapeModel> model) {
   if (Status s = CheckTrackerOptions(options); !s.ok()) return s.error();
   PADFACE_CHECK(model != nullptr, "FaceTracker::Create needs a shape model");
-  // dlib builds its detector from an embedded serialised model; build it once
-  // per process and copy it (a copy is a few hundred KB of filters).
-  static const dlib::frontal_face_detector kDetector = dlib::get_frontal_face_detector();
   auto impl = std::make_unique<Impl>();
   impl->options = options;
   impl->model = std::move(model);
-  impl->detector = kDetector;
+  impl->detector = SharedDetector();  // a copy: a few hundred KB of filters
   return FaceTracker(std::move(impl));
 }
 
@@ -490,5 +557,23 @@ Landmarks68 FaceTracker::FitLandmarks(const cv::Mat& gray, const FaceBox& box,
 FaceBox FaceTracker::BoxFromLandmarks(const Landmarks68& l) const { return impl_->BoxFrom(l); }
 
 const TrackerOptions& FaceTracker::options() const { return impl_->options; }
+
+std::string FaceDetectorCachePath(const std::string& cache_dir) {
+  if (cache_dir.empty()) return "";
+  return (std::filesystem::path(cache_dir) /
+          ("frontal_face_detector-dlib" + std::to_string(DLIB_MAJOR_VERSION) + "." +
+           std::to_string(DLIB_MINOR_VERSION) + "." + std::to_string(DLIB_PATCH_VERSION) +
+           ".v1.padface-hog"))
+      .string();
+}
+
+FaceDetectorLoadInfo LoadFaceDetector(const std::string& cache_dir) {
+  FaceDetectorLoadInfo info;
+  const dlib::frontal_face_detector d = LoadDetector(cache_dir, &info);
+  std::ostringstream out;
+  dlib::serialize(d, out);
+  info.serialized = out.str();
+  return info;
+}
 
 }  // namespace padface

@@ -116,6 +116,24 @@ struct TrackResult {
   bool reanchored = false;        // refitted in a new detection while tracking
 };
 
+// dlib's HOG face detector is built from a compressed model compiled into
+// dlib (~0.5 s of entropy decoding per process). The decoded detector is
+// cached beside the shape model, in DefaultShapeCacheDir(), as
+// frontal_face_detector-dlib<version>.v1.padface-hog (dlib's serialisation
+// behind a magic and a hash of it; decoded again and rewritten when missing
+// or damaged). The first tracker of a process loads it; the others copy it.
+struct FaceDetectorLoadInfo {
+  bool from_cache = false;  // the cache was valid and used
+  std::string cache_path;   // empty: no cache directory
+  double seconds = 0;       // wall time of the load
+  std::string serialized;   // the detector in dlib's serialisation (equal bytes: equal detector)
+};
+// The cache file's path in `cache_dir` (empty for an empty `cache_dir`).
+std::string FaceDetectorCachePath(const std::string& cache_dir);
+// Loads the detector through `cache_dir` as the trackers do (for tests and
+// benchmarks; the trackers share one process-wide copy).
+FaceDetectorLoadInfo LoadFaceDetector(const std::string& cache_dir);
+
 class FaceTracker {
  public:
   // Uses the process-wide shape model of options.shape_model_path
