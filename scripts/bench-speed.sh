@@ -5,11 +5,12 @@
 # the per-frame floor, peak memory, the live window idle and under load, and
 # tracking against its floor.
 #
-#   scripts/bench-speed.sh [OLD_BUILD_DIR]
+#   scripts/bench-speed.sh [OLD_BUILD_DIR | OLD_REVISION]
 #
-# OLD_BUILD_DIR: a build of the revision to compare with (its
-# apps/padface/padface and bench/). Default: the merge-base with `main`,
-# exported to .bench-old/ and built there (ccache makes that quick).
+# The old side: a build directory of the revision to compare with (its
+# apps/padface/padface and bench/), or a revision, exported to .bench-old/
+# and built there (ccache makes that quick). Default: 0446bb5, main before
+# the speed work of issue 18.
 # The machine is shared and noisy: compare the old and new figures of one
 # run (ratios), not figures of different runs. Wall times are the best of a
 # few repetitions.
@@ -20,9 +21,9 @@ DATA=${PADFACE_DATA:-$ROOT/../shared/data}
 NEW=$ROOT/build
 cmake --build "$NEW" -j2 --target padface padface_bench_track padface_bench_live >/dev/null
 
-OLD=${1:-}
-if [ -z "$OLD" ]; then
-  REV=$(git merge-base HEAD main)
+OLD=${1:-0446bb5}
+if [ ! -d "$OLD" ]; then
+  REV=$(git rev-parse --verify "$OLD^{commit}")
   SRC=$ROOT/.bench-old
   if [ "$(cat "$SRC/.rev" 2>/dev/null)" != "$REV" ]; then
     rm -rf "$SRC" && mkdir -p "$SRC"
@@ -36,7 +37,7 @@ if [ -z "$OLD" ]; then
   OLD=$SRC/build
 fi
 OLD=$(cd "$OLD" && pwd)
-echo "old: $OLD ($(git -C "$ROOT" log -1 --format=%h "$(cat "$OLD/../.rev" 2>/dev/null || git merge-base HEAD main)"))"
+echo "old: $OLD$( [ -f "$OLD/../.rev" ] && echo " ($(git log -1 --format=%h "$(cat "$OLD/../.rev")"))")"
 echo "new: $NEW ($(git log -1 --format=%h)$(git diff --quiet || echo ', with uncommitted changes'))"
 echo "machine: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
 
@@ -53,15 +54,14 @@ best_wall() {
   local n=$1 best=""
   shift
   for _ in $(seq "$n"); do
-    local t0 t1
-    t0=$(date +%s.%N)
+    local t0=$EPOCHREALTIME
     "$@" >/dev/null 2>&1 || true
-    t1=$(date +%s.%N)
-    best=$(python3 -c "import sys; a=float(sys.argv[1])-float(sys.argv[2]); b=sys.argv[3]; print(f'{min(a, float(b)) if b else a:.3f}')" "$t1" "$t0" "$best")
+    best=$(awk -v a="$t0" -v b="$EPOCHREALTIME" -v m="$best" \
+      'BEGIN { d = b - a; if (m != "" && m < d) d = m; printf "%.3f", d }')
   done
   echo "$best"
 }
-ratio() { python3 -c "import sys; print(f'{float(sys.argv[1])/float(sys.argv[2]):.1f}')" "$1" "$2"; }
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", a / b }'; }
 
 echo
 echo "== light commands: wall time, best of 5 (target: well under 0.1 s)"
