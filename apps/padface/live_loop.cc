@@ -31,8 +31,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The window's avatar: levels of detail, each a head grid and a render size
-// (scaled up to the panel). llvmpipe's draw + readback time grows with the
+// The window's avatar: levels of detail, each a head grid, a render size
+// (scaled up to the panel) and MSAA samples. llvmpipe's draw + readback time grows with the
 // vertices and the pixels (about 76 ms at 640x480 with 4x MSAA on the 2-core
 // machine, several times that when another process keeps a core busy). The
 // level starts at 0 and steps down while the recent draws exceed
@@ -42,14 +42,14 @@ using Clock = std::chrono::steady_clock;
 struct AvatarDetail {
   int columns, rows;  // head grid (0: AvatarOptions' full grid)
   cv::Size size;      // render size
+  int samples;        // MSAA samples (1: off)
 };
 constexpr int kAvatarLevels = 3;
 const AvatarDetail kAvatarDetail[kAvatarLevels] = {
-    {128, 90, {400, 300}}, {96, 80, {320, 240}}, {96, 80, {240, 180}}};
+    {128, 90, {400, 300}, 2}, {96, 80, {320, 240}, 2}, {96, 80, {240, 180}, 1}};
 const AvatarDetail kFullAvatarDetail[kAvatarLevels] = {
-    {0, 0, {400, 300}}, {128, 90, {320, 240}}, {96, 80, {240, 180}}};
+    {0, 0, {400, 300}, 2}, {128, 90, {320, 240}, 2}, {96, 80, {240, 180}, 1}};
 constexpr double kAvatarBudgetMs = 30;
-constexpr int kAvatarSamples = 2;  // MSAA
 
 // One level of detail's avatar, renderer and frame, built when first used
 // (the GL context must be current).
@@ -68,7 +68,7 @@ Status BuildAvatarLevel(const AvatarDetail& d, AvatarLevel* level) {
   if (!avatar) return avatar.error();
   level->avatar = std::make_unique<Avatar>(std::move(*avatar));
   RenderOptions ro;
-  ro.samples = kAvatarSamples;
+  ro.samples = d.samples;
   auto renderer = Renderer::Create(*level->avatar, ro);
   if (!renderer) return renderer.error();
   level->renderer.emplace(std::move(*renderer));
@@ -579,10 +579,11 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
   stats.avatar_level = lod.level();
   {
     const AvatarDetail& d = detail[lod.level()];
-    stats.avatar_detail = fmt::format("{}, rendered at {}x{}",
-                                      d.columns > 0 ? fmt::format("{}x{} head grid", d.columns, d.rows)
-                                                    : std::string("full head grid"),
-                                      d.size.width, d.size.height);
+    stats.avatar_detail = fmt::format(
+        "{}, rendered at {}x{}, MSAA {}",
+        d.columns > 0 ? fmt::format("{}x{} head grid", d.columns, d.rows)
+                      : std::string("full head grid"),
+        d.size.width, d.size.height, d.samples);
   }
   stats.deform_ms_median = Median(deform_ms);
   stats.present_ms_median = Median(present_ms);
