@@ -21,7 +21,7 @@ const Avatar& TheAvatar() {
 }
 
 Faps HappyFaps() {
-  return PepsToFaps(DefaultPepFapTemplates(), PadToPeps(DefaultPadPepModel(), Pad{0.55, 0.24, 0.28}));
+  return AvatarFaps(DefaultPepFapTemplates(), PadToPeps(DefaultPadPepModel(), Pad{0.55, 0.24, 0.28}));
 }
 
 void BM_AvatarBuild(benchmark::State& state) {

@@ -37,18 +37,22 @@ echo
 echo "== padface analyze recordings/avatar_pad_track.mp4 (PAD track drawn on the avatar, read back)"
 "$PADFACE" analyze recordings/avatar_pad_track.mp4 -o "$OUT"
 echo
-echo "== mean estimated P per second vs the drawn track"
+echo "== mean estimated P per second vs the drawn track (stranger neutral)"
 awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "P") p = i }
          NR > 1 { s = int($2); sum[s] += $p; n[s]++ }
          END { for (k = 0; k < 10; k++) if (n[k]) printf "  t=%ds  estimated P %+.2f\n", k, sum[k] / n[k] }' \
   "$OUT/avatar_pad_track.pad.csv"
 echo "  drawn: neutral 0-1 s, happy (P +0.55) 2-3 s, angry (-0.40) 4-5 s, surprise (+0.34) 6-7 s, sad (-0.18) 8 s"
 echo
-echo "== padface render --sheet (the paper's Figure 8)"
+echo "== the closed loop: the recording read back with the avatar's own neutral (scripts/closed-loop.sh)"
+scripts/closed-loop.sh "$OUT/closed_loop" || true
+echo
+echo "== padface render --sheet (the paper's Figure 8) and --categories (the 7 JAFFE categories)"
 "$PADFACE" render --sheet -o "$OUT/sheet.png"
+"$PADFACE" render --categories -o "$OUT/categories.png"
 echo
 if [ -z "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ]; then
-  echo "outputs: $OUT/live.mp4 (the puppeteer without a display), $OUT/avatar_pad_track.pad.csv, $OUT/sheet.png"
+  echo "outputs: $OUT/live.mp4 (the puppeteer without a display), $OUT/avatar_pad_track.pad.csv, $OUT/sheet.png, $OUT/categories.png"
 else
-  echo "outputs: $OUT/avatar_pad_track.pad.csv, $OUT/sheet.png"
+  echo "outputs: $OUT/avatar_pad_track.pad.csv, $OUT/sheet.png, $OUT/categories.png"
 fi

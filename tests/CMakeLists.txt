@@ -77,6 +77,7 @@ gtest_discover_tests(padface_tracking_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES 
 # Avatar geometry (no GL): mesh, FAP deformation, landmark projection.
 add_executable(padface_synth_tests
   synth_avatar_test.cc
+  avatar_expression_test.cc
 )
 target_link_libraries(padface_synth_tests PRIVATE padface_synth padface_test_support)
 gtest_discover_tests(padface_synth_tests DISCOVERY_TIMEOUT 60)
@@ -112,6 +113,11 @@ add_test(NAME cli.render.trajectory_pad_and_pep
          COMMAND sh -c "printf 'time,P,A,D\\n0,0,0,0\\n0.4,0.55,0.24,0.28\\n' > ${_cli_dir}/pad.csv && printf 'time,3.1,1.1L,1.1R\\n0,0,0,0\\n0.3,0.8,1,1\\n' > ${_cli_dir}/pep.csv && $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/pad.csv --size 160x120 --fps 10 -o ${_cli_dir}/pad.mp4 && $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/pep.csv --size 160x120 --fps 10 -o ${_cli_dir}/pep.avi && test -s ${_cli_dir}/pad.mp4 && test -s ${_cli_dir}/pep.avi")
 add_test(NAME cli.render.bad_input_exit_codes
          COMMAND sh -c "$<TARGET_FILE:padface> render --size 10x10 -o ${_cli_dir}/x.png; test $? -eq 2 || exit 1; $<TARGET_FILE:padface> render --pep 3.1=2 -o ${_cli_dir}/x.png; test $? -eq 2 || exit 1; $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/missing.csv -o ${_cli_dir}/x.mp4; test $? -eq 1 || exit 1; printf 'time,Q\\n0,1\\n' > ${_cli_dir}/bad.csv; $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/bad.csv -o ${_cli_dir}/x.mp4; test $? -eq 1 || exit 1; $<TARGET_FILE:padface> render --emotion happy; test $? -eq 2")
+
+# issue 14: the categories sheet, --gain (good and bad), and --peps-of on an
+# avatar render (its own neutral given), writing the sheet and the parts.
+add_test(NAME cli.render.categories_gain_peps_of
+         COMMAND sh -c "set -e; P=$<TARGET_FILE:padface>; D=${_cli_dir}; $P render --categories --gain 1.2,mouth=1.1,1.3=2 -o $D/cats.png; test -s $D/cats.png; $P render -o $D/rest.png; $P render --emotion happy -o $D/happy.png; $P render --peps-of $D/happy.png --neutral $D/rest.png --parts -o $D/of.png > $D/of.txt; test -s $D/of.png; test -s $D/of.raw.png; test -s $D/of.clean.png; test -s $D/of.photo.png; grep -q 'estimated PAD +0' $D/of.txt; rc=0; $P render --gain 9 -o $D/x.png || rc=$?; test $rc -eq 2; rc=0; $P render --gain nose=1 -o $D/x.png 2> $D/err.txt || rc=$?; test $rc -eq 2; grep -q nose $D/err.txt; rc=0; $P render --peps-of $D/missing.png -o $D/x.png || rc=$?; test $rc -eq 1")
 
 # The avatar and the tracker agree: drawn PEPs are read back from the
 # avatar's projected landmarks.

@@ -153,15 +153,20 @@ TEST(RenderHeadless, MouthOpenPepChangesTheMouthRegionOnly) {
   EXPECT_GE(inside, kChangedInsideFraction);
 }
 
-TEST(RenderHeadless, BrowRaisePepChangesTheBrowRegionOnly) {
+TEST(RenderHeadless, BrowRaisePepChangesTheBrowAndForeheadOnly) {
   const CameraOptions co = Small();
   const cv::Mat n = Render(Faps{}, co);
   const cv::Mat b = Render(PepFaps({{PepId::k1_1L, 1.0}, {PepId::k1_1R, 1.0}}), co);
   const Landmarks68 lm = ProjectLandmarks(TheAvatar(), Faps{}, Camera(co));
-  const cv::Rect brows = BoxOf(lm, {17, 19, 21, 22, 24, 26, 37, 44}, 14);
+  cv::Rect brows = BoxOf(lm, {17, 19, 21, 22, 24, 26, 37, 44}, 14);
+  // The forehead lines of a brow raise (issue 14) lie above the brows, up to
+  // about twice the brow-to-eye distance.
+  const int up = static_cast<int>(2.0 * (lm[37].y - lm[19].y));
+  brows.y -= up;
+  brows.height += up;
   const auto [inside, count] = ChangedInside(n, b, brows);
-  std::printf("[ measured ] PEP 1.1L/R=1: %d changed pixels, %.3f inside the brow box\n", count,
-              inside);
+  std::printf("[ measured ] PEP 1.1L/R=1: %d changed pixels, %.3f inside the brow and forehead box\n",
+              count, inside);
   EXPECT_GT(count, 100);
   EXPECT_GE(inside, kChangedInsideFraction);
 }
@@ -215,10 +220,62 @@ CameraOptions GoldenCamera() {
 
 TEST(RenderGolden, Neutral) { ExpectMatchesGolden("neutral", Render(Faps{}, GoldenCamera())); }
 
-TEST(RenderGolden, HappyFromPad) {
-  const Faps f = PepsToFaps(DefaultPepFapTemplates(),
+TEST(RenderGolden, HappyFromPad) {  // the avatar's synthesis: resting face, secondaries, gain
+  const Faps f = AvatarFaps(DefaultPepFapTemplates(),
                             PadToPeps(DefaultPadPepModel(), Pad{0.55, 0.24, 0.28}));
   ExpectMatchesGolden("happy", Render(f, GoldenCamera()));
+}
+
+TEST(RenderGolden, RestingNeutral) {
+  ExpectMatchesGolden("neutral_rest", Render(AvatarFaps(DefaultPepFapTemplates(), Peps{}), GoldenCamera()));
+}
+
+// Shading that carries expression (issue 14): the crow's feet and the
+// nasolabial folds of a smile darken the skin beside the outer eye corners
+// and beside the mouth; the same frame drawn without its wrinkles is lighter
+// there and identical elsewhere (to MSAA noise).
+TEST(RenderHeadless, SmileWrinklesDarkenCrowsFeetAndNasolabialFolds) {
+  CameraOptions co = Small();
+  co.width = 480;
+  co.height = 360;
+  co.view_height_mm /= 2.0;
+  co.look_at_mm = Eigen::Vector3d(0, -25, 60);
+  const Camera camera(co);
+  Peps p;
+  p[PepId::k3_2] = 0.8;
+  const Faps f = AvatarFaps(DefaultPepFapTemplates(), p);
+  AvatarFrame frame = TheAvatar().NeutralFrame();
+  TheAvatar().Deform(f, &frame);
+  ASSERT_GT(frame.wrinkles[static_cast<int>(Wrinkle::kCrowsFeetL)], 0.2f);
+  AvatarFrame smooth = frame;
+  smooth.wrinkles.fill(0.f);
+  auto a = TheRenderer().Render(frame, camera);
+  auto b = TheRenderer().Render(smooth, camera);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const Landmarks68 lm = ProjectLandmarks(TheAvatar(), frame, camera);
+  cv::Mat ga, gb;
+  cv::cvtColor(*a, ga, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(*b, gb, cv::COLOR_BGR2GRAY);
+  const double eye_w = lm[45].x - lm[42].x;
+  auto mean_in = [](const cv::Mat& g, cv::Rect r) { return cv::mean(g(r & cv::Rect(0, 0, g.cols, g.rows)))[0]; };
+  // Beside the face's left outer eye corner (landmark 45, image right).
+  const cv::Rect crow(static_cast<int>(lm[45].x + 0.1 * eye_w), static_cast<int>(lm[45].y - 0.3 * eye_w),
+                      static_cast<int>(0.5 * eye_w), static_cast<int>(0.6 * eye_w));
+  // Between the nose wing and the mouth corner (landmarks 35 and 54).
+  const cv::Rect fold(static_cast<int>(lm[35].x), static_cast<int>(lm[35].y),
+                      std::max(4, static_cast<int>(lm[54].x - lm[35].x)), std::max(4, static_cast<int>(lm[54].y - lm[35].y)));
+  const double crow_drop = mean_in(gb, crow) - mean_in(ga, crow);
+  const double fold_drop = mean_in(gb, fold) - mean_in(ga, fold);
+  cv::Mat diff;
+  cv::absdiff(ga, gb, diff);
+  const cv::Rect forehead(static_cast<int>(lm[19].x), 0, static_cast<int>(lm[24].x - lm[19].x),
+                          std::max(4, static_cast<int>(lm[19].y) - 20));
+  const double forehead_change = cv::mean(diff(forehead))[0];
+  std::printf("[ measured ] smile wrinkles: crow's feet box %.1f levels darker, nasolabial box %.1f, forehead %.2f\n",
+              crow_drop, fold_drop, forehead_change);
+  EXPECT_GT(crow_drop, 1.0);
+  EXPECT_GT(fold_drop, 1.0);
+  EXPECT_LT(forehead_change, 0.2);  // no forehead lines with a smile
 }
 
 TEST(RenderGolden, MouthOpenAndLookLeft) {

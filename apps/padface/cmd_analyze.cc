@@ -68,6 +68,7 @@ struct AnalyzeOptions {
   bool force = false;
   int keyframes = 5;
   std::string resynth;       // output video; empty: none
+  std::string gain;          // --gain for the avatar of --resynth / --report
   PipelineOptions pipeline;  // --neutral, --no-temporal, --drift
   int jobs = 0;
   ModelPaths models;
@@ -223,7 +224,7 @@ Status WriteReport(const AnalyzeOptions& o, const std::string& input, AnalysisPa
     const Camera camera(co);
     for (size_t i = 0; i < keys.size(); ++i) {
       const KeyframeCandidate& k = keys[i];
-      auto img = hr->Render(PepsToFaps(templates, PadToPeps(model, k.pad)), camera);
+      auto img = hr->Render(AvatarFaps(templates, PadToPeps(model, k.pad)), camera);
       if (!img) return Error{"report: " + img.error().message};
       PageKeyframe pk;
       pk.frame = k.frame;
@@ -326,9 +327,10 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
       csv.flush();
       if (jsonl.is_open()) jsonl.flush();
     }
-    // The re-synthesised expression, for --fap and --resynth.
-    const Faps resynth_faps =
-        (o.fap || resynth_renderer) ? PepsToFaps(templates, PadToPeps(model, e.pad)) : Faps{};
+    // The re-synthesised expression: the MPEG-4 FAPs of Eq. 1 for --fap, the
+    // avatar's (resting face, secondaries, gain) for --resynth.
+    const Peps resynth_peps = PadToPeps(model, e.pad);
+    const Faps resynth_faps = o.fap ? PepsToFaps(templates, resynth_peps) : Faps{};
     if (o.fap) {
       FapFrame ff;
       ff.number = f.index;
@@ -336,7 +338,7 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
       fap.frames.push_back(ff);
     }
     if (resynth_renderer) {
-      auto img = resynth_renderer->Render(resynth_faps, *resynth_camera);
+      auto img = resynth_renderer->Render(AvatarFaps(templates, resynth_peps), *resynth_camera);
       if (!img) {
         s.error = "--resynth: " + img.error().message;
         break;
@@ -500,6 +502,10 @@ int RunAnalyze(const AnalyzeOptions& options) {
               << "\n";
     return kExitFailure;
   }
+  if (Status g = ApplyGain(o.gain, &*templates); !g) {
+    std::cerr << "padface analyze: " << g.error().message << "\n";
+    return kExitUsage;
+  }
   std::error_code ec;
   std::filesystem::create_directories(o.output_dir, ec);
   if (ec) {
@@ -606,6 +612,8 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
       "--resynth", o->resynth,
       "video (.mp4/.avi) of the input | its landmarks | the avatar at the estimated PAD "
       "(one input)");
+  sub->add_option("--gain", o->gain,
+                  "avatar expressiveness gain for --resynth / --report (as padface render --gain)");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
   sub->add_option("-j,--jobs", o->jobs, "inputs analysed in parallel (default: cores)");
   AddModelOptions(sub, &o->models);

@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "padface/synth/forward.h"
 #include "live_loop.h"
 #include "model_options.h"
 
@@ -26,6 +27,7 @@ void OnSignal(int) { g_interrupted = true; }
 struct LiveCmdOptions {
   LiveOptions live;
   std::string mode = "clean";
+  std::string gain;  // --gain (empty: the template file's)
   ModelPaths models;
 };
 
@@ -48,6 +50,10 @@ int RunLiveCommand(LiveCmdOptions& c) {
     std::cerr << "padface live: " << (templates ? model.error() : templates.error()).message
               << "\n";
     return kExitFailure;
+  }
+  if (Status g = ApplyGain(c.gain, &*templates); !g) {
+    std::cerr << "padface live: " << g.error().message << "\n";
+    return kExitUsage;
   }
   // Ctrl-C ends like q: recordings closed, screenshot and figures written.
   o.interrupted = &g_interrupted;
@@ -103,6 +109,7 @@ void AddLiveCommand(CLI::App& app, int* rc) {
                   "blend")
       ->capture_default_str();
   sub->add_flag("--mirror", o.session.mirror, "the avatar as the user's mirror image");
+  sub->add_option("--gain", c->gain, "avatar expressiveness gain (as padface render --gain)");
   sub->add_option("--neutral", o.neutral, "neutral image(s) of the person");
   sub->add_option("--seconds", o.seconds, "stop after this many seconds")
       ->check(CLI::NonNegativeNumber);

@@ -9,6 +9,13 @@
 //                            [-1, 1], the others 0
 // Frames are rendered at --fps from the first to the last time, the PEPs
 // linearly interpolated between key frames (in PEP space, also for PAD rows).
+//
+// Every face goes through the avatar's expression synthesis (AvatarFaps:
+// the template file's resting face, secondary FAPs and gain; --gain
+// overrides the gain), except --fap, which draws the FAPs given as they are.
+// --peps-of IMAGE measures a photo (tracker, PEPs, PAD) and shows it beside
+// the avatar driven by its measured PEPs (raw) and by its estimated PAD
+// (clean).
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -22,6 +29,8 @@
 
 #include "commands.h"
 #include "model_options.h"
+#include "frame_pipeline.h"
+#include "padface/capture/frame_source.h"
 #include "padface/core/csv.h"
 #include "padface/core/emotion_words.h"
 #include "padface/core/text.h"
@@ -46,7 +55,27 @@ struct RenderCmdOptions {
   bool window = false;
   double seconds = 0.0;  // window: close after this long (0: when closed)
   bool landmarks = false;
+  std::string gain;                  // --gain (empty: the template file's)
+  bool categories = false;           // --categories: the 7 JAFFE category PADs
+  std::string peps_of;               // --peps-of IMAGE
+  std::vector<std::string> neutral;  // --neutral IMG... (with --peps-of)
+  double at = -1.0;                  // --at SECONDS: the video frame for --peps-of (< 0: middle)
+  bool parts = false;                // --parts: also STEM.photo.png, STEM.raw.png, STEM.clean.png
   ModelPaths models;
+};
+
+// The seven JAFFE expression categories at their PAD (DESIGN.md, paper
+// Table 6 category means), in the order of the contact sheet.
+struct CategoryPad {
+  const char* code;
+  const char* name;
+  Pad pad;
+};
+constexpr CategoryPad kCategoryPads[] = {
+    {"NEU", "neutral", {0.03, -0.04, -0.07}},  {"HAP", "happy", {0.63, 0.40, 0.29}},
+    {"SAD", "sad", {-0.28, -0.12, -0.37}},     {"ANG", "angry", {-0.59, 0.08, 0.47}},
+    {"DIS", "disgusted", {-0.59, -0.01, 0.40}}, {"FEA", "fearful", {-0.08, 0.18, -0.39}},
+    {"SUR", "surprised", {0.41, 0.55, 0.19}},
 };
 
 Expected<Faps> ParseFapAssignments(const std::string& text) {
@@ -144,6 +173,139 @@ Expected<Trajectory> LoadTrajectory(const std::string& path, const Models& m) {
   return tr;
 }
 
+// A photo scaled and padded (grey) into a w x h cell, centred on its face
+// when landmarks are given.
+cv::Mat PhotoCell(const cv::Mat& photo, const std::optional<Landmarks68>& lm, int w, int h) {
+  cv::Rect2d roi(0, 0, photo.cols, photo.rows);
+  if (lm) {
+    double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+    for (const Point2& p : *lm) {
+      x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
+      x1 = std::max(x1, p.x); y1 = std::max(y1, p.y);
+    }
+    const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2 - 0.12 * (y1 - y0);
+    const double half_h = 0.95 * std::max(y1 - y0, (x1 - x0) * h / w);
+    const double half_w = half_h * w / h;
+    roi = cv::Rect2d(cx - half_w, cy - half_h, 2 * half_w, 2 * half_h) &
+          cv::Rect2d(0, 0, photo.cols, photo.rows);
+  }
+  const cv::Mat crop = photo(cv::Rect(roi));
+  const double scale = std::min(static_cast<double>(w) / crop.cols, static_cast<double>(h) / crop.rows);
+  cv::Mat scaled;
+  cv::resize(crop, scaled, cv::Size(), scale, scale, cv::INTER_AREA);
+  cv::Mat cell(h, w, CV_8UC3, cv::Scalar(205, 210, 214));
+  scaled.copyTo(cell(cv::Rect((w - scaled.cols) / 2, (h - scaled.rows) / 2, scaled.cols, scaled.rows)));
+  return cell;
+}
+
+// The image, or the frame of a video at `at` seconds (< 0: its middle).
+Expected<cv::Mat> ReadPhoto(const std::string& path, double at) {
+  auto src = OpenFrameSource(path);
+  if (!src) return src.error();
+  const SourceInfo info = (*src)->info();
+  if (info.is_still && at >= 0) return Error{"--at is for a video, " + path + " is an image"};
+  double want = at;
+  if (want < 0 && !info.is_still) {
+    want = (info.fps > 0 && info.frame_count > 0) ? 0.5 * info.frame_count / info.fps : 0.0;
+  }
+  std::optional<Frame> best;
+  while (true) {
+    auto f = (*src)->Next();
+    if (!f) return f.error();
+    if (!*f) break;
+    const bool first = !best;
+    best = std::move(**f);
+    if (info.is_still || (!first && best->timestamp_s >= want) || (first && want <= 0)) break;
+  }
+  if (!best) return Error{path + ": no frame"};
+  if (!info.is_still && best->timestamp_s + 1.0 < want)
+    return Error{path + ": --at " + fmt::format("{:g}", want) + " s is past the end (" +
+                 fmt::format("{:.2f}", best->timestamp_s) + " s)"};
+  return best->image_bgr;
+}
+
+// The output path with its extension replaced by `suffix` (".raw.png").
+std::string WithSuffix(const std::string& path, const std::string& suffix) {
+  const auto slash = path.find_last_of('/');
+  const auto dot = path.find_last_of('.');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  return (has_ext ? path.substr(0, dot) : path) + suffix;
+}
+
+// --peps-of IMAGE [--neutral IMG...]: photo | avatar raw (measured PEPs) |
+// avatar clean (PEPs of the estimated PAD), one PNG; prints both.
+int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& avatar,
+                 const CameraOptions& cam) {
+  auto photo = ReadPhoto(o.peps_of, o.at);
+  if (!photo) return Fail("--peps-of: " + photo.error().message);
+  PipelineOptions po;
+  po.neutral_images = o.neutral;
+  po.temporal = false;
+  auto pipeline = FramePipeline::Create(po, models.pep_fap, models.pad_pep, /*is_still=*/true);
+  if (!pipeline) return Fail(pipeline.error().message);
+  Frame frame;
+  frame.image_bgr = *photo;
+  auto r = pipeline->Process(frame);
+  if (!r) return Fail(o.peps_of + ": " + r.error().message);
+  if (!r->ok || !r->analysis.has_peps)
+    return Fail(o.peps_of + ": no face with PEPs found (dlib found no usable face)");
+  const Peps raw = r->analysis.peps.value;
+  const Pad pad = r->estimate.pad;
+  const Peps clean = PadToPeps(models.pad_pep, pad);
+  for (double v : raw.values())
+    if (!std::isfinite(v)) return Fail(o.peps_of + ": measured PEPs are not finite");
+
+  RenderOptions ro;
+  ro.background_top = ro.background_bottom = Eigen::Vector3f(0.80f, 0.83f, 0.87f);
+  auto hr = HeadlessRenderer::Create(avatar, ro);
+  if (!hr) return Fail(hr.error().message);
+  CameraOptions cell_cam = cam;
+  if (o.size == "640x480") {
+    cell_cam.width = 300;
+    cell_cam.height = 330;
+  }
+  cell_cam.view_height_mm = 270;
+  cell_cam.look_at_mm = Eigen::Vector3d(0, -10, 40);
+  const Camera camera(cell_cam);
+  auto raw_img = hr->Render(AvatarFaps(models.pep_fap, raw), camera);
+  if (!raw_img) return Fail(raw_img.error().message);
+  auto clean_img = hr->Render(AvatarFaps(models.pep_fap, clean), camera);
+  if (!clean_img) return Fail(clean_img.error().message);
+  const auto word = NearestWords(pad, Vocabulary::kPaper, 1);
+  std::vector<SheetCell> cells;
+  std::string name = o.peps_of.substr(o.peps_of.find_last_of('/') + 1);
+  cells.push_back({PhotoCell(*photo, r->analysis.track.landmarks_px, cell_cam.width, cell_cam.height),
+                   name, o.neutral.empty() ? "stranger neutral" : "neutral given"});
+  cells.push_back({*raw_img, "raw (measured PEPs)",
+                   fmt::format("3.1 {:+.2f} 3.2 {:+.2f} 1.1 {:+.2f}", raw[PepId::k3_1], raw[PepId::k3_2],
+                               (raw[PepId::k1_1L] + raw[PepId::k1_1R]) / 2)});
+  cells.push_back({*clean_img, "clean (PAD)",
+                   fmt::format("P {:+.2f} A {:+.2f} D {:+.2f} {}", pad.p, pad.a, pad.d,
+                               word.empty() ? "" : std::string(word[0].word.name))});
+  auto sheet = ComposeSheet(cells, 3, "padface render --peps-of: photo | raw | clean");
+  if (!sheet) return Fail(sheet.error().message);
+  Status s = WritePng(o.output, *sheet);
+  if (!s) return Fail(s.error().message);
+  if (o.parts) {  // full-size images, e.g. for an independent classifier
+    const Camera full(cam);
+    auto raw_full = hr->Render(AvatarFaps(models.pep_fap, raw), full);
+    if (!raw_full) return Fail(raw_full.error().message);
+    auto clean_full = hr->Render(AvatarFaps(models.pep_fap, clean), full);
+    if (!clean_full) return Fail(clean_full.error().message);
+    for (const auto& [suffix, img] : {std::pair<std::string, const cv::Mat*>{".photo.png", &*photo},
+                                      {".raw.png", &*raw_full}, {".clean.png", &*clean_full}}) {
+      s = WritePng(WithSuffix(o.output, suffix), *img);
+      if (!s) return Fail(s.error().message);
+    }
+  }
+  std::string peps_text;
+  for (int i = 0; i < kPepCount; ++i)
+    peps_text += fmt::format("{}{}={:+.2f}", i ? "," : "", Info(PepAt(i)).code, raw.values()[i]);
+  fmt::print("wrote {}\nmeasured PEPs {}\nestimated PAD {:+.2f},{:+.2f},{:+.2f} (nearest word {})\n",
+             o.output, peps_text, pad.p, pad.a, pad.d, word.empty() ? "-" : std::string(word[0].word.name));
+  return kExitOk;
+}
+
 int RunRender(const RenderCmdOptions& o) {
   auto size = ParseSize(o.size);
   if (!size) return Fail(size.error().message, kExitUsage);
@@ -151,6 +313,8 @@ int RunRender(const RenderCmdOptions& o) {
   if (!pad_pep) return Fail(pad_pep.error().message);
   auto pep_fap = LoadPepFap(o.models);
   if (!pep_fap) return Fail(pep_fap.error().message);
+  Status g = ApplyGain(o.gain, &*pep_fap);
+  if (!g) return Fail(g.error().message, kExitUsage);
   const Models models{*pad_pep, *pep_fap};
 
   auto avatar = Avatar::Build();
@@ -165,7 +329,7 @@ int RunRender(const RenderCmdOptions& o) {
   cam.view_height_mm /= o.zoom;
   if (o.zoom > 1.0) cam.look_at_mm = Eigen::Vector3d(0, -25, 60);  // centre on the face
 
-  if (o.sheet) {
+  if (o.sheet || o.categories) {
     RenderOptions ro;  // a flat background: a calmer, smaller sheet
     ro.background_top = ro.background_bottom = Eigen::Vector3f(0.80f, 0.83f, 0.87f);
     auto hr = HeadlessRenderer::Create(*avatar, ro);
@@ -179,39 +343,50 @@ int RunRender(const RenderCmdOptions& o) {
     cell_cam.view_height_mm = 270;
     cell_cam.look_at_mm = Eigen::Vector3d(0, -10, 40);
     const Camera camera(cell_cam);
-    std::vector<EmotionWord> words;
-    // The paper's six basic emotions first (Figure 8 order), then the others.
-    for (auto n : {"Happy", "Surprise", "Sad", "Scared", "Angry", "Disgusting"})
-      if (auto w = FindWord(n)) words.push_back(*w);
-    for (const EmotionWord& w : Words(Vocabulary::kPaper)) {
-      bool have = false;
-      for (const auto& x : words) have = have || x.name == w.name;
-      if (!have) words.push_back(w);
+    auto add_cell = [&](const Pad* pad, const std::string& title) -> Status {
+      const Peps peps = pad ? PadToPeps(models.pad_pep, *pad) : Peps{};
+      auto img = hr->Render(AvatarFaps(models.pep_fap, peps), camera);
+      if (!img) return img.error();
+      const Pad shown = pad ? *pad : Pad{0, 0, 0};
+      cells.push_back({*img, title, fmt::format("P {:.2f} A {:.2f} D {:.2f}", shown.p, shown.a, shown.d)});
+      return Status::Ok();
+    };
+    std::string heading;
+    int columns = 5;
+    if (o.categories) {
+      for (const CategoryPad& c : kCategoryPads) {
+        Status s = add_cell(&c.pad, std::string(c.name) + " (" + c.code + ")");
+        if (!s) return Fail(s.error().message);
+      }
+      heading = "padface: the seven JAFFE categories at their PAD (paper Table 6)";
+      columns = 4;
+    } else {
+      std::vector<EmotionWord> words;
+      // The paper's six basic emotions first (Figure 8 order), then the others.
+      for (auto n : {"Happy", "Surprise", "Sad", "Scared", "Angry", "Disgusting"})
+        if (auto w = FindWord(n)) words.push_back(*w);
+      for (const EmotionWord& w : Words(Vocabulary::kPaper)) {
+        bool have = false;
+        for (const auto& x : words) have = have || x.name == w.name;
+        if (!have) words.push_back(w);
+      }
+      Status s = add_cell(nullptr, "Neutral");
+      if (!s) return Fail(s.error().message);
+      for (const EmotionWord& w : words) {
+        s = add_cell(&w.pad, std::string(w.name));
+        if (!s) return Fail(s.error().message);
+      }
+      heading = "padface: PAD-driven expressions (paper Fig. 8 words; PAD under each)";
     }
-    {
-      SheetCell c;
-      auto img = hr->Render(Faps{}, camera);
-      if (!img) return Fail(img.error().message);
-      c.image = *img;
-      c.title = "Neutral";
-      c.subtitle = "P 0.00 A 0.00 D 0.00";
-      cells.push_back(c);
-    }
-    for (const EmotionWord& w : words) {
-      const Faps faps = PepsToFaps(models.pep_fap, PadToPeps(models.pad_pep, w.pad));
-      auto img = hr->Render(faps, camera);
-      if (!img) return Fail(img.error().message);
-      cells.push_back({*img, std::string(w.name),
-                       fmt::format("P {:.2f} A {:.2f} D {:.2f}", w.pad.p, w.pad.a, w.pad.d)});
-    }
-    auto sheet = ComposeSheet(cells, 5,
-                              "padface: PAD-driven expressions (paper Fig. 8 words; PAD under each)");
+    auto sheet = ComposeSheet(cells, columns, heading);
     if (!sheet) return Fail(sheet.error().message);
     Status s = WritePng(o.output, *sheet);
     if (!s) return Fail(s.error().message);
     fmt::print("wrote {} ({} expressions, {}x{})\n", o.output, cells.size(), sheet->cols, sheet->rows);
     return kExitOk;
   }
+
+  if (!o.peps_of.empty()) return RenderPepsOf(o, models, *avatar, cam);
 
   if (!o.trajectory.empty()) {
     auto tr = LoadTrajectory(o.trajectory, models);
@@ -233,7 +408,7 @@ int RunRender(const RenderCmdOptions& o) {
         for (int i = 0; i < kPepCount; ++i)
           peps.values()[i] = (1 - a) * tr->peps[seg].values()[i] + a * tr->peps[seg + 1].values()[i];
       }
-      auto img = hr->Render(PepsToFaps(models.pep_fap, peps), camera);
+      auto img = hr->Render(AvatarFaps(models.pep_fap, peps), camera);
       if (!img) return Fail(img.error().message);
       cv::putText(*img, fmt::format("t {:.2f} s", t), cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX,
                   0.6, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
@@ -246,8 +421,8 @@ int RunRender(const RenderCmdOptions& o) {
     return kExitOk;
   }
 
-  // One expression.
-  Faps faps;
+  // One expression (no input: the avatar's resting neutral face).
+  Faps faps = AvatarFaps(models.pep_fap, Peps{});
   std::string label = "neutral";
   if (!o.pad.empty() || !o.emotion.empty()) {
     Pad pad;
@@ -261,14 +436,14 @@ int RunRender(const RenderCmdOptions& o) {
       pad = w->pad;
     }
     if (!pad.InUnitBox()) return Fail("PAD must lie in [-1, 1]^3", kExitUsage);
-    faps = PepsToFaps(models.pep_fap, PadToPeps(models.pad_pep, pad));
+    faps = AvatarFaps(models.pep_fap, PadToPeps(models.pad_pep, pad));
     label = "PAD " + FormatPad(pad);
   } else if (!o.pep.empty()) {
     auto p = ParsePepAssignments(o.pep);
     if (!p) return Fail("--pep: " + p.error().message, kExitUsage);
     for (double v : p->values())
       if (std::abs(v) > 1.0) return Fail("--pep: values must lie in [-1, 1]", kExitUsage);
-    faps = PepsToFaps(models.pep_fap, *p);
+    faps = AvatarFaps(models.pep_fap, *p);
     label = "PEP " + o.pep;
   } else if (!o.fap.empty()) {
     auto f = ParseFapAssignments(o.fap);
@@ -340,7 +515,22 @@ void AddRenderCommand(CLI::App& app, int* rc) {
   auto* traj = sub->add_option("--trajectory", o->trajectory,
                                "CSV with columns time,P,A,D or time,<PEP codes> (seconds; "
                                "linear interpolation) -> video (-o x.mp4)");
-  std::vector<CLI::Option*> inputs = {pad, emo, pep, fap, sheet, traj};
+  auto* cats = sub->add_flag("--categories", o->categories,
+                             "contact sheet of the seven JAFFE categories at their PAD (Table 6)");
+  auto* of = sub->add_option("--peps-of", o->peps_of,
+                             "measure a photo and show it | the avatar raw (its PEPs) | clean (its PAD)");
+  sub->add_option("--neutral", o->neutral, "with --peps-of: the person's neutral image(s)")
+      ->needs(of);
+  sub->add_option("--at", o->at, "with --peps-of VIDEO: the frame at this time, seconds "
+                                 "(default: the middle)")
+      ->needs(of);
+  sub->add_flag("--parts", o->parts, "with --peps-of: also write STEM.photo.png, STEM.raw.png and "
+                                     "STEM.clean.png (640x480 renders) next to -o")
+      ->needs(of);
+  sub->add_option("--gain", o->gain,
+                  "expressiveness gain: G and/or GROUP=G (brow, eye, gaze, mouth, jaw, or a PEP "
+                  "without side, e.g. 1.3), on top of the template file's (default: its \"avatar\")");
+  std::vector<CLI::Option*> inputs = {pad, emo, pep, fap, sheet, traj, cats, of};
   for (auto* a : inputs)
     for (auto* b : inputs)
       if (a != b) a->excludes(b);
@@ -361,8 +551,9 @@ void AddRenderCommand(CLI::App& app, int* rc) {
       *rc = kExitUsage;
       return;
     }
-    if (o->window && (o->sheet || !o->trajectory.empty())) {
-      std::cerr << "padface render: --window shows one expression (not --sheet/--trajectory)\n";
+    if (o->window && (o->sheet || o->categories || !o->peps_of.empty() || !o->trajectory.empty())) {
+      std::cerr << "padface render: --window shows one expression (not --sheet/--categories/"
+                   "--peps-of/--trajectory)\n";
       *rc = kExitUsage;
       return;
     }

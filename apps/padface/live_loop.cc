@@ -156,7 +156,7 @@ Expected<LiveStats> RunHeadless(const LiveOptions& o, OpenedInput input, FramePi
     const FrameAnalysis& a = p->analysis;
     const Peps peps = session.AvatarPeps(model, p->estimate.pad, MeasuredPeps(a));
     const Camera camera(AvatarCamera(kSideBySidePx, kSideBySidePx, PoseOf(session, a)));
-    auto img = hr->Render(PepsToFaps(templates, peps), camera);
+    auto img = hr->Render(AvatarFaps(templates, peps), camera);
     if (!img) return img.error();
     const PadEstimate& e = p->estimate;
     cv::Mat frame =
@@ -421,7 +421,7 @@ Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> 
     if (r) {
       last = std::move(r);
       const FrameAnalysis& a = last->result.analysis;
-      avatar->Deform(PepsToFaps(templates, session.AvatarPeps(model, last->result.estimate.pad,
+      avatar->Deform(AvatarFaps(templates, session.AvatarPeps(model, last->result.estimate.pad,
                                                               MeasuredPeps(a))),
                      &avatar_frame);
       const Camera camera(

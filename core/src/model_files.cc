@@ -121,6 +121,90 @@ Status ForEachPep(const Ctx& ctx, const std::string& field, const Json& obj, Fn 
   return Status::Ok();
 }
 
+// {"FAP number": value, ...} -> FapValues in ascending FAP order.
+Status ParseFapValues(const Ctx& ctx, const std::string& field, const Json& j,
+                      std::vector<FapValue>* out) {
+  if (!j.is_object()) return ctx.Fail(field, "expected an object {\"FAP number\": value}");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string path = field + "." + it.key();
+    auto n = ParseInt(it.key());
+    if (!n || *n < 1 || *n > kFapCount) return ctx.Fail(path, "unknown FAP '" + it.key() + "' (FAPs are 1..68)");
+    auto v = Number(ctx, path, *it);
+    if (!v) return v.error();
+    if (std::abs(*v) > 2000.0) return ctx.Fail(path, "must be within +-2000 FAP units, got " + it->dump());
+    out->push_back({static_cast<int>(*n), *v});
+  }
+  std::sort(out->begin(), out->end(), [](const FapValue& a, const FapValue& b) { return a.fap < b.fap; });
+  return Status::Ok();
+}
+
+Status ParseSecondary(const Ctx& ctx, const std::string& field, const Json& j,
+                      PepFapTemplate* tpl) {
+  if (!j.is_object()) return ctx.Fail(field, "expected an object with positive / negative / why");
+  Status k = CheckKeys(ctx, field, j, {"positive", "negative", "why"});
+  if (!k) return k;
+  for (const char* side : {"positive", "negative"}) {
+    auto it = j.find(side);
+    if (it == j.end()) continue;
+    std::vector<FapValue>* dst = std::string(side) == "positive" ? &tpl->secondary_positive
+                                                                 : &tpl->secondary_negative;
+    Status s = ParseFapValues(ctx, field + "." + side, *it, dst);
+    if (!s) return s;
+  }
+  if (auto w = j.find("why"); w != j.end()) {
+    if (!w->is_string()) return ctx.Fail(field + ".why", "expected a string");
+    tpl->secondary_note = w->get<std::string>();
+  }
+  return Status::Ok();
+}
+
+Status ParseAvatarProfile(const Ctx& ctx, const Json& j, AvatarExpressionProfile* out) {
+  const std::string field = "avatar";
+  if (!j.is_object()) return ctx.Fail(field, "expected an object with gain / group_gain / rest / why");
+  Status k = CheckKeys(ctx, field, j, {"gain", "group_gain", "rest", "why"});
+  if (!k) return k;
+  auto in_range = [&](const std::string& path, const Json& v) -> Expected<double> {
+    auto x = Number(ctx, path, v);
+    if (!x) return x.error();
+    if (!(*x > 0.0 && *x <= 4.0)) return ctx.Fail(path, "a gain must be in (0, 4], got " + v.dump());
+    return *x;
+  };
+  if (auto g = j.find("gain"); g != j.end()) {
+    auto x = in_range(field + ".gain", *g);
+    if (!x) return x.error();
+    out->gain = *x;
+  }
+  if (auto gg = j.find("group_gain"); gg != j.end()) {
+    if (!gg->is_object()) return ctx.Fail(field + ".group_gain", "expected an object keyed by group (brow, eye, gaze, mouth, jaw) or PEP code without side (1.3, 3.2)");
+    for (auto it = gg->begin(); it != gg->end(); ++it) {
+      const std::string path = field + ".group_gain." + it.key();
+      int group = -1;
+      std::vector<PepId> peps;
+      if (!ParseGainKey(it.key(), &group, &peps))
+        return ctx.Fail(path, "unknown PEP group (brow, eye, gaze, mouth, jaw, or a PEP code without side such as 1.3)");
+      auto x = in_range(path, *it);
+      if (!x) return x.error();
+      if (group >= 0) out->group_gain[group] = *x;
+      for (PepId id : peps) out->pep_gain[Index(id)] = *x;
+    }
+  }
+  if (auto r = j.find("rest"); r != j.end()) {
+    Status s = ParseFapValues(ctx, field + ".rest", *r, &out->rest);
+    if (!s) return s;
+  }
+  if (auto w = j.find("why"); w != j.end()) {
+    if (!w->is_string()) return ctx.Fail(field + ".why", "expected a string");
+    out->note = w->get<std::string>();
+  }
+  return Status::Ok();
+}
+
+Json FapValuesJson(const std::vector<FapValue>& v) {
+  Json o = Json::object();
+  for (const FapValue& f : v) o[std::to_string(f.fap)] = f.value;
+  return o;
+}
+
 }  // namespace
 
 Expected<PepFapTemplates> ParsePepFapTemplates(const std::string& json_text,
@@ -128,16 +212,21 @@ Expected<PepFapTemplates> ParsePepFapTemplates(const std::string& json_text,
   const Ctx ctx{origin};
   auto root = ParseHeader(json_text, ctx, "padface.pep_fap");
   if (!root) return root.error();
-  Status keys = CheckKeys(ctx, "", *root, {"schema", "version", "description", "templates"});
+  Status keys = CheckKeys(ctx, "", *root, {"schema", "version", "description", "templates", "avatar"});
   if (!keys) return keys.error();
   auto templates = Member(ctx, "", *root, "templates");
   if (!templates) return templates.error();
 
   PepFapTemplates out;
   out.description = DescriptionOf(*root);
+  if (auto av = root->find("avatar"); av != root->end()) {
+    Status a = ParseAvatarProfile(ctx, *av, &out.avatar);
+    if (!a) return a.error();
+    out.has_avatar = true;
+  }
   Status s = ForEachPep(ctx, "templates", **templates, [&](PepId id, const std::string& path,
                                                             const Json& t) -> Status {
-    Status k = CheckKeys(ctx, path, t, {"key_fap", "fmax", "alpha", "source"});
+    Status k = CheckKeys(ctx, path, t, {"key_fap", "fmax", "alpha", "source", "secondary"});
     if (!k) return k;
     PepFapTemplate& tpl = out.by_pep[Index(id)];
     auto key = Member(ctx, path, t, "key_fap");
@@ -186,6 +275,10 @@ Expected<PepFapTemplates> ParsePepFapTemplates(const std::string& json_text,
     }
     std::sort(tpl.alphas.begin(), tpl.alphas.end(),
               [](const FapAlpha& x, const FapAlpha& y) { return x.fap < y.fap; });
+    if (auto sec = t.find("secondary"); sec != t.end()) {
+      Status ss = ParseSecondary(ctx, path + ".secondary", *sec, &tpl);
+      if (!ss) return ss;
+    }
     return Status::Ok();
   });
   if (!s) return s.error();
@@ -355,6 +448,42 @@ Expected<PadPepModel> LoadPadPepModel(const std::string& path) {
   return ParsePadPepModel(*text, path);
 }
 
+PepGroup GroupOf(PepId id) {
+  const std::string_view c = Info(id).code;
+  if (c[0] == '1') return PepGroup::kBrow;
+  if (c[0] == '2') return c[2] == '1' ? PepGroup::kEye : PepGroup::kGaze;
+  if (c[0] == '3') return PepGroup::kMouth;
+  return PepGroup::kJaw;
+}
+
+const char* GroupName(PepGroup g) {
+  switch (g) {
+    case PepGroup::kBrow: return "brow";
+    case PepGroup::kEye: return "eye";
+    case PepGroup::kGaze: return "gaze";
+    case PepGroup::kMouth: return "mouth";
+    case PepGroup::kJaw: return "jaw";
+  }
+  return "?";
+}
+
+bool ParseGainKey(const std::string& key, int* group, std::vector<PepId>* peps) {
+  *group = -1;
+  peps->clear();
+  for (int g = 0; g < kPepGroupCount; ++g) {
+    if (key == GroupName(static_cast<PepGroup>(g))) {
+      *group = g;
+      return true;
+    }
+  }
+  for (const PepInfo& info : PepTable()) {
+    std::string code(info.code);
+    if (code.back() == 'L' || code.back() == 'R') code.pop_back();
+    if (code == key) peps->push_back(info.id);
+  }
+  return !peps->empty();
+}
+
 std::string ToJson(const PepFapTemplates& templates) {
   Json root = Json::object();
   root["schema"] = "padface.pep_fap";
@@ -370,9 +499,34 @@ std::string ToJson(const PepFapTemplates& templates) {
     e["fmax"] = tpl.fmax;
     e["alpha"] = alpha;
     if (!tpl.source.empty()) e["source"] = tpl.source;
+    if (!tpl.secondary_positive.empty() || !tpl.secondary_negative.empty() ||
+        !tpl.secondary_note.empty()) {
+      Json sec = Json::object();
+      if (!tpl.secondary_positive.empty()) sec["positive"] = FapValuesJson(tpl.secondary_positive);
+      if (!tpl.secondary_negative.empty()) sec["negative"] = FapValuesJson(tpl.secondary_negative);
+      if (!tpl.secondary_note.empty()) sec["why"] = tpl.secondary_note;
+      e["secondary"] = sec;
+    }
     t[std::string(Info(PepAt(i)).code)] = e;
   }
   root["templates"] = t;
+  if (templates.has_avatar) {
+    const AvatarExpressionProfile& a = templates.avatar;
+    Json av = Json::object();
+    av["gain"] = a.gain;
+    Json gg = Json::object();
+    for (int g = 0; g < kPepGroupCount; ++g) gg[GroupName(static_cast<PepGroup>(g))] = a.group_gain[g];
+    for (int i = 0; i < kPepCount; ++i) {
+      if (a.pep_gain[i] == 1.0) continue;
+      std::string code(Info(PepAt(i)).code);
+      if (code.back() == 'L' || code.back() == 'R') code.pop_back();
+      gg[code] = a.pep_gain[i];
+    }
+    av["group_gain"] = gg;
+    av["rest"] = FapValuesJson(a.rest);
+    if (!a.note.empty()) av["why"] = a.note;
+    root["avatar"] = av;
+  }
   return root.dump(2) + "\n";
 }
 

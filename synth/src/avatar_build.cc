@@ -94,6 +94,61 @@ struct Design {
   double lower_lip_h = 10.0;         // 2.3 to 8.2
 };
 
+// Where the expression wrinkles of the shader lie on the neutral head: aux
+// of a head vertex = (region, mask, line coordinate) (see avatar.h
+// WrinkleRegion). Regions are kept apart by a zero mask at their borders, so
+// that interpolating across a border never shows the wrong region.
+Vector3f WrinkleRegion(const Vector3f& p, const Vector3f& n) {
+  if (p.z() < 25.f || n.z() < 0.05f) return Vector3f::Zero();
+  const double x = p.x(), y = p.y(), ax = std::abs(x);
+  const double side_l = x > 0 ? 0 : 1;  // 0: the face's left (+x)
+  // Forehead: horizontal lines, arched with the brows.
+  if (y > 27 && y < 66 && ax < 46) {
+    const double m = Smooth(46, 34, ax) * Smooth(27, 34, y) * Smooth(66, 56, y);
+    return Vector3f(1.f, static_cast<float>(m), static_cast<float>(y - 0.0035 * x * x));
+  }
+  // Glabella (frown lines): vertical, between the inner brow ends.
+  if (y > 6 && y < 26 && ax < 11) {
+    const double m = Smooth(11, 7.5, ax) * Smooth(6, 11, y) * Smooth(26, 21, y);
+    return Vector3f(2.f, static_cast<float>(m), static_cast<float>(ax));
+  }
+  // Nose wrinkle: short horizontal lines on the sides of the upper nose.
+  if (y > -22 && y < 2 && ax > 1.5 && ax < 15) {
+    const double m = Smooth(1.5, 4.0, ax) * Smooth(15, 11, ax) * Smooth(-22, -17, y) * Smooth(2, -3, y);
+    return Vector3f(3.f, static_cast<float>(m), static_cast<float>(y + 0.25 * ax));
+  }
+  // Eye socket under the brow (above the upper lid), both sides: the
+  // coordinate is the height above the eye line.
+  if (y > 1.5 && y < 24 && ax > 11 && ax < 45) {
+    const double m = Smooth(11, 15, ax) * Smooth(45, 40, ax) * Smooth(1.5, 5, y) * Smooth(24, 18, y);
+    return Vector3f(8.f, static_cast<float>(m), static_cast<float>(y));
+  }
+  // Crow's feet: a fan of lines beyond the outer eye corner (44, 0).
+  const double cx = ax - 44.0, cy = y + 1.0;
+  const double r = std::hypot(cx, cy);
+  if (cx > 0 && r < 15) {
+    const double m = Smooth(1.5, 4.5, r) * Smooth(15, 11, r) * Smooth(0.5, 3.0, cx);
+    return Vector3f(static_cast<float>(4 + side_l), static_cast<float>(m),
+                    static_cast<float>(std::atan2(cy, cx)));
+  }
+  // Nasolabial fold: from beside the ala (17, -38) to beyond the mouth
+  // corner (31, -72); the coordinate is the signed distance to that line
+  // (> 0 toward the cheek).
+  {
+    const Vector2d a(17.0, -37.0), b(31.0, -74.0);
+    const Vector2d q(ax, y), ab = b - a;
+    const double t = (q - a).dot(ab) / ab.squaredNorm();
+    const Vector2d foot = a + std::clamp(t, 0.0, 1.0) * ab;
+    const Vector2d nrm(-ab.y(), ab.x());
+    const double d = (q - foot).dot(nrm.normalized());
+    if (t > -0.1 && t < 1.1 && std::abs(d) < 9) {
+      const double m = Smooth(-0.1, 0.08, t) * Smooth(1.1, 0.85, t) * Smooth(9, 6, std::abs(d));
+      return Vector3f(static_cast<float>(6 + side_l), static_cast<float>(m), static_cast<float>(d));
+    }
+  }
+  return Vector3f::Zero();
+}
+
 class HeadSurface {
  public:
   explicit HeadSurface(const Design& d) : d_(d) {}
@@ -852,6 +907,7 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
       c = Mix(c, nostril, 0.9 * Gauss2(ax, p.y(), 7.0, d.y_nose_base + 2.2, 3.0, 1.6) *
                               (head.normals[v].y() < 0.3f));
       head.colors[v] = c;
+      head.aux[v] = WrinkleRegion(p, head.normals[v]);
     }
     // Lash line on the lid margins and the row above the upper margin.
     for (int j = 0; j < C; ++j) {
@@ -859,7 +915,12 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
       if (s < 1) continue;
       head.colors[i_e * C + j] = lash;
       head.colors[lower_copy.at({i_e, j})] = Mix(head.colors[lower_copy.at({i_e, j})], lash, 0.7);
-      head.colors[(i_e + 1) * C + j] = Mix(head.colors[(i_e + 1) * C + j], lash, 0.85);
+      head.colors[(i_e + 1) * C + j] = Mix(head.colors[(i_e + 1) * C + j], lash, 0.9);
+      // A second, lighter row: the upper lashes read as a line at 640x480.
+      if (i_e + 2 < R) {
+        auto& c2 = head.colors[(i_e + 2) * C + j];
+        c2 = Mix(c2, lash, 0.55);
+      }
     }
     // Inside of the lips (the seam rows) a little darker.
     for (int j = jm_a + 1; j < jm_b; ++j) {

@@ -83,6 +83,34 @@ std::array<Vector3f, kLandmarkCount> Avatar::Landmarks3d(const AvatarFrame& fram
   return out;
 }
 
+std::array<float, kWrinkleCount> WrinkleDepths(const Faps& faps, const Fapu& fapu) {
+  // Each wrinkle's depth from the displacements (mm) of the FAPs that fold
+  // that skin; 1 = fully formed. A faint nasolabial fold is always there.
+  auto mm = [&](int n) { return Val(faps, n) * fapu.Unit(FapTable(n).unit); };
+  auto up = [](double v) { return std::max(0.0, v); };
+  auto clamp01 = [](double v) { return static_cast<float>(std::min(1.0, std::max(0.0, v))); };
+  std::array<float, kWrinkleCount> w{};
+  const double raise = (up(mm(31)) + up(mm(32)) + up(mm(33)) + up(mm(34)) + up(mm(35)) + up(mm(36))) / 6;
+  const double squeeze = (up(mm(37)) + up(mm(38))) / 2;
+  const double inner_down = (up(-mm(31)) + up(-mm(32))) / 2;
+  const double lip_raise = (up(-mm(8)) + up(-mm(9)) + up(-mm(55)) + up(-mm(56))) / 4;
+  w[static_cast<int>(Wrinkle::kForehead)] = clamp01((raise - 0.8) / 4.5);
+  w[static_cast<int>(Wrinkle::kGlabella)] = clamp01((squeeze + 0.7 * inner_down - 0.6) / 3.5);
+  w[static_cast<int>(Wrinkle::kNose)] =
+      clamp01((up(mm(61)) + up(mm(62))) / 2 / 1.5 + up(lip_raise - 1.0) / 3.0 + up(squeeze - 4.0) / 4.0);
+  const double brow_down =
+      (up(-mm(31)) + up(-mm(32)) + up(-mm(33)) + up(-mm(34)) + up(-mm(35)) + up(-mm(36))) / 6;
+  w[static_cast<int>(Wrinkle::kBrowShadow)] = clamp01((brow_down - 0.5) / 5.0 + (squeeze - 1.0) / 6.0);
+  for (int side = 0; side < 2; ++side) {
+    const int cheek = side == 0 ? 41 : 42, corner = side == 0 ? 59 : 60, lid = side == 0 ? 21 : 22;
+    w[static_cast<int>(side == 0 ? Wrinkle::kCrowsFeetL : Wrinkle::kCrowsFeetR)] =
+        clamp01((up(mm(cheek)) - 1.2) / 3.0 + up(mm(lid) - 1.2) / 4.0);
+    w[static_cast<int>(side == 0 ? Wrinkle::kNasolabialL : Wrinkle::kNasolabialR)] =
+        clamp01(0.22 + up(mm(corner)) / 8.0 + up(mm(cheek)) / 4.0 + lip_raise / 4.0);
+  }
+  return w;
+}
+
 AvatarFrame Avatar::NeutralFrame() const {
   AvatarFrame f;
   const MeshPart& head = part(PartId::kHead);
@@ -229,6 +257,7 @@ void Avatar::Deform(const Faps& faps, AvatarFrame* frame) const {
   const double dil_l = Val(faps, 29), dil_r = Val(faps, 30);
   frame->pupil_scale_l = static_cast<float>(std::max(0.3, 1.0 + dil_l / 1024.0));
   frame->pupil_scale_r = static_cast<float>(std::max(0.3, 1.0 + dil_r / 1024.0));
+  frame->wrinkles = WrinkleDepths(faps, fapu_);
 
   // 6. Rigid mouth parts: upper teeth and cavity with the skull; lower teeth
   // and tongue with the jaw, opened at least as far as the lower lip drops

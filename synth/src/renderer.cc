@@ -48,7 +48,44 @@ uniform vec3 uIris;         // linear RGB
 uniform float uIrisCos;     // cos of the iris angular radius on the eyeball
 uniform float uPupilCos;    // cos of the pupil angular radius
 uniform int uSymmetric;     // 1: symmetric lights
+uniform float uWrinkle[8];  // depth of each expression wrinkle (avatar.h Wrinkle)
 out vec4 fragColor;
+
+// Expression wrinkles of the head: vAux = (region + 1, mask, line coordinate).
+// Returns the albedo factor (furrows darker, the skin beside them a little
+// lighter) and bends the normal across the furrows.
+float wrinkle(inout vec3 n) {
+  int r = int(vAux.x + 0.5) - 1;
+  if (r < 0 || r > 7) return 1.0;
+  float w = uWrinkle[r] * clamp(vAux.y, 0.0, 1.0);
+  if (w < 0.01) return 1.0;
+  float c = vAux.z, f = 0.0, slope = 0.0;
+  if (r == 0) {                   // forehead: furrows every 7 mm
+    float s = c / 7.0;
+    f = pow(0.5 + 0.5 * cos(6.2832 * s), 6.0);
+    slope = -sin(6.2832 * s);
+  } else if (r == 1) {            // glabella: two vertical furrows per side
+    float s = (c - 3.0) / 3.6;
+    f = (c > 1.2 && c < 8.5) ? pow(0.5 + 0.5 * cos(6.2832 * s), 2.0) : 0.0;
+    slope = -sin(6.2832 * s);
+  } else if (r == 2) {            // nose: short furrows every 2.6 mm
+    float s = c / 2.6;
+    f = pow(0.5 + 0.5 * cos(6.2832 * s), 4.0);
+    slope = -sin(6.2832 * s);
+  } else if (r <= 4) {            // crow's feet: a fan of lines (angle in radians)
+    float s = c / 0.42;
+    f = abs(c) < 0.9 ? pow(0.5 + 0.5 * cos(6.2832 * s), 3.0) : 0.0;
+    slope = -sin(6.2832 * s);
+  } else if (r == 7) {            // brow shadow: the socket darkens, most just under the brow
+    return 1.0 - 0.45 * w * smoothstep(2.0, 12.0, c);
+  } else {                        // nasolabial: one fold, the cheek bulging above it
+    f = 0.7 * exp(-c * c / (2.0 * 1.7 * 1.7));
+    slope = 0.6 * clamp(c / 3.0, -1.0, 1.0) * exp(-c * c / 24.0);
+  }
+  vec3 across = (r == 1 || r >= 3) ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+  n = normalize(n + across * (0.35 * w * slope));
+  return 1.0 - 0.42 * w * f;
+}
 
 vec3 toLinear(vec3 c) { return pow(c, vec3(2.2)); }
 
@@ -84,7 +121,8 @@ void main() {
       return;
     }
     float spec = vColor.a;
-    lin = shade(vColor.rgb, n, spec * 0.35, mix(12.0, 40.0, spec), 0.35);
+    float fold = wrinkle(n);
+    lin = shade(vColor.rgb * fold, n, spec * 0.35 * fold, mix(12.0, 40.0, spec), 0.35);
   } else if (uMode == 1) {
     vec3 a = normalize(vAux);
     vec3 sclera = toLinear(vec3(0.96, 0.95, 0.93));
@@ -362,6 +400,7 @@ Status Renderer::Draw(const AvatarFrame& frame, const Camera& camera) {
   const Eigen::Vector3f iris = im.options.iris_colour;
   glUniform3f(im.loc("uIris"), iris.x(), iris.y(), iris.z());
   glUniform1i(im.loc("uSymmetric"), im.options.symmetric_lights ? 1 : 0);
+  glUniform1fv(im.loc("uWrinkle"), kWrinkleCount, frame.wrinkles.data());
   // The drawn iris is a little larger than the lid opening (the lids cover
   // its top and bottom, as on most faces); FAPU IRISD0 is measured from the
   // lids (3.1.y - 3.3.y), as the standard defines it.

@@ -36,16 +36,66 @@ struct FapAlpha {
   double alpha = 0;  // in [-1, 1]
 };
 
+// A FAP and a value in that FAP's own unit.
+struct FapValue {
+  int fap = 0;       // 1..68
+  double value = 0;  // finite, |value| <= 2000
+};
+
 struct PepFapTemplate {
   int key_fap = 0;              // must equal Info(pep).key_fap
   double fmax = 0;              // signed, non-zero, in the key FAP's unit
   std::vector<FapAlpha> alphas; // non-key FAPs, ascending FAP number
   std::string source;           // provenance, e.g. "hand" or "calibrated"
+  // Avatar only (optional "secondary" in the file): the FAPs outside Eq. 1
+  // that a real face moves with this PEP (e.g. the cheek raise of a smile),
+  // any FAP group. `positive` holds each FAP's value at PEP = +1 (scaled by
+  // the PEP), `negative` at PEP = -1 (scaled by |PEP|); a FAP of Eq. 1
+  // (the key FAP or an alpha one) may appear too: its secondary value adds
+  // to that FAP for that sign only (e.g. corners pulled further down than
+  // up). The avatar's
+  // expression synthesis (synth/forward.h AvatarFaps) adds them; the
+  // tracker's measurement, the calibration and PepsToFaps (Eq. 1) do not.
+  std::vector<FapValue> secondary_positive;  // ascending FAP number
+  std::vector<FapValue> secondary_negative;  // ascending FAP number
+  std::string secondary_note;                // why these FAPs ("why" in the file)
+};
+
+// The groups of PEPs an expressiveness gain can address.
+enum class PepGroup : int { kBrow, kEye, kGaze, kMouth, kJaw };
+inline constexpr int kPepGroupCount = 5;
+// "brow" (1.x), "eye" (2.1), "gaze" (2.2, 2.3), "mouth" (3.x), "jaw" (4.x).
+PepGroup GroupOf(PepId id);
+const char* GroupName(PepGroup g);
+
+// A gain key of the template file's "avatar.group_gain" or of --gain: a
+// group name ("brow", "eye", "gaze", "mouth", "jaw") or a PEP code without
+// its side ("1.3" means 1.3L and 1.3R; "3.2"). Fills `group` or the PEPs
+// (one or two) and returns false for an unknown key.
+bool ParseGainKey(const std::string& key, int* group, std::vector<PepId>* peps);
+
+// Avatar only (optional "avatar" object of the template file): how
+// expressive the avatar is. Every PEP's FAPs (Eq. 1 and its secondaries) are
+// multiplied by gain * group_gain[group of the PEP] * pep_gain[PEP]; `rest`
+// FAPs are added to every face the avatar shows (its relaxed resting face on
+// top of the MPEG-4 neutral, whose lids are tangent to the iris).
+struct AvatarExpressionProfile {
+  double gain = 1.0;                                  // in (0, 4]
+  std::array<double, kPepGroupCount> group_gain{1.0, 1.0, 1.0, 1.0, 1.0};  // each in (0, 4]
+  std::array<double, kPepCount> pep_gain = [] {       // each in (0, 4]; L and R equal
+    std::array<double, kPepCount> a{};
+    a.fill(1.0);
+    return a;
+  }();
+  std::vector<FapValue> rest;                         // ascending FAP number
+  std::string note;                                   // why these values ("why")
 };
 
 struct PepFapTemplates {
   std::string description;
   std::array<PepFapTemplate, kPepCount> by_pep;  // indexed by PepId
+  bool has_avatar = false;          // the file has an "avatar" object
+  AvatarExpressionProfile avatar;   // identity (gain 1, no rest) when absent
 };
 
 struct PadPepCoefficients {

@@ -60,7 +60,9 @@ struct MeshPart {
   std::vector<std::uint32_t> indices;      // 3 per triangle, counter-clockwise from outside
 };
 
-// The parts of the avatar. aux holds: head: (0,0,0); eyeballs: unit position
+// The parts of the avatar. aux holds: head: the expression-wrinkle region
+// of the vertex (region, mask in [0, 1], line coordinate; region 0 none,
+// see Wrinkle); eyeballs: unit position
 // on the eyeball in its own frame (+z is the gaze); teeth: (arch parameter
 // in [-1, 1], height in [0, 1], 0); others: (0,0,0).
 enum class PartId : int { kHead, kEyeL, kEyeR, kUpperTeeth, kLowerTeeth, kTongue, kMouth };
@@ -75,6 +77,20 @@ struct AvatarOptions {
   double mouth_width_mm = 52.0;     // MW0: outer lip corners
   // Validated by Build(): ranges above.
 };
+
+// The expression wrinkles the renderer shades (a head vertex's aux.x is its
+// region + 1 for these, in this order; region 0: none).
+enum class Wrinkle : int {
+  kForehead,      // horizontal lines: brow raise (F31-F36 up)
+  kGlabella,      // vertical frown lines between the brows: squeeze (F37/F38), inner brows down
+  kNose,          // nose wrinkle: nose sides (F61/F62), upper lip raise, strong squeeze
+  kCrowsFeetL,    // fan beyond the left outer eye corner: left cheek raise (F41), lower lid up
+  kCrowsFeetR,
+  kNasolabialL,   // fold from the left ala past the mouth corner: corner up (F12/F59), cheek (F41)
+  kNasolabialR,
+  kBrowShadow,    // the eye sockets darken under lowered, squeezed brows (F31-F38)
+};
+inline constexpr int kWrinkleCount = 8;
 
 // One landmark as a convex combination of up to two head vertices.
 struct LandmarkAnchor {
@@ -92,7 +108,13 @@ struct AvatarFrame {
   std::array<Eigen::Affine3f, kPartCount> part_transforms;
   float pupil_scale_l = 1.f;  // FAP 29 (dilation), 1 = neutral pupil
   float pupil_scale_r = 1.f;  // FAP 30
+  // Depth of each expression wrinkle (Wrinkle order) in [0, 1], from the FAPs.
+  std::array<float, kWrinkleCount> wrinkles{};
 };
+
+// The wrinkle depths Deform() stores in AvatarFrame::wrinkles for `faps`
+// (FAPU: the avatar's), each in [0, 1].
+std::array<float, kWrinkleCount> WrinkleDepths(const Faps& faps, const Fapu& fapu);
 
 class Avatar {
  public:

@@ -5,11 +5,13 @@
 // THREAD SAFETY: pure functions.
 
 #include <array>
+#include <string>
 
 #include "padface/core/faps.h"
 #include "padface/core/model_files.h"
 #include "padface/core/pad.h"
 #include "padface/core/peps.h"
+#include "padface/core/status.h"
 
 namespace padface {
 
@@ -28,5 +30,38 @@ Faps PepsToFaps(const PepFapTemplates& templates, const Peps& peps);
 
 // The FAPs that PEP `id` alone produces at value `pep`.
 Faps PepToFaps(const PepFapTemplates& templates, PepId id, double pep);
+
+// How expressive the avatar is: the profile of the template file
+// (templates.avatar), optionally overridden by `--gain`.
+struct ExpressionGain {
+  double global = 1.0;                                   // > 0
+  std::array<double, kPepGroupCount> group{1.0, 1.0, 1.0, 1.0, 1.0};  // > 0
+  std::array<double, kPepCount> pep = AvatarExpressionProfile{}.pep_gain;  // > 0
+  double Of(PepId id) const {
+    return global * group[static_cast<int>(GroupOf(id))] * pep[Index(id)];
+  }
+};
+// The template file's gain (identity when it has no "avatar" object).
+ExpressionGain GainOf(const PepFapTemplates& templates);
+// Parses --gain: "G" (the global gain) and/or "KEY=G" items separated by
+// commas, KEY a group (brow, eye, gaze, mouth, jaw) or a PEP code without
+// side (1.3, 3.2), e.g. "1.5", "mouth=1.2,brow=1.4", "1.3,1.3=2"; applied on
+// top of `base` (each item replaces base's value for what it names).
+// Each gain in (0, 4]; errors name the offending item.
+Expected<ExpressionGain> ParseGain(const std::string& text, const ExpressionGain& base);
+
+// --gain TEXT applied to the template file's profile (templates->avatar), so
+// that every AvatarFaps(templates, ...) afterwards uses it. Empty text: no
+// change.
+Status ApplyGain(const std::string& text, PepFapTemplates* templates);
+
+// The avatar's FAPs for `peps`: the resting face (templates.avatar.rest)
+// plus, per PEP, gain.Of(PEP) x (its Eq. 1 FAPs + its secondary FAPs for the
+// PEP's sign, scaled by |PEP|). With no "avatar" object, no secondaries and
+// gain 1 this is PepsToFaps. `secondary` = false leaves the secondaries out.
+Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const ExpressionGain& gain,
+                bool secondary = true);
+// As above with the template file's own gain.
+Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps);
 
 }  // namespace padface

@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# The independent expression check of the avatar (issue 14): a published
+# facial-expression classifier that padface never trained or tuned on,
+# @vladmandic/human's bundled emotion model run in node on the tfjs wasm
+# backend (tools/classify; the model files ship in the npm package, nothing
+# is downloaded at run time beyond `npm install`).
+#
+#   scripts/classify-renders.sh categories [OUT]   the 7 category PAD renders
+#   scripts/classify-renders.sh photos [OUT]       real JAFFE / CREMA-D faces vs
+#                                                  the avatar driven raw by them
+#   scripts/classify-renders.sh all [OUT]          both (default)
+# OUT defaults to out/classify. Extra padface render flags (e.g. --gain 1)
+# come from PADFACE_RENDER_FLAGS. Prints one verdict line per image and the
+# counts; the data set root is ../shared/data or $PADFACE_DATA.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+what="${1:-all}"
+OUT="${2:-out/classify}"
+PADFACE="${PADFACE:-build/apps/padface/padface}"
+DATA="${PADFACE_DATA:-../shared/data}"
+read -r -a FLAGS <<< "${PADFACE_RENDER_FLAGS:-}"
+case "$what" in categories|photos|all) ;; *)
+  echo "usage: $0 [categories|photos|all] [OUT]" >&2; exit 2 ;; esac
+[ -x "$PADFACE" ] || { echo "$0: $PADFACE not built (scripts/build.sh)" >&2; exit 1; }
+command -v node >/dev/null || { echo "$0: node is not installed (scripts/install-deps.sh)" >&2; exit 1; }
+if [ ! -d tools/classify/node_modules/@vladmandic/human ]; then
+  (cd tools/classify && npm install --no-audit --no-fund >/dev/null) ||
+    { echo "$0: npm install in tools/classify failed" >&2; exit 1; }
+fi
+mkdir -p "$OUT"
+classify() { node tools/classify/classify.js "$@"; }
+
+if [ "$what" != photos ]; then
+  # The seven JAFFE categories at their PAD (DESIGN.md, paper Table 6).
+  cats="NEU:neutral:0.03,-0.04,-0.07 HAP:happy:0.63,0.40,0.29 SAD:sad:-0.28,-0.12,-0.37
+        ANG:angry:-0.59,0.08,0.47 DIS:disgust:-0.59,-0.01,0.40 FEA:fear:-0.08,0.18,-0.39
+        SUR:surprise:0.41,0.55,0.19"
+  files=()
+  for c in $cats; do
+    IFS=: read -r code want pad <<< "$c"
+    "$PADFACE" render --pad="$pad" "${FLAGS[@]}" -o "$OUT/cat_${code}_${want}.png" >/dev/null
+    files+=("$OUT/cat_${code}_${want}.png")
+  done
+  echo "== category renders: intended -> classifier verdict (score; all scores)"
+  classify "${files[@]}" | tee "$OUT/categories.tsv" | awk -F'\t' '
+    { n = split($1, p, "_"); want = p[n]; sub(/\.png$/, "", want);
+      ok = ($2 == want); hits += ok; total++;
+      printf "  %-9s -> %-9s %s  %s%s\n", want, $2, $3, $4, ok ? "" : "   (miss)" }
+    END { printf "  %d of %d category renders read as intended\n", hits, total }'
+fi
+
+if [ "$what" != categories ]; then
+  [ -d "$DATA/jaffe/images" ] || { echo "$0: no $DATA/jaffe/images" >&2; exit 1; }
+  # JAFFE: per subject, the first image of each posed expression, with the
+  # subject's first neutral image as the neutral. CREMA-D: the middle frame
+  # of each clip of actor 1001, the NEU clip's middle frame as the neutral.
+  mkdir -p "$OUT/photos"
+  : > "$OUT/photos/pairs.tsv"
+  for subj in $(ls "$DATA/jaffe/images" | cut -d. -f1 | sort -u); do
+    ne=$(ls "$DATA/jaffe/images/$subj".NE1.*.tiff | head -1)
+    for ex in AN DI FE HA SA SU; do
+      img=$(ls "$DATA/jaffe/images/$subj.${ex}1".*.tiff 2>/dev/null | head -1) || true
+      [ -n "$img" ] || continue
+      stem="$OUT/photos/jaffe_${subj}_${ex}"
+      if "$PADFACE" render --peps-of "$img" --neutral "$ne" --parts "${FLAGS[@]}" -o "$stem.png" >"$stem.txt" 2>"$stem.err"; then
+        printf '%s\t%s\n' "$stem" "$ex" >> "$OUT/photos/pairs.tsv"
+      else
+        echo "  (skipped $img: $(tail -1 "$stem.err"))"
+      fi
+    done
+  done
+  crema="$DATA/videos/crema-d"
+  if [ -d "$crema" ]; then
+    neu=$(ls "$crema"/*_NEU_*.flv | head -1)
+    "$PADFACE" render --peps-of "$neu" --parts -o "$OUT/photos/crema_NEU.png" >/dev/null
+    for clip in "$crema"/*.flv; do
+      ex=$(basename "$clip" | cut -d_ -f3)
+      [ "$ex" = NEU ] && continue
+      stem="$OUT/photos/crema_$ex"
+      if "$PADFACE" render --peps-of "$clip" --neutral "$OUT/photos/crema_NEU.photo.png" --parts "${FLAGS[@]}" \
+          -o "$stem.png" >"$stem.txt" 2>"$stem.err"; then
+        printf '%s\t%s\n' "$stem" "$ex" >> "$OUT/photos/pairs.tsv"
+      else
+        echo "  (skipped $clip: $(tail -1 "$stem.err"))"
+      fi
+    done
+  fi
+  list=()
+  while IFS=$'\t' read -r stem ex; do list+=("$stem.photo.png" "$stem.raw.png"); done < "$OUT/photos/pairs.tsv"
+  classify "${list[@]}" > "$OUT/photos/verdicts.tsv"
+  echo "== real face vs the avatar driven by its measured PEPs (raw path): classifier verdicts"
+  awk -F'\t' '
+    NR == FNR { label[$1] = $2; next }
+    { f = $1; v = $2; stem = f; sub(/\.(photo|raw)\.png$/, "", stem);
+      if (f ~ /\.photo\.png$/) photo[stem] = v; else raw[stem] = v; order[stem] = ++k }
+    END {
+      for (s in order) sorted[order[s]] = s
+      for (i = 1; i <= k; i++) { s = sorted[i]; if (!(s in photo) || !(s in raw) || seen[s]++) continue;
+        n++; agree = (photo[s] == raw[s]); a += agree;
+        split(s, parts, "/"); name = parts[length(parts)];
+        printf "  %-16s posed %-4s face %-9s avatar %-9s%s\n", name, label[s], photo[s], raw[s], agree ? "  agree" : "" }
+      printf "  the avatar agrees with the real face on %d of %d\n", a, n }' "$OUT/photos/pairs.tsv" "$OUT/photos/verdicts.tsv"
+fi

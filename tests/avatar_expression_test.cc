@@ -1,0 +1,311 @@
+// The avatar's expression synthesis (issue 14): secondary FAPs per PEP, the
+// expressiveness gain, the resting face and the FAP-driven wrinkles.
+//
+// The sign tests state, per secondary FAP the shipped template file adds,
+// which way a real face moves that point with the PEP (FACS: e.g. a smile
+// raises the cheek, AU6 with AU12), and check it on the deformed avatar
+// mesh (the FDP's displacement in the head frame), so a wrong MPEG-4 sign
+// convention in the file fails here.
+#include <cmath>
+#include <map>
+#include <string>
+#include <tuple>
+
+#include <gtest/gtest.h>
+
+#include "padface/core/faps.h"
+#include "padface/core/model_files.h"
+#include "padface/core/peps.h"
+#include "padface/synth/avatar.h"
+#include "padface/synth/forward.h"
+#include "test_support.h"
+
+namespace padface {
+namespace {
+
+const Avatar& TheAvatar() {
+  static const Avatar* a = [] {
+    auto r = Avatar::Build();
+    if (!r) std::abort();
+    return new Avatar(std::move(*r));
+  }();
+  return *a;
+}
+
+// The direction a point moves, in the head frame (+x the face's left, +y
+// up, +z forward). kMedial / kLateral: toward / away from the midline.
+enum class Move { kUp, kDown, kMedial, kLateral, kForward };
+
+// What a real face does, per (PEP family, sign of the PEP, FAP): the
+// independent statement of every secondary FAP's meaning (left side; the
+// right side is its mirror and is checked through the mirror test below).
+struct Expect {
+  const char* pep;  // the PEP code (left side for a pair)
+  int sign;         // +1 / -1
+  int fap;
+  Move move;
+  const char* why;
+};
+const Expect kExpected[] = {
+    {"1.1L", +1, 19, Move::kUp, "brow raise lifts the upper lid"},
+    {"1.1L", -1, 19, Move::kDown, "lowered brow pushes the upper lid down"},
+    {"1.1L", -1, 37, Move::kMedial, "lowered brows draw together (AU4)"},
+    {"1.2L", +1, 19, Move::kDown, "squeeze presses the upper lid down"},
+    {"1.2L", +1, 31, Move::kDown, "corrugator pulls the inner brow down"},
+    {"1.2L", +1, 33, Move::kDown, "and the brow middle a little"},
+    {"1.2L", +1, 8, Move::kUp, "strong frown: the upper lip raiser (AU10) lifts the lip"},
+    {"1.2L", +1, 55, Move::kUp, "strong frown: the outer upper lip lifts (AU10)"},
+    {"1.2L", +1, 61, Move::kLateral, "strong frown: the nose wrinkler (AU9) flares the nose side"},
+    {"1.3L", +1, 37, Move::kMedial, "grief brow (AU1+4) squeezes a little"},
+    {"1.3L", -1, 19, Move::kUp, "anger glare raises the upper lid (AU5)"},
+    {"1.3L", -1, 21, Move::kUp, "anger tightens the lower lid upward (AU7)"},
+    {"1.3L", -1, 37, Move::kMedial, "anger squeezes the brows"},
+    {"2.1L", +1, 31, Move::kUp, "widened eye lifts the brow"},
+    {"2.1L", +1, 33, Move::kUp, "widened eye lifts the brow"},
+    {"2.1L", +1, 35, Move::kUp, "widened eye lifts the brow"},
+    {"2.1L", -1, 33, Move::kDown, "narrowed eye lowers the brow middle"},
+    {"2.1L", -1, 41, Move::kUp, "narrowed eye raises the cheek (AU6)"},
+    {"3.1", +1, 3, Move::kDown, "wide-open lips ride a dropped jaw"},
+    {"3.2", +1, 4, Move::kUp, "smile lifts the upper lip"},
+    {"3.2", +1, 6, Move::kLateral, "smile pulls the corners back"},
+    {"3.2", +1, 8, Move::kUp, "smile lifts the upper lip at its sides"},
+    {"3.2", +1, 21, Move::kUp, "cheek raise pushes the lower lid up"},
+    {"3.2", +1, 41, Move::kUp, "smile raises the cheek (AU6)"},
+    {"3.2", +1, 51, Move::kUp, "smile lifts the upper lip"},
+    {"3.2", +1, 53, Move::kLateral, "smile pulls the outer corners back"},
+    {"3.2", +1, 55, Move::kUp, "smile lifts the outer upper lip"},
+    {"3.2", +1, 5, Move::kDown, "smile parts the lips: the lower lip drops"},
+    {"3.2", +1, 10, Move::kDown, "smile parts the lips: the lower lip drops"},
+    {"3.2", +1, 52, Move::kDown, "smile parts the lips: the outer lower lip drops"},
+    {"3.2", +1, 57, Move::kDown, "smile parts the lips: the outer lower lip drops"},
+    {"3.2", -1, 12, Move::kDown, "sad corners pull down further than smiling ones go up"},
+    {"3.2", -1, 59, Move::kDown, "sad outer corners pull down"},
+    {"3.2", -1, 5, Move::kUp, "chin raise pushes the lower lip up"},
+    {"3.2", -1, 10, Move::kUp, "chin raise pushes the lower lip up"},
+    {"3.2", -1, 18, Move::kUp, "sad mouth raises the chin (AU17)"},
+    {"3.2", -1, 52, Move::kUp, "chin raise pushes the outer lower lip up"},
+    {"3.2", -1, 57, Move::kUp, "chin raise pushes the outer lower lip up"},
+    {"3.3", +1, 6, Move::kMedial, "pushed-out lips narrow the mouth"},
+    {"3.3", +1, 53, Move::kMedial, "pushed-out lips narrow the mouth"},
+    {"3.3", -1, 4, Move::kDown, "sucked-in lips press: upper lip down"},
+    {"3.3", -1, 5, Move::kUp, "sucked-in lips press: lower lip up"},
+    {"3.4", +1, 12, Move::kDown, "stretched lips (AU20) pull the corners down"},
+    {"3.4", +1, 59, Move::kDown, "stretched lips pull the outer corners down"},
+    {"4.1", +1, 4, Move::kUp, "dropped jaw: the upper lip lifts a little"},
+    {"4.1", +1, 5, Move::kDown, "dropped jaw: the lower lip follows it down"},
+    {"4.1", +1, 10, Move::kDown, "the lower lip follows the jaw"},
+    {"4.1", +1, 51, Move::kUp, "the upper lip lifts a little"},
+    {"4.1", +1, 52, Move::kDown, "the outer lower lip follows the jaw"},
+    {"4.1", +1, 57, Move::kDown, "the outer lower lip follows the jaw"},
+};
+
+const Expect* FindExpect(const std::string& pep, int sign, int fap) {
+  for (const Expect& e : kExpected) {
+    if (pep == e.pep && sign == e.sign && fap == e.fap) return &e;
+  }
+  return nullptr;
+}
+
+// The FAP's own FDP displacement when only that FAP is applied at `value`.
+Eigen::Vector3f FdpMotion(int fap, double value) {
+  const Avatar& a = TheAvatar();
+  Faps f;
+  f[fap] = value;
+  AvatarFrame frame = a.NeutralFrame();
+  a.Deform(f, &frame);
+  const std::string fdp(FapTable(fap).fdp);
+  if (fap == 3) {  // the jaw: the chin 2.1
+    return *a.FdpPosition(frame, "2.1") - *a.FdpPosition(a.NeutralFrame(), "2.1");
+  }
+  return *a.FdpPosition(frame, fdp) - *a.FdpPosition(a.NeutralFrame(), fdp);
+}
+
+bool MovesAs(const Eigen::Vector3f& d, Move m, float x_side) {
+  const float eps = 0.05f;  // mm
+  switch (m) {
+    case Move::kUp: return d.y() > eps;
+    case Move::kDown: return d.y() < -eps;
+    case Move::kMedial: return d.x() * x_side < -eps;
+    case Move::kLateral: return d.x() * x_side > eps;
+    case Move::kForward: return d.z() > eps;
+  }
+  return false;
+}
+
+TEST(AvatarExpression, EverySecondaryFapMovesItsPointTheWayARealFaceDoes) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  int checked = 0;
+  for (const PepInfo& info : PepTable()) {
+    const std::string code(info.code);
+    if (code.back() == 'R') continue;  // the right side: mirror test
+    const PepFapTemplate& tp = t.by_pep[Index(info.id)];
+    for (int sign : {+1, -1}) {
+      for (const FapValue& f : sign > 0 ? tp.secondary_positive : tp.secondary_negative) {
+        const FapInfo& fi = FapTable(f.fap);
+        // Mirrored FAPs of a central PEP (3.x, 4.1): check the left one.
+        if (code.back() != 'L' && fi.mirror != 0 && std::string(fi.fdp).size() > 0) {
+          const Eigen::Vector3f p0 = *TheAvatar().FdpPosition(TheAvatar().NeutralFrame(),
+                                                             f.fap == 3 ? "2.1" : std::string(fi.fdp));
+          if (p0.x() < 0) continue;  // the right twin
+        }
+        SCOPED_TRACE(code + (sign > 0 ? " +1" : " -1") + " F" + std::to_string(f.fap));
+        const Expect* e = FindExpect(code, sign, f.fap);
+        ASSERT_NE(e, nullptr) << "secondary F" << f.fap << " of " << code
+                              << " has no stated expectation in this test";
+        const Eigen::Vector3f d = FdpMotion(f.fap, f.value);
+        EXPECT_TRUE(MovesAs(d, e->move, 1.f))
+            << e->why << ": F" << f.fap << " = " << f.value << " moves its FDP by (" << d.x() << ", "
+            << d.y() << ", " << d.z() << ") mm";
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GE(checked, 30) << "the shipped file should carry the secondary FAPs of issue 14";
+  std::printf("[ measured ] %d secondary FAPs checked for their sign\n", checked);
+}
+
+TEST(AvatarExpression, SecondariesAreMirrorSymmetric) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto mirror_of = [](int fap) { return FapTable(fap).mirror ? FapTable(fap).mirror : fap; };
+  for (const PepInfo& info : PepTable()) {
+    const PepFapTemplate& tp = t.by_pep[Index(info.id)];
+    const PepFapTemplate& tm = t.by_pep[Index(info.mirror)];
+    for (int side = 0; side < 2; ++side) {
+      const auto& a = side ? tp.secondary_negative : tp.secondary_positive;
+      const auto& b = side ? tm.secondary_negative : tm.secondary_positive;
+      ASSERT_EQ(a.size(), b.size()) << info.code;
+      std::map<int, double> mb;
+      for (const FapValue& f : b) mb[f.fap] = f.value;
+      for (const FapValue& f : a) {
+        ASSERT_TRUE(mb.count(mirror_of(f.fap))) << info.code << " F" << f.fap << " has no mirror";
+        EXPECT_DOUBLE_EQ(mb[mirror_of(f.fap)], f.value) << info.code << " F" << f.fap;
+      }
+    }
+    EXPECT_EQ(t.avatar.pep_gain[Index(info.id)], t.avatar.pep_gain[Index(info.mirror)]) << info.code;
+  }
+}
+
+TEST(AvatarExpression, WithoutAProfileAvatarFapsIsEquationOne) {
+  PepFapTemplates t = DefaultPepFapTemplates();
+  t.avatar = AvatarExpressionProfile{};
+  t.has_avatar = false;
+  Peps p;
+  p[PepId::k3_2] = 0.6;
+  p[PepId::k1_3L] = -0.4;
+  p[PepId::k2_1R] = 0.3;
+  const Faps a = AvatarFaps(t, p, GainOf(t), /*secondary=*/false);
+  const Faps b = PepsToFaps(t, p);
+  for (int n = 1; n <= kFapCount; ++n) EXPECT_DOUBLE_EQ(a[n], b[n]) << "F" << n;
+}
+
+TEST(AvatarExpression, GainScalesThePepPartAndNotTheRestingFace) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  Peps p;
+  p[PepId::k3_2] = 0.5;
+  p[PepId::k1_1L] = p[PepId::k1_1R] = 0.4;
+  const Faps rest = AvatarFaps(t, Peps{});
+  for (const FapValue& r : t.avatar.rest) EXPECT_DOUBLE_EQ(rest[r.fap], r.value);
+  ExpressionGain g1 = GainOf(t), g2 = GainOf(t);
+  g2.global *= 2.0;
+  const Faps a = AvatarFaps(t, p, g1), b = AvatarFaps(t, p, g2);
+  for (int n = 1; n <= kFapCount; ++n)
+    EXPECT_NEAR(b[n] - rest[n], 2.0 * (a[n] - rest[n]), 1e-9) << "F" << n;
+  // A group gain touches only its group: mouth x2 leaves the brows.
+  ExpressionGain gm = GainOf(t);
+  gm.group[static_cast<int>(PepGroup::kMouth)] *= 2.0;
+  const Faps m = AvatarFaps(t, p, gm);
+  EXPECT_DOUBLE_EQ(m[33], a[33]);
+  EXPECT_NEAR(m[12] - rest[12], 2.0 * (a[12] - rest[12]), 1e-9);
+}
+
+TEST(AvatarExpression, ParseGainReadsGlobalGroupsAndPepsAndNamesBadItems) {
+  const ExpressionGain base;
+  auto g = ParseGain("1.5,mouth=1.2,1.3=2", base);
+  ASSERT_TRUE(g.ok()) << g.error().message;
+  EXPECT_DOUBLE_EQ(g->global, 1.5);
+  EXPECT_DOUBLE_EQ(g->group[static_cast<int>(PepGroup::kMouth)], 1.2);
+  EXPECT_DOUBLE_EQ(g->pep[Index(PepId::k1_3L)], 2.0);
+  EXPECT_DOUBLE_EQ(g->pep[Index(PepId::k1_3R)], 2.0);
+  EXPECT_DOUBLE_EQ(g->Of(PepId::k1_3R), 1.5 * 2.0);
+  EXPECT_DOUBLE_EQ(g->Of(PepId::k3_2), 1.5 * 1.2);
+  for (const char* bad : {"", "0", "-1", "5", "nose=1", "mouth=x", "1.3L=2"}) {
+    auto r = ParseGain(bad, base);
+    EXPECT_FALSE(r.ok()) << bad;
+    if (!r.ok()) {
+      EXPECT_NE(r.error().message.find("--gain"), std::string::npos) << r.error().message;
+    }
+  }
+}
+
+TEST(AvatarExpression, TemplateFileRejectsBadSecondaryAndAvatarFields) {
+  auto load = [](const std::string& patch_from, const std::string& patch_to) {
+    std::string text = ToJson(DefaultPepFapTemplates());
+    const auto at = text.find(patch_from);
+    EXPECT_NE(at, std::string::npos) << patch_from;
+    if (at != std::string::npos) text.replace(at, patch_from.size(), patch_to);
+    return ParsePepFapTemplates(text, "t.json");
+  };
+  ASSERT_TRUE(ParsePepFapTemplates(ToJson(DefaultPepFapTemplates()), "t.json").ok());
+  struct Case { const char* from; const char* to; const char* field; };
+  const Case cases[] = {
+      {"\"gain\": ", "\"gain\": -", "avatar.gain"},
+      {"\"mouth\": ", "\"lips\": ", "avatar.group_gain.lips"},
+      {"\"rest\": {", "\"rest\": {\"99\": 1, ", "avatar.rest.99"},
+      {"\"why\": \"see", "\"whyy\": \"see", "avatar.whyy"},
+      {"\"positive\": {", "\"positive\": {\"41\": 1e9, ", "secondary.positive.41"},
+      {"\"negative\": {", "\"negative\": {\"0\": 1, ", "secondary.negative.0"},
+  };
+  for (const Case& c : cases) {
+    auto r = load(c.from, c.to);
+    ASSERT_FALSE(r.ok()) << c.to;
+    EXPECT_NE(r.error().message.find(c.field), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("t.json"), std::string::npos) << r.error().message;
+  }
+  // The round trip keeps everything.
+  auto back = ParsePepFapTemplates(ToJson(DefaultPepFapTemplates()), "t.json");
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(ToJson(*back), ToJson(DefaultPepFapTemplates()));
+}
+
+TEST(AvatarExpression, RestingFaceLowersTheUpperLidsOverTheIris) {
+  const Avatar& a = TheAvatar();
+  AvatarFrame f = a.NeutralFrame();
+  a.Deform(AvatarFaps(DefaultPepFapTemplates(), Peps{}), &f);
+  for (const char* lid : {"3.1", "3.2"}) {
+    const float drop = a.FdpPosition(a.NeutralFrame(), lid)->y() - a.FdpPosition(f, lid)->y();
+    // MPEG-4's neutral has the lids tangent to the iris; at rest they cover
+    // its top 1-2 mm.
+    EXPECT_GT(drop, 1.0f) << lid;
+    EXPECT_LT(drop, 2.2f) << lid;
+  }
+}
+
+TEST(AvatarExpression, WrinklesFollowTheirFaps) {
+  const Fapu& u = TheAvatar().fapu();
+  const auto none = WrinkleDepths(Faps{}, u);
+  for (int k = 0; k < kWrinkleCount; ++k) {
+    const bool nasolabial = k == static_cast<int>(Wrinkle::kNasolabialL) ||
+                            k == static_cast<int>(Wrinkle::kNasolabialR);
+    if (nasolabial) EXPECT_GT(none[k], 0.f);   // a faint fold at rest
+    else EXPECT_EQ(none[k], 0.f) << k;
+  }
+  auto depth = [&](std::initializer_list<std::pair<int, double>> faps, Wrinkle w) {
+    Faps f;
+    for (auto [n, v] : faps) f[n] = v;
+    return WrinkleDepths(f, u)[static_cast<int>(w)];
+  };
+  EXPECT_GT(depth({{31, 150}, {32, 150}, {33, 150}, {34, 150}, {35, 150}, {36, 150}}, Wrinkle::kForehead), 0.3f);
+  EXPECT_EQ(depth({{31, -150}, {32, -150}, {33, -150}, {34, -150}}, Wrinkle::kForehead), 0.f);
+  EXPECT_GT(depth({{37, 60}, {38, 60}}, Wrinkle::kGlabella), 0.3f);
+  EXPECT_GT(depth({{41, 100}}, Wrinkle::kCrowsFeetL), 0.3f);
+  EXPECT_EQ(depth({{41, 100}}, Wrinkle::kCrowsFeetR), 0.f);  // the other side stays smooth
+  EXPECT_GT(depth({{59, 300}}, Wrinkle::kNasolabialL), none[static_cast<int>(Wrinkle::kNasolabialL)] + 0.1f);
+  EXPECT_GT(depth({{61, 60}, {62, 60}}, Wrinkle::kNose), 0.3f);
+  for (float v : WrinkleDepths(AvatarFaps(DefaultPepFapTemplates(), Peps{}), u)) {
+    EXPECT_GE(v, 0.f);
+    EXPECT_LE(v, 1.f);
+  }
+}
+
+}  // namespace
+}  // namespace padface

@@ -1,0 +1,100 @@
+// Independent facial-expression check for padface renders (issue 14).
+// Runs @vladmandic/human's bundled face detector and emotion model (the
+// model files ship inside the npm package; nothing is downloaded at run
+// time) on the tfjs wasm backend in node, and prints one line per image:
+//   <file>\t<top emotion>\t<score>\t<all seven scores as emotion=score,...>
+// or "<file>\tnoface" when no face is found. Input: PNG files (convert other
+// formats first; scripts/classify-renders.sh does).
+// Usage: node classify.js IMAGE.png [...]
+'use strict';
+const fs = require('fs');
+const path = require('path');
+const { PNG } = require('pngjs');
+const tf = require('@tensorflow/tfjs-core');
+require('@tensorflow/tfjs-converter');
+const wasm = require('@tensorflow/tfjs-backend-wasm');
+
+const pkg = path.join(__dirname, 'node_modules', '@vladmandic', 'human');
+const wasmDir = path.join(__dirname, 'node_modules', '@tensorflow', 'tfjs-backend-wasm');
+// The package's "exports" map names this build without "./", so load it by path.
+const H = require(path.join(pkg, 'dist', 'human.node-wasm.js'));
+
+// tfjs's wasm build has no file:// loader in node: read model.json and its
+// weight files from the package's models/ folder.
+function fileHandler(url) {
+  if (typeof url !== 'string' || !url.startsWith('file://')) return null;
+  const file = url.slice('file://'.length);
+  return {
+    load: async () => {
+      const json = JSON.parse(fs.readFileSync(file, 'utf8'));
+      const specs = [];
+      const bufs = [];
+      for (const group of json.weightsManifest) {
+        specs.push(...group.weights);
+        for (const p of group.paths) bufs.push(fs.readFileSync(path.join(path.dirname(file), p)));
+      }
+      const all = Buffer.concat(bufs);
+      return {
+        modelTopology: json.modelTopology, format: json.format, generatedBy: json.generatedBy,
+        convertedBy: json.convertedBy, weightSpecs: specs,
+        weightData: all.buffer.slice(all.byteOffset, all.byteOffset + all.byteLength),
+      };
+    },
+  };
+}
+
+async function main() {
+  tf.io.registerLoadRouter(fileHandler);
+  const files = process.argv.slice(2);
+  if (files.length === 0) {
+    console.error('usage: node classify.js IMAGE.png [...]');
+    process.exit(2);
+  }
+  wasm.setWasmPaths(path.join(wasmDir, 'dist') + path.sep);
+  const human = new H.Human({
+    backend: 'wasm',
+    wasmPath: path.join(wasmDir, 'dist') + path.sep,
+    modelBasePath: 'file://' + path.join(pkg, 'models') + path.sep,
+    debug: false,
+    // Still images, each on its own: no result caching between inputs.
+    cacheSensitivity: 0,
+    body: { enabled: false }, hand: { enabled: false }, object: { enabled: false },
+    gesture: { enabled: false }, segmentation: { enabled: false },
+    face: {
+      enabled: true,
+      detector: { rotation: false, maxDetected: 1, minConfidence: 0.2, skipFrames: 0, skipTime: 0 },
+      mesh: { enabled: true, skipFrames: 0, skipTime: 0 }, iris: { enabled: false }, description: { enabled: false },
+      antispoof: { enabled: false }, liveness: { enabled: false },
+      emotion: { enabled: true, minConfidence: 0.0, skipFrames: 0, skipTime: 0 },
+    },
+  });
+  await human.load();
+  let bad = 0;
+  for (const f of files) {
+    let png;
+    try {
+      png = PNG.sync.read(fs.readFileSync(f));
+    } catch (e) {
+      console.error(`${f}: cannot read as PNG: ${e.message}`);
+      bad++;
+      continue;
+    }
+    const rgb = new Int32Array(png.width * png.height * 3);
+    for (let i = 0, j = 0; i < png.data.length; i += 4) {
+      rgb[j++] = png.data[i]; rgb[j++] = png.data[i + 1]; rgb[j++] = png.data[i + 2];
+    }
+    const t = tf.tensor3d(rgb, [png.height, png.width, 3], 'int32');
+    const res = await human.detect(t);
+    tf.dispose(t);
+    const face = res.face && res.face[0];
+    if (!face || !face.emotion || face.emotion.length === 0) {
+      console.log(`${f}\tnoface`);
+      continue;
+    }
+    const em = face.emotion.slice().sort((a, b) => b.score - a.score);
+    const all = em.map((e) => `${e.emotion}=${e.score.toFixed(2)}`).join(',');
+    console.log(`${f}\t${em[0].emotion}\t${em[0].score.toFixed(2)}\t${all}`);
+  }
+  process.exit(bad ? 1 : 0);
+}
+main().catch((e) => { console.error(`classify.js: ${e.stack || e}`); process.exit(1); });
