@@ -15,6 +15,7 @@
 
 #include "commands.h"
 #include "frame_pipeline.h"
+#include "padface/synth/forward.h"
 #include "live_loop.h"
 #include "model_options.h"
 #include "number_options.h"
@@ -30,6 +31,7 @@ void OnSignal(int) { g_interrupted = true; }
 struct LiveCmdOptions {
   LiveOptions live;
   std::string mode = "clean";
+  std::string gain;  // --gain (empty: the template file's)
   ModelPaths models;
 };
 
@@ -62,6 +64,10 @@ int RunLiveCommand(LiveCmdOptions& c) {
     std::cerr << "padface live: " << (templates ? model.error() : templates.error()).message
               << "\n";
     return kExitFailure;
+  }
+  if (Status g = ApplyGain(c.gain, &*templates); !g) {
+    std::cerr << "padface live: " << g.error().message << "\n";
+    return kExitUsage;
   }
   // Ctrl-C ends like q: recordings closed, screenshot and figures written.
   o.interrupted = &g_interrupted;
@@ -117,6 +123,7 @@ void AddLiveCommand(CLI::App& app, int* rc) {
                   "blend")
       ->capture_default_str();
   sub->add_flag("--mirror", o.session.mirror, "the avatar as the user's mirror image");
+  sub->add_option("--gain", c->gain, "avatar expressiveness gain (as padface render --gain)");
   sub->add_option("--neutral", o.neutral, "neutral image(s) of the person");
   AddPriorFlag(sub, &o.prior, " (categories: the category filter)");
   AddCategoryFilterFlags(sub, &o.categories, "--prior categories");
