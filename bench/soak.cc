@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   auto last_report = start;
   long frames = 0, loops = 0, interval_frames = 0;
   double interval_ms = 0, interval_max = 0, t_offset = 0, last_t = 0;
+  int index_offset = 0, last_index = 0;
   std::string sink;
   for (;;) {
     auto source = OpenRecording(clip);
@@ -74,8 +75,10 @@ int main(int argc, char** argv) {
       if (!next) return std::fprintf(stderr, "%s\n", next.error().message.c_str()), 1;
       if (!next->has_value()) break;
       Frame f = std::move(**next);
-      f.timestamp_s += t_offset;  // time goes on across loops
+      f.timestamp_s += t_offset;  // time and frame indices go on across loops
+      f.index += index_offset;
       last_t = f.timestamp_s;
+      last_index = f.index;
       auto p = pipeline->Process(f);
       if (!p) return std::fprintf(stderr, "%s\n", p.error().message.c_str()), 1;
       sink = app::PadCsvRow(f, *p);
@@ -98,5 +101,6 @@ int main(int argc, char** argv) {
       if (done) return 0;
     }
     t_offset = last_t + 0.04;
+    index_offset = last_index + 1;
   }
 }

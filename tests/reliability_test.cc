@@ -3,6 +3,7 @@
 // sidecars, model files, image headers). Each test is named after the case
 // of issue 17 it guards.
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -80,6 +81,25 @@ TEST(OutputPolicy, AtomicWriteToADeviceWritesInPlace) {
   Status full = WriteFileAtomic("/dev/full", "x");
   ASSERT_FALSE(full.ok());
   EXPECT_NE(full.error().message.find("No space left"), std::string::npos) << full.error().message;
+}
+
+TEST(OutputPolicy, DevStdoutRedirectedToAFileStaysALink) {
+  // estimate -o /dev/stdout > file: the bytes go to the file through the
+  // descriptor; /dev/stdout is not renamed over (as root it could be).
+  const fs::path d = TempDir("devstdout");
+  const std::string file = (d / "out.txt").string();
+  std::fflush(stdout);
+  const int saved = ::dup(1);
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  ASSERT_GE(fd, 0);
+  ::dup2(fd, 1);
+  ::close(fd);
+  const Status st = WriteFileAtomic("/dev/stdout", "to the file\n");
+  ::dup2(saved, 1);
+  ::close(saved);
+  ASSERT_TRUE(st.ok()) << st.error().message;
+  EXPECT_TRUE(fs::is_symlink("/dev/stdout"));
+  EXPECT_EQ(Slurp(file), "to the file\n");
 }
 
 TEST(OutputPolicy, AtomicWriteToAFifoWritesInPlace) {

@@ -38,11 +38,16 @@ bool WriteAll(int fd, std::string_view data) {
   return true;
 }
 
+// /dev/stdout and /proc/self/fd/N name descriptors (and may resolve to a
+// regular file): such paths are always written in place.
+bool UnderDevOrProc(const std::string& path) {
+  return path.rfind("/dev/", 0) == 0 || path.rfind("/proc/", 0) == 0;
+}
+
 // The file a path finally names: a symlink's target (followed to the end;
 // a dangling link names its own path), else the path itself.
 std::string ResolveTarget(const std::string& path) {
-  // /dev/stdout and /proc/self/fd/N name a descriptor: written in place.
-  if (path.rfind("/dev/", 0) == 0 || path.rfind("/proc/", 0) == 0) return path;
+  if (UnderDevOrProc(path)) return path;
   struct stat lst;
   if (::lstat(path.c_str(), &lst) != 0 || !S_ISLNK(lst.st_mode)) return path;
   char buf[PATH_MAX];
@@ -163,7 +168,9 @@ Status CheckOutputNotInput(const std::string& output, const std::string& option,
 }
 
 Status WriteFileAtomic(const std::string& path, const std::string& contents) {
-  if (path == "-") {
+  // /dev/stdout may name a regular file (a shell redirection): write to the
+  // descriptor, never through a temporary file renamed over /dev/stdout.
+  if (path == "-" || path == "/dev/stdout" || path == "/proc/self/fd/1") {
     std::cout.flush();
     std::fflush(stdout);
     if (!WriteAll(STDOUT_FILENO, contents)) return Error{"stdout: write failed: " + Reason()};
@@ -173,8 +180,8 @@ Status WriteFileAtomic(const std::string& path, const std::string& contents) {
   struct stat st;
   const bool exists = ::stat(target.c_str(), &st) == 0;
   if (exists && S_ISDIR(st.st_mode)) return Error{path + ": is a folder, not a file"};
-  if (exists && !S_ISREG(st.st_mode)) {
-    // A device or FIFO: written in place, never replaced by a regular file.
+  if (exists && (!S_ISREG(st.st_mode) || UnderDevOrProc(target))) {
+    // A device, FIFO or descriptor path: written in place, never replaced.
     const int fd = ::open(target.c_str(), O_WRONLY | O_TRUNC);
     if (fd < 0) return Error{path + ": cannot open for writing: " + Reason()};
     const bool ok = WriteAll(fd, contents);
@@ -220,7 +227,7 @@ Expected<AtomicOutput> AtomicOutput::Begin(const std::string& path) {
   struct stat st;
   if (::stat(out.target_.c_str(), &st) == 0) {
     if (S_ISDIR(st.st_mode)) return Error{path + ": is a folder, not a file"};
-    if (!S_ISREG(st.st_mode)) {
+    if (!S_ISREG(st.st_mode) || UnderDevOrProc(out.target_)) {
       out.in_place_ = true;
       out.write_path_ = out.target_;
       return out;
