@@ -1,5 +1,5 @@
-// Live soak: the live loop (capture, processing and render threads; headless
-// without a display) on a fake V4L2 camera that streams in real time at
+// Live soak: the live loop (capture, processing and render threads, the
+// window; scripts/soak.sh runs it under xvfb-run) on a fake V4L2 camera that streams in real time at
 // 30 fps and is unplugged after every 30 s of frames, then found again by
 // the loop's reconnect. Runs for --seconds (default 1800) and prints the
 // loop's figures; scripts/soak.sh samples its memory and descriptors.
@@ -32,8 +32,7 @@ int main(int argc, char** argv) {
   o.input.camera = "/dev/video0";
   o.input.io = fake;
   o.seconds = seconds;
-  o.output = output;
-  o.headless = true;
+  o.output = output;  // used only without a display
   auto stats = app::RunLive(o, DefaultPepFapTemplates(), DefaultPadPepModel());
   if (!stats) return std::fprintf(stderr, "padface_soak_live: %s\n", stats.error().message.c_str()), 1;
   std::printf(

@@ -39,15 +39,18 @@ fi
 
 if [ "$LSECS" != 0 ]; then
   echo "== live soak: fake camera, real time, unplugged every 30 s, $LSECS s"
-  build/bench/padface_soak_live --seconds "$LSECS" -o "$T/live.mp4" >"$T/live_result.txt" 2>&1 &
+  # The window path (the headless path ends at an unplug instead of waiting).
+  xvfb-run -a -s "-screen 0 1280x720x24" build/bench/padface_soak_live --seconds "$LSECS" \
+    -o "$T/live.mp4" >"$T/live_result.txt" 2>&1 &
   pid=$!
   start=$(date +%s)
   printf '%8s %8s %9s %5s\n' elapsed frames rss_mb fds | tee "$T/live.log"
   while kill -0 "$pid" 2>/dev/null; do
     sleep "$EVERY"
     kill -0 "$pid" 2>/dev/null || break
-    rss=$(awk '/^VmRSS:/ { print $2 / 1024 }' "/proc/$pid/status" 2>/dev/null || echo 0)
-    fds=$(ls "/proc/$pid/fd" 2>/dev/null | wc -l)
+    lp=$(pgrep -n -f "padface_soak_live --seconds" || echo "$pid")
+    rss=$(awk '/^VmRSS:/ { print $2 / 1024 }' "/proc/$lp/status" 2>/dev/null || echo 0)
+    fds=$(ls "/proc/$lp/fd" 2>/dev/null | wc -l)
     printf '%7ds %8s %9.1f %5d\n' $(( $(date +%s) - start )) - "$rss" "$fds" | tee -a "$T/live.log"
   done
   wait "$pid" || true
