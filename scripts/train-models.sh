@@ -6,6 +6,9 @@
 #   3. the database again with the calibrated templates
 #   4. the PAD -> PEP model, paper protocol, seed 2007 -> models/pad_pep.json
 #      with the Table 7 report (docs/table7.md) and Table 4 (docs/table4.md)
+#   5. the learned stranger neutral: head-frame shapes of JAFFE and the faces/
+#      sets (London neutral + smiling, Canada neutral) -> models/stranger_neutral.json
+#      (test: StrangerNeutral.ShippedModelReproducesFromItsRecipe)
 # Usage: scripts/train-models.sh [DATA_ROOT]   (default ../shared/data)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,4 +22,6 @@ mkdir -p "$W" docs
 "$P" db build --jaffe "$DATA/jaffe" --pep-fap models/pep_fap.json -o "$W/jaffe_db.csv"
 "$P" train "$W/jaffe_db.csv" --order 2 --seed 2007 -o models/pad_pep.json --report docs/table7.md
 "$P" db cluster "$W/jaffe_db.csv" --seed 2007 >docs/table4.md
+"$P" neutral shapes --jaffe "$DATA/jaffe" --faces "$DATA/faces" -o "$W/face_shapes.csv"
+"$P" neutral train "$W/face_shapes.csv" -o models/stranger_neutral.json
 echo "models rebuilt; rebuild padface (scripts/build.sh) so that the compiled-in defaults follow"

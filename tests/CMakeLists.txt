@@ -57,6 +57,7 @@ gtest_discover_tests(padface_inverse_tests DISCOVERY_TIMEOUT 60)
 # Tracking: capture, landmarks, head pose, neutral, PEPs (unit tests need no
 # data; tracking_data_test.cc skips without ../shared/data).
 add_executable(padface_tracking_tests
+  stranger_neutral_test.cc
   tracking_test.cc
   tracking_data_test.cc
 )
@@ -73,6 +74,14 @@ target_compile_definitions(padface_tracking_cli_tests PRIVATE
   PADFACE_BINARY="$<TARGET_FILE:padface>")
 add_dependencies(padface_tracking_cli_tests padface)
 gtest_discover_tests(padface_tracking_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Stills are stills and the neutral profile, through the binary (real photos;
+# skips without ../shared/data).
+add_executable(padface_stills_cli_tests stills_neutral_cli_test.cc)
+target_link_libraries(padface_stills_cli_tests PRIVATE padface_core padface_test_support)
+target_compile_definitions(padface_stills_cli_tests PRIVATE PADFACE_BIN="$<TARGET_FILE:padface>")
+add_dependencies(padface_stills_cli_tests padface)
+gtest_discover_tests(padface_stills_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Avatar geometry (no GL): mesh, FAP deformation, landmark projection.
 add_executable(padface_synth_tests

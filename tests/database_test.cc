@@ -11,6 +11,8 @@
 
 #include "padface/core/emotion_words.h"
 #include "padface/database/database.h"
+#include "padface/database/face_shapes.h"
+#include "padface/tracking/stranger_model.h"
 #include "padface/inverse/protocol.h"
 #include "padface/inverse/template_calibration.h"
 #include "test_support.h"
@@ -247,6 +249,39 @@ TEST(Database, ShippedModelsReproduceFromTheirRecipe) {
     EXPECT_NEAR(a.d, b.d, 0.02) << Info(PepAt(i)).code;
     EXPECT_NEAR(a.residual_sd, b.residual_sd, 0.02) << Info(PepAt(i)).code;
   }
+}
+
+// models/stranger_neutral.json is the output of its recipe
+// (scripts/train-models.sh: padface neutral shapes --jaffe --faces, then
+// padface neutral train): the same shapes and training give the same model.
+TEST(StrangerNeutral, ShippedModelReproducesFromItsRecipe) {
+  PADFACE_REQUIRE_DATA_PATH(jaffe, "jaffe");
+  PADFACE_REQUIRE_DATA_PATH(faces, "faces");
+  std::vector<std::string> left_out;
+  auto shapes = CollectFaceShapes(jaffe, faces, &left_out);
+  ASSERT_TRUE(shapes.ok()) << shapes.error().message;
+  EXPECT_GE(shapes->size(), 440u);  // 213 JAFFE + 204 London + 40 Canada, nearly all found
+  auto trained = TrainStrangerNeutral(*shapes);
+  ASSERT_TRUE(trained.ok()) << trained.error().message;
+  auto shipped = LoadStrangerNeutralModel(test::SourceRoot() + "/models/stranger_neutral.json");
+  ASSERT_TRUE(shipped.ok()) << shipped.error().message;
+  EXPECT_EQ(trained->identity.components.size(), shipped->identity.components.size());
+  EXPECT_EQ(trained->expression.components.size(), shipped->expression.components.size());
+  EXPECT_NEAR(trained->noise_sd, shipped->noise_sd, 1e-5);
+  EXPECT_EQ(trained->sources, shipped->sources);
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    EXPECT_NEAR(trained->mean_hf[i].x, shipped->mean_hf[i].x, 1e-5) << i;
+    EXPECT_NEAR(trained->mean_hf[i].y, shipped->mean_hf[i].y, 1e-5) << i;
+  }
+  // The same predictions (components may differ in sign, not in effect).
+  double worst = 0;
+  for (size_t k = 0; k < shapes->size(); k += 7) {
+    const Landmarks68& x = (*shapes)[k].landmarks_hf;
+    const Landmarks68 a = trained->PredictNeutral(x), b = shipped->PredictNeutral(x);
+    for (int i = 0; i < kLandmarkCount; ++i)
+      worst = std::max({worst, std::abs(a[i].x - b[i].x), std::abs(a[i].y - b[i].y)});
+  }
+  EXPECT_LT(worst, 1e-4);
 }
 
 }  // namespace

@@ -8,6 +8,9 @@
 set(_neutral_face ${PROJECT_SOURCE_DIR}/models/neutral_face.json)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_neutral_face})
 file(READ ${_neutral_face} PADFACE_NEUTRAL_FACE_JSON)
+set(_stranger_neutral ${PROJECT_SOURCE_DIR}/models/stranger_neutral.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_stranger_neutral})
+file(READ ${_stranger_neutral} PADFACE_STRANGER_NEUTRAL_JSON)
 configure_file(src/embedded.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/padface_tracking_embedded.h @ONLY)
 
@@ -19,13 +22,14 @@ add_library(padface_tracking
   src/neutral.cc
   src/one_euro.cc
   src/pep_measure.cc
+  src/stranger_model.cc
 )
 target_include_directories(padface_tracking
   PUBLIC include
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(padface_tracking
   PUBLIC padface_core opencv_core
-  PRIVATE padface_warnings dlib::dlib Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE padface_warnings dlib::dlib Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt
           opencv_imgproc opencv_calib3d)
 
 # Builds models/neutral_face.json (the stranger prior) from JAFFE.

@@ -13,6 +13,7 @@ add_executable(padface
   cmd_live.cc
   cmd_record.cc
   cmd_replay.cc
+  cmd_neutral.cc
 )
 target_link_libraries(padface PRIVATE
   padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking

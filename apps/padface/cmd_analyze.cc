@@ -68,7 +68,8 @@ struct AnalyzeOptions {
   bool force = false;
   int keyframes = 5;
   std::string resynth;       // output video; empty: none
-  PipelineOptions pipeline;  // --neutral, --no-temporal, --drift
+  PipelineOptions pipeline;  // --neutral, --no-temporal, --drift, --sequence
+  bool one_pass = false;     // --one-pass: the causal neutral instead of the clip's
   int jobs = 0;
   ModelPaths models;
 };
@@ -189,9 +190,11 @@ Status WriteJpeg(const std::filesystem::path& path, const cv::Mat& bgr) {
 std::string Settings(const AnalyzeOptions& o) {
   std::string neutral;
   for (const std::string& n : o.pipeline.neutral_images) neutral += " " + n;
-  return fmt::format("neutral{}\ntemporal {}\ndrift {}\npad_pep {}\npep_fap {}\n", neutral,
-                     o.pipeline.temporal ? 1 : 0, o.pipeline.drift_sd_per_sqrt_s, o.models.pad_pep,
-                     o.models.pep_fap);
+  return fmt::format(
+      "neutral{}\ntemporal {}\ndrift {}\npad_pep {}\npep_fap {}\nsequence {}\none_pass {}\n"
+      "stranger_model {}\n",
+      neutral, o.pipeline.temporal ? 1 : 0, o.pipeline.drift_sd_per_sqrt_s, o.models.pad_pep,
+      o.models.pep_fap, o.pipeline.sequence ? 1 : 0, o.one_pass ? 1 : 0, o.pipeline.stranger_model);
 }
 
 // True when an earlier run with the same settings finished `input` with every
@@ -263,7 +266,24 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     return s;
   }
   const SourceInfo info = (*source)->info();
-  auto pipeline = FramePipeline::Create(o.pipeline, templates, model, info.is_still);
+  PipelineOptions po = o.pipeline;
+  // Two passes for a clip without a given neutral: the first finds the
+  // person's neutral from the whole clip (its calm frames and the learned
+  // prior), the second measures every frame against it.
+  if (po.neutral_images.empty() && !o.one_pass && (!IsStills(info) || po.sequence)) {
+    auto first = OpenFrameSource(input);
+    if (!first) {
+      s.error = first.error().message;
+      return s;
+    }
+    auto neutral = ClipNeutral(**first, po, templates);
+    if (!neutral) {
+      s.error = neutral.error().message;
+      return s;
+    }
+    po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
+  }
+  auto pipeline = FramePipeline::Create(po, templates, model, IsStills(info));
   if (!pipeline) {
     s.error = pipeline.error().message;
     return s;
@@ -606,6 +626,9 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
       "--resynth", o->resynth,
       "video (.mp4/.avi) of the input | its landmarks | the avatar at the estimated PAD "
       "(one input)");
+  sub->add_flag("--one-pass", o->one_pass,
+                "video without --neutral: adapt the neutral causally as the clip plays (as live "
+                "and replay do) instead of the default two passes (the clip's neutral first)");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
   sub->add_option("-j,--jobs", o->jobs, "inputs analysed in parallel (default: cores)");
   AddModelOptions(sub, &o->models);

@@ -22,6 +22,8 @@
 #include "padface/inverse/template_calibration.h"
 #include "padface/inverse/kmeans.h"
 #include "padface/inverse/pad_labels.h"
+#include "padface/tracking/neutral.h"
+#include "padface/tracking/stranger_model.h"
 
 namespace padface::app {
 namespace {
@@ -117,7 +119,59 @@ struct BuildOptions {
   std::string rejected;
   double label_gain = LabelOptions().gain;
   ModelPaths models;
+  // --stranger: "" (the subjects' NE images), "default" (the shipped
+  // learned model), "old" (the per-coordinate prior of neutral_face.json),
+  // a model JSON, or "loso:SHAPES.csv" (a model trained per subject on the
+  // shapes without that subject).
+  std::string stranger;
 };
+
+// The estimator factory of --stranger (see BuildOptions).
+Expected<std::function<Expected<NeutralEstimator>(const std::string&)>> StrangerFactory(
+    const std::string& spec) {
+  using Factory = std::function<Expected<NeutralEstimator>(const std::string&)>;
+  if (spec == "default") {
+    return Factory([](const std::string&) -> Expected<NeutralEstimator> {
+      return NeutralEstimator::DefaultStranger();
+    });
+  }
+  if (spec == "old") {
+    return Factory([](const std::string&) -> Expected<NeutralEstimator> {
+      return NeutralEstimator::Stranger(DefaultNeutralFacePrior());
+    });
+  }
+  if (spec.rfind("loso:", 0) == 0) {
+    const std::string path = spec.substr(5);
+    auto text = ReadFile(path);
+    if (!text) return Error{"--stranger: " + text.error().message};
+    auto shapes = ParseShapeSamplesCsv(*text, path);
+    if (!shapes) return Error{"--stranger: " + shapes.error().message};
+    auto cache = std::make_shared<std::map<std::string, std::shared_ptr<const StrangerNeutralModel>>>();
+    auto all = std::make_shared<std::vector<ShapeSample>>(std::move(*shapes));
+    return Factory([cache, all, path](const std::string& subject) -> Expected<NeutralEstimator> {
+      auto it = cache->find(subject);
+      if (it == cache->end()) {
+        std::vector<ShapeSample> kept;
+        for (const ShapeSample& s : *all)
+          if (s.subject != subject) kept.push_back(s);
+        if (kept.size() == all->size()) {
+          return Error{"--stranger loso: subject " + subject + " is not in " + path +
+                       " (nothing would be left out)"};
+        }
+        auto m = TrainStrangerNeutral(kept);
+        if (!m) return Error{"--stranger loso: without " + subject + ": " + m.error().message};
+        it = cache->emplace(subject, std::make_shared<StrangerNeutralModel>(std::move(*m))).first;
+      }
+      return NeutralEstimator::Learned(it->second);
+    });
+  }
+  auto model = LoadStrangerNeutralModel(spec);
+  if (!model) return Error{"--stranger: " + model.error().message};
+  auto shared = std::make_shared<const StrangerNeutralModel>(std::move(*model));
+  return Factory([shared](const std::string&) -> Expected<NeutralEstimator> {
+    return NeutralEstimator::Learned(shared);
+  });
+}
 
 int RunBuild(const BuildOptions& o) {
   auto entries = !o.jaffe.empty() ? ReadJaffeEntries(o.jaffe) : ReadListEntries(o.list);
@@ -138,6 +192,14 @@ int RunBuild(const BuildOptions& o) {
   }
   DbBuildOptions options;
   options.labels.gain = o.label_gain;
+  if (!o.stranger.empty()) {
+    auto factory = StrangerFactory(o.stranger);
+    if (!factory) {
+      std::cerr << "padface db build: " << factory.error().message << "\n";
+      return kExitFailure;
+    }
+    options.stranger = *factory;
+  }
   const bool tty = ::isatty(2);
   auto db = BuildDatabase(*entries, *templates, options, [tty](size_t done, size_t total) {
     // A live counter on a terminal; a line per tenth in a log.
@@ -215,6 +277,10 @@ struct EvaluateOptions {
   bool label_prior = false;  // = --prior label
   std::string prior = "neutral";
   std::string ridge;  // empty: none; "auto": kRidgeGrid; else comma-separated values
+  // --observed: the held-out images' PEPs from this database instead (same
+  // images, e.g. measured without their neutral: `db build --stranger`);
+  // training stays on `db`. Images missing from it are left out of both.
+  std::string observed;
 };
 
 // Candidates of `--ridge auto` (FitPep's quadratic_ridge), chosen per held-out
@@ -238,6 +304,39 @@ int RunEvaluate(const EvaluateOptions& o) {
   }
   std::vector<PepObservation> obs;
   for (const PepRow& r : rows->rows) obs.push_back(r.observation);
+  size_t left_out = 0;
+  if (!o.observed.empty()) {
+    auto otable = CsvTable::Load(o.observed);
+    if (!otable) {
+      std::cerr << "padface db evaluate: --observed: " << otable.error().message << "\n";
+      return kExitFailure;
+    }
+    auto osamples = SamplesFromTable(*otable);
+    auto orows = ParsePepRows(*otable);
+    if (!osamples || !orows) {
+      std::cerr << "padface db evaluate: --observed: "
+                << (osamples ? orows.error() : osamples.error()).message << "\n";
+      return kExitFailure;
+    }
+    std::map<std::string, PepObservation> by_name;
+    for (size_t i = 0; i < osamples->size(); ++i) by_name[(*osamples)[i].name] = orows->rows[i].observation;
+    std::vector<PadPepSample> kept;
+    obs.clear();
+    for (const PadPepSample& sm : *samples) {
+      auto it = by_name.find(sm.name);
+      if (it == by_name.end()) {
+        ++left_out;
+        continue;
+      }
+      kept.push_back(sm);
+      obs.push_back(it->second);
+    }
+    if (kept.empty()) {
+      std::cerr << "padface db evaluate: --observed: " << o.observed << " shares no image with " << o.db << "\n";
+      return kExitFailure;
+    }
+    *samples = std::move(kept);
+  }
   std::vector<double> ridge;
   if (o.ridge == "auto") {
     ridge.assign(std::begin(kRidgeGrid), std::end(kRidgeGrid));
@@ -265,7 +364,10 @@ int RunEvaluate(const EvaluateOptions& o) {
     return kExitFailure;
   }
   fmt::print("Subject-disjoint inverse on {} ({} images): train on the other subjects, estimate "
-             "each held-out subject's PAD from its PEPs.\n\n", o.db, samples->size());
+             "each held-out subject's PAD from its PEPs{}.\n\n", o.db, samples->size(),
+             o.observed.empty() ? std::string()
+                                : fmt::format(" as measured in {} ({} images not in it left out)",
+                                              o.observed, left_out));
   fmt::print("| | P | A | D |\n|---|---|---|---|\n");
   fmt::print("| correlation, estimated vs labelled PAD | {:.2f} | {:.2f} | {:.2f} |\n",
              result->correlation[0], result->correlation[1], result->correlation[2]);
@@ -326,6 +428,11 @@ void AddDbCommand(CLI::App& app, int* rc) {
   build->add_option("--label-gain", b->label_gain, "gain of the rating-driven PAD label rule")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 2.0));
+  build->add_option("--stranger", b->stranger,
+                    "measure every image against a stranger's neutral from that image alone (no "
+                    "neutral images): default (the shipped learned model), old (the per-coordinate "
+                    "prior), MODEL.json, or loso:SHAPES.csv (a model per subject trained without "
+                    "it, from 'padface neutral shapes')");
   AddModelOptions(build, &b->models);
   build->callback([b, rc, build] {
     if (b->jaffe.empty() == b->list.empty()) {
@@ -365,6 +472,9 @@ void AddDbCommand(CLI::App& app, int* rc) {
                        "ridge on the quadratic coefficients: a value, comma-separated candidates "
                        "chosen per held-out subject by nested leave-one-subject-out, or auto "
                        "(0,0.003,0.01,0.03,0.1,0.3)");
+  evaluate->add_option("--observed", e->observed,
+                       "estimate the held-out images from this database's PEPs (the same images "
+                       "measured otherwise, e.g. 'db build --stranger'); training stays on db");
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 

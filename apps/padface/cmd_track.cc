@@ -130,7 +130,7 @@ int RunTrack(const TrackOptions& o) {
   ao.tracker.shape_model_path = o.shape_model;
   ao.filter = !o.no_filter;
   ao.find_pupils = !o.no_pupils;
-  auto analyzer = FaceAnalyzer::Create(ao, *templates, NeutralEstimator::Stranger(DefaultNeutralFacePrior(), ao.stranger));
+  auto analyzer = FaceAnalyzer::Create(ao, *templates, NeutralEstimator::DefaultStranger(ao.stranger));
   if (!analyzer) {
     std::cerr << "padface track: " << analyzer.error().message << "\n";
     return kExitFailure;

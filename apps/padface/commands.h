@@ -25,5 +25,7 @@ void AddRenderCommand(CLI::App& app, int* rc);
 void AddLiveCommand(CLI::App& app, int* rc);
 void AddRecordCommand(CLI::App& app, int* rc);
 void AddReplayCommand(CLI::App& app, int* rc);
+void AddNeutralCommand(CLI::App& app, int* rc);
+void AddCalibrateCommand(CLI::App& app, int* rc);
 
 }  // namespace padface::app

@@ -4,19 +4,35 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "neutral_images.h"
 
 namespace padface::app {
+namespace {
+
+// The stranger default of the options: the learned model given, else the shipped one.
+Expected<NeutralEstimator> StrangerOf(const PipelineOptions& options) {
+  if (options.stranger_model.empty()) return NeutralEstimator::DefaultStranger(options.analyzer.stranger);
+  auto model = LoadStrangerNeutralModel(options.stranger_model);
+  if (!model) return Error{"--stranger-model: " + model.error().message};
+  return NeutralEstimator::Learned(std::make_shared<const StrangerNeutralModel>(std::move(*model)),
+                                   options.analyzer.stranger);
+}
+
+}  // namespace
 
 Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
                                               const PepFapTemplates& templates,
                                               const PadPepModel& model, bool is_still) {
-  auto analyzer = FaceAnalyzer::Create(
-      options.analyzer, templates,
-      NeutralEstimator::Stranger(DefaultNeutralFacePrior(), options.analyzer.stranger));
+  is_still = is_still && !options.sequence;
+  auto stranger = StrangerOf(options);
+  if (!stranger) return stranger.error();
+  auto analyzer = FaceAnalyzer::Create(options.analyzer, templates, std::move(*stranger));
   if (!analyzer) return analyzer.error();
-  if (!options.neutral_images.empty()) {
+  if (options.neutral_face) {
+    analyzer->neutral() = NeutralEstimator::Given(*options.neutral_face);
+  } else if (!options.neutral_images.empty()) {
     if (Status st = UseNeutralImages(*analyzer, options.neutral_images); !st) return st.error();
   }
   if (options.prior == PriorKind::kCategories && options.temporal && !is_still) {
@@ -36,6 +52,8 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
 
 Expected<PipelineFrame> FramePipeline::Process(const Frame& f) {
   PipelineFrame out;
+  // Stills are stills: nothing of one image carries over to the next.
+  if (is_still_) Reset();
   out.analysis = analyzer_.Analyze(f.image_bgr, f.index, f.timestamp_s, is_still_);
   // Stills of a folder carry increasing nominal timestamps; guard anyway.
   const double t = std::max(f.timestamp_s, last_t_ + 1e-6);
@@ -52,9 +70,39 @@ void FramePipeline::Reset() {
   filter_.Reset();
 }
 
+Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const PipelineOptions& options,
+                                                 const PepFapTemplates& templates, int* frames_used) {
+  auto stranger = StrangerOf(options);
+  if (!stranger) return stranger.error();
+  auto analyzer = FaceAnalyzer::Create(options.analyzer, templates, std::move(*stranger));
+  if (!analyzer) return analyzer.error();
+  const bool still = IsStills(source.info()) && !options.sequence;
+  int used = 0;
+  double last_t = -1e300;
+  while (true) {
+    auto next = source.Next();
+    if (!next) return next.error();
+    if (!next->has_value()) break;
+    const Frame& f = **next;
+    const double t = std::max(f.timestamp_s, last_t + 1e-6);
+    last_t = t;
+    if (still) analyzer->tracker().Reset();
+    if (analyzer->Analyze(f.image_bgr, f.index, t, still).has_peps) ++used;
+  }
+  if (frames_used) *frames_used = used;
+  return analyzer->neutral().Current();
+}
+
 void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
   sub->add_option("--neutral", options->neutral_images,
-                  "neutral image(s) of the person (else the stranger default)");
+                  "neutral image(s) of the person, or a profile from 'padface calibrate' "
+                  "(me.neutral.json); else the stranger default");
+  sub->add_flag("--sequence", options->sequence,
+                "an image folder is one face over time (tracking, temporal prior, adapting "
+                "neutral); default: unrelated stills, each analysed alone");
+  sub->add_option("--stranger-model", options->stranger_model,
+                  "learned stranger neutral model (default: the shipped "
+                  "models/stranger_neutral.json; 'padface neutral train')");
   sub->add_flag_callback(
       "--no-temporal", [options] { options->temporal = false; },
       "per-frame PAD, no temporal prior");

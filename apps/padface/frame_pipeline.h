@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,7 +21,17 @@
 namespace padface::app {
 
 struct PipelineOptions {
-  std::vector<std::string> neutral_images;  // empty: the stranger default
+  std::vector<std::string> neutral_images;  // empty: the stranger default; or one profile .json
+  // A neutral already known (e.g. the first pass of a two-pass analysis);
+  // overrides neutral_images.
+  std::optional<NeutralFace> neutral_face;
+  // An image folder is a sequence of one face (tracking state, temporal
+  // prior, One Euro filter, adapting neutral), not a set of unrelated
+  // stills (--sequence).
+  bool sequence = false;
+  // The learned stranger neutral model (--stranger-model); empty: the
+  // shipped models/stranger_neutral.json.
+  std::string stranger_model;
   bool temporal = true;                     // PAD temporal prior (never on stills)
   double drift_sd_per_sqrt_s = PadFilterOptions().drift_sd_per_sqrt_s;
   // Per-frame prior; kCategories needs temporal off or stills (Create fails
@@ -44,9 +55,11 @@ struct PipelineFrame {
 
 class FramePipeline {
  public:
-  // is_still: the input is a single image or an image folder (exhaustive
-  // detection, no temporal filters). Fails with the neutral image or model
-  // that is unusable.
+  // is_still: the input is a single image or an image folder: each image is
+  // analysed as if alone (exhaustive detection, no temporal filters, the
+  // track, the neutral and the PAD state forgotten before every image)
+  // unless options.sequence. Fails with the neutral image or model that is
+  // unusable.
   static Expected<FramePipeline> Create(const PipelineOptions& options,
                                         const PepFapTemplates& templates, const PadPepModel& model,
                                         bool is_still);
@@ -66,6 +79,22 @@ class FramePipeline {
   bool is_still_;
   double last_t_ = -1e300;
 };
+
+// A single image or an image folder: a set of stills, each analysed alone
+// unless PipelineOptions::sequence (SourceInfo::is_still is true for a single
+// image only: the capture layer reads a folder as a sequence).
+inline bool IsStills(const SourceInfo& info) {
+  return info.kind == SourceKind::kImage || info.kind == SourceKind::kImageSequence;
+}
+
+// The first pass of a two-pass analysis: the person's neutral from a whole
+// source (every frame tracked and fed to the learned stranger neutral, which
+// keeps the calm frames; see NeutralEstimator::Learned). nullopt when no
+// usable face was seen. `frames_used` (optional) gets the count of frames
+// with a face.
+Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const PipelineOptions& options,
+                                                 const PepFapTemplates& templates,
+                                                 int* frames_used = nullptr);
 
 // The per-frame CSV (header ends with a newline; a row too).
 std::string PadCsvHeader();

@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
   AddLiveCommand(app, &rc);
   AddRecordCommand(app, &rc);
   AddReplayCommand(app, &rc);
+  AddNeutralCommand(app, &rc);
+  AddCalibrateCommand(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

@@ -2,6 +2,7 @@
 // --neutral IMAGE...: the person's neutral images become the analyzer's
 // given neutral (shared by track and analyze).
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -10,8 +11,20 @@
 
 namespace padface::app {
 
+// A single .json path is a profile from `padface calibrate`
+// (schema padface.neutral_profile).
 // Fails naming the image that cannot be read or has no face.
 inline Status UseNeutralImages(FaceAnalyzer& analyzer, const std::vector<std::string>& paths) {
+  const auto is_json = [](const std::string& p) {
+    return p.size() > 5 && p.compare(p.size() - 5, 5, ".json") == 0;
+  };
+  if (std::any_of(paths.begin(), paths.end(), is_json)) {
+    if (paths.size() != 1) return Error{"--neutral: give one profile (.json) or neutral images, not both"};
+    auto face = LoadNeutralProfile(paths[0]);
+    if (!face) return Error{"--neutral: " + face.error().message};
+    analyzer.neutral() = NeutralEstimator::Given(*face);
+    return Status::Ok();
+  }
   std::vector<cv::Mat> images;
   for (const std::string& p : paths) {
     auto img = ReadImageBgr(p);

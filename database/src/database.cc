@@ -273,7 +273,17 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
     Expected<NeutralFace> neutral = Error{""};
     const std::string key =
         own ? entries[i].subject + "\x1f" + entries[i].name : entries[i].subject;
-    if (auto it = cache.find(key); it != cache.end()) {
+    if (options.stranger) {
+      auto estimator = options.stranger(entries[i].subject);
+      if (!estimator) return estimator.error();
+      estimator->Observe(0.0, seen[i]->landmarks_hf, seen[i]->pupils_hf, seen[i]->pose,
+                         seen[i]->confidence);
+      if (estimator->Current()) {
+        neutral = *estimator->Current();
+      } else {
+        neutral = Error{"no stranger neutral from this image (head turned or low confidence)"};
+      }
+    } else if (auto it = cache.find(key); it != cache.end()) {
       neutral = it->second;
     } else {
       neutral = neutral_for(i);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -136,6 +137,104 @@ const NeutralFacePrior& DefaultNeutralFacePrior() {
   return kPrior;
 }
 
+std::string NeutralProfileJson(const NeutralFace& face, const std::string& source) {
+  nlohmann::ordered_json j;
+  j["schema"] = "padface.neutral_profile";
+  j["version"] = 1;
+  j["source"] = source;
+  j["frame"] =
+      "head frame: origin midway between the eye centres, x toward the subject's left, y up, "
+      "unit = eye-centre distance; iBUG-68 0-based order";
+  nlohmann::ordered_json lm = nlohmann::ordered_json::array();
+  for (const Point2& q : face.landmarks_hf)
+    lm.push_back({std::round(q.x * 1e6) / 1e6, std::round(q.y * 1e6) / 1e6});
+  j["landmarks"] = lm;
+  if (face.pupils_hf) {
+    const PupilPair& p = *face.pupils_hf;
+    j["pupils"] = {{"right", {p.right.x, p.right.y}},
+                   {"left", {p.left.x, p.left.y}},
+                   {"right_confidence", p.right_confidence},
+                   {"left_confidence", p.left_confidence}};
+  }
+  j["yaw_deg"] = face.yaw_rad * 180.0 / M_PI;
+  j["pitch_deg"] = face.pitch_rad * 180.0 / M_PI;
+  j["confidence"] = face.confidence;
+  return j.dump(1) + "\n";
+}
+
+Expected<NeutralFace> ParseNeutralProfile(const std::string& text, const std::string& origin) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    return Error{origin + ": not valid JSON: " + e.what()};
+  }
+  const auto finite = [&](const nlohmann::json& v, const std::string& field) -> Expected<double> {
+    if (!v.is_number() || !std::isfinite(v.get<double>()))
+      return Error{origin + ": " + field + ": expected a finite number"};
+    return v.get<double>();
+  };
+  if (!j.is_object() || j.value("schema", "") != "padface.neutral_profile")
+    return Error{origin + ": schema: expected \"padface.neutral_profile\""};
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != 1)
+    return Error{origin + ": version: expected 1"};
+  if (!j.contains("landmarks") || !j["landmarks"].is_array() || j["landmarks"].size() != kLandmarkCount)
+    return Error{origin + ": landmarks: expected 68 [x, y] pairs"};
+  Landmarks68 lm;
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    const auto& q = j["landmarks"][i];
+    const std::string f = "landmarks[" + std::to_string(i) + "]";
+    if (!q.is_array() || q.size() != 2) return Error{origin + ": " + f + ": expected [x, y]"};
+    auto x = finite(q[0], f);
+    if (!x) return x.error();
+    auto y = finite(q[1], f);
+    if (!y) return y.error();
+    lm[i] = {*x, *y};
+  }
+  std::vector<PupilPair> pupils;
+  if (j.contains("pupils")) {
+    const auto& p = j["pupils"];
+    PupilPair pp;
+    for (const char* side : {"right", "left"}) {
+      if (!p.is_object() || !p.contains(side) || !p[side].is_array() || p[side].size() != 2)
+        return Error{origin + ": pupils." + side + ": expected [x, y]"};
+      auto x = finite(p[side][0], std::string("pupils.") + side);
+      if (!x) return x.error();
+      auto y = finite(p[side][1], std::string("pupils.") + side);
+      if (!y) return y.error();
+      (std::string(side) == "right" ? pp.right : pp.left) = {*x, *y};
+      const std::string ck = std::string(side) + "_confidence";
+      auto c = finite(p.value(ck, nlohmann::json(1.0)), "pupils." + ck);
+      if (!c) return c.error();
+      if (*c < 0 || *c > 1) return Error{origin + ": pupils." + ck + ": must lie in [0, 1]"};
+      (std::string(side) == "right" ? pp.right_confidence : pp.left_confidence) = *c;
+    }
+    pupils.push_back(pp);
+  }
+  double conf = 1.0, yaw = 0, pitch = 0;
+  for (auto [key, out, lo, hi] : {std::tuple{"confidence", &conf, 0.0, 1.0},
+                                  std::tuple{"yaw_deg", &yaw, -90.0, 90.0},
+                                  std::tuple{"pitch_deg", &pitch, -90.0, 90.0}}) {
+    if (!j.contains(key)) continue;
+    auto v = finite(j[key], key);
+    if (!v) return v.error();
+    if (*v < lo || *v > hi)
+      return Error{origin + ": " + key + ": must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"};
+    *out = *v;
+  }
+  auto face = MakeNeutralFace({lm}, pupils, conf);
+  if (!face) return Error{origin + ": landmarks: " + face.error().message};
+  face->yaw_rad = yaw * M_PI / 180.0;
+  face->pitch_rad = pitch * M_PI / 180.0;
+  return face;
+}
+
+Expected<NeutralFace> LoadNeutralProfile(const std::string& path) {
+  auto text = ReadFile(path);
+  if (!text) return text.error();
+  return ParseNeutralProfile(*text, path);
+}
+
 NeutralEstimator NeutralEstimator::Given(NeutralFace face) {
   NeutralEstimator e;
   e.mode_ = e.initial_mode_ = NeutralMode::kGiven;
@@ -154,6 +253,24 @@ NeutralEstimator NeutralEstimator::Stranger(NeutralFacePrior prior, const Strang
   return e;
 }
 
+NeutralEstimator NeutralEstimator::Learned(std::shared_ptr<const StrangerNeutralModel> model,
+                                           const StrangerNeutralOptions& o) {
+  PADFACE_CHECK(model != nullptr, "NeutralEstimator::Learned needs a model");
+  PADFACE_CHECK(o.calm_fraction > 0 && o.calm_fraction <= 1 && o.learned_time_constant_s > 0 &&
+                    o.calm_energy > 0,
+                "stranger neutral options out of range");
+  NeutralEstimator e = Stranger(NeutralFacePrior{}, o);
+  e.prior_.reset();
+  e.model_ = std::move(model);
+  return e;
+}
+
+NeutralEstimator NeutralEstimator::DefaultStranger(const StrangerNeutralOptions& o) {
+  static const std::shared_ptr<const StrangerNeutralModel> kModel =
+      std::make_shared<StrangerNeutralModel>(DefaultStrangerNeutralModel());
+  return Learned(kModel, o);
+}
+
 void NeutralEstimator::Reset() {
   mode_ = initial_mode_;
   current_ = initial_;
@@ -164,6 +281,7 @@ void NeutralEstimator::Reset() {
   calib_.clear();
   calib_pupils_.clear();
   interval_s_ = o_.sample_interval_s;
+  calm_seconds_ = 0;
   next_sample_t_ = -1e300;
   has_t_ = false;
   first_t_ = last_t_ = 0;
@@ -246,7 +364,69 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
   }
   // Rebuilding costs a median over all samples: every sample at first, then
   // every 5th (the neutral changes slowly by then).
-  if (samples_.size() < 20 || samples_.size() % 5 == 0) RebuildStranger();
+  if (samples_.size() < 20 || samples_.size() % 5 == 0) {
+    if (model_) {
+      RebuildLearned();
+    } else {
+      RebuildStranger();
+    }
+  }
+}
+
+namespace {
+
+Landmarks68 MedianShape(const std::vector<Landmarks68>& shapes) {
+  Landmarks68 median;
+  std::vector<double> xs(shapes.size()), ys(shapes.size());
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    for (size_t k = 0; k < shapes.size(); ++k) {
+      xs[k] = shapes[k][i].x;
+      ys[k] = shapes[k][i].y;
+    }
+    median[i] = {MedianInPlace(xs), MedianInPlace(ys)};
+  }
+  return median;
+}
+
+}  // namespace
+
+void NeutralEstimator::RebuildLearned() {
+  if (samples_.empty()) return;
+  Landmarks68 shape;
+  calm_seconds_ = 0;
+  if (samples_.size() == 1) {
+    shape = model_->PredictNeutral(samples_[0], 1.0);
+  } else {
+    // A first neutral from the median of every sample, as from one frame;
+    // then the calm samples relative to it: the calm_fraction of least
+    // expression energy, and the seconds of calm face they stand for (each
+    // sample's share of the observed time, weighted exp(-energy /
+    // calm_energy): an expression held for long does not count as calm).
+    const Landmarks68 first = model_->PredictNeutral(MedianShape(samples_), 1.0);
+    const std::vector<double> energy = model_->ExpressionEnergies(samples_, first);
+    std::vector<size_t> order(samples_.size());
+    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+    const size_t keep = std::max<size_t>(
+        1, static_cast<size_t>(std::lround(o_.calm_fraction * static_cast<double>(order.size()))));
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return energy[a] < energy[b]; });
+    const double per_sample_s =
+        std::max(0.0, last_t_ - first_t_) / static_cast<double>(samples_.size());
+    std::vector<Landmarks68> calm;
+    for (size_t k = 0; k < keep; ++k) {
+      calm.push_back(samples_[order[k]]);
+      calm_seconds_ += per_sample_s * std::exp(-energy[order[k]] / o_.calm_energy);
+    }
+    shape = model_->PredictNeutral(MedianShape(calm), 1.0 + calm_seconds_ / o_.learned_time_constant_s);
+  }
+  auto face = MakeNeutralFace({shape}, pupil_samples_, o_.neutral_confidence);
+  if (!face) return;
+  if (!yaw_samples_.empty()) {
+    std::vector<double> y = yaw_samples_, p = pitch_samples_;
+    face->yaw_rad = MedianInPlace(y);
+    face->pitch_rad = MedianInPlace(p);
+  }
+  current_ = *face;
 }
 
 void NeutralEstimator::RebuildStranger() {

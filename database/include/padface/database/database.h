@@ -29,6 +29,7 @@
 #include "padface/tracking/eye_centre.h"
 #include "padface/tracking/face_tracker.h"
 #include "padface/tracking/head_pose.h"
+#include "padface/tracking/neutral.h"
 #include "padface/tracking/pep_measure.h"
 
 namespace padface {
@@ -80,6 +81,13 @@ struct DbBuildOptions {
   bool find_pupils = true;
   // Measure a subject's NE images against its other NE images.
   bool leave_one_out_neutral = true;
+  // The no-neutral database: when set, every image (NE ones too) is measured
+  // against the neutral that a fresh estimator returned by stranger(subject)
+  // makes from that image alone (as `padface analyze` does with a still),
+  // never from the subject's NE images. E.g. a learned stranger model
+  // trained without that subject (leave one subject out). An image the
+  // estimator does not use (turned head, low confidence) is kept out.
+  std::function<Expected<NeutralEstimator>(const std::string& subject)> stranger;
 };
 
 // `progress(done, total)` is called after each image (may be empty).

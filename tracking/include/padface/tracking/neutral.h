@@ -25,12 +25,26 @@
 //                become "neutral" (the running-median failure), and the
 //                person's identity (face proportions) is not read as an
 //                expression (the population-average failure).
+//   kStranger with a learned model (NeutralEstimator::Learned, the default
+//                of the commands: StrangerNeutralModel, stranger_model.h):
+//                the identity / expression shape model predicts the neutral
+//                from the samples seen so far: a first neutral from their
+//                median (as from one frame), then the calm_fraction of the
+//                samples of least expression energy E relative to it, their
+//                median xbar with n_eff = 1 + calm_seconds /
+//                learned_time_constant_s, calm_seconds = the observed time
+//                those samples stand for, each weighted exp(-E /
+//                calm_energy): seconds of calm face make the person's own
+//                shape the neutral, an expression held for long does not.
+//                One frame (a still) is the single-frame prediction; a whole
+//                clip fed before measuring is the two-pass offline neutral.
 // Memory is bounded: at most max_samples shapes are kept; when full, every
 // other one is dropped and the sampling interval doubles.
 // Time is an input; Reset() returns to the initial mode.
 // THREAD SAFETY: one thread per estimator.
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,6 +53,7 @@
 #include "padface/core/status.h"
 #include "padface/tracking/head_pose.h"
 #include "padface/tracking/pep_measure.h"
+#include "padface/tracking/stranger_model.h"
 
 namespace padface {
 
@@ -67,6 +82,14 @@ const std::vector<int>& RigidLandmarks();
 // applied to every landmark of `from`.
 Landmarks68 AlignRigid(const Landmarks68& from, const Landmarks68& to);
 
+// A person's neutral face as a profile file (`padface calibrate`, accepted by
+// --neutral): schema "padface.neutral_profile", version 1, with the head-frame
+// landmarks, the pupils when known, the pose it was seen in and where it came
+// from. The FAPU are recomputed on load.
+std::string NeutralProfileJson(const NeutralFace& face, const std::string& source);
+Expected<NeutralFace> ParseNeutralProfile(const std::string& json_text, const std::string& origin);
+Expected<NeutralFace> LoadNeutralProfile(const std::string& path);
+
 enum class NeutralMode { kGiven, kCalibrating, kStranger };
 const char* NeutralModeName(NeutralMode m);
 
@@ -81,12 +104,24 @@ struct StrangerNeutralOptions {
   // NeutralFace::confidence of a stranger's neutral (its pupils are the
   // median observed pupils: the usual gaze is taken as straight ahead).
   double neutral_confidence = 0.7;
+  // Learned model only (see the file comment): the share of the samples of
+  // least expression energy the neutral is taken from (1: all; measured on
+  // the CREMA-D clips, smaller shares follow speech and read the happy clip
+  // as unhappy), the seconds of calm face per independent look at the
+  // person, and the expression energy that counts as calm (weight 1/e).
+  double calm_fraction = 1.0;
+  double learned_time_constant_s = 0.25;
+  double calm_energy = 0.5;  // expression energy (stranger_model.h) of a "calm" face
 };
 
 class NeutralEstimator {
  public:
   static NeutralEstimator Given(NeutralFace face);
   static NeutralEstimator Stranger(NeutralFacePrior prior, const StrangerNeutralOptions& o = {});
+  static NeutralEstimator Learned(std::shared_ptr<const StrangerNeutralModel> model,
+                                  const StrangerNeutralOptions& o = {});
+  // Learned(DefaultStrangerNeutralModel()): the commands' stranger default.
+  static NeutralEstimator DefaultStranger(const StrangerNeutralOptions& o = {});
 
   // Starts collecting a calibration window (any mode); observations until
   // EndCalibration form the neutral. EndCalibration fails (and restores the
@@ -105,23 +140,28 @@ class NeutralEstimator {
   const std::optional<NeutralFace>& Current() const { return current_; }
   NeutralMode mode() const { return mode_; }
   int samples() const { return static_cast<int>(samples_.size()); }
+  // Learned model: the seconds of calm face behind the current neutral.
+  double calm_seconds() const { return calm_seconds_; }
   // Back to the state after construction.
   void Reset();
 
  private:
   NeutralEstimator() = default;
   void RebuildStranger();
+  void RebuildLearned();
 
   NeutralMode mode_ = NeutralMode::kStranger;
   NeutralMode initial_mode_ = NeutralMode::kStranger;
   std::optional<NeutralFace> current_, initial_;
   std::optional<NeutralFacePrior> prior_;
+  std::shared_ptr<const StrangerNeutralModel> model_;
   StrangerNeutralOptions o_;
   // Stranger samples and calibration window.
   std::vector<Landmarks68> samples_;
   std::vector<PupilPair> pupil_samples_;
   std::vector<double> yaw_samples_, pitch_samples_;
   double interval_s_ = 0.1;
+  double calm_seconds_ = 0;
   double next_sample_t_ = -1e300;
   double first_t_ = 0, last_t_ = 0;
   bool has_t_ = false;

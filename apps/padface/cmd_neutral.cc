@@ -1,0 +1,226 @@
+// padface neutral shapes / train: the learned stranger neutral
+// (tracking/include/padface/tracking/stranger_model.h).
+//   neutral shapes [--jaffe DIR] [--faces DIR] -o shapes.csv
+//       every image's dlib landmarks (as a still) in the head frame, with its
+//       person and whether it is neutral: the training cache.
+//   neutral train shapes.csv -o model.json [--exclude SET:SUBJECT]...
+//       the identity / expression shape model (models/stranger_neutral.json).
+// padface calibrate --source FILE|FOLDER|/dev/videoN [--seconds S] -o me.neutral.json
+//       the person's neutral from a recording or the camera (the learned
+//       model over the calm frames), as a profile that --neutral accepts.
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "live_capture.h"
+#include "padface/capture/frame_source.h"
+#include "padface/core/io.h"
+#include "padface/database/face_shapes.h"
+#include "padface/tracking/face_analyzer.h"
+#include "padface/tracking/stranger_model.h"
+
+namespace padface::app {
+namespace {
+namespace fs = std::filesystem;
+
+struct ShapesOptions {
+  std::string jaffe, faces, output;
+};
+
+int RunShapes(const ShapesOptions& o) {
+  if (o.jaffe.empty() && o.faces.empty()) {
+    std::cerr << "padface neutral shapes: give --jaffe DIR and/or --faces DIR\n";
+    return kExitUsage;
+  }
+  std::vector<std::string> left_out;
+  auto shapes = CollectFaceShapes(o.jaffe, o.faces, &left_out, [](size_t done, size_t total) {
+    if (done % 50 == 0 || done == total)
+      std::cerr << fmt::format("padface neutral shapes: {}/{} images\n", done, total);
+  });
+  if (!shapes) {
+    std::cerr << "padface neutral shapes: " << shapes.error().message << "\n";
+    return kExitFailure;
+  }
+  for (const std::string& l : left_out) std::cerr << "  left out: " << l << "\n";
+  const std::vector<ShapeSample>& samples = *shapes;
+  const size_t missing = left_out.size();
+  if (Status st = WriteFileAtomic(o.output, FormatShapeSamplesCsv(samples)); !st) {
+    std::cerr << "padface neutral shapes: " << st.error().message << "\n";
+    return kExitFailure;
+  }
+  fmt::print("{} shapes ({} images without a face left out) -> {}\n", samples.size(), missing,
+             o.output);
+  return kExitOk;
+}
+
+struct TrainOptions {
+  std::string shapes, output;
+  std::vector<std::string> exclude;  // SET:SUBJECT
+  StrangerTrainOptions train;
+};
+
+int RunTrain(const TrainOptions& o) {
+  auto text = ReadFile(o.shapes);
+  if (!text) {
+    std::cerr << "padface neutral train: " << text.error().message << "\n";
+    return kExitFailure;
+  }
+  auto samples = ParseShapeSamplesCsv(*text, o.shapes);
+  if (!samples) {
+    std::cerr << "padface neutral train: " << samples.error().message << "\n";
+    return kExitFailure;
+  }
+  std::vector<ShapeSample> kept;
+  for (const std::string& ex : o.exclude) {
+    if (ex.find(':') == std::string::npos) {
+      std::cerr << "padface neutral train: --exclude: '" << ex << "': expected SET:SUBJECT\n";
+      return kExitUsage;
+    }
+  }
+  size_t left_out = 0;
+  for (const ShapeSample& s : *samples) {
+    const std::string key = s.set + ":" + s.subject;
+    if (std::find(o.exclude.begin(), o.exclude.end(), key) != o.exclude.end()) {
+      ++left_out;
+      continue;
+    }
+    kept.push_back(s);
+  }
+  if (!o.exclude.empty() && left_out == 0) {
+    std::cerr << "padface neutral train: --exclude matched no shape in " << o.shapes << "\n";
+    return kExitUsage;
+  }
+  auto model = TrainStrangerNeutral(kept, o.train);
+  if (!model) {
+    std::cerr << "padface neutral train: " << model.error().message << "\n";
+    return kExitFailure;
+  }
+  if (Status st = WriteFileAtomic(o.output, ToJson(*model)); !st) {
+    std::cerr << "padface neutral train: " << st.error().message << "\n";
+    return kExitFailure;
+  }
+  fmt::print("{}\n", model->description);
+  for (const std::string& s : model->sources) fmt::print("  {}\n", s);
+  fmt::print("-> {}\n", o.output);
+  return kExitOk;
+}
+
+std::atomic<bool> g_calibrate_stop{false};
+void OnCalibrateSignal(int) { g_calibrate_stop = true; }
+
+struct CalibrateOptions {
+  std::string source, output;
+  double seconds = 0;  // 0: the whole file (cameras: 5 s)
+};
+
+int RunCalibrate(const CalibrateOptions& o) {
+  LiveInput in;
+  const bool camera = o.source.rfind("/dev/", 0) == 0;
+  (camera ? in.camera : in.file) = o.source;
+  std::unique_ptr<FrameSource> source;
+  if (camera) {
+    auto opened = OpenLiveInput(in);
+    if (!opened) {
+      std::cerr << "padface calibrate: --source: " << opened.error().message << "\n";
+      return kExitFailure;
+    }
+    source = std::move(opened->source);
+  } else {
+    auto opened = OpenFrameSource(o.source);
+    if (!opened) {
+      std::cerr << "padface calibrate: --source: " << opened.error().message << "\n";
+      return kExitFailure;
+    }
+    source = std::move(*opened);
+  }
+  const double limit_s = o.seconds > 0 ? o.seconds : (camera ? 5.0 : 0.0);
+  auto templates = DefaultPepFapTemplates();
+  auto analyzer = FaceAnalyzer::Create(AnalyzerOptions{}, templates, NeutralEstimator::DefaultStranger());
+  if (!analyzer) {
+    std::cerr << "padface calibrate: " << analyzer.error().message << "\n";
+    return kExitFailure;
+  }
+  std::signal(SIGINT, OnCalibrateSignal);
+  const bool still = source->info().is_still;
+  int frames = 0, used = 0;
+  double first_t = -1;
+  if (camera) std::cerr << "padface calibrate: keep a calm, neutral face toward the camera\n";
+  while (!g_calibrate_stop) {
+    auto next = source->Next();
+    if (!next) {
+      std::cerr << "padface calibrate: " << next.error().message << "\n";
+      return kExitFailure;
+    }
+    if (!next->has_value()) break;
+    const Frame& f = **next;
+    if (first_t < 0) first_t = f.timestamp_s;
+    if (limit_s > 0 && f.timestamp_s - first_t > limit_s) break;
+    // A folder of images is several looks at one person: nominal times.
+    const FrameAnalysis a = analyzer->Analyze(f.image_bgr, f.index, f.timestamp_s, still);
+    ++frames;
+    if (a.has_peps) ++used;
+    if (still) analyzer->tracker().Reset();
+  }
+  const auto& neutral = analyzer->neutral().Current();
+  if (!neutral) {
+    std::cerr << fmt::format(
+        "padface calibrate: {}: no usable face in {} frames (a frontal, tracked face is needed)\n",
+        o.source, frames);
+    return kExitFailure;
+  }
+  if (Status st = WriteFileAtomic(o.output, NeutralProfileJson(*neutral, o.source)); !st) {
+    std::cerr << "padface calibrate: " << st.error().message << "\n";
+    return kExitFailure;
+  }
+  fmt::print("neutral from {} of {} frames ({} samples, {:.1f} s of calm face) of {} -> {}\n", used,
+             frames, analyzer->neutral().samples(), analyzer->neutral().calm_seconds(), o.source,
+             o.output);
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddNeutralCommand(CLI::App& app, int* rc) {
+  CLI::App* n = app.add_subcommand("neutral", "the learned stranger neutral (shape model)");
+  n->require_subcommand(1);
+  auto s = std::make_shared<ShapesOptions>();
+  CLI::App* shapes = n->add_subcommand(
+      "shapes", "head-frame landmarks of labelled face images: the training cache of 'train'");
+  shapes->add_option("--jaffe", s->jaffe, "JAFFE folder (images/ and the ratings CSV)");
+  shapes->add_option("--faces", s->faces, "faces/ folder (london/neutral, london/smiling, canada/neutral)");
+  shapes->add_option("-o,--output", s->output, "shapes CSV")->required();
+  shapes->callback([s, rc] { *rc = RunShapes(*s); });
+
+  auto t = std::make_shared<TrainOptions>();
+  CLI::App* train = n->add_subcommand("train", "the identity / expression shape model from shapes");
+  train->add_option("shapes", t->shapes, "shapes CSV from 'padface neutral shapes'")->required();
+  train->add_option("-o,--output", t->output, "model JSON (schema padface.stranger_neutral)")->required();
+  train->add_option("--exclude", t->exclude, "leave a person out: SET:SUBJECT (repeatable)");
+  train->add_option("--variance-kept", t->train.variance_kept, "share of variance in components")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 1.0));
+  train->callback([t, rc] { *rc = RunTrain(*t); });
+}
+
+void AddCalibrateCommand(CLI::App& app, int* rc) {
+  auto o = std::make_shared<CalibrateOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "calibrate", "the person's neutral face from a recording or the camera -> a profile for --neutral");
+  sub->add_option("--source", o->source, "video file, image folder or camera (/dev/videoN)")->required();
+  sub->add_option("-o,--output", o->output, "profile JSON (e.g. me.neutral.json)")->required();
+  sub->add_option("--seconds", o->seconds, "seconds to use (default: the whole file; camera: 5)")
+      ->check(CLI::NonNegativeNumber);
+  sub->callback([o, rc] { *rc = RunCalibrate(*o); });
+}
+
+}  // namespace padface::app

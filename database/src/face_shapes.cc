@@ -1,0 +1,97 @@
+#include "padface/database/face_shapes.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <opencv2/imgproc.hpp>
+
+#include "padface/capture/frame_source.h"
+#include "padface/database/database.h"
+#include "padface/inverse/pad_labels.h"
+#include "padface/tracking/face_tracker.h"
+#include "padface/tracking/pep_measure.h"
+
+namespace padface {
+namespace {
+namespace fs = std::filesystem;
+
+struct ImageJob {
+  std::string path, set, subject;
+  bool neutral = false;
+  std::string category;
+};
+
+std::vector<std::string> ImagesIn(const fs::path& dir) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    std::string ext = e.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
+    if (ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".tiff" || ext == ".tif")
+      out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+Expected<std::vector<ShapeSample>> CollectFaceShapes(
+    const std::string& jaffe_dir, const std::string& faces_dir, std::vector<std::string>* left_out,
+    const std::function<void(size_t, size_t)>& progress) {
+  std::vector<ImageJob> jobs;
+  if (!jaffe_dir.empty()) {
+    auto entries = ReadJaffeEntries(jaffe_dir);
+    if (!entries) return entries.error();
+    for (const DbEntry& e : *entries) {
+      auto c = CanonicalCategory(e.expression);
+      if (!c) return Error{e.name + ": " + c.error().message};
+      jobs.push_back({e.path, "jaffe", e.subject, *c == "NEU", *c == "NEU" ? "" : *c});
+    }
+  }
+  if (!faces_dir.empty()) {
+    const fs::path root(faces_dir);
+    const fs::path ln = root / "london" / "neutral", ls = root / "london" / "smiling",
+                   cn = root / "canada" / "neutral";
+    for (const fs::path& d : {ln, ls, cn}) {
+      if (!fs::is_directory(d)) {
+        return Error{d.string() + ": missing (expected london/neutral, london/smiling, canada/neutral)"};
+      }
+    }
+    for (const std::string& p : ImagesIn(ln))
+      jobs.push_back({p, "london", fs::path(p).stem().string().substr(0, 3), true, ""});
+    for (const std::string& p : ImagesIn(ls))
+      jobs.push_back({p, "london", fs::path(p).stem().string().substr(0, 3), false, "HAP"});
+    for (const std::string& p : ImagesIn(cn))
+      jobs.push_back({p, "canada", fs::path(p).stem().string(), true, ""});
+  }
+  if (jobs.empty()) return Error{"no face collection given (a JAFFE folder and/or a faces folder)"};
+  auto tracker = FaceTracker::Create();
+  if (!tracker) return tracker.error();
+  std::vector<ShapeSample> samples;
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const ImageJob& j = jobs[i];
+    auto img = ReadImageBgr(j.path);
+    if (!img) return img.error();
+    cv::Mat gray;
+    cv::cvtColor(*img, gray, cv::COLOR_BGR2GRAY);
+    tracker->Reset();
+    const TrackResult r = tracker->Track(gray, 0, 0.0, true);
+    if (progress) progress(i + 1, jobs.size());
+    if (!r.landmarks_px) {
+      if (left_out) left_out->push_back(j.path + ": no face found");
+      continue;
+    }
+    ShapeSample s;
+    s.set = j.set;
+    s.subject = j.subject;
+    s.name = fs::path(j.path).filename().string();
+    s.neutral = j.neutral;
+    s.category = j.category;
+    s.landmarks_hf = ToHeadFrame(*r.landmarks_px);
+    samples.push_back(std::move(s));
+  }
+  return samples;
+}
+
+}  // namespace padface

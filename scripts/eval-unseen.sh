@@ -1,0 +1,129 @@
+#!/usr/bin/env bash
+# The no-neutral figures (issue 13): padface reading faces it has never seen
+# without their neutral, every figure leakage-free.
+#   1. JAFFE, leave one subject out: the held-out subject's images each
+#      measured against the stranger neutral predicted from that image alone
+#      by a model trained without her (db build --stranger loso:...), PAD by a
+#      model trained on the other nine (db evaluate --observed); next to the
+#      with-neutral figure and the old no-neutral figure (per-coordinate prior).
+#   2. London smile test: the 102 people in 6 folds; each fold's photos
+#      analysed alone (stills, no neutral) with a stranger model trained
+#      without that fold's people.
+#   3. CREMA-D without neutral: the six clips of actor 1001 (not in the
+#      stranger model): default two-pass, --one-pass (causal), and the
+#      category prior per frame.
+# Usage: scripts/eval-unseen.sh [DATA_ROOT]   (default ../shared/data)
+# Outputs and intermediate files in build/eval-unseen/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+DATA="${1:-${PADFACE_DATA:-../shared/data}}"
+P=build/apps/padface/padface
+W=build/eval-unseen
+[ -x "$P" ] || scripts/build.sh >/dev/null
+mkdir -p "$W"
+for d in jaffe faces/london videos/crema-d; do
+  [ -d "$DATA/$d" ] || { echo "eval-unseen: $DATA/$d missing" >&2; exit 1; }
+done
+
+echo "== shapes (dlib on JAFFE and faces/) ==" >&2
+[ -s "$W/face_shapes.csv" ] || "$P" neutral shapes --jaffe "$DATA/jaffe" --faces "$DATA/faces" -o "$W/face_shapes.csv" >&2
+
+echo "== 1. JAFFE ==" >&2
+[ -s "$W/jaffe_db.csv" ] || "$P" db build --jaffe "$DATA/jaffe" -o "$W/jaffe_db.csv" >&2
+[ -s "$W/jaffe_loso.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$W/face_shapes.csv" -o "$W/jaffe_loso.csv" >&2
+[ -s "$W/jaffe_old.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger old -o "$W/jaffe_old.csv" >&2
+for prior in neutral categories; do
+  "$P" db evaluate "$W/jaffe_db.csv" --prior $prior >"$W/jaffe_with_$prior.md"
+  "$P" db evaluate "$W/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior >"$W/jaffe_loso_$prior.md"
+  "$P" db evaluate "$W/jaffe_db.csv" --observed "$W/jaffe_old.csv" --prior $prior >"$W/jaffe_old_$prior.md"
+done
+
+echo "== 2. London smile test ==" >&2
+mapfile -t people < <(ls "$DATA/faces/london/neutral" | sed -n 's/^\([0-9]\{3\}\)_03\.jpg$/\1/p')
+folds=6
+for ((f = 0; f < folds; f++)); do
+  excl=(); imgs=()
+  for ((i = f; i < ${#people[@]}; i += folds)); do
+    excl+=(--exclude "london:${people[i]}")
+    imgs+=("$DATA/faces/london/neutral/${people[i]}_03.jpg" "$DATA/faces/london/smiling/${people[i]}_08.jpg")
+  done
+  m="$W/london_fold$f.json"
+  [ -s "$m" ] || "$P" neutral train "$W/face_shapes.csv" "${excl[@]}" -o "$m" >/dev/null
+  for prior in neutral categories; do
+    "$P" analyze "${imgs[@]}" --stranger-model "$m" --prior $prior -o "$W/london_$prior" >/dev/null 2>"$W/london_$prior.log"
+  done
+done
+
+echo "== 3. CREMA-D ==" >&2
+"$P" analyze "$DATA"/videos/crema-d/*.flv -o "$W/crema_two_pass" >/dev/null 2>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --one-pass -o "$W/crema_one_pass" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --prior categories --no-temporal -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
+
+python3 - "$W" <<'PY'
+import csv, math, os, re, sys
+w = sys.argv[1]
+CAT = {"ANG": (-0.59, 0.08, 0.47), "DIS": (-0.59, -0.01, 0.40), "FEAR": (-0.08, 0.18, -0.39),
+       "HAP": (0.63, 0.40, 0.29), "NEU": (0.03, -0.04, -0.07), "SAD": (-0.28, -0.12, -0.37),
+       "SUR": (0.41, 0.55, 0.19)}  # DESIGN.md, category PAD (paper Table 6)
+def nearest(p):
+    return min(CAT, key=lambda c: sum((a - b) ** 2 for a, b in zip(p, CAT[c])))
+
+def jaffe(path):
+    t = open(path).read()
+    r = re.search(r"\| correlation, estimated vs labelled PAD \| ([-\d.]+) \| ([-\d.]+) \| ([-\d.]+) \|", t)
+    s1 = re.search(r"\| labels inside \+-1 sigma \| (\d+)% \| (\d+)% \| (\d+)% \|", t)
+    s2 = re.search(r"\| labels inside \+-2 sigma \| (\d+)% \| (\d+)% \| (\d+)% \|", t)
+    acc = re.search(r"nearest-category accuracy over the 7 expressions: ([\d.]+)%", t)
+    n = re.search(r"\((\d+) images\)", t)
+    return r.groups(), s1.groups(), s2.groups(), acc.group(1), n.group(1)
+
+print("## 1. JAFFE, leave one subject out (PAD model trained on the other nine subjects)\n")
+print("| neutral of the held-out subject | prior | images | P | A | D | 7-class accuracy | inside 1 sigma P/A/D | inside 2 sigma P/A/D |")
+print("|---|---|---|---|---|---|---|---|---|")
+for what, f in [("her own NE images (with neutral)", "with"),
+                ("none: learned stranger model trained without her (new)", "loso"),
+                ("none: per-coordinate prior neutral_face.json (old)", "old")]:
+    for prior in ("neutral", "categories"):
+        r, s1, s2, acc, n = jaffe(f"{w}/jaffe_{f}_{prior}.md")
+        print(f"| {what} | {prior} | {n} | {r[0]} | {r[1]} | {r[2]} | {acc}% | {'/'.join(s1)}% | {'/'.join(s2)}% |")
+print("\nThe old prior was made from all of JAFFE (the held-out subject included), so its figure is, if anything, optimistic.\n")
+
+def rows(path):
+    with open(path) as fh:
+        return [r for r in csv.DictReader(fh) if r["state"] != "lost" and r["P"] != ""]
+
+print("## 2. London smile test (102 people, each photo alone, no neutral; 6 folds, stranger model trained without the fold)\n")
+print("| prior | smiling P > neutral P | mean |neutral PAD - NEU| | mean P neutral / smiling | photos without a face |")
+print("|---|---|---|---|---|")
+for prior in ("neutral", "categories"):
+    d = f"{w}/london_{prior}"
+    above = total = missing = 0; dist = []; pn = []; ps = []
+    for name in sorted(os.listdir(d)):
+        m = re.match(r"^(\d{3})_03\.pad\.csv$", name)
+        if not m: continue
+        a, b = rows(f"{d}/{name}"), rows(f"{d}/{m.group(1)}_08.pad.csv")
+        if not a or not b:
+            missing += 1; continue
+        p0 = [float(a[0][k]) for k in "PAD"]; p1 = [float(b[0][k]) for k in "PAD"]
+        total += 1; above += p1[0] > p0[0]
+        dist.append(math.dist(p0, CAT["NEU"])); pn.append(p0[0]); ps.append(p1[0])
+    print(f"| {prior} | {above} / {total} | {sum(dist)/len(dist):.3f} | {sum(pn)/len(pn):.2f} / {sum(ps)/len(ps):.2f} | {missing} |")
+print("\nTargets: smiling P above neutral P for >= 95 of 102; neutral photos within 0.15 of NEU on average.\n")
+
+print("## 3. CREMA-D actor 1001 without neutral (mean PAD over the tracked frames of each clip)\n")
+print("| run | " + " | ".join(["ANG", "DIS", "FEA", "HAP", "NEU", "SAD"]) + " | NEU mean P | HAP highest P | nearest category right |")
+print("|---|---|---|---|---|---|---|---|---|---|")
+for run, d in [("default (two-pass clip neutral, temporal prior)", "crema_two_pass"),
+               ("--one-pass (causal neutral)", "crema_one_pass"),
+               ("--prior categories --no-temporal (two-pass)", "crema_categories")]:
+    means = {}
+    for emo in ["ANG", "DIS", "FEA", "HAP", "NEU", "SAD"]:
+        r = rows(f"{w}/{d}/1001_DFA_{emo}_XX.pad.csv")
+        means[emo] = tuple(sum(float(x[k]) for x in r) / len(r) for k in "PAD")
+    truth = {"ANG": "ANG", "DIS": "DIS", "FEA": "FEAR", "HAP": "HAP", "NEU": "NEU", "SAD": "SAD"}
+    right = sum(nearest(means[e]) == truth[e] for e in means)
+    hap_best = max(means, key=lambda e: means[e][0]) == "HAP"
+    cells = " | ".join(f"{means[e][0]:+.2f},{means[e][1]:+.2f},{means[e][2]:+.2f} ({nearest(means[e])})" for e in means)
+    print(f"| {run} | {cells} | {means['NEU'][0]:+.3f} | {'yes' if hap_best else 'no'} | {right} / 6 |")
+print("\nCells: mean P,A,D (nearest category of the 7). Targets: NEU mean P within 0.1 of 0, HAP highest P, nearest category right for >= 4 of 6.")
+PY

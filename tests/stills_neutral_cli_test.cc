@@ -1,0 +1,129 @@
+// Stills are stills, and the neutral profile, end to end through the padface
+// binary on real photos (skips without ../shared/data):
+//   - a folder of two unrelated faces gives each image the PAD it gets alone
+//     (no tracking state, temporal prior, filter or neutral carried over);
+//   - --prior categories works on a folder of stills without --no-temporal;
+//   - padface calibrate writes a profile that --neutral accepts; a bad one is
+//     refused naming the file.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include "padface/core/csv.h"
+#include "padface/core/io.h"
+#include "test_support.h"
+
+namespace padface {
+namespace {
+namespace fs = std::filesystem;
+
+int RunPadface(const std::string& args, std::string* out) {
+  return test::RunCommand(std::string(PADFACE_BIN) + " " + args, out);
+}
+
+class StillsCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("padface_stills_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  // P, A, D (as written) of every row of a CSV, in order.
+  static std::vector<std::string> PadRows(const fs::path& csv) {
+    auto t = CsvTable::Load(csv.string());
+    EXPECT_TRUE(t.ok()) << csv;
+    std::vector<std::string> out;
+    if (!t.ok()) return out;
+    for (size_t r = 0; r < t->rows(); ++r) {
+      out.push_back(t->At(r, *t->Column("P")) + "," + t->At(r, *t->Column("A")) + "," +
+                    t->At(r, *t->Column("D")) + "," + t->At(r, *t->Column("state")));
+    }
+    return out;
+  }
+  fs::path dir_;
+};
+
+TEST_F(StillsCli, FolderOfTwoUnrelatedFacesGivesEachItsOwnPad) {
+  PADFACE_REQUIRE_DATA_PATH(faces, "faces/london/smiling");
+  PADFACE_REQUIRE_DATA_PATH(jaffe, "jaffe/images");
+  const fs::path a = fs::path(faces) / "001_08.jpg";
+  const fs::path b = fs::path(jaffe) / "KA.SU1.36.tiff";
+  ASSERT_TRUE(fs::exists(a) && fs::exists(b));
+  const fs::path folder = dir_ / "two";
+  fs::create_directories(folder);
+  fs::create_symlink(a, folder / "a_london.jpg");
+  fs::create_symlink(b, folder / "b_jaffe.tiff");
+  std::string log;
+  for (const std::string prior : {"neutral", "categories"}) {
+    const fs::path out = dir_ / prior;
+    ASSERT_EQ(RunPadface("analyze " + folder.string() + " --prior " + prior + " -o " + out.string(), &log), 0)
+        << log;
+    ASSERT_EQ(RunPadface("analyze " + (folder / "a_london.jpg").string() + " " +
+                             (folder / "b_jaffe.tiff").string() + " --prior " + prior + " -o " +
+                             out.string(),
+                         &log),
+              0)
+        << log;
+    const auto together = PadRows(out / "two.pad.csv");
+    const auto alone_a = PadRows(out / "a_london.pad.csv");
+    const auto alone_b = PadRows(out / "b_jaffe.pad.csv");
+    ASSERT_EQ(together.size(), 2u);
+    ASSERT_EQ(alone_a.size(), 1u);
+    ASSERT_EQ(alone_b.size(), 1u);
+    EXPECT_EQ(together[0], alone_a[0]) << prior;
+    EXPECT_EQ(together[1], alone_b[0]) << prior;
+    // And the two faces do read differently (the comparison is not vacuous).
+    EXPECT_NE(together[0], together[1]);
+  }
+  // --sequence opts in to one face over time: accepted on a folder.
+  ASSERT_EQ(RunPadface("analyze " + folder.string() + " --sequence -o " + (dir_ / "seq").string(), &log), 0)
+      << log;
+  EXPECT_EQ(PadRows(dir_ / "seq" / "two.pad.csv").size(), 2u);
+}
+
+TEST_F(StillsCli, CalibrateWritesAProfileThatNeutralAccepts) {
+  PADFACE_REQUIRE_DATA_PATH(faces, "faces/london");
+  const fs::path profile = dir_ / "me.neutral.json";
+  std::string log;
+  ASSERT_EQ(RunPadface("calibrate --source " + (fs::path(faces) / "neutral" / "001_03.jpg").string() +
+                           " -o " + profile.string(),
+                       &log),
+            0)
+      << log;
+  auto text = ReadFile(profile.string());
+  ASSERT_TRUE(text.ok());
+  EXPECT_NE(text->find("\"schema\": \"padface.neutral_profile\""), std::string::npos);
+  const std::string smiling = (fs::path(faces) / "smiling" / "001_08.jpg").string();
+  ASSERT_EQ(RunPadface("analyze " + smiling + " --neutral " + profile.string() + " -o " +
+                           (dir_ / "with").string(),
+                       &log),
+            0)
+      << log;
+  auto t = CsvTable::Load((dir_ / "with" / "001_08.pad.csv").string());
+  ASSERT_TRUE(t.ok());
+  ASSERT_EQ(t->rows(), 1u);
+  EXPECT_EQ(t->At(0, *t->Column("neutral_mode")), "given");
+  // The person's own neutral: the smile reads pleasant.
+  EXPECT_GT(std::stod(t->At(0, *t->Column("P"))), 0.2);
+  // A broken profile is refused, naming the file and the field.
+  ASSERT_TRUE(WriteFileAtomic((dir_ / "bad.json").string(),
+                              R"({"schema":"padface.neutral_profile","version":1,"landmarks":[[0,0]]})")
+                  .ok());
+  EXPECT_EQ(RunPadface("analyze " + smiling + " --neutral " + (dir_ / "bad.json").string() + " -o " +
+                           (dir_ / "bad").string(),
+                       &log),
+            1);
+  EXPECT_NE(log.find("bad.json: landmarks: expected 68"), std::string::npos) << log;
+  // A missing source is a clear failure.
+  EXPECT_EQ(RunPadface("calibrate --source " + (dir_ / "nope.mp4").string() + " -o " +
+                           (dir_ / "x.json").string(),
+                       &log),
+            1);
+  EXPECT_NE(log.find("nope.mp4"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(dir_ / "x.json"));
+}
+
+}  // namespace
+}  // namespace padface

@@ -1,0 +1,230 @@
+// The learned stranger neutral (tracking/stranger_model.h) on synthetic
+// shapes with a known identity / expression structure, the learned estimator
+// (still, causal convergence), and the neutral profile file. No data needed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <string>
+
+#include "padface/tracking/neutral.h"
+#include "padface/tracking/stranger_model.h"
+
+namespace padface {
+namespace {
+
+// A synthetic population: the shipped per-coordinate prior's mean as the
+// mean face; identity = face length (chin and jaw down), mouth width and nose
+// length, and mouth corners set a little up or down (which a smile also
+// moves); expression = smile (corners up and out), brow raise, mouth open.
+struct Synthetic {
+  Landmarks68 mean = DefaultNeutralFacePrior().mean_hf;
+  std::mt19937 rng{2026};
+
+  Landmarks68 Person(double length, double mouth, double nose, double corners = 0) const {
+    Landmarks68 p = mean;
+    for (int i : {48, 54, 60, 64}) p[i].y += corners;
+    for (int i = 3; i <= 13; ++i) p[i].y -= length * (1.0 - std::abs(i - 8) / 6.0);
+    for (int i = 48; i <= 67; ++i) p[i].x *= 1.0 + mouth;
+    for (int i = 30; i <= 35; ++i) p[i].y -= nose;
+    return p;
+  }
+  static Landmarks68 Express(Landmarks68 p, double smile, double brows, double open) {
+    for (int i : {48, 60}) p[i] = {p[i].x - 0.5 * smile, p[i].y + smile};
+    for (int i : {54, 64}) p[i] = {p[i].x + 0.5 * smile, p[i].y + smile};
+    for (int i = 17; i <= 26; ++i) p[i].y += brows;
+    for (int i = 55; i <= 59; ++i) p[i].y -= open;
+    for (int i = 65; i <= 67; ++i) p[i].y -= open;
+    p[8].y -= 0.5 * open;
+    return p;
+  }
+  double N(double sd) { return std::normal_distribution<double>(0.0, sd)(rng); }
+  Landmarks68 Noisy(Landmarks68 p, double sd) {
+    for (Point2& q : p) q = {q.x + N(sd), q.y + N(sd)};
+    return p;
+  }
+  // `persons` with two neutral photos and three expressive ones each.
+  std::vector<ShapeSample> Samples(int persons) {
+    std::vector<ShapeSample> out;
+    const char* cats[] = {"HAP", "SUR", "ANG"};
+    for (int k = 0; k < persons; ++k) {
+      const Landmarks68 p = Person(N(0.08), N(0.08), N(0.05), N(0.02));
+      for (int r = 0; r < 2; ++r)
+        out.push_back({"syn", std::to_string(k), "n" + std::to_string(r), true, "", Noisy(p, 0.005)});
+      for (int c = 0; c < 3; ++c) {
+        const Landmarks68 x =
+            Express(p, c == 0 ? 0.08 + N(0.02) : 0, c == 1 ? 0.1 + N(0.02) : N(0.01), c == 1 ? 0.2 : 0);
+        out.push_back({"syn", std::to_string(k), "e" + std::to_string(c), false, cats[c], Noisy(x, 0.005)});
+      }
+    }
+    return out;
+  }
+};
+
+double Rms(const Landmarks68& a, const Landmarks68& b) {
+  double s = 0;
+  for (int i = 0; i < kLandmarkCount; ++i)
+    s += std::pow(a[i].x - b[i].x, 2) + std::pow(a[i].y - b[i].y, 2);
+  return std::sqrt(s / kLandmarkCount);
+}
+
+TEST(StrangerNeutralModel, SeparatesIdentityFromExpression) {
+  Synthetic syn;
+  auto model = TrainStrangerNeutral(syn.Samples(80));
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  EXPECT_GE(model->identity.components.size(), 3u);
+  EXPECT_GE(model->expression.components.size(), 3u);
+  EXPECT_NEAR(model->noise_sd, 0.005, 0.0015);  // from the repeated neutrals
+  // A new person (long face, wide mouth), smiling and surprised.
+  const Landmarks68 person = syn.Person(0.12, 0.1, -0.06);
+  double err_model = 0, err_mean = 0, err_self = 0;
+  for (const Landmarks68& x : {Synthetic::Express(person, 0.09, 0, 0),
+                               Synthetic::Express(person, 0, 0.12, 0.2)}) {
+    const Landmarks68 n = model->PredictNeutral(x);
+    err_model += Rms(n, person);
+    err_mean += Rms(model->mean_hf, person);
+    err_self += Rms(x, person);
+  }
+  // Far closer to the person's own neutral than the population mean or the
+  // expressive frame itself is.
+  EXPECT_LT(err_model, 0.3 * err_mean);
+  EXPECT_LT(err_model, 0.3 * err_self);
+  // A calm face is read as itself (almost), and scores low expression energy.
+  const Landmarks68 calm = model->PredictNeutral(person);
+  EXPECT_LT(Rms(calm, person), 0.2 * Rms(model->mean_hf, person));
+  const double e_calm = model->ExpressionEnergy(person, calm);
+  const double e_smile = model->ExpressionEnergy(Synthetic::Express(person, 0.09, 0, 0), calm);
+  EXPECT_LT(e_calm, 0.2 * e_smile);
+  EXPECT_LT(e_calm, 0.3);
+}
+
+TEST(StrangerNeutralModel, FileRoundTripAndBadFiles) {
+  Synthetic syn;
+  auto model = TrainStrangerNeutral(syn.Samples(30));
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  auto again = ParseStrangerNeutralModel(ToJson(*model), "round");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  const Landmarks68 x = Synthetic::Express(syn.Person(0.05, 0.05, 0), 0.08, 0, 0);
+  EXPECT_LT(Rms(model->PredictNeutral(x), again->PredictNeutral(x)), 1e-6);
+  const auto err = [](const std::string& text) {
+    auto m = ParseStrangerNeutralModel(text, "m.json");
+    return m.ok() ? std::string("ok") : m.error().message;
+  };
+  EXPECT_NE(err("{").find("m.json: not valid JSON"), std::string::npos);
+  EXPECT_NE(err(R"({"schema":"padface.neutral_face","version":1})").find("schema"), std::string::npos);
+  EXPECT_NE(err(R"({"schema":"padface.stranger_neutral","version":2})").find("version: expected 1"),
+            std::string::npos);
+  std::string text = ToJson(*model);
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    const size_t at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return at == std::string::npos ? t : t.replace(at, from.size(), to);
+  };
+  EXPECT_NE(err(replace("\"noise_sd\": ", "\"noise_sd\": -")).find("noise_sd: must be finite and > 0"),
+            std::string::npos);
+  EXPECT_NE(err(replace("\"variance\": ", "\"variance\": \"x\", \"was\": "))
+                .find("identity.components[0].variance: expected a number"),
+            std::string::npos);
+  EXPECT_NE(err(replace("\"direction\": [", "\"direction\": [7, ")).find("direction: expected 136"),
+            std::string::npos);
+  // Too few persons to learn from: named.
+  auto few = TrainStrangerNeutral(syn.Samples(5));
+  ASSERT_FALSE(few.ok());
+  EXPECT_NE(few.error().message.find("5 persons with a neutral shape; at least 10"), std::string::npos);
+}
+
+TEST(StrangerNeutralModel, ShippedModelLoads) {
+  const StrangerNeutralModel& m = DefaultStrangerNeutralModel();
+  EXPECT_GE(m.identity.components.size(), 5u);
+  EXPECT_GE(m.expression.components.size(), 5u);
+  EXPECT_GT(m.noise_sd, 0.0);
+  EXPECT_FALSE(m.sources.empty());
+  // The mean face reads as neutral: predicted as itself.
+  EXPECT_LT(Rms(m.PredictNeutral(m.mean_hf), m.mean_hf), 1e-9);
+}
+
+TEST(NeutralEstimator, LearnedStillIsTheSingleFramePrediction) {
+  Synthetic syn;
+  auto model = TrainStrangerNeutral(syn.Samples(60));
+  ASSERT_TRUE(model.ok());
+  auto shared = std::make_shared<const StrangerNeutralModel>(*model);
+  NeutralEstimator e = NeutralEstimator::Learned(shared);
+  const Landmarks68 x = Synthetic::Express(syn.Person(0.1, -0.05, 0.03), 0.09, 0, 0);
+  e.Observe(0.0, x, std::nullopt, std::nullopt, 0.9);
+  ASSERT_TRUE(e.Current().has_value());
+  EXPECT_EQ(e.mode(), NeutralMode::kStranger);
+  EXPECT_LT(Rms(e.Current()->landmarks_hf, model->PredictNeutral(x)), 1e-12);
+  e.Reset();
+  EXPECT_FALSE(e.Current().has_value());
+}
+
+// Live / replay: a person whose mouth corners are set high (identity that
+// one frame cannot tell from a smile) keeps a calm face: within a few
+// seconds the neutral comes much closer to theirs than one frame gets; a
+// broad smile held throughout is not taken for the neutral.
+TEST(NeutralEstimator, LearnedCausalNeutralConvergesOnCalmFace) {
+  Synthetic syn;
+  auto model = TrainStrangerNeutral(syn.Samples(80));
+  ASSERT_TRUE(model.ok());
+  auto shared = std::make_shared<const StrangerNeutralModel>(*model);
+  const Landmarks68 person = syn.Person(0.1, 0.08, -0.05, 0.05);
+  const double err_one_frame = Rms(model->PredictNeutral(person), person);
+  NeutralEstimator e = NeutralEstimator::Learned(shared);
+  double t = 0;
+  for (; t < 0.5; t += 1.0 / 30) e.Observe(t, syn.Noisy(person, 0.004), std::nullopt, std::nullopt, 0.9);
+  const double err_half_second = Rms(e.Current()->landmarks_hf, person);
+  for (; t < 3.0; t += 1.0 / 30) e.Observe(t, syn.Noisy(person, 0.004), std::nullopt, std::nullopt, 0.9);
+  const double err_three_seconds = Rms(e.Current()->landmarks_hf, person);
+  std::printf("one frame %.4f, 0.5 s %.4f, 3 s %.4f (calm %.2f s)\n", err_one_frame, err_half_second, err_three_seconds, e.calm_seconds());
+  EXPECT_GT(e.calm_seconds(), 1.5);
+  EXPECT_LT(err_three_seconds, 0.75 * err_one_frame);
+  EXPECT_LT(err_three_seconds, err_half_second);
+  // A broad smile held for 10 s: mostly expressive samples, so the neutral's
+  // mouth corners stay well below the smile's.
+  const Landmarks68 smile = Synthetic::Express(person, 0.12, 0, 0);
+  NeutralEstimator held = NeutralEstimator::Learned(shared);
+  for (double u = 0; u < 10.0; u += 1.0 / 30)
+    held.Observe(u, syn.Noisy(smile, 0.004), std::nullopt, std::nullopt, 0.9);
+  const Landmarks68& n = held.Current()->landmarks_hf;
+  EXPECT_GT(smile[54].y - n[54].y, 0.5 * (smile[54].y - person[54].y));
+}
+
+TEST(NeutralProfile, RoundTripAndBadFiles) {
+  const Landmarks68 shape = DefaultNeutralFacePrior().mean_hf;
+  PupilPair pupils;
+  pupils.right = {-0.5, 0.01};
+  pupils.left = {0.5, -0.01};
+  pupils.right_confidence = 0.8;
+  pupils.left_confidence = 0.9;
+  auto face = MakeNeutralFace({shape}, {pupils}, 0.7);
+  ASSERT_TRUE(face.ok());
+  face->yaw_rad = 0.05;
+  face->pitch_rad = -0.1;
+  auto back = ParseNeutralProfile(NeutralProfileJson(*face, "clip.mp4"), "me.neutral.json");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_LT(Rms(back->landmarks_hf, face->landmarks_hf), 1e-6);
+  ASSERT_TRUE(back->pupils_hf.has_value());
+  EXPECT_NEAR(back->pupils_hf->left.y, -0.01, 1e-9);
+  EXPECT_NEAR(back->yaw_rad, 0.05, 1e-9);
+  EXPECT_NEAR(back->pitch_rad, -0.1, 1e-9);
+  EXPECT_NEAR(back->confidence, 0.7, 1e-9);
+  EXPECT_NEAR(back->fapu.mns, face->fapu.mns, 1e-6);
+  const auto err = [](const std::string& text) {
+    auto f = ParseNeutralProfile(text, "me.neutral.json");
+    return f.ok() ? std::string("ok") : f.error().message;
+  };
+  EXPECT_NE(err("[").find("me.neutral.json: not valid JSON"), std::string::npos);
+  EXPECT_NE(err(R"({"schema":"padface.neutral_profile","version":1,"landmarks":[]})")
+                .find("landmarks: expected 68"),
+            std::string::npos);
+  std::string text = NeutralProfileJson(*face, "clip.mp4");
+  std::string bad = text;
+  bad.replace(bad.find("\"confidence\": "), 14, "\"confidence\": 3, \"x\": ");
+  EXPECT_NE(err(bad).find("confidence: must lie in [0"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace padface

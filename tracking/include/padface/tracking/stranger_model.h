@@ -1,0 +1,120 @@
+#pragma once
+// The learned stranger neutral: a linear-Gaussian shape model of head-frame
+// landmarks (schema "padface.stranger_neutral", models/stranger_neutral.json)
+// that separates who the face is from what it is doing.
+//
+// WHAT IT REPRESENTS. A face shape x (the 68 landmarks in the head frame of
+// pep_measure.h: origin between the eye centres, unit = eye-centre distance,
+// flattened to 136 numbers x0 y0 x1 y1 ...) is modelled as
+//     x = mu + i + e + n,
+//   i ~ N(0, C_id)   identity: the person's neutral minus the mean neutral,
+//                    learned from the neutral faces of many people;
+//   e ~ N(0, C_ex)   expression: the displacement from that person's own
+//                    neutral, learned from expressive-minus-neutral pairs
+//                    (zero-mean: a face may be neutral or any expression);
+//   n ~ N(0, s^2 I)  landmark noise (the spread of one person's neutral
+//                    photos around their mean).
+// C_id and C_ex are stored as principal components (136-vectors with their
+// variances) plus an isotropic remainder. The person's neutral given the
+// mean xbar of frames carrying n_eff independent expressions is the
+// posterior mean of mu + i (the fit with the expression part regularised):
+//     neutral = mu + C_id (C_id + C_ex / n_eff + s^2 I)^-1 (xbar - mu).
+// One frame is n_eff = 1. The expression part of a frame relative to a
+// neutral, e = x - neutral, has the energy (1/K) sum_k (u_k . e)^2 /
+// (lambda_k + s^2) over the K expression components (u_k, lambda_k): about 1
+// for a typical expression, near 0 for a calm face.
+// THREAD SAFETY: a StrangerNeutralModel is an immutable value once made.
+
+#include <string>
+#include <vector>
+
+#include "padface/core/landmarks.h"
+#include "padface/core/status.h"
+
+namespace padface {
+
+constexpr int kShapeDims = 2 * kLandmarkCount;  // 136
+
+// One principal direction of a covariance: a unit 136-vector and its variance.
+struct ShapeComponent {
+  std::vector<double> direction;  // kShapeDims, unit length
+  double variance = 0;            // > 0, head-frame units^2
+};
+
+// A covariance as components plus variance_floor * I.
+struct ShapeCovariance {
+  std::vector<ShapeComponent> components;
+  double variance_floor = 0;  // > 0
+};
+
+struct StrangerNeutralModel {
+  std::string description;
+  Landmarks68 mean_hf{};
+  ShapeCovariance identity;
+  ShapeCovariance expression;
+  double noise_sd = 0;  // > 0, head-frame units
+  // What it was learned from, e.g. {"london: 102 neutral, 102 expressive", ...}.
+  std::vector<std::string> sources;
+
+  // neutral = mu + C_id (C_id + C_ex / n_eff + s^2 I)^-1 (xbar - mu);
+  // requires n_eff >= 1 (checked). See the file comment.
+  Landmarks68 PredictNeutral(const Landmarks68& mean_shape_hf, double n_eff = 1.0) const;
+  // The expression energy of `shape_hf` relative to `neutral_hf` (above).
+  double ExpressionEnergy(const Landmarks68& shape_hf, const Landmarks68& neutral_hf) const;
+  // The same for many shapes (one factorisation).
+  std::vector<double> ExpressionEnergies(const std::vector<Landmarks68>& shapes_hf,
+                                         const Landmarks68& neutral_hf) const;
+};
+
+// A face shape for training: which collection and person it is, whether it
+// is that person's neutral, and for an expressive one its category (the
+// expression prior weights every category equally, so that a collection of
+// many smiles does not make "expression" mean "smile").
+struct ShapeSample {
+  std::string set;       // e.g. "jaffe", "london"
+  std::string subject;   // unique within the set
+  std::string name;      // image name, for messages
+  bool neutral = false;
+  std::string category;  // expressive: the category (e.g. "HAP"); ignored for neutral
+  Landmarks68 landmarks_hf{};
+};
+
+struct StrangerTrainOptions {
+  // Principal components kept: until this share of the variance is
+  // explained, at most max_components; the rest is the isotropic floor.
+  double variance_kept = 0.98;
+  int max_identity_components = 30;
+  int max_expression_components = 24;
+  // Lower bound of the landmark noise (head-frame units), used when the
+  // data has too few repeated neutrals to measure it.
+  double min_noise_sd = 0.006;
+  // Weight of the neutral category in the expression prior relative to one
+  // expressive category (1: a face is neutral as often as each expression).
+  double neutral_category_weight = 1.0;
+};
+
+// Learns the model from `samples`: per person (set + subject) the mean of
+// their neutral shapes is their neutral; identity = the spread of those
+// neutrals; expression = every expressive shape of a person with a neutral
+// minus that neutral; noise = the RMS spread of a person's repeated neutral
+// shapes around their mean (floored). Needs >= 10 persons with a neutral and
+// >= 10 expressive shapes of such persons; fails naming what is short.
+Expected<StrangerNeutralModel> TrainStrangerNeutral(const std::vector<ShapeSample>& samples,
+                                                    const StrangerTrainOptions& options = {});
+
+// Versioned JSON; every malformed field named.
+Expected<StrangerNeutralModel> ParseStrangerNeutralModel(const std::string& json_text,
+                                                         const std::string& origin);
+Expected<StrangerNeutralModel> LoadStrangerNeutralModel(const std::string& path);
+std::string ToJson(const StrangerNeutralModel& model);
+// models/stranger_neutral.json, compiled in.
+const StrangerNeutralModel& DefaultStrangerNeutralModel();
+
+// Shape samples as CSV (set, subject, image, neutral, category, x0, y0, ...,
+// x67, y67), the cache `padface neutral shapes` writes and `padface neutral
+// train` reads.
+std::string FormatShapeSamplesCsv(const std::vector<ShapeSample>& samples);
+Expected<std::vector<ShapeSample>> ParseShapeSamplesCsv(const std::string& text,
+                                                        const std::string& origin);
+
+}  // namespace padface

@@ -1,0 +1,412 @@
+#include "padface/tracking/stranger_model.h"
+
+#include <fmt/core.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "padface/core/csv.h"
+#include "padface/core/io.h"
+#include "padface/core/text.h"
+#include "padface_tracking_embedded.h"
+
+namespace padface {
+namespace {
+
+constexpr int kSchemaVersion = 1;
+constexpr const char* kSchema = "padface.stranger_neutral";
+
+using Vec = Eigen::VectorXd;  // kShapeDims
+using Mat = Eigen::MatrixXd;  // kShapeDims x kShapeDims
+
+Vec Flatten(const Landmarks68& l) {
+  Vec v(kShapeDims);
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    v(2 * i) = l[i].x;
+    v(2 * i + 1) = l[i].y;
+  }
+  return v;
+}
+
+Landmarks68 Unflatten(const Vec& v) {
+  Landmarks68 l;
+  for (int i = 0; i < kLandmarkCount; ++i) l[i] = {v(2 * i), v(2 * i + 1)};
+  return l;
+}
+
+Mat Dense(const ShapeCovariance& c) {
+  Mat m = c.variance_floor * Mat::Identity(kShapeDims, kShapeDims);
+  for (const ShapeComponent& k : c.components) {
+    const Vec u = Eigen::Map<const Vec>(k.direction.data(), kShapeDims);
+    m += k.variance * u * u.transpose();
+  }
+  return m;
+}
+
+// Components of a symmetric PSD matrix: the largest eigenvalues until
+// `kept` of the trace is explained (at most max_components); the floor is
+// the mean of the remaining eigenvalues (at least min_floor).
+ShapeCovariance Compress(const Mat& m, double kept, int max_components, double min_floor) {
+  Eigen::SelfAdjointEigenSolver<Mat> es(m);
+  const Vec ev = es.eigenvalues().cwiseMax(0.0);  // ascending
+  const double total = ev.sum();
+  ShapeCovariance c;
+  double explained = 0;
+  int k = 0;
+  for (int j = kShapeDims - 1; j >= 0 && k < max_components; --j, ++k) {
+    if (total > 0 && explained >= kept * total) break;
+    explained += ev(j);
+  }
+  const int rest = kShapeDims - k;
+  const double floor = rest > 0 ? (total - explained) / rest : 0.0;
+  c.variance_floor = std::max(floor, min_floor);
+  for (int j = kShapeDims - 1; j >= kShapeDims - k; --j) {
+    if (ev(j) <= c.variance_floor) break;
+    ShapeComponent comp;
+    comp.variance = ev(j) - c.variance_floor;
+    Vec u = es.eigenvectors().col(j);
+    // A deterministic sign: the largest entry positive.
+    Eigen::Index imax = 0;
+    u.cwiseAbs().maxCoeff(&imax);
+    if (u(imax) < 0) u = -u;
+    comp.direction.assign(u.data(), u.data() + kShapeDims);
+    c.components.push_back(std::move(comp));
+  }
+  return c;
+}
+
+double Round(double v, double q) { return std::round(v / q) * q; }
+
+}  // namespace
+
+Landmarks68 StrangerNeutralModel::PredictNeutral(const Landmarks68& xbar, double n_eff) const {
+  PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff), "PredictNeutral: n_eff must be >= 1");
+  const Mat cid = Dense(identity);
+  const Mat r = Dense(expression) / n_eff + noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
+  const Vec mu = Flatten(mean_hf);
+  const Vec d = Flatten(xbar) - mu;
+  const Vec w = (cid + r).ldlt().solve(d);
+  return Unflatten(mu + cid * w);
+}
+
+double StrangerNeutralModel::ExpressionEnergy(const Landmarks68& shape,
+                                              const Landmarks68& neutral) const {
+  return ExpressionEnergies({shape}, neutral)[0];
+}
+
+std::vector<double> StrangerNeutralModel::ExpressionEnergies(const std::vector<Landmarks68>& shapes,
+                                                             const Landmarks68& neutral) const {
+  const Vec n = Flatten(neutral);
+  const double s2 = noise_sd * noise_sd;
+  std::vector<double> out;
+  out.reserve(shapes.size());
+  for (const Landmarks68& s : shapes) {
+    const Vec e = Flatten(s) - n;
+    double sum = 0;
+    for (const ShapeComponent& k : expression.components) {
+      const double c = Eigen::Map<const Vec>(k.direction.data(), kShapeDims).dot(e);
+      sum += c * c / (k.variance + s2);
+    }
+    // Without components: the isotropic floor alone.
+    out.push_back(expression.components.empty()
+                      ? e.squaredNorm() / (expression.variance_floor + s2) / kShapeDims
+                      : sum / static_cast<double>(expression.components.size()));
+  }
+  return out;
+}
+
+Expected<StrangerNeutralModel> TrainStrangerNeutral(const std::vector<ShapeSample>& samples,
+                                                    const StrangerTrainOptions& o) {
+  if (!(o.variance_kept > 0 && o.variance_kept <= 1) || o.max_identity_components < 1 ||
+      o.max_expression_components < 1 || !(o.min_noise_sd > 0) ||
+      !(o.neutral_category_weight >= 0)) {
+    return Error{"stranger neutral training options out of range"};
+  }
+  // Per person: the neutral shapes.
+  std::map<std::string, std::vector<Vec>> neutrals;
+  std::map<std::string, std::string> set_of;
+  for (const ShapeSample& s : samples) {
+    for (const Point2& p : s.landmarks_hf) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
+        return Error{s.set + "/" + s.name + ": landmark coordinates must be finite"};
+      }
+    }
+    if (s.neutral) neutrals[s.set + "\x1f" + s.subject].push_back(Flatten(s.landmarks_hf));
+  }
+  if (neutrals.size() < 10) {
+    return Error{fmt::format("stranger neutral: {} persons with a neutral shape; at least 10 needed",
+                             neutrals.size())};
+  }
+  std::map<std::string, Vec> person_neutral;
+  double noise_ss = 0;
+  int noise_n = 0;
+  for (const auto& [key, shapes] : neutrals) {
+    Vec m = Vec::Zero(kShapeDims);
+    for (const Vec& v : shapes) m += v;
+    m /= static_cast<double>(shapes.size());
+    person_neutral[key] = m;
+    if (shapes.size() > 1) {
+      for (const Vec& v : shapes) noise_ss += (v - m).squaredNorm();
+      noise_n += static_cast<int>((shapes.size() - 1) * kShapeDims);
+    }
+  }
+  const double k = static_cast<double>(person_neutral.size());
+  Vec mu = Vec::Zero(kShapeDims);
+  for (const auto& [key, v] : person_neutral) mu += v / k;
+  Mat cid = Mat::Zero(kShapeDims, kShapeDims);
+  for (const auto& [key, v] : person_neutral) cid += (v - mu) * (v - mu).transpose() / (k - 1);
+  // Expression: second moment of (expressive - own neutral), every category
+  // weighted equally, neutral counted as a category of zero displacement.
+  std::map<std::string, std::vector<Vec>> by_category;
+  std::map<std::string, std::pair<int, int>> per_set;  // neutral persons, expressive shapes
+  for (const auto& [key, v] : person_neutral) ++per_set[key.substr(0, key.find('\x1f'))].first;
+  for (const ShapeSample& s : samples) {
+    if (s.neutral) continue;
+    auto it = person_neutral.find(s.set + "\x1f" + s.subject);
+    if (it == person_neutral.end()) continue;
+    if (s.category.empty()) return Error{s.set + "/" + s.name + ": expressive shape without a category"};
+    by_category[s.category].push_back(Flatten(s.landmarks_hf) - it->second);
+    ++per_set[s.set].second;
+  }
+  size_t expressive = 0;
+  for (const auto& [c, v] : by_category) expressive += v.size();
+  if (expressive < 10) {
+    return Error{fmt::format(
+        "stranger neutral: {} expressive shapes of persons with a neutral; at least 10 needed",
+        expressive)};
+  }
+  const double total_weight = static_cast<double>(by_category.size()) + o.neutral_category_weight;
+  Mat cex = Mat::Zero(kShapeDims, kShapeDims);
+  for (const auto& [c, deltas] : by_category) {
+    const double w = 1.0 / (total_weight * static_cast<double>(deltas.size()));
+    for (const Vec& d : deltas) cex += w * d * d.transpose();
+  }
+  StrangerNeutralModel m;
+  m.noise_sd = std::max(o.min_noise_sd, noise_n > 0 ? std::sqrt(noise_ss / noise_n) : 0.0);
+  const double floor = 1e-6;
+  m.identity = Compress(cid, o.variance_kept, o.max_identity_components, floor);
+  m.expression = Compress(cex, o.variance_kept, o.max_expression_components, floor);
+  m.mean_hf = Unflatten(mu);
+  for (const auto& [set, counts] : per_set) {
+    m.sources.push_back(fmt::format("{}: {} persons with a neutral, {} expressive shapes", set,
+                                    counts.first, counts.second));
+  }
+  std::string cats;
+  for (const auto& [c, v] : by_category) cats += fmt::format("{}{} {}", cats.empty() ? "" : ", ", c, v.size());
+  m.description = fmt::format(
+      "Stranger neutral shape model (padface neutral train): identity from {} persons' neutral "
+      "faces ({} components), expression from {} expressive-minus-neutral shapes ({}; {} "
+      "components), landmark noise {:.4f}",
+      person_neutral.size(), m.identity.components.size(), expressive, cats,
+      m.expression.components.size(), m.noise_sd);
+  // Through the file format and back, so that a trained model and a loaded
+  // one predict the same (the stored numbers are rounded).
+  return ParseStrangerNeutralModel(ToJson(m), "trained model");
+}
+
+std::string ToJson(const StrangerNeutralModel& m) {
+  nlohmann::ordered_json j;
+  j["schema"] = kSchema;
+  j["version"] = kSchemaVersion;
+  j["description"] = m.description;
+  j["frame"] =
+      "head frame: origin midway between the eye centres (corner midpoints), x toward the "
+      "subject's left, y up, unit = eye-centre distance; iBUG-68 0-based order; a shape "
+      "vector is x0 y0 x1 y1 ... x67 y67";
+  j["sources"] = m.sources;
+  nlohmann::ordered_json mean = nlohmann::ordered_json::array();
+  for (const Point2& p : m.mean_hf) mean.push_back({Round(p.x, 1e-6), Round(p.y, 1e-6)});
+  j["mean"] = mean;
+  j["noise_sd"] = Round(m.noise_sd, 1e-7);
+  const auto cov = [](const ShapeCovariance& c) {
+    nlohmann::ordered_json out;
+    out["variance_floor"] = Round(c.variance_floor, 1e-9);
+    nlohmann::ordered_json comps = nlohmann::ordered_json::array();
+    for (const ShapeComponent& k : c.components) {
+      nlohmann::ordered_json comp;
+      comp["variance"] = Round(k.variance, 1e-9);
+      nlohmann::ordered_json dir = nlohmann::ordered_json::array();
+      for (double v : k.direction) dir.push_back(Round(v, 1e-6));
+      comp["direction"] = dir;
+      comps.push_back(comp);
+    }
+    out["components"] = comps;
+    return out;
+  };
+  j["identity"] = cov(m.identity);
+  j["expression"] = cov(m.expression);
+  return j.dump(1) + "\n";
+}
+
+Expected<StrangerNeutralModel> ParseStrangerNeutralModel(const std::string& text,
+                                                         const std::string& origin) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    return Error{origin + ": not valid JSON: " + e.what()};
+  }
+  const auto number = [&](const nlohmann::json& v, const std::string& field,
+                          bool positive) -> Expected<double> {
+    if (!v.is_number()) return Error{origin + ": " + field + ": expected a number"};
+    const double d = v.get<double>();
+    if (!std::isfinite(d) || (positive && !(d > 0))) {
+      return Error{origin + ": " + field + (positive ? ": must be finite and > 0" : ": must be finite")};
+    }
+    return d;
+  };
+  if (!j.is_object()) return Error{origin + ": expected a JSON object"};
+  if (j.value("schema", "") != kSchema) {
+    return Error{origin + ": schema: expected \"" + std::string(kSchema) + "\""};
+  }
+  if (!j.contains("version") || !j["version"].is_number_integer() ||
+      j["version"].get<int>() != kSchemaVersion) {
+    return Error{origin + ": version: expected " + std::to_string(kSchemaVersion)};
+  }
+  StrangerNeutralModel m;
+  if (j.contains("description") && j["description"].is_string()) m.description = j["description"];
+  if (j.contains("sources")) {
+    if (!j["sources"].is_array()) return Error{origin + ": sources: expected an array of strings"};
+    for (const auto& s : j["sources"]) {
+      if (!s.is_string()) return Error{origin + ": sources: expected an array of strings"};
+      m.sources.push_back(s.get<std::string>());
+    }
+  }
+  if (!j.contains("mean") || !j["mean"].is_array() || j["mean"].size() != kLandmarkCount) {
+    return Error{origin + ": mean: expected 68 [x, y] pairs"};
+  }
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    const auto& q = j["mean"][i];
+    const std::string f = "mean[" + std::to_string(i) + "]";
+    if (!q.is_array() || q.size() != 2) return Error{origin + ": " + f + ": expected [x, y]"};
+    auto x = number(q[0], f, false);
+    if (!x) return x.error();
+    auto y = number(q[1], f, false);
+    if (!y) return y.error();
+    m.mean_hf[i] = {*x, *y};
+  }
+  if (!j.contains("noise_sd")) return Error{origin + ": noise_sd: missing"};
+  auto noise = number(j["noise_sd"], "noise_sd", true);
+  if (!noise) return noise.error();
+  m.noise_sd = *noise;
+  for (const char* name : {"identity", "expression"}) {
+    if (!j.contains(name) || !j[name].is_object()) return Error{origin + ": " + name + ": expected an object"};
+    const auto& c = j[name];
+    ShapeCovariance& out = std::string(name) == "identity" ? m.identity : m.expression;
+    if (!c.contains("variance_floor")) return Error{origin + ": " + name + ".variance_floor: missing"};
+    auto fl = number(c["variance_floor"], std::string(name) + ".variance_floor", true);
+    if (!fl) return fl.error();
+    out.variance_floor = *fl;
+    if (!c.contains("components") || !c["components"].is_array()) {
+      return Error{origin + ": " + name + ".components: expected an array"};
+    }
+    for (size_t k = 0; k < c["components"].size(); ++k) {
+      const auto& comp = c["components"][k];
+      const std::string f = fmt::format("{}.components[{}]", name, k);
+      if (!comp.is_object() || !comp.contains("variance") || !comp.contains("direction")) {
+        return Error{origin + ": " + f + ": expected {variance, direction}"};
+      }
+      auto var = number(comp["variance"], f + ".variance", true);
+      if (!var) return var.error();
+      const auto& dir = comp["direction"];
+      if (!dir.is_array() || dir.size() != kShapeDims) {
+        return Error{origin + ": " + f + ".direction: expected " + std::to_string(kShapeDims) + " numbers"};
+      }
+      ShapeComponent sc;
+      sc.variance = *var;
+      double norm2 = 0;
+      for (size_t i = 0; i < dir.size(); ++i) {
+        auto v = number(dir[i], f + ".direction", false);
+        if (!v) return v.error();
+        sc.direction.push_back(*v);
+        norm2 += *v * *v;
+      }
+      if (std::abs(std::sqrt(norm2) - 1.0) > 1e-3) {
+        return Error{origin + ": " + f + ".direction: must have unit length (has " +
+                     fmt::format("{:.4f}", std::sqrt(norm2)) + ")"};
+      }
+      out.components.push_back(std::move(sc));
+    }
+  }
+  return m;
+}
+
+Expected<StrangerNeutralModel> LoadStrangerNeutralModel(const std::string& path) {
+  auto text = ReadFile(path);
+  if (!text) return text.error();
+  return ParseStrangerNeutralModel(*text, path);
+}
+
+const StrangerNeutralModel& DefaultStrangerNeutralModel() {
+  static const StrangerNeutralModel kModel = [] {
+    auto m = ParseStrangerNeutralModel(embedded::kStrangerNeutralJson,
+                                       "models/stranger_neutral.json (built in)");
+    PADFACE_CHECK(m.ok(), "the built-in stranger neutral model must parse");
+    return *m;
+  }();
+  return kModel;
+}
+
+std::string FormatShapeSamplesCsv(const std::vector<ShapeSample>& samples) {
+  std::ostringstream out;
+  out << "set,subject,image,neutral,category";
+  for (int i = 0; i < kLandmarkCount; ++i) out << ",x" << i << ",y" << i;
+  out << "\n";
+  for (const ShapeSample& s : samples) {
+    out << CsvField(s.set) << "," << CsvField(s.subject) << "," << CsvField(s.name) << ","
+        << (s.neutral ? 1 : 0) << "," << CsvField(s.category);
+    for (const Point2& p : s.landmarks_hf) out << fmt::format(",{:.6f},{:.6f}", p.x, p.y);
+    out << "\n";
+  }
+  return out.str();
+}
+
+Expected<std::vector<ShapeSample>> ParseShapeSamplesCsv(const std::string& text,
+                                                        const std::string& origin) {
+  auto t = CsvTable::Parse(text, origin);
+  if (!t) return t.error();
+  std::vector<size_t> cols;
+  for (const std::string c : {"set", "subject", "image", "neutral", "category"}) {
+    auto k = t->Column(c);
+    if (!k) return Error{origin + ": missing column " + c};
+    cols.push_back(*k);
+  }
+  std::vector<size_t> xy;
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    for (const char* axis : {"x", "y"}) {
+      auto k = t->Column(axis + std::to_string(i));
+      if (!k) return Error{origin + ": missing column " + std::string(axis) + std::to_string(i)};
+      xy.push_back(*k);
+    }
+  }
+  std::vector<ShapeSample> out;
+  for (size_t r = 0; r < t->rows(); ++r) {
+    const std::string where = origin + ":" + std::to_string(t->LineOf(r));
+    ShapeSample s;
+    s.set = t->At(r, cols[0]);
+    s.subject = t->At(r, cols[1]);
+    s.name = t->At(r, cols[2]);
+    const std::string& n = t->At(r, cols[3]);
+    if (n != "0" && n != "1") return Error{where + ": neutral: expected 0 or 1"};
+    s.neutral = n == "1";
+    s.category = t->At(r, cols[4]);
+    if (s.set.empty() || s.subject.empty()) return Error{where + ": set and subject must not be empty"};
+    for (int i = 0; i < kShapeDims; ++i) {
+      auto v = ParseDouble(t->At(r, xy[i]));
+      if (!v || !std::isfinite(*v)) {
+        return Error{where + ": " + (i % 2 ? "y" : "x") + std::to_string(i / 2) +
+                     ": expected a finite number"};
+      }
+      (i % 2 ? s.landmarks_hf[i / 2].y : s.landmarks_hf[i / 2].x) = *v;
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace padface
