@@ -10,8 +10,8 @@
 #      analysed alone (stills, no neutral) with a stranger model trained
 #      without that fold's people.
 #   3. CREMA-D without neutral: the six clips of actor 1001 (not in the
-#      stranger model): default two-pass, --one-pass (causal), and the
-#      category prior per frame.
+#      stranger model): the default (causal neutral), --two-pass (the clip's
+#      neutral first), and the category prior per frame (two-pass).
 # Usage: scripts/eval-unseen.sh [DATA_ROOT]   (default ../shared/data)
 # Outputs and intermediate files in build/eval-unseen/.
 set -euo pipefail
@@ -50,14 +50,14 @@ for ((f = 0; f < folds; f++)); do
   m="$W/london_fold$f.json"
   [ -s "$m" ] || "$P" neutral train "$W/face_shapes.csv" "${excl[@]}" -o "$m" >/dev/null
   for prior in neutral categories; do
-    "$P" analyze "${imgs[@]}" --stranger-model "$m" --prior $prior -o "$W/london_$prior" >/dev/null 2>"$W/london_$prior.log"
+    "$P" analyze "${imgs[@]}" --force --stranger-model "$m" --prior $prior -o "$W/london_$prior" >/dev/null 2>"$W/london_$prior.log"
   done
 done
 
 echo "== 3. CREMA-D ==" >&2
-"$P" analyze "$DATA"/videos/crema-d/*.flv -o "$W/crema_two_pass" >/dev/null 2>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --one-pass -o "$W/crema_one_pass" >/dev/null 2>>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --prior categories --no-temporal -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force -o "$W/crema_one_pass" >/dev/null 2>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass --prior categories --no-temporal -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
 
 python3 - "$W" <<'PY'
 import csv, math, os, re, sys
@@ -113,9 +113,9 @@ print("\nTargets: smiling P above neutral P for >= 95 of 102; neutral photos wit
 print("## 3. CREMA-D actor 1001 without neutral (mean PAD over the tracked frames of each clip)\n")
 print("| run | " + " | ".join(["ANG", "DIS", "FEA", "HAP", "NEU", "SAD"]) + " | NEU mean P | HAP highest P | nearest category right |")
 print("|---|---|---|---|---|---|---|---|---|---|")
-for run, d in [("default (two-pass clip neutral, temporal prior)", "crema_two_pass"),
-               ("--one-pass (causal neutral)", "crema_one_pass"),
-               ("--prior categories --no-temporal (two-pass)", "crema_categories")]:
+for run, d in [("default (causal neutral, temporal prior)", "crema_one_pass"),
+               ("--two-pass (the clip's neutral first)", "crema_two_pass"),
+               ("--two-pass --prior categories --no-temporal", "crema_categories")]:
     means = {}
     for emo in ["ANG", "DIS", "FEA", "HAP", "NEU", "SAD"]:
         r = rows(f"{w}/{d}/1001_DFA_{emo}_XX.pad.csv")

@@ -69,7 +69,7 @@ struct AnalyzeOptions {
   int keyframes = 5;
   std::string resynth;       // output video; empty: none
   PipelineOptions pipeline;  // --neutral, --no-temporal, --drift, --sequence
-  bool one_pass = false;     // --one-pass: the causal neutral instead of the clip's
+  bool two_pass = false;     // --two-pass: the clip's neutral first, then measure
   int jobs = 0;
   ModelPaths models;
 };
@@ -191,10 +191,10 @@ std::string Settings(const AnalyzeOptions& o) {
   std::string neutral;
   for (const std::string& n : o.pipeline.neutral_images) neutral += " " + n;
   return fmt::format(
-      "neutral{}\ntemporal {}\ndrift {}\npad_pep {}\npep_fap {}\nsequence {}\none_pass {}\n"
+      "neutral{}\ntemporal {}\ndrift {}\npad_pep {}\npep_fap {}\nsequence {}\npasses {}\n"
       "stranger_model {}\n",
       neutral, o.pipeline.temporal ? 1 : 0, o.pipeline.drift_sd_per_sqrt_s, o.models.pad_pep,
-      o.models.pep_fap, o.pipeline.sequence ? 1 : 0, o.one_pass ? 1 : 0, o.pipeline.stranger_model);
+      o.models.pep_fap, o.pipeline.sequence ? 1 : 0, o.two_pass ? 2 : 1, o.pipeline.stranger_model);
 }
 
 // True when an earlier run with the same settings finished `input` with every
@@ -267,10 +267,12 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
   }
   const SourceInfo info = (*source)->info();
   PipelineOptions po = o.pipeline;
-  // Two passes for a clip without a given neutral: the first finds the
+  // --two-pass, for a clip without a given neutral: the first pass finds the
   // person's neutral from the whole clip (its calm frames and the learned
-  // prior), the second measures every frame against it.
-  if (po.neutral_images.empty() && !o.one_pass && (!IsStills(info) || po.sequence)) {
+  // prior), the second measures every frame against it. Not the default: on
+  // the CREMA-D clips it reads the neutral clip better but the happy one
+  // worse than the causal neutral (README, "Unseen faces").
+  if (po.neutral_images.empty() && o.two_pass && (!IsStills(info) || po.sequence)) {
     auto first = OpenFrameSource(input);
     if (!first) {
       s.error = first.error().message;
@@ -626,9 +628,10 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
       "--resynth", o->resynth,
       "video (.mp4/.avi) of the input | its landmarks | the avatar at the estimated PAD "
       "(one input)");
-  sub->add_flag("--one-pass", o->one_pass,
-                "video without --neutral: adapt the neutral causally as the clip plays (as live "
-                "and replay do) instead of the default two passes (the clip's neutral first)");
+  sub->add_flag("--two-pass", o->two_pass,
+                "video without --neutral: first the person's neutral from the whole clip (its "
+                "calm frames and the learned stranger model), then every frame measured against "
+                "it; default: the neutral adapts causally as the clip plays (as in live, replay)");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
   sub->add_option("-j,--jobs", o->jobs, "inputs analysed in parallel (default: cores)");
   AddModelOptions(sub, &o->models);

@@ -23,6 +23,19 @@ double MedianInPlace(std::vector<double>& v) {
   return 0.5 * (lo + hi);
 }
 
+Landmarks68 MedianShape(const std::vector<Landmarks68>& shapes) {
+  Landmarks68 median;
+  std::vector<double> xs(shapes.size()), ys(shapes.size());
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    for (size_t k = 0; k < shapes.size(); ++k) {
+      xs[k] = shapes[k][i].x;
+      ys[k] = shapes[k][i].y;
+    }
+    median[i] = {MedianInPlace(xs), MedianInPlace(ys)};
+  }
+  return median;
+}
+
 }  // namespace
 
 const std::vector<int>& RigidLandmarks() {
@@ -373,22 +386,6 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
   }
 }
 
-namespace {
-
-Landmarks68 MedianShape(const std::vector<Landmarks68>& shapes) {
-  Landmarks68 median;
-  std::vector<double> xs(shapes.size()), ys(shapes.size());
-  for (int i = 0; i < kLandmarkCount; ++i) {
-    for (size_t k = 0; k < shapes.size(); ++k) {
-      xs[k] = shapes[k][i].x;
-      ys[k] = shapes[k][i].y;
-    }
-    median[i] = {MedianInPlace(xs), MedianInPlace(ys)};
-  }
-  return median;
-}
-
-}  // namespace
 
 void NeutralEstimator::RebuildLearned() {
   if (samples_.empty()) return;
@@ -419,29 +416,15 @@ void NeutralEstimator::RebuildLearned() {
     }
     shape = model_->PredictNeutral(MedianShape(calm), 1.0 + calm_seconds_ / o_.learned_time_constant_s);
   }
-  auto face = MakeNeutralFace({shape}, pupil_samples_, o_.neutral_confidence);
-  if (!face) return;
-  if (!yaw_samples_.empty()) {
-    std::vector<double> y = yaw_samples_, p = pitch_samples_;
-    face->yaw_rad = MedianInPlace(y);
-    face->pitch_rad = MedianInPlace(p);
-  }
-  current_ = *face;
+  SetStrangerNeutral(shape);
 }
 
 void NeutralEstimator::RebuildStranger() {
   if (samples_.empty() || !prior_) return;
   const double observed_s = std::max(0.0, last_t_ - first_t_);
   const double n_eff = 1.0 + observed_s / o_.expression_time_constant_s;
-  Landmarks68 median, shape;
-  std::vector<double> xs(samples_.size()), ys(samples_.size());
-  for (int i = 0; i < kLandmarkCount; ++i) {
-    for (size_t k = 0; k < samples_.size(); ++k) {
-      xs[k] = samples_[k][i].x;
-      ys[k] = samples_[k][i].y;
-    }
-    median[i] = {MedianInPlace(xs), MedianInPlace(ys)};
-  }
+  const Landmarks68 median = MedianShape(samples_);
+  Landmarks68 shape;
   const Landmarks68 fitted = AlignRigid(prior_->mean_hf, median);
   for (int i = 0; i < kLandmarkCount; ++i) {
     const double mx = median[i].x, my = median[i].y;
@@ -453,9 +436,13 @@ void NeutralEstimator::RebuildStranger() {
     const double gy = sid_y * sid_y / (sid_y * sid_y + sey * sey / n_eff);
     shape[i] = {mu.x + gx * (mx - mu.x), mu.y + gy * (my - mu.y)};
   }
+  SetStrangerNeutral(shape);
+}
+
+void NeutralEstimator::SetStrangerNeutral(const Landmarks68& shape) {
   auto face = MakeNeutralFace({shape}, pupil_samples_, o_.neutral_confidence);
   if (!face) return;
-  // The prior is frontal; the person's samples carry their usual pose, for
+  // The priors are frontal; the person's samples carry their usual pose, for
   // the coordinates taken from them (rigid ones mostly).
   if (!yaw_samples_.empty()) {
     std::vector<double> y = yaw_samples_, p = pitch_samples_;

@@ -149,6 +149,8 @@ class NeutralEstimator {
   NeutralEstimator() = default;
   void RebuildStranger();
   void RebuildLearned();
+  // The stranger's neutral from its shape, with the samples' pupils and pose.
+  void SetStrangerNeutral(const Landmarks68& shape);
 
   NeutralMode mode_ = NeutralMode::kStranger;
   NeutralMode initial_mode_ = NeutralMode::kStranger;
