@@ -71,7 +71,8 @@ struct AnalyzeOptions {
   int keyframes = 5;
   std::string resynth;       // output video; empty: none
   std::string gain;          // --gain for the avatar of --resynth / --report
-  PipelineOptions pipeline;  // --neutral, --no-temporal, --drift
+  PipelineOptions pipeline;  // --neutral, --no-temporal, --drift, --sequence
+  bool two_pass = false;     // --two-pass: the clip's neutral first, then measure
   int jobs = 0;
   ModelPaths models;
 };
@@ -199,7 +200,10 @@ std::string Settings(const AnalyzeOptions& o) {
          fmt::format("prior {}\ncategory_hold {}\ncategory_tau {}\n",
                      o.pipeline.prior == PriorKind::kCategories ? "categories" : "neutral",
                      o.pipeline.categories.category_hold_s,
-                     o.pipeline.categories.pad_time_constant_s);
+                     o.pipeline.categories.pad_time_constant_s) +
+         fmt::format("sequence {}\npasses {}\nstranger_model {}\ngain {}\n",
+                     o.pipeline.sequence ? 1 : 0, o.two_pass ? 2 : 1, o.pipeline.stranger_model,
+                     o.gain);
 }
 
 // The outputs of `input` that <stem>.done vouches for.
@@ -301,7 +305,26 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     return s;
   }
   const SourceInfo info = (*source)->info();
-  auto pipeline = FramePipeline::Create(o.pipeline, templates, model, info.is_still);
+  PipelineOptions po = o.pipeline;
+  // --two-pass, for a clip without a given neutral: the first pass finds the
+  // person's neutral from the whole clip (its calm frames and the learned
+  // prior), the second measures every frame against it. Not the default: on
+  // the CREMA-D clips it reads the neutral clip better but the happy one
+  // worse than the causal neutral (README, "Unseen faces").
+  if (po.neutral_images.empty() && o.two_pass && (!IsStills(info) || po.sequence)) {
+    auto first = OpenFrameSource(input);
+    if (!first) {
+      s.error = first.error().message;
+      return s;
+    }
+    auto neutral = ClipNeutral(**first, po, templates);
+    if (!neutral) {
+      s.error = neutral.error().message;
+      return s;
+    }
+    po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
+  }
+  auto pipeline = FramePipeline::Create(po, templates, model, IsStills(info));
   if (!pipeline) {
     s.error = pipeline.error().message;
     return s;
@@ -680,6 +703,10 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
       "(one input)");
   sub->add_option("--gain", o->gain,
                   "avatar expressiveness gain for --resynth / --report (as padface render --gain)");
+  sub->add_flag("--two-pass", o->two_pass,
+                "video without --neutral: first the person's neutral from the whole clip (its "
+                "calm frames and the learned stranger model), then every frame measured against "
+                "it; default: the neutral adapts causally as the clip plays (as in live, replay)");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
   sub->add_option("-j,--jobs", o->jobs, "inputs analysed in parallel (default: cores)")
       ->check(CLI::Range(0, 256));

@@ -91,6 +91,8 @@ int main(int argc, char** argv) {
   AddLiveCommand(app, &rc);
   AddRecordCommand(app, &rc);
   AddReplayCommand(app, &rc);
+  AddNeutralCommand(app, &rc);
+  AddCalibrateCommand(app, &rc);
   if (argc == 3 && std::string(argv[1]) == "--list-commands") {
     // For the front's build: the subcommands it hands over, one C++
     // initialiser per line, written to argv[2] (the front's own ones are
