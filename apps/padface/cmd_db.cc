@@ -290,36 +290,41 @@ constexpr double kRidgeGrid[] = {0.0, 0.003, 0.01, 0.03, 0.1, 0.3};
 // Paper's perceptual PAD correlations (section 6.2), for comparison.
 constexpr double kPaperPerceptual[3] = {0.89, 0.68, 0.70};
 
-int RunEvaluate(const EvaluateOptions& o) {
-  auto table = CsvTable::Load(o.db);
-  if (!table) {
-    std::cerr << "padface db evaluate: " << table.error().message << "\n";
-    return kExitFailure;
-  }
+// A database CSV's labelled samples and, row for row, their observed PEPs.
+struct LoadedDb {
+  std::vector<PadPepSample> samples;
+  std::vector<PepObservation> observations;
+};
+Expected<LoadedDb> LoadDb(const std::string& path) {
+  auto table = CsvTable::Load(path);
+  if (!table) return table.error();
   auto samples = SamplesFromTable(*table);
+  if (!samples) return samples.error();
   auto rows = ParsePepRows(*table);
-  if (!samples || !rows) {
-    std::cerr << "padface db evaluate: " << (samples ? rows.error() : samples.error()).message << "\n";
+  if (!rows) return rows.error();
+  LoadedDb db{std::move(*samples), {}};
+  for (const PepRow& r : rows->rows) db.observations.push_back(r.observation);
+  return db;
+}
+
+int RunEvaluate(const EvaluateOptions& o) {
+  auto db = LoadDb(o.db);
+  if (!db) {
+    std::cerr << "padface db evaluate: " << db.error().message << "\n";
     return kExitFailure;
   }
-  std::vector<PepObservation> obs;
-  for (const PepRow& r : rows->rows) obs.push_back(r.observation);
+  auto* samples = &db->samples;
+  std::vector<PepObservation> obs = db->observations;
   size_t left_out = 0;
   if (!o.observed.empty()) {
-    auto otable = CsvTable::Load(o.observed);
-    if (!otable) {
-      std::cerr << "padface db evaluate: --observed: " << otable.error().message << "\n";
-      return kExitFailure;
-    }
-    auto osamples = SamplesFromTable(*otable);
-    auto orows = ParsePepRows(*otable);
-    if (!osamples || !orows) {
-      std::cerr << "padface db evaluate: --observed: "
-                << (osamples ? orows.error() : osamples.error()).message << "\n";
+    auto odb = LoadDb(o.observed);
+    if (!odb) {
+      std::cerr << "padface db evaluate: --observed: " << odb.error().message << "\n";
       return kExitFailure;
     }
     std::map<std::string, PepObservation> by_name;
-    for (size_t i = 0; i < osamples->size(); ++i) by_name[(*osamples)[i].name] = orows->rows[i].observation;
+    for (size_t i = 0; i < odb->samples.size(); ++i)
+      by_name[odb->samples[i].name] = odb->observations[i];
     std::vector<PadPepSample> kept;
     obs.clear();
     for (const PadPepSample& sm : *samples) {
