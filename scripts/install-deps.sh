@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Installs every build and run-time dependency of padface from Debian 12's archive.
+# (No libspdlog-dev, libgles-dev or libgbm-dev: no target links them. libglm-dev
+# stays for the GL maths issue 15 moves to GLM; nothing includes it yet.)
 # Idempotent: when every package is already present it returns in about a second.
 set -euo pipefail
 
@@ -10,13 +12,14 @@ PACKAGES=(
   libceres-dev libeigen3-dev
   libglfw3-dev libglm-dev
   libv4l-dev v4l-utils
-  libegl-dev libegl1-mesa-dev libegl-mesa0 libgl-dev libgles-dev libgl1-mesa-dri libgbm-dev
+  libegl-dev libegl1-mesa-dev libegl-mesa0 libgl-dev libgl1-mesa-dri
   libopengl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
+  nlohmann-json3-dev libcli11-dev libfmt-dev
   xvfb xauth
   python3-skimage
   clang libclang-rt-14-dev
+  graphviz  # scripts/dep-graph.sh (docs/graph)
 )
 
 missing=()
