@@ -17,6 +17,7 @@ add_library(padface_core
   src/fapu.cc
   src/fap_file.cc
   src/faps.cc
+  src/frame_columns.cc
   src/io.cc
   src/model_files.cc
   src/pad.cc

@@ -156,7 +156,7 @@ check "CR-only line endings" 0 "50 rows" "$P" estimate --peps "$T/cr.csv" -o "$T
 sed 's/\r*$/\r/' "$PEPS" >"$T/crlf.csv"
 check "CRLF line endings" 0 "50 rows" "$P" estimate --peps "$T/crlf.csv" -o "$T/crlf_pad.csv"
 sed '1s/1.1L/1.1 L/' "$PEPS" >"$T/misspelt.csv"
-check "misspelt PEP header '1.1 L'" 1 "is not a PEP code" "$P" estimate --peps "$T/misspelt.csv"
+check "misspelt PEP header '1.1 L'" 1 "is not a per-frame column" "$P" estimate --peps "$T/misspelt.csv"
 python3 - "$MODEL" "$T/tiny_sd.json" <<'EOF'
 import json, sys
 m = json.load(open(sys.argv[1])); m["peps"]["3.2"]["residual_sd"] = 1e-300

@@ -113,9 +113,10 @@ expect_out "train order comparison" "second-order model fits better"
 grep -q "Test images:" "$TMP/report.md" && passed=$((passed + 1)) || { echo "FAIL train report"; failed=$((failed + 1)); }
 check "trained model loads" 0 "$PADFACE" forward --emotion happy --pad-pep "$TMP/trained.json"
 grep -q '"category_prior"' "$TMP/trained.json" && passed=$((passed + 1)) || { echo "FAIL trained model has no category prior"; failed=$((failed + 1)); }
-check "estimate, category prior" 0 "$PADFACE" estimate --peps "$TMP/db.csv" --pad-pep "$TMP/trained.json" --prior categories
+# A database table has per-image columns outside the per-frame schema.
+check "estimate, category prior" 0 "$PADFACE" estimate --ignore-extra-columns --peps "$TMP/db.csv" --pad-pep "$TMP/trained.json" --prior categories
 expect_out "estimate, category prior" "^0,0\.000000,1,-?[0-9]"
-check "category prior over time" 0 "$PADFACE" estimate --peps "$TMP/db.csv" --pad-pep "$TMP/trained.json" --prior categories --temporal
+check "category prior over time" 0 "$PADFACE" estimate --ignore-extra-columns --peps "$TMP/db.csv" --pad-pep "$TMP/trained.json" --prior categories --temporal
 expect_out "category prior over time" "^1,0\.033333,1,-?[0-9]"
 check "train is deterministic" 0 "$PADFACE" train "$TMP/db.csv" -o "$TMP/trained2.json"
 cmp -s "$TMP/trained.json" "$TMP/trained2.json" && passed=$((passed + 1)) || { echo "FAIL train not deterministic"; failed=$((failed + 1)); }

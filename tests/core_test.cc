@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "padface/core/csv.h"
+#include "padface/core/frame_columns.h"
 #include "padface/core/emotion_words.h"
 #include "padface/core/faps.h"
 #include "padface/core/fapu.h"
@@ -247,6 +248,73 @@ TEST(Csv, ParsesQuotesCommentsAndRejectsRaggedRows) {
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("y.csv:2"), std::string::npos);
   EXPECT_EQ(CsvField("a,b"), "\"a,b\"");
+}
+
+// What CsvField writes, CsvTable reads back: line breaks (LF, CRLF, CR),
+// quotes and commas inside a field, and the line numbers after them.
+TEST(Csv, QuotedNewlinesRoundTrip) {
+  const std::vector<std::string> fields = {"two\nlines", "crlf\r\nhere", "cr\ronly",
+                                           "quote \" and, comma", " edge space "};
+  std::string text = "name,v\n";
+  for (size_t i = 0; i < fields.size(); ++i)
+    text += CsvField(fields[i]) + "," + std::to_string(i) + "\n";
+  text += "last,9\n";
+  auto t = CsvTable::Parse(text, "nl.csv");
+  ASSERT_TRUE(t.ok()) << t.error().message;
+  ASSERT_EQ(t->rows(), fields.size() + 1);
+  for (size_t i = 0; i < fields.size(); ++i) {
+    EXPECT_EQ(t->At(i, 0), fields[i]) << i;
+    EXPECT_EQ(t->At(i, 1), std::to_string(i));
+  }
+  // Header line 1; rows on lines 2, 4, 6, 8, 9; "last" on 10.
+  EXPECT_EQ(t->LineOf(1), 4u);
+  EXPECT_EQ(t->LineOf(fields.size()), 10u);
+  EXPECT_EQ(t->At(fields.size(), 0), "last");
+}
+
+// The per-frame schema: every name the writers use is in it, families
+// resolve, a misspelt name is refused with the nearest one.
+TEST(FrameColumns, KnowsTheWritersNamesAndRefusesOthers) {
+  for (const char* name : {"frame", "timestamp", "state", "confidence", "yaw_deg", "tz_mm", "lm0_x",
+                           "lm67_y", "1.1L", "4.2", "conf_3.1", "P", "sigma_D", "residual",
+                           "nearest_word", "neutral_mode", "tracking_ok", "time"}) {
+    const FrameColumn* c = FindFrameColumn(name);
+    ASSERT_NE(c, nullptr) << name;
+    EXPECT_FALSE(c->unit.empty()) << name;
+    EXPECT_FALSE(c->meaning.empty()) << name;
+  }
+  EXPECT_EQ(FindFrameColumn("lm0_x")->unit, "px");
+  EXPECT_EQ(FindFrameColumn("conf_2.1R")->name, "conf_<PEP>");
+  for (const char* name : {"lm68_x", "lm01_x", "conf_9.9", "1.1l", "<PEP>", "Timestamp", ""})
+    EXPECT_EQ(FindFrameColumn(name), nullptr) << name;
+  EXPECT_EQ(PepConfidenceColumn(0), "conf_1.1L");
+
+  auto table = [](const std::string& header) {
+    return *CsvTable::Parse(header + "\n", "h.csv");
+  };
+  EXPECT_TRUE(CheckFrameColumns(table("frame,timestamp,1.1L,conf_1.1L,P,A,D"), false).ok());
+  const struct {
+    const char* header;
+    const char* expect;
+  } bad[] = {
+      {"frame,timestamp_s", "h.csv: header: column 2 'timestamp_s' is not a per-frame column "
+                            "(did you mean 'timestamp'?)"},
+      {"1.1L,1.1L_conf", "column 2 '1.1L_conf' is not a per-frame column (did you mean "
+                         "'conf_1.1L'?)"},
+      {"P,sigmaP", "(did you mean 'sigma_P'?)"},
+      {"P,P", "column 2 'P': appears twice"},
+  };
+  for (const auto& b : bad) {
+    Status s = CheckFrameColumns(table(b.header), false);
+    ASSERT_FALSE(s.ok()) << b.header;
+    EXPECT_NE(s.error().message.find(b.expect), std::string::npos) << s.error().message;
+  }
+  EXPECT_TRUE(CheckFrameColumns(table("frame,my_note"), true).ok());
+  EXPECT_FALSE(CheckFrameColumns(table("P,P"), true).ok());
+  // The README table lists every entry.
+  const std::string md = FrameColumnsMarkdown();
+  for (const FrameColumn& c : FrameColumns())
+    EXPECT_NE(md.find("| `" + std::string(c.name) + "` |"), std::string::npos) << c.name;
 }
 
 }  // namespace

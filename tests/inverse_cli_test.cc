@@ -22,17 +22,18 @@
 namespace padface {
 namespace {
 
-Expected<PepRows> Parse(const std::string& text) {
+Expected<PepRows> Parse(const std::string& text, bool allow_extra_columns = false) {
   auto t = CsvTable::Parse(text, "in.csv");
   if (!t) return t.error();
-  return ParsePepRows(*t);
+  return ParsePepRows(*t, allow_extra_columns);
 }
 
 TEST(InversePepRows, ReadsValuesConfidencesAndMissingPeps) {
   auto r = Parse(
       "frame,timestamp,tracking_ok,1.1L,conf_1.1L,3.2,P,note\n"
       "7,0.25,1,0.5,0.8,-0.25,0.1,x\n"
-      "8,0.30,0,,0.5,1,0.2,y\n");
+      "8,0.30,0,,0.5,1,0.2,y\n",
+      /*allow_extra_columns=*/true);
   ASSERT_TRUE(r.ok()) << r.error().message;
   ASSERT_EQ(r->rows.size(), 2u);
   EXPECT_TRUE(r->has_frame && r->has_timestamp);
@@ -71,6 +72,12 @@ TEST(InversePepRows, BadInputNamesLineAndColumn) {
       {"frame,1.1L\n1.5,0.5\n", "in.csv:2: column 'frame': frame must be an integer"},
       {"timestamp,1.1L\nnan,0.5\n", "in.csv:2: column 'timestamp': timestamp must be a number"},
       {"1.1L,3.2\n0.1\n", "in.csv:2: expected 2 fields"},
+      // Outside the per-frame schema: refused, with the nearest known name.
+      {"1.1L,note\n0.1,x\n", "in.csv: header: column 2 'note' is not a per-frame column"},
+      {"timestmp,1.1L\n0,0.1\n",
+       "column 1 'timestmp' is not a per-frame column (did you mean 'timestamp'?)"},
+      {"1.1L,1.1L_conf\n0.1,0.5\n", "(did you mean 'conf_1.1L'?)"},
+      {"1.1L,P,P\n0.1,0,0\n", "column 3 'P': appears twice"},
   };
   for (const Case& c : cases) {
     auto r = Parse(c.text);
@@ -146,7 +153,7 @@ TEST_F(EstimateCommand, WritesOnePadRowPerPepRow) {
     ASSERT_EQ(t->rows(), pads.size());
     for (const char* col :
          {"frame", "timestamp", "tracking_ok", "P", "A", "D", "sigma_P", "sigma_A", "sigma_D",
-          "residual_rms", "observed_peps", "outlier_peps", "nearest_word"}) {
+          "residual", "observed_peps", "outlier_peps", "nearest_word"}) {
       ASSERT_TRUE(t->Column(col).has_value()) << col;
     }
     const size_t p = *t->Column("P"), sp = *t->Column("sigma_P"), obs = *t->Column("observed_peps");
@@ -200,7 +207,7 @@ TEST_F(EstimateCommand, LostTrackingRowsGetThePrior) {
   EXPECT_EQ(t->At(1, *t->Column("tracking_ok")), "0");
   EXPECT_EQ(t->At(1, *t->Column("observed_peps")), "0");
   EXPECT_NEAR(std::stod(t->At(1, *t->Column("sigma_P"))), 0.6, 1e-6);
-  EXPECT_EQ(t->At(1, *t->Column("residual_rms")), "");
+  EXPECT_EQ(t->At(1, *t->Column("residual")), "");
 }
 
 }  // namespace

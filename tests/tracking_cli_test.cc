@@ -12,6 +12,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "padface/core/csv.h"
+#include "padface/core/io.h"
+#include "padface/core/csv.h"
+#include "padface/core/io.h"
 #include "test_support.h"
 
 namespace {
@@ -133,6 +137,93 @@ TEST_F(TrackCli, TruncatedVideoKeepsRowsAndOverlay) {
   const auto rows = ReadCsv(dir_ / "b.csv");
   EXPECT_GT(rows.size(), 10u);
   EXPECT_LT(rows.size(), 61u);
+}
+
+// The per-frame schema joins the commands: `track` output read by
+// `estimate` keeps each PEP's confidence (observed_peps counts the PEPs
+// with a confidence, not all 18), and `analyze` output is a `render
+// --trajectory` input. A column outside the schema is refused.
+const std::string kClip = std::string(PADFACE_TEST_SOURCE_ROOT) + "/recordings/warped_astronaut.mp4";
+
+int Padface(const std::string& args, std::string* out) {
+  return padface::test::RunCommand(std::string(PADFACE_BINARY) + " " + args, out);
+}
+
+TEST_F(TrackCli, TrackThenEstimateKeepsConfidences) {
+  const std::string track_csv = (dir_ / "t.csv").string(), est_csv = (dir_ / "e.csv").string();
+  std::string out;
+  // Without the pupil finder the eye PEPs have confidence 0 but a value.
+  ASSERT_EQ(Padface("track " + kClip + " --no-pupils -o " + track_csv, &out), 0) << out;
+  ASSERT_EQ(Padface("estimate --peps " + track_csv + " -o " + est_csv, &out), 0) << out;
+  auto t = padface::CsvTable::Load(track_csv);
+  auto e = padface::CsvTable::Load(est_csv);
+  ASSERT_TRUE(t.ok() && e.ok());
+  ASSERT_EQ(t->rows(), e->rows());
+  std::vector<size_t> conf_cols;
+  for (size_t c = 0; c < t->header().size(); ++c)
+    if (t->header()[c].rfind("conf_", 0) == 0) conf_cols.push_back(c);
+  ASSERT_EQ(conf_cols.size(), 18u);
+  int rows_with_unobserved = 0;
+  for (size_t r = 0; r < t->rows(); ++r) {
+    int observed = 0;
+    for (size_t c : conf_cols) observed += std::stod(t->At(r, c)) >= 1e-6 ? 1 : 0;
+    rows_with_unobserved += observed < 18 ? 1 : 0;
+    EXPECT_EQ(e->At(r, *e->Column("observed_peps")), std::to_string(observed)) << "row " << r;
+    EXPECT_EQ(e->At(r, *e->Column("timestamp")).substr(0, 4),
+              t->At(r, *t->Column("timestamp")).substr(0, 4));
+  }
+  // Some PEPs are unobserved on some frames: a reader that dropped the
+  // confidences would count 18 there.
+  EXPECT_GT(rows_with_unobserved, 0);
+
+  // The old spelling of a confidence column is refused, naming the new one.
+  std::string text = *padface::ReadFile(track_csv);
+  text.replace(text.find("conf_1.1L"), 9, "1.1L_conf");
+  ASSERT_TRUE(padface::WriteFileAtomic((dir_ / "old.csv").string(), text).ok());
+  EXPECT_EQ(Padface("estimate --peps " + (dir_ / "old.csv").string() + " -o " + est_csv, &out), 1);
+  EXPECT_NE(out.find("old.csv: header: column"), std::string::npos) << out;
+  EXPECT_NE(out.find("'1.1L_conf' is not a per-frame column (did you mean 'conf_1.1L'?)"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("--ignore-extra-columns"), std::string::npos) << out;
+  EXPECT_EQ(Padface("estimate --ignore-extra-columns --peps " + (dir_ / "old.csv").string() +
+                        " -o " + est_csv,
+                    &out),
+            0)
+      << out;
+}
+
+TEST_F(TrackCli, RenderTrajectoryAcceptsAnalyzeOutput) {
+  std::string out;
+  ASSERT_EQ(Padface("analyze " + kClip + " -o " + dir_.string(), &out), 0) << out;
+  const std::string pad_csv = (dir_ / "warped_astronaut.pad.csv").string();
+  ASSERT_TRUE(fs::exists(pad_csv)) << out;
+  const std::string video = (dir_ / "traj.avi").string();
+  ASSERT_EQ(Padface("render --trajectory " + pad_csv + " -o " + video + " --size 160x120", &out), 0)
+      << out;
+  cv::VideoCapture v(video);
+  ASSERT_TRUE(v.isOpened());
+  int n = 0;
+  cv::Mat f;
+  while (v.read(f)) ++n;
+  // 50 frames at 25 fps span 1.96 s: 49 or 50 frames at render's 25 fps.
+  EXPECT_GE(n, 49);
+  EXPECT_LE(n, 50);
+
+  // A column outside the schema: refused, unless --ignore-extra-columns.
+  std::string text = *padface::ReadFile(pad_csv);
+  text.replace(text.find("nearest_word"), 12, "nearest_wrd");
+  ASSERT_TRUE(padface::WriteFileAtomic((dir_ / "typo.csv").string(), text).ok());
+  EXPECT_EQ(Padface("render --trajectory " + (dir_ / "typo.csv").string() + " -o " + video, &out),
+            1);
+  EXPECT_NE(out.find("'nearest_wrd' is not a per-frame column (did you mean 'nearest_word'?)"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(Padface("render --ignore-extra-columns --trajectory " + (dir_ / "typo.csv").string() +
+                        " -o " + video + " --size 160x120",
+                    &out),
+            0)
+      << out;
 }
 
 }  // namespace

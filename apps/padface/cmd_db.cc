@@ -300,7 +300,7 @@ Expected<LoadedDb> LoadDb(const std::string& path) {
   if (!table) return table.error();
   auto samples = SamplesFromTable(*table);
   if (!samples) return samples.error();
-  auto rows = ParsePepRows(*table);
+  auto rows = ParsePepRows(*table, /*allow_extra_columns=*/true);  // per-image columns
   if (!rows) return rows.error();
   LoadedDb db{std::move(*samples), {}};
   for (const PepRow& r : rows->rows) db.observations.push_back(r.observation);

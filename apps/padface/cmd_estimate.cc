@@ -3,9 +3,11 @@
 //
 // Input: the format of padface/inverse/pep_rows.h (optional frame, timestamp,
 // tracking_ok; the PEP codes 1.1L ... 4.2, empty cell or absent column =
-// missing; optional conf_<code> in [0, 1]; other columns ignored).
-// Output CSV, one row per input row:
-//   frame,timestamp,tracking_ok,P,A,D,sigma_P,sigma_A,sigma_D,residual_rms,
+// missing; optional conf_<code> in [0, 1]; other per-frame columns (the
+// output of track or analyze) read past; a column outside the per-frame
+// schema refused unless --ignore-extra-columns).
+// Output CSV, one row per input row (per-frame schema names):
+//   frame,timestamp,tracking_ok,P,A,D,sigma_P,sigma_A,sigma_D,residual,
 //   observed_peps,outlier_peps,nearest_word
 // frame: the input's, else the row index from 0; timestamp: the input's, else
 // frame / --fps. Without --temporal every row is estimated on its own (prior
@@ -25,6 +27,7 @@
 #include "model_options.h"
 #include "number_options.h"
 #include "padface/core/csv.h"
+#include "padface/core/frame_columns.h"
 #include "padface/core/emotion_words.h"
 #include "padface/core/io.h"
 #include "padface/inverse/estimator.h"
@@ -42,6 +45,7 @@ struct EstimateOptions {
   std::string vocabulary = "paper";
   PriorKind prior = PriorKind::kNeutral;
   CategoryFilterOptions categories;  // --temporal with --prior categories
+  bool ignore_extra_columns = false;
   ModelPaths models;
 };
 
@@ -66,9 +70,11 @@ int RunEstimate(const EstimateOptions& o) {
     std::cerr << "padface estimate: " << table.error().message << "\n";
     return kExitFailure;
   }
-  auto rows = ParsePepRows(*table);
+  auto rows = ParsePepRows(*table, o.ignore_extra_columns);
   if (!rows) {
-    std::cerr << "padface estimate: " << rows.error().message << "\n";
+    const bool unknown_column = !o.ignore_extra_columns && !CheckFrameColumns(*table, false).ok();
+    std::cerr << "padface estimate: " << rows.error().message
+              << (unknown_column ? " (--ignore-extra-columns reads past it)" : "") << "\n";
     return kExitFailure;
   }
   EstimatorOptions eo;
@@ -90,7 +96,7 @@ int RunEstimate(const EstimateOptions& o) {
   }
 
   std::string out =
-      "frame,timestamp,tracking_ok,P,A,D,sigma_P,sigma_A,sigma_D,residual_rms,observed_peps,"
+      "frame,timestamp,tracking_ok,P,A,D,sigma_P,sigma_A,sigma_D,residual,observed_peps,"
       "outlier_peps,nearest_word\n";
   for (size_t r = 0; r < rows->rows.size(); ++r) {
     const PepRow& row = rows->rows[r];
@@ -137,6 +143,9 @@ void AddEstimateCommand(CLI::App& app, int* rc) {
                   "1.1L ... 4.2 (empty = missing); optional conf_1.1L ... in [0, 1]")
       ->required();
   sub->add_option("-o,--output", opts->output, "CSV to write (default: standard output)");
+  sub->add_flag("--ignore-extra-columns", opts->ignore_extra_columns,
+                "read past columns outside the per-frame schema (README, Per-frame columns) "
+                "instead of refusing the file");
   sub->add_flag("--temporal", opts->temporal,
                 "rows are one clip in time order: apply the temporal prior");
   sub->add_option("--fps", opts->fps, "frame rate for timestamps when the input has none")

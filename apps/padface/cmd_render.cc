@@ -7,6 +7,10 @@
 //   time,P,A,D               seconds; PAD each in [-1, 1] (-> PEPs by Eq. 3)
 //   time,3.1,1.1L,1.1R,...   seconds; any subset of the 18 PEP codes, each in
 //                            [-1, 1], the others 0
+// Any file of the per-frame schema (padface/core/frame_columns.h) is read:
+// `timestamp` stands for `time`, and a file with both P,A,D and PEP columns
+// (`padface analyze` output) is drawn from its P,A,D; a column outside the
+// schema is refused unless --ignore-extra-columns.
 // Frames are rendered at --fps from the first to the last time, the PEPs
 // linearly interpolated between key frames (in PEP space, also for PAD rows).
 //
@@ -34,6 +38,7 @@
 #include "frame_pipeline.h"
 #include "padface/capture/frame_source.h"
 #include "padface/core/csv.h"
+#include "padface/core/frame_columns.h"
 #include "padface/core/emotion_words.h"
 #include "padface/core/io.h"
 #include "padface/core/text.h"
@@ -55,6 +60,7 @@ struct RenderCmdOptions {
   std::string output;
   bool sheet = false;
   std::string trajectory;
+  bool ignore_extra_columns = false;  // --trajectory: read past unknown columns
   double fps = 25.0;
   bool window = false;
   double seconds = 0.0;  // window: close after this long (0: when closed)
@@ -128,27 +134,24 @@ struct Trajectory {
   std::vector<std::string> labels;
 };
 
-Expected<Trajectory> LoadTrajectory(const std::string& path, const Models& m) {
+Expected<Trajectory> LoadTrajectory(const std::string& path, const Models& m,
+                                    bool ignore_extra_columns) {
   auto csv = CsvTable::Load(path);
   if (!csv) return csv.error();
-  const auto tcol = csv->Column("time");
-  if (!tcol) return Error{path + ": needs a 'time' column (seconds)"};
+  if (Status s = CheckFrameColumns(*csv, ignore_extra_columns); !s)
+    return Error{s.error().message + " (--ignore-extra-columns reads past it)"};
+  const auto tcol = csv->Column("time") ? csv->Column("time") : csv->Column("timestamp");
+  if (!tcol) return Error{path + ": needs a 'time' (or 'timestamp') column (seconds)"};
   const auto pc = csv->Column("P"), ac = csv->Column("A"), dc = csv->Column("D");
   const bool pad_mode = pc && ac && dc;
   std::vector<std::pair<PepId, size_t>> pep_cols;
   for (size_t c = 0; c < csv->header().size(); ++c) {
     const std::string& name = csv->header()[c];
-    if (auto id = PepFromCode(name)) {
-      pep_cols.push_back({*id, c});
-    } else if (!name.empty() && std::isdigit(static_cast<unsigned char>(name[0]))) {
-      return Error{path + ": header: column " + std::to_string(c + 1) + " '" + name +
-                   "' is not a PEP code (expected 1.1L, 1.1R, ..., 4.2)"};
-    }
+    if (auto id = PepFromCode(name)) pep_cols.push_back({*id, c});
   }
   if (!pad_mode && pep_cols.empty())
     return Error{path + ": needs columns P,A,D or PEP codes (1.1L, 3.1, ...)"};
-  if (pad_mode && !pep_cols.empty())
-    return Error{path + ": give either P,A,D or PEP columns, not both"};
+  if (pad_mode) pep_cols.clear();  // analyze output: the estimated PAD drives the avatar
   Trajectory tr;
   for (size_t r = 0; r < csv->rows(); ++r) {
     const std::string where = path + ":" + std::to_string(csv->LineOf(r));
@@ -411,7 +414,7 @@ int RunRender(const RenderCmdOptions& o) {
   if (!o.peps_of.empty()) return RenderPepsOf(o, models, *avatar, cam);
 
   if (!o.trajectory.empty()) {
-    auto tr = LoadTrajectory(o.trajectory, models);
+    auto tr = LoadTrajectory(o.trajectory, models, o.ignore_extra_columns);
     if (!tr) return Fail(tr.error().message);
     auto hr = HeadlessRenderer::Create(*avatar);
     if (!hr) return Fail(hr.error().message);
@@ -546,7 +549,10 @@ void AddRenderCommand(CLI::App& app, int* rc) {
                               "contact sheet of the paper's emotion words (Figure 8), PAD under each");
   auto* traj = sub->add_option("--trajectory", o->trajectory,
                                "CSV with columns time,P,A,D or time,<PEP codes> (seconds; "
-                               "linear interpolation) -> video (-o x.mp4)");
+                               "linear interpolation; analyze output: its P,A,D) -> video "
+                               "(-o x.mp4)");
+  sub->add_flag("--ignore-extra-columns", o->ignore_extra_columns,
+                "--trajectory: read past columns outside the per-frame schema");
   auto* cats = sub->add_flag("--categories", o->categories,
                              "contact sheet of the seven JAFFE categories at their PAD (Table 6)");
   auto* of = sub->add_option("--peps-of", o->peps_of,

@@ -1,6 +1,7 @@
 // padface track INPUT [-o out.csv] [--overlay out.mp4] [--neutral IMAGE...]:
 // video / image(s) -> per-frame tracking state, head pose, 68 landmarks and
-// the 18 PEPs with confidences.
+// the 18 PEPs with confidences, as a CSV of the per-frame schema
+// (padface/core/frame_columns.h; `padface estimate --peps` reads it back).
 #include <unistd.h>
 
 #include <cmath>
@@ -23,6 +24,7 @@
 #include "neutral_images.h"
 #include "number_options.h"
 #include "padface/capture/frame_source.h"
+#include "padface/core/frame_columns.h"
 #include "padface/core/io.h"
 #include "padface/synth/export.h"
 #include "padface/tracking/face_analyzer.h"
@@ -46,11 +48,11 @@ struct TrackOptions {
 };
 
 std::string CsvHeader() {
-  std::string h = "frame,timestamp_s,state,confidence,yaw_rad,pitch_rad,roll_rad,tx_mm,ty_mm,tz_mm";
+  std::string h = "frame,timestamp,state,confidence,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";
   for (int i = 0; i < kLandmarkCount; ++i) h += fmt::format(",lm{}_x,lm{}_y", i, i);
-  for (const PepInfo& p : PepTable()) h += fmt::format(",{}", p.code);
-  for (const PepInfo& p : PepTable()) h += fmt::format(",{}_conf", p.code);
-  h += ",neutral\n";
+  for (int i = 0; i < kPepCount; ++i) h += "," + PepColumn(i);
+  for (int i = 0; i < kPepCount; ++i) h += "," + PepConfidenceColumn(i);
+  h += ",neutral_mode\n";
   return h;
 }
 
@@ -58,8 +60,9 @@ std::string CsvRow(const FrameAnalysis& a) {
   std::string r = fmt::format("{},{:.6f},{},{:.4f}", a.track.frame_index, a.track.timestamp_s,
                               TrackStateName(a.track.state), a.track.confidence);
   if (a.pose) {
-    r += fmt::format(",{:.5f},{:.5f},{:.5f},{:.2f},{:.2f},{:.2f}", a.pose->yaw_rad,
-                     a.pose->pitch_rad, a.pose->roll_rad, a.pose->translation_mm[0],
+    constexpr double kDeg = 180.0 / M_PI;
+    r += fmt::format(",{:.3f},{:.3f},{:.3f},{:.2f},{:.2f},{:.2f}", a.pose->yaw_rad * kDeg,
+                     a.pose->pitch_rad * kDeg, a.pose->roll_rad * kDeg, a.pose->translation_mm[0],
                      a.pose->translation_mm[1], a.pose->translation_mm[2]);
   } else {
     r += ",,,,,,";

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "neutral_images.h"
+#include "padface/core/frame_columns.h"
 
 namespace padface::app {
 namespace {
@@ -141,8 +142,8 @@ void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {
 
 std::string PadCsvHeader() {
   std::string h = "frame,timestamp,state,confidence,yaw_deg,pitch_deg,roll_deg";
-  for (const PepInfo& p : PepTable()) h += "," + std::string(p.code);
-  for (const PepInfo& p : PepTable()) h += ",conf_" + std::string(p.code);
+  for (int i = 0; i < kPepCount; ++i) h += "," + PepColumn(i);
+  for (int i = 0; i < kPepCount; ++i) h += "," + PepConfidenceColumn(i);
   return h + ",P,A,D,sigma_P,sigma_A,sigma_D,residual,nearest_word,neutral_mode\n";
 }
 

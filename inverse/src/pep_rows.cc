@@ -5,14 +5,15 @@
 #include <cmath>
 #include <string>
 
+#include "padface/core/frame_columns.h"
 #include "padface/core/text.h"
 
 namespace padface {
 
-Expected<PepRows> ParsePepRows(const CsvTable& table) {
+Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) {
   const std::vector<std::string>& header = table.header();
   const std::string& origin = table.origin();
-  std::optional<size_t> frame_col, time_col, track_col;
+  std::optional<size_t> frame_col, time_col, track_col, state_col;
   std::array<std::optional<size_t>, kPepCount> value_col, conf_col;
   PepRows out;
   for (size_t c = 0; c < header.size(); ++c) {
@@ -27,6 +28,8 @@ Expected<PepRows> ParsePepRows(const CsvTable& table) {
     } else if (lower == "timestamp") {
       if (time_col) return dup("timestamp column");
       time_col = c;
+    } else if (lower == "state") {
+      state_col = c;
     } else if (lower == "tracking_ok") {
       if (track_col) return dup("tracking_ok column");
       track_col = c;
@@ -42,11 +45,10 @@ Expected<PepRows> ParsePepRows(const CsvTable& table) {
       if (value_col[Index(*id)]) return dup("PEP " + std::string(Info(*id).code));
       value_col[Index(*id)] = c;
       out.pep_columns.push_back(*id);
-    } else if (!name.empty() && std::isdigit(static_cast<unsigned char>(name[0]))) {
-      return Error{origin + ": header: column " + std::to_string(c + 1) + " '" + name +
-                   "' is not a PEP code (expected 1.1L, 1.1R, ..., 4.2)"};
-    }
+    }  // any other name: CheckFrameColumns below
   }
+  // After the PEP-specific messages above: any other unknown or misspelt name.
+  if (Status s = CheckFrameColumns(table, allow_extra_columns); !s) return s.error();
   if (out.pep_columns.empty()) {
     return Error{origin + ": header: no PEP column (expected some of 1.1L, 1.1R, ..., 4.2)"};
   }
@@ -77,6 +79,9 @@ Expected<PepRows> ParsePepRows(const CsvTable& table) {
       if (!v)
         return fail(*time_col, "timestamp must be a number of seconds: " + v.error().message);
       row.timestamp_s = *v;
+    }
+    if (!track_col && state_col) {
+      row.tracking_ok = table.At(r, *state_col) != "lost";  // track / analyze output
     }
     if (track_col) {
       const std::string t = ToLower(table.At(r, *track_col));

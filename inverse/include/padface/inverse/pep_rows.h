@@ -5,13 +5,18 @@
 //   frame        optional; an integer frame number
 //   timestamp    optional; seconds (any origin), strictly increasing
 //   tracking_ok  optional; 1 or 0 (also true/false); 0 = face lost, PEPs ignored
+//   state        optional (track / analyze output); without tracking_ok,
+//                "lost" means tracking_ok 0
 //   1.1L ... 4.2 the PEP values, one column per PEP code (PepFromCode
 //                spelling); at least one. Each in [-1, 1]; an empty cell, or a
 //                PEP without a column, is a missing observation (confidence 0).
 //   conf_1.1L .. optional confidence of that PEP, in [0, 1]; needs the PEP's
 //                column. Without it a present value has confidence 1.
-// Every other column is ignored (so `padface estimate` also reads tables that
-// carry extra columns, such as P, A, D of synthetic data).
+// Other columns of the per-frame schema (padface/core/frame_columns.h: P, A,
+// D, state, ...) are read past, so `track` and `analyze` output is accepted;
+// a column outside it is refused (a misspelt conf_ or timestamp would
+// otherwise silently give confidence 1 or no times) unless
+// allow_extra_columns (a database table's per-image columns).
 //
 // Errors name the file, the line and the column.
 // THREAD SAFETY: pure functions.
@@ -40,6 +45,6 @@ struct PepRows {
   std::vector<PepRow> rows;
 };
 
-Expected<PepRows> ParsePepRows(const CsvTable& table);
+Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns = false);
 
 }  // namespace padface
