@@ -27,7 +27,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "frame_pipeline.h"
+#include "padface/runtime/frame_pipeline.h"
 #include "padface/capture/frame_source.h"
 #include "padface/tracking/face_analyzer.h"
 #include "padface/tracking/shape_model.h"
@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
   full_res.min_face_width_px = 80;  // detector at full resolution
   auto naive_tracker = FaceTracker::Create(full_res);
   const int naive_frames = std::min(frames_written, 80);
-  auto pipeline = app::FramePipeline::Create(app::PipelineOptions{}, tpl, DefaultPadPepModel(), false);
+  auto pipeline = runtime::FramePipeline::Create(runtime::PipelineOptions{}, tpl, DefaultPadPepModel(), false);
   if (!pipeline) {
     std::fprintf(stderr, "bench_track: %s\n", pipeline.error().message.c_str());
     return 1;
@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
     pipeline->Reset();
     best[5] = std::min(best[5], time_once(frames_written, [&](const Frame& f) {
       auto p = pipeline->Process(f);
-      if (p) csv_bytes += app::PadCsvRow(f, *p).size();
+      if (p) csv_bytes += runtime::PadCsvRow(f, *p).size();
     }, &counts[5]));
     best[6] = std::min(best[6], time_once(frames_written, [&](const Frame& f) {
       cv::cvtColor(f.image_bgr, gray, cv::COLOR_BGR2GRAY);

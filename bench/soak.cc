@@ -14,7 +14,7 @@
 #include <fstream>
 #include <string>
 
-#include "frame_pipeline.h"
+#include "padface/runtime/frame_pipeline.h"
 #include "model_options.h"
 #include "padface/capture/recording.h"
 
@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   auto templates = app::LoadPepFap({});
   auto model = app::LoadPadPep({});
   if (!templates || !model) return std::fprintf(stderr, "models failed to load\n"), 1;
-  auto pipeline = app::FramePipeline::Create({}, *templates, *model, false);
+  auto pipeline = runtime::FramePipeline::Create({}, *templates, *model, false);
   if (!pipeline) return std::fprintf(stderr, "%s\n", pipeline.error().message.c_str()), 1;
   std::printf("%8s %8s %9s %5s %10s %10s %6s\n", "elapsed", "frames", "rss_mb", "fds", "mean_ms",
               "max_ms", "loops");
@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
       last_index = f.index;
       auto p = pipeline->Process(f);
       if (!p) return std::fprintf(stderr, "%s\n", p.error().message.c_str()), 1;
-      sink = app::PadCsvRow(f, *p);
+      sink = runtime::PadCsvRow(f, *p);
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       ++frames;
       ++interval_frames;

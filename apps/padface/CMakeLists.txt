@@ -19,11 +19,12 @@ add_executable(padface-full
   cmd_record.cc
   cmd_replay.cc
   cmd_neutral.cc
+  pipeline_flags.cc
 )
 target_link_libraries(padface-full PRIVATE
   padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
   padface_camera padface_database
-  padface_live padface_report opencv_imgproc opencv_imgcodecs opencv_videoio
+  padface_runtime padface_live padface_report opencv_imgproc opencv_imgcodecs opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
 # The heavy subcommands' names and summaries, as padface-full registers them
@@ -44,10 +45,9 @@ target_include_directories(padface PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated
 target_link_libraries(padface PRIVATE
   padface_core padface_synth CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
-# padface_live: the per-frame pipeline and the live loop (window, threads,
-# panels, recording), shared by the padface binary, its tests and bench_live.
+# padface_live: the live loop (window, threads, panels, recording) over the
+# runtime's pipeline, shared by the padface binary, its tests and bench_live.
 add_library(padface_live STATIC
-  frame_pipeline.cc
   live_capture.cc
   live_loop.cc
   live_session.cc
@@ -55,5 +55,5 @@ add_library(padface_live STATIC
 )
 target_include_directories(padface_live PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(padface_live PUBLIC
-  padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
+  padface_runtime padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
   padface_camera opencv_imgproc fmt::fmt nlohmann_json::nlohmann_json)

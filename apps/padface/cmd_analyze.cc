@@ -40,7 +40,8 @@
 #include <vector>
 
 #include "commands.h"
-#include "frame_pipeline.h"
+#include "padface/runtime/frame_sink.h"
+#include "pipeline_flags.h"
 #include "live_view.h"
 #include "model_options.h"
 #include "padface/capture/frame_source.h"
@@ -279,6 +280,118 @@ Status WriteReport(const AnalyzeOptions& o, const std::string& input, AnalysisPa
   return WriteFileAtomic(OutPath(o, input, ".html").string(), AnalysisPageHtml(page));
 }
 
+// --resynth: input, landmarks and the avatar of the estimated PAD side by
+// side, one video frame per input frame.
+class ResynthSink : public runtime::FrameSink {
+ public:
+  static Expected<ResynthSink> Create(const std::string& path, double fps,
+                                      const PepFapTemplates& templates, const PadPepModel& model,
+                                      const Avatar& avatar) {
+    auto hr = HeadlessRenderer::Create(avatar);
+    if (!hr) return Error{"--resynth: " + hr.error().message};
+    CameraOptions co;
+    co.width = co.height = kResynthPx;
+    co.view_height_mm /= 1.6;
+    co.look_at_mm = Eigen::Vector3d(0, -20, 55);
+    return ResynthSink(path, fps, templates, model, std::move(*hr), Camera(co));
+  }
+  Status Write(const Frame& f, const PipelineFrame& p) override {
+    const PadEstimate& e = p.estimate;
+    auto img = renderer_->Render(AvatarFaps(*templates_, PadToPeps(*model_, e.pad)), camera_);
+    if (!img) return Error{"--resynth: " + img.error().message};
+    const cv::Mat frame = SideBySideFrame(
+        f.image_bgr, p.analysis.track.landmarks_px, *img,
+        fmt::format("P {:.2f} A {:.2f} D {:.2f} {}", e.pad.p, e.pad.a, e.pad.d, e.nearest_word));
+    if (!video_) {
+      auto v = VideoExporter::Open(path_, frame.cols, frame.rows, fps_);
+      if (!v) return Error{"--resynth: " + v.error().message};
+      video_.emplace(std::move(*v));
+    }
+    if (Status st = video_->Add(frame); !st) return Error{"--resynth: " + st.error().message};
+    return Status::Ok();
+  }
+  Status Finish(bool) override {
+    Status st = Status::Ok();
+    if (video_) {
+      if (Status c = video_->Close(); !c) st = Error{"--resynth: " + c.error().message};
+    }
+    renderer_.reset();  // one GL context per thread at a time
+    return st;
+  }
+
+ private:
+  ResynthSink(std::string path, double fps, const PepFapTemplates& templates,
+              const PadPepModel& model, HeadlessRenderer renderer, Camera camera)
+      : path_(std::move(path)), fps_(fps), templates_(&templates), model_(&model),
+        renderer_(std::move(renderer)), camera_(std::move(camera)) {}
+  std::string path_;
+  double fps_;
+  const PepFapTemplates* templates_;
+  const PadPepModel* model_;
+  std::optional<HeadlessRenderer> renderer_;
+  Camera camera_;
+  std::optional<VideoExporter> video_;
+};
+
+// --report: the page's per-frame rows and keyframe candidates, written (with
+// the keyframes' avatar renders) when the run completes.
+class ReportSink : public runtime::FrameSink {
+ public:
+  ReportSink(const AnalyzeOptions& o, const std::string& input, const SourceInfo& info,
+             const PepFapTemplates& templates, const PadPepModel& model,
+             AvatarRendering* rendering)
+      : o_(o), input_(input), templates_(templates), model_(model), rendering_(rendering) {
+    const std::string stem = std::filesystem::path(input).stem().string();
+    page_.input = std::filesystem::path(input).filename().string();
+    page_.csv = stem + ".pad.csv";
+    if (o.fap) page_.fap = stem + ".fap";
+    page_.fps = info.fps;
+  }
+  Status Write(const Frame& f, const PipelineFrame& p) override {
+    const FrameAnalysis& a = p.analysis;
+    const PadEstimate& e = p.estimate;
+    PageFrame pf;
+    pf.frame = f.index;
+    pf.t = f.timestamp_s;
+    pf.p = e.pad.p;
+    pf.a = e.pad.a;
+    pf.d = e.pad.d;
+    pf.sigma_p = e.sigma.p;
+    pf.sigma_a = e.sigma.a;
+    pf.sigma_d = e.sigma.d;
+    pf.state = TrackStateName(a.track.state);
+    pf.confidence = a.track.confidence;
+    pf.word = std::string(e.nearest_word);
+    pf.has_face = p.ok;
+    page_.frames.push_back(pf);
+    sampler_.Offer(f.index, [&] {
+      KeyframeCandidate k;
+      k.frame = f.index;
+      k.t = f.timestamp_s;
+      k.pad = e.pad;
+      k.word = pf.word;
+      k.has_face = p.ok;
+      k.face = FaceThumbnail(f.image_bgr, a.track.landmarks_px);
+      return k;
+    });
+    return Status::Ok();
+  }
+  Status Finish(bool complete) override {
+    if (!complete) return Status::Ok();
+    return WriteReport(o_, input_, std::move(page_), sampler_.Pick(o_.keyframes), templates_,
+                       model_, rendering_);
+  }
+
+ private:
+  const AnalyzeOptions& o_;
+  std::string input_;
+  const PepFapTemplates& templates_;
+  const PadPepModel& model_;
+  AvatarRendering* rendering_;
+  AnalysisPage page_;
+  KeyframeSampler sampler_;
+};
+
 FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
                        const PepFapTemplates& templates, const PadPepModel& model,
                        AvatarRendering* rendering, std::mutex* log) {
@@ -319,172 +432,77 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     }
     auto neutral = ClipNeutral(**first, po, templates);
     if (!neutral) {
-      s.error = neutral.error().message;
+      s.error = WithFlagNames(neutral.error().message);
       return s;
     }
     po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
   }
   auto pipeline = FramePipeline::Create(po, templates, model, IsStills(info));
   if (!pipeline) {
-    s.error = pipeline.error().message;
+    s.error = WithFlagNames(pipeline.error().message);
     return s;
   }
-  // Rows are flushed as they go, so an interruption keeps what was computed.
-  std::ofstream csv(s.csv, std::ios::out | std::ios::trunc);
-  std::ofstream jsonl;
+  // The outputs, one sink each; rows are flushed as they go, so an
+  // interruption keeps what was computed.
+  auto csv = runtime::CsvSink::Open(s.csv);
   if (!csv) {
-    s.error = s.csv + ": cannot open for writing: " + std::strerror(errno);
+    s.error = csv.error().message;
     return s;
   }
-  if (o.jsonl) jsonl.open((std::filesystem::path(o.output_dir) / (stem + ".pad.jsonl")).string());
-  csv << PadCsvHeader();
-  FapStream fap;
-  fap.name = stem;
-  fap.fps = info.fps > 0 ? info.fps : SourceOptions().image_sequence_fps;
-  AnalysisPage page;
-  page.input = std::filesystem::path(input).filename().string();
-  page.csv = stem + ".pad.csv";
-  if (o.fap) page.fap = stem + ".fap";
-  page.fps = info.fps;
-  KeyframeSampler sampler;
-  std::optional<HeadlessRenderer> resynth_renderer;
-  std::optional<VideoExporter> resynth_video;
-  std::optional<Camera> resynth_camera;
-  if (!o.resynth.empty()) {
-    auto hr = HeadlessRenderer::Create(rendering->avatar);
-    if (!hr) {
-      s.error = "--resynth: " + hr.error().message;
+  std::vector<runtime::FrameSink*> sinks = {csv->get()};
+  std::unique_ptr<runtime::JsonlSink> jsonl;
+  if (o.jsonl) {
+    auto j = runtime::JsonlSink::Open(
+        (std::filesystem::path(o.output_dir) / (stem + ".pad.jsonl")).string());
+    if (!j) {
+      s.error = j.error().message;
       return s;
     }
-    resynth_renderer.emplace(std::move(*hr));
-    CameraOptions co;
-    co.width = co.height = kResynthPx;
-    co.view_height_mm /= 1.6;
-    co.look_at_mm = Eigen::Vector3d(0, -20, 55);
-    resynth_camera.emplace(co);
+    jsonl = std::move(*j);
+    sinks.push_back(jsonl.get());
+  }
+  const double fps = info.fps > 0 ? info.fps : SourceOptions().image_sequence_fps;
+  std::optional<runtime::FapSink> fap;
+  if (o.fap) {
+    fap.emplace(OutPath(o, input, ".fap").string(), stem, fps, templates, model);
+    sinks.push_back(&*fap);
+  }
+  std::optional<ResynthSink> resynth;
+  if (!o.resynth.empty()) {
+    auto r = ResynthSink::Create(o.resynth, fps, templates, model, rendering->avatar);
+    if (!r) {
+      s.error = r.error().message;
+      return s;
+    }
+    resynth.emplace(std::move(*r));
+    sinks.push_back(&*resynth);
+  }
+  std::optional<ReportSink> report;
+  if (o.report) {
+    report.emplace(o, input, info, templates, model, rendering);
+    sinks.push_back(&*report);
   }
   int next_report = 10;
-  while (!g_interrupted) {
-    auto next = (*source)->Next();
-    if (!next) {
-      s.error = next.error().message;
-      break;
-    }
-    if (!next->has_value()) break;
-    const Frame& f = **next;
-    auto processed = pipeline->Process(f);
-    if (!processed) {
-      s.error = processed.error().message;
-      break;
-    }
-    const FrameAnalysis& a = processed->analysis;
-    const PadEstimate& e = processed->estimate;
-    const bool ok = processed->ok;
-    ++s.frames;
-    csv << PadCsvRow(f, *processed);
-    if (jsonl.is_open()) jsonl << PadJsonRow(f, *processed).dump() << "\n";
-    if (s.frames % 25 == 0) {
-      csv.flush();
-      if (jsonl.is_open()) jsonl.flush();
-    }
-    // The re-synthesised expression: the MPEG-4 FAPs of Eq. 1 for --fap, the
-    // avatar's (resting face, secondaries, gain) for --resynth.
-    const Peps resynth_peps = PadToPeps(model, e.pad);
-    const Faps resynth_faps = o.fap ? PepsToFaps(templates, resynth_peps) : Faps{};
-    if (o.fap) {
-      FapFrame ff;
-      ff.number = f.index;
-      ff.faps = resynth_faps;
-      fap.frames.push_back(ff);
-    }
-    if (resynth_renderer) {
-      auto img = resynth_renderer->Render(AvatarFaps(templates, resynth_peps), *resynth_camera);
-      if (!img) {
-        s.error = "--resynth: " + img.error().message;
-        break;
-      }
-      const cv::Mat frame = SideBySideFrame(
-          f.image_bgr, a.track.landmarks_px, *img,
-          fmt::format("P {:.2f} A {:.2f} D {:.2f} {}", e.pad.p, e.pad.a, e.pad.d, e.nearest_word));
-      if (!resynth_video) {
-        auto v = VideoExporter::Open(o.resynth, frame.cols, frame.rows, fap.fps);
-        if (!v) {
-          s.error = "--resynth: " + v.error().message;
-          break;
-        }
-        resynth_video.emplace(std::move(*v));
-      }
-      if (Status st = resynth_video->Add(frame); !st) {
-        s.error = "--resynth: " + st.error().message;
-        break;
-      }
-    }
-    if (o.report) {
-      PageFrame pf;
-      pf.frame = f.index;
-      pf.t = f.timestamp_s;
-      pf.p = e.pad.p;
-      pf.a = e.pad.a;
-      pf.d = e.pad.d;
-      pf.sigma_p = e.sigma.p;
-      pf.sigma_a = e.sigma.a;
-      pf.sigma_d = e.sigma.d;
-      pf.state = TrackStateName(a.track.state);
-      pf.confidence = a.track.confidence;
-      pf.word = std::string(e.nearest_word);
-      pf.has_face = ok;
-      page.frames.push_back(pf);
-      sampler.Offer(f.index, [&] {
-        KeyframeCandidate k;
-        k.frame = f.index;
-        k.t = f.timestamp_s;
-        k.pad = e.pad;
-        k.word = pf.word;
-        k.has_face = ok;
-        k.face = FaceThumbnail(f.image_bgr, a.track.landmarks_px);
-        return k;
-      });
-    }
-    if (ok) {
-      ++s.tracked;
-      for (int d = 0; d < 3; ++d) s.mean[d] += e.pad[d];
-    }
-    if (info.frame_count > 0 && s.frames * 100 >= next_report * info.frame_count) {
+  runtime::RunOptions ro;
+  ro.stop = &g_interrupted;
+  ro.on_frame = [&](const Frame&, const PipelineFrame&) {
+    const int frames = ++s.frames;
+    if (info.frame_count > 0 && frames * 100 >= next_report * info.frame_count) {
       std::lock_guard<std::mutex> lock(*log);
       std::cerr << fmt::format("padface analyze: {}: {}%\n", input, next_report);
-      next_report += 10 * ((s.frames * 100 / info.frame_count - next_report) / 10 + 1);
+      next_report += 10 * ((frames * 100 / info.frame_count - next_report) / 10 + 1);
     }
-  }
-  s.interrupted = g_interrupted;
-  csv.close();
-  if (jsonl.is_open()) jsonl.close();
-  if (s.tracked > 0) {
-    for (int d = 0; d < 3; ++d) s.mean[d] /= s.tracked;
-  }
-  if (!csv) s.error = s.csv + ": write failed";
-  if (resynth_video) {
-    if (Status st = resynth_video->Close(); !st && s.error.empty())
-      s.error = "--resynth: " + st.error().message;
-  }
-  resynth_renderer.reset();  // one GL context per thread at a time
+  };
+  const runtime::RunStats run = runtime::RunPipeline(**source, *pipeline, sinks, ro);
+  s.frames = run.frames;
+  s.tracked = run.tracked;
+  s.mean = run.mean_pad;
+  s.interrupted = run.stopped;
+  if (run.error) s.error = run.error->message;
   if (!s.error.empty() || s.interrupted) return s;
   if (s.frames == 0) {
     s.error = "no frames";
     return s;
-  }
-  if (o.fap) {
-    if (Status st = SaveFapFile(OutPath(o, input, ".fap").string(), fap); !st) {
-      s.error = st.error().message;
-      return s;
-    }
-  }
-  if (o.report) {
-    if (Status st = WriteReport(o, input, std::move(page), sampler.Pick(o.keyframes), templates,
-                                model, rendering);
-        !st) {
-      s.error = st.error().message;
-      return s;
-    }
   }
   std::string digests;
   if (!std::filesystem::is_directory(input, rm_ec)) {

@@ -23,7 +23,7 @@
 #include <string>
 
 #include "commands.h"
-#include "frame_pipeline.h"
+#include "pipeline_flags.h"
 #include "model_options.h"
 #include "number_options.h"
 #include "padface/core/csv.h"

@@ -14,7 +14,7 @@
 #include <memory>
 
 #include "commands.h"
-#include "frame_pipeline.h"
+#include "pipeline_flags.h"
 #include "padface/synth/forward.h"
 #include "live_loop.h"
 #include "model_options.h"
@@ -75,7 +75,7 @@ int RunLiveCommand(LiveCmdOptions& c) {
   std::signal(SIGTERM, OnSignal);
   auto stats = RunLive(o, *templates, *model);
   if (!stats) {
-    std::cerr << "padface live: " << stats.error().message << "\n";
+    std::cerr << "padface live: " << WithFlagNames(stats.error().message) << "\n";
     return kExitFailure;
   }
   const LiveStats& s = *stats;

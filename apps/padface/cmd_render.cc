@@ -35,7 +35,7 @@
 
 #include "commands.h"
 #include "model_options.h"
-#include "frame_pipeline.h"
+#include "pipeline_flags.h"
 #include "padface/capture/frame_source.h"
 #include "padface/core/csv.h"
 #include "padface/core/frame_columns.h"
@@ -258,7 +258,7 @@ int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& 
   po.neutral_images = o.neutral;
   po.temporal = false;
   auto pipeline = FramePipeline::Create(po, models.pep_fap, models.pad_pep, /*is_still=*/true);
-  if (!pipeline) return Fail(pipeline.error().message);
+  if (!pipeline) return Fail(WithFlagNames(pipeline.error().message));
   Frame frame;
   frame.image_bgr = *photo;
   auto r = pipeline->Process(frame);

@@ -13,6 +13,8 @@
 //   padface replay --manifest recordings/regression.json [--entry NAME] [--update-golden]
 //       the same for every clip of the manifest (tolerances from it).
 //
+// The comparator, the manifest and the replay itself are the runtime's
+// (padface/runtime/regression.h); this file parses flags and prints.
 // Quantities and their drift:
 //   state       fraction of frames whose tracking state differs
 //   timestamp   max |dt| (s)
@@ -39,108 +41,19 @@
 #include <vector>
 
 #include "commands.h"
-#include "frame_pipeline.h"
+#include "pipeline_flags.h"
 #include "model_options.h"
 #include "padface/capture/recording.h"
 #include "padface/core/csv.h"
 #include "padface/core/io.h"
 #include "padface/core/text.h"
+#include "padface/runtime/regression.h"
 
 namespace padface::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-// ---------------------------------------------------------------------------
-// Quantities, their golden columns and tolerances.
-
-struct Quantity {
-  const char* name;
-  const char* unit;
-  double default_tolerance;
-};
-
-const std::vector<Quantity>& Quantities() {
-  static const std::vector<Quantity> q = {{"state", "fraction of frames", 0.0},
-                                          {"timestamp", "s", 2e-6},
-                                          {"confidence", "", 0.02},
-                                          {"pose", "deg", 1.0},
-                                          {"pep", "", 0.02},
-                                          {"pad", "", 0.05},
-                                          {"sigma", "", 0.02}};
-  return q;
-}
-
-std::vector<std::string> ColumnsOf(const std::string& quantity) {
-  if (quantity == "pose") return {"yaw_deg", "pitch_deg", "roll_deg"};
-  if (quantity == "pep") {
-    std::vector<std::string> c;
-    for (const PepInfo& p : PepTable()) c.emplace_back(p.code);
-    return c;
-  }
-  if (quantity == "pad") return {"P", "A", "D"};
-  if (quantity == "sigma") return {"sigma_P", "sigma_A", "sigma_D"};
-  return {quantity};
-}
-
-// The golden's columns: the frame number, then every quantity's.
-std::vector<std::string> GoldenColumns() {
-  std::vector<std::string> c = {"frame"};
-  for (const Quantity& q : Quantities())
-    for (const std::string& col : ColumnsOf(q.name)) c.push_back(col);
-  return c;
-}
-
-using Tolerances = std::map<std::string, double>;
-
-Tolerances DefaultTolerances() {
-  Tolerances t;
-  for (const Quantity& q : Quantities()) t[q.name] = q.default_tolerance;
-  return t;
-}
-
-std::string KnownQuantities() {
-  std::string s;
-  for (const Quantity& q : Quantities()) s += (s.empty() ? "" : ", ") + std::string(q.name);
-  return s;
-}
-
-bool IsQuantity(const std::string& name) {
-  for (const Quantity& q : Quantities())
-    if (name == q.name) return true;
-  return false;
-}
-
-// "pep=0.02,pad=0.05" over *t. Fails naming the bad item.
-Status ParseTolerances(const std::string& text, Tolerances* t) {
-  if (text.empty()) return {};
-  for (const std::string& item : SplitTrim(text, ',')) {
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos)
-      return Error{"--tol: '" + item + "' is not QUANTITY=VALUE (quantities: " + KnownQuantities() +
-                   ")"};
-    const std::string key = Trim(item.substr(0, eq)), value = Trim(item.substr(eq + 1));
-    if (!IsQuantity(key))
-      return Error{"--tol: unknown quantity '" + key + "' (quantities: " + KnownQuantities() + ")"};
-    auto v = ParseDouble(value);
-    if (!v || !(*v >= 0 && *v <= 1e6))
-      return Error{"--tol: '" + key + "=" + value + "': the tolerance must be a number in [0, 1e6]" +
-                   (v ? "" : " (" + v.error().message + ")")};
-    (*t)[key] = *v;
-  }
-  return {};
-}
-
-// ---------------------------------------------------------------------------
-// Replay.
-
-struct ReplayResult {
-  std::string csv;  // the per-frame CSV (analyze's format)
-  int frames = 0;
-  int with_face = 0;
-  double seconds = 0;  // wall time
-  bool sidecar = false;
-};
+using namespace runtime;  // the comparator's types
 
 struct ReplayOptions {
   std::string clip;
@@ -157,146 +70,8 @@ struct ReplayOptions {
   ModelPaths models;
 };
 
-Expected<ReplayResult> Replay(const ReplayOptions& o, const std::string& clip,
-                              const PepFapTemplates& templates, const PadPepModel& model) {
-  const auto start = std::chrono::steady_clock::now();
-  auto source = OpenRecording(clip);
-  if (!source) return source.error();
-  auto pipeline = FramePipeline::Create(o.pipeline, templates, model, (*source)->info().is_still);
-  if (!pipeline) return pipeline.error();
-  ReplayResult r;
-  r.sidecar = HasRecordingSidecar(clip);
-  r.csv = PadCsvHeader();
-  for (;;) {
-    auto next = (*source)->Next();
-    if (!next) return next.error();
-    if (!next->has_value()) break;
-    auto p = pipeline->Process(**next);
-    if (!p)
-      return Error{clip + ": frame " + std::to_string((*next)->index) + ": " + p.error().message};
-    r.csv += PadCsvRow(**next, *p);
-    ++r.frames;
-    if (p->ok) ++r.with_face;
-  }
-  if (r.frames == 0) return Error{clip + ": no frames"};
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return r;
-}
-
-// The golden text of a replay: GoldenColumns() of its CSV.
-Expected<std::string> GoldenText(const std::string& replay_csv, const std::string& origin) {
-  auto table = CsvTable::Parse(replay_csv, origin);
-  if (!table) return table.error();
-  std::vector<size_t> cols;
-  std::string out;
-  for (const std::string& c : GoldenColumns()) {
-    auto i = table->Column(c);
-    if (!i) return Error{origin + ": no column " + c};
-    cols.push_back(*i);
-    out += (out.empty() ? "" : ",") + c;
-  }
-  out += "\n";
-  for (size_t r = 0; r < table->rows(); ++r) {
-    for (size_t k = 0; k < cols.size(); ++k)
-      out += (k ? "," : "") + CsvField(table->At(r, cols[k]));
-    out += "\n";
-  }
-  return out;
-}
-
-// ---------------------------------------------------------------------------
-// Comparison.
-
-struct Drift {
-  double max = 0;      // state: fraction of frames that differ
-  int frame = -1;      // where the max is (state: the first differing frame)
-  std::string column;  // which column
-  int frames_differing = 0;
-};
-
-struct Comparison {
-  int golden_frames = 0, actual_frames = 0;
-  int frames_changed = 0;  // frames with any golden field different
-  std::map<std::string, Drift> drift;
-};
-
-// A finite number, else nullopt (empty, text, NaN or infinite: a NaN must
-// never compare as "within tolerance").
-std::optional<double> Number(const std::string& s) {
-  if (s.empty()) return std::nullopt;
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (*end != '\0' || !std::isfinite(v)) return std::nullopt;
-  return v;
-}
-
-// A cell that claims a value it does not hold: NaN, infinite or not a number.
-bool NotFinite(const std::string& s) { return !s.empty() && !Number(s); }
-
-Expected<Comparison> Compare(const CsvTable& golden, const CsvTable& actual) {
-  Comparison c;
-  c.golden_frames = static_cast<int>(golden.rows());
-  c.actual_frames = static_cast<int>(actual.rows());
-  std::map<std::string, std::pair<size_t, size_t>> col;  // name -> (golden, actual)
-  for (const std::string& name : GoldenColumns()) {
-    auto g = golden.Column(name);
-    auto a = actual.Column(name);
-    if (!g)
-      return Error{golden.origin() + ": no column '" + name +
-                   "' (an older golden? rewrite it with --update-golden)"};
-    if (!a) return Error{actual.origin() + ": no column '" + name + "'"};
-    col[name] = {*g, *a};
-  }
-  const size_t n = std::min(golden.rows(), actual.rows());
-  const auto [gs, as] = col["state"];
-  for (const Quantity& q : Quantities()) c.drift[q.name] = Drift{};
-  for (size_t r = 0; r < n; ++r) {
-    bool changed = false;
-    for (const std::string& name : GoldenColumns())
-      if (golden.At(r, col[name].first) != actual.At(r, col[name].second)) changed = true;
-    if (changed) ++c.frames_changed;
-    const auto frame = Number(actual.At(r, col["frame"].second));
-    const int f = frame ? static_cast<int>(*frame) : static_cast<int>(r);
-    if (golden.At(r, gs) != actual.At(r, as)) {
-      Drift& d = c.drift["state"];
-      if (d.frames_differing++ == 0) d.frame = f;
-      d.column = "state";
-      continue;
-    }
-    for (const Quantity& q : Quantities()) {
-      if (std::string(q.name) == "state") continue;
-      Drift& d = c.drift[q.name];
-      bool differs = false;
-      for (const std::string& name : ColumnsOf(q.name)) {
-        const std::string& gt = golden.At(r, col[name].first);
-        const std::string& at = actual.At(r, col[name].second);
-        // Equal text passes only for finite numbers or two empty cells: a NaN
-        // in the golden or the replay is a failure, never a pass.
-        if (gt == at && !NotFinite(gt)) continue;
-        const auto gv = Number(gt), av = Number(at);
-        const double diff = gv && av ? std::abs(*gv - *av) : INFINITY;  // missing or not finite
-        if (!differs) ++d.frames_differing;
-        differs = true;
-        if (diff > d.max || d.frame < 0) {
-          d.max = diff;
-          d.frame = f;
-          d.column = name;
-        }
-      }
-    }
-  }
-  if (n > 0) c.drift["state"].max = static_cast<double>(c.drift["state"].frames_differing) / n;
-  c.frames_changed += static_cast<int>(std::max(golden.rows(), actual.rows()) - n);
-  return c;
-}
-
 // Prints the table; returns the failures (empty: within tolerance).
 std::vector<std::string> Report(const Comparison& c, const Tolerances& tol, bool check) {
-  std::vector<std::string> failures;
-  if (c.golden_frames != c.actual_frames) {
-    failures.push_back(fmt::format("frame count mismatch: the golden has {} frames, the replay {}",
-                                   c.golden_frames, c.actual_frames));
-  }
   fmt::print("  {:<11} {:>10} {:>6}  {:<9} {:>10}  {}\n", "quantity", "max drift", "frame",
              "column", check ? "tolerance" : "", check ? "result" : "frames differing");
   for (const Quantity& q : Quantities()) {
@@ -310,28 +85,15 @@ std::vector<std::string> Report(const Comparison& c, const Tolerances& tol, bool
                d.frame < 0 ? "-" : std::to_string(d.frame), d.column.empty() ? "-" : d.column,
                check ? fmt::format("{:g}", t) : "",
                check ? std::string(ok ? "ok" : "FAIL") + " (" + extra + ")" : extra);
-    if (check && !ok) {
-      failures.push_back(
-          std::string(q.name) == "state"
-              ? fmt::format("state: {} of {} frames ({:.4g}) differ, first at frame {}; "
-                            "tolerance {:g}",
-                            d.frames_differing, std::min(c.golden_frames, c.actual_frames), d.max,
-                            d.frame, t)
-              : fmt::format("{}: drift {:.6g} at frame {} ({}) exceeds tolerance {:g}", q.name,
-                            d.max, d.frame, d.column, t));
-    }
   }
-  return failures;
+  return check ? Failures(c, tol) : std::vector<std::string>{};
 }
 
 // ---------------------------------------------------------------------------
 // One clip: replay, write the CSV, compare / update the golden.
 
-struct ClipJob {
-  std::string name;    // for messages
-  std::string clip;    // resolved path
-  std::string golden;  // empty: no comparison
-  Tolerances tol;
+// A clip of the manifest (golden empty: no comparison) and its CSV output.
+struct ClipJob : RegressionClip {
   std::string csv_out;  // empty: none
 };
 
@@ -345,9 +107,9 @@ int RunClip(const ReplayOptions& o, const ClipJob& job, const PepFapTemplates& t
       return kExitFailure;
     }
   }
-  auto r = Replay(o, job.clip, templates, model);
+  auto r = ReplayClip(job.clip, o.pipeline, templates, model);
   if (!r) {
-    std::cerr << "padface replay: " << r.error().message << "\n";
+    std::cerr << "padface replay: " << WithFlagNames(r.error().message) << "\n";
     return kExitFailure;
   }
   fmt::print("{}: {} frames ({} with a face) in {:.2f} s ({:.1f} frames/s), {} timestamps\n",
@@ -429,68 +191,6 @@ int RunClip(const ReplayOptions& o, const ClipJob& job, const PepFapTemplates& t
   return kExitFailure;
 }
 
-// ---------------------------------------------------------------------------
-// The manifest.
-
-// {"clips": [{"name", "clip", "golden", "tolerances": {quantity: value}}]}.
-// Paths are relative to the manifest's folder; "data:REL" is REL in the data
-// root (real clips that stay outside the repository).
-Expected<std::vector<ClipJob>> LoadManifest(const std::string& path, const std::string& data_root,
-                                            std::vector<std::string>* missing_data) {
-  auto text = ReadFile(path);
-  if (!text) return text.error();
-  nlohmann::json j;
-  if (Status st = CheckJsonNesting(*text, kMaxJsonNesting, path); !st) return st.error();
-  try {
-    j = nlohmann::json::parse(*text);
-  } catch (const nlohmann::json::exception& e) {  // syntax, and numbers beyond a double
-    return Error{path + ": not valid JSON: " + e.what()};
-  }
-  if (!j.is_object() || !j.contains("clips") || !j["clips"].is_array())
-    return Error{path + ": expected an object with a 'clips' array"};
-  const fs::path base = fs::path(path).parent_path();
-  std::vector<ClipJob> jobs;
-  for (size_t i = 0; i < j["clips"].size(); ++i) {
-    const auto& e = j["clips"][i];
-    const std::string where = fmt::format("{}: clips[{}]", path, i);
-    for (const char* f : {"name", "clip", "golden"})
-      if (!e.contains(f) || !e[f].is_string())
-        return Error{where + ": field '" + f + "' must be a string"};
-    ClipJob job;
-    job.name = e["name"].get<std::string>();
-    const std::string clip = e["clip"].get<std::string>();
-    if (clip.rfind("data:", 0) == 0) {
-      job.clip = (fs::path(data_root) / clip.substr(5)).string();
-      std::error_code ec;
-      if (!fs::exists(job.clip, ec)) missing_data->push_back(job.name);
-    } else {
-      job.clip = (base / clip).string();
-    }
-    job.golden = (base / e["golden"].get<std::string>()).string();
-    job.tol = DefaultTolerances();
-    if (e.contains("tolerances")) {
-      if (!e["tolerances"].is_object())
-        return Error{where + ": field 'tolerances' must be an object"};
-      for (const auto& [k, v] : e["tolerances"].items()) {
-        if (!IsQuantity(k))
-          return Error{where + ": tolerances: unknown quantity '" + k +
-                       "' (quantities: " + KnownQuantities() + ")"};
-        if (!v.is_number() || !(v.get<double>() >= 0 && v.get<double>() <= 1e6))
-          return Error{where + ": tolerances." + k + " must be a number in [0, 1e6]"};
-        job.tol[k] = v.get<double>();
-      }
-    }
-    jobs.push_back(std::move(job));
-  }
-  return jobs;
-}
-
-std::string DefaultDataRoot(const std::string& manifest) {
-  if (const char* env = std::getenv("PADFACE_DATA"); env && *env) return env;
-  // The convention: ../shared/data beside the checkout (manifest in recordings/).
-  return (fs::absolute(manifest).parent_path().parent_path().parent_path() / "shared" / "data")
-      .string();
-}
 
 int RunReplay(const ReplayOptions& o) {
   if (o.manifest.empty() == o.clip.empty()) {
@@ -512,7 +212,7 @@ int RunReplay(const ReplayOptions& o) {
   }
   Tolerances overrides;
   if (Status st = ParseTolerances(o.tol, &overrides); !st) {
-    std::cerr << "padface replay: " << st.error().message << "\n";
+    std::cerr << "padface replay: --tol: " << st.error().message << "\n";
     return kExitUsage;
   }
   auto templates = LoadPepFap(o.models);
@@ -533,16 +233,18 @@ int RunReplay(const ReplayOptions& o) {
     }
     for (const std::string& want : o.entries) {
       bool found = false;
-      for (const ClipJob& j : *m) found = found || j.name == want;
+      for (const RegressionClip& j : *m) found = found || j.name == want;
       if (!found) {
         std::cerr << "padface replay: " << o.manifest << " has no clip named '" << want << "'\n";
         return kExitUsage;
       }
     }
-    for (ClipJob& j : *m) {
+    for (RegressionClip& c : *m) {
       if (!o.entries.empty() &&
-          std::find(o.entries.begin(), o.entries.end(), j.name) == o.entries.end())
+          std::find(o.entries.begin(), o.entries.end(), c.name) == o.entries.end())
         continue;
+      ClipJob j;
+      static_cast<RegressionClip&>(j) = std::move(c);
       for (const auto& [k, v] : overrides) j.tol[k] = v;
       if (!o.output_dir.empty())
         j.csv_out = (fs::path(o.output_dir) / (j.name + ".pad.csv")).string();

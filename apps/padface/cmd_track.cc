@@ -21,7 +21,7 @@
 
 #include "commands.h"
 #include "model_options.h"
-#include "neutral_images.h"
+#include "pipeline_flags.h"
 #include "number_options.h"
 #include "padface/capture/frame_source.h"
 #include "padface/core/frame_columns.h"
@@ -157,7 +157,7 @@ int RunTrack(const TrackOptions& o) {
   }
   if (!o.neutral.empty()) {
     if (Status st = UseNeutralImages(*analyzer, o.neutral); !st) {
-      std::cerr << "padface track: " << st.error().message << "\n";
+      std::cerr << "padface track: " << WithFlagNames(st.error().message) << "\n";
       return kExitFailure;
     }
   }

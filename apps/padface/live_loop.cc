@@ -14,7 +14,7 @@
 #include <optional>
 #include <thread>
 
-#include "frame_pipeline.h"
+#include "padface/runtime/frame_pipeline.h"
 #include "live_view.h"
 #include "mailbox.h"
 #include "padface/capture/recording_writer.h"
@@ -30,6 +30,9 @@ namespace padface::app {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using runtime::FramePipeline;
+using runtime::PipelineFrame;
+using runtime::PipelineOptions;
 
 // The window's avatar: levels of detail, each a head grid, a render size
 // (scaled up to the panel) and MSAA samples. llvmpipe's draw + readback time grows with the

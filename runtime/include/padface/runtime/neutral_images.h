@@ -1,6 +1,6 @@
 #pragma once
-// --neutral IMAGE...: the person's neutral images become the analyzer's
-// given neutral (shared by track and analyze).
+// The person's neutral images (or one profile) become the analyzer's given
+// neutral (track, analyze, replay, live). Errors start "neutral_images: ".
 
 #include <algorithm>
 #include <string>
@@ -9,7 +9,7 @@
 #include "padface/capture/frame_source.h"
 #include "padface/tracking/face_analyzer.h"
 
-namespace padface::app {
+namespace padface::runtime {
 
 // A single .json path is a profile from `padface calibrate`
 // (schema padface.neutral_profile).
@@ -19,22 +19,22 @@ inline Status UseNeutralImages(FaceAnalyzer& analyzer, const std::vector<std::st
     return p.size() > 5 && p.compare(p.size() - 5, 5, ".json") == 0;
   };
   if (std::any_of(paths.begin(), paths.end(), is_json)) {
-    if (paths.size() != 1) return Error{"--neutral: give one profile (.json) or neutral images, not both"};
+    if (paths.size() != 1) return Error{"neutral_images: give one profile (.json) or neutral images, not both"};
     auto face = LoadNeutralProfile(paths[0]);
-    if (!face) return Error{"--neutral: " + face.error().message};
+    if (!face) return Error{"neutral_images: " + face.error().message};
     analyzer.neutral() = NeutralEstimator::Given(*face);
     return Status::Ok();
   }
   std::vector<cv::Mat> images;
   for (const std::string& p : paths) {
     auto img = ReadImageBgr(p);
-    if (!img) return Error{"--neutral: " + img.error().message};
+    if (!img) return Error{"neutral_images: " + img.error().message};
     images.push_back(*img);
   }
   auto face = analyzer.NeutralFromImages(images, paths);
-  if (!face) return Error{"--neutral: " + face.error().message};
+  if (!face) return Error{"neutral_images: " + face.error().message};
   analyzer.neutral() = NeutralEstimator::Given(*face);
   return Status::Ok();
 }
 
-}  // namespace padface::app
+}  // namespace padface::runtime

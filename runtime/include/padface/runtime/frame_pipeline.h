@@ -4,10 +4,14 @@
 //   Frame --FaceAnalyzer--> FrameAnalysis (state, landmarks, pose, PEPs)
 //         --PadFilter (Ceres inverse + temporal prior, or the category
 //           filter under the category prior)--> PadEstimate
-// and the one CSV / JSON Lines row format of a processed frame.
+// and the one CSV / JSON Lines row format of a processed frame (the
+// per-frame schema, padface/core/frame_columns.h).
+// No command-line dependency: the options are a struct (the apps bind their
+// flags to it, apps/padface/pipeline_flags.h), and errors about an option
+// start with the option's field name ("neutral_images: ...",
+// "stranger_model: ...") for the apps to map to their flag names.
 // THREAD SAFETY: one thread per pipeline; move-only.
 
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -19,7 +23,7 @@
 #include "padface/inverse/estimator.h"
 #include "padface/tracking/face_analyzer.h"
 
-namespace padface::app {
+namespace padface::runtime {
 
 struct PipelineOptions {
   std::vector<std::string> neutral_images;  // empty: the stranger default; or one profile .json
@@ -41,18 +45,6 @@ struct PipelineOptions {
   CategoryFilterOptions categories;  // the category filter's time constants
   AnalyzerOptions analyzer;
 };
-
-// --neutral, --no-temporal, --drift, --prior, --category-hold and
-// --category-tau, the flags of the commands
-// that run the pipeline over whole clips (analyze, replay), bound to *options.
-void AddPipelineFlags(CLI::App* sub, PipelineOptions* options);
-
-// --category-hold and --category-tau bound to *options; `when` starts the help.
-void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
-                            const std::string& when);
-
-// --prior NAME (neutral or categories) bound to *prior; `what` ends the help.
-void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what);
 
 struct PipelineFrame {
   FrameAnalysis analysis;
@@ -109,4 +101,4 @@ std::string PadCsvRow(const Frame& frame, const PipelineFrame& p);
 // The same frame as one JSON object (for --jsonl).
 nlohmann::ordered_json PadJsonRow(const Frame& frame, const PipelineFrame& p);
 
-}  // namespace padface::app
+}  // namespace padface::runtime

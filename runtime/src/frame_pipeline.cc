@@ -1,4 +1,4 @@
-#include "frame_pipeline.h"
+#include "padface/runtime/frame_pipeline.h"
 
 #include <fmt/core.h>
 
@@ -6,17 +6,17 @@
 #include <cmath>
 #include <memory>
 
-#include "neutral_images.h"
+#include "padface/runtime/neutral_images.h"
 #include "padface/core/frame_columns.h"
 
-namespace padface::app {
+namespace padface::runtime {
 namespace {
 
 // The stranger default of the options: the learned model given, else the shipped one.
 Expected<NeutralEstimator> StrangerOf(const PipelineOptions& options) {
   if (options.stranger_model.empty()) return NeutralEstimator::DefaultStranger(options.analyzer.stranger);
   auto model = LoadStrangerNeutralModel(options.stranger_model);
-  if (!model) return Error{"--stranger-model: " + model.error().message};
+  if (!model) return Error{"stranger_model: " + model.error().message};
   return NeutralEstimator::Learned(std::make_shared<const StrangerNeutralModel>(std::move(*model)),
                                    options.analyzer.stranger);
 }
@@ -92,54 +92,6 @@ Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const Pipe
   return analyzer->neutral().Current();
 }
 
-void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
-  sub->add_option("--neutral", options->neutral_images,
-                  "neutral image(s) of the person, or a profile from 'padface calibrate' "
-                  "(me.neutral.json); else the stranger default");
-  sub->add_flag("--sequence", options->sequence,
-                "an image folder is one face over time (tracking, temporal prior, adapting "
-                "neutral); default: unrelated stills, each analysed alone");
-  sub->add_option("--stranger-model", options->stranger_model,
-                  "learned stranger neutral model (default: the shipped "
-                  "models/stranger_neutral.json; 'padface neutral train')");
-  sub->add_flag_callback(
-      "--no-temporal", [options] { options->temporal = false; },
-      "per-frame PAD, no temporal prior");
-  sub->add_option("--drift", options->drift_sd_per_sqrt_s,
-                  "temporal prior: PAD drift per sqrt(second)")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  AddCategoryFilterFlags(sub, &options->categories, "--prior categories on video");
-  AddPriorFlag(sub, &options->prior,
-               " (categories on video: the category filter, a switching filter over the "
-               "categories; per frame with --no-temporal)");
-}
-
-void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
-                            const std::string& when) {
-  sub->add_option("--category-hold", options->category_hold_s,
-                  when + ": the category filter's mean seconds in one category (0: none)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  sub->add_option("--category-tau", options->pad_time_constant_s,
-                  when + ": the category filter's PAD time constant within a category, "
-                  "seconds (0: none)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-}
-
-void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {
-  sub->add_option_function<std::string>(
-         "--prior",
-         [prior](const std::string& name) {
-           *prior = name == "categories" ? PriorKind::kCategories : PriorKind::kNeutral;
-         },
-         "PAD prior: neutral (weak, toward neutral; default) or categories (the "
-         "model's category prior: one Gaussian per expression category of its training "
-         "labels)" + what)
-      ->check(CLI::IsMember({"neutral", "categories"}));
-}
-
 std::string PadCsvHeader() {
   std::string h = "frame,timestamp,state,confidence,yaw_deg,pitch_deg,roll_deg";
   for (int i = 0; i < kPepCount; ++i) h += "," + PepColumn(i);
@@ -186,4 +138,4 @@ nlohmann::ordered_json PadJsonRow(const Frame& f, const PipelineFrame& p) {
   return j;
 }
 
-}  // namespace padface::app
+}  // namespace padface::runtime

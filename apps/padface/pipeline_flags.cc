@@ -1,0 +1,73 @@
+#include "pipeline_flags.h"
+
+#include <utility>
+
+namespace padface::app {
+
+void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
+  sub->add_option("--neutral", options->neutral_images,
+                  "neutral image(s) of the person, or a profile from 'padface calibrate' "
+                  "(me.neutral.json); else the stranger default");
+  sub->add_flag("--sequence", options->sequence,
+                "an image folder is one face over time (tracking, temporal prior, adapting "
+                "neutral); default: unrelated stills, each analysed alone");
+  sub->add_option("--stranger-model", options->stranger_model,
+                  "learned stranger neutral model (default: the shipped "
+                  "models/stranger_neutral.json; 'padface neutral train')");
+  sub->add_flag_callback(
+      "--no-temporal", [options] { options->temporal = false; },
+      "per-frame PAD, no temporal prior");
+  sub->add_option("--drift", options->drift_sd_per_sqrt_s,
+                  "temporal prior: PAD drift per sqrt(second)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  AddCategoryFilterFlags(sub, &options->categories, "--prior categories on video");
+  AddPriorFlag(sub, &options->prior,
+               " (categories on video: the category filter, a switching filter over the "
+               "categories; per frame with --no-temporal)");
+}
+
+void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
+                            const std::string& when) {
+  sub->add_option("--category-hold", options->category_hold_s,
+                  when + ": the category filter's mean seconds in one category (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--category-tau", options->pad_time_constant_s,
+                  when + ": the category filter's PAD time constant within a category, "
+                  "seconds (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+}
+
+void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {
+  sub->add_option_function<std::string>(
+         "--prior",
+         [prior](const std::string& name) {
+           *prior = name == "categories" ? PriorKind::kCategories : PriorKind::kNeutral;
+         },
+         "PAD prior: neutral (weak, toward neutral; default) or categories (the "
+         "model's category prior: one Gaussian per expression category of its training "
+         "labels)" + what)
+      ->check(CLI::IsMember({"neutral", "categories"}));
+}
+
+std::string WithFlagNames(const std::string& message) {
+  static const std::pair<const char*, const char*> kFlags[] = {
+      {"neutral_images: ", "--neutral: "}, {"stranger_model: ", "--stranger-model: "}};
+  std::string out = message;
+  for (const auto& [field, flag] : kFlags) {
+    for (size_t at = out.find(field); at != std::string::npos; at = out.find(field, at)) {
+      // Only at the start of a message part (the start, or after ": ").
+      if (at == 0 || (at >= 2 && out.compare(at - 2, 2, ": ") == 0)) {
+        out.replace(at, std::string(field).size(), flag);
+        at += std::string(flag).size();
+      } else {
+        at += std::string(field).size();
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace padface::app

@@ -1,0 +1,41 @@
+#pragma once
+// The pipeline's flags: the command-line side of padface/runtime's
+// PipelineOptions (the runtime itself has no CLI11), and the mapping of the
+// runtime's option names in errors back to the flags users typed.
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "padface/runtime/frame_pipeline.h"
+#include "padface/runtime/neutral_images.h"
+
+namespace padface::app {
+
+// The runtime's pipeline, as the commands name it.
+using runtime::ClipNeutral;
+using runtime::FramePipeline;
+using runtime::IsStills;
+using runtime::PadCsvHeader;
+using runtime::PadCsvRow;
+using runtime::PadJsonRow;
+using runtime::PipelineFrame;
+using runtime::PipelineOptions;
+using runtime::UseNeutralImages;
+
+// --neutral, --sequence, --stranger-model, --no-temporal, --drift, --prior,
+// --category-hold and --category-tau, the flags of the commands that run the
+// pipeline over whole clips (analyze, replay), bound to *options.
+void AddPipelineFlags(CLI::App* sub, PipelineOptions* options);
+
+// --category-hold and --category-tau bound to *options; `when` starts the help.
+void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
+                            const std::string& when);
+
+// --prior NAME (neutral or categories) bound to *prior; `what` ends the help.
+void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what);
+
+// A runtime error message with its leading option name ("neutral_images: ",
+// "stranger_model: ") replaced by the flag ("--neutral: ", ...).
+std::string WithFlagNames(const std::string& message);
+
+}  // namespace padface::app

@@ -1,0 +1,103 @@
+#pragma once
+// The regression comparator: a replay's per-frame CSV against a golden (a
+// compact per-frame CSV: tracking state, timestamp, confidence, pose, PEPs,
+// PAD, sigmas), quantity by quantity with named tolerances, and the manifest
+// of recorded clips (recordings/regression.json). Used by `padface replay
+// --compare / --manifest` and by the gtest front end (tests/regression_gtest.cc).
+//
+// Quantities and their drift:
+//   state       fraction of frames whose tracking state differs
+//   timestamp   max |dt| (s)
+//   confidence  max |d tracking confidence|
+//   pose        max |d yaw/pitch/roll| (degrees)
+//   pep         max |d PEP| over the 18 PEPs
+//   pad         max |d P/A/D|
+//   sigma       max |d sigma_P/A/D|
+// The numeric quantities are compared on the frames whose state agrees (a
+// frame that lost the face in one run and not in the other counts in state).
+// A NaN or infinite cell never compares as within tolerance.
+// THREAD SAFETY: pure functions.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "padface/core/csv.h"
+#include "padface/core/model_files.h"
+#include "padface/core/status.h"
+#include "padface/runtime/frame_pipeline.h"
+
+namespace padface::runtime {
+
+struct Quantity {
+  const char* name;
+  const char* unit;
+  double default_tolerance;
+};
+const std::vector<Quantity>& Quantities();
+// The per-frame columns of a quantity ("pose": yaw_deg, pitch_deg, roll_deg).
+std::vector<std::string> ColumnsOf(const std::string& quantity);
+// The golden's columns: the frame number, then every quantity's.
+std::vector<std::string> GoldenColumns();
+
+using Tolerances = std::map<std::string, double>;
+Tolerances DefaultTolerances();
+std::string KnownQuantities();  // "state, timestamp, ..."
+bool IsQuantity(const std::string& name);
+// "pep=0.02,pad=0.05" over *t. Fails naming the bad item.
+Status ParseTolerances(const std::string& text, Tolerances* t);
+
+// The golden text of a replay: GoldenColumns() of its per-frame CSV.
+Expected<std::string> GoldenText(const std::string& replay_csv, const std::string& origin);
+
+struct Drift {
+  double max = 0;      // state: fraction of frames that differ
+  int frame = -1;      // where the max is (state: the first differing frame)
+  std::string column;  // which column
+  int frames_differing = 0;
+};
+
+struct Comparison {
+  int golden_frames = 0, actual_frames = 0;
+  int frames_changed = 0;  // frames with any golden field different
+  std::map<std::string, Drift> drift;
+};
+
+// Fails when a golden column is missing from either table.
+Expected<Comparison> Compare(const CsvTable& golden, const CsvTable& actual);
+
+// The quantities past tolerance, one sentence each (empty: within), and a
+// frame-count mismatch.
+std::vector<std::string> Failures(const Comparison& c, const Tolerances& tol);
+
+// One clip of the manifest.
+struct RegressionClip {
+  std::string name;    // for messages
+  std::string clip;    // resolved path
+  std::string golden;  // resolved path
+  Tolerances tol;
+};
+
+// {"clips": [{"name", "clip", "golden", "tolerances": {quantity: value}}]}.
+// Paths are relative to the manifest's folder; "data:REL" is REL in the data
+// root (real clips that stay outside the repository; their names go to
+// *missing_data when absent).
+Expected<std::vector<RegressionClip>> LoadManifest(const std::string& path,
+                                                   const std::string& data_root,
+                                                   std::vector<std::string>* missing_data);
+// $PADFACE_DATA, else ../shared/data beside the checkout holding the manifest.
+std::string DefaultDataRoot(const std::string& manifest);
+
+// A recording (clip + sidecar, or any video) through the pipeline on its
+// recorded timestamps, every frame: the per-frame CSV.
+struct ReplayResult {
+  std::string csv;
+  int frames = 0;
+  int with_face = 0;
+  double seconds = 0;  // wall time
+  bool sidecar = false;
+};
+Expected<ReplayResult> ReplayClip(const std::string& clip, const PipelineOptions& options,
+                                  const PepFapTemplates& templates, const PadPepModel& model);
+
+}  // namespace padface::runtime

@@ -1,0 +1,117 @@
+#include "padface/runtime/frame_sink.h"
+
+#include <cerrno>
+#include <cstring>
+
+#include "padface/synth/forward.h"
+
+namespace padface::runtime {
+
+CsvSink::CsvSink(std::ostream* out) : out_(out) { *out_ << PadCsvHeader(); }
+
+Expected<std::unique_ptr<CsvSink>> CsvSink::Open(const std::string& path, int flush_every) {
+  std::unique_ptr<CsvSink> s(new CsvSink());
+  s->file_.open(path, std::ios::out | std::ios::trunc);
+  if (!s->file_) return Error{path + ": cannot open for writing: " + std::strerror(errno)};
+  s->out_ = &s->file_;
+  s->path_ = path;
+  s->flush_every_ = flush_every;
+  *s->out_ << PadCsvHeader();
+  return s;
+}
+
+Status CsvSink::Write(const Frame& frame, const PipelineFrame& p) {
+  *out_ << PadCsvRow(frame, p);
+  if (flush_every_ > 0 && ++rows_ % flush_every_ == 0) out_->flush();
+  return Status::Ok();
+}
+
+Status CsvSink::Finish(bool) {
+  if (path_.empty()) return out_->good() ? Status::Ok() : Status(Error{"CSV stream: write failed"});
+  file_.close();
+  if (!file_) return Error{path_ + ": write failed"};
+  return Status::Ok();
+}
+
+Expected<std::unique_ptr<JsonlSink>> JsonlSink::Open(const std::string& path, int flush_every) {
+  std::unique_ptr<JsonlSink> s(new JsonlSink());
+  s->file_.open(path, std::ios::out | std::ios::trunc);
+  if (!s->file_) return Error{path + ": cannot open for writing: " + std::strerror(errno)};
+  s->path_ = path;
+  s->flush_every_ = flush_every;
+  return s;
+}
+
+Status JsonlSink::Write(const Frame& frame, const PipelineFrame& p) {
+  file_ << PadJsonRow(frame, p).dump() << "\n";
+  if (flush_every_ > 0 && ++rows_ % flush_every_ == 0) file_.flush();
+  return Status::Ok();
+}
+
+Status JsonlSink::Finish(bool) {
+  file_.close();
+  if (!file_) return Error{path_ + ": write failed"};
+  return Status::Ok();
+}
+
+FapSink::FapSink(std::string path, std::string name, double fps, const PepFapTemplates& templates,
+                 const PadPepModel& model)
+    : path_(std::move(path)), templates_(&templates), model_(&model) {
+  stream_.name = std::move(name);
+  stream_.fps = fps;
+}
+
+Status FapSink::Write(const Frame& frame, const PipelineFrame& p) {
+  FapFrame ff;
+  ff.number = frame.index;
+  ff.faps = PepsToFaps(*templates_, PadToPeps(*model_, p.estimate.pad));
+  stream_.frames.push_back(std::move(ff));
+  return Status::Ok();
+}
+
+Status FapSink::Finish(bool complete) {
+  if (!complete) return Status::Ok();
+  return SaveFapFile(path_, stream_);
+}
+
+RunStats RunPipeline(FrameSource& source, FramePipeline& pipeline,
+                     const std::vector<FrameSink*>& sinks, const RunOptions& options) {
+  RunStats s;
+  while (!(options.stop && options.stop->load())) {
+    auto next = source.Next();
+    if (!next) {
+      s.error = next.error();
+      break;
+    }
+    if (!next->has_value()) break;
+    const Frame& f = **next;
+    auto processed = pipeline.Process(f);
+    if (!processed) {
+      s.error = processed.error();
+      break;
+    }
+    ++s.frames;
+    for (FrameSink* sink : sinks) {
+      if (Status st = sink->Write(f, *processed); !st) {
+        s.error = st.error();
+        break;
+      }
+    }
+    if (s.error) break;
+    if (processed->ok) {
+      ++s.tracked;
+      for (int d = 0; d < 3; ++d) s.mean_pad[d] += processed->estimate.pad[d];
+    }
+    if (options.on_frame) options.on_frame(f, *processed);
+  }
+  s.stopped = options.stop && options.stop->load();
+  if (s.tracked > 0)
+    for (int d = 0; d < 3; ++d) s.mean_pad[d] /= s.tracked;
+  const bool complete = !s.error && !s.stopped && s.frames > 0;
+  for (FrameSink* sink : sinks) {
+    if (Status st = sink->Finish(complete); !st && !s.error) s.error = st.error();
+  }
+  return s;
+}
+
+}  // namespace padface::runtime

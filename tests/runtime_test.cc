@@ -1,0 +1,245 @@
+// The runtime library in-process (no padface binary): the frame pipeline
+// over a recorded clip through sinks, a stop midway, and the regression
+// comparator's gtest front end (every clip of recordings/regression.json
+// replayed in-process and compared with its golden, as `padface replay
+// --manifest` does).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "padface/capture/recording.h"
+#include "padface/core/csv.h"
+#include "padface/core/fap_file.h"
+#include "padface/core/io.h"
+#include "padface/core/frame_columns.h"
+#include "padface/core/model_files.h"
+#include "padface/runtime/frame_sink.h"
+#include "padface/runtime/regression.h"
+#include "test_support.h"
+
+namespace padface::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kClip = test::SourceRoot() + "/recordings/warped_astronaut.mp4";
+
+// Counts what it is given, and checks every frame's numbers as they come.
+class CheckingSink : public FrameSink {
+ public:
+  Status Write(const Frame& f, const PipelineFrame& p) override {
+    timestamps.push_back(f.timestamp_s);
+    if (p.ok) ++faces;
+    for (int d = 0; d < 3; ++d) {
+      if (!std::isfinite(p.estimate.pad[d]) || std::abs(p.estimate.pad[d]) > 1) ++bad_numbers;
+      if (!(p.estimate.sigma[d] > 0)) ++bad_numbers;
+    }
+    for (int i = 0; i < kPepCount; ++i)
+      if (!std::isfinite(p.analysis.peps.value[PepAt(i)])) ++bad_numbers;
+    return Status::Ok();
+  }
+  Status Finish(bool c) override {
+    finished = true;
+    complete = c;
+    return Status::Ok();
+  }
+  std::vector<double> timestamps;
+  int faces = 0, bad_numbers = 0;
+  bool finished = false, complete = false;
+};
+
+class RuntimePipeline : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("padface_runtime_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(RuntimePipeline, RunsAClipThroughEverySink) {
+  auto source = OpenRecording(kClip);
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  auto sidecar = ParseRecordingSidecar(*ReadFile(RecordingSidecarPath(kClip)), kClip);
+  ASSERT_TRUE(sidecar.ok());
+  auto pipeline = FramePipeline::Create(PipelineOptions{}, DefaultPepFapTemplates(),
+                                        DefaultPadPepModel(), false);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  std::ostringstream csv;
+  CsvSink csv_sink(&csv);
+  auto jsonl = JsonlSink::Open((dir_ / "a.jsonl").string());
+  ASSERT_TRUE(jsonl.ok());
+  FapSink fap((dir_ / "a.fap").string(), "a", 25.0, DefaultPepFapTemplates(), DefaultPadPepModel());
+  CheckingSink check;
+  int callbacks = 0;
+  RunOptions ro;
+  ro.on_frame = [&](const Frame&, const PipelineFrame&) { ++callbacks; };
+  const RunStats s = RunPipeline(**source, *pipeline, {&csv_sink, jsonl->get(), &fap, &check}, ro);
+  ASSERT_FALSE(s.error) << s.error->message;
+  EXPECT_FALSE(s.stopped);
+  // Every frame of the recording, on its recorded timestamps.
+  ASSERT_EQ(s.frames, sidecar->frame_count);
+  EXPECT_EQ(callbacks, s.frames);
+  ASSERT_EQ(check.timestamps.size(), sidecar->timestamps_s.size());
+  for (size_t i = 0; i < check.timestamps.size(); ++i)
+    EXPECT_NEAR(check.timestamps[i], sidecar->timestamps_s[i], 1e-9) << i;
+  EXPECT_EQ(check.bad_numbers, 0);
+  EXPECT_EQ(check.faces, s.tracked);
+  EXPECT_EQ(s.tracked, s.frames);  // the warped photo's face is found on every frame
+  EXPECT_TRUE(check.finished && check.complete);
+  // The CSV is of the per-frame schema, one row per frame.
+  auto table = CsvTable::Parse(csv.str(), "in-process");
+  ASSERT_TRUE(table.ok()) << table.error().message;
+  EXPECT_TRUE(CheckFrameColumns(*table, false).ok());
+  EXPECT_EQ(table->rows(), static_cast<size_t>(s.frames));
+  // The JSON Lines and the .fap file: one record per frame.
+  const std::string jl = *ReadFile((dir_ / "a.jsonl").string());
+  EXPECT_EQ(std::count(jl.begin(), jl.end(), '\n'), s.frames);
+  auto fap_file = LoadFapFile((dir_ / "a.fap").string());
+  ASSERT_TRUE(fap_file.ok()) << fap_file.error().message;
+  EXPECT_EQ(fap_file->frames.size(), static_cast<size_t>(s.frames));
+  // The mean PAD is the mean of the CSV's P over the tracked frames.
+  double p_sum = 0;
+  for (size_t r = 0; r < table->rows(); ++r) p_sum += *table->Number(r, *table->Column("P"));
+  EXPECT_NEAR(s.mean_pad.p, p_sum / table->rows(), 1e-4);
+}
+
+TEST_F(RuntimePipeline, AStopKeepsTheRowsAndSkipsEndOfRunOutputs) {
+  auto source = OpenRecording(kClip);
+  ASSERT_TRUE(source.ok());
+  auto pipeline = FramePipeline::Create(PipelineOptions{}, DefaultPepFapTemplates(),
+                                        DefaultPadPepModel(), false);
+  ASSERT_TRUE(pipeline.ok());
+  auto csv = CsvSink::Open((dir_ / "a.csv").string());
+  ASSERT_TRUE(csv.ok());
+  FapSink fap((dir_ / "a.fap").string(), "a", 25.0, DefaultPepFapTemplates(), DefaultPadPepModel());
+  CheckingSink check;
+  std::atomic<bool> stop{false};
+  RunOptions ro;
+  ro.stop = &stop;
+  ro.on_frame = [&](const Frame& f, const PipelineFrame&) { stop = f.index >= 9; };
+  const RunStats s = RunPipeline(**source, *pipeline, {csv->get(), &fap, &check}, ro);
+  EXPECT_FALSE(s.error);
+  EXPECT_TRUE(s.stopped);
+  EXPECT_EQ(s.frames, 10);
+  EXPECT_TRUE(check.finished);
+  EXPECT_FALSE(check.complete);
+  auto table = CsvTable::Load((dir_ / "a.csv").string());
+  ASSERT_TRUE(table.ok());
+  EXPECT_EQ(table->rows(), 10u);          // the rows computed are kept
+  EXPECT_FALSE(fs::exists(dir_ / "a.fap"));  // written only for a whole clip
+}
+
+TEST(RuntimeOptions, ErrorsNameTheOptionNotAFlag) {
+  PipelineOptions o;
+  o.stranger_model = "/nonexistent/stranger.json";
+  auto p = FramePipeline::Create(o, DefaultPepFapTemplates(), DefaultPadPepModel(), false);
+  ASSERT_FALSE(p.ok());
+  EXPECT_EQ(p.error().message.rfind("stranger_model: ", 0), 0u) << p.error().message;
+  EXPECT_NE(p.error().message.find("/nonexistent/stranger.json"), std::string::npos);
+  PipelineOptions n;
+  n.neutral_images = {"/nonexistent/me.png"};
+  auto q = FramePipeline::Create(n, DefaultPepFapTemplates(), DefaultPadPepModel(), false);
+  ASSERT_FALSE(q.ok());
+  EXPECT_EQ(q.error().message.rfind("neutral_images: ", 0), 0u) << q.error().message;
+}
+
+// The comparator on tables it can be sure of: equal passes, a moved PEP is
+// named with its frame, a NaN never passes, a missing golden column fails.
+TEST(RuntimeComparator, NamesTheDriftAndItsFrame) {
+  auto golden_text = GoldenText(*ReadFile(test::SourceRoot() + "/recordings/golden/warped_astronaut.csv"),
+                                "golden");
+  ASSERT_TRUE(golden_text.ok()) << golden_text.error().message;
+  auto golden = CsvTable::Parse(*golden_text, "golden");
+  ASSERT_TRUE(golden.ok());
+  auto same = Compare(*golden, *golden);
+  ASSERT_TRUE(same.ok());
+  EXPECT_TRUE(Failures(*same, DefaultTolerances()).empty());
+  EXPECT_EQ(same->frames_changed, 0);
+
+  std::string moved = *golden_text;
+  auto table = *CsvTable::Parse(moved, "m");
+  const size_t col = *table.Column("3.1");
+  // Rebuild row 7 with 3.1 moved by 0.5 and row 8's P made NaN.
+  std::string out;
+  for (size_t c = 0; c < table.header().size(); ++c) out += (c ? "," : "") + table.header()[c];
+  out += "\n";
+  for (size_t r = 0; r < table.rows(); ++r) {
+    for (size_t c = 0; c < table.header().size(); ++c) {
+      std::string v = table.At(r, c);
+      if (r == 7 && c == col) v = std::to_string(std::stod(v) + 0.5);
+      if (r == 8 && table.header()[c] == "P") v = "nan";
+      out += (c ? "," : "") + v;
+    }
+    out += "\n";
+  }
+  auto actual = CsvTable::Parse(out, "actual");
+  ASSERT_TRUE(actual.ok());
+  auto c = Compare(*golden, *actual);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NEAR(c->drift.at("pep").max, 0.5, 1e-5);
+  EXPECT_EQ(c->drift.at("pep").column, "3.1");
+  EXPECT_EQ(c->drift.at("pep").frame, std::stoi(table.At(7, 0)));
+  EXPECT_TRUE(std::isinf(c->drift.at("pad").max));
+  const auto failures = Failures(*c, DefaultTolerances());
+  ASSERT_EQ(failures.size(), 2u);
+  EXPECT_NE(failures[0].find("pep: drift 0.5"), std::string::npos) << failures[0];
+
+  Tolerances t;
+  EXPECT_FALSE(ParseTolerances("pep=x", &t).ok());
+  EXPECT_FALSE(ParseTolerances("speed=1", &t).ok());
+  ASSERT_TRUE(ParseTolerances("pep=0.5,pad=0.1", &t).ok());
+  EXPECT_DOUBLE_EQ(t.at("pep"), 0.5);
+}
+
+// The gtest front end of the regression suite: one test per manifest clip.
+std::vector<std::string> ManifestNames() {
+  std::vector<std::string> missing;
+  auto m = LoadManifest(test::SourceRoot() + "/recordings/regression.json", test::DataRoot(),
+                        &missing);
+  std::vector<std::string> names;
+  if (m)
+    for (const RegressionClip& c : *m) names.push_back(c.name);
+  return names;
+}
+
+class Regression : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Regression, ReplayMatchesGolden) {
+  std::vector<std::string> missing;
+  auto m = LoadManifest(test::SourceRoot() + "/recordings/regression.json", test::DataRoot(),
+                        &missing);
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  const RegressionClip* clip = nullptr;
+  for (const RegressionClip& c : *m)
+    if (c.name == GetParam()) clip = &c;
+  ASSERT_NE(clip, nullptr);
+  if (std::find(missing.begin(), missing.end(), clip->name) != missing.end()) {
+    if (test::DataRequired()) FAIL() << "required data missing: " << clip->clip;
+    GTEST_SKIP() << clip->clip << " not found (set PADFACE_DATA)";
+  }
+  auto r = ReplayClip(clip->clip, PipelineOptions{}, DefaultPepFapTemplates(), DefaultPadPepModel());
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  auto text = GoldenText(r->csv, clip->clip);
+  ASSERT_TRUE(text.ok()) << text.error().message;
+  auto actual = CsvTable::Parse(*text, "replay of " + clip->clip);
+  auto golden = CsvTable::Load(clip->golden);
+  ASSERT_TRUE(actual.ok() && golden.ok());
+  auto c = Compare(*golden, *actual);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  for (const std::string& f : Failures(*c, clip->tol)) ADD_FAILURE() << clip->name << ": " << f;
+}
+
+INSTANTIATE_TEST_SUITE_P(Manifest, Regression, ::testing::ValuesIn(ManifestNames()),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace padface::runtime
