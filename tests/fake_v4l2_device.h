@@ -46,7 +46,7 @@ struct FakeDeviceSpec {
 // The test pattern of frame `sequence`: a colour that changes per frame.
 cv::Scalar FakePatternColor(uint32_t sequence);
 
-class FakeV4l2Device final : public V4l2Io {
+class FakeV4l2Device final : public capture::V4l2Io {
  public:
   void Add(const std::string& path, FakeDeviceSpec spec) { devices_[path] = std::move(spec); }
   int frames_served() const { return frames_served_; }

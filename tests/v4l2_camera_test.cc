@@ -14,6 +14,7 @@
 namespace padface {
 namespace {
 
+using namespace padface::capture;  // the V4L2 camera's names
 using test::FakeDeviceSpec;
 using test::FakeFormat;
 using test::FakeV4l2Device;

@@ -12,6 +12,8 @@
 namespace padface::app {
 namespace {
 
+using namespace padface::capture;  // the V4L2 camera's names
+
 int RunCameras(const std::string& dev_root) {
   const auto paths = ListCameraPaths(dev_root);
   if (paths.empty()) {

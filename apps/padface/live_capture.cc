@@ -6,6 +6,11 @@
 
 namespace padface::app {
 
+using capture::CameraSource;
+using capture::FourccName;
+using capture::MakeKernelV4l2Io;
+using capture::V4l2Camera;
+
 Expected<OpenedInput> OpenLiveInput(const LiveInput& input) {
   OpenedInput out;
   if (input.is_camera()) {

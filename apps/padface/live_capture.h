@@ -1,8 +1,8 @@
 #pragma once
 // The live loop's input: a V4L2 camera (--camera DEV) or a video file played
 // as if it were one (--source FILE), plus what a recording of it records
-// about it (RecordingSource). Kept in its own translation unit: the V4L2
-// camera's CameraOptions and the avatar camera's share a name.
+// about it (RecordingSource). The V4L2 camera's options are
+// padface::capture::CameraOptions, the avatar camera's padface::CameraOptions.
 // THREAD SAFETY: plain functions; the returned source is single-threaded.
 
 #include <memory>
@@ -17,7 +17,7 @@ namespace padface::app {
 struct LiveInput {
   std::string camera;          // device path (/dev/video0, /dev/v4l/by-id/...); or
   std::string file;            // a video file
-  std::shared_ptr<V4l2Io> io;  // cameras: null = the kernel (libv4l2); tests: a fake device
+  std::shared_ptr<capture::V4l2Io> io;  // cameras: null = the kernel (libv4l2); tests: a fake device
   bool is_camera() const { return !camera.empty(); }
   const std::string& path() const { return is_camera() ? camera : file; }
 };

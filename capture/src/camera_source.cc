@@ -1,6 +1,6 @@
 #include "padface/capture/camera_source.h"
 
-namespace padface {
+namespace padface::capture {
 
 Expected<std::unique_ptr<CameraSource>> CameraSource::Open(std::shared_ptr<V4l2Io> io,
                                                            const std::string& path,
@@ -44,4 +44,4 @@ Expected<std::optional<Frame>> CameraSource::Next() {
                std::to_string(options_.max_timeouts * options_.camera.timeout_ms) + " ms"};
 }
 
-}  // namespace padface
+}  // namespace padface::capture

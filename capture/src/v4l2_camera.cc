@@ -13,7 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-namespace padface {
+namespace padface::capture {
 namespace {
 
 std::string ErrnoText(int e) { return std::strerror(e); }
@@ -403,4 +403,4 @@ std::vector<CameraPath> ListCameraPaths(const std::string& dev_root) {
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::capture

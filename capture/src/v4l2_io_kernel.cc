@@ -7,7 +7,7 @@
 
 #include "padface/capture/v4l2_io.h"
 
-namespace padface {
+namespace padface::capture {
 namespace {
 
 class KernelV4l2Io final : public V4l2Io {
@@ -43,4 +43,4 @@ class KernelV4l2Io final : public V4l2Io {
 
 std::shared_ptr<V4l2Io> MakeKernelV4l2Io() { return std::make_shared<KernelV4l2Io>(); }
 
-}  // namespace padface
+}  // namespace padface::capture

@@ -16,7 +16,7 @@
 #include "padface/capture/frame_source.h"
 #include "padface/capture/v4l2_camera.h"
 
-namespace padface {
+namespace padface::capture {
 
 struct CameraSourceOptions {
   CameraOptions camera;   // size, rate, buffers, per-grab timeout
@@ -47,4 +47,4 @@ class CameraSource final : public FrameSource {
   uint64_t dropped_ = 0;
 };
 
-}  // namespace padface
+}  // namespace padface::capture

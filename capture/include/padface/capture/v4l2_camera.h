@@ -23,7 +23,7 @@
 #include "padface/capture/v4l2_io.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::capture {
 
 // "MJPG", "YUYV", ... from a V4L2 fourcc.
 std::string FourccName(uint32_t fourcc);
@@ -114,4 +114,4 @@ struct CameraPath {
 };
 std::vector<CameraPath> ListCameraPaths(const std::string& dev_root = "/dev");
 
-}  // namespace padface
+}  // namespace padface::capture

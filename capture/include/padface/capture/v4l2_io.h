@@ -18,7 +18,7 @@
 #include <memory>
 #include <string>
 
-namespace padface {
+namespace padface::capture {
 
 class V4l2Io {
  public:
@@ -35,4 +35,4 @@ class V4l2Io {
 // The real kernel interface, through libv4l2.
 std::shared_ptr<V4l2Io> MakeKernelV4l2Io();
 
-}  // namespace padface
+}  // namespace padface::capture
