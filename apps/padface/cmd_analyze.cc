@@ -450,7 +450,7 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
     return s;
   }
   std::vector<runtime::FrameSink*> sinks = {csv->get()};
-  std::unique_ptr<runtime::JsonlSink> jsonl;
+  std::unique_ptr<runtime::TextRowSink> jsonl;
   if (o.jsonl) {
     auto j = runtime::JsonlSink::Open(
         (std::filesystem::path(o.output_dir) / (stem + ".pad.jsonl")).string());

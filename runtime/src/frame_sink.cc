@@ -7,51 +7,39 @@
 
 namespace padface::runtime {
 
-CsvSink::CsvSink(std::ostream* out) : out_(out) { *out_ << PadCsvHeader(); }
+TextRowSink::TextRowSink(std::ostream* out, const std::string& header, RowFunction row)
+    : out_(out), row_(row) {
+  *out_ << header;
+}
 
-Expected<std::unique_ptr<CsvSink>> CsvSink::Open(const std::string& path, int flush_every) {
-  std::unique_ptr<CsvSink> s(new CsvSink());
+Expected<std::unique_ptr<TextRowSink>> TextRowSink::Open(const std::string& path,
+                                                         const std::string& header,
+                                                         RowFunction row, int flush_every) {
+  std::unique_ptr<TextRowSink> s(new TextRowSink(row));
   s->file_.open(path, std::ios::out | std::ios::trunc);
   if (!s->file_) return Error{path + ": cannot open for writing: " + std::strerror(errno)};
   s->out_ = &s->file_;
   s->path_ = path;
   s->flush_every_ = flush_every;
-  *s->out_ << PadCsvHeader();
+  *s->out_ << header;
   return s;
 }
 
-Status CsvSink::Write(const Frame& frame, const PipelineFrame& p) {
-  *out_ << PadCsvRow(frame, p);
+Status TextRowSink::Write(const Frame& frame, const PipelineFrame& p) {
+  *out_ << row_(frame, p);
   if (flush_every_ > 0 && ++rows_ % flush_every_ == 0) out_->flush();
   return Status::Ok();
 }
 
-Status CsvSink::Finish(bool) {
-  if (path_.empty()) return out_->good() ? Status::Ok() : Status(Error{"CSV stream: write failed"});
+Status TextRowSink::Finish(bool) {
+  if (path_.empty()) return out_->good() ? Status::Ok() : Status(Error{"row stream: write failed"});
   file_.close();
   if (!file_) return Error{path_ + ": write failed"};
   return Status::Ok();
 }
 
-Expected<std::unique_ptr<JsonlSink>> JsonlSink::Open(const std::string& path, int flush_every) {
-  std::unique_ptr<JsonlSink> s(new JsonlSink());
-  s->file_.open(path, std::ios::out | std::ios::trunc);
-  if (!s->file_) return Error{path + ": cannot open for writing: " + std::strerror(errno)};
-  s->path_ = path;
-  s->flush_every_ = flush_every;
-  return s;
-}
-
-Status JsonlSink::Write(const Frame& frame, const PipelineFrame& p) {
-  file_ << PadJsonRow(frame, p).dump() << "\n";
-  if (flush_every_ > 0 && ++rows_ % flush_every_ == 0) file_.flush();
-  return Status::Ok();
-}
-
-Status JsonlSink::Finish(bool) {
-  file_.close();
-  if (!file_) return Error{path_ + ": write failed"};
-  return Status::Ok();
+std::string PadJsonLine(const Frame& frame, const PipelineFrame& p) {
+  return PadJsonRow(frame, p).dump() + "\n";
 }
 
 FapSink::FapSink(std::string path, std::string name, double fps, const PepFapTemplates& templates,

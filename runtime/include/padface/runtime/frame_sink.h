@@ -36,37 +36,44 @@ class FrameSink {
   }
 };
 
-// The per-frame CSV (PadCsvHeader / PadCsvRow) to a stream, or streamed to a
-// file that keeps the rows written so far when the run stops early (flushed
-// every `flush_every` rows).
-class CsvSink : public FrameSink {
+// One line of text per frame after an optional header, to a caller's
+// stream, or streamed to a file that keeps the rows written so far when the
+// run stops early (flushed every `flush_every` rows).
+class TextRowSink : public FrameSink {
  public:
-  explicit CsvSink(std::ostream* out);
+  using RowFunction = std::string (*)(const Frame&, const PipelineFrame&);
+  TextRowSink(std::ostream* out, const std::string& header, RowFunction row);
   // Fails naming the path and the reason when it cannot be created.
-  static Expected<std::unique_ptr<CsvSink>> Open(const std::string& path, int flush_every = 25);
+  static Expected<std::unique_ptr<TextRowSink>> Open(const std::string& path,
+                                                     const std::string& header, RowFunction row,
+                                                     int flush_every = 25);
   Status Write(const Frame& frame, const PipelineFrame& p) override;
   Status Finish(bool complete) override;
 
  private:
-  CsvSink() = default;
+  TextRowSink(RowFunction row) : row_(row) {}
   std::ofstream file_;
   std::ostream* out_ = nullptr;
   std::string path_;  // empty: a caller's stream
+  RowFunction row_;
   int flush_every_ = 0, rows_ = 0;
 };
 
-// One JSON object per frame (PadJsonRow), streamed to a file like CsvSink.
-class JsonlSink : public FrameSink {
+// The per-frame CSV (PadCsvHeader / PadCsvRow).
+class CsvSink : public TextRowSink {
  public:
-  static Expected<std::unique_ptr<JsonlSink>> Open(const std::string& path, int flush_every = 25);
-  Status Write(const Frame& frame, const PipelineFrame& p) override;
-  Status Finish(bool complete) override;
+  explicit CsvSink(std::ostream* out) : TextRowSink(out, PadCsvHeader(), &PadCsvRow) {}
+  static Expected<std::unique_ptr<TextRowSink>> Open(const std::string& path, int flush_every = 25) {
+    return TextRowSink::Open(path, PadCsvHeader(), &PadCsvRow, flush_every);
+  }
+};
 
- private:
-  JsonlSink() = default;
-  std::ofstream file_;
-  std::string path_;
-  int flush_every_ = 0, rows_ = 0;
+// One JSON object per frame (PadJsonRow), a line each.
+std::string PadJsonLine(const Frame& frame, const PipelineFrame& p);
+struct JsonlSink {
+  static Expected<std::unique_ptr<TextRowSink>> Open(const std::string& path, int flush_every = 25) {
+    return TextRowSink::Open(path, "", &PadJsonLine, flush_every);
+  }
 };
 
 // The re-synthesised animation (estimated PAD -> PEPs by Eq. 3 -> FAPs by
