@@ -13,29 +13,40 @@
 #      stranger model): the default (causal neutral), --two-pass (the clip's
 #      neutral first), and the category prior per frame (two-pass).
 # Usage: scripts/eval-unseen.sh [DATA_ROOT]   (default ../shared/data)
-# Outputs and intermediate files in build/eval-unseen/.
+# Outputs and intermediate files in build/eval-unseen/ (EVAL_UNSEEN_DIR to
+# change; the shapes and the with-neutral and old-prior databases are shared
+# in build/eval-unseen/). EVAL_UNSEEN_FLAGS: extra
+# options for every no-neutral run (db build --stranger loso and analyze),
+# e.g. EVAL_UNSEEN_FLAGS="--neutral-noise-sd 0" for the figures without the
+# neutral's uncertainty. EVAL_UNSEEN_MIXTURE=1: every stranger model trained
+# with the category mixture expression prior (neutral train
+# --category-mixture; CREMA-D then uses a model of all the shapes so trained).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA="${1:-${PADFACE_DATA:-../shared/data}}"
 P=build/apps/padface/padface
-W=build/eval-unseen
+S=build/eval-unseen
+W="${EVAL_UNSEEN_DIR:-$S}"
+read -r -a X <<<"${EVAL_UNSEEN_FLAGS:-}"
+T=(); B=(); C=()
+if [ "${EVAL_UNSEEN_MIXTURE:-0}" = 1 ]; then T=(--category-mixture); B=(--stranger-mixture); fi
 [ -x "$P" ] || scripts/build.sh >/dev/null
-mkdir -p "$W"
+mkdir -p "$S" "$W"
 for d in jaffe faces/london videos/crema-d; do
   [ -d "$DATA/$d" ] || { echo "eval-unseen: $DATA/$d missing" >&2; exit 1; }
 done
 
 echo "== shapes (dlib on JAFFE and faces/) ==" >&2
-[ -s "$W/face_shapes.csv" ] || "$P" neutral shapes --jaffe "$DATA/jaffe" --faces "$DATA/faces" -o "$W/face_shapes.csv" >&2
+[ -s "$S/face_shapes.csv" ] || "$P" neutral shapes --jaffe "$DATA/jaffe" --faces "$DATA/faces" -o "$S/face_shapes.csv" >&2
 
 echo "== 1. JAFFE ==" >&2
-[ -s "$W/jaffe_db.csv" ] || "$P" db build --jaffe "$DATA/jaffe" -o "$W/jaffe_db.csv" >&2
-[ -s "$W/jaffe_loso.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$W/face_shapes.csv" -o "$W/jaffe_loso.csv" >&2
-[ -s "$W/jaffe_old.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger old -o "$W/jaffe_old.csv" >&2
+[ -s "$S/jaffe_db.csv" ] || "$P" db build --jaffe "$DATA/jaffe" -o "$S/jaffe_db.csv" >&2
+[ -s "$W/jaffe_loso.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" -o "$W/jaffe_loso.csv" >&2
+[ -s "$S/jaffe_old.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger old -o "$S/jaffe_old.csv" >&2
 for prior in neutral categories; do
-  "$P" db evaluate "$W/jaffe_db.csv" --prior $prior >"$W/jaffe_with_$prior.md"
-  "$P" db evaluate "$W/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior >"$W/jaffe_loso_$prior.md"
-  "$P" db evaluate "$W/jaffe_db.csv" --observed "$W/jaffe_old.csv" --prior $prior >"$W/jaffe_old_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --prior $prior >"$W/jaffe_with_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior >"$W/jaffe_loso_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --observed "$S/jaffe_old.csv" --prior $prior >"$W/jaffe_old_$prior.md"
 done
 
 echo "== 2. London smile test ==" >&2
@@ -48,16 +59,20 @@ for ((f = 0; f < folds; f++)); do
     imgs+=("$DATA/faces/london/neutral/${people[i]}_03.jpg" "$DATA/faces/london/smiling/${people[i]}_08.jpg")
   done
   m="$W/london_fold$f.json"
-  [ -s "$m" ] || "$P" neutral train "$W/face_shapes.csv" "${excl[@]}" -o "$m" >/dev/null
+  [ -s "$m" ] || "$P" neutral train "$S/face_shapes.csv" "${excl[@]}" "${T[@]}" -o "$m" >/dev/null
   for prior in neutral categories; do
-    "$P" analyze "${imgs[@]}" --force --stranger-model "$m" --prior $prior -o "$W/london_$prior" >/dev/null 2>"$W/london_$prior.log"
+    "$P" analyze "${imgs[@]}" --force --stranger-model "$m" --prior $prior "${X[@]}" -o "$W/london_$prior" >/dev/null 2>"$W/london_$prior.log"
   done
 done
 
 echo "== 3. CREMA-D ==" >&2
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force -o "$W/crema_one_pass" >/dev/null 2>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass --prior categories --no-temporal -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
+if [ ${#T[@]} -gt 0 ]; then
+  "$P" neutral train "$S/face_shapes.csv" "${T[@]}" -o "$W/all_shapes_model.json" >/dev/null
+  C=(--stranger-model "$W/all_shapes_model.json")
+fi
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force "${C[@]}" "${X[@]}" -o "$W/crema_one_pass" >/dev/null 2>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass "${C[@]}" "${X[@]}" -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass --prior categories --no-temporal "${C[@]}" "${X[@]}" -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
 
 python3 - "$W" <<'PY'
 import csv, math, os, re, sys

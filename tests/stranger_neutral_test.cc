@@ -10,7 +10,9 @@
 #include <string>
 
 #include "padface/tracking/neutral.h"
+#include "padface/tracking/pep_measure.h"
 #include "padface/tracking/stranger_model.h"
+#include "test_support.h"
 
 namespace padface {
 namespace {
@@ -144,6 +146,152 @@ TEST(StrangerNeutralModel, ShippedModelLoads) {
   EXPECT_FALSE(m.sources.empty());
   // The mean face reads as neutral: predicted as itself.
   EXPECT_LT(Rms(m.PredictNeutral(m.mean_hf), m.mean_hf), 1e-9);
+}
+
+// The category mixture expression prior (neutral train --category-mixture):
+// on a population whose expressions are set shapes, conditioning on the
+// category reads the neutral of an expressive frame closer than the single
+// Gaussian does; the file keeps it (optional fields), bad ones are named.
+TEST(StrangerNeutralModel, CategoryMixtureReadsTheNeutralOfSetExpressions) {
+  Synthetic syn;
+  const std::vector<ShapeSample> samples = syn.Samples(80);
+  StrangerTrainOptions o;
+  auto single = TrainStrangerNeutral(samples, o);
+  o.category_mixture = true;
+  auto mixture = TrainStrangerNeutral(samples, o);
+  ASSERT_TRUE(single.ok() && mixture.ok());
+  EXPECT_TRUE(single->categories.empty());
+  ASSERT_EQ(mixture->categories.size(), 4u);  // ANG, HAP, SUR, NEU
+  EXPECT_EQ(mixture->categories.back().name, "NEU");
+  EXPECT_FALSE(mixture->within.components.empty());
+  double err_single = 0, err_mixture = 0;
+  for (int k = 0; k < 20; ++k) {
+    const Landmarks68 person = syn.Person(syn.N(0.08), syn.N(0.08), syn.N(0.05), syn.N(0.02));
+    for (const Landmarks68& x : {Synthetic::Express(person, 0.08, 0, 0),
+                                 Synthetic::Express(person, 0, 0.1, 0.2)}) {
+      err_single += Rms(single->PredictNeutral(x), person);
+      err_mixture += Rms(mixture->PredictNeutral(x), person);
+    }
+  }
+  std::printf("neutral error: single Gaussian %.4f, category mixture %.4f\n", err_single / 40,
+              err_mixture / 40);
+  EXPECT_LT(err_mixture, 0.8 * err_single);
+  auto again = ParseStrangerNeutralModel(ToJson(*mixture), "round");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  const Landmarks68 x = Synthetic::Express(syn.Person(0.05, 0.05, 0), 0.08, 0, 0);
+  EXPECT_LT(Rms(mixture->PredictNeutral(x), again->PredictNeutral(x)), 1e-5);
+  std::string text = ToJson(*mixture);
+  const size_t at = text.find("\"weight\": ");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 10, "\"weight\": -");
+  auto bad = ParseStrangerNeutralModel(text, "m.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("m.json: categories[0].weight: must be finite and > 0"),
+            std::string::npos)
+      << bad.error().message;
+}
+
+// The neutral's uncertainty is the model's posterior: for faces drawn from
+// the model itself (mu + identity + expression + noise), the error of the
+// predicted neutral has the stated spread along the stated directions, and
+// it shrinks as more independent looks (n_eff) come in.
+TEST(StrangerNeutralModel, NeutralUncertaintyIsThePosteriorOfTheNeutral) {
+  Synthetic syn;
+  auto model = TrainStrangerNeutral(syn.Samples(80));
+  ASSERT_TRUE(model.ok());
+  // Every component (the default keeps 99% of the trace, at most 40).
+  const std::vector<ShapeComponent> u1 = model->NeutralUncertainty(1.0, 1.0, kShapeDims);
+  const std::vector<ShapeComponent> u9 = model->NeutralUncertainty(9.0, 1.0, kShapeDims);
+  ASSERT_FALSE(u1.empty());
+  for (size_t k = 1; k < u1.size(); ++k) EXPECT_LE(u1[k].variance, u1[k - 1].variance);
+  const auto trace = [](const std::vector<ShapeComponent>& u) {
+    double t = 0;
+    for (const ShapeComponent& c : u) t += c.variance;
+    return t;
+  };
+  double prior_trace = kShapeDims * model->identity.variance_floor;
+  for (const ShapeComponent& c : model->identity.components) prior_trace += c.variance;
+  EXPECT_LT(trace(u1), prior_trace);
+  EXPECT_LT(trace(u9), 0.8 * trace(u1));
+  // Faces drawn from the model's own Gaussians, one frame each.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> z(0.0, 1.0);
+  const auto draw = [&](const ShapeCovariance& c, std::vector<double>* v) {
+    for (const ShapeComponent& k : c.components) {
+      const double a = std::sqrt(k.variance) * z(rng);
+      for (int i = 0; i < kShapeDims; ++i) (*v)[i] += a * k.direction[i];
+    }
+    for (double& x : *v) x += std::sqrt(c.variance_floor) * z(rng);
+  };
+  const int n = 400;
+  double sq_total = 0, sq_top = 0;
+  for (int r = 0; r < n; ++r) {
+    std::vector<double> id(kShapeDims, 0.0), ex(kShapeDims, 0.0);
+    draw(model->identity, &id);
+    draw(model->expression, &ex);
+    Landmarks68 neutral = model->mean_hf, frame;
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      neutral[i] = {neutral[i].x + id[2 * i], neutral[i].y + id[2 * i + 1]};
+      frame[i] = {neutral[i].x + ex[2 * i] + model->noise_sd * z(rng),
+                  neutral[i].y + ex[2 * i + 1] + model->noise_sd * z(rng)};
+    }
+    const Landmarks68 p = model->PredictNeutral(frame);
+    double along = 0;
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      const double dx = p[i].x - neutral[i].x, dy = p[i].y - neutral[i].y;
+      sq_total += dx * dx + dy * dy;
+      along += dx * u1[0].direction[2 * i] + dy * u1[0].direction[2 * i + 1];
+    }
+    sq_top += along * along;
+  }
+  // 400 draws: the sample variance is within ~15% of the truth.
+  EXPECT_NEAR(sq_total / n / trace(u1), 1.0, 0.2);
+  EXPECT_NEAR(sq_top / n / u1[0].variance, 1.0, 0.25);
+}
+
+// The neutral's uncertainty carried to the PEPs: every PEP's confidence is
+// the inverse-variance weight r^2 / (r^2 + sd^2) of the one measured against
+// a known neutral; more looks at the person (n_eff) leave the PEPs surer.
+TEST(NeutralEstimator, NeutralUncertaintyWeighsThePeps) {
+  const StrangerNeutralModel& m = DefaultStrangerNeutralModel();
+  auto shared = std::make_shared<const StrangerNeutralModel>(m);
+  NeutralEstimator e = NeutralEstimator::Learned(shared);
+  Landmarks68 x = m.mean_hf;
+  for (int i : {48, 54}) x[i].y += 0.03;  // a slight smile
+  e.Observe(0.0, x, std::nullopt, std::nullopt, 0.9);
+  ASSERT_TRUE(e.Current().has_value());
+  NeutralFace known = *e.Current();
+  ASSERT_FALSE(known.uncertainty_hf.empty());
+  const PepFapTemplates& tpl = test::HandTemplates();
+  const Peps sd1 = NeutralPepSd(known, known.uncertainty_hf, tpl);
+  const Peps sd50 = NeutralPepSd(known, m.NeutralUncertainty(50.0), tpl);
+  double sum1 = 0, sum50 = 0;
+  for (int k = 0; k < kPepCount; ++k) {
+    const PepId id = PepAt(k);
+    EXPECT_TRUE(std::isfinite(sd1[id]) && sd1[id] >= 0) << Info(id).code;
+    sum1 += sd1[id];
+    sum50 += sd50[id];
+  }
+  std::printf("PEP sd from one frame's neutral (n_eff 1 / 50):");
+  for (int k = 0; k < kPepCount; ++k) std::printf(" %s %.2f/%.2f", std::string(Info(PepAt(k)).code).c_str(), sd1[PepAt(k)], sd50[PepAt(k)]);
+  std::printf("\n");
+  EXPECT_GT(sd1[PepId::k1_3L], 0.05);  // brow slant: people differ in it
+  EXPECT_LT(sum50, 0.7 * sum1);
+  // The frame measured against that neutral, with and without its uncertainty.
+  Landmarks68 px;
+  const HeadFrameTransform t{{320.0, 240.0}, 0.0, 80.0};
+  for (int i = 0; i < kLandmarkCount; ++i) px[i] = FromHeadFrame(t, x[i]);
+  const PepMeasurement with = MeasurePeps(px, known, tpl);
+  known.uncertainty_hf.clear();
+  const PepMeasurement without = MeasurePeps(px, known, tpl);
+  const double r = PepMeasureOptions{}.neutral_noise_reference_sd;
+  for (int k = 0; k < kPepCount; ++k) {
+    const PepId id = PepAt(k);
+    EXPECT_NEAR(with.raw[id], without.raw[id], 1e-12) << Info(id).code;
+    EXPECT_NEAR(with.observation.confidence[id],
+                without.observation.confidence[id] * r * r / (r * r + sd1[id] * sd1[id]), 1e-9)
+        << Info(id).code;
+  }
 }
 
 TEST(NeutralEstimator, LearnedStillIsTheSingleFramePrediction) {

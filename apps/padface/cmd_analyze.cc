@@ -203,7 +203,8 @@ std::string Settings(const AnalyzeOptions& o) {
                      o.pipeline.categories.pad_time_constant_s) +
          fmt::format("sequence {}\npasses {}\nstranger_model {}\ngain {}\n",
                      o.pipeline.sequence ? 1 : 0, o.two_pass ? 2 : 1, o.pipeline.stranger_model,
-                     o.gain);
+                     o.gain) +
+         fmt::format("neutral_noise_sd {}\n", o.pipeline.analyzer.measure.neutral_noise_reference_sd);
 }
 
 // The outputs of `input` that <stem>.done vouches for.

@@ -124,11 +124,13 @@ struct BuildOptions {
   // a model JSON, or "loso:SHAPES.csv" (a model trained per subject on the
   // shapes without that subject).
   std::string stranger;
+  double neutral_noise_sd = PepMeasureOptions{}.neutral_noise_reference_sd;  // --neutral-noise-sd
+  bool stranger_mixture = false;  // --stranger-mixture: loso models with the category mixture
 };
 
 // The estimator factory of --stranger (see BuildOptions).
 Expected<std::function<Expected<NeutralEstimator>(const std::string&)>> StrangerFactory(
-    const std::string& spec) {
+    const std::string& spec, bool mixture) {
   using Factory = std::function<Expected<NeutralEstimator>(const std::string&)>;
   if (spec == "default") {
     return Factory([](const std::string&) -> Expected<NeutralEstimator> {
@@ -148,7 +150,9 @@ Expected<std::function<Expected<NeutralEstimator>(const std::string&)>> Stranger
     if (!shapes) return Error{"--stranger: " + shapes.error().message};
     auto cache = std::make_shared<std::map<std::string, std::shared_ptr<const StrangerNeutralModel>>>();
     auto all = std::make_shared<std::vector<ShapeSample>>(std::move(*shapes));
-    return Factory([cache, all, path](const std::string& subject) -> Expected<NeutralEstimator> {
+    StrangerTrainOptions train;
+    train.category_mixture = mixture;
+    return Factory([cache, all, path, train](const std::string& subject) -> Expected<NeutralEstimator> {
       auto it = cache->find(subject);
       if (it == cache->end()) {
         std::vector<ShapeSample> kept;
@@ -158,7 +162,7 @@ Expected<std::function<Expected<NeutralEstimator>(const std::string&)>> Stranger
           return Error{"--stranger loso: subject " + subject + " is not in " + path +
                        " (nothing would be left out)"};
         }
-        auto m = TrainStrangerNeutral(kept);
+        auto m = TrainStrangerNeutral(kept, train);
         if (!m) return Error{"--stranger loso: without " + subject + ": " + m.error().message};
         it = cache->emplace(subject, std::make_shared<StrangerNeutralModel>(std::move(*m))).first;
       }
@@ -192,8 +196,9 @@ int RunBuild(const BuildOptions& o) {
   }
   DbBuildOptions options;
   options.labels.gain = o.label_gain;
+  options.measure.neutral_noise_reference_sd = o.neutral_noise_sd;
   if (!o.stranger.empty()) {
-    auto factory = StrangerFactory(o.stranger);
+    auto factory = StrangerFactory(o.stranger, o.stranger_mixture);
     if (!factory) {
       std::cerr << "padface db build: " << factory.error().message << "\n";
       return kExitFailure;
@@ -438,6 +443,14 @@ void AddDbCommand(CLI::App& app, int* rc) {
                     "neutral images): default (the shipped learned model), old (the per-coordinate "
                     "prior), MODEL.json, or loso:SHAPES.csv (a model per subject trained without "
                     "it, from 'padface neutral shapes')");
+  build->add_option("--neutral-noise-sd", b->neutral_noise_sd,
+                    "with --stranger: the PEP noise a predicted neutral's uncertainty is weighed "
+                    "against (0: ignore that uncertainty)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  build->add_flag("--stranger-mixture", b->stranger_mixture,
+                  "with --stranger loso:...: train each model with the category mixture "
+                  "expression prior ('padface neutral train --category-mixture')");
   AddModelOptions(build, &b->models);
   build->callback([b, rc, build] {
     if (b->jaffe.empty() == b->list.empty()) {

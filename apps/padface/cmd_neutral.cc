@@ -209,6 +209,10 @@ void AddNeutralCommand(CLI::App& app, int* rc) {
   train->add_option("--variance-kept", t->train.variance_kept, "share of variance in components")
       ->capture_default_str()
       ->check(CLI::Range(0.5, 1.0));
+  train->add_flag("--category-mixture,!--no-category-mixture", t->train.category_mixture,
+                  "also learn the expression prior as a mixture over the categories (the "
+                  "neutral then read with the expression conditioned on its category)")
+      ->capture_default_str();
   train->callback([t, rc] { *rc = RunTrain(*t); });
 }
 

@@ -101,6 +101,11 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
   sub->add_option("--stranger-model", options->stranger_model,
                   "learned stranger neutral model (default: the shipped "
                   "models/stranger_neutral.json; 'padface neutral train')");
+  sub->add_option("--neutral-noise-sd", options->analyzer.measure.neutral_noise_reference_sd,
+                  "the PEP noise a predicted (stranger) neutral's uncertainty is weighed against "
+                  "(0: ignore that uncertainty)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   sub->add_flag_callback(
       "--no-temporal", [options] { options->temporal = false; },
       "per-frame PAD, no temporal prior");

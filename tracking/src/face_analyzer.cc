@@ -19,11 +19,43 @@ FaceAnalyzer::FaceAnalyzer(AnalyzerOptions o, PepFapTemplates t, FaceTracker tra
     : o_(std::move(o)), templates_(std::move(t)), tracker_(std::move(tracker)),
       neutral_(std::move(n)), filter_(o_.filter_options) {}
 
+const NeutralFace& FaceAnalyzer::WithPepSd(const NeutralFace& n) {
+  if (n.pep_sd || n.uncertainty_hf.empty() || o_.measure.neutral_noise_reference_sd <= 0) return n;
+  const auto same = [&](const NeutralFace& m) {
+    if (m.yaw_rad != n.yaw_rad || m.pitch_rad != n.pitch_rad || m.confidence != n.confidence ||
+        m.uncertainty_hf.size() != n.uncertainty_hf.size() ||
+        m.pupils_hf.has_value() != n.pupils_hf.has_value()) {
+      return false;
+    }
+    for (size_t k = 0; k < m.uncertainty_hf.size(); ++k) {
+      if (m.uncertainty_hf[k].variance != n.uncertainty_hf[k].variance) return false;
+    }
+    if (n.pupils_hf && (m.pupils_hf->left.x != n.pupils_hf->left.x ||
+                        m.pupils_hf->left.y != n.pupils_hf->left.y ||
+                        m.pupils_hf->right.x != n.pupils_hf->right.x ||
+                        m.pupils_hf->right.y != n.pupils_hf->right.y)) {
+      return false;
+    }
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      if (m.landmarks_hf[i].x != n.landmarks_hf[i].x || m.landmarks_hf[i].y != n.landmarks_hf[i].y) {
+        return false;
+      }
+    }
+    return true;
+  };
+  if (!measured_neutral_ || !same(*measured_neutral_)) {
+    measured_neutral_ = n;
+    measured_neutral_->pep_sd = NeutralPepSd(n, n.uncertainty_hf, templates_, o_.measure);
+  }
+  return *measured_neutral_;
+}
+
 void FaceAnalyzer::Reset() {
   tracker_.Reset();
   filter_.Reset();
   neutral_.Reset();
   last_pose_.reset();
+  measured_neutral_.reset();
 }
 
 FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, bool is_still) {
@@ -72,7 +104,7 @@ FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, b
   extras.pupils_px = a.pupils_px;
   extras.pose = a.pose;
   extras.landmark_confidence = a.track.confidence;
-  PepObservation obs = MeasurePeps(l, *neutral, templates_, extras, o_.measure).observation;
+  PepObservation obs = MeasurePeps(l, WithPepSd(*neutral), templates_, extras, o_.measure).observation;
   if (o_.filter && !is_still) obs = filter_.Apply(t, obs);
   a.peps = obs;
   a.has_peps = true;

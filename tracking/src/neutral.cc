@@ -390,9 +390,11 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
 void NeutralEstimator::RebuildLearned() {
   if (samples_.empty()) return;
   Landmarks68 shape;
+  double n_eff = 1.0;
   calm_seconds_ = 0;
   if (samples_.size() == 1) {
     shape = model_->PredictNeutral(samples_[0], 1.0);
+    n_eff = 1.0;
   } else {
     // A first neutral from the median of every sample, as from one frame;
     // then the calm samples relative to it: the calm_fraction of least
@@ -414,9 +416,18 @@ void NeutralEstimator::RebuildLearned() {
       calm.push_back(samples_[order[k]]);
       calm_seconds_ += per_sample_s * std::exp(-energy[order[k]] / o_.calm_energy);
     }
-    shape = model_->PredictNeutral(MedianShape(calm), 1.0 + calm_seconds_ / o_.learned_time_constant_s);
+    n_eff = 1.0 + calm_seconds_ / o_.learned_time_constant_s;
+    shape = model_->PredictNeutral(MedianShape(calm), n_eff);
   }
   SetStrangerNeutral(shape);
+  if (current_ && o_.neutral_uncertainty) {
+    // The posterior depends on n_eff only: recomputed when it has moved.
+    if (!(std::abs(n_eff - uncertainty_n_eff_) <= 0.02 * n_eff)) {
+      uncertainty_ = model_->NeutralUncertainty(n_eff);
+      uncertainty_n_eff_ = n_eff;
+    }
+    current_->uncertainty_hf = uncertainty_;
+  }
 }
 
 void NeutralEstimator::RebuildStranger() {

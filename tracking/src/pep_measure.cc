@@ -432,6 +432,9 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
     yaw_n = y;
   }
   const double base = Clamp(extras.landmark_confidence, 0, 1) * Clamp(neutral.confidence, 0, 1);
+  const Peps neutral_sd = o.neutral_noise_reference_sd <= 0 ? Peps{}
+                          : neutral.pep_sd                ? *neutral.pep_sd
+                                                          : NeutralPepSd(neutral, neutral.uncertainty_hf, templates, o);
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     double obsv = 1.0;
@@ -456,10 +459,59 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
       conf = 0;
     }
     if (std::abs(raw) > 1.5) conf *= 0.5;
+    const double sdn = neutral_sd[id];
+    if (o.neutral_noise_reference_sd > 0 && sdn > 0 && std::isfinite(sdn)) {
+      const double r2 = o.neutral_noise_reference_sd * o.neutral_noise_reference_sd;
+      conf *= r2 / (r2 + sdn * sdn);
+    }
     m.observation.value[id] = Clamp(m.raw[id], -1, 1);
     m.observation.confidence[id] = Clamp(conf, 0, 1);
   }
   return m;
+}
+
+Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>& uncertainty_hf,
+                  const PepFapTemplates& templates, const PepMeasureOptions& options) {
+  Peps var{};
+  if (uncertainty_hf.empty()) return var;
+  // The neutral face as a frontal image (any similarity frame will do).
+  const HeadFrameTransform t{{500.0, 500.0}, 0.0, 100.0};
+  Landmarks68 px;
+  for (int i = 0; i < kLandmarkCount; ++i) px[i] = FromHeadFrame(t, neutral.landmarks_hf[i]);
+  PepMeasureOptions o = options;
+  o.neutral_noise_reference_sd = 0;
+  const auto shifted = [&](const ShapeComponent& c, double sign) -> std::optional<NeutralFace> {
+    NeutralFace n = neutral;
+    n.pep_sd = Peps{};
+    n.uncertainty_hf = {};
+    n.yaw_rad = n.pitch_rad = 0;
+    const double s = sign * std::sqrt(c.variance);
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      n.landmarks_hf[i].x += s * c.direction[2 * i];
+      n.landmarks_hf[i].y += s * c.direction[2 * i + 1];
+    }
+    auto fapu = FapuOfNeutral(n.landmarks_hf, n.pupils_hf);
+    if (!fapu) return std::nullopt;
+    n.fapu = *fapu;
+    return n;
+  };
+  for (const ShapeComponent& c : uncertainty_hf) {
+    if (static_cast<int>(c.direction.size()) != 2 * kLandmarkCount || !(c.variance > 0)) continue;
+    const auto plus = shifted(c, 1.0), minus = shifted(c, -1.0);
+    if (!plus || !minus) continue;
+    const Peps a = MeasurePeps(px, *plus, templates, {}, o).raw;
+    const Peps b = MeasurePeps(px, *minus, templates, {}, o).raw;
+    for (int k = 0; k < kPepCount; ++k) {
+      const PepId id = PepAt(k);
+      const double d = 0.5 * (a[id] - b[id]);
+      if (std::isfinite(d)) var[id] += d * d;
+    }
+  }
+  for (int k = 0; k < kPepCount; ++k) {
+    const PepId id = PepAt(k);
+    var[id] = std::sqrt(var[id]);
+  }
+  return var;
 }
 
 Landmarks68 DisplaceLandmarks(const Landmarks68& neutral_px, const NeutralFace& neutral,

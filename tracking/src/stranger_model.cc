@@ -87,11 +87,55 @@ double Round(double v, double q) { return std::round(v / q) * q; }
 Landmarks68 StrangerNeutralModel::PredictNeutral(const Landmarks68& xbar, double n_eff) const {
   PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff), "PredictNeutral: n_eff must be >= 1");
   const Mat cid = Dense(identity);
-  const Mat r = Dense(expression) / n_eff + noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
+  const Mat r = Dense(categories.empty() ? expression : within) / n_eff +
+                noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
   const Vec mu = Flatten(mean_hf);
-  const Vec d = Flatten(xbar) - mu;
-  const Vec w = (cid + r).ldlt().solve(d);
-  return Unflatten(mu + cid * w);
+  Vec d = Flatten(xbar) - mu;
+  const Eigen::LDLT<Mat> s(cid + r);
+  if (!categories.empty()) {
+    // Responsibilities of the categories (log-sum-exp), then the expected
+    // category mean is taken off before the identity part is read.
+    std::vector<double> logp;
+    std::vector<Vec> means;
+    for (const ExpressionCategory& c : categories) {
+      means.push_back(Eigen::Map<const Vec>(c.mean.data(), kShapeDims));
+      const Vec e = d - means.back();
+      logp.push_back(std::log(c.weight) - 0.5 * e.dot(s.solve(e)));
+    }
+    const double top = *std::max_element(logp.begin(), logp.end());
+    double sum = 0;
+    for (double& l : logp) sum += (l = std::exp(l - top));
+    Vec m = Vec::Zero(kShapeDims);
+    for (size_t k = 0; k < means.size(); ++k) m += logp[k] / sum * means[k];
+    d -= m;
+  }
+  return Unflatten(mu + cid * s.solve(d));
+}
+
+std::vector<ShapeComponent> StrangerNeutralModel::NeutralUncertainty(double n_eff, double kept,
+                                                                      int max_components) const {
+  PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff) && kept > 0 && kept <= 1 && max_components >= 1,
+                "NeutralUncertainty: n_eff >= 1, kept in (0, 1], max_components >= 1");
+  const Mat cid = Dense(identity);
+  const Mat r = Dense(categories.empty() ? expression : within) / n_eff +
+                noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
+  Mat post = cid - cid * (cid + r).ldlt().solve(cid);
+  post = 0.5 * (post + post.transpose());
+  Eigen::SelfAdjointEigenSolver<Mat> es(post);
+  const Vec ev = es.eigenvalues().cwiseMax(0.0);  // ascending
+  const double total = ev.sum();
+  std::vector<ShapeComponent> out;
+  double explained = 0;
+  for (int j = kShapeDims - 1; j >= 0 && static_cast<int>(out.size()) < max_components; --j) {
+    if (!(ev(j) > 0) || explained >= kept * total) break;
+    explained += ev(j);
+    ShapeComponent c;
+    c.variance = ev(j);
+    const Vec u = es.eigenvectors().col(j);
+    c.direction.assign(u.data(), u.data() + kShapeDims);
+    out.push_back(std::move(c));
+  }
+  return out;
 }
 
 double StrangerNeutralModel::ExpressionEnergy(const Landmarks68& shape,
@@ -191,6 +235,22 @@ Expected<StrangerNeutralModel> TrainStrangerNeutral(const std::vector<ShapeSampl
   const double floor = 1e-6;
   m.identity = Compress(cid, o.variance_kept, o.max_identity_components, floor);
   m.expression = Compress(cex, o.variance_kept, o.max_expression_components, floor);
+  if (o.category_mixture) {
+    // Per category its mean displacement; within: the spread about it,
+    // every expressive category weighted equally.
+    Mat cw = Mat::Zero(kShapeDims, kShapeDims);
+    for (const auto& [c, deltas] : by_category) {
+      Vec mean = Vec::Zero(kShapeDims);
+      for (const Vec& d : deltas) mean += d / static_cast<double>(deltas.size());
+      const double w = 1.0 / (static_cast<double>(by_category.size()) * static_cast<double>(deltas.size()));
+      for (const Vec& d : deltas) cw += w * (d - mean) * (d - mean).transpose();
+      m.categories.push_back({c, 1.0, std::vector<double>(mean.data(), mean.data() + kShapeDims)});
+    }
+    if (o.neutral_category_weight > 0) {
+      m.categories.push_back({"NEU", o.neutral_category_weight, std::vector<double>(kShapeDims, 0.0)});
+    }
+    m.within = Compress(cw, o.variance_kept, o.max_expression_components, floor);
+  }
   m.mean_hf = Unflatten(mu);
   for (const auto& [set, counts] : per_set) {
     m.sources.push_back(fmt::format("{}: {} persons with a neutral, {} expressive shapes", set,
@@ -223,16 +283,19 @@ std::string ToJson(const StrangerNeutralModel& m) {
   for (const Point2& p : m.mean_hf) mean.push_back({Round(p.x, 1e-6), Round(p.y, 1e-6)});
   j["mean"] = mean;
   j["noise_sd"] = Round(m.noise_sd, 1e-7);
-  const auto cov = [](const ShapeCovariance& c) {
+  const auto rounded = [](const std::vector<double>& v, double q) {
+    nlohmann::ordered_json a = nlohmann::ordered_json::array();
+    for (double x : v) a.push_back(Round(x, q));
+    return a;
+  };
+  const auto cov = [&](const ShapeCovariance& c) {
     nlohmann::ordered_json out;
     out["variance_floor"] = Round(c.variance_floor, 1e-9);
     nlohmann::ordered_json comps = nlohmann::ordered_json::array();
     for (const ShapeComponent& k : c.components) {
       nlohmann::ordered_json comp;
       comp["variance"] = Round(k.variance, 1e-9);
-      nlohmann::ordered_json dir = nlohmann::ordered_json::array();
-      for (double v : k.direction) dir.push_back(Round(v, 1e-6));
-      comp["direction"] = dir;
+      comp["direction"] = rounded(k.direction, 1e-6);
       comps.push_back(comp);
     }
     out["components"] = comps;
@@ -240,6 +303,18 @@ std::string ToJson(const StrangerNeutralModel& m) {
   };
   j["identity"] = cov(m.identity);
   j["expression"] = cov(m.expression);
+  if (!m.categories.empty()) {
+    nlohmann::ordered_json cats = nlohmann::ordered_json::array();
+    for (const ExpressionCategory& c : m.categories) {
+      nlohmann::ordered_json o;
+      o["name"] = c.name;
+      o["weight"] = Round(c.weight, 1e-9);
+      o["mean"] = rounded(c.mean, 1e-6);
+      cats.push_back(o);
+    }
+    j["categories"] = cats;
+    j["within"] = cov(m.within);
+  }
   return j.dump(1) + "\n";
 }
 
@@ -294,10 +369,40 @@ Expected<StrangerNeutralModel> ParseStrangerNeutralModel(const std::string& text
   auto noise = number(j["noise_sd"], "noise_sd", true);
   if (!noise) return noise.error();
   m.noise_sd = *noise;
-  for (const char* name : {"identity", "expression"}) {
+  const bool has_categories = j.contains("categories");
+  if (has_categories) {
+    if (!j["categories"].is_array() || j["categories"].empty()) {
+      return Error{origin + ": categories: expected a non-empty array"};
+    }
+    for (size_t k = 0; k < j["categories"].size(); ++k) {
+      const auto& c = j["categories"][k];
+      const std::string f = fmt::format("categories[{}]", k);
+      if (!c.is_object() || !c.contains("name") || !c["name"].is_string() || !c.contains("weight") ||
+          !c.contains("mean") || !c["mean"].is_array() || c["mean"].size() != kShapeDims) {
+        return Error{origin + ": " + f + ": expected {name, weight, mean: " +
+                     std::to_string(kShapeDims) + " numbers}"};
+      }
+      ExpressionCategory ec;
+      ec.name = c["name"].get<std::string>();
+      auto w = number(c["weight"], f + ".weight", true);
+      if (!w) return w.error();
+      ec.weight = *w;
+      for (const auto& v : c["mean"]) {
+        auto x = number(v, f + ".mean", false);
+        if (!x) return x.error();
+        ec.mean.push_back(*x);
+      }
+      m.categories.push_back(std::move(ec));
+    }
+  }
+  std::vector<const char*> covs = {"identity", "expression"};
+  if (has_categories) covs.push_back("within");
+  for (const char* name : covs) {
     if (!j.contains(name) || !j[name].is_object()) return Error{origin + ": " + name + ": expected an object"};
     const auto& c = j[name];
-    ShapeCovariance& out = std::string(name) == "identity" ? m.identity : m.expression;
+    ShapeCovariance& out = std::string(name) == "identity"     ? m.identity
+                           : std::string(name) == "expression" ? m.expression
+                                                               : m.within;
     if (!c.contains("variance_floor")) return Error{origin + ": " + name + ".variance_floor: missing"};
     auto fl = number(c["variance_floor"], std::string(name) + ".variance_floor", true);
     if (!fl) return fl.error();

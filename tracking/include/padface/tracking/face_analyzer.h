@@ -77,6 +77,10 @@ class FaceAnalyzer {
   NeutralEstimator neutral_;
   PepFilter filter_;
   std::optional<HeadPose> last_pose_;
+  // The current neutral with its PEP uncertainty (NeutralFace::pep_sd),
+  // computed once per neutral.
+  const NeutralFace& WithPepSd(const NeutralFace& neutral);
+  std::optional<NeutralFace> measured_neutral_;
 };
 
 }  // namespace padface

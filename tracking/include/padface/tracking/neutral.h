@@ -112,6 +112,11 @@ struct StrangerNeutralOptions {
   double calm_fraction = 1.0;
   double learned_time_constant_s = 0.25;
   double calm_energy = 0.5;  // expression energy (stranger_model.h) of a "calm" face
+  // Learned model only: the neutral carries the model's posterior
+  // uncertainty (NeutralFace::uncertainty_hf, StrangerNeutralModel::
+  // NeutralUncertainty at the current n_eff), so that the PEPs it leaves
+  // ambiguous count as noisy measurements (pep_measure.h).
+  bool neutral_uncertainty = true;
 };
 
 class NeutralEstimator {
@@ -164,6 +169,8 @@ class NeutralEstimator {
   std::vector<double> yaw_samples_, pitch_samples_;
   double interval_s_ = 0.1;
   double calm_seconds_ = 0;
+  std::vector<ShapeComponent> uncertainty_;  // at uncertainty_n_eff_
+  double uncertainty_n_eff_ = -1;
   double next_sample_t_ = -1e300;
   double first_t_ = 0, last_t_ = 0;
   bool has_t_ = false;

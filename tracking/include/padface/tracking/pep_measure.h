@@ -70,6 +70,7 @@
 #include "padface/core/peps.h"
 #include "padface/core/status.h"
 #include "padface/tracking/head_pose.h"
+#include "padface/tracking/stranger_model.h"
 
 namespace padface {
 
@@ -116,6 +117,17 @@ struct NeutralFace {
   // pose relative to it.
   double yaw_rad = 0.0;
   double pitch_rad = 0.0;
+  // How uncertain the neutral shape is (a predicted stranger neutral: the
+  // shape model's posterior, StrangerNeutralModel::NeutralUncertainty), as
+  // head-frame components; empty: known (given images, a calibration).
+  std::vector<ShapeComponent> uncertainty_hf;
+  // That uncertainty carried to the PEPs (NeutralPepSd): each PEP's standard
+  // deviation from not knowing the neutral. MeasurePeps treats it as
+  // measurement noise on top of the model's own (see
+  // PepMeasureOptions::neutral_noise_reference_sd); when unset it computes
+  // it from uncertainty_hf (80-odd measurements: callers measuring many
+  // frames against one neutral set it once, as FaceAnalyzer does).
+  std::optional<Peps> pep_sd;
 };
 
 // FAPU of a neutral face in head-frame units (reference 1.1): IRISD0 = mean
@@ -157,6 +169,12 @@ struct PepMeasureOptions {
   double jaw_shift_observability = 0.6;      // 4.2: the chin contour is noisy
   // Ridge (relative to the normal matrix's trace) for the least squares.
   double ridge = 1e-9;
+  // A PEP whose neutral is uncertain by sd_n (NeutralFace::pep_sd) has its
+  // confidence multiplied by r^2 / (r^2 + sd_n^2), r = this: the weight of a
+  // measurement whose noise variance grows from r^2 (the PAD model's typical
+  // residual spread, 0.17-0.40 on JAFFE, median 0.27) to r^2 + sd_n^2 (for a
+  // Gaussian loss, exactly the inverse-variance weight). 0: ignore pep_sd.
+  double neutral_noise_reference_sd = 0.27;
 };
 
 // Everything MeasurePeps derives, for diagnostics and the avatar checks.
@@ -184,6 +202,14 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
                            const PepFapTemplates& templates,
                            const PepMeasureExtras& extras = {},
                            const PepMeasureOptions& options = {});
+
+// The PEP standard deviations that `uncertainty_hf` (head-frame components of
+// the neutral's covariance) gives `neutral`: each component moves the
+// neutral by +-1 sd, the neutral face itself is measured against it, and the
+// per-PEP variances of the (raw, first-order) PEP changes add up. Gaze (the
+// pupils are not part of the shape) gets 0.
+Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>& uncertainty_hf,
+                  const PepFapTemplates& templates, const PepMeasureOptions& options = {});
 
 // The 2D forward model of the measurement (for synthetic ground truth and
 // tests): moves each FDP landmark of `neutral_px` by the in-plane FAPs of

@@ -47,11 +47,29 @@ struct ShapeCovariance {
   double variance_floor = 0;  // > 0
 };
 
+// One expression category of the mixture expression prior: its mean
+// displacement from the person's neutral (kShapeDims; the neutral category's
+// is zero) and its prior weight (> 0).
+struct ExpressionCategory {
+  std::string name;
+  double weight = 1.0;
+  std::vector<double> mean;
+};
+
 struct StrangerNeutralModel {
   std::string description;
   Landmarks68 mean_hf{};
   ShapeCovariance identity;
   ShapeCovariance expression;
+  // Optional: the expression prior as a mixture over categories (ANG, ...,
+  // NEU), e | k ~ N(m_k, C_w), with C_w the pooled within-category spread
+  // (`within`). When present, PredictNeutral conditions the expression part
+  // on the category: neutral = mu + C_id S^-1 (xbar - mu - sum_k r_k m_k),
+  // S = C_id + C_w / n_eff + s^2 I, r_k the posterior probability of category
+  // k given xbar (weight_k N(xbar - mu - m_k; 0, S)), and NeutralUncertainty
+  // uses C_w for C_ex. Empty: the single zero-mean Gaussian C_ex (above).
+  std::vector<ExpressionCategory> categories;
+  ShapeCovariance within;
   double noise_sd = 0;  // > 0, head-frame units
   // What it was learned from, e.g. {"london: 102 neutral, 102 expressive", ...}.
   std::vector<std::string> sources;
@@ -59,6 +77,16 @@ struct StrangerNeutralModel {
   // neutral = mu + C_id (C_id + C_ex / n_eff + s^2 I)^-1 (xbar - mu);
   // requires n_eff >= 1 (checked). See the file comment.
   Landmarks68 PredictNeutral(const Landmarks68& mean_shape_hf, double n_eff = 1.0) const;
+  // How uncertain that neutral is: the posterior covariance of mu + i given
+  // the frames, C_id - C_id (C_id + C_ex / n_eff + s^2 I)^-1 C_id (it does
+  // not depend on the shapes), as its principal components, largest first,
+  // until `kept` of its trace is explained (at most max_components).
+  // Identity-ambiguous directions (e.g. brow slant, mouth-corner height:
+  // people differ in them as much as expressions move them) keep most of
+  // their identity variance; rigid ones (eye corners, nose) almost none.
+  // Requires n_eff >= 1, kept in (0, 1], max_components >= 1 (checked).
+  std::vector<ShapeComponent> NeutralUncertainty(double n_eff = 1.0, double kept = 0.99,
+                                                 int max_components = 40) const;
   // The expression energy of `shape_hf` relative to `neutral_hf` (above).
   double ExpressionEnergy(const Landmarks68& shape_hf, const Landmarks68& neutral_hf) const;
   // The same for many shapes (one factorisation).
@@ -91,6 +119,8 @@ struct StrangerTrainOptions {
   // Weight of the neutral category in the expression prior relative to one
   // expressive category (1: a face is neutral as often as each expression).
   double neutral_category_weight = 1.0;
+  // Also learn the category mixture expression prior (categories, within).
+  bool category_mixture = false;
 };
 
 // Learns the model from `samples`: per person (set + subject) the mean of
