@@ -724,12 +724,14 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
   fdp_pair("3.3", lower_copy.at({i_e, je_c}));
   fdp_pair("3.7", i_e * C + je_out);
   fdp_pair("3.11", i_e * C + je_in);
-  // Brows: a quadratic curve inner (14, 17) - top (31, 24.5) - outer (52, 17.5).
+  // Brows: a quadratic curve inner (14, 14) - top (31, 21.5) - outer (52, 14.5),
+  // close over the eye as on a relaxed real face (higher brows read as a
+  // brow raise, i.e. surprise, at rest).
   auto brow_pt = [](double t) {
-    const Vector2d a(14, 17.5), b(30, 27.5), c(53, 16.5);  // control points
+    const Vector2d a(14, 14.5), b(30, 24.5), c(53, 13.5);  // control points
     return Vector2d((1 - t) * (1 - t) * a + 2 * (1 - t) * t * b + t * t * c);
   };
-  auto brow_thick = [](double t) { return 7.5 - 4.0 * t; };
+  auto brow_thick = [](double t) { return 9.0 - 4.5 * t; };
   {
     const Vector2d p1 = brow_pt(0.0), p3 = brow_pt(0.45), p5 = brow_pt(1.0);
     fdp_pair("4.1", nearest_front(p1.x() + 1.0, p1.y()));
@@ -867,11 +869,16 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
 
   // ---- Colours --------------------------------------------------------------
   {
-    const Vector4f skin = Srgb(226, 168, 136, 0.22f);
-    const Vector4f lip = Srgb(196, 96, 96, 0.55f);
-    const Vector4f brow = Srgb(74, 50, 36, 0.08f);
-    const Vector4f hair = Srgb(70, 46, 32, 0.12f);
-    const Vector4f lash = Srgb(36, 26, 24, 0.3f);
+    // Skin a mid tone (not washed out under the key light), lips clearly
+    // darker than the skin in grey, dark brows and lashes: the features must
+    // read in a small grey image, as on real faces.
+    const Vector4f skin = Srgb(206, 150, 122, 0.22f);
+    const Vector4f lip = Srgb(168, 72, 76, 0.55f);
+    const Vector4f brow = Srgb(46, 32, 26, 0.08f);
+    const Vector4f hair = Srgb(56, 38, 28, 0.12f);
+    const Vector4f lash = Srgb(20, 15, 14, 0.3f);
+    const Vector4f shadow = Srgb(150, 100, 84, 0.15f);
+    const double y_chin = P[F("2.1")].y();
     const Vector4f nostril = Srgb(92, 52, 44, 0.05f);
     const Vector4f blush = Srgb(236, 160, 146, 0.22f);
     for (int v = 0; v < nv; ++v) {
@@ -881,6 +888,17 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
       Vector4f c = skin;
       c = Mix(c, blush, 0.55 * Gauss2(ax, p.y(), 42, -30, 10, 8) * (p.z() > 0));
       c = Mix(c, Srgb(226, 170, 150, 0.2f), 0.5 * Gauss2(ax, p.y(), d.eye_x, 6, 11, 5) * (p.z() > 0));
+      // Soft occlusion where real faces are darker: the eye sockets, the
+      // sides of the nose, under the lower lip and the mouth corners.
+      if (p.z() > 0) {
+        c = Mix(c, shadow, 0.45 * Gauss2(ax, p.y(), d.eye_x - 3.0, 6.0, 15, 6) +
+                               0.30 * Gauss2(ax, p.y(), 12.0, -18.0, 4.5, 14) +
+                               0.35 * Gauss2(ax, p.y(), 0.0, d.y_mouth - 15.0, 16, 3.5) +
+                               0.25 * Gauss2(ax, p.y(), d.mouth_half_width + 4.0, d.y_mouth, 4.0, 5.0));
+      }
+      // The neck in the chin's shadow (no shadow maps: painted in), which
+      // also sets the jaw line off as on a lit real face.
+      c = Mix(c, Srgb(120, 80, 66, 0.1f), 0.7 * Smooth(y_chin + 4.0, y_chin - 14.0, p.y()));
       c = Mix(c, lip, lip_amount[v]);
       // Upper-lid crease: a soft darker arc above the upper lid.
       if (p.z() > 40 && p.y() > 3.0) {

@@ -98,8 +98,8 @@ vec3 shade(vec3 albedo, vec3 n, float spec, float shininess, float wrap) {
     lf = normalize(vec3(0.0, -0.2, 1.0));
   }
   vec3 lr = normalize(vec3(0.2, 0.5, -0.8));      // rim, behind
-  vec3 ck = vec3(1.00, 0.95, 0.88) * 1.55;
-  vec3 cf = vec3(0.70, 0.78, 0.95) * 0.55;
+  vec3 ck = vec3(1.00, 0.95, 0.88) * 1.25;
+  vec3 cf = vec3(0.70, 0.78, 0.95) * 0.40;
   vec3 cr = vec3(0.9, 0.9, 1.0) * 0.9;
   float dk = max(0.0, (dot(n, lk) + wrap) / (1.0 + wrap));
   float df = max(0.0, (dot(n, lf) + wrap) / (1.0 + wrap));
@@ -125,7 +125,7 @@ void main() {
     lin = shade(vColor.rgb * fold, n, spec * 0.35 * fold, mix(12.0, 40.0, spec), 0.35);
   } else if (uMode == 1) {
     vec3 a = normalize(vAux);
-    vec3 sclera = toLinear(vec3(0.96, 0.95, 0.93));
+    vec3 sclera = toLinear(vec3(0.82, 0.80, 0.78));
     float ang = acos(clamp(a.z, -1.0, 1.0));
     float iris_ang = acos(uIrisCos), pupil_ang = acos(uPupilCos);
     float phi = atan(a.y, a.x);
@@ -138,8 +138,8 @@ void main() {
     c = mix(c, sclera, smoothstep(iris_ang, iris_ang + 0.025, ang));
     c = mix(toLinear(vec3(0.02)), c, smoothstep(pupil_ang - 0.015, pupil_ang + 0.015, ang));
     // Sclera darker toward the eyeball's sides (shadowed by the lids).
-    c *= mix(0.55, 1.0, smoothstep(0.35, 0.95, a.z));
-    lin = shade(c, n, 1.6, 120.0, 0.1);
+    c *= mix(0.35, 1.0, smoothstep(0.55, 0.98, a.z));
+    lin = shade(c, n, 0.5, 400.0, 0.1);   // a small catch light, not a white patch
   } else if (uMode == 2) {
     float u = vAux.x, h = vAux.y;
     float t = (u + 1.0) * 6.0;   // 12 teeth

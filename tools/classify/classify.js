@@ -6,6 +6,8 @@
 // or "<file>\tnoface" when no face is found. Input: PNG files (convert other
 // formats first; scripts/classify-renders.sh does).
 // Usage: node classify.js IMAGE.png [...]
+// With CLASSIFY_CROPS=DIR it also writes, per image, the 64x64 grayscale crop
+// the emotion model is fed (DIR/<name>.crop.png), to see what it judges.
 'use strict';
 const fs = require('fs');
 const path = require('path');
@@ -43,6 +45,31 @@ function fileHandler(url) {
   };
 }
 
+// The emotion model's input: the face crop resized to 64x64, grey by the
+// same rgb weights human uses (src/gear/emotion.ts).
+function writeCrop(tensor, file) {
+  const size = 64;
+  // human's tensor belongs to its own bundled tfjs: copy it over.
+  const shape = tensor.shape.length === 3 ? [1, ...tensor.shape] : tensor.shape;
+  const data = tensor.dataSync();
+  tensor.dispose();
+  const t = tf.tidy(() => {
+    const r = tf.image.resizeBilinear(tf.tensor4d(data, shape), [size, size], false);
+    return tf.reshape(tf.sum(tf.mul(r, tf.tensor1d([0.2989, 0.587, 0.114])), 3), [size * size]);
+  });
+  const v = t.dataSync();
+  tf.dispose(t);
+  const scale = Math.max(...v) > 1.5 ? 1 : 255;
+  const png = new PNG({ width: size, height: size });
+  for (let i = 0; i < size * size; i++) {
+    const g = Math.max(0, Math.min(255, Math.round(v[i] * scale)));
+    png.data[4 * i] = png.data[4 * i + 1] = png.data[4 * i + 2] = g;
+    png.data[4 * i + 3] = 255;
+  }
+  const out = path.join(process.env.CLASSIFY_CROPS, path.basename(file).replace(/\.png$/, '') + '.crop.png');
+  fs.writeFileSync(out, PNG.sync.write(png));
+}
+
 async function main() {
   tf.io.registerLoadRouter(fileHandler);
   const files = process.argv.slice(2);
@@ -62,7 +89,7 @@ async function main() {
     gesture: { enabled: false }, segmentation: { enabled: false },
     face: {
       enabled: true,
-      detector: { rotation: false, maxDetected: 1, minConfidence: 0.2, skipFrames: 0, skipTime: 0 },
+      detector: { return: !!process.env.CLASSIFY_CROPS, rotation: false, maxDetected: 1, minConfidence: 0.2, skipFrames: 0, skipTime: 0 },
       mesh: { enabled: true, skipFrames: 0, skipTime: 0 }, iris: { enabled: false }, description: { enabled: false },
       antispoof: { enabled: false }, liveness: { enabled: false },
       emotion: { enabled: true, minConfidence: 0.0, skipFrames: 0, skipTime: 0 },
@@ -87,6 +114,7 @@ async function main() {
     const res = await human.detect(t);
     tf.dispose(t);
     const face = res.face && res.face[0];
+    if (process.env.CLASSIFY_CROPS && face && face.tensor) writeCrop(face.tensor, f);
     if (!face || !face.emotion || face.emotion.length === 0) {
       console.log(`${f}\tnoface`);
       continue;

@@ -28,7 +28,7 @@ struct RenderOptions {
   int samples = 4;  // MSAA samples (clamped to what the driver offers; 1 = off)
   Eigen::Vector3f background_top{0.78f, 0.82f, 0.87f};     // sRGB, vertical gradient
   Eigen::Vector3f background_bottom{0.52f, 0.57f, 0.64f};  // sRGB
-  Eigen::Vector3f iris_colour{0.30f, 0.45f, 0.62f};         // sRGB
+  Eigen::Vector3f iris_colour{0.33f, 0.22f, 0.14f};         // sRGB (dark brown)
   // false: studio lights (warm key from the upper left, cool fill from the
   // right); true: left/right symmetric lights (for symmetry tests).
   bool symmetric_lights = false;
