@@ -288,6 +288,36 @@ TEST(AvatarExpression, RestingFaceLowersTheUpperLidsOverTheIris) {
   }
 }
 
+// The lip press of the '\ /' brow (AU23/24) and the jaw drop are
+// antagonists: with the jaw dropped (surprise) the slant adds no press, the
+// lips stay open and relaxed; with the jaw about closed (anger) it presses.
+TEST(AvatarExpression, ADroppedJawRelaxesTheLipPressOfTheBrowSlant) {
+  const Avatar& a = TheAvatar();
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  // The mouth's height, outer lip midpoints 8.1 - 8.2 in mm (the inner lips
+  // of a closed mouth touch whether pressed or not).
+  auto gap = [&](double slant, double jaw) {
+    Peps p;
+    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+    p[PepId::k4_1] = p[PepId::k3_1] = jaw;
+    AvatarFrame f = a.NeutralFrame();
+    a.Deform(AvatarFaps(t, p), &f);
+    return a.FdpPosition(f, "8.1")->y() - a.FdpPosition(f, "8.2")->y();
+  };
+  const float rest = gap(0, 0);
+  // The slant alone presses the lips (at the anger PAD 1.3 is about -0.2).
+  EXPECT_LT(gap(-0.25, 0), rest - 1.0f);
+  // With the jaw as little open as at the anger PAD (4.1, 3.1 ~0.18) too.
+  EXPECT_LT(gap(-0.25, 0.18), gap(0, 0.18) - 1.0f);
+  // With the jaw dropped as at the surprise PAD (~0.6) the slant changes the
+  // opening by less than 0.1 mm: open relaxed lips, not pursed.
+  const float open = gap(0, 0.6), open_slant = gap(-0.25, 0.6);
+  EXPECT_GT(open, rest + 5.0f);
+  EXPECT_NEAR(open_slant, open, 0.1f);
+  std::printf("[ measured ] mouth height rest %.2f, slant %.2f, jaw 0.6 %.2f, jaw 0.6 + slant %.2f mm\n", rest,
+              gap(-0.25, 0), open, open_slant);
+}
+
 TEST(AvatarExpression, WrinklesFollowTheirFaps) {
   const Fapu& u = TheAvatar().fapu();
   const auto none = WrinkleDepths(Faps{}, u);

@@ -898,7 +898,10 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
       }
       // The neck in the chin's shadow (no shadow maps: painted in), which
       // also sets the jaw line off as on a lit real face.
-      c = Mix(c, Srgb(120, 80, 66, 0.1f), 0.7 * Smooth(y_chin + 4.0, y_chin - 14.0, p.y()));
+      // Soft and graded (a hard step read as a collar band): darkest just
+      // under the jaw, easing off down the neck.
+      c = Mix(c, Srgb(150, 100, 84, 0.15f), 0.42 * Smooth(y_chin + 2.0, y_chin - 22.0, p.y()) *
+                                                (1.0 - 0.35 * Smooth(y_chin - 30.0, y_chin - 80.0, p.y())));
       c = Mix(c, lip, lip_amount[v]);
       // Upper-lid crease: a soft darker arc above the upper lid.
       if (p.z() > 40 && p.y() > 3.0) {

@@ -87,9 +87,42 @@ Status ApplyGain(const std::string& text, PepFapTemplates* templates) {
   return Status::Ok();
 }
 
+namespace {
+// The lip press and the jaw drop are antagonists (a real face cannot press
+// its lips with the jaw dropped): AvatarFaps scales the secondary FAPs that
+// close or narrow the mouth (upper lip down, lower lip up, corners in) by
+// PressYieldToJaw(F3), F3 the jaw opening of all the other FAPs: 1 up to
+// kPressFullBelowJaw, falling smoothly to 0 at kPressGoneAboveJaw (MNS; with
+// the shipped gain 2.0 profile the anger PAD opens the jaw ~200, surprise
+// ~690). models/README.md "secondary FAPs".
+constexpr double kPressFullBelowJaw = 250.0;
+constexpr double kPressGoneAboveJaw = 550.0;
+
+double PressYieldToJaw(double open_jaw) {
+  const double t = std::clamp((open_jaw - kPressFullBelowJaw) / (kPressGoneAboveJaw - kPressFullBelowJaw),
+                              0.0, 1.0);
+  return 1.0 - t * t * (3.0 - 2.0 * t);  // smoothstep down from 1 to 0
+}
+
+// A secondary FAP value that closes or narrows the mouth: the upper lip
+// down (F4, F8, F9, F51, F55, F56 > 0), the lower lip up (F5, F10, F11, F52,
+// F57, F58 > 0) or a corner drawn in (F6, F7, F53, F54 < 0).
+bool ClosesTheMouth(const FapValue& f) {
+  switch (f.fap) {
+    case 4: case 8: case 9: case 51: case 55: case 56:
+    case 5: case 10: case 11: case 52: case 57: case 58:
+      return f.value > 0;
+    case 6: case 7: case 53: case 54:
+      return f.value < 0;
+    default:
+      return false;
+  }
+}
+}  // namespace
+
 Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const ExpressionGain& gain,
                 bool secondary) {
-  Faps faps;
+  Faps faps, closing;
   for (const FapValue& r : templates.avatar.rest) faps[r.fap] += r.value;
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
@@ -100,8 +133,12 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     AddPep(t, g * pep, &faps);
     if (!secondary) continue;
     const auto& sec = pep > 0 ? t.secondary_positive : t.secondary_negative;
-    for (const FapValue& f : sec) faps[f.fap] += g * std::abs(pep) * f.value;
+    for (const FapValue& f : sec) (ClosesTheMouth(f) ? closing : faps)[f.fap] += g * std::abs(pep) * f.value;
   }
+  // The lip press / narrowing and the jaw drop are antagonists: the closing
+  // secondaries fade out as the jaw opens (F3 of everything else).
+  const double keep = PressYieldToJaw(faps[3]);
+  for (int n = 1; n <= kFapCount; ++n) faps[n] += keep * closing[n];
   return faps;
 }
 
