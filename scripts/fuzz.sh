@@ -5,13 +5,13 @@
 # at the end, and crashes (crash-* files kept in build-fuzz/artifacts/).
 # Outside CI: CTest runs the same targets briefly without libFuzzer.
 # Usage: scripts/fuzz.sh [SECONDS_PER_TARGET (default 60)] [TARGET ...]
-#   TARGET: model_files neutral_prior sidecar csv fap cli_values frame_source
+#   TARGET: model_files neutral_prior sidecar csv fap cli_values regression frame_source
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECS="${1:-60}"
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(model_files neutral_prior sidecar csv fap cli_values frame_source)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(model_files neutral_prior sidecar csv fap cli_values regression frame_source)
 B=build-fuzz
 command -v clang++ >/dev/null || { echo "fuzz.sh: needs clang (scripts/install-deps.sh)"; exit 1; }
 if [ ! -f "$B/build.ninja" ]; then

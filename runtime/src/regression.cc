@@ -225,10 +225,17 @@ Expected<std::vector<RegressionClip>> LoadManifest(const std::string& path,
                                                    std::vector<std::string>* missing_data) {
   auto text = ReadFile(path);
   if (!text) return text.error();
+  return ParseManifest(*text, path, data_root, missing_data);
+}
+
+Expected<std::vector<RegressionClip>> ParseManifest(const std::string& text,
+                                                    const std::string& path,
+                                                    const std::string& data_root,
+                                                    std::vector<std::string>* missing_data) {
   nlohmann::json j;
-  if (Status st = CheckJsonNesting(*text, kMaxJsonNesting, path); !st) return st.error();
+  if (Status st = CheckJsonNesting(text, kMaxJsonNesting, path); !st) return st.error();
   try {
-    j = nlohmann::json::parse(*text);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {  // syntax, and numbers beyond a double
     return Error{path + ": not valid JSON: " + e.what()};
   }

@@ -85,6 +85,12 @@ struct RegressionClip {
 Expected<std::vector<RegressionClip>> LoadManifest(const std::string& path,
                                                    const std::string& data_root,
                                                    std::vector<std::string>* missing_data);
+// The same from the manifest's text; `path` names it in errors and anchors
+// its relative paths.
+Expected<std::vector<RegressionClip>> ParseManifest(const std::string& text,
+                                                    const std::string& path,
+                                                    const std::string& data_root,
+                                                    std::vector<std::string>* missing_data);
 // $PADFACE_DATA, else ../shared/data beside the checkout holding the manifest.
 std::string DefaultDataRoot(const std::string& manifest);
 
