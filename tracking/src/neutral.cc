@@ -8,33 +8,15 @@
 
 #include "padface/core/io.h"
 #include "padface_tracking_embedded.h"
+#include "median.h"
 
 namespace padface {
 namespace {
 
+using tracking_internal::MedianInPlace;
+using tracking_internal::MedianShape;
+
 constexpr int kPriorSchemaVersion = 1;
-
-double MedianInPlace(std::vector<double>& v) {
-  const size_t n = v.size();
-  std::nth_element(v.begin(), v.begin() + n / 2, v.end());
-  double hi = v[n / 2];
-  if (n % 2) return hi;
-  const double lo = *std::max_element(v.begin(), v.begin() + n / 2);
-  return 0.5 * (lo + hi);
-}
-
-Landmarks68 MedianShape(const std::vector<Landmarks68>& shapes) {
-  Landmarks68 median;
-  std::vector<double> xs(shapes.size()), ys(shapes.size());
-  for (int i = 0; i < kLandmarkCount; ++i) {
-    for (size_t k = 0; k < shapes.size(); ++k) {
-      xs[k] = shapes[k][i].x;
-      ys[k] = shapes[k][i].y;
-    }
-    median[i] = {MedianInPlace(xs), MedianInPlace(ys)};
-  }
-  return median;
-}
 
 }  // namespace
 

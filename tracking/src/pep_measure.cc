@@ -7,6 +7,8 @@
 
 #include <Eigen/Dense>
 
+#include "median.h"
+
 namespace padface {
 namespace {
 
@@ -146,11 +148,8 @@ double LidOpening(const Landmarks68& hf, bool left) {
   return up.y - lo.y;
 }
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using tracking_internal::Median;
+using tracking_internal::MedianShape;
 
 }  // namespace
 
@@ -229,14 +228,7 @@ Expected<NeutralFace> MakeNeutralFace(const std::vector<Landmarks68>& shapes,
                                       const std::vector<PupilPair>& pupils, double confidence) {
   if (shapes.empty()) return Error{"no neutral face shapes given"};
   NeutralFace n;
-  std::vector<double> xs(shapes.size()), ys(shapes.size());
-  for (int i = 0; i < kLandmarkCount; ++i) {
-    for (size_t k = 0; k < shapes.size(); ++k) {
-      xs[k] = shapes[k][i].x;
-      ys[k] = shapes[k][i].y;
-    }
-    n.landmarks_hf[i] = {Median(xs), Median(ys)};
-  }
+  n.landmarks_hf = MedianShape(shapes);
   std::vector<PupilPair> good;
   for (const PupilPair& p : pupils) {
     if (p.left_confidence > 0.2 && p.right_confidence > 0.2) good.push_back(p);
