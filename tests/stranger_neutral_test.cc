@@ -74,7 +74,9 @@ double Rms(const Landmarks68& a, const Landmarks68& b) {
 
 TEST(StrangerNeutralModel, SeparatesIdentityFromExpression) {
   Synthetic syn;
-  auto model = TrainStrangerNeutral(syn.Samples(80));
+  StrangerTrainOptions o;
+  o.min_noise_sd = 0.001;  // below the data's: measured
+  auto model = TrainStrangerNeutral(syn.Samples(80), o);
   ASSERT_TRUE(model.ok()) << model.error().message;
   EXPECT_GE(model->identity.components.size(), 3u);
   EXPECT_GE(model->expression.components.size(), 3u);
@@ -100,6 +102,36 @@ TEST(StrangerNeutralModel, SeparatesIdentityFromExpression) {
   const double e_smile = model->ExpressionEnergy(Synthetic::Express(person, 0.09, 0, 0), calm);
   EXPECT_LT(e_calm, 0.2 * e_smile);
   EXPECT_LT(e_calm, 0.3);
+}
+
+// The noise floor (StrangerTrainOptions::min_noise_sd): the repeated
+// neutrals of the training set spread by 0.005 here, but new faces come with
+// a landmark error of 0.02 (another camera and detector run). The default
+// floor (0.02) is what the model then states, and it reads those faces'
+// neutrals closer than a model that believes its training spread (the error
+// taken for identity and expression otherwise).
+TEST(StrangerNeutralModel, NoiseFloorCoversTheDetectorErrorOfNewFaces) {
+  Synthetic syn;
+  const std::vector<ShapeSample> samples = syn.Samples(80);
+  auto floored = TrainStrangerNeutral(samples);
+  StrangerTrainOptions o;
+  o.min_noise_sd = 0.001;
+  auto measured = TrainStrangerNeutral(samples, o);
+  ASSERT_TRUE(floored.ok() && measured.ok());
+  EXPECT_NEAR(floored->noise_sd, StrangerTrainOptions{}.min_noise_sd, 1e-7);
+  EXPECT_NEAR(StrangerTrainOptions{}.min_noise_sd, 0.02, 1e-12);
+  EXPECT_LT(measured->noise_sd, 0.0065);
+  double err_floored = 0, err_measured = 0;
+  for (int k = 0; k < 200; ++k) {
+    const Landmarks68 person = syn.Person(syn.N(0.08), syn.N(0.08), syn.N(0.05), syn.N(0.02));
+    const Landmarks68 frame =
+        syn.Noisy(Synthetic::Express(person, k % 2 ? 0.08 + syn.N(0.02) : 0, k % 3 ? 0 : 0.1, 0), 0.02);
+    err_floored += Rms(floored->PredictNeutral(frame), person);
+    err_measured += Rms(measured->PredictNeutral(frame), person);
+  }
+  std::printf("neutral RMS error over 200 new faces: floor 0.02 %.4f, measured noise %.4f\n",
+              err_floored / 200, err_measured / 200);
+  EXPECT_LT(err_floored, 0.9 * err_measured);
 }
 
 TEST(StrangerNeutralModel, FileRoundTripAndBadFiles) {
@@ -197,7 +229,12 @@ TEST(StrangerNeutralModel, CategoryMixtureReadsTheNeutralOfSetExpressions) {
 // it shrinks as more independent looks (n_eff) come in.
 TEST(StrangerNeutralModel, NeutralUncertaintyIsThePosteriorOfTheNeutral) {
   Synthetic syn;
-  auto model = TrainStrangerNeutral(syn.Samples(80));
+  // The measured noise (0.005), not the default floor (0.02, which does not
+  // average over frames and would swamp the synthetic identities' n_eff
+  // dependence).
+  StrangerTrainOptions o;
+  o.min_noise_sd = 0.001;
+  auto model = TrainStrangerNeutral(syn.Samples(80), o);
   ASSERT_TRUE(model.ok());
   // Every component (the default keeps 99% of the trace, at most 40).
   const std::vector<ShapeComponent> u1 = model->NeutralUncertainty(1.0, 1.0, kShapeDims);

@@ -13,7 +13,8 @@
 //                    neutral, learned from expressive-minus-neutral pairs
 //                    (zero-mean: a face may be neutral or any expression);
 //   n ~ N(0, s^2 I)  landmark noise (the spread of one person's neutral
-//                    photos around their mean).
+//                    photos around their mean, floored at the detector's
+//                    error on a new face: StrangerTrainOptions).
 // C_id and C_ex are stored as principal components (136-vectors with their
 // variances) plus an isotropic remainder. The person's neutral given the
 // mean xbar of frames carrying n_eff independent expressions is the
@@ -113,9 +114,16 @@ struct StrangerTrainOptions {
   double variance_kept = 0.98;
   int max_identity_components = 30;
   int max_expression_components = 24;
-  // Lower bound of the landmark noise (head-frame units), used when the
-  // data has too few repeated neutrals to measure it.
-  double min_noise_sd = 0.006;
+  // Lower bound of the landmark noise (head-frame units). The repeated
+  // neutrals measure only how one person's photos of one session spread
+  // (0.0083 on London + Canada); a new face from another camera, resolution
+  // and detector run is off the model by more (dlib's landmarks on a
+  // 360-line video, low-resolution photos, a shape the linear model does not
+  // span), and a noise too small makes the prediction take that error for
+  // identity or expression. 0.02 (about 1 px at 50 px between the eye
+  // centres) from the no-neutral figures of README "Unseen faces", third
+  // round (sweep 0.0083-0.025 on JAFFE, London and CREMA-D).
+  double min_noise_sd = 0.02;
   // Weight of the neutral category in the expression prior relative to one
   // expressive category (1: a face is neutral as often as each expression).
   double neutral_category_weight = 1.0;
