@@ -241,10 +241,11 @@ foreach(_i RANGE ${_last})
     LABELS regression SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
 
-# The runtime in-process: the frame pipeline through its sinks on a clip, and
-# the regression comparator's gtest front end (every manifest clip replayed
+# The runtime in-process: the frame pipeline through its sinks on a clip, the
+# puppeteer engine with a fake source and test sinks (no GL), the batch
+# runner with a stand-in work function, and the regression comparator's gtest front end (every manifest clip replayed
 # in-process against its golden; label regression with the CLI's).
-add_executable(padface_runtime_tests runtime_test.cc)
+add_executable(padface_runtime_tests runtime_test.cc puppeteer_test.cc batch_test.cc)
 target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test_support)
 gtest_discover_tests(padface_runtime_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS runtime)

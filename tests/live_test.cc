@@ -16,14 +16,16 @@
 
 #include "live_session.h"
 #include "live_view.h"
-#include "mailbox.h"
 #include "padface/capture/frame_source.h"
 #include "padface/capture/recording_writer.h"
+#include "padface/runtime/mailbox.h"
 #include "padface/synth/forward.h"
 #include "test_support.h"
 
 namespace padface::app {
 namespace {
+
+using runtime::Mailbox;
 
 namespace fs = std::filesystem;
 using padface::test::RunCommand;

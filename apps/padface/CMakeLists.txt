@@ -45,10 +45,10 @@ target_include_directories(padface PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated
 target_link_libraries(padface PRIVATE
   padface_core padface_synth CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
-# padface_live: the live loop (window, threads, panels, recording) over the
-# runtime's pipeline, shared by the padface binary, its tests and bench_live.
+# padface_live: `live`'s GL sinks (the window: keys, avatar, panels; the
+# no-display side-by-side video) over the runtime's puppeteer engine, shared
+# by the padface binary, its tests and bench_live.
 add_library(padface_live STATIC
-  live_capture.cc
   live_loop.cc
   live_session.cc
   live_view.cc

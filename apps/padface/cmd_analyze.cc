@@ -40,6 +40,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "padface/runtime/batch.h"
 #include "padface/runtime/frame_sink.h"
 #include "pipeline_flags.h"
 #include "live_view.h"
@@ -78,20 +79,9 @@ struct AnalyzeOptions {
   ModelPaths models;
 };
 
-struct FileSummary {
-  std::string input, csv, html;
-  int frames = 0, tracked = 0;
-  Pad mean{};
-  std::string error;
-  bool interrupted = false;
-  bool skipped = false;  // already done in an earlier run
-  bool not_started = false;  // an interrupt came before this input began
-};
-
 std::filesystem::path OutPath(const AnalyzeOptions& o, const std::string& input,
                               const std::string& suffix) {
-  return std::filesystem::path(o.output_dir) /
-         (std::filesystem::path(input).stem().string() + suffix);
+  return runtime::BatchOutputPath(o.output_dir, input, suffix);
 }
 
 // The avatar, built once; rendering is serialised (one EGL context at a time).
@@ -216,33 +206,6 @@ std::vector<std::string> DoneOutputs(const AnalyzeOptions& o, const std::string&
   if (o.report) out.push_back(OutPath(o, input, ".html").string());
   if (!o.resynth.empty()) out.push_back(o.resynth);
   return out;
-}
-
-// What <stem>.done records: the settings' digest, the input's and each
-// output's, so a resume never trusts a stale or foreign result (another
-// input with the same stem, changed settings, an output rewritten or cut
-// short by another run). Fails when a file cannot be read.
-Expected<std::string> DoneRecord(const AnalyzeOptions& o, const std::string& input) {
-  auto in = FileDigest(input);
-  if (!in) return in.error();
-  std::string r = fmt::format("settings {}\ninput {}\n", DigestHex(Settings(o)), *in);
-  for (const std::string& out : DoneOutputs(o, input)) {
-    auto d = FileDigest(out);
-    if (!d) return d.error();
-    r += fmt::format("output {} {}\n", std::filesystem::path(out).filename().string(), *d);
-  }
-  return r;
-}
-
-// True when an earlier run with the same settings finished this very input
-// and every output asked for now is the one it wrote (digests in <stem>.done).
-bool AlreadyDone(const AnalyzeOptions& o, const std::string& input) {
-  auto done = ReadFile(OutPath(o, input, ".done").string());
-  if (!done || done->find(Settings(o)) == std::string::npos) return false;
-  std::error_code ec;
-  if (std::filesystem::is_directory(input, ec)) return false;  // an image folder: no digest
-  auto now = DoneRecord(o, input);
-  return now && done->find(*now) != std::string::npos;
 }
 
 // The report's keyframe images and page for one input.
@@ -393,20 +356,11 @@ class ReportSink : public runtime::FrameSink {
   KeyframeSampler sampler_;
 };
 
-FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
-                       const PepFapTemplates& templates, const PadPepModel& model,
-                       AvatarRendering* rendering, std::mutex* log) {
-  FileSummary s;
-  s.input = input;
+runtime::BatchResult AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
+                                const PepFapTemplates& templates, const PadPepModel& model,
+                                AvatarRendering* rendering, std::mutex* log) {
+  runtime::BatchResult s;
   const std::string stem = std::filesystem::path(input).stem().string();
-  s.csv = OutPath(o, input, ".pad.csv").string();
-  if (o.report) s.html = OutPath(o, input, ".html").string();
-  if (!o.force && AlreadyDone(o, input)) {
-    s.skipped = true;
-    return s;
-  }
-  std::error_code rm_ec;
-  std::filesystem::remove(OutPath(o, input, ".done"), rm_ec);
   for (const std::string& out : DoneOutputs(o, input)) {
     if (Status st = CheckOutputNotInput(out, "-o", o.inputs); !st) {
       s.error = st.error().message;
@@ -445,7 +399,7 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
   }
   // The outputs, one sink each; rows are flushed as they go, so an
   // interruption keeps what was computed.
-  auto csv = runtime::CsvSink::Open(s.csv);
+  auto csv = runtime::CsvSink::Open(OutPath(o, input, ".pad.csv").string());
   if (!csv) {
     s.error = csv.error().message;
     return s;
@@ -500,74 +454,15 @@ FileSummary AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
   s.mean = run.mean_pad;
   s.interrupted = run.stopped;
   if (run.error) s.error = run.error->message;
-  if (!s.error.empty() || s.interrupted) return s;
-  if (s.frames == 0) {
-    s.error = "no frames";
-    return s;
-  }
-  std::string digests;
-  if (!std::filesystem::is_directory(input, rm_ec)) {
-    auto record = DoneRecord(o, input);
-    if (!record) {
-      s.error = record.error().message;
-      return s;
-    }
-    digests = *record;
-  }
-  if (Status st = WriteFileAtomic(
-          OutPath(o, input, ".done").string(),
-          fmt::format("frames {}\ntracked {}\n{}{}", s.frames, s.tracked, Settings(o), digests));
-      !st) {
-    s.error = st.error().message;
-  }
   return s;
-}
-
-// Folders holding video files expand to those files (sorted by name); other
-// inputs stay as they are (a folder of images is one image sequence).
-std::vector<std::string> ExpandInputs(const std::vector<std::string>& inputs) {
-  static const std::vector<std::string> kVideo = {".mp4",  ".avi", ".mov", ".mkv",  ".flv",
-                                                  ".webm", ".m4v", ".mpg", ".mpeg", ".wmv"};
-  std::vector<std::string> out;
-  for (const std::string& in : inputs) {
-    std::error_code ec;
-    if (!std::filesystem::is_directory(in, ec)) {
-      out.push_back(in);
-      continue;
-    }
-    std::vector<std::string> videos;
-    for (const auto& entry : std::filesystem::directory_iterator(in, ec)) {
-      if (!entry.is_regular_file(ec)) continue;
-      std::string ext = entry.path().extension().string();
-      std::transform(ext.begin(), ext.end(), ext.begin(),
-                     [](unsigned char c) { return std::tolower(c); });
-      if (std::find(kVideo.begin(), kVideo.end(), ext) != kVideo.end())
-        videos.push_back(entry.path().string());
-    }
-    std::sort(videos.begin(), videos.end());
-    if (videos.empty()) {
-      out.push_back(in);
-    } else {
-      out.insert(out.end(), videos.begin(), videos.end());
-    }
-  }
-  return out;
 }
 
 int RunAnalyze(const AnalyzeOptions& options) {
   AnalyzeOptions o = options;
-  o.inputs = ExpandInputs(options.inputs);
-  {
-    // Outputs are named by stem: two inputs with one stem would overwrite each other.
-    std::vector<std::string> stems;
-    for (const std::string& in : o.inputs)
-      stems.push_back(std::filesystem::path(in).stem().string());
-    std::sort(stems.begin(), stems.end());
-    if (auto dup = std::adjacent_find(stems.begin(), stems.end()); dup != stems.end()) {
-      std::cerr << "padface analyze: two inputs named '" << *dup
-                << "': their outputs would collide; analyse them into different -o folders\n";
-      return kExitUsage;
-    }
+  o.inputs = runtime::ExpandInputs(options.inputs);
+  if (Status st = runtime::CheckDistinctStems(o.inputs); !st) {
+    std::cerr << "padface analyze: " << st.error().message << "\n";
+    return kExitUsage;
   }
   if (Status st = CheckOutputNotInput(o.resynth, "--resynth", o.inputs); !st) {
     std::cerr << "padface analyze: " << st.error().message << "\n";
@@ -598,80 +493,61 @@ int RunAnalyze(const AnalyzeOptions& options) {
     std::cerr << "padface analyze: " << g.error().message << "\n";
     return kExitUsage;
   }
-  std::error_code ec;
-  std::filesystem::create_directories(o.output_dir, ec);
-  if (ec) {
-    std::cerr << "padface analyze: " << o.output_dir << ": " << ec.message() << "\n";
-    return kExitFailure;
-  }
-  // Two runs into one folder would interleave their rows: the second refuses.
-  auto folder_lock = OutputLock::Acquire(o.output_dir, false);
-  if (!folder_lock) {
-    std::cerr << "padface analyze: " << folder_lock.error().message << "\n";
-    return kExitFailure;
-  }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  // More threads than inputs would only idle.
-  const int jobs = std::max(
-      1, std::min<int>(static_cast<int>(o.inputs.size()),
-                       o.jobs > 0 ? o.jobs
-                                  : static_cast<int>(std::thread::hardware_concurrency())));
-  std::vector<FileSummary> results(o.inputs.size());
-  std::atomic<size_t> next{0};
-  size_t finished = 0;  // guarded by `log`
   std::mutex log;
-  std::vector<std::thread> pool;
-  for (int j = 0; j < jobs; ++j) {
-    pool.emplace_back([&] {
-      for (size_t i = next++; i < o.inputs.size(); i = next++) {
-        if (g_interrupted) {  // an input not begun is not opened, nor reported done
-          results[i].input = o.inputs[i];
-          results[i].not_started = true;
-          results[i].error = "not started (interrupted)";
-          continue;
-        }
-        results[i] = AnalyzeOne(o, o.inputs[i], *templates, *model, rendering.get(), &log);
-        std::lock_guard<std::mutex> lock(log);
-        const FileSummary& r = results[i];
-        const std::string count = fmt::format("[{}/{}]", ++finished, o.inputs.size());
-        if (r.interrupted && r.error.empty()) {
-          std::cerr << fmt::format(
-              "padface analyze: {} {}: interrupted after {} frames (rows kept; not marked done)\n",
-              count, r.input, r.frames);
-        } else if (r.skipped) {
-          std::cerr << fmt::format(
-              "padface analyze: {} {}: already done, skipped (--force redoes it)\n", count,
-              r.input);
-        } else if (!r.error.empty()) {
-          std::cerr << "padface analyze: " << count << " " << r.input << ": " << r.error << "\n";
-        } else {
-          std::cerr << fmt::format("padface analyze: {} {}: done, {} frames, face in {}\n", count,
-                                   r.input, r.frames, r.tracked);
-        }
-      }
-    });
+  runtime::BatchOptions bo;
+  bo.output_dir = o.output_dir;
+  bo.force = o.force;
+  bo.jobs = o.jobs;
+  bo.stop = &g_interrupted;
+  bo.settings = Settings(o);
+  bo.outputs = [&o](const std::string& input) { return DoneOutputs(o, input); };
+  bo.on_done = [&log](const runtime::BatchResult& r, size_t finished, size_t total) {
+    std::lock_guard<std::mutex> lock(log);
+    const std::string count = fmt::format("[{}/{}]", finished, total);
+    if (r.interrupted && r.error.empty()) {
+      std::cerr << fmt::format(
+          "padface analyze: {} {}: interrupted after {} frames (rows kept; not marked done)\n",
+          count, r.input, r.frames);
+    } else if (r.skipped) {
+      std::cerr << fmt::format(
+          "padface analyze: {} {}: already done, skipped (--force redoes it)\n", count, r.input);
+    } else if (!r.error.empty()) {
+      std::cerr << "padface analyze: " << count << " " << r.input << ": " << r.error << "\n";
+    } else {
+      std::cerr << fmt::format("padface analyze: {} {}: done, {} frames, face in {}\n", count,
+                               r.input, r.frames, r.tracked);
+    }
+  };
+  auto results = runtime::RunBatch(o.inputs, bo, [&](const std::string& input) {
+    return AnalyzeOne(o, input, *templates, *model, rendering.get(), &log);
+  });
+  if (!results) {
+    std::cerr << "padface analyze: " << results.error().message << "\n";
+    return kExitFailure;
   }
-  for (std::thread& t : pool) t.join();
   int failed = 0;
   fmt::print("{:<40} {:>7} {:>7} {:>7} {:>7} {:>7}  {}\n", "input", "frames", "tracked", "P", "A",
              "D", "csv");
   std::vector<IndexEntry> index;
-  for (const FileSummary& r : results) {
+  for (const runtime::BatchResult& r : *results) {
     if (!r.error.empty()) ++failed;
     const std::string name = std::filesystem::path(r.input).filename().string();
+    const std::string csv = OutPath(o, r.input, ".pad.csv").string();
     if (r.skipped) {
       fmt::print("{:<40} {:>7} {:>7} {:>7} {:>7} {:>7}  {}  (already done)\n", name, "-", "-", "-",
-                 "-", "-", r.csv);
+                 "-", "-", csv);
     } else {
       fmt::print("{:<40} {:>7} {:>7} {:7.3f} {:7.3f} {:7.3f}  {}{}\n", name, r.frames, r.tracked,
-                 r.mean.p, r.mean.a, r.mean.d, r.frames > 0 ? r.csv : "-",
+                 r.mean.p, r.mean.a, r.mean.d, r.frames > 0 ? csv : "-",
                  r.error.empty() ? "" : "  (error: " + r.error + ")");
     }
     IndexEntry e;
     e.input = name;
-    if (!r.html.empty() && std::filesystem::exists(r.html))
-      e.html = std::filesystem::path(r.html).filename().string();
+    const std::string html = OutPath(o, r.input, ".html").string();
+    if (o.report && std::filesystem::exists(html))
+      e.html = std::filesystem::path(html).filename().string();
     e.status = r.skipped         ? "skipped (already done)"
                : r.error.empty() ? "done"
                                  : "error: " + r.error;

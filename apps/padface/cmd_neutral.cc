@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "commands.h"
-#include "live_capture.h"
+#include "padface/runtime/live_input.h"
 #include "padface/capture/frame_source.h"
 #include "padface/core/io.h"
 #include "padface/database/face_shapes.h"
@@ -30,6 +30,9 @@
 #include "padface/tracking/stranger_model.h"
 
 namespace padface::app {
+
+using runtime::LiveInput;
+using runtime::OpenLiveInput;
 namespace {
 namespace fs = std::filesystem;
 

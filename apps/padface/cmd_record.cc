@@ -12,12 +12,15 @@
 #include <memory>
 
 #include "commands.h"
-#include "live_capture.h"
+#include "padface/runtime/live_input.h"
 #include "number_options.h"
 #include "padface/capture/recording_writer.h"
 #include "padface/core/io.h"
 
 namespace padface::app {
+
+using runtime::LiveInput;
+using runtime::OpenLiveInput;
 namespace {
 
 std::atomic<bool> g_stop{false};

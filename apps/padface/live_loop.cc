@@ -16,7 +16,6 @@
 
 #include "padface/runtime/frame_pipeline.h"
 #include "live_view.h"
-#include "mailbox.h"
 #include "padface/capture/recording_writer.h"
 #include "padface/synth/avatar.h"
 #include "padface/synth/camera.h"
@@ -29,10 +28,14 @@
 namespace padface::app {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = runtime::LiveClock;
 using runtime::FramePipeline;
 using runtime::PipelineFrame;
+using runtime::LiveFrame;
+using runtime::LiveSink;
+using runtime::LiveState;
 using runtime::PipelineOptions;
+using runtime::RequestQueue;
 
 // The window's avatar: levels of detail, each a head grid, a render size
 // (scaled up to the panel) and MSAA samples. llvmpipe's draw + readback time grows with the
@@ -81,34 +84,6 @@ Status BuildAvatarLevel(const AvatarDetail& d, AvatarLevel* level) {
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
-struct Captured {
-  Frame frame;
-  Clock::time_point arrival;  // when the source handed the frame over
-};
-
-struct Processed {
-  Frame frame;
-  PipelineFrame result;
-  Clock::time_point arrival;
-};
-
-// Text the worker threads show on screen.
-class SharedText {
- public:
-  void Set(std::string s) {
-    std::lock_guard<std::mutex> lock(m_);
-    s_ = std::move(s);
-  }
-  std::string Get() const {
-    std::lock_guard<std::mutex> lock(m_);
-    return s_;
-  }
-
- private:
-  mutable std::mutex m_;
-  std::string s_;
-};
-
 // The avatar camera of the live view (the face, as analyze --resynth).
 CameraOptions AvatarCamera(int width, int height, const AvatarPose& pose) {
   CameraOptions co;
@@ -122,7 +97,7 @@ CameraOptions AvatarCamera(int width, int height, const AvatarPose& pose) {
   return co;
 }
 
-AvatarPose PoseOf(const LiveSession& session, const FrameAnalysis& a) {
+AvatarPose PoseOf(const PuppetState& session, const FrameAnalysis& a) {
   if (!a.pose || !a.track.landmarks_px) return {};
   return session.PoseFor(a.pose->yaw_rad, a.pose->pitch_rad, a.pose->roll_rad);
 }
@@ -136,14 +111,6 @@ double Median(std::vector<double> v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
-}
-
-void Percentiles(std::vector<double> v, LiveStats* s) {
-  if (v.empty()) return;
-  std::sort(v.begin(), v.end());
-  s->latency_median_ms = v[v.size() / 2];
-  s->latency_p95_ms =
-      v[std::min(v.size() - 1, static_cast<size_t>(std::ceil(0.95 * v.size())) - 1)];
 }
 
 // Chooses the avatar's render size (an index into kAvatarRenderSizes) from
@@ -186,48 +153,35 @@ Expected<FramePipeline> MakePipeline(const LiveOptions& o, const PepFapTemplates
 
 // ---- no display: every frame into the side-by-side video ----------------
 
-Expected<LiveStats> RunHeadless(const LiveOptions& o, OpenedInput input, FramePipeline pipeline,
-                                const PepFapTemplates& templates, const PadPepModel& model) {
-  LiveStats stats;
-  stats.output = o.output;
-  auto avatar = Avatar::Build();
-  if (!avatar) return avatar.error();
-  auto hr = HeadlessRenderer::Create(*avatar);
-  if (!hr) return Error{"headless rendering: " + hr.error().message};
-  stats.gl = hr->context().Describe();
-  const std::filesystem::path out_dir = std::filesystem::path(o.output).parent_path();
-  std::error_code ec;
-  if (!out_dir.empty()) std::filesystem::create_directories(out_dir, ec);
-  LiveSession session(o.session);
-  std::optional<VideoExporter> video;
-  std::optional<RecordingWriter> recording;
-  if (o.session.record) {
-    auto w = RecordingWriter::Open(RecordingPath(o.record, 0), input.recording);
-    if (!w) return w.error();
-    recording.emplace(std::move(*w));
+class SideBySideVideoSink : public LiveSink {
+ public:
+  static Expected<std::unique_ptr<SideBySideVideoSink>> Create(std::string output, double fps,
+                                                                const PepFapTemplates& templates,
+                                                                const PadPepModel& model) {
+    auto built = Avatar::Build();
+    if (!built) return built.error();
+    // The renderer draws this avatar: it lives as long as the sink.
+    auto avatar = std::make_unique<Avatar>(std::move(*built));
+    auto hr = HeadlessRenderer::Create(*avatar);
+    if (!hr) return Error{"headless rendering: " + hr.error().message};
+    const std::filesystem::path out_dir = std::filesystem::path(output).parent_path();
+    std::error_code ec;
+    if (!out_dir.empty()) std::filesystem::create_directories(out_dir, ec);
+    return std::unique_ptr<SideBySideVideoSink>(new SideBySideVideoSink(
+        std::move(output), fps, std::move(avatar), std::move(*hr), templates, model));
   }
-  std::vector<double> latencies;
-  const auto start = Clock::now();
-  while (!(o.interrupted && *o.interrupted)) {
-    auto next = input.source->Next();
-    if (!next) return next.error();
-    if (!next->has_value()) break;
-    const Frame& f = **next;
-    if (o.seconds > 0 && f.timestamp_s >= o.seconds) break;
-    const auto arrival = Clock::now();
-    ++stats.captured;
-    if (recording) {
-      if (Status st = recording->Add(f.image_bgr, f.timestamp_s, f.index); !st) return st.error();
-    }
-    auto p = pipeline.Process(f);
-    if (!p) return p.error();
-    ++stats.processed;
-    const FrameAnalysis& a = p->analysis;
-    const Peps peps = session.AvatarPeps(model, p->estimate.pad, MeasuredPeps(a));
-    const Camera camera(AvatarCamera(kSideBySidePx, kSideBySidePx, PoseOf(session, a)));
-    auto img = hr->Render(AvatarFaps(templates, peps), camera);
+  std::string gl() const { return renderer_.context().Describe(); }
+
+  Status Show(const LiveState& state, const LiveFrame* lf) override {
+    if (!lf) return Status::Ok();
+    const Frame& f = lf->frame;
+    const FrameAnalysis& a = lf->result.analysis;
+    const PuppetState& puppet = *state.puppet;
+    const Peps peps = puppet.AvatarPeps(model_, lf->result.estimate.pad, MeasuredPeps(a));
+    const Camera camera(AvatarCamera(kSideBySidePx, kSideBySidePx, PoseOf(puppet, a)));
+    auto img = renderer_.Render(AvatarFaps(templates_, peps), camera);
     if (!img) return img.error();
-    const PadEstimate& e = p->estimate;
+    const PadEstimate& e = lf->result.estimate;
     cv::Mat frame =
         SideBySideFrame(f.image_bgr, a.track.landmarks_px, *img,
                         fmt::format("P{:+.2f} A{:+.2f} D{:+.2f} sd {:.2f} {:.2f} {:.2f}", e.pad.p,
@@ -235,367 +189,228 @@ Expected<LiveStats> RunHeadless(const LiveOptions& o, OpenedInput input, FramePi
                         a.pose);
     cv::putText(frame,
                 fmt::format("{} ({})", e.tracking_ok ? std::string(e.nearest_word) : "no face",
-                            LiveModeName(session.mode())),
+                            LiveModeName(puppet.mode())),
                 cv::Point(frame.cols - kSideBySidePx + 8, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6,
                 cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
-    if (!video) {
-      auto v = VideoExporter::Open(o.output, frame.cols, frame.rows, input.recording.fps);
+    if (!video_) {
+      auto v = VideoExporter::Open(output_, frame.cols, frame.rows, fps_);
       if (!v) return v.error();
-      video.emplace(std::move(*v));
+      video_.emplace(std::move(*v));
     }
-    if (Status st = video->Add(frame); !st) return st.error();
-    ++stats.drawn;
-    latencies.push_back(1e3 * Seconds(Clock::now() - arrival));
+    return video_->Add(frame);
   }
-  if (video) {
-    if (Status st = video->Close(); !st) return st.error();
+  Status Finish(bool) override {
+    if (!video_) return Status::Ok();
+    Status st = video_->Close();
+    video_.reset();
+    return st;
   }
-  if (recording) {
-    if (Status st = recording->Close(); !st) return st.error();
-    stats.recordings.push_back(recording->video_path());
-  }
-  if (stats.drawn == 0) return Error{input.recording.path + ": no frames"};
-  stats.wall_s = Seconds(Clock::now() - start);
-  stats.fps = stats.drawn / std::max(1e-9, stats.wall_s);
-  Percentiles(std::move(latencies), &stats);
-  return stats;
-}
 
-// ---- the window: three threads --------------------------------------------
-
-struct Shared {
-  std::atomic<bool> stop{false};
-  std::atomic<bool> record_wanted{false};
-  std::atomic<int> neutral_requests{0};
-  std::atomic<int> reconnects{0};  // processing resets its state when this changes
-  std::atomic<int> disconnects{0};
-  std::atomic<bool> source_ended{false};
-  std::atomic<int> captured{0}, processed{0};
-  Mailbox<Captured> frames;
-  Mailbox<Processed> results;
-  SharedText status;  // "camera disconnected, waiting"
-  SharedText info;    // neutral calibration
-  SharedText recording_path;
-  std::mutex mutex;  // guards error, recordings
-  std::string error;
-  std::vector<std::string> recordings;
-  void Fail(const std::string& e) {
-    std::lock_guard<std::mutex> lock(mutex);
-    if (error.empty()) error = e;
-    stop = true;
-  }
+ private:
+  SideBySideVideoSink(std::string output, double fps, std::unique_ptr<Avatar> avatar,
+                      HeadlessRenderer renderer, const PepFapTemplates& templates,
+                      const PadPepModel& model)
+      : output_(std::move(output)),
+        fps_(fps),
+        avatar_(std::move(avatar)),
+        renderer_(std::move(renderer)),
+        templates_(templates),
+        model_(model) {}
+  std::string output_;
+  double fps_;
+  std::unique_ptr<Avatar> avatar_;
+  HeadlessRenderer renderer_;
+  const PepFapTemplates& templates_;
+  const PadPepModel& model_;
+  std::optional<VideoExporter> video_;
 };
 
-void SleepUntil(const Shared& sh, Clock::time_point t) {
-  while (!sh.stop && Clock::now() < t)
-    std::this_thread::sleep_for(
-        std::min<Clock::duration>(t - Clock::now(), std::chrono::milliseconds(20)));
-}
+// ---- the window -------------------------------------------------------------
 
-void CaptureLoop(const LiveOptions& o, OpenedInput input, Shared* sh) {
-  const Clock::time_point origin = Clock::now();
-  double offset_s = 0;  // added to the source's timestamps (loops, reconnects)
-  int index_offset = 0;
-  double last_t = 0;
-  int last_index = -1;
-  std::optional<RecordingWriter> writer;
-  int recording_number = 0;
-  auto close_writer = [&] {
-    if (!writer) return;
-    if (Status st = writer->Close(); !st) sh->Fail(st.error().message);
-    std::lock_guard<std::mutex> lock(sh->mutex);
-    sh->recordings.push_back(writer->video_path());
-    writer.reset();
-    sh->recording_path.Set("");
-  };
-  while (!sh->stop) {
-    if (!input.source) {  // the camera went away: wait for it
-      sh->status.Set("camera disconnected, waiting");
-      SleepUntil(*sh, Clock::now() + std::chrono::seconds(1));
-      if (sh->stop) break;
-      auto again = OpenLiveInput(o.input);
-      if (!again) continue;
-      input = std::move(*again);
-      offset_s = Seconds(Clock::now() - origin);
-      index_offset = last_index + 1;
-      ++sh->reconnects;
-      sh->status.Set("");
-      continue;
-    }
-    auto next = input.source->Next();
-    if (!next) {
-      if (o.input.is_camera()) {
-        close_writer();
-        input.source.reset();
-        ++sh->disconnects;
-        continue;
-      }
-      sh->Fail(next.error().message);
-      break;
-    }
-    if (!next->has_value()) {
-      if (o.loop && !o.input.is_camera()) {
-        auto again = OpenLiveInput(o.input);
-        if (!again) {
-          sh->Fail(again.error().message);
-          break;
-        }
-        input = std::move(*again);
-        offset_s = last_t + 1.0 / input.recording.fps;
-        index_offset = last_index + 1;
-        continue;
-      }
-      sh->source_ended = true;
-      break;
-    }
-    Frame f = std::move(**next);
-    f.index += index_offset;
-    f.timestamp_s += offset_s;
-    if (!o.input.is_camera())  // a file arrives at its own pace
-      SleepUntil(*sh, origin + std::chrono::duration_cast<Clock::duration>(
-                                   std::chrono::duration<double>(f.timestamp_s)));
-    const auto arrival = Clock::now();
-    last_t = f.timestamp_s;
-    last_index = f.index;
-    ++sh->captured;
-    const bool want = sh->record_wanted;
-    if (want && !writer) {
-      const std::string path = RecordingPath(o.record, recording_number++);
-      std::error_code ec;
-      const auto dir = std::filesystem::path(path).parent_path();
-      if (!dir.empty()) std::filesystem::create_directories(dir, ec);
-      auto w = RecordingWriter::Open(path, input.recording);
-      if (!w) {
-        sh->Fail(w.error().message);
-        break;
-      }
-      writer.emplace(std::move(*w));
-      sh->recording_path.Set(path);
-    } else if (!want && writer) {
-      close_writer();
-    }
-    if (writer) {
-      if (Status st = writer->Add(f.image_bgr, f.timestamp_s, f.index); !st) {
-        sh->Fail(st.error().message);
-        break;
-      }
-    }
-    sh->frames.Put(Captured{std::move(f), arrival});
+class WindowSink : public LiveSink {
+ public:
+  static Expected<std::unique_ptr<WindowSink>> Create(const LiveOptions& o,
+                                                      std::unique_ptr<GlfwWindow> win,
+                                                      const PepFapTemplates& templates,
+                                                      const PadPepModel& model) {
+    std::unique_ptr<WindowSink> s(new WindowSink(o, std::move(win), templates, model));
+    if (Status st = BuildAvatarLevel(s->detail_[0], &s->levels_[0]); !st) return st.error();
+    auto blit = WindowImage::Create();
+    if (!blit) return blit.error();
+    s->blit_.emplace(std::move(*blit));
+    return s;
   }
-  close_writer();
-  sh->frames.Close();
-}
 
-void ProcessLoop(const LiveOptions& o, FramePipeline pipeline, Shared* sh) {
-  int neutral_taken = 0, reconnects_seen = 0;
-  std::optional<double> calibration_end;
-  while (true) {
-    auto c = sh->frames.Take(std::chrono::milliseconds(100));
-    if (!c) {
-      if (sh->frames.closed()) break;
-      continue;
-    }
-    const double t = c->frame.timestamp_s;
-    if (const int r = sh->reconnects; r != reconnects_seen) {
-      reconnects_seen = r;
-      pipeline.Reset();
-      calibration_end.reset();
-    }
-    if (const int n = sh->neutral_requests; n != neutral_taken) {
-      neutral_taken = n;
-      pipeline.analyzer().neutral().BeginCalibration(t);
-      calibration_end = t + o.calibration_s;
-      sh->info.Set(
-          fmt::format("neutral: calibrating for {:.0f} s, keep a neutral face", o.calibration_s));
-    }
-    auto p = pipeline.Process(c->frame);
-    if (!p) {
-      sh->Fail(p.error().message);
-      break;
-    }
-    if (calibration_end && t >= *calibration_end) {
-      calibration_end.reset();
-      Status st = pipeline.analyzer().neutral().EndCalibration(t);
-      sh->info.Set(st ? std::string("neutral: calibrated from this face")
-                      : "neutral calibration failed: " + st.error().message);
-    }
-    ++sh->processed;
-    sh->results.Put(Processed{std::move(c->frame), std::move(*p), c->arrival});
+  // Keys and the close button as requests.
+  void Poll(RequestQueue& requests) override {
+    win_->PollEvents();
+    for (int key = win_->TakeKey(); key != 0; key = win_->TakeKey())
+      if (auto r = RequestFor(ActionForKey(key))) requests.Push(*r);
+    if (win_->ShouldClose()) requests.Push(LiveRequest::Stop());
   }
-  sh->results.Close();
-}
 
-Expected<LiveStats> RunWindow(const LiveOptions& o, std::unique_ptr<GlfwWindow> win,
-                              OpenedInput input, FramePipeline pipeline,
-                              const PepFapTemplates& templates, const PadPepModel& model) {
-  LiveStats stats;
-  stats.windowed = true;
-  stats.gl = win->Describe();
-  const AvatarDetail* detail = o.full_avatar ? kFullAvatarDetail : kAvatarDetail;
-  std::array<AvatarLevel, kAvatarLevels> levels;
-  if (Status st = BuildAvatarLevel(detail[0], &levels[0]); !st) return st.error();
-  auto blit = WindowImage::Create();
-  if (!blit) return blit.error();
-  LiveSession session(o.session);
-  Shared sh;
-  sh.record_wanted = session.recording();
-  std::thread capture(CaptureLoop, std::cref(o), std::move(input), &sh);
-  std::thread processing(ProcessLoop, std::cref(o), std::move(pipeline), &sh);
+  Status Show(const LiveState& state, const LiveFrame* frame) override {
+    Status st = Draw(state, frame);
+    if (!st) failed_ = true;
+    return st;
+  }
 
-  AvatarLevelOfDetail lod;
-  // The last drawn avatar's inputs: an unchanged one is not drawn again.
-  std::optional<std::pair<Faps, AvatarPose>> drawn_inputs;
-  std::vector<double> latencies, avatar_ms, deform_ms, present_ms;
-  std::deque<Clock::time_point> recent;  // draw times of the last second
-  std::deque<double> recent_latency;
-  std::optional<Processed> last;
-  cv::Mat avatar_img, composite;
-  std::string status_shown = "-";
-  Status failure = Status::Ok();
-  const auto start = Clock::now();
-  auto last_present = start;
-  while (!win->ShouldClose()) {
-    win->PollEvents();
-    for (int key = win->TakeKey(); key != 0; key = win->TakeKey()) {
-      switch (session.HandleKey(key)) {
-        case LiveAction::kNeutral:
-          ++sh.neutral_requests;
-          break;
-        case LiveAction::kRecord:
-          sh.record_wanted = session.recording();
-          break;
-        default:
-          break;
-      }
-    }
-    if (session.quit() || (o.interrupted && *o.interrupted)) break;
-    const auto now = Clock::now();
-    if (o.seconds > 0 && Seconds(now - start) >= o.seconds) break;
-    {
-      std::lock_guard<std::mutex> lock(sh.mutex);
-      if (!sh.error.empty()) break;
-    }
-    auto r = sh.results.Take(std::chrono::milliseconds(10));
-    const std::string status = sh.status.Get();
-    if (!r && sh.results.closed()) break;  // the source ended (or failed)
-    const bool periodic = Seconds(now - last_present) > 0.25 || status != status_shown;
-    if (!r && !periodic) continue;
-    const auto t_avatar = Clock::now();
-    if (r) {
-      last = std::move(r);
-      const FrameAnalysis& a = last->result.analysis;
-      const Faps faps = AvatarFaps(
-          templates, session.AvatarPeps(model, last->result.estimate.pad, MeasuredPeps(a)));
-      const AvatarPose pose = PoseOf(session, a);
-      const int k = lod.level();
-      const cv::Size size = detail[k].size;
-      if (!drawn_inputs || !SameAvatar(drawn_inputs->first, drawn_inputs->second, faps, pose) ||
-          avatar_img.size() != size) {
-        AvatarLevel& level = levels[k];
-        if (!level.avatar) {
-          if (failure = BuildAvatarLevel(detail[k], &level); !failure) break;
-        }
-        level.avatar->Deform(faps, &level.frame);
-        deform_ms.push_back(1e3 * Seconds(Clock::now() - t_avatar));
-        const Camera camera(AvatarCamera(size.width, size.height, pose));
-        if (failure = level.renderer->Draw(level.frame, camera); !failure) break;
-        auto img = level.renderer->ReadImage();
-        if (!img) {
-          failure = img.error();
-          break;
-        }
-        avatar_img = std::move(*img);
-        drawn_inputs.emplace(faps, pose);
-        const double ms = 1e3 * Seconds(Clock::now() - t_avatar);
-        avatar_ms.push_back(ms);
-        lod.Add(ms);
-      } else {
-        ++stats.avatar_redraws_skipped;
-      }
-    }
-    const auto t_present = Clock::now();
-    LiveView v;
-    if (last) {
-      v.camera_bgr = last->frame.image_bgr.clone();
-      DrawFaceOverlay(last->result.analysis, {}, &v.camera_bgr);
-      if (session.mirror()) cv::flip(v.camera_bgr, v.camera_bgr, 1);
-      v.analysis = &last->result.analysis;
-      v.estimate = &last->result.estimate;
-    }
-    v.avatar_bgr = avatar_img;
-    v.mirror = session.mirror();
-    v.mode = LiveModeName(session.mode());
-    v.keys = session.KeyHelp();
-    v.status = status;
-    v.info = sh.info.Get();
-    v.recording = sh.recording_path.Get();
-    v.fps = recent.size() > 1
-                ? (recent.size() - 1) / std::max(1e-6, Seconds(recent.back() - recent.front()))
-                : 0.0;
-    if (!recent_latency.empty()) {
-      std::vector<double> l(recent_latency.begin(), recent_latency.end());
-      std::nth_element(l.begin(), l.begin() + l.size() / 2, l.end());
-      v.latency_ms = l[l.size() / 2];
-    }
-    v.dropped = sh.frames.dropped() + sh.results.dropped();
-    composite = ComposeLiveWindow(v);
-    if (failure = blit->Show(composite, win->framebuffer_width(), win->framebuffer_height());
-        !failure)
-      break;
-    win->SwapBuffers();
-    last_present = Clock::now();
-    present_ms.push_back(1e3 * Seconds(last_present - t_present));
-    status_shown = status;
-    if (r) {
-      ++stats.drawn;
-      const double ms = 1e3 * Seconds(last_present - last->arrival);
-      latencies.push_back(ms);
-      recent.push_back(last_present);
-      recent_latency.push_back(ms);
-      while (recent.size() > 1 && Seconds(recent.back() - recent.front()) > 1.0) recent.pop_front();
-      while (recent_latency.size() > 30) recent_latency.pop_front();
-    }
+  // The screenshot: the last window frame, drawn again and read back.
+  Status Finish(bool) override {
+    if (o_.screenshot.empty() || composite_.empty() || failed_) return Status::Ok();
+    if (Status st = blit_->Show(composite_, win_->framebuffer_width(), win_->framebuffer_height());
+        !st)
+      return st;
+    auto shot = levels_[0].renderer->ReadDefault(win_->framebuffer_width(),
+                                                 win_->framebuffer_height());
+    if (!shot) return shot.error();
+    if (Status st = WritePng(o_.screenshot, *shot); !st) return st;
+    screenshot_ = o_.screenshot;
+    return Status::Ok();
   }
-  stats.wall_s = Seconds(Clock::now() - start);
-  sh.stop = true;
-  capture.join();
-  processing.join();
-  if (!o.screenshot.empty() && !composite.empty() && failure) {
-    // The last window frame, drawn again and read back from the window.
-    failure = blit->Show(composite, win->framebuffer_width(), win->framebuffer_height());
-    if (failure) {
-      auto shot = levels[0].renderer->ReadDefault(win->framebuffer_width(), win->framebuffer_height());
-      if (!shot) {
-        failure = shot.error();
-      } else {
-        failure = WritePng(o.screenshot, *shot);
-        stats.screenshot = o.screenshot;
-      }
-    }
-  }
-  stats.captured = sh.captured;
-  stats.disconnects = sh.disconnects;
-  stats.reconnects = sh.reconnects;
-  stats.processed = sh.processed;
-  stats.dropped = sh.frames.dropped() + sh.results.dropped();
-  stats.recordings = sh.recordings;
-  stats.fps = stats.drawn / std::max(1e-9, stats.wall_s);
-  stats.avatar_ms_median = Median(avatar_ms);
-  stats.avatar_level = lod.level();
-  {
-    const AvatarDetail& d = detail[lod.level()];
-    stats.avatar_detail = fmt::format(
+
+  // The window's own figures into *s.
+  void Report(LiveStats* s) const {
+    s->windowed = true;
+    s->gl = win_->Describe();
+    s->avatar_redraws_skipped = redraws_skipped_;
+    s->avatar_ms_median = Median(avatar_ms_);
+    s->avatar_level = lod_.level();
+    const AvatarDetail& d = detail_[lod_.level()];
+    s->avatar_detail = fmt::format(
         "{}, rendered at {}x{}, MSAA {}",
         d.columns > 0 ? fmt::format("{}x{} head grid", d.columns, d.rows)
                       : std::string("full head grid"),
         d.size.width, d.size.height, d.samples);
+    s->deform_ms_median = Median(deform_ms_);
+    s->present_ms_median = Median(present_ms_);
+    s->screenshot = screenshot_;
   }
-  stats.deform_ms_median = Median(deform_ms);
-  stats.present_ms_median = Median(present_ms);
-  Percentiles(std::move(latencies), &stats);
-  if (!sh.error.empty()) return Error{sh.error};
-  if (!failure) return failure.error();
-  return stats;
+
+ private:
+  WindowSink(const LiveOptions& o, std::unique_ptr<GlfwWindow> win,
+             const PepFapTemplates& templates, const PadPepModel& model)
+      : o_(o),
+        win_(std::move(win)),
+        templates_(templates),
+        model_(model),
+        detail_(o.full_avatar ? kFullAvatarDetail : kAvatarDetail),
+        last_present_(Clock::now()) {}
+
+  Status Draw(const LiveState& state, const LiveFrame* r) {
+    const PuppetState& session = *state.puppet;
+    const auto now = Clock::now();
+    const bool periodic = Seconds(now - last_present_) > 0.25 || state.status != status_shown_;
+    if (!r && !periodic) return Status::Ok();
+    const auto t_avatar = Clock::now();
+    if (r) {
+      last_ = *r;
+      const FrameAnalysis& a = last_->result.analysis;
+      const Faps faps = AvatarFaps(
+          templates_, session.AvatarPeps(model_, last_->result.estimate.pad, MeasuredPeps(a)));
+      const AvatarPose pose = PoseOf(session, a);
+      const int k = lod_.level();
+      const cv::Size size = detail_[k].size;
+      if (!drawn_inputs_ || !SameAvatar(drawn_inputs_->first, drawn_inputs_->second, faps, pose) ||
+          avatar_img_.size() != size) {
+        AvatarLevel& level = levels_[k];
+        if (!level.avatar) {
+          if (Status st = BuildAvatarLevel(detail_[k], &level); !st) return st;
+        }
+        level.avatar->Deform(faps, &level.frame);
+        deform_ms_.push_back(1e3 * Seconds(Clock::now() - t_avatar));
+        const Camera camera(AvatarCamera(size.width, size.height, pose));
+        if (Status st = level.renderer->Draw(level.frame, camera); !st) return st;
+        auto img = level.renderer->ReadImage();
+        if (!img) return img.error();
+        avatar_img_ = std::move(*img);
+        drawn_inputs_.emplace(faps, pose);
+        const double ms = 1e3 * Seconds(Clock::now() - t_avatar);
+        avatar_ms_.push_back(ms);
+        lod_.Add(ms);
+      } else {
+        ++redraws_skipped_;
+      }
+    }
+    const auto t_present = Clock::now();
+    LiveView v;
+    if (last_) {
+      v.camera_bgr = last_->frame.image_bgr.clone();
+      DrawFaceOverlay(last_->result.analysis, {}, &v.camera_bgr);
+      if (session.mirror()) cv::flip(v.camera_bgr, v.camera_bgr, 1);
+      v.analysis = &last_->result.analysis;
+      v.estimate = &last_->result.estimate;
+    }
+    v.avatar_bgr = avatar_img_;
+    v.mirror = session.mirror();
+    v.mode = LiveModeName(session.mode());
+    v.keys = KeyHelp(session);
+    v.status = state.status;
+    v.info = state.info;
+    v.recording = state.recording;
+    v.fps = recent_.size() > 1
+                ? (recent_.size() - 1) / std::max(1e-6, Seconds(recent_.back() - recent_.front()))
+                : 0.0;
+    if (!recent_latency_.empty()) {
+      std::vector<double> l(recent_latency_.begin(), recent_latency_.end());
+      std::nth_element(l.begin(), l.begin() + l.size() / 2, l.end());
+      v.latency_ms = l[l.size() / 2];
+    }
+    v.dropped = state.dropped;
+    composite_ = ComposeLiveWindow(v);
+    if (Status st = blit_->Show(composite_, win_->framebuffer_width(), win_->framebuffer_height());
+        !st)
+      return st;
+    win_->SwapBuffers();
+    last_present_ = Clock::now();
+    present_ms_.push_back(1e3 * Seconds(last_present_ - t_present));
+    status_shown_ = state.status;
+    if (r) {
+      const double ms = 1e3 * Seconds(last_present_ - r->arrival);
+      recent_.push_back(last_present_);
+      recent_latency_.push_back(ms);
+      while (recent_.size() > 1 && Seconds(recent_.back() - recent_.front()) > 1.0)
+        recent_.pop_front();
+      while (recent_latency_.size() > 30) recent_latency_.pop_front();
+    }
+    return Status::Ok();
+  }
+
+  const LiveOptions& o_;
+  std::unique_ptr<GlfwWindow> win_;
+  const PepFapTemplates& templates_;
+  const PadPepModel& model_;
+  const AvatarDetail* detail_;
+  std::array<AvatarLevel, kAvatarLevels> levels_;
+  std::optional<WindowImage> blit_;
+  AvatarLevelOfDetail lod_;
+  // The last drawn avatar's inputs: an unchanged one is not drawn again.
+  std::optional<std::pair<Faps, AvatarPose>> drawn_inputs_;
+  std::vector<double> avatar_ms_, deform_ms_, present_ms_;
+  std::deque<Clock::time_point> recent_;  // draw times of the last second
+  std::deque<double> recent_latency_;
+  std::optional<LiveFrame> last_;
+  cv::Mat avatar_img_, composite_;
+  std::string status_shown_ = "-";
+  Clock::time_point last_present_;
+  int redraws_skipped_ = 0;
+  bool failed_ = false;
+  std::string screenshot_;
+};
+
+// The engine's figures into *s.
+void Report(const runtime::PuppeteerStats& p, LiveStats* s) {
+  s->captured = p.captured;
+  s->processed = p.processed;
+  s->drawn = p.delivered;
+  s->dropped = p.dropped;
+  s->disconnects = p.disconnects;
+  s->reconnects = p.reconnects;
+  s->wall_s = p.wall_s;
+  s->fps = p.delivered / std::max(1e-9, p.wall_s);
+  s->latency_median_ms = p.latency_median_ms;
+  s->latency_p95_ms = p.latency_p95_ms;
+  s->recordings = p.recordings;
 }
 
 }  // namespace
@@ -606,22 +421,20 @@ bool HaveDisplay() {
   return (x && *x) || (w && *w);
 }
 
-std::string RecordingPath(const std::string& first, int n) {
-  namespace fs = std::filesystem;
-  if (first.empty()) return fmt::format("out/recordings/live-{}.mkv", n + 1);
-  if (n == 0) return first;
-  const fs::path p(first);
-  return (p.parent_path() /
-          fmt::format("{}-{}{}", p.stem().string(), n + 1, p.extension().string()))
-      .string();
-}
-
 Expected<LiveStats> RunLive(const LiveOptions& o, const PepFapTemplates& templates,
                             const PadPepModel& model) {
   auto input = OpenLiveInput(o.input);
   if (!input) return input.error();
   auto pipeline = MakePipeline(o, templates, model);
   if (!pipeline) return pipeline.error();
+  runtime::PuppeteerOptions po;
+  po.session = o.session;
+  po.seconds = o.seconds;
+  po.calibration_s = o.calibration_s;
+  po.record = o.record;
+  po.stop = o.interrupted;
+  const LiveInput in = o.input;
+  const runtime::SourceOpener reopen = [in] { return OpenLiveInput(in); };
   if (!o.headless && HaveDisplay()) {
     WindowOptions wo;
     wo.width = kLiveWindowWidth;
@@ -629,13 +442,37 @@ Expected<LiveStats> RunLive(const LiveOptions& o, const PepFapTemplates& templat
     wo.title = "padface live: " + o.input.path();
     wo.vsync = false;
     auto win = GlfwWindow::Create(wo);
-    if (win)
-      return RunWindow(o, std::move(*win), std::move(*input), std::move(*pipeline), templates,
-                       model);
+    if (win) {
+      auto sink = WindowSink::Create(o, std::move(*win), templates, model);
+      if (!sink) return sink.error();
+      po.realtime = true;
+      po.pace = !o.input.is_camera();  // a file arrives at its own pace
+      po.reconnect = o.input.is_camera();
+      po.loop = o.loop && !o.input.is_camera();
+      runtime::Puppeteer engine(po, std::move(*input), reopen, std::move(*pipeline));
+      auto run = engine.Run({sink->get()});
+      if (!run) return run.error();
+      LiveStats stats;
+      Report(*run, &stats);
+      (*sink)->Report(&stats);
+      return stats;
+    }
     fmt::print(stderr, "padface live: no window ({}); writing the side-by-side video instead\n",
                win.error().message);
   }
-  return RunHeadless(o, std::move(*input), std::move(*pipeline), templates, model);
+  const std::string path = input->recording.path;
+  auto sink = SideBySideVideoSink::Create(o.output, input->recording.fps, templates, model);
+  if (!sink) return sink.error();
+  po.realtime = false;  // every frame, in order, unpaced
+  runtime::Puppeteer engine(po, std::move(*input), reopen, std::move(*pipeline));
+  auto run = engine.Run({sink->get()});
+  if (!run) return run.error();
+  if (run->delivered == 0) return Error{path + ": no frames"};
+  LiveStats stats;
+  Report(*run, &stats);
+  stats.output = o.output;
+  stats.gl = (*sink)->gl();
+  return stats;
 }
 
 }  // namespace padface::app

@@ -1,21 +1,16 @@
 #pragma once
-// The live puppeteer loop behind `padface live` (and its benchmark).
-//
-// With a display: one GLFW window, three threads, newest frame wins:
-//   capture thread   source.Next() (a file is paced by its timestamps, as a
-//                    camera would deliver it), recording (r key / --record)
-//       --Mailbox<Captured>-->
-//   processing thread FramePipeline (landmarks, pose, PEPs, PAD + sigmas),
-//                    neutral calibration (n key)
-//       --Mailbox<Processed>-->
-//   main thread      keys (LiveSession), avatar (Renderer), window panels
-//                    (ComposeLiveWindow -> WindowImage), screenshot.
-// A stage that is slower than its input sees the newest frame; the frames it
-// skipped are counted (dropped). A camera that goes away leaves the window
-// up with "camera disconnected, waiting" and is reopened every second.
-// Without a display (or with headless): every frame of the source, in order,
-// through the same pipeline into the side-by-side video (input | landmarks
-// and head axes | avatar) rendered with EGL.
+// `padface live` (and its benchmark) over the runtime's puppeteer engine
+// (padface/runtime/puppeteer.h: capture / processing / render threads,
+// newest frame wins, reconnect, typed requests). This file adds the two
+// sinks that need GL, both LiveSinks of that engine (live_loop.cc):
+//   - the window (GLFW): keys -> requests, avatar (Renderer, levels of
+//     detail), panels (ComposeLiveWindow -> WindowImage), screenshot;
+//     the engine runs realtime, a file paced as a camera would deliver it;
+//   - without a display (or with headless): the side-by-side video (input |
+//     landmarks and head axes | avatar) rendered with EGL; the engine runs
+//     lockstep, every frame of the source in order.
+// A camera that goes away leaves the window up with "camera disconnected,
+// waiting" and is reopened every second.
 // THREAD SAFETY: RunLive is called from the main thread (GLFW's rule).
 
 #include <atomic>
@@ -23,12 +18,18 @@
 #include <string>
 #include <vector>
 
-#include "live_capture.h"
 #include "live_session.h"
 #include "padface/core/model_files.h"
 #include "padface/inverse/estimator.h"
+#include "padface/runtime/live_input.h"
+#include "padface/runtime/puppeteer.h"
 
 namespace padface::app {
+
+using runtime::LiveInput;
+using runtime::OpenedInput;
+using runtime::OpenLiveInput;
+using runtime::RecordingPath;
 
 struct LiveOptions {
   LiveInput input;
@@ -84,9 +85,5 @@ bool HaveDisplay();
 // unusable; later failures (GL, recording) also end it with an error.
 Expected<LiveStats> RunLive(const LiveOptions& options, const PepFapTemplates& templates,
                             const PadPepModel& model);
-
-// The n-th recording's path: `first` for n = 0, else with "-<n+1>" before
-// the extension; empty `first`: out/recordings/live-<n+1>.mkv.
-std::string RecordingPath(const std::string& first, int n);
 
 }  // namespace padface::app

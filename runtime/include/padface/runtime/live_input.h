@@ -1,5 +1,5 @@
 #pragma once
-// The live loop's input: a V4L2 camera (--camera DEV) or a video file played
+// The puppeteer's input: a V4L2 camera (--camera DEV) or a video file played
 // as if it were one (--source FILE), plus what a recording of it records
 // about it (RecordingSource). The V4L2 camera's options are
 // padface::capture::CameraOptions, the avatar camera's padface::CameraOptions.
@@ -12,7 +12,7 @@
 #include "padface/capture/recording_writer.h"
 #include "padface/capture/v4l2_io.h"
 
-namespace padface::app {
+namespace padface::runtime {
 
 struct LiveInput {
   std::string camera;          // device path (/dev/video0, /dev/v4l/by-id/...); or
@@ -32,4 +32,4 @@ struct OpenedInput {
 // not a capture device, no usable format, undecodable).
 Expected<OpenedInput> OpenLiveInput(const LiveInput& input);
 
-}  // namespace padface::app
+}  // namespace padface::runtime

@@ -1,10 +1,10 @@
-#include "live_capture.h"
+#include "padface/runtime/live_input.h"
 
 #include "padface/capture/camera_source.h"
 #include "padface/capture/v4l2_camera.h"
 #include "padface/capture/v4l2_io.h"
 
-namespace padface::app {
+namespace padface::runtime {
 
 using capture::CameraSource;
 using capture::FourccName;
@@ -43,4 +43,4 @@ Expected<OpenedInput> OpenLiveInput(const LiveInput& input) {
   return out;
 }
 
-}  // namespace padface::app
+}  // namespace padface::runtime

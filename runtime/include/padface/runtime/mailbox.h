@@ -3,7 +3,7 @@
 // value wins. Put() replaces a value the reader has not taken yet (that
 // value is dropped and counted); Take() waits for a value, up to a timeout.
 // Close() wakes the reader for good (Take() then returns what is left, then
-// nullopt). This is how the live loop's capture, processing and render
+// nullopt). This is how the puppeteer engine's capture, processing and render
 // threads hand frames on without stalling each other: a slow stage sees the
 // newest frame, never a backlog.
 // THREAD SAFETY: any number of threads may call any member.
@@ -15,7 +15,7 @@
 #include <optional>
 #include <utility>
 
-namespace padface::app {
+namespace padface::runtime {
 
 template <typename T>
 class Mailbox {
@@ -73,4 +73,4 @@ class Mailbox {
   uint64_t dropped_ = 0, put_ = 0;
 };
 
-}  // namespace padface::app
+}  // namespace padface::runtime
