@@ -9,7 +9,6 @@ add_library(padface_runtime STATIC
   src/batch.cc
   src/frame_pipeline.cc
   src/frame_sink.cc
-  src/live_input.cc
   src/puppet_state.cc
   src/puppeteer.cc
   src/regression.cc
@@ -19,3 +18,9 @@ target_link_libraries(padface_runtime
   PUBLIC padface_core padface_capture padface_tracking padface_inverse padface_synth
          nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt)
+
+# OpenLiveInput (live_input.h): a V4L2 camera or a file as the puppeteer's
+# input. Apart, so that padface_runtime itself needs no V4L2 (libv4l2): a
+# front end without cameras links padface_runtime alone.
+add_library(padface_runtime_camera STATIC src/live_input.cc)
+target_link_libraries(padface_runtime_camera PUBLIC padface_runtime padface_camera)

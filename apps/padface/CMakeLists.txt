@@ -55,5 +55,5 @@ add_library(padface_live STATIC
 )
 target_include_directories(padface_live PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(padface_live PUBLIC
-  padface_runtime padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
+  padface_runtime padface_runtime_camera padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
   padface_camera opencv_imgproc fmt::fmt nlohmann_json::nlohmann_json)
