@@ -1,11 +1,16 @@
 # padface_runtime: the product's per-frame loop between the stages and the
 # apps, with no command-line dependency: the frame pipeline (tracking ->
 # PEPs -> PAD), frame sinks and the one loop over a source (CSV, JSON Lines,
-# .fap), the regression comparator and manifest, and the replay of a clip.
+# .fap), the regression comparator and manifest, the replay of a clip, the
+# puppeteer engine of `live` (threads, mailboxes, reconnect, typed requests,
+# live sinks) and the batch runner of `analyze` (inputs, resume, jobs).
 # A second front end (a Python module, an OSC sender) links this, not apps/.
 add_library(padface_runtime STATIC
+  src/batch.cc
   src/frame_pipeline.cc
   src/frame_sink.cc
+  src/puppet_state.cc
+  src/puppeteer.cc
   src/regression.cc
 )
 target_include_directories(padface_runtime PUBLIC include)
@@ -13,3 +18,9 @@ target_link_libraries(padface_runtime
   PUBLIC padface_core padface_capture padface_tracking padface_inverse padface_synth
          nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt)
+
+# OpenLiveInput (live_input.h): a V4L2 camera or a file as the puppeteer's
+# input. Apart, so that padface_runtime itself needs no V4L2 (libv4l2): a
+# front end without cameras links padface_runtime alone.
+add_library(padface_runtime_camera STATIC src/live_input.cc)
+target_link_libraries(padface_runtime_camera PUBLIC padface_runtime padface_camera)
