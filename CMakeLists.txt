@@ -10,6 +10,8 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Every static library also links into the Python module (python/), a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 find_program(PADFACE_CCACHE ccache)
 if(PADFACE_CCACHE)
@@ -51,3 +53,4 @@ if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
 add_subdirectory(fuzz)
+add_subdirectory(python)

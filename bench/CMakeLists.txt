@@ -43,3 +43,10 @@ add_executable(padface_soak_live soak_live.cc ${PROJECT_SOURCE_DIR}/tests/fake_v
 target_include_directories(padface_soak_live PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(padface_soak_live PRIVATE padface_live padface_camera opencv_imgproc
                       opencv_imgcodecs)
+
+# VMC output sustained over loopback (a liblo receiver in the process).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BENCH_LIBLO REQUIRED IMPORTED_TARGET liblo)
+add_executable(padface_bench_vmc bench_vmc.cc)
+target_link_libraries(padface_bench_vmc PRIVATE padface_runtime PkgConfig::BENCH_LIBLO)
+target_compile_definitions(padface_bench_vmc PRIVATE PADFACE_BENCH_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")

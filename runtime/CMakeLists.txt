@@ -3,13 +3,24 @@
 # PEPs -> PAD), frame sinks and the one loop over a source (CSV, JSON Lines,
 # .fap), the regression comparator and manifest, and the replay of a clip.
 # A second front end (a Python module, an OSC sender) links this, not apps/.
+# The VMC blendshape table ships compiled in (as core's models).
+set(_vmc_mapping ${PROJECT_SOURCE_DIR}/models/vmc_blendshapes.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_vmc_mapping})
+file(READ ${_vmc_mapping} PADFACE_VMC_MAPPING_JSON)
+configure_file(src/vmc_mapping.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/padface_vmc_mapping.h @ONLY)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
+find_package(glm REQUIRED)
+
 add_library(padface_runtime STATIC
   src/frame_pipeline.cc
   src/frame_sink.cc
   src/regression.cc
+  src/vmc.cc
 )
-target_include_directories(padface_runtime PUBLIC include)
+target_include_directories(padface_runtime PUBLIC include
+  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(padface_runtime
   PUBLIC padface_core padface_capture padface_tracking padface_inverse padface_synth
          nlohmann_json::nlohmann_json
-  PRIVATE fmt::fmt)
+  PRIVATE fmt::fmt PkgConfig::LIBLO glm::glm)

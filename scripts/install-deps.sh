@@ -20,6 +20,9 @@ PACKAGES=(
   python3-skimage
   clang libclang-rt-14-dev
   graphviz  # scripts/dep-graph.sh (docs/graph)
+  python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-opencv  # import padface (python/)
+  python3-distributed  # padface.dask: batch on a Dask cluster
+  liblo-dev liblo-tools  # VMC / OSC output; oscdump receives it in the tests
 )
 
 missing=()

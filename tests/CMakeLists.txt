@@ -248,3 +248,10 @@ add_executable(padface_runtime_tests runtime_test.cc)
 target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test_support)
 gtest_discover_tests(padface_runtime_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS runtime)
+
+# VMC protocol output (runtime/vmc): the blendshape table, values, head signs,
+# bundle sizes, and liblo's oscdump as a real receiver on loopback.
+add_executable(padface_vmc_tests vmc_test.cc)
+target_link_libraries(padface_vmc_tests PRIVATE padface_runtime padface_test_support)
+gtest_discover_tests(padface_vmc_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300 LABELS vmc)

@@ -1,0 +1,47 @@
+# The Python module (`import padface`): pybind11 (Debian pybind11-dev) over
+# the runtime library, built into build/python/padface next to the
+# pure-Python package (padface/__init__.py, padface/dask.py), so that
+# PYTHONPATH=build/python imports it from the build tree; `cmake --install`
+# puts it in the interpreter's site-packages. The tests are pytest, run by
+# CTest (python.*).
+# Debian's interpreter (its numpy, pandas, distributed, pytest) unless told
+# otherwise; another CPython 3 on PATH (pyenv) lacks them.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 3.9 COMPONENTS Interpreter Development.Module)
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.6 CONFIG QUIET)
+if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+  message(STATUS "padface: no Python module (needs python3-dev and pybind11-dev)")
+  return()
+endif()
+
+set(PADFACE_PYTHON_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "")
+pybind11_add_module(_padface MODULE src/module.cc)
+target_link_libraries(_padface PRIVATE padface_warnings padface_runtime padface_synth padface_render
+                      padface_capture padface_tracking padface_core fmt::fmt ${OpenCV_LIBS})
+set_target_properties(_padface PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PADFACE_PYTHON_DIR}/padface)
+foreach(f __init__.py dask.py)
+  configure_file(padface/${f} ${PADFACE_PYTHON_DIR}/padface/${f} COPYONLY)
+endforeach()
+
+execute_process(COMMAND ${Python3_EXECUTABLE} -c
+                "import sysconfig; print(sysconfig.get_path('platlib', vars={'platbase': '${CMAKE_INSTALL_PREFIX}', 'base': '${CMAKE_INSTALL_PREFIX}'}))"
+                OUTPUT_VARIABLE PADFACE_PYTHON_SITE OUTPUT_STRIP_TRAILING_WHITESPACE)
+install(TARGETS _padface LIBRARY DESTINATION ${PADFACE_PYTHON_SITE}/padface)
+install(FILES padface/__init__.py padface/dask.py DESTINATION ${PADFACE_PYTHON_SITE}/padface)
+
+if(BUILD_TESTING)
+  add_test(NAME python.module
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_module.py)
+  add_test(NAME python.dask
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_dask.py)
+  set_tests_properties(python.module python.dask PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${PADFACE_PYTHON_DIR};PADFACE_BIN=$<TARGET_FILE:padface>;PADFACE_DATA_ROOT=${PADFACE_DATA_ROOT}"
+    SKIP_RETURN_CODE 77 LABELS "python")
+  set_tests_properties(python.module PROPERTIES TIMEOUT 600)
+  set_tests_properties(python.dask PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+endif()
