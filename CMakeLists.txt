@@ -34,6 +34,7 @@ find_package(fmt REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 find_package(dlib REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
+find_package(TinyGLTF REQUIRED)  # padface export-avatar (synth/gltf)
 
 add_subdirectory(core)
 add_subdirectory(synth)

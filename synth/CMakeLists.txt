@@ -26,3 +26,10 @@ target_include_directories(padface_render PUBLIC include PRIVATE ${OpenCV_INCLUD
 target_link_libraries(padface_render
   PUBLIC padface_synth ${OpenCV_LIBS}
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw padface_capture)
+
+# padface_gltf: the avatar as glTF 2.0 with a morph target per FAP
+# (tinygltf, Debian's libtinygltf-dev), for `padface export-avatar`.
+
+add_library(padface_gltf src/gltf.cc)
+target_include_directories(padface_gltf PUBLIC include)
+target_link_libraries(padface_gltf PUBLIC padface_synth PRIVATE TinyGLTF::TinyGLTF padface_warnings)

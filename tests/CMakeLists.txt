@@ -255,3 +255,8 @@ add_executable(padface_vmc_tests vmc_test.cc)
 target_link_libraries(padface_vmc_tests PRIVATE padface_runtime padface_test_support)
 gtest_discover_tests(padface_vmc_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 300 LABELS vmc)
+
+# The avatar as glTF (padface export-avatar), read back with tinygltf.
+add_executable(padface_gltf_tests gltf_test.cc)
+target_link_libraries(padface_gltf_tests PRIVATE padface_gltf TinyGLTF::TinyGLTF GTest::gtest_main)
+gtest_discover_tests(padface_gltf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS synth)

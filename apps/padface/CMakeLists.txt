@@ -9,6 +9,7 @@ add_executable(padface-full
   ${_padface_light_commands}
   cmd_analyze.cc
   cmd_cameras.cc
+  cmd_export_avatar.cc
   cmd_db.cc
   cmd_fit.cc
   cmd_estimate.cc
@@ -23,7 +24,7 @@ add_executable(padface-full
 )
 target_link_libraries(padface-full PRIVATE
   padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
-  padface_camera padface_database
+  padface_camera padface_database padface_gltf
   padface_runtime padface_live padface_report opencv_imgproc opencv_imgcodecs opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 

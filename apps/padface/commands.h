@@ -19,6 +19,7 @@ void AddAnalyzeCommand(CLI::App& app, int* rc);
 void AddTrainCommand(CLI::App& app, int* rc);
 void AddDbCommand(CLI::App& app, int* rc);
 void AddCamerasCommand(CLI::App& app, int* rc);
+void AddExportAvatarCommand(CLI::App& app, int* rc);
 void AddTrackCommand(CLI::App& app, int* rc);
 void AddEstimateCommand(CLI::App& app, int* rc);
 void AddRenderCommand(CLI::App& app, int* rc);

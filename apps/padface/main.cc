@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
   AddTrainCommand(app, &rc);
   AddDbCommand(app, &rc);
   AddCamerasCommand(app, &rc);
+  AddExportAvatarCommand(app, &rc);
   AddTrackCommand(app, &rc);
   AddEstimateCommand(app, &rc);
   AddRenderCommand(app, &rc);
