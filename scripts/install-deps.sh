@@ -23,6 +23,7 @@ PACKAGES=(
   python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-opencv  # import padface (python/)
   python3-distributed  # padface.dask: batch on a Dask cluster
   liblo-dev liblo-tools  # VMC / OSC output; oscdump receives it in the tests
+  libtinygltf-dev  # padface export-avatar (glTF)
 )
 
 missing=()
