@@ -1,7 +1,9 @@
 # padface_runtime: the product's per-frame loop between the stages and the
 # apps, with no command-line dependency: the frame pipeline (tracking ->
 # PEPs -> PAD), frame sinks and the one loop over a source (CSV, JSON Lines,
-# .fap), the regression comparator and manifest, and the replay of a clip.
+# .fap), the regression comparator and manifest, the replay of a clip, the
+# puppeteer engine of `live` (threads, mailboxes, reconnect, typed requests,
+# live sinks) and the batch runner of `analyze` (inputs, resume, jobs).
 # A second front end (a Python module, an OSC sender) links this, not apps/.
 # The VMC blendshape table ships compiled in (as core's models).
 set(_vmc_mapping ${PROJECT_SOURCE_DIR}/models/vmc_blendshapes.json)
@@ -13,8 +15,11 @@ pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
 find_package(glm REQUIRED)
 
 add_library(padface_runtime STATIC
+  src/batch.cc
   src/frame_pipeline.cc
   src/frame_sink.cc
+  src/puppet_state.cc
+  src/puppeteer.cc
   src/regression.cc
   src/vmc.cc
 )
@@ -24,3 +29,9 @@ target_link_libraries(padface_runtime
   PUBLIC padface_core padface_capture padface_tracking padface_inverse padface_synth
          nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt PkgConfig::LIBLO glm::glm)
+
+# OpenLiveInput (live_input.h): a V4L2 camera or a file as the puppeteer's
+# input. Apart, so that padface_runtime itself needs no V4L2 (libv4l2): a
+# front end without cameras links padface_runtime alone.
+add_library(padface_runtime_camera STATIC src/live_input.cc)
+target_link_libraries(padface_runtime_camera PUBLIC padface_runtime padface_camera)
