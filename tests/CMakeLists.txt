@@ -261,3 +261,7 @@ gtest_discover_tests(padface_vmc_tests DISCOVERY_TIMEOUT 60
 add_executable(padface_gltf_tests gltf_test.cc)
 target_link_libraries(padface_gltf_tests PRIVATE padface_gltf TinyGLTF::TinyGLTF GTest::gtest_main)
 gtest_discover_tests(padface_gltf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS synth)
+add_test(NAME cli.vmc
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vmc_cli_test.sh $<TARGET_FILE:padface>
+                 ${PROJECT_SOURCE_DIR} ${PADFACE_DATA_ROOT})
+set_tests_properties(cli.vmc PROPERTIES TIMEOUT 600 LABELS vmc)

@@ -21,6 +21,7 @@ add_executable(padface-full
   cmd_replay.cc
   cmd_neutral.cc
   pipeline_flags.cc
+  vmc_flags.cc
 )
 target_link_libraries(padface-full PRIVATE
   padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking

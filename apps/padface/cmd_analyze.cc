@@ -43,6 +43,7 @@
 #include "padface/runtime/batch.h"
 #include "padface/runtime/frame_sink.h"
 #include "pipeline_flags.h"
+#include "vmc_flags.h"
 #include "live_view.h"
 #include "model_options.h"
 #include "padface/capture/frame_source.h"
@@ -76,6 +77,8 @@ struct AnalyzeOptions {
   PipelineOptions pipeline;  // --neutral, --no-temporal, --drift, --sequence
   bool two_pass = false;     // --two-pass: the clip's neutral first, then measure
   int jobs = 0;
+  std::string shard;         // --shard K/N: the K-th of N shares of the inputs
+  VmcFlags vmc;              // --vmc: each frame to a VTuber app, at the clip's pace
   ModelPaths models;
 };
 
@@ -437,6 +440,12 @@ runtime::BatchResult AnalyzeOne(const AnalyzeOptions& o, const std::string& inpu
     report.emplace(o, input, info, templates, model, rendering);
     sinks.push_back(&*report);
   }
+  auto vmc = MakeVmcSink(o.vmc, /*paced=*/true, model);
+  if (!vmc) {
+    s.error = vmc.error().message;
+    return s;
+  }
+  if (*vmc) sinks.push_back(vmc->get());
   int next_report = 10;
   runtime::RunOptions ro;
   ro.stop = &g_interrupted;
@@ -460,6 +469,26 @@ runtime::BatchResult AnalyzeOne(const AnalyzeOptions& o, const std::string& inpu
 int RunAnalyze(const AnalyzeOptions& options) {
   AnalyzeOptions o = options;
   o.inputs = runtime::ExpandInputs(options.inputs);
+  if (!o.shard.empty()) {
+    auto shard = runtime::ParseShard(o.shard);
+    if (!shard) {
+      std::cerr << "padface analyze: --shard: " << shard.error().message << "\n";
+      return kExitUsage;
+    }
+    o.inputs = runtime::ShardOf(o.inputs, *shard);
+    if (o.inputs.empty()) {
+      fmt::print("padface analyze: shard {}: no inputs (fewer inputs than shards)\n", o.shard);
+      return kExitOk;
+    }
+  }
+  if (auto vmc = MakeVmcSink(o.vmc, true, DefaultPadPepModel()); !vmc) {  // the flags, once
+    std::cerr << "padface analyze: " << vmc.error().message << "\n";
+    return kExitUsage;
+  }
+  if (!o.vmc.target.empty() && o.inputs.size() > 1 && o.jobs != 1) {
+    std::cerr << "padface analyze: --vmc sends one input at a time to one receiver: give -j 1\n";
+    return kExitUsage;
+  }
   if (Status st = runtime::CheckDistinctStems(o.inputs); !st) {
     std::cerr << "padface analyze: " << st.error().message << "\n";
     return kExitUsage;
@@ -498,7 +527,7 @@ int RunAnalyze(const AnalyzeOptions& options) {
   std::mutex log;
   runtime::BatchOptions bo;
   bo.output_dir = o.output_dir;
-  bo.force = o.force;
+  bo.force = o.force || !o.vmc.target.empty();  // --vmc: send it even if the files are done
   bo.jobs = o.jobs;
   bo.stop = &g_interrupted;
   bo.settings = Settings(o);
@@ -603,6 +632,11 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
                 "calm frames and the learned stranger model), then every frame measured against "
                 "it; default: the neutral adapts causally as the clip plays (as in live, replay)");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
+  sub->add_option("--shard", o->shard,
+                  "K/N: only the K-th of N shares of the inputs (after folders expand, in sorted "
+                  "order: input i goes to share ((i - 1) mod N) + 1), e.g. one Slurm array task "
+                  "each (docs/slurm-array.sh)");
+  AddVmcFlags(sub, &o->vmc);
   sub->add_option("-j,--jobs", o->jobs, "inputs analysed in parallel (default: cores)")
       ->check(CLI::Range(0, 256));
   AddModelOptions(sub, &o->models);

@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "vmc_flags.h"
 #include "pipeline_flags.h"
 #include "padface/synth/forward.h"
 #include "live_loop.h"
@@ -32,6 +33,7 @@ struct LiveCmdOptions {
   LiveOptions live;
   std::string mode = "clean";
   std::string gain;  // --gain (empty: the template file's)
+  VmcFlags vmc;      // --vmc: each frame to a VTuber app as it comes
   ModelPaths models;
 };
 
@@ -69,6 +71,13 @@ int RunLiveCommand(LiveCmdOptions& c) {
     std::cerr << "padface live: " << g.error().message << "\n";
     return kExitUsage;
   }
+  // Frames come in real time (a camera, or a file paced by the engine).
+  auto vmc = MakeVmcSink(c.vmc, /*paced=*/false, *model);
+  if (!vmc) {
+    std::cerr << "padface live: " << vmc.error().message << "\n";
+    return kExitUsage;
+  }
+  if (*vmc) o.extra_sinks.push_back(vmc->get());
   // Ctrl-C ends like q: recordings closed, screenshot and figures written.
   o.interrupted = &g_interrupted;
   std::signal(SIGINT, OnSignal);
@@ -142,6 +151,7 @@ void AddLiveCommand(CLI::App& app, int* rc) {
   sub->add_option("--calibration-seconds", o.calibration_s, "n key: neutral calibration window")
       ->capture_default_str()
       ->check(FinitePositive());
+  AddVmcFlags(sub, &c->vmc);
   AddModelOptions(sub, &c->models);
   sub->callback([c, rc] { *rc = RunLiveCommand(*c); });
 }

@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "vmc_flags.h"
 #include "pipeline_flags.h"
 #include "model_options.h"
 #include "padface/capture/recording.h"
@@ -67,6 +68,7 @@ struct ReplayOptions {
   std::string data_root;
   // --neutral, --no-temporal, --drift, and --no-pep-filter (analyzer.filter).
   PipelineOptions pipeline;
+  VmcFlags vmc;  // --vmc: each frame to a VTuber app at the recording's pace
   ModelPaths models;
 };
 
@@ -107,7 +109,14 @@ int RunClip(const ReplayOptions& o, const ClipJob& job, const PepFapTemplates& t
       return kExitFailure;
     }
   }
-  auto r = ReplayClip(job.clip, o.pipeline, templates, model);
+  auto vmc = MakeVmcSink(o.vmc, /*paced=*/true, model);
+  if (!vmc) {
+    std::cerr << "padface replay: " << vmc.error().message << "\n";
+    return kExitFailure;
+  }
+  std::vector<runtime::FrameSink*> extra;
+  if (*vmc) extra.push_back(vmc->get());
+  auto r = ReplayClip(job.clip, o.pipeline, templates, model, extra);
   if (!r) {
     std::cerr << "padface replay: " << WithFlagNames(r.error().message) << "\n";
     return kExitFailure;
@@ -317,6 +326,7 @@ void AddReplayCommand(CLI::App& app, int* rc) {
                   "where 'data:' clips of the manifest are (default: $PADFACE_DATA, else "
                   "../shared/data beside the checkout)");
   AddPipelineFlags(sub, &o->pipeline);
+  AddVmcFlags(sub, &o->vmc);
   sub->add_flag_callback(
       "--no-pep-filter", [o] { o->pipeline.analyzer.filter = false; },
       "tracking: no One Euro filter on the measured PEPs");

@@ -421,6 +421,15 @@ bool HaveDisplay() {
   return (x && *x) || (w && *w);
 }
 
+namespace {
+std::vector<runtime::FrameSink*> WithExtra(runtime::FrameSink* main,
+                                           const std::vector<runtime::FrameSink*>& extra) {
+  std::vector<runtime::FrameSink*> sinks = {main};
+  sinks.insert(sinks.end(), extra.begin(), extra.end());
+  return sinks;
+}
+}  // namespace
+
 Expected<LiveStats> RunLive(const LiveOptions& o, const PepFapTemplates& templates,
                             const PadPepModel& model) {
   auto input = OpenLiveInput(o.input);
@@ -450,7 +459,7 @@ Expected<LiveStats> RunLive(const LiveOptions& o, const PepFapTemplates& templat
       po.reconnect = o.input.is_camera();
       po.loop = o.loop && !o.input.is_camera();
       runtime::Puppeteer engine(po, std::move(*input), reopen, std::move(*pipeline));
-      auto run = engine.Run({sink->get()});
+      auto run = engine.Run(WithExtra(sink->get(), o.extra_sinks));
       if (!run) return run.error();
       LiveStats stats;
       Report(*run, &stats);
@@ -465,7 +474,7 @@ Expected<LiveStats> RunLive(const LiveOptions& o, const PepFapTemplates& templat
   if (!sink) return sink.error();
   po.realtime = false;  // every frame, in order, unpaced
   runtime::Puppeteer engine(po, std::move(*input), reopen, std::move(*pipeline));
-  auto run = engine.Run({sink->get()});
+  auto run = engine.Run(WithExtra(sink->get(), o.extra_sinks));
   if (!run) return run.error();
   if (run->delivered == 0) return Error{path + ": no frames"};
   LiveStats stats;

@@ -51,6 +51,8 @@ struct LiveOptions {
   // render sizes (levels of detail, live_loop.cc).
   bool full_avatar = false;
   const std::atomic<bool>* interrupted = nullptr;  // when set (SIGINT): stop as with q
+  // More sinks beside the window / the video (e.g. --vmc's sender), not owned.
+  std::vector<runtime::FrameSink*> extra_sinks;
 };
 
 struct LiveStats {

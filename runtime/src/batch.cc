@@ -165,4 +165,28 @@ Expected<std::vector<BatchResult>> RunBatch(const std::vector<std::string>& inpu
   return results;
 }
 
+Expected<Shard> ParseShard(const std::string& text) {
+  const auto slash = text.find('/');
+  auto number = [](const std::string& t, int* out) {
+    if (t.empty() || t.size() > 6 || t.find_first_not_of("0123456789") != std::string::npos)
+      return false;
+    *out = std::stoi(t);
+    return true;
+  };
+  Shard s;
+  if (slash == std::string::npos || !number(text.substr(0, slash), &s.k) ||
+      !number(text.substr(slash + 1), &s.n))
+    return Error{"'" + text + "' is not K/N (e.g. 3/16: the third of 16 shares)"};
+  if (s.n < 1 || s.n > 100000 || s.k < 1 || s.k > s.n)
+    return Error{"'" + text + "': need 1 <= K <= N <= 100000"};
+  return s;
+}
+
+std::vector<std::string> ShardOf(const std::vector<std::string>& inputs, const Shard& shard) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < inputs.size(); ++i)
+    if (static_cast<int>(i % static_cast<size_t>(shard.n)) == shard.k - 1) out.push_back(inputs[i]);
+  return out;
+}
+
 }  // namespace padface::runtime

@@ -286,7 +286,8 @@ std::string DefaultDataRoot(const std::string& manifest) {
 }
 
 Expected<ReplayResult> ReplayClip(const std::string& clip, const PipelineOptions& options,
-                                  const PepFapTemplates& templates, const PadPepModel& model) {
+                                  const PepFapTemplates& templates, const PadPepModel& model,
+                                  const std::vector<FrameSink*>& extra_sinks) {
   const auto start = std::chrono::steady_clock::now();
   auto source = OpenRecording(clip);
   if (!source) return source.error();
@@ -296,7 +297,9 @@ Expected<ReplayResult> ReplayClip(const std::string& clip, const PipelineOptions
   r.sidecar = HasRecordingSidecar(clip);
   std::ostringstream csv;
   CsvSink sink(&csv);
-  const RunStats s = RunPipeline(**source, *pipeline, {&sink});
+  std::vector<FrameSink*> sinks = {&sink};
+  sinks.insert(sinks.end(), extra_sinks.begin(), extra_sinks.end());
+  const RunStats s = RunPipeline(**source, *pipeline, sinks);
   if (s.error) {
     // The source names the clip; the pipeline's errors get the clip and frame.
     if (s.error->message.find(clip) == std::string::npos)

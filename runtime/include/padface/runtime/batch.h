@@ -55,6 +55,17 @@ using BatchWork = std::function<BatchResult(const std::string& input)>;
 // Folders holding video files expand to those files (sorted by name); other
 // inputs stay as they are (a folder of images is one image sequence).
 std::vector<std::string> ExpandInputs(const std::vector<std::string>& inputs);
+// --shard K/N: a deterministic share of the expanded inputs, for spreading
+// one corpus over N machines (a Slurm array): input i (1-based, in the order
+// given, which ExpandInputs sorts) belongs to shard ((i - 1) mod N) + 1, so
+// the N shards cover every input once.
+struct Shard {
+  int k = 1, n = 1;  // 1 <= k <= n
+};
+// Parses "K/N" (1 <= K <= N <= 100000); errors say what is wrong.
+Expected<Shard> ParseShard(const std::string& text);
+std::vector<std::string> ShardOf(const std::vector<std::string>& inputs, const Shard& shard);
+
 // Outputs are named by the input's stem: fails naming a stem two inputs share.
 Status CheckDistinctStems(const std::vector<std::string>& inputs);
 // output_dir / (stem of input + suffix).

@@ -26,6 +26,7 @@
 #include "padface/core/model_files.h"
 #include "padface/core/status.h"
 #include "padface/runtime/frame_pipeline.h"
+#include "padface/runtime/frame_sink.h"
 
 namespace padface::runtime {
 
@@ -103,7 +104,9 @@ struct ReplayResult {
   double seconds = 0;  // wall time
   bool sidecar = false;
 };
+// `extra_sinks` (not owned) get every frame too (e.g. a VMC sender).
 Expected<ReplayResult> ReplayClip(const std::string& clip, const PipelineOptions& options,
-                                  const PepFapTemplates& templates, const PadPepModel& model);
+                                  const PepFapTemplates& templates, const PadPepModel& model,
+                                  const std::vector<FrameSink*>& extra_sinks = {});
 
 }  // namespace padface::runtime
