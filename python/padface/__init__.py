@@ -14,10 +14,10 @@ The DataFrame's columns are the per-frame CSV schema of `padface analyze`
 Errors that padface reports raise padface.Error with padface's message.
 """
 
-from ._padface import Analyzer, Error, forward, pep_codes, render  # noqa: F401
+from ._padface import Analyzer, Error, expand_inputs, forward, pep_codes, render  # noqa: F401
 from . import _padface
 
-__all__ = ["Analyzer", "Error", "analyze_video", "forward", "render", "pep_codes",
+__all__ = ["Analyzer", "Error", "analyze_video", "expand_inputs", "forward", "render", "pep_codes",
            "OPENFACE_COLUMNS"]
 
 # Our per-frame columns and their OpenFace equivalents (OpenFace's CSV:

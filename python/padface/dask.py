@@ -26,22 +26,13 @@ import os
 import socket
 import time
 
-_VIDEO_EXTENSIONS = (".mp4", ".avi", ".mov", ".mkv", ".flv", ".webm", ".m4v", ".mpg", ".mpeg", ".wmv")
-
 
 def expand_inputs(paths):
-    """Folders expand to their video files (sorted, not recursive), as `padface analyze` does."""
-    out = []
-    for p in [paths] if isinstance(paths, (str, os.PathLike)) else paths:
-        p = os.fspath(p)
-        if os.path.isdir(p):
-            videos = sorted(os.path.join(p, e) for e in os.listdir(p)
-                            if os.path.isfile(os.path.join(p, e))
-                            and os.path.splitext(e)[1].lower() in _VIDEO_EXTENSIONS)
-            out.extend(videos if videos else [p])  # no video: the folder is an image sequence
-        else:
-            out.append(p)
-    return out
+    """Folders expand to their video files (sorted), exactly as `padface analyze` does."""
+    import padface
+
+    paths = [paths] if isinstance(paths, (str, os.PathLike)) else paths
+    return padface.expand_inputs([os.fspath(p) for p in paths])
 
 
 def _stem(path):

@@ -36,6 +36,7 @@
 #include "padface/core/model_files.h"
 #include "padface/core/peps.h"
 #include "padface/runtime/frame_pipeline.h"
+#include "padface/runtime/batch.h"
 #include "padface/runtime/frame_sink.h"
 #include "padface/synth/avatar.h"
 #include "padface/synth/camera.h"
@@ -536,6 +537,9 @@ None), peps and pep_confidence ({code: value}, the 18 PEPs), pad and sigma
 
   m.def("_analyze_video_columns", &AnalyzeVideoColumns, py::arg("path"));
   m.def("_analyze_to_csv", &AnalyzeToCsv, py::arg("path"), py::arg("csv_path"));
+  m.def("expand_inputs", &padface::runtime::ExpandInputs, py::arg("inputs"),
+        "Folders holding videos expand to those files (sorted), as `padface analyze` does; other "
+        "inputs (files, image folders) stay as they are.");
   m.def("forward", &Forward, py::arg("pad"), py::arg("pad_pep") = "", py::arg("pep_fap") = "",
         R"doc(
 PAD -> PEPs (Eq. 3) -> FAPs (Eq. 1). pad is (P, A, D) in [-1, 1]^3 or an
