@@ -249,3 +249,19 @@ add_executable(padface_runtime_tests runtime_test.cc puppeteer_test.cc batch_tes
 target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test_support)
 gtest_discover_tests(padface_runtime_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS runtime)
+
+# VMC protocol output (runtime/vmc): the blendshape table, values, head signs,
+# bundle sizes, and liblo's oscdump as a real receiver on loopback.
+add_executable(padface_vmc_tests vmc_test.cc)
+target_link_libraries(padface_vmc_tests PRIVATE padface_runtime padface_test_support)
+gtest_discover_tests(padface_vmc_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300 LABELS vmc)
+
+# The avatar as glTF (padface export-avatar), read back with tinygltf.
+add_executable(padface_gltf_tests gltf_test.cc)
+target_link_libraries(padface_gltf_tests PRIVATE padface_gltf TinyGLTF::TinyGLTF GTest::gtest_main)
+gtest_discover_tests(padface_gltf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS synth)
+add_test(NAME cli.vmc
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vmc_cli_test.sh $<TARGET_FILE:padface>
+                 ${PROJECT_SOURCE_DIR} ${PADFACE_DATA_ROOT})
+set_tests_properties(cli.vmc PROPERTIES TIMEOUT 600 LABELS vmc)
