@@ -10,6 +10,7 @@
 #include <map>
 #include <string>
 #include <tuple>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -56,8 +57,20 @@ const Expect kExpected[] = {
     {"1.2L", +1, 8, Move::kUp, "strong frown: the upper lip raiser (AU10) lifts the lip"},
     {"1.2L", +1, 55, Move::kUp, "strong frown: the outer upper lip lifts (AU10)"},
     {"1.2L", +1, 61, Move::kLateral, "strong frown: the nose wrinkler (AU9) flares the nose side"},
+    {"1.2L", +1, 4, Move::kUp, "strong frown: the upper lip raiser (AU10) lifts the lip's middle"},
+    {"1.2L", +1, 41, Move::kUp, "the nose wrinkler (AU9) pushes the cheek up"},
     {"1.3L", +1, 37, Move::kMedial, "grief brow (AU1+4) squeezes a little"},
     {"1.3L", +1, 19, Move::kUp, "the raised inner brow lifts the upper lid skin (fear: AU1+2+4+5)"},
+    {"1.3L", +1, 31, Move::kUp, "the raised inner brow lifts the brow body with it"},
+    {"1.3L", +1, 33, Move::kUp, "the raised inner brow lifts the brow middle with it"},
+    {"1.3L", +1, 35, Move::kUp, "fear's outer brow raise (AU2)"},
+    {"1.3L", +1, 6, Move::kLateral, "fear's lip stretch (AU20) pulls the corner back"},
+    {"1.3L", +1, 53, Move::kLateral, "fear's lip stretch (AU20) pulls the outer corner back"},
+    {"1.3L", +1, 5, Move::kDown, "fear's lips part (AU25): the lower lip drops"},
+    {"1.3L", +1, 10, Move::kDown, "fear's lips part (AU25): the lower lip's side drops"},
+    {"1.3L", +1, 57, Move::kDown, "fear's lips part (AU25): the outer lower lip drops"},
+    {"1.3L", +1, 12, Move::kUp, "the stretch pulls the corner straight back, against its drop"},
+    {"1.3L", +1, 59, Move::kUp, "the stretch pulls the outer corner straight back, against its drop"},
     {"1.3L", -1, 21, Move::kUp, "anger tightens the lower lid upward (AU7)"},
     {"1.3L", -1, 4, Move::kDown, "anger presses the lips (AU23/24): upper lip down"},
     {"1.3L", -1, 5, Move::kUp, "anger presses the lips (AU23/24): lower lip up"},
@@ -316,6 +329,44 @@ TEST(AvatarExpression, ADroppedJawRelaxesTheLipPressOfTheBrowSlant) {
   EXPECT_NEAR(open_slant, open, 0.1f);
   std::printf("[ measured ] mouth height rest %.2f, slant %.2f, jaw 0.6 %.2f, jaw 0.6 + slant %.2f mm\n", rest,
               gap(-0.25, 0), open, open_slant);
+}
+
+// The lid lift of a raised inner brow (fear's AU1+2+4+5) and the eye
+// narrowing (AU6/7) are antagonists: with the eye open as at rest the '/\\'
+// brow lifts the upper lid clear of the iris top and stretches the lips
+// (fear); with the eye narrowed as at the sad PAD (2.1 about -0.4) it adds
+// neither (heavy lids, the grief brow).
+TEST(AvatarExpression, ANarrowedEyeKeepsItsLidDownUnderTheGriefBrow) {
+  const Avatar& a = TheAvatar();
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  // The upper lid midpoint 3.1 (left), in mm above its MPEG-4 neutral place
+  // (tangent to the iris top), and the mouth's width, corner to corner.
+  auto face = [&](double slant, double eye) {
+    Peps p;
+    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+    p[PepId::k2_1L] = p[PepId::k2_1R] = eye;
+    AvatarFrame f = a.NeutralFrame();
+    a.Deform(AvatarFaps(t, p), &f);
+    const float lid = a.FdpPosition(f, "3.1")->y() - a.FdpPosition(a.NeutralFrame(), "3.1")->y();
+    const float width = a.FdpPosition(f, "8.3")->x() - a.FdpPosition(f, "8.4")->x();
+    return std::pair<float, float>(lid, width);
+  };
+  const auto rest = face(0, 0), fear = face(0.5, 0);
+  EXPECT_LT(rest.first, -1.0f);  // at rest the lid covers the iris top
+  // Eye open: the grief/fear brow lifts the lid above the iris top and
+  // stretches the mouth (AU20).
+  EXPECT_GT(fear.first, 0.3f);
+  EXPECT_GT(fear.second, rest.second + 2.0f);
+  // Eye narrowed: the same brow leaves the lid where the narrowing puts it
+  // and the mouth as wide as without it.
+  const auto narrowed = face(0, -0.45), grief = face(0.5, -0.45);
+  EXPECT_LT(narrowed.first, rest.first - 0.5f);
+  EXPECT_NEAR(grief.first, narrowed.first, 0.1f);
+  EXPECT_NEAR(grief.second, narrowed.second, 0.1f);
+  std::printf("[ measured ] upper lid vs MPEG-4 neutral / mouth width: rest %.2f / %.1f, '/\\' 0.5 %.2f / %.1f, "
+              "narrowed %.2f / %.1f, narrowed + '/\\' %.2f / %.1f mm\n",
+              rest.first, rest.second, fear.first, fear.second, narrowed.first, narrowed.second, grief.first,
+              grief.second);
 }
 
 TEST(AvatarExpression, WrinklesFollowTheirFaps) {

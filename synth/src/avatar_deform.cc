@@ -97,7 +97,7 @@ std::array<float, kWrinkleCount> WrinkleDepths(const Faps& faps, const Fapu& fap
   w[static_cast<int>(Wrinkle::kForehead)] = clamp01((raise - 0.8) / 4.5);
   // The inner brows a little down alone (as with a smile's lowered brows)
   // does not fold the glabella; squeezing them does.
-  w[static_cast<int>(Wrinkle::kGlabella)] = clamp01((squeeze + 0.7 * inner_down - 1.6) / 3.5);
+  w[static_cast<int>(Wrinkle::kGlabella)] = clamp01((squeeze + 0.7 * inner_down - 2.2) / 3.5);
   w[static_cast<int>(Wrinkle::kNose)] =
       clamp01((up(mm(61)) + up(mm(62))) / 2 / 1.5 + up(lip_raise - 1.0) / 3.0 + up(squeeze - 4.0) / 4.0);
   const double brow_down =

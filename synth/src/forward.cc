@@ -91,17 +91,31 @@ namespace {
 // The lip press and the jaw drop are antagonists (a real face cannot press
 // its lips with the jaw dropped): AvatarFaps scales the secondary FAPs that
 // close or narrow the mouth (upper lip down, lower lip up, corners in) by
-// PressYieldToJaw(F3), F3 the jaw opening of all the other FAPs: 1 up to
+// Yield(F3, ...), F3 the jaw opening of all the other FAPs: 1 up to
 // kPressFullBelowJaw, falling smoothly to 0 at kPressGoneAboveJaw (MNS; with
 // the shipped gain 2.0 profile the anger PAD opens the jaw ~200, surprise
 // ~690). models/README.md "secondary FAPs".
 constexpr double kPressFullBelowJaw = 250.0;
 constexpr double kPressGoneAboveJaw = 550.0;
+// The lid lift that comes with a raised brow (F19 / F20 < 0: the brow raise
+// 1.1 and the '/\' of 1.3) and the eye narrowing (AU6/7: the upper lid
+// drawn down by 2.1 < 0 and the brow lowering) are antagonists: the lifting
+// secondaries fade as the upper lid of that eye is drawn down by everything
+// else beyond the resting face (IRISD; with the shipped profile the neutral
+// PAD draws it down ~50, fear ~20, sad ~240, anger ~350). The same holds for
+// the other fear co-activations of the '/\' brow (1.3 > 0, its non-brow
+// secondaries: the lips stretched and parted, AU20/25): the inner brow raise
+// with wide eyes is fear (AU1+2+4+5+20), with narrowed eyes grief (AU1+4
+// with AU6/7). So a sad face keeps its heavy lids and closed mouth, and a
+// fearful one (eye not narrowed) shows the sclera above the iris and the
+// stretched mouth.
+constexpr double kLidLiftFullBelowClose = 90.0;
+constexpr double kLidLiftGoneAboveClose = 200.0;
 
-double PressYieldToJaw(double open_jaw) {
-  const double t = std::clamp((open_jaw - kPressFullBelowJaw) / (kPressGoneAboveJaw - kPressFullBelowJaw),
-                              0.0, 1.0);
-  return 1.0 - t * t * (3.0 - 2.0 * t);  // smoothstep down from 1 to 0
+// 1 up to `full_below`, falling smoothly (smoothstep) to 0 at `gone_above`.
+double Yield(double v, double full_below, double gone_above) {
+  const double t = std::clamp((v - full_below) / (gone_above - full_below), 0.0, 1.0);
+  return 1.0 - t * t * (3.0 - 2.0 * t);
 }
 
 // A secondary FAP value that closes or narrows the mouth: the upper lip
@@ -118,12 +132,25 @@ bool ClosesTheMouth(const FapValue& f) {
       return false;
   }
 }
+
+// The eye (0 left, 1 right) whose narrowing gates secondary `f` of PEP
+// `id` at the PEP's sign, or -1: a lifted upper lid (F19, F20 < 0) and the
+// non-brow secondaries of the '/\' brow (1.3 > 0).
+int GatingEye(PepId id, bool positive, const FapValue& f) {
+  if ((f.fap == 19 || f.fap == 20) && f.value < 0) return f.fap == 19 ? 0 : 1;
+  const bool brow = f.fap >= 31 && f.fap <= 38;
+  if (positive && !brow && id == PepId::k1_3L) return 0;
+  if (positive && !brow && id == PepId::k1_3R) return 1;
+  return -1;
+}
 }  // namespace
 
 Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const ExpressionGain& gain,
                 bool secondary) {
-  Faps faps, closing;
-  for (const FapValue& r : templates.avatar.rest) faps[r.fap] += r.value;
+  Faps faps, closing, rest;
+  Faps by_eye[2];  // the secondaries the eye narrowing gates (GatingEye)
+  for (const FapValue& r : templates.avatar.rest) rest[r.fap] += r.value;
+  faps = rest;
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
@@ -133,12 +160,23 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     AddPep(t, g * pep, &faps);
     if (!secondary) continue;
     const auto& sec = pep > 0 ? t.secondary_positive : t.secondary_negative;
-    for (const FapValue& f : sec) (ClosesTheMouth(f) ? closing : faps)[f.fap] += g * std::abs(pep) * f.value;
+    for (const FapValue& f : sec) {
+      const int eye = GatingEye(id, pep > 0, f);
+      Faps& to = eye >= 0 ? by_eye[eye] : ClosesTheMouth(f) ? closing : faps;
+      to[f.fap] += g * std::abs(pep) * f.value;
+    }
   }
   // The lip press / narrowing and the jaw drop are antagonists: the closing
   // secondaries fade out as the jaw opens (F3 of everything else).
-  const double keep = PressYieldToJaw(faps[3]);
+  const double keep = Yield(faps[3], kPressFullBelowJaw, kPressGoneAboveJaw);
   for (int n = 1; n <= kFapCount; ++n) faps[n] += keep * closing[n];
+  // The lid lift and the fear co-activations of a raised brow yield to the
+  // eye narrowing, per eye (F19 / F20 of everything else).
+  for (int eye = 0; eye < 2; ++eye) {
+    const int lid = eye == 0 ? 19 : 20;
+    const double k = Yield(faps[lid] - rest[lid], kLidLiftFullBelowClose, kLidLiftGoneAboveClose);
+    for (int n = 1; n <= kFapCount; ++n) faps[n] += k * by_eye[eye][n];
+  }
   return faps;
 }
 
