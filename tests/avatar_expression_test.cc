@@ -301,20 +301,26 @@ TEST(AvatarExpression, RestingFaceLowersTheUpperLidsOverTheIris) {
   }
 }
 
+// The avatar deformed by the shipped profile's AvatarFaps with the brow
+// slant 1.3 at `slant` on both sides and the PEPs `x` and `y` at `v`.
+AvatarFrame SlantFrame(double slant, PepId x, PepId y, double v) {
+  Peps p;
+  p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+  p[x] = p[y] = v;
+  AvatarFrame f = TheAvatar().NeutralFrame();
+  TheAvatar().Deform(AvatarFaps(DefaultPepFapTemplates(), p), &f);
+  return f;
+}
+
 // The lip press of the '\ /' brow (AU23/24) and the jaw drop are
 // antagonists: with the jaw dropped (surprise) the slant adds no press, the
 // lips stay open and relaxed; with the jaw about closed (anger) it presses.
 TEST(AvatarExpression, ADroppedJawRelaxesTheLipPressOfTheBrowSlant) {
   const Avatar& a = TheAvatar();
-  const PepFapTemplates& t = DefaultPepFapTemplates();
   // The mouth's height, outer lip midpoints 8.1 - 8.2 in mm (the inner lips
   // of a closed mouth touch whether pressed or not).
   auto gap = [&](double slant, double jaw) {
-    Peps p;
-    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
-    p[PepId::k4_1] = p[PepId::k3_1] = jaw;
-    AvatarFrame f = a.NeutralFrame();
-    a.Deform(AvatarFaps(t, p), &f);
+    const AvatarFrame f = SlantFrame(slant, PepId::k4_1, PepId::k3_1, jaw);
     return a.FdpPosition(f, "8.1")->y() - a.FdpPosition(f, "8.2")->y();
   };
   const float rest = gap(0, 0);
@@ -338,15 +344,10 @@ TEST(AvatarExpression, ADroppedJawRelaxesTheLipPressOfTheBrowSlant) {
 // neither (heavy lids, the grief brow).
 TEST(AvatarExpression, ANarrowedEyeKeepsItsLidDownUnderTheGriefBrow) {
   const Avatar& a = TheAvatar();
-  const PepFapTemplates& t = DefaultPepFapTemplates();
   // The upper lid midpoint 3.1 (left), in mm above its MPEG-4 neutral place
   // (tangent to the iris top), and the mouth's width, corner to corner.
   auto face = [&](double slant, double eye) {
-    Peps p;
-    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
-    p[PepId::k2_1L] = p[PepId::k2_1R] = eye;
-    AvatarFrame f = a.NeutralFrame();
-    a.Deform(AvatarFaps(t, p), &f);
+    const AvatarFrame f = SlantFrame(slant, PepId::k2_1L, PepId::k2_1R, eye);
     const float lid = a.FdpPosition(f, "3.1")->y() - a.FdpPosition(a.NeutralFrame(), "3.1")->y();
     const float width = a.FdpPosition(f, "8.3")->x() - a.FdpPosition(f, "8.4")->x();
     return std::pair<float, float>(lid, width);
