@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +23,7 @@
 #include "padface/core/model_files.h"
 #include "padface/runtime/frame_sink.h"
 #include "padface/runtime/vmc.h"
+#include "padface/synth/forward.h"
 #include "test_support.h"
 
 namespace padface::runtime {
@@ -380,6 +382,49 @@ TEST(VmcReceiver, APacedSinkSendsAtTheClipsTimeStamps) {
   EXPECT_EQ(apply, 10);
   EXPECT_EQ(values, 52 * 10);
   EXPECT_GE((*sink)->stats().bundles, 20);
+}
+
+TEST(VmcReceiver, InLiveTheShapesFollowTheMode) {
+  // The same frame shown in raw and in clean mode: the mouth's "A" comes from
+  // the measured PEPs, then from those of the PAD (the window's avatar too).
+  const PadPepModel& model = DefaultPadPepModel();
+  Frame frame;
+  PipelineFrame p;
+  p.ok = true;
+  p.analysis.has_peps = true;
+  p.analysis.peps.value[PepId::k3_1] = 0.6;  // a wide-open mouth, measured
+  p.estimate.pad = FindWord("sad")->pad;     // whose PEPs keep it nearly closed
+  p.estimate.sigma = {0.1, 0.1, 0.1};
+  std::map<std::string, std::vector<float>> a_values;
+  for (LiveMode mode : {LiveMode::kRaw, LiveMode::kClean}) {
+    OscDump dump;
+    ASSERT_TRUE(dump.running());
+    VmcOptions o;
+    o.port = dump.port();
+    o.paced = false;
+    auto sink = VmcSink::Open(o, DefaultVmcMapping(), &model);
+    ASSERT_TRUE(sink.ok());
+    VmcLiveSink live(std::move(*sink), model);
+    LiveSessionOptions so;
+    so.mode = mode;
+    const PuppetState puppet(so);
+    LiveState state;
+    state.puppet = &puppet;
+    const LiveFrame f{frame, p, LiveClock::now()};
+    ASSERT_TRUE(live.Show(state, &f).ok());
+    ASSERT_TRUE(live.Show(state, nullptr).ok());  // a turn without a frame sends nothing
+    EXPECT_EQ(live.sender().stats().frames, 1);
+    for (const std::string& line : dump.Stop())
+      if (line.find("\"A\"") != std::string::npos)
+        a_values[LiveModeName(mode)].push_back(std::stof(line.substr(line.rfind(' ') + 1)));
+  }
+  ASSERT_EQ(a_values["raw"].size(), 1u);
+  ASSERT_EQ(a_values["clean"].size(), 1u);
+  const Peps clean = PadToPeps(model, FindWord("sad")->pad);
+  EXPECT_NEAR(a_values["raw"][0], std::min(1.0, 1.1 * 0.6), 1e-5);
+  EXPECT_NEAR(a_values["clean"][0],
+              std::clamp(1.1 * clean[PepId::k3_1] + 0.8 * clean[PepId::k4_1], 0.0, 1.0), 1e-5);
+  EXPECT_GT(a_values["raw"][0], a_values["clean"][0] + 0.2);
 }
 
 }  // namespace

@@ -77,7 +77,12 @@ int RunLiveCommand(LiveCmdOptions& c) {
     std::cerr << "padface live: " << vmc.error().message << "\n";
     return kExitUsage;
   }
-  if (*vmc) o.extra_sinks.push_back(vmc->get());
+  // Its shapes follow the live mode (m key), as the window's avatar does.
+  std::unique_ptr<runtime::VmcLiveSink> vmc_live;
+  if (*vmc) {
+    vmc_live = std::make_unique<runtime::VmcLiveSink>(std::move(*vmc), *model);
+    o.extra_sinks.push_back(vmc_live.get());
+  }
   // Ctrl-C ends like q: recordings closed, screenshot and figures written.
   o.interrupted = &g_interrupted;
   std::signal(SIGINT, OnSignal);

@@ -13,7 +13,8 @@ void AddVmcFlags(CLI::App* sub, VmcFlags* flags) {
       ->check(CLI::IsMember({"vrm0", "vrm1", "arkit"}));
   sub->add_option("--vmc-shapes", flags->shapes,
                   "the mouth / eye / brow blendshapes from the measured PEPs (raw) or from those of "
-                  "the estimated PAD (clean); the emotion presets always follow the PAD")
+                  "the estimated PAD (clean); the emotion presets always follow the PAD (live: "
+                  "the shapes follow --mode and the m key instead)")
       ->capture_default_str()
       ->check(CLI::IsMember({"raw", "clean"}));
 }

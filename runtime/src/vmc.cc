@@ -185,8 +185,8 @@ std::array<float, 4> VmcHeadQuaternion(double yaw_rad, double pitch_rad, double 
           static_cast<float>(q.w)};
 }
 
-VmcFrame VmcFrameOf(const VmcMapping& m, VmcNameSet set, VmcShapes shapes, const PadPepModel* model,
-                    const Frame& frame, const PipelineFrame& p) {
+VmcFrame VmcFrameWithPeps(const VmcMapping& m, VmcNameSet set, const Frame& frame,
+                          const PipelineFrame& p, const Peps& shape_peps) {
   VmcFrame f;
   f.time_s = frame.timestamp_s;
   f.tracking = p.ok && p.analysis.has_peps;
@@ -196,7 +196,7 @@ VmcFrame VmcFrameOf(const VmcMapping& m, VmcNameSet set, VmcShapes shapes, const
   if (f.tracking) {
     pad = p.estimate.pad;
     gate = VmcEmotionGate(m, p.estimate.sigma);
-    peps = shapes == VmcShapes::kClean && model ? PadToPeps(*model, pad) : p.analysis.peps.value;
+    peps = shape_peps;
   }
   if (f.tracking && p.analysis.pose) {
     const HeadPose& h = *p.analysis.pose;
@@ -206,6 +206,13 @@ VmcFrame VmcFrameOf(const VmcMapping& m, VmcNameSet set, VmcShapes shapes, const
   for (const VmcBlendshape& b : m.Set(set))
     f.blend.emplace_back(b.name, static_cast<float>(VmcBlendValue(m, b, pad, gate, peps)));
   return f;
+}
+
+VmcFrame VmcFrameOf(const VmcMapping& m, VmcNameSet set, VmcShapes shapes, const PadPepModel* model,
+                    const Frame& frame, const PipelineFrame& p) {
+  const Peps peps = shapes == VmcShapes::kClean && model ? PadToPeps(*model, p.estimate.pad)
+                                                         : p.analysis.peps.value;
+  return VmcFrameWithPeps(m, set, frame, p, peps);
 }
 
 namespace {
@@ -332,17 +339,20 @@ VmcSink::~VmcSink() {
 }
 
 Status VmcSink::Write(const Frame& frame, const PipelineFrame& p) {
-  const VmcFrame f = VmcFrameOf(*mapping_, options_.names, options_.shapes, model_, frame, p);
+  return Send(VmcFrameOf(*mapping_, options_.names, options_.shapes, model_, frame, p));
+}
+
+Status VmcSink::Send(const VmcFrame& f) {
   auto bundles = BuildBundles(f, options_.max_bundle_bytes);
   if (!bundles) return bundles.error();
   if (options_.paced) {
     const auto now = std::chrono::steady_clock::now();
     if (!start_) {
       start_ = now;
-      first_t_ = frame.timestamp_s;
+      first_t_ = f.time_s;
     } else {
       const auto due = *start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                     std::chrono::duration<double>(frame.timestamp_s - first_t_));
+                                     std::chrono::duration<double>(f.time_s - first_t_));
       if (due > now) std::this_thread::sleep_until(due);
     }
   }
@@ -361,6 +371,15 @@ Status VmcSink::Write(const Frame& frame, const PipelineFrame& p) {
   }
   ++stats_.frames;
   return Status::Ok();
+}
+
+Status VmcLiveSink::Show(const LiveState& state, const LiveFrame* frame) {
+  if (!frame) return Status::Ok();  // a turn without a new frame
+  const PipelineFrame& p = frame->result;
+  std::optional<Peps> measured;
+  if (p.ok && p.analysis.has_peps) measured = p.analysis.peps.value;
+  const Peps shapes = state.puppet->AvatarPeps(*model_, p.estimate.pad, measured);
+  return sink_->Send(VmcFrameWithPeps(sink_->mapping(), sink_->options().names, frame->frame, p, shapes));
 }
 
 }  // namespace padface::runtime

@@ -30,6 +30,7 @@
 #include "padface/core/peps.h"
 #include "padface/core/status.h"
 #include "padface/runtime/frame_sink.h"
+#include "padface/runtime/puppeteer.h"
 
 namespace padface::runtime {
 
@@ -87,6 +88,9 @@ std::array<float, 4> VmcHeadQuaternion(double yaw_rad, double pitch_rad, double 
 // `model` is needed for VmcShapes::kClean only (nullptr otherwise).
 VmcFrame VmcFrameOf(const VmcMapping& m, VmcNameSet set, VmcShapes shapes, const PadPepModel* model,
                     const Frame& frame, const PipelineFrame& p);
+// The same with the shapes' PEPs given (e.g. what `live`'s mode shows).
+VmcFrame VmcFrameWithPeps(const VmcMapping& m, VmcNameSet set, const Frame& frame,
+                          const PipelineFrame& p, const Peps& shape_peps);
 
 // The frame as OSC bundles (serialised, ready to send), each at most
 // max_bundle_bytes (a message is never split; the first bundle starts with
@@ -119,6 +123,10 @@ class VmcSink : public FrameSink {
                                                  const PadPepModel* model);
   ~VmcSink() override;
   Status Write(const Frame& frame, const PipelineFrame& p) override;
+  // Sends one frame's values (paced as the options say).
+  Status Send(const VmcFrame& f);
+  const VmcOptions& options() const { return options_; }
+  const VmcMapping& mapping() const { return *mapping_; }
   const VmcStats& stats() const { return stats_; }
 
  private:
@@ -130,6 +138,22 @@ class VmcSink : public FrameSink {
   std::optional<std::chrono::steady_clock::time_point> start_;
   double first_t_ = 0;
   VmcStats stats_;
+};
+
+// The sender as a live sink: the mouth / eye / brow shapes follow `live`'s
+// mode (clean, raw, blend; the m key) as the window's avatar does, the
+// presets the PAD. (The f key's mirror is the window's: VTuber apps mirror
+// on their side.)
+class VmcLiveSink : public LiveSink {
+ public:
+  VmcLiveSink(std::unique_ptr<VmcSink> sink, const PadPepModel& model)
+      : sink_(std::move(sink)), model_(&model) {}
+  Status Show(const LiveState& state, const LiveFrame* frame) override;
+  const VmcSink& sender() const { return *sink_; }
+
+ private:
+  std::unique_ptr<VmcSink> sink_;
+  const PadPepModel* model_;
 };
 
 }  // namespace padface::runtime
