@@ -3,6 +3,7 @@
 // `padface live` / `padface record` end to end (the window under xvfb-run,
 // the no-display video, bad input).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <filesystem>
@@ -35,10 +36,22 @@ constexpr const char* kClip = "videos/clips/single_face.mp4";
 
 std::string Bin() { return PADFACE_BIN; }
 
+// Per process (two suites at once, e.g. two checkouts, must not share it),
+// removed when the process ends.
 fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("padface_live_test_" + name);
+  struct Made {
+    std::vector<fs::path> dirs;
+    ~Made() {
+      std::error_code ec;
+      for (const fs::path& d : dirs) fs::remove_all(d, ec);
+    }
+  };
+  static Made made;
+  const fs::path d = fs::temp_directory_path() /
+                     ("padface_live_test_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(d);
   fs::create_directories(d);
+  made.dirs.push_back(d);
   return d;
 }
 

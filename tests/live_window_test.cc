@@ -2,6 +2,7 @@
 // V4L2 device): the window stays up, the capture thread waits and reopens
 // the device, and the loop goes on. Runs under xvfb-run (tests/CMakeLists.txt).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -27,7 +28,9 @@ TEST(LiveWindow, CameraUnpluggedMidStreamIsWaitedForAndReopened) {
   o.input.camera = "/dev/video0";
   o.input.io = fake;
   o.seconds = 3.5;
-  o.screenshot = (std::filesystem::temp_directory_path() / "padface_live_unplug.png").string();
+  o.screenshot = (std::filesystem::temp_directory_path() /
+                  ("padface_live_unplug_" + std::to_string(::getpid()) + ".png"))
+                     .string();
   auto stats = RunLive(o, DefaultPepFapTemplates(), DefaultPadPepModel());
   ASSERT_TRUE(stats.ok()) << stats.error().message;
   EXPECT_TRUE(stats->windowed);
@@ -69,7 +72,9 @@ TEST(LiveInput, CameraRecordingKeepsFormatIdentityAndDriverTimestamps) {
   ASSERT_TRUE(in->recording.camera.has_value());
   EXPECT_EQ(in->recording.camera->card, "padface fake camera");
   const std::string video =
-      (std::filesystem::temp_directory_path() / "padface_fake_camera.mkv").string();
+      (std::filesystem::temp_directory_path() /
+       ("padface_fake_camera_" + std::to_string(::getpid()) + ".mkv"))
+          .string();
   {
     auto w = RecordingWriter::Open(video, in->recording);
     ASSERT_TRUE(w.ok()) << w.error().message;
