@@ -26,9 +26,12 @@ foreach(f __init__.py dask.py)
   configure_file(padface/${f} ${PADFACE_PYTHON_DIR}/padface/${f} COPYONLY)
 endforeach()
 
-execute_process(COMMAND ${Python3_EXECUTABLE} -c
-                "import sysconfig; print(sysconfig.get_path('platlib', vars={'platbase': '${CMAKE_INSTALL_PREFIX}', 'base': '${CMAKE_INSTALL_PREFIX}'}))"
-                OUTPUT_VARIABLE PADFACE_PYTHON_SITE OUTPUT_STRIP_TRAILING_WHITESPACE)
+# Relative to the install prefix: /usr/local/lib/python3.X/dist-packages is
+# on Debian's interpreter's path (override for another layout).
+set(PADFACE_PYTHON_INSTALL_DIR
+    "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages" CACHE STRING
+    "where cmake --install puts the padface Python package, relative to the prefix")
+set(PADFACE_PYTHON_SITE ${PADFACE_PYTHON_INSTALL_DIR})
 install(TARGETS _padface LIBRARY DESTINATION ${PADFACE_PYTHON_SITE}/padface)
 install(FILES padface/__init__.py padface/dask.py DESTINATION ${PADFACE_PYTHON_SITE}/padface)
 
