@@ -241,5 +241,41 @@ TEST_P(Regression, ReplayMatchesGolden) {
 INSTANTIATE_TEST_SUITE_P(Manifest, Regression, ::testing::ValuesIn(ManifestNames()),
                          [](const auto& info) { return info.param; });
 
+// Found by the regression fuzz target (fuzz/seeds/regression/
+// frame_number_overflow.txt): a frame cell like 5e236 overflowed the int
+// conversion of the reported frame (undefined behaviour); now the row stands in.
+TEST(RegressionCompare, ACorruptFrameNumberReportsTheRow) {
+  const std::string path = test::SourceRoot() + "/recordings/golden/warped_astronaut.csv";
+  auto text = ReadFile(path);
+  ASSERT_TRUE(text.ok());
+  auto golden = CsvTable::Parse(*text, "golden.csv");
+  ASSERT_TRUE(golden.ok());
+  // Row 3: frame "5e236" and P off by 0.5.
+  std::vector<std::string> lines;
+  std::istringstream in(*text);
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  ASSERT_GT(lines.size(), 5u);
+  const auto header = golden->header();
+  const size_t p_col = std::find(header.begin(), header.end(), "P") - header.begin();
+  std::vector<std::string> cells;
+  std::istringstream row(lines[4]);
+  for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
+  ASSERT_LT(p_col, cells.size());
+  cells[0] = "5e236";
+  cells[p_col] = std::to_string(std::stod(cells[p_col]) + 0.5);
+  std::string changed;
+  for (size_t i = 0; i < cells.size(); ++i) changed += (i ? "," : "") + cells[i];
+  lines[4] = changed;
+  std::string actual_text;
+  for (const std::string& l : lines) actual_text += l + "\n";
+  auto actual = CsvTable::Parse(actual_text, "actual.csv");
+  ASSERT_TRUE(actual.ok());
+  auto c = Compare(*golden, *actual);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->drift.at("pad").frame, 3);
+  EXPECT_NEAR(c->drift.at("pad").max, 0.5, 1e-4);
+  EXPECT_FALSE(Failures(*c, DefaultTolerances()).empty());
+}
+
 }  // namespace
 }  // namespace padface::runtime

@@ -157,8 +157,13 @@ Expected<Comparison> Compare(const CsvTable& golden, const CsvTable& actual) {
     for (const std::string& name : GoldenColumns())
       if (golden.At(r, col[name].first) != actual.At(r, col[name].second)) changed = true;
     if (changed) ++c.frames_changed;
+    // The frame number as written, when it is a whole number an int holds
+    // (a corrupt cell, e.g. 5e236, must not overflow the conversion); else
+    // the row.
     const auto frame = Number(actual.At(r, col["frame"].second));
-    const int f = frame ? static_cast<int>(*frame) : static_cast<int>(r);
+    const bool whole = frame && std::isfinite(*frame) && *frame >= 0 && *frame <= 1e9 &&
+                       *frame == std::floor(*frame);
+    const int f = whole ? static_cast<int>(*frame) : static_cast<int>(r);
     if (golden.At(r, gs) != actual.At(r, as)) {
       Drift& d = c.drift["state"];
       if (d.frames_differing++ == 0) d.frame = f;
