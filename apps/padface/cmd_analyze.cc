@@ -370,36 +370,12 @@ runtime::BatchResult AnalyzeOne(const AnalyzeOptions& o, const std::string& inpu
       return s;
     }
   }
-  auto source = OpenFrameSource(input);
-  if (!source) {
-    s.error = source.error().message;
+  auto opened = runtime::OpenAnalysisInput(input, o.pipeline, o.two_pass, templates, model);
+  if (!opened) {
+    s.error = WithFlagNames(opened.error().message);
     return s;
   }
-  const SourceInfo info = (*source)->info();
-  PipelineOptions po = o.pipeline;
-  // --two-pass, for a clip without a given neutral: the first pass finds the
-  // person's neutral from the whole clip (its calm frames and the learned
-  // prior), the second measures every frame against it. Not the default: on
-  // the CREMA-D clips it reads the neutral clip better but the happy one
-  // worse than the causal neutral (README, "Unseen faces").
-  if (po.neutral_images.empty() && o.two_pass && (!IsStills(info) || po.sequence)) {
-    auto first = OpenFrameSource(input);
-    if (!first) {
-      s.error = first.error().message;
-      return s;
-    }
-    auto neutral = ClipNeutral(**first, po, templates);
-    if (!neutral) {
-      s.error = WithFlagNames(neutral.error().message);
-      return s;
-    }
-    po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
-  }
-  auto pipeline = FramePipeline::Create(po, templates, model, IsStills(info));
-  if (!pipeline) {
-    s.error = WithFlagNames(pipeline.error().message);
-    return s;
-  }
+  const SourceInfo& info = opened->info;
   // The outputs, one sink each; rows are flushed as they go, so an
   // interruption keeps what was computed.
   auto csv = runtime::CsvSink::Open(OutPath(o, input, ".pad.csv").string());
@@ -457,7 +433,7 @@ runtime::BatchResult AnalyzeOne(const AnalyzeOptions& o, const std::string& inpu
       next_report += 10 * ((frames * 100 / info.frame_count - next_report) / 10 + 1);
     }
   };
-  const runtime::RunStats run = runtime::RunPipeline(**source, *pipeline, sinks, ro);
+  const runtime::RunStats run = runtime::RunPipeline(*opened->source, opened->pipeline, sinks, ro);
   s.frames = run.frames;
   s.tracked = run.tracked;
   s.mean = run.mean_pad;

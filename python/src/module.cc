@@ -335,21 +335,9 @@ class ColumnSink : public runtime::FrameSink {
 // each processed frame to `sinks`.
 runtime::RunStats AnalyzeSource(const std::string& path, const AnalysisOptions& o,
                                 const Models& models, const std::vector<runtime::FrameSink*>& sinks) {
-  auto source = OpenFrameSource(path);
-  if (!source) throw PadfaceError(source.error().message);
-  const SourceInfo info = (*source)->info();
-  runtime::PipelineOptions po = o.pipeline;
-  if (po.neutral_images.empty() && o.two_pass && (!runtime::IsStills(info) || po.sequence)) {
-    auto first = OpenFrameSource(path);
-    if (!first) throw PadfaceError(first.error().message);
-    auto neutral = runtime::ClipNeutral(**first, po, models.pep_fap);
-    if (!neutral) throw PadfaceError(WithKeywordNames(neutral.error().message));
-    po.neutral_face = *neutral;
-  }
-  auto pipeline = runtime::FramePipeline::Create(po, models.pep_fap, models.pad_pep,
-                                                 runtime::IsStills(info));
-  if (!pipeline) throw PadfaceError(WithKeywordNames(pipeline.error().message));
-  runtime::RunStats stats = runtime::RunPipeline(**source, *pipeline, sinks);
+  auto opened = runtime::OpenAnalysisInput(path, o.pipeline, o.two_pass, models.pep_fap, models.pad_pep);
+  if (!opened) throw PadfaceError(WithKeywordNames(opened.error().message));
+  runtime::RunStats stats = runtime::RunPipeline(*opened->source, opened->pipeline, sinks);
   if (stats.error) throw PadfaceError(stats.error->message);
   return stats;
 }

@@ -92,6 +92,30 @@ Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const Pipe
   return analyzer->neutral().Current();
 }
 
+Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
+                                bool two_pass, const PepFapTemplates& templates,
+                                const PadPepModel& model) {
+  auto source = OpenFrameSource(path);
+  if (!source) return source.error();
+  const SourceInfo info = (*source)->info();
+  PipelineOptions po = options;
+  // Two passes, for a clip without a given neutral: the first finds the
+  // person's neutral from the whole clip (its calm frames and the learned
+  // prior), the second measures every frame against it. Not the default: on
+  // the CREMA-D clips it reads the neutral clip better but the happy one
+  // worse than the causal neutral (README, "Unseen faces").
+  if (po.neutral_images.empty() && two_pass && (!IsStills(info) || po.sequence)) {
+    auto first = OpenFrameSource(path);
+    if (!first) return first.error();
+    auto neutral = ClipNeutral(**first, po, templates);
+    if (!neutral) return neutral.error();
+    po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
+  }
+  auto pipeline = FramePipeline::Create(po, templates, model, IsStills(info));
+  if (!pipeline) return pipeline.error();
+  return AnalysisInput{std::move(*source), info, std::move(*pipeline)};
+}
+
 std::string PadCsvHeader() {
   std::string h = "frame,timestamp,state,confidence,yaw_deg,pitch_deg,roll_deg";
   for (int i = 0; i < kPepCount; ++i) h += "," + PepColumn(i);

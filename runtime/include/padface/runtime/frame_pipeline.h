@@ -95,6 +95,20 @@ Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const Pipe
                                                  const PepFapTemplates& templates,
                                                  int* frames_used = nullptr);
 
+// One input as `analyze` runs it: the source opened and its pipeline (a
+// still or image folder each image alone unless options.sequence). With
+// two_pass and no neutral given, a clip's neutral is found first by a pass
+// of ClipNeutral over a second opening of the source. Errors about an option
+// start with its field name, as FramePipeline::Create's.
+struct AnalysisInput {
+  std::unique_ptr<FrameSource> source;
+  SourceInfo info;
+  FramePipeline pipeline;
+};
+Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
+                                bool two_pass, const PepFapTemplates& templates,
+                                const PadPepModel& model);
+
 // The per-frame CSV (header ends with a newline; a row too).
 std::string PadCsvHeader();
 std::string PadCsvRow(const Frame& frame, const PipelineFrame& p);
