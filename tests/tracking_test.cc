@@ -370,6 +370,83 @@ TEST_F(CaptureFiles, ImageFolderInOrderWithTimestamps) {
   EXPECT_TRUE((*single)->info().is_still);
 }
 
+// Everything a source yields, in order: frames (index, timestamp, pixels),
+// then the end or the error message, and what a second call after it gives.
+struct Yielded {
+  std::vector<Frame> frames;
+  std::string end;    // "" at the normal end, else the error message
+  std::string again;  // the same, from one more Next() after the end
+};
+Yielded Drain(FrameSource& src) {
+  Yielded y;
+  auto tail = [](const Expected<std::optional<Frame>>& f) {
+    return f.ok() ? std::string(f->has_value() ? "frame" : "") : f.error().message;
+  };
+  for (;;) {
+    auto f = src.Next();
+    if (!f.ok() || !f->has_value()) {
+      y.end = tail(f);
+      y.again = tail(src.Next());
+      return y;
+    }
+    y.frames.push_back(std::move(**f));
+  }
+}
+
+TEST_F(CaptureFiles, DecodeAheadYieldsTheSameFramesEndAndError) {
+  const std::string full = Path("clip.avi");
+  {
+    cv::VideoWriter w(full, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(160, 120));
+    ASSERT_TRUE(w.isOpened());
+    cv::RNG rng(5);
+    for (int i = 0; i < 60; ++i) {
+      cv::Mat m(120, 160, CV_8UC3);
+      rng.fill(m, cv::RNG::UNIFORM, 0, 255);
+      w.write(m);
+    }
+  }
+  const std::string cut = Path("cut.avi");
+  {
+    std::ifstream in(full, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(cut, std::ios::binary).write(bytes.data(), bytes.size() / 2);
+  }
+  for (const std::string& path : {full, cut}) {
+    auto direct = OpenFrameSource(path);
+    ASSERT_TRUE(direct.ok()) << direct.error().message;
+    const Yielded want = Drain(**direct);
+    ASSERT_GT(want.frames.size(), 10u) << path;
+    for (int depth : {1, 4}) {
+      auto opened = OpenFrameSource(path);
+      ASSERT_TRUE(opened.ok());
+      auto ahead = DecodeAhead(std::move(*opened), depth);
+      EXPECT_EQ(ahead->info().frame_count, (*direct)->info().frame_count);
+      const Yielded got = Drain(*ahead);
+      ASSERT_EQ(got.frames.size(), want.frames.size()) << path << " depth " << depth;
+      for (size_t i = 0; i < want.frames.size(); ++i) {
+        EXPECT_EQ(got.frames[i].index, want.frames[i].index);
+        EXPECT_EQ(got.frames[i].timestamp_s, want.frames[i].timestamp_s);
+        EXPECT_EQ(cv::norm(got.frames[i].image_bgr, want.frames[i].image_bgr, cv::NORM_INF), 0.0)
+            << path << " frame " << i;
+      }
+      EXPECT_EQ(got.end, want.end) << path;
+      EXPECT_EQ(got.again, want.again) << path;
+    }
+  }
+  EXPECT_NE(Drain(**OpenFrameSource(cut)).end, "");  // the cut clip does end in an error
+  // Dropped after a few frames, with the decode thread waiting on a full
+  // queue: the destructor returns (the test would hang otherwise).
+  auto opened = OpenFrameSource(full);
+  ASSERT_TRUE(opened.ok());
+  auto ahead = DecodeAhead(std::move(*opened), 2);
+  for (int i = 0; i < 3; ++i) {
+    auto f = ahead->Next();
+    ASSERT_TRUE(f.ok() && f->has_value());
+    EXPECT_EQ((*f)->index, i);
+  }
+  ahead.reset();
+}
+
 TEST_F(CaptureFiles, TruncatedVideoYieldsFramesThenReportsWhere) {
   const std::string full = Path("clip.avi");
   {

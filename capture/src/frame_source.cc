@@ -5,10 +5,14 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <system_error>
+#include <thread>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -330,6 +334,75 @@ Expected<std::unique_ptr<FrameSource>> OpenImageList(const std::vector<std::stri
       paths.size() == 1 ? paths.front()
                         : (paths.empty() ? "" : fs::path(paths.front()).parent_path().string());
   return MakeImageList(paths, options, name, false);
+}
+
+namespace {
+
+class DecodeAheadSource final : public FrameSource {
+ public:
+  DecodeAheadSource(std::unique_ptr<FrameSource> inner, int frames)
+      : inner_(std::move(inner)), info_(inner_->info()), capacity_(static_cast<size_t>(frames)) {
+    thread_ = std::thread([this] { Run(); });
+  }
+  ~DecodeAheadSource() override {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    space_.notify_all();
+    thread_.join();
+  }
+
+  Expected<std::optional<Frame>> Next() override {
+    std::unique_lock<std::mutex> lock(mu_);
+    ready_.wait(lock, [this] { return !queue_.empty(); });
+    Item item = std::move(queue_.front());
+    if (!item.ok()) {
+      queue_.front() = std::optional<Frame>();  // after an error, the end (as the file sources)
+    } else if (!item->has_value()) {
+      queue_.front() = std::optional<Frame>();  // the end stays at the head
+    } else {
+      queue_.pop_front();
+      lock.unlock();
+      space_.notify_one();
+    }
+    return item;
+  }
+  const SourceInfo& info() const override { return info_; }
+
+ private:
+  using Item = Expected<std::optional<Frame>>;
+
+  void Run() {
+    for (;;) {
+      Item item = inner_->Next();
+      const bool last = !item.ok() || !item->has_value();
+      std::unique_lock<std::mutex> lock(mu_);
+      space_.wait(lock, [this] { return stop_ || queue_.size() < capacity_; });
+      if (stop_) return;
+      queue_.push_back(std::move(item));
+      lock.unlock();
+      ready_.notify_one();
+      if (last) return;
+    }
+  }
+
+  std::unique_ptr<FrameSource> inner_;  // the decode thread's alone
+  const SourceInfo info_;
+  const size_t capacity_;
+  std::mutex mu_;
+  std::condition_variable ready_, space_;
+  std::deque<Item> queue_;  // guarded by mu_
+  bool stop_ = false;       // guarded by mu_
+  std::thread thread_;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameSource> DecodeAhead(std::unique_ptr<FrameSource> source, int frames) {
+  PADFACE_CHECK(source != nullptr, "DecodeAhead: no source");
+  PADFACE_CHECK(frames >= 1, "DecodeAhead: frames must be at least 1");
+  return std::make_unique<DecodeAheadSource>(std::move(source), frames);
 }
 
 Expected<std::unique_ptr<FrameSource>> OpenFrameSource(const std::string& path,

@@ -107,13 +107,16 @@ Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const Pipelin
   if (po.neutral_images.empty() && two_pass && (!IsStills(info) || po.sequence)) {
     auto first = OpenFrameSource(path);
     if (!first) return first.error();
-    auto neutral = ClipNeutral(**first, po, templates);
+    auto ahead = DecodeAhead(std::move(*first));
+    auto neutral = ClipNeutral(*ahead, po, templates);
     if (!neutral) return neutral.error();
     po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
   }
   auto pipeline = FramePipeline::Create(po, templates, model, IsStills(info));
   if (!pipeline) return pipeline.error();
-  return AnalysisInput{std::move(*source), info, std::move(*pipeline)};
+  // The next frames decode on their own thread while this one is analysed
+  // (the same frames in the same order: results do not change).
+  return AnalysisInput{DecodeAhead(std::move(*source)), info, std::move(*pipeline)};
 }
 
 std::string PadCsvHeader() {

@@ -72,6 +72,18 @@ Expected<std::unique_ptr<FrameSource>> OpenFrameSource(const std::string& path,
 Expected<std::unique_ptr<FrameSource>> OpenImageList(const std::vector<std::string>& paths,
                                                      const SourceOptions& options = {});
 
+// Decoding ahead: wraps `source` so that a background thread decodes up to
+// `frames` frames ahead of the caller (frames >= 1), overlapping the decode
+// of frame i+1 with the caller's work on frame i. The frames, their indices,
+// timestamps, the end and any error come out exactly as from `source`, in
+// the same order; after the end or an error, every later Next() returns the
+// end, as the file sources do. Memory: at most `frames` decoded images besides the caller's.
+// THREAD SAFETY: as any source, one caller thread; `source` is used only by
+// the decode thread from here on, and `info()` is a copy taken before it
+// started. Destroying the wrapper stops the thread after the frame it is
+// decoding (it never blocks on a full queue then).
+std::unique_ptr<FrameSource> DecodeAhead(std::unique_ptr<FrameSource> source, int frames = 4);
+
 // The decoded-size limit: an image or video frame is refused before it is
 // decoded (allocated) when its header claims more pixels or a longer side.
 inline constexpr long kMaxImagePixels = 40L * 1000 * 1000;  // 40 megapixels
