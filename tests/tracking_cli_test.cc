@@ -16,6 +16,7 @@
 #include "padface/core/io.h"
 #include "padface/core/csv.h"
 #include "padface/core/io.h"
+#include "noise_clip.h"
 #include "test_support.h"
 
 namespace {
@@ -106,16 +107,7 @@ TEST_F(TrackCli, MissingInputFailsNamingIt) {
 
 TEST_F(TrackCli, TruncatedVideoKeepsRowsAndOverlay) {
   const fs::path full = dir_ / "noise.avi";
-  {
-    cv::VideoWriter w(full.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(160, 120));
-    ASSERT_TRUE(w.isOpened());
-    cv::RNG rng(5);
-    for (int i = 0; i < 60; ++i) {
-      cv::Mat m(120, 160, CV_8UC3);
-      rng.fill(m, cv::RNG::UNIFORM, 0, 255);
-      w.write(m);
-    }
-  }
+  ASSERT_TRUE(padface::test::WriteNoiseClip(full.string(), 60, 5));
   // Whole file with overlay: 60 rows, 60 overlay frames.
   CliRun r = Track(full.string() + " -o " + (dir_ / "a.csv").string() + " --overlay " + (dir_ / "ov.mp4").string(), dir_);
   EXPECT_EQ(r.code, 0) << r.err;
@@ -127,9 +119,7 @@ TEST_F(TrackCli, TruncatedVideoKeepsRowsAndOverlay) {
   while (ov.read(f)) ++n;
   EXPECT_EQ(n, 60);
   // Cut at half: exit 1, the rows decoded before the cut are in the CSV.
-  std::ifstream in(full, std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::ofstream(dir_ / "cut.avi", std::ios::binary).write(bytes.data(), bytes.size() / 2);
+  padface::test::WriteCutCopy(full.string(), (dir_ / "cut.avi").string(), 0.5);
   r = Track((dir_ / "cut.avi").string() + " -o " + (dir_ / "b.csv").string(), dir_);
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("cut.avi"), std::string::npos) << r.err;

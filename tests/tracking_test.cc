@@ -22,6 +22,7 @@
 #include "padface/tracking/neutral.h"
 #include "padface/tracking/one_euro.h"
 #include "padface/tracking/pep_measure.h"
+#include "noise_clip.h"
 #include "test_support.h"
 
 namespace padface {
@@ -394,23 +395,9 @@ Yielded Drain(FrameSource& src) {
 }
 
 TEST_F(CaptureFiles, DecodeAheadYieldsTheSameFramesEndAndError) {
-  const std::string full = Path("clip.avi");
-  {
-    cv::VideoWriter w(full, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(160, 120));
-    ASSERT_TRUE(w.isOpened());
-    cv::RNG rng(5);
-    for (int i = 0; i < 60; ++i) {
-      cv::Mat m(120, 160, CV_8UC3);
-      rng.fill(m, cv::RNG::UNIFORM, 0, 255);
-      w.write(m);
-    }
-  }
-  const std::string cut = Path("cut.avi");
-  {
-    std::ifstream in(full, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    std::ofstream(cut, std::ios::binary).write(bytes.data(), bytes.size() / 2);
-  }
+  const std::string full = Path("clip.avi"), cut = Path("cut.avi");
+  ASSERT_TRUE(test::WriteNoiseClip(full, 60, 5));
+  test::WriteCutCopy(full, cut, 0.5);
   for (const std::string& path : {full, cut}) {
     auto direct = OpenFrameSource(path);
     ASSERT_TRUE(direct.ok()) << direct.error().message;
@@ -449,16 +436,7 @@ TEST_F(CaptureFiles, DecodeAheadYieldsTheSameFramesEndAndError) {
 
 TEST_F(CaptureFiles, TruncatedVideoYieldsFramesThenReportsWhere) {
   const std::string full = Path("clip.avi");
-  {
-    cv::VideoWriter w(full, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(160, 120));
-    ASSERT_TRUE(w.isOpened());
-    cv::RNG rng(3);
-    for (int i = 0; i < 80; ++i) {
-      cv::Mat m(120, 160, CV_8UC3);
-      rng.fill(m, cv::RNG::UNIFORM, 0, 255);
-      w.write(m);
-    }
-  }
+  ASSERT_TRUE(test::WriteNoiseClip(full, 80, 3));
   // Complete file: 80 frames, increasing timestamps, normal end.
   {
     auto src = OpenFrameSource(full);
@@ -478,11 +456,7 @@ TEST_F(CaptureFiles, TruncatedVideoYieldsFramesThenReportsWhere) {
   }
   // Cut at 40%: the first frames decode, then an error names file and frame.
   const std::string cut = Path("cut.avi");
-  {
-    std::ifstream in(full, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    std::ofstream(cut, std::ios::binary).write(bytes.data(), bytes.size() * 4 / 10);
-  }
+  test::WriteCutCopy(full, cut, 0.4);
   auto src = OpenFrameSource(cut);
   ASSERT_TRUE(src.ok()) << src.error().message;
   int n = 0;
