@@ -250,6 +250,14 @@ target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test
 gtest_discover_tests(padface_runtime_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS runtime)
 
+# padface_runtime_render in-process: the report's keyframes and thumbnails,
+# and the report and --resynth sinks over the bundled avatar clip (EGL).
+add_executable(padface_runtime_render_tests runtime_render_test.cc)
+target_link_libraries(padface_runtime_render_tests PRIVATE
+  padface_runtime_render padface_test_support opencv_imgcodecs opencv_videoio)
+gtest_discover_tests(padface_runtime_render_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300 LABELS runtime)
+
 # VMC protocol output (runtime/vmc): the blendshape table, values, head signs,
 # bundle sizes, and liblo's oscdump as a real receiver on loopback.
 add_executable(padface_vmc_tests vmc_test.cc)

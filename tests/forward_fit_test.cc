@@ -5,11 +5,14 @@
 #include <random>
 #include <set>
 
+#include <ceres/jet.h>
 #include <gtest/gtest.h>
 
 #include "padface/core/faps.h"
 #include "padface/core/model_files.h"
+#include "padface/core/pad_pep_equation.h"
 #include "padface/inverse/fit.h"
+#include "padface/inverse/residuals.h"
 #include "padface/synth/forward.h"
 #include "test_support.h"
 
@@ -27,6 +30,46 @@ TEST(Forward, PredictPepIsEquation3) {
                           -0.75 * 0.2 + 0.05;
   EXPECT_NEAR(PredictPep(c, pad), expected, 1e-15);
   EXPECT_NEAR(expected, -0.094, 1e-12);
+}
+
+// Eq. 3 is defined once (pad_pep_equation.h): the forward model, the
+// inverse's residual (double and Jet) and the fit's regressors agree.
+TEST(Forward, Equation3IsOneDefinitionForDoublesAndJets) {
+  PadPepCoefficients c;
+  c.a = {0.1, -0.2, 0.3};
+  c.b = {0.5, 0.25, -0.75};
+  c.d = 0.05;
+  c.residual_sd = 0.5;
+  const Pad pad{0.4, -0.6, 0.2};
+  const double f = Eq3<double>(c, pad);
+  EXPECT_EQ(PredictPep(c, pad), f);
+  // The regressors against the coefficients: the same value (another order).
+  const std::array<double, 6> u = Eq3Regressors(pad);
+  double dot = c.d;
+  for (int k = 0; k < 3; ++k) dot += c.a[k] * u[k] + c.b[k] * u[3 + k];
+  EXPECT_NEAR(dot, f, 1e-15);
+  // With Jets: the value bit for bit, the gradient 2 a x + b.
+  using J = ceres::Jet<double, 3>;
+  const J x[3] = {J(pad.p, 0), J(pad.a, 1), J(pad.d, 2)};
+  const J fj = Eq3<J>(c, x);
+  EXPECT_EQ(fj.a, f);
+  for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(fj.v[k], 2.0 * c.a[k] * pad[k] + c.b[k]);
+  // The residual (templated and closed form) is Eq3 clamped, over sigma.
+  const PepResidual r(c, 0.2);
+  double z = 0, zj = 0, dz[3];
+  const double xd[3] = {pad.p, pad.a, pad.d};
+  EXPECT_TRUE(r.Evaluate(xd, &z, dz));
+  EXPECT_EQ(z, (f - 0.2) / 0.5);
+  EXPECT_TRUE(r(xd, &zj));
+  EXPECT_EQ(zj, z);
+  for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(dz[k], fj.v[k] / 0.5);
+  // Beyond the clamp: the PEP's range, and no slope.
+  PadPepCoefficients big = c;
+  big.d = 3.0;
+  EXPECT_EQ(Eq3Clamped<double>(big, pad), 1.0);
+  EXPECT_EQ(Eq3Clamped<J>(big, x).v.squaredNorm(), 0.0);
+  big.d = -3.0;
+  EXPECT_EQ(Eq3Clamped<double>(big, pad), -1.0);
 }
 
 TEST(Forward, PadToPepsClampsToUnitRange) {

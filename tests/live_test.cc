@@ -16,7 +16,7 @@
 #include <thread>
 
 #include "live_session.h"
-#include "live_view.h"
+#include "padface/runtime/frame_views.h"
 #include "padface/capture/frame_source.h"
 #include "padface/capture/recording_writer.h"
 #include "padface/runtime/mailbox.h"
@@ -24,6 +24,14 @@
 #include "test_support.h"
 
 namespace padface::app {
+using runtime::ComposeLiveWindow;
+using runtime::Letterbox;
+using runtime::LiveAvatarPanel;
+using runtime::LiveCameraPanel;
+using runtime::LiveView;
+using runtime::kLiveWindowHeight;
+using runtime::kLiveWindowWidth;
+using runtime::kSideBySidePx;
 namespace {
 
 using runtime::Mailbox;

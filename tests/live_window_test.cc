@@ -11,11 +11,12 @@
 
 #include "fake_v4l2_device.h"
 #include "live_loop.h"
-#include "live_view.h"
+#include "padface/runtime/frame_views.h"
 #include "padface/capture/recording_writer.h"
 #include "test_support.h"
 
 namespace padface::app {
+using runtime::kLiveWindowWidth;
 namespace {
 
 TEST(LiveWindow, CameraUnpluggedMidStreamIsWaitedForAndReopened) {

@@ -18,6 +18,7 @@ configure_file(src/embedded.h.in
 add_library(padface_tracking
   src/eye_centre.cc
   src/face_analyzer.cc
+  src/face_observation.cc
   src/face_tracker.cc
   src/head_pose.cc
   src/neutral.cc

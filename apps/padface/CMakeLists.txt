@@ -26,7 +26,7 @@ add_executable(padface-full
 target_link_libraries(padface-full PRIVATE
   padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
   padface_camera padface_database padface_gltf
-  padface_runtime padface_live padface_report opencv_imgproc opencv_imgcodecs opencv_videoio
+  padface_runtime padface_runtime_render padface_live padface_report opencv_imgproc opencv_imgcodecs opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
 # The heavy subcommands' names and summaries, as padface-full registers them
@@ -53,9 +53,8 @@ target_link_libraries(padface PRIVATE
 add_library(padface_live STATIC
   live_loop.cc
   live_session.cc
-  live_view.cc
 )
 target_include_directories(padface_live PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(padface_live PUBLIC
-  padface_runtime padface_runtime_camera padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
+  padface_runtime padface_runtime_camera padface_runtime_render padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
   padface_camera opencv_imgproc fmt::fmt nlohmann_json::nlohmann_json)

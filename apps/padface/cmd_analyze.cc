@@ -32,19 +32,17 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "commands.h"
+#include "padface/runtime/analysis_outputs.h"
 #include "padface/runtime/batch.h"
 #include "padface/runtime/frame_sink.h"
 #include "pipeline_flags.h"
 #include "vmc_flags.h"
-#include "live_view.h"
 #include "model_options.h"
 #include "padface/capture/frame_source.h"
 #include "padface/core/fap_file.h"
@@ -52,10 +50,7 @@
 #include "padface/inverse/estimator.h"
 #include "padface/report/analysis_page.h"
 #include "padface/synth/avatar.h"
-#include "padface/synth/camera.h"
-#include "padface/synth/export.h"
 #include "padface/synth/forward.h"
-#include "padface/synth/renderer.h"
 #include "padface/tracking/face_analyzer.h"
 
 namespace padface::app {
@@ -87,102 +82,6 @@ std::filesystem::path OutPath(const AnalyzeOptions& o, const std::string& input,
   return runtime::BatchOutputPath(o.output_dir, input, suffix);
 }
 
-// The avatar, built once; rendering is serialised (one EGL context at a time).
-struct AvatarRendering {
-  Avatar avatar;
-  std::mutex mutex;
-};
-
-// A bounded, evenly spaced sample of the frames for the report's keyframes:
-// every `stride`-th frame, the stride doubling when the buffer is full.
-struct KeyframeCandidate {
-  int frame = 0;
-  double t = 0;
-  Pad pad{};
-  std::string word;
-  bool has_face = false;
-  cv::Mat face;  // the frame cropped to the face, landmarks drawn, BGR8
-};
-
-class KeyframeSampler {
- public:
-  void Offer(int index, const std::function<KeyframeCandidate()>& make) {
-    if (index % stride_ != 0) return;
-    kept_.push_back(make());
-    if (kept_.size() >= kCapacity) {
-      std::vector<KeyframeCandidate> half;
-      for (size_t i = 0; i < kept_.size(); i += 2) half.push_back(std::move(kept_[i]));
-      kept_ = std::move(half);
-      stride_ *= 2;
-    }
-  }
-  // Up to `n` candidates evenly spaced in time, those with a face preferred.
-  std::vector<KeyframeCandidate> Pick(int n) const {
-    std::vector<const KeyframeCandidate*> pool;
-    for (const auto& k : kept_)
-      if (k.has_face) pool.push_back(&k);
-    if (pool.empty())
-      for (const auto& k : kept_) pool.push_back(&k);
-    std::vector<KeyframeCandidate> out;
-    const int m = std::min<int>(n, static_cast<int>(pool.size()));
-    for (int i = 0; i < m; ++i) {
-      const size_t j =
-          m == 1 ? 0 : static_cast<size_t>(std::lround(i * (pool.size() - 1.0) / (m - 1)));
-      if (!out.empty() && out.back().frame == pool[j]->frame) continue;
-      out.push_back(*pool[j]);
-    }
-    return out;
-  }
-
- private:
-  static constexpr size_t kCapacity = 64;
-  int stride_ = 1;
-  std::vector<KeyframeCandidate> kept_;
-};
-
-constexpr int kThumbPx = 240;
-
-// The face region (landmarks' box, enlarged) scaled to kThumbPx high, with
-// the landmarks drawn; the whole frame when there are none.
-cv::Mat FaceThumbnail(const cv::Mat& bgr, const std::optional<Landmarks68>& lm) {
-  cv::Rect roi(0, 0, bgr.cols, bgr.rows);
-  cv::Mat img = bgr.clone();
-  if (lm) {
-    double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
-    for (int k = 0; k < kLandmarkCount; ++k) {
-      x0 = std::min(x0, (*lm)[k].x);
-      x1 = std::max(x1, (*lm)[k].x);
-      y0 = std::min(y0, (*lm)[k].y);
-      y1 = std::max(y1, (*lm)[k].y);
-    }
-    const double side = 1.5 * std::max(x1 - x0, y1 - y0);
-    const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2 - 0.08 * side;
-    roi = cv::Rect(static_cast<int>(cx - side / 2), static_cast<int>(cy - side / 2),
-                   static_cast<int>(side), static_cast<int>(side)) &
-          roi;
-    const int r = std::max(1, static_cast<int>(std::lround(side / 160)));
-    for (int k = 0; k < kLandmarkCount; ++k)
-      cv::circle(img, cv::Point2d((*lm)[k].x, (*lm)[k].y), r, cv::Scalar(0, 255, 0), -1,
-                 cv::LINE_AA);
-  }
-  if (roi.width < 8 || roi.height < 8) roi = cv::Rect(0, 0, bgr.cols, bgr.rows);
-  cv::Mat out;
-  const double scale = static_cast<double>(kThumbPx) / roi.height;
-  cv::resize(img(roi), out,
-             cv::Size(std::max(1, static_cast<int>(std::lround(roi.width * scale))), kThumbPx), 0,
-             0, cv::INTER_AREA);
-  return out;
-}
-
-constexpr int kResynthPx = kSideBySidePx;
-
-Status WriteJpeg(const std::filesystem::path& path, const cv::Mat& bgr) {
-  std::vector<uchar> buf;
-  if (!cv::imencode(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, 88}))
-    return Error{path.string() + ": JPEG encoding failed"};
-  return WriteFileAtomic(path.string(), std::string(buf.begin(), buf.end()));
-}
-
 // What the results depend on besides the input, as written in <stem>.done:
 // a re-run with other settings redoes the input.
 std::string Settings(const AnalyzeOptions& o) {
@@ -211,157 +110,9 @@ std::vector<std::string> DoneOutputs(const AnalyzeOptions& o, const std::string&
   return out;
 }
 
-// The report's keyframe images and page for one input.
-Status WriteReport(const AnalyzeOptions& o, const std::string& input, AnalysisPage page,
-                   const std::vector<KeyframeCandidate>& keys, const PepFapTemplates& templates,
-                   const PadPepModel& model, AvatarRendering* rendering) {
-  const std::string stem = std::filesystem::path(input).stem().string();
-  {
-    std::lock_guard<std::mutex> lock(rendering->mutex);
-    auto hr = HeadlessRenderer::Create(rendering->avatar);
-    if (!hr) return Error{"report: " + hr.error().message};
-    CameraOptions co;
-    co.width = co.height = kThumbPx;
-    co.view_height_mm /= 2.0;  // the face, as `padface render --zoom 2`
-    co.look_at_mm = Eigen::Vector3d(0, -25, 60);
-    const Camera camera(co);
-    for (size_t i = 0; i < keys.size(); ++i) {
-      const KeyframeCandidate& k = keys[i];
-      auto img = hr->Render(AvatarFaps(templates, PadToPeps(model, k.pad)), camera);
-      if (!img) return Error{"report: " + img.error().message};
-      PageKeyframe pk;
-      pk.frame = k.frame;
-      pk.t = k.t;
-      pk.p = k.pad.p;
-      pk.a = k.pad.a;
-      pk.d = k.pad.d;
-      pk.word = k.word;
-      pk.face_image = fmt::format("{}.kf{}.face.jpg", stem, i + 1);
-      pk.avatar_image = fmt::format("{}.kf{}.avatar.jpg", stem, i + 1);
-      const std::filesystem::path dir(o.output_dir);
-      if (Status st = WriteJpeg(dir / pk.face_image, k.face); !st) return st;
-      if (Status st = WriteJpeg(dir / pk.avatar_image, *img); !st) return st;
-      page.keyframes.push_back(pk);
-    }
-  }
-  return WriteFileAtomic(OutPath(o, input, ".html").string(), AnalysisPageHtml(page));
-}
-
-// --resynth: input, landmarks and the avatar of the estimated PAD side by
-// side, one video frame per input frame.
-class ResynthSink : public runtime::FrameSink {
- public:
-  static Expected<ResynthSink> Create(const std::string& path, double fps,
-                                      const PepFapTemplates& templates, const PadPepModel& model,
-                                      const Avatar& avatar) {
-    auto hr = HeadlessRenderer::Create(avatar);
-    if (!hr) return Error{"--resynth: " + hr.error().message};
-    CameraOptions co;
-    co.width = co.height = kResynthPx;
-    co.view_height_mm /= 1.6;
-    co.look_at_mm = Eigen::Vector3d(0, -20, 55);
-    return ResynthSink(path, fps, templates, model, std::move(*hr), Camera(co));
-  }
-  Status Write(const Frame& f, const PipelineFrame& p) override {
-    const PadEstimate& e = p.estimate;
-    auto img = renderer_->Render(AvatarFaps(*templates_, PadToPeps(*model_, e.pad)), camera_);
-    if (!img) return Error{"--resynth: " + img.error().message};
-    const cv::Mat frame = SideBySideFrame(
-        f.image_bgr, p.analysis.track.landmarks_px, *img,
-        fmt::format("P {:.2f} A {:.2f} D {:.2f} {}", e.pad.p, e.pad.a, e.pad.d, e.nearest_word));
-    if (!video_) {
-      auto v = VideoExporter::Open(path_, frame.cols, frame.rows, fps_);
-      if (!v) return Error{"--resynth: " + v.error().message};
-      video_.emplace(std::move(*v));
-    }
-    if (Status st = video_->Add(frame); !st) return Error{"--resynth: " + st.error().message};
-    return Status::Ok();
-  }
-  Status Finish(bool) override {
-    Status st = Status::Ok();
-    if (video_) {
-      if (Status c = video_->Close(); !c) st = Error{"--resynth: " + c.error().message};
-    }
-    renderer_.reset();  // one GL context per thread at a time
-    return st;
-  }
-
- private:
-  ResynthSink(std::string path, double fps, const PepFapTemplates& templates,
-              const PadPepModel& model, HeadlessRenderer renderer, Camera camera)
-      : path_(std::move(path)), fps_(fps), templates_(&templates), model_(&model),
-        renderer_(std::move(renderer)), camera_(std::move(camera)) {}
-  std::string path_;
-  double fps_;
-  const PepFapTemplates* templates_;
-  const PadPepModel* model_;
-  std::optional<HeadlessRenderer> renderer_;
-  Camera camera_;
-  std::optional<VideoExporter> video_;
-};
-
-// --report: the page's per-frame rows and keyframe candidates, written (with
-// the keyframes' avatar renders) when the run completes.
-class ReportSink : public runtime::FrameSink {
- public:
-  ReportSink(const AnalyzeOptions& o, const std::string& input, const SourceInfo& info,
-             const PepFapTemplates& templates, const PadPepModel& model,
-             AvatarRendering* rendering)
-      : o_(o), input_(input), templates_(templates), model_(model), rendering_(rendering) {
-    const std::string stem = std::filesystem::path(input).stem().string();
-    page_.input = std::filesystem::path(input).filename().string();
-    page_.csv = stem + ".pad.csv";
-    if (o.fap) page_.fap = stem + ".fap";
-    page_.fps = info.fps;
-  }
-  Status Write(const Frame& f, const PipelineFrame& p) override {
-    const FrameAnalysis& a = p.analysis;
-    const PadEstimate& e = p.estimate;
-    PageFrame pf;
-    pf.frame = f.index;
-    pf.t = f.timestamp_s;
-    pf.p = e.pad.p;
-    pf.a = e.pad.a;
-    pf.d = e.pad.d;
-    pf.sigma_p = e.sigma.p;
-    pf.sigma_a = e.sigma.a;
-    pf.sigma_d = e.sigma.d;
-    pf.state = TrackStateName(a.track.state);
-    pf.confidence = a.track.confidence;
-    pf.word = std::string(e.nearest_word);
-    pf.has_face = p.ok;
-    page_.frames.push_back(pf);
-    sampler_.Offer(f.index, [&] {
-      KeyframeCandidate k;
-      k.frame = f.index;
-      k.t = f.timestamp_s;
-      k.pad = e.pad;
-      k.word = pf.word;
-      k.has_face = p.ok;
-      k.face = FaceThumbnail(f.image_bgr, a.track.landmarks_px);
-      return k;
-    });
-    return Status::Ok();
-  }
-  Status Finish(bool complete) override {
-    if (!complete) return Status::Ok();
-    return WriteReport(o_, input_, std::move(page_), sampler_.Pick(o_.keyframes), templates_,
-                       model_, rendering_);
-  }
-
- private:
-  const AnalyzeOptions& o_;
-  std::string input_;
-  const PepFapTemplates& templates_;
-  const PadPepModel& model_;
-  AvatarRendering* rendering_;
-  AnalysisPage page_;
-  KeyframeSampler sampler_;
-};
-
 runtime::BatchResult AnalyzeOne(const AnalyzeOptions& o, const std::string& input,
                                 const PepFapTemplates& templates, const PadPepModel& model,
-                                AvatarRendering* rendering, std::mutex* log) {
+                                runtime::AvatarRendering* rendering, std::mutex* log) {
   runtime::BatchResult s;
   const std::string stem = std::filesystem::path(input).stem().string();
   for (const std::string& out : DoneOutputs(o, input)) {
@@ -401,9 +152,9 @@ runtime::BatchResult AnalyzeOne(const AnalyzeOptions& o, const std::string& inpu
     fap.emplace(OutPath(o, input, ".fap").string(), stem, fps, templates, model);
     sinks.push_back(&*fap);
   }
-  std::optional<ResynthSink> resynth;
+  std::optional<runtime::ResynthSink> resynth;
   if (!o.resynth.empty()) {
-    auto r = ResynthSink::Create(o.resynth, fps, templates, model, rendering->avatar);
+    auto r = runtime::ResynthSink::Create(o.resynth, fps, templates, model, rendering->avatar);
     if (!r) {
       s.error = r.error().message;
       return s;
@@ -411,9 +162,13 @@ runtime::BatchResult AnalyzeOne(const AnalyzeOptions& o, const std::string& inpu
     resynth.emplace(std::move(*r));
     sinks.push_back(&*resynth);
   }
-  std::optional<ReportSink> report;
+  std::optional<runtime::ReportSink> report;
   if (o.report) {
-    report.emplace(o, input, info, templates, model, rendering);
+    runtime::ReportOptions rep;
+    rep.output_dir = o.output_dir;
+    rep.keyframes = o.keyframes;
+    rep.link_fap = o.fap;
+    report.emplace(rep, input, info, templates, model, rendering);
     sinks.push_back(&*report);
   }
   auto vmc = MakeVmcSink(o.vmc, /*paced=*/true, model);
@@ -478,14 +233,14 @@ int RunAnalyze(const AnalyzeOptions& options) {
               << o.inputs.size() << ")\n";
     return kExitUsage;
   }
-  std::unique_ptr<AvatarRendering> rendering;
+  std::unique_ptr<runtime::AvatarRendering> rendering;
   if (o.report || !o.resynth.empty()) {
     auto avatar = Avatar::Build();
     if (!avatar) {
       std::cerr << "padface analyze: " << avatar.error().message << "\n";
       return kExitFailure;
     }
-    rendering.reset(new AvatarRendering{std::move(*avatar), {}});
+    rendering.reset(new runtime::AvatarRendering{std::move(*avatar), {}});
   }
   auto templates = LoadPepFap(o.models);
   auto model = LoadPadPep(o.models);

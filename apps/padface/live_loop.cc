@@ -15,7 +15,7 @@
 #include <thread>
 
 #include "padface/runtime/frame_pipeline.h"
-#include "live_view.h"
+#include "padface/runtime/frame_views.h"
 #include "padface/capture/recording_writer.h"
 #include "padface/synth/avatar.h"
 #include "padface/synth/camera.h"
@@ -26,6 +26,13 @@
 #include "padface/synth/window_image.h"
 
 namespace padface::app {
+using runtime::ComposeLiveWindow;
+using runtime::DrawFaceOverlay;
+using runtime::LiveView;
+using runtime::SideBySideFrame;
+using runtime::kLiveWindowHeight;
+using runtime::kLiveWindowWidth;
+using runtime::kSideBySidePx;
 namespace {
 
 using Clock = runtime::LiveClock;

@@ -198,29 +198,18 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
       result.rejected.push_back(e.name + ": " + image.error().message +
                                 (e.origin.empty() ? "" : " (listed at " + e.origin + ")"));
     } else {
-      cv::Mat gray;
-      cv::cvtColor(*image, gray, cv::COLOR_BGR2GRAY);
-      tracker->Reset();
-      const TrackResult r = tracker->Track(gray, 0, 0.0, true);
-      if (!r.landmarks_px) {
+      const FaceObservation face = ObserveStill(*tracker, *image, options.observation);
+      if (!face.has_face()) {
         result.rejected.push_back(e.name + ": no face found" +
                                   (e.origin.empty() ? "" : " (listed at " + e.origin + ")"));
       } else {
         Observed o;
-        o.landmarks_px = *r.landmarks_px;
-        o.confidence = r.confidence;
-        if (auto pose = EstimateHeadPose(o.landmarks_px, gray.cols, gray.rows, std::nullopt)) {
-          o.pose = *pose;
-        }
-        const HeadFrameTransform hf = HeadFrameOf(o.landmarks_px);
-        o.landmarks_hf = ToHeadFrame(hf, o.landmarks_px);
-        if (options.find_pupils) {
-          PupilPair p = FindPupils(gray, o.landmarks_px, options.eyes);
-          o.pupils_px = p;
-          p.right = ToHeadFrame(hf, p.right);
-          p.left = ToHeadFrame(hf, p.left);
-          o.pupils_hf = p;
-        }
+        o.landmarks_px = *face.track.landmarks_px;
+        o.confidence = face.track.confidence;
+        o.pose = face.pose;
+        o.landmarks_hf = face.landmarks_hf;
+        o.pupils_px = face.pupils_px;
+        o.pupils_hf = face.pupils_hf;
         seen[i] = o;
       }
     }

@@ -7,6 +7,7 @@
 #include "padface/capture/frame_source.h"
 #include "padface/database/database.h"
 #include "padface/inverse/pad_labels.h"
+#include "padface/tracking/face_observation.h"
 #include "padface/tracking/face_tracker.h"
 #include "padface/tracking/pep_measure.h"
 
@@ -73,12 +74,9 @@ Expected<std::vector<ShapeSample>> CollectFaceShapes(
     const ImageJob& j = jobs[i];
     auto img = ReadImageBgr(j.path);
     if (!img) return img.error();
-    cv::Mat gray;
-    cv::cvtColor(*img, gray, cv::COLOR_BGR2GRAY);
-    tracker->Reset();
-    const TrackResult r = tracker->Track(gray, 0, 0.0, true);
+    const FaceObservation face = ObserveStill(*tracker, *img, FaceObservationOptions{});
     if (progress) progress(i + 1, jobs.size());
-    if (!r.landmarks_px) {
+    if (!face.has_face()) {
       if (left_out) left_out->push_back(j.path + ": no face found");
       continue;
     }
@@ -88,7 +86,7 @@ Expected<std::vector<ShapeSample>> CollectFaceShapes(
     s.name = fs::path(j.path).filename().string();
     s.neutral = j.neutral;
     s.category = j.category;
-    s.landmarks_hf = ToHeadFrame(*r.landmarks_px);
+    s.landmarks_hf = face.landmarks_hf;
     samples.push_back(std::move(s));
   }
   return samples;

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "padface/core/pad_pep_equation.h"
 #include "padface/inverse/category_filter.h"
 #include "padface/inverse/residuals.h"
 
@@ -369,7 +370,7 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
     for (const UsedPep& u : used) {
       const PadPepCoefficients& c = model_.by_pep[u.index];
       for (int k = 0; k < 3; ++k) {
-        for (int j = 0; j < n; ++j) term[k * n + j] = (c.a[k] * axis[j] + c.b[k]) * axis[j];
+        for (int j = 0; j < n; ++j) term[k * n + j] = Eq3Term(c.a[k], c.b[k], axis[j]);
       }
       for (int ip = 0; ip < n; ++ip) {
         for (int ia = 0; ia < n; ++ia) f_pa[ip * n + ia] = c.d + term[ip] + term[n + ia] - u.y;

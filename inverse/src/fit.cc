@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include "padface/core/csv.h"
+#include "padface/core/pad_pep_equation.h"
 #include "padface/core/text.h"
 
 namespace padface {
@@ -38,11 +39,9 @@ Expected<PadPepCoefficients> FitPep(const std::vector<Pad>& pads,
     for (int k = 0; k < 3; ++k) x(n + k, k) = std::sqrt(quadratic_ridge * n);
   }
   for (int r = 0; r < n; ++r) {
+    const std::array<double, 6> u = Eq3Regressors(pads[r]);
     int c = 0;
-    if (order == ModelOrder::kQuadratic) {
-      for (int k = 0; k < 3; ++k) x(r, c++) = pads[r][k] * pads[r][k];
-    }
-    for (int k = 0; k < 3; ++k) x(r, c++) = pads[r][k];
+    for (int k = order == ModelOrder::kQuadratic ? 0 : 3; k < 6; ++k) x(r, c++) = u[k];
     x(r, c) = 1.0;
     y(r) = pep[r];
   }

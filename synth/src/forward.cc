@@ -3,21 +3,16 @@
 #include <algorithm>
 #include <cmath>
 
+#include "padface/core/pad_pep_equation.h"
 #include "padface/core/text.h"
 
 namespace padface {
 
-double PredictPep(const PadPepCoefficients& c, const Pad& pad) {
-  double v = c.d;
-  for (int k = 0; k < 3; ++k) v += c.a[k] * pad[k] * pad[k] + c.b[k] * pad[k];
-  return v;
-}
+double PredictPep(const PadPepCoefficients& c, const Pad& pad) { return Eq3<double>(c, pad); }
 
 Peps PadToPeps(const PadPepModel& model, const Pad& pad) {
   Peps peps;
-  for (int i = 0; i < kPepCount; ++i) {
-    peps[PepAt(i)] = std::clamp(PredictPep(model.by_pep[i], pad), -1.0, 1.0);
-  }
+  for (int i = 0; i < kPepCount; ++i) peps[PepAt(i)] = Eq3Clamped<double>(model.by_pep[i], pad);
   return peps;
 }
 

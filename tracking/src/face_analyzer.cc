@@ -66,7 +66,9 @@ FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, b
     cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
   }
   FrameAnalysis a;
-  a.track = tracker_.Track(gray, index, t, is_still);
+  FaceObservation seen =
+      ObserveFace(tracker_, gray, index, t, is_still, last_pose_, o_.observation());
+  a.track = std::move(seen.track);
   a.neutral_mode = neutral_.mode();
   if (!a.track.landmarks_px) {
     filter_.Reset();
@@ -74,28 +76,11 @@ FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, b
     return a;
   }
   const Landmarks68& l = *a.track.landmarks_px;
-  if (a.track.state == TrackState::kReacquired) {
-    filter_.Reset();
-    last_pose_.reset();
-  }
-  auto pose = EstimateHeadPose(l, gray.cols, gray.rows, last_pose_, o_.pose);
-  if (pose) {
-    a.pose = *pose;
-    last_pose_ = *pose;
-  } else {
-    last_pose_.reset();
-  }
-  if (o_.find_pupils) a.pupils_px = FindPupils(gray, l, o_.eyes);
-
-  const HeadFrameTransform hf = HeadFrameOf(l);
-  std::optional<PupilPair> pupils_hf;
-  if (a.pupils_px) {
-    PupilPair p = *a.pupils_px;
-    p.right = ToHeadFrame(hf, p.right);
-    p.left = ToHeadFrame(hf, p.left);
-    pupils_hf = p;
-  }
-  neutral_.Observe(t, ToHeadFrame(hf, l), pupils_hf, a.pose, a.track.confidence);
+  if (a.track.state == TrackState::kReacquired) filter_.Reset();
+  a.pose = seen.pose;
+  last_pose_ = seen.pose;
+  a.pupils_px = seen.pupils_px;
+  neutral_.Observe(t, seen.landmarks_hf, seen.pupils_hf, a.pose, a.track.confidence);
   a.neutral_mode = neutral_.mode();
   const auto& neutral = neutral_.Current();
   if (!neutral) return a;
@@ -117,31 +102,17 @@ Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>
   std::vector<PupilPair> pupils;
   std::vector<double> yaws, pitches;
   for (size_t i = 0; i < images.size(); ++i) {
-    tracker_.Reset();
-    cv::Mat gray;
-    if (images[i].channels() == 1) {
-      gray = images[i];
-    } else {
-      cv::cvtColor(images[i], gray, cv::COLOR_BGR2GRAY);
-    }
-    const TrackResult r = tracker_.Track(gray, 0, 0.0, true);
-    if (!r.landmarks_px) {
+    const FaceObservation seen = ObserveStill(tracker_, images[i], o_.observation());
+    if (!seen.has_face()) {
       return Error{(i < names.size() ? names[i] : "neutral image " + std::to_string(i)) +
                    ": no face found in the neutral image"};
     }
-    const HeadFrameTransform hf = HeadFrameOf(*r.landmarks_px);
-    shapes.push_back(ToHeadFrame(hf, *r.landmarks_px));
-    auto pose = EstimateHeadPose(*r.landmarks_px, gray.cols, gray.rows, std::nullopt, o_.pose);
-    if (pose) {
-      yaws.push_back(ViewYaw(*pose));
-      pitches.push_back(ViewPitch(*pose));
+    shapes.push_back(seen.landmarks_hf);
+    if (seen.pose) {
+      yaws.push_back(ViewYaw(*seen.pose));
+      pitches.push_back(ViewPitch(*seen.pose));
     }
-    if (o_.find_pupils) {
-      PupilPair p = FindPupils(gray, *r.landmarks_px, o_.eyes);
-      p.right = ToHeadFrame(hf, p.right);
-      p.left = ToHeadFrame(hf, p.left);
-      pupils.push_back(p);
-    }
+    if (seen.pupils_hf) pupils.push_back(*seen.pupils_hf);
   }
   tracker_.Reset();
   auto face = MakeNeutralFace(shapes, pupils, 1.0);

@@ -15,6 +15,7 @@
 
 #include "padface/capture/frame_source.h"
 #include "padface/core/io.h"
+#include "padface/tracking/face_observation.h"
 #include "padface/tracking/face_tracker.h"
 #include "padface/tracking/neutral.h"
 #include "padface/tracking/pep_measure.h"
@@ -41,13 +42,12 @@ int main(int argc, char** argv) {
     const std::string subject = name.substr(0, 2), expr = name.substr(3, 2);
     auto img = ReadImageBgr(f);
     if (!img) continue;
-    tracker->Reset();
-    const TrackResult r = tracker->Track(*img, 0, 0.0, true);
-    if (!r.landmarks_px) {
+    const FaceObservation face = ObserveStill(*tracker, *img, FaceObservationOptions{});
+    if (!face.has_face()) {
       std::fprintf(stderr, "%s: no face\n", f.c_str());
       continue;
     }
-    (expr == "NE" ? neutral : expressive)[subject].push_back(ToHeadFrame(*r.landmarks_px));
+    (expr == "NE" ? neutral : expressive)[subject].push_back(face.landmarks_hf);
   }
   std::map<std::string, Landmarks68> subject_neutral;
   for (const auto& [s, shapes] : neutral) {

@@ -27,6 +27,7 @@
 #include "padface/core/status.h"
 #include "padface/inverse/pad_labels.h"
 #include "padface/tracking/eye_centre.h"
+#include "padface/tracking/face_observation.h"
 #include "padface/tracking/face_tracker.h"
 #include "padface/tracking/head_pose.h"
 #include "padface/tracking/neutral.h"
@@ -77,9 +78,9 @@ struct DbBuildResult {
 struct DbBuildOptions {
   LabelOptions labels;
   TrackerOptions tracker;
-  EyeCentreOptions eyes;
+  // Pose, pupils: each image as every still is seen (ObserveStill).
+  FaceObservationOptions observation;
   PepMeasureOptions measure;
-  bool find_pupils = true;
   // Measure a subject's NE images against its other NE images.
   bool leave_one_out_neutral = true;
   // The no-neutral database: when set, every image (NE ones too) is measured

@@ -13,13 +13,14 @@
 
 #include "padface/core/model_files.h"
 #include "padface/core/pad.h"
+#include "padface/core/pad_pep_equation.h"
 
 namespace padface {
 
 // One observed PEP i against the forward model exactly as PadToPeps defines
 // it (Eq. 3, clamped to [-1, 1]), in units of the PEP's residual spread
 // sigma_i (residual_sd of the model file):
-//   f_i(x) = a_i . [P^2, A^2, D^2] + b_i . [P, A, D] + d_i
+//   f_i(x) = a_i . [P^2, A^2, D^2] + b_i . [P, A, D] + d_i   (Eq3, pad_pep_equation.h)
 //   z_i(x) = (clamp(f_i(x), -1, 1) - y_i) / sigma_i
 // An observation at the clamp (y_i = +1) is thus met by any x whose model
 // value reaches +1 or beyond (a one-sided residual), and a model value beyond
@@ -31,30 +32,26 @@ class PepResidual {
  public:
   PepResidual() = default;  // a zero model with sigma 1 (placeholder of an unused PEP)
   PepResidual(const PadPepCoefficients& c, double observed)
-      : a_(c.a), b_(c.b), d_(c.d), inv_sd_(1.0 / c.residual_sd), y_(observed) {}
+      : c_(c), inv_sd_(1.0 / c.residual_sd), y_(observed) {}
 
   // z_i and, in closed form, dz_i/dx_k = (2 a_ik x_k + b_ik) / sigma_i where
   // -1 <= f_i <= 1 (0 beyond the clamp, as the templated operator gives).
   // Returns false beyond the clamp (where z_i does not depend on x).
   bool Evaluate(const double* x, double* z, double* dz) const {
-    double f = d_;
-    for (int k = 0; k < 3; ++k) f += (a_[k] * x[k] + b_[k]) * x[k];
+    double f = Eq3<double>(c_, x);
     const bool clamped = f > 1.0 || f < -1.0;
     f = std::clamp(f, -1.0, 1.0);
     *z = (f - y_) * inv_sd_;
-    for (int k = 0; k < 3; ++k) dz[k] = clamped ? 0.0 : (2.0 * a_[k] * x[k] + b_[k]) * inv_sd_;
+    for (int k = 0; k < 3; ++k)
+      dz[k] = clamped ? 0.0 : Eq3TermSlope(c_.a[k], c_.b[k], x[k]) * inv_sd_;
     return !clamped;
   }
-  const std::array<double, 3>& a() const { return a_; }
+  const std::array<double, 3>& a() const { return c_.a; }
   double inv_sd() const { return inv_sd_; }
 
   template <typename T>
   bool operator()(const T* x, T* z) const {
-    T f = T(d_);
-    for (int k = 0; k < 3; ++k) f += (a_[k] * x[k] + b_[k]) * x[k];
-    if (f > 1.0) f = T(1.0);
-    if (f < -1.0) f = T(-1.0);
-    z[0] = (f - y_) * inv_sd_;
+    z[0] = (Eq3Clamped<T>(c_, x) - y_) * inv_sd_;
     return true;
   }
 
@@ -63,9 +60,7 @@ class PepResidual {
   }
 
  private:
-  std::array<double, 3> a_{};
-  std::array<double, 3> b_{};
-  double d_ = 0.0;
+  PadPepCoefficients c_;  // zero, residual_sd 1: the placeholder
   double inv_sd_ = 1.0;
   double y_ = 0.0;
 };

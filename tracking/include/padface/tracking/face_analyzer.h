@@ -17,6 +17,7 @@
 
 #include "padface/core/model_files.h"
 #include "padface/tracking/eye_centre.h"
+#include "padface/tracking/face_observation.h"
 #include "padface/tracking/face_tracker.h"
 #include "padface/tracking/head_pose.h"
 #include "padface/tracking/neutral.h"
@@ -34,6 +35,8 @@ struct AnalyzerOptions {
   bool find_pupils = true;   // Timm & Barth gaze (2.2/2.3); off: zero confidence
   bool filter = true;        // One Euro filter on PEPs (never on stills)
   OneEuroOptions filter_options;
+  // pose, eyes and find_pupils, as ObserveFace / ObserveStill take them.
+  FaceObservationOptions observation() const { return {pose, eyes, find_pupils}; }
 };
 
 struct FrameAnalysis {

@@ -5,6 +5,8 @@
 //     latency, drops, recording and the keys;
 //   - the side-by-side frame (input | input with landmarks | avatar) of
 //     `analyze --resynth` and of `live` without a display.
+// In padface_runtime_render (with the analysis outputs), apart from
+// padface_runtime so that a front end without OpenCV drawing links less.
 // THREAD SAFETY: pure functions.
 
 #include <opencv2/core/mat.hpp>
@@ -15,7 +17,7 @@
 #include "padface/inverse/estimator.h"
 #include "padface/tracking/face_analyzer.h"
 
-namespace padface::app {
+namespace padface::runtime {
 
 // Height of each panel of the side-by-side frame, pixels.
 inline constexpr int kSideBySidePx = 360;
@@ -67,4 +69,4 @@ inline cv::Rect LiveAvatarPanel() {
 cv::Mat Letterbox(const cv::Mat& image, cv::Size size, double* scale = nullptr,
                   cv::Point* offset = nullptr);
 
-}  // namespace padface::app
+}  // namespace padface::runtime

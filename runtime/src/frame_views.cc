@@ -1,4 +1,4 @@
-#include "live_view.h"
+#include "padface/runtime/frame_views.h"
 
 #include <fmt/core.h>
 
@@ -9,7 +9,7 @@
 
 #include "padface/core/peps.h"
 
-namespace padface::app {
+namespace padface::runtime {
 namespace {
 
 const cv::Scalar kGreen(0, 220, 0), kRed(0, 0, 255), kBlue(255, 80, 0), kWhite(255, 255, 255),
@@ -184,4 +184,4 @@ cv::Mat ComposeLiveWindow(const LiveView& v) {
   return win;
 }
 
-}  // namespace padface::app
+}  // namespace padface::runtime

@@ -1,0 +1,51 @@
+#pragma once
+// What one image shows of a face, before any neutral or PEP: the tracker's
+// landmarks, the head pose, the pupils, and the landmarks and pupils in the
+// head frame (pep_measure.h). Written once for every path that looks at an
+// image: FaceAnalyzer::Analyze (videos, stills, live), and the still-image
+// tools through ObserveStill: the person's neutral images
+// (FaceAnalyzer::NeutralFromImages), `padface db build` (BuildDatabase),
+// the neutral-prior training (CollectFaceShapes, padface_make_neutral_prior).
+// THREAD SAFETY: the tracker belongs to one thread.
+
+#include <optional>
+
+#include <opencv2/core/mat.hpp>
+
+#include "padface/core/landmarks.h"
+#include "padface/tracking/eye_centre.h"
+#include "padface/tracking/face_tracker.h"
+#include "padface/tracking/head_pose.h"
+#include "padface/tracking/pep_measure.h"
+
+namespace padface {
+
+struct FaceObservationOptions {
+  HeadPoseOptions pose;
+  EyeCentreOptions eyes;
+  bool find_pupils = true;  // Timm & Barth gaze (2.2/2.3); off: no pupils
+};
+
+struct FaceObservation {
+  TrackResult track;  // track.landmarks_px empty: no face (the rest is unset)
+  std::optional<HeadPose> pose;  // empty when the pose solver failed
+  std::optional<PupilPair> pupils_px;
+  HeadFrameTransform head_frame{};
+  Landmarks68 landmarks_hf{};
+  std::optional<PupilPair> pupils_hf;
+  bool has_face() const { return track.landmarks_px.has_value(); }
+};
+
+// `gray` (8-bit, one channel) tracked as frame `index` at `t` (a still with
+// is_still), then the pose (seeded by `previous_pose` unless the tracker
+// reacquired the face), the pupils and the head frame.
+FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index, double t,
+                            bool is_still, const std::optional<HeadPose>& previous_pose,
+                            const FaceObservationOptions& options);
+
+// One still image (BGR or gray) on its own: the tracker reset, then
+// ObserveFace as a still (exhaustive detection, refinement), no pose seed.
+FaceObservation ObserveStill(FaceTracker& tracker, const cv::Mat& image,
+                             const FaceObservationOptions& options);
+
+}  // namespace padface

@@ -1,0 +1,43 @@
+#include "padface/tracking/face_observation.h"
+
+#include <opencv2/imgproc.hpp>
+
+namespace padface {
+
+FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index, double t,
+                            bool is_still, const std::optional<HeadPose>& previous_pose,
+                            const FaceObservationOptions& options) {
+  FaceObservation o;
+  o.track = tracker.Track(gray, index, t, is_still);
+  if (!o.track.landmarks_px) return o;
+  const Landmarks68& l = *o.track.landmarks_px;
+  const bool seeded = o.track.state != TrackState::kReacquired;
+  if (auto pose = EstimateHeadPose(l, gray.cols, gray.rows,
+                                   seeded ? previous_pose : std::nullopt, options.pose)) {
+    o.pose = *pose;
+  }
+  if (options.find_pupils) o.pupils_px = FindPupils(gray, l, options.eyes);
+  o.head_frame = HeadFrameOf(l);
+  o.landmarks_hf = ToHeadFrame(o.head_frame, l);
+  if (o.pupils_px) {
+    PupilPair p = *o.pupils_px;
+    p.right = ToHeadFrame(o.head_frame, p.right);
+    p.left = ToHeadFrame(o.head_frame, p.left);
+    o.pupils_hf = p;
+  }
+  return o;
+}
+
+FaceObservation ObserveStill(FaceTracker& tracker, const cv::Mat& image,
+                             const FaceObservationOptions& options) {
+  cv::Mat gray;
+  if (image.channels() == 1) {
+    gray = image;
+  } else {
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  }
+  tracker.Reset();
+  return ObserveFace(tracker, gray, 0, 0.0, /*is_still=*/true, std::nullopt, options);
+}
+
+}  // namespace padface
