@@ -37,11 +37,17 @@ add_library(padface_runtime_camera STATIC src/live_input.cc)
 target_link_libraries(padface_runtime_camera PUBLIC padface_runtime padface_camera)
 
 # The outputs that draw (analysis_outputs.h: the re-synthesised video, the
-# report page with its keyframes; frame_views.h: the side-by-side frame and
+# report page with its keyframes; avatar_renders.h: `render`'s trajectory
+# video, contact sheets and --peps-of;
+# frame_views.h: the side-by-side frame and
 # the live window's panels): EGL rendering and OpenCV drawing, apart, so that
 # padface_runtime itself needs neither.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
-add_library(padface_runtime_render STATIC src/analysis_outputs.cc src/frame_views.cc)
+add_library(padface_runtime_render STATIC
+  src/analysis_outputs.cc
+  src/avatar_renders.cc
+  src/frame_views.cc
+)
 target_include_directories(padface_runtime_render PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(padface_runtime_render
   PUBLIC padface_runtime padface_render padface_report opencv_core

@@ -1,6 +1,7 @@
 // padface_runtime_render in-process (no padface binary): the report's
-// keyframe sampler and thumbnails, and the report and re-synthesised video
-// sinks run over a recorded clip through RunPipeline (EGL, headless).
+// keyframe sampler and thumbnails, the report and re-synthesised video
+// sinks run over a recorded clip through RunPipeline, and the avatar renders
+// of `render` (trajectory, sheets, --peps-of) (EGL, headless).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -9,9 +10,12 @@
 #include <opencv2/videoio.hpp>
 #include <regex>
 
+#include "padface/core/emotion_words.h"
 #include "padface/core/io.h"
 #include "padface/core/model_files.h"
+#include "padface/synth/forward.h"
 #include "padface/runtime/analysis_outputs.h"
+#include "padface/runtime/avatar_renders.h"
 #include "padface/runtime/frame_views.h"
 #include "test_support.h"
 
@@ -129,6 +133,93 @@ TEST_F(RuntimeRender, AnIncompleteRunWritesNoReport) {
   ReportSink report(ro, kClip, info, DefaultPepFapTemplates(), DefaultPadPepModel(), &rendering);
   ASSERT_TRUE(report.Finish(false).ok());
   EXPECT_FALSE(fs::exists(dir_ / "avatar_pad_track.html"));
+}
+
+TEST_F(RuntimeRender, TrajectoryLoadsInterpolatesAndRenders) {
+  const fs::path csv = dir_ / "traj.csv";
+  ASSERT_TRUE(WriteFileAtomic(csv.string(), "time,P,A,D\n0,0,0,0\n0.4,0.6,0.4,0.2\n").ok());
+  const PadPepModel& model = DefaultPadPepModel();
+  auto tr = LoadTrajectory(csv.string(), model, false);
+  ASSERT_TRUE(tr.ok()) << tr.error().message;
+  ASSERT_EQ(tr->t.size(), 2u);
+  EXPECT_EQ(tr->labels[1], "PAD " + FormatPad({0.6, 0.4, 0.2}));
+  // Halfway: the mean of the two key frames' PEPs (Eq. 3 at each end).
+  size_t seg = 0;
+  const Peps mid = TrajectoryPepsAt(*tr, 0.2, &seg);
+  const Peps a = PadToPeps(model, {0, 0, 0}), b = PadToPeps(model, {0.6, 0.4, 0.2});
+  for (int i = 0; i < kPepCount; ++i)
+    EXPECT_NEAR(mid.values()[i], 0.5 * (a.values()[i] + b.values()[i]), 1e-12);
+  EXPECT_EQ(TrajectoryPepsAt(*tr, 5.0, &seg).values(), b.values());  // past the end: the last
+
+  auto avatar = Avatar::Build();
+  ASSERT_TRUE(avatar.ok()) << avatar.error().message;
+  CameraOptions cam;
+  cam.width = 160;
+  cam.height = 120;
+  const std::string video = (dir_ / "traj.avi").string();
+  auto v = RenderTrajectoryVideo(*tr, DefaultPepFapTemplates(), *avatar, cam, 10.0, video);
+  ASSERT_TRUE(v.ok()) << v.error().message;
+  EXPECT_EQ(v->planned, 5);  // 0, 0.1, ..., 0.4 s
+  EXPECT_EQ(v->frames, 5);
+  EXPECT_FALSE(v->stopped);
+  cv::VideoCapture cap(video);
+  ASSERT_TRUE(cap.isOpened());
+  EXPECT_EQ(static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT)), 5);
+  // A stop after two frames: the video is closed with those.
+  int asked = 0;
+  auto stopped = RenderTrajectoryVideo(*tr, DefaultPepFapTemplates(), *avatar, cam, 10.0, video,
+                                       [&] { return ++asked > 2; });
+  ASSERT_TRUE(stopped.ok()) << stopped.error().message;
+  EXPECT_TRUE(stopped->stopped);
+  EXPECT_EQ(stopped->frames, 2);
+}
+
+TEST_F(RuntimeRender, TrajectoryErrorsNameTheFileAndLine) {
+  const fs::path csv = dir_ / "bad.csv";
+  ASSERT_TRUE(WriteFileAtomic(csv.string(), "time,P,A,D\n0,0,0,0\n0,0.1,0,0\n").ok());
+  auto tr = LoadTrajectory(csv.string(), DefaultPadPepModel(), false);
+  ASSERT_FALSE(tr.ok());
+  EXPECT_EQ(tr.error().message, csv.string() + ":3: time must increase");
+  ASSERT_TRUE(WriteFileAtomic(csv.string(), "time,3.1\n0,1.5\n").ok());
+  tr = LoadTrajectory(csv.string(), DefaultPadPepModel(), false);
+  ASSERT_FALSE(tr.ok());
+  EXPECT_EQ(tr.error().message, csv.string() + ":2: PEP values must lie in [-1, 1]");
+}
+
+TEST_F(RuntimeRender, SheetsHoldOneCellPerExpression) {
+  auto avatar = Avatar::Build();
+  ASSERT_TRUE(avatar.ok()) << avatar.error().message;
+  const CameraOptions cam;
+  auto cats = RenderExpressionSheet(SheetKind::kCategories, DefaultPadPepModel(),
+                                    DefaultPepFapTemplates(), *avatar, cam, true);
+  ASSERT_TRUE(cats.ok()) << cats.error().message;
+  EXPECT_EQ(cats->cells, static_cast<int>(JaffeCategoryPads().size()));
+  EXPECT_EQ(cats->cells, 7);
+  auto words = RenderExpressionSheet(SheetKind::kWords, DefaultPadPepModel(),
+                                     DefaultPepFapTemplates(), *avatar, cam, true);
+  ASSERT_TRUE(words.ok()) << words.error().message;
+  EXPECT_EQ(words->cells, 1 + static_cast<int>(Words(Vocabulary::kPaper).size()));
+  // 4 columns of 300 px cells for the categories, 5 for the words.
+  EXPECT_GE(cats->image.cols, 4 * 300);
+  EXPECT_GE(words->image.cols, 5 * 300);
+}
+
+TEST_F(RuntimeRender, PepsOfAPhotoWithoutAFaceIsAnError) {
+  const std::string img = (dir_ / "grey.png").string();
+  ASSERT_TRUE(cv::imwrite(img, cv::Mat(240, 320, CV_8UC3, cv::Scalar(128, 128, 128))));
+  auto avatar = Avatar::Build();
+  ASSERT_TRUE(avatar.ok()) << avatar.error().message;
+  PepsOfOptions o;
+  o.photo = img;
+  auto r = RenderPepsOf(o, DefaultPadPepModel(), DefaultPepFapTemplates(), *avatar,
+                        CameraOptions{}, true);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, img + ": no face with PEPs found (dlib found no usable face)");
+  o.photo = (dir_ / "missing.png").string();
+  r = RenderPepsOf(o, DefaultPadPepModel(), DefaultPepFapTemplates(), *avatar, CameraOptions{},
+                   true);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message.rfind("--peps-of: ", 0), 0u) << r.error().message;
 }
 
 }  // namespace

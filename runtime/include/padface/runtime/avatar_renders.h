@@ -1,0 +1,114 @@
+#pragma once
+// The avatar drawn for `padface render` and any other front end, without a
+// command line: a PAD/PEP trajectory (CSV) as a video, the contact sheets
+// (the paper's Figure 8 words; the seven JAFFE categories at their PAD) and
+// a measured photo beside the avatar driven by its PEPs (raw) and by its
+// estimated PAD (clean). Every face goes through AvatarFaps (the template
+// file's resting face, secondary FAPs and gain). In padface_runtime_render.
+// THREAD SAFETY: one thread (one EGL context) per call.
+
+#include <functional>
+#include <optional>
+#include <opencv2/core/mat.hpp>
+#include <string>
+#include <vector>
+
+#include "padface/core/landmarks.h"
+#include "padface/core/model_files.h"
+#include "padface/core/pad.h"
+#include "padface/core/peps.h"
+#include "padface/synth/avatar.h"
+#include "padface/synth/camera.h"
+
+namespace padface::runtime {
+
+// A trajectory: times (strictly increasing) and per-key-frame PEPs, from a
+// CSV of the per-frame schema with columns time (or timestamp) + P,A,D
+// (-> PEPs by Eq. 3; a file with both is drawn from its P,A,D) or time + any
+// PEP codes (the others 0). Errors name the file and line.
+struct Trajectory {
+  std::string path;
+  std::vector<double> t;
+  std::vector<Peps> peps;
+  std::vector<std::string> labels;  // "PAD p,a,d" for PAD rows, else empty
+};
+Expected<Trajectory> LoadTrajectory(const std::string& path, const PadPepModel& pad_pep,
+                                    bool ignore_extra_columns);
+
+// The PEPs at `t`, linearly interpolated (in PEP space) between the key
+// frames; `segment` carries the key frame reached over calls with
+// increasing t (start at 0).
+Peps TrajectoryPepsAt(const Trajectory& trajectory, double t, size_t* segment);
+
+// The longest video a trajectory renders (about 67 minutes at 25 fps).
+inline constexpr double kMaxTrajectoryFrames = 100000;
+
+struct TrajectoryVideo {
+  int frames = 0;   // frames written
+  int planned = 0;  // from the first to the last time at the frame rate
+  bool stopped = false;
+};
+// The trajectory rendered at `fps` from its first to its last time into
+// `output` (.mp4/.avi), the time written on each frame; `stop` (may be
+// empty) is asked before every frame and ends the video early (closed).
+Expected<TrajectoryVideo> RenderTrajectoryVideo(const Trajectory& trajectory,
+                                                const PepFapTemplates& templates,
+                                                const Avatar& avatar, const CameraOptions& camera,
+                                                double fps, const std::string& output,
+                                                const std::function<bool()>& stop = {});
+
+// The seven JAFFE expression categories at their PAD (DESIGN.md, paper
+// Table 6 category means), in the order of the contact sheet.
+struct CategoryPad {
+  const char* code;
+  const char* name;
+  Pad pad;
+};
+const std::vector<CategoryPad>& JaffeCategoryPads();
+
+// The camera of a sheet's cell: `camera` framed on the face, and the
+// compact 300x330 cell when `compact` (the command's default size).
+CameraOptions SheetCellCamera(const CameraOptions& camera, bool compact);
+
+enum class SheetKind { kWords, kCategories };
+struct ExpressionSheet {
+  cv::Mat image;  // BGR8
+  int cells = 0;
+};
+// kWords: the neutral face, the paper's six basic emotions (Figure 8 order),
+// then its other words; kCategories: JaffeCategoryPads. The PAD is written
+// under each face.
+Expected<ExpressionSheet> RenderExpressionSheet(SheetKind kind, const PadPepModel& pad_pep,
+                                                const PepFapTemplates& templates,
+                                                const Avatar& avatar, const CameraOptions& camera,
+                                                bool compact);
+
+// The image, or the frame of a video at `at` seconds (< 0: its middle).
+Expected<cv::Mat> ReadStillOrFrame(const std::string& path, double at);
+
+// A photo scaled and padded (grey) into a w x h cell, centred on its face
+// when landmarks are given.
+cv::Mat PhotoCell(const cv::Mat& photo, const std::optional<Landmarks68>& landmarks_px, int w,
+                  int h);
+
+struct PepsOfOptions {
+  std::string photo;                 // image, or video with `at`
+  double at = -1.0;                  // seconds (< 0: the middle of a video)
+  std::vector<std::string> neutral;  // the person's neutral image(s); empty: the stranger
+  bool parts = false;                // also the full-size renders
+};
+struct PepsOf {
+  cv::Mat sheet;  // photo | raw | clean
+  Peps raw;       // the measured PEPs
+  Pad pad;        // the estimated PAD
+  std::string word;  // nearest word of the paper's vocabulary ("" if none)
+  cv::Mat photo, raw_full, clean_full;  // with `parts`: the photo, `camera` renders
+};
+// The photo measured (tracking, PEPs, PAD; a still), the avatar driven by
+// its PEPs and by its PAD. Errors from the neutral images start
+// "neutral_images: "; others name the photo ("--peps-of: " for reading it).
+Expected<PepsOf> RenderPepsOf(const PepsOfOptions& options, const PadPepModel& pad_pep,
+                              const PepFapTemplates& templates, const Avatar& avatar,
+                              const CameraOptions& camera, bool compact);
+
+}  // namespace padface::runtime

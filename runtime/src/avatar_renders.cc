@@ -1,0 +1,307 @@
+#include "padface/runtime/avatar_renders.h"
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "padface/capture/frame_source.h"
+#include "padface/core/csv.h"
+#include "padface/core/emotion_words.h"
+#include "padface/core/frame_columns.h"
+#include "padface/core/text.h"
+#include "padface/runtime/frame_pipeline.h"
+#include "padface/synth/export.h"
+#include "padface/synth/forward.h"
+#include "padface/synth/renderer.h"
+
+namespace padface::runtime {
+
+Expected<Trajectory> LoadTrajectory(const std::string& path, const PadPepModel& pad_pep,
+                                    bool ignore_extra_columns) {
+  auto csv = CsvTable::Load(path);
+  if (!csv) return csv.error();
+  if (Status s = CheckFrameColumns(*csv, ignore_extra_columns); !s)
+    return Error{s.error().message + " (--ignore-extra-columns reads past it)"};
+  const auto tcol = csv->Column("time") ? csv->Column("time") : csv->Column("timestamp");
+  if (!tcol) return Error{path + ": needs a 'time' (or 'timestamp') column (seconds)"};
+  const auto pc = csv->Column("P"), ac = csv->Column("A"), dc = csv->Column("D");
+  const bool pad_mode = pc && ac && dc;
+  std::vector<std::pair<PepId, size_t>> pep_cols;
+  for (size_t c = 0; c < csv->header().size(); ++c) {
+    const std::string& name = csv->header()[c];
+    if (auto id = PepFromCode(name)) pep_cols.push_back({*id, c});
+  }
+  if (!pad_mode && pep_cols.empty())
+    return Error{path + ": needs columns P,A,D or PEP codes (1.1L, 3.1, ...)"};
+  if (pad_mode) pep_cols.clear();  // analyze output: the estimated PAD drives the avatar
+  Trajectory tr;
+  tr.path = path;
+  for (size_t r = 0; r < csv->rows(); ++r) {
+    const std::string where = path + ":" + std::to_string(csv->LineOf(r));
+    auto t = ParseDouble(csv->At(r, *tcol));
+    if (!t) return Error{where + ": time: " + t.error().message};
+    if (!tr.t.empty() && *t <= tr.t.back()) return Error{where + ": time must increase"};
+    Peps peps;
+    if (pad_mode) {
+      Pad pad;
+      const size_t cols[3] = {*pc, *ac, *dc};
+      for (int i = 0; i < 3; ++i) {
+        auto v = ParseDouble(csv->At(r, cols[i]));
+        if (!v) return Error{where + ": " + v.error().message};
+        pad[i] = *v;
+      }
+      if (!pad.InUnitBox()) return Error{where + ": PAD must lie in [-1, 1]^3"};
+      peps = PadToPeps(pad_pep, pad);
+      tr.labels.push_back("PAD " + FormatPad(pad));
+    } else {
+      for (const auto& [id, c] : pep_cols) {
+        auto v = ParseDouble(csv->At(r, c));
+        if (!v) return Error{where + ": " + v.error().message};
+        if (std::abs(*v) > 1.0) return Error{where + ": PEP values must lie in [-1, 1]"};
+        peps[id] = *v;
+      }
+      tr.labels.push_back("");
+    }
+    tr.t.push_back(*t);
+    tr.peps.push_back(peps);
+  }
+  if (tr.t.empty()) return Error{path + ": no rows"};
+  return tr;
+}
+
+Peps TrajectoryPepsAt(const Trajectory& tr, double t, size_t* segment) {
+  size_t& seg = *segment;
+  while (seg + 1 < tr.t.size() && tr.t[seg + 1] < t) ++seg;
+  Peps peps = tr.peps[seg];
+  if (seg + 1 < tr.t.size()) {
+    const double a = std::clamp((t - tr.t[seg]) / (tr.t[seg + 1] - tr.t[seg]), 0.0, 1.0);
+    for (int i = 0; i < kPepCount; ++i)
+      peps.values()[i] = (1 - a) * tr.peps[seg].values()[i] + a * tr.peps[seg + 1].values()[i];
+  }
+  return peps;
+}
+
+Expected<TrajectoryVideo> RenderTrajectoryVideo(const Trajectory& tr,
+                                                const PepFapTemplates& templates,
+                                                const Avatar& avatar, const CameraOptions& cam,
+                                                double fps, const std::string& output,
+                                                const std::function<bool()>& stop) {
+  auto hr = HeadlessRenderer::Create(avatar);
+  if (!hr) return hr.error();
+  auto video = VideoExporter::Open(output, cam.width, cam.height, fps);
+  if (!video) return video.error();
+  const Camera camera(cam);
+  const double t0 = tr.t.front(), t1 = tr.t.back();
+  const double frames = std::floor((t1 - t0) * fps) + 1;
+  if (!(frames <= kMaxTrajectoryFrames))
+    return Error{fmt::format("{}: the trajectory spans {:.6g} s: {:.6g} frames at {:g} fps, more "
+                             "than the limit of {:g} frames",
+                             tr.path, t1 - t0, frames, fps, kMaxTrajectoryFrames)};
+  TrajectoryVideo out;
+  out.planned = std::max(1, static_cast<int>(frames));
+  size_t seg = 0;
+  for (; out.frames < out.planned; ++out.frames) {
+    if (stop && stop()) {
+      out.stopped = true;
+      break;
+    }
+    const double t = t0 + out.frames / fps;
+    const Peps peps = TrajectoryPepsAt(tr, t, &seg);
+    auto img = hr->Render(AvatarFaps(templates, peps), camera);
+    if (!img) return img.error();
+    cv::putText(*img, fmt::format("t {:.2f} s", t), cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX,
+                0.6, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
+    if (Status s = video->Add(*img); !s) return s.error();
+  }
+  if (Status s = video->Close(); !s) return s.error();
+  return out;
+}
+
+const std::vector<CategoryPad>& JaffeCategoryPads() {
+  static const std::vector<CategoryPad> kPads = {
+      {"NEU", "neutral", {0.03, -0.04, -0.07}},  {"HAP", "happy", {0.63, 0.40, 0.29}},
+      {"SAD", "sad", {-0.28, -0.12, -0.37}},     {"ANG", "angry", {-0.59, 0.08, 0.47}},
+      {"DIS", "disgusted", {-0.59, -0.01, 0.40}}, {"FEA", "fearful", {-0.08, 0.18, -0.39}},
+      {"SUR", "surprised", {0.41, 0.55, 0.19}},
+  };
+  return kPads;
+}
+
+CameraOptions SheetCellCamera(const CameraOptions& camera, bool compact) {
+  CameraOptions cell = camera;
+  if (compact) {
+    cell.width = 300;
+    cell.height = 330;
+  }
+  cell.view_height_mm = 270;
+  cell.look_at_mm = Eigen::Vector3d(0, -10, 40);
+  return cell;
+}
+
+namespace {
+RenderOptions FlatBackground() {  // a calmer, smaller sheet
+  RenderOptions ro;
+  ro.background_top = ro.background_bottom = Eigen::Vector3f(0.80f, 0.83f, 0.87f);
+  return ro;
+}
+}  // namespace
+
+Expected<ExpressionSheet> RenderExpressionSheet(SheetKind kind, const PadPepModel& pad_pep,
+                                                const PepFapTemplates& templates,
+                                                const Avatar& avatar, const CameraOptions& cam,
+                                                bool compact) {
+  auto hr = HeadlessRenderer::Create(avatar, FlatBackground());
+  if (!hr) return hr.error();
+  std::vector<SheetCell> cells;
+  const Camera camera(SheetCellCamera(cam, compact));
+  auto add_cell = [&](const Pad* pad, const std::string& title) -> Status {
+    const Peps peps = pad ? PadToPeps(pad_pep, *pad) : Peps{};
+    auto img = hr->Render(AvatarFaps(templates, peps), camera);
+    if (!img) return img.error();
+    const Pad shown = pad ? *pad : Pad{0, 0, 0};
+    cells.push_back(
+        {*img, title, fmt::format("P {:.2f} A {:.2f} D {:.2f}", shown.p, shown.a, shown.d)});
+    return Status::Ok();
+  };
+  std::string heading;
+  int columns = 5;
+  if (kind == SheetKind::kCategories) {
+    for (const CategoryPad& c : JaffeCategoryPads()) {
+      if (Status s = add_cell(&c.pad, std::string(c.name) + " (" + c.code + ")"); !s)
+        return s.error();
+    }
+    heading = "padface: the seven JAFFE categories at their PAD (paper Table 6)";
+    columns = 4;
+  } else {
+    std::vector<EmotionWord> words;
+    // The paper's six basic emotions first (Figure 8 order), then the others.
+    for (auto n : {"Happy", "Surprise", "Sad", "Scared", "Angry", "Disgusting"})
+      if (auto w = FindWord(n)) words.push_back(*w);
+    for (const EmotionWord& w : Words(Vocabulary::kPaper)) {
+      bool have = false;
+      for (const auto& x : words) have = have || x.name == w.name;
+      if (!have) words.push_back(w);
+    }
+    if (Status s = add_cell(nullptr, "Neutral"); !s) return s.error();
+    for (const EmotionWord& w : words) {
+      if (Status s = add_cell(&w.pad, std::string(w.name)); !s) return s.error();
+    }
+    heading = "padface: PAD-driven expressions (paper Fig. 8 words; PAD under each)";
+  }
+  auto sheet = ComposeSheet(cells, columns, heading);
+  if (!sheet) return sheet.error();
+  return ExpressionSheet{std::move(*sheet), static_cast<int>(cells.size())};
+}
+
+cv::Mat PhotoCell(const cv::Mat& photo, const std::optional<Landmarks68>& lm, int w, int h) {
+  cv::Rect2d roi(0, 0, photo.cols, photo.rows);
+  if (lm) {
+    double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+    for (const Point2& p : *lm) {
+      x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
+      x1 = std::max(x1, p.x); y1 = std::max(y1, p.y);
+    }
+    const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2 - 0.12 * (y1 - y0);
+    const double half_h = 0.95 * std::max(y1 - y0, (x1 - x0) * h / w);
+    const double half_w = half_h * w / h;
+    roi = cv::Rect2d(cx - half_w, cy - half_h, 2 * half_w, 2 * half_h) &
+          cv::Rect2d(0, 0, photo.cols, photo.rows);
+  }
+  const cv::Mat crop = photo(cv::Rect(roi));
+  const double scale = std::min(static_cast<double>(w) / crop.cols, static_cast<double>(h) / crop.rows);
+  cv::Mat scaled;
+  cv::resize(crop, scaled, cv::Size(), scale, scale, cv::INTER_AREA);
+  cv::Mat cell(h, w, CV_8UC3, cv::Scalar(205, 210, 214));
+  scaled.copyTo(cell(cv::Rect((w - scaled.cols) / 2, (h - scaled.rows) / 2, scaled.cols, scaled.rows)));
+  return cell;
+}
+
+Expected<cv::Mat> ReadStillOrFrame(const std::string& path, double at) {
+  auto src = OpenFrameSource(path);
+  if (!src) return src.error();
+  const SourceInfo info = (*src)->info();
+  if (info.is_still && at >= 0) return Error{"--at is for a video, " + path + " is an image"};
+  double want = at;
+  if (want < 0 && !info.is_still) {
+    want = (info.fps > 0 && info.frame_count > 0) ? 0.5 * info.frame_count / info.fps : 0.0;
+  }
+  std::optional<Frame> best;
+  while (true) {
+    auto f = (*src)->Next();
+    if (!f) return f.error();
+    if (!*f) break;
+    const bool first = !best;
+    best = std::move(**f);
+    if (info.is_still || (!first && best->timestamp_s >= want) || (first && want <= 0)) break;
+  }
+  if (!best) return Error{path + ": no frame"};
+  if (!info.is_still && best->timestamp_s + 1.0 < want)
+    return Error{path + ": --at " + fmt::format("{:g}", want) + " s is past the end (" +
+                 fmt::format("{:.2f}", best->timestamp_s) + " s)"};
+  return best->image_bgr;
+}
+
+Expected<PepsOf> RenderPepsOf(const PepsOfOptions& o, const PadPepModel& pad_pep,
+                              const PepFapTemplates& templates, const Avatar& avatar,
+                              const CameraOptions& cam, bool compact) {
+  auto photo = ReadStillOrFrame(o.photo, o.at);
+  if (!photo) return Error{"--peps-of: " + photo.error().message};
+  PipelineOptions po;
+  po.neutral_images = o.neutral;
+  po.temporal = false;
+  auto pipeline = FramePipeline::Create(po, templates, pad_pep, /*is_still=*/true);
+  if (!pipeline) return pipeline.error();
+  Frame frame;
+  frame.image_bgr = *photo;
+  auto r = pipeline->Process(frame);
+  if (!r) return Error{o.photo + ": " + r.error().message};
+  if (!r->ok || !r->analysis.has_peps)
+    return Error{o.photo + ": no face with PEPs found (dlib found no usable face)"};
+  PepsOf out;
+  out.raw = r->analysis.peps.value;
+  out.pad = r->estimate.pad;
+  const Peps clean = PadToPeps(pad_pep, out.pad);
+  for (double v : out.raw.values())
+    if (!std::isfinite(v)) return Error{o.photo + ": measured PEPs are not finite"};
+
+  auto hr = HeadlessRenderer::Create(avatar, FlatBackground());
+  if (!hr) return hr.error();
+  const CameraOptions cell_cam = SheetCellCamera(cam, compact);
+  const Camera camera(cell_cam);
+  auto raw_img = hr->Render(AvatarFaps(templates, out.raw), camera);
+  if (!raw_img) return raw_img.error();
+  auto clean_img = hr->Render(AvatarFaps(templates, clean), camera);
+  if (!clean_img) return clean_img.error();
+  const auto word = NearestWords(out.pad, Vocabulary::kPaper, 1);
+  out.word = word.empty() ? "" : std::string(word[0].word.name);
+  const Peps& raw = out.raw;
+  const Pad& pad = out.pad;
+  std::vector<SheetCell> cells;
+  const std::string name = o.photo.substr(o.photo.find_last_of('/') + 1);
+  cells.push_back(
+      {PhotoCell(*photo, r->analysis.track.landmarks_px, cell_cam.width, cell_cam.height), name,
+       o.neutral.empty() ? "stranger neutral" : "neutral given"});
+  cells.push_back({*raw_img, "raw (measured PEPs)",
+                   fmt::format("3.1 {:+.2f} 3.2 {:+.2f} 1.1 {:+.2f}", raw[PepId::k3_1],
+                               raw[PepId::k3_2], (raw[PepId::k1_1L] + raw[PepId::k1_1R]) / 2)});
+  cells.push_back({*clean_img, "clean (PAD)",
+                   fmt::format("P {:+.2f} A {:+.2f} D {:+.2f} {}", pad.p, pad.a, pad.d, out.word)});
+  auto sheet = ComposeSheet(cells, 3, "padface render --peps-of: photo | raw | clean");
+  if (!sheet) return sheet.error();
+  out.sheet = std::move(*sheet);
+  if (o.parts) {  // full-size images, e.g. for an independent classifier
+    const Camera full(cam);
+    auto raw_full = hr->Render(AvatarFaps(templates, raw), full);
+    if (!raw_full) return raw_full.error();
+    auto clean_full = hr->Render(AvatarFaps(templates, clean), full);
+    if (!clean_full) return clean_full.error();
+    out.photo = *photo;
+    out.raw_full = std::move(*raw_full);
+    out.clean_full = std::move(*clean_full);
+  }
+  return out;
+}
+
+}  // namespace padface::runtime
