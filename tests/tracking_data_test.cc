@@ -26,6 +26,7 @@
 #include "padface/capture/frame_source.h"
 #include "padface/synth/forward.h"
 #include "padface/tracking/face_analyzer.h"
+#include "padface/tracking/face_observation.h"
 #include "piecewise_warp.h"
 #include "test_support.h"
 
@@ -133,6 +134,48 @@ AnalyzerOptions StillOptions() {
   AnalyzerOptions o;
   o.filter = false;
   return o;
+}
+
+// Stills through one path: ObserveStill (db build, the neutral images, the
+// neutral-prior training) sees a JAFFE image exactly as FaceAnalyzer::Analyze
+// does as a still (analyze on an image), and NeutralFromImages of that image
+// is its head-frame shape.
+TEST(StillPath, ObserveStillIsWhatAnalyzeAndTheNeutralImagesSee) {
+  PADFACE_REQUIRE_DATA_PATH(ne, "jaffe/images/KA.NE1.26.tiff");
+  PADFACE_REQUIRE_DATA_PATH(ha, "jaffe/images/KA.HA1.29.tiff");
+  auto image = ReadImageBgr(ha);
+  ASSERT_TRUE(image.ok()) << image.error().message;
+  const AnalyzerOptions ao = StillOptions();
+  auto tracker = FaceTracker::Create(ao.tracker);
+  ASSERT_TRUE(tracker.ok()) << tracker.error().message;
+  const FaceObservation seen = ObserveStill(*tracker, *image, ao.observation());
+  ASSERT_TRUE(seen.has_face());
+  ASSERT_TRUE(seen.pose.has_value());
+  ASSERT_TRUE(seen.pupils_hf.has_value());
+  auto analyzer = FaceAnalyzer::Create(ao, HandTemplates(),
+                                       NeutralEstimator::Stranger(DefaultNeutralFacePrior()));
+  ASSERT_TRUE(analyzer.ok()) << analyzer.error().message;
+  const FrameAnalysis a = analyzer->Analyze(*image, 0, 0.0, /*is_still=*/true);
+  ASSERT_TRUE(a.track.landmarks_px.has_value());
+  for (int k = 0; k < kLandmarkCount; ++k) {
+    EXPECT_EQ((*a.track.landmarks_px)[k].x, (*seen.track.landmarks_px)[k].x) << k;
+    EXPECT_EQ((*a.track.landmarks_px)[k].y, (*seen.track.landmarks_px)[k].y) << k;
+  }
+  ASSERT_TRUE(a.pose.has_value());
+  EXPECT_EQ(a.pose->yaw_rad, seen.pose->yaw_rad);
+  EXPECT_EQ(a.pupils_px->left.x, seen.pupils_px->left.x);
+  // The same tracker again (reset by ObserveStill): the same face.
+  const FaceObservation again = ObserveStill(*tracker, *image, ao.observation());
+  EXPECT_EQ(again.landmarks_hf[30].x, seen.landmarks_hf[30].x);
+  // One neutral image: its shape is the neutral's.
+  auto ne_image = ReadImageBgr(ne);
+  ASSERT_TRUE(ne_image.ok());
+  auto face = analyzer->NeutralFromImages({*ne_image}, {ne});
+  ASSERT_TRUE(face.ok()) << face.error().message;
+  const FaceObservation ne_seen = ObserveStill(*tracker, *ne_image, ao.observation());
+  for (int k = 0; k < kLandmarkCount; ++k)
+    EXPECT_NEAR(face->landmarks_hf[k].x, ne_seen.landmarks_hf[k].x, 1e-12) << k;
+  EXPECT_NEAR(face->yaw_rad, ViewYaw(*ne_seen.pose), 1e-12);
 }
 
 TEST(JaffeSemantics, CategoryMeansHaveExpectedSigns) {
