@@ -2,6 +2,7 @@
 # labelled image collection: labels, landmarks, neutral faces, PEPs, FAPs.
 add_library(padface_database
   src/database.cc
+  src/db_tools.cc
   src/face_shapes.cc
 )
 target_include_directories(padface_database PUBLIC include)

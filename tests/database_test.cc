@@ -11,6 +11,7 @@
 
 #include "padface/core/emotion_words.h"
 #include "padface/database/database.h"
+#include "padface/database/db_tools.h"
 #include "padface/database/face_shapes.h"
 #include "padface/tracking/stranger_model.h"
 #include "padface/inverse/protocol.h"
@@ -282,6 +283,81 @@ TEST(StrangerNeutral, ShippedModelReproducesFromItsRecipe) {
       worst = std::max({worst, std::abs(a[i].x - b[i].x), std::abs(a[i].y - b[i].y)});
   }
   EXPECT_LT(worst, 1e-4);
+}
+
+
+// db_tools in-process (no data): Table 4's clustering on samples whose PEPs
+// separate the categories, the --stranger specs, the kept-out CSV and the
+// matching of a second database by image.
+TEST(DbTools, ClustersSeparableCategoriesPurely) {
+  std::vector<PadPepSample> samples;
+  const char* cats[] = {"HAP", "SUR", "ANG", "NEU", "SAD", "FEA", "DIS"};
+  for (int c = 0; c < 7; ++c) {
+    for (int i = 0; i < 5; ++i) {
+      PadPepSample s;
+      s.name = std::string(cats[c]) + std::to_string(i);
+      s.label = cats[c];
+      for (int p = 0; p < kPepCount; ++p) s.peps.values()[p] = (p % 7 == c ? 0.9 : 0.0) + 0.01 * i;
+      samples.push_back(s);
+    }
+  }
+  KMeansOptions km;
+  auto t = ClusterByCategory(samples, /*all_peps=*/true, km, "db.csv");
+  ASSERT_TRUE(t.ok()) << t.error().message;
+  EXPECT_EQ(t->images, 35u);
+  EXPECT_EQ(t->peps, static_cast<size_t>(kPepCount));
+  EXPECT_DOUBLE_EQ(t->purity, 1.0);
+  ASSERT_EQ(t->counts.size(), 7u);
+  for (size_t r = 0; r < 7; ++r) {  // ordered by majority column: the diagonal
+    EXPECT_EQ(t->counts[r][r], 5) << r;
+  }
+  const std::string md = ClusterTableMarkdown(*t, "all", km);
+  EXPECT_NE(md.find("| Total | 5 | 5 | 5 | 5 | 5 | 5 | 5 | 35 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("purity 1.000 (35 of 35)"), std::string::npos) << md;
+  samples[3].label = "XYZ";
+  auto bad = ClusterByCategory(samples, true, km, "db.csv");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().message.rfind("db.csv: image HAP3: ", 0), 0u) << bad.error().message;
+}
+
+TEST(DbTools, StrangerSpecsAndKeptOutCsv) {
+  auto def = StrangerNeutralFactory("default", false);
+  ASSERT_TRUE(def.ok()) << def.error().message;
+  EXPECT_TRUE((*def)("KA").ok());
+  auto missing = StrangerNeutralFactory("/nonexistent/model.json", false);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.error().message.rfind("--stranger: ", 0), 0u) << missing.error().message;
+  auto loso = StrangerNeutralFactory("loso:/nonexistent/shapes.csv", false);
+  ASSERT_FALSE(loso.ok());
+  EXPECT_EQ(loso.error().message.rfind("--stranger: ", 0), 0u);
+  EXPECT_EQ(RejectedCsv({"a.png: no face found", "b,c.png: x: y"}),
+            "image,reason\na.png,no face found\n\"b,c.png\",x: y\n");
+}
+
+TEST(DbTools, ObservedPepsMatchByImageName) {
+  LoadedDatabase db, observed;
+  for (const char* n : {"a", "b", "c"}) {
+    PadPepSample s;
+    s.name = n;
+    db.samples.push_back(s);
+    db.observations.push_back({});
+  }
+  for (const char* n : {"c", "a", "z"}) {
+    PadPepSample s;
+    s.name = n;
+    observed.samples.push_back(s);
+    PepObservation o;
+    o.value[PepId::k3_1] = n[0] == 'a' ? 0.5 : -0.5;
+    observed.observations.push_back(o);
+  }
+  size_t left_out = 99;
+  const LoadedDatabase kept = WithObservedPeps(db, observed, &left_out);
+  EXPECT_EQ(left_out, 1u);
+  ASSERT_EQ(kept.samples.size(), 2u);
+  EXPECT_EQ(kept.samples[0].name, "a");
+  EXPECT_EQ(kept.observations[0].value[PepId::k3_1], 0.5);
+  EXPECT_EQ(kept.samples[1].name, "c");
+  EXPECT_EQ(kept.observations[1].value[PepId::k3_1], -0.5);
 }
 
 }  // namespace

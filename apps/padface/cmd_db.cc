@@ -16,6 +16,7 @@
 #include "padface/core/io.h"
 #include "padface/core/text.h"
 #include "padface/database/database.h"
+#include "padface/database/db_tools.h"
 #include "padface/inverse/evaluation.h"
 #include "padface/inverse/fit.h"
 #include "padface/inverse/pep_rows.h"
@@ -27,10 +28,6 @@
 
 namespace padface::app {
 namespace {
-
-// The paper's Table 4 column order and purity (131/213).
-constexpr const char* kTable4Columns[] = {"HAP", "SUR", "ANG", "NEU", "SAD", "FEAR", "DIS"};
-constexpr double kPaperPurity = 131.0 / 213.0;
 
 struct ClusterOptions {
   std::string db;
@@ -44,70 +41,12 @@ int RunCluster(const ClusterOptions& o) {
     std::cerr << "padface db cluster: " << samples.error().message << "\n";
     return kExitFailure;
   }
-  std::vector<PepId> peps;
-  if (o.peps == "paper") {
-    peps = PaperPeps();
-  } else {
-    for (const PepInfo& p : PepTable()) peps.push_back(p.id);
-  }
-  std::vector<std::vector<double>> points;
-  std::vector<std::string> labels;
-  for (const PadPepSample& s : *samples) {
-    auto c = CanonicalCategory(s.label);
-    if (!c) {
-      std::cerr << "padface db cluster: " << o.db << ": image " << s.name << ": "
-                << c.error().message << "\n";
-      return kExitFailure;
-    }
-    labels.push_back(*c);
-    std::vector<double> v;
-    for (PepId id : peps) v.push_back(s.peps[id]);
-    points.push_back(v);
-  }
-  auto km = KMeans(points, o.kmeans);
-  if (!km) {
-    std::cerr << "padface db cluster: " << km.error().message << "\n";
+  auto table = ClusterByCategory(*samples, o.peps != "paper", o.kmeans, o.db);
+  if (!table) {
+    std::cerr << "padface db cluster: " << table.error().message << "\n";
     return kExitFailure;
   }
-  // counts[cluster][column]
-  const int k = o.kmeans.k;
-  std::vector<std::array<int, 7>> counts(k, std::array<int, 7>{});
-  for (size_t i = 0; i < labels.size(); ++i) {
-    const int col = static_cast<int>(
-        std::find(std::begin(kTable4Columns), std::end(kTable4Columns), labels[i]) -
-        std::begin(kTable4Columns));
-    counts[km->assignment[i]][col]++;
-  }
-  // Order clusters by their majority column, then by size (readability only).
-  std::vector<int> order(k);
-  for (int c = 0; c < k; ++c) order[c] = c;
-  auto majority = [&](int c) {
-    return static_cast<int>(std::max_element(counts[c].begin(), counts[c].end()) - counts[c].begin());
-  };
-  std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return majority(x) < majority(y); });
-  fmt::print("k-means, k = {}, on {} PEPs ({}) of {} images; seed {}, best of {} restarts\n\n", k,
-             peps.size(), o.peps, labels.size(), o.kmeans.seed, o.kmeans.restarts);
-  fmt::print("| cluster |");
-  for (const char* c : kTable4Columns) fmt::print(" {} |", c);
-  fmt::print(" Total |\n|---|---|---|---|---|---|---|---|---|\n");
-  std::array<int, 7> col_total{};
-  for (int r = 0; r < k; ++r) {
-    const int c = order[r];
-    int total = 0;
-    fmt::print("| C{} |", r + 1);
-    for (int j = 0; j < 7; ++j) {
-      fmt::print(" {} |", counts[c][j]);
-      total += counts[c][j];
-      col_total[j] += counts[c][j];
-    }
-    fmt::print(" {} |\n", total);
-  }
-  fmt::print("| Total |");
-  for (int j = 0; j < 7; ++j) fmt::print(" {} |", col_total[j]);
-  fmt::print(" {} |\n\n", labels.size());
-  const double purity = Purity(km->assignment, labels);
-  fmt::print("purity {:.3f} ({} of {}); the paper's Table 4: {:.3f} (131 of 213)\n", purity,
-             static_cast<int>(std::lround(purity * labels.size())), labels.size(), kPaperPurity);
+  fmt::print("{}", ClusterTableMarkdown(*table, o.peps, o.kmeans));
   return kExitOk;
 }
 
@@ -127,55 +66,6 @@ struct BuildOptions {
   double neutral_noise_sd = PepMeasureOptions{}.neutral_noise_reference_sd;  // --neutral-noise-sd
   bool stranger_mixture = false;  // --stranger-mixture: loso models with the category mixture
 };
-
-// The estimator factory of --stranger (see BuildOptions).
-Expected<std::function<Expected<NeutralEstimator>(const std::string&)>> StrangerFactory(
-    const std::string& spec, bool mixture) {
-  using Factory = std::function<Expected<NeutralEstimator>(const std::string&)>;
-  if (spec == "default") {
-    return Factory([](const std::string&) -> Expected<NeutralEstimator> {
-      return NeutralEstimator::DefaultStranger();
-    });
-  }
-  if (spec == "old") {
-    return Factory([](const std::string&) -> Expected<NeutralEstimator> {
-      return NeutralEstimator::Stranger(DefaultNeutralFacePrior());
-    });
-  }
-  if (spec.rfind("loso:", 0) == 0) {
-    const std::string path = spec.substr(5);
-    auto text = ReadFile(path);
-    if (!text) return Error{"--stranger: " + text.error().message};
-    auto shapes = ParseShapeSamplesCsv(*text, path);
-    if (!shapes) return Error{"--stranger: " + shapes.error().message};
-    auto cache = std::make_shared<std::map<std::string, std::shared_ptr<const StrangerNeutralModel>>>();
-    auto all = std::make_shared<std::vector<ShapeSample>>(std::move(*shapes));
-    StrangerTrainOptions train;
-    train.category_mixture = mixture;
-    return Factory([cache, all, path, train](const std::string& subject) -> Expected<NeutralEstimator> {
-      auto it = cache->find(subject);
-      if (it == cache->end()) {
-        std::vector<ShapeSample> kept;
-        for (const ShapeSample& s : *all)
-          if (s.subject != subject) kept.push_back(s);
-        if (kept.size() == all->size()) {
-          return Error{"--stranger loso: subject " + subject + " is not in " + path +
-                       " (nothing would be left out)"};
-        }
-        auto m = TrainStrangerNeutral(kept, train);
-        if (!m) return Error{"--stranger loso: without " + subject + ": " + m.error().message};
-        it = cache->emplace(subject, std::make_shared<StrangerNeutralModel>(std::move(*m))).first;
-      }
-      return NeutralEstimator::Learned(it->second);
-    });
-  }
-  auto model = LoadStrangerNeutralModel(spec);
-  if (!model) return Error{"--stranger: " + model.error().message};
-  auto shared = std::make_shared<const StrangerNeutralModel>(std::move(*model));
-  return Factory([shared](const std::string&) -> Expected<NeutralEstimator> {
-    return NeutralEstimator::Learned(shared);
-  });
-}
 
 int RunBuild(const BuildOptions& o) {
   auto entries = !o.jaffe.empty() ? ReadJaffeEntries(o.jaffe) : ReadListEntries(o.list);
@@ -198,7 +88,7 @@ int RunBuild(const BuildOptions& o) {
   options.labels.gain = o.label_gain;
   options.measure.neutral_noise_reference_sd = o.neutral_noise_sd;
   if (!o.stranger.empty()) {
-    auto factory = StrangerFactory(o.stranger, o.stranger_mixture);
+    auto factory = StrangerNeutralFactory(o.stranger, o.stranger_mixture);
     if (!factory) {
       std::cerr << "padface db build: " << factory.error().message << "\n";
       return kExitFailure;
@@ -221,12 +111,7 @@ int RunBuild(const BuildOptions& o) {
   }
   for (const std::string& r : db->rejected) std::cerr << "  kept out: " << r << "\n";
   if (!o.rejected.empty()) {
-    std::string text = "image,reason\n";
-    for (const std::string& r : db->rejected) {
-      const size_t colon = r.find(": ");
-      text += CsvField(r.substr(0, colon)) + "," + CsvField(r.substr(colon + 2)) + "\n";
-    }
-    if (Status s = WriteFileAtomic(o.rejected, text); !s) {
+    if (Status s = WriteFileAtomic(o.rejected, RejectedCsv(db->rejected)); !s) {
       std::cerr << "padface db build: " << s.error().message << "\n";
       return kExitFailure;
     }
@@ -295,58 +180,28 @@ constexpr double kRidgeGrid[] = {0.0, 0.003, 0.01, 0.03, 0.1, 0.3};
 // Paper's perceptual PAD correlations (section 6.2), for comparison.
 constexpr double kPaperPerceptual[3] = {0.89, 0.68, 0.70};
 
-// A database CSV's labelled samples and, row for row, their observed PEPs.
-struct LoadedDb {
-  std::vector<PadPepSample> samples;
-  std::vector<PepObservation> observations;
-};
-Expected<LoadedDb> LoadDb(const std::string& path) {
-  auto table = CsvTable::Load(path);
-  if (!table) return table.error();
-  auto samples = SamplesFromTable(*table);
-  if (!samples) return samples.error();
-  auto rows = ParsePepRows(*table, /*allow_extra_columns=*/true);  // per-image columns
-  if (!rows) return rows.error();
-  LoadedDb db{std::move(*samples), {}};
-  for (const PepRow& r : rows->rows) db.observations.push_back(r.observation);
-  return db;
-}
-
 int RunEvaluate(const EvaluateOptions& o) {
-  auto db = LoadDb(o.db);
+  auto db = LoadDatabaseCsv(o.db);
   if (!db) {
     std::cerr << "padface db evaluate: " << db.error().message << "\n";
     return kExitFailure;
   }
-  auto* samples = &db->samples;
-  std::vector<PepObservation> obs = db->observations;
   size_t left_out = 0;
   if (!o.observed.empty()) {
-    auto odb = LoadDb(o.observed);
+    auto odb = LoadDatabaseCsv(o.observed);
     if (!odb) {
       std::cerr << "padface db evaluate: --observed: " << odb.error().message << "\n";
       return kExitFailure;
     }
-    std::map<std::string, PepObservation> by_name;
-    for (size_t i = 0; i < odb->samples.size(); ++i)
-      by_name[odb->samples[i].name] = odb->observations[i];
-    std::vector<PadPepSample> kept;
-    obs.clear();
-    for (const PadPepSample& sm : *samples) {
-      auto it = by_name.find(sm.name);
-      if (it == by_name.end()) {
-        ++left_out;
-        continue;
-      }
-      kept.push_back(sm);
-      obs.push_back(it->second);
-    }
-    if (kept.empty()) {
+    LoadedDatabase kept = WithObservedPeps(*db, *odb, &left_out);
+    if (kept.samples.empty()) {
       std::cerr << "padface db evaluate: --observed: " << o.observed << " shares no image with " << o.db << "\n";
       return kExitFailure;
     }
-    *samples = std::move(kept);
+    *db = std::move(kept);
   }
+  auto* samples = &db->samples;
+  const std::vector<PepObservation>& obs = db->observations;
   std::vector<double> ridge;
   if (o.ridge == "auto") {
     ridge.assign(std::begin(kRidgeGrid), std::end(kRidgeGrid));

@@ -1,0 +1,70 @@
+#pragma once
+// What `padface db` does beyond BuildDatabase, without a command line:
+//   - Table 4 of the paper: k-means (k = 7) on the PEP vectors of a database
+//     and the clusters against the expression categories, with the purity;
+//   - the neutral estimator per subject of `db build --stranger`;
+//   - the list of images kept out of a build, as CSV;
+//   - a database CSV's samples and observed PEPs, and the same images'
+//     PEPs from a second database (`db evaluate --observed`).
+// THREAD SAFETY: pure functions; a factory's cache belongs to one thread.
+
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "padface/core/status.h"
+#include "padface/inverse/kmeans.h"
+#include "padface/inverse/fit.h"
+#include "padface/inverse/pad_labels.h"
+#include "padface/tracking/neutral.h"
+#include "padface/tracking/pep_measure.h"
+
+namespace padface {
+
+// The paper's Table 4 column order and its purity (131/213).
+inline constexpr const char* kTable4Columns[] = {"HAP", "SUR", "ANG", "NEU", "SAD", "FEAR", "DIS"};
+inline constexpr double kPaperTable4Purity = 131.0 / 213.0;
+
+struct ClusterTable {
+  int k = 0;
+  size_t peps = 0;    // PEPs per vector
+  size_t images = 0;
+  // counts[r][j]: images of column kTable4Columns[j] in the r-th cluster,
+  // the clusters ordered by their majority column, then as k-means left them.
+  std::vector<std::array<int, 7>> counts;
+  double purity = 0;
+};
+// `all_peps`: the 18 PEPs; else the paper's 12. Fails naming `db_name` and
+// the image whose label is not one of the seven categories.
+Expected<ClusterTable> ClusterByCategory(const std::vector<PadPepSample>& samples, bool all_peps,
+                                         const KMeansOptions& kmeans, const std::string& db_name);
+// As `padface db cluster` prints it (docs/table4.md); `peps_name` "paper"/"all".
+std::string ClusterTableMarkdown(const ClusterTable& table, const std::string& peps_name,
+                                 const KMeansOptions& kmeans);
+
+// The neutral estimator per subject for DbBuildOptions::stranger, from the
+// spec of `db build --stranger`: "default" (the shipped learned model),
+// "old" (the per-coordinate prior of neutral_face.json), "loso:SHAPES.csv"
+// (a model trained per subject on the shapes without that subject, with
+// the category mixture when `mixture`; cached), or a model JSON. Errors
+// start "--stranger".
+using NeutralFactory = std::function<Expected<NeutralEstimator>(const std::string& subject)>;
+Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mixture);
+
+// DbBuildResult::rejected ("name: reason") as CSV: image,reason.
+std::string RejectedCsv(const std::vector<std::string>& rejected);
+
+// A database CSV's labelled samples and, row for row, their observed PEPs.
+struct LoadedDatabase {
+  std::vector<PadPepSample> samples;
+  std::vector<PepObservation> observations;
+};
+Expected<LoadedDatabase> LoadDatabaseCsv(const std::string& path);
+
+// `db`'s samples kept, in order, where `observed` has the same image (by
+// name), with `observed`'s PEPs; *left_out counts the others.
+LoadedDatabase WithObservedPeps(const LoadedDatabase& db, const LoadedDatabase& observed,
+                                size_t* left_out);
+
+}  // namespace padface
