@@ -21,6 +21,7 @@ add_library(padface_runtime STATIC
   src/puppet_state.cc
   src/puppeteer.cc
   src/regression.cc
+  src/track_csv.cc
   src/vmc.cc
 )
 target_include_directories(padface_runtime PUBLIC include

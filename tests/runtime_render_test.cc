@@ -17,6 +17,7 @@
 #include "padface/runtime/analysis_outputs.h"
 #include "padface/runtime/avatar_renders.h"
 #include "padface/runtime/frame_views.h"
+#include "padface/runtime/track_csv.h"
 #include "test_support.h"
 
 namespace padface::runtime {
@@ -220,6 +221,40 @@ TEST_F(RuntimeRender, PepsOfAPhotoWithoutAFaceIsAnError) {
                    true);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().message.rfind("--peps-of: ", 0), 0u) << r.error().message;
+}
+
+TEST(TrackCsv, RowsHaveTheHeadersColumnsWithAndWithoutAFace) {
+  const std::string header = TrackCsvHeader();
+  const auto columns = [](const std::string& line) {
+    return std::count(line.begin(), line.end(), ',') + 1;
+  };
+  FrameAnalysis lost;
+  lost.track.frame_index = 3;
+  lost.track.timestamp_s = 0.12;
+  const std::string lost_row = TrackCsvRow(lost);
+  EXPECT_EQ(columns(lost_row), columns(header));
+  EXPECT_EQ(lost_row.rfind("3,0.120000,lost,0.0000,,,", 0), 0u) << lost_row;
+  FrameAnalysis seen = lost;
+  seen.track.state = TrackState::kTracking;
+  seen.track.confidence = 0.9;
+  Landmarks68 lm;
+  for (int k = 0; k < kLandmarkCount; ++k) lm[k] = {100.0 + k, 50.0};
+  seen.track.landmarks_px = lm;
+  seen.pose = HeadPose{};
+  seen.has_peps = true;
+  seen.peps.value[PepId::k3_1] = 0.25;
+  const std::string row = TrackCsvRow(seen);
+  EXPECT_EQ(columns(row), columns(header));
+  EXPECT_NE(row.find(",100.00,50.00,"), std::string::npos) << row;
+  EXPECT_NE(row.find(",0.2500,"), std::string::npos) << row;
+
+  // The overlay draws on the frame (landmarks, bars), nothing without a face but the state.
+  cv::Mat img(240, 320, CV_8UC3, cv::Scalar(0, 0, 0));
+  DrawTrackOverlay(img, seen, AnalyzerOptions{});
+  cv::Mat blank(240, 320, CV_8UC3, cv::Scalar(0, 0, 0));
+  DrawTrackOverlay(blank, lost, AnalyzerOptions{});
+  EXPECT_GT(cv::countNonZero(img.reshape(1)), cv::countNonZero(blank.reshape(1)));
+  EXPECT_GT(cv::countNonZero(blank.reshape(1)), 0);  // the state text
 }
 
 }  // namespace

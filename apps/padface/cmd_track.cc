@@ -27,6 +27,8 @@
 #include "padface/core/frame_columns.h"
 #include "padface/core/io.h"
 #include "padface/synth/export.h"
+#include "padface/runtime/frame_views.h"
+#include "padface/runtime/track_csv.h"
 #include "padface/tracking/face_analyzer.h"
 #include "stop_signal.h"
 
@@ -46,83 +48,6 @@ struct TrackOptions {
   bool no_progress = false;
   ModelPaths models;
 };
-
-std::string CsvHeader() {
-  std::string h = "frame,timestamp,state,confidence,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";
-  for (int i = 0; i < kLandmarkCount; ++i) h += fmt::format(",lm{}_x,lm{}_y", i, i);
-  for (int i = 0; i < kPepCount; ++i) h += "," + PepColumn(i);
-  for (int i = 0; i < kPepCount; ++i) h += "," + PepConfidenceColumn(i);
-  h += ",neutral_mode\n";
-  return h;
-}
-
-std::string CsvRow(const FrameAnalysis& a) {
-  std::string r = fmt::format("{},{:.6f},{},{:.4f}", a.track.frame_index, a.track.timestamp_s,
-                              TrackStateName(a.track.state), a.track.confidence);
-  if (a.pose) {
-    constexpr double kDeg = 180.0 / M_PI;
-    r += fmt::format(",{:.3f},{:.3f},{:.3f},{:.2f},{:.2f},{:.2f}", a.pose->yaw_rad * kDeg,
-                     a.pose->pitch_rad * kDeg, a.pose->roll_rad * kDeg, a.pose->translation_mm[0],
-                     a.pose->translation_mm[1], a.pose->translation_mm[2]);
-  } else {
-    r += ",,,,,,";
-  }
-  for (int i = 0; i < kLandmarkCount; ++i) {
-    if (a.track.landmarks_px) {
-      r += fmt::format(",{:.2f},{:.2f}", (*a.track.landmarks_px)[i].x, (*a.track.landmarks_px)[i].y);
-    } else {
-      r += ",,";
-    }
-  }
-  for (int i = 0; i < kPepCount; ++i) {
-    r += a.has_peps ? fmt::format(",{:.4f}", a.peps.value[PepAt(i)]) : std::string(",");
-  }
-  for (int i = 0; i < kPepCount; ++i) {
-    r += fmt::format(",{:.3f}", a.has_peps ? a.peps.confidence[PepAt(i)] : 0.0);
-  }
-  r += fmt::format(",{}\n", NeutralModeName(a.neutral_mode));
-  return r;
-}
-
-void DrawOverlay(cv::Mat& img, const FrameAnalysis& a, const AnalyzerOptions& ao) {
-  const cv::Scalar green(0, 220, 0), red(0, 0, 255), blue(255, 80, 0), white(255, 255, 255);
-  const std::string state = TrackStateName(a.track.state);
-  cv::putText(img, fmt::format("{} {:.2f}", state, a.track.confidence), {8, 20},
-              cv::FONT_HERSHEY_SIMPLEX, 0.5, a.track.landmarks_px ? green : red, 1, cv::LINE_AA);
-  if (a.track.landmarks_px) {
-    for (const Point2& p : *a.track.landmarks_px) {
-      cv::circle(img, cv::Point2d(p.x, p.y), 1, green, -1, cv::LINE_AA);
-    }
-  }
-  if (a.pupils_px) {
-    for (const Point2& p : {a.pupils_px->right, a.pupils_px->left}) {
-      cv::circle(img, cv::Point2d(p.x, p.y), 2, cv::Scalar(0, 255, 255), -1, cv::LINE_AA);
-    }
-  }
-  if (a.pose) {
-    const Point2 o = ProjectHeadPoint(*a.pose, {0, 0, 0}, img.cols, img.rows, ao.pose);
-    const std::array<std::array<double, 3>, 3> axes = {{{50, 0, 0}, {0, 50, 0}, {0, 0, 50}}};
-    const cv::Scalar colours[3] = {red, green, blue};
-    for (int k = 0; k < 3; ++k) {
-      const Point2 e = ProjectHeadPoint(*a.pose, axes[k], img.cols, img.rows, ao.pose);
-      cv::line(img, cv::Point2d(o.x, o.y), cv::Point2d(e.x, e.y), colours[k], 2, cv::LINE_AA);
-    }
-  }
-  if (a.has_peps) {
-    // PEP bars: centre line at x0, +-1 spans +-40 px; opacity by confidence.
-    const int x0 = img.cols - 60;
-    for (int i = 0; i < kPepCount; ++i) {
-      const int y = 14 + i * 13;
-      const double v = a.peps.value[PepAt(i)], c = a.peps.confidence[PepAt(i)];
-      const cv::Scalar col(60 + 195 * (1 - c), 200 * c + 55, 60);
-      cv::rectangle(img, cv::Point(x0, y - 4), cv::Point(x0 + static_cast<int>(std::lround(40 * v)), y + 4),
-                    col, -1);
-      cv::putText(img, std::string(Info(PepAt(i)).code), {x0 - 58, y + 4},
-                  cv::FONT_HERSHEY_PLAIN, 0.8, white, 1, cv::LINE_AA);
-      cv::line(img, cv::Point(x0, y - 5), cv::Point(x0, y + 5), white, 1);
-    }
-  }
-}
 
 int RunTrack(const TrackOptions& o) {
   {
@@ -183,7 +108,7 @@ int RunTrack(const TrackOptions& o) {
     }
     out = &file;
   }
-  *out << CsvHeader();
+  *out << runtime::TrackCsvHeader();
   std::optional<VideoExporter> writer;
   InstallStopSignals();
   const bool show_progress = !o.no_progress && (o.progress || isatty(2)) && !info.is_still;
@@ -211,7 +136,7 @@ int RunTrack(const TrackOptions& o) {
     const FrameAnalysis a = analyzer->Analyze(f.image_bgr, f.index, f.timestamp_s, info.is_still);
     ++frames;
     if (a.track.landmarks_px) ++with_face;
-    *out << CsvRow(a);
+    *out << runtime::TrackCsvRow(a);
     if (frames % 25 == 0) out->flush();
     if (!o.overlay.empty()) {
       if (!writer) {
@@ -224,7 +149,7 @@ int RunTrack(const TrackOptions& o) {
         writer.emplace(std::move(*v));
       }
       cv::Mat img = f.image_bgr.clone();
-      DrawOverlay(img, a, ao);
+      runtime::DrawTrackOverlay(img, a, ao);
       if (Status st = writer->Add(img); !st) {
         error = "--overlay: " + st.error().message;
         break;

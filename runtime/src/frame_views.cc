@@ -184,4 +184,44 @@ cv::Mat ComposeLiveWindow(const LiveView& v) {
   return win;
 }
 
+void DrawTrackOverlay(cv::Mat& img, const FrameAnalysis& a, const AnalyzerOptions& ao) {
+  const cv::Scalar green(0, 220, 0), red(0, 0, 255), blue(255, 80, 0), white(255, 255, 255);
+  const std::string state = TrackStateName(a.track.state);
+  cv::putText(img, fmt::format("{} {:.2f}", state, a.track.confidence), {8, 20},
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, a.track.landmarks_px ? green : red, 1, cv::LINE_AA);
+  if (a.track.landmarks_px) {
+    for (const Point2& p : *a.track.landmarks_px) {
+      cv::circle(img, cv::Point2d(p.x, p.y), 1, green, -1, cv::LINE_AA);
+    }
+  }
+  if (a.pupils_px) {
+    for (const Point2& p : {a.pupils_px->right, a.pupils_px->left}) {
+      cv::circle(img, cv::Point2d(p.x, p.y), 2, cv::Scalar(0, 255, 255), -1, cv::LINE_AA);
+    }
+  }
+  if (a.pose) {
+    const Point2 o = ProjectHeadPoint(*a.pose, {0, 0, 0}, img.cols, img.rows, ao.pose);
+    const std::array<std::array<double, 3>, 3> axes = {{{50, 0, 0}, {0, 50, 0}, {0, 0, 50}}};
+    const cv::Scalar colours[3] = {red, green, blue};
+    for (int k = 0; k < 3; ++k) {
+      const Point2 e = ProjectHeadPoint(*a.pose, axes[k], img.cols, img.rows, ao.pose);
+      cv::line(img, cv::Point2d(o.x, o.y), cv::Point2d(e.x, e.y), colours[k], 2, cv::LINE_AA);
+    }
+  }
+  if (a.has_peps) {
+    // PEP bars: centre line at x0, +-1 spans +-40 px; opacity by confidence.
+    const int x0 = img.cols - 60;
+    for (int i = 0; i < kPepCount; ++i) {
+      const int y = 14 + i * 13;
+      const double v = a.peps.value[PepAt(i)], c = a.peps.confidence[PepAt(i)];
+      const cv::Scalar col(60 + 195 * (1 - c), 200 * c + 55, 60);
+      cv::rectangle(img, cv::Point(x0, y - 4), cv::Point(x0 + static_cast<int>(std::lround(40 * v)), y + 4),
+                    col, -1);
+      cv::putText(img, std::string(Info(PepAt(i)).code), {x0 - 58, y + 4},
+                  cv::FONT_HERSHEY_PLAIN, 0.8, white, 1, cv::LINE_AA);
+      cv::line(img, cv::Point(x0, y - 5), cv::Point(x0, y + 5), white, 1);
+    }
+  }
+}
+
 }  // namespace padface::runtime

@@ -30,6 +30,11 @@ cv::Mat SideBySideFrame(const cv::Mat& bgr, const std::optional<Landmarks68>& la
                         const std::optional<HeadPose>& pose = std::nullopt,
                         const HeadPoseOptions& pose_options = {});
 
+// The overlay of `padface track --overlay`: tracking state and confidence,
+// landmarks, pupils, head axes and the 18 PEPs as bars (opacity by
+// confidence), drawn on `img` (the analysed frame).
+void DrawTrackOverlay(cv::Mat& img, const FrameAnalysis& analysis, const AnalyzerOptions& options);
+
 // Landmarks, pupils and head axes drawn on `image` (the analysed frame).
 void DrawFaceOverlay(const FrameAnalysis& analysis, const HeadPoseOptions& pose_options,
                      cv::Mat* image);
