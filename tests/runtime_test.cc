@@ -200,6 +200,42 @@ TEST(RuntimeComparator, NamesTheDriftAndItsFrame) {
   EXPECT_DOUBLE_EQ(t.at("pep"), 0.5);
 }
 
+// A golden written, rewritten and compared through the runtime (what
+// `padface replay --compare / --update-golden` does), and the drift table.
+TEST_F(RuntimePipeline, GoldenRewriteAndCompareWithTheTable) {
+  auto text = GoldenText(*ReadFile(test::SourceRoot() + "/recordings/golden/warped_astronaut.csv"),
+                         "golden");
+  ASSERT_TRUE(text.ok()) << text.error().message;
+  auto actual = CsvTable::Parse(*text, "actual");
+  ASSERT_TRUE(actual.ok());
+  const std::string path = (dir_ / "sub" / "g.csv").string();
+  auto none = CompareWithGolden(path, *actual);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.error().message, path + ": no such golden (write it with --update-golden)");
+  auto first = RewriteGolden(path, *text, *actual);  // makes the folder
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  EXPECT_FALSE(first->existed);
+  EXPECT_FALSE(first->before.has_value());
+  EXPECT_EQ(*ReadFile(path), *text);
+  auto again = RewriteGolden(path, *text, *actual);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again->existed);
+  ASSERT_TRUE(again->before.has_value());
+  EXPECT_EQ(again->before->frames_changed, 0);
+  auto c = CompareWithGolden(path, *actual);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  const std::string table = DriftTable(*c, DefaultTolerances(), true);
+  size_t lines = 0;
+  for (char ch : table) lines += ch == '\n';
+  EXPECT_EQ(lines, 1 + Quantities().size());
+  EXPECT_NE(table.find("  pep "), std::string::npos) << table;
+  EXPECT_EQ(table.find("FAIL"), std::string::npos) << table;
+  Tolerances strict = DefaultTolerances();
+  strict["pep"] = -1;  // nothing is within
+  EXPECT_NE(DriftTable(*c, strict, true).find("FAIL"), std::string::npos);
+  EXPECT_EQ(DriftTable(*c, strict, false).find("FAIL"), std::string::npos);
+}
+
 // The gtest front end of the regression suite: one test per manifest clip.
 std::vector<std::string> ManifestNames() {
   std::vector<std::string> missing;

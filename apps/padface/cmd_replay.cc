@@ -72,25 +72,6 @@ struct ReplayOptions {
   ModelPaths models;
 };
 
-// Prints the table; returns the failures (empty: within tolerance).
-std::vector<std::string> Report(const Comparison& c, const Tolerances& tol, bool check) {
-  fmt::print("  {:<11} {:>10} {:>6}  {:<9} {:>10}  {}\n", "quantity", "max drift", "frame",
-             "column", check ? "tolerance" : "", check ? "result" : "frames differing");
-  for (const Quantity& q : Quantities()) {
-    const Drift& d = c.drift.at(q.name);
-    const double t = tol.at(q.name);
-    const bool ok = !(d.max > t);
-    std::string extra =
-        fmt::format("{} frame{} differ{}", d.frames_differing, d.frames_differing == 1 ? "" : "s",
-                    d.frames_differing == 1 ? "s" : "");
-    fmt::print("  {:<11} {:>10.6g} {:>6}  {:<9} {:>10}  {}\n", q.name, d.max,
-               d.frame < 0 ? "-" : std::to_string(d.frame), d.column.empty() ? "-" : d.column,
-               check ? fmt::format("{:g}", t) : "",
-               check ? std::string(ok ? "ok" : "FAIL") + " (" + extra + ")" : extra);
-  }
-  return check ? Failures(c, tol) : std::vector<std::string>{};
-}
-
 // ---------------------------------------------------------------------------
 // One clip: replay, write the CSV, compare / update the golden.
 
@@ -142,26 +123,17 @@ int RunClip(const ReplayOptions& o, const ClipJob& job, const PepFapTemplates& t
     std::cerr << "padface replay: " << actual.error().message << "\n";
     return kExitFailure;
   }
-  std::error_code ec;
-  const bool golden_exists = fs::is_regular_file(job.golden, ec);
   if (o.update_golden) {
-    std::optional<Comparison> before;
-    if (golden_exists) {
-      auto old = CsvTable::Load(job.golden);
-      if (old) {
-        auto c = Compare(*old, *actual);
-        if (c) before = *c;
-      }
-    }
-    if (!job.golden.empty() && fs::path(job.golden).has_parent_path())
-      fs::create_directories(fs::path(job.golden).parent_path(), ec);
-    if (Status st = WriteFileAtomic(job.golden, *golden_text); !st) {
-      std::cerr << "padface replay: " << st.error().message << "\n";
+    auto rewrite = RewriteGolden(job.golden, *golden_text, *actual);
+    if (!rewrite) {
+      std::cerr << "padface replay: " << rewrite.error().message << "\n";
       return kExitFailure;
     }
+    const std::optional<Comparison>& before = rewrite->before;
     if (!before) {
       fmt::print("  golden {} written: {} frames{}\n", job.golden, r->frames,
-                 golden_exists ? " (the old one was unreadable or of another format)" : " (new)");
+                 rewrite->existed ? " (the old one was unreadable or of another format)"
+                                  : " (new)");
     } else if (before->frames_changed == 0 && before->golden_frames == before->actual_frames) {
       fmt::print("  golden {} rewritten: unchanged ({} frames)\n", job.golden, r->frames);
     } else {
@@ -171,27 +143,18 @@ int RunClip(const ReplayOptions& o, const ClipJob& job, const PepFapTemplates& t
           before->golden_frames != before->actual_frames
               ? fmt::format(" (frame count {} -> {})", before->golden_frames, before->actual_frames)
               : "");
-      Report(*before, job.tol, false);
+      fmt::print("{}", DriftTable(*before, job.tol, false));
     }
     return kExitOk;
   }
-  if (!golden_exists) {
-    std::cerr << "padface replay: " << job.golden
-              << ": no such golden (write it with --update-golden)\n";
-    return kExitFailure;
-  }
-  auto golden = CsvTable::Load(job.golden);
-  if (!golden) {
-    std::cerr << "padface replay: " << golden.error().message << "\n";
-    return kExitFailure;
-  }
-  auto c = Compare(*golden, *actual);
+  auto c = CompareWithGolden(job.golden, *actual);
   if (!c) {
     std::cerr << "padface replay: " << c.error().message << "\n";
     return kExitFailure;
   }
   fmt::print("  compared with {} ({} frames):\n", job.golden, c->golden_frames);
-  const std::vector<std::string> failures = Report(*c, job.tol, true);
+  fmt::print("{}", DriftTable(*c, job.tol, true));
+  const std::vector<std::string> failures = Failures(*c, job.tol);
   if (failures.empty()) {
     fmt::print("  PASS: every quantity within tolerance\n");
     return kExitOk;

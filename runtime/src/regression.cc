@@ -319,4 +319,51 @@ Expected<ReplayResult> ReplayClip(const std::string& clip, const PipelineOptions
   return r;
 }
 
+
+std::string DriftTable(const Comparison& c, const Tolerances& tol, bool check) {
+  std::string out = fmt::format("  {:<11} {:>10} {:>6}  {:<9} {:>10}  {}\n", "quantity",
+                                "max drift", "frame", "column", check ? "tolerance" : "",
+                                check ? "result" : "frames differing");
+  for (const Quantity& q : Quantities()) {
+    const Drift& d = c.drift.at(q.name);
+    const double t = tol.at(q.name);
+    const bool ok = !(d.max > t);
+    std::string extra =
+        fmt::format("{} frame{} differ{}", d.frames_differing, d.frames_differing == 1 ? "" : "s",
+                    d.frames_differing == 1 ? "s" : "");
+    out += fmt::format("  {:<11} {:>10.6g} {:>6}  {:<9} {:>10}  {}\n", q.name, d.max,
+                       d.frame < 0 ? "-" : std::to_string(d.frame),
+                       d.column.empty() ? "-" : d.column, check ? fmt::format("{:g}", t) : "",
+                       check ? std::string(ok ? "ok" : "FAIL") + " (" + extra + ")" : extra);
+  }
+  return out;
+}
+
+Expected<Comparison> CompareWithGolden(const std::string& path, const CsvTable& actual) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    return Error{path + ": no such golden (write it with --update-golden)"};
+  auto golden = CsvTable::Load(path);
+  if (!golden) return golden.error();
+  return Compare(*golden, actual);
+}
+
+Expected<GoldenRewrite> RewriteGolden(const std::string& path, const std::string& golden_text,
+                                      const CsvTable& actual) {
+  GoldenRewrite r;
+  std::error_code ec;
+  r.existed = fs::is_regular_file(path, ec);
+  if (r.existed) {
+    auto old = CsvTable::Load(path);
+    if (old) {
+      auto c = Compare(*old, actual);
+      if (c) r.before = *c;
+    }
+  }
+  if (!path.empty() && fs::path(path).has_parent_path())
+    fs::create_directories(fs::path(path).parent_path(), ec);
+  if (Status st = WriteFileAtomic(path, golden_text); !st) return st.error();
+  return r;
+}
+
 }  // namespace padface::runtime

@@ -19,6 +19,7 @@
 // THREAD SAFETY: pure functions.
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,27 @@ Expected<Comparison> Compare(const CsvTable& golden, const CsvTable& actual);
 // The quantities past tolerance, one sentence each (empty: within), and a
 // frame-count mismatch.
 std::vector<std::string> Failures(const Comparison& c, const Tolerances& tol);
+
+// The drift table of `padface replay`: a header and a row per quantity
+// (max drift, frame, column; with `check`, the tolerance and ok / FAIL with
+// the frames differing, else the frames differing), each line indented by
+// two spaces and ending with a newline.
+std::string DriftTable(const Comparison& c, const Tolerances& tol, bool check);
+
+// The golden at `path` against a replay's golden table. Fails naming
+// `path` when there is none ("... (write it with --update-golden)") or it
+// cannot be read or compared.
+Expected<Comparison> CompareWithGolden(const std::string& path, const CsvTable& actual);
+
+// `golden_text` written atomically over the golden at `path` (its folder
+// made); `before`: the old golden against the new one, when there was one
+// that could be read and compared.
+struct GoldenRewrite {
+  bool existed = false;
+  std::optional<Comparison> before;
+};
+Expected<GoldenRewrite> RewriteGolden(const std::string& path, const std::string& golden_text,
+                                      const CsvTable& actual);
 
 // One clip of the manifest.
 struct RegressionClip {
