@@ -25,12 +25,12 @@
 #include <thread>
 #include <vector>
 
-#include "live_loop.h"
+#include "padface/runtime/live_loop.h"
 #include "padface/core/model_files.h"
 
 namespace fs = std::filesystem;
 using namespace padface;
-using namespace padface::app;
+using namespace padface::runtime;
 
 namespace {
 

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "fake_v4l2_device.h"
-#include "live_loop.h"
+#include "padface/runtime/live_loop.h"
 
 int main(int argc, char** argv) {
   using namespace padface;
@@ -28,12 +28,12 @@ int main(int argc, char** argv) {
   spec.unplug_after_frames = static_cast<int>(unplug_every * 30);
   spec.real_time = true;
   fake->Add("/dev/video0", spec);
-  app::LiveOptions o;
+  runtime::LiveOptions o;
   o.input.camera = "/dev/video0";
   o.input.io = fake;
   o.seconds = seconds;
   o.output = output;  // used only without a display
-  auto stats = app::RunLive(o, DefaultPepFapTemplates(), DefaultPadPepModel());
+  auto stats = runtime::RunLive(o, DefaultPepFapTemplates(), DefaultPadPepModel());
   if (!stats) return std::fprintf(stderr, "padface_soak_live: %s\n", stats.error().message.c_str()), 1;
   std::printf(
       "live soak: %.0f s, %s, captured %d, processed %d, drawn %d (%.1f fps), dropped %llu, "

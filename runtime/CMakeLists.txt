@@ -53,3 +53,12 @@ target_include_directories(padface_runtime_render PRIVATE ${OpenCV_INCLUDE_DIRS}
 target_link_libraries(padface_runtime_render
   PUBLIC padface_runtime padface_render padface_report opencv_core
   PRIVATE fmt::fmt opencv_imgproc opencv_imgcodecs)
+
+# `padface live` without its command line: the window (GLFW: keys ->
+# requests, the avatar with levels of detail, the panels) and the
+# no-display side-by-side video, the two LiveSinks that need GL, over the
+# puppeteer engine; the keys over PuppetState (live_session.h).
+add_library(padface_runtime_live STATIC src/live_loop.cc src/live_session.cc)
+target_link_libraries(padface_runtime_live
+  PUBLIC padface_runtime padface_runtime_camera padface_runtime_render padface_render
+  PRIVATE fmt::fmt opencv_imgproc)

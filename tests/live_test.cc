@@ -15,7 +15,7 @@
 #include <random>
 #include <thread>
 
-#include "live_session.h"
+#include "padface/runtime/live_session.h"
 #include "padface/runtime/frame_views.h"
 #include "padface/capture/frame_source.h"
 #include "padface/capture/recording_writer.h"
@@ -24,6 +24,14 @@
 #include "test_support.h"
 
 namespace padface::app {
+using runtime::AvatarPose;
+using runtime::KeyHelp;
+using runtime::LiveAction;
+using runtime::LiveMode;
+using runtime::LiveModeName;
+using runtime::LiveSession;
+using runtime::LiveSessionOptions;
+using runtime::ParseLiveMode;
 using runtime::ComposeLiveWindow;
 using runtime::Letterbox;
 using runtime::LiveAvatarPanel;

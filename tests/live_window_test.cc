@@ -10,12 +10,16 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "fake_v4l2_device.h"
-#include "live_loop.h"
+#include "padface/runtime/live_loop.h"
 #include "padface/runtime/frame_views.h"
 #include "padface/capture/recording_writer.h"
 #include "test_support.h"
 
 namespace padface::app {
+using runtime::LiveInput;
+using runtime::LiveOptions;
+using runtime::OpenLiveInput;
+using runtime::RunLive;
 using runtime::kLiveWindowWidth;
 namespace {
 

@@ -47,14 +47,9 @@ target_include_directories(padface PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated
 target_link_libraries(padface PRIVATE
   padface_core padface_synth CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
-# padface_live: `live`'s GL sinks (the window: keys, avatar, panels; the
-# no-display side-by-side video) over the runtime's puppeteer engine, shared
-# by the padface binary, its tests and bench_live.
-add_library(padface_live STATIC
-  live_loop.cc
-  live_session.cc
-)
-target_include_directories(padface_live PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(padface_live PUBLIC
-  padface_runtime padface_runtime_camera padface_runtime_render padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
-  padface_camera opencv_imgproc fmt::fmt nlohmann_json::nlohmann_json)
+# padface_live: `live` (runtime/live_loop.h, in padface_runtime_live) with
+# this folder's headers (model_options.h) on its users' include path: the
+# padface binary, its tests and the live benchmarks.
+add_library(padface_live INTERFACE)
+target_include_directories(padface_live INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(padface_live INTERFACE padface_runtime_live)

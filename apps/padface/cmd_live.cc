@@ -17,13 +17,18 @@
 #include "vmc_flags.h"
 #include "pipeline_flags.h"
 #include "padface/synth/forward.h"
-#include "live_loop.h"
+#include "padface/runtime/live_loop.h"
 #include "model_options.h"
 #include "number_options.h"
 #include "padface/capture/recording.h"
 #include "padface/core/io.h"
 
 namespace padface::app {
+using runtime::LiveMode;
+using runtime::LiveOptions;
+using runtime::LiveStats;
+using runtime::ParseLiveMode;
+using runtime::RunLive;
 namespace {
 
 std::atomic<bool> g_interrupted{false};

@@ -1,6 +1,6 @@
-#include "live_session.h"
+#include "padface/runtime/live_session.h"
 
-namespace padface::app {
+namespace padface::runtime {
 
 LiveAction ActionForKey(int key) {
   switch (key) {
@@ -50,4 +50,4 @@ std::string KeyHelp(const PuppetState& s) {
          ")   q quit";
 }
 
-}  // namespace padface::app
+}  // namespace padface::runtime

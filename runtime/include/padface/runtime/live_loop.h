@@ -2,7 +2,7 @@
 // `padface live` (and its benchmark) over the runtime's puppeteer engine
 // (padface/runtime/puppeteer.h: capture / processing / render threads,
 // newest frame wins, reconnect, typed requests). This file adds the two
-// sinks that need GL, both LiveSinks of that engine (live_loop.cc):
+// sinks that need GL, both LiveSinks of that engine (runtime/src/live_loop.cc):
 //   - the window (GLFW): keys -> requests, avatar (Renderer, levels of
 //     detail), panels (ComposeLiveWindow -> WindowImage), screenshot;
 //     the engine runs realtime, a file paced as a camera would deliver it;
@@ -18,18 +18,14 @@
 #include <string>
 #include <vector>
 
-#include "live_session.h"
+#include "padface/runtime/live_session.h"
 #include "padface/core/model_files.h"
 #include "padface/inverse/estimator.h"
 #include "padface/runtime/live_input.h"
 #include "padface/runtime/puppeteer.h"
 
-namespace padface::app {
+namespace padface::runtime {
 
-using runtime::LiveInput;
-using runtime::OpenedInput;
-using runtime::OpenLiveInput;
-using runtime::RecordingPath;
 
 struct LiveOptions {
   LiveInput input;
@@ -88,4 +84,4 @@ bool HaveDisplay();
 Expected<LiveStats> RunLive(const LiveOptions& options, const PepFapTemplates& templates,
                             const PadPepModel& model);
 
-}  // namespace padface::app
+}  // namespace padface::runtime

@@ -1,4 +1,4 @@
-#include "live_loop.h"
+#include "padface/runtime/live_loop.h"
 
 #include <fmt/core.h>
 
@@ -25,24 +25,10 @@
 #include "padface/synth/renderer.h"
 #include "padface/synth/window_image.h"
 
-namespace padface::app {
-using runtime::ComposeLiveWindow;
-using runtime::DrawFaceOverlay;
-using runtime::LiveView;
-using runtime::SideBySideFrame;
-using runtime::kLiveWindowHeight;
-using runtime::kLiveWindowWidth;
-using runtime::kSideBySidePx;
+namespace padface::runtime {
 namespace {
 
 using Clock = runtime::LiveClock;
-using runtime::FramePipeline;
-using runtime::PipelineFrame;
-using runtime::LiveFrame;
-using runtime::LiveSink;
-using runtime::LiveState;
-using runtime::PipelineOptions;
-using runtime::RequestQueue;
 
 // The window's avatar: levels of detail, each a head grid, a render size
 // (scaled up to the panel) and MSAA samples. llvmpipe's draw + readback time grows with the
@@ -491,4 +477,4 @@ Expected<LiveStats> RunLive(const LiveOptions& o, const PepFapTemplates& templat
   return stats;
 }
 
-}  // namespace padface::app
+}  // namespace padface::runtime

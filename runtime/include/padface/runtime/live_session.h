@@ -11,16 +11,8 @@
 
 #include "padface/runtime/puppet_state.h"
 
-namespace padface::app {
+namespace padface::runtime {
 
-using runtime::AvatarPose;
-using runtime::LiveMode;
-using runtime::LiveModeName;
-using runtime::LiveRequest;
-using runtime::LiveSessionOptions;
-using runtime::MirrorPeps;
-using runtime::ParseLiveMode;
-using runtime::PuppetState;
 
 enum class LiveAction { kNone, kNeutral, kMode, kMirror, kRecord, kQuit };
 // The action bound to a GLFW key code (0 or an unbound key: kNone).
@@ -36,7 +28,7 @@ class LiveSession : public PuppetState {
   explicit LiveSession(const LiveSessionOptions& options) : PuppetState(options) {}
   // Applies the key's request; returns its action.
   LiveAction HandleKey(int glfw_key);
-  std::string KeyHelp() const { return app::KeyHelp(*this); }
+  std::string KeyHelp() const { return runtime::KeyHelp(*this); }
 };
 
-}  // namespace padface::app
+}  // namespace padface::runtime
