@@ -2,7 +2,7 @@
 // The puppeteer's user-facing state (mode, mirror, recording, stop, neutral
 // calibration requests) changed by typed requests, and what it means for the
 // avatar; no window, no key codes (the window maps its keys to requests,
-// apps/padface/live_session.h).
+// runtime/live_session.h).
 //
 // Modes: clean = the expression re-synthesised from the estimated PAD (the
 // forward path PAD -> PEPs -> FAPs); raw = the measured PEPs directly;

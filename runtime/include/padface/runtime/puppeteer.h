@@ -2,7 +2,7 @@
 // The puppeteer engine behind `padface live`: a source (camera or file)
 // through the FramePipeline into frame sinks, with no window, no key codes
 // and no printing. The window and the side-by-side video of `padface live`
-// are sinks (apps/padface/live_loop.cc), as CSV, JSON Lines and .fap are
+// are sinks (runtime/src/live_loop.cc), as CSV, JSON Lines and .fap are
 // sinks of `analyze` and `replay` (frame_sink.h): one interface, different
 // sources and sinks.
 //
@@ -36,7 +36,7 @@
 //     mirrored pose: PuppetState::AvatarPeps / PoseFor), the status texts,
 //     or user input: derive from LiveSink and implement Show(state, frame);
 //     Poll(requests) may push LiveRequests (a remote control).
-//   Then add it to the vector passed to Run (apps/padface/live_loop.cc's
+//   Then add it to the vector passed to Run (runtime/src/live_loop.cc's
 //   RunLive for `padface live`). Sinks are called on Run's thread only, so a
 //   sink needs no locking; a slow sink makes the engine drop frames (newest
 //   wins), it never builds a backlog.
