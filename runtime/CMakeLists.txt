@@ -21,6 +21,7 @@ add_library(padface_runtime STATIC
   src/puppet_state.cc
   src/puppeteer.cc
   src/regression.cc
+  src/track_csv.cc
   src/vmc.cc
 )
 target_include_directories(padface_runtime PUBLIC include
@@ -35,3 +36,29 @@ target_link_libraries(padface_runtime
 # front end without cameras links padface_runtime alone.
 add_library(padface_runtime_camera STATIC src/live_input.cc)
 target_link_libraries(padface_runtime_camera PUBLIC padface_runtime padface_camera)
+
+# The outputs that draw (analysis_outputs.h: the re-synthesised video, the
+# report page with its keyframes; avatar_renders.h: `render`'s trajectory
+# video, contact sheets and --peps-of;
+# frame_views.h: the side-by-side frame and
+# the live window's panels): EGL rendering and OpenCV drawing, apart, so that
+# padface_runtime itself needs neither.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+add_library(padface_runtime_render STATIC
+  src/analysis_outputs.cc
+  src/avatar_renders.cc
+  src/frame_views.cc
+)
+target_include_directories(padface_runtime_render PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(padface_runtime_render
+  PUBLIC padface_runtime padface_render padface_report opencv_core
+  PRIVATE fmt::fmt opencv_imgproc opencv_imgcodecs)
+
+# `padface live` without its command line: the window (GLFW: keys ->
+# requests, the avatar with levels of detail, the panels) and the
+# no-display side-by-side video, the two LiveSinks that need GL, over the
+# puppeteer engine; the keys over PuppetState (live_session.h).
+add_library(padface_runtime_live STATIC src/live_loop.cc src/live_session.cc)
+target_link_libraries(padface_runtime_live
+  PUBLIC padface_runtime padface_runtime_camera padface_runtime_render padface_render
+  PRIVATE fmt::fmt opencv_imgproc)

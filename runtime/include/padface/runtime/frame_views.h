@@ -5,6 +5,8 @@
 //     latency, drops, recording and the keys;
 //   - the side-by-side frame (input | input with landmarks | avatar) of
 //     `analyze --resynth` and of `live` without a display.
+// In padface_runtime_render (with the analysis outputs), apart from
+// padface_runtime so that a front end without OpenCV drawing links less.
 // THREAD SAFETY: pure functions.
 
 #include <opencv2/core/mat.hpp>
@@ -15,7 +17,7 @@
 #include "padface/inverse/estimator.h"
 #include "padface/tracking/face_analyzer.h"
 
-namespace padface::app {
+namespace padface::runtime {
 
 // Height of each panel of the side-by-side frame, pixels.
 inline constexpr int kSideBySidePx = 360;
@@ -27,6 +29,11 @@ cv::Mat SideBySideFrame(const cv::Mat& bgr, const std::optional<Landmarks68>& la
                         const cv::Mat& avatar, const std::string& label,
                         const std::optional<HeadPose>& pose = std::nullopt,
                         const HeadPoseOptions& pose_options = {});
+
+// The overlay of `padface track --overlay`: tracking state and confidence,
+// landmarks, pupils, head axes and the 18 PEPs as bars (opacity by
+// confidence), drawn on `img` (the analysed frame).
+void DrawTrackOverlay(cv::Mat& img, const FrameAnalysis& analysis, const AnalyzerOptions& options);
 
 // Landmarks, pupils and head axes drawn on `image` (the analysed frame).
 void DrawFaceOverlay(const FrameAnalysis& analysis, const HeadPoseOptions& pose_options,
@@ -67,4 +74,4 @@ inline cv::Rect LiveAvatarPanel() {
 cv::Mat Letterbox(const cv::Mat& image, cv::Size size, double* scale = nullptr,
                   cv::Point* offset = nullptr);
 
-}  // namespace padface::app
+}  // namespace padface::runtime

@@ -1,0 +1,261 @@
+// padface_runtime_render in-process (no padface binary): the report's
+// keyframe sampler and thumbnails, the report and re-synthesised video
+// sinks run over a recorded clip through RunPipeline, and the avatar renders
+// of `render` (trajectory, sheets, --peps-of) (EGL, headless).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <regex>
+
+#include "padface/core/emotion_words.h"
+#include "padface/core/io.h"
+#include "padface/core/model_files.h"
+#include "padface/synth/forward.h"
+#include "padface/runtime/analysis_outputs.h"
+#include "padface/runtime/avatar_renders.h"
+#include "padface/runtime/frame_views.h"
+#include "padface/runtime/track_csv.h"
+#include "test_support.h"
+
+namespace padface::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kClip = test::SourceRoot() + "/recordings/avatar_pad_track.mp4";
+
+TEST(KeyframeSampler, StaysBoundedAndPicksFacesEvenlyInTime) {
+  KeyframeSampler s;
+  const int frames = 1000;
+  for (int i = 0; i < frames; ++i) {
+    s.Offer(i, [i] {
+      KeyframeCandidate k;
+      k.frame = i;
+      k.has_face = i % 3 != 0;
+      return k;
+    });
+    ASSERT_LT(s.kept(), KeyframeSampler::kCapacity);
+  }
+  EXPECT_GE(s.kept(), KeyframeSampler::kCapacity / 2);
+  const std::vector<KeyframeCandidate> picked = s.Pick(5);
+  ASSERT_EQ(picked.size(), 5u);
+  for (size_t i = 0; i < picked.size(); ++i) {
+    EXPECT_TRUE(picked[i].has_face) << picked[i].frame;
+    if (i > 0) EXPECT_GT(picked[i].frame, picked[i - 1].frame);
+  }
+  // Spread over the clip: the first pick early, the last late.
+  EXPECT_LT(picked.front().frame, frames / 10);
+  EXPECT_GT(picked.back().frame, frames * 8 / 10);
+  // Without faces the frames are used; never more than were kept.
+  KeyframeSampler none;
+  for (int i = 0; i < 3; ++i) none.Offer(i, [i] { KeyframeCandidate k; k.frame = i; return k; });
+  EXPECT_EQ(none.Pick(12).size(), 3u);
+}
+
+TEST(FaceThumbnail, CropsToTheLandmarksOrKeepsTheFrame) {
+  cv::Mat frame(480, 640, CV_8UC3, cv::Scalar(40, 40, 40));
+  const cv::Mat whole = FaceThumbnail(frame, std::nullopt);
+  EXPECT_EQ(whole.rows, kThumbPx);
+  EXPECT_EQ(whole.cols, kThumbPx * 640 / 480);
+  Landmarks68 lm;
+  for (int k = 0; k < kLandmarkCount; ++k) lm[k] = {300.0 + k % 10 * 6, 200.0 + k / 10 * 10};
+  const cv::Mat face = FaceThumbnail(frame, lm);
+  EXPECT_EQ(face.rows, kThumbPx);
+  EXPECT_EQ(face.cols, kThumbPx);  // a square around the landmarks
+  // The landmarks are drawn (green) on the grey frame.
+  std::vector<cv::Mat> ch;
+  cv::split(face, ch);
+  double max_green = 0;
+  cv::minMaxLoc(ch[1], nullptr, &max_green);
+  EXPECT_GT(max_green, 200);
+}
+
+class RuntimeRender : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("padface_runtime_render_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(RuntimeRender, ReportAndResynthSinksWriteTheirFilesOverAClip) {
+  const PepFapTemplates& templates = DefaultPepFapTemplates();
+  const PadPepModel& model = DefaultPadPepModel();
+  auto opened = OpenAnalysisInput(kClip, PipelineOptions{}, false, templates, model);
+  ASSERT_TRUE(opened.ok()) << opened.error().message;
+  auto avatar = Avatar::Build();
+  ASSERT_TRUE(avatar.ok()) << avatar.error().message;
+  AvatarRendering rendering{std::move(*avatar), {}};
+  ReportOptions ro;
+  ro.output_dir = dir_.string();
+  ro.keyframes = 3;
+  ro.link_fap = true;
+  ReportSink report(ro, kClip, opened->info, templates, model, &rendering);
+  const std::string video = (dir_ / "resynth.avi").string();
+  auto resynth = ResynthSink::Create(video, 25.0, templates, model, rendering.avatar);
+  ASSERT_TRUE(resynth.ok()) << resynth.error().message;
+  const RunStats run = RunPipeline(*opened->source, opened->pipeline, {&report, &*resynth});
+  ASSERT_FALSE(run.error) << run.error->message;
+  ASSERT_GT(run.frames, 20);
+
+  auto html = ReadFile((dir_ / "avatar_pad_track.html").string());
+  ASSERT_TRUE(html.ok()) << html.error().message;
+  EXPECT_NE(html->find("avatar_pad_track.pad.csv"), std::string::npos);
+  EXPECT_NE(html->find("avatar_pad_track.fap"), std::string::npos);
+  for (int i = 1; i <= 3; ++i) {
+    for (const char* kind : {"face", "avatar"}) {
+      const std::string name = "avatar_pad_track.kf" + std::to_string(i) + "." + kind + ".jpg";
+      EXPECT_NE(html->find(name), std::string::npos) << name;
+      const cv::Mat img = cv::imread((dir_ / name).string());
+      ASSERT_FALSE(img.empty()) << name;
+      EXPECT_EQ(img.rows, kThumbPx) << name;
+    }
+  }
+  cv::VideoCapture cap(video);
+  ASSERT_TRUE(cap.isOpened());
+  EXPECT_EQ(cap.get(cv::CAP_PROP_FRAME_HEIGHT), kSideBySidePx);
+  EXPECT_EQ(static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT)), run.frames);
+}
+
+TEST_F(RuntimeRender, AnIncompleteRunWritesNoReport) {
+  auto avatar = Avatar::Build();
+  ASSERT_TRUE(avatar.ok()) << avatar.error().message;
+  AvatarRendering rendering{std::move(*avatar), {}};
+  ReportOptions ro;
+  ro.output_dir = dir_.string();
+  SourceInfo info;
+  ReportSink report(ro, kClip, info, DefaultPepFapTemplates(), DefaultPadPepModel(), &rendering);
+  ASSERT_TRUE(report.Finish(false).ok());
+  EXPECT_FALSE(fs::exists(dir_ / "avatar_pad_track.html"));
+}
+
+TEST_F(RuntimeRender, TrajectoryLoadsInterpolatesAndRenders) {
+  const fs::path csv = dir_ / "traj.csv";
+  ASSERT_TRUE(WriteFileAtomic(csv.string(), "time,P,A,D\n0,0,0,0\n0.4,0.6,0.4,0.2\n").ok());
+  const PadPepModel& model = DefaultPadPepModel();
+  auto tr = LoadTrajectory(csv.string(), model, false);
+  ASSERT_TRUE(tr.ok()) << tr.error().message;
+  ASSERT_EQ(tr->t.size(), 2u);
+  EXPECT_EQ(tr->labels[1], "PAD " + FormatPad({0.6, 0.4, 0.2}));
+  // Halfway: the mean of the two key frames' PEPs (Eq. 3 at each end).
+  size_t seg = 0;
+  const Peps mid = TrajectoryPepsAt(*tr, 0.2, &seg);
+  const Peps a = PadToPeps(model, {0, 0, 0}), b = PadToPeps(model, {0.6, 0.4, 0.2});
+  for (int i = 0; i < kPepCount; ++i)
+    EXPECT_NEAR(mid.values()[i], 0.5 * (a.values()[i] + b.values()[i]), 1e-12);
+  EXPECT_EQ(TrajectoryPepsAt(*tr, 5.0, &seg).values(), b.values());  // past the end: the last
+
+  auto avatar = Avatar::Build();
+  ASSERT_TRUE(avatar.ok()) << avatar.error().message;
+  CameraOptions cam;
+  cam.width = 160;
+  cam.height = 120;
+  const std::string video = (dir_ / "traj.avi").string();
+  auto v = RenderTrajectoryVideo(*tr, DefaultPepFapTemplates(), *avatar, cam, 10.0, video);
+  ASSERT_TRUE(v.ok()) << v.error().message;
+  EXPECT_EQ(v->planned, 5);  // 0, 0.1, ..., 0.4 s
+  EXPECT_EQ(v->frames, 5);
+  EXPECT_FALSE(v->stopped);
+  cv::VideoCapture cap(video);
+  ASSERT_TRUE(cap.isOpened());
+  EXPECT_EQ(static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT)), 5);
+  // A stop after two frames: the video is closed with those.
+  int asked = 0;
+  auto stopped = RenderTrajectoryVideo(*tr, DefaultPepFapTemplates(), *avatar, cam, 10.0, video,
+                                       [&] { return ++asked > 2; });
+  ASSERT_TRUE(stopped.ok()) << stopped.error().message;
+  EXPECT_TRUE(stopped->stopped);
+  EXPECT_EQ(stopped->frames, 2);
+}
+
+TEST_F(RuntimeRender, TrajectoryErrorsNameTheFileAndLine) {
+  const fs::path csv = dir_ / "bad.csv";
+  ASSERT_TRUE(WriteFileAtomic(csv.string(), "time,P,A,D\n0,0,0,0\n0,0.1,0,0\n").ok());
+  auto tr = LoadTrajectory(csv.string(), DefaultPadPepModel(), false);
+  ASSERT_FALSE(tr.ok());
+  EXPECT_EQ(tr.error().message, csv.string() + ":3: time must increase");
+  ASSERT_TRUE(WriteFileAtomic(csv.string(), "time,3.1\n0,1.5\n").ok());
+  tr = LoadTrajectory(csv.string(), DefaultPadPepModel(), false);
+  ASSERT_FALSE(tr.ok());
+  EXPECT_EQ(tr.error().message, csv.string() + ":2: PEP values must lie in [-1, 1]");
+}
+
+TEST_F(RuntimeRender, SheetsHoldOneCellPerExpression) {
+  auto avatar = Avatar::Build();
+  ASSERT_TRUE(avatar.ok()) << avatar.error().message;
+  const CameraOptions cam;
+  auto cats = RenderExpressionSheet(SheetKind::kCategories, DefaultPadPepModel(),
+                                    DefaultPepFapTemplates(), *avatar, cam, true);
+  ASSERT_TRUE(cats.ok()) << cats.error().message;
+  EXPECT_EQ(cats->cells, static_cast<int>(JaffeCategoryPads().size()));
+  EXPECT_EQ(cats->cells, 7);
+  auto words = RenderExpressionSheet(SheetKind::kWords, DefaultPadPepModel(),
+                                     DefaultPepFapTemplates(), *avatar, cam, true);
+  ASSERT_TRUE(words.ok()) << words.error().message;
+  EXPECT_EQ(words->cells, 1 + static_cast<int>(Words(Vocabulary::kPaper).size()));
+  // 4 columns of 300 px cells for the categories, 5 for the words.
+  EXPECT_GE(cats->image.cols, 4 * 300);
+  EXPECT_GE(words->image.cols, 5 * 300);
+}
+
+TEST_F(RuntimeRender, PepsOfAPhotoWithoutAFaceIsAnError) {
+  const std::string img = (dir_ / "grey.png").string();
+  ASSERT_TRUE(cv::imwrite(img, cv::Mat(240, 320, CV_8UC3, cv::Scalar(128, 128, 128))));
+  auto avatar = Avatar::Build();
+  ASSERT_TRUE(avatar.ok()) << avatar.error().message;
+  PepsOfOptions o;
+  o.photo = img;
+  auto r = RenderPepsOf(o, DefaultPadPepModel(), DefaultPepFapTemplates(), *avatar,
+                        CameraOptions{}, true);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, img + ": no face with PEPs found (dlib found no usable face)");
+  o.photo = (dir_ / "missing.png").string();
+  r = RenderPepsOf(o, DefaultPadPepModel(), DefaultPepFapTemplates(), *avatar, CameraOptions{},
+                   true);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message.rfind("--peps-of: ", 0), 0u) << r.error().message;
+}
+
+TEST(TrackCsv, RowsHaveTheHeadersColumnsWithAndWithoutAFace) {
+  const std::string header = TrackCsvHeader();
+  const auto columns = [](const std::string& line) {
+    return std::count(line.begin(), line.end(), ',') + 1;
+  };
+  FrameAnalysis lost;
+  lost.track.frame_index = 3;
+  lost.track.timestamp_s = 0.12;
+  const std::string lost_row = TrackCsvRow(lost);
+  EXPECT_EQ(columns(lost_row), columns(header));
+  EXPECT_EQ(lost_row.rfind("3,0.120000,lost,0.0000,,,", 0), 0u) << lost_row;
+  FrameAnalysis seen = lost;
+  seen.track.state = TrackState::kTracking;
+  seen.track.confidence = 0.9;
+  Landmarks68 lm;
+  for (int k = 0; k < kLandmarkCount; ++k) lm[k] = {100.0 + k, 50.0};
+  seen.track.landmarks_px = lm;
+  seen.pose = HeadPose{};
+  seen.has_peps = true;
+  seen.peps.value[PepId::k3_1] = 0.25;
+  const std::string row = TrackCsvRow(seen);
+  EXPECT_EQ(columns(row), columns(header));
+  EXPECT_NE(row.find(",100.00,50.00,"), std::string::npos) << row;
+  EXPECT_NE(row.find(",0.2500,"), std::string::npos) << row;
+
+  // The overlay draws on the frame (landmarks, bars), nothing without a face but the state.
+  cv::Mat img(240, 320, CV_8UC3, cv::Scalar(0, 0, 0));
+  DrawTrackOverlay(img, seen, AnalyzerOptions{});
+  cv::Mat blank(240, 320, CV_8UC3, cv::Scalar(0, 0, 0));
+  DrawTrackOverlay(blank, lost, AnalyzerOptions{});
+  EXPECT_GT(cv::countNonZero(img.reshape(1)), cv::countNonZero(blank.reshape(1)));
+  EXPECT_GT(cv::countNonZero(blank.reshape(1)), 0);  // the state text
+}
+
+}  // namespace
+}  // namespace padface::runtime
