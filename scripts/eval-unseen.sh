@@ -10,8 +10,10 @@
 #      analysed alone (stills, no neutral) with a stranger model trained
 #      without that fold's people.
 #   3. CREMA-D without neutral: the six clips of actor 1001 (not in the
-#      stranger model): the default (causal neutral), --two-pass (the clip's
-#      neutral first), and the category prior per frame (two-pass).
+#      stranger model): the default (causal neutral, the category filter),
+#      --prior neutral (the weak temporal prior, the default before round 4),
+#      --two-pass (the clip's neutral first), and the category prior per frame
+#      (two-pass).
 # Usage: scripts/eval-unseen.sh [DATA_ROOT]   (default ../shared/data)
 # Outputs and intermediate files in build/eval-unseen/ (EVAL_UNSEEN_DIR to
 # change; the shapes and the with-neutral and old-prior databases are shared
@@ -71,6 +73,7 @@ if [ ${#T[@]} -gt 0 ]; then
   C=(--stranger-model "$W/all_shapes_model.json")
 fi
 "$P" analyze "$DATA"/videos/crema-d/*.flv --force "${C[@]}" "${X[@]}" -o "$W/crema_one_pass" >/dev/null 2>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --prior neutral "${C[@]}" "${X[@]}" -o "$W/crema_weak" >/dev/null 2>>"$W/crema.log"
 "$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass "${C[@]}" "${X[@]}" -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
 "$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass --prior categories --no-temporal "${C[@]}" "${X[@]}" -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
 
@@ -128,8 +131,9 @@ print("\nTargets: smiling P above neutral P for >= 95 of 102; neutral photos wit
 print("## 3. CREMA-D actor 1001 without neutral (mean PAD over the tracked frames of each clip)\n")
 print("| run | " + " | ".join(["ANG", "DIS", "FEA", "HAP", "NEU", "SAD"]) + " | NEU mean P | HAP highest P | nearest category right |")
 print("|---|---|---|---|---|---|---|---|---|---|")
-for run, d in [("default (causal neutral, temporal prior)", "crema_one_pass"),
-               ("--two-pass (the clip's neutral first)", "crema_two_pass"),
+for run, d in [("default (causal neutral, category filter)", "crema_one_pass"),
+               ("--prior neutral (causal neutral, weak temporal prior; the default before round 4)", "crema_weak"),
+               ("--two-pass (the clip's neutral first, category filter)", "crema_two_pass"),
                ("--two-pass --prior categories --no-temporal", "crema_categories")]:
     means = {}
     for emo in ["ANG", "DIS", "FEA", "HAP", "NEU", "SAD"]:

@@ -3,10 +3,14 @@
 # recordings (recordings/*.mp4) and the CREMA-D clips under three settings,
 # then jitter (median |second difference| of PAD) and accuracy
 # (scripts/temporal_figures.py):
-#   weak      the prior toward neutral with its temporal prior (--prior neutral)
+#   weak      the prior toward neutral with its temporal prior (--prior neutral;
+#             the video default before issue 13's fourth round)
 #   frame     the category prior per frame (--prior categories --no-temporal)
-#   filter    the category filter (--prior categories, temporal on; its
-#             defaults: --category-hold 0.3 --category-tau 0.1)
+#   filter    the category filter (the video default since the fourth round:
+#             --prior categories, temporal on, --category-hold 0.5
+#             --category-tau 1)
+#   filter03  the category filter with the third round's constants (hold
+#             0.3 s, PAD time constant 0.1 s)
 #   filter2s  the category filter with a 2 s hold and a 1 s PAD time constant
 # Usage: scripts/temporal-figures.sh [OUT_DIR]   (default out/temporal-figures)
 # Needs build/ (scripts/build.sh) and the data root (../shared/data or PADFACE_DATA).
@@ -27,5 +31,6 @@ mkdir -p "$OUT"
 run weak --prior neutral
 run frame --prior categories --no-temporal
 run filter --prior categories
+run filter03 --prior categories --category-hold 0.3 --category-tau 0.1
 run filter2s --prior categories --category-hold 2 --category-tau 1
-python3 scripts/temporal_figures.py "$OUT" recordings/avatar_pad_track.csv weak frame filter filter2s
+python3 scripts/temporal_figures.py "$OUT" recordings/avatar_pad_track.csv weak frame filter filter03 filter2s

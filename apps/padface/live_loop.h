@@ -35,7 +35,7 @@ struct LiveOptions {
   LiveInput input;
   LiveSessionOptions session;
   std::vector<std::string> neutral;  // --neutral images (else the stranger default)
-  PriorKind prior = PriorKind::kNeutral;  // --prior (categories: the category filter)
+  PriorKind prior = PriorKind::kCategories;  // --prior (categories: the category filter)
   CategoryFilterOptions categories;       // --category-hold, --category-tau
   double seconds = 0;      // > 0: stop after this long (wall clock; headless: source time)
   bool loop = false;       // --source: start again at the end

@@ -51,9 +51,11 @@ void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {
          [prior](const std::string& name) {
            *prior = name == "categories" ? PriorKind::kCategories : PriorKind::kNeutral;
          },
-         "PAD prior: neutral (weak, toward neutral; default) or categories (the "
-         "model's category prior: one Gaussian per expression category of its training "
-         "labels)" + what)
+         std::string("PAD prior: neutral (weak, toward neutral") +
+             (*prior == PriorKind::kNeutral ? "; default" : "") +
+             ") or categories (the model's category prior: one Gaussian per expression "
+             "category of its training labels" +
+             (*prior == PriorKind::kCategories ? "; default" : "") + ")" + what)
       ->check(CLI::IsMember({"neutral", "categories"}));
 }
 

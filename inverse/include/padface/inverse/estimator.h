@@ -282,16 +282,18 @@ struct CategoryFilterOptions {
   // is kept with probability exp(-dt / category_hold_s), else redrawn from the
   // category prior's weights (which may draw the same one again; the PAD of a
   // redrawn category starts from that category's Gaussian). 0: the category
-  // is not coupled in time. >= 0, finite. (0.3 s: flicker between categories
-  // shorter than ~9 frames at 30 fps is damped; longer holds smoothed more
-  // but read the bundled recordings and CREMA-D less accurately: README,
-  // "The category prior on video".)
-  double category_hold_s = 0.3;
+  // is not coupled in time. >= 0, finite. (0.5 s, with pad_time_constant_s
+  // 1 s: of holds 0.5-4 s and time constants 0.1-1 s swept on the bundled
+  // recordings, CREMA-D and the avatar closed loop, the setting that read
+  // CREMA-D 4/6 and the closed loop best while the least steady of the
+  // steadiest rows; the hold mattered less than the time constant: README,
+  // "The category prior on video", fourth round.)
+  double category_hold_s = 0.5;
   // Time constant of PAD within a category, seconds: an Ornstein-Uhlenbeck
   // process toward the category's mean whose stationary spread is the
   // category's covariance. 0: PAD is not coupled in time (each frame starts
-  // from the category's Gaussian). >= 0, finite. (0.1 s: about 3 frames.)
-  double pad_time_constant_s = 0.1;
+  // from the category's Gaussian). >= 0, finite. (1 s: see category_hold_s.)
+  double pad_time_constant_s = 1.0;
 
   Status Validate() const;
 };

@@ -39,9 +39,13 @@ struct PipelineOptions {
   std::string stranger_model;
   bool temporal = true;                     // PAD temporal prior (never on stills)
   double drift_sd_per_sqrt_s = PadFilterOptions().drift_sd_per_sqrt_s;
-  // PAD prior; kCategories needs a model with a category prior. With the
-  // temporal prior on video it is the category filter (CategoryFilter).
-  PriorKind prior = PriorKind::kNeutral;
+  // PAD prior; kCategories (the default) needs a model with a category prior
+  // (kNeutral, the weak prior toward neutral, for one without). With the
+  // temporal prior on video it is the category filter (CategoryFilter);
+  // on stills and with temporal off, the per-frame category prior. (The
+  // default since issue 13's fourth round: README, "The category prior on
+  // video".)
+  PriorKind prior = PriorKind::kCategories;
   CategoryFilterOptions categories;  // the category filter's time constants
   AnalyzerOptions analyzer;
 };
