@@ -33,13 +33,15 @@ done
 [ "$(grep -c 'href="1001_DFA_' "$TMP/index.html")" -eq 6 ] && ok || bad "index.html does not link the 6 pages"
 best=$(awk 'NR > 1 && $1 ~ /^1001/ { if ($4 > m || m == "") { m = $4; b = $1 } } END { print b }' "$TMP/summary.txt")
 [ "$best" = "1001_DFA_HAP_XX.flv" ] && ok || bad "highest mean P is $best, not HAP"
-# The category prior on video (the category filter): accepted with the
-# temporal prior, HAP still the highest mean P, and steadier than the weak
-# temporal default on the same clips (median |second difference| of PAD).
-"$PADFACE" analyze "$DIR"/*.flv -o "$TMP/cat" --prior categories >"$TMP/cat.txt" 2>&1 && ok || bad "analyze --prior categories exit $?"
-best=$(awk 'NR > 1 && $1 ~ /^1001/ { if ($4 > m || m == "") { m = $4; b = $1 } } END { print b }' "$TMP/cat.txt")
-[ "$best" = "1001_DFA_HAP_XX.flv" ] && ok || bad "category filter: highest mean P is $best, not HAP"
-python3 - "$TMP" "$TMP/cat" <<'PY' && ok || bad "category filter not steadier than the weak temporal default"
+# The category prior on video (the category filter) is the default since
+# issue 13's fourth round: the run above used it. The weak prior stays an
+# option (--prior neutral): accepted, HAP still the highest mean P, and the
+# default is steadier than it on the same clips (median |second difference|
+# of PAD).
+"$PADFACE" analyze "$DIR"/*.flv -o "$TMP/weak" --prior neutral >"$TMP/weak.txt" 2>&1 && ok || bad "analyze --prior neutral exit $?"
+best=$(awk 'NR > 1 && $1 ~ /^1001/ { if ($4 > m || m == "") { m = $4; b = $1 } } END { print b }' "$TMP/weak.txt")
+[ "$best" = "1001_DFA_HAP_XX.flv" ] && ok || bad "weak prior: highest mean P is $best, not HAP"
+python3 - "$TMP/weak" "$TMP" <<'PY' && ok || bad "category filter (default) not steadier than the weak temporal prior"
 import csv, glob, os, statistics, sys
 def jitter(d):
     out = []

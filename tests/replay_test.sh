@@ -80,10 +80,18 @@ run "$TMP/rec.mp4" --csv "$TMP/slow.csv" && [ "$(awk -F, 'NR == 51 { print $2 }'
 rm "$TMP/rec.mp4.json"
 run "$TMP/rec.mp4" --csv "$TMP/plain.csv" && has "container" && ok || bad "plain video: exit $rc"
 
-# A deliberately changed model or tracking parameter fails the suite.
-jq '.peps |= map_values(.d += 0.2)' "$SRC/models/pad_pep.json" >"$TMP/perturbed_pad_pep.json"
+# A deliberately changed model or tracking parameter fails the suite. Under
+# the default category prior (the category filter) a shift of 0.2 in every
+# PEP's constant moves this clip's PAD by only 0.04 (the category's spread
+# holds it), so the shift is 0.5 there (PAD drift 0.17); under the weak
+# prior 0.2 moves it 0.39.
+jq '.peps |= map_values(.d += 0.5)' "$SRC/models/pad_pep.json" >"$TMP/perturbed_pad_pep.json"
 run "$CLIP" --compare "$GOLDEN" --pad-pep "$TMP/perturbed_pad_pep.json"
 [ "$rc" -eq 1 ] && has "FAIL: pad: drift" && ok || { bad "perturbed model must fail on pad: exit $rc"; cat "$TMP/out.txt"; }
+jq '.peps |= map_values(.d += 0.2)' "$SRC/models/pad_pep.json" >"$TMP/perturbed_pad_pep.json"
+"$PADFACE" replay "$CLIP" --prior neutral --csv "$TMP/weak_golden.csv" >/dev/null 2>&1 || bad "replay --prior neutral --csv: exit $?"
+run "$CLIP" --prior neutral --compare "$TMP/weak_golden.csv" --pad-pep "$TMP/perturbed_pad_pep.json"
+[ "$rc" -eq 1 ] && has "FAIL: pad: drift" && ok || { bad "perturbed model (weak prior) must fail on pad: exit $rc"; cat "$TMP/out.txt"; }
 run "$CLIP" --compare "$GOLDEN" --no-pep-filter
 [ "$rc" -eq 1 ] && has "FAIL: pep: drift" && ok || { bad "tracking option must fail on pep: exit $rc"; cat "$TMP/out.txt"; }
 
