@@ -190,6 +190,7 @@ TEST(StrangerNeutralModel, CategoryMixtureReadsTheNeutralOfSetExpressions) {
   StrangerTrainOptions o;
   auto single = TrainStrangerNeutral(samples, o);
   o.category_mixture = true;
+  o.mixture_strength = 1.0;  // the full mixture
   auto mixture = TrainStrangerNeutral(samples, o);
   ASSERT_TRUE(single.ok() && mixture.ok());
   EXPECT_TRUE(single->categories.empty());
@@ -221,6 +222,70 @@ TEST(StrangerNeutralModel, CategoryMixtureReadsTheNeutralOfSetExpressions) {
   EXPECT_NE(bad.error().message.find("m.json: categories[0].weight: must be finite and > 0"),
             std::string::npos)
       << bad.error().message;
+}
+
+// The mixture's strength (mixture_strength, lambda): 0 is the single
+// Gaussian exactly (prediction and uncertainty), 1 the full mixture; the
+// file keeps it, an old file without it means 1, a value outside [0, 1] is
+// named.
+TEST(StrangerNeutralModel, MixtureStrengthGoesFromTheSingleGaussianToTheMixture) {
+  Synthetic syn;
+  const std::vector<ShapeSample> samples = syn.Samples(80);
+  StrangerTrainOptions o;
+  auto single = TrainStrangerNeutral(samples, o);
+  o.category_mixture = true;
+  o.mixture_strength = 0.0;
+  auto zero = TrainStrangerNeutral(samples, o);
+  o.mixture_strength = 1.0;
+  auto full = TrainStrangerNeutral(samples, o);
+  o.mixture_strength = StrangerTrainOptions().mixture_strength;
+  auto tempered = TrainStrangerNeutral(samples, o);
+  ASSERT_TRUE(single.ok() && zero.ok() && full.ok() && tempered.ok());
+  EXPECT_GT(tempered->mixture_strength, 0.0);
+  EXPECT_LT(tempered->mixture_strength, 1.0);
+  double e_single = 0, e_zero = 0, e_full = 0, e_tempered = 0;
+  for (int k = 0; k < 20; ++k) {
+    const Landmarks68 person = syn.Person(syn.N(0.08), syn.N(0.08), syn.N(0.05), syn.N(0.02));
+    const Landmarks68 x = Synthetic::Express(person, 0.08, 0, 0);
+    EXPECT_LT(Rms(zero->PredictNeutral(x), single->PredictNeutral(x)), 1e-12);
+    e_single += Rms(single->PredictNeutral(x), person);
+    e_zero += Rms(zero->PredictNeutral(x), person);
+    e_full += Rms(full->PredictNeutral(x), person);
+    e_tempered += Rms(tempered->PredictNeutral(x), person);
+  }
+  std::printf("neutral error of a smile: single %.4f, lambda 0 %.4f, lambda %.2f %.4f, lambda 1 %.4f\n",
+              e_single / 20, e_zero / 20, tempered->mixture_strength, e_tempered / 20, e_full / 20);
+  // On this population the full mixture reads the smile's neutral best; a
+  // tempered one is no better than the single Gaussian here (0.0050 both):
+  // its worth is measured on the real sets (README), not asserted here.
+  EXPECT_LT(e_full, 0.8 * e_zero);
+  const auto u_single = single->NeutralUncertainty(1.0);
+  const auto u_zero = zero->NeutralUncertainty(1.0);
+  ASSERT_EQ(u_single.size(), u_zero.size());
+  for (size_t k = 0; k < u_single.size(); ++k) {
+    EXPECT_NEAR(u_single[k].variance, u_zero[k].variance, 1e-12 + 1e-9 * u_single[k].variance);
+  }
+  // The file keeps it; without the field a mixture file means 1.
+  std::string text = ToJson(*tempered);
+  auto again = ParseStrangerNeutralModel(text, "m.json");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_NEAR(again->mixture_strength, tempered->mixture_strength, 1e-9);
+  const size_t at = text.find("\"mixture_strength\": ");
+  ASSERT_NE(at, std::string::npos);
+  std::string old_file = text;
+  old_file.replace(at, std::string("\"mixture_strength\": ").size(), "\"was_mixture_strength\": ");
+  auto old = ParseStrangerNeutralModel(old_file, "m.json");
+  ASSERT_TRUE(old.ok()) << old.error().message;
+  EXPECT_EQ(old->mixture_strength, 1.0);
+  std::string bad_file = text;
+  bad_file.replace(at, std::string("\"mixture_strength\": ").size(), "\"mixture_strength\": 1");
+  auto bad = ParseStrangerNeutralModel(bad_file, "m.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("m.json: mixture_strength: must be in [0, 1]"), std::string::npos)
+      << bad.error().message;
+  StrangerTrainOptions wrong;
+  wrong.mixture_strength = 1.5;
+  EXPECT_FALSE(TrainStrangerNeutral(samples, wrong).ok());
 }
 
 // The neutral's uncertainty is the model's posterior: for faces drawn from

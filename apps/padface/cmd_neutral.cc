@@ -216,6 +216,11 @@ void AddNeutralCommand(CLI::App& app, int* rc) {
                   "also learn the expression prior as a mixture over the categories (the "
                   "neutral then read with the expression conditioned on its category)")
       ->capture_default_str();
+  train->add_option("--mixture-strength", t->train.mixture_strength,
+                    "with --category-mixture: how far the mixture is trusted (0: the single "
+                    "Gaussian, 1: the full mixture)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   train->callback([t, rc] { *rc = RunTrain(*t); });
 }
 

@@ -82,12 +82,21 @@ ShapeCovariance Compress(const Mat& m, double kept, int max_components, double m
 
 double Round(double v, double q) { return std::round(v / q) * q; }
 
+// The expression spread the prediction uses: C_ex without categories, else
+// lambda C_w + (1 - lambda) C_ex (lambda = mixture_strength).
+Mat ExpressionSpread(const StrangerNeutralModel& m) {
+  if (m.categories.empty()) return Dense(m.expression);
+  const double lam = m.mixture_strength;
+  if (lam >= 1.0) return Dense(m.within);
+  return lam * Dense(m.within) + (1.0 - lam) * Dense(m.expression);
+}
+
 }  // namespace
 
 Landmarks68 StrangerNeutralModel::PredictNeutral(const Landmarks68& xbar, double n_eff) const {
   PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff), "PredictNeutral: n_eff must be >= 1");
   const Mat cid = Dense(identity);
-  const Mat r = Dense(categories.empty() ? expression : within) / n_eff +
+  const Mat r = ExpressionSpread(*this) / n_eff +
                 noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
   const Vec mu = Flatten(mean_hf);
   Vec d = Flatten(xbar) - mu;
@@ -107,7 +116,7 @@ Landmarks68 StrangerNeutralModel::PredictNeutral(const Landmarks68& xbar, double
     for (double& l : logp) sum += (l = std::exp(l - top));
     Vec m = Vec::Zero(kShapeDims);
     for (size_t k = 0; k < means.size(); ++k) m += logp[k] / sum * means[k];
-    d -= m;
+    d -= mixture_strength * m;
   }
   return Unflatten(mu + cid * s.solve(d));
 }
@@ -117,7 +126,7 @@ std::vector<ShapeComponent> StrangerNeutralModel::NeutralUncertainty(double n_ef
   PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff) && kept > 0 && kept <= 1 && max_components >= 1,
                 "NeutralUncertainty: n_eff >= 1, kept in (0, 1], max_components >= 1");
   const Mat cid = Dense(identity);
-  const Mat r = Dense(categories.empty() ? expression : within) / n_eff +
+  const Mat r = ExpressionSpread(*this) / n_eff +
                 noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
   Mat post = cid - cid * (cid + r).ldlt().solve(cid);
   post = 0.5 * (post + post.transpose());
@@ -168,7 +177,7 @@ Expected<StrangerNeutralModel> TrainStrangerNeutral(const std::vector<ShapeSampl
                                                     const StrangerTrainOptions& o) {
   if (!(o.variance_kept > 0 && o.variance_kept <= 1) || o.max_identity_components < 1 ||
       o.max_expression_components < 1 || !(o.min_noise_sd > 0) ||
-      !(o.neutral_category_weight >= 0)) {
+      !(o.neutral_category_weight >= 0) || !(o.mixture_strength >= 0 && o.mixture_strength <= 1)) {
     return Error{"stranger neutral training options out of range"};
   }
   // Per person: the neutral shapes.
@@ -250,6 +259,7 @@ Expected<StrangerNeutralModel> TrainStrangerNeutral(const std::vector<ShapeSampl
       m.categories.push_back({"NEU", o.neutral_category_weight, std::vector<double>(kShapeDims, 0.0)});
     }
     m.within = Compress(cw, o.variance_kept, o.max_expression_components, floor);
+    m.mixture_strength = o.mixture_strength;
   }
   m.mean_hf = Unflatten(mu);
   for (const auto& [set, counts] : per_set) {
@@ -314,6 +324,7 @@ std::string ToJson(const StrangerNeutralModel& m) {
     }
     j["categories"] = cats;
     j["within"] = cov(m.within);
+    j["mixture_strength"] = Round(m.mixture_strength, 1e-9);
   }
   return j.dump(1) + "\n";
 }
@@ -393,6 +404,14 @@ Expected<StrangerNeutralModel> ParseStrangerNeutralModel(const std::string& text
         ec.mean.push_back(*x);
       }
       m.categories.push_back(std::move(ec));
+    }
+    if (j.contains("mixture_strength")) {
+      auto lam = number(j["mixture_strength"], "mixture_strength", false);
+      if (!lam) return lam.error();
+      if (!(*lam >= 0.0 && *lam <= 1.0)) {
+        return Error{origin + ": mixture_strength: must be in [0, 1], got " + fmt::format("{:g}", *lam)};
+      }
+      m.mixture_strength = *lam;
     }
   }
   std::vector<const char*> covs = {"identity", "expression"};

@@ -71,6 +71,13 @@ struct StrangerNeutralModel {
   // uses C_w for C_ex. Empty: the single zero-mean Gaussian C_ex (above).
   std::vector<ExpressionCategory> categories;
   ShapeCovariance within;
+  // How far the mixture is trusted, lambda in [0, 1] (with categories only):
+  // the expected category mean taken off is lambda sum_k r_k m_k, and the
+  // expression spread in S (and in NeutralUncertainty) is
+  // lambda C_w + (1 - lambda) C_ex. 1: the mixture as above; 0: the single
+  // Gaussian C_ex (the categories only weigh nothing). Files without the
+  // field mean 1 (the mixture as first shipped).
+  double mixture_strength = 1.0;
   double noise_sd = 0;  // > 0, head-frame units
   // What it was learned from, e.g. {"london: 102 neutral, 102 expressive", ...}.
   std::vector<std::string> sources;
@@ -129,6 +136,11 @@ struct StrangerTrainOptions {
   double neutral_category_weight = 1.0;
   // Also learn the category mixture expression prior (categories, within).
   bool category_mixture = false;
+  // The mixture's strength written to the model (mixture_strength above), in
+  // [0, 1]. 0.25: of 0.25 / 0.5 / 0.75 / 1 on the no-neutral figures (README,
+  // "Unseen faces", fourth round), the one that won JAFFE, London and
+  // CREMA-D together; 1 reads JAFFE best but loses CREMA-D and London.
+  double mixture_strength = 0.25;
 };
 
 // Learns the model from `samples`: per person (set + subject) the mean of
