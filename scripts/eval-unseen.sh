@@ -22,7 +22,8 @@
 # e.g. EVAL_UNSEEN_FLAGS="--neutral-noise-sd 0" for the figures without the
 # neutral's uncertainty. EVAL_UNSEEN_MIXTURE=1: every stranger model trained
 # with the category mixture expression prior (neutral train
-# --category-mixture; CREMA-D then uses a model of all the shapes so trained).
+# --category-mixture; CREMA-D then uses a model of all the shapes so trained),
+# tempered by EVAL_UNSEEN_MIXTURE_STRENGTH (default 0.25; 1: the full mixture).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA="${1:-${PADFACE_DATA:-../shared/data}}"
@@ -31,7 +32,10 @@ S=build/eval-unseen
 W="${EVAL_UNSEEN_DIR:-$S}"
 read -r -a X <<<"${EVAL_UNSEEN_FLAGS:-}"
 T=(); B=(); C=()
-if [ "${EVAL_UNSEEN_MIXTURE:-0}" = 1 ]; then T=(--category-mixture); B=(--stranger-mixture); fi
+if [ "${EVAL_UNSEEN_MIXTURE:-0}" = 1 ]; then
+  L="${EVAL_UNSEEN_MIXTURE_STRENGTH:-0.25}"
+  T=(--category-mixture --mixture-strength "$L"); B=(--stranger-mixture --mixture-strength "$L")
+fi
 [ -x "$P" ] || scripts/build.sh >/dev/null
 mkdir -p "$S" "$W"
 for d in jaffe faces/london videos/crema-d; do

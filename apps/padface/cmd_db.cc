@@ -126,11 +126,12 @@ struct BuildOptions {
   std::string stranger;
   double neutral_noise_sd = PepMeasureOptions{}.neutral_noise_reference_sd;  // --neutral-noise-sd
   bool stranger_mixture = false;  // --stranger-mixture: loso models with the category mixture
+  double mixture_strength = StrangerTrainOptions{}.mixture_strength;  // --mixture-strength
 };
 
 // The estimator factory of --stranger (see BuildOptions).
 Expected<std::function<Expected<NeutralEstimator>(const std::string&)>> StrangerFactory(
-    const std::string& spec, bool mixture) {
+    const std::string& spec, bool mixture, double mixture_strength) {
   using Factory = std::function<Expected<NeutralEstimator>(const std::string&)>;
   if (spec == "default") {
     return Factory([](const std::string&) -> Expected<NeutralEstimator> {
@@ -152,6 +153,7 @@ Expected<std::function<Expected<NeutralEstimator>(const std::string&)>> Stranger
     auto all = std::make_shared<std::vector<ShapeSample>>(std::move(*shapes));
     StrangerTrainOptions train;
     train.category_mixture = mixture;
+    train.mixture_strength = mixture_strength;
     return Factory([cache, all, path, train](const std::string& subject) -> Expected<NeutralEstimator> {
       auto it = cache->find(subject);
       if (it == cache->end()) {
@@ -198,7 +200,7 @@ int RunBuild(const BuildOptions& o) {
   options.labels.gain = o.label_gain;
   options.measure.neutral_noise_reference_sd = o.neutral_noise_sd;
   if (!o.stranger.empty()) {
-    auto factory = StrangerFactory(o.stranger, o.stranger_mixture);
+    auto factory = StrangerFactory(o.stranger, o.stranger_mixture, o.mixture_strength);
     if (!factory) {
       std::cerr << "padface db build: " << factory.error().message << "\n";
       return kExitFailure;
@@ -451,6 +453,11 @@ void AddDbCommand(CLI::App& app, int* rc) {
   build->add_flag("--stranger-mixture", b->stranger_mixture,
                   "with --stranger loso:...: train each model with the category mixture "
                   "expression prior ('padface neutral train --category-mixture')");
+  build->add_option("--mixture-strength", b->mixture_strength,
+                    "with --stranger-mixture: the mixture's strength ('padface neutral train "
+                    "--mixture-strength')")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   AddModelOptions(build, &b->models);
   build->callback([b, rc, build] {
     if (b->jaffe.empty() == b->list.empty()) {
