@@ -65,6 +65,7 @@ struct BuildOptions {
   std::string stranger;
   double neutral_noise_sd = PepMeasureOptions{}.neutral_noise_reference_sd;  // --neutral-noise-sd
   bool stranger_mixture = false;  // --stranger-mixture: loso models with the category mixture
+  double mixture_strength = StrangerTrainOptions{}.mixture_strength;  // --mixture-strength
 };
 
 int RunBuild(const BuildOptions& o) {
@@ -88,7 +89,7 @@ int RunBuild(const BuildOptions& o) {
   options.labels.gain = o.label_gain;
   options.measure.neutral_noise_reference_sd = o.neutral_noise_sd;
   if (!o.stranger.empty()) {
-    auto factory = StrangerNeutralFactory(o.stranger, o.stranger_mixture);
+    auto factory = StrangerNeutralFactory(o.stranger, o.stranger_mixture, o.mixture_strength);
     if (!factory) {
       std::cerr << "padface db build: " << factory.error().message << "\n";
       return kExitFailure;
@@ -306,6 +307,11 @@ void AddDbCommand(CLI::App& app, int* rc) {
   build->add_flag("--stranger-mixture", b->stranger_mixture,
                   "with --stranger loso:...: train each model with the category mixture "
                   "expression prior ('padface neutral train --category-mixture')");
+  build->add_option("--mixture-strength", b->mixture_strength,
+                    "with --stranger-mixture: the mixture's strength ('padface neutral train "
+                    "--mixture-strength')")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   AddModelOptions(build, &b->models);
   build->callback([b, rc, build] {
     if (b->jaffe.empty() == b->list.empty()) {

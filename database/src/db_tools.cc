@@ -91,7 +91,8 @@ std::string ClusterTableMarkdown(const ClusterTable& t, const std::string& peps_
   return out;
 }
 
-Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mixture) {
+Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mixture,
+                                                double mixture_strength) {
   using Factory = NeutralFactory;
   if (spec == "default") {
     return Factory([](const std::string&) -> Expected<NeutralEstimator> {
@@ -113,6 +114,7 @@ Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mi
     auto all = std::make_shared<std::vector<ShapeSample>>(std::move(*shapes));
     StrangerTrainOptions train;
     train.category_mixture = mixture;
+    train.mixture_strength = mixture_strength;
     return Factory([cache, all, path, train](const std::string& subject) -> Expected<NeutralEstimator> {
       auto it = cache->find(subject);
       if (it == cache->end()) {

@@ -19,6 +19,7 @@
 #include "padface/inverse/pad_labels.h"
 #include "padface/tracking/neutral.h"
 #include "padface/tracking/pep_measure.h"
+#include "padface/tracking/stranger_model.h"
 
 namespace padface {
 
@@ -47,10 +48,12 @@ std::string ClusterTableMarkdown(const ClusterTable& table, const std::string& p
 // spec of `db build --stranger`: "default" (the shipped learned model),
 // "old" (the per-coordinate prior of neutral_face.json), "loso:SHAPES.csv"
 // (a model trained per subject on the shapes without that subject, with
-// the category mixture when `mixture`; cached), or a model JSON. Errors
+// the category mixture of strength `mixture_strength` when `mixture`;
+// cached), or a model JSON. Errors
 // start "--stranger".
 using NeutralFactory = std::function<Expected<NeutralEstimator>(const std::string& subject)>;
-Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mixture);
+Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mixture,
+                                                double mixture_strength = StrangerTrainOptions{}.mixture_strength);
 
 // DbBuildResult::rejected ("name: reason") as CSV: image,reason.
 std::string RejectedCsv(const std::vector<std::string>& rejected);
