@@ -66,7 +66,9 @@ const Expect kExpected[] = {
     {"1.3L", +1, 35, Move::kUp, "fear's outer brow raise (AU2)"},
     {"1.3L", +1, 6, Move::kLateral, "fear's lip stretch (AU20) pulls the corner back"},
     {"1.3L", +1, 53, Move::kLateral, "fear's lip stretch (AU20) pulls the outer corner back"},
-    {"1.3L", +1, 5, Move::kDown, "fear's lips part (AU25): the lower lip drops"},
+    {"1.3L", +1, 5, Move::kUp, "fear's stretched lips (AU20) hold the lower lip's middle flat, against the opening of 3.1"},
+    {"1.3L", +1, 3, Move::kUp, "fear's mouth is only slightly open (no AU26 jaw drop): the jaw is held up"},
+    {"1.3L", +1, 21, Move::kDown, "fear's wide-open eye (AU5) bares the sclera below the iris: the lower lid drops"},
     {"1.3L", +1, 10, Move::kDown, "fear's lips part (AU25): the lower lip's side drops"},
     {"1.3L", +1, 57, Move::kDown, "fear's lips part (AU25): the outer lower lip drops"},
     {"1.3L", +1, 12, Move::kUp, "the stretch pulls the corner straight back, against its drop"},
@@ -395,6 +397,41 @@ TEST(AvatarExpression, WrinklesFollowTheirFaps) {
     EXPECT_GE(v, 0.f);
     EXPECT_LE(v, 1.f);
   }
+}
+
+}  // namespace
+}  // namespace padface
+
+namespace padface {
+namespace {
+
+// Fear's co-activations (the lid lift, the lower lid drop, the stretched,
+// barely open mouth) come with a clear inner brow raise, not with a trace of
+// one: at the neutral PAD's '/\\' (1.3 about +0.07) the eyes and mouth stay
+// as at rest; at the fear PAD's (~+0.45) the eye shows the sclera above and
+// below the iris and the mouth is wide and flat (wider than tall).
+TEST(AvatarExpression, AFaintInnerBrowRaiseBringsNoFearEyesOrMouth) {
+  const Avatar& a = TheAvatar();
+  struct Face { float upper, lower, width, height; };
+  auto face = [&](double slant) {
+    const AvatarFrame f = SlantFrame(slant, PepId::k3_1, PepId::k3_1, 0.0);
+    const AvatarFrame n = a.NeutralFrame();
+    return Face{a.FdpPosition(f, "3.1")->y() - a.FdpPosition(n, "3.1")->y(),
+                a.FdpPosition(f, "3.3")->y() - a.FdpPosition(n, "3.3")->y(),
+                a.FdpPosition(f, "8.3")->x() - a.FdpPosition(f, "8.4")->x(),
+                a.FdpPosition(f, "2.2")->y() - a.FdpPosition(f, "2.3")->y()};
+  };
+  const Face rest = face(0), faint = face(0.07), fear = face(0.45);
+  EXPECT_NEAR(faint.upper, rest.upper, 0.05f);
+  EXPECT_NEAR(faint.lower, rest.lower, 0.05f);
+  EXPECT_NEAR(faint.width, rest.width, 0.1f);
+  EXPECT_GT(fear.upper, rest.upper + 1.5f);   // the upper lid lifted
+  EXPECT_LT(fear.lower, rest.lower - 0.5f);   // the lower lid dropped
+  EXPECT_GT(fear.width, rest.width + 4.0f);   // the lips stretched
+  std::printf("[ measured ] '/\\' 0 / 0.07 / 0.45: upper lid %.2f / %.2f / %.2f, lower lid %.2f / %.2f / %.2f, "
+              "mouth width %.1f / %.1f / %.1f, inner lip gap %.2f / %.2f / %.2f mm\n",
+              rest.upper, faint.upper, fear.upper, rest.lower, faint.lower, fear.lower, rest.width, faint.width,
+              fear.width, rest.height, faint.height, fear.height);
 }
 
 }  // namespace

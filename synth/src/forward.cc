@@ -111,12 +111,23 @@ constexpr double kPressGoneAboveJaw = 550.0;
 // stretched mouth.
 constexpr double kLidLiftFullBelowClose = 90.0;
 constexpr double kLidLiftGoneAboveClose = 200.0;
+// The fear co-activations of the '/\\' brow (its gated secondaries above:
+// the lid lift, the lower lid drop, the stretched, barely open mouth) come
+// with a clear inner brow raise, not with a trace of one: they set in from
+// 1.3 = kFearOnsetFrom and are whole from kFearOnsetFull (the PEP itself,
+// before the gain). The fear PAD has 1.3 ~+0.45, the neutral PAD ~+0.07, so
+// the resting face keeps its lids and mouth.
+constexpr double kFearOnsetFrom = 0.12;
+constexpr double kFearOnsetFull = 0.30;
 
 // 1 up to `full_below`, falling smoothly (smoothstep) to 0 at `gone_above`.
 double Yield(double v, double full_below, double gone_above) {
   const double t = std::clamp((v - full_below) / (gone_above - full_below), 0.0, 1.0);
   return 1.0 - t * t * (3.0 - 2.0 * t);
 }
+
+// 0 up to `from`, rising smoothly (smoothstep) to 1 at `full`.
+double Onset(double v, double from, double full) { return 1.0 - Yield(v, from, full); }
 
 // A secondary FAP value that closes or narrows the mouth: the upper lip
 // down (F4, F8, F9, F51, F55, F56 > 0), the lower lip up (F5, F10, F11, F52,
@@ -160,10 +171,12 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     AddPep(t, g * pep, &faps);
     if (!secondary) continue;
     const auto& sec = pep > 0 ? t.secondary_positive : t.secondary_negative;
+    const bool fear_brow = pep > 0 && (id == PepId::k1_3L || id == PepId::k1_3R);
+    const double onset = fear_brow ? Onset(pep, kFearOnsetFrom, kFearOnsetFull) : 1.0;
     for (const FapValue& f : sec) {
       const int eye = GatingEye(id, pep > 0, f);
       Faps& to = eye >= 0 ? by_eye[eye] : ClosesTheMouth(f) ? closing : faps;
-      to[f.fap] += g * std::abs(pep) * f.value;
+      to[f.fap] += g * std::abs(pep) * f.value * (eye >= 0 ? onset : 1.0);
     }
   }
   // The lip press / narrowing and the jaw drop are antagonists: the closing
