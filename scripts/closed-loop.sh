@@ -10,14 +10,18 @@
 # The PAD is estimated per frame (--no-temporal: the track holds each pose
 # for a second or less, and the temporal prior's lag is not what the loop
 # checks); PADFACE_LOOP_FLAGS replaces the analyze flags (e.g. "" for the
-# default temporal prior).
+# default temporal prior). The neutral is rendered at the recording's frame
+# size (LOOP_SIZE, default 480x360 as in the recording's recipe, README
+# "Closed loop"): at another size dlib places the landmarks of the same face
+# a little differently and the whole track reads shifted (at 640x480 the
+# neutral segment read P -0.18).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-out/closed_loop}"
 PADFACE="${PADFACE:-build/apps/padface/padface}"
 read -r -a FLAGS <<< "${PADFACE_LOOP_FLAGS-"--no-temporal"}"
 mkdir -p "$OUT"
-"$PADFACE" render -o "$OUT/avatar_neutral.png" >/dev/null
+"$PADFACE" render --size "${LOOP_SIZE:-480x360}" -o "$OUT/avatar_neutral.png" >/dev/null
 "$PADFACE" analyze recordings/avatar_pad_track.mp4 --neutral "$OUT/avatar_neutral.png" --force \
   "${FLAGS[@]}" -o "$OUT" >/dev/null 2>&1 ||
   { echo "$0: padface analyze failed" >&2; exit 1; }

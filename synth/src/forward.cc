@@ -111,14 +111,15 @@ constexpr double kPressGoneAboveJaw = 550.0;
 // stretched mouth.
 constexpr double kLidLiftFullBelowClose = 90.0;
 constexpr double kLidLiftGoneAboveClose = 200.0;
-// The fear co-activations of the '/\\' brow (its gated secondaries above:
+// The fear co-activations of the '/\' brow (its gated secondaries above:
 // the lid lift, the lower lid drop, the stretched, barely open mouth) come
 // with a clear inner brow raise, not with a trace of one: they set in from
 // 1.3 = kFearOnsetFrom and are whole from kFearOnsetFull (the PEP itself,
-// before the gain). The fear PAD has 1.3 ~+0.45, the neutral PAD ~+0.07, so
-// the resting face keeps its lids and mouth.
-constexpr double kFearOnsetFrom = 0.12;
-constexpr double kFearOnsetFull = 0.30;
+// before the gain). The fear PAD has 1.3 +0.48 / +0.40 (whole), the neutral
+// PAD +0.07 (none: the resting face keeps its lids and mouth), the closed
+// loop's sad track pose (-0.18, 0.03, -0.14) +0.37 / +0.28 (partly).
+constexpr double kFearOnsetFrom = 0.20;
+constexpr double kFearOnsetFull = 0.40;
 
 // 1 up to `full_below`, falling smoothly (smoothstep) to 0 at `gone_above`.
 double Yield(double v, double full_below, double gone_above) {
