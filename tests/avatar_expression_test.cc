@@ -241,6 +241,37 @@ TEST(AvatarExpression, GainScalesThePepPartAndNotTheRestingFace) {
   EXPECT_NEAR(m[12] - rest[12], 2.0 * (a[12] - rest[12]), 1e-9);
 }
 
+// Measured PEPs (the raw path) are drawn with the file's measured profile:
+// the global gain times "measured_group_gain" in place of group_gain; a
+// --gain applies to both profiles.
+TEST(AvatarExpression, MeasuredPepsUseTheMeasuredProfileAndGainAppliesToBoth) {
+  PepFapTemplates t = DefaultPepFapTemplates();
+  ASSERT_TRUE(t.avatar.has_measured_gain) << "the shipped file has a measured profile";
+  Peps p;
+  p[PepId::k1_3L] = p[PepId::k1_3R] = 0.5;
+  p[PepId::k3_1] = 0.4;
+  const ExpressionGain m = MeasuredGainOf(t);
+  for (PepId id : {PepId::k1_3L, PepId::k3_1}) {
+    const int group = static_cast<int>(GroupOf(id));
+    EXPECT_DOUBLE_EQ(m.Of(id), t.avatar.gain * t.avatar.measured_group_gain[group] *
+                                   t.avatar.measured_pep_gain[Index(id)]);
+    EXPECT_LT(m.Of(id), GainOf(t).Of(id)) << Info(id).code;  // less exaggerated than PAD-driven
+  }
+  const Faps raw = AvatarFapsOfMeasured(t, p), via = AvatarFaps(t, p, m);
+  for (int n = 1; n <= kFapCount; ++n) EXPECT_DOUBLE_EQ(raw[n], via[n]) << "F" << n;
+  // Without the object, measured PEPs are drawn as PAD-driven ones.
+  PepFapTemplates plain = t;
+  plain.avatar.has_measured_gain = false;
+  EXPECT_DOUBLE_EQ(MeasuredGainOf(plain).Of(PepId::k3_1), GainOf(plain).Of(PepId::k3_1));
+  // --gain mouth=3 sets the mouth group of both profiles, the global of both.
+  ASSERT_TRUE(ApplyGain("1.5,mouth=3", &t).ok());
+  EXPECT_DOUBLE_EQ(MeasuredGainOf(t).group[static_cast<int>(PepGroup::kMouth)], 3.0);
+  EXPECT_DOUBLE_EQ(GainOf(t).group[static_cast<int>(PepGroup::kMouth)], 3.0);
+  EXPECT_DOUBLE_EQ(MeasuredGainOf(t).global, 1.5);
+  EXPECT_DOUBLE_EQ(MeasuredGainOf(t).group[static_cast<int>(PepGroup::kBrow)],
+                   DefaultPepFapTemplates().avatar.measured_group_gain[static_cast<int>(PepGroup::kBrow)]);
+}
+
 TEST(AvatarExpression, ParseGainReadsGlobalGroupsAndPepsAndNamesBadItems) {
   const ExpressionGain base;
   auto g = ParseGain("1.5,mouth=1.2,1.3=2", base);
@@ -273,6 +304,10 @@ TEST(AvatarExpression, TemplateFileRejectsBadSecondaryAndAvatarFields) {
   const Case cases[] = {
       {"\"gain\": ", "\"gain\": -", "avatar.gain"},
       {"\"mouth\": ", "\"lips\": ", "avatar.group_gain.lips"},
+      {"\"measured_group_gain\": {", "\"measured_group_gain\": {\"nose\": 1, ",
+       "avatar.measured_group_gain.nose"},
+      {"\"measured_group_gain\": {", "\"measured_group_gain\": {\"4.2\": 0, ",
+       "avatar.measured_group_gain.4.2"},
       {"\"rest\": {", "\"rest\": {\"99\": 1, ", "avatar.rest.99"},
       {"\"why\": \"see", "\"whyy\": \"see", "avatar.whyy"},
       {"\"positive\": {", "\"positive\": {\"41\": 1e9, ", "secondary.positive.41"},

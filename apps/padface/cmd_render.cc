@@ -283,7 +283,7 @@ int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& 
   cell_cam.view_height_mm = 270;
   cell_cam.look_at_mm = Eigen::Vector3d(0, -10, 40);
   const Camera camera(cell_cam);
-  auto raw_img = hr->Render(AvatarFaps(models.pep_fap, raw), camera);
+  auto raw_img = hr->Render(AvatarFapsOfMeasured(models.pep_fap, raw), camera);
   if (!raw_img) return Fail(raw_img.error().message);
   auto clean_img = hr->Render(AvatarFaps(models.pep_fap, clean), camera);
   if (!clean_img) return Fail(clean_img.error().message);
@@ -304,7 +304,7 @@ int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& 
   if (!s) return Fail(s.error().message);
   if (o.parts) {  // full-size images, e.g. for an independent classifier
     const Camera full(cam);
-    auto raw_full = hr->Render(AvatarFaps(models.pep_fap, raw), full);
+    auto raw_full = hr->Render(AvatarFapsOfMeasured(models.pep_fap, raw), full);
     if (!raw_full) return Fail(raw_full.error().message);
     auto clean_full = hr->Render(AvatarFaps(models.pep_fap, clean), full);
     if (!clean_full) return Fail(clean_full.error().message);

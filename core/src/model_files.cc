@@ -183,8 +183,9 @@ Status ParseSecondary(const Ctx& ctx, const std::string& field, const Json& j,
 
 Status ParseAvatarProfile(const Ctx& ctx, const Json& j, AvatarExpressionProfile* out) {
   const std::string field = "avatar";
-  if (!j.is_object()) return ctx.Fail(field, "expected an object with gain / group_gain / rest / why");
-  Status k = CheckKeys(ctx, field, j, {"gain", "group_gain", "rest", "why"});
+  if (!j.is_object())
+    return ctx.Fail(field, "expected an object with gain / group_gain / measured_group_gain / rest / why");
+  Status k = CheckKeys(ctx, field, j, {"gain", "group_gain", "measured_group_gain", "rest", "why"});
   if (!k) return k;
   auto in_range = [&](const std::string& path, const Json& v) -> Expected<double> {
     auto x = Number(ctx, path, v);
@@ -197,20 +198,28 @@ Status ParseAvatarProfile(const Ctx& ctx, const Json& j, AvatarExpressionProfile
     if (!x) return x.error();
     out->gain = *x;
   }
-  if (auto gg = j.find("group_gain"); gg != j.end()) {
-    if (!gg->is_object()) return ctx.Fail(field + ".group_gain", "expected an object keyed by group (brow, eye, gaze, mouth, jaw) or PEP code without side (1.3, 3.2)");
+  auto groups = [&](const std::string& key, std::array<double, kPepGroupCount>* group_gain,
+                    std::array<double, kPepCount>* pep_gain) -> Status {
+    const auto gg = j.find(key);
+    if (gg == j.end()) return Status::Ok();
+    if (!gg->is_object()) return ctx.Fail(field + "." + key, "expected an object keyed by group (brow, eye, gaze, mouth, jaw) or PEP code without side (1.3, 3.2)");
     for (auto it = gg->begin(); it != gg->end(); ++it) {
-      const std::string path = field + ".group_gain." + it.key();
+      const std::string path = field + "." + key + "." + it.key();
       int group = -1;
       std::vector<PepId> peps;
       if (!ParseGainKey(it.key(), &group, &peps))
         return ctx.Fail(path, "unknown PEP group (brow, eye, gaze, mouth, jaw, or a PEP code without side such as 1.3)");
       auto x = in_range(path, *it);
       if (!x) return x.error();
-      if (group >= 0) out->group_gain[group] = *x;
-      for (PepId id : peps) out->pep_gain[Index(id)] = *x;
+      if (group >= 0) (*group_gain)[group] = *x;
+      for (PepId id : peps) (*pep_gain)[Index(id)] = *x;
     }
-  }
+    return Status::Ok();
+  };
+  if (Status s = groups("group_gain", &out->group_gain, &out->pep_gain); !s) return s;
+  out->has_measured_gain = j.contains("measured_group_gain");
+  if (Status s = groups("measured_group_gain", &out->measured_group_gain, &out->measured_pep_gain); !s)
+    return s;
   if (auto r = j.find("rest"); r != j.end()) {
     Status s = ParseFapValues(ctx, field + ".rest", *r, &out->rest);
     if (!s) return s;
@@ -551,6 +560,18 @@ std::string ToJson(const PepFapTemplates& templates) {
       gg[code] = a.pep_gain[i];
     }
     av["group_gain"] = gg;
+    if (a.has_measured_gain) {
+      Json mg = Json::object();
+      for (int g = 0; g < kPepGroupCount; ++g)
+        mg[GroupName(static_cast<PepGroup>(g))] = a.measured_group_gain[g];
+      for (int i = 0; i < kPepCount; ++i) {
+        if (a.measured_pep_gain[i] == 1.0) continue;
+        std::string code(Info(PepAt(i)).code);
+        if (code.back() == 'L' || code.back() == 'R') code.pop_back();
+        mg[code] = a.measured_pep_gain[i];
+      }
+      av["measured_group_gain"] = mg;
+    }
     av["rest"] = FapValuesJson(a.rest);
     if (!a.note.empty()) av["why"] = a.note;
     root["avatar"] = av;

@@ -49,6 +49,15 @@ ExpressionGain GainOf(const PepFapTemplates& templates) {
   return g;
 }
 
+ExpressionGain MeasuredGainOf(const PepFapTemplates& templates) {
+  if (!templates.avatar.has_measured_gain) return GainOf(templates);
+  ExpressionGain g;
+  g.global = templates.avatar.gain;
+  g.group = templates.avatar.measured_group_gain;
+  g.pep = templates.avatar.measured_pep_gain;
+  return g;
+}
+
 Expected<ExpressionGain> ParseGain(const std::string& text, const ExpressionGain& base) {
   ExpressionGain g = base;
   const auto items = SplitTrim(text, ',');
@@ -81,9 +90,15 @@ Status ApplyGain(const std::string& text, PepFapTemplates* templates) {
   if (text.empty()) return Status::Ok();
   auto g = ParseGain(text, GainOf(*templates));
   if (!g) return g.error();
+  auto m = ParseGain(text, MeasuredGainOf(*templates));
+  if (!m) return m.error();
   templates->avatar.gain = g->global;
   templates->avatar.group_gain = g->group;
   templates->avatar.pep_gain = g->pep;
+  if (templates->avatar.has_measured_gain) {
+    templates->avatar.measured_group_gain = m->group;
+    templates->avatar.measured_pep_gain = m->pep;
+  }
   return Status::Ok();
 }
 
@@ -114,10 +129,11 @@ constexpr double kLidLiftGoneAboveClose = 200.0;
 // The fear co-activations of the '/\' brow (its gated secondaries above:
 // the lid lift, the lower lid drop, the stretched, barely open mouth) come
 // with a clear inner brow raise, not with a trace of one: they set in from
-// 1.3 = kFearOnsetFrom and are whole from kFearOnsetFull (the PEP itself,
-// before the gain). The fear PAD has 1.3 +0.48 / +0.40 (whole), the neutral
-// PAD +0.07 (none: the resting face keeps its lids and mouth), the closed
-// loop's sad track pose (-0.18, 0.03, -0.14) +0.37 / +0.28 (partly).
+// 1.3 = kFearOnsetFrom and are whole from kFearOnsetFull (the mean of
+// 1.3L and 1.3R, before the gain). The fear PAD has 1.3 +0.48 / +0.40
+// (whole), the neutral PAD +0.07 (none: the resting face keeps its lids and
+// mouth), the closed loop's sad track pose (-0.18, 0.03, -0.14) +0.37 /
+// +0.28 (mostly).
 constexpr double kFearOnsetFrom = 0.20;
 constexpr double kFearOnsetFull = 0.40;
 
@@ -163,6 +179,12 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   Faps by_eye[2];  // the secondaries the eye narrowing gates (GatingEye)
   for (const FapValue& r : templates.avatar.rest) rest[r.fap] += r.value;
   faps = rest;
+  // One onset for both sides (from the mean '/\' of the two brows), so that
+  // the PAD model's small left/right differences of 1.3 do not become one
+  // wide eye and one resting eye.
+  const double slant = 0.5 * ((std::isfinite(peps[PepId::k1_3L]) ? peps[PepId::k1_3L] : 0.0) +
+                              (std::isfinite(peps[PepId::k1_3R]) ? peps[PepId::k1_3R] : 0.0));
+  const double fear_onset = Onset(slant, kFearOnsetFrom, kFearOnsetFull);
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
@@ -173,7 +195,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     if (!secondary) continue;
     const auto& sec = pep > 0 ? t.secondary_positive : t.secondary_negative;
     const bool fear_brow = pep > 0 && (id == PepId::k1_3L || id == PepId::k1_3R);
-    const double onset = fear_brow ? Onset(pep, kFearOnsetFrom, kFearOnsetFull) : 1.0;
+    const double onset = fear_brow ? fear_onset : 1.0;
     for (const FapValue& f : sec) {
       const int eye = GatingEye(id, pep > 0, f);
       Faps& to = eye >= 0 ? by_eye[eye] : ClosesTheMouth(f) ? closing : faps;
@@ -196,6 +218,10 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
 
 Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps) {
   return AvatarFaps(templates, peps, GainOf(templates));
+}
+
+Faps AvatarFapsOfMeasured(const PepFapTemplates& templates, const Peps& peps) {
+  return AvatarFaps(templates, peps, MeasuredGainOf(templates));
 }
 
 }  // namespace padface

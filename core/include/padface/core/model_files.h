@@ -89,6 +89,17 @@ struct AvatarExpressionProfile {
   }();
   std::vector<FapValue> rest;                         // ascending FAP number
   std::string note;                                   // why these values ("why")
+  // "measured_group_gain": the group / PEP factors for PEPs measured on a
+  // face (the raw path, e.g. render --peps-of) in place of group_gain and
+  // the PEP factors (keys as group_gain's, absent keys 1; the global gain
+  // applies to both). Absent: measured PEPs are drawn as PAD-driven ones.
+  bool has_measured_gain = false;
+  std::array<double, kPepGroupCount> measured_group_gain{1.0, 1.0, 1.0, 1.0, 1.0};
+  std::array<double, kPepCount> measured_pep_gain = [] {
+    std::array<double, kPepCount> a{};
+    a.fill(1.0);
+    return a;
+  }();
 };
 
 struct PepFapTemplates {

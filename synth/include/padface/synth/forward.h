@@ -43,6 +43,12 @@ struct ExpressionGain {
 };
 // The template file's gain (identity when it has no "avatar" object).
 ExpressionGain GainOf(const PepFapTemplates& templates);
+// The gain for PEPs measured on a face (the raw path): the global gain with
+// the file's "measured_group_gain" factors; GainOf when it has none. PEPs
+// predicted from PAD by Eq. 3 are shrunk toward the mean (a least-squares
+// fit), measured ones are not, so the raw path needs less of the
+// exaggeration that makes PAD-driven faces readable (models/README.md).
+ExpressionGain MeasuredGainOf(const PepFapTemplates& templates);
 // Parses --gain: "G" (the global gain) and/or "KEY=G" items separated by
 // commas, KEY a group (brow, eye, gaze, mouth, jaw) or a PEP code without
 // side (1.3, 3.2), e.g. "1.5", "mouth=1.2,brow=1.4", "1.3,1.3=2"; applied on
@@ -51,8 +57,9 @@ ExpressionGain GainOf(const PepFapTemplates& templates);
 Expected<ExpressionGain> ParseGain(const std::string& text, const ExpressionGain& base);
 
 // --gain TEXT applied to the template file's profile (templates->avatar), so
-// that every AvatarFaps(templates, ...) afterwards uses it. Empty text: no
-// change.
+// that every AvatarFaps(templates, ...) afterwards uses it; the same items
+// are applied on top of the measured profile (MeasuredGainOf). Empty text:
+// no change.
 Status ApplyGain(const std::string& text, PepFapTemplates* templates);
 
 // The avatar's FAPs for `peps`: the resting face (templates.avatar.rest)
@@ -63,5 +70,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
                 bool secondary = true);
 // As above with the template file's own gain.
 Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps);
+// As above for PEPs measured on a face, with MeasuredGainOf(templates).
+Faps AvatarFapsOfMeasured(const PepFapTemplates& templates, const Peps& peps);
 
 }  // namespace padface
