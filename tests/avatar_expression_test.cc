@@ -66,7 +66,9 @@ const Expect kExpected[] = {
     {"1.3L", +1, 35, Move::kUp, "fear's outer brow raise (AU2)"},
     {"1.3L", +1, 6, Move::kLateral, "fear's lip stretch (AU20) pulls the corner back"},
     {"1.3L", +1, 53, Move::kLateral, "fear's lip stretch (AU20) pulls the outer corner back"},
-    {"1.3L", +1, 5, Move::kDown, "fear's lips part (AU25): the lower lip drops"},
+    {"1.3L", +1, 5, Move::kUp, "fear's stretched lips (AU20) hold the lower lip's middle flat, against the opening of 3.1"},
+    {"1.3L", +1, 3, Move::kUp, "fear's mouth is only slightly open (no AU26 jaw drop): the jaw is held up"},
+    {"1.3L", +1, 21, Move::kDown, "fear's wide-open eye (AU5) bares the sclera below the iris: the lower lid drops"},
     {"1.3L", +1, 10, Move::kDown, "fear's lips part (AU25): the lower lip's side drops"},
     {"1.3L", +1, 57, Move::kDown, "fear's lips part (AU25): the outer lower lip drops"},
     {"1.3L", +1, 12, Move::kUp, "the stretch pulls the corner straight back, against its drop"},
@@ -239,6 +241,37 @@ TEST(AvatarExpression, GainScalesThePepPartAndNotTheRestingFace) {
   EXPECT_NEAR(m[12] - rest[12], 2.0 * (a[12] - rest[12]), 1e-9);
 }
 
+// Measured PEPs (the raw path) are drawn with the file's measured profile:
+// the global gain times "measured_group_gain" in place of group_gain; a
+// --gain applies to both profiles.
+TEST(AvatarExpression, MeasuredPepsUseTheMeasuredProfileAndGainAppliesToBoth) {
+  PepFapTemplates t = DefaultPepFapTemplates();
+  ASSERT_TRUE(t.avatar.has_measured_gain) << "the shipped file has a measured profile";
+  Peps p;
+  p[PepId::k1_3L] = p[PepId::k1_3R] = 0.5;
+  p[PepId::k3_1] = 0.4;
+  const ExpressionGain m = MeasuredGainOf(t);
+  for (PepId id : {PepId::k1_3L, PepId::k3_1}) {
+    const int group = static_cast<int>(GroupOf(id));
+    EXPECT_DOUBLE_EQ(m.Of(id), t.avatar.gain * t.avatar.measured_group_gain[group] *
+                                   t.avatar.measured_pep_gain[Index(id)]);
+    EXPECT_LT(m.Of(id), GainOf(t).Of(id)) << Info(id).code;  // less exaggerated than PAD-driven
+  }
+  const Faps raw = AvatarFapsOfMeasured(t, p), via = AvatarFaps(t, p, m);
+  for (int n = 1; n <= kFapCount; ++n) EXPECT_DOUBLE_EQ(raw[n], via[n]) << "F" << n;
+  // Without the object, measured PEPs are drawn as PAD-driven ones.
+  PepFapTemplates plain = t;
+  plain.avatar.has_measured_gain = false;
+  EXPECT_DOUBLE_EQ(MeasuredGainOf(plain).Of(PepId::k3_1), GainOf(plain).Of(PepId::k3_1));
+  // --gain mouth=3 sets the mouth group of both profiles, the global of both.
+  ASSERT_TRUE(ApplyGain("1.5,mouth=3", &t).ok());
+  EXPECT_DOUBLE_EQ(MeasuredGainOf(t).group[static_cast<int>(PepGroup::kMouth)], 3.0);
+  EXPECT_DOUBLE_EQ(GainOf(t).group[static_cast<int>(PepGroup::kMouth)], 3.0);
+  EXPECT_DOUBLE_EQ(MeasuredGainOf(t).global, 1.5);
+  EXPECT_DOUBLE_EQ(MeasuredGainOf(t).group[static_cast<int>(PepGroup::kBrow)],
+                   DefaultPepFapTemplates().avatar.measured_group_gain[static_cast<int>(PepGroup::kBrow)]);
+}
+
 TEST(AvatarExpression, ParseGainReadsGlobalGroupsAndPepsAndNamesBadItems) {
   const ExpressionGain base;
   auto g = ParseGain("1.5,mouth=1.2,1.3=2", base);
@@ -271,6 +304,10 @@ TEST(AvatarExpression, TemplateFileRejectsBadSecondaryAndAvatarFields) {
   const Case cases[] = {
       {"\"gain\": ", "\"gain\": -", "avatar.gain"},
       {"\"mouth\": ", "\"lips\": ", "avatar.group_gain.lips"},
+      {"\"measured_group_gain\": {", "\"measured_group_gain\": {\"nose\": 1, ",
+       "avatar.measured_group_gain.nose"},
+      {"\"measured_group_gain\": {", "\"measured_group_gain\": {\"4.2\": 0, ",
+       "avatar.measured_group_gain.4.2"},
       {"\"rest\": {", "\"rest\": {\"99\": 1, ", "avatar.rest.99"},
       {"\"why\": \"see", "\"whyy\": \"see", "avatar.whyy"},
       {"\"positive\": {", "\"positive\": {\"41\": 1e9, ", "secondary.positive.41"},
@@ -395,6 +432,41 @@ TEST(AvatarExpression, WrinklesFollowTheirFaps) {
     EXPECT_GE(v, 0.f);
     EXPECT_LE(v, 1.f);
   }
+}
+
+}  // namespace
+}  // namespace padface
+
+namespace padface {
+namespace {
+
+// Fear's co-activations (the lid lift, the lower lid drop, the stretched,
+// barely open mouth) come with a clear inner brow raise, not with a trace of
+// one: at the neutral PAD's '/\\' (1.3 about +0.07) the eyes and mouth stay
+// as at rest; at the fear PAD's (~+0.45) the eye shows the sclera above and
+// below the iris and the mouth is wide and flat (wider than tall).
+TEST(AvatarExpression, AFaintInnerBrowRaiseBringsNoFearEyesOrMouth) {
+  const Avatar& a = TheAvatar();
+  struct Face { float upper, lower, width, height; };
+  auto face = [&](double slant) {
+    const AvatarFrame f = SlantFrame(slant, PepId::k3_1, PepId::k3_1, 0.0);
+    const AvatarFrame n = a.NeutralFrame();
+    return Face{a.FdpPosition(f, "3.1")->y() - a.FdpPosition(n, "3.1")->y(),
+                a.FdpPosition(f, "3.3")->y() - a.FdpPosition(n, "3.3")->y(),
+                a.FdpPosition(f, "8.3")->x() - a.FdpPosition(f, "8.4")->x(),
+                a.FdpPosition(f, "2.2")->y() - a.FdpPosition(f, "2.3")->y()};
+  };
+  const Face rest = face(0), faint = face(0.07), fear = face(0.45);
+  EXPECT_NEAR(faint.upper, rest.upper, 0.05f);
+  EXPECT_NEAR(faint.lower, rest.lower, 0.05f);
+  EXPECT_NEAR(faint.width, rest.width, 0.1f);
+  EXPECT_GT(fear.upper, rest.upper + 1.5f);   // the upper lid lifted
+  EXPECT_LT(fear.lower, rest.lower - 0.5f);   // the lower lid dropped
+  EXPECT_GT(fear.width, rest.width + 4.0f);   // the lips stretched
+  std::printf("[ measured ] '/\\' 0 / 0.07 / 0.45: upper lid %.2f / %.2f / %.2f, lower lid %.2f / %.2f / %.2f, "
+              "mouth width %.1f / %.1f / %.1f, inner lip gap %.2f / %.2f / %.2f mm\n",
+              rest.upper, faint.upper, fear.upper, rest.lower, faint.lower, fear.lower, rest.width, faint.width,
+              fear.width, rest.height, faint.height, fear.height);
 }
 
 }  // namespace

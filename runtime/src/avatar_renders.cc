@@ -270,7 +270,7 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& o, const PadPepModel& pad_pep
   if (!hr) return hr.error();
   const CameraOptions cell_cam = SheetCellCamera(cam, compact);
   const Camera camera(cell_cam);
-  auto raw_img = hr->Render(AvatarFaps(templates, out.raw), camera);
+  auto raw_img = hr->Render(AvatarFapsOfMeasured(templates, out.raw), camera);
   if (!raw_img) return raw_img.error();
   auto clean_img = hr->Render(AvatarFaps(templates, clean), camera);
   if (!clean_img) return clean_img.error();
@@ -293,7 +293,7 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& o, const PadPepModel& pad_pep
   out.sheet = std::move(*sheet);
   if (o.parts) {  // full-size images, e.g. for an independent classifier
     const Camera full(cam);
-    auto raw_full = hr->Render(AvatarFaps(templates, raw), full);
+    auto raw_full = hr->Render(AvatarFapsOfMeasured(templates, raw), full);
     if (!raw_full) return raw_full.error();
     auto clean_full = hr->Render(AvatarFaps(templates, clean), full);
     if (!clean_full) return clean_full.error();

@@ -44,6 +44,15 @@ ExpressionGain GainOf(const PepFapTemplates& templates) {
   return g;
 }
 
+ExpressionGain MeasuredGainOf(const PepFapTemplates& templates) {
+  if (!templates.avatar.has_measured_gain) return GainOf(templates);
+  ExpressionGain g;
+  g.global = templates.avatar.gain;
+  g.group = templates.avatar.measured_group_gain;
+  g.pep = templates.avatar.measured_pep_gain;
+  return g;
+}
+
 Expected<ExpressionGain> ParseGain(const std::string& text, const ExpressionGain& base) {
   ExpressionGain g = base;
   const auto items = SplitTrim(text, ',');
@@ -76,9 +85,15 @@ Status ApplyGain(const std::string& text, PepFapTemplates* templates) {
   if (text.empty()) return Status::Ok();
   auto g = ParseGain(text, GainOf(*templates));
   if (!g) return g.error();
+  auto m = ParseGain(text, MeasuredGainOf(*templates));
+  if (!m) return m.error();
   templates->avatar.gain = g->global;
   templates->avatar.group_gain = g->group;
   templates->avatar.pep_gain = g->pep;
+  if (templates->avatar.has_measured_gain) {
+    templates->avatar.measured_group_gain = m->group;
+    templates->avatar.measured_pep_gain = m->pep;
+  }
   return Status::Ok();
 }
 
@@ -106,12 +121,25 @@ constexpr double kPressGoneAboveJaw = 550.0;
 // stretched mouth.
 constexpr double kLidLiftFullBelowClose = 90.0;
 constexpr double kLidLiftGoneAboveClose = 200.0;
+// The fear co-activations of the '/\' brow (its gated secondaries above:
+// the lid lift, the lower lid drop, the stretched, barely open mouth) come
+// with a clear inner brow raise, not with a trace of one: they set in from
+// 1.3 = kFearOnsetFrom and are whole from kFearOnsetFull (the mean of
+// 1.3L and 1.3R, before the gain). The fear PAD has 1.3 +0.48 / +0.40
+// (whole), the neutral PAD +0.07 (none: the resting face keeps its lids and
+// mouth), the closed loop's sad track pose (-0.18, 0.03, -0.14) +0.37 /
+// +0.28 (mostly).
+constexpr double kFearOnsetFrom = 0.20;
+constexpr double kFearOnsetFull = 0.40;
 
 // 1 up to `full_below`, falling smoothly (smoothstep) to 0 at `gone_above`.
 double Yield(double v, double full_below, double gone_above) {
   const double t = std::clamp((v - full_below) / (gone_above - full_below), 0.0, 1.0);
   return 1.0 - t * t * (3.0 - 2.0 * t);
 }
+
+// 0 up to `from`, rising smoothly (smoothstep) to 1 at `full`.
+double Onset(double v, double from, double full) { return 1.0 - Yield(v, from, full); }
 
 // A secondary FAP value that closes or narrows the mouth: the upper lip
 // down (F4, F8, F9, F51, F55, F56 > 0), the lower lip up (F5, F10, F11, F52,
@@ -146,6 +174,12 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   Faps by_eye[2];  // the secondaries the eye narrowing gates (GatingEye)
   for (const FapValue& r : templates.avatar.rest) rest[r.fap] += r.value;
   faps = rest;
+  // One onset for both sides (from the mean '/\' of the two brows), so that
+  // the PAD model's small left/right differences of 1.3 do not become one
+  // wide eye and one resting eye.
+  const double slant = 0.5 * ((std::isfinite(peps[PepId::k1_3L]) ? peps[PepId::k1_3L] : 0.0) +
+                              (std::isfinite(peps[PepId::k1_3R]) ? peps[PepId::k1_3R] : 0.0));
+  const double fear_onset = Onset(slant, kFearOnsetFrom, kFearOnsetFull);
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
@@ -155,10 +189,12 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     AddPep(t, g * pep, &faps);
     if (!secondary) continue;
     const auto& sec = pep > 0 ? t.secondary_positive : t.secondary_negative;
+    const bool fear_brow = pep > 0 && (id == PepId::k1_3L || id == PepId::k1_3R);
+    const double onset = fear_brow ? fear_onset : 1.0;
     for (const FapValue& f : sec) {
       const int eye = GatingEye(id, pep > 0, f);
       Faps& to = eye >= 0 ? by_eye[eye] : ClosesTheMouth(f) ? closing : faps;
-      to[f.fap] += g * std::abs(pep) * f.value;
+      to[f.fap] += g * std::abs(pep) * f.value * (eye >= 0 ? onset : 1.0);
     }
   }
   // The lip press / narrowing and the jaw drop are antagonists: the closing
@@ -177,6 +213,10 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
 
 Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps) {
   return AvatarFaps(templates, peps, GainOf(templates));
+}
+
+Faps AvatarFapsOfMeasured(const PepFapTemplates& templates, const Peps& peps) {
+  return AvatarFaps(templates, peps, MeasuredGainOf(templates));
 }
 
 }  // namespace padface
