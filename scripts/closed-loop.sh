@@ -7,10 +7,10 @@
 # drawn ones, and whether each is within 0.15.
 #   scripts/closed-loop.sh [OUT]     (default out/closed_loop; needs build/)
 # Exit 0 when every segment is within 0.15 in P, A and D, 1 otherwise.
-# The PAD is estimated per frame (--no-temporal: the track holds each pose
-# for a second or less, and the temporal prior's lag is not what the loop
-# checks); PADFACE_LOOP_FLAGS replaces the analyze flags (e.g. "" for the
-# default temporal prior). The neutral is rendered at the recording's frame
+# The PAD is estimated as `analyze` does by default (the category filter,
+# since round 4 of issue 13); PADFACE_LOOP_FLAGS replaces the analyze flags
+# (e.g. "--no-temporal" for the per-frame category prior, "--prior neutral
+# --no-temporal" for the weak prior per frame, the earlier rounds' setting). The neutral is rendered at the recording's frame
 # size (LOOP_SIZE, default 480x360 as in the recording's recipe, README
 # "Closed loop"): at another size dlib places the landmarks of the same face
 # a little differently and the whole track reads shifted (at 640x480 the
@@ -19,7 +19,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-out/closed_loop}"
 PADFACE="${PADFACE:-build/apps/padface/padface}"
-read -r -a FLAGS <<< "${PADFACE_LOOP_FLAGS-"--no-temporal"}"
+read -r -a FLAGS <<< "${PADFACE_LOOP_FLAGS-}"
 mkdir -p "$OUT"
 "$PADFACE" render --size "${LOOP_SIZE:-480x360}" -o "$OUT/avatar_neutral.png" >/dev/null
 "$PADFACE" analyze recordings/avatar_pad_track.mp4 --neutral "$OUT/avatar_neutral.png" --force \

@@ -505,7 +505,7 @@ PYBIND11_MODULE(_padface, m) {
   py::class_<Analyzer>(m, "Analyzer", R"doc(
 A face-to-PAD pipeline for frames you supply (a webcam loop, a decoded video).
 
-Analyzer(neutral=None, prior="neutral", temporal=True, stranger_model=None,
+Analyzer(neutral=None, prior="categories", temporal=True, stranger_model=None,
          neutral_noise_sd=..., drift=..., category_hold=..., category_tau=...,
          pad_pep=None, pep_fap=None)
 
