@@ -121,7 +121,11 @@ runtime::BatchResult AnalyzeOne(const AnalyzeOptions& o, const std::string& inpu
       return s;
     }
   }
-  auto opened = runtime::OpenAnalysisInput(input, o.pipeline, o.two_pass, templates, model);
+  // Decoding ahead pays only with a core to spare (see OpenAnalysisInput).
+  const bool spare_core = runtime::BatchJobs(o.jobs, o.inputs.size()) <
+                          static_cast<int>(std::thread::hardware_concurrency());
+  auto opened =
+      runtime::OpenAnalysisInput(input, o.pipeline, o.two_pass, templates, model, spare_core);
   if (!opened) {
     s.error = WithFlagNames(opened.error().message);
     return s;

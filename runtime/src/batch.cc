@@ -128,6 +128,14 @@ bool AlreadyDone(const BatchOptions& o, const std::string& input) {
   return now && done->find(*now) != std::string::npos;
 }
 
+
+int BatchJobs(int requested, size_t inputs) {
+  // More threads than inputs would only idle.
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  return std::max(1, std::min<int>(static_cast<int>(std::min<size_t>(inputs, 1u << 20)),
+                                   requested > 0 ? requested : cores));
+}
+
 Expected<std::vector<BatchResult>> RunBatch(const std::vector<std::string>& inputs,
                                             const BatchOptions& o, const BatchWork& work) {
   std::error_code ec;
@@ -136,10 +144,7 @@ Expected<std::vector<BatchResult>> RunBatch(const std::vector<std::string>& inpu
   // Two runs into one folder would interleave their rows: the second refuses.
   auto folder_lock = OutputLock::Acquire(o.output_dir, false);
   if (!folder_lock) return folder_lock.error();
-  // More threads than inputs would only idle.
-  const int jobs = std::max(
-      1, std::min<int>(static_cast<int>(inputs.size()),
-                       o.jobs > 0 ? o.jobs : static_cast<int>(std::thread::hardware_concurrency())));
+  const int jobs = BatchJobs(o.jobs, inputs.size());
   std::vector<BatchResult> results(inputs.size());
   std::atomic<size_t> next{0};
   size_t finished = 0;  // guarded by `mutex`

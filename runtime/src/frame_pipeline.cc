@@ -94,7 +94,7 @@ Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const Pipe
 
 Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
                                 bool two_pass, const PepFapTemplates& templates,
-                                const PadPepModel& model) {
+                                const PadPepModel& model, bool decode_ahead) {
   auto source = OpenFrameSource(path);
   if (!source) return source.error();
   const SourceInfo info = (*source)->info();
@@ -107,16 +107,17 @@ Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const Pipelin
   if (po.neutral_images.empty() && two_pass && (!IsStills(info) || po.sequence)) {
     auto first = OpenFrameSource(path);
     if (!first) return first.error();
-    auto ahead = DecodeAhead(std::move(*first));
-    auto neutral = ClipNeutral(*ahead, po, templates);
+    std::unique_ptr<FrameSource> pass1 = std::move(*first);
+    if (decode_ahead) pass1 = DecodeAhead(std::move(pass1));
+    auto neutral = ClipNeutral(*pass1, po, templates);
     if (!neutral) return neutral.error();
     po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
   }
   auto pipeline = FramePipeline::Create(po, templates, model, IsStills(info));
   if (!pipeline) return pipeline.error();
-  // The next frames decode on their own thread while this one is analysed
-  // (the same frames in the same order: results do not change).
-  return AnalysisInput{DecodeAhead(std::move(*source)), info, std::move(*pipeline)};
+  std::unique_ptr<FrameSource> frames = std::move(*source);
+  if (decode_ahead) frames = DecodeAhead(std::move(frames));
+  return AnalysisInput{std::move(frames), info, std::move(*pipeline)};
 }
 
 std::string PadCsvHeader() {

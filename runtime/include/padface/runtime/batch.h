@@ -48,6 +48,10 @@ struct BatchOptions {
   std::function<void(const BatchResult& result, size_t finished, size_t total)> on_done;
 };
 
+// The threads RunBatch uses for `inputs` inputs: `requested` (0: the cores),
+// never more than the inputs, at least 1.
+int BatchJobs(int requested, size_t inputs);
+
 // One input's work (the pipeline through its sinks): frames, tracked, mean,
 // error, interrupted of the result; the runner fills in the rest.
 using BatchWork = std::function<BatchResult(const std::string& input)>;

@@ -102,8 +102,12 @@ Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const Pipe
 // One input as `analyze` runs it: the source opened and its pipeline (a
 // still or image folder each image alone unless options.sequence). With
 // two_pass and no neutral given, a clip's neutral is found first by a pass
-// of ClipNeutral over a second opening of the source. Errors about an option
-// start with its field name, as FramePipeline::Create's.
+// of ClipNeutral over a second opening of the source. With decode_ahead the
+// next frames decode on their own thread (DecodeAhead; the same frames, so
+// the same results): worth it when a core is spare, e.g. one job on two
+// cores (six CREMA-D clips -j 1: about 14% less wall time), a loss when
+// every core already runs a job (the same clips -j 2: slower). Errors about
+// an option start with its field name, as FramePipeline::Create's.
 struct AnalysisInput {
   std::unique_ptr<FrameSource> source;
   SourceInfo info;
@@ -111,7 +115,7 @@ struct AnalysisInput {
 };
 Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
                                 bool two_pass, const PepFapTemplates& templates,
-                                const PadPepModel& model);
+                                const PadPepModel& model, bool decode_ahead = false);
 
 // The per-frame CSV (header ends with a newline; a row too).
 std::string PadCsvHeader();
