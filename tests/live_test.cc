@@ -174,6 +174,39 @@ TEST(LiveSession, ModeNamesRoundTrip) {
   EXPECT_FALSE(ParseLiveMode("mirror").has_value());
 }
 
+// The FAPs: clean is the PAD's PEPs with the template file's gain (as
+// before), raw the measured PEPs with the measured profile (as `render
+// --peps-of`), blend the mix of the two FAP sets.
+TEST(LiveSession, RawModeDrawsMeasuredPepsWithTheMeasuredProfile) {
+  const PadPepModel model = DefaultPadPepModel();
+  const PepFapTemplates& templates = DefaultPepFapTemplates();
+  const Pad happy{0.55, 0.24, 0.28};
+  Peps measured;
+  measured[PepId::k1_1L] = 0.8;
+  measured[PepId::k3_1] = 0.5;
+  LiveSessionOptions o;
+  o.mode = LiveMode::kClean;
+  const LiveSession clean_session(o);
+  const Faps clean = clean_session.AvatarFapsFor(templates, model, happy, measured);
+  const Faps want_clean = AvatarFaps(templates, clean_session.AvatarPeps(model, happy, measured));
+  o.mode = LiveMode::kRaw;
+  const Faps raw = LiveSession(o).AvatarFapsFor(templates, model, happy, measured);
+  const Faps want_raw = AvatarFapsOfMeasured(templates, measured);
+  const Faps pad_profile = AvatarFaps(templates, measured);
+  o.mode = LiveMode::kBlend;
+  o.blend_weight = 0.25;
+  const Faps blend = LiveSession(o).AvatarFapsFor(templates, model, happy, measured);
+  int differs = 0;
+  for (int n = 1; n <= kFapCount; ++n) {
+    EXPECT_EQ(clean[n], want_clean[n]) << "FAP " << n;
+    EXPECT_EQ(raw[n], want_raw[n]) << "FAP " << n;
+    EXPECT_NEAR(blend[n], 0.75 * clean[n] + 0.25 * raw[n], 1e-12) << "FAP " << n;
+    if (std::abs(raw[n] - pad_profile[n]) > 1e-9) ++differs;
+  }
+  EXPECT_GT(differs, 0) << "the measured profile should differ from the PAD profile";
+  EXPECT_GT(raw.NonZeroCount(), 0);
+}
+
 TEST(LiveSession, ModesChooseTheAvatarsExpression) {
   const PadPepModel model = DefaultPadPepModel();
   const Pad happy{0.55, 0.24, 0.28};

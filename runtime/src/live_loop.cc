@@ -170,9 +170,10 @@ class SideBySideVideoSink : public LiveSink {
     const Frame& f = lf->frame;
     const FrameAnalysis& a = lf->result.analysis;
     const PuppetState& puppet = *state.puppet;
-    const Peps peps = puppet.AvatarPeps(model_, lf->result.estimate.pad, MeasuredPeps(a));
+    const Faps faps =
+        puppet.AvatarFapsFor(templates_, model_, lf->result.estimate.pad, MeasuredPeps(a));
     const Camera camera(AvatarCamera(kSideBySidePx, kSideBySidePx, PoseOf(puppet, a)));
-    auto img = renderer_.Render(AvatarFaps(templates_, peps), camera);
+    auto img = renderer_.Render(faps, camera);
     if (!img) return img.error();
     const PadEstimate& e = lf->result.estimate;
     cv::Mat frame =
@@ -299,8 +300,8 @@ class WindowSink : public LiveSink {
     if (r) {
       last_ = *r;
       const FrameAnalysis& a = last_->result.analysis;
-      const Faps faps = AvatarFaps(
-          templates_, session.AvatarPeps(model_, last_->result.estimate.pad, MeasuredPeps(a)));
+      const Faps faps =
+          session.AvatarFapsFor(templates_, model_, last_->result.estimate.pad, MeasuredPeps(a));
       const AvatarPose pose = PoseOf(session, a);
       const int k = lod_.level();
       const cv::Size size = detail_[k].size;

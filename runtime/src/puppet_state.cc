@@ -82,6 +82,22 @@ Peps PuppetState::AvatarPeps(const PadPepModel& model, const Pad& estimated,
   return mirror_ ? MirrorPeps(out) : out;
 }
 
+Faps PuppetState::AvatarFapsFor(const PepFapTemplates& templates, const PadPepModel& model,
+                                const Pad& estimated, const std::optional<Peps>& measured) const {
+  const double w = mode_ == LiveMode::kClean ? 0.0 : mode_ == LiveMode::kRaw ? 1.0 : blend_weight_;
+  const auto prepared = [this](Peps p) {
+    for (int i = 0; i < kPepCount; ++i) p[PepAt(i)] = std::clamp(p[PepAt(i)], -1.0, 1.0);
+    return mirror_ ? MirrorPeps(p) : p;
+  };
+  const Faps clean = AvatarFaps(templates, prepared(PadToPeps(model, estimated)));
+  if (w <= 0.0) return clean;
+  const Faps raw = AvatarFapsOfMeasured(templates, prepared(measured ? *measured : Peps()));
+  if (w >= 1.0) return raw;
+  Faps out;
+  for (int n = 1; n <= kFapCount; ++n) out[n] = (1.0 - w) * clean[n] + w * raw[n];
+  return out;
+}
+
 AvatarPose PuppetState::PoseFor(double yaw_rad, double pitch_rad, double roll_rad) const {
   constexpr double kDeg = 180.0 / M_PI;
   const double s = mirror_ ? -1.0 : 1.0;

@@ -14,6 +14,7 @@
 #include <optional>
 #include <string_view>
 
+#include "padface/core/faps.h"
 #include "padface/core/model_files.h"
 #include "padface/core/pad.h"
 #include "padface/core/peps.h"
@@ -79,6 +80,14 @@ class PuppetState {
   // measured PEPs, nullopt without a face (raw then shows neutral).
   Peps AvatarPeps(const PadPepModel& model, const Pad& estimated,
                   const std::optional<Peps>& measured) const;
+  // The avatar's FAPs for this frame: clean draws the PEPs of the estimated
+  // PAD with the template file's gain (AvatarFaps), raw the measured PEPs
+  // with the measured profile (AvatarFapsOfMeasured, as `render --peps-of`
+  // does), blend mixes the two FAP sets by the blend weight; PEPs clamped
+  // to [-1, 1] and mirrored as AvatarPeps does. Clean mode's FAPs are
+  // AvatarFaps(templates, AvatarPeps(...)) exactly.
+  Faps AvatarFapsFor(const PepFapTemplates& templates, const PadPepModel& model,
+                     const Pad& estimated, const std::optional<Peps>& measured) const;
   // The avatar's pose for the user's head pose (radians, MPEG-4 signs).
   AvatarPose PoseFor(double yaw_rad, double pitch_rad, double roll_rad) const;
 
