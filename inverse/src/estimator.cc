@@ -7,7 +7,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -336,81 +338,96 @@ PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& pr
   return Solve(obs, prior, warm_start, model_.pad_misfit_sd);
 }
 
-PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior,
-                                const Pad* warm_start, const std::array<double, 3>& misfit) const {
-  const EstimatorOptions& o = options_;
-  const std::vector<UsedPep> used = UsedPeps(obs, o);
-  const Eigen::Matrix3d sqrt_info = SqrtInformation(prior.covariance);
+namespace {
 
-  // --- Screening grid: E(x) at n^3 points. f_i is separable in P, A, D, so
-  // each PEP's value at a grid point is a sum of three per-axis terms.
-  const int n = o.grid_points_per_axis;
-  std::vector<double> axis(n);
+// The screening grid: E(x) at n^3 points of the box, index (ip * n + ia) * n + id.
+struct ScreeningGrid {
+  int n = 0;
+  std::vector<double> axis;  // the n grid values of each axis, -1 ... 1
+  std::vector<double> cost;  // E at each point
+
+  Pad At(int idx) const { return Pad{axis[idx / (n * n)], axis[(idx / n) % n], axis[idx % n]}; }
+};
+
+// E(x) on the grid. f_i is separable in P, A, D, so each PEP's value at a
+// grid point is a sum of three per-axis terms.
+ScreeningGrid ScreenGrid(const PadPepModel& model, const std::vector<UsedPep>& used,
+                         const EstimatorOptions& o, const PadPrior& prior,
+                         const Eigen::Matrix3d& sqrt_info) {
+  ScreeningGrid grid;
+  const int n = grid.n = o.grid_points_per_axis;
+  std::vector<double>& axis = grid.axis;
+  axis.resize(n);
   for (int j = 0; j < n; ++j) axis[j] = -1.0 + 2.0 * j / (n - 1);
   const int n3 = n * n * n;
-  std::vector<double> grid_cost(n3, 0.0);
-  {
-    // Cauchy terms of full-confidence PEPs: sum_i log(1 + t_i) is taken as the
-    // log of a running product, one log per point for every 8 PEPs instead of
-    // one per PEP and point (8 factors stay below 1e130 for residual_sd >=
-    // 1e-8, far from overflow).
-    const bool cauchy = o.loss == RobustLoss::kCauchy;
-    const double k2 = o.loss_scale * o.loss_scale;
-    std::vector<double> product(n3, 1.0);
-    std::vector<double> term(3 * n);
-    std::vector<double> f_pa(n * n);
-    int in_product = 0;
-    auto flush = [&] {
-      for (int idx = 0; idx < n3; ++idx) {
-        grid_cost[idx] += 0.5 * k2 * std::log(product[idx]);
-        product[idx] = 1.0;
-      }
-      in_product = 0;
-    };
-    for (const UsedPep& u : used) {
-      const PadPepCoefficients& c = model_.by_pep[u.index];
-      for (int k = 0; k < 3; ++k) {
-        for (int j = 0; j < n; ++j) term[k * n + j] = Eq3Term(c.a[k], c.b[k], axis[j]);
-      }
-      for (int ip = 0; ip < n; ++ip) {
-        for (int ia = 0; ia < n; ++ia) f_pa[ip * n + ia] = c.d + term[ip] + term[n + ia] - u.y;
-      }
-      const double inv_sd = 1.0 / c.residual_sd;
-      const double* td = &term[2 * n];
-      const double lo = -1.0 - u.y, hi = 1.0 - u.y;  // the clamp, shifted by y
-      if (cauchy && u.confidence == 1.0) {
-        const double s = inv_sd * inv_sd / k2;
-        for (int pa = 0; pa < n * n; ++pa) {
-          double* prod = &product[pa * n];
-          for (int id = 0; id < n; ++id) {
-            const double diff = std::min(std::max(f_pa[pa] + td[id], lo), hi);
-            prod[id] *= 1.0 + diff * diff * s;
-          }
-        }
-        if (++in_product == 8) flush();
-      } else {
-        const double half_c = 0.5 * u.confidence;
-        for (int pa = 0; pa < n * n; ++pa) {
-          for (int id = 0; id < n; ++id) {
-            const double diff = std::min(std::max(f_pa[pa] + td[id], lo), hi);
-            const double z = diff * inv_sd;
-            grid_cost[pa * n + id] += half_c * Rho(o, z * z);
-          }
-        }
-      }
+  std::vector<double>& grid_cost = grid.cost;
+  grid_cost.assign(n3, 0.0);
+  // Cauchy terms of full-confidence PEPs: sum_i log(1 + t_i) is taken as the
+  // log of a running product, one log per point for every 8 PEPs instead of
+  // one per PEP and point (8 factors stay below 1e130 for residual_sd >=
+  // 1e-8, far from overflow).
+  const bool cauchy = o.loss == RobustLoss::kCauchy;
+  const double k2 = o.loss_scale * o.loss_scale;
+  std::vector<double> product(n3, 1.0);
+  std::vector<double> term(3 * n);
+  std::vector<double> f_pa(n * n);
+  int in_product = 0;
+  auto flush = [&] {
+    for (int idx = 0; idx < n3; ++idx) {
+      grid_cost[idx] += 0.5 * k2 * std::log(product[idx]);
+      product[idx] = 1.0;
     }
-    if (in_product > 0) flush();
-    int idx = 0;
+    in_product = 0;
+  };
+  for (const UsedPep& u : used) {
+    const PadPepCoefficients& c = model.by_pep[u.index];
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < n; ++j) term[k * n + j] = Eq3Term(c.a[k], c.b[k], axis[j]);
+    }
     for (int ip = 0; ip < n; ++ip) {
-      for (int ia = 0; ia < n; ++ia) {
-        for (int id = 0; id < n; ++id, ++idx) {
-          const double x[3] = {axis[ip], axis[ia], axis[id]};
-          grid_cost[idx] += PriorCost(prior, sqrt_info, x);
+      for (int ia = 0; ia < n; ++ia) f_pa[ip * n + ia] = c.d + term[ip] + term[n + ia] - u.y;
+    }
+    const double inv_sd = 1.0 / c.residual_sd;
+    const double* td = &term[2 * n];
+    const double lo = -1.0 - u.y, hi = 1.0 - u.y;  // the clamp, shifted by y
+    if (cauchy && u.confidence == 1.0) {
+      const double s = inv_sd * inv_sd / k2;
+      for (int pa = 0; pa < n * n; ++pa) {
+        double* prod = &product[pa * n];
+        for (int id = 0; id < n; ++id) {
+          const double diff = std::min(std::max(f_pa[pa] + td[id], lo), hi);
+          prod[id] *= 1.0 + diff * diff * s;
+        }
+      }
+      if (++in_product == 8) flush();
+    } else {
+      const double half_c = 0.5 * u.confidence;
+      for (int pa = 0; pa < n * n; ++pa) {
+        for (int id = 0; id < n; ++id) {
+          const double diff = std::min(std::max(f_pa[pa] + td[id], lo), hi);
+          const double z = diff * inv_sd;
+          grid_cost[pa * n + id] += half_c * Rho(o, z * z);
         }
       }
     }
   }
-  // Local minima of the grid (no lower 6-neighbour), lowest first.
+  if (in_product > 0) flush();
+  int idx = 0;
+  for (int ip = 0; ip < n; ++ip) {
+    for (int ia = 0; ia < n; ++ia) {
+      for (int id = 0; id < n; ++id, ++idx) {
+        const double x[3] = {axis[ip], axis[ia], axis[id]};
+        grid_cost[idx] += PriorCost(prior, sqrt_info, x);
+      }
+    }
+  }
+  return grid;
+}
+
+// Local minima of the grid (no lower 6-neighbour), lowest first.
+std::vector<int> GridMinima(const ScreeningGrid& grid) {
+  const int n = grid.n;
+  const std::vector<double>& grid_cost = grid.cost;
   std::vector<int> grid_minima;
   for (int ip = 0; ip < n; ++ip) {
     for (int ia = 0; ia < n; ++ia) {
@@ -436,14 +453,17 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
   }
   std::sort(grid_minima.begin(), grid_minima.end(),
             [&](int l, int r) { return grid_cost[l] < grid_cost[r]; });
-  auto grid_pad = [&](int idx) {
-    return Pad{axis[idx / (n * n)], axis[(idx / n) % n], axis[idx % n]};
-  };
+  return grid_minima;
+}
 
-  // --- Starts, in order of preference, merged when close.
+// The starts, in order of preference (warm, closed form, grid minima lowest
+// first, the prior's mean), clamped to the box and merged when close. The
+// warm and closed-form starts are never merged away (they can be exact where
+// the coarse grid is not).
+std::vector<Pad> DescentStarts(const PadPepModel& model, const std::vector<UsedPep>& used,
+                               const EstimatorOptions& o, const PadPrior& prior,
+                               const Pad* warm_start, const ScreeningGrid& grid) {
   std::vector<Pad> starts;
-  // The warm and closed-form starts are never merged away (they can be
-  // exact where the coarse grid is not).
   auto add_start = [&](const Pad& s, bool mergeable) {
     Pad c{std::clamp(s.p, -1.0, 1.0), std::clamp(s.a, -1.0, 1.0), std::clamp(s.d, -1.0, 1.0)};
     if (!c.IsFinite()) return;
@@ -453,14 +473,66 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
     starts.push_back(c);
   };
   if (warm_start != nullptr) add_start(*warm_start, false);
-  if (!used.empty()) add_start(LiftedLinearStart(model_, used, prior, o.neutral_sd), false);
-  for (int m : grid_minima) add_start(grid_pad(m), true);
+  if (!used.empty()) add_start(LiftedLinearStart(model, used, prior, o.neutral_sd), false);
+  for (int m : GridMinima(grid)) add_start(grid.At(m), true);
   add_start(prior.mean, true);
+  return starts;
+}
 
-  // --- Local descents (TinySolver, with an active set for the box) from the starts.
+// The lowest minimum the descents found (cost infinite: none usable).
+struct DescentResult {
+  Eigen::Vector3d x;
+  double cost = std::numeric_limits<double>::infinity();
+};
+
+// Screening descents (projected Newton on FrameObjective: exact derivatives,
+// no logarithm but one per line-search point) from the starts, up to
+// max_local_solves of them; they find the basins and rank them.
+DescentResult ScreeningDescents(const PadPepModel& model, const std::vector<UsedPep>& used,
+                                const EstimatorOptions& o, const PadPrior& prior,
+                                const Eigen::Matrix3d& sqrt_info, const std::vector<Pad>& starts,
+                                EstimateSolverSummary* solver) {
+  DescentResult best;
+  best.x = Eigen::Vector3d(prior.mean.p, prior.mean.a, prior.mean.d);
+  std::vector<Pad> minima;  // where the descents so far ended
+  std::vector<double> minima_cost;  // E there
+  FrameObjective objective(static_cast<int>(o.loss), o.loss_scale, prior.mean,
+                           sqrt_info.transpose() * sqrt_info);
+  for (const UsedPep& u : used) objective.AddPep(model.by_pep[u.index], u.y, u.confidence);
+  for (size_t s = 0; s < starts.size() && solver->local_solves < o.max_local_solves; ++s) {
+    // A start next to a minimum already found lies in its basin: skip it.
+    bool known = false;
+    for (const Pad& m : minima) known = known || Distance(m, starts[s]) <= o.start_merge_distance;
+    if (known) continue;
+    ++solver->local_solves;
+    bool joined = false;
+    double cost = 0.0;
+    const Eigen::Vector3d v = ScreeningDescent(
+        objective, Eigen::Vector3d(starts[s].p, starts[s].a, starts[s].d), minima, minima_cost,
+        o.start_merge_distance, o.max_iterations, kScreeningTolerance, &solver->iterations,
+        &joined, &cost);
+    if (joined || !v.allFinite() || !std::isfinite(cost)) continue;
+    minima.push_back(Pad{v(0), v(1), v(2)});
+    minima_cost.push_back(cost);
+    if (cost < best.cost) {
+      best.cost = cost;
+      best.x = v;
+    }
+  }
+  return best;
+}
+
+// The polish of the screening's winner `best` (finite cost): TinySolver with
+// an active set for the box. best.cost becomes E as TinySolver's residuals
+// give it; best is replaced when the polish lowers it. Sets converged and
+// message of `solver`.
+void PolishDescent(const PadPepModel& model, const std::vector<UsedPep>& used,
+                   const EstimatorOptions& o, const PadPrior& prior,
+                   const Eigen::Matrix3d& sqrt_info, DescentResult* best,
+                   EstimateSolverSummary* solver) {
   FrameResiduals frame(static_cast<int>(o.loss), o.loss_scale, prior.mean, sqrt_info);
   for (const UsedPep& u : used) {
-    frame.SetPep(u.index, model_.by_pep[u.index], u.y, u.confidence);
+    frame.SetPep(u.index, model.by_pep[u.index], u.y, u.confidence);
   }
   using AutoDiffFrame =
       ceres::TinySolverAutoDiffFunction<FrameResiduals, FrameResiduals::kResiduals, 3>;
@@ -471,13 +543,6 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
   tiny.options.parameter_tolerance = 1e-8;
   tiny.options.function_tolerance = 1e-10;
   tiny.options.cost_threshold = 0.0;
-
-  PadEstimate est;
-  est.solver.starts_considered = static_cast<int>(starts.size());
-  double best_cost = std::numeric_limits<double>::infinity();
-  Eigen::Vector3d best = Eigen::Vector3d(prior.mean.p, prior.mean.a, prior.mean.d);
-  std::vector<Pad> minima;  // where the descents so far ended
-  std::vector<double> minima_cost;  // E there
   // One descent from v with the active set for the box: descend; hold a
   // coordinate that left the box at its bound and descend in the others;
   // release a held one whose gradient points into the box (a negative KKT
@@ -488,7 +553,7 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
     bool stopped_on_tolerance = false;
     for (int round = 0; round < 8; ++round) {
       const auto& summary = tiny.Solve(frame_fn, v);
-      est.solver.iterations += summary.iterations;
+      solver->iterations += summary.iterations;
       stopped_on_tolerance = summary.status != decltype(tiny)::HIT_MAX_ITERATIONS;
       if (!v->allFinite()) break;
       bool changed = false;
@@ -526,74 +591,22 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
     frame(v.data(), r);
     return 0.5 * Eigen::Map<Eigen::Matrix<double, FrameResiduals::kResiduals, 1>>(r).squaredNorm();
   };
-  // Screening descents (projected Newton on FrameObjective: exact
-  // derivatives, no logarithm but one per line-search point) find the
-  // basins and rank them; the winner is then polished by TinySolver.
-  FrameObjective objective(static_cast<int>(o.loss), o.loss_scale, prior.mean,
-                           sqrt_info.transpose() * sqrt_info);
-  for (const UsedPep& u : used) objective.AddPep(model_.by_pep[u.index], u.y, u.confidence);
-  for (size_t s = 0; s < starts.size() && est.solver.local_solves < o.max_local_solves; ++s) {
-    // A start next to a minimum already found lies in its basin: skip it.
-    bool known = false;
-    for (const Pad& m : minima) known = known || Distance(m, starts[s]) <= o.start_merge_distance;
-    if (known) continue;
-    ++est.solver.local_solves;
-    bool joined = false;
-    double cost = 0.0;
-    const Eigen::Vector3d v = ScreeningDescent(
-        objective, Eigen::Vector3d(starts[s].p, starts[s].a, starts[s].d), minima, minima_cost,
-        o.start_merge_distance, o.max_iterations, kScreeningTolerance, &est.solver.iterations,
-        &joined, &cost);
-    if (joined || !v.allFinite() || !std::isfinite(cost)) continue;
-    minima.push_back(Pad{v(0), v(1), v(2)});
-    minima_cost.push_back(cost);
-    if (cost < best_cost) {
-      best_cost = cost;
-      best = v;
-    }
+  best->cost = cost_at(best->x);
+  Eigen::Vector3d v = best->x;
+  const bool stopped_on_tolerance = descend(&v);
+  if (v.allFinite() && cost_at(v) <= best->cost) {
+    best->x = v;
+    best->cost = cost_at(v);
   }
-  if (std::isfinite(best_cost)) {
-    best_cost = cost_at(best);  // the same E, as TinySolver's residuals give it
-    Eigen::Vector3d v = best;
-    const bool stopped_on_tolerance = descend(&v);
-    if (v.allFinite() && cost_at(v) <= best_cost) {
-      best = v;
-      best_cost = cost_at(v);
-    }
-    est.solver.converged = stopped_on_tolerance;
-    est.solver.message = stopped_on_tolerance ? "converged" : "hit max_iterations";
-  }
+  solver->converged = stopped_on_tolerance;
+  solver->message = stopped_on_tolerance ? "converged" : "hit max_iterations";
+}
 
-  // --- The Ceres problem (for ceres::Covariance): one PepResidual with its
-  // scaled robust loss per used PEP, the prior, the box.
-  double x[3] = {best(0), best(1), best(2)};
-  std::unique_ptr<ceres::Problem> problem;
-  auto build_problem = [&] {
-    problem = std::make_unique<ceres::Problem>();
-    for (const UsedPep& u : used) {
-      problem->AddResidualBlock(PepResidual::Create(model_.by_pep[u.index], u.y),
-                                MakeLoss(o, u.confidence), x);
-    }
-    problem->AddResidualBlock(GaussianPadPrior::Create(prior.mean, sqrt_info), nullptr, x);
-    for (int k = 0; k < 3; ++k) {
-      problem->SetParameterLowerBound(x, k, -1.0);
-      problem->SetParameterUpperBound(x, k, 1.0);
-    }
-  };
-  if (!std::isfinite(best_cost)) {  // nothing usable (cannot happen with a prior): the prior's mean
-    best_cost = Objective(obs, prior, Pad{best(0), best(1), best(2)});
-    est.solver.message = "no descent usable; the prior's mean";
-  }
-  x[0] = best(0);
-  x[1] = best(1);
-  x[2] = best(2);
-  est.pad = Pad{best(0), best(1), best(2)};
-  for (int k = 0; k < 3; ++k) est.solver.at_bounds += std::abs(best(k)) >= 1.0;
-  est.cost = best_cost;
-  est.observed_peps = static_cast<int>(used.size());
-  est.tracking_ok = true;
-
-  // --- Fit residual, outliers and the Gauss-Newton Hessian at the solution.
+// The fit residual (confidence-weighted RMS of z), the outlier count and the
+// Gauss-Newton Hessian of E at x (the prior's information when no PEP is used).
+Eigen::Matrix3d FitAtSolution(const PadPepModel& model, const std::vector<UsedPep>& used,
+                              const EstimatorOptions& o, const Eigen::Matrix3d& sqrt_info,
+                              const double* x, PadEstimate* est) {
   Eigen::Matrix3d hessian = sqrt_info.transpose() * sqrt_info;
   if (!used.empty()) {
     double sum_cz2 = 0.0, sum_c = 0.0;
@@ -601,49 +614,112 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
     const Jet xj[3] = {Jet(x[0], 0), Jet(x[1], 1), Jet(x[2], 2)};
     for (const UsedPep& u : used) {
       Jet zj;
-      PepResidual(model_.by_pep[u.index], u.y)(xj, &zj);
+      PepResidual(model.by_pep[u.index], u.y)(xj, &zj);
       const double z = zj.a;
       sum_cz2 += u.confidence * z * z;
       sum_c += u.confidence;
-      if (std::abs(z) > o.outlier_z) ++est.outlier_peps;
+      if (std::abs(z) > o.outlier_z) ++est->outlier_peps;
       hessian += u.confidence * RhoPrime(o, z * z) * zj.v * zj.v.transpose();
     }
-    est.residual_rms = std::sqrt(sum_cz2 / sum_c);
+    est->residual_rms = std::sqrt(sum_cz2 / sum_c);
+  }
+  return hessian;
+}
+
+// The Ceres problem at x (for ceres::Covariance): one PepResidual with its
+// scaled robust loss per used PEP, the prior, the box.
+std::unique_ptr<ceres::Problem> CeresProblem(const PadPepModel& model,
+                                             const std::vector<UsedPep>& used,
+                                             const EstimatorOptions& o, const PadPrior& prior,
+                                             const Eigen::Matrix3d& sqrt_info, double* x) {
+  auto problem = std::make_unique<ceres::Problem>();
+  for (const UsedPep& u : used) {
+    problem->AddResidualBlock(PepResidual::Create(model.by_pep[u.index], u.y),
+                              MakeLoss(o, u.confidence), x);
+  }
+  problem->AddResidualBlock(GaussianPadPrior::Create(prior.mean, sqrt_info), nullptr, x);
+  for (int k = 0; k < 3; ++k) {
+    problem->SetParameterLowerBound(x, k, -1.0);
+    problem->SetParameterUpperBound(x, k, 1.0);
+  }
+  return problem;
+}
+
+// The covariance of the fit at x, by options.covariance_method, into
+// est->covariance (covariance_ok when it could be computed), and the reported
+// sigmas: the fit's uncertainty and the model's misfit from validation
+// (PadPepModel::pad_misfit_sd), independent. The covariance itself stays the
+// fit's (the temporal prior carries it forward). With no PEP observed the
+// estimate is the prior alone: no misfit to add.
+void CovarianceAt(const PadPepModel& model, const std::vector<UsedPep>& used,
+                  const EstimatorOptions& o, const PadPrior& prior,
+                  const Eigen::Matrix3d& sqrt_info, const Eigen::Matrix3d& hessian, double* x,
+                  const std::array<double, 3>& misfit, PadEstimate* est) {
+  if (o.covariance_method == CovarianceMethod::kGaussNewton) {
+    const Eigen::LLT<Eigen::Matrix3d> llt(hessian);
+    if (llt.info() == Eigen::Success) {
+      est->covariance = llt.solve(Eigen::Matrix3d::Identity());
+      est->solver.covariance_ok = true;
+    }
+  } else {
+    const std::unique_ptr<ceres::Problem> problem =
+        CeresProblem(model, used, o, prior, sqrt_info, x);
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.num_threads = 1;
+    co.apply_loss_function = true;
+    ceres::Covariance covariance(co);
+    std::vector<std::pair<const double*, const double*>> blocks = {{x, x}};
+    if (covariance.Compute(blocks, problem.get())) {
+      double c[9];
+      covariance.GetCovarianceBlock(x, x, c);
+      est->covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c);
+      est->solver.covariance_ok = true;
+    }
+  }
+  if (est->solver.covariance_ok) {
+    const std::array<double, 3> m = used.empty() ? std::array<double, 3>{} : misfit;
+    est->sigma = Pad{std::sqrt(est->covariance(0, 0) + m[0] * m[0]),
+                     std::sqrt(est->covariance(1, 1) + m[1] * m[1]),
+                     std::sqrt(est->covariance(2, 2) + m[2] * m[2])};
+  }
+}
+
+}  // namespace
+
+// The steps: the screening grid, the starts (warm, closed form, grid minima,
+// prior mean), screening descents from them, the polish of the best, the fit
+// at the solution, its covariance.
+PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior,
+                                const Pad* warm_start, const std::array<double, 3>& misfit) const {
+  const EstimatorOptions& o = options_;
+  const std::vector<UsedPep> used = UsedPeps(obs, o);
+  const Eigen::Matrix3d sqrt_info = SqrtInformation(prior.covariance);
+
+  const ScreeningGrid grid = ScreenGrid(model_, used, o, prior, sqrt_info);
+  const std::vector<Pad> starts = DescentStarts(model_, used, o, prior, warm_start, grid);
+
+  PadEstimate est;
+  est.solver.starts_considered = static_cast<int>(starts.size());
+  DescentResult best = ScreeningDescents(model_, used, o, prior, sqrt_info, starts, &est.solver);
+  if (std::isfinite(best.cost)) {
+    PolishDescent(model_, used, o, prior, sqrt_info, &best, &est.solver);
+  }
+  if (!std::isfinite(best.cost)) {  // nothing usable (cannot happen with a prior): the prior's mean
+    best.cost = Objective(obs, prior, Pad{best.x(0), best.x(1), best.x(2)});
+    est.solver.message = "no descent usable; the prior's mean";
   }
 
-  // --- Covariance at the solution.
+  double x[3] = {best.x(0), best.x(1), best.x(2)};
+  est.pad = Pad{x[0], x[1], x[2]};
+  for (int k = 0; k < 3; ++k) est.solver.at_bounds += std::abs(x[k]) >= 1.0;
+  est.cost = best.cost;
+  est.observed_peps = static_cast<int>(used.size());
+  est.tracking_ok = true;
+
+  const Eigen::Matrix3d hessian = FitAtSolution(model_, used, o, sqrt_info, x, &est);
   if (o.compute_covariance) {
-    if (o.covariance_method == CovarianceMethod::kGaussNewton) {
-      const Eigen::LLT<Eigen::Matrix3d> llt(hessian);
-      if (llt.info() == Eigen::Success) {
-        est.covariance = llt.solve(Eigen::Matrix3d::Identity());
-        est.solver.covariance_ok = true;
-      }
-    } else {
-      if (!problem) build_problem();
-      ceres::Covariance::Options co;
-      co.algorithm_type = ceres::DENSE_SVD;
-      co.num_threads = 1;
-      co.apply_loss_function = true;
-      ceres::Covariance covariance(co);
-      std::vector<std::pair<const double*, const double*>> blocks = {{x, x}};
-      if (covariance.Compute(blocks, problem.get())) {
-        double c[9];
-        covariance.GetCovarianceBlock(x, x, c);
-        est.covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c);
-        est.solver.covariance_ok = true;
-      }
-    }
-    if (est.solver.covariance_ok) {
-      // Reported sigma: the fit's uncertainty and the model's misfit from
-      // validation (PadPepModel::pad_misfit_sd), independent. The covariance
-      // itself stays the fit's (the temporal prior carries it forward). With
-      // no PEP observed the estimate is the prior alone: no misfit to add.
-      const std::array<double, 3> m = used.empty() ? std::array<double, 3>{} : misfit;
-      est.sigma = Pad{std::sqrt(est.covariance(0, 0) + m[0] * m[0]),
-                      std::sqrt(est.covariance(1, 1) + m[1] * m[1]),
-                      std::sqrt(est.covariance(2, 2) + m[2] * m[2])};
-    }
+    CovarianceAt(model_, used, o, prior, sqrt_info, hessian, x, misfit, &est);
   }
 
   const WordMatch w = NearestWords(est.pad, o.vocabulary, 1).front();
