@@ -8,7 +8,9 @@ add_library(padface_synth
   src/camera.cc
 )
 target_include_directories(padface_synth PUBLIC include)
-target_link_libraries(padface_synth PUBLIC padface_core Eigen3::Eigen)
+# GLM: the camera's matrices, the ones the renderer uploads (header-only).
+find_package(glm REQUIRED)
+target_link_libraries(padface_synth PUBLIC padface_core Eigen3::Eigen glm::glm)
 
 # padface_render: the GL half: OpenGL 3.3 core renderer with move-only RAII
 # handles, EGL surfaceless (headless) and GLFW window contexts, PNG and video

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstring>
+#include <glm/gtc/type_ptr.hpp>
 #include <vector>
 
 #include "gl_handles.h"
@@ -391,12 +392,10 @@ Status Renderer::Draw(const AvatarFrame& frame, const Camera& camera) {
   glDepthFunc(GL_LESS);
 
   glUseProgram(im.program.get());
-  const Eigen::Matrix4f pose = camera.model(), view = camera.view(), proj = camera.projection();
-  glUniformMatrix4fv(im.loc("uPose"), 1, GL_FALSE, pose.data());
-  glUniformMatrix4fv(im.loc("uView"), 1, GL_FALSE, view.data());
-  glUniformMatrix4fv(im.loc("uProj"), 1, GL_FALSE, proj.data());
-  const Eigen::Vector3f eye = camera.eye_position_world();
-  glUniform3f(im.loc("uEye"), eye.x(), eye.y(), eye.z());
+  glUniformMatrix4fv(im.loc("uPose"), 1, GL_FALSE, glm::value_ptr(camera.gl_model()));
+  glUniformMatrix4fv(im.loc("uView"), 1, GL_FALSE, glm::value_ptr(camera.gl_view()));
+  glUniformMatrix4fv(im.loc("uProj"), 1, GL_FALSE, glm::value_ptr(camera.gl_projection()));
+  glUniform3fv(im.loc("uEye"), 1, glm::value_ptr(camera.gl_eye_position_world()));
   const Eigen::Vector3f iris = im.options.iris_colour;
   glUniform3f(im.loc("uIris"), iris.x(), iris.y(), iris.z());
   glUniform1i(im.loc("uSymmetric"), im.options.symmetric_lights ? 1 : 0);

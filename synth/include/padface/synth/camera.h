@@ -1,7 +1,9 @@
 #pragma once
 // The virtual camera that views the avatar, and the projection of the
-// avatar's 68 landmarks to image pixels. Pure maths (Eigen); the renderer
-// uses the same matrices, so projected points land on the rendered pixels.
+// avatar's 68 landmarks to image pixels. Pure maths: the matrices are built
+// with GLM (the GL side's maths: glm::rotate / lookAt / perspective) and the
+// renderer uploads these same matrices, so projected points land on the
+// rendered pixels; Eigen copies are offered for the CPU side.
 //
 // Frames: the head frame (see avatar.h, mm) is posed by a rigid rotation
 // about the pivot (the base of the neck, so the whole bust turns), then
@@ -11,6 +13,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <glm/mat4x4.hpp>
+#include <glm/vec3.hpp>
 
 #include "padface/core/landmarks.h"
 #include "padface/synth/avatar.h"
@@ -35,19 +39,30 @@ class Camera {
   explicit Camera(const CameraOptions& options);
   const CameraOptions& options() const { return options_; }
 
-  // 4x4 column-major matrices (OpenGL conventions, clip z in [-1, 1]).
-  Eigen::Matrix4f model() const { return model_; }       // head frame -> world (pose)
-  Eigen::Matrix4f view() const { return view_; }         // world -> eye
-  Eigen::Matrix4f projection() const { return proj_; }   // eye -> clip
-  Eigen::Vector3f eye_position_world() const { return eye_world_; }
+  // 4x4 column-major matrices (OpenGL conventions, clip z in [-1, 1]), as
+  // uploaded to GL.
+  const glm::mat4& gl_model() const { return model_; }       // head frame -> world (pose)
+  const glm::mat4& gl_view() const { return view_; }         // world -> eye
+  const glm::mat4& gl_projection() const { return proj_; }   // eye -> clip
+  const glm::vec3& gl_eye_position_world() const { return eye_world_; }
+  // The same, as Eigen (the CPU side).
+  Eigen::Matrix4f model() const { return ToEigen(model_); }
+  Eigen::Matrix4f view() const { return ToEigen(view_); }
+  Eigen::Matrix4f projection() const { return ToEigen(proj_); }
+  Eigen::Vector3f eye_position_world() const {
+    return Eigen::Vector3f(eye_world_.x, eye_world_.y, eye_world_.z);
+  }
 
   // Head-frame point -> image pixels (x right, y down).
   Point2 Project(const Eigen::Vector3f& head_point) const;
 
  private:
+  static Eigen::Matrix4f ToEigen(const glm::mat4& m) {
+    return Eigen::Map<const Eigen::Matrix4f>(&m[0][0]);  // both column-major
+  }
   CameraOptions options_;
-  Eigen::Matrix4f model_, view_, proj_;
-  Eigen::Vector3f eye_world_;
+  glm::mat4 model_, view_, proj_;
+  glm::vec3 eye_world_;
 };
 
 // The 68 landmarks of the deformed avatar in `frame`, projected to image
