@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstring>
+#include <glm/gtc/matrix_inverse.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <vector>
 
@@ -19,8 +20,8 @@ layout(location = 0) in vec3 aPos;
 layout(location = 1) in vec3 aNormal;
 layout(location = 2) in vec4 aColor;
 layout(location = 3) in vec3 aAux;
-uniform mat4 uPart;    // part frame -> head frame
-uniform mat4 uPose;    // head frame -> world
+uniform mat4 uModel;   // part frame -> world (pose * part, on the CPU with GLM)
+uniform mat3 uNormal;  // its normal matrix, inverse transpose of the upper 3x3
 uniform mat4 uView;
 uniform mat4 uProj;
 out vec3 vWorld;
@@ -28,10 +29,9 @@ out vec3 vNormal;
 out vec4 vColor;
 out vec3 vAux;
 void main() {
-  mat4 m = uPose * uPart;
-  vec4 w = m * vec4(aPos, 1.0);
+  vec4 w = uModel * vec4(aPos, 1.0);
   vWorld = w.xyz;
-  vNormal = mat3(m) * aNormal;   // rigid transforms only: no inverse transpose needed
+  vNormal = uNormal * aNormal;
   vColor = vec4(pow(aColor.rgb, vec3(2.2)), aColor.a);   // sRGB -> linear, per vertex
   vAux = aAux;
   gl_Position = uProj * uView * w;
@@ -392,7 +392,6 @@ Status Renderer::Draw(const AvatarFrame& frame, const Camera& camera) {
   glDepthFunc(GL_LESS);
 
   glUseProgram(im.program.get());
-  glUniformMatrix4fv(im.loc("uPose"), 1, GL_FALSE, glm::value_ptr(camera.gl_model()));
   glUniformMatrix4fv(im.loc("uView"), 1, GL_FALSE, glm::value_ptr(camera.gl_view()));
   glUniformMatrix4fv(im.loc("uProj"), 1, GL_FALSE, glm::value_ptr(camera.gl_projection()));
   glUniform3fv(im.loc("uEye"), 1, glm::value_ptr(camera.gl_eye_position_world()));
@@ -411,8 +410,12 @@ Status Renderer::Draw(const AvatarFrame& frame, const Camera& camera) {
   // mouth and the lid gaps), which mostly fail the depth test.
   auto draw_part = [&](int k, bool interior = false) {
     GpuPart& gp = im.parts[k];
-    const Eigen::Matrix4f part = frame.part_transforms[k].matrix();
-    glUniformMatrix4fv(im.loc("uPart"), 1, GL_FALSE, part.data());
+    // The part's frame (CPU-side geometry, Eigen; column-major like GLM) posed by the camera.
+    const glm::mat4 model =
+        camera.gl_model() * glm::make_mat4(frame.part_transforms[k].matrix().data());
+    const glm::mat3 normal = glm::inverseTranspose(glm::mat3(model));
+    glUniformMatrix4fv(im.loc("uModel"), 1, GL_FALSE, glm::value_ptr(model));
+    glUniformMatrix3fv(im.loc("uNormal"), 1, GL_FALSE, glm::value_ptr(normal));
     glUniform1i(im.loc("uMode"), gp.mode);
     const float ps = k == static_cast<int>(PartId::kEyeR) ? frame.pupil_scale_r : frame.pupil_scale_l;
     const float psin = std::min(0.95f * iris_sin, pupil_sin0 * ps);
