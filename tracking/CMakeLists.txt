@@ -26,6 +26,7 @@ add_library(padface_tracking
   src/pep_measure.cc
   src/shape_model.cc
   src/stranger_model.cc
+  src/tracking_policy.cc
 )
 target_include_directories(padface_tracking
   PUBLIC include

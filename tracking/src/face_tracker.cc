@@ -18,7 +18,7 @@
 
 #include "hash64.h"
 #include "padface/core/io.h"
-#include "padface/tracking/pep_measure.h"
+#include "padface/tracking/tracking_policy.h"
 
 namespace padface {
 
@@ -53,38 +53,22 @@ double Iou(const FaceBox& a, const FaceBox& b) {
   return uni > 0 ? inter / uni : 0.0;
 }
 
-// Confidence from a HOG score: 0.73 at the detector's threshold (0), ~0.95
-// at 1, 0.5 at -0.5.
-double ScoreConfidence(double score) { return 1.0 / (1.0 + std::exp(-2.0 * (score + 0.5))); }
-
-// Where the detector's box sits relative to the landmarks, in the head frame
-// of the landmarks (eye-centre distance units): centre and width.
-struct BoxModel {
-  double cx_hf = 0.0;
-  double cy_hf = -0.48;
-  double width_hf = 2.44;
-};
-
 }  // namespace
 
-struct FaceTracker::Impl {
+// The tracker: TrackingPolicy's decisions over dlib's detector and the shape
+// predictor on the frame's pixels (its FrameEvidence).
+struct FaceTracker::Impl final : FrameEvidence {
+  explicit Impl(const TrackerOptions& o) : options(o), policy(o) {}
+
   TrackerOptions options;
   dlib::frontal_face_detector detector;  // this tracker's copy (its operator() is not const)
   std::shared_ptr<const ShapeModel> model;  // shared, read-only
+  TrackingPolicy policy;
   bool refining_still = false;  // the frame being tracked is a refined still
-  BoxModel box_model;
-  int box_model_samples = 0;
-
-  // Track state.
-  bool tracking = false;
-  Landmarks68 last_landmarks{};
-  FaceBox last_box;
-  double last_score = 0.0;
-  int frames_since_verify = 0;
-  int last_index = -1;
-  double last_t = -1e300;
-  std::optional<FaceBox> last_seen_box;  // after a loss, for the identity gate
-  cv::Mat last_thumb;                    // 16x16 of the tracked face region
+  cv::Mat last_thumb;           // 16x16 of the tracked face region
+  // The frame being tracked (set for the duration of Track).
+  const cv::Mat* gray = nullptr;
+  bool is_still = false;
 
   // A 16x16 thumbnail of the box region: a scene cut or a face replaced by
   // something else changes it abruptly, while the predictor's landmarks
@@ -97,12 +81,6 @@ struct FaceTracker::Impl {
     cv::Mat t;
     cv::resize(gray(roi), t, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
     return t;
-  }
-
-  void ResetTrack() {
-    tracking = false;
-    last_thumb = cv::Mat();
-    frames_since_verify = 0;
   }
 
   std::vector<FaceDetection> DetectAt(const cv::Mat& gray, double scale, bool upsample,
@@ -227,48 +205,9 @@ struct FaceTracker::Impl {
     return l;
   }
 
-  // Fit in a detector box: a first fit gives the roll, a second fits the
-  // upright face when the head is tilted.
-  // Upright first; when the head is tilted, refit twice in the box and roll
-  // the previous fit implies (the detector's box is poor for tilted faces).
-  Landmarks68 FitDetected(const cv::Mat& gray, const FaceBox& box) {
-    Landmarks68 l = Fit(gray, box, 0.0);
-    for (int pass = 0; pass < 2; ++pass) {
-      const double roll = HeadFrameOf(l).roll_rad;
-      if (std::abs(roll) < 0.1) break;
-      l = Fit(gray, box, roll);
-    }
-    return l;
-  }
-
-  FaceBox BoxFrom(const Landmarks68& l) const {
-    const HeadFrameTransform t = HeadFrameOf(l);
-    const Point2 c = FromHeadFrame(t, Point2{box_model.cx_hf, box_model.cy_hf});
-    const double w = box_model.width_hf * t.scale_px;
-    return {c.x - w / 2, c.y - w / 2, w, w};
-  }
-
-  // Learns the detector's framing from a detection and the landmarks fitted
-  // in it (running mean, first 50 detections).
-  void LearnBoxModel(const FaceBox& det, const Landmarks68& l) {
-    const HeadFrameTransform t = HeadFrameOf(l);
-    const Point2 c = ToHeadFrame(t, Point2{det.cx(), det.cy()});
-    const double w = det.width / t.scale_px;
-    if (!(w > 1.0 && w < 5.0)) return;  // implausible fit
-    if (box_model_samples < 50) ++box_model_samples;
-    const double a = 1.0 / box_model_samples;
-    box_model.cx_hf += a * (c.x - box_model.cx_hf);
-    box_model.cy_hf += a * (c.y - box_model.cy_hf);
-    box_model.width_hf += a * (w - box_model.width_hf);
-  }
-
   // HOG on a region around `box`: the best detection overlapping it (IoU >=
   // 0.25), in full-frame pixels, with its IoU with `box`.
-  struct Verified {
-    FaceDetection det;
-    double iou = 0;
-  };
-  std::optional<Verified> Verify(const cv::Mat& gray, const FaceBox& box) {
+  std::optional<FaceVerification> VerifyIn(const cv::Mat& gray, const FaceBox& box) {
     const double margin = 0.3 * box.width;
     cv::Rect roi(static_cast<int>(box.left - margin), static_cast<int>(box.top - margin),
                  static_cast<int>(box.width + 2 * margin),
@@ -280,17 +219,17 @@ struct FaceTracker::Impl {
     cv::resize(gray(roi), crop, cv::Size(), s, s, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
     std::vector<dlib::rect_detection> dets;
     detector(dlib::cv_image<unsigned char>(crop), dets, options.verify_threshold);
-    std::optional<Verified> best;
+    std::optional<FaceVerification> best;
     const FaceBox local{(box.left - roi.x) * s, (box.top - roi.y) * s, box.width * s,
                         box.height * s};
     for (const auto& d : dets) {
       const FaceBox b{static_cast<double>(d.rect.left()), static_cast<double>(d.rect.top()),
                       static_cast<double>(d.rect.width()), static_cast<double>(d.rect.height())};
       const double iou = Iou(b, local);
-      if (iou >= 0.25 && (!best || d.detection_confidence > best->det.score)) {
-        Verified v;
-        v.det.box = {roi.x + b.left / s, roi.y + b.top / s, b.width / s, b.height / s};
-        v.det.score = d.detection_confidence;
+      if (iou >= 0.25 && (!best || d.detection_confidence > best->detection.score)) {
+        FaceVerification v;
+        v.detection.box = {roi.x + b.left / s, roi.y + b.top / s, b.width / s, b.height / s};
+        v.detection.score = d.detection_confidence;
         v.iou = iou;
         best = v;
       }
@@ -298,138 +237,33 @@ struct FaceTracker::Impl {
     return best;
   }
 
-  // Full detection; picks the same person where possible.
-  std::optional<FaceDetection> Acquire(const cv::Mat& gray, bool is_still, TrackResult* r) {
-    auto dets = Detect(gray, is_still);
-    r->detection_ran = true;
-    r->faces_detected = static_cast<int>(dets.size());
-    if (dets.empty()) return std::nullopt;
-    if (last_seen_box) {
-      const FaceBox& lb = *last_seen_box;
-      const FaceDetection* nearest = nullptr;
-      double best_d = 1e300;
-      for (const auto& d : dets) {
-        const double dist = std::hypot(d.box.cx() - lb.cx(), d.box.cy() - lb.cy()) / lb.width;
-        const double size = std::abs(std::log(d.box.width / lb.width));
-        if (dist < options.reacquire_gate_face_widths && size < 0.5 && dist < best_d) {
-          best_d = dist;
-          nearest = &d;
-        }
-      }
-      if (nearest) return *nearest;
-    }
-    return dets.front();
+  // FrameEvidence over the frame being tracked.
+  int width() const override { return gray->cols; }
+  int height() const override { return gray->rows; }
+  std::vector<FaceDetection> DetectFaces() override { return Detect(*gray, is_still); }
+  std::optional<FaceVerification> Verify(const FaceBox& box) override {
+    return VerifyIn(*gray, box);
   }
-
-  bool LandmarksInImage(const Landmarks68& l, const cv::Mat& gray) const {
-    int inside = 0;
-    for (const Point2& p : l) {
-      if (p.x >= 0 && p.y >= 0 && p.x < gray.cols && p.y < gray.rows) ++inside;
+  Landmarks68 Fit(const FaceBox& box, double roll_rad) override { return Fit(*gray, box, roll_rad); }
+  std::optional<double> RegionChange(const FaceBox& box) override {
+    const cv::Mat thumb = Thumbnail(*gray, box);
+    std::optional<double> change;
+    if (!thumb.empty() && !last_thumb.empty()) {
+      change = cv::norm(thumb, last_thumb, cv::NORM_L1) / thumb.total();
     }
-    return inside >= 48;
+    last_thumb = thumb;
+    return change;
   }
+  void RememberRegion(const FaceBox& box) override { last_thumb = Thumbnail(*gray, box); }
+  void ForgetRegion() override { last_thumb = cv::Mat(); }
 
-  TrackResult Track(const cv::Mat& image, int index, double t, bool is_still) {
-    PADFACE_CHECK(index > last_index, "frame indices must increase");
-    PADFACE_CHECK(t >= last_t, "timestamps must not decrease");
-    refining_still = is_still && options.refine_stills;
-    last_index = index;
-    last_t = t;
-    const cv::Mat gray = ToGray(image);
-    TrackResult r;
-    r.frame_index = index;
-    r.timestamp_s = t;
-
-    if (tracking) {
-      const FaceBox box = BoxFrom(last_landmarks);
-      Landmarks68 l = Fit(gray, box, HeadFrameOf(last_landmarks).roll_rad);
-      const FaceBox nb = BoxFrom(l);
-      const double jump = std::hypot(nb.cx() - box.cx(), nb.cy() - box.cy()) / box.width;
-      const double scale = std::abs(std::log(nb.width / box.width));
-      const cv::Mat thumb = Thumbnail(gray, box);
-      const bool cut =
-          !thumb.empty() && !last_thumb.empty() &&
-          cv::norm(thumb, last_thumb, cv::NORM_L1) / thumb.total() > options.max_region_change;
-      last_thumb = thumb;
-      const bool suspicious = jump > options.max_jump_face_widths ||
-                              scale > std::log1p(options.max_scale_change) ||
-                              !LandmarksInImage(l, gray) || cut;
-      ++frames_since_verify;
-      bool keep = true;
-      if (suspicious || frames_since_verify >= options.verify_interval_frames) {
-        r.verification_ran = true;
-        const auto ver = suspicious ? std::nullopt : Verify(gray, nb);
-        if (ver) {
-          last_score = ver->det.score;
-          frames_since_verify = 0;
-          if (ver->iou < 0.5) {
-            // The landmarks drift off the face the detector sees: re-anchor.
-            l = FitDetected(gray, ver->det.box);
-            r.box = ver->det.box;
-            r.reanchored = true;
-          }
-        } else {
-          // Failed: look again in the whole frame, near the tracked face.
-          last_seen_box = nb;
-          auto det = Acquire(gray, is_still, &r);
-          if (det) {
-            const double dist =
-                std::hypot(det->box.cx() - nb.cx(), det->box.cy() - nb.cy()) / nb.width;
-            l = FitDetected(gray, det->box);
-            LearnBoxModel(det->box, l);
-            r.reanchored = true;
-            last_score = det->score;
-            frames_since_verify = 0;
-            r.box = det->box;
-            keep = dist < options.reacquire_gate_face_widths;
-            if (!keep) {
-              // Another face: a new track starts here.
-              last_landmarks = l;
-              last_box = det->box;
-              r.state = TrackState::kReacquired;
-              r.confidence = ScoreConfidence(last_score);
-              r.landmarks_px = l;
-              return r;
-            }
-          } else {
-            keep = false;
-          }
-        }
-      }
-      if (keep) {
-        last_landmarks = l;
-        last_box = r.box.width > 0 ? r.box : box;
-        r.state = TrackState::kTracking;
-        r.box = last_box;
-        r.confidence =
-            ScoreConfidence(last_score) * std::max(0.5, 1.0 - 0.03 * frames_since_verify);
-        r.landmarks_px = l;
-        return r;
-      }
-      ResetTrack();
-      r.state = TrackState::kLost;
-      r.confidence = 0;
-      return r;
-    }
-
-    auto det = Acquire(gray, is_still, &r);
-    if (!det) {
-      r.state = TrackState::kLost;
-      return r;
-    }
-    Landmarks68 l = FitDetected(gray, det->box);
-    LearnBoxModel(det->box, l);
-    tracking = true;
-    last_landmarks = l;
-    last_box = det->box;
-    last_seen_box = det->box;
-    last_score = det->score;
-    frames_since_verify = 0;
-    last_thumb = Thumbnail(gray, BoxFrom(l));
-    r.state = TrackState::kReacquired;
-    r.box = det->box;
-    r.confidence = ScoreConfidence(det->score);
-    r.landmarks_px = l;
+  TrackResult Track(const cv::Mat& image, int index, double t, bool still) {
+    refining_still = still && options.refine_stills;
+    const cv::Mat g = ToGray(image);
+    gray = &g;
+    is_still = still;
+    TrackResult r = policy.Track(*this, index, t);
+    gray = nullptr;
     return r;
   }
 };
@@ -519,8 +353,7 @@ Expected<FaceTracker> FaceTracker::Create(const TrackerOptions& options,
                                           std::shared_ptr<const ShapeModel> model) {
   if (Status s = CheckTrackerOptions(options); !s.ok()) return s.error();
   PADFACE_CHECK(model != nullptr, "FaceTracker::Create needs a shape model");
-  auto impl = std::make_unique<Impl>();
-  impl->options = options;
+  auto impl = std::make_unique<Impl>(options);
   impl->model = std::move(model);
   impl->detector = SharedDetector();  // a copy: a few hundred KB of filters
   return FaceTracker(std::move(impl));
@@ -537,10 +370,8 @@ TrackResult FaceTracker::Track(const cv::Mat& image, int frame_index, double tim
 }
 
 void FaceTracker::Reset() {
-  impl_->ResetTrack();
-  impl_->last_seen_box.reset();
-  impl_->last_index = -1;
-  impl_->last_t = -1e300;
+  impl_->policy.Reset();
+  impl_->ForgetRegion();
 }
 
 std::vector<FaceDetection> FaceTracker::Detect(const cv::Mat& gray, bool is_still) {
@@ -550,11 +381,17 @@ std::vector<FaceDetection> FaceTracker::Detect(const cv::Mat& gray, bool is_stil
 Landmarks68 FaceTracker::FitLandmarks(const cv::Mat& gray, const FaceBox& box,
                                       std::optional<double> roll_rad) {
   impl_->refining_still = false;
-  if (roll_rad) return impl_->Fit(ToGray(gray), box, *roll_rad);
-  return impl_->FitDetected(ToGray(gray), box);
+  const cv::Mat g = ToGray(gray);
+  if (roll_rad) return impl_->Fit(g, box, *roll_rad);
+  impl_->gray = &g;
+  const Landmarks68 l = TrackingPolicy::FitDetected(*impl_, box);
+  impl_->gray = nullptr;
+  return l;
 }
 
-FaceBox FaceTracker::BoxFromLandmarks(const Landmarks68& l) const { return impl_->BoxFrom(l); }
+FaceBox FaceTracker::BoxFromLandmarks(const Landmarks68& l) const {
+  return impl_->policy.BoxFrom(l);
+}
 
 const TrackerOptions& FaceTracker::options() const { return impl_->options; }
 
