@@ -20,10 +20,15 @@
 # in build/eval-unseen/). EVAL_UNSEEN_FLAGS: extra
 # options for every no-neutral run (db build --stranger loso and analyze),
 # e.g. EVAL_UNSEEN_FLAGS="--neutral-noise-sd 0" for the figures without the
-# neutral's uncertainty. EVAL_UNSEEN_MIXTURE=1: every stranger model trained
-# with the category mixture expression prior (neutral train
-# --category-mixture; CREMA-D then uses a model of all the shapes so trained),
-# tempered by EVAL_UNSEEN_MIXTURE_STRENGTH (default 0.25; 1: the full mixture).
+# neutral's uncertainty. Every stranger model (JAFFE's per subject, London's
+# per fold) is trained as the shipped one is (the defaults of neutral train:
+# the tempered category mixture since the fifth round) and CREMA-D uses the
+# shipped model, unless EVAL_UNSEEN_MIXTURE or EVAL_UNSEEN_MIXTURE_STRENGTH
+# is set: EVAL_UNSEEN_MIXTURE=0 every model the single Gaussian (neutral
+# train --no-category-mixture, the shipped kind of rounds 1-4),
+# EVAL_UNSEEN_MIXTURE=1 or EVAL_UNSEEN_MIXTURE_STRENGTH=L the category
+# mixture of strength L (default 0.25; 1: the full mixture); CREMA-D then
+# uses a model of all the shapes so trained.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA="${1:-${PADFACE_DATA:-../shared/data}}"
@@ -32,9 +37,14 @@ S=build/eval-unseen
 W="${EVAL_UNSEEN_DIR:-$S}"
 read -r -a X <<<"${EVAL_UNSEEN_FLAGS:-}"
 T=(); B=(); C=()
-if [ "${EVAL_UNSEEN_MIXTURE:-0}" = 1 ]; then
+if [ "${EVAL_UNSEEN_MIXTURE:-}" = 0 ]; then
+  [ -z "${EVAL_UNSEEN_MIXTURE_STRENGTH:-}" ] || { echo "eval-unseen: EVAL_UNSEEN_MIXTURE=0 (the single Gaussian) has no EVAL_UNSEEN_MIXTURE_STRENGTH" >&2; exit 1; }
+  T=(--no-category-mixture); B=(--no-stranger-mixture)
+elif [ "${EVAL_UNSEEN_MIXTURE:-}" = 1 ] || [ -n "${EVAL_UNSEEN_MIXTURE_STRENGTH:-}" ]; then
   L="${EVAL_UNSEEN_MIXTURE_STRENGTH:-0.25}"
   T=(--category-mixture --mixture-strength "$L"); B=(--stranger-mixture --mixture-strength "$L")
+elif [ -n "${EVAL_UNSEEN_MIXTURE:-}" ]; then
+  echo "eval-unseen: EVAL_UNSEEN_MIXTURE must be 0 or 1, got '$EVAL_UNSEEN_MIXTURE'" >&2; exit 1
 fi
 [ -x "$P" ] || scripts/build.sh >/dev/null
 mkdir -p "$S" "$W"

@@ -254,7 +254,8 @@ TEST(Database, ShippedModelsReproduceFromTheirRecipe) {
 
 // models/stranger_neutral.json is the output of its recipe
 // (scripts/train-models.sh: padface neutral shapes --jaffe --faces, then
-// padface neutral train): the same shapes and training give the same model.
+// padface neutral train, the default options: the tempered category
+// mixture): the same shapes and training give the same model.
 TEST(StrangerNeutral, ShippedModelReproducesFromItsRecipe) {
   PADFACE_REQUIRE_DATA_PATH(jaffe, "jaffe");
   PADFACE_REQUIRE_DATA_PATH(faces, "faces");
@@ -268,6 +269,10 @@ TEST(StrangerNeutral, ShippedModelReproducesFromItsRecipe) {
   ASSERT_TRUE(shipped.ok()) << shipped.error().message;
   EXPECT_EQ(trained->identity.components.size(), shipped->identity.components.size());
   EXPECT_EQ(trained->expression.components.size(), shipped->expression.components.size());
+  // The shipped kind (the tempered category mixture since the fifth round).
+  EXPECT_EQ(trained->categories.size(), shipped->categories.size());
+  EXPECT_EQ(trained->within.components.size(), shipped->within.components.size());
+  EXPECT_NEAR(trained->mixture_strength, shipped->mixture_strength, 1e-9);
   EXPECT_NEAR(trained->noise_sd, shipped->noise_sd, 1e-5);
   EXPECT_EQ(trained->sources, shipped->sources);
   for (int i = 0; i < kLandmarkCount; ++i) {

@@ -188,6 +188,7 @@ TEST(StrangerNeutralModel, CategoryMixtureReadsTheNeutralOfSetExpressions) {
   Synthetic syn;
   const std::vector<ShapeSample> samples = syn.Samples(80);
   StrangerTrainOptions o;
+  o.category_mixture = false;  // the single Gaussian
   auto single = TrainStrangerNeutral(samples, o);
   o.category_mixture = true;
   o.mixture_strength = 1.0;  // the full mixture
@@ -232,6 +233,7 @@ TEST(StrangerNeutralModel, MixtureStrengthGoesFromTheSingleGaussianToTheMixture)
   Synthetic syn;
   const std::vector<ShapeSample> samples = syn.Samples(80);
   StrangerTrainOptions o;
+  o.category_mixture = false;  // the single Gaussian
   auto single = TrainStrangerNeutral(samples, o);
   o.category_mixture = true;
   o.mixture_strength = 0.0;

@@ -64,7 +64,9 @@ struct BuildOptions {
   // shapes without that subject).
   std::string stranger;
   double neutral_noise_sd = PepMeasureOptions{}.neutral_noise_reference_sd;  // --neutral-noise-sd
-  bool stranger_mixture = false;  // --stranger-mixture: loso models with the category mixture
+  // --stranger-mixture / --no-stranger-mixture: loso models with the category
+  // mixture; default the shipped model's kind (StrangerTrainOptions).
+  bool stranger_mixture = StrangerTrainOptions{}.category_mixture;
   double mixture_strength = StrangerTrainOptions{}.mixture_strength;  // --mixture-strength
 };
 
@@ -304,11 +306,13 @@ void AddDbCommand(CLI::App& app, int* rc) {
                     "against (0: ignore that uncertainty)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  build->add_flag("--stranger-mixture", b->stranger_mixture,
+  build->add_flag("--stranger-mixture,!--no-stranger-mixture", b->stranger_mixture,
                   "with --stranger loso:...: train each model with the category mixture "
-                  "expression prior ('padface neutral train --category-mixture')");
+                  "expression prior ('padface neutral train --category-mixture'; the default, "
+                  "as the shipped model) or without (--no-stranger-mixture: the single Gaussian)")
+      ->capture_default_str();
   build->add_option("--mixture-strength", b->mixture_strength,
-                    "with --stranger-mixture: the mixture's strength ('padface neutral train "
+                    "with the mixture: its strength ('padface neutral train "
                     "--mixture-strength')")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));

@@ -214,7 +214,8 @@ void AddNeutralCommand(CLI::App& app, int* rc) {
       ->check(CLI::Range(0.5, 1.0));
   train->add_flag("--category-mixture,!--no-category-mixture", t->train.category_mixture,
                   "also learn the expression prior as a mixture over the categories (the "
-                  "neutral then read with the expression conditioned on its category)")
+                  "neutral then read with the expression conditioned on its category; the default, "
+                  "as models/stranger_neutral.json; --no-category-mixture: the single Gaussian)")
       ->capture_default_str();
   train->add_option("--mixture-strength", t->train.mixture_strength,
                     "with --category-mixture: how far the mixture is trusted (0: the single "

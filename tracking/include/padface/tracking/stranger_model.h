@@ -135,7 +135,10 @@ struct StrangerTrainOptions {
   // expressive category (1: a face is neutral as often as each expression).
   double neutral_category_weight = 1.0;
   // Also learn the category mixture expression prior (categories, within).
-  bool category_mixture = false;
+  // On by default since the fifth round: models/stranger_neutral.json is the
+  // tempered mixture (strength below; README, "Unseen faces", fifth round);
+  // false trains the single Gaussian of rounds 1-4.
+  bool category_mixture = true;
   // The mixture's strength written to the model (mixture_strength above), in
   // [0, 1]. 0.25: of 0.25 / 0.5 / 0.75 / 1 on the no-neutral figures (README,
   // "Unseen faces", fourth round), the one that won JAFFE, London and
