@@ -176,8 +176,18 @@ TEST(StrangerNeutralModel, ShippedModelLoads) {
   EXPECT_GE(m.expression.components.size(), 5u);
   EXPECT_GT(m.noise_sd, 0.0);
   EXPECT_FALSE(m.sources.empty());
-  // The mean face reads as neutral: predicted as itself.
-  EXPECT_LT(Rms(m.PredictNeutral(m.mean_hf), m.mean_hf), 1e-9);
+  // The shipped kind is the tempered category mixture (README, "Unseen
+  // faces", fifth round).
+  EXPECT_FALSE(m.categories.empty());
+  // The mean face reads as neutral. Under the single Gaussian (the same
+  // model without its categories) it is predicted as itself exactly; under
+  // the mixture the categories' responsibility-weighted mean is not exactly
+  // zero at the mean face, so the prediction moves, but by far less than the
+  // landmark noise.
+  StrangerNeutralModel single = m;
+  single.categories.clear();
+  EXPECT_LT(Rms(single.PredictNeutral(m.mean_hf), m.mean_hf), 1e-9);
+  EXPECT_LT(Rms(m.PredictNeutral(m.mean_hf), m.mean_hf), 0.1 * m.noise_sd);
 }
 
 // The category mixture expression prior (neutral train --category-mixture):
