@@ -48,6 +48,8 @@ double PeakRssMb() {
 
 int main(int argc, char** argv) {
   using namespace padface;
+  using padface::capture::Frame;
+  using padface::capture::OpenFrameSource;
   const auto t_start = Clock::now();
   cv::setNumThreads(1);
   std::string clip = argc > 1 ? argv[1] : std::string(PADFACE_BENCH_DATA_ROOT) + "/videos/clips/WolfgangLanger_Pexels.mp4";

@@ -22,6 +22,8 @@
 #include "padface/runtime/vmc.h"
 
 using namespace padface;
+using padface::capture::Frame;
+using padface::capture::OpenFrameSource;
 using Clock = std::chrono::steady_clock;
 
 namespace {

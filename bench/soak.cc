@@ -41,6 +41,8 @@ int OpenFds() {
 
 int main(int argc, char** argv) {
   using namespace padface;
+  using padface::capture::Frame;
+  using padface::capture::OpenRecording;
   using Clock = std::chrono::steady_clock;
   if (argc < 2) return std::fprintf(stderr, "usage: padface_soak CLIP [--seconds S] [--frames N] [--every S]\n"), 2;
   const std::string clip = argv[1];

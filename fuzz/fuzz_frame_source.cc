@@ -18,12 +18,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                      bytes.substr(0, 2) == "BM" || (bytes[0] == 'P' && bytes[1] >= '1' && bytes[1] <= '6');
   const std::string path =
       "/tmp/padface_fuzz_" + std::to_string(::getpid()) + (image ? ".png" : ".mkv");
-  (void)padface::PeekImageSize(bytes);
+  (void)padface::capture::PeekImageSize(bytes);
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) return 0;
   std::fwrite(data, 1, size, f);
   std::fclose(f);
-  auto source = padface::OpenFrameSource(path);
+  auto source = padface::capture::OpenFrameSource(path);
   if (source) {
     for (int i = 0; i < 3; ++i) {
       auto next = (*source)->Next();

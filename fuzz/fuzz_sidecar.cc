@@ -7,6 +7,6 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  (void)padface::ParseRecordingSidecar(text, "fuzz.json");
+  (void)padface::capture::ParseRecordingSidecar(text, "fuzz.json");
   return 0;
 }

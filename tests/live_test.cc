@@ -40,6 +40,13 @@ using runtime::LiveView;
 using runtime::kLiveWindowHeight;
 using runtime::kLiveWindowWidth;
 using runtime::kSideBySidePx;
+using capture::Frame;
+using capture::OpenFrameSource;
+using capture::RecordingCamera;
+using capture::RecordingSidecarPath;
+using capture::RecordingSource;
+using capture::RecordingWriter;
+using capture::RecordingWriterOptions;
 namespace {
 
 using runtime::Mailbox;

@@ -21,6 +21,8 @@ using runtime::LiveOptions;
 using runtime::OpenLiveInput;
 using runtime::RunLive;
 using runtime::kLiveWindowWidth;
+using capture::RecordingSidecarPath;
+using capture::RecordingWriter;
 namespace {
 
 TEST(LiveWindow, CameraUnpluggedMidStreamIsWaitedForAndReopened) {

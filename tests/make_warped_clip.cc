@@ -30,6 +30,7 @@
 namespace {
 
 using namespace padface;
+using padface::capture::ReadImageBgr;
 
 constexpr const char* kAstronaut = "/usr/lib/python3/dist-packages/skimage/data/astronaut.png";
 constexpr int kFrames = 50;

@@ -16,6 +16,10 @@
 namespace padface::runtime {
 namespace {
 
+using capture::Frame;
+using capture::FrameSource;
+using capture::SourceInfo;
+
 namespace fs = std::filesystem;
 
 // `frames` blank 160x120 frames at 30 fps; with fail_after >= 0, an error

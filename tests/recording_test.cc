@@ -19,6 +19,14 @@
 namespace padface {
 namespace {
 
+using capture::Frame;
+using capture::FrameSource;
+using capture::HasRecordingSidecar;
+using capture::OpenRecording;
+using capture::ParseRecordingSidecar;
+using capture::RecordingSidecar;
+using capture::RecordingSidecarPath;
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 

@@ -25,6 +25,12 @@
 namespace padface {
 namespace {
 
+using capture::OpenRecording;
+using capture::ParseRecordingSidecar;
+using capture::PeekImageSize;
+using capture::ReadImageBgr;
+using capture::RecordingSidecarPath;
+
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {

@@ -23,6 +23,8 @@
 namespace padface::runtime {
 namespace {
 
+using capture::SourceInfo;
+
 namespace fs = std::filesystem;
 
 const std::string kClip = test::SourceRoot() + "/recordings/avatar_pad_track.mp4";

@@ -25,6 +25,11 @@
 namespace padface::runtime {
 namespace {
 
+using capture::Frame;
+using capture::OpenRecording;
+using capture::ParseRecordingSidecar;
+using capture::RecordingSidecarPath;
+
 namespace fs = std::filesystem;
 
 const std::string kClip = test::SourceRoot() + "/recordings/warped_astronaut.mp4";

@@ -25,6 +25,8 @@
 namespace padface {
 namespace {
 
+using capture::OpenFrameSource;
+
 namespace fs = std::filesystem;
 using Source = ShapeModelLoadInfo::Source;
 

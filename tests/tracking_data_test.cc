@@ -35,6 +35,8 @@ namespace {
 
 using test::HandTemplates;
 using test::WarpPiecewiseAffine;
+using capture::OpenFrameSource;
+using capture::ReadImageBgr;
 
 
 namespace fs = std::filesystem;

@@ -29,6 +29,11 @@ namespace padface {
 namespace {
 
 using test::HandTemplates;
+using capture::DecodeAhead;
+using capture::Frame;
+using capture::FrameSource;
+using capture::OpenFrameSource;
+using capture::SourceOptions;
 
 
 constexpr double kPi = 3.14159265358979323846;

@@ -29,6 +29,9 @@
 namespace padface::runtime {
 namespace {
 
+using capture::Frame;
+using capture::OpenRecording;
+
 namespace fs = std::filesystem;
 
 // Apple's ARKitBlendShapeLocation names (the "perfect sync" set), written

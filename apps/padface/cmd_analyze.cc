@@ -56,6 +56,10 @@
 namespace padface::app {
 namespace {
 
+using capture::Frame;
+using capture::SourceInfo;
+using capture::SourceOptions;
+
 std::atomic<bool> g_interrupted{false};
 void OnSignal(int) { g_interrupted = true; }
 

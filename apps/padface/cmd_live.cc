@@ -29,6 +29,7 @@ using runtime::LiveOptions;
 using runtime::LiveStats;
 using runtime::ParseLiveMode;
 using runtime::RunLive;
+using capture::RecordingSidecarPath;
 namespace {
 
 std::atomic<bool> g_interrupted{false};

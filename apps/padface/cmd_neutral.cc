@@ -33,6 +33,9 @@ namespace padface::app {
 
 using runtime::LiveInput;
 using runtime::OpenLiveInput;
+using capture::Frame;
+using capture::FrameSource;
+using capture::OpenFrameSource;
 namespace {
 namespace fs = std::filesystem;
 

@@ -21,6 +21,9 @@ namespace padface::app {
 
 using runtime::LiveInput;
 using runtime::OpenLiveInput;
+using capture::Frame;
+using capture::RecordingSidecarPath;
+using capture::RecordingWriter;
 namespace {
 
 std::atomic<bool> g_stop{false};

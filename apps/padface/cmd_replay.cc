@@ -53,6 +53,8 @@
 namespace padface::app {
 namespace {
 
+using capture::RecordingSidecarPath;
+
 namespace fs = std::filesystem;
 using namespace runtime;  // the comparator's types
 

@@ -35,6 +35,10 @@
 namespace padface::app {
 namespace {
 
+using capture::Frame;
+using capture::OpenFrameSource;
+using capture::SourceInfo;
+
 struct TrackOptions {
   std::string input;
   std::string output;  // empty: stdout

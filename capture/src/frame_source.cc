@@ -18,7 +18,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-namespace padface {
+namespace padface::capture {
 namespace {
 
 namespace fs = std::filesystem;
@@ -429,4 +429,4 @@ Expected<std::unique_ptr<FrameSource>> OpenFrameSource(const std::string& path,
   return OpenVideo(path, options);
 }
 
-}  // namespace padface
+}  // namespace padface::capture

@@ -9,7 +9,7 @@
 #include "padface/core/io.h"
 #include "padface/core/text.h"
 
-namespace padface {
+namespace padface::capture {
 namespace {
 
 using nlohmann::json;
@@ -231,4 +231,4 @@ Expected<std::unique_ptr<FrameSource>> OpenRecording(const std::string& video_pa
       std::make_unique<RecordingSource>(std::move(*video), std::move(*sidecar), sidecar_path));
 }
 
-}  // namespace padface
+}  // namespace padface::capture

@@ -13,7 +13,7 @@
 #include "padface/capture/video_check.h"
 #include "padface/core/io.h"
 
-namespace padface {
+namespace padface::capture {
 
 struct RecordingWriter::Impl {
   std::string path;
@@ -148,4 +148,4 @@ Status RecordingWriter::Close() {
 int RecordingWriter::frame_count() const { return static_cast<int>(impl_->timestamps_s.size()); }
 const std::string& RecordingWriter::video_path() const { return impl_->path; }
 
-}  // namespace padface
+}  // namespace padface::capture

@@ -5,7 +5,7 @@
 
 #include <opencv2/videoio.hpp>
 
-namespace padface {
+namespace padface::capture {
 
 Status VerifyVideoFile(const std::string& path, const std::string& label, int frames) {
   if (frames <= 0) return Error{label + ": no frames were written"};
@@ -32,4 +32,4 @@ Status VerifyVideoFile(const std::string& path, const std::string& label, int fr
   return Status::Ok();
 }
 
-}  // namespace padface
+}  // namespace padface::capture

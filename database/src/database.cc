@@ -16,6 +16,8 @@
 #include "padface/core/text.h"
 
 namespace padface {
+using capture::ReadImageBgr;
+
 namespace fs = std::filesystem;
 
 bool IsNeutralExpression(const std::string& expression) {

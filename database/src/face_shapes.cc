@@ -13,6 +13,8 @@
 
 namespace padface {
 namespace {
+using capture::ReadImageBgr;
+
 namespace fs = std::filesystem;
 
 struct ImageJob {

@@ -48,6 +48,8 @@ namespace py = pybind11;
 namespace padface::python {
 namespace {
 
+using capture::Frame;
+
 // padface.Error: a failure padface reports (its message unchanged).
 struct PadfaceError : std::runtime_error {
   using std::runtime_error::runtime_error;

@@ -15,6 +15,9 @@
 
 namespace padface::runtime {
 
+using capture::Frame;
+using capture::SourceInfo;
+
 void KeyframeSampler::Offer(int index, const std::function<KeyframeCandidate()>& make) {
   if (index % stride_ != 0) return;
   kept_.push_back(make());

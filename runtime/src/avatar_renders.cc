@@ -18,6 +18,10 @@
 
 namespace padface::runtime {
 
+using capture::Frame;
+using capture::OpenFrameSource;
+using capture::SourceInfo;
+
 Expected<Trajectory> LoadTrajectory(const std::string& path, const PadPepModel& pad_pep,
                                     bool ignore_extra_columns) {
   auto csv = CsvTable::Load(path);

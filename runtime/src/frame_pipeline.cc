@@ -12,6 +12,12 @@
 namespace padface::runtime {
 namespace {
 
+using capture::DecodeAhead;
+using capture::Frame;
+using capture::FrameSource;
+using capture::OpenFrameSource;
+using capture::SourceInfo;
+
 // The stranger default of the options: the learned model given, else the shipped one.
 Expected<NeutralEstimator> StrangerOf(const PipelineOptions& options) {
   if (options.stranger_model.empty()) return NeutralEstimator::DefaultStranger(options.analyzer.stranger);

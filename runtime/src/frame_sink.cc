@@ -7,6 +7,9 @@
 
 namespace padface::runtime {
 
+using capture::Frame;
+using capture::FrameSource;
+
 TextRowSink::TextRowSink(std::ostream* out, const std::string& header, RowFunction row)
     : out_(out), row_(row) {
   *out_ << header;

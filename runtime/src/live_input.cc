@@ -10,6 +10,10 @@ using capture::CameraSource;
 using capture::FourccName;
 using capture::MakeKernelV4l2Io;
 using capture::V4l2Camera;
+using capture::OpenFrameSource;
+using capture::RecordingCamera;
+using capture::SourceInfo;
+using capture::SourceOptions;
 
 Expected<OpenedInput> OpenLiveInput(const LiveInput& input) {
   OpenedInput out;

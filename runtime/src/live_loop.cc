@@ -28,6 +28,8 @@
 namespace padface::runtime {
 namespace {
 
+using capture::Frame;
+
 using Clock = runtime::LiveClock;
 
 // The window's avatar: levels of detail, each a head grid, a render size

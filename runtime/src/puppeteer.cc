@@ -14,6 +14,9 @@
 namespace padface::runtime {
 namespace {
 
+using capture::Frame;
+using capture::RecordingWriter;
+
 double Seconds(LiveClock::duration d) { return std::chrono::duration<double>(d).count(); }
 
 struct Captured {

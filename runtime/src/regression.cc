@@ -19,6 +19,9 @@
 namespace padface::runtime {
 namespace {
 
+using capture::HasRecordingSidecar;
+using capture::OpenRecording;
+
 namespace fs = std::filesystem;
 
 // A finite number, else nullopt (empty, text, NaN or infinite: a NaN must

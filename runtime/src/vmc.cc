@@ -23,6 +23,8 @@
 namespace padface::runtime {
 namespace {
 
+using capture::Frame;
+
 using Json = nlohmann::json;
 constexpr const char* kSetNames[] = {"vrm0", "vrm1", "arkit"};
 constexpr int kMappingVersion = 1;

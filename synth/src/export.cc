@@ -13,6 +13,8 @@
 
 namespace padface {
 
+using capture::VerifyVideoFile;
+
 Status WritePng(const std::string& path, const cv::Mat& bgr) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return Error{"WritePng: need a non-empty BGR8 image"};
   std::vector<unsigned char> buf;

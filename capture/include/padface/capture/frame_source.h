@@ -26,7 +26,7 @@
 
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::capture {
 
 struct Frame {
   int index = 0;                // 0-based, consecutive
@@ -102,4 +102,4 @@ std::optional<ImageSize> PeekImageSize(std::string_view bytes);
 // longer than kMaxImageSide) before decoding it.
 Expected<cv::Mat> ReadImageBgr(const std::string& path);
 
-}  // namespace padface
+}  // namespace padface::capture

@@ -33,7 +33,7 @@
 #include "padface/capture/frame_source.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::capture {
 
 struct RecordingSidecar {
   std::string padface_version;
@@ -67,4 +67,4 @@ Expected<std::unique_ptr<FrameSource>> OpenRecording(const std::string& video_pa
 // True when OpenRecording found a sidecar for `video_path` (for messages).
 bool HasRecordingSidecar(const std::string& video_path);
 
-}  // namespace padface
+}  // namespace padface::capture

@@ -27,7 +27,7 @@
 #include "padface/capture/recording.h"  // RecordingSidecarPath: clip.mkv -> clip.mkv.json
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::capture {
 
 struct RecordingCamera {
   std::string driver;    // e.g. "uvcvideo"
@@ -78,4 +78,4 @@ class RecordingWriter {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace padface
+}  // namespace padface::capture

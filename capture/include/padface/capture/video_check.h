@@ -7,7 +7,7 @@
 
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::capture {
 
 // Requires: `path` is a closed video file that should hold `frames` frames.
 // Ensures: ok when it opens, its first frame decodes and the container's
@@ -16,4 +16,4 @@ namespace padface {
 // otherwise an Error naming `label` (the user's path) and what is wrong.
 Status VerifyVideoFile(const std::string& path, const std::string& label, int frames);
 
-}  // namespace padface
+}  // namespace padface::capture

@@ -76,7 +76,7 @@ class ResynthSink : public FrameSink {
   static Expected<ResynthSink> Create(const std::string& path, double fps,
                                       const PepFapTemplates& templates, const PadPepModel& model,
                                       const Avatar& avatar);
-  Status Write(const Frame& f, const PipelineFrame& p) override;
+  Status Write(const capture::Frame& f, const PipelineFrame& p) override;
   Status Finish(bool complete) override;
 
  private:
@@ -103,10 +103,10 @@ struct ReportOptions {
 // Errors are prefixed "report: ".
 class ReportSink : public FrameSink {
  public:
-  ReportSink(ReportOptions options, const std::string& input, const SourceInfo& info,
+  ReportSink(ReportOptions options, const std::string& input, const capture::SourceInfo& info,
              const PepFapTemplates& templates, const PadPepModel& model,
              AvatarRendering* rendering);
-  Status Write(const Frame& f, const PipelineFrame& p) override;
+  Status Write(const capture::Frame& f, const PipelineFrame& p) override;
   Status Finish(bool complete) override;
 
  private:

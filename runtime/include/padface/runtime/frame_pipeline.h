@@ -68,7 +68,7 @@ class FramePipeline {
                                         bool is_still);
 
   // Timestamps must increase; a repeated one is nudged forward by 1 us.
-  Expected<PipelineFrame> Process(const Frame& frame);
+  Expected<PipelineFrame> Process(const capture::Frame& frame);
 
   FaceAnalyzer& analyzer() { return analyzer_; }
   // Forget the track and the PAD state (e.g. after a camera came back).
@@ -86,8 +86,8 @@ class FramePipeline {
 // A single image or an image folder: a set of stills, each analysed alone
 // unless PipelineOptions::sequence (SourceInfo::is_still is true for a single
 // image only: the capture layer reads a folder as a sequence).
-inline bool IsStills(const SourceInfo& info) {
-  return info.kind == SourceKind::kImage || info.kind == SourceKind::kImageSequence;
+inline bool IsStills(const capture::SourceInfo& info) {
+  return info.kind == capture::SourceKind::kImage || info.kind == capture::SourceKind::kImageSequence;
 }
 
 // The first pass of a two-pass analysis: the person's neutral from a whole
@@ -95,7 +95,7 @@ inline bool IsStills(const SourceInfo& info) {
 // keeps the calm frames; see NeutralEstimator::Learned). nullopt when no
 // usable face was seen. `frames_used` (optional) gets the count of frames
 // with a face.
-Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const PipelineOptions& options,
+Expected<std::optional<NeutralFace>> ClipNeutral(capture::FrameSource& source, const PipelineOptions& options,
                                                  const PepFapTemplates& templates,
                                                  int* frames_used = nullptr);
 
@@ -109,8 +109,8 @@ Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const Pipe
 // every core already runs a job (the same clips -j 2: slower). Errors about
 // an option start with its field name, as FramePipeline::Create's.
 struct AnalysisInput {
-  std::unique_ptr<FrameSource> source;
-  SourceInfo info;
+  std::unique_ptr<capture::FrameSource> source;
+  capture::SourceInfo info;
   FramePipeline pipeline;
 };
 Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
@@ -119,8 +119,8 @@ Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const Pipelin
 
 // The per-frame CSV (header ends with a newline; a row too).
 std::string PadCsvHeader();
-std::string PadCsvRow(const Frame& frame, const PipelineFrame& p);
+std::string PadCsvRow(const capture::Frame& frame, const PipelineFrame& p);
 // The same frame as one JSON object (for --jsonl).
-nlohmann::ordered_json PadJsonRow(const Frame& frame, const PipelineFrame& p);
+nlohmann::ordered_json PadJsonRow(const capture::Frame& frame, const PipelineFrame& p);
 
 }  // namespace padface::runtime

@@ -26,7 +26,7 @@ class FrameSink {
  public:
   virtual ~FrameSink() = default;
   // One processed frame, in order. An error stops the run.
-  virtual Status Write(const Frame& frame, const PipelineFrame& p) = 0;
+  virtual Status Write(const capture::Frame& frame, const PipelineFrame& p) = 0;
   // After the last frame, always (complete: every frame of the source was
   // processed without an error or a stop). A sink that writes at the end
   // writes only when complete; a streaming one closes and checks its file.
@@ -41,13 +41,13 @@ class FrameSink {
 // run stops early (flushed every `flush_every` rows).
 class TextRowSink : public FrameSink {
  public:
-  using RowFunction = std::string (*)(const Frame&, const PipelineFrame&);
+  using RowFunction = std::string (*)(const capture::Frame&, const PipelineFrame&);
   TextRowSink(std::ostream* out, const std::string& header, RowFunction row);
   // Fails naming the path and the reason when it cannot be created.
   static Expected<std::unique_ptr<TextRowSink>> Open(const std::string& path,
                                                      const std::string& header, RowFunction row,
                                                      int flush_every = 25);
-  Status Write(const Frame& frame, const PipelineFrame& p) override;
+  Status Write(const capture::Frame& frame, const PipelineFrame& p) override;
   Status Finish(bool complete) override;
 
  private:
@@ -69,7 +69,7 @@ class CsvSink : public TextRowSink {
 };
 
 // One JSON object per frame (PadJsonRow), a line each.
-std::string PadJsonLine(const Frame& frame, const PipelineFrame& p);
+std::string PadJsonLine(const capture::Frame& frame, const PipelineFrame& p);
 struct JsonlSink {
   static Expected<std::unique_ptr<TextRowSink>> Open(const std::string& path, int flush_every = 25) {
     return TextRowSink::Open(path, "", &PadJsonLine, flush_every);
@@ -82,7 +82,7 @@ class FapSink : public FrameSink {
  public:
   FapSink(std::string path, std::string name, double fps, const PepFapTemplates& templates,
           const PadPepModel& model);
-  Status Write(const Frame& frame, const PipelineFrame& p) override;
+  Status Write(const capture::Frame& frame, const PipelineFrame& p) override;
   Status Finish(bool complete) override;
 
  private:
@@ -96,7 +96,7 @@ struct RunOptions {
   // Checked before every frame: true stops the run (not an error).
   const std::atomic<bool>* stop = nullptr;
   // After every frame (e.g. progress).
-  std::function<void(const Frame&, const PipelineFrame&)> on_frame;
+  std::function<void(const capture::Frame&, const PipelineFrame&)> on_frame;
 };
 
 struct RunStats {
@@ -110,7 +110,7 @@ struct RunStats {
 // Every frame of `source` through `pipeline` and each sink; then Finish on
 // every sink (complete when no error or stop, and at least one frame).
 // Returns the counts so far whatever happened: an error is in `error`.
-RunStats RunPipeline(FrameSource& source, FramePipeline& pipeline,
+RunStats RunPipeline(capture::FrameSource& source, FramePipeline& pipeline,
                      const std::vector<FrameSink*>& sinks, const RunOptions& options = {});
 
 }  // namespace padface::runtime

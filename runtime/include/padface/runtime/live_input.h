@@ -23,8 +23,8 @@ struct LiveInput {
 };
 
 struct OpenedInput {
-  std::unique_ptr<FrameSource> source;
-  RecordingSource recording;  // kind, format, size, rate, camera identity
+  std::unique_ptr<capture::FrameSource> source;
+  capture::RecordingSource recording;  // kind, format, size, rate, camera identity
 };
 
 // Opens the camera (640x480 at 30 fps asked; the nearest mode is taken) or

@@ -27,7 +27,7 @@ inline Status UseNeutralImages(FaceAnalyzer& analyzer, const std::vector<std::st
   }
   std::vector<cv::Mat> images;
   for (const std::string& p : paths) {
-    auto img = ReadImageBgr(p);
+    auto img = capture::ReadImageBgr(p);
     if (!img) return Error{"neutral_images: " + img.error().message};
     images.push_back(*img);
   }

@@ -62,7 +62,7 @@ using LiveClock = std::chrono::steady_clock;
 
 // A processed frame as a live sink gets it.
 struct LiveFrame {
-  Frame frame;
+  capture::Frame frame;
   PipelineFrame result;
   LiveClock::time_point arrival;  // when the source handed the frame over
 };
@@ -106,7 +106,7 @@ class LiveSink : public FrameSink {
   // error stops the engine.
   virtual Status Show(const LiveState& state, const LiveFrame* frame) = 0;
   // As a plain FrameSink (RunPipeline): Show with the default state.
-  Status Write(const Frame& frame, const PipelineFrame& p) override;
+  Status Write(const capture::Frame& frame, const PipelineFrame& p) override;
 };
 
 struct LiveEvent {

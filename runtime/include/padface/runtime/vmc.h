@@ -87,9 +87,9 @@ std::array<float, 4> VmcHeadQuaternion(double yaw_rad, double pitch_rad, double 
                                        double fraction);
 // `model` is needed for VmcShapes::kClean only (nullptr otherwise).
 VmcFrame VmcFrameOf(const VmcMapping& m, VmcNameSet set, VmcShapes shapes, const PadPepModel* model,
-                    const Frame& frame, const PipelineFrame& p);
+                    const capture::Frame& frame, const PipelineFrame& p);
 // The same with the shapes' PEPs given (e.g. what `live`'s mode shows).
-VmcFrame VmcFrameWithPeps(const VmcMapping& m, VmcNameSet set, const Frame& frame,
+VmcFrame VmcFrameWithPeps(const VmcMapping& m, VmcNameSet set, const capture::Frame& frame,
                           const PipelineFrame& p, const Peps& shape_peps);
 
 // The frame as OSC bundles (serialised, ready to send), each at most
@@ -122,7 +122,7 @@ class VmcSink : public FrameSink {
   static Expected<std::unique_ptr<VmcSink>> Open(const VmcOptions& options, const VmcMapping& mapping,
                                                  const PadPepModel* model);
   ~VmcSink() override;
-  Status Write(const Frame& frame, const PipelineFrame& p) override;
+  Status Write(const capture::Frame& frame, const PipelineFrame& p) override;
   // Sends one frame's values (paced as the options say).
   Status Send(const VmcFrame& f);
   const VmcOptions& options() const { return options_; }
