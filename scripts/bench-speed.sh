@@ -67,7 +67,8 @@ echo
 echo "== light commands: wall time, best of 5 (target: well under 0.1 s)"
 printf '%-34s %9s %9s %8s\n' command old new old/new
 for args in "emotion happy" "forward --emotion happy" "questionnaire --answers 1,1,1,1,1,1,1,1,1,1,1,1" \
-            "--help" "bogus-command" "emotion --bogus" "analyze --bogus"; do
+            "--help" "bogus-command" "emotion --bogus" "analyze --bogus" "analyze --fps" \
+            "render --help" "db build --help"; do
   # shellcheck disable=SC2086
   o=$(best_wall 5 "$OLD/apps/padface/padface" $args)
   # shellcheck disable=SC2086

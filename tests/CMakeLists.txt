@@ -27,6 +27,13 @@ gtest_discover_tests(padface_core_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.foundation
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:padface> ${PROJECT_SOURCE_DIR})
 
+# The front answers heavy commands' --help and argument errors as
+# padface-full does (apps/padface/command_spec.h).
+add_test(NAME cli.front_parity
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/front_parity_test.py $<TARGET_FILE:padface>
+                 $<TARGET_FILE:padface-full>
+                 ${PROJECT_BINARY_DIR}/apps/padface/generated/heavy_commands.inc)
+
 # The V4L2 camera through a fake device (no camera or V4L2 in this kernel).
 add_executable(padface_camera_tests
   fake_v4l2_device.cc

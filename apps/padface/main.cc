@@ -7,12 +7,16 @@
 //   padface       the front users run (PADFACE_FRONT): links only the core and
 //                 the forward model. The light subcommands (emotion,
 //                 questionnaire, forward), --help, --version and errors in the
-//                 command name run here in a few milliseconds; every other
-//                 subcommand is exec'd as padface-full from the same
-//                 directory with the same arguments. Its list of heavy
-//                 subcommands and their summaries is generated at build time
-//                 from `padface-full --list-commands`, so the two cannot
-//                 disagree.
+//                 command name run here in a few milliseconds. The heavy
+//                 subcommands' command lines are compiled in as data
+//                 (command_spec.h, generated at build time from
+//                 `padface-full --list-commands`, so the two cannot
+//                 disagree): the front parses them itself, answers their
+//                 --help and structural errors (unknown option, missing value
+//                 or required option, excluded pairs), and execs a command
+//                 line that parses as padface-full from the same directory
+//                 with the same arguments, which converts and checks the
+//                 values and runs it.
 #include <unistd.h>
 
 #include <cerrno>
@@ -25,6 +29,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "command_spec.h"
 #include "commands.h"
 #include "number_options.h"
 #include "padface/core/io.h"
@@ -38,11 +43,12 @@ constexpr const char* kSummary =
     ": emotion (PAD) from faces and faces from emotion, after Zhang et al., ACII 2007";
 
 #ifdef PADFACE_FRONT
-struct HeavyCommand {
-  const char* name;
-  const char* summary;
+constexpr SpecCommand kHeavyCommands[] = {
+#define PADFACE_SPEC_COMMANDS
+#include "heavy_commands.inc"
+#undef PADFACE_SPEC_COMMANDS
 };
-constexpr HeavyCommand kHeavyCommands[] = {
+constexpr SpecOption kHeavyOptions[] = {
 #include "heavy_commands.inc"
 };
 
@@ -72,13 +78,10 @@ int main(int argc, char** argv) {
   AddQuestionnaireCommand(app, &rc);
   AddForwardCommand(app, &rc);
 #ifdef PADFACE_FRONT
-  for (const HeavyCommand& c : kHeavyCommands) {
-    // Everything after the name (its --help too) is padface-full's to parse.
-    CLI::App* sub = app.add_subcommand(c.name, c.summary);
-    sub->set_help_flag();
-    sub->prefix_command();
-    sub->callback([argv] { std::exit(ExecFull(argv)); });
-  }
+  // Light commands' floats are checked as padface-full checks them; the
+  // heavy ones' values are padface-full's to convert and check.
+  RequireFiniteFloats(&app);
+  AddSpecCommands(app, kHeavyCommands, kHeavyOptions, [argv] { std::exit(ExecFull(argv)); });
 #else
   AddFitCommand(app, &rc);
   AddAnalyzeCommand(app, &rc);
@@ -94,21 +97,12 @@ int main(int argc, char** argv) {
   AddReplayCommand(app, &rc);
   AddNeutralCommand(app, &rc);
   AddCalibrateCommand(app, &rc);
+  RequireFiniteFloats(&app);
   if (argc == 3 && std::string(argv[1]) == "--list-commands") {
-    // For the front's build: the subcommands it hands over, one C++
-    // initialiser per line, written to argv[2] (the front's own ones are
-    // left out).
+    // For the front's build: the command lines of the subcommands it hands
+    // over (command_spec.h), written to argv[2].
     std::ofstream out(argv[2]);
-    for (const CLI::App* sub : app.get_subcommands({})) {
-      const std::string name = sub->get_name();
-      if (name == "emotion" || name == "questionnaire" || name == "forward") continue;
-      out << "{\"" << name << "\", \"";
-      for (const char ch : sub->get_description()) {
-        if (ch == '"' || ch == '\\') out << '\\';
-        out << (ch == '\n' ? ' ' : ch);
-      }
-      out << "\"},\n";
-    }
+    WriteCommandSpec(app, {"emotion", "questionnaire", "forward"}, out);
     out.close();
     if (!out) {
       std::cerr << "padface-full: cannot write " << argv[2] << "\n";
@@ -117,7 +111,6 @@ int main(int argc, char** argv) {
     return kExitOk;
   }
 #endif
-  RequireFiniteFloats(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
