@@ -18,6 +18,7 @@ add_library(padface_runtime STATIC
   src/batch.cc
   src/frame_pipeline.cc
   src/frame_sink.cc
+  src/faithful_retarget.cc
   src/puppet_state.cc
   src/puppeteer.cc
   src/regression.cc

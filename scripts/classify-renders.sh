@@ -10,7 +10,8 @@
 #                                                  the avatar driven raw by them
 #   scripts/classify-renders.sh all [OUT]          both (default)
 # OUT defaults to out/classify. Extra padface render flags (e.g. --gain 1)
-# come from PADFACE_RENDER_FLAGS. Prints one verdict line per image and the
+# come from PADFACE_RENDER_FLAGS, flags of the raw path only (render
+# --peps-of: --raw faps, --raw-gain G) from PADFACE_RAW_FLAGS. Prints one verdict line per image and the
 # counts; the data set root is ../shared/data or $PADFACE_DATA.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,6 +20,9 @@ OUT="${2:-out/classify}"
 PADFACE="${PADFACE:-build/apps/padface/padface}"
 DATA="${PADFACE_DATA:-../shared/data}"
 read -r -a FLAGS <<< "${PADFACE_RENDER_FLAGS:-}"
+# Flags of the raw path only (render --peps-of), e.g. "--raw faps" for the
+# faithful raw path (landmark FAPs) or "--raw faps --raw-gain 2".
+read -r -a RAW_FLAGS <<< "${PADFACE_RAW_FLAGS:-}"
 case "$what" in categories|photos|all) ;; *)
   echo "usage: $0 [categories|photos|all] [OUT]" >&2; exit 2 ;; esac
 [ -x "$PADFACE" ] || { echo "$0: $PADFACE not built (scripts/build.sh)" >&2; exit 1; }
@@ -62,7 +66,7 @@ if [ "$what" != categories ]; then
       img=$(ls "$DATA/jaffe/images/$subj.${ex}1".*.tiff 2>/dev/null | head -1) || true
       [ -n "$img" ] || continue
       stem="$OUT/photos/jaffe_${subj}_${ex}"
-      if "$PADFACE" render --peps-of "$img" --neutral "$ne" --parts "${FLAGS[@]}" -o "$stem.png" >"$stem.txt" 2>"$stem.err"; then
+      if "$PADFACE" render --peps-of "$img" --neutral "$ne" --parts "${FLAGS[@]}" "${RAW_FLAGS[@]}" -o "$stem.png" >"$stem.txt" 2>"$stem.err"; then
         printf '%s\t%s\n' "$stem" "$ex" >> "$OUT/photos/pairs.tsv"
       else
         echo "  (skipped $img: $(tail -1 "$stem.err"))"
@@ -78,7 +82,7 @@ if [ "$what" != categories ]; then
       [ "$ex" = NEU ] && continue
       stem="$OUT/photos/crema_$ex"
       if "$PADFACE" render --peps-of "$clip" --neutral "$OUT/photos/crema_NEU.photo.png" --parts "${FLAGS[@]}" \
-          -o "$stem.png" >"$stem.txt" 2>"$stem.err"; then
+          "${RAW_FLAGS[@]}" -o "$stem.png" >"$stem.txt" 2>"$stem.err"; then
         printf '%s\t%s\n' "$stem" "$ex" >> "$OUT/photos/pairs.tsv"
       else
         echo "  (skipped $clip: $(tail -1 "$stem.err"))"
@@ -97,7 +101,13 @@ if [ "$what" != categories ]; then
       for (s in order) sorted[order[s]] = s
       for (i = 1; i <= k; i++) { s = sorted[i]; if (!(s in photo) || !(s in raw) || seen[s]++) continue;
         n++; agree = (photo[s] == raw[s]); a += agree;
+        per[photo[s]]++; hit[photo[s]] += agree; conf[photo[s] "|" raw[s]]++;
         split(s, parts, "/"); name = parts[length(parts)];
         printf "  %-16s posed %-4s face %-9s avatar %-9s%s\n", name, label[s], photo[s], raw[s], agree ? "  agree" : "" }
+      printf "  per verdict on the real face: agreeing / faces (the avatar'"'"'s verdicts)\n"
+      for (f in per) {
+        line = "";
+        for (c in conf) { split(c, fc, "|"); if (fc[1] == f) line = line " " fc[2] " " conf[c] }
+        printf "    %-9s %2d / %2d  (%s )\n", f, hit[f], per[f], line }
       printf "  the avatar agrees with the real face on %d of %d\n", a, n }' "$OUT/photos/pairs.tsv" "$OUT/photos/verdicts.tsv"
 fi

@@ -137,9 +137,11 @@ add_test(NAME cli.render.bad_input_exit_codes
          COMMAND sh -c "$<TARGET_FILE:padface> render --size 10x10 -o ${_cli_dir}/x.png; test $? -eq 2 || exit 1; $<TARGET_FILE:padface> render --pep 3.1=2 -o ${_cli_dir}/x.png; test $? -eq 2 || exit 1; $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/missing.csv -o ${_cli_dir}/x.mp4; test $? -eq 1 || exit 1; printf 'time,Q\\n0,1\\n' > ${_cli_dir}/bad.csv; $<TARGET_FILE:padface> render --trajectory ${_cli_dir}/bad.csv -o ${_cli_dir}/x.mp4; test $? -eq 1 || exit 1; $<TARGET_FILE:padface> render --emotion happy; test $? -eq 2")
 
 # issue 14: the categories sheet, --gain (good and bad), and --peps-of on an
-# avatar render (its own neutral given), writing the sheet and the parts.
+# avatar render (its own neutral given), writing the sheet and the parts;
+# the raw path from the PEPs (default) and the faithful one (--raw faps),
+# bad --raw / --raw-gain.
 add_test(NAME cli.render.categories_gain_peps_of
-         COMMAND sh -c "set -e; P=$<TARGET_FILE:padface>; D=${_cli_dir}; $P render --categories --gain 1.2,mouth=1.1,1.3=2 -o $D/cats.png; test -s $D/cats.png; $P render -o $D/rest.png; $P render --emotion happy -o $D/happy.png; $P render --peps-of $D/happy.png --neutral $D/rest.png --parts -o $D/of.png > $D/of.txt; test -s $D/of.png; test -s $D/of.raw.png; test -s $D/of.clean.png; test -s $D/of.photo.png; grep -q 'estimated PAD +0' $D/of.txt; rc=0; $P render --gain 9 -o $D/x.png || rc=$?; test $rc -eq 2; rc=0; $P render --gain nose=1 -o $D/x.png 2> $D/err.txt || rc=$?; test $rc -eq 2; grep -q nose $D/err.txt; rc=0; $P render --peps-of $D/missing.png -o $D/x.png || rc=$?; test $rc -eq 1")
+         COMMAND sh -c "set -e; P=$<TARGET_FILE:padface>; D=${_cli_dir}; $P render --categories --gain 1.2,mouth=1.1,1.3=2 -o $D/cats.png; test -s $D/cats.png; $P render -o $D/rest.png; $P render --emotion happy -o $D/happy.png; $P render --peps-of $D/happy.png --neutral $D/rest.png --parts -o $D/of.png > $D/of.txt; test -s $D/of.png; test -s $D/of.raw.png; test -s $D/of.clean.png; test -s $D/of.photo.png; grep -q 'estimated PAD +0' $D/of.txt; if grep -q 'raw avatar: landmark FAPs' $D/of.txt; then exit 1; fi; $P render --peps-of $D/happy.png --neutral $D/rest.png --raw faps --parts --landmarks -o $D/of2.png > $D/of2.txt; test -s $D/of2.photo.png; grep -q 'raw avatar: landmark FAPs, misfit' $D/of2.txt; rc=0; $P render --peps-of $D/happy.png --raw bogus -o $D/x.png 2> $D/err2.txt || rc=$?; test $rc -eq 2; grep -q 'expected faps or peps' $D/err2.txt; rc=0; $P render --peps-of $D/happy.png --raw-gain 0 -o $D/x.png || rc=$?; test $rc -eq 2; rc=0; $P render --gain 9 -o $D/x.png || rc=$?; test $rc -eq 2; rc=0; $P render --gain nose=1 -o $D/x.png 2> $D/err.txt || rc=$?; test $rc -eq 2; grep -q nose $D/err.txt; rc=0; $P render --peps-of $D/missing.png -o $D/x.png || rc=$?; test $rc -eq 1")
 
 # The avatar and the tracker agree: drawn PEPs are read back from the
 # avatar's projected landmarks.
@@ -249,6 +251,12 @@ add_executable(padface_runtime_tests runtime_test.cc puppeteer_test.cc batch_tes
 target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test_support)
 gtest_discover_tests(padface_runtime_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS runtime)
+
+# The faithful raw path of the avatar (landmark FAPs redrawn on the avatar;
+# no GL).
+add_executable(padface_faithful_tests faithful_retarget_test.cc)
+target_link_libraries(padface_faithful_tests PRIVATE padface_runtime padface_test_support)
+gtest_discover_tests(padface_faithful_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS avatar)
 
 # padface_runtime_render in-process: the report's keyframes and thumbnails,
 # and the report and --resynth sinks over the bundled avatar clip (EGL).

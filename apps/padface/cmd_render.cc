@@ -70,6 +70,8 @@ struct RenderCmdOptions {
   std::string peps_of;               // --peps-of IMAGE
   std::vector<std::string> neutral;  // --neutral IMG... (with --peps-of)
   double at = -1.0;                  // --at SECONDS: the video frame for --peps-of (< 0: middle)
+  std::string raw = "peps";          // --raw peps|faps (with --peps-of)
+  double raw_gain = 1.0;             // --raw-gain G (with --peps-of --raw faps)
   bool parts = false;                // --parts: also STEM.photo.png, STEM.raw.png, STEM.clean.png
   ModelPaths models;
 };
@@ -129,11 +131,19 @@ int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& 
   po.at = o.at;
   po.neutral = o.neutral;
   po.parts = o.parts;
+  if (o.raw != "faps" && o.raw != "peps")
+    return Fail("--raw: expected faps or peps, got '" + o.raw + "'", kExitUsage);
+  if (Status st = CheckNumberOption("--raw-gain", o.raw_gain, 1e-3, 4.0); !st)
+    return Fail(st.error().message, kExitUsage);
+  po.raw_from_peps = o.raw == "peps";
+  po.raw_gain = o.raw_gain;
   auto r = runtime::RenderPepsOf(po, models.pad_pep, models.pep_fap, avatar, cam,
                                  o.size == "640x480");
   if (!r) return Fail(WithFlagNames(r.error().message));
   if (Status s = WritePng(o.output, r->sheet); !s) return Fail(s.error().message);
   if (o.parts) {
+    // --landmarks: the tracker's landmarks on the photo part (what dlib saw).
+    if (o.landmarks) DrawLandmarks(r->landmarks_px, &r->photo);
     for (const auto& [suffix, img] :
          {std::pair<std::string, const cv::Mat*>{".photo.png", &r->photo},
           {".raw.png", &r->raw_full}, {".clean.png", &r->clean_full}}) {
@@ -147,6 +157,9 @@ int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& 
   const Pad& pad = r->pad;
   fmt::print("wrote {}\nmeasured PEPs {}\nestimated PAD {:+.2f},{:+.2f},{:+.2f} (nearest word {})\n",
              o.output, peps_text, pad.p, pad.a, pad.d, r->word.empty() ? "-" : r->word);
+  if (!po.raw_from_peps)
+    fmt::print("raw avatar: landmark FAPs, misfit {:.4f} of a displacement of {:.4f} (RMS, eye distances)\n",
+               r->raw_residual_hf, r->raw_target_hf);
   return kExitOk;
 }
 
@@ -316,6 +329,13 @@ void AddRenderCommand(CLI::App& app, int* rc) {
   sub->add_option("--at", o->at, "with --peps-of VIDEO: the frame at this time, seconds "
                                  "(default: the middle)")
       ->needs(of);
+  sub->add_option("--raw", o->raw,
+                  "with --peps-of: the raw avatar from the measured PEPs (peps, default) or "
+                  "from the landmarks' FAPs redrawn on the avatar (faps: faithful to the face)")
+      ->needs(of);
+  sub->add_option("--raw-gain", o->raw_gain,
+                  "with --peps-of --raw faps: multiplies the face's displacements (default 1)")
+      ->needs(of);
   sub->add_flag("--parts", o->parts, "with --peps-of: also write STEM.photo.png, STEM.raw.png and "
                                      "STEM.clean.png (640x480 renders) next to -o")
       ->needs(of);
@@ -335,7 +355,9 @@ void AddRenderCommand(CLI::App& app, int* rc) {
   sub->add_option("--fps", o->fps, "video frame rate for --trajectory (default 25)");
   sub->add_flag("--window", o->window, "show in a GLFW window (needs a display) instead of a file");
   sub->add_option("--seconds", o->seconds, "with --window: close after this many seconds");
-  sub->add_flag("--landmarks", o->landmarks, "draw the 68 projected landmarks on the PNG");
+  sub->add_flag("--landmarks", o->landmarks,
+                "draw the 68 projected landmarks on the PNG (with --peps-of --parts: the "
+                "tracker's landmarks on STEM.photo.png)");
   AddModelOptions(sub, &o->models);
   sub->callback([o, rc, sub] {
     if (o->output.empty() && !o->window) {

@@ -11,6 +11,7 @@
 #include "padface/core/emotion_words.h"
 #include "padface/core/frame_columns.h"
 #include "padface/core/text.h"
+#include "padface/runtime/faithful_retarget.h"
 #include "padface/runtime/frame_pipeline.h"
 #include "padface/synth/export.h"
 #include "padface/synth/forward.h"
@@ -261,6 +262,8 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& o, const PadPepModel& pad_pep
     return Error{o.photo + ": no face with PEPs found (dlib found no usable face)"};
   PepsOf out;
   out.raw = r->analysis.peps.value;
+  out.observed = r->analysis.observed_faps;
+  if (r->analysis.track.landmarks_px) out.landmarks_px = *r->analysis.track.landmarks_px;
   out.pad = r->estimate.pad;
   const Peps clean = PadToPeps(pad_pep, out.pad);
   for (double v : out.raw.values())
@@ -270,7 +273,20 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& o, const PadPepModel& pad_pep
   if (!hr) return hr.error();
   const CameraOptions cell_cam = SheetCellCamera(cam, compact);
   const Camera camera(cell_cam);
-  auto raw_img = hr->Render(AvatarFapsOfMeasured(templates, out.raw), camera);
+  if (o.raw_from_peps) {
+    out.raw_faps = AvatarFapsOfMeasured(templates, out.raw);
+  } else {
+    FaithfulRetargetOptions fo;
+    fo.gain = o.raw_gain;
+    fo.relinearize = 2;  // one still: the exact solve (faithful_retarget.h)
+    auto retarget = FaithfulRetargeter::Create(avatar, templates, fo);
+    if (!retarget) return retarget.error();
+    const FaithfulFaps ff = retarget->Retarget(out.observed, out.raw);
+    out.raw_faps = ff.faps;
+    out.raw_residual_hf = ff.residual_hf;
+    out.raw_target_hf = ff.target_hf;
+  }
+  auto raw_img = hr->Render(out.raw_faps, camera);
   if (!raw_img) return raw_img.error();
   auto clean_img = hr->Render(AvatarFaps(templates, clean), camera);
   if (!clean_img) return clean_img.error();
@@ -283,7 +299,7 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& o, const PadPepModel& pad_pep
   cells.push_back(
       {PhotoCell(*photo, r->analysis.track.landmarks_px, cell_cam.width, cell_cam.height), name,
        o.neutral.empty() ? "stranger neutral" : "neutral given"});
-  cells.push_back({*raw_img, "raw (measured PEPs)",
+  cells.push_back({*raw_img, o.raw_from_peps ? "raw (measured PEPs)" : "raw (landmark FAPs)",
                    fmt::format("3.1 {:+.2f} 3.2 {:+.2f} 1.1 {:+.2f}", raw[PepId::k3_1],
                                raw[PepId::k3_2], (raw[PepId::k1_1L] + raw[PepId::k1_1R]) / 2)});
   cells.push_back({*clean_img, "clean (PAD)",
@@ -293,7 +309,7 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& o, const PadPepModel& pad_pep
   out.sheet = std::move(*sheet);
   if (o.parts) {  // full-size images, e.g. for an independent classifier
     const Camera full(cam);
-    auto raw_full = hr->Render(AvatarFapsOfMeasured(templates, raw), full);
+    auto raw_full = hr->Render(out.raw_faps, full);
     if (!raw_full) return raw_full.error();
     auto clean_full = hr->Render(AvatarFaps(templates, clean), full);
     if (!clean_full) return clean_full.error();

@@ -89,7 +89,9 @@ FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, b
   extras.pupils_px = a.pupils_px;
   extras.pose = a.pose;
   extras.landmark_confidence = a.track.confidence;
-  PepObservation obs = MeasurePeps(l, WithPepSd(*neutral), templates_, extras, o_.measure).observation;
+  PepMeasurement measured = MeasurePeps(l, WithPepSd(*neutral), templates_, extras, o_.measure);
+  a.observed_faps = measured.observed_faps;
+  PepObservation obs = std::move(measured.observation);
   if (o_.filter && !is_still) obs = filter_.Apply(t, obs);
   a.peps = obs;
   a.has_peps = true;

@@ -202,6 +202,16 @@ const std::vector<std::string_view>& FdpCodes() {
   return kCodes;
 }
 
+const std::vector<int>& ObservedFapNumbers() {
+  static const std::vector<int> kNumbers = [] {
+    std::vector<int> v;
+    for (const ObservedFap& f : ObservedFaps()) v.push_back(f.fap);
+    std::sort(v.begin(), v.end());
+    return v;
+  }();
+  return kNumbers;
+}
+
 Expected<Fapu> FapuOfNeutral(const Landmarks68& hf, const std::optional<PupilPair>& pupils) {
   const double irisd0 = 0.5 * (LidOpening(hf, true) + LidOpening(hf, false));
   const Point2 rc = Mid(hf[36], hf[39]), lc = Mid(hf[42], hf[45]);

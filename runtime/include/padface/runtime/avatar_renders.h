@@ -96,13 +96,26 @@ struct PepsOfOptions {
   double at = -1.0;                  // seconds (< 0: the middle of a video)
   std::vector<std::string> neutral;  // the person's neutral image(s); empty: the stranger
   bool parts = false;                // also the full-size renders
+  // The raw avatar: true (default) the measured PEPs (AvatarFapsOfMeasured,
+  // the fourth round's raw path); false the faithful path
+  // (faithful_retarget.h: the landmarks' FAPs redrawn directly, the PEPs
+  // only for what landmarks cannot see). The classifier agrees less with
+  // the faithful one (README, Expressive avatar, fifth round).
+  bool raw_from_peps = true;
+  double raw_gain = 1.0;             // FaithfulRetargetOptions::gain
 };
 struct PepsOf {
   cv::Mat sheet;  // photo | raw | clean
   Peps raw;       // the measured PEPs
+  Faps observed;  // the FAPs measured from the landmarks (the face's FAPU)
+  Faps raw_faps;  // the raw avatar's FAPs
+  // Faithful path only: RMS landmark misfit of the raw avatar against the
+  // face's displacements, and their size (head-frame units, FaithfulFaps).
+  double raw_residual_hf = 0.0, raw_target_hf = 0.0;
   Pad pad;        // the estimated PAD
   std::string word;  // nearest word of the paper's vocabulary ("" if none)
   cv::Mat photo, raw_full, clean_full;  // with `parts`: the photo, `camera` renders
+  Landmarks68 landmarks_px;  // the tracker's (dlib's) 68 landmarks on the photo, pixels
 };
 // The photo measured (tracking, PEPs, PAD; a still), the avatar driven by
 // its PEPs and by its PAD. Errors from the neutral images start

@@ -48,6 +48,12 @@ struct FrameAnalysis {
   // window that started without a neutral).
   PepObservation peps;
   bool has_peps = false;
+  // With has_peps: the low-level FAPs measured from the landmarks against the
+  // neutral (PepMeasurement::observed_faps, in the neutral's FAPU; the FAPs of
+  // ObservedFapNumbers() plus gaze and the pout proxy), not filtered over
+  // time. The faithful raw path of the avatar draws them directly
+  // (runtime/faithful_retarget.h).
+  Faps observed_faps;
   NeutralMode neutral_mode = NeutralMode::kStranger;
 };
 

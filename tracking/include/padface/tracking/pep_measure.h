@@ -177,6 +177,12 @@ struct PepMeasureOptions {
   double neutral_noise_reference_sd = 0.27;
 };
 
+// The FAP numbers that step 2 measures from the landmarks (the in-plane
+// translation FAPs of groups 2, 3, 4 and 8 at an FDP with a dlib
+// counterpart), ascending. PepMeasurement::observed_faps holds them, plus
+// gaze (23-26, with pupils) and the pout proxy (16, 17).
+const std::vector<int>& ObservedFapNumbers();
+
 // Everything MeasurePeps derives, for diagnostics and the avatar checks.
 struct PepMeasurement {
   PepObservation observation;   // values clamped to [-1, 1] with confidences
