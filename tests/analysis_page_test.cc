@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-namespace padface {
+namespace padface::report {
 namespace {
 
 PageFrame F(double t, double p, const char* state, const char* word, bool face) {
@@ -67,4 +67,4 @@ TEST(AnalysisPage, HtmlIsSelfContainedAndEscaped) {
 }
 
 }  // namespace
-}  // namespace padface
+}  // namespace padface::report

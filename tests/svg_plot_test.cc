@@ -6,7 +6,7 @@
 
 #include "padface/report/svg_plot.h"
 
-namespace padface {
+namespace padface::report {
 namespace {
 
 TEST(SvgPlot, MapsDataToTheAreaAndDrawsBandsLegendAndTimeline) {
@@ -43,4 +43,4 @@ TEST(SvgPlot, NanBreaksTheLineAndValuesAreClipped) {
 TEST(SvgPlot, Escape) { EXPECT_EQ(HtmlEscape("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;"); }
 
 }  // namespace
-}  // namespace padface
+}  // namespace padface::report

@@ -298,7 +298,7 @@ int RunAnalyze(const AnalyzeOptions& options) {
   int failed = 0;
   fmt::print("{:<40} {:>7} {:>7} {:>7} {:>7} {:>7}  {}\n", "input", "frames", "tracked", "P", "A",
              "D", "csv");
-  std::vector<IndexEntry> index;
+  std::vector<report::IndexEntry> index;
   for (const runtime::BatchResult& r : *results) {
     if (!r.error.empty()) ++failed;
     const std::string name = std::filesystem::path(r.input).filename().string();
@@ -311,7 +311,7 @@ int RunAnalyze(const AnalyzeOptions& options) {
                  r.mean.p, r.mean.a, r.mean.d, r.frames > 0 ? csv : "-",
                  r.error.empty() ? "" : "  (error: " + r.error + ")");
     }
-    IndexEntry e;
+    report::IndexEntry e;
     e.input = name;
     const std::string html = OutPath(o, r.input, ".html").string();
     if (o.report && std::filesystem::exists(html))
@@ -329,7 +329,7 @@ int RunAnalyze(const AnalyzeOptions& options) {
   }
   if (o.report && o.inputs.size() > 1 && !g_interrupted) {
     const std::string path = (std::filesystem::path(o.output_dir) / "index.html").string();
-    if (Status st = WriteFileAtomic(path, BatchIndexHtml(index)); !st) {
+    if (Status st = WriteFileAtomic(path, report::BatchIndexHtml(index)); !st) {
       std::cerr << "padface analyze: " << st.error().message << "\n";
       ++failed;
     }

@@ -9,7 +9,7 @@
 
 #include "padface/report/svg_plot.h"
 
-namespace padface {
+namespace padface::report {
 namespace {
 
 constexpr const char* kStyle = R"(<style>
@@ -232,4 +232,4 @@ std::string BatchIndexHtml(const std::vector<IndexEntry>& entries) {
   return h;
 }
 
-}  // namespace padface
+}  // namespace padface::report

@@ -6,7 +6,7 @@
 
 #include <fmt/core.h>
 
-namespace padface {
+namespace padface::report {
 
 std::string HtmlEscape(const std::string& text) {
   std::string out;
@@ -169,4 +169,4 @@ std::string SvgLinePlot(const std::vector<PlotSeries>& series, const PlotOptions
   return svg;
 }
 
-}  // namespace padface
+}  // namespace padface::report

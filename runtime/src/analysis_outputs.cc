@@ -140,7 +140,7 @@ ReportSink::ReportSink(ReportOptions options, const std::string& input, const So
 Status ReportSink::Write(const Frame& f, const PipelineFrame& p) {
   const FrameAnalysis& a = p.analysis;
   const PadEstimate& e = p.estimate;
-  PageFrame pf;
+  report::PageFrame pf;
   pf.frame = f.index;
   pf.t = f.timestamp_s;
   pf.p = e.pad.p;
@@ -172,7 +172,7 @@ Status ReportSink::Finish(bool complete) {
   if (!complete) return Status::Ok();
   const std::vector<KeyframeCandidate> keys = sampler_.Pick(o_.keyframes);
   const std::string stem = std::filesystem::path(input_).stem().string();
-  AnalysisPage page = std::move(page_);
+  report::AnalysisPage page = std::move(page_);
   {
     std::lock_guard<std::mutex> lock(rendering_->mutex);
     auto hr = HeadlessRenderer::Create(rendering_->avatar);
@@ -186,7 +186,7 @@ Status ReportSink::Finish(bool complete) {
       const KeyframeCandidate& k = keys[i];
       auto img = hr->Render(AvatarFaps(templates_, PadToPeps(model_, k.pad)), camera);
       if (!img) return Error{"report: " + img.error().message};
-      PageKeyframe pk;
+      report::PageKeyframe pk;
       pk.frame = k.frame;
       pk.t = k.t;
       pk.p = k.pad.p;
@@ -201,7 +201,7 @@ Status ReportSink::Finish(bool complete) {
       page.keyframes.push_back(pk);
     }
   }
-  return WriteFileAtomic(BatchOutputPath(o_.output_dir, input_, ".html"), AnalysisPageHtml(page));
+  return WriteFileAtomic(BatchOutputPath(o_.output_dir, input_, ".html"), report::AnalysisPageHtml(page));
 }
 
 }  // namespace padface::runtime

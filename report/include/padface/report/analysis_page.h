@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace padface {
+namespace padface::report {
 
 struct PageFrame {
   int frame = 0;
@@ -68,4 +68,4 @@ struct IndexEntry {
 
 std::string BatchIndexHtml(const std::vector<IndexEntry>& entries);
 
-}  // namespace padface
+}  // namespace padface::report

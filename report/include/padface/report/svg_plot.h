@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace padface {
+namespace padface::report {
 
 struct PlotSeries {
   std::string name;
@@ -46,4 +46,4 @@ std::string SvgLinePlot(const std::vector<PlotSeries>& series, const PlotOptions
 // Escapes &, <, >, " for HTML/SVG text and attributes.
 std::string HtmlEscape(const std::string& text);
 
-}  // namespace padface
+}  // namespace padface::report

@@ -115,7 +115,7 @@ class ReportSink : public FrameSink {
   const PepFapTemplates& templates_;
   const PadPepModel& model_;
   AvatarRendering* rendering_;
-  AnalysisPage page_;
+  report::AnalysisPage page_;
   KeyframeSampler sampler_;
 };
 
