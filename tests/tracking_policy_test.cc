@@ -94,6 +94,13 @@ ScriptedFrame FrameWith(const FaceSpec& f, double score = 1.0) {
   return s;
 }
 
+// A policy with the default options but a verification every `frames` frames.
+TrackingPolicy VerifyingEvery(int frames) {
+  TrackerOptions o;
+  o.verify_interval_frames = frames;
+  return TrackingPolicy(o);
+}
+
 TEST(TrackingPolicy, NoFaceIsLostAfterAFullDetection) {
   TrackingPolicy p(TrackerOptions{});
   ScriptedFrame s;
@@ -125,9 +132,7 @@ TEST(TrackingPolicy, ADetectionStartsATrackThatFollowsWithoutDetecting) {
 }
 
 TEST(TrackingPolicy, VerifiesEveryIntervalAndTheConfidenceDecaysInBetween) {
-  TrackerOptions o;
-  o.verify_interval_frames = 5;
-  TrackingPolicy p(o);
+  TrackingPolicy p = VerifyingEvery(5);
   ScriptedFrame s = FrameWith({}, 1.0);
   p.Track(s, 0, 0.0);
   const double c0 = TrackingPolicy::ScoreConfidence(1.0);
@@ -145,9 +150,7 @@ TEST(TrackingPolicy, VerifiesEveryIntervalAndTheConfidenceDecaysInBetween) {
 }
 
 TEST(TrackingPolicy, TheConfidenceDecayIsFlooredAtHalf) {
-  TrackerOptions o;
-  o.verify_interval_frames = 100;
-  TrackingPolicy p(o);
+  TrackingPolicy p = VerifyingEvery(100);
   ScriptedFrame s = FrameWith({});
   p.Track(s, 0, 0.0);
   TrackResult r;
@@ -156,9 +159,7 @@ TEST(TrackingPolicy, TheConfidenceDecayIsFlooredAtHalf) {
 }
 
 TEST(TrackingPolicy, AVerificationOffTheLandmarksReanchorsThemInItsBox) {
-  TrackerOptions o;
-  o.verify_interval_frames = 2;
-  TrackingPolicy p(o);
+  TrackingPolicy p = VerifyingEvery(2);
   ScriptedFrame s = FrameWith({});
   p.Track(s, 0, 0.0);
   p.Track(s, 1, 0.03);
@@ -200,7 +201,7 @@ TEST(TrackingPolicy, AScaleChangeSearchesTheFrameAtOnce) {
 }
 
 TEST(TrackingPolicy, ACutInTheFaceRegionSearchesTheFrameAtOnce) {
-  TrackerOptions o;
+  const TrackerOptions o;
   TrackingPolicy p(o);
   ScriptedFrame s = FrameWith({});
   p.Track(s, 0, 0.0);
@@ -220,9 +221,7 @@ TEST(TrackingPolicy, LandmarksLeavingTheFrameSearchAtOnce) {
 }
 
 TEST(TrackingPolicy, AFailedVerificationWithAFaceNearbyKeepsTheTrack) {
-  TrackerOptions o;
-  o.verify_interval_frames = 1;
-  TrackingPolicy p(o);
+  TrackingPolicy p = VerifyingEvery(1);
   ScriptedFrame s = FrameWith({});
   p.Track(s, 0, 0.0);
   s.verified.reset();
@@ -234,9 +233,7 @@ TEST(TrackingPolicy, AFailedVerificationWithAFaceNearbyKeepsTheTrack) {
 }
 
 TEST(TrackingPolicy, AFailedVerificationWithAnotherFaceFarAwayStartsANewTrack) {
-  TrackerOptions o;
-  o.verify_interval_frames = 1;
-  TrackingPolicy p(o);
+  TrackingPolicy p = VerifyingEvery(1);
   ScriptedFrame s = FrameWith({160, 240, 40, 0});
   p.Track(s, 0, 0.0);
   const FaceSpec other{480, 240, 40, 0};  // 2.9 face widths away
@@ -251,9 +248,7 @@ TEST(TrackingPolicy, AFailedVerificationWithAnotherFaceFarAwayStartsANewTrack) {
 }
 
 TEST(TrackingPolicy, AFailedVerificationWithNoFaceLosesTheTrackAndForgetsTheRegion) {
-  TrackerOptions o;
-  o.verify_interval_frames = 1;
-  TrackingPolicy p(o);
+  TrackingPolicy p = VerifyingEvery(1);
   ScriptedFrame s = FrameWith({});
   p.Track(s, 0, 0.0);
   s.verified.reset();
@@ -269,9 +264,7 @@ TEST(TrackingPolicy, AFailedVerificationWithNoFaceLosesTheTrackAndForgetsTheRegi
 }
 
 TEST(TrackingPolicy, AfterALossTheSamePersonIsPreferredOverABetterScoringStranger) {
-  TrackerOptions o;
-  o.verify_interval_frames = 1;
-  TrackingPolicy p(o);
+  TrackingPolicy p = VerifyingEvery(1);
   const FaceSpec person{200, 240, 40, 0};
   ScriptedFrame s = FrameWith(person);
   p.Track(s, 0, 0.0);
@@ -293,9 +286,7 @@ TEST(TrackingPolicy, AfterALossTheSamePersonIsPreferredOverABetterScoringStrange
 }
 
 TEST(TrackingPolicy, AFaceOfAnotherSizeIsNotTakenForTheSamePerson) {
-  TrackerOptions o;
-  o.verify_interval_frames = 1;
-  TrackingPolicy p(o);
+  TrackingPolicy p = VerifyingEvery(1);
   ScriptedFrame s = FrameWith({200, 240, 40, 0});
   p.Track(s, 0, 0.0);
   s.verified.reset();

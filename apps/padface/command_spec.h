@@ -21,8 +21,8 @@
 #include <cstddef>
 #include <functional>
 #include <set>
-#include <sstream>
 #include <ostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -161,14 +161,12 @@ inline void WriteCommandSpec(const CLI::App& app, const std::vector<std::string>
 }
 
 // Adds the commands of the tables to `app`, each top-level one with
-// `on_parsed` as its callback (runs when its command line parsed). Returns
-// the added top-level commands.
+// `on_parsed` as its callback (runs when its command line parsed).
 template <std::size_t kCommands, std::size_t kOptions>
-std::vector<CLI::App*> AddSpecCommands(CLI::App& app, const SpecCommand (&commands)[kCommands],
+void AddSpecCommands(CLI::App& app, const SpecCommand (&commands)[kCommands],
                                        const SpecOption (&options)[kOptions],
                                        const std::function<void()>& on_parsed) {
   std::vector<CLI::App*> apps(kCommands, nullptr);
-  std::vector<CLI::App*> top;
   for (std::size_t i = 0; i < kCommands; ++i) {
     const SpecCommand& c = commands[i];
     CLI::App* parent = c.parent < 0 ? &app : apps.at(static_cast<std::size_t>(c.parent));
@@ -180,10 +178,7 @@ std::vector<CLI::App*> AddSpecCommands(CLI::App& app, const SpecCommand (&comman
     sub->allow_extras(c.allow_extras);
     sub->prefix_command(c.prefix_command);
     sub->positionals_at_end(c.positionals_at_end);
-    if (c.parent < 0) {
-      sub->callback(on_parsed);
-      top.push_back(sub);
-    }
+    if (c.parent < 0) sub->callback(on_parsed);
     apps[i] = sub;
   }
   for (const SpecOption& o : options) {
@@ -214,7 +209,6 @@ std::vector<CLI::App*> AddSpecCommands(CLI::App& app, const SpecCommand (&comman
     for (const std::string& n : CLI::detail::split(o.excludes, ','))
       if (!n.empty()) opt->excludes(sub->get_option(n));
   }
-  return top;
 }
 
 }  // namespace padface::app
