@@ -18,7 +18,7 @@
 #include "padface/inverse/template_calibration.h"
 #include "test_support.h"
 
-namespace padface {
+namespace padface::database {
 namespace {
 
 namespace fs = std::filesystem;
@@ -366,4 +366,4 @@ TEST(DbTools, ObservedPepsMatchByImageName) {
 }
 
 }  // namespace
-}  // namespace padface
+}  // namespace padface::database

@@ -41,12 +41,12 @@ int RunCluster(const ClusterOptions& o) {
     std::cerr << "padface db cluster: " << samples.error().message << "\n";
     return kExitFailure;
   }
-  auto table = ClusterByCategory(*samples, o.peps != "paper", o.kmeans, o.db);
+  auto table = database::ClusterByCategory(*samples, o.peps != "paper", o.kmeans, o.db);
   if (!table) {
     std::cerr << "padface db cluster: " << table.error().message << "\n";
     return kExitFailure;
   }
-  fmt::print("{}", ClusterTableMarkdown(*table, o.peps, o.kmeans));
+  fmt::print("{}", database::ClusterTableMarkdown(*table, o.peps, o.kmeans));
   return kExitOk;
 }
 
@@ -71,13 +71,13 @@ struct BuildOptions {
 };
 
 int RunBuild(const BuildOptions& o) {
-  auto entries = !o.jaffe.empty() ? ReadJaffeEntries(o.jaffe) : ReadListEntries(o.list);
+  auto entries = !o.jaffe.empty() ? database::ReadJaffeEntries(o.jaffe) : database::ReadListEntries(o.list);
   if (!entries) {
     std::cerr << "padface db build: " << entries.error().message << "\n";
     return kExitFailure;
   }
   if (!o.pad_labels.empty()) {
-    if (Status s = ApplyPadLabels(o.pad_labels, &*entries); !s) {
+    if (Status s = database::ApplyPadLabels(o.pad_labels, &*entries); !s) {
       std::cerr << "padface db build: " << s.error().message << "\n";
       return kExitFailure;
     }
@@ -87,11 +87,11 @@ int RunBuild(const BuildOptions& o) {
     std::cerr << "padface db build: " << templates.error().message << "\n";
     return kExitFailure;
   }
-  DbBuildOptions options;
+  database::DbBuildOptions options;
   options.labels.gain = o.label_gain;
   options.measure.neutral_noise_reference_sd = o.neutral_noise_sd;
   if (!o.stranger.empty()) {
-    auto factory = StrangerNeutralFactory(o.stranger, o.stranger_mixture, o.mixture_strength);
+    auto factory = database::StrangerNeutralFactory(o.stranger, o.stranger_mixture, o.mixture_strength);
     if (!factory) {
       std::cerr << "padface db build: " << factory.error().message << "\n";
       return kExitFailure;
@@ -99,7 +99,7 @@ int RunBuild(const BuildOptions& o) {
     options.stranger = *factory;
   }
   const bool tty = ::isatty(2);
-  auto db = BuildDatabase(*entries, *templates, options, [tty](size_t done, size_t total) {
+  auto db = database::BuildDatabase(*entries, *templates, options, [tty](size_t done, size_t total) {
     // A live counter on a terminal; a line per tenth in a log.
     if (tty) {
       std::cerr << fmt::format("\rpadface db build: {}/{} images", done, total) << std::flush;
@@ -114,7 +114,7 @@ int RunBuild(const BuildOptions& o) {
   }
   for (const std::string& r : db->rejected) std::cerr << "  kept out: " << r << "\n";
   if (!o.rejected.empty()) {
-    if (Status s = WriteFileAtomic(o.rejected, RejectedCsv(db->rejected)); !s) {
+    if (Status s = WriteFileAtomic(o.rejected, database::RejectedCsv(db->rejected)); !s) {
       std::cerr << "padface db build: " << s.error().message << "\n";
       return kExitFailure;
     }
@@ -123,7 +123,7 @@ int RunBuild(const BuildOptions& o) {
     std::cerr << "padface db build: no image could be measured; nothing written\n";
     return kExitFailure;
   }
-  if (Status s = WriteFileAtomic(o.output, FormatDatabaseCsv(*db)); !s) {
+  if (Status s = WriteFileAtomic(o.output, database::FormatDatabaseCsv(*db)); !s) {
     std::cerr << "padface db build: " << s.error().message << "\n";
     return kExitFailure;
   }
@@ -184,19 +184,19 @@ constexpr double kRidgeGrid[] = {0.0, 0.003, 0.01, 0.03, 0.1, 0.3};
 constexpr double kPaperPerceptual[3] = {0.89, 0.68, 0.70};
 
 int RunEvaluate(const EvaluateOptions& o) {
-  auto db = LoadDatabaseCsv(o.db);
+  auto db = database::LoadDatabaseCsv(o.db);
   if (!db) {
     std::cerr << "padface db evaluate: " << db.error().message << "\n";
     return kExitFailure;
   }
   size_t left_out = 0;
   if (!o.observed.empty()) {
-    auto odb = LoadDatabaseCsv(o.observed);
+    auto odb = database::LoadDatabaseCsv(o.observed);
     if (!odb) {
       std::cerr << "padface db evaluate: --observed: " << odb.error().message << "\n";
       return kExitFailure;
     }
-    LoadedDatabase kept = WithObservedPeps(*db, *odb, &left_out);
+    database::LoadedDatabase kept = database::WithObservedPeps(*db, *odb, &left_out);
     if (kept.samples.empty()) {
       std::cerr << "padface db evaluate: --observed: " << o.observed << " shares no image with " << o.db << "\n";
       return kExitFailure;

@@ -49,7 +49,7 @@ int RunShapes(const ShapesOptions& o) {
     return kExitUsage;
   }
   std::vector<std::string> left_out;
-  auto shapes = CollectFaceShapes(o.jaffe, o.faces, &left_out, [](size_t done, size_t total) {
+  auto shapes = database::CollectFaceShapes(o.jaffe, o.faces, &left_out, [](size_t done, size_t total) {
     if (done % 50 == 0 || done == total)
       std::cerr << fmt::format("padface neutral shapes: {}/{} images\n", done, total);
   });

@@ -15,7 +15,7 @@
 #include "padface/core/questionnaire.h"
 #include "padface/core/text.h"
 
-namespace padface {
+namespace padface::database {
 using capture::ReadImageBgr;
 
 namespace fs = std::filesystem;
@@ -343,4 +343,4 @@ std::string FormatDatabaseCsv(const DbBuildResult& db) {
   return out.str();
 }
 
-}  // namespace padface
+}  // namespace padface::database

@@ -14,7 +14,7 @@
 #include "padface/inverse/pep_rows.h"
 #include "padface/tracking/stranger_model.h"
 
-namespace padface {
+namespace padface::database {
 
 Expected<ClusterTable> ClusterByCategory(const std::vector<PadPepSample>& samples, bool all_peps,
                                          const KMeansOptions& kmeans, const std::string& db_name) {
@@ -180,4 +180,4 @@ LoadedDatabase WithObservedPeps(const LoadedDatabase& db, const LoadedDatabase& 
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::database

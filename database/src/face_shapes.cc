@@ -11,7 +11,7 @@
 #include "padface/tracking/face_tracker.h"
 #include "padface/tracking/pep_measure.h"
 
-namespace padface {
+namespace padface::database {
 namespace {
 using capture::ReadImageBgr;
 
@@ -94,4 +94,4 @@ Expected<std::vector<ShapeSample>> CollectFaceShapes(
   return samples;
 }
 
-}  // namespace padface
+}  // namespace padface::database

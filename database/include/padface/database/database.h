@@ -33,7 +33,7 @@
 #include "padface/tracking/neutral.h"
 #include "padface/tracking/pep_measure.h"
 
-namespace padface {
+namespace padface::database {
 
 struct DbEntry {
   std::string path;        // image file to read
@@ -104,4 +104,4 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
 // track_confidence, yaw_deg, pitch_deg, roll_deg.
 std::string FormatDatabaseCsv(const DbBuildResult& db);
 
-}  // namespace padface
+}  // namespace padface::database

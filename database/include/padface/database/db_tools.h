@@ -21,7 +21,7 @@
 #include "padface/tracking/pep_measure.h"
 #include "padface/tracking/stranger_model.h"
 
-namespace padface {
+namespace padface::database {
 
 // The paper's Table 4 column order and its purity (131/213).
 inline constexpr const char* kTable4Columns[] = {"HAP", "SUR", "ANG", "NEU", "SAD", "FEAR", "DIS"};
@@ -70,4 +70,4 @@ Expected<LoadedDatabase> LoadDatabaseCsv(const std::string& path);
 LoadedDatabase WithObservedPeps(const LoadedDatabase& db, const LoadedDatabase& observed,
                                 size_t* left_out);
 
-}  // namespace padface
+}  // namespace padface::database

@@ -20,10 +20,10 @@
 #include "padface/core/status.h"
 #include "padface/tracking/stranger_model.h"
 
-namespace padface {
+namespace padface::database {
 
 Expected<std::vector<ShapeSample>> CollectFaceShapes(
     const std::string& jaffe_dir, const std::string& faces_dir, std::vector<std::string>* left_out,
     const std::function<void(size_t, size_t)>& progress = {});
 
-}  // namespace padface
+}  // namespace padface::database
