@@ -10,7 +10,7 @@ void BM_PadToPeps(benchmark::State& state) {
   const padface::PadPepModel& model = padface::DefaultPadPepModel();
   padface::Pad pad{0.3, -0.2, 0.1};
   for (auto _ : state) {
-    benchmark::DoNotOptimize(padface::PadToPeps(model, pad));
+    benchmark::DoNotOptimize(padface::synth::PadToPeps(model, pad));
     pad.p = -pad.p;
   }
 }
@@ -18,8 +18,8 @@ BENCHMARK(BM_PadToPeps);
 
 void BM_PepsToFaps(benchmark::State& state) {
   const padface::PepFapTemplates& t = padface::DefaultPepFapTemplates();
-  const padface::Peps peps = padface::PadToPeps(padface::DefaultPadPepModel(), {0.5, 0.2, 0.3});
-  for (auto _ : state) benchmark::DoNotOptimize(padface::PepsToFaps(t, peps));
+  const padface::Peps peps = padface::synth::PadToPeps(padface::DefaultPadPepModel(), {0.5, 0.2, 0.3});
+  for (auto _ : state) benchmark::DoNotOptimize(padface::synth::PepsToFaps(t, peps));
 }
 BENCHMARK(BM_PepsToFaps);
 

@@ -51,7 +51,7 @@ std::vector<PepObservation> Frames(const PadPepModel& model, int count, std::mt1
     const Pad pad = smooth ? Pad{0.7 * std::sin(0.9 * t), 0.6 * std::sin(1.3 * t + 1.0),
                                  0.5 * std::sin(0.7 * t + 2.0)}
                            : Pad{u(rng), u(rng), u(rng)};
-    const padface::Peps clean = padface::PadToPeps(model, pad);
+    const padface::Peps clean = padface::synth::PadToPeps(model, pad);
     PepObservation o;
     for (int i = 0; i < padface::kPepCount; ++i) {
       const double v = clean[padface::PepAt(i)] + model.by_pep[i].residual_sd * g(rng);
@@ -93,7 +93,7 @@ Figures Time(const std::vector<PepObservation>& frames, F&& estimate) {
     for (const PepObservation& o : frames) {
       const double c0 = ThreadCpuMicros();
       const auto t0 = std::chrono::steady_clock::now();
-      const padface::PadEstimate e = estimate(o);
+      const padface::inverse::PadEstimate e = estimate(o);
       const auto t1 = std::chrono::steady_clock::now();
       cpu.push_back(ThreadCpuMicros() - c0);
       us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
@@ -128,9 +128,9 @@ int main() {
   }
 
   for (bool cov : {true, false}) {
-    padface::EstimatorOptions o;
+    padface::inverse::EstimatorOptions o;
     o.compute_covariance = cov;
-    const auto est = padface::PadEstimator::Create(model, o);
+    const auto est = padface::inverse::PadEstimator::Create(model, o);
     if (!est) {
       std::fprintf(stderr, "%s\n", est.error().message.c_str());
       return 1;
@@ -140,17 +140,17 @@ int main() {
           Time(frames, [&](const PepObservation& obs) { return est->Estimate(obs); }));
   }
   {
-    padface::EstimatorOptions o;
-    o.covariance_method = padface::CovarianceMethod::kCeres;
-    const auto est = padface::PadEstimator::Create(model, o);
+    padface::inverse::EstimatorOptions o;
+    o.covariance_method = padface::inverse::CovarianceMethod::kCeres;
+    const auto est = padface::inverse::PadEstimator::Create(model, o);
     Print("per frame, multi-start, covariance by ceres::Covariance",
           Time(frames, [&](const PepObservation& obs) { return est->Estimate(obs); }));
   }
   {
-    const auto est = padface::PadEstimator::Create(model, {});
-    padface::PadFilterOptions fo;
+    const auto est = padface::inverse::PadEstimator::Create(model, {});
+    padface::inverse::PadFilterOptions fo;
     fo.temporal = true;
-    auto filter = padface::PadFilter::Create(*est, fo);
+    auto filter = padface::inverse::PadFilter::Create(*est, fo);
     double t = 0.0;
     const std::vector<PepObservation> clip = Frames(model, 2000, rng, true);
     Print("PadFilter temporal, a smooth 30 fps clip, with covariance",
@@ -160,14 +160,14 @@ int main() {
           }));
   }
   {
-    const auto est = padface::PadEstimator::Create(padface::DefaultPadPepModel(), {});
+    const auto est = padface::inverse::PadEstimator::Create(padface::DefaultPadPepModel(), {});
     std::mt19937_64 rng2(7);
     const std::vector<PepObservation> f2 = Frames(padface::DefaultPadPepModel(), 2000, rng2);
     Print("per frame, shipped default model, with covariance",
           Time(f2, [&](const PepObservation& obs) { return est->Estimate(obs); }));
-    padface::EstimatorOptions categories;
-    categories.prior = padface::PriorKind::kCategories;
-    const auto cat = padface::PadEstimator::Create(padface::DefaultPadPepModel(), categories);
+    padface::inverse::EstimatorOptions categories;
+    categories.prior = padface::inverse::PriorKind::kCategories;
+    const auto cat = padface::inverse::PadEstimator::Create(padface::DefaultPadPepModel(), categories);
     if (cat) {
       std::printf("(category prior: %zu components, one screening descent each; full solves within 1 of the best)\n",
                   cat->CategoryPrior().components.size());
@@ -179,9 +179,9 @@ int main() {
       const std::vector<PepObservation> clip =
           Frames(padface::DefaultPadPepModel(), 2000, rng3, true);
       for (bool category : {false, true}) {
-        padface::PadFilterOptions fo;
+        padface::inverse::PadFilterOptions fo;
         fo.temporal = true;
-        auto filter = padface::PadFilter::Create(category ? *cat : *est, fo);
+        auto filter = padface::inverse::PadFilter::Create(category ? *cat : *est, fo);
         double t = 0.0;
         Print(category ? "category filter, shipped model, smooth 30 fps clip"
                        : "PadFilter temporal, shipped model, smooth 30 fps clip",

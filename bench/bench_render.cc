@@ -14,6 +14,7 @@
 namespace {
 
 using namespace padface;
+using namespace padface::synth;
 
 const Avatar& TheAvatar() {
   static const Avatar* a = new Avatar(std::move(*Avatar::Build()));

@@ -21,6 +21,7 @@
 #include "padface/synth/renderer.h"
 
 using namespace padface;
+using namespace padface::synth;
 
 int main(int argc, char** argv) {
   const std::string model =

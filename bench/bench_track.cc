@@ -48,6 +48,7 @@ double PeakRssMb() {
 
 int main(int argc, char** argv) {
   using namespace padface;
+  using namespace padface::tracking;
   using padface::capture::Frame;
   using padface::capture::OpenFrameSource;
   const auto t_start = Clock::now();

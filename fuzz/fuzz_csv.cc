@@ -17,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       (void)t->Number(r, c);
       (void)padface::CsvField(t->At(r, c));
     }
-  (void)padface::ParsePepRows(*t);
-  (void)padface::SamplesFromTable(*t);
+  (void)padface::inverse::ParsePepRows(*t);
+  (void)padface::inverse::SamplesFromTable(*t);
   return 0;
 }

@@ -7,7 +7,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  auto p = padface::ParseNeutralFacePrior(text, "fuzz.json");
-  if (p) (void)padface::ToJson(*p);
+  auto p = padface::tracking::ParseNeutralFacePrior(text, "fuzz.json");
+  if (p) (void)padface::tracking::ToJson(*p);
   return 0;
 }

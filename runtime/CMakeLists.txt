@@ -40,13 +40,14 @@ target_link_libraries(padface_runtime_camera PUBLIC padface_runtime padface_came
 
 # The outputs that draw (analysis_outputs.h: the re-synthesised video, the
 # report page with its keyframes; avatar_renders.h: `render`'s trajectory
-# video, contact sheets and --peps-of;
-# frame_views.h: the side-by-side frame and
+# video, contact sheets and --peps-of; analyze_input.h: one input of
+# `analyze` with all its sinks; frame_views.h: the side-by-side frame and
 # the live window's panels): EGL rendering and OpenCV drawing, apart, so that
 # padface_runtime itself needs neither.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(padface_runtime_render STATIC
   src/analysis_outputs.cc
+  src/analyze_input.cc
   src/avatar_renders.cc
   src/frame_views.cc
 )

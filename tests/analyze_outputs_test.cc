@@ -20,6 +20,8 @@
 #include "test_support.h"
 
 namespace padface {
+using synth::PadToPeps;
+using synth::PepsToFaps;
 namespace {
 
 int RunPadface(const std::string& args, std::string* out) {

@@ -22,6 +22,19 @@
 #include "test_support.h"
 
 namespace padface {
+using synth::ApplyGain;
+using synth::Avatar;
+using synth::AvatarFaps;
+using synth::AvatarFapsOfMeasured;
+using synth::AvatarFrame;
+using synth::ExpressionGain;
+using synth::GainOf;
+using synth::MeasuredGainOf;
+using synth::ParseGain;
+using synth::PepsToFaps;
+using synth::Wrinkle;
+using synth::WrinkleDepths;
+using synth::kWrinkleCount;
 namespace {
 
 const Avatar& TheAvatar() {

@@ -15,6 +15,15 @@
 #include "padface/inverse/estimator.h"
 
 namespace padface {
+using inverse::CategoryFilter;
+using inverse::CategoryFilterOptions;
+using inverse::EstimatorOptions;
+using inverse::PadEstimate;
+using inverse::PadEstimator;
+using inverse::PadFilter;
+using inverse::PadFilterOptions;
+using inverse::PadPriorMixture;
+using inverse::PriorKind;
 namespace {
 
 using test::DropPeps;

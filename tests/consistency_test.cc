@@ -15,6 +15,15 @@
 #include "padface/tracking/pep_measure.h"
 
 namespace padface {
+using synth::Avatar;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::PadToPeps;
+using synth::PepsToFaps;
+using synth::ProjectLandmarks;
+using tracking::MeasurePeps;
+using tracking::NeutralFaceFromPixels;
+using tracking::PepMeasurement;
 namespace {
 
 // Per PEP, the largest error |measured - drawn| allowed for a single PEP

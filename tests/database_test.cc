@@ -19,6 +19,15 @@
 #include "test_support.h"
 
 namespace padface::database {
+using tracking::LoadStrangerNeutralModel;
+using tracking::TrainStrangerNeutral;
+using inverse::CalibrateTemplates;
+using inverse::CalibrationOptions;
+using inverse::KMeansOptions;
+using inverse::ModelOrder;
+using inverse::PadPepSample;
+using inverse::SamplesFromTable;
+using inverse::TrainWithPaperProtocol;
 namespace {
 
 namespace fs = std::filesystem;

@@ -15,6 +15,13 @@
 #include "padface/tracking/pep_measure.h"
 
 namespace padface::runtime {
+using synth::Avatar;
+using synth::AvatarFaps;
+using synth::AvatarFapsOfMeasured;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::PadToPeps;
+using synth::ProjectLandmarks;
 namespace {
 
 const Avatar& TheAvatar() {

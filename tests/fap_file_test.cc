@@ -10,6 +10,8 @@
 #include "padface/synth/forward.h"
 
 namespace padface {
+using synth::PadToPeps;
+using synth::PepsToFaps;
 namespace {
 
 Pad FindWordPad(const char* w) { return FindWord(w)->pad; }

@@ -17,6 +17,17 @@
 #include "test_support.h"
 
 namespace padface {
+using synth::PadToPeps;
+using synth::PepToFaps;
+using synth::PepsToFaps;
+using synth::PredictPep;
+using inverse::FitPep;
+using inverse::GroupedKFold;
+using inverse::ModelOrder;
+using inverse::PearsonCorrelation;
+using inverse::PepResidual;
+using inverse::ReadPadPepSamples;
+using inverse::SeededShuffle;
 namespace {
 
 TEST(Forward, PredictPepIsEquation3) {

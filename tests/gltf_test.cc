@@ -12,6 +12,15 @@
 #include "padface/synth/gltf.h"
 
 namespace padface {
+using synth::Avatar;
+using synth::AvatarFrame;
+using synth::AvatarMorph;
+using synth::AvatarMorphTargets;
+using synth::ExportAvatarGltf;
+using synth::FapAmplitudes;
+using synth::MeshPart;
+using synth::PartId;
+using synth::kPartCount;
 namespace {
 
 namespace fs = std::filesystem;

@@ -20,6 +20,10 @@
 #include "test_support.h"
 
 namespace padface {
+using synth::PadToPeps;
+using inverse::ParsePepRows;
+using inverse::PepRow;
+using inverse::PepRows;
 namespace {
 
 Expected<PepRows> Parse(const std::string& text, bool allow_extra_columns = false) {

@@ -20,6 +20,21 @@
 #include "padface/synth/forward.h"
 
 namespace padface {
+using synth::PredictPep;
+using inverse::CovarianceMethod;
+using inverse::EstimatorOptions;
+using inverse::FrameObjective;
+using inverse::FrameResiduals;
+using inverse::GaussianPadPrior;
+using inverse::PadEstimate;
+using inverse::PadEstimator;
+using inverse::PadFilter;
+using inverse::PadFilterOptions;
+using inverse::PadPrior;
+using inverse::PadPriorMixture;
+using inverse::PepResidual;
+using inverse::PriorKind;
+using inverse::RobustLoss;
 namespace {
 
 using test::AddOutliers;

@@ -41,7 +41,7 @@ inline Pad RandomPad(std::mt19937_64& rng, double half_width) {
 inline PepObservation Observe(const PadPepModel& model, const Pad& pad, double noise_factor,
                               std::mt19937_64& rng) {
   std::normal_distribution<double> g(0.0, 1.0);
-  const Peps clean = PadToPeps(model, pad);
+  const Peps clean = synth::PadToPeps(model, pad);
   PepObservation o;
   for (int i = 0; i < kPepCount; ++i) {
     const double v = clean[PepAt(i)] + noise_factor * model.by_pep[i].residual_sd * g(rng);

@@ -24,6 +24,9 @@
 #include "test_support.h"
 
 namespace padface::app {
+using synth::AvatarFaps;
+using synth::AvatarFapsOfMeasured;
+using synth::PadToPeps;
 using runtime::AvatarPose;
 using runtime::KeyHelp;
 using runtime::LiveAction;

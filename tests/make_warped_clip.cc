@@ -30,6 +30,8 @@
 namespace {
 
 using namespace padface;
+using namespace padface::tracking;
+using namespace padface::synth;
 using padface::capture::ReadImageBgr;
 
 constexpr const char* kAstronaut = "/usr/lib/python3/dist-packages/skimage/data/astronaut.png";

@@ -16,6 +16,31 @@
 #include "test_support.h"
 
 namespace padface {
+using synth::PadToPeps;
+using inverse::CanonicalCategory;
+using inverse::CategoryPriorOf;
+using inverse::ChooseQuadraticRidge;
+using inverse::CorrelationStats;
+using inverse::EvaluateSubjectDisjoint;
+using inverse::EvaluationPrior;
+using inverse::GradedPadLabels;
+using inverse::KMeans;
+using inverse::LabelGaussianPrior;
+using inverse::LabelItem;
+using inverse::LabelMixturePrior;
+using inverse::MakePaperSplit;
+using inverse::MeanIgnoringNan;
+using inverse::ModelOrder;
+using inverse::PadPepSample;
+using inverse::PadPrior;
+using inverse::PadPriorMixture;
+using inverse::Purity;
+using inverse::RunPaperProtocol;
+using inverse::SplitOptions;
+using inverse::SubjectDisjointOptions;
+using inverse::TrainWithPaperProtocol;
+using inverse::kRatedEmotionNames;
+using inverse::kRatedEmotions;
 namespace {
 
 Pad Table6(const std::string& c) { return FindWord("jaffe:" + c)->pad; }

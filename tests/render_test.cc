@@ -19,6 +19,20 @@
 #include "test_support.h"
 
 namespace padface {
+using synth::Avatar;
+using synth::AvatarFaps;
+using synth::AvatarFrame;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::ComposeSheet;
+using synth::HeadlessRenderer;
+using synth::PadToPeps;
+using synth::PepsToFaps;
+using synth::ProjectLandmarks;
+using synth::RenderOptions;
+using synth::VideoExporter;
+using synth::Wrinkle;
+using synth::WritePng;
 namespace {
 
 // Named tolerances (8-bit levels).

@@ -9,6 +9,13 @@
 #include "padface/synth/renderer.h"
 
 namespace padface {
+using synth::Avatar;
+using synth::AvatarFrame;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::GlfwWindow;
+using synth::Renderer;
+using synth::WindowOptions;
 namespace {
 
 TEST(RenderWindow, GlfwWindowShowsTheAvatar) {

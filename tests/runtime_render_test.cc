@@ -1,10 +1,12 @@
 // padface_runtime_render in-process (no padface binary): the report's
 // keyframe sampler and thumbnails, the report and re-synthesised video
-// sinks run over a recorded clip through RunPipeline, and the avatar renders
-// of `render` (trajectory, sheets, --peps-of) (EGL, headless).
+// sinks run over a recorded clip through RunPipeline, one input of `analyze`
+// with all its sinks (AnalyzeInput), and the avatar renders of `render`
+// (trajectory, sheets, --peps-of) (EGL, headless).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
@@ -15,12 +17,20 @@
 #include "padface/core/model_files.h"
 #include "padface/synth/forward.h"
 #include "padface/runtime/analysis_outputs.h"
+#include "padface/runtime/analyze_input.h"
 #include "padface/runtime/avatar_renders.h"
 #include "padface/runtime/frame_views.h"
 #include "padface/runtime/track_csv.h"
 #include "test_support.h"
 
 namespace padface::runtime {
+using synth::Avatar;
+using synth::CameraOptions;
+using synth::PadToPeps;
+using tracking::AnalyzerOptions;
+using tracking::FrameAnalysis;
+using tracking::HeadPose;
+using tracking::TrackState;
 namespace {
 
 using capture::SourceInfo;
@@ -223,6 +233,110 @@ TEST_F(RuntimeRender, PepsOfAPhotoWithoutAFaceIsAnError) {
                    true);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().message.rfind("--peps-of: ", 0), 0u) << r.error().message;
+}
+
+// `padface analyze`'s per-input run in-process: the files it names are the
+// files it writes, every sink sees every frame, progress counts up, and an
+// output naming an input is refused before anything is opened.
+// Counts into the test's tallies (AnalyzeInput owns the sink and drops it
+// when the input is done).
+struct SinkTally {
+  int frames = 0;
+  bool finished_complete = false;
+};
+class CountingSink : public FrameSink {
+ public:
+  explicit CountingSink(SinkTally* tally) : tally_(tally) {}
+  Status Write(const capture::Frame&, const PipelineFrame&) override {
+    ++tally_->frames;
+    return Status::Ok();
+  }
+  Status Finish(bool complete) override {
+    tally_->finished_complete = complete;
+    return Status::Ok();
+  }
+
+ private:
+  SinkTally* tally_;
+};
+
+size_t LineCount(const std::string& path) {
+  auto text = ReadFile(path);
+  EXPECT_TRUE(text.ok()) << path;
+  return text.ok() ? static_cast<size_t>(std::count(text->begin(), text->end(), '\n')) : 0;
+}
+
+TEST_F(RuntimeRender, AnalyzeInputWritesTheFilesItNamesAndFeedsEverySink) {
+  AnalyzeInputOptions o;
+  o.outputs.output_dir = dir_.string();
+  o.outputs.jsonl = true;
+  o.outputs.fap = true;
+  o.inputs = {kClip};
+  SinkTally extra;
+  int sinks_made = 0;
+  o.extra_sink = [&]() -> Expected<std::unique_ptr<FrameSink>> {
+    ++sinks_made;
+    return std::unique_ptr<FrameSink>(std::make_unique<CountingSink>(&extra));
+  };
+  std::vector<int> progress;
+  int64_t frame_count = 0;
+  o.on_frame = [&](int frames, int64_t count) {
+    progress.push_back(frames);
+    frame_count = count;
+  };
+  const BatchResult r =
+      AnalyzeInput(kClip, o, DefaultPepFapTemplates(), DefaultPadPepModel(), nullptr);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  ASSERT_GT(r.frames, 20);
+  EXPECT_GT(r.tracked, r.frames / 2);
+  EXPECT_EQ(r.input, kClip);
+  EXPECT_FALSE(r.interrupted);
+  EXPECT_EQ(sinks_made, 1);
+  EXPECT_EQ(extra.frames, r.frames);
+  EXPECT_TRUE(extra.finished_complete);
+  ASSERT_EQ(progress.size(), static_cast<size_t>(r.frames));
+  EXPECT_EQ(progress.back(), r.frames);
+  EXPECT_GE(frame_count, r.frames - 1);  // the container's estimate
+  const std::vector<std::string> files = AnalyzeOutputFiles(o.outputs, kClip);
+  ASSERT_EQ(files.size(), 3u);
+  EXPECT_EQ(files[0], (dir_ / "avatar_pad_track.pad.csv").string());
+  EXPECT_EQ(files[1], (dir_ / "avatar_pad_track.pad.jsonl").string());
+  EXPECT_EQ(files[2], (dir_ / "avatar_pad_track.fap").string());
+  EXPECT_EQ(LineCount(files[0]), static_cast<size_t>(r.frames) + 1);  // a header
+  EXPECT_EQ(LineCount(files[1]), static_cast<size_t>(r.frames));
+  auto fap = ReadFile(files[2]);
+  ASSERT_TRUE(fap.ok()) << fap.error().message;
+  EXPECT_FALSE(fap->empty());
+  // The summary names the input and its CSV; the index links no page.
+  const std::string table = BatchSummaryTable({r}, o.outputs);
+  EXPECT_NE(table.find("avatar_pad_track.mp4"), std::string::npos) << table;
+  EXPECT_NE(table.find(files[0]), std::string::npos) << table;
+  const std::vector<report::IndexEntry> index = BatchIndexEntries({r}, o.outputs);
+  ASSERT_EQ(index.size(), 1u);
+  EXPECT_EQ(index[0].status, "done");
+  EXPECT_TRUE(index[0].html.empty());
+  EXPECT_EQ(index[0].frames, r.frames);
+  EXPECT_NE(BatchProgressLine(r, 1, 2).find("[1/2]"), std::string::npos);
+}
+
+TEST_F(RuntimeRender, AnalyzeInputRefusesAnOutputNamingAnInput) {
+  // A copy of the clip, so that a failure could not destroy the repository's.
+  const fs::path copy = dir_ / "clip.mp4";
+  fs::copy_file(kClip, copy);
+  const auto size = fs::file_size(copy);
+  AnalyzeInputOptions o;
+  o.outputs.output_dir = dir_.string();
+  o.outputs.resynth = copy.string();
+  o.inputs = {copy.string()};
+  auto avatar = Avatar::Build();
+  ASSERT_TRUE(avatar.ok()) << avatar.error().message;
+  AvatarRendering rendering{std::move(*avatar), {}};
+  const BatchResult r =
+      AnalyzeInput(copy.string(), o, DefaultPepFapTemplates(), DefaultPadPepModel(), &rendering);
+  EXPECT_NE(r.error.find(copy.string()), std::string::npos) << r.error;
+  EXPECT_EQ(r.frames, 0);
+  EXPECT_EQ(fs::file_size(copy), size);
+  EXPECT_FALSE(fs::exists(dir_ / "clip.pad.csv"));
 }
 
 TEST(TrackCsv, RowsHaveTheHeadersColumnsWithAndWithoutAFace) {

@@ -318,5 +318,35 @@ TEST(RegressionCompare, ACorruptFrameNumberReportsTheRow) {
   EXPECT_FALSE(Failures(*c, DefaultTolerances()).empty());
 }
 
+// `replay --manifest M --entry NAME --tol q=v`: the named clips in the
+// manifest's order, the overrides over each clip's own tolerances, and a
+// name the manifest lacks refused by name.
+TEST(RegressionManifest, SelectClipsKeepsTheNamedOnesWithTheOverrides) {
+  std::vector<RegressionClip> clips(3);
+  for (int i = 0; i < 3; ++i) {
+    clips[i].name = std::string(1, static_cast<char>('a' + i));
+    clips[i].tol = DefaultTolerances();
+    clips[i].tol["pep"] = 0.01 * (i + 1);
+  }
+  const Tolerances overrides = {{"pad", 0.5}};
+  auto all = SelectClips(clips, {}, overrides, "m.json");
+  ASSERT_TRUE(all.ok()) << all.error().message;
+  ASSERT_EQ(all->size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ((*all)[i].tol.at("pad"), 0.5);
+    EXPECT_DOUBLE_EQ((*all)[i].tol.at("pep"), 0.01 * (i + 1));  // not overridden: its own
+  }
+  auto some = SelectClips(clips, {"c", "a"}, {}, "m.json");
+  ASSERT_TRUE(some.ok()) << some.error().message;
+  ASSERT_EQ(some->size(), 2u);
+  EXPECT_EQ((*some)[0].name, "a");  // the manifest's order
+  EXPECT_EQ((*some)[1].name, "c");
+  EXPECT_EQ((*some)[0].tol.at("pad"), DefaultTolerances().at("pad"));
+  auto missing = SelectClips(clips, {"a", "zz"}, {}, "m.json");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("'zz'"), std::string::npos) << missing.error().message;
+  EXPECT_NE(missing.error().message.find("m.json"), std::string::npos) << missing.error().message;
+}
+
 }  // namespace
 }  // namespace padface::runtime

@@ -23,6 +23,18 @@
 #include "test_support.h"
 
 namespace padface {
+using tracking::DlibShapePredictor;
+using tracking::FaceBox;
+using tracking::FaceDetectorLoadInfo;
+using tracking::FaceTracker;
+using tracking::LoadFaceDetector;
+using tracking::PixelRect;
+using tracking::ShapeModel;
+using tracking::ShapeModelLoadInfo;
+using tracking::ShapeModelSourceName;
+using tracking::TrackResult;
+using tracking::TrackerOptions;
+using tracking::kDefaultShapeModelPath;
 namespace {
 
 using capture::OpenFrameSource;

@@ -15,6 +15,29 @@
 #include "test_support.h"
 
 namespace padface {
+using tracking::DefaultNeutralFacePrior;
+using tracking::DefaultStrangerNeutralModel;
+using tracking::FromHeadFrame;
+using tracking::HeadFrameTransform;
+using tracking::MakeNeutralFace;
+using tracking::MeasurePeps;
+using tracking::NeutralEstimator;
+using tracking::NeutralFace;
+using tracking::NeutralMode;
+using tracking::NeutralPepSd;
+using tracking::NeutralProfileJson;
+using tracking::ParseNeutralProfile;
+using tracking::ParseStrangerNeutralModel;
+using tracking::PepMeasureOptions;
+using tracking::PepMeasurement;
+using tracking::PupilPair;
+using tracking::ShapeComponent;
+using tracking::ShapeCovariance;
+using tracking::ShapeSample;
+using tracking::StrangerNeutralModel;
+using tracking::StrangerTrainOptions;
+using tracking::TrainStrangerNeutral;
+using tracking::kShapeDims;
 namespace {
 
 // A synthetic population: the shipped per-coordinate prior's mean as the

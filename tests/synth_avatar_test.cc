@@ -15,6 +15,16 @@
 #include "padface/synth/forward.h"
 
 namespace padface {
+using synth::Avatar;
+using synth::AvatarFrame;
+using synth::AvatarOptions;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::MeshPart;
+using synth::PartId;
+using synth::PepsToFaps;
+using synth::ProjectLandmarks;
+using synth::kPartCount;
 namespace {
 
 using Eigen::Vector3f;

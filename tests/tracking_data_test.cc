@@ -31,6 +31,23 @@
 #include "test_support.h"
 
 namespace padface {
+using synth::PepsToFaps;
+using synth::PredictPep;
+using tracking::AnalyzerOptions;
+using tracking::DefaultNeutralFacePrior;
+using tracking::DisplaceLandmarks;
+using tracking::FaceAnalyzer;
+using tracking::FaceBox;
+using tracking::FaceObservation;
+using tracking::FaceTracker;
+using tracking::FrameAnalysis;
+using tracking::NeutralEstimator;
+using tracking::NeutralFace;
+using tracking::ObserveStill;
+using tracking::StrangerNeutralOptions;
+using tracking::TrackResult;
+using tracking::TrackState;
+using tracking::ViewYaw;
 namespace {
 
 using test::HandTemplates;

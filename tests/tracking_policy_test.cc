@@ -13,6 +13,16 @@
 #include "padface/tracking/pep_measure.h"
 
 namespace padface {
+using tracking::FaceBox;
+using tracking::FaceDetection;
+using tracking::FaceVerification;
+using tracking::FrameEvidence;
+using tracking::FromHeadFrame;
+using tracking::HeadFrameTransform;
+using tracking::TrackResult;
+using tracking::TrackState;
+using tracking::TrackerOptions;
+using tracking::TrackingPolicy;
 namespace {
 
 // A face in the image: eye-centre midpoint, eye distance, roll.

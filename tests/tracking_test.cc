@@ -26,6 +26,30 @@
 #include "test_support.h"
 
 namespace padface {
+using synth::PepsToFaps;
+using tracking::DefaultNeutralFacePrior;
+using tracking::DisplaceLandmarks;
+using tracking::EstimateHeadPose;
+using tracking::FdpCodes;
+using tracking::FdpPoint;
+using tracking::FromHeadFrame;
+using tracking::HeadFrameOf;
+using tracking::HeadFrameTransform;
+using tracking::HeadPose;
+using tracking::MeasurePeps;
+using tracking::NeutralEstimator;
+using tracking::NeutralFaceFromPixels;
+using tracking::NeutralFacePrior;
+using tracking::NeutralMode;
+using tracking::OneEuroFilter;
+using tracking::ParseNeutralFacePrior;
+using tracking::PepMeasureExtras;
+using tracking::PepMeasureOptions;
+using tracking::PepMeasurement;
+using tracking::ProjectHeadTemplate;
+using tracking::PupilPair;
+using tracking::StrangerNeutralOptions;
+using tracking::ToHeadFrame;
 namespace {
 
 using test::HandTemplates;

@@ -27,6 +27,8 @@
 #include "test_support.h"
 
 namespace padface::runtime {
+using synth::PadToPeps;
+using tracking::HeadPose;
 namespace {
 
 using capture::Frame;

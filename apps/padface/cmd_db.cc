@@ -27,6 +27,17 @@
 #include "padface/tracking/stranger_model.h"
 
 namespace padface::app {
+using tracking::PepMeasureOptions;
+using tracking::StrangerTrainOptions;
+using inverse::CalibrateTemplates;
+using inverse::CalibrationOptions;
+using inverse::EvaluateSubjectDisjoint;
+using inverse::EvaluationPrior;
+using inverse::KMeansOptions;
+using inverse::LabelOptions;
+using inverse::ModelOrder;
+using inverse::ReadPadPepSamples;
+using inverse::SubjectDisjointOptions;
 namespace {
 
 struct ClusterOptions {

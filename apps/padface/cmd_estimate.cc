@@ -34,6 +34,15 @@
 #include "padface/inverse/pep_rows.h"
 
 namespace padface::app {
+using inverse::CategoryFilterOptions;
+using inverse::EstimatorOptions;
+using inverse::PadEstimate;
+using inverse::PadEstimator;
+using inverse::PadFilter;
+using inverse::PadFilterOptions;
+using inverse::ParsePepRows;
+using inverse::PepRow;
+using inverse::PriorKind;
 namespace {
 
 struct EstimateOptions {

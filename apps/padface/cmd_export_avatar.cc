@@ -13,6 +13,11 @@
 #include "padface/synth/gltf.h"
 
 namespace padface::app {
+using synth::Avatar;
+using synth::AvatarMorphTargets;
+using synth::ExportAvatarGltf;
+using synth::FapAmplitudes;
+using synth::PartId;
 namespace {
 
 struct ExportOptions {

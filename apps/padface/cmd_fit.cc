@@ -12,6 +12,9 @@
 #include "padface/inverse/fit.h"
 
 namespace padface::app {
+using inverse::FitPadPepModel;
+using inverse::ModelOrder;
+using inverse::ReadPadPepSamples;
 namespace {
 
 struct FitOptions {

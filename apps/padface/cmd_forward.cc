@@ -12,6 +12,8 @@
 #include "padface/synth/forward.h"
 
 namespace padface::app {
+using synth::PadToPeps;
+using synth::PepsToFaps;
 namespace {
 
 struct ForwardOptions {

@@ -24,6 +24,7 @@
 #include "padface/core/io.h"
 
 namespace padface::app {
+using synth::ApplyGain;
 using runtime::LiveMode;
 using runtime::LiveOptions;
 using runtime::LiveStats;

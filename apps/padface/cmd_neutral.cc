@@ -30,6 +30,16 @@
 #include "padface/tracking/stranger_model.h"
 
 namespace padface::app {
+using tracking::AnalyzerOptions;
+using tracking::FaceAnalyzer;
+using tracking::FormatShapeSamplesCsv;
+using tracking::FrameAnalysis;
+using tracking::NeutralEstimator;
+using tracking::NeutralProfileJson;
+using tracking::ParseShapeSamplesCsv;
+using tracking::ShapeSample;
+using tracking::StrangerTrainOptions;
+using tracking::TrainStrangerNeutral;
 
 using runtime::LiveInput;
 using runtime::OpenLiveInput;

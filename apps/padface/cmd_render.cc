@@ -50,6 +50,19 @@
 #include "stop_signal.h"
 
 namespace padface::app {
+using synth::ApplyGain;
+using synth::Avatar;
+using synth::AvatarFaps;
+using synth::AvatarFrame;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::GlfwWindow;
+using synth::HeadlessRenderer;
+using synth::PadToPeps;
+using synth::ProjectLandmarks;
+using synth::Renderer;
+using synth::WindowOptions;
+using synth::WritePng;
 namespace {
 
 struct RenderCmdOptions {

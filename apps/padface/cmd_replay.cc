@@ -205,21 +205,14 @@ int RunReplay(const ReplayOptions& o) {
       std::cerr << "padface replay: " << m.error().message << "\n";
       return kExitFailure;
     }
-    for (const std::string& want : o.entries) {
-      bool found = false;
-      for (const RegressionClip& j : *m) found = found || j.name == want;
-      if (!found) {
-        std::cerr << "padface replay: " << o.manifest << " has no clip named '" << want << "'\n";
-        return kExitUsage;
-      }
+    auto selected = SelectClips(std::move(*m), o.entries, overrides, o.manifest);
+    if (!selected) {
+      std::cerr << "padface replay: " << selected.error().message << "\n";
+      return kExitUsage;
     }
-    for (RegressionClip& c : *m) {
-      if (!o.entries.empty() &&
-          std::find(o.entries.begin(), o.entries.end(), c.name) == o.entries.end())
-        continue;
+    for (RegressionClip& c : *selected) {
       ClipJob j;
       static_cast<RegressionClip&>(j) = std::move(c);
-      for (const auto& [k, v] : overrides) j.tol[k] = v;
       if (!o.output_dir.empty())
         j.csv_out = (fs::path(o.output_dir) / (j.name + ".pad.csv")).string();
       jobs.push_back(std::move(j));

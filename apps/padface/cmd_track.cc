@@ -33,6 +33,12 @@
 #include "stop_signal.h"
 
 namespace padface::app {
+using synth::VideoExporter;
+using tracking::AnalyzerOptions;
+using tracking::FaceAnalyzer;
+using tracking::FrameAnalysis;
+using tracking::NeutralEstimator;
+using tracking::kDefaultShapeModelPath;
 namespace {
 
 using capture::Frame;

@@ -13,6 +13,15 @@
 #include "padface/inverse/protocol.h"
 
 namespace padface::app {
+using inverse::CorrelationStats;
+using inverse::MeanIgnoringNan;
+using inverse::ModelOrder;
+using inverse::PadPepSample;
+using inverse::PaperSplit;
+using inverse::ProtocolResult;
+using inverse::ReadPadPepSamples;
+using inverse::SplitOptions;
+using inverse::TrainWithPaperProtocol;
 namespace {
 
 // The paper's Table 7 (validation min / max / avg over k = 10, and test).

@@ -3,6 +3,8 @@
 #include <utility>
 
 namespace padface::app {
+using inverse::CategoryFilterOptions;
+using inverse::PriorKind;
 
 void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
   sub->add_option("--neutral", options->neutral_images,

@@ -28,11 +28,11 @@ using runtime::UseNeutralImages;
 void AddPipelineFlags(CLI::App* sub, PipelineOptions* options);
 
 // --category-hold and --category-tau bound to *options; `when` starts the help.
-void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
+void AddCategoryFilterFlags(CLI::App* sub, inverse::CategoryFilterOptions* options,
                             const std::string& when);
 
 // --prior NAME (neutral or categories) bound to *prior; `what` ends the help.
-void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what);
+void AddPriorFlag(CLI::App* sub, inverse::PriorKind* prior, const std::string& what);
 
 // A runtime error message with its leading option name ("neutral_images: ",
 // "stranger_model: ") replaced by the flag ("--neutral: ", ...).

@@ -16,6 +16,22 @@
 #include "padface/core/text.h"
 
 namespace padface::database {
+using tracking::FaceObservation;
+using tracking::FaceTracker;
+using tracking::HeadPose;
+using tracking::MakeNeutralFace;
+using tracking::MeasurePeps;
+using tracking::NeutralFace;
+using tracking::ObserveStill;
+using tracking::PepMeasureExtras;
+using tracking::PupilPair;
+using tracking::ViewPitch;
+using tracking::ViewYaw;
+using inverse::CanonicalCategory;
+using inverse::GradedPadLabels;
+using inverse::LabelItem;
+using inverse::kRatedEmotionNames;
+using inverse::kRatedEmotions;
 using capture::ReadImageBgr;
 
 namespace fs = std::filesystem;

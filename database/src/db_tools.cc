@@ -15,6 +15,22 @@
 #include "padface/tracking/stranger_model.h"
 
 namespace padface::database {
+using tracking::DefaultNeutralFacePrior;
+using tracking::LoadStrangerNeutralModel;
+using tracking::NeutralEstimator;
+using tracking::ParseShapeSamplesCsv;
+using tracking::ShapeSample;
+using tracking::StrangerNeutralModel;
+using tracking::StrangerTrainOptions;
+using tracking::TrainStrangerNeutral;
+using inverse::CanonicalCategory;
+using inverse::KMeans;
+using inverse::KMeansOptions;
+using inverse::PadPepSample;
+using inverse::ParsePepRows;
+using inverse::PepRow;
+using inverse::Purity;
+using inverse::SamplesFromTable;
 
 Expected<ClusterTable> ClusterByCategory(const std::vector<PadPepSample>& samples, bool all_peps,
                                          const KMeansOptions& kmeans, const std::string& db_name) {

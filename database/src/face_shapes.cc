@@ -12,6 +12,12 @@
 #include "padface/tracking/pep_measure.h"
 
 namespace padface::database {
+using tracking::FaceObservation;
+using tracking::FaceObservationOptions;
+using tracking::FaceTracker;
+using tracking::ObserveStill;
+using tracking::ShapeSample;
+using inverse::CanonicalCategory;
 namespace {
 using capture::ReadImageBgr;
 

@@ -9,7 +9,7 @@
 
 #include <fmt/core.h>
 
-namespace padface {
+namespace padface::inverse {
 namespace {
 
 Eigen::Vector3d Vec(const Pad& p) { return Eigen::Vector3d(p.p, p.a, p.d); }
@@ -188,4 +188,4 @@ Expected<PadEstimate> CategoryFilter::Update(double timestamp_s, const PepObserv
   return est;
 }
 
-}  // namespace padface
+}  // namespace padface::inverse

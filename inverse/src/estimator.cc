@@ -18,7 +18,7 @@
 #include "padface/inverse/category_filter.h"
 #include "padface/inverse/residuals.h"
 
-namespace padface {
+namespace padface::inverse {
 namespace {
 
 std::string Num(double v) {
@@ -964,4 +964,4 @@ Expected<PadEstimate> PadFilter::Update(double timestamp_s, const PepObservation
   return est;
 }
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -10,7 +10,7 @@
 #include "padface/inverse/pad_labels.h"
 #include "padface/inverse/protocol.h"
 
-namespace padface {
+namespace padface::inverse {
 PadPrior LabelGaussianPrior(const std::vector<PadPepSample>& samples) {
   PADFACE_CHECK(samples.size() >= 2, "a label prior needs at least 2 samples");
   // One category holding every sample: CategoryPriorOf's mean and covariance.
@@ -188,4 +188,4 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -12,7 +12,7 @@
 #include "padface/core/pad_pep_equation.h"
 #include "padface/core/text.h"
 
-namespace padface {
+namespace padface::inverse {
 
 Expected<PadPepCoefficients> FitPep(const std::vector<Pad>& pads,
                                     const std::vector<double>& pep,
@@ -184,4 +184,4 @@ Expected<std::vector<PadPepSample>> SamplesFromTable(const CsvTable& t) {
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -4,7 +4,7 @@
 #include <map>
 #include <random>
 
-namespace padface {
+namespace padface::inverse {
 namespace {
 
 double Dist2(const std::vector<double>& a, const std::vector<double>& b) {
@@ -130,4 +130,4 @@ double Purity(const std::vector<int>& assignment, const std::vector<std::string>
   return static_cast<double>(majority) / labels.size();
 }
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -7,7 +7,7 @@
 #include "padface/core/emotion_words.h"
 #include "padface/core/text.h"
 
-namespace padface {
+namespace padface::inverse {
 namespace {
 
 // Table 6 name of the category each rated emotion stands for.
@@ -93,4 +93,4 @@ Expected<std::vector<Pad>> GradedPadLabels(const std::vector<LabelItem>& items,
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -8,7 +8,7 @@
 #include "padface/core/frame_columns.h"
 #include "padface/core/text.h"
 
-namespace padface {
+namespace padface::inverse {
 
 Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) {
   const std::vector<std::string>& header = table.header();
@@ -121,4 +121,4 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::inverse

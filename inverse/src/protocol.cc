@@ -10,7 +10,8 @@
 #include "padface/inverse/estimator.h"
 #include "padface/synth/forward.h"
 
-namespace padface {
+namespace padface::inverse {
+using synth::PadToPeps;
 
 double MeanIgnoringNan(const std::vector<double>& v) {
   double s = 0;
@@ -270,4 +271,4 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -10,7 +10,7 @@
 #include "padface/core/text.h"
 #include "padface/inverse/pad_labels.h"
 
-namespace padface {
+namespace padface::inverse {
 namespace {
 
 double Quantile(std::vector<double> v, double q) {
@@ -183,4 +183,4 @@ Expected<CalibrationResult> CalibrateTemplates(const CsvTable& db, const PepFapT
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::inverse

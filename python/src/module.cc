@@ -46,6 +46,19 @@
 namespace py = pybind11;
 
 namespace padface::python {
+using tracking::FrameAnalysis;
+using tracking::NeutralModeName;
+using tracking::TrackStateName;
+using inverse::PadEstimate;
+using inverse::PriorKind;
+using synth::ApplyGain;
+using synth::Avatar;
+using synth::AvatarFaps;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::HeadlessRenderer;
+using synth::PadToPeps;
+using synth::PepsToFaps;
 namespace {
 
 using capture::Frame;

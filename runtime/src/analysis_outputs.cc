@@ -14,6 +14,16 @@
 #include "padface/synth/forward.h"
 
 namespace padface::runtime {
+using tracking::FrameAnalysis;
+using tracking::TrackStateName;
+using inverse::PadEstimate;
+using synth::Avatar;
+using synth::AvatarFaps;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::HeadlessRenderer;
+using synth::PadToPeps;
+using synth::VideoExporter;
 
 using capture::Frame;
 using capture::SourceInfo;

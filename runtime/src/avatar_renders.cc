@@ -18,6 +18,17 @@
 #include "padface/synth/renderer.h"
 
 namespace padface::runtime {
+using synth::Avatar;
+using synth::AvatarFaps;
+using synth::AvatarFapsOfMeasured;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::ComposeSheet;
+using synth::HeadlessRenderer;
+using synth::PadToPeps;
+using synth::RenderOptions;
+using synth::SheetCell;
+using synth::VideoExporter;
 
 using capture::Frame;
 using capture::OpenFrameSource;

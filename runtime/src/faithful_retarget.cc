@@ -7,6 +7,14 @@
 #include "padface/synth/forward.h"
 
 namespace padface::runtime {
+using tracking::MeasurePeps;
+using tracking::NeutralFaceFromPixels;
+using tracking::ObservedFapNumbers;
+using tracking::PepMeasureOptions;
+using synth::Avatar;
+using synth::AvatarFapsOfMeasured;
+using synth::Camera;
+using synth::ProjectLandmarks;
 namespace {
 // Central-difference step of the Jacobian, in each FAP's own unit (a few
 // tenths of a millimetre on the avatar: small against the expressions, large

@@ -10,6 +10,19 @@
 #include "padface/core/frame_columns.h"
 
 namespace padface::runtime {
+using tracking::FaceAnalyzer;
+using tracking::FrameAnalysis;
+using tracking::LoadStrangerNeutralModel;
+using tracking::NeutralEstimator;
+using tracking::NeutralFace;
+using tracking::NeutralModeName;
+using tracking::StrangerNeutralModel;
+using tracking::TrackStateName;
+using inverse::EstimatorOptions;
+using inverse::PadEstimate;
+using inverse::PadEstimator;
+using inverse::PadFilter;
+using inverse::PadFilterOptions;
 namespace {
 
 using capture::DecodeAhead;

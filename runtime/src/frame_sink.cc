@@ -6,6 +6,8 @@
 #include "padface/synth/forward.h"
 
 namespace padface::runtime {
+using synth::PadToPeps;
+using synth::PepsToFaps;
 
 using capture::Frame;
 using capture::FrameSource;

@@ -10,6 +10,15 @@
 #include "padface/core/peps.h"
 
 namespace padface::runtime {
+using tracking::AnalyzerOptions;
+using tracking::FrameAnalysis;
+using tracking::HeadPose;
+using tracking::HeadPoseOptions;
+using tracking::NeutralModeName;
+using tracking::ProjectHeadPoint;
+using tracking::TrackResult;
+using tracking::TrackStateName;
+using inverse::PadEstimate;
 namespace {
 
 const cv::Scalar kGreen(0, 220, 0), kRed(0, 0, 255), kBlue(255, 80, 0), kWhite(255, 255, 255),

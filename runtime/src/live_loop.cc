@@ -26,6 +26,21 @@
 #include "padface/synth/window_image.h"
 
 namespace padface::runtime {
+using tracking::FrameAnalysis;
+using inverse::PadEstimate;
+using synth::Avatar;
+using synth::AvatarFrame;
+using synth::AvatarOptions;
+using synth::Camera;
+using synth::CameraOptions;
+using synth::GlfwWindow;
+using synth::HeadlessRenderer;
+using synth::RenderOptions;
+using synth::Renderer;
+using synth::VideoExporter;
+using synth::WindowImage;
+using synth::WindowOptions;
+using synth::WritePng;
 namespace {
 
 using capture::Frame;

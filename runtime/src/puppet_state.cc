@@ -6,6 +6,9 @@
 #include "padface/synth/forward.h"
 
 namespace padface::runtime {
+using synth::AvatarFaps;
+using synth::AvatarFapsOfMeasured;
+using synth::PadToPeps;
 
 const char* LiveModeName(LiveMode mode) {
   switch (mode) {

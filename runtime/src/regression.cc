@@ -286,6 +286,24 @@ Expected<std::vector<RegressionClip>> ParseManifest(const std::string& text,
   return jobs;
 }
 
+Expected<std::vector<RegressionClip>> SelectClips(std::vector<RegressionClip> clips,
+                                                  const std::vector<std::string>& names,
+                                                  const Tolerances& overrides,
+                                                  const std::string& manifest) {
+  for (const std::string& want : names) {
+    if (std::none_of(clips.begin(), clips.end(),
+                     [&](const RegressionClip& c) { return c.name == want; }))
+      return Error{manifest + " has no clip named '" + want + "'"};
+  }
+  std::vector<RegressionClip> out;
+  for (RegressionClip& c : clips) {
+    if (!names.empty() && std::find(names.begin(), names.end(), c.name) == names.end()) continue;
+    for (const auto& [quantity, value] : overrides) c.tol[quantity] = value;
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
 std::string DefaultDataRoot(const std::string& manifest) {
   if (const char* env = std::getenv("PADFACE_DATA"); env && *env) return env;
   // The convention: ../shared/data beside the checkout (manifest in recordings/).

@@ -7,6 +7,9 @@
 #include "padface/core/frame_columns.h"
 
 namespace padface::runtime {
+using tracking::FrameAnalysis;
+using tracking::NeutralModeName;
+using tracking::TrackStateName;
 
 std::string TrackCsvHeader() {
   std::string h = "frame,timestamp,state,confidence,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";

@@ -21,6 +21,8 @@
 #include "padface_vmc_mapping.h"
 
 namespace padface::runtime {
+using tracking::HeadPose;
+using synth::PadToPeps;
 namespace {
 
 using capture::Frame;

@@ -19,7 +19,7 @@
 
 #include "padface/synth/avatar.h"
 
-namespace padface {
+namespace padface::synth {
 
 namespace {
 
@@ -1181,4 +1181,4 @@ Expected<Avatar> Avatar::Build(const AvatarOptions& options) {
   return AvatarBuilder::Build(options);
 }
 
-}  // namespace padface
+}  // namespace padface::synth

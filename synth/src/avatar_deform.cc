@@ -3,7 +3,7 @@
 
 #include "padface/synth/avatar.h"
 
-namespace padface {
+namespace padface::synth {
 
 namespace {
 
@@ -311,4 +311,4 @@ void Avatar::Deform(const Faps& faps, AvatarFrame* frame) const {
   }
 }
 
-}  // namespace padface
+}  // namespace padface::synth

@@ -6,7 +6,7 @@
 #include <glm/ext/matrix_transform.hpp>
 #include <glm/vec4.hpp>
 
-namespace padface {
+namespace padface::synth {
 
 namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
@@ -57,4 +57,4 @@ Landmarks68 ProjectLandmarks(const Avatar& avatar, const Faps& faps, const Camer
   return ProjectLandmarks(avatar, frame, camera);
 }
 
-}  // namespace padface
+}  // namespace padface::synth

@@ -11,7 +11,7 @@
 
 #include "padface/capture/video_check.h"
 
-namespace padface {
+namespace padface::synth {
 
 using capture::VerifyVideoFile;
 
@@ -110,4 +110,4 @@ Status VideoExporter::Close() {
   return output_->Commit();
 }
 
-}  // namespace padface
+}  // namespace padface::synth

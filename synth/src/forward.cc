@@ -6,7 +6,7 @@
 #include "padface/core/pad_pep_equation.h"
 #include "padface/core/text.h"
 
-namespace padface {
+namespace padface::synth {
 
 double PredictPep(const PadPepCoefficients& c, const Pad& pad) { return Eq3<double>(c, pad); }
 
@@ -219,4 +219,4 @@ Faps AvatarFapsOfMeasured(const PepFapTemplates& templates, const Peps& peps) {
   return AvatarFaps(templates, peps, MeasuredGainOf(templates));
 }
 
-}  // namespace padface
+}  // namespace padface::synth

@@ -11,7 +11,7 @@
 
 #include "gl_handles.h"
 
-namespace padface {
+namespace padface::synth {
 
 namespace {
 
@@ -150,4 +150,4 @@ int GlfwWindow::framebuffer_height() const {
 }
 int GlfwWindow::TakeKey() { return std::exchange(last_key_, 0); }
 
-}  // namespace padface
+}  // namespace padface::synth

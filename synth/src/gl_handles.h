@@ -9,7 +9,7 @@
 
 #include <utility>
 
-namespace padface::gl {
+namespace padface::synth::gl {
 
 template <void (*Delete)(GLuint)>
 class Handle {
@@ -59,4 +59,4 @@ inline VertexArray MakeVertexArray() { GLuint id = 0; glGenVertexArrays(1, &id);
 inline Framebuffer MakeFramebuffer() { GLuint id = 0; glGenFramebuffers(1, &id); return Framebuffer(id); }
 inline Renderbuffer MakeRenderbuffer() { GLuint id = 0; glGenRenderbuffers(1, &id); return Renderbuffer(id); }
 
-}  // namespace padface::gl
+}  // namespace padface::synth::gl

@@ -11,7 +11,7 @@
 #include "padface/core/peps.h"
 #include "padface/synth/forward.h"
 
-namespace padface {
+namespace padface::synth {
 namespace {
 
 constexpr float kMetres = 1e-3f;          // the avatar is in mm, glTF in m
@@ -207,4 +207,4 @@ Status ExportAvatarGltf(const Avatar& avatar, const std::vector<AvatarMorph>& mo
   return WriteFileAtomic(path, out.str());
 }
 
-}  // namespace padface
+}  // namespace padface::synth

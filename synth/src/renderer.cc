@@ -11,7 +11,7 @@
 
 #include "gl_handles.h"
 
-namespace padface {
+namespace padface::synth {
 
 namespace {
 
@@ -522,4 +522,4 @@ Expected<cv::Mat> HeadlessRenderer::Render(const Faps& faps, const Camera& camer
   return Render(frame_, camera);
 }
 
-}  // namespace padface
+}  // namespace padface::synth

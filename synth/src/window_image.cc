@@ -4,7 +4,7 @@
 
 #include "gl_handles.h"
 
-namespace padface {
+namespace padface::synth {
 namespace {
 void DeleteTexture(GLuint id) { glDeleteTextures(1, &id); }
 void DeleteFramebuffer(GLuint id) { glDeleteFramebuffers(1, &id); }
@@ -72,4 +72,4 @@ Status WindowImage::Show(const cv::Mat& bgr, int width, int height) {
   return Status::Ok();
 }
 
-}  // namespace padface
+}  // namespace padface::synth

@@ -7,7 +7,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-namespace padface {
+namespace padface::tracking {
 namespace {
 
 struct EyeResult {
@@ -138,4 +138,4 @@ PupilPair FindPupils(const cv::Mat& gray, const Landmarks68& l, const EyeCentreO
   return p;
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

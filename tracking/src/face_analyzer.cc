@@ -4,7 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-namespace padface {
+namespace padface::tracking {
 
 Expected<FaceAnalyzer> FaceAnalyzer::Create(const AnalyzerOptions& options,
                                             const PepFapTemplates& templates,
@@ -127,4 +127,4 @@ Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>
   return face;
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

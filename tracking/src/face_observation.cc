@@ -2,7 +2,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-namespace padface {
+namespace padface::tracking {
 
 FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index, double t,
                             bool is_still, const std::optional<HeadPose>& previous_pose,
@@ -40,4 +40,4 @@ FaceObservation ObserveStill(FaceTracker& tracker, const cv::Mat& image,
   return ObserveFace(tracker, gray, 0, 0.0, /*is_still=*/true, std::nullopt, options);
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

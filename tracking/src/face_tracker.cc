@@ -20,7 +20,7 @@
 #include "padface/core/io.h"
 #include "padface/tracking/tracking_policy.h"
 
-namespace padface {
+namespace padface::tracking {
 
 const char* TrackStateName(TrackState s) {
   switch (s) {
@@ -413,4 +413,4 @@ FaceDetectorLoadInfo LoadFaceDetector(const std::string& cache_dir) {
   return info;
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

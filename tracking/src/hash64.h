@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <cstring>
 
-namespace padface {
+namespace padface::tracking {
 
 // 64-bit hash of a byte stream: four independent multiply-rotate lanes over
 // 32-byte blocks (a few GB/s), then a splitmix64 finaliser. Detects a changed
@@ -67,4 +67,4 @@ class Hash64 {
   size_t tail_n_ = 0;
 };
 
-}  // namespace padface
+}  // namespace padface::tracking

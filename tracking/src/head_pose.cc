@@ -7,7 +7,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
-namespace padface {
+namespace padface::tracking {
 namespace {
 
 // The project's 3D face template: an average adult head in millimetres, head
@@ -169,4 +169,4 @@ Landmarks68 ProjectHeadTemplate(const HeadPose& pose, int w, int h,
   return l;
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

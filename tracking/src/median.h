@@ -6,7 +6,7 @@
 
 #include "padface/core/landmarks.h"
 
-namespace padface::tracking_internal {
+namespace padface::tracking::internal {
 
 // The median of v (mean of the two middle values for an even count);
 // reorders v. v must not be empty.
@@ -35,4 +35,4 @@ inline Landmarks68 MedianShape(const std::vector<Landmarks68>& shapes) {
   return median;
 }
 
-}  // namespace padface::tracking_internal
+}  // namespace padface::tracking::internal

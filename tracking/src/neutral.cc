@@ -10,11 +10,11 @@
 #include "padface_tracking_embedded.h"
 #include "median.h"
 
-namespace padface {
+namespace padface::tracking {
 namespace {
 
-using tracking_internal::MedianInPlace;
-using tracking_internal::MedianShape;
+using internal::MedianInPlace;
+using internal::MedianShape;
 
 constexpr int kPriorSchemaVersion = 1;
 
@@ -445,4 +445,4 @@ void NeutralEstimator::SetStrangerNeutral(const Landmarks68& shape) {
   current_ = *face;
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace padface {
+namespace padface::tracking {
 namespace {
 double Alpha(double cutoff_hz, double dt) {
   const double tau = 1.0 / (2.0 * M_PI * cutoff_hz);
@@ -51,4 +51,4 @@ void PepFilter::Reset() {
   for (auto& f : f_) f.Reset();
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -9,7 +9,7 @@
 
 #include "median.h"
 
-namespace padface {
+namespace padface::tracking {
 namespace {
 
 struct FdpDef {
@@ -148,8 +148,8 @@ double LidOpening(const Landmarks68& hf, bool left) {
   return up.y - lo.y;
 }
 
-using tracking_internal::Median;
-using tracking_internal::MedianShape;
+using internal::Median;
+using internal::MedianShape;
 
 }  // namespace
 
@@ -548,4 +548,4 @@ Landmarks68 DisplaceLandmarks(const Landmarks68& neutral_px, const NeutralFace& 
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -26,7 +26,7 @@
 #include <thread>
 #include <vector>
 
-namespace padface {
+namespace padface::tracking {
 
 const char* ShapeModelSourceName(ShapeModelLoadInfo::Source s) {
   switch (s) {
@@ -562,4 +562,4 @@ Landmarks68 DlibShapePredictor::Predict(const cv::Mat& gray, const PixelRect& bo
   return l;
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

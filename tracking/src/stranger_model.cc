@@ -15,7 +15,7 @@
 #include "padface/core/text.h"
 #include "padface_tracking_embedded.h"
 
-namespace padface {
+namespace padface::tracking {
 namespace {
 
 constexpr int kSchemaVersion = 1;
@@ -533,4 +533,4 @@ Expected<std::vector<ShapeSample>> ParseShapeSamplesCsv(const std::string& text,
   return out;
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

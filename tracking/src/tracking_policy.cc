@@ -7,7 +7,7 @@
 #include "padface/core/status.h"
 #include "padface/tracking/pep_measure.h"
 
-namespace padface {
+namespace padface::tracking {
 
 namespace {
 
@@ -195,4 +195,4 @@ TrackResult TrackingPolicy::Follow(FrameEvidence& frame, TrackResult r) {
   return r;
 }
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -22,6 +22,7 @@
 
 int main(int argc, char** argv) {
   using namespace padface;
+  using namespace padface::tracking;
   using padface::capture::ReadImageBgr;
   if (argc != 3) {
     std::fprintf(stderr, "usage: %s JAFFE_IMAGES_DIR OUT.json\n", argv[0]);

@@ -40,7 +40,7 @@ struct DbEntry {
   std::string name;        // as reported and written (the file name)
   std::string subject;
   std::string expression;  // category as given; NE (or "neutral") = neutral
-  std::optional<std::array<double, kRatedEmotions>> ratings;  // HAP SAD SUR ANG DIS FEA, 1..5
+  std::optional<std::array<double, inverse::kRatedEmotions>> ratings;  // HAP SAD SUR ANG DIS FEA, 1..5
   std::optional<Pad> pad;  // a given PAD label (questionnaire path); overrides ratings
   std::string origin;      // "list.csv:LINE" where it was listed, for messages
 };
@@ -65,9 +65,9 @@ bool IsNeutralExpression(const std::string& expression);
 struct DbRecord {
   DbEntry entry;
   Pad pad;                       // the label
-  PepMeasurement measurement;    // PEPs (clamped + raw), confidences, observed FAPs
+  tracking::PepMeasurement measurement;    // PEPs (clamped + raw), confidences, observed FAPs
   double track_confidence = 0;
-  std::optional<HeadPose> pose;
+  std::optional<tracking::HeadPose> pose;
 };
 
 struct DbBuildResult {
@@ -76,11 +76,11 @@ struct DbBuildResult {
 };
 
 struct DbBuildOptions {
-  LabelOptions labels;
-  TrackerOptions tracker;
+  inverse::LabelOptions labels;
+  tracking::TrackerOptions tracker;
   // Pose, pupils: each image as every still is seen (ObserveStill).
-  FaceObservationOptions observation;
-  PepMeasureOptions measure;
+  tracking::FaceObservationOptions observation;
+  tracking::PepMeasureOptions measure;
   // Measure a subject's NE images against its other NE images.
   bool leave_one_out_neutral = true;
   // The no-neutral database: when set, every image (NE ones too) is measured
@@ -89,7 +89,7 @@ struct DbBuildOptions {
   // never from the subject's NE images. E.g. a learned stranger model
   // trained without that subject (leave one subject out). An image the
   // estimator does not use (turned head, low confidence) is kept out.
-  std::function<Expected<NeutralEstimator>(const std::string& subject)> stranger;
+  std::function<Expected<tracking::NeutralEstimator>(const std::string& subject)> stranger;
 };
 
 // `progress(done, total)` is called after each image (may be empty).

@@ -38,11 +38,11 @@ struct ClusterTable {
 };
 // `all_peps`: the 18 PEPs; else the paper's 12. Fails naming `db_name` and
 // the image whose label is not one of the seven categories.
-Expected<ClusterTable> ClusterByCategory(const std::vector<PadPepSample>& samples, bool all_peps,
-                                         const KMeansOptions& kmeans, const std::string& db_name);
+Expected<ClusterTable> ClusterByCategory(const std::vector<inverse::PadPepSample>& samples, bool all_peps,
+                                         const inverse::KMeansOptions& kmeans, const std::string& db_name);
 // As `padface db cluster` prints it (docs/table4.md); `peps_name` "paper"/"all".
 std::string ClusterTableMarkdown(const ClusterTable& table, const std::string& peps_name,
-                                 const KMeansOptions& kmeans);
+                                 const inverse::KMeansOptions& kmeans);
 
 // The neutral estimator per subject for DbBuildOptions::stranger, from the
 // spec of `db build --stranger`: "default" (the shipped learned model),
@@ -51,16 +51,16 @@ std::string ClusterTableMarkdown(const ClusterTable& table, const std::string& p
 // the category mixture of strength `mixture_strength` when `mixture`;
 // cached), or a model JSON. Errors
 // start "--stranger".
-using NeutralFactory = std::function<Expected<NeutralEstimator>(const std::string& subject)>;
+using NeutralFactory = std::function<Expected<tracking::NeutralEstimator>(const std::string& subject)>;
 Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mixture,
-                                                double mixture_strength = StrangerTrainOptions{}.mixture_strength);
+                                                double mixture_strength = tracking::StrangerTrainOptions{}.mixture_strength);
 
 // DbBuildResult::rejected ("name: reason") as CSV: image,reason.
 std::string RejectedCsv(const std::vector<std::string>& rejected);
 
 // A database CSV's labelled samples and, row for row, their observed PEPs.
 struct LoadedDatabase {
-  std::vector<PadPepSample> samples;
+  std::vector<inverse::PadPepSample> samples;
   std::vector<PepObservation> observations;
 };
 Expected<LoadedDatabase> LoadDatabaseCsv(const std::string& path);

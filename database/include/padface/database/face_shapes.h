@@ -22,7 +22,7 @@
 
 namespace padface::database {
 
-Expected<std::vector<ShapeSample>> CollectFaceShapes(
+Expected<std::vector<tracking::ShapeSample>> CollectFaceShapes(
     const std::string& jaffe_dir, const std::string& faces_dir, std::vector<std::string>* left_out,
     const std::function<void(size_t, size_t)>& progress = {});
 

@@ -47,7 +47,7 @@
 #include "padface/core/status.h"
 #include "padface/inverse/estimator.h"
 
-namespace padface {
+namespace padface::inverse {
 
 class CategoryFilter {
  public:
@@ -92,4 +92,4 @@ class CategoryFilter {
   std::vector<PadPrior> state_;  // N(x_k, C_k) per category
 };
 
-}  // namespace padface
+}  // namespace padface::inverse

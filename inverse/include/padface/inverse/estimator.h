@@ -75,7 +75,7 @@
 #include "padface/core/peps.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::inverse {
 
 enum class RobustLoss { kNone = 0, kHuber = 1, kCauchy = 2 };
 
@@ -360,4 +360,4 @@ class PadFilter {
   Eigen::Matrix3d last_covariance_ = Eigen::Matrix3d::Identity();
 };
 
-}  // namespace padface
+}  // namespace padface::inverse

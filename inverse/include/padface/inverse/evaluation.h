@@ -30,7 +30,7 @@
 #include "padface/inverse/estimator.h"
 #include "padface/inverse/fit.h"
 
-namespace padface {
+namespace padface::inverse {
 
 struct HeldOutEstimate {
   size_t sample = 0;     // index into the samples
@@ -102,4 +102,4 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
     ModelOrder order, const EstimatorOptions& estimator_options,
     const SubjectDisjointOptions& options = {});
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -15,7 +15,7 @@
 #include "padface/core/peps.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::inverse {
 
 // One row of a (PAD, PEP) table: the pseudo expression database, or any
 // other labelled collection.
@@ -71,4 +71,4 @@ Expected<std::vector<PadPepSample>> ReadPadPepSamples(const std::string& path);
 // The same from a parsed table (messages name table.origin()).
 Expected<std::vector<PadPepSample>> SamplesFromTable(const CsvTable& table);
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -10,7 +10,7 @@
 
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::inverse {
 
 struct KMeansOptions {
   int k = 7;                // clusters (paper: 7)
@@ -34,4 +34,4 @@ Expected<KMeansResult> KMeans(const std::vector<std::vector<double>>& points,
 // (sum over clusters of the count of its most frequent label) / n.
 double Purity(const std::vector<int>& assignment, const std::vector<std::string>& labels);
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -36,7 +36,7 @@
 #include "padface/core/pad.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::inverse {
 
 // The six rated emotions, in the order of JAFFE's rating files.
 inline constexpr int kRatedEmotions = 6;
@@ -65,4 +65,4 @@ struct LabelOptions {
 Expected<std::vector<Pad>> GradedPadLabels(const std::vector<LabelItem>& items,
                                            const LabelOptions& options);
 
-}  // namespace padface
+}  // namespace padface::inverse

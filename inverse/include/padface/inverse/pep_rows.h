@@ -28,7 +28,7 @@
 #include "padface/core/peps.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::inverse {
 
 struct PepRow {
   size_t line = 0;                    // line in the file
@@ -47,4 +47,4 @@ struct PepRows {
 
 Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns = false);
 
-}  // namespace padface
+}  // namespace padface::inverse

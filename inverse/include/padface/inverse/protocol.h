@@ -20,7 +20,7 @@
 #include "padface/inverse/estimator.h"
 #include "padface/inverse/fit.h"
 
-namespace padface {
+namespace padface::inverse {
 
 struct SplitOptions {
   int test_per_subject = 2;  // images per subject in the test set (paper: 2)
@@ -98,4 +98,4 @@ std::vector<CategoryPriorComponent> CategoryPriorOf(const std::vector<PadPepSamp
 // Mean of the non-NaN values (NaN when none).
 double MeanIgnoringNan(const std::vector<double>& v);
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -15,7 +15,7 @@
 #include "padface/core/pad.h"
 #include "padface/core/pad_pep_equation.h"
 
-namespace padface {
+namespace padface::inverse {
 
 // One observed PEP i against the forward model exactly as PadToPeps defines
 // it (Eq. 3, clamped to [-1, 1]), in units of the PEP's residual spread
@@ -316,4 +316,4 @@ class FrameObjective {
   int count_ = 0;
 };
 
-}  // namespace padface
+}  // namespace padface::inverse

@@ -28,7 +28,7 @@
 #include "padface/core/csv.h"
 #include "padface/core/model_files.h"
 
-namespace padface {
+namespace padface::inverse {
 
 struct CalibrationOptions {
   double quantile = 0.95;  // of |key FAP| over expressive images -> |fmax|
@@ -46,4 +46,4 @@ Expected<CalibrationResult> CalibrateTemplates(const CsvTable& database,
                                                const PepFapTemplates& hand,
                                                const CalibrationOptions& options);
 
-}  // namespace padface
+}  // namespace padface::inverse

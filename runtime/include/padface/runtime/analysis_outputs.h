@@ -30,7 +30,7 @@ namespace padface::runtime {
 
 // The avatar, built once; rendering is serialised (one EGL context at a time).
 struct AvatarRendering {
-  Avatar avatar;
+  synth::Avatar avatar;
   std::mutex mutex;
 };
 
@@ -75,20 +75,20 @@ class ResynthSink : public FrameSink {
  public:
   static Expected<ResynthSink> Create(const std::string& path, double fps,
                                       const PepFapTemplates& templates, const PadPepModel& model,
-                                      const Avatar& avatar);
+                                      const synth::Avatar& avatar);
   Status Write(const capture::Frame& f, const PipelineFrame& p) override;
   Status Finish(bool complete) override;
 
  private:
   ResynthSink(std::string path, double fps, const PepFapTemplates& templates,
-              const PadPepModel& model, HeadlessRenderer renderer, Camera camera);
+              const PadPepModel& model, synth::HeadlessRenderer renderer, synth::Camera camera);
   std::string path_;
   double fps_;
   const PepFapTemplates* templates_;
   const PadPepModel* model_;
-  std::optional<HeadlessRenderer> renderer_;
-  Camera camera_;
-  std::optional<VideoExporter> video_;
+  std::optional<synth::HeadlessRenderer> renderer_;
+  synth::Camera camera_;
+  std::optional<synth::VideoExporter> video_;
 };
 
 struct ReportOptions {

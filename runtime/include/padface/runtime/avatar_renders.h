@@ -53,7 +53,7 @@ struct TrajectoryVideo {
 // empty) is asked before every frame and ends the video early (closed).
 Expected<TrajectoryVideo> RenderTrajectoryVideo(const Trajectory& trajectory,
                                                 const PepFapTemplates& templates,
-                                                const Avatar& avatar, const CameraOptions& camera,
+                                                const synth::Avatar& avatar, const synth::CameraOptions& camera,
                                                 double fps, const std::string& output,
                                                 const std::function<bool()>& stop = {});
 
@@ -68,7 +68,7 @@ const std::vector<CategoryPad>& JaffeCategoryPads();
 
 // The camera of a sheet's cell: `camera` framed on the face, and the
 // compact 300x330 cell when `compact` (the command's default size).
-CameraOptions SheetCellCamera(const CameraOptions& camera, bool compact);
+synth::CameraOptions SheetCellCamera(const synth::CameraOptions& camera, bool compact);
 
 enum class SheetKind { kWords, kCategories };
 struct ExpressionSheet {
@@ -80,7 +80,7 @@ struct ExpressionSheet {
 // under each face.
 Expected<ExpressionSheet> RenderExpressionSheet(SheetKind kind, const PadPepModel& pad_pep,
                                                 const PepFapTemplates& templates,
-                                                const Avatar& avatar, const CameraOptions& camera,
+                                                const synth::Avatar& avatar, const synth::CameraOptions& camera,
                                                 bool compact);
 
 // The image, or the frame of a video at `at` seconds (< 0: its middle).
@@ -121,7 +121,7 @@ struct PepsOf {
 // its PEPs and by its PAD. Errors from the neutral images start
 // "neutral_images: "; others name the photo ("--peps-of: " for reading it).
 Expected<PepsOf> RenderPepsOf(const PepsOfOptions& options, const PadPepModel& pad_pep,
-                              const PepFapTemplates& templates, const Avatar& avatar,
-                              const CameraOptions& camera, bool compact);
+                              const PepFapTemplates& templates, const synth::Avatar& avatar,
+                              const synth::CameraOptions& camera, bool compact);
 
 }  // namespace padface::runtime

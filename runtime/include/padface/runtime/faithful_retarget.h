@@ -78,7 +78,7 @@ class FaithfulRetargeter {
  public:
   // `avatar` must outlive the retargeter. Fails on a bad option or a
   // degenerate avatar neutral.
-  static Expected<FaithfulRetargeter> Create(const Avatar& avatar, const PepFapTemplates& templates,
+  static Expected<FaithfulRetargeter> Create(const synth::Avatar& avatar, const PepFapTemplates& templates,
                                              const FaithfulRetargetOptions& options = {});
 
   // The avatar's FAPs for a face whose observed FAPs (against its neutral)
@@ -96,11 +96,11 @@ class FaithfulRetargeter {
   FaithfulRetargeter() = default;
   // d Read / d FAP at `at`, central differences over the observed FAPs.
   Eigen::MatrixXd JacobianAt(const Faps& at) const;
-  const Avatar* avatar_ = nullptr;
+  const synth::Avatar* avatar_ = nullptr;
   PepFapTemplates templates_;
   FaithfulRetargetOptions options_;
-  CameraOptions camera_;
-  NeutralFace neutral_;       // the avatar's resting face, measured
+  synth::CameraOptions camera_;
+  tracking::NeutralFace neutral_;       // the avatar's resting face, measured
   std::vector<int> numbers_;  // ObservedFapNumbers()
   Eigen::VectorXd weight_;    // per observed FAP: its unit in head-frame distance
   Eigen::MatrixXd jacobian_;  // d read / d avatar FAP, at the resting face

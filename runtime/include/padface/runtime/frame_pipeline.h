@@ -29,7 +29,7 @@ struct PipelineOptions {
   std::vector<std::string> neutral_images;  // empty: the stranger default; or one profile .json
   // A neutral already known (e.g. the first pass of a two-pass analysis);
   // overrides neutral_images.
-  std::optional<NeutralFace> neutral_face;
+  std::optional<tracking::NeutralFace> neutral_face;
   // An image folder is a sequence of one face (tracking state, temporal
   // prior, One Euro filter, adapting neutral), not a set of unrelated
   // stills (--sequence).
@@ -38,21 +38,21 @@ struct PipelineOptions {
   // shipped models/stranger_neutral.json.
   std::string stranger_model;
   bool temporal = true;                     // PAD temporal prior (never on stills)
-  double drift_sd_per_sqrt_s = PadFilterOptions().drift_sd_per_sqrt_s;
+  double drift_sd_per_sqrt_s = inverse::PadFilterOptions().drift_sd_per_sqrt_s;
   // PAD prior; kCategories (the default) needs a model with a category prior
   // (kNeutral, the weak prior toward neutral, for one without). With the
   // temporal prior on video it is the category filter (CategoryFilter);
   // on stills and with temporal off, the per-frame category prior. (The
   // default since issue 13's fourth round: README, "The category prior on
   // video".)
-  PriorKind prior = PriorKind::kCategories;
-  CategoryFilterOptions categories;  // the category filter's time constants
-  AnalyzerOptions analyzer;
+  inverse::PriorKind prior = inverse::PriorKind::kCategories;
+  inverse::CategoryFilterOptions categories;  // the category filter's time constants
+  tracking::AnalyzerOptions analyzer;
 };
 
 struct PipelineFrame {
-  FrameAnalysis analysis;
-  PadEstimate estimate;
+  tracking::FrameAnalysis analysis;
+  inverse::PadEstimate estimate;
   bool ok = false;  // a face with PEPs was measured and used
 };
 
@@ -70,15 +70,15 @@ class FramePipeline {
   // Timestamps must increase; a repeated one is nudged forward by 1 us.
   Expected<PipelineFrame> Process(const capture::Frame& frame);
 
-  FaceAnalyzer& analyzer() { return analyzer_; }
+  tracking::FaceAnalyzer& analyzer() { return analyzer_; }
   // Forget the track and the PAD state (e.g. after a camera came back).
   void Reset();
 
  private:
-  FramePipeline(FaceAnalyzer analyzer, PadFilter filter, bool is_still)
+  FramePipeline(tracking::FaceAnalyzer analyzer, inverse::PadFilter filter, bool is_still)
       : analyzer_(std::move(analyzer)), filter_(std::move(filter)), is_still_(is_still) {}
-  FaceAnalyzer analyzer_;
-  PadFilter filter_;
+  tracking::FaceAnalyzer analyzer_;
+  inverse::PadFilter filter_;
   bool is_still_;
   double last_t_ = -1e300;
 };
@@ -95,7 +95,7 @@ inline bool IsStills(const capture::SourceInfo& info) {
 // keeps the calm frames; see NeutralEstimator::Learned). nullopt when no
 // usable face was seen. `frames_used` (optional) gets the count of frames
 // with a face.
-Expected<std::optional<NeutralFace>> ClipNeutral(capture::FrameSource& source, const PipelineOptions& options,
+Expected<std::optional<tracking::NeutralFace>> ClipNeutral(capture::FrameSource& source, const PipelineOptions& options,
                                                  const PepFapTemplates& templates,
                                                  int* frames_used = nullptr);
 

@@ -27,16 +27,16 @@ inline constexpr int kSideBySidePx = 360;
 // on the avatar.
 cv::Mat SideBySideFrame(const cv::Mat& bgr, const std::optional<Landmarks68>& landmarks_px,
                         const cv::Mat& avatar, const std::string& label,
-                        const std::optional<HeadPose>& pose = std::nullopt,
-                        const HeadPoseOptions& pose_options = {});
+                        const std::optional<tracking::HeadPose>& pose = std::nullopt,
+                        const tracking::HeadPoseOptions& pose_options = {});
 
 // The overlay of `padface track --overlay`: tracking state and confidence,
 // landmarks, pupils, head axes and the 18 PEPs as bars (opacity by
 // confidence), drawn on `img` (the analysed frame).
-void DrawTrackOverlay(cv::Mat& img, const FrameAnalysis& analysis, const AnalyzerOptions& options);
+void DrawTrackOverlay(cv::Mat& img, const tracking::FrameAnalysis& analysis, const tracking::AnalyzerOptions& options);
 
 // Landmarks, pupils and head axes drawn on `image` (the analysed frame).
-void DrawFaceOverlay(const FrameAnalysis& analysis, const HeadPoseOptions& pose_options,
+void DrawFaceOverlay(const tracking::FrameAnalysis& analysis, const tracking::HeadPoseOptions& pose_options,
                      cv::Mat* image);
 
 inline constexpr int kLiveWindowWidth = 1280;
@@ -47,8 +47,8 @@ inline constexpr int kLivePanelHeight = 480;
 struct LiveView {
   cv::Mat camera_bgr;  // the frame with its overlay (already mirrored if asked)
   cv::Mat avatar_bgr;  // kLivePanelWidth x kLivePanelHeight
-  const FrameAnalysis* analysis = nullptr;  // nullptr: nothing processed yet
-  const PadEstimate* estimate = nullptr;
+  const tracking::FrameAnalysis* analysis = nullptr;  // nullptr: nothing processed yet
+  const inverse::PadEstimate* estimate = nullptr;
   bool mirror = false;    // the avatar mirrors the user
   std::string mode;       // "clean", "raw", "blend"
   std::string keys;       // the key help line

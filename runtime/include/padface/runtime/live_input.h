@@ -2,7 +2,7 @@
 // The puppeteer's input: a V4L2 camera (--camera DEV) or a video file played
 // as if it were one (--source FILE), plus what a recording of it records
 // about it (RecordingSource). The V4L2 camera's options are
-// padface::capture::CameraOptions, the avatar camera's padface::CameraOptions.
+// padface::capture::CameraOptions, the avatar camera's padface::synth::CameraOptions.
 // THREAD SAFETY: plain functions; the returned source is single-threaded.
 
 #include <memory>

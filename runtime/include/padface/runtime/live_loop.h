@@ -31,8 +31,8 @@ struct LiveOptions {
   LiveInput input;
   LiveSessionOptions session;
   std::vector<std::string> neutral;  // --neutral images (else the stranger default)
-  PriorKind prior = PriorKind::kCategories;  // --prior (categories: the category filter)
-  CategoryFilterOptions categories;       // --category-hold, --category-tau
+  inverse::PriorKind prior = inverse::PriorKind::kCategories;  // --prior (categories: the category filter)
+  inverse::CategoryFilterOptions categories;       // --category-hold, --category-tau
   double seconds = 0;      // > 0: stop after this long (wall clock; headless: source time)
   bool loop = false;       // --source: start again at the end
   std::string screenshot;  // PNG of the last window frame, written on exit

@@ -14,15 +14,15 @@ namespace padface::runtime {
 // A single .json path is a profile from `padface calibrate`
 // (schema padface.neutral_profile).
 // Fails naming the image that cannot be read or has no face.
-inline Status UseNeutralImages(FaceAnalyzer& analyzer, const std::vector<std::string>& paths) {
+inline Status UseNeutralImages(tracking::FaceAnalyzer& analyzer, const std::vector<std::string>& paths) {
   const auto is_json = [](const std::string& p) {
     return p.size() > 5 && p.compare(p.size() - 5, 5, ".json") == 0;
   };
   if (std::any_of(paths.begin(), paths.end(), is_json)) {
     if (paths.size() != 1) return Error{"neutral_images: give one profile (.json) or neutral images, not both"};
-    auto face = LoadNeutralProfile(paths[0]);
+    auto face = tracking::LoadNeutralProfile(paths[0]);
     if (!face) return Error{"neutral_images: " + face.error().message};
-    analyzer.neutral() = NeutralEstimator::Given(*face);
+    analyzer.neutral() = tracking::NeutralEstimator::Given(*face);
     return Status::Ok();
   }
   std::vector<cv::Mat> images;
@@ -33,7 +33,7 @@ inline Status UseNeutralImages(FaceAnalyzer& analyzer, const std::vector<std::st
   }
   auto face = analyzer.NeutralFromImages(images, paths);
   if (!face) return Error{"neutral_images: " + face.error().message};
-  analyzer.neutral() = NeutralEstimator::Given(*face);
+  analyzer.neutral() = tracking::NeutralEstimator::Given(*face);
   return Status::Ok();
 }
 

@@ -116,6 +116,13 @@ Expected<std::vector<RegressionClip>> ParseManifest(const std::string& text,
                                                     std::vector<std::string>* missing_data);
 // $PADFACE_DATA, else ../shared/data beside the checkout holding the manifest.
 std::string DefaultDataRoot(const std::string& manifest);
+// The clips to run, in the manifest's order: those named in `names` (every
+// clip when it is empty; a name the manifest lacks is an error naming it and
+// `manifest`), each with the tolerances of `overrides` put over its own.
+Expected<std::vector<RegressionClip>> SelectClips(std::vector<RegressionClip> clips,
+                                                  const std::vector<std::string>& names,
+                                                  const Tolerances& overrides,
+                                                  const std::string& manifest);
 
 // A recording (clip + sidecar, or any video) through the pipeline on its
 // recorded timestamps, every frame: the per-frame CSV.

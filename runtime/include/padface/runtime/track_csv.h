@@ -15,6 +15,6 @@ namespace padface::runtime {
 // The header line (ends with a newline).
 std::string TrackCsvHeader();
 // One row (ends with a newline).
-std::string TrackCsvRow(const FrameAnalysis& analysis);
+std::string TrackCsvRow(const tracking::FrameAnalysis& analysis);
 
 }  // namespace padface::runtime

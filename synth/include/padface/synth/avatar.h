@@ -49,7 +49,7 @@
 #include "padface/core/landmarks.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::synth {
 
 // A triangle mesh in its own part frame (the head frame for the head).
 struct MeshPart {
@@ -216,4 +216,4 @@ class Avatar {
   float lid_clearance_ = 0.6f;
 };
 
-}  // namespace padface
+}  // namespace padface::synth

@@ -19,7 +19,7 @@
 #include "padface/core/landmarks.h"
 #include "padface/synth/avatar.h"
 
-namespace padface {
+namespace padface::synth {
 
 struct CameraOptions {
   int width = 640;             // image width, pixels
@@ -73,4 +73,4 @@ Landmarks68 ProjectLandmarks(const Avatar& avatar, const AvatarFrame& frame,
 // Convenience: deform with `faps`, then project.
 Landmarks68 ProjectLandmarks(const Avatar& avatar, const Faps& faps, const Camera& camera);
 
-}  // namespace padface
+}  // namespace padface::synth

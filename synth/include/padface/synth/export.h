@@ -12,7 +12,7 @@
 #include "padface/core/io.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::synth {
 
 // Writes a BGR8 image as PNG (atomically: temp file + rename).
 Status WritePng(const std::string& path, const cv::Mat& bgr);
@@ -49,4 +49,4 @@ class VideoExporter {
   int width_ = 0, height_ = 0, frames_ = 0;
 };
 
-}  // namespace padface
+}  // namespace padface::synth

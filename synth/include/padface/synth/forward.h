@@ -13,7 +13,7 @@
 #include "padface/core/peps.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::synth {
 
 // Eq. 3 of the paper, unclamped:
 //   PEP_i = a_i . [P^2, A^2, D^2] + b_i . [P, A, D] + d_i
@@ -73,4 +73,4 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps);
 // As above for PEPs measured on a face, with MeasuredGainOf(templates).
 Faps AvatarFapsOfMeasured(const PepFapTemplates& templates, const Peps& peps);
 
-}  // namespace padface
+}  // namespace padface::synth

@@ -17,7 +17,7 @@
 
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::synth {
 
 class GlContext {
  public:
@@ -69,4 +69,4 @@ class GlfwWindow final : public GlContext {
   int last_key_ = 0;
 };
 
-}  // namespace padface
+}  // namespace padface::synth

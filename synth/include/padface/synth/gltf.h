@@ -25,7 +25,7 @@
 #include "padface/core/status.h"
 #include "padface/synth/avatar.h"
 
-namespace padface {
+namespace padface::synth {
 
 struct AvatarMorph {
   int fap = 0;                  // 1..68
@@ -45,4 +45,4 @@ std::vector<AvatarMorph> AvatarMorphTargets(const Avatar& avatar, const Faps& am
 Status ExportAvatarGltf(const Avatar& avatar, const std::vector<AvatarMorph>& morphs,
                         const std::string& path);
 
-}  // namespace padface
+}  // namespace padface::synth

@@ -22,7 +22,7 @@
 #include "padface/synth/camera.h"
 #include "padface/synth/gl_context.h"
 
-namespace padface {
+namespace padface::synth {
 
 struct RenderOptions {
   int samples = 4;  // MSAA samples (clamped to what the driver offers; 1 = off)
@@ -82,4 +82,4 @@ class HeadlessRenderer {
   AvatarFrame frame_;
 };
 
-}  // namespace padface
+}  // namespace padface::synth

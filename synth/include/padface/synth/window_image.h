@@ -10,7 +10,7 @@
 
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::synth {
 
 class WindowImage {
  public:
@@ -30,4 +30,4 @@ class WindowImage {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace padface
+}  // namespace padface::synth

@@ -14,7 +14,7 @@
 #include "padface/core/landmarks.h"
 #include "padface/tracking/pep_measure.h"
 
-namespace padface {
+namespace padface::tracking {
 
 struct EyeCentreOptions {
   int fast_width_px = 50;            // eye region resampled to this width (eyeLike: 50)
@@ -29,4 +29,4 @@ struct EyeCentreOptions {
 PupilPair FindPupils(const cv::Mat& gray, const Landmarks68& landmarks_px,
                      const EyeCentreOptions& options = {});
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -24,7 +24,7 @@
 #include "padface/tracking/one_euro.h"
 #include "padface/tracking/pep_measure.h"
 
-namespace padface {
+namespace padface::tracking {
 
 struct AnalyzerOptions {
   TrackerOptions tracker;
@@ -92,4 +92,4 @@ class FaceAnalyzer {
   std::optional<NeutralFace> measured_neutral_;
 };
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -18,7 +18,7 @@
 #include "padface/tracking/head_pose.h"
 #include "padface/tracking/pep_measure.h"
 
-namespace padface {
+namespace padface::tracking {
 
 struct FaceObservationOptions {
   HeadPoseOptions pose;
@@ -48,4 +48,4 @@ FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index
 FaceObservation ObserveStill(FaceTracker& tracker, const cv::Mat& image,
                              const FaceObservationOptions& options);
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -41,7 +41,7 @@
 #include "padface/core/status.h"
 #include "padface/tracking/shape_model.h"
 
-namespace padface {
+namespace padface::tracking {
 
 inline constexpr const char* kDefaultShapeModelPath =
     "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
@@ -179,4 +179,4 @@ class FaceTracker {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace padface
+}  // namespace padface::tracking

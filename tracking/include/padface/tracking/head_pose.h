@@ -21,7 +21,7 @@
 #include "padface/core/landmarks.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::tracking {
 
 struct HeadPose {
   double yaw_rad = 0.0;
@@ -74,4 +74,4 @@ Point2 ProjectHeadPoint(const HeadPose& pose, const std::array<double, 3>& head_
                         int image_width_px, int image_height_px,
                         const HeadPoseOptions& options = {});
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -55,7 +55,7 @@
 #include "padface/tracking/pep_measure.h"
 #include "padface/tracking/stranger_model.h"
 
-namespace padface {
+namespace padface::tracking {
 
 // Population statistics of neutral faces in the head frame (schema
 // "padface.neutral_face", models/neutral_face.json).
@@ -180,4 +180,4 @@ class NeutralEstimator {
   NeutralMode mode_before_calib_ = NeutralMode::kStranger;
 };
 
-}  // namespace padface
+}  // namespace padface::tracking

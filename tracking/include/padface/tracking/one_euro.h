@@ -12,7 +12,7 @@
 
 #include "padface/core/peps.h"
 
-namespace padface {
+namespace padface::tracking {
 
 struct OneEuroOptions {
   double min_cutoff_hz = 1.5;  // cutoff at rest; lower = smoother
@@ -43,4 +43,4 @@ class PepFilter {
   std::array<OneEuroFilter, kPepCount> f_;
 };
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -72,7 +72,7 @@
 #include "padface/tracking/head_pose.h"
 #include "padface/tracking/stranger_model.h"
 
-namespace padface {
+namespace padface::tracking {
 
 // The similarity transform from image pixels to the head frame.
 struct HeadFrameTransform {
@@ -227,4 +227,4 @@ Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>&
 Landmarks68 DisplaceLandmarks(const Landmarks68& neutral_px, const NeutralFace& neutral,
                               const Faps& faps);
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -31,7 +31,7 @@
 #include "padface/core/landmarks.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::tracking {
 
 // A box in whole pixels, corners inclusive (dlib's rectangle).
 struct PixelRect {
@@ -105,4 +105,4 @@ class DlibShapePredictor {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace padface
+}  // namespace padface::tracking

@@ -32,7 +32,7 @@
 #include "padface/core/landmarks.h"
 #include "padface/core/status.h"
 
-namespace padface {
+namespace padface::tracking {
 
 constexpr int kShapeDims = 2 * kLandmarkCount;  // 136
 
@@ -170,4 +170,4 @@ std::string FormatShapeSamplesCsv(const std::vector<ShapeSample>& samples);
 Expected<std::vector<ShapeSample>> ParseShapeSamplesCsv(const std::string& text,
                                                         const std::string& origin);
 
-}  // namespace padface
+}  // namespace padface::tracking

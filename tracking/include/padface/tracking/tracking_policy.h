@@ -19,7 +19,7 @@
 #include "padface/core/landmarks.h"
 #include "padface/tracking/face_tracker.h"
 
-namespace padface {
+namespace padface::tracking {
 
 // A verification: the detector run on a region around a tracked box found
 // `detection` (full-frame pixels), overlapping the box by `iou`.
@@ -103,4 +103,4 @@ class TrackingPolicy {
   std::optional<FaceBox> last_seen_box_;  // after a loss, for the identity gate
 };
 
-}  // namespace padface
+}  // namespace padface::tracking

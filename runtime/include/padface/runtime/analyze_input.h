@@ -1,0 +1,75 @@
+// One input of `padface analyze`, end to end: the input opened (one or two
+// passes), its outputs as frame sinks (the per-frame CSV, JSON Lines, the
+// .fap animation, the re-synthesised video, the report page, and any sink
+// the caller adds, e.g. VMC), the frame loop, and what the batch runner
+// records. No flags and no printing: progress and the result go to the
+// caller, which maps errors to its own words and exit codes.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "padface/core/model_files.h"
+#include "padface/core/status.h"
+#include "padface/report/analysis_page.h"
+#include "padface/runtime/analysis_outputs.h"
+#include "padface/runtime/batch.h"
+#include "padface/runtime/frame_pipeline.h"
+#include "padface/runtime/frame_sink.h"
+
+namespace padface::runtime {
+
+// Which files an input writes, named by its stem in output_dir.
+struct AnalyzeOutputs {
+  std::string output_dir = ".";
+  bool jsonl = false;   // <stem>.pad.jsonl
+  bool fap = false;     // <stem>.fap
+  bool report = false;  // <stem>.html and its keyframe images
+  int keyframes = 5;
+  std::string resynth;  // a video of the input | its landmarks | the avatar (one input); empty: none
+};
+
+// The files of `input` that its <stem>.done vouches for: the CSV first.
+std::vector<std::string> AnalyzeOutputFiles(const AnalyzeOutputs& outputs,
+                                            const std::string& input);
+
+struct AnalyzeInputOptions {
+  AnalyzeOutputs outputs;
+  PipelineOptions pipeline;
+  bool two_pass = false;     // the clip's neutral first, then measure
+  bool decode_ahead = false;  // decode on a thread of its own (pays with a core to spare)
+  // Every input of the batch: no output may name one of them.
+  std::vector<std::string> inputs;
+  // A further sink per input (e.g. VMC to a VTuber app); null: none. An
+  // error fails the input.
+  std::function<Expected<std::unique_ptr<FrameSink>>()> extra_sink;
+  // After each frame: frames done so far and the input's frame count (<= 0:
+  // unknown), for progress.
+  std::function<void(int frames, int64_t frame_count)> on_frame;
+  const std::atomic<bool>* stop = nullptr;
+};
+
+// Runs one input through the pipeline into its sinks. `rendering` (the
+// avatar shared by the batch's jobs) is needed for the report and resynth
+// outputs only. Never throws; a failure is in the result's `error`.
+BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& options,
+                         const PepFapTemplates& templates, const PadPepModel& model,
+                         AvatarRendering* rendering);
+
+// One line of progress for a finished input ("[2/6] clip.mp4: done, ...").
+std::string BatchProgressLine(const BatchResult& result, size_t finished, size_t total);
+
+// The summary table printed after a batch (input, frames, tracked, mean PAD,
+// CSV path), one line per input, header first.
+std::string BatchSummaryTable(const std::vector<BatchResult>& results,
+                              const AnalyzeOutputs& outputs);
+
+// The batch's index page entries, one per input (links the pages that exist).
+std::vector<report::IndexEntry> BatchIndexEntries(const std::vector<BatchResult>& results,
+                                                  const AnalyzeOutputs& outputs);
+
+}  // namespace padface::runtime

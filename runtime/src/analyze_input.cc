@@ -1,0 +1,177 @@
+#include "padface/runtime/analyze_input.h"
+
+#include <fmt/core.h>
+
+#include <filesystem>
+#include <optional>
+#include <utility>
+
+#include "padface/capture/frame_source.h"
+#include "padface/core/io.h"
+
+namespace padface::runtime {
+namespace {
+
+std::string OutPath(const AnalyzeOutputs& o, const std::string& input, const std::string& suffix) {
+  return BatchOutputPath(o.output_dir, input, suffix);
+}
+
+}  // namespace
+
+std::vector<std::string> AnalyzeOutputFiles(const AnalyzeOutputs& o, const std::string& input) {
+  std::vector<std::string> out = {OutPath(o, input, ".pad.csv")};
+  if (o.jsonl) out.push_back(OutPath(o, input, ".pad.jsonl"));
+  if (o.fap) out.push_back(OutPath(o, input, ".fap"));
+  if (o.report) out.push_back(OutPath(o, input, ".html"));
+  if (!o.resynth.empty()) out.push_back(o.resynth);
+  return out;
+}
+
+BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& options,
+                         const PepFapTemplates& templates, const PadPepModel& model,
+                         AvatarRendering* rendering) {
+  const AnalyzeOutputs& o = options.outputs;
+  BatchResult s;
+  s.input = input;
+  for (const std::string& out : AnalyzeOutputFiles(o, input)) {
+    if (Status st = CheckOutputNotInput(out, "-o", options.inputs); !st) {
+      s.error = st.error().message;
+      return s;
+    }
+  }
+  if ((o.report || !o.resynth.empty()) && rendering == nullptr) {
+    s.error = "the report and the re-synthesised video need the avatar (internal: no rendering)";
+    return s;
+  }
+  auto opened = OpenAnalysisInput(input, options.pipeline, options.two_pass, templates, model,
+                                  options.decode_ahead);
+  if (!opened) {
+    s.error = opened.error().message;
+    return s;
+  }
+  const capture::SourceInfo& info = opened->info;
+  const std::string stem = std::filesystem::path(input).stem().string();
+  // One sink per output; rows are flushed as they go, so an interruption
+  // keeps what was computed.
+  std::vector<FrameSink*> sinks;
+  std::vector<std::unique_ptr<FrameSink>> owned;
+  auto csv = CsvSink::Open(OutPath(o, input, ".pad.csv"));
+  if (!csv) {
+    s.error = csv.error().message;
+    return s;
+  }
+  sinks.push_back(csv->get());
+  if (o.jsonl) {
+    auto j = JsonlSink::Open(OutPath(o, input, ".pad.jsonl"));
+    if (!j) {
+      s.error = j.error().message;
+      return s;
+    }
+    owned.push_back(std::move(*j));
+    sinks.push_back(owned.back().get());
+  }
+  const double fps = info.fps > 0 ? info.fps : capture::SourceOptions().image_sequence_fps;
+  std::optional<FapSink> fap;
+  if (o.fap) {
+    fap.emplace(OutPath(o, input, ".fap"), stem, fps, templates, model);
+    sinks.push_back(&*fap);
+  }
+  std::optional<ResynthSink> resynth;
+  if (!o.resynth.empty()) {
+    auto r = ResynthSink::Create(o.resynth, fps, templates, model, rendering->avatar);
+    if (!r) {
+      s.error = r.error().message;
+      return s;
+    }
+    resynth.emplace(std::move(*r));
+    sinks.push_back(&*resynth);
+  }
+  std::optional<ReportSink> report;
+  if (o.report) {
+    ReportOptions rep;
+    rep.output_dir = o.output_dir;
+    rep.keyframes = o.keyframes;
+    rep.link_fap = o.fap;
+    report.emplace(rep, input, info, templates, model, rendering);
+    sinks.push_back(&*report);
+  }
+  if (options.extra_sink) {
+    auto extra = options.extra_sink();
+    if (!extra) {
+      s.error = extra.error().message;
+      return s;
+    }
+    if (*extra) {
+      owned.push_back(std::move(*extra));
+      sinks.push_back(owned.back().get());
+    }
+  }
+  RunOptions ro;
+  ro.stop = options.stop;
+  int frames = 0;
+  ro.on_frame = [&](const capture::Frame&, const PipelineFrame&) {
+    ++frames;
+    if (options.on_frame) options.on_frame(frames, info.frame_count);
+  };
+  const RunStats run = RunPipeline(*opened->source, opened->pipeline, sinks, ro);
+  s.frames = run.frames;
+  s.tracked = run.tracked;
+  s.mean = run.mean_pad;
+  s.interrupted = run.stopped;
+  if (run.error) s.error = run.error->message;
+  return s;
+}
+
+std::string BatchProgressLine(const BatchResult& r, size_t finished, size_t total) {
+  const std::string count = fmt::format("[{}/{}]", finished, total);
+  if (r.interrupted && r.error.empty())
+    return fmt::format("{} {}: interrupted after {} frames (rows kept; not marked done)", count,
+                       r.input, r.frames);
+  if (r.skipped) return fmt::format("{} {}: already done, skipped (--force redoes it)", count, r.input);
+  if (!r.error.empty()) return fmt::format("{} {}: {}", count, r.input, r.error);
+  return fmt::format("{} {}: done, {} frames, face in {}", count, r.input, r.frames, r.tracked);
+}
+
+std::string BatchSummaryTable(const std::vector<BatchResult>& results,
+                              const AnalyzeOutputs& outputs) {
+  std::string out = fmt::format("{:<40} {:>7} {:>7} {:>7} {:>7} {:>7}  {}\n", "input", "frames",
+                                "tracked", "P", "A", "D", "csv");
+  for (const BatchResult& r : results) {
+    const std::string name = std::filesystem::path(r.input).filename().string();
+    const std::string csv = OutPath(outputs, r.input, ".pad.csv");
+    if (r.skipped) {
+      out += fmt::format("{:<40} {:>7} {:>7} {:>7} {:>7} {:>7}  {}  (already done)\n", name, "-",
+                         "-", "-", "-", "-", csv);
+    } else {
+      out += fmt::format("{:<40} {:>7} {:>7} {:7.3f} {:7.3f} {:7.3f}  {}{}\n", name, r.frames,
+                         r.tracked, r.mean.p, r.mean.a, r.mean.d, r.frames > 0 ? csv : "-",
+                         r.error.empty() ? "" : "  (error: " + r.error + ")");
+    }
+  }
+  return out;
+}
+
+std::vector<report::IndexEntry> BatchIndexEntries(const std::vector<BatchResult>& results,
+                                                  const AnalyzeOutputs& outputs) {
+  std::vector<report::IndexEntry> index;
+  for (const BatchResult& r : results) {
+    report::IndexEntry e;
+    e.input = std::filesystem::path(r.input).filename().string();
+    const std::string html = OutPath(outputs, r.input, ".html");
+    if (outputs.report && std::filesystem::exists(html))
+      e.html = std::filesystem::path(html).filename().string();
+    e.status = r.skipped         ? "skipped (already done)"
+               : r.error.empty() ? "done"
+                                 : "error: " + r.error;
+    e.has_summary = !r.skipped && r.error.empty();
+    e.frames = r.frames;
+    e.with_face = r.tracked;
+    e.mean_p = r.mean.p;
+    e.mean_a = r.mean.a;
+    e.mean_d = r.mean.d;
+    index.push_back(e);
+  }
+  return index;
+}
+
+}  // namespace padface::runtime
