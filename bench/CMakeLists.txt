@@ -50,3 +50,8 @@ pkg_check_modules(BENCH_LIBLO REQUIRED IMPORTED_TARGET liblo)
 add_executable(padface_bench_vmc bench_vmc.cc)
 target_link_libraries(padface_bench_vmc PRIVATE padface_runtime PkgConfig::BENCH_LIBLO)
 target_compile_definitions(padface_bench_vmc PRIVATE PADFACE_BENCH_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
+
+# Does dlib see the avatar's mouth where it is drawn? (issue 14, sixth round)
+add_executable(padface_mouth_landmarks mouth_landmarks.cc)
+target_link_libraries(padface_mouth_landmarks PRIVATE
+  padface_runtime_render padface_tracking padface_synth padface_render opencv_imgproc)
