@@ -13,7 +13,8 @@
 // the read opening's change from the rest face as a fraction of the drawn
 // change ("follow": 1 = dlib follows the opening); the mouth width 48-54
 // drawn and read; the worst inner point (px) and the inner points' mean
-// vertical error (px: the opening is read from it).
+// vertical error (px: the opening is read from it); the lip-press shading
+// depth (Wrinkle::kLipPress).
 // Exit 1 only when rendering or the tracker cannot start.
 #include <cmath>
 #include <cstdio>
@@ -95,9 +96,9 @@ int main(int argc, char** argv) {
     co.height = h;
     co.yaw_deg = yaw;
     const Camera cam(co);
-    std::printf("\n%dx%d\n%-14s %6s %6s %7s %7s %6s %6s %6s %6s %6s %6s %6s\n", w, h, "face", "outer",
+    std::printf("\n%dx%d\n%-14s %6s %6s %7s %7s %6s %6s %6s %6s %6s %6s %6s %5s\n", w, h, "face", "outer",
                 "inner", "d62y", "d66y", "open", "open'", "follow", "width", "width'", "i_max",
-                "i_dy");
+                "i_dy", "press");
     double rest_open_drawn = 0, rest_open_read = 0;
     double sum_inner = 0, worst_inner = 0, sum_dy = 0;
     int n_faces = 0;
@@ -134,9 +135,10 @@ int main(int argc, char** argv) {
       const double dd = open_drawn - rest_open_drawn;
       const double follow = std::abs(dd) > 1.0 ? (open_read - rest_open_read) / dd : NAN;
       sum_dy += inner_dy;
-      std::printf("%-14s %6.2f %6.2f %+7.2f %+7.2f %6.2f %6.2f %6.2f %6.1f %6.1f %6.2f %6.2f\n",
+      const float press = WrinkleDepths(c.faps, avatar->fapu())[static_cast<int>(Wrinkle::kLipPress)];
+      std::printf("%-14s %6.2f %6.2f %+7.2f %+7.2f %6.2f %6.2f %6.2f %6.1f %6.1f %6.2f %6.2f %5.2f\n",
                   c.name.c_str(), outer, inner, d[62].y - a[62].y, d[66].y - a[66].y, open_drawn,
-                  open_read, follow, a[54].x - a[48].x, d[54].x - d[48].x, imax, inner_dy);
+                  open_read, follow, a[54].x - a[48].x, d[54].x - d[48].x, imax, inner_dy, press);
       sum_inner += inner;
       worst_inner = std::max(worst_inner, imax);
       ++n_faces;

@@ -428,6 +428,12 @@ TEST(AvatarExpression, WrinklesFollowTheirFaps) {
   EXPECT_EQ(depth({{41, 100}}, Wrinkle::kCrowsFeetR), 0.f);  // the other side stays smooth
   EXPECT_GT(depth({{59, 300}}, Wrinkle::kNasolabialL), none[static_cast<int>(Wrinkle::kNasolabialL)] + 0.1f);
   EXPECT_GT(depth({{61, 60}, {62, 60}}, Wrinkle::kNose), 0.3f);
+  // Lips pressed together (upper middle down, lower middle up) darken the
+  // vermilion; lips drawn apart do not, nor does a press with the jaw
+  // dropped (the press FAPs fade there too).
+  EXPECT_GT(depth({{4, 125}, {5, 125}, {51, 125}, {52, 125}}, Wrinkle::kLipPress), 0.5f);
+  EXPECT_EQ(depth({{4, -125}, {5, -125}, {51, -125}, {52, -125}}, Wrinkle::kLipPress), 0.f);
+  EXPECT_EQ(depth({{3, 600}, {4, 125}, {5, 125}, {51, 125}, {52, 125}}, Wrinkle::kLipPress), 0.f);
   for (float v : WrinkleDepths(AvatarFaps(DefaultPepFapTemplates(), Peps{}), u)) {
     EXPECT_GE(v, 0.f);
     EXPECT_LE(v, 1.f);

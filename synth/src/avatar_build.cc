@@ -197,7 +197,9 @@ class HeadSurface {
   struct Eval {
     Vector3d p;        // final position
     Vector3d base;     // skull point (no features)
-    double lip = 0;    // vermilion amount in [0, 1]
+    double lip = 0;    // vermilion amount in [0, 1] (0.5 at the border: the 8.x FDPs)
+    double lip_t = 9;  // lips: |dv| / lip height (0 at the seam, 1 at the border), else 9
+    bool lip_upper = false;
     double mouth_u = 9, mouth_dv = 0;  // mouth-local layout coords
   };
 
@@ -296,6 +298,8 @@ class HeadSurface {
         f -= 3.4 * std::pow(std::max(0.0, 1 - t / 0.32), 2);            // roll in at the seam
         h += f * taper * front;
         e.lip = taper > 0.2 ? Clamp01((1.08 - t) / 0.16) * Smooth(1.1, 0.9, std::abs(u)) : 0;
+        e.lip_t = t;
+        e.lip_upper = upper;
       }
     }
     // Front features are heights along +z (a height field over the skull),
@@ -589,6 +593,8 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
   head.colors.resize(nv);
   head.aux.assign(nv, Vector3f::Zero());
   std::vector<double> lip_amount(nv, 0.0);
+  std::vector<double> lip_t(nv, 9.0), lip_u(nv, 9.0);
+  std::vector<char> lip_upper(nv, 0);
   std::vector<Vector3d> base(nv);
   for (int v = 0; v < nv; ++v) {
     const GridVertex& g = gv[v];
@@ -603,6 +609,9 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
     head.positions[v] = e.p.cast<float>();
     base[v] = e.base;
     lip_amount[v] = e.lip;
+    lip_t[v] = e.lip_t;
+    lip_u[v] = e.mouth_u;
+    lip_upper[v] = e.lip_upper;
   }
   // Triangles.
   auto vid = [&](int i, int j, bool lower_side) {
@@ -873,7 +882,14 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
     // darker than the skin in grey, dark brows and lashes: the features must
     // read in a small grey image, as on real faces.
     const Vector4f skin = Srgb(206, 150, 122, 0.22f);
-    const Vector4f lip = Srgb(168, 72, 76, 0.55f);
+    // Lips: real lips are only a little darker than the skin in grey and
+    // less saturated than a painted block (the fifth round's flat
+    // 168,72,76 pulled dlib's lower inner lip 6 px below the seam).
+    const Vector4f upper_lip = Srgb(158, 84, 82, 0.3f);
+    const Vector4f lower_lip = Srgb(178, 100, 96, 0.45f);
+    const Vector4f lip_highlight = Srgb(196, 122, 116, 0.5f);
+    const Vector4f seam_c = Srgb(62, 26, 26, 0.1f);
+    const Vector4f corner_c = Srgb(110, 62, 54, 0.1f);
     const Vector4f brow = Srgb(46, 32, 26, 0.08f);
     const Vector4f hair = Srgb(56, 38, 28, 0.12f);
     const Vector4f lash = Srgb(20, 15, 14, 0.3f);
@@ -902,7 +918,30 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
       // under the jaw, easing off down the neck.
       c = Mix(c, Srgb(150, 100, 84, 0.15f), 0.42 * Smooth(y_chin + 2.0, y_chin - 22.0, p.y()) *
                                                 (1.0 - 0.35 * Smooth(y_chin - 30.0, y_chin - 80.0, p.y())));
-      c = Mix(c, lip, lip_amount[v]);
+      // Lips (sixth round): the colour is graded into the skin across the
+      // vermilion border (no flat block; the border itself, lip amount 0.5,
+      // is where the 8.x FDPs are), the upper lip darker than the lower one
+      // (it faces down, away from the key light, as on a lit real face),
+      // the lower lip lighter in its fullest part (a soft highlight), the
+      // seam a thin dark line that runs out to the outer corners, which
+      // lie in shadow.
+      if (p.z() > 0 && lip_t[v] < 2.0) {
+        const double t = lip_t[v], au = std::abs(lip_u[v]);
+        const double across = Smooth(1.16, 0.78, t);       // graded border
+        const double along = Smooth(1.12, 0.86, au);       // toward the corners
+        const Vector4f lip_c = lip_upper[v] ? upper_lip : lower_lip;
+        c = Mix(c, lip_c, across * along);
+        if (!lip_upper[v])
+          c = Mix(c, lip_highlight,
+                  0.7 * std::exp(-std::pow((t - 0.42) / 0.2, 2)) * Smooth(0.75, 0.2, au));
+        // The seam: dark within ~0.8 mm of the line, out past the inner
+        // corners to the outer ones (u ~1.08).
+        const double seam = std::pow(Clamp01(1.0 - t / 0.14), 1.5) * Smooth(1.16, 1.0, au);
+        c = Mix(c, seam_c, 0.85 * seam);
+      }
+      // The commissures: a small shadow at each outer corner.
+      if (p.z() > 0)
+        c = Mix(c, corner_c, 0.55 * Gauss2(ax, p.y(), d.mouth_half_width + 2.0, d.y_mouth, 2.6, 2.0));
       // Upper-lid crease: a soft darker arc above the upper lid.
       if (p.z() > 40 && p.y() > 3.0) {
         const double rho = std::hypot((ax - d.eye_x) / 14.5, (p.y() - 0.5) / 10.0);
@@ -929,6 +968,12 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
                               (head.normals[v].y() < 0.3f));
       head.colors[v] = c;
       head.aux[v] = WrinkleRegion(p, head.normals[v]);
+      // The lips' own region (Wrinkle::kLipPress): the vermilion's mask, the
+      // coordinate its t (0 at the seam, 1 at the border).
+      if (p.z() > 0 && lip_t[v] < 1.3 && std::abs(lip_u[v]) < 1.16)
+        head.aux[v] = Vector3f(9.f, static_cast<float>(Smooth(1.25, 0.9, lip_t[v]) *
+                                                       Smooth(1.16, 0.95, std::abs(lip_u[v]))),
+                               static_cast<float>(lip_t[v]));
     }
     // Lash line on the lid margins and the row above the upper margin.
     for (int j = 0; j < C; ++j) {
@@ -943,11 +988,13 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
         c2 = Mix(c2, lash, 0.55);
       }
     }
-    // Inside of the lips (the seam rows) a little darker.
+    // The seam rows themselves (the lips' inner edges, seen when the mouth
+    // opens): the inner, wet side of the lips, darker.
     for (int j = jm_a + 1; j < jm_b; ++j) {
-      head.colors[i_m * C + j] = Mix(head.colors[i_m * C + j], Srgb(150, 60, 62, 0.4f), 0.6);
+      const Vector4f inner_c = Srgb(96, 40, 42, 0.4f);
+      head.colors[i_m * C + j] = Mix(head.colors[i_m * C + j], inner_c, 0.7);
       auto& lc = head.colors[lower_copy.at({i_m, j})];
-      lc = Mix(lc, Srgb(150, 60, 62, 0.4f), 0.6);
+      lc = Mix(lc, inner_c, 0.7);
     }
   }
 
@@ -964,9 +1011,13 @@ Expected<Avatar> AvatarBuilder::Build(const AvatarOptions& o) {
   }
   const double z_lip = P[F("2.2")].z();
   const double ym = P[F("2.2")].y();
-  const double z_teeth = z_lip - 9.5;
+  // The upper incisors' edges 1.8 mm below the seam and 8 mm behind the lip
+  // front (fifth round: 0.6 mm and 9.5 mm, hidden behind the upper lip in
+  // the open surprise mouth): a parted real mouth shows the upper teeth's
+  // edges.
+  const double z_teeth = z_lip - 8.0;
   av.parts_[static_cast<int>(PartId::kUpperTeeth)] =
-      TeethArch(ym + 9.5, ym - 0.6, z_teeth, 23.0, 15.0, 3.5, true);
+      TeethArch(ym + 9.5, ym - 1.8, z_teeth, 23.0, 15.0, 3.5, true);
   av.parts_[static_cast<int>(PartId::kLowerTeeth)] =
       TeethArch(ym - 1.0, ym - 10.5, z_teeth - 2.0, 21.0, 14.0, 3.5, false);
   av.parts_[static_cast<int>(PartId::kTongue)] =

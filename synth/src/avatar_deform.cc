@@ -103,6 +103,15 @@ std::array<float, kWrinkleCount> WrinkleDepths(const Faps& faps, const Fapu& fap
   const double brow_down =
       (up(-mm(31)) + up(-mm(32)) + up(-mm(33)) + up(-mm(34)) + up(-mm(35)) + up(-mm(36))) / 6;
   w[static_cast<int>(Wrinkle::kBrowShadow)] = clamp01((brow_down - 0.5) / 5.0 + (squeeze - 1.0) / 6.0);
+  // Lips pressed together: the upper lip's middle down (F4, F51) and the
+  // lower one's up (F5, F52), as anger's AU23/24 draws them; fades as the
+  // jaw opens (pressed lips cannot part), as the press FAPs do.
+  const double press = (up(mm(4)) + up(mm(5)) + up(mm(51)) + up(mm(52))) / 4;
+  // The same fade as the press FAPs' (whole up to F3 250 MNS, gone at 550;
+  // models/README.md).
+  const double jaw = Val(faps, 3);
+  w[static_cast<int>(Wrinkle::kLipPress)] =
+      clamp01((press - 0.3) / 1.0) * clamp01(1.0 - (jaw - 250.0) / 300.0);
   for (int side = 0; side < 2; ++side) {
     const int cheek = side == 0 ? 41 : 42, corner = side == 0 ? 59 : 60, lid = side == 0 ? 21 : 22;
     w[static_cast<int>(side == 0 ? Wrinkle::kCrowsFeetL : Wrinkle::kCrowsFeetR)] =

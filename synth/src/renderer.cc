@@ -49,7 +49,7 @@ uniform vec3 uIris;         // linear RGB
 uniform float uIrisCos;     // cos of the iris angular radius on the eyeball
 uniform float uPupilCos;    // cos of the pupil angular radius
 uniform int uSymmetric;     // 1: symmetric lights
-uniform float uWrinkle[8];  // depth of each expression wrinkle (avatar.h Wrinkle)
+uniform float uWrinkle[9];  // depth of each expression wrinkle (avatar.h Wrinkle)
 out vec4 fragColor;
 
 // Expression wrinkles of the head: vAux = (region + 1, mask, line coordinate).
@@ -57,7 +57,7 @@ out vec4 fragColor;
 // lighter) and bends the normal across the furrows.
 float wrinkle(inout vec3 n) {
   int r = int(vAux.x + 0.5) - 1;
-  if (r < 0 || r > 7) return 1.0;
+  if (r < 0 || r > 8) return 1.0;
   float w = uWrinkle[r] * clamp(vAux.y, 0.0, 1.0);
   if (w < 0.01) return 1.0;
   float c = vAux.z, f = 0.0, slope = 0.0;
@@ -79,6 +79,8 @@ float wrinkle(inout vec3 n) {
     slope = -sin(6.2832 * s);
   } else if (r == 7) {            // brow shadow: the socket darkens, most just under the brow
     return 1.0 - 0.45 * w * smoothstep(2.0, 12.0, c);
+  } else if (r == 8) {            // pressed lips: darker, most toward the seam (c = lip t)
+    return 1.0 - 0.6 * w * (1.0 - 0.5 * smoothstep(0.0, 1.0, c));
   } else {                        // nasolabial: one fold, the cheek bulging above it
     f = 0.7 * exp(-c * c / (2.0 * 1.7 * 1.7));
     slope = 0.6 * clamp(c / 3.0, -1.0, 1.0) * exp(-c * c / 24.0);

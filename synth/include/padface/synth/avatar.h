@@ -89,8 +89,10 @@ enum class Wrinkle : int {
   kNasolabialL,   // fold from the left ala past the mouth corner: corner up (F12/F59), cheek (F41)
   kNasolabialR,
   kBrowShadow,    // the eye sockets darken under lowered, squeezed brows (F31-F38)
+  kLipPress,      // pressed lips (F4/F5, F51/F52 toward the seam): the vermilion rolls in
+                  // and thins, what shows of it is darker, the seam a tight dark line
 };
-inline constexpr int kWrinkleCount = 8;
+inline constexpr int kWrinkleCount = 9;
 
 // One landmark as a convex combination of up to two head vertices.
 struct LandmarkAnchor {
