@@ -101,6 +101,7 @@ int main(int argc, char** argv) {
                 "i_dy", "press");
     double rest_open_drawn = 0, rest_open_read = 0;
     double sum_inner = 0, worst_inner = 0, sum_dy = 0;
+    std::vector<double> chin_dx, chin_dy;
     int n_faces = 0;
     for (const Case& c : cases) {
       auto img = hr->Render(c.faps, cam);
@@ -135,6 +136,8 @@ int main(int argc, char** argv) {
       const double dd = open_drawn - rest_open_drawn;
       const double follow = std::abs(dd) > 1.0 ? (open_read - rest_open_read) / dd : NAN;
       sum_dy += inner_dy;
+      chin_dx.push_back(d[8].x - a[8].x);
+      chin_dy.push_back(d[8].y - a[8].y);
       const float press = WrinkleDepths(c.faps, avatar->fapu())[static_cast<int>(Wrinkle::kLipPress)];
       std::printf("%-14s %6.2f %6.2f %+7.2f %+7.2f %6.2f %6.2f %6.2f %6.1f %6.1f %6.2f %6.2f %5.2f\n",
                   c.name.c_str(), outer, inner, d[62].y - a[62].y, d[66].y - a[66].y, open_drawn,
@@ -164,6 +167,9 @@ int main(int argc, char** argv) {
         (void)WritePng(overlay_dir + "/" + std::to_string(w) + "_" + stem + ".png", both);
       }
     }
+    std::printf("chin (8): dlib minus drawn, x / y px, per face:");
+    for (size_t i = 0; i < chin_dx.size(); ++i) std::printf(" %+.1f/%+.1f", chin_dx[i], chin_dy[i]);
+    std::printf("\n");
     std::printf("over %d faces: inner-lip error mean %.2f px (vertical only %.2f px), worst point "
                 "%.2f px\n", n_faces, n_faces ? sum_inner / n_faces : 0.0,
                 n_faces ? sum_dy / n_faces : 0.0, worst_inner);
