@@ -36,6 +36,8 @@
 #include "padface/tracking/face_tracker.h"
 
 using namespace padface;
+using namespace padface::synth;
+using namespace padface::tracking;
 
 namespace {
 
