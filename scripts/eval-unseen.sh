@@ -28,7 +28,10 @@
 # train --no-category-mixture, the shipped kind of rounds 1-4),
 # EVAL_UNSEEN_MIXTURE=1 or EVAL_UNSEEN_MIXTURE_STRENGTH=L the category
 # mixture of strength L (default 0.25; 1: the full mixture); CREMA-D then
-# uses a model of all the shapes so trained.
+# uses a model of all the shapes so trained. EVAL_UNSEEN_MIRROR=0: every
+# model without the mirror average (neutral train --no-mirror-average, the
+# shipped kind of rounds 1-5; CREMA-D then with an all-shapes model so
+# trained); 1 or unset: as shipped (the mirror average, sixth round).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA="${1:-${PADFACE_DATA:-../shared/data}}"
@@ -45,6 +48,11 @@ elif [ "${EVAL_UNSEEN_MIXTURE:-}" = 1 ] || [ -n "${EVAL_UNSEEN_MIXTURE_STRENGTH:
   T=(--category-mixture --mixture-strength "$L"); B=(--stranger-mixture --mixture-strength "$L")
 elif [ -n "${EVAL_UNSEEN_MIXTURE:-}" ]; then
   echo "eval-unseen: EVAL_UNSEEN_MIXTURE must be 0 or 1, got '$EVAL_UNSEEN_MIXTURE'" >&2; exit 1
+fi
+if [ "${EVAL_UNSEEN_MIRROR:-1}" = 0 ]; then
+  T+=(--no-mirror-average); B+=(--no-stranger-mirror)
+elif [ "${EVAL_UNSEEN_MIRROR:-1}" != 1 ]; then
+  echo "eval-unseen: EVAL_UNSEEN_MIRROR must be 0 or 1, got '$EVAL_UNSEEN_MIRROR'" >&2; exit 1
 fi
 [ -x "$P" ] || scripts/build.sh >/dev/null
 mkdir -p "$S" "$W"

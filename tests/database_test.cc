@@ -273,6 +273,7 @@ TEST(StrangerNeutral, ShippedModelReproducesFromItsRecipe) {
   EXPECT_EQ(trained->categories.size(), shipped->categories.size());
   EXPECT_EQ(trained->within.components.size(), shipped->within.components.size());
   EXPECT_NEAR(trained->mixture_strength, shipped->mixture_strength, 1e-9);
+  EXPECT_EQ(trained->mirror_average, shipped->mirror_average);  // true since the sixth round
   EXPECT_NEAR(trained->noise_sd, shipped->noise_sd, 1e-5);
   EXPECT_EQ(trained->sources, shipped->sources);
   for (int i = 0; i < kLandmarkCount; ++i) {

@@ -368,6 +368,57 @@ TEST(Protocol, SubjectDisjointEvaluationUnderTheLabelMixturePrior) {
   for (int d = 0; d < 3; ++d) EXPECT_GT(mixed->correlation[d], 0.8);
 }
 
+// The joint read (SubjectDisjointOptions::joint): with every category's
+// hypothesis the image's own PEPs and no shape evidence, the best
+// hypothesis is the category prior's hard assignment, so the PAD is the
+// label-mixture estimate's; bad input is named.
+TEST(Protocol, JointReadWithEqualHypothesesIsTheCategoryPriorRead) {
+  const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.05, 7);
+  const auto obs = FullConfidence(samples);
+  SubjectDisjointOptions mixture;
+  mixture.prior = EvaluationPrior::kLabelMixture;
+  SubjectDisjointOptions joint = mixture;
+  for (const char* c : {"ANG", "DIS", "FEAR", "HAP", "NEU", "SAD", "SUR"}) {
+    joint.joint.push_back({c, obs, std::vector<double>(samples.size(), 0.0)});
+  }
+  auto mixed = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, mixture);
+  auto read = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, joint);
+  ASSERT_TRUE(mixed.ok() && read.ok()) << (read.ok() ? "" : read.error().message);
+  double worst = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    for (int d = 0; d < 3; ++d) {
+      worst = std::max(worst, std::abs(read->estimates[i].estimate.pad[d] - mixed->estimates[i].estimate.pad[d]));
+      EXPECT_GT(read->estimates[i].estimate.sigma[d], 0.0);
+    }
+  }
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_EQ(read->category_accuracy, mixed->category_accuracy);
+  // A shape that rules every category but the labelled one out reads each
+  // image under its own category's Gaussian: at least as many right.
+  SubjectDisjointOptions told = joint;
+  for (JointHypotheses& h : told.joint) {
+    for (size_t i = 0; i < samples.size(); ++i) {
+      auto c = CanonicalCategory(samples[i].label);
+      ASSERT_TRUE(c.ok());
+      h.log_posterior[i] = *c == h.category ? 0.0 : -1e3;
+    }
+  }
+  auto informed = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, told);
+  ASSERT_TRUE(informed.ok());
+  EXPECT_GE(informed->category_accuracy, mixed->category_accuracy);
+  SubjectDisjointOptions weak = joint;
+  weak.prior = EvaluationPrior::kNeutral;
+  auto refused = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, weak);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("joint read needs the category prior"), std::string::npos);
+  SubjectDisjointOptions shortened = joint;
+  shortened.joint[2].observations.pop_back();
+  auto bad = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, shortened);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("joint hypothesis FEAR: not one observation per sample"),
+            std::string::npos);
+}
+
 TEST(KMeans, RecoversSeparatedClustersDeterministically) {
   std::mt19937_64 rng(3);
   std::normal_distribution<double> g(0.0, 0.05);

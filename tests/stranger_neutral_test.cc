@@ -22,7 +22,15 @@ namespace {
 // length, and mouth corners set a little up or down (which a smile also
 // moves); expression = smile (corners up and out), brow raise, mouth open.
 struct Synthetic {
-  Landmarks68 mean = DefaultNeutralFacePrior().mean_hf;
+  // Made left/right symmetric (the average with its mirror image), so that
+  // the population is as symmetric as faces are and the mirror average of
+  // the default training (sixth round) reads it as it reads real faces.
+  Landmarks68 mean = [] {
+    const Landmarks68 m = DefaultNeutralFacePrior().mean_hf, r = MirrorShape(m);
+    Landmarks68 s;
+    for (int i = 0; i < kLandmarkCount; ++i) s[i] = {0.5 * (m[i].x + r[i].x), 0.5 * (m[i].y + r[i].y)};
+    return s;
+  }();
   std::mt19937 rng{2026};
 
   Landmarks68 Person(double length, double mouth, double nose, double corners = 0) const {
@@ -184,10 +192,120 @@ TEST(StrangerNeutralModel, ShippedModelLoads) {
   // the mixture the categories' responsibility-weighted mean is not exactly
   // zero at the mean face, so the prediction moves, but by far less than the
   // landmark noise.
+  // The mirror average (sixth round) reads the mean face's mirror image
+  // too, which is not exactly the mean face: also checked without it.
+  EXPECT_TRUE(m.mirror_average);
   StrangerNeutralModel single = m;
   single.categories.clear();
+  single.mirror_average = false;
   EXPECT_LT(Rms(single.PredictNeutral(m.mean_hf), m.mean_hf), 1e-9);
-  EXPECT_LT(Rms(m.PredictNeutral(m.mean_hf), m.mean_hf), 0.1 * m.noise_sd);
+  StrangerNeutralModel unmirrored = m;
+  unmirrored.mirror_average = false;
+  EXPECT_LT(Rms(unmirrored.PredictNeutral(m.mean_hf), m.mean_hf), 0.1 * m.noise_sd);
+  // With the mirror average the mean face's own left/right asymmetry is
+  // partly read as identity; the read stays within half of it (it moves the
+  // face toward its mirror image, never past the midpoint) and well under
+  // the landmark noise.
+  const double asymmetry = Rms(MirrorShape(m.mean_hf), m.mean_hf);
+  const double moved = Rms(m.PredictNeutral(m.mean_hf), m.mean_hf);
+  std::printf("mean face: asymmetry %.4f, moved by the mirror-averaged read %.4f (noise %.3f)\n",
+              asymmetry, moved, m.noise_sd);
+  EXPECT_LT(moved, 0.5 * asymmetry + 0.1 * m.noise_sd);
+  EXPECT_LT(moved, 0.25 * m.noise_sd);
+}
+
+// The mirror average: a face and its mirror image are read as mirror images
+// of one neutral (the model learned from unmirrored faces is not exactly
+// symmetric; without the average the shipped model breaks this by more);
+// MirrorShape is an involution; the file keeps the field, an old file
+// without it means false, a non-boolean is named.
+TEST(StrangerNeutralModel, MirrorAverageReadsAMirroredFaceAsTheMirroredNeutral) {
+  StrangerNeutralModel m = DefaultStrangerNeutralModel();
+  ASSERT_TRUE(m.mirror_average);
+  StrangerNeutralModel plain = m;
+  plain.mirror_average = false;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 0.03);
+  double worst_avg = 0, worst_plain = 0;
+  for (int k = 0; k < 10; ++k) {
+    Landmarks68 x = m.mean_hf;
+    for (Point2& p : x) p = {p.x + g(rng), p.y + g(rng)};
+    const Landmarks68 mx = MirrorShape(x);
+    EXPECT_LT(Rms(MirrorShape(mx), x), 1e-15);
+    worst_avg = std::max(worst_avg, Rms(m.PredictNeutral(mx), MirrorShape(m.PredictNeutral(x))));
+    worst_plain =
+        std::max(worst_plain, Rms(plain.PredictNeutral(mx), MirrorShape(plain.PredictNeutral(x))));
+  }
+  std::printf("mirror asymmetry of the neutral read: plain %.5f, mirror average %.2g\n", worst_plain,
+              worst_avg);
+  EXPECT_LT(worst_avg, 1e-9);
+  EXPECT_GT(worst_plain, 1e-4);
+  // Hypotheses too: every category's neutral of the mirrored face is the
+  // mirrored neutral, with the same posterior.
+  const Landmarks68 x = Synthetic::Express(m.mean_hf, 0.08, 0, 0);
+  const auto a = m.NeutralHypotheses(x), b = m.NeutralHypotheses(MirrorShape(x));
+  ASSERT_EQ(a.size(), m.categories.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_LT(Rms(b[k].neutral_hf, MirrorShape(a[k].neutral_hf)), 1e-9) << a[k].category;
+    EXPECT_NEAR(a[k].log_posterior, b[k].log_posterior, 1e-9) << a[k].category;
+  }
+  std::string text = ToJson(m);
+  auto again = ParseStrangerNeutralModel(text, "m.json");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_TRUE(again->mirror_average);
+  const std::string field = "\"mirror_average\": true";
+  const size_t at = text.find(field);
+  ASSERT_NE(at, std::string::npos);
+  std::string old_file = text;
+  old_file.replace(at, field.size(), "\"was_mirror_average\": true");
+  auto old = ParseStrangerNeutralModel(old_file, "m.json");
+  ASSERT_TRUE(old.ok()) << old.error().message;
+  EXPECT_FALSE(old->mirror_average);
+  std::string bad_file = text;
+  bad_file.replace(at, field.size(), "\"mirror_average\": 1");
+  auto bad = ParseStrangerNeutralModel(bad_file, "m.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("m.json: mirror_average: expected true or false"), std::string::npos)
+      << bad.error().message;
+}
+
+// The joint read's hypotheses (NeutralHypotheses): one per category, their
+// posteriors sum to 1, and under the full mixture the posterior-weighted
+// mean of their neutrals is the mixture's own read (PredictNeutral); a clear
+// smile makes HAP the most probable.
+TEST(StrangerNeutralModel, HypothesesAverageToTheFullMixtureRead) {
+  Synthetic syn;
+  StrangerTrainOptions o;
+  o.mixture_strength = 1.0;
+  o.mirror_average = false;
+  auto full = TrainStrangerNeutral(syn.Samples(80), o);
+  ASSERT_TRUE(full.ok()) << full.error().message;
+  const Landmarks68 person = syn.Person(0.04, -0.03, 0.02, 0.01);
+  const Landmarks68 x = Synthetic::Express(person, 0.1, 0, 0);
+  const auto h = full->NeutralHypotheses(x);
+  ASSERT_EQ(h.size(), full->categories.size());
+  double total = 0;
+  Landmarks68 mean{};
+  size_t best = 0;
+  for (size_t k = 0; k < h.size(); ++k) {
+    EXPECT_EQ(h[k].category, full->categories[k].name);
+    const double p = std::exp(h[k].log_posterior);
+    total += p;
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      mean[i].x += p * h[k].neutral_hf[i].x;
+      mean[i].y += p * h[k].neutral_hf[i].y;
+    }
+    if (h[k].log_posterior > h[best].log_posterior) best = k;
+  }
+  EXPECT_NEAR(total, 1.0, 1e-9);
+  EXPECT_LT(Rms(mean, full->PredictNeutral(x)), 1e-9);
+  EXPECT_EQ(h[best].category, "HAP");
+  EXPECT_LT(Rms(h[best].neutral_hf, person), Rms(x, person));
+  StrangerTrainOptions single;
+  single.category_mixture = false;
+  auto g = TrainStrangerNeutral(syn.Samples(30), single);
+  ASSERT_TRUE(g.ok());
+  EXPECT_TRUE(g->NeutralHypotheses(x).empty());
 }
 
 // The category mixture expression prior (neutral train --category-mixture):
@@ -415,12 +533,18 @@ TEST(NeutralEstimator, LearnedStillIsTheSingleFramePrediction) {
   auto shared = std::make_shared<const StrangerNeutralModel>(*model);
   NeutralEstimator e = NeutralEstimator::Learned(shared);
   const Landmarks68 x = Synthetic::Express(syn.Person(0.1, -0.05, 0.03), 0.09, 0, 0);
-  e.Observe(0.0, x, std::nullopt, std::nullopt, 0.9);
+  // A still is read with the model's mirror average, a video frame without.
+  ASSERT_TRUE(model->mirror_average);
+  e.Observe(0.0, x, std::nullopt, std::nullopt, 0.9, /*still=*/true);
   ASSERT_TRUE(e.Current().has_value());
   EXPECT_EQ(e.mode(), NeutralMode::kStranger);
   EXPECT_LT(Rms(e.Current()->landmarks_hf, model->PredictNeutral(x)), 1e-12);
   e.Reset();
   EXPECT_FALSE(e.Current().has_value());
+  e.Observe(0.0, x, std::nullopt, std::nullopt, 0.9);
+  ASSERT_TRUE(e.Current().has_value());
+  EXPECT_LT(Rms(e.Current()->landmarks_hf, model->PredictOne(x)), 1e-12);
+  EXPECT_GT(Rms(model->PredictOne(x), model->PredictNeutral(x)), 1e-6);
 }
 
 // Live / replay: a person whose mouth corners are set high (identity that

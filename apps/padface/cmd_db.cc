@@ -1,6 +1,7 @@
 // padface db ...: the pseudo expression database. `db cluster` reproduces the
 // paper's Table 4 (k-means, k = 7, on the PEP vectors).
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -68,6 +69,11 @@ struct BuildOptions {
   // mixture; default the shipped model's kind (StrangerTrainOptions).
   bool stranger_mixture = StrangerTrainOptions{}.category_mixture;
   double mixture_strength = StrangerTrainOptions{}.mixture_strength;  // --mixture-strength
+  bool stranger_mirror = StrangerTrainOptions{}.mirror_average;      // --[no-]stranger-mirror
+  // --stranger-hypotheses PREFIX: also PREFIX.<CATEGORY>.csv (every image
+  // measured against that category's neutral hypothesis) and
+  // PREFIX.weights.csv (image, category, shape log posterior).
+  std::string hypotheses;
 };
 
 int RunBuild(const BuildOptions& o) {
@@ -91,12 +97,17 @@ int RunBuild(const BuildOptions& o) {
   options.labels.gain = o.label_gain;
   options.measure.neutral_noise_reference_sd = o.neutral_noise_sd;
   if (!o.stranger.empty()) {
-    auto factory = StrangerNeutralFactory(o.stranger, o.stranger_mixture, o.mixture_strength);
+    auto factory = StrangerNeutralFactory(o.stranger, o.stranger_mixture, o.mixture_strength,
+                                          o.stranger_mirror);
     if (!factory) {
       std::cerr << "padface db build: " << factory.error().message << "\n";
       return kExitFailure;
     }
     options.stranger = *factory;
+    options.stranger_hypotheses = !o.hypotheses.empty();
+  } else if (!o.hypotheses.empty()) {
+    std::cerr << "padface db build: --stranger-hypotheses needs --stranger\n";
+    return kExitUsage;
   }
   const bool tty = ::isatty(2);
   auto db = BuildDatabase(*entries, *templates, options, [tty](size_t done, size_t total) {
@@ -129,6 +140,28 @@ int RunBuild(const BuildOptions& o) {
   }
   std::cout << fmt::format("{} images measured, {} kept out -> {}\n", db->records.size(),
                            db->rejected.size(), o.output);
+  if (!o.hypotheses.empty()) {
+    std::string weights = "image,category,log_posterior\n";
+    const size_t n = db->records.front().hypotheses.size();
+    for (size_t h = 0; h < n; ++h) {
+      DbBuildResult one = *db;
+      for (DbRecord& r : one.records) {
+        r.measurement = r.hypotheses[h].measurement;
+        weights += fmt::format("{},{},{:.6f}\n", CsvField(r.entry.name), r.hypotheses[h].category,
+                               r.hypotheses[h].log_posterior);
+      }
+      const std::string path = o.hypotheses + "." + db->records.front().hypotheses[h].category + ".csv";
+      if (Status s = WriteFileAtomic(path, FormatDatabaseCsv(one)); !s) {
+        std::cerr << "padface db build: " << s.error().message << "\n";
+        return kExitFailure;
+      }
+    }
+    if (Status s = WriteFileAtomic(o.hypotheses + ".weights.csv", weights); !s) {
+      std::cerr << "padface db build: " << s.error().message << "\n";
+      return kExitFailure;
+    }
+    std::cout << fmt::format("{} category hypotheses -> {}.*.csv\n", n, o.hypotheses);
+  }
   return kExitOk;
 }
 
@@ -174,6 +207,11 @@ struct EvaluateOptions {
   // images, e.g. measured without their neutral: `db build --stranger`);
   // training stays on `db`. Images missing from it are left out of both.
   std::string observed;
+  // --joint PREFIX: the joint read over the category hypotheses of `db build
+  // --stranger-hypotheses PREFIX` (SubjectDisjointOptions::joint).
+  std::string joint;
+  double joint_shape_weight = 1.0;
+  bool joint_soft = false;
 };
 
 // Candidates of `--ridge auto` (FitPep's quadratic_ridge), chosen per held-out
@@ -225,6 +263,56 @@ int RunEvaluate(const EvaluateOptions& o) {
   if (o.label_prior && o.prior == "categories") {
     std::cerr << "padface db evaluate: --label-prior and --prior categories exclude each other\n";
     return kExitUsage;
+  }
+  if (!o.joint.empty()) {
+    if (eo.prior != EvaluationPrior::kLabelMixture) {
+      std::cerr << "padface db evaluate: --joint needs --prior categories\n";
+      return kExitUsage;
+    }
+    auto wt = CsvTable::Load(o.joint + ".weights.csv");
+    if (!wt) {
+      std::cerr << "padface db evaluate: --joint: " << wt.error().message << "\n";
+      return kExitFailure;
+    }
+    auto ci = wt->Column("image"), cc = wt->Column("category"), cl = wt->Column("log_posterior");
+    if (!ci || !cc || !cl) {
+      std::cerr << "padface db evaluate: --joint: " << o.joint << ".weights.csv: expected columns image, category, log_posterior\n";
+      return kExitFailure;
+    }
+    std::map<std::string, std::map<std::string, double>> logp;  // category -> image -> log posterior
+    for (size_t r = 0; r < wt->rows(); ++r) {
+      auto v = ParseDouble(wt->At(r, *cl));
+      if (!v || !std::isfinite(*v)) {
+        std::cerr << "padface db evaluate: --joint: " << o.joint << ".weights.csv:" << wt->LineOf(r) << ": log_posterior: expected a finite number\n";
+        return kExitFailure;
+      }
+      logp[wt->At(r, *cc)][wt->At(r, *ci)] = *v;
+    }
+    for (const auto& [category, by_image] : logp) {
+      auto hdb = LoadDatabaseCsv(o.joint + "." + category + ".csv");
+      if (!hdb) {
+        std::cerr << "padface db evaluate: --joint: " << hdb.error().message << "\n";
+        return kExitFailure;
+      }
+      std::map<std::string, PepObservation> by_name;
+      for (size_t i = 0; i < hdb->samples.size(); ++i) by_name[hdb->samples[i].name] = hdb->observations[i];
+      JointHypotheses j;
+      auto canon = CanonicalCategory(category);
+      j.category = canon ? *canon : category;
+      for (const PadPepSample& sm : db->samples) {
+        auto it = by_name.find(sm.name);
+        auto lt = by_image.find(sm.name);
+        if (it == by_name.end() || lt == by_image.end()) {
+          std::cerr << "padface db evaluate: --joint: image " << sm.name << " has no " << category << " hypothesis\n";
+          return kExitFailure;
+        }
+        j.observations.push_back(it->second);
+        j.log_posterior.push_back(lt->second);
+      }
+      eo.joint.push_back(std::move(j));
+    }
+    eo.joint_shape_weight = o.joint_shape_weight;
+    eo.joint_soft = o.joint_soft;
   }
   auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic, {}, eo);
   if (!result) {
@@ -301,6 +389,14 @@ void AddDbCommand(CLI::App& app, int* rc) {
                     "neutral images): default (the shipped learned model), old (the per-coordinate "
                     "prior), MODEL.json, or loso:SHAPES.csv (a model per subject trained without "
                     "it, from 'padface neutral shapes')");
+  build->add_flag("--stranger-mirror,!--no-stranger-mirror", b->stranger_mirror,
+                  "with --stranger loso:...: train each model with the mirror average ('padface "
+                  "neutral train --mirror-average'; the default, as the shipped model)")
+      ->capture_default_str();
+  build->add_option("--stranger-hypotheses", b->hypotheses,
+                    "with --stranger (a model with categories): also write PREFIX.<CATEGORY>.csv, "
+                    "every image measured against the neutral that category implies, and "
+                    "PREFIX.weights.csv (the shape's log posterior of each), for 'db evaluate --joint'");
   build->add_option("--neutral-noise-sd", b->neutral_noise_sd,
                     "with --stranger: the PEP noise a predicted neutral's uncertainty is weighed "
                     "against (0: ignore that uncertainty)")
@@ -358,6 +454,16 @@ void AddDbCommand(CLI::App& app, int* rc) {
   evaluate->add_option("--observed", e->observed,
                        "estimate the held-out images from this database's PEPs (the same images "
                        "measured otherwise, e.g. 'db build --stranger'); training stays on db");
+  evaluate->add_option("--joint", e->joint,
+                       "with --prior categories: the joint read over the category hypotheses of "
+                       "'db build --stranger-hypotheses PREFIX' (PREFIX.<CATEGORY>.csv, "
+                       "PREFIX.weights.csv)");
+  evaluate->add_option("--joint-shape-weight", e->joint_shape_weight,
+                       "with --joint: the weight of the shape's log posterior of each category")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  evaluate->add_flag("--joint-soft", e->joint_soft,
+                     "with --joint: the score-weighted mean of the hypotheses' PAD (default: the best)");
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 

@@ -225,6 +225,10 @@ void AddNeutralCommand(CLI::App& app, int* rc) {
                     "Gaussian, 1: the full mixture)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  train->add_flag("--mirror-average,!--no-mirror-average", t->train.mirror_average,
+                  "read the neutral from the face and from its mirror image and average the two "
+                  "(the default, as models/stranger_neutral.json since the sixth round)")
+      ->capture_default_str();
   train->callback([t, rc] { *rc = RunTrain(*t); });
 }
 

@@ -1,5 +1,7 @@
 #include "padface/database/database.h"
 
+#include "padface/tracking/stranger_model.h"
+
 #include <fmt/core.h>
 
 #include <algorithm>
@@ -271,7 +273,7 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
       auto estimator = options.stranger(entries[i].subject);
       if (!estimator) return estimator.error();
       estimator->Observe(0.0, seen[i]->landmarks_hf, seen[i]->pupils_hf, seen[i]->pose,
-                         seen[i]->confidence);
+                         seen[i]->confidence, /*still=*/true);
       if (estimator->Current()) {
         neutral = *estimator->Current();
       } else {
@@ -296,6 +298,26 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
     rec.pad = entries[i].pad ? *entries[i].pad : (*labels)[i];
     rec.measurement =
         MeasurePeps(seen[i]->landmarks_px, *neutral, templates, extras, options.measure);
+    if (options.stranger && options.stranger_hypotheses) {
+      auto estimator = options.stranger(entries[i].subject);
+      const StrangerNeutralModel* model = estimator ? estimator->learned_model() : nullptr;
+      if (model == nullptr || model->categories.empty()) {
+        return Error{"stranger hypotheses need a learned stranger model with categories"};
+      }
+      for (const NeutralHypothesis& h : model->NeutralHypotheses(seen[i]->landmarks_hf)) {
+        std::vector<PupilPair> pupils;
+        if (neutral->pupils_hf) pupils.push_back(*neutral->pupils_hf);
+        auto face = MakeNeutralFace({h.neutral_hf}, pupils, neutral->confidence);
+        if (!face) return Error{entries[i].name + ": hypothesis " + h.category + ": " + face.error().message};
+        face->yaw_rad = neutral->yaw_rad;
+        face->pitch_rad = neutral->pitch_rad;
+        face->uncertainty_hf = neutral->uncertainty_hf;
+        face->pep_sd = neutral->pep_sd;
+        rec.hypotheses.push_back(
+            {h.category, h.log_posterior,
+             MeasurePeps(seen[i]->landmarks_px, *face, templates, extras, options.measure)});
+      }
+    }
     rec.track_confidence = seen[i]->confidence;
     rec.pose = seen[i]->pose;
     result.records.push_back(std::move(rec));

@@ -92,7 +92,7 @@ std::string ClusterTableMarkdown(const ClusterTable& t, const std::string& peps_
 }
 
 Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mixture,
-                                                double mixture_strength) {
+                                                double mixture_strength, bool mirror) {
   using Factory = NeutralFactory;
   if (spec == "default") {
     return Factory([](const std::string&) -> Expected<NeutralEstimator> {
@@ -115,6 +115,7 @@ Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mi
     StrangerTrainOptions train;
     train.category_mixture = mixture;
     train.mixture_strength = mixture_strength;
+    train.mirror_average = mirror;
     return Factory([cache, all, path, train](const std::string& subject) -> Expected<NeutralEstimator> {
       auto it = cache->find(subject);
       if (it == cache->end()) {

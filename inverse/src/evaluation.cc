@@ -65,6 +65,54 @@ Expected<TrainingResult> Train(const std::vector<PadPepSample>& train, ModelOrde
   return TrainWithPaperProtocol(train, order, {}, ridge, inverse);
 }
 
+// The joint read of sample i (SubjectDisjointOptions::joint).
+PadEstimate JointEstimate(const PadEstimator& estimator, const SubjectDisjointOptions& options,
+                          size_t i) {
+  const PadPriorMixture& prior = estimator.CategoryPrior();
+  const std::vector<CategoryPriorComponent>& names = estimator.model().category_prior;
+  std::vector<PadEstimate> fits;
+  std::vector<double> score;
+  for (const JointHypotheses& j : options.joint) {
+    size_t k = names.size();
+    for (size_t c = 0; c < names.size(); ++c) {
+      auto canon = CanonicalCategory(names[c].category);
+      if (canon && *canon == j.category) k = c;
+    }
+    if (k == names.size()) continue;
+    const PadPriorMixture one{{prior.weights[k]}, {prior.components[k]}};
+    MixtureEstimate m = estimator.EstimateMixture(j.observations[i], one, nullptr,
+                                                  estimator.model().category_prior_misfit_sd);
+    score.push_back(m.estimate.cost - options.joint_shape_weight * j.log_posterior[i]);
+    fits.push_back(std::move(m.estimate));
+  }
+  PADFACE_CHECK(!fits.empty(), "joint read: no hypothesis in the category prior");
+  size_t best = 0;
+  for (size_t h = 1; h < fits.size(); ++h) {
+    if (score[h] < score[best]) best = h;
+  }
+  std::vector<double> r(fits.size());
+  double sum = 0;
+  for (size_t h = 0; h < fits.size(); ++h) sum += (r[h] = std::exp(score[best] - score[h]));
+  PadEstimate out = fits[best];
+  if (options.joint_soft) {
+    Pad mean{0, 0, 0};
+    for (size_t h = 0; h < fits.size(); ++h) {
+      for (int d = 0; d < 3; ++d) mean[d] += r[h] / sum * fits[h].pad[d];
+    }
+    out.pad = mean;
+  }
+  for (int d = 0; d < 3; ++d) {
+    double var = 0;
+    for (size_t h = 0; h < fits.size(); ++h) {
+      const double dx = fits[h].pad[d] - out.pad[d];
+      var += r[h] / sum * (fits[h].sigma[d] * fits[h].sigma[d] + dx * dx);
+    }
+    out.sigma[d] = std::sqrt(var);
+  }
+  out.cost = score[best];
+  return out;
+}
+
 }  // namespace
 
 Expected<RidgeChoice> ChooseQuadraticRidge(const std::vector<PadPepSample>& samples,
@@ -122,6 +170,16 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
   if (samples.size() != observations.size()) {
     return Error{"samples and observations differ in number"};
   }
+  if (!options.joint.empty()) {
+    if (options.prior != EvaluationPrior::kLabelMixture) {
+      return Error{"the joint read needs the category prior"};
+    }
+    for (const JointHypotheses& j : options.joint) {
+      if (j.observations.size() != samples.size() || j.log_posterior.size() != samples.size()) {
+        return Error{"joint hypothesis " + j.category + ": not one observation per sample"};
+      }
+    }
+  }
   static const std::array<const char*, 7> kCats = {"ANG", "DIS", "FEAR", "HAP", "NEU", "SAD", "SUR"};
   auto cat_index = [](const std::string& c) {
     return static_cast<int>(std::find(kCats.begin(), kCats.end(), c) - kCats.begin());
@@ -156,7 +214,11 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
       if (samples[i].subject != held) continue;
       HeldOutEstimate& h = out.estimates[i];
       h.sample = i;
-      h.estimate = EstimateWithPrior(*estimator, observations[i], options.prior, train);
+      if (!options.joint.empty()) {
+        h.estimate = JointEstimate(*estimator, options, i);
+      } else {
+        h.estimate = EstimateWithPrior(*estimator, observations[i], options.prior, train);
+      }
       h.nearest_category = std::string(NearestWords(h.estimate.pad, Vocabulary::kJaffe, 1)[0].word.name);
     }
   }

@@ -80,7 +80,7 @@ FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, b
   a.pose = seen.pose;
   last_pose_ = seen.pose;
   a.pupils_px = seen.pupils_px;
-  neutral_.Observe(t, seen.landmarks_hf, seen.pupils_hf, a.pose, a.track.confidence);
+  neutral_.Observe(t, seen.landmarks_hf, seen.pupils_hf, a.pose, a.track.confidence, is_still);
   a.neutral_mode = neutral_.mode();
   const auto& neutral = neutral_.Current();
   if (!neutral) return a;

@@ -313,8 +313,9 @@ Status NeutralEstimator::EndCalibration(double) {
 }
 
 void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optional<PupilPair>& pupils,
-                               const std::optional<HeadPose>& pose, double confidence) {
+                               const std::optional<HeadPose>& pose, double confidence, bool still) {
   if (mode_ == NeutralMode::kGiven) return;
+  still_ = still;
   if (confidence < o_.min_confidence) return;
   if (pose && (std::abs(ViewYaw(*pose)) > o_.max_abs_yaw_rad ||
                std::abs(ViewPitch(*pose)) > o_.max_abs_pitch_rad)) {
@@ -374,8 +375,12 @@ void NeutralEstimator::RebuildLearned() {
   Landmarks68 shape;
   double n_eff = 1.0;
   calm_seconds_ = 0;
+  // The mirror average for stills only (Observe).
+  const auto predict = [&](const Landmarks68& x, double n) {
+    return still_ ? model_->PredictNeutral(x, n) : model_->PredictOne(x, n);
+  };
   if (samples_.size() == 1) {
-    shape = model_->PredictNeutral(samples_[0], 1.0);
+    shape = predict(samples_[0], 1.0);
     n_eff = 1.0;
   } else {
     // A first neutral from the median of every sample, as from one frame;
@@ -383,7 +388,7 @@ void NeutralEstimator::RebuildLearned() {
     // expression energy, and the seconds of calm face they stand for (each
     // sample's share of the observed time, weighted exp(-energy /
     // calm_energy): an expression held for long does not count as calm).
-    const Landmarks68 first = model_->PredictNeutral(MedianShape(samples_), 1.0);
+    const Landmarks68 first = predict(MedianShape(samples_), 1.0);
     const std::vector<double> energy = model_->ExpressionEnergies(samples_, first);
     std::vector<size_t> order(samples_.size());
     for (size_t k = 0; k < order.size(); ++k) order[k] = k;
@@ -399,7 +404,7 @@ void NeutralEstimator::RebuildLearned() {
       calm_seconds_ += per_sample_s * std::exp(-energy[order[k]] / o_.calm_energy);
     }
     n_eff = 1.0 + calm_seconds_ / o_.learned_time_constant_s;
-    shape = model_->PredictNeutral(MedianShape(calm), n_eff);
+    shape = predict(MedianShape(calm), n_eff);
   }
   SetStrangerNeutral(shape);
   if (current_ && o_.neutral_uncertainty) {

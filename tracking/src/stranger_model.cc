@@ -4,7 +4,9 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -93,8 +95,43 @@ Mat ExpressionSpread(const StrangerNeutralModel& m) {
 
 }  // namespace
 
+Landmarks68 MirrorShape(const Landmarks68& shape_hf) {
+  // iBUG-68 left/right pairs (jaw, brows, nose wings, eyes, lips).
+  static const std::array<int, kLandmarkCount> kMirror = [] {
+    std::array<int, kLandmarkCount> m{};
+    for (int i = 0; i < kLandmarkCount; ++i) m[i] = i;
+    const int pairs[][2] = {{0, 16},  {1, 15},  {2, 14},  {3, 13},  {4, 12},  {5, 11},
+                            {6, 10},  {7, 9},   {17, 26}, {18, 25}, {19, 24}, {20, 23},
+                            {21, 22}, {31, 35}, {32, 34}, {36, 45}, {37, 44}, {38, 43},
+                            {39, 42}, {40, 47}, {41, 46}, {48, 54}, {49, 53}, {50, 52},
+                            {55, 59}, {56, 58}, {60, 64}, {61, 63}, {65, 67}};
+    for (const auto& p : pairs) {
+      m[p[0]] = p[1];
+      m[p[1]] = p[0];
+    }
+    return m;
+  }();
+  Landmarks68 out;
+  for (int i = 0; i < kLandmarkCount; ++i) out[i] = {-shape_hf[kMirror[i]].x, shape_hf[kMirror[i]].y};
+  return out;
+}
+
 Landmarks68 StrangerNeutralModel::PredictNeutral(const Landmarks68& xbar, double n_eff) const {
   PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff), "PredictNeutral: n_eff must be >= 1");
+  if (mirror_average) {
+    // The mirrored face read by the same model, mirrored back, averaged with
+    // the direct read (a model learned from unmirrored faces is not exactly
+    // mirror-symmetric; the average is).
+    const Landmarks68 a = PredictOne(xbar, n_eff);
+    const Landmarks68 b = MirrorShape(PredictOne(MirrorShape(xbar), n_eff));
+    Landmarks68 out;
+    for (int i = 0; i < kLandmarkCount; ++i) out[i] = {0.5 * (a[i].x + b[i].x), 0.5 * (a[i].y + b[i].y)};
+    return out;
+  }
+  return PredictOne(xbar, n_eff);
+}
+
+Landmarks68 StrangerNeutralModel::PredictOne(const Landmarks68& xbar, double n_eff) const {
   const Mat cid = Dense(identity);
   const Mat r = ExpressionSpread(*this) / n_eff +
                 noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
@@ -119,6 +156,56 @@ Landmarks68 StrangerNeutralModel::PredictNeutral(const Landmarks68& xbar, double
     d -= mixture_strength * m;
   }
   return Unflatten(mu + cid * s.solve(d));
+}
+
+std::vector<NeutralHypothesis> StrangerNeutralModel::NeutralHypotheses(const Landmarks68& xbar,
+                                                                       double n_eff) const {
+  PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff), "NeutralHypotheses: n_eff must be >= 1");
+  if (!mirror_average) return HypothesesOne(xbar, n_eff);
+  // As PredictNeutral: the face and its mirror image, each category's
+  // neutral and log posterior averaged (a category is its own mirror image).
+  std::vector<NeutralHypothesis> a = HypothesesOne(xbar, n_eff);
+  const std::vector<NeutralHypothesis> b = HypothesesOne(MirrorShape(xbar), n_eff);
+  double top = -std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < a.size(); ++k) {
+    const Landmarks68 m = MirrorShape(b[k].neutral_hf);
+    for (int i = 0; i < kLandmarkCount; ++i) {
+      a[k].neutral_hf[i] = {0.5 * (a[k].neutral_hf[i].x + m[i].x), 0.5 * (a[k].neutral_hf[i].y + m[i].y)};
+    }
+    a[k].log_posterior = 0.5 * (a[k].log_posterior + b[k].log_posterior);
+    top = std::max(top, a[k].log_posterior);
+  }
+  double sum = 0;
+  for (const NeutralHypothesis& h : a) sum += std::exp(h.log_posterior - top);
+  for (NeutralHypothesis& h : a) h.log_posterior -= top + std::log(sum);
+  return a;
+}
+
+std::vector<NeutralHypothesis> StrangerNeutralModel::HypothesesOne(const Landmarks68& xbar,
+                                                                   double n_eff) const {
+  std::vector<NeutralHypothesis> out;
+  if (categories.empty()) return out;
+  const Mat cid = Dense(identity);
+  const Mat r = Dense(within) / n_eff + noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
+  const Eigen::LDLT<Mat> s(cid + r);
+  const Vec mu = Flatten(mean_hf);
+  const Vec d = Flatten(xbar) - mu;
+  double top = -std::numeric_limits<double>::infinity();
+  for (const ExpressionCategory& c : categories) {
+    const Vec e = d - Eigen::Map<const Vec>(c.mean.data(), kShapeDims);
+    const Vec se = s.solve(e);
+    NeutralHypothesis h;
+    h.category = c.name;
+    h.log_posterior = std::log(c.weight) - 0.5 * e.dot(se);
+    h.neutral_hf = Unflatten(mu + cid * se);
+    top = std::max(top, h.log_posterior);
+    out.push_back(std::move(h));
+  }
+  double sum = 0;
+  for (const NeutralHypothesis& h : out) sum += std::exp(h.log_posterior - top);
+  const double log_norm = top + std::log(sum);
+  for (NeutralHypothesis& h : out) h.log_posterior -= log_norm;
+  return out;
 }
 
 std::vector<ShapeComponent> StrangerNeutralModel::NeutralUncertainty(double n_eff, double kept,
@@ -261,6 +348,7 @@ Expected<StrangerNeutralModel> TrainStrangerNeutral(const std::vector<ShapeSampl
     m.within = Compress(cw, o.variance_kept, o.max_expression_components, floor);
     m.mixture_strength = o.mixture_strength;
   }
+  m.mirror_average = o.mirror_average;
   m.mean_hf = Unflatten(mu);
   for (const auto& [set, counts] : per_set) {
     m.sources.push_back(fmt::format("{}: {} persons with a neutral, {} expressive shapes", set,
@@ -326,6 +414,7 @@ std::string ToJson(const StrangerNeutralModel& m) {
     j["within"] = cov(m.within);
     j["mixture_strength"] = Round(m.mixture_strength, 1e-9);
   }
+  if (m.mirror_average) j["mirror_average"] = true;
   return j.dump(1) + "\n";
 }
 
@@ -413,6 +502,10 @@ Expected<StrangerNeutralModel> ParseStrangerNeutralModel(const std::string& text
       }
       m.mixture_strength = *lam;
     }
+  }
+  if (j.contains("mirror_average")) {
+    if (!j["mirror_average"].is_boolean()) return Error{origin + ": mirror_average: expected true or false"};
+    m.mirror_average = j["mirror_average"].get<bool>();
   }
   std::vector<const char*> covs = {"identity", "expression"};
   if (has_categories) covs.push_back("within");

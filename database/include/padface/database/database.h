@@ -62,8 +62,17 @@ Status ApplyPadLabels(const std::string& labels_csv, std::vector<DbEntry>* entri
 
 bool IsNeutralExpression(const std::string& expression);
 
+// One category hypothesis of a no-neutral image: the PEPs against the
+// neutral that category implies, and the shape's log posterior of it.
+struct DbHypothesis {
+  std::string category;
+  double log_posterior = 0;
+  PepMeasurement measurement;
+};
+
 struct DbRecord {
   DbEntry entry;
+  std::vector<DbHypothesis> hypotheses;  // DbBuildOptions::stranger_hypotheses
   Pad pad;                       // the label
   PepMeasurement measurement;    // PEPs (clamped + raw), confidences, observed FAPs
   double track_confidence = 0;
@@ -90,6 +99,11 @@ struct DbBuildOptions {
   // trained without that subject (leave one subject out). An image the
   // estimator does not use (turned head, low confidence) is kept out.
   std::function<Expected<NeutralEstimator>(const std::string& subject)> stranger;
+  // With `stranger` a learned model with categories: also measure every
+  // image against each category's neutral hypothesis
+  // (StrangerNeutralModel::NeutralHypotheses; DbRecord::hypotheses), for
+  // the joint read of `db evaluate --joint`.
+  bool stranger_hypotheses = false;
 };
 
 // `progress(done, total)` is called after each image (may be empty).

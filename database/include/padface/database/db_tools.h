@@ -48,12 +48,14 @@ std::string ClusterTableMarkdown(const ClusterTable& table, const std::string& p
 // spec of `db build --stranger`: "default" (the shipped learned model),
 // "old" (the per-coordinate prior of neutral_face.json), "loso:SHAPES.csv"
 // (a model trained per subject on the shapes without that subject, with
-// the category mixture of strength `mixture_strength` when `mixture`;
+// the category mixture of strength `mixture_strength` when `mixture`, the
+// mirror average (StrangerTrainOptions::mirror_average) when `mirror`;
 // cached), or a model JSON. Errors
 // start "--stranger".
 using NeutralFactory = std::function<Expected<NeutralEstimator>(const std::string& subject)>;
 Expected<NeutralFactory> StrangerNeutralFactory(const std::string& spec, bool mixture,
-                                                double mixture_strength = StrangerTrainOptions{}.mixture_strength);
+                                                double mixture_strength = StrangerTrainOptions{}.mixture_strength,
+                                                bool mirror = StrangerTrainOptions{}.mirror_average);
 
 // DbBuildResult::rejected ("name: reason") as CSV: image,reason.
 std::string RejectedCsv(const std::vector<std::string>& rejected);

@@ -57,8 +57,29 @@ enum class EvaluationPrior {
   kLabelMixture,   // LabelMixturePrior of the training samples
 };
 
+// The joint read of a no-neutral image (README "Unseen faces", sixth round):
+// one hypothesis per expression category of the stranger shape model, the
+// image's PEPs measured against the neutral that category implies and the
+// shape's log posterior of the category, aligned with the samples.
+struct JointHypotheses {
+  std::string category;  // canonical (CanonicalCategory)
+  std::vector<PepObservation> observations;
+  std::vector<double> log_posterior;
+};
+
 struct SubjectDisjointOptions {
   EvaluationPrior prior = EvaluationPrior::kNeutral;
+  // Non-empty (prior kLabelMixture only): each held-out image is read under
+  // every hypothesis h whose category the PAD category prior has: PAD fitted
+  // to h's PEPs under that category's Gaussian alone, scored by the fit's
+  // objective (PEP residuals + the category's prior term, -log w_k + 1/2
+  // log|Sigma_k|) minus joint_shape_weight x h's shape log posterior; the
+  // estimate is the best-scoring hypothesis's PAD (joint_soft: the
+  // score-weighted mean), its sigmas the score-weighted spread of the
+  // hypotheses about it plus their own.
+  std::vector<JointHypotheses> joint;
+  double joint_shape_weight = 1.0;
+  bool joint_soft = false;
   // Ridge on the quadratic coefficients (FitPep): empty, none; one value,
   // that ridge; several, ChooseQuadraticRidge per held-out subject on its
   // training subjects.

@@ -136,9 +136,14 @@ class NeutralEstimator {
 
   // Feeds one tracked frame (head-frame landmarks, isotropic, as from
   // ToHeadFrame). Frames with low confidence or a turned head are skipped.
+  // `still`: the frame is a still image read alone (a photo, `db build`):
+  // a learned model's mirror average (StrangerNeutralModel::mirror_average)
+  // applies to stills only; video frames (not refined by the tracker's
+  // mirrored predictions) are read without it (README "Unseen faces", sixth
+  // round: with it CREMA-D's neutral clip reads SAD).
   void Observe(double timestamp_s, const Landmarks68& landmarks_hf,
                const std::optional<PupilPair>& pupils_hf, const std::optional<HeadPose>& pose,
-               double confidence);
+               double confidence, bool still = false);
 
   // The current neutral; nullopt while unknown (stranger before any usable
   // frame, or a calibration that has not produced one).
@@ -147,6 +152,8 @@ class NeutralEstimator {
   int samples() const { return static_cast<int>(samples_.size()); }
   // Learned model: the seconds of calm face behind the current neutral.
   double calm_seconds() const { return calm_seconds_; }
+  // The learned shape model (Learned, DefaultStranger), else null.
+  const StrangerNeutralModel* learned_model() const { return model_.get(); }
   // Back to the state after construction.
   void Reset();
 
@@ -162,6 +169,7 @@ class NeutralEstimator {
   std::optional<NeutralFace> current_, initial_;
   std::optional<NeutralFacePrior> prior_;
   std::shared_ptr<const StrangerNeutralModel> model_;
+  bool still_ = false;  // the last observation was a still (Observe)
   StrangerNeutralOptions o_;
   // Stranger samples and calibration window.
   std::vector<Landmarks68> samples_;

@@ -57,6 +57,15 @@ struct ExpressionCategory {
   std::vector<double> mean;
 };
 
+// One category's reading of a face (StrangerNeutralModel::NeutralHypotheses):
+// the neutral the face implies if it shows that category, and how likely the
+// shape makes the category.
+struct NeutralHypothesis {
+  std::string category;
+  double log_posterior = 0;  // log P(category | shape), normalised over the categories
+  Landmarks68 neutral_hf{};
+};
+
 struct StrangerNeutralModel {
   std::string description;
   Landmarks68 mean_hf{};
@@ -78,6 +87,12 @@ struct StrangerNeutralModel {
   // Gaussian C_ex (the categories only weigh nothing). Files without the
   // field mean 1 (the mixture as first shipped).
   double mixture_strength = 1.0;
+  // PredictNeutral / NeutralHypotheses read the face and its mirror image
+  // (MirrorShape) and average the two, mirrored back: a model learned from
+  // unmirrored faces is not exactly mirror-symmetric, the average is (README
+  // "Unseen faces", sixth round). NeutralEstimator applies it to stills only
+  // (NeutralEstimator::Observe). Files without the field: false.
+  bool mirror_average = false;
   double noise_sd = 0;  // > 0, head-frame units
   // What it was learned from, e.g. {"london: 102 neutral, 102 expressive", ...}.
   std::vector<std::string> sources;
@@ -85,6 +100,17 @@ struct StrangerNeutralModel {
   // neutral = mu + C_id (C_id + C_ex / n_eff + s^2 I)^-1 (xbar - mu);
   // requires n_eff >= 1 (checked). See the file comment.
   Landmarks68 PredictNeutral(const Landmarks68& mean_shape_hf, double n_eff = 1.0) const;
+  // The joint read's hypotheses (README "Unseen faces", sixth round): for
+  // each category k of the mixture, neutral_k = mu + C_id S^-1 (xbar - mu -
+  // m_k), S = C_id + C_w / n_eff + s^2 I (the category's own spread, not
+  // tempered), with log P(k | xbar) from weight_k N(xbar - mu - m_k; 0, S).
+  // Empty without categories. Requires n_eff >= 1 (checked).
+  std::vector<NeutralHypothesis> NeutralHypotheses(const Landmarks68& mean_shape_hf,
+                                                   double n_eff = 1.0) const;
+  // NeutralHypotheses without mirror_average.
+  std::vector<NeutralHypothesis> HypothesesOne(const Landmarks68& mean_shape_hf, double n_eff) const;
+  // PredictNeutral without mirror_average.
+  Landmarks68 PredictOne(const Landmarks68& mean_shape_hf, double n_eff = 1.0) const;
   // How uncertain that neutral is: the posterior covariance of mu + i given
   // the frames, C_id - C_id (C_id + C_ex / n_eff + s^2 I)^-1 C_id (it does
   // not depend on the shapes), as its principal components, largest first,
@@ -144,6 +170,10 @@ struct StrangerTrainOptions {
   // "Unseen faces", fourth round), the one that won JAFFE, London and
   // CREMA-D together; 1 reads JAFFE best but loses CREMA-D and London.
   double mixture_strength = 0.25;
+  // Write mirror_average = true into the model: the neutral read from the
+  // face and from its mirror image, averaged (README "Unseen faces", sixth
+  // round: JAFFE no-neutral P 0.76 -> 0.81 with the category prior).
+  bool mirror_average = true;
 };
 
 // Learns the model from `samples`: per person (set + subject) the mean of
@@ -154,6 +184,10 @@ struct StrangerTrainOptions {
 // >= 10 expressive shapes of such persons; fails naming what is short.
 Expected<StrangerNeutralModel> TrainStrangerNeutral(const std::vector<ShapeSample>& samples,
                                                     const StrangerTrainOptions& options = {});
+
+// The head-frame shape mirrored left to right: x -> -x, iBUG-68 left/right
+// points swapped.
+Landmarks68 MirrorShape(const Landmarks68& shape_hf);
 
 // Versioned JSON; every malformed field named.
 Expected<StrangerNeutralModel> ParseStrangerNeutralModel(const std::string& json_text,
