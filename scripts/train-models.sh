@@ -8,7 +8,8 @@
 #      with the Table 7 report (docs/table7.md) and Table 4 (docs/table4.md)
 #   5. the learned stranger neutral: head-frame shapes of JAFFE and the faces/
 #      sets (London neutral + smiling, Canada neutral), the tempered category
-#      mixture (strength 0.25, the defaults of neutral train) -> models/stranger_neutral.json
+#      mixture (strength 0.25) with the mirror average for stills (the
+#      defaults of neutral train) -> models/stranger_neutral.json
 #      (test: StrangerNeutral.ShippedModelReproducesFromItsRecipe)
 # Usage: scripts/train-models.sh [DATA_ROOT]   (default ../shared/data)
 set -euo pipefail
@@ -24,5 +25,5 @@ mkdir -p "$W" docs
 "$P" train "$W/jaffe_db.csv" --order 2 --seed 2007 -o models/pad_pep.json --report docs/table7.md
 "$P" db cluster "$W/jaffe_db.csv" --seed 2007 >docs/table4.md
 "$P" neutral shapes --jaffe "$DATA/jaffe" --faces "$DATA/faces" -o "$W/face_shapes.csv"
-"$P" neutral train "$W/face_shapes.csv" --category-mixture --mixture-strength 0.25 -o models/stranger_neutral.json
+"$P" neutral train "$W/face_shapes.csv" --category-mixture --mixture-strength 0.25 --mirror-average -o models/stranger_neutral.json
 echo "models rebuilt; rebuild padface (scripts/build.sh) so that the compiled-in defaults follow"

@@ -226,8 +226,9 @@ void AddNeutralCommand(CLI::App& app, int* rc) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   train->add_flag("--mirror-average,!--no-mirror-average", t->train.mirror_average,
-                  "read the neutral from the face and from its mirror image and average the two "
-                  "(the default, as models/stranger_neutral.json since the sixth round)")
+                  "read a still's neutral from the face and from its mirror image and average the "
+                  "two; video frames are read once (the default, as models/stranger_neutral.json "
+                  "since the sixth round)")
       ->capture_default_str();
   train->callback([t, rc] { *rc = RunTrain(*t); });
 }
