@@ -19,6 +19,7 @@
 #include "padface/core/peps.h"
 #include "padface/synth/avatar.h"
 #include "padface/synth/forward.h"
+#include "test_avatar.h"
 #include "test_support.h"
 
 namespace padface {
@@ -37,14 +38,7 @@ using synth::WrinkleDepths;
 using synth::kWrinkleCount;
 namespace {
 
-const Avatar& TheAvatar() {
-  static const Avatar* a = [] {
-    auto r = Avatar::Build();
-    if (!r) std::abort();
-    return new Avatar(std::move(*r));
-  }();
-  return *a;
-}
+using test::TheAvatar;
 
 // The direction a point moves, in the head frame (+x the face's left, +y
 // up, +z forward). kMedial / kLateral: toward / away from the midline.

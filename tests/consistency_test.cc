@@ -13,6 +13,7 @@
 #include "padface/synth/camera.h"
 #include "padface/synth/forward.h"
 #include "padface/tracking/pep_measure.h"
+#include "test_avatar.h"
 
 namespace padface {
 using synth::Avatar;
@@ -26,6 +27,8 @@ using tracking::NeutralFaceFromPixels;
 using tracking::PepMeasurement;
 namespace {
 
+using test::TheAvatar;
+
 // Per PEP, the largest error |measured - drawn| allowed for a single PEP
 // drawn at |value| <= 0.6 on the frontal avatar (measured: worst 0.014, for
 // 3.2; mean 0.003). The measurement is exact for landmarks moved by the
@@ -33,15 +36,6 @@ namespace {
 // lid contact that moves points the templates do not.
 constexpr double kSinglePepTolerance = 0.03;
 constexpr double kMeanTolerance = 0.01;
-
-const Avatar& TheAvatar() {
-  static const Avatar a = [] {
-    auto r = Avatar::Build();
-    PADFACE_CHECK(r.ok(), "avatar");
-    return std::move(*r);
-  }();
-  return a;
-}
 
 TEST(AvatarTrackerConsistency, DrawnPepsAreReadBack) {
   const Avatar& avatar = TheAvatar();

@@ -13,6 +13,7 @@
 #include "padface/synth/camera.h"
 #include "padface/synth/forward.h"
 #include "padface/tracking/pep_measure.h"
+#include "test_avatar.h"
 
 namespace padface::runtime {
 using synth::Avatar;
@@ -24,14 +25,7 @@ using synth::PadToPeps;
 using synth::ProjectLandmarks;
 namespace {
 
-const Avatar& TheAvatar() {
-  static const Avatar a = [] {
-    auto r = Avatar::Build();
-    PADFACE_CHECK(r.ok(), "avatar");
-    return std::move(*r);
-  }();
-  return a;
-}
+using test::TheAvatar;
 
 const FaithfulRetargeter& TheRetargeter() {
   static const FaithfulRetargeter r = [] {

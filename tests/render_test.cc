@@ -16,6 +16,7 @@
 #include "padface/synth/export.h"
 #include "padface/synth/forward.h"
 #include "padface/synth/renderer.h"
+#include "test_avatar.h"
 #include "test_support.h"
 
 namespace padface {
@@ -35,6 +36,8 @@ using synth::Wrinkle;
 using synth::WritePng;
 namespace {
 
+using test::TheAvatar;
+
 // Named tolerances (8-bit levels).
 constexpr double kSymmetryMeanAbsLevels = 1.0;   // image vs its mirror, symmetric lights
 constexpr double kChangedLevel = 25.0;           // a pixel "changed" above this
@@ -42,11 +45,6 @@ constexpr double kChangedInsideFraction = 0.9;   // of changed pixels inside the
 constexpr double kGoldenMeanAbsLevels = 1.0;     // mean |actual - golden| over all channels (happy vs neutral: 1.47)
 constexpr double kGoldenOutlierLevel = 48.0;     // a pixel is an outlier above this...
 constexpr double kGoldenOutlierFraction = 0.005; // ...and at most this fraction may be
-
-const Avatar& TheAvatar() {
-  static const Avatar* a = new Avatar(std::move(*Avatar::Build()));
-  return *a;
-}
 
 HeadlessRenderer& TheRenderer(bool symmetric = false) {
   static HeadlessRenderer* r[2] = {nullptr, nullptr};

@@ -13,6 +13,7 @@
 #include "padface/synth/avatar.h"
 #include "padface/synth/camera.h"
 #include "padface/synth/forward.h"
+#include "test_avatar.h"
 
 namespace padface {
 using synth::Avatar;
@@ -27,24 +28,14 @@ using synth::ProjectLandmarks;
 using synth::kPartCount;
 namespace {
 
+using test::TheAvatar;
+
 using Eigen::Vector3f;
 
 // Tolerances (mm unless stated).
 constexpr float kExactMm = 2e-3f;        // "exactly": float rounding of ~100 mm coordinates
 constexpr float kSymmetryMm = 2e-3f;     // mirrored FAPs give mirrored meshes
 constexpr double kProjectionRel = 0.02;  // projected gap vs pinhole prediction
-
-const Avatar& TheAvatar() {
-  static const Avatar* a = [] {
-    auto r = Avatar::Build();
-    if (!r) {
-      std::fprintf(stderr, "%s\n", r.error().message.c_str());
-      std::abort();
-    }
-    return new Avatar(std::move(*r));
-  }();
-  return *a;
-}
 
 Vector3f DirOf(const FapInfo& f) {
   return Vector3f(f.direction[0], f.direction[1], f.direction[2]);
