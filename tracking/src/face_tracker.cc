@@ -19,6 +19,7 @@
 #include "hash64.h"
 #include "padface/core/io.h"
 #include "padface/tracking/tracking_policy.h"
+#include "mirror.h"
 
 namespace padface::tracking {
 
@@ -163,20 +164,7 @@ struct FaceTracker::Impl final : FrameEvidence {
       // mirror (the landmarks mirrored back, iBUG left/right pairs swapped):
       // 10 predictions. (Box scale jitter, +-6%, was tried: as good on JAFFE
       // but it shrank the synthetic-warp brow movements by half.)
-      static const std::array<int, kLandmarkCount> kMirror = [] {
-        std::array<int, kLandmarkCount> m{};
-        for (int i = 0; i < kLandmarkCount; ++i) m[i] = i;
-        const int pairs[][2] = {{0, 16},  {1, 15},  {2, 14},  {3, 13},  {4, 12},  {5, 11},
-                                {6, 10},  {7, 9},   {17, 26}, {18, 25}, {19, 24}, {20, 23},
-                                {21, 22}, {31, 35}, {32, 34}, {36, 45}, {37, 44}, {38, 43},
-                                {39, 42}, {40, 47}, {41, 46}, {48, 54}, {49, 53}, {50, 52},
-                                {55, 59}, {56, 58}, {60, 64}, {61, 63}, {65, 67}};
-        for (const auto& p : pairs) {
-          m[p[0]] = p[1];
-          m[p[1]] = p[0];
-        }
-        return m;
-      }();
+      const std::array<int, kLandmarkCount>& kMirror = internal::MirroredLandmarkIndex();
       cv::Mat flipped;
       cv::flip(crop, flipped, 1);
       std::array<Point2, kLandmarkCount> sum{};

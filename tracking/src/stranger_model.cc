@@ -16,6 +16,7 @@
 #include "padface/core/io.h"
 #include "padface/core/text.h"
 #include "padface_tracking_embedded.h"
+#include "mirror.h"
 
 namespace padface::tracking {
 namespace {
@@ -97,20 +98,7 @@ Mat ExpressionSpread(const StrangerNeutralModel& m) {
 
 Landmarks68 MirrorShape(const Landmarks68& shape_hf) {
   // iBUG-68 left/right pairs (jaw, brows, nose wings, eyes, lips).
-  static const std::array<int, kLandmarkCount> kMirror = [] {
-    std::array<int, kLandmarkCount> m{};
-    for (int i = 0; i < kLandmarkCount; ++i) m[i] = i;
-    const int pairs[][2] = {{0, 16},  {1, 15},  {2, 14},  {3, 13},  {4, 12},  {5, 11},
-                            {6, 10},  {7, 9},   {17, 26}, {18, 25}, {19, 24}, {20, 23},
-                            {21, 22}, {31, 35}, {32, 34}, {36, 45}, {37, 44}, {38, 43},
-                            {39, 42}, {40, 47}, {41, 46}, {48, 54}, {49, 53}, {50, 52},
-                            {55, 59}, {56, 58}, {60, 64}, {61, 63}, {65, 67}};
-    for (const auto& p : pairs) {
-      m[p[0]] = p[1];
-      m[p[1]] = p[0];
-    }
-    return m;
-  }();
+  const std::array<int, kLandmarkCount>& kMirror = internal::MirroredLandmarkIndex();
   Landmarks68 out;
   for (int i = 0; i < kLandmarkCount; ++i) out[i] = {-shape_hf[kMirror[i]].x, shape_hf[kMirror[i]].y};
   return out;
