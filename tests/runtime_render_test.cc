@@ -280,7 +280,8 @@ TEST_F(RuntimeRender, AnalyzeInputWritesTheFilesItNamesAndFeedsEverySink) {
   };
   std::vector<int> progress;
   int64_t frame_count = 0;
-  o.on_frame = [&](int frames, int64_t count) {
+  o.on_frame = [&](const std::string& input, int frames, int64_t count) {
+    EXPECT_EQ(input, kClip);
     progress.push_back(frames);
     frame_count = count;
   };

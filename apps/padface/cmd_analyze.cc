@@ -164,16 +164,16 @@ int RunAnalyze(const AnalyzeOptions& options) {
     return std::unique_ptr<runtime::FrameSink>(std::move(*vmc));
   };
   ai.stop = &g_interrupted;
+  ai.on_frame = [&log](const std::string& input, int frames, int64_t total) {
+    // 10%, 20%, ... of the input's frames: the lowest tenth this frame passed.
+    if (total <= 0) return;
+    const int64_t before = (frames - 1) * int64_t{10} / total, now = frames * int64_t{10} / total;
+    if (now == before) return;
+    std::lock_guard<std::mutex> lock(log);
+    std::cerr << fmt::format("padface analyze: {}: {}%\n", input, (before + 1) * 10);
+  };
   auto results = runtime::RunBatch(o.inputs, bo, [&](const std::string& input) {
-    runtime::AnalyzeInputOptions one = ai;
-    int next_report = 10;
-    one.on_frame = [&](int frames, int64_t total) {  // 10%, 20%, ... of the input's frames
-      if (total <= 0 || frames * 100 < next_report * total) return;
-      std::lock_guard<std::mutex> lock(log);
-      std::cerr << fmt::format("padface analyze: {}: {}%\n", input, next_report);
-      next_report += 10 * static_cast<int>((frames * 100 / total - next_report) / 10 + 1);
-    };
-    runtime::BatchResult r = runtime::AnalyzeInput(input, one, *templates, *model, rendering.get());
+    runtime::BatchResult r = runtime::AnalyzeInput(input, ai, *templates, *model, rendering.get());
     r.error = WithFlagNames(r.error);
     return r;
   });

@@ -111,7 +111,7 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
   int frames = 0;
   ro.on_frame = [&](const capture::Frame&, const PipelineFrame&) {
     ++frames;
-    if (options.on_frame) options.on_frame(frames, info.frame_count);
+    if (options.on_frame) options.on_frame(input, frames, info.frame_count);
   };
   const RunStats run = RunPipeline(*opened->source, opened->pipeline, sinks, ro);
   s.frames = run.frames;

@@ -47,9 +47,10 @@ struct AnalyzeInputOptions {
   // A further sink per input (e.g. VMC to a VTuber app); null: none. An
   // error fails the input.
   std::function<Expected<std::unique_ptr<FrameSink>>()> extra_sink;
-  // After each frame: frames done so far and the input's frame count (<= 0:
-  // unknown), for progress.
-  std::function<void(int frames, int64_t frame_count)> on_frame;
+  // After each frame: the input, frames done so far and the input's frame
+  // count (<= 0: unknown), for progress. One options object serves every
+  // input of a batch (its jobs call this concurrently).
+  std::function<void(const std::string& input, int frames, int64_t frame_count)> on_frame;
   const std::atomic<bool>* stop = nullptr;
 };
 
