@@ -315,7 +315,6 @@ Status NeutralEstimator::EndCalibration(double) {
 void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optional<PupilPair>& pupils,
                                const std::optional<HeadPose>& pose, double confidence, bool still) {
   if (mode_ == NeutralMode::kGiven) return;
-  still_ = still;
   if (confidence < o_.min_confidence) return;
   if (pose && (std::abs(ViewYaw(*pose)) > o_.max_abs_yaw_rad ||
                std::abs(ViewPitch(*pose)) > o_.max_abs_pitch_rad)) {
@@ -362,7 +361,7 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
   // every 5th (the neutral changes slowly by then).
   if (samples_.size() < 20 || samples_.size() % 5 == 0) {
     if (model_) {
-      RebuildLearned();
+      RebuildLearned(still);
     } else {
       RebuildStranger();
     }
@@ -370,14 +369,14 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
 }
 
 
-void NeutralEstimator::RebuildLearned() {
+void NeutralEstimator::RebuildLearned(bool still) {
   if (samples_.empty()) return;
   Landmarks68 shape;
   double n_eff = 1.0;
   calm_seconds_ = 0;
-  // The mirror average for stills only (Observe).
+  // The mirror average for stills only.
   const auto predict = [&](const Landmarks68& x, double n) {
-    return still_ ? model_->PredictNeutral(x, n) : model_->PredictOne(x, n);
+    return still ? model_->PredictNeutral(x, n) : model_->PredictOne(x, n);
   };
   if (samples_.size() == 1) {
     shape = predict(samples_[0], 1.0);

@@ -94,6 +94,23 @@ Mat ExpressionSpread(const StrangerNeutralModel& m) {
   return lam * Dense(m.within) + (1.0 - lam) * Dense(m.expression);
 }
 
+// The point-by-point mean of two shapes.
+Landmarks68 MeanShape(const Landmarks68& a, const Landmarks68& b) {
+  Landmarks68 out;
+  for (int i = 0; i < kLandmarkCount; ++i) out[i] = {0.5 * (a[i].x + b[i].x), 0.5 * (a[i].y + b[i].y)};
+  return out;
+}
+
+// Shifts the hypotheses' log posteriors so that their probabilities sum to 1.
+void NormaliseLogPosteriors(std::vector<NeutralHypothesis>* hypotheses) {
+  double top = -std::numeric_limits<double>::infinity();
+  for (const NeutralHypothesis& h : *hypotheses) top = std::max(top, h.log_posterior);
+  double sum = 0;
+  for (const NeutralHypothesis& h : *hypotheses) sum += std::exp(h.log_posterior - top);
+  const double log_norm = top + std::log(sum);
+  for (NeutralHypothesis& h : *hypotheses) h.log_posterior -= log_norm;
+}
+
 }  // namespace
 
 Landmarks68 MirrorShape(const Landmarks68& shape_hf) {
@@ -110,11 +127,7 @@ Landmarks68 StrangerNeutralModel::PredictNeutral(const Landmarks68& xbar, double
     // The mirrored face read by the same model, mirrored back, averaged with
     // the direct read (a model learned from unmirrored faces is not exactly
     // mirror-symmetric; the average is).
-    const Landmarks68 a = PredictOne(xbar, n_eff);
-    const Landmarks68 b = MirrorShape(PredictOne(MirrorShape(xbar), n_eff));
-    Landmarks68 out;
-    for (int i = 0; i < kLandmarkCount; ++i) out[i] = {0.5 * (a[i].x + b[i].x), 0.5 * (a[i].y + b[i].y)};
-    return out;
+    return MeanShape(PredictOne(xbar, n_eff), MirrorShape(PredictOne(MirrorShape(xbar), n_eff)));
   }
   return PredictOne(xbar, n_eff);
 }
@@ -154,18 +167,11 @@ std::vector<NeutralHypothesis> StrangerNeutralModel::NeutralHypotheses(const Lan
   // neutral and log posterior averaged (a category is its own mirror image).
   std::vector<NeutralHypothesis> a = HypothesesOne(xbar, n_eff);
   const std::vector<NeutralHypothesis> b = HypothesesOne(MirrorShape(xbar), n_eff);
-  double top = -std::numeric_limits<double>::infinity();
   for (size_t k = 0; k < a.size(); ++k) {
-    const Landmarks68 m = MirrorShape(b[k].neutral_hf);
-    for (int i = 0; i < kLandmarkCount; ++i) {
-      a[k].neutral_hf[i] = {0.5 * (a[k].neutral_hf[i].x + m[i].x), 0.5 * (a[k].neutral_hf[i].y + m[i].y)};
-    }
+    a[k].neutral_hf = MeanShape(a[k].neutral_hf, MirrorShape(b[k].neutral_hf));
     a[k].log_posterior = 0.5 * (a[k].log_posterior + b[k].log_posterior);
-    top = std::max(top, a[k].log_posterior);
   }
-  double sum = 0;
-  for (const NeutralHypothesis& h : a) sum += std::exp(h.log_posterior - top);
-  for (NeutralHypothesis& h : a) h.log_posterior -= top + std::log(sum);
+  NormaliseLogPosteriors(&a);
   return a;
 }
 
@@ -178,7 +184,6 @@ std::vector<NeutralHypothesis> StrangerNeutralModel::HypothesesOne(const Landmar
   const Eigen::LDLT<Mat> s(cid + r);
   const Vec mu = Flatten(mean_hf);
   const Vec d = Flatten(xbar) - mu;
-  double top = -std::numeric_limits<double>::infinity();
   for (const ExpressionCategory& c : categories) {
     const Vec e = d - Eigen::Map<const Vec>(c.mean.data(), kShapeDims);
     const Vec se = s.solve(e);
@@ -186,13 +191,9 @@ std::vector<NeutralHypothesis> StrangerNeutralModel::HypothesesOne(const Landmar
     h.category = c.name;
     h.log_posterior = std::log(c.weight) - 0.5 * e.dot(se);
     h.neutral_hf = Unflatten(mu + cid * se);
-    top = std::max(top, h.log_posterior);
     out.push_back(std::move(h));
   }
-  double sum = 0;
-  for (const NeutralHypothesis& h : out) sum += std::exp(h.log_posterior - top);
-  const double log_norm = top + std::log(sum);
-  for (NeutralHypothesis& h : out) h.log_posterior -= log_norm;
+  NormaliseLogPosteriors(&out);
   return out;
 }
 

@@ -160,7 +160,8 @@ class NeutralEstimator {
  private:
   NeutralEstimator() = default;
   void RebuildStranger();
-  void RebuildLearned();
+  // still: the observation that triggers it is a still (the mirror average).
+  void RebuildLearned(bool still);
   // The stranger's neutral from its shape, with the samples' pupils and pose.
   void SetStrangerNeutral(const Landmarks68& shape);
 
@@ -169,7 +170,6 @@ class NeutralEstimator {
   std::optional<NeutralFace> current_, initial_;
   std::optional<NeutralFacePrior> prior_;
   std::shared_ptr<const StrangerNeutralModel> model_;
-  bool still_ = false;  // the last observation was a still (Observe)
   StrangerNeutralOptions o_;
   // Stranger samples and calibration window.
   std::vector<Landmarks68> samples_;
