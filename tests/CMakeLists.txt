@@ -107,9 +107,12 @@ gtest_discover_tests(padface_stills_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TI
 # Avatar geometry (no GL): mesh, FAP deformation, landmark projection.
 add_executable(padface_synth_tests
   synth_avatar_test.cc
+  avatar_builder_test.cc
   avatar_expression_test.cc
 )
 target_link_libraries(padface_synth_tests PRIVATE padface_synth padface_test_support)
+# The builder's stages are internal (synth/src/avatar_builder.h).
+target_include_directories(padface_synth_tests PRIVATE ${PROJECT_SOURCE_DIR}/synth/src)
 gtest_discover_tests(padface_synth_tests DISCOVERY_TIMEOUT 60)
 
 # Avatar rendering, headless (EGL surfaceless + Mesa llvmpipe): images,
