@@ -115,56 +115,14 @@ int RunClip(const ReplayOptions& o, const ClipJob& job, const PepFapTemplates& t
     fmt::print("  per-frame CSV: {}\n", job.csv_out);
   }
   if (job.golden.empty()) return kExitOk;
-  auto golden_text = GoldenText(r->csv, job.clip);
-  if (!golden_text) {
-    std::cerr << "padface replay: " << golden_text.error().message << "\n";
+  auto check = CheckGolden(job, r->csv, o.update_golden);
+  if (!check) {
+    std::cerr << "padface replay: " << check.error().message << "\n";
     return kExitFailure;
   }
-  auto actual = CsvTable::Parse(*golden_text, "replay of " + job.clip);
-  if (!actual) {
-    std::cerr << "padface replay: " << actual.error().message << "\n";
-    return kExitFailure;
-  }
-  if (o.update_golden) {
-    auto rewrite = RewriteGolden(job.golden, *golden_text, *actual);
-    if (!rewrite) {
-      std::cerr << "padface replay: " << rewrite.error().message << "\n";
-      return kExitFailure;
-    }
-    const std::optional<Comparison>& before = rewrite->before;
-    if (!before) {
-      fmt::print("  golden {} written: {} frames{}\n", job.golden, r->frames,
-                 rewrite->existed ? " (the old one was unreadable or of another format)"
-                                  : " (new)");
-    } else if (before->frames_changed == 0 && before->golden_frames == before->actual_frames) {
-      fmt::print("  golden {} rewritten: unchanged ({} frames)\n", job.golden, r->frames);
-    } else {
-      fmt::print(
-          "  golden {} rewritten: {} of {} frames changed{}; drift from the old golden:\n",
-          job.golden, before->frames_changed, r->frames,
-          before->golden_frames != before->actual_frames
-              ? fmt::format(" (frame count {} -> {})", before->golden_frames, before->actual_frames)
-              : "");
-      fmt::print("{}", DriftTable(*before, job.tol, false));
-    }
-    return kExitOk;
-  }
-  auto c = CompareWithGolden(job.golden, *actual);
-  if (!c) {
-    std::cerr << "padface replay: " << c.error().message << "\n";
-    return kExitFailure;
-  }
-  fmt::print("  compared with {} ({} frames):\n", job.golden, c->golden_frames);
-  fmt::print("{}", DriftTable(*c, job.tol, true));
-  const std::vector<std::string> failures = Failures(*c, job.tol);
-  if (failures.empty()) {
-    fmt::print("  PASS: every quantity within tolerance\n");
-    return kExitOk;
-  }
-  for (const std::string& f : failures) fmt::print("  FAIL: {}\n", f);
-  return kExitFailure;
+  fmt::print("{}", check->report);
+  return check->pass ? kExitOk : kExitFailure;
 }
-
 
 int RunReplay(const ReplayOptions& o) {
   if (o.manifest.empty() == o.clip.empty()) {

@@ -387,4 +387,46 @@ Expected<GoldenRewrite> RewriteGolden(const std::string& path, const std::string
   return r;
 }
 
+Expected<GoldenCheck> CheckGolden(const RegressionClip& clip, const std::string& replay_csv,
+                                  bool update) {
+  auto golden_text = GoldenText(replay_csv, clip.clip);
+  if (!golden_text) return golden_text.error();
+  auto actual = CsvTable::Parse(*golden_text, "replay of " + clip.clip);
+  if (!actual) return actual.error();
+  GoldenCheck out;
+  if (update) {
+    auto rewrite = RewriteGolden(clip.golden, *golden_text, *actual);
+    if (!rewrite) return rewrite.error();
+    out.pass = true;
+    const std::optional<Comparison>& before = rewrite->before;
+    if (!before) {
+      out.report = fmt::format("  golden {} written: {} frames{}\n", clip.golden, actual->rows(),
+                               rewrite->existed
+                                   ? " (the old one was unreadable or of another format)"
+                                   : " (new)");
+    } else if (before->frames_changed == 0 && before->golden_frames == before->actual_frames) {
+      out.report = fmt::format("  golden {} rewritten: unchanged ({} frames)\n", clip.golden,
+                               actual->rows());
+    } else {
+      out.report = fmt::format(
+          "  golden {} rewritten: {} of {} frames changed{}; drift from the old golden:\n",
+          clip.golden, before->frames_changed, actual->rows(),
+          before->golden_frames != before->actual_frames
+              ? fmt::format(" (frame count {} -> {})", before->golden_frames, before->actual_frames)
+              : "");
+      out.report += DriftTable(*before, clip.tol, false);
+    }
+    return out;
+  }
+  auto c = CompareWithGolden(clip.golden, *actual);
+  if (!c) return c.error();
+  out.report = fmt::format("  compared with {} ({} frames):\n", clip.golden, c->golden_frames);
+  out.report += DriftTable(*c, clip.tol, true);
+  const std::vector<std::string> failures = Failures(*c, clip.tol);
+  out.pass = failures.empty();
+  if (out.pass) out.report += "  PASS: every quantity within tolerance\n";
+  for (const std::string& f : failures) out.report += "  FAIL: " + f + "\n";
+  return out;
+}
+
 }  // namespace padface::runtime

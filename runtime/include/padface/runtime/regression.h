@@ -101,6 +101,20 @@ struct RegressionClip {
   Tolerances tol;
 };
 
+// A replay (its per-frame CSV) against the clip's golden with the clip's
+// tolerances, or with `update` the golden rewritten from it. `report` is
+// what `padface replay` prints under the clip's line: the drift table, then
+// PASS or a FAIL line per quantity past tolerance (or what the rewrite
+// changed), each line indented by two spaces and ending with a newline.
+// Fails when the golden is missing or unreadable (without `update`), or the
+// replay's CSV lacks a golden column.
+struct GoldenCheck {
+  bool pass = false;  // within tolerance; true once rewritten
+  std::string report;
+};
+Expected<GoldenCheck> CheckGolden(const RegressionClip& clip, const std::string& replay_csv,
+                                  bool update);
+
 // {"clips": [{"name", "clip", "golden", "tolerances": {quantity: value}}]}.
 // Paths are relative to the manifest's folder; "data:REL" is REL in the data
 // root (real clips that stay outside the repository; their names go to
