@@ -73,6 +73,21 @@ TEST(Peps, SetGetAndAssignments) {
   EXPECT_FALSE(ParsePepAssignments("7.7=0.1").ok());
 }
 
+TEST(Faps, Assignments) {
+  auto parsed = ParseFapAssignments("3=400, 33=-200");
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  EXPECT_DOUBLE_EQ((*parsed)[3], 400.0);
+  EXPECT_DOUBLE_EQ((*parsed)[33], -200.0);
+  EXPECT_EQ(parsed->NonZeroCount(), 2);
+  for (const char* bad : {"3", "0=1", "69=1", "x=1", "3=abc", "3=nan", "3=inf", "3=1e400"}) {
+    auto r = ParseFapAssignments(bad);
+    EXPECT_FALSE(r.ok()) << bad;
+    if (!r.ok()) {
+      EXPECT_NE(r.error().message.find(bad), std::string::npos) << r.error().message;
+    }
+  }
+}
+
 TEST(Faps, TableIsCompleteAndConsistent) {
   std::set<std::string_view> names;
   for (int n = 1; n <= kFapCount; ++n) {

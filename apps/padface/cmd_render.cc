@@ -21,17 +21,14 @@
 // the avatar driven by its measured PEPs (raw) and by its estimated PAD
 // (clean).
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <iostream>
 #include <memory>
 #include <string>
-#include <thread>
 #include <tuple>
 #include <vector>
 
 #include <fmt/core.h>
-#include <opencv2/imgproc.hpp>
 
 #include "commands.h"
 #include "model_options.h"
@@ -43,25 +40,16 @@
 #include "padface/core/io.h"
 #include "padface/core/text.h"
 #include "padface/synth/avatar.h"
-#include "padface/synth/camera.h"
 #include "padface/synth/export.h"
 #include "padface/synth/forward.h"
-#include "padface/synth/renderer.h"
 #include "stop_signal.h"
 
 namespace padface::app {
 using synth::ApplyGain;
 using synth::Avatar;
 using synth::AvatarFaps;
-using synth::AvatarFrame;
-using synth::Camera;
 using synth::CameraOptions;
-using synth::GlfwWindow;
-using synth::HeadlessRenderer;
 using synth::PadToPeps;
-using synth::ProjectLandmarks;
-using synth::Renderer;
-using synth::WindowOptions;
 using synth::WritePng;
 namespace {
 
@@ -89,20 +77,6 @@ struct RenderCmdOptions {
   ModelPaths models;
 };
 
-Expected<Faps> ParseFapAssignments(const std::string& text) {
-  Faps f;
-  for (const std::string& part : SplitTrim(text, ',')) {
-    const auto eq = part.find('=');
-    if (eq == std::string::npos) return Error{"expected N=V, got '" + part + "'"};
-    auto n = ParseInt(Trim(part.substr(0, eq)));
-    if (!n || *n < 1 || *n > kFapCount) return Error{"FAP number must be 1..68 in '" + part + "'"};
-    auto v = ParseDouble(Trim(part.substr(eq + 1)));
-    if (!v) return Error{"bad value in '" + part + "': " + v.error().message};
-    f[static_cast<int>(*n)] = *v;
-  }
-  return f;
-}
-
 Expected<std::pair<int, int>> ParseSize(const std::string& s) {
   const auto x = s.find('x');
   if (x == std::string::npos) return Error{"--size must be WxH, got '" + s + "'"};
@@ -110,11 +84,6 @@ Expected<std::pair<int, int>> ParseSize(const std::string& s) {
   if (!w || !h || *w < 64 || *h < 64 || *w > 4096 || *h > 4096)
     return Error{"--size must be WxH with each in 64..4096, got '" + s + "'"};
   return std::make_pair(static_cast<int>(*w), static_cast<int>(*h));
-}
-
-void DrawLandmarks(const Landmarks68& lm, cv::Mat* img) {
-  for (int k = 0; k < kLandmarkCount; ++k)
-    cv::circle(*img, cv::Point2d(lm[k].x, lm[k].y), 2, cv::Scalar(0, 255, 0), -1, cv::LINE_AA);
 }
 
 struct Models {
@@ -156,7 +125,7 @@ int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& 
   if (Status s = WritePng(o.output, r->sheet); !s) return Fail(s.error().message);
   if (o.parts) {
     // --landmarks: the tracker's landmarks on the photo part (what dlib saw).
-    if (o.landmarks) DrawLandmarks(r->landmarks_px, &r->photo);
+    if (o.landmarks) runtime::DrawLandmarkDots(r->landmarks_px, 2, &r->photo);
     for (const auto& [suffix, img] :
          {std::pair<std::string, const cv::Mat*>{".photo.png", &r->photo},
           {".raw.png", &r->raw_full}, {".clean.png", &r->clean_full}}) {
@@ -266,50 +235,19 @@ int RunRender(const RenderCmdOptions& o) {
     faps = *f;
     label = "FAP " + o.fap;
   }
-  const Camera camera(cam);
   if (o.window) {
-    WindowOptions wo;
-    wo.width = cam.width;
-    wo.height = cam.height;
-    wo.title = "padface: " + label;
-    auto win = GlfwWindow::Create(wo);
-    if (!win) return Fail(win.error().message);
-    auto r = Renderer::Create(*avatar);
-    if (!r) return Fail(r.error().message);
-    AvatarFrame frame = avatar->NeutralFrame();
-    avatar->Deform(faps, &frame);
-    const auto start = std::chrono::steady_clock::now();
-    int frames = 0;
-    while (!(*win)->ShouldClose()) {
-      Status s = r->Draw(frame, camera);
-      if (!s) return Fail(s.error().message);
-      r->BlitToDefault((*win)->framebuffer_width(), (*win)->framebuffer_height());
-      (*win)->SwapBuffers();
-      (*win)->PollEvents();
-      ++frames;
-      const int key = (*win)->TakeKey();
-      if (key == 256 /* GLFW_KEY_ESCAPE */ || key == 'Q') break;
-      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (o.seconds > 0 && el >= o.seconds) break;
-    }
+    auto shown = runtime::ShowFapsInWindow(*avatar, faps, cam, "padface: " + label, o.seconds,
+                                           !o.output.empty());
+    if (!shown) return Fail(shown.error().message);
     if (!o.output.empty()) {
-      auto img = r->ReadImage();
-      if (!img) return Fail(img.error().message);
-      Status s = WritePng(o.output, *img);
-      if (!s) return Fail(s.error().message);
+      if (Status s = WritePng(o.output, shown->last); !s) return Fail(s.error().message);
     }
-    fmt::print("window closed after {} frames ({})\n", frames, (*win)->Describe());
+    fmt::print("window closed after {} frames ({})\n", shown->frames, shown->description);
     return kExitOk;
   }
-  auto hr = HeadlessRenderer::Create(*avatar);
-  if (!hr) return Fail(hr.error().message);
-  AvatarFrame frame = avatar->NeutralFrame();
-  avatar->Deform(faps, &frame);
-  auto img = hr->Render(frame, camera);
+  auto img = runtime::RenderFaps(*avatar, faps, cam, o.landmarks);
   if (!img) return Fail(img.error().message);
-  if (o.landmarks) DrawLandmarks(ProjectLandmarks(*avatar, frame, camera), &*img);
-  Status s = WritePng(o.output, *img);
-  if (!s) return Fail(s.error().message);
+  if (Status s = WritePng(o.output, *img); !s) return Fail(s.error().message);
   fmt::print("wrote {} ({}x{}, {})\n", o.output, cam.width, cam.height, label);
   return kExitOk;
 }

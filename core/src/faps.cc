@@ -6,6 +6,7 @@
 #include "padface/core/faps.h"
 
 #include "padface/core/status.h"
+#include "padface/core/text.h"
 
 namespace padface {
 namespace {
@@ -125,6 +126,20 @@ int Faps::NonZeroCount() const {
   int c = 0;
   for (int n = 1; n <= kFapCount; ++n) c += (v_[n] != 0.0);
   return c;
+}
+
+Expected<Faps> ParseFapAssignments(const std::string& text) {
+  Faps f;
+  for (const std::string& part : SplitTrim(text, ',')) {
+    const auto eq = part.find('=');
+    if (eq == std::string::npos) return Error{"expected N=V, got '" + part + "'"};
+    auto n = ParseInt(Trim(part.substr(0, eq)));
+    if (!n || *n < 1 || *n > kFapCount) return Error{"FAP number must be 1..68 in '" + part + "'"};
+    auto v = ParseDouble(Trim(part.substr(eq + 1)));
+    if (!v) return Error{"bad value in '" + part + "': " + v.error().message};
+    f[static_cast<int>(*n)] = *v;
+  }
+  return f;
 }
 
 }  // namespace padface

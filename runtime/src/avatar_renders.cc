@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
@@ -24,11 +25,15 @@ using synth::AvatarFapsOfMeasured;
 using synth::Camera;
 using synth::CameraOptions;
 using synth::ComposeSheet;
+using synth::GlfwWindow;
 using synth::HeadlessRenderer;
 using synth::PadToPeps;
+using synth::ProjectLandmarks;
 using synth::RenderOptions;
+using synth::Renderer;
 using synth::SheetCell;
 using synth::VideoExporter;
+using synth::WindowOptions;
 
 using capture::Frame;
 using capture::OpenFrameSource;
@@ -333,6 +338,60 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& o, const PadPepModel& pad_pep
     out.clean_full = std::move(*clean_full);
   }
   return out;
+}
+
+Expected<cv::Mat> RenderFaps(const Avatar& avatar, const Faps& faps, const CameraOptions& camera,
+                             bool landmarks) {
+  auto hr = HeadlessRenderer::Create(avatar);
+  if (!hr) return hr.error();
+  synth::AvatarFrame frame = avatar.NeutralFrame();
+  avatar.Deform(faps, &frame);
+  const Camera cam(camera);
+  auto img = hr->Render(frame, cam);
+  if (!img) return img.error();
+  if (landmarks) DrawLandmarkDots(ProjectLandmarks(avatar, frame, cam), 2, &*img);
+  return *img;
+}
+
+Expected<WindowShow> ShowFapsInWindow(const Avatar& avatar, const Faps& faps,
+                                      const CameraOptions& camera, const std::string& title,
+                                      double seconds, bool keep_last) {
+  WindowOptions wo;
+  wo.width = camera.width;
+  wo.height = camera.height;
+  wo.title = title;
+  auto win = GlfwWindow::Create(wo);
+  if (!win) return win.error();
+  auto r = Renderer::Create(avatar);
+  if (!r) return r.error();
+  synth::AvatarFrame frame = avatar.NeutralFrame();
+  avatar.Deform(faps, &frame);
+  const Camera cam(camera);
+  const auto start = std::chrono::steady_clock::now();
+  WindowShow out;
+  while (!(*win)->ShouldClose()) {
+    if (Status s = r->Draw(frame, cam); !s) return s.error();
+    r->BlitToDefault((*win)->framebuffer_width(), (*win)->framebuffer_height());
+    (*win)->SwapBuffers();
+    (*win)->PollEvents();
+    ++out.frames;
+    const int key = (*win)->TakeKey();
+    if (key == 256 /* GLFW_KEY_ESCAPE */ || key == 'Q') break;
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (seconds > 0 && el >= seconds) break;
+  }
+  if (keep_last) {
+    auto img = r->ReadImage();
+    if (!img) return img.error();
+    out.last = *img;
+  }
+  out.description = (*win)->Describe();
+  return out;
+}
+
+void DrawLandmarkDots(const Landmarks68& landmarks_px, int radius, cv::Mat* image) {
+  for (const Point2& p : landmarks_px)
+    cv::circle(*image, cv::Point2d(p.x, p.y), radius, cv::Scalar(0, 255, 0), -1, cv::LINE_AA);
 }
 
 }  // namespace padface::runtime

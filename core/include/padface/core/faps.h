@@ -18,9 +18,11 @@
 
 #include <array>
 #include <optional>
+#include <string>
 #include <string_view>
 
 #include "padface/core/fapu.h"
+#include "padface/core/status.h"
 
 namespace padface {
 
@@ -58,5 +60,9 @@ class Faps {
  private:
   std::array<double, kFapCount + 1> v_{};  // index 0 unused
 };
+
+// Parses "3=400,33=200" (FAP number = value, finite) into a Faps (others
+// zero); fails naming the bad item.
+Expected<Faps> ParseFapAssignments(const std::string& text);
 
 }  // namespace padface

@@ -124,4 +124,24 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& options, const PadPepModel& p
                               const PepFapTemplates& templates, const synth::Avatar& avatar,
                               const synth::CameraOptions& camera, bool compact);
 
+// One expression: the avatar deformed by `faps` (in its FAPU, drawn as
+// given), rendered headless; with `landmarks`, its 68 projected landmarks
+// drawn on the image.
+Expected<cv::Mat> RenderFaps(const synth::Avatar& avatar, const Faps& faps,
+                             const synth::CameraOptions& camera, bool landmarks);
+
+// The same in a GLFW window titled `title` (needs a display) until it is
+// closed, Escape or Q is pressed, or `seconds` (> 0) have passed.
+struct WindowShow {
+  int frames = 0;           // drawn
+  std::string description;  // the window's (GlfwWindow::Describe)
+  cv::Mat last;             // with `keep_last`: the last frame drawn, BGR8
+};
+Expected<WindowShow> ShowFapsInWindow(const synth::Avatar& avatar, const Faps& faps,
+                                      const synth::CameraOptions& camera, const std::string& title,
+                                      double seconds, bool keep_last);
+
+// The 68 landmarks drawn on `image` as green dots of `radius` pixels.
+void DrawLandmarkDots(const Landmarks68& landmarks_px, int radius, cv::Mat* image);
+
 }  // namespace padface::runtime
