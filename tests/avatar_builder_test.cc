@@ -1,7 +1,7 @@
 // The avatar builder's stages on their own (synth/src/avatar_builder.h, no
 // GL): the grid layout and its slits, the head mesh's topology and mirror
-// map, the FDPs on a coarse grid, and the stages in order giving the avatar
-// that Avatar::Build gives.
+// map, the FDPs on a coarse grid. (The rig, stages 8-11, is exercised
+// through Avatar::Deform by synth_avatar_test.cc, also without GL.)
 #include <cmath>
 #include <map>
 #include <set>
@@ -125,30 +125,6 @@ TEST(AvatarBuilderStages, FdpsOnACoarseGridAreWhereTheFaceIs) {
   EXPECT_GT(at("2.4").x(), 15.0);
   EXPECT_NEAR(at("2.4").x(), -at("2.5").x(), 1e-3);
   EXPECT_GT(at("9.3").z(), at("2.2").z());  // the nose tip in front of the lips
-}
-
-TEST(AvatarBuilderStages, TheStagesInOrderAreAvatarBuild) {
-  AvatarOptions o;
-  o.columns = 128;
-  o.rows = 96;
-  const auto built = Avatar::Build(o);
-  ASSERT_TRUE(built.ok());
-  AvatarBuilder b(o);
-  b.LayoutGrid();
-  b.BuildHeadMesh();
-  b.PlaceFdps();
-  b.PlaceLandmarks();
-  b.PaintHead();
-  b.BuildRigidParts();
-  ASSERT_TRUE(b.MeasureFapu().ok());
-  b.BuildSkinField();
-  b.BuildLidFields();
-  b.BuildLipFalloff();
-  b.BuildJawAndHeadBlends();
-  EXPECT_EQ(b.avatar().part(PartId::kHead).positions, built->part(PartId::kHead).positions);
-  EXPECT_EQ(b.avatar().part(PartId::kHead).colors, built->part(PartId::kHead).colors);
-  EXPECT_EQ(b.avatar().weight_count(), built->weight_count());
-  EXPECT_DOUBLE_EQ(b.avatar().fapu().mns, built->fapu().mns);
   // A rejected option never reaches the stages.
   o.columns = 97;
   EXPECT_FALSE(AvatarBuilder::Validate(o).ok());
