@@ -4,6 +4,8 @@
 //   naive     decode + HOG detection on the full frame + shape prediction,
 //             every frame (how dlib is usually called)
 //   tracker   decode + FaceTracker (box reuse, periodic verification)
+//   tracker_nv  the same without the periodic HOG verification
+//   floor_rs  the floor's one prediction on the tracker's resampled crop
 //   track     decode + the whole `padface track` pipeline (tracker, head
 //             pose, pupils, neutral, 18 PEPs, One Euro)
 //   analyze   decode + the per-frame work of `padface analyze`: the
@@ -135,9 +137,17 @@ int main(int argc, char** argv) {
   direct.direct_min_box_px = 0;
   auto floor_tracker = FaceTracker::Create(direct);
   // The same one prediction on the resampled crop the tracker uses for faces
-  // narrower than direct_min_box_px (warpAffine to a 384 px square).
-  auto crop_tracker = FaceTracker::Create();
+  // narrower than direct_min_box_px or tilted (warpAffine to a 384 px
+  // square), forced here whatever the face's size.
+  TrackerOptions always_crop;
+  always_crop.direct_min_box_px = 1e9;
+  auto crop_tracker = FaceTracker::Create(always_crop);
   auto tracker = FaceTracker::Create();
+  // The tracker without its periodic HOG verification: the difference is
+  // what verification costs per frame.
+  TrackerOptions no_verify;
+  no_verify.verify_interval_frames = 1 << 30;
+  auto unverified_tracker = FaceTracker::Create(no_verify);
   cv::Mat gray;
   // The floor's fixed box: the first frame's detection.
   FaceBox box;
@@ -162,8 +172,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   const int rounds = 3;
-  double best[7] = {1e9, 1e9, 1e9, 1e9, 1e9, 1e9, 1e9};
-  int counts[7] = {0, 0, 0, 0, 0, 0, 0};
+  double best[8] = {1e9, 1e9, 1e9, 1e9, 1e9, 1e9, 1e9, 1e9};
+  int counts[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   size_t csv_bytes = 0;
   for (int round = 0; round < rounds; ++round) {
     best[0] = std::min(best[0], time_once(frames_written, [&](const Frame&) {}, &counts[0]));
@@ -193,10 +203,15 @@ int main(int argc, char** argv) {
       cv::cvtColor(f.image_bgr, gray, cv::COLOR_BGR2GRAY);
       (void)crop_tracker->FitLandmarks(gray, box, 0.0);
     }, &counts[6]));
+    unverified_tracker->Reset();
+    best[7] = std::min(best[7], time_once(frames_written, [&](const Frame& f) {
+      (void)unverified_tracker->Track(f.image_bgr, f.index, f.timestamp_s);
+    }, &counts[7]));
   }
-  const char* names[7] = {"decode", "floor", "naive", "tracker", "track", "analyze", "floor_rs"};
+  const char* names[8] = {"decode", "floor", "naive", "tracker", "track", "analyze", "floor_rs",
+                          "tracker_nv"};
   std::printf("throughput (one core, best of %d interleaved rounds):\n", rounds);
-  for (int k = 0; k < 7; ++k) {
+  for (int k = 0; k < 8; ++k) {
     std::printf("  %-8s %4d frames  %7.2f ms/frame  %7.1f fps\n", names[k], counts[k], 1000 * best[k], 1 / best[k]);
   }
   const double decode = 1 / best[0], floor = 1 / best[1], naive = 1 / best[2], trk = 1 / best[3],
@@ -205,13 +220,15 @@ int main(int argc, char** argv) {
               "tracker / naive = %.1fx; floor / tracker = %.2fx; naive / floor = %.1fx (the ceiling of "
               "track / naive); decode alone %.1f fps\n",
               track / naive, floor / track, trk / naive, floor / trk, floor / naive, decode);
-  std::printf("where tracker's time over the floor goes (ms/frame): resampling the face to the "
-              "predictor's crop %.2f (floor_rs - floor; face %.0f px wide, direct above %.0f px), "
-              "the rest of FaceTracker::Track (thumbnail, box, verification every %d frames, grey "
-              "conversion of the BGR frame) %.2f; tracker / floor = %.2fx\n",
-              1000 * (best[6] - best[1]), box.width, TrackerOptions().direct_min_box_px,
-              TrackerOptions().verify_interval_frames, 1000 * (best[3] - best[6]),
-              best[3] / best[1]);
+  std::printf("where tracker's time over the floor goes (ms/frame): HOG verification every %d "
+              "frames %.2f (tracker - tracker_nv); the rest of FaceTracker::Track (region "
+              "thumbnail, policy, box, the crop of tilted frames) %.2f (tracker_nv - floor); "
+              "tracker / floor = %.2fx, without verification %.2fx. A resampled crop, when the "
+              "tracker makes one (faces under %.0f px wide, here %.0f px, or tilted over ~6 "
+              "degrees), costs %.2f ms more than predicting on the frame (floor_rs - floor)\n",
+              TrackerOptions().verify_interval_frames, 1000 * (best[3] - best[7]),
+              1000 * (best[7] - best[1]), best[3] / best[1], best[7] / best[1],
+              TrackerOptions().direct_min_box_px, box.width, 1000 * (best[6] - best[1]));
   std::printf("analyze end to end (decode, track, PEPs, PAD with sigmas, CSV row): %.1f fps; the PAD "
               "inverse and the row add %.2f ms/frame to track (%zu CSV bytes formatted)\n",
               1 / best[5], 1000 * (best[5] - best[4]), csv_bytes);
