@@ -222,7 +222,8 @@ int main(int argc, char** argv) {
               track / naive, floor / track, trk / naive, floor / trk, floor / naive, decode);
   std::printf("where tracker's time over the floor goes (ms/frame): HOG verification every %d "
               "frames %.2f (tracker - tracker_nv); the rest of FaceTracker::Track (region "
-              "thumbnail, policy, box, the crop of tilted frames) %.2f (tracker_nv - floor); "
+              "thumbnail, policy, box, and the resampled crop on frames that need one) %.2f "
+              "(tracker_nv - floor); "
               "tracker / floor = %.2fx, without verification %.2fx. A resampled crop, when the "
               "tracker makes one (faces under %.0f px wide, here %.0f px, or tilted over ~6 "
               "degrees), costs %.2f ms more than predicting on the frame (floor_rs - floor)\n",
