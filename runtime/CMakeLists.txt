@@ -42,7 +42,8 @@ target_link_libraries(padface_runtime_camera PUBLIC padface_runtime padface_came
 # report page with its keyframes; avatar_renders.h: `render`'s trajectory
 # video, contact sheets and --peps-of; analyze_input.h: one input of
 # `analyze` with all its sinks; frame_views.h: the side-by-side frame and
-# the live window's panels): EGL rendering and OpenCV drawing, apart, so that
+# the live window's panels; track_input.h: one input of `track` with its
+# overlay): EGL rendering and OpenCV drawing, apart, so that
 # padface_runtime itself needs neither.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(padface_runtime_render STATIC
@@ -50,6 +51,7 @@ add_library(padface_runtime_render STATIC
   src/analyze_input.cc
   src/avatar_renders.cc
   src/frame_views.cc
+  src/track_input.cc
 )
 target_include_directories(padface_runtime_render PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(padface_runtime_render

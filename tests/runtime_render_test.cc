@@ -11,7 +11,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <regex>
+#include <sstream>
 
+#include "padface/core/csv.h"
 #include "padface/core/emotion_words.h"
 #include "padface/core/io.h"
 #include "padface/core/model_files.h"
@@ -21,6 +23,7 @@
 #include "padface/runtime/avatar_renders.h"
 #include "padface/runtime/frame_views.h"
 #include "padface/runtime/track_csv.h"
+#include "padface/runtime/track_input.h"
 #include "test_support.h"
 
 namespace padface::runtime {
@@ -372,6 +375,84 @@ TEST(TrackCsv, RowsHaveTheHeadersColumnsWithAndWithoutAFace) {
   DrawTrackOverlay(blank, lost, AnalyzerOptions{});
   EXPECT_GT(cv::countNonZero(img.reshape(1)), cv::countNonZero(blank.reshape(1)));
   EXPECT_GT(cv::countNonZero(blank.reshape(1)), 0);  // the state text
+}
+
+
+// One input of `track` in-process: a CSV row per frame as it is made, the
+// overlay video with as many frames, the calibration window's frames marked
+// and the neutral given after it, and a stop keeping what was made so far.
+int VideoFrameCount(const std::string& path) {
+  cv::VideoCapture cap(path);
+  int n = 0;
+  cv::Mat f;
+  while (cap.read(f)) ++n;
+  return n;
+}
+
+TEST_F(RuntimeRender, TrackInputWritesARowAndAnOverlayFramePerFrameAndCalibrates) {
+  auto source = capture::OpenFrameSource(kClip);
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  const double fps = (*source)->info().fps;
+  auto analyzer = tracking::FaceAnalyzer::Create(
+      AnalyzerOptions{}, DefaultPepFapTemplates(),
+      tracking::NeutralEstimator::DefaultStranger(AnalyzerOptions{}.stranger));
+  ASSERT_TRUE(analyzer.ok()) << analyzer.error().message;
+  std::ostringstream csv;
+  TrackInputOptions o;
+  o.csv = &csv;
+  o.overlay = (dir_ / "overlay.mp4").string();
+  o.calibrate_s = 0.5;  // the recording's first second is the avatar at rest
+  int progress = 0;
+  o.on_frame = [&](int frames) { progress = frames; };
+  std::string calibration_failure;
+  o.on_calibration_failure = [&](const std::string& why) { calibration_failure = why; };
+  const TrackInputResult r = TrackInput(**source, *analyzer, o);
+  ASSERT_FALSE(r.error) << r.error->message;
+  EXPECT_FALSE(r.stopped);
+  EXPECT_GT(r.frames, 100);
+  EXPECT_EQ(progress, r.frames);
+  EXPECT_EQ(r.with_face, r.frames);  // the avatar is always in view
+  EXPECT_TRUE(calibration_failure.empty()) << calibration_failure;
+  const std::string text = csv.str();
+  EXPECT_EQ(static_cast<int>(std::count(text.begin(), text.end(), '\n')), r.frames);
+  auto table = CsvTable::Parse(TrackCsvHeader() + text, "track rows");
+  ASSERT_TRUE(table.ok()) << table.error().message;
+  const auto mode = table->Column("neutral_mode"), ts = table->Column("timestamp");
+  ASSERT_TRUE(mode && ts);
+  int calibrating = 0, given = 0;
+  for (size_t row = 0; row < table->rows(); ++row) {
+    const double t = std::stod(table->At(row, *ts));
+    const std::string& m = table->At(row, *mode);
+    if (t < 0.5 - 1e-6) {
+      EXPECT_EQ(m, "calibrating") << "t " << t;
+      ++calibrating;
+    } else {
+      EXPECT_EQ(m, "given") << "t " << t;
+      ++given;
+    }
+  }
+  EXPECT_EQ(calibrating, static_cast<int>(std::ceil(0.5 * fps - 1e-6)));
+  EXPECT_GT(given, 0);
+  EXPECT_EQ(VideoFrameCount(o.overlay), r.frames);
+
+  // Stopped after 10 frames: 10 rows, a playable 10-frame overlay.
+  auto again = capture::OpenFrameSource(kClip);
+  ASSERT_TRUE(again.ok());
+  analyzer->Reset();
+  std::ostringstream csv10;
+  TrackInputOptions o10;
+  o10.csv = &csv10;
+  o10.overlay = (dir_ / "overlay10.mp4").string();
+  int seen = 0;
+  o10.on_frame = [&](int frames) { seen = frames; };
+  o10.stop = [&] { return seen >= 10; };
+  const TrackInputResult r10 = TrackInput(**again, *analyzer, o10);
+  EXPECT_TRUE(r10.stopped);
+  EXPECT_FALSE(r10.error);
+  EXPECT_EQ(r10.frames, 10);
+  const std::string t10 = csv10.str();
+  EXPECT_EQ(std::count(t10.begin(), t10.end(), '\n'), 10);
+  EXPECT_EQ(VideoFrameCount(o10.overlay), 10);
 }
 
 }  // namespace

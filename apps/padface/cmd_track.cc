@@ -16,8 +16,6 @@
 #include <vector>
 
 #include <fmt/core.h>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "commands.h"
 #include "model_options.h"
@@ -26,22 +24,18 @@
 #include "padface/capture/frame_source.h"
 #include "padface/core/frame_columns.h"
 #include "padface/core/io.h"
-#include "padface/synth/export.h"
-#include "padface/runtime/frame_views.h"
 #include "padface/runtime/track_csv.h"
+#include "padface/runtime/track_input.h"
 #include "padface/tracking/face_analyzer.h"
 #include "stop_signal.h"
 
 namespace padface::app {
-using synth::VideoExporter;
 using tracking::AnalyzerOptions;
 using tracking::FaceAnalyzer;
-using tracking::FrameAnalysis;
 using tracking::NeutralEstimator;
 using tracking::kDefaultShapeModelPath;
 namespace {
 
-using capture::Frame;
 using capture::OpenFrameSource;
 using capture::SourceInfo;
 
@@ -119,71 +113,33 @@ int RunTrack(const TrackOptions& o) {
     out = &file;
   }
   *out << runtime::TrackCsvHeader();
-  std::optional<VideoExporter> writer;
   InstallStopSignals();
   const bool show_progress = !o.no_progress && (o.progress || isatty(2)) && !info.is_still;
-
-  int frames = 0, with_face = 0;
-  bool calibrating = false;
-  std::string error;
-  while (!StopRequested()) {
-    auto next = (*source)->Next();
-    if (!next) {
-      error = next.error().message;
-      break;
-    }
-    if (!next->has_value()) break;
-    Frame& f = **next;
-    if (o.calibrate_s > 0 && f.index == 0) {
-      analyzer->neutral().BeginCalibration(f.timestamp_s);
-      calibrating = true;
-    }
-    if (calibrating && f.timestamp_s >= o.calibrate_s) {
-      Status s = analyzer->neutral().EndCalibration(f.timestamp_s);
-      calibrating = false;
-      if (!s) std::cerr << "padface track: calibration: " << s.error().message << " (using the stranger default)\n";
-    }
-    const FrameAnalysis a = analyzer->Analyze(f.image_bgr, f.index, f.timestamp_s, info.is_still);
-    ++frames;
-    if (a.track.landmarks_px) ++with_face;
-    *out << runtime::TrackCsvRow(a);
-    if (frames % 25 == 0) out->flush();
-    if (!o.overlay.empty()) {
-      if (!writer) {
-        const double fps = info.fps > 0 ? info.fps : 25.0;
-        auto v = VideoExporter::Open(o.overlay, f.image_bgr.cols, f.image_bgr.rows, fps);
-        if (!v) {
-          error = "--overlay: " + v.error().message;
-          break;
-        }
-        writer.emplace(std::move(*v));
-      }
-      cv::Mat img = f.image_bgr.clone();
-      runtime::DrawTrackOverlay(img, a, ao);
-      if (Status st = writer->Add(img); !st) {
-        error = "--overlay: " + st.error().message;
-        break;
-      }
-    }
-    if (show_progress && info.frame_count > 0 && (frames % 10 == 0)) {
+  runtime::TrackInputOptions to;
+  to.csv = out;
+  to.overlay = o.overlay;
+  to.calibrate_s = o.calibrate_s;
+  to.analyzer_options = ao;
+  to.stop = [] { return StopRequested(); };
+  to.on_calibration_failure = [](const std::string& why) {
+    std::cerr << "padface track: calibration: " << why << " (using the stranger default)\n";
+  };
+  if (show_progress && info.frame_count > 0) {
+    to.on_frame = [&](int frames) {
+      if (frames % 10 != 0) return;
       const double frac = std::min(1.0, static_cast<double>(frames) / info.frame_count);
       const int w = 40, filled = static_cast<int>(frac * w);
       std::fprintf(stderr, "\r[%s%s] %3d%% frame %d/%d", std::string(filled, '#').c_str(),
                    std::string(w - filled, '.').c_str(), static_cast<int>(frac * 100), frames,
                    info.frame_count);
       std::fflush(stderr);
-    }
+    };
   }
-  if (calibrating) {
-    Status s = analyzer->neutral().EndCalibration(0);
-    if (!s) std::cerr << "padface track: calibration: " << s.error().message << "\n";
-  }
+  const runtime::TrackInputResult run = runtime::TrackInput(**source, *analyzer, to);
+  const int frames = run.frames, with_face = run.with_face;
+  const std::string error = run.error ? run.error->message : std::string();
   if (show_progress) std::fprintf(stderr, "\n");
-  out->flush();
   if (file.is_open()) file.close();
-  if (writer) {
-    if (Status st = writer->Close(); !st && error.empty()) error = "--overlay: " + st.error().message;
-  }
   if (csv_out && file.fail()) {
     std::cerr << "padface track: " << o.output << ": write failed: " << std::strerror(errno)
               << "\n";
