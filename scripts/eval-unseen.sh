@@ -32,6 +32,10 @@
 # model without the mirror average (neutral train --no-mirror-average, the
 # shipped kind of rounds 1-5; CREMA-D then with an all-shapes model so
 # trained); 1 or unset: as shipped (the mirror average, sixth round).
+# EVAL_UNSEEN_PEP_OFFSETS=1: the PAD model with category PEP offsets (eighth
+# round): db evaluate --category-pep-offsets for JAFFE, and London and CREMA-D
+# analysed with a model trained so ('padface train --category-pep-offsets' on
+# the with-neutral database, W/pad_pep_offsets.json); 0 or unset: as shipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA="${1:-${PADFACE_DATA:-../shared/data}}"
@@ -56,6 +60,12 @@ elif [ "${EVAL_UNSEEN_MIRROR:-1}" != 1 ]; then
 fi
 [ -x "$P" ] || scripts/build.sh >/dev/null
 mkdir -p "$S" "$W"
+E=(); M=()
+if [ "${EVAL_UNSEEN_PEP_OFFSETS:-0}" = 1 ]; then
+  E=(--category-pep-offsets)
+elif [ "${EVAL_UNSEEN_PEP_OFFSETS:-0}" != 0 ]; then
+  echo "eval-unseen: EVAL_UNSEEN_PEP_OFFSETS must be 0 or 1, got '$EVAL_UNSEEN_PEP_OFFSETS'" >&2; exit 1
+fi
 for d in jaffe faces/london videos/crema-d; do
   [ -d "$DATA/$d" ] || { echo "eval-unseen: $DATA/$d missing" >&2; exit 1; }
 done
@@ -67,10 +77,14 @@ echo "== 1. JAFFE ==" >&2
 [ -s "$S/jaffe_db.csv" ] || "$P" db build --jaffe "$DATA/jaffe" -o "$S/jaffe_db.csv" >&2
 [ -s "$W/jaffe_loso.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" -o "$W/jaffe_loso.csv" >&2
 [ -s "$S/jaffe_old.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger old -o "$S/jaffe_old.csv" >&2
+if [ ${#E[@]} -gt 0 ]; then
+  "$P" train "$S/jaffe_db.csv" --order 2 --seed 2007 --category-pep-offsets -o "$W/pad_pep_offsets.json" >/dev/null
+  M=(--pad-pep "$W/pad_pep_offsets.json")
+fi
 for prior in neutral categories; do
-  "$P" db evaluate "$S/jaffe_db.csv" --prior $prior >"$W/jaffe_with_$prior.md"
-  "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior >"$W/jaffe_loso_$prior.md"
-  "$P" db evaluate "$S/jaffe_db.csv" --observed "$S/jaffe_old.csv" --prior $prior >"$W/jaffe_old_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --prior $prior "${E[@]}" >"$W/jaffe_with_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior "${E[@]}" >"$W/jaffe_loso_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --observed "$S/jaffe_old.csv" --prior $prior "${E[@]}" >"$W/jaffe_old_$prior.md"
 done
 
 echo "== 2. London smile test ==" >&2
@@ -85,7 +99,7 @@ for ((f = 0; f < folds; f++)); do
   m="$W/london_fold$f.json"
   [ -s "$m" ] || "$P" neutral train "$S/face_shapes.csv" "${excl[@]}" "${T[@]}" -o "$m" >/dev/null
   for prior in neutral categories; do
-    "$P" analyze "${imgs[@]}" --force --stranger-model "$m" --prior $prior "${X[@]}" -o "$W/london_$prior" >/dev/null 2>"$W/london_$prior.log"
+    "$P" analyze "${imgs[@]}" --force --stranger-model "$m" --prior $prior "${M[@]}" "${X[@]}" -o "$W/london_$prior" >/dev/null 2>"$W/london_$prior.log"
   done
 done
 
@@ -94,10 +108,10 @@ if [ ${#T[@]} -gt 0 ]; then
   "$P" neutral train "$S/face_shapes.csv" "${T[@]}" -o "$W/all_shapes_model.json" >/dev/null
   C=(--stranger-model "$W/all_shapes_model.json")
 fi
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force "${C[@]}" "${X[@]}" -o "$W/crema_one_pass" >/dev/null 2>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --prior neutral "${C[@]}" "${X[@]}" -o "$W/crema_weak" >/dev/null 2>>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass "${C[@]}" "${X[@]}" -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass --prior categories --no-temporal "${C[@]}" "${X[@]}" -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_one_pass" >/dev/null 2>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --prior neutral "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_weak" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass --prior categories --no-temporal "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
 
 python3 - "$W" <<'PY'
 import csv, math, os, re, sys

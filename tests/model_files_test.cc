@@ -298,6 +298,31 @@ TEST(ModelFiles, CategoryPriorRoundTripsAndIsValidated) {
   b = j;
   b["category_prior"].erase("pad_misfit_sd");
   ExpectModelRejected(b.dump(), "category_prior.pad_misfit_sd", "missing");
+  // The optional category PEP offsets: absent, all zero (and not written);
+  // present, read by PEP code and written again byte for byte.
+  for (const CategoryPriorComponent& c : m->category_prior) {
+    for (double v : c.pep_offset) EXPECT_EQ(v, 0.0);
+  }
+  Json off = j;
+  off["category_prior"]["components"][1]["pep_offset"] = Json::object();
+  for (const PepInfo& info : PepTable()) {
+    off["category_prior"]["components"][1]["pep_offset"][std::string(info.code)] = 0.0;
+  }
+  off["category_prior"]["components"][1]["pep_offset"]["3.2"] = -0.25;
+  auto mo = ParsePadPepModel(off.dump(), "offsets.json");
+  ASSERT_TRUE(mo.ok()) << mo.error().message;
+  EXPECT_DOUBLE_EQ(mo->category_prior[1].pep_offset[Index(PepId::k3_2)], -0.25);
+  EXPECT_DOUBLE_EQ(mo->category_prior[1].pep_offset[Index(PepId::k1_1L)], 0.0);
+  EXPECT_EQ(ToJson(*mo), off.dump(2) + "\n");
+  b = off;
+  b["category_prior"]["components"][1]["pep_offset"]["9.9"] = 0.1;
+  ExpectModelRejected(b.dump(), "category_prior.components[1].pep_offset", "unknown PEP code '9.9'");
+  b = off;
+  b["category_prior"]["components"][1]["pep_offset"]["3.2"] = 3.0;
+  ExpectModelRejected(b.dump(), "category_prior.components[1].pep_offset.3.2", "[-2, 2]");
+  b = off;
+  b["category_prior"]["components"][1]["pep_offset"] = Json::array({0.1});
+  ExpectModelRejected(b.dump(), "category_prior.components[1].pep_offset", "expected an object");
   b = j;
   b["category_prior"]["components"][0]["colour"] = 1;
   ExpectModelRejected(b.dump(), "category_prior.components[0].colour", "unknown field");

@@ -140,8 +140,10 @@ TEST(PadLabels, JaffeCategoryMeansAndNeutralImages) {
 }
 
 // A JAFFE-like synthetic database: 10 subjects x 7 expressions x 3 images,
-// PEPs from a known quadratic model plus noise.
-std::vector<PadPepSample> SyntheticDatabase(const PadPepModel& truth, double noise, uint64_t seed) {
+// PEPs from a known quadratic model plus noise; labels spread `spread` (sd
+// per dimension) about their category's Table 6 PAD.
+std::vector<PadPepSample> SyntheticDatabase(const PadPepModel& truth, double noise, uint64_t seed,
+                                            double spread = 0.15) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
   const char* cats[] = {"AN", "DI", "FE", "HA", "NE", "SA", "SU"};
@@ -155,7 +157,7 @@ std::vector<PadPepSample> SyntheticDatabase(const PadPepModel& truth, double noi
         x.label = cats[c];
         x.name = x.subject + "." + x.label + std::to_string(i);
         const Pad base = Table6(words[c]);
-        for (int d = 0; d < 3; ++d) x.pad[d] = std::clamp(base[d] + 0.15 * g(rng), -1.0, 1.0);
+        for (int d = 0; d < 3; ++d) x.pad[d] = std::clamp(base[d] + spread * g(rng), -1.0, 1.0);
         x.peps = PadToPeps(truth, x.pad);
         for (double& v : x.peps.values()) v += noise * g(rng);
         out.push_back(x);
@@ -392,6 +394,54 @@ TEST(Protocol, SubjectDisjointEvaluationUnderTheLabelMixturePrior) {
   // least as well as the weak neutral prior.
   EXPECT_GE(mixed->category_accuracy, plain->category_accuracy);
   for (int d = 0; d < 3; ++d) EXPECT_GT(mixed->correlation[d], 0.8);
+}
+
+// Category PEP offsets (TrainWithPaperProtocol's category_pep_offsets): two
+// categories 0.11 apart in PAD (anger and disgust) whose faces differ in one
+// PEP beyond what PAD drives (+-0.3 on 3.3) look the same to Eq. 3, so the
+// category prior confuses them; with each category's mean residual as its
+// PEP offset they are told apart, learned from the training subjects only.
+TEST(Protocol, CategoryPepOffsetsSeparateCategoriesThatEq3CannotTellApart) {
+  // Labels as tight about their category as JAFFE's (sd 0.03 to 0.1), and
+  // PEPs driven by P alone, so that the PEPs of anger and disgust (both
+  // P -0.59) differ only by their signature.
+  PadPepModel truth = RandomQuadraticModel(5);
+  for (auto& c : truth.by_pep) c.a[1] = c.a[2] = c.b[1] = c.b[2] = 0.0;
+  auto samples = SyntheticDatabase(truth, 0.05, 7, 0.05);
+  for (PadPepSample& s : samples) {
+    if (s.label == "AN") s.peps[PepId::k3_3] += 0.3;
+    if (s.label == "DI") s.peps[PepId::k3_3] -= 0.3;
+  }
+  const auto obs = FullConfidence(samples);
+  SubjectDisjointOptions plain, offsets;
+  plain.prior = offsets.prior = EvaluationPrior::kLabelMixture;
+  offsets.category_pep_offsets = true;
+  auto a = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, plain);
+  auto b = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, offsets);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const int right_a = a->confusion[0][0] + a->confusion[1][1];  // ANG, DIS rows
+  const int right_b = b->confusion[0][0] + b->confusion[1][1];
+  std::printf("[figures] synthetic ANG / DIS right of 60: %d without offsets, %d with; accuracy "
+              "%.1f%% -> %.1f%%\n", right_a, right_b, 100 * a->category_accuracy,
+              100 * b->category_accuracy);
+  EXPECT_GT(right_b, right_a + 5);
+  EXPECT_GE(right_b, 50);
+  EXPECT_GE(b->category_accuracy, a->category_accuracy);
+  // The shipped model's offsets are each category's mean residual, zero for
+  // a PEP the categories do not move beyond Eq. 3 (the noise's mean: small).
+  auto trained = TrainWithPaperProtocol(samples, ModelOrder::kQuadratic, {}, 0.0, {}, true);
+  ASSERT_TRUE(trained.ok());
+  for (const auto& c : trained->model.category_prior) {
+    const double o = c.pep_offset[Index(PepId::k3_3)];
+    if (c.category == "AN") EXPECT_GT(o, 0.1) << c.category;
+    if (c.category == "DI") EXPECT_LT(o, -0.1) << c.category;
+    EXPECT_LT(std::abs(c.pep_offset[Index(PepId::k4_1)]), 0.05) << c.category;
+  }
+  auto none = TrainWithPaperProtocol(samples, ModelOrder::kQuadratic, {});
+  ASSERT_TRUE(none.ok());
+  for (const auto& c : none->model.category_prior) {
+    for (double v : c.pep_offset) EXPECT_EQ(v, 0.0);
+  }
 }
 
 // The joint read (SubjectDisjointOptions::joint): with every category's

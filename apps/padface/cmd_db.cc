@@ -230,6 +230,7 @@ struct EvaluateOptions {
   std::string joint;
   double joint_shape_weight = 1.0;
   bool joint_soft = false;
+  bool category_pep_offsets = false;  // SubjectDisjointOptions::category_pep_offsets
 };
 
 // Candidates of `--ridge auto` (FitPep's quadratic_ridge), chosen per held-out
@@ -278,6 +279,7 @@ int RunEvaluate(const EvaluateOptions& o) {
   eo.ridge_candidates = ridge;
   if (o.label_prior || o.prior == "label") eo.prior = EvaluationPrior::kLabelGaussian;
   if (o.prior == "categories") eo.prior = EvaluationPrior::kLabelMixture;
+  eo.category_pep_offsets = o.category_pep_offsets;
   if (o.label_prior && o.prior == "categories") {
     std::cerr << "padface db evaluate: --label-prior and --prior categories exclude each other\n";
     return kExitUsage;
@@ -482,6 +484,9 @@ void AddDbCommand(CLI::App& app, int* rc) {
       ->check(CLI::NonNegativeNumber);
   evaluate->add_flag("--joint-soft", e->joint_soft,
                      "with --joint: the score-weighted mean of the hypotheses' PAD (default: the best)");
+  evaluate->add_flag("--category-pep-offsets", e->category_pep_offsets,
+                     "train each held-out subject's model with category PEP offsets ('padface "
+                     "train --category-pep-offsets'); used by --prior categories");
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 

@@ -45,6 +45,7 @@ struct TrainOptions {
   std::string report;
   int order = 2;
   SplitOptions split;
+  bool category_pep_offsets = false;
 };
 
 std::string Num(double v) { return std::isnan(v) ? "n/a" : fmt::format("{:.2f}", v); }
@@ -129,16 +130,17 @@ int RunTrain(const TrainOptions& o) {
     return kExitFailure;
   }
   const ModelOrder order = o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic;
-  auto trained = TrainWithPaperProtocol(*samples, order, o.split);
+  auto trained = TrainWithPaperProtocol(*samples, order, o.split, 0.0, {}, o.category_pep_offsets);
   if (!trained) {
     std::cerr << "padface train: " << o.db << ": " << trained.error().message << "\n";
     return kExitFailure;
   }
   PadPepModel* model = &trained->model;
   model->description = fmt::format(
-      "trained by 'padface train {} --order {} --seed {}' on {} images (all of them); "
+      "trained by 'padface train {} --order {} --seed {}{}' on {} images (all of them); "
       "residual_sd from {}-fold validation",
-      o.db, o.order, o.split.seed, samples->size(), o.split.folds);
+      o.db, o.order, o.split.seed, o.category_pep_offsets ? " --category-pep-offsets" : "",
+      samples->size(), o.split.folds);
   const std::string report = Report(o, *samples, trained->split, trained->main, trained->other_order);
   if (!o.report.empty()) {
     if (Status s = WriteFileAtomic(o.report, report); !s) {
@@ -176,6 +178,9 @@ void AddTrainCommand(CLI::App& app, int* rc) {
                   "test images per subject, each a different expression")
       ->capture_default_str()
       ->check(CLI::Range(0, 10));
+  sub->add_flag("--category-pep-offsets", o->category_pep_offsets,
+                "give each category of the category prior its mean PEP residual (the inverse "
+                "under that category explains the PEPs as f(PAD) + offset)");
   sub->callback([o, rc] { *rc = RunTrain(*o); });
 }
 

@@ -345,7 +345,7 @@ Status ParseCategoryPrior(const Ctx& ctx, const Json& j, PadPepModel* out) {
     const Json& c = (**comps)[n];
     const std::string path = field + ".components[" + std::to_string(n) + "]";
     if (!c.is_object()) return ctx.Fail(path, "expected an object");
-    Status k = CheckKeys(ctx, path, c, {"category", "weight", "mean", "covariance"});
+    Status k = CheckKeys(ctx, path, c, {"category", "weight", "mean", "covariance", "pep_offset"});
     if (!k) return k;
     CategoryPriorComponent comp;
     auto cat = Member(ctx, path, c, "category");
@@ -398,6 +398,19 @@ Status ParseCategoryPrior(const Ctx& ctx, const Json& j, PadPepModel* out) {
                       m[2] * (m[3] * m[7] - m[4] * m[6]);
     if (!(m1 > 0.0 && m2 > 0.0 && m3 > 0.0)) {
       return ctx.Fail(path + ".covariance", "must be positive definite");
+    }
+    if (c.contains("pep_offset")) {
+      const Json& off = c["pep_offset"];
+      const std::string opath = path + ".pep_offset";
+      if (!off.is_object()) return ctx.Fail(opath, "expected an object of PEP code -> number");
+      for (const auto& [code, value] : off.items()) {
+        const std::optional<PepId> id = PepFromCode(code);
+        if (!id) return ctx.Fail(opath, "unknown PEP code '" + code + "'");
+        auto v = Number(ctx, opath + "." + code, value);
+        if (!v) return v.error();
+        if (!(std::abs(*v) <= 2.0)) return ctx.Fail(opath + "." + code, "must lie in [-2, 2]");
+        comp.pep_offset[Index(*id)] = *v;
+      }
     }
     out->category_prior.push_back(comp);
   }
@@ -599,6 +612,12 @@ std::string ToJson(const PadPepModel& model) {
                                             c.covariance[3 * r + 2]});
       }
       e["covariance"] = cov;
+      const auto nonzero = [](double v) { return v != 0.0; };
+      if (std::any_of(c.pep_offset.begin(), c.pep_offset.end(), nonzero)) {
+        Json off = Json::object();
+        for (int i = 0; i < kPepCount; ++i) off[std::string(Info(PepAt(i)).code)] = c.pep_offset[i];
+        e["pep_offset"] = off;
+      }
       comps.push_back(e);
     }
     root["category_prior"] = Json{{"pad_misfit_sd", model.category_prior_misfit_sd},

@@ -102,6 +102,7 @@ PadPriorMixture CategoryFilter::PredictPrior(double timestamp_s) const {
     out.weights.push_back(mu);
     out.components.push_back(p);
   }
+  out.pep_offsets = categories_.pep_offsets;
   return out;
 }
 

@@ -216,6 +216,16 @@ Eigen::Vector3d ScreeningDescent(const FrameObjective& f, Eigen::Vector3d x,
   return x;
 }
 
+// obs as component k of `prior` sees it: its values less the component's PEP
+// offsets (f(x) + offset = y is f(x) = y - offset; the clamp of f stays).
+PepObservation ShiftedObservation(const PepObservation& obs, const PadPriorMixture& prior,
+                                  size_t k) {
+  if (k >= prior.pep_offsets.size()) return obs;
+  PepObservation out = obs;
+  for (int i = 0; i < kPepCount; ++i) out.value.values()[i] -= prior.pep_offsets[k][i];
+  return out;
+}
+
 }  // namespace
 
 PadPriorMixture MixtureOf(const std::vector<CategoryPriorComponent>& components) {
@@ -226,6 +236,7 @@ PadPriorMixture MixtureOf(const std::vector<CategoryPriorComponent>& components)
     p.covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.covariance.data());
     mixture.weights.push_back(c.weight);
     mixture.components.push_back(p);
+    mixture.pep_offsets.push_back(c.pep_offset);
   }
   return mixture;
 }
@@ -767,7 +778,10 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
     const Eigen::Matrix3d s = SqrtInformation(c.covariance);
     FrameObjective objective(static_cast<int>(options_.loss), options_.loss_scale, c.mean,
                              s.transpose() * s);
-    for (const UsedPep& u : used) objective.AddPep(model_.by_pep[u.index], u.y, u.confidence);
+    const double* shift = k < prior.pep_offsets.size() ? prior.pep_offsets[k].data() : nullptr;
+    for (const UsedPep& u : used) {
+      objective.AddPep(model_.by_pep[u.index], u.y - (shift ? shift[u.index] : 0.0), u.confidence);
+    }
     bool joined = false;
     double value = 0.0;
     screened_x[k] = ScreeningDescent(objective, Eigen::Vector3d(c.mean.p, c.mean.a, c.mean.d), {},
@@ -795,14 +809,16 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
     // (Its own multi-start. Adding the screening's end point as a start was
     // tried: it lost the exhaustive answer in 3 of 200 random tests, against
     // none without; the weights below stay <= 1 either way.)
-    solved[k] = Solve(obs, prior.components[k], warm_start, misfit_sd);
+    solved[k] =
+        Solve(ShiftedObservation(obs, prior, k), prior.components[k], warm_start, misfit_sd);
     solved[k].cost += offset[k];
     is_solved[k] = true;
     if (best == n || solved[k].cost < solved[best].cost) best = k;
   }
   if (best == n) {  // no finite screening value (cannot happen with finite input): the first
     best = 0;
-    solved[0] = Solve(obs, prior.components[0], warm_start, misfit_sd);
+    solved[0] =
+        Solve(ShiftedObservation(obs, prior, 0), prior.components[0], warm_start, misfit_sd);
     solved[0].cost += offset[0];
     is_solved[0] = true;
   }

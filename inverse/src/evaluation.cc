@@ -54,7 +54,8 @@ EstimatorOptions OptionsFor(EstimatorOptions o, EvaluationPrior prior) {
 
 // TrainWithPaperProtocol with pad_misfit_sd measured under `prior`.
 Expected<TrainingResult> Train(const std::vector<PadPepSample>& train, ModelOrder order,
-                               double ridge, EvaluationPrior prior) {
+                               double ridge, EvaluationPrior prior,
+                               bool category_pep_offsets = false) {
   MisfitInverse inverse;  // the category prior's misfit is the model's own
   if (prior == EvaluationPrior::kLabelGaussian) {
     inverse = [prior](const PadEstimator& e, const PepObservation& obs,
@@ -62,7 +63,7 @@ Expected<TrainingResult> Train(const std::vector<PadPepSample>& train, ModelOrde
       return EstimateWithPrior(e, obs, prior, fold_train);
     };
   }
-  return TrainWithPaperProtocol(train, order, {}, ridge, inverse);
+  return TrainWithPaperProtocol(train, order, {}, ridge, inverse, category_pep_offsets);
 }
 
 // The joint read of sample i (SubjectDisjointOptions::joint).
@@ -79,7 +80,8 @@ PadEstimate JointEstimate(const PadEstimator& estimator, const SubjectDisjointOp
       if (canon && *canon == j.category) k = c;
     }
     if (k == names.size()) continue;
-    const PadPriorMixture one{{prior.weights[k]}, {prior.components[k]}};
+    PadPriorMixture one{{prior.weights[k]}, {prior.components[k]}, {}};
+    if (k < prior.pep_offsets.size()) one.pep_offsets = {prior.pep_offsets[k]};
     MixtureEstimate m = estimator.EstimateMixture(j.observations[i], one, nullptr,
                                                   estimator.model().category_prior_misfit_sd);
     score.push_back(m.estimate.cost - options.joint_shape_weight * j.log_posterior[i]);
@@ -205,7 +207,7 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
       ridge = choice->ridge;
     }
     out.ridge_by_subject[held] = ridge;
-    auto trained = Train(train, order, ridge, options.prior);
+    auto trained = Train(train, order, ridge, options.prior, options.category_pep_offsets);
     if (!trained) return Error{"holding out " + held + ": " + trained.error().message};
     auto estimator =
         PadEstimator::Create(trained->model, OptionsFor(estimator_options, options.prior));

@@ -7,6 +7,7 @@
 #include <random>
 #include <set>
 
+#include "padface/core/pad_pep_equation.h"
 #include "padface/inverse/estimator.h"
 #include "padface/synth/forward.h"
 
@@ -198,10 +199,28 @@ std::vector<CategoryPriorComponent> CategoryPriorOf(const std::vector<PadPepSamp
   return out;
 }
 
+void SetCategoryPepOffsets(const std::vector<PadPepSample>& samples, PadPepModel* model) {
+  for (CategoryPriorComponent& c : model->category_prior) {
+    c.pep_offset.fill(0.0);
+    int n = 0;
+    for (const PadPepSample& s : samples) {
+      if (s.label != c.category) continue;
+      ++n;
+      for (int i = 0; i < kPepCount; ++i) {
+        c.pep_offset[i] += s.peps.values()[i] - Eq3Clamped<double>(model->by_pep[i], s.pad);
+      }
+    }
+    if (n > 0) {
+      for (double& v : c.pep_offset) v /= n;
+    }
+  }
+}
+
 Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
                                                 ModelOrder order, const SplitOptions& split_options,
                                                 double quadratic_ridge,
-                                                const MisfitInverse& misfit_inverse) {
+                                                const MisfitInverse& misfit_inverse,
+                                                bool category_pep_offsets) {
   TrainingResult out;
   auto split = MakePaperSplit(samples, split_options);
   if (!split) return split.error();
@@ -219,6 +238,7 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
     model->by_pep[p].residual_sd = std::max(1e-3, out.main.validation_residual_sd[p]);
   }
   model->category_prior = CategoryPriorOf(samples);
+  if (category_pep_offsets) SetCategoryPepOffsets(samples, &*model);
   const bool categories = !model->category_prior.empty();
   // Model misfit in PAD: invert each validation fold with the model of the
   // other folds (weights from validation) and keep, per dimension, the error
@@ -239,6 +259,7 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
     auto estimator = PadEstimator::Create(*fold_model, {});
     if (!estimator) return estimator.error();
     fold_model->category_prior = CategoryPriorOf(train);
+    if (category_pep_offsets) SetCategoryPepOffsets(train, &*fold_model);
     EstimatorOptions per_category;
     per_category.prior = PriorKind::kCategories;
     auto category_estimator =

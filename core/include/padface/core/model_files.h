@@ -123,6 +123,13 @@ struct CategoryPriorComponent {
   double weight = 0.0;                 // > 0: the category's share of the images
   std::array<double, 3> mean{};        // P, A, D, in [-1, 1]
   std::array<double, 9> covariance{};  // row-major 3x3, symmetric positive definite
+  // The mean residual of the category's training images under the model,
+  // PEP - f(label PAD), per PEP (PepId order), when the model was trained
+  // with category PEP offsets ('padface train --category-pep-offsets'):
+  // under this component the inverse explains the PEPs as f(x) + pep_offset.
+  // Optional in the file ("pep_offset", an object of PEP code -> value);
+  // all zero when absent.
+  std::array<double, kPepCount> pep_offset{};
 };
 
 struct PadPepModel {

@@ -180,6 +180,9 @@ struct PadPrior {
 struct PadPriorMixture {
   std::vector<double> weights;
   std::vector<PadPrior> components;
+  // Optional (empty, or one per component): under component k the PEPs are
+  // explained as f(x) + pep_offsets[k] (CategoryPriorComponent::pep_offset).
+  std::vector<std::array<double, kPepCount>> pep_offsets;
 };
 
 // One component of a mixture estimate (PadEstimator::EstimateMixture).
@@ -239,7 +242,8 @@ class PadEstimator {
   // component's; the covariance (and the sigmas from it) is the
   // responsibility-weighted second moment of every component's estimate
   // about the answer (which component explains the frame is uncertain too);
-  // cost is E above.
+  // cost is E above. With pep_offsets, component k's E_k is E of the PEPs
+  // less pep_offsets[k] (the component explains them as f(x) + offset).
   // Requires a valid mixture (checked: sizes, weights > 0, SPD covariances).
   PadEstimate Estimate(const PepObservation& obs, const PadPriorMixture& prior,
                        const Pad* warm_start) const;

@@ -84,6 +84,11 @@ struct SubjectDisjointOptions {
   // that ridge; several, ChooseQuadraticRidge per held-out subject on its
   // training subjects.
   std::vector<double> ridge_candidates;
+  // Train every held-out subject's model with category PEP offsets
+  // (TrainWithPaperProtocol's category_pep_offsets, from the training
+  // subjects only); used by the category prior (kLabelMixture). (The nested
+  // ridge choice, ChooseQuadraticRidge, trains without them.)
+  bool category_pep_offsets = false;
 };
 
 // N(mean, covariance + 1e-4 I) of the samples' PAD labels (>= 2 samples).

@@ -81,19 +81,32 @@ struct TrainingResult {
 // misfit_inverse: how a validation image is inverted for pad_misfit_sd, given
 // the estimator of the other folds' model, the image's PEPs (confidence 1)
 // and the other folds' samples (e.g. for a prior from their labels); empty:
-// Estimate under the neutral prior.
+// Estimate under the neutral prior. category_pep_offsets: every category
+// prior (the shipped model's and the misfit folds') also gets its PEP offsets
+// (SetCategoryPepOffsets, from the samples it is built from).
 using MisfitInverse = std::function<PadEstimate(const PadEstimator&, const PepObservation&,
                                                 const std::vector<PadPepSample>&)>;
 Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,
                                                 ModelOrder order, const SplitOptions& split,
                                                 double quadratic_ridge = 0.0,
-                                                const MisfitInverse& misfit_inverse = {});
+                                                const MisfitInverse& misfit_inverse = {},
+                                                bool category_pep_offsets = false);
 
 // The category prior of labelled samples: one component per label (ordered by
 // label), weight = its share of the samples, mean and covariance (n - 1
 // denominator, + 1e-4 I; a label with one sample: 1e-4 I) of its PAD labels.
 // Empty when any sample has no label.
 std::vector<CategoryPriorComponent> CategoryPriorOf(const std::vector<PadPepSample>& samples);
+
+// Category PEP offsets (TrainWithPaperProtocol's category_pep_offsets): sets
+// each component of model->category_prior to the mean, over the samples
+// labelled with its category, of PEP - clamp(f(label PAD)) under model's
+// coefficients (Eq. 3); zero for a category with no sample. Eq. 3 has no
+// cross terms and is fitted to every category at once, so categories that lie
+// close in PAD (anger and disgust, 0.11 apart) but differ in the face get
+// nearly the same predicted PEPs; the offsets give the category prior's
+// components their own PEP signature (README "Unseen faces", eighth round).
+void SetCategoryPepOffsets(const std::vector<PadPepSample>& samples, PadPepModel* model);
 
 // Mean of the non-NaN values (NaN when none).
 double MeanIgnoringNan(const std::vector<double>& v);
