@@ -202,6 +202,18 @@ TEST_F(EstimateCommand, BadInputFailsNamingLineAndColumnAndWritesNothing) {
   EXPECT_NE(out.find("model.json"), std::string::npos) << out;
 }
 
+// The category PEP offsets of `db evaluate` belong to the category prior:
+// asked for with another prior, a usage error naming both (before any file
+// is read).
+TEST_F(EstimateCommand, DbEvaluateRefusesCategoryPepOffsetsWithoutTheCategoryPrior) {
+  std::string out;
+  EXPECT_EQ(Run("db evaluate " + Path("missing.csv") + " --category-pep-offsets", &out), 2);
+  EXPECT_NE(out.find("--category-pep-offsets needs --prior categories"), std::string::npos) << out;
+  EXPECT_EQ(Run("db evaluate " + Path("missing.csv") + " --prior categories --category-pep-offsets",
+                &out), 1);  // accepted; then the missing database
+  EXPECT_NE(out.find("missing.csv"), std::string::npos) << out;
+}
+
 TEST_F(EstimateCommand, LostTrackingRowsGetThePrior) {
   Write("lost.csv", "tracking_ok,1.1L,3.2\n1,0.6,0.5\n0,0.6,0.5\n");
   std::string out;

@@ -241,6 +241,10 @@ constexpr double kRidgeGrid[] = {0.0, 0.003, 0.01, 0.03, 0.1, 0.3};
 constexpr double kPaperPerceptual[3] = {0.89, 0.68, 0.70};
 
 int RunEvaluate(const EvaluateOptions& o) {
+  if (o.category_pep_offsets && o.prior != "categories") {
+    std::cerr << "padface db evaluate: --category-pep-offsets needs --prior categories\n";
+    return kExitUsage;
+  }
   auto db = database::LoadDatabaseCsv(o.db);
   if (!db) {
     std::cerr << "padface db evaluate: " << db.error().message << "\n";
