@@ -230,6 +230,7 @@ struct EvaluateOptions {
   std::string joint;
   double joint_shape_weight = 1.0;
   bool joint_soft = false;
+  bool category_pep_offsets = false;  // SubjectDisjointOptions::category_pep_offsets
 };
 
 // Candidates of `--ridge auto` (FitPep's quadratic_ridge), chosen per held-out
@@ -240,6 +241,10 @@ constexpr double kRidgeGrid[] = {0.0, 0.003, 0.01, 0.03, 0.1, 0.3};
 constexpr double kPaperPerceptual[3] = {0.89, 0.68, 0.70};
 
 int RunEvaluate(const EvaluateOptions& o) {
+  if (o.category_pep_offsets && o.prior != "categories") {
+    std::cerr << "padface db evaluate: --category-pep-offsets needs --prior categories\n";
+    return kExitUsage;
+  }
   auto db = database::LoadDatabaseCsv(o.db);
   if (!db) {
     std::cerr << "padface db evaluate: " << db.error().message << "\n";
@@ -278,6 +283,7 @@ int RunEvaluate(const EvaluateOptions& o) {
   eo.ridge_candidates = ridge;
   if (o.label_prior || o.prior == "label") eo.prior = EvaluationPrior::kLabelGaussian;
   if (o.prior == "categories") eo.prior = EvaluationPrior::kLabelMixture;
+  eo.category_pep_offsets = o.category_pep_offsets;
   if (o.label_prior && o.prior == "categories") {
     std::cerr << "padface db evaluate: --label-prior and --prior categories exclude each other\n";
     return kExitUsage;
@@ -482,6 +488,9 @@ void AddDbCommand(CLI::App& app, int* rc) {
       ->check(CLI::NonNegativeNumber);
   evaluate->add_flag("--joint-soft", e->joint_soft,
                      "with --joint: the score-weighted mean of the hypotheses' PAD (default: the best)");
+  evaluate->add_flag("--category-pep-offsets", e->category_pep_offsets,
+                     "train each held-out subject's model with category PEP offsets ('padface "
+                     "train --category-pep-offsets'); used by --prior categories");
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 
