@@ -55,3 +55,8 @@ target_compile_definitions(padface_bench_vmc PRIVATE PADFACE_BENCH_SOURCE_ROOT="
 add_executable(padface_mouth_landmarks mouth_landmarks.cc)
 target_link_libraries(padface_mouth_landmarks PRIVATE
   padface_runtime_render padface_tracking padface_synth padface_render opencv_imgproc)
+
+# Where do the closed loop's neutral-segment offsets come from? (issue 14, seventh round)
+add_executable(padface_neutral_modes neutral_modes.cc)
+target_link_libraries(padface_neutral_modes PRIVATE
+  padface_runtime_render padface_tracking padface_synth padface_render padface_capture opencv_imgproc)

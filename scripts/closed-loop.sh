@@ -1,30 +1,46 @@
 #!/usr/bin/env bash
 # The closed loop of the avatar (issue 14): the bundled recording
 # recordings/avatar_pad_track.mp4 is the avatar rendered along the PAD track
-# of recordings/avatar_pad_track.csv; this reads it back (dlib landmarks ->
-# PEPs -> PAD) with the avatar's own resting neutral as the neutral image,
-# and prints per segment of the track the mean estimated P, A, D next to the
-# drawn ones, and whether each is within 0.15.
+# of recordings/avatar_pad_track.csv (at the default expressiveness gain);
+# this reads it back (dlib landmarks -> PEPs -> PAD) with the avatar's own
+# neutral given, and prints per segment of the track the mean estimated P,
+# A, D next to the drawn ones, and whether each is within 0.15.
 #   scripts/closed-loop.sh [OUT]     (default out/closed_loop; needs build/)
-# Exit 0 when every segment is within 0.15 in P, A and D, 1 otherwise.
+# Exit 0 when every segment of the bundled recording is within 0.15 in P, A
+# and D, 1 otherwise.
+# The avatar's neutral is a neutral clip made as the recording was (`render
+# --trajectory` of a held zero PAD, 15 fps, LOOP_SIZE, default 480x360: the
+# same renderer, encoder and frame size), given as `--neutral neutral.mp4`,
+# so that its frames are tracked as the recording's are (seventh round: the
+# PNG read as a still put the chin 3% of the eye distance higher, and the
+# same face through the mp4 encoder has its brows read differently: the
+# neutral segment read 1.2L +0.42, 1.3R +0.30, 4.1 -0.23 against it).
+# LOOP_NEUTRAL=png reads against a PNG (`render --size`) instead, as the
+# earlier rounds did (read as a still).
 # The PAD is estimated as `analyze` does by default (the category filter,
 # since round 4 of issue 13); PADFACE_LOOP_FLAGS replaces the analyze flags
 # (e.g. "--no-temporal" for the per-frame category prior, "--prior neutral
-# --no-temporal" for the weak prior per frame, the earlier rounds' setting). The neutral is rendered at the recording's frame
-# size (LOOP_SIZE, default 480x360 as in the recording's recipe, README
-# "Closed loop"): at another size dlib places the landmarks of the same face
-# a little differently and the whole track reads shifted (at 640x480 the
-# neutral segment read P -0.18).
+# --no-temporal" for the weak prior per frame, the earlier rounds' setting).
+# The loop is also run on the track re-rendered at --gain 1 (the templates'
+# own amplitude: Eq. 3's PEPs drawn as they are, not exaggerated; ~15 s;
+# LOOP_GAIN1=0 skips it); printed, not part of the exit status.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-out/closed_loop}"
 PADFACE="${PADFACE:-build/apps/padface/padface}"
 read -r -a FLAGS <<< "${PADFACE_LOOP_FLAGS-}"
 mkdir -p "$OUT"
-"$PADFACE" render --size "${LOOP_SIZE:-480x360}" -o "$OUT/avatar_neutral.png" >/dev/null
-"$PADFACE" analyze recordings/avatar_pad_track.mp4 --neutral "$OUT/avatar_neutral.png" --force \
-  "${FLAGS[@]}" -o "$OUT" >/dev/null 2>&1 ||
-  { echo "$0: padface analyze failed" >&2; exit 1; }
+SIZE="${LOOP_SIZE:-480x360}"
+if [ "${LOOP_NEUTRAL:-clip}" = png ]; then
+  NEUTRAL="$OUT/avatar_neutral.png"
+  "$PADFACE" render --size "$SIZE" -o "$NEUTRAL" >/dev/null
+else
+  NEUTRAL="$OUT/avatar_neutral.mp4"
+  printf 'time,P,A,D\n0.0,0,0,0\n2.0,0,0,0\n' > "$OUT/avatar_neutral.csv"
+  "$PADFACE" render --trajectory "$OUT/avatar_neutral.csv" --fps 15 --size "$SIZE" -o "$NEUTRAL" >/dev/null
+fi
+
+segments() {
 # Segments: the hold of each key pose of the track (seconds); the sad pose is
 # a single key at 8 s between ramps.
 awk -F, -v tol=0.15 '
@@ -49,9 +65,27 @@ awk -F, -v tol=0.15 '
       e = a - da[i]; e = e < 0 ? -e : e; if (e > m) m = e
       e = d - dd[i]; e = e < 0 ? -e : e; if (e > m) m = e
       if (m > tol) ok = 0
-      printf "  %-9s %3.1f-%-3.1f %+5.2f %+5.2f %+5.2f      %+5.2f %+5.2f %+5.2f      %.2f%s\n", name[i], t0[i], t1[i],
+      printf "  %-9s %3.1f-%-3.1f %+5.2f %+5.2f %+5.2f      %+5.2f %+5.2f %+5.2f      %.3f%s\n", name[i], t0[i], t1[i],
              dp[i], da[i], dd[i], p, a, d, m, (m > tol) ? "  (over 0.15)" : ""
     }
     printf "  every segment within %.2f of the drawn PAD: %s\n", tol, ok ? "yes" : "no"
     exit ok ? 0 : 1
-  }' "$OUT/avatar_pad_track.pad.csv"
+  }' "$1"
+}
+"$PADFACE" analyze recordings/avatar_pad_track.mp4 --neutral "$NEUTRAL" --force \
+  "${FLAGS[@]}" -o "$OUT" >/dev/null 2>&1 ||
+  { echo "$0: padface analyze failed" >&2; exit 1; }
+echo "  the bundled recording (default gain), the neutral given: $(basename "$NEUTRAL")"
+status=0
+segments "$OUT/avatar_pad_track.pad.csv" || status=1
+if [ "${LOOP_GAIN1:-1}" != 0 ]; then
+  mkdir -p "$OUT/gain1"
+  "$PADFACE" render --trajectory recordings/avatar_pad_track.csv --fps 15 --size "$SIZE" --gain 1 \
+    -o "$OUT/gain1/avatar_pad_track_gain1.mp4" >/dev/null
+  "$PADFACE" analyze "$OUT/gain1/avatar_pad_track_gain1.mp4" --neutral "$NEUTRAL" --force \
+    "${FLAGS[@]}" -o "$OUT/gain1" >/dev/null 2>&1 ||
+    { echo "$0: padface analyze (gain 1) failed" >&2; exit 1; }
+  echo "  the track re-rendered at --gain 1 (the templates' own amplitude; not in the exit status)"
+  segments "$OUT/gain1/avatar_pad_track_gain1.pad.csv" || true
+fi
+exit "$status"

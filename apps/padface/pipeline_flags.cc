@@ -8,7 +8,8 @@ using inverse::PriorKind;
 
 void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
   sub->add_option("--neutral", options->neutral_images,
-                  "neutral image(s) of the person, or a profile from 'padface calibrate' "
+                  "neutral image(s) of the person (read as stills), one neutral clip (read as "
+                  "video frames, the median shape), or a profile from 'padface calibrate' "
                   "(me.neutral.json); else the stranger default");
   sub->add_flag("--sequence", options->sequence,
                 "an image folder is one face over time (tracking, temporal prior, adapting "

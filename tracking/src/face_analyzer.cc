@@ -98,17 +98,14 @@ FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, b
   return a;
 }
 
-Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>& images,
-                                                      const std::vector<std::string>& names) {
+namespace {
+
+// The median shape, pupils and pose of the observations of a neutral.
+struct NeutralSamples {
   std::vector<Landmarks68> shapes;
   std::vector<PupilPair> pupils;
   std::vector<double> yaws, pitches;
-  for (size_t i = 0; i < images.size(); ++i) {
-    const FaceObservation seen = ObserveStill(tracker_, images[i], o_.observation());
-    if (!seen.has_face()) {
-      return Error{(i < names.size() ? names[i] : "neutral image " + std::to_string(i)) +
-                   ": no face found in the neutral image"};
-    }
+  void Add(const FaceObservation& seen) {
     shapes.push_back(seen.landmarks_hf);
     if (seen.pose) {
       yaws.push_back(ViewYaw(*seen.pose));
@@ -116,15 +113,57 @@ Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>
     }
     if (seen.pupils_hf) pupils.push_back(*seen.pupils_hf);
   }
-  tracker_.Reset();
-  auto face = MakeNeutralFace(shapes, pupils, 1.0);
-  if (face && !yaws.empty()) {
-    std::sort(yaws.begin(), yaws.end());
-    std::sort(pitches.begin(), pitches.end());
-    face->yaw_rad = yaws[yaws.size() / 2];
-    face->pitch_rad = pitches[pitches.size() / 2];
+  Expected<NeutralFace> Face() {
+    auto face = MakeNeutralFace(shapes, pupils, 1.0);
+    if (face && !yaws.empty()) {
+      std::sort(yaws.begin(), yaws.end());
+      std::sort(pitches.begin(), pitches.end());
+      face->yaw_rad = yaws[yaws.size() / 2];
+      face->pitch_rad = pitches[pitches.size() / 2];
+    }
+    return face;
   }
-  return face;
+};
+
+cv::Mat Gray(const cv::Mat& image) {
+  if (image.channels() == 1) return image;
+  cv::Mat gray;
+  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  return gray;
+}
+
+}  // namespace
+
+Expected<NeutralFace> FaceAnalyzer::NeutralFromImages(const std::vector<cv::Mat>& images,
+                                                      const std::vector<std::string>& names) {
+  NeutralSamples samples;
+  for (size_t i = 0; i < images.size(); ++i) {
+    const FaceObservation seen = ObserveStill(tracker_, images[i], o_.observation());
+    if (!seen.has_face()) {
+      return Error{(i < names.size() ? names[i] : "neutral image " + std::to_string(i)) +
+                   ": no face found in the neutral image"};
+    }
+    samples.Add(seen);
+  }
+  tracker_.Reset();
+  return samples.Face();
+}
+
+Expected<NeutralFace> FaceAnalyzer::NeutralFromClip(const std::vector<cv::Mat>& frames,
+                                                    const std::string& name) {
+  NeutralSamples samples;
+  tracker_.Reset();
+  std::optional<HeadPose> pose;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const FaceObservation seen = ObserveFace(tracker_, Gray(frames[i]), static_cast<int>(i),
+                                             static_cast<double>(i), /*is_still=*/false, pose,
+                                             o_.observation());
+    pose = seen.pose;
+    if (seen.has_face()) samples.Add(seen);
+  }
+  tracker_.Reset();
+  if (samples.shapes.empty()) return Error{name + ": no face found in the neutral clip"};
+  return samples.Face();
 }
 
 }  // namespace padface::tracking

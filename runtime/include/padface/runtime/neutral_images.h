@@ -12,7 +12,9 @@
 namespace padface::runtime {
 
 // A single .json path is a profile from `padface calibrate`
-// (schema padface.neutral_profile).
+// (schema padface.neutral_profile); a single video file is a neutral clip
+// (FaceAnalyzer::NeutralFromClip: its frames tracked as a video, the median
+// shape); images are read as stills (FaceAnalyzer::NeutralFromImages).
 // Fails naming the image that cannot be read or has no face.
 inline Status UseNeutralImages(tracking::FaceAnalyzer& analyzer, const std::vector<std::string>& paths) {
   const auto is_json = [](const std::string& p) {
@@ -26,12 +28,26 @@ inline Status UseNeutralImages(tracking::FaceAnalyzer& analyzer, const std::vect
     return Status::Ok();
   }
   std::vector<cv::Mat> images;
+  bool clip = false;
   for (const std::string& p : paths) {
+    auto source = capture::OpenFrameSource(p);
+    if (!source) return Error{"neutral_images: " + source.error().message};
+    if ((*source)->info().kind == capture::SourceKind::kVideoFile) {
+      if (paths.size() != 1) return Error{"neutral_images: give one neutral clip or neutral images, not both: " + p};
+      clip = true;
+      while (true) {
+        auto next = (*source)->Next();
+        if (!next) return Error{"neutral_images: " + next.error().message};
+        if (!next->has_value()) break;
+        images.push_back(std::move((**next).image_bgr));
+      }
+      break;
+    }
     auto img = capture::ReadImageBgr(p);
     if (!img) return Error{"neutral_images: " + img.error().message};
     images.push_back(*img);
   }
-  auto face = analyzer.NeutralFromImages(images, paths);
+  auto face = clip ? analyzer.NeutralFromClip(images, paths[0]) : analyzer.NeutralFromImages(images, paths);
   if (!face) return Error{"neutral_images: " + face.error().message};
   analyzer.neutral() = tracking::NeutralEstimator::Given(*face);
   return Status::Ok();

@@ -72,6 +72,15 @@ class FaceAnalyzer {
   // the median shape). Fails naming the image without a face.
   Expected<NeutralFace> NeutralFromImages(const std::vector<cv::Mat>& images,
                                           const std::vector<std::string>& names);
+  // Neutral from a neutral clip of the subject (frames of one face, e.g. a
+  // few seconds of calm face recorded as the expressive clip is): the frames
+  // tracked as a video (one prediction per frame, the box of the last
+  // landmarks), as the clip's frames will be, and the median shape of those
+  // with a face. Fails naming the clip when none has a face. (Issue 14,
+  // seventh round: the avatar's neutral as a PNG read as a still put the
+  // chin ~4% of the eye distance higher than its frames read as video, and
+  // its brows differently from the same face through the mp4 encoder.)
+  Expected<NeutralFace> NeutralFromClip(const std::vector<cv::Mat>& frames, const std::string& name);
 
   NeutralEstimator& neutral() { return neutral_; }
   FaceTracker& tracker() { return tracker_; }
