@@ -13,6 +13,11 @@
 # come from PADFACE_RENDER_FLAGS, flags of the raw path only (render
 # --peps-of: --raw faps, --raw-gain G) from PADFACE_RAW_FLAGS. Prints one verdict line per image and the
 # counts; the data set root is ../shared/data or $PADFACE_DATA.
+# CLASSIFY_SUPERSAMPLE=N (categories): each render made at N times its size
+# (PADFACE_RENDER_FLAGS' --size, default 640x480) and area-averaged down to
+# it (tools/classify/downscale.js): the same faces without one
+# rasterization's aliasing (seventh round: verdicts that flip between render
+# sizes are the ones that flip here).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 what="${1:-all}"
@@ -40,10 +45,24 @@ if [ "$what" != photos ]; then
         ANG:angry:-0.59,0.08,0.47 DIS:disgust:-0.59,-0.01,0.40 FEA:fear:-0.08,0.18,-0.39
         SUR:surprise:0.41,0.55,0.19"
   files=()
+  ss="${CLASSIFY_SUPERSAMPLE:-1}"
+  [[ "$ss" =~ ^[1-4]$ ]] || { echo "$0: CLASSIFY_SUPERSAMPLE must be 1-4" >&2; exit 2; }
+  size=640x480
+  render_flags=()
+  for ((i = 0; i < ${#FLAGS[@]}; i++)); do
+    if [ "${FLAGS[i]}" = --size ]; then size="${FLAGS[i + 1]}"; i=$((i + 1)); else render_flags+=("${FLAGS[i]}"); fi
+  done
+  w="${size%x*}"; h="${size#*x}"
   for c in $cats; do
     IFS=: read -r code want pad <<< "$c"
-    "$PADFACE" render --pad="$pad" "${FLAGS[@]}" -o "$OUT/cat_${code}_${want}.png" >/dev/null
-    files+=("$OUT/cat_${code}_${want}.png")
+    png="$OUT/cat_${code}_${want}.png"
+    if [ "$ss" = 1 ]; then
+      "$PADFACE" render --pad="$pad" --size "$size" "${render_flags[@]}" -o "$png" >/dev/null
+    else
+      "$PADFACE" render --pad="$pad" --size "$((w * ss))x$((h * ss))" "${render_flags[@]}" -o "$OUT/big_${code}.png" >/dev/null
+      node tools/classify/downscale.js "$OUT/big_${code}.png" "$png" "$w" "$h"
+    fi
+    files+=("$png")
   done
   echo "== category renders: intended -> classifier verdict (score; all scores)"
   classify "${files[@]}" | tee "$OUT/categories.tsv" | awk -F'\t' '
