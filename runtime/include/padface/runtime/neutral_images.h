@@ -13,9 +13,12 @@ namespace padface::runtime {
 
 // A single .json path is a profile from `padface calibrate`
 // (schema padface.neutral_profile); a single video file is a neutral clip
-// (FaceAnalyzer::NeutralFromClip: its frames tracked as a video, the median
-// shape); images are read as stills (FaceAnalyzer::NeutralFromImages).
-// Fails naming the image that cannot be read or has no face.
+// (FaceAnalyzer::NeutralFromClip: its first kMaxNeutralClipFrames frames
+// tracked as a video, the median shape; the rest of a longer clip is not
+// read, so a long file cannot fill the memory); images are read as stills
+// (FaceAnalyzer::NeutralFromImages). Fails naming the image that cannot be
+// read or has no face.
+inline constexpr int kMaxNeutralClipFrames = 300;
 inline Status UseNeutralImages(tracking::FaceAnalyzer& analyzer, const std::vector<std::string>& paths) {
   const auto is_json = [](const std::string& p) {
     return p.size() > 5 && p.compare(p.size() - 5, 5, ".json") == 0;
@@ -35,7 +38,7 @@ inline Status UseNeutralImages(tracking::FaceAnalyzer& analyzer, const std::vect
     if ((*source)->info().kind == capture::SourceKind::kVideoFile) {
       if (paths.size() != 1) return Error{"neutral_images: give one neutral clip or neutral images, not both: " + p};
       clip = true;
-      while (true) {
+      while (static_cast<int>(images.size()) < kMaxNeutralClipFrames) {
         auto next = (*source)->Next();
         if (!next) return Error{"neutral_images: " + next.error().message};
         if (!next->has_value()) break;
