@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
-# The independent expression check of the avatar (issue 14): a published
-# facial-expression classifier that padface never trained or tuned on,
-# @vladmandic/human's bundled emotion model run in node on the tfjs wasm
-# backend (tools/classify; the model files ship in the npm package, nothing
-# is downloaded at run time beyond `npm install`).
+# The independent expression check of the avatar (issue 14): published
+# facial-expression classifiers that padface never trained or tuned on, run
+# in node on the tfjs wasm backend (tools/classify; the model files ship in
+# the npm packages, nothing is downloaded at run time beyond `npm install`):
+#   human    @vladmandic/human's bundled emotion model (tools/classify/classify.js)
+#   faceapi  @vladmandic/face-api's faceExpressionNet (classify-faceapi.js;
+#            eighth round: a second opinion, another network and training set)
+# CLASSIFY_WITH="human faceapi" (default: both) picks them; every image gets
+# each one's verdict and each one's counts are printed.
 #
 #   scripts/classify-renders.sh categories [OUT]   the 7 category PAD renders
 #   scripts/classify-renders.sh photos [OUT]       real JAFFE / CREMA-D faces vs
@@ -32,12 +36,25 @@ case "$what" in categories|photos|all) ;; *)
   echo "usage: $0 [categories|photos|all] [OUT]" >&2; exit 2 ;; esac
 [ -x "$PADFACE" ] || { echo "$0: $PADFACE not built (scripts/build.sh)" >&2; exit 1; }
 command -v node >/dev/null || { echo "$0: node is not installed (scripts/install-deps.sh)" >&2; exit 1; }
-if [ ! -d tools/classify/node_modules/@vladmandic/human ]; then
+read -r -a WITH <<< "${CLASSIFY_WITH:-human faceapi}"
+for c in "${WITH[@]}"; do case "$c" in human|faceapi) ;; *)
+  echo "$0: CLASSIFY_WITH: unknown classifier '$c' (human, faceapi)" >&2; exit 2 ;; esac; done
+if [ ! -d tools/classify/node_modules/@vladmandic/human ] || [ ! -d tools/classify/node_modules/@vladmandic/face-api ] ||
+   [ ! -d tools/classify/node_modules/@tensorflow/tfjs ]; then
   (cd tools/classify && npm install --no-audit --no-fund >/dev/null) ||
     { echo "$0: npm install in tools/classify failed" >&2; exit 1; }
 fi
 mkdir -p "$OUT"
-classify() { node tools/classify/classify.js "$@"; }
+# classify NAME IMAGE...: one verdict line per image from classifier NAME.
+classify() {
+  local who="$1"; shift
+  case "$who" in
+    human) node tools/classify/classify.js "$@" ;;
+    faceapi) node tools/classify/classify-faceapi.js "$@" ;;
+  esac
+}
+# The file suffix of a classifier's verdicts: none for human (as before).
+sfx() { [ "$1" = human ] && echo "" || echo ".$1"; }
 
 if [ "$what" != photos ]; then
   # The seven JAFFE categories at their PAD (DESIGN.md, paper Table 6).
@@ -64,12 +81,14 @@ if [ "$what" != photos ]; then
     fi
     files+=("$png")
   done
-  echo "== category renders: intended -> classifier verdict (score; all scores)"
-  classify "${files[@]}" | tee "$OUT/categories.tsv" | awk -F'\t' '
+  for who in "${WITH[@]}"; do
+  echo "== category renders [$who]: intended -> classifier verdict (score; all scores)"
+  classify "$who" "${files[@]}" | tee "$OUT/categories$(sfx "$who").tsv" | awk -v who="$who" -F'\t' '
     { n = split($1, p, "_"); want = p[n]; sub(/\.png$/, "", want);
       ok = ($2 == want); hits += ok; total++;
       printf "  %-9s -> %-9s %s  %s%s\n", want, $2, $3, $4, ok ? "" : "   (miss)" }
-    END { printf "  %d of %d category renders read as intended\n", hits, total }'
+    END { printf "  [%s] %d of %d category renders read as intended\n", who, hits, total }'
+  done
 fi
 
 if [ "$what" != categories ]; then
@@ -110,9 +129,10 @@ if [ "$what" != categories ]; then
   fi
   list=()
   while IFS=$'\t' read -r stem ex; do list+=("$stem.photo.png" "$stem.raw.png"); done < "$OUT/photos/pairs.tsv"
-  classify "${list[@]}" > "$OUT/photos/verdicts.tsv"
-  echo "== real face vs the avatar driven by its measured PEPs (raw path): classifier verdicts"
-  awk -F'\t' '
+  for who in "${WITH[@]}"; do
+  classify "$who" "${list[@]}" > "$OUT/photos/verdicts$(sfx "$who").tsv"
+  echo "== [$who] real face vs the avatar driven by its measured PEPs (raw path): classifier verdicts"
+  awk -v who="$who" -F'\t' '
     NR == FNR { label[$1] = $2; next }
     { f = $1; v = $2; stem = f; sub(/\.(photo|raw)\.png$/, "", stem);
       if (f ~ /\.photo\.png$/) photo[stem] = v; else raw[stem] = v; order[stem] = ++k }
@@ -128,5 +148,13 @@ if [ "$what" != categories ]; then
         line = "";
         for (c in conf) { split(c, fc, "|"); if (fc[1] == f) line = line " " fc[2] " " conf[c] }
         printf "    %-9s %2d / %2d  (%s )\n", f, hit[f], per[f], line }
-      printf "  the avatar agrees with the real face on %d of %d\n", a, n }' "$OUT/photos/pairs.tsv" "$OUT/photos/verdicts.tsv"
+      printf "  [%s] the avatar agrees with the real face on %d of %d\n", who, a, n
+      # The ceiling: how often the classifier names the posed expression on
+      # the real face itself (JAFFE AN DI FE HA SA SU, CREMA-D ANG DIS FEA HAP SAD).
+      for (s in label) { want = posed[label[s]]; if (want == "" || !(s in photo)) continue;
+        src = (s ~ /jaffe_/) ? "JAFFE" : "CREMA-D"; tot[src]++; if (photo[s] == want) ok[src]++ }
+      for (src in tot) printf "  [%s] real %s faces read as the posed expression: %d of %d\n", who, src, ok[src], tot[src] }
+    BEGIN { split("AN angry DI disgust FE fear HA happy SA sad SU surprise ANG angry DIS disgust FEA fear HAP happy SAD sad", m, " ");
+      for (i = 1; i < length(m); i += 2) posed[m[i]] = m[i + 1] }' "$OUT/photos/pairs.tsv" "$OUT/photos/verdicts$(sfx "$who").tsv"
+  done
 fi
