@@ -81,6 +81,8 @@ const Expect kExpected[] = {
     {"1.3L", +1, 12, Move::kUp, "the stretch pulls the corner straight back, against its drop"},
     {"1.3L", +1, 59, Move::kUp, "the stretch pulls the outer corner straight back, against its drop"},
     {"1.3L", -1, 21, Move::kUp, "anger tightens the lower lid upward (AU7)"},
+    {"1.3L", -1, 19, Move::kUp, "anger's glare holds the upper lid up under the lowered brow (AU5)"},
+    {"1.3L", -1, 41, Move::kDown, "anger's slant takes back the nose wrinkler's cheek push (no AU6/9 in anger)"},
     {"1.3L", -1, 4, Move::kDown, "anger presses the lips (AU23/24): upper lip down"},
     {"1.3L", -1, 5, Move::kUp, "anger presses the lips (AU23/24): lower lip up"},
     {"1.3L", -1, 8, Move::kDown, "anger presses the lips: the upper lip's side down"},
@@ -480,6 +482,31 @@ TEST(AvatarExpression, AFaintInnerBrowRaiseBringsNoFearEyesOrMouth) {
               "mouth width %.1f / %.1f / %.1f, inner lip gap %.2f / %.2f / %.2f mm\n",
               rest.upper, faint.upper, fear.upper, rest.lower, faint.lower, fear.lower, rest.width, faint.width,
               fear.width, rest.height, faint.height, fear.height);
+}
+
+// Anger's glare (eighth round): with a clear '\ /' (1.3 at the anger PAD's
+// -0.20) and the eye narrowed as the anger PAD narrows it (2.1 -0.37), the
+// upper lid stays higher than with the same narrowing under a flat brow; a
+// trace of the slant (the happy PAD's -0.07) does not lift it (the smile
+// keeps its narrowed eyes).
+TEST(AvatarExpression, AClearBrowSlantDownGlaresAndATraceDoesNot) {
+  const Avatar& a = TheAvatar();
+  auto upper = [&](double slant) {
+    const AvatarFrame f = SlantFrame(slant, PepId::k2_1L, PepId::k2_1R, -0.37);
+    return a.FdpPosition(f, "3.1")->y() - a.FdpPosition(a.NeutralFrame(), "3.1")->y();
+  };
+  auto lid_fap = [](double slant) {  // F19 of the slant with the narrowing
+    Peps p;
+    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+    p[PepId::k2_1L] = p[PepId::k2_1R] = -0.37;
+    return AvatarFaps(DefaultPepFapTemplates(), p)[19];
+  };
+  const float flat = upper(0.0), trace = upper(-0.07), anger = upper(-0.20);
+  EXPECT_GT(anger, flat + 0.3f) << "the glare lifts the narrowed upper lid";
+  EXPECT_NEAR(lid_fap(-0.07), lid_fap(0.0), 1e-9) << "a trace of the slant: no lift";
+  EXPECT_LT(lid_fap(-0.20), lid_fap(0.0) - 50.0) << "not gated away by the narrowing";
+  std::printf("[ measured ] narrowed eye (2.1 -0.37), '\\ /' 0 / -0.07 / -0.20: upper lid %.2f / %.2f / %.2f mm\n",
+              flat, trace, anger);
 }
 
 }  // namespace

@@ -131,6 +131,17 @@ constexpr double kLidLiftGoneAboveClose = 200.0;
 // +0.28 (mostly).
 constexpr double kFearOnsetFrom = 0.20;
 constexpr double kFearOnsetFull = 0.40;
+// The glare of anger (eighth round): the '\ /' brow's upper lid raise (1.3
+// < 0, F19 / F20 < 0 in its secondaries: AU5 with AU4+7, the upper lid held
+// up under the lowered brow while the lower lid tightens) and its cheek
+// drawn back down (F41 / F42 < 0: no AU6/9 in anger, so no crow's feet) are
+// not gated by the eye narrowing, which they come with, but set in with a
+// clear '\ /':
+// from -1.3 = kGlareOnsetFrom, whole from kGlareOnsetFull (the mean of 1.3L
+// and 1.3R, before the gain). The anger PAD has 1.3 -0.20 / -0.20 (whole),
+// the disgust PAD -0.01 / -0.05 and the happy one -0.07 / -0.06 (none).
+constexpr double kGlareOnsetFrom = 0.10;
+constexpr double kGlareOnsetFull = 0.18;
 
 // 1 up to `full_below`, falling smoothly (smoothstep) to 0 at `gone_above`.
 double Yield(double v, double full_below, double gone_above) {
@@ -160,6 +171,11 @@ bool ClosesTheMouth(const FapValue& f) {
 // `id` at the PEP's sign, or -1: a lifted upper lid (F19, F20 < 0) and the
 // non-brow secondaries of the '/\' brow (1.3 > 0).
 int GatingEye(PepId id, bool positive, const FapValue& f) {
+  // The upper lid raised with anger's '\ /' (1.3 < 0: AU5 with AU4+7, the
+  // glare) is not a brow raise's lift: it comes with the narrowing, so it
+  // is not gated by it (kLidLiftFullBelowClose above).
+  const bool slant = id == PepId::k1_3L || id == PepId::k1_3R;
+  if (!positive && slant && (f.fap == 19 || f.fap == 20) && f.value < 0) return -1;
   if ((f.fap == 19 || f.fap == 20) && f.value < 0) return f.fap == 19 ? 0 : 1;
   const bool brow = f.fap >= 31 && f.fap <= 38;
   if (positive && !brow && id == PepId::k1_3L) return 0;
@@ -180,6 +196,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   const double slant = 0.5 * ((std::isfinite(peps[PepId::k1_3L]) ? peps[PepId::k1_3L] : 0.0) +
                               (std::isfinite(peps[PepId::k1_3R]) ? peps[PepId::k1_3R] : 0.0));
   const double fear_onset = Onset(slant, kFearOnsetFrom, kFearOnsetFull);
+  const double anger_onset = Onset(-slant, kGlareOnsetFrom, kGlareOnsetFull);
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
@@ -190,11 +207,13 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     if (!secondary) continue;
     const auto& sec = pep > 0 ? t.secondary_positive : t.secondary_negative;
     const bool fear_brow = pep > 0 && (id == PepId::k1_3L || id == PepId::k1_3R);
+    const bool anger_brow = pep < 0 && (id == PepId::k1_3L || id == PepId::k1_3R);
     const double onset = fear_brow ? fear_onset : 1.0;
     for (const FapValue& f : sec) {
       const int eye = GatingEye(id, pep > 0, f);
+      const bool glare = anger_brow && (f.fap == 19 || f.fap == 20 || f.fap == 41 || f.fap == 42) && f.value < 0;
       Faps& to = eye >= 0 ? by_eye[eye] : ClosesTheMouth(f) ? closing : faps;
-      to[f.fap] += g * std::abs(pep) * f.value * (eye >= 0 ? onset : 1.0);
+      to[f.fap] += g * std::abs(pep) * f.value * (eye >= 0 ? onset : glare ? anger_onset : 1.0);
     }
   }
   // The lip press / narrowing and the jaw drop are antagonists: the closing
