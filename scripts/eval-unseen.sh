@@ -32,10 +32,14 @@
 # model without the mirror average (neutral train --no-mirror-average, the
 # shipped kind of rounds 1-5; CREMA-D then with an all-shapes model so
 # trained); 1 or unset: as shipped (the mirror average, sixth round).
-# EVAL_UNSEEN_PEP_OFFSETS=1: the PAD model with category PEP offsets (eighth
-# round): db evaluate --category-pep-offsets for JAFFE, and London and CREMA-D
-# analysed with a model trained so ('padface train --category-pep-offsets' on
-# the with-neutral database, W/pad_pep_offsets.json); 0 or unset: as shipped.
+# The category PEP offsets (eighth round; shipped since the ninth, used where
+# the neutral is the person's own): unset, as shipped (db evaluate uses them
+# on the with-neutral database, not with --observed; London and CREMA-D,
+# stranger neutrals, never). EVAL_UNSEEN_PEP_OFFSETS=0: none anywhere (db
+# evaluate --no-category-pep-offsets, analyze --no-category-pep-offsets: the
+# figures before the ninth round); 1: db evaluate --category-pep-offsets for
+# every JAFFE row, the no-neutral ones too (the eighth round's experiment;
+# London and CREMA-D as shipped).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA="${1:-${PADFACE_DATA:-../shared/data}}"
@@ -61,9 +65,11 @@ fi
 [ -x "$P" ] || scripts/build.sh >/dev/null
 mkdir -p "$S" "$W"
 E=(); M=()
-if [ "${EVAL_UNSEEN_PEP_OFFSETS:-0}" = 1 ]; then
+if [ "${EVAL_UNSEEN_PEP_OFFSETS:-}" = 1 ]; then
   E=(--category-pep-offsets)
-elif [ "${EVAL_UNSEEN_PEP_OFFSETS:-0}" != 0 ]; then
+elif [ "${EVAL_UNSEEN_PEP_OFFSETS:-}" = 0 ]; then
+  E=(--no-category-pep-offsets); M=(--no-category-pep-offsets)
+elif [ -n "${EVAL_UNSEEN_PEP_OFFSETS:-}" ]; then
   echo "eval-unseen: EVAL_UNSEEN_PEP_OFFSETS must be 0 or 1, got '$EVAL_UNSEEN_PEP_OFFSETS'" >&2; exit 1
 fi
 for d in jaffe faces/london videos/crema-d; do
@@ -77,14 +83,11 @@ echo "== 1. JAFFE ==" >&2
 [ -s "$S/jaffe_db.csv" ] || "$P" db build --jaffe "$DATA/jaffe" -o "$S/jaffe_db.csv" >&2
 [ -s "$W/jaffe_loso.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" -o "$W/jaffe_loso.csv" >&2
 [ -s "$S/jaffe_old.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger old -o "$S/jaffe_old.csv" >&2
-if [ ${#E[@]} -gt 0 ]; then
-  "$P" train "$S/jaffe_db.csv" --order 2 --seed 2007 --category-pep-offsets -o "$W/pad_pep_offsets.json" >/dev/null
-  M=(--pad-pep "$W/pad_pep_offsets.json")
-fi
 for prior in neutral categories; do
-  "$P" db evaluate "$S/jaffe_db.csv" --prior $prior "${E[@]}" >"$W/jaffe_with_$prior.md"
-  "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior "${E[@]}" >"$W/jaffe_loso_$prior.md"
-  "$P" db evaluate "$S/jaffe_db.csv" --observed "$S/jaffe_old.csv" --prior $prior "${E[@]}" >"$W/jaffe_old_$prior.md"
+  e=(); [ $prior = categories ] && e=("${E[@]}")
+  "$P" db evaluate "$S/jaffe_db.csv" --prior $prior "${e[@]}" >"$W/jaffe_with_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior "${e[@]}" >"$W/jaffe_loso_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --observed "$S/jaffe_old.csv" --prior $prior "${e[@]}" >"$W/jaffe_old_$prior.md"
 done
 
 echo "== 2. London smile test ==" >&2

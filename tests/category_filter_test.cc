@@ -18,6 +18,7 @@ namespace padface {
 using inverse::CategoryFilter;
 using inverse::CategoryFilterOptions;
 using inverse::EstimatorOptions;
+using inverse::MixtureOf;
 using inverse::PadEstimate;
 using inverse::PadEstimator;
 using inverse::PadFilter;
@@ -361,6 +362,78 @@ TEST(CategoryFilter, TimeIsAnInputResetForgetsAndLostTrackingRelaxes) {
   EXPECT_FALSE(again.temporal_prior);
   const PadEstimate single = est.Estimate(happy);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(again.pad[k], single.pad[k], kSameTolerance);
+}
+
+// The category PEP offsets (EstimatorOptions::use_category_pep_offsets): a
+// model that carries them reads exactly as one without while they are off
+// (the library default, the stranger path); on, the category prior explains
+// the PEPs as f(x) + offset. Switched on mid-clip (a calibration ended), the
+// filter keeps its state: identical to the filter without offsets before,
+// joining the filter with offsets throughout within half a second after,
+// with no step at the switch beyond the gap between the two.
+TEST(CategoryFilter, PepOffsetsOnlyWhenOnAndSwitchedMidClipKeepTheState) {
+  std::mt19937_64 rng(9);
+  PadPepModel m = CategoryModel(rng, 0.1);
+  PadPepModel plain = m;
+  m.category_prior[0].pep_offset[Index(PepId::k3_3)] = 0.3;   // AN
+  m.category_prior[1].pep_offset[Index(PepId::k3_3)] = -0.3;  // DI
+  m.category_prior[3].pep_offset[Index(PepId::k4_1)] = 0.2;   // HA
+  const PadEstimator off = CategoryEstimator(m), none = CategoryEstimator(plain);
+  EXPECT_TRUE(off.CategoryPrior().pep_offsets.empty());
+  EXPECT_FALSE(off.options().use_category_pep_offsets);
+  EstimatorOptions eo;
+  eo.prior = PriorKind::kCategories;
+  eo.use_category_pep_offsets = true;
+  const PadEstimator on = *PadEstimator::Create(m, eo);
+  ASSERT_EQ(on.CategoryPrior().pep_offsets.size(), 7u);
+  PadEstimator switched = off;
+  switched.UseCategoryPepOffsets(true);
+  // The person's own PEPs of anger: Eq. 3 at the category plus its offset.
+  PepObservation angry = Observe(m, kTable6[0], 1.0, rng);
+  angry.value[PepId::k3_3] += 0.3;
+  const PadEstimate a = off.Estimate(angry), b = none.Estimate(angry);
+  const PadEstimate c = on.Estimate(angry), d = switched.Estimate(angry);
+  const PadEstimate e = off.Estimate(angry, MixtureOf(m.category_prior), nullptr);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(a.pad[k], b.pad[k], kSameTolerance);
+    EXPECT_NEAR(a.sigma[k], b.sigma[k], kSameTolerance);
+    EXPECT_NEAR(c.pad[k], d.pad[k], kSameTolerance);
+    EXPECT_NEAR(c.pad[k], e.pad[k], kSameTolerance);
+  }
+  EXPECT_GT(Distance(a.pad, c.pad), 0.01);  // the offsets matter for this face
+  // Over time: stranger (off) for 2 s, then the person's own neutral (on).
+  PadFilter f_off = MakeFilter(off, true), f_on = MakeFilter(on, true), f_sw = MakeFilter(off, true);
+  EXPECT_FALSE(f_sw.uses_category_pep_offsets());
+  double before_gap = 0, after_gap = 0, step_at_switch = 0, gap_at_switch = 0;
+  Pad last{};
+  for (int f = 0; f < 4 * kFps; ++f) {
+    const double t = f / kFps;
+    if (f == 2 * kFps) {
+      f_sw.UseCategoryPepOffsets(true);
+      EXPECT_TRUE(f_sw.uses_category_pep_offsets());
+    }
+    PepObservation o = Observe(m, kTable6[0], 1.0, rng);
+    o.value[PepId::k3_3] += 0.3;
+    const PadEstimate x = *f_sw.Update(t, o, true);
+    const PadEstimate y = *f_off.Update(t, o, true);
+    const PadEstimate z = *f_on.Update(t, o, true);
+    ASSERT_TRUE(x.pad.InUnitBox());
+    for (int k = 0; k < 3; ++k) ASSERT_TRUE(std::isfinite(x.sigma[k]) && x.sigma[k] > 0);
+    if (f < 2 * kFps) before_gap = std::max(before_gap, Distance(x.pad, y.pad));
+    if (f == 2 * kFps) {
+      step_at_switch = Distance(x.pad, last);
+      gap_at_switch = Distance(y.pad, z.pad);
+    }
+    if (f >= 2 * kFps + kFps / 2) after_gap = std::max(after_gap, Distance(x.pad, z.pad));
+    last = x.pad;
+  }
+  std::printf("[figures] PEP offsets switched on at 2 s: max |PAD - off| before %.2g, step at the "
+              "switch %.3f (off vs on there %.3f), max |PAD - on| from 2.5 s %.2g\n",
+              before_gap, step_at_switch, gap_at_switch, after_gap);
+  EXPECT_LT(before_gap, kSameTolerance);
+  EXPECT_LT(after_gap, 0.01);
+  EXPECT_LT(step_at_switch, gap_at_switch + 0.05);
+  EXPECT_GT(gap_at_switch, 0.01);
 }
 
 }  // namespace

@@ -10,6 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "padface/core/emotion_words.h"
+#include "padface/core/io.h"
+#include "padface/core/model_files.h"
 #include "padface/database/database.h"
 #include "padface/database/db_tools.h"
 #include "padface/database/face_shapes.h"
@@ -240,11 +242,31 @@ TEST(Database, ShippedModelsReproduceFromTheirRecipe) {
   ASSERT_TRUE(table.ok());
   auto samples = SamplesFromTable(*table);
   ASSERT_TRUE(samples.ok());
-  auto trained = TrainWithPaperProtocol(*samples, ModelOrder::kQuadratic, {});
+  // With the category PEP offsets (train --category-pep-offsets, issue 13's
+  // ninth round).
+  auto trained = TrainWithPaperProtocol(*samples, ModelOrder::kQuadratic, {}, 0.0, {}, true);
   ASSERT_TRUE(trained.ok()) << trained.error().message;
   auto shipped_m = LoadPadPepModel(test::SourceRoot() + "/models/pad_pep.json");
   ASSERT_TRUE(shipped_m.ok()) << shipped_m.error().message;
   EXPECT_EQ(shipped_m->order, 2);
+  // Byte for byte: the recipe's file is what this training writes (the
+  // description is the command line that wrote it).
+  auto shipped_text = ReadFile(test::SourceRoot() + "/models/pad_pep.json");
+  ASSERT_TRUE(shipped_text.ok());
+  EXPECT_NE(shipped_m->description.find("--category-pep-offsets"), std::string::npos);
+  PadPepModel same = trained->model;
+  same.description = shipped_m->description;
+  EXPECT_EQ(ToJson(same), *shipped_text);
+  ASSERT_EQ(trained->model.category_prior.size(), shipped_m->category_prior.size());
+  bool any_offset = false;
+  for (size_t k = 0; k < shipped_m->category_prior.size(); ++k) {
+    for (int i = 0; i < kPepCount; ++i) {
+      EXPECT_NEAR(trained->model.category_prior[k].pep_offset[i],
+                  shipped_m->category_prior[k].pep_offset[i], 1e-9);
+      any_offset = any_offset || shipped_m->category_prior[k].pep_offset[i] != 0.0;
+    }
+  }
+  EXPECT_TRUE(any_offset);
   for (int d = 0; d < 3; ++d) {
     EXPECT_NEAR(trained->model.pad_misfit_sd[d], shipped_m->pad_misfit_sd[d], 0.02) << "misfit " << d;
     EXPECT_GT(shipped_m->pad_misfit_sd[d], 0.0);  // real data: the fit covariance alone is too small

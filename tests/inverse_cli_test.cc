@@ -226,5 +226,62 @@ TEST_F(EstimateCommand, LostTrackingRowsGetThePrior) {
   EXPECT_EQ(t->At(1, *t->Column("residual")), "");
 }
 
+// The category PEP offsets of `estimate` (shipped in models/pad_pep.json
+// since issue 13's ninth round) follow the rows' neutral_mode: a row
+// measured against the person's own neutral ("given") uses them, a
+// stranger's row and a file without the column do not, unless forced;
+// --category-pep-offsets and --no-category-pep-offsets exclude each other.
+TEST_F(EstimateCommand, CategoryPepOffsetsFollowTheRowsNeutralMode) {
+  // Disgust-like PEPs: brows lowered, the upper lip raised, the corners down.
+  std::string header = "neutral_mode";
+  std::string row;
+  const char* codes[] = {"1.1L", "1.1R", "1.2L", "1.2R", "1.3L", "1.3R", "2.1L", "2.1R", "2.2L",
+                         "2.2R", "2.3L", "2.3R", "3.1", "3.2", "3.3", "3.4", "4.1", "4.2"};
+  const double v[] = {-0.4, -0.4, 0.3, 0.3, -0.2, -0.2, 0.1, 0.1, 0.0,
+                      0.0,  -0.1, -0.1, -0.3, 0.4, 0.2, 0.1, 0.0, 0.0};
+  for (int i = 0; i < 18; ++i) {
+    header += std::string(",") + codes[i];
+    row += "," + std::to_string(v[i]);
+  }
+  Write("modes.csv", header + "\nstranger" + row + "\ngiven" + row + "\ncalibrating" + row +
+                         "\nstranger" + row + "\n");
+  Write("plain.csv", header.substr(header.find(',') + 1) + "\n" + row.substr(1) + "\n");
+  auto pads = [&](const std::string& in, const std::string& flags) {
+    std::string out;
+    EXPECT_EQ(Run("estimate --prior categories --peps " + Path(in) + " -o " + Path("out.csv") +
+                      flags, &out), 0) << out;
+    std::vector<std::string> r;
+    auto t = CsvTable::Load(Path("out.csv"));
+    EXPECT_TRUE(t.ok());
+    if (!t.ok()) return r;
+    for (size_t i = 0; i < t->rows(); ++i) {
+      r.push_back(t->At(i, *t->Column("P")) + "," + t->At(i, *t->Column("A")) + "," +
+                  t->At(i, *t->Column("D")));
+    }
+    return r;
+  };
+  const auto modes = pads("modes.csv", "");
+  const auto plain = pads("plain.csv", "");
+  const auto forced = pads("plain.csv", " --category-pep-offsets");
+  const auto never = pads("modes.csv", " --no-category-pep-offsets");
+  ASSERT_EQ(modes.size(), 4u);
+  ASSERT_EQ(plain.size(), 1u);
+  ASSERT_EQ(forced.size(), 1u);
+  ASSERT_EQ(never.size(), 4u);
+  EXPECT_EQ(modes[0], plain[0]);   // stranger: no offsets
+  EXPECT_EQ(modes[1], forced[0]);  // given: the offsets
+  EXPECT_NE(modes[1], modes[0]);   // ... which move this face
+  EXPECT_EQ(modes[2], modes[1]);   // calibrating: as the row before
+  EXPECT_EQ(modes[3], plain[0]);   // stranger again
+  for (const std::string& p : never) EXPECT_EQ(p, plain[0]);
+  std::string out;
+  EXPECT_EQ(Run("estimate --peps " + Path("plain.csv") +
+                    " --category-pep-offsets --no-category-pep-offsets", &out), 2);
+  EXPECT_NE(out.find("exclude each other"), std::string::npos) << out;
+  EXPECT_EQ(Run("db evaluate " + Path("missing.csv") +
+                    " --prior categories --category-pep-offsets --no-category-pep-offsets", &out), 2);
+  EXPECT_NE(out.find("exclude each other"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace padface

@@ -230,7 +230,12 @@ struct EvaluateOptions {
   std::string joint;
   double joint_shape_weight = 1.0;
   bool joint_soft = false;
-  bool category_pep_offsets = false;  // SubjectDisjointOptions::category_pep_offsets
+  // SubjectDisjointOptions::category_pep_offsets: by default on under --prior
+  // categories when the PEPs are the database's own (measured against each
+  // person's own neutral), off with --observed (e.g. a stranger's neutral);
+  // --category-pep-offsets forces them on, --no-category-pep-offsets off.
+  bool category_pep_offsets = false;
+  bool no_category_pep_offsets = false;
 };
 
 // Candidates of `--ridge auto` (FitPep's quadratic_ridge), chosen per held-out
@@ -243,6 +248,10 @@ constexpr double kPaperPerceptual[3] = {0.89, 0.68, 0.70};
 int RunEvaluate(const EvaluateOptions& o) {
   if (o.category_pep_offsets && o.prior != "categories") {
     std::cerr << "padface db evaluate: --category-pep-offsets needs --prior categories\n";
+    return kExitUsage;
+  }
+  if (o.category_pep_offsets && o.no_category_pep_offsets) {
+    std::cerr << "padface db evaluate: --category-pep-offsets and --no-category-pep-offsets exclude each other\n";
     return kExitUsage;
   }
   auto db = database::LoadDatabaseCsv(o.db);
@@ -283,7 +292,9 @@ int RunEvaluate(const EvaluateOptions& o) {
   eo.ridge_candidates = ridge;
   if (o.label_prior || o.prior == "label") eo.prior = EvaluationPrior::kLabelGaussian;
   if (o.prior == "categories") eo.prior = EvaluationPrior::kLabelMixture;
-  eo.category_pep_offsets = o.category_pep_offsets;
+  eo.category_pep_offsets =
+      o.category_pep_offsets ||
+      (!o.no_category_pep_offsets && o.prior == "categories" && o.observed.empty());
   if (o.label_prior && o.prior == "categories") {
     std::cerr << "padface db evaluate: --label-prior and --prior categories exclude each other\n";
     return kExitUsage;
@@ -490,7 +501,12 @@ void AddDbCommand(CLI::App& app, int* rc) {
                      "with --joint: the score-weighted mean of the hypotheses' PAD (default: the best)");
   evaluate->add_flag("--category-pep-offsets", e->category_pep_offsets,
                      "train each held-out subject's model with category PEP offsets ('padface "
-                     "train --category-pep-offsets'); used by --prior categories");
+                     "train --category-pep-offsets'); used by --prior categories (its default "
+                     "without --observed: the database's PEPs are measured against each person's "
+                     "own neutral)");
+  evaluate->add_flag("--no-category-pep-offsets", e->no_category_pep_offsets,
+                     "with --prior categories and without --observed: no category PEP offsets "
+                     "(the default before issue 13's ninth round)");
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 

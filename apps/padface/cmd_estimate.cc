@@ -55,6 +55,8 @@ struct EstimateOptions {
   PriorKind prior = PriorKind::kNeutral;
   CategoryFilterOptions categories;  // --temporal with --prior categories
   bool ignore_extra_columns = false;
+  bool category_pep_offsets = false;     // --category-pep-offsets: on for every row
+  bool no_category_pep_offsets = false;  // --no-category-pep-offsets: off for every row
   ModelPaths models;
 };
 
@@ -86,9 +88,15 @@ int RunEstimate(const EstimateOptions& o) {
               << (unknown_column ? " (--ignore-extra-columns reads past it)" : "") << "\n";
     return kExitFailure;
   }
+  if (o.category_pep_offsets && o.no_category_pep_offsets) {
+    std::cerr << "padface estimate: --category-pep-offsets and --no-category-pep-offsets exclude "
+                 "each other\n";
+    return kExitUsage;
+  }
   EstimatorOptions eo;
   eo.vocabulary = *vocab;
   eo.prior = o.prior;
+  eo.use_category_pep_offsets = o.category_pep_offsets;
   auto estimator = PadEstimator::Create(*model, eo);
   if (!estimator) {
     std::cerr << "padface estimate: " << estimator.error().message << "\n";
@@ -112,6 +120,14 @@ int RunEstimate(const EstimateOptions& o) {
     const long frame = row.frame ? *row.frame : static_cast<long>(r);
     const double t = row.timestamp_s ? *row.timestamp_s : static_cast<double>(frame) / o.fps;
     PadEstimate e;
+    // The category PEP offsets follow the rows' neutral_mode (given: on;
+    // stranger: off; calibrating: as the row before), unless forced.
+    if (!o.category_pep_offsets && !o.no_category_pep_offsets && rows->has_neutral_mode &&
+        row.neutral_mode != "calibrating") {
+      const bool on = row.neutral_mode == "given";
+      filter->UseCategoryPepOffsets(on);
+      estimator->UseCategoryPepOffsets(on);
+    }
     if (o.temporal) {
       auto u = filter->Update(t, row.observation, row.tracking_ok);
       if (!u) {
@@ -168,6 +184,11 @@ void AddEstimateCommand(CLI::App& app, int* rc) {
   sub->add_option("--vocabulary", opts->vocabulary, "nearest word from: paper, rm, jaffe")
       ->capture_default_str();
   AddPriorFlag(sub, &opts->prior, "");
+  sub->add_flag("--category-pep-offsets", opts->category_pep_offsets,
+                "--prior categories: use the model's category PEP offsets on every row (default: "
+                "where the rows' neutral_mode column says 'given', none without that column)");
+  sub->add_flag("--no-category-pep-offsets", opts->no_category_pep_offsets,
+                "--prior categories: never use the category PEP offsets");
   sub->add_option("--pad-pep", opts->models.pad_pep,
                   "PAD-to-PEP model file (default: the shipped models/pad_pep.json)");
   sub->callback([opts, rc] { *rc = RunEstimate(*opts); });

@@ -30,6 +30,10 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   AddCategoryFilterFlags(sub, &options->categories, "--prior categories on video");
+  sub->add_flag_callback(
+      "--no-category-pep-offsets", [options] { options->category_pep_offsets = false; },
+      "--prior categories: never use the model's category PEP offsets (default: used where the "
+      "PEPs are measured against the person's own neutral, not a stranger's)");
   AddPriorFlag(sub, &options->prior,
                " (categories on video: the category filter, a switching filter over the "
                "categories; per frame with --no-temporal)");

@@ -23,7 +23,7 @@ using runtime::PipelineOptions;
 using runtime::UseNeutralImages;
 
 // --neutral, --sequence, --stranger-model, --no-temporal, --drift, --prior,
-// --category-hold and --category-tau, the flags of the commands that run the
+// --category-hold, --category-tau and --no-category-pep-offsets, the flags of the commands that run the
 // pipeline over whole clips (analyze, replay), bound to *options.
 void AddPipelineFlags(CLI::App* sub, PipelineOptions* options);
 

@@ -58,6 +58,11 @@ Expected<CategoryFilter> CategoryFilter::Create(const PadEstimator& estimator,
   return CategoryFilter(estimator, options);
 }
 
+void CategoryFilter::UseCategoryPepOffsets(bool on) {
+  estimator_.UseCategoryPepOffsets(on);
+  categories_.pep_offsets = estimator_.CategoryPrior().pep_offsets;
+}
+
 void CategoryFilter::Reset() {
   has_state_ = false;
   last_timestamp_s_ = 0.0;

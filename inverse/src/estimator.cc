@@ -289,6 +289,7 @@ Expected<PadEstimator> PadEstimator::Create(const PadPepModel& model,
   }
   PadEstimator est(model, options);
   est.categories_ = MixtureOf(model.category_prior);
+  if (!options.use_category_pep_offsets) est.categories_.pep_offsets.clear();
   for (size_t k = 0; k < model.category_prior.size(); ++k) {
     // The model file validates these; a model built in code may not be.
     const double w = est.categories_.weights[k];
@@ -900,6 +901,18 @@ Expected<PadFilter> PadFilter::Create(const PadEstimator& estimator,
     filter.category_ = std::make_unique<CategoryFilter>(std::move(*category));
   }
   return filter;
+}
+
+void PadEstimator::UseCategoryPepOffsets(bool on) {
+  options_.use_category_pep_offsets = on;
+  categories_.pep_offsets.clear();
+  if (on) categories_.pep_offsets = MixtureOf(model_.category_prior).pep_offsets;
+}
+
+void PadFilter::UseCategoryPepOffsets(bool on) {
+  if (on == estimator_.options().use_category_pep_offsets) return;
+  estimator_.UseCategoryPepOffsets(on);
+  if (category_) category_->UseCategoryPepOffsets(on);
 }
 
 void PadFilter::Reset() {

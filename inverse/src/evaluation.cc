@@ -209,8 +209,9 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
     out.ridge_by_subject[held] = ridge;
     auto trained = Train(train, order, ridge, options.prior, options.category_pep_offsets);
     if (!trained) return Error{"holding out " + held + ": " + trained.error().message};
-    auto estimator =
-        PadEstimator::Create(trained->model, OptionsFor(estimator_options, options.prior));
+    EstimatorOptions eo = OptionsFor(estimator_options, options.prior);
+    eo.use_category_pep_offsets = options.category_pep_offsets;
+    auto estimator = PadEstimator::Create(trained->model, eo);
     if (!estimator) return estimator.error();
     for (size_t i = 0; i < samples.size(); ++i) {
       if (samples[i].subject != held) continue;

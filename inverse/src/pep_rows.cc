@@ -13,7 +13,7 @@ namespace padface::inverse {
 Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) {
   const std::vector<std::string>& header = table.header();
   const std::string& origin = table.origin();
-  std::optional<size_t> frame_col, time_col, track_col, state_col;
+  std::optional<size_t> frame_col, time_col, track_col, state_col, neutral_col;
   std::array<std::optional<size_t>, kPepCount> value_col, conf_col;
   PepRows out;
   for (size_t c = 0; c < header.size(); ++c) {
@@ -30,6 +30,10 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
       time_col = c;
     } else if (lower == "state") {
       state_col = c;
+    } else if (lower == "neutral_mode") {
+      if (neutral_col) return dup("neutral_mode column");
+      neutral_col = c;
+      out.has_neutral_mode = true;
     } else if (lower == "tracking_ok") {
       if (track_col) return dup("tracking_ok column");
       track_col = c;
@@ -80,6 +84,7 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
         return fail(*time_col, "timestamp must be a number of seconds: " + v.error().message);
       row.timestamp_s = *v;
     }
+    if (neutral_col) row.neutral_mode = ToLower(table.At(r, *neutral_col));
     if (!track_col && state_col) {
       row.tracking_ok = table.At(r, *state_col) != "lost";  // track / analyze output
     }

@@ -259,9 +259,12 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
     auto estimator = PadEstimator::Create(*fold_model, {});
     if (!estimator) return estimator.error();
     fold_model->category_prior = CategoryPriorOf(train);
-    if (category_pep_offsets) SetCategoryPepOffsets(train, &*fold_model);
     EstimatorOptions per_category;
     per_category.prior = PriorKind::kCategories;
+    // Without the PEP offsets (EstimatorOptions::use_category_pep_offsets
+    // off): the misfit of the category prior as the stranger path uses it,
+    // so that a model with offsets reads stranger-measured PEPs exactly as
+    // one without (the sigmas too); with the offsets it is conservative.
     auto category_estimator =
         categories ? PadEstimator::Create(*fold_model, per_category) : estimator;
     if (!category_estimator) return category_estimator.error();

@@ -65,7 +65,8 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   fo.categories = options.categories;
   auto filter = PadFilter::Create(*estimator, fo);
   if (!filter) return filter.error();
-  return FramePipeline(std::move(*analyzer), std::move(*filter), is_still);
+  const bool offsets = options.category_pep_offsets && !(options.neutral_face && options.neutral_face_estimated);
+  return FramePipeline(std::move(*analyzer), std::move(*filter), is_still, offsets);
 }
 
 Expected<PipelineFrame> FramePipeline::Process(const Frame& f) {
@@ -77,6 +78,13 @@ Expected<PipelineFrame> FramePipeline::Process(const Frame& f) {
   const double t = std::max(f.timestamp_s, last_t_ + 1e-6);
   last_t_ = t;
   out.ok = out.analysis.has_peps && out.analysis.track.landmarks_px.has_value();
+  // The category PEP offsets where the PEPs are measured against the
+  // person's own neutral (PipelineOptions::category_pep_offsets).
+  if (out.analysis.neutral_mode == tracking::NeutralMode::kGiven) {
+    filter_.UseCategoryPepOffsets(offsets_when_given_);
+  } else if (out.analysis.neutral_mode == tracking::NeutralMode::kStranger) {
+    filter_.UseCategoryPepOffsets(false);
+  }
   auto est = filter_.Update(t, out.analysis.peps, out.ok);
   if (!est) return est.error();
   out.estimate = std::move(*est);
@@ -131,6 +139,7 @@ Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const Pipelin
     auto neutral = ClipNeutral(*pass1, po, templates);
     if (!neutral) return neutral.error();
     po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
+    po.neutral_face_estimated = true;  // the clip's estimate: no category PEP offsets
   }
   auto pipeline = FramePipeline::Create(po, templates, model, IsStills(info));
   if (!pipeline) return pipeline.error();

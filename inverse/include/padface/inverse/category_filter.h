@@ -78,6 +78,9 @@ class CategoryFilter {
   const std::string& most_probable() const;
   bool has_state() const { return has_state_; }
   const CategoryFilterOptions& options() const { return options_; }
+  // The category PEP offsets on or off from the next Update on
+  // (EstimatorOptions::use_category_pep_offsets), the state kept.
+  void UseCategoryPepOffsets(bool on);
 
  private:
   CategoryFilter(const PadEstimator& estimator, const CategoryFilterOptions& options);

@@ -129,6 +129,13 @@ struct EstimatorOptions {
   double outlier_z = 4.0;
   // Vocabulary of PadEstimate::nearest_word.
   Vocabulary vocabulary = Vocabulary::kPaper;
+  // The category prior's PEP offsets (CategoryPriorComponent::pep_offset,
+  // learned from PEPs measured against each person's own neutral): used by
+  // the category prior (CategoryPrior(), the category filter) only when on.
+  // Off by default: measured against a stranger neutral they cost (README
+  // "Unseen faces", eighth round); the frame pipeline turns them on where
+  // the neutral is the person's own (PipelineOptions::category_pep_offsets).
+  bool use_category_pep_offsets = false;
 
   // Ok, or an error naming the first invalid field.
   Status Validate() const;
@@ -261,8 +268,11 @@ class PadEstimator {
   double Objective(const PepObservation& obs, const PadPrior& prior, const Pad& x) const;
 
   PadPrior NeutralPrior() const;
-  // The model's category prior as a mixture (empty without one).
+  // The model's category prior as a mixture (empty without one); its
+  // pep_offsets only with options().use_category_pep_offsets.
   const PadPriorMixture& CategoryPrior() const { return categories_; }
+  // Turns the category PEP offsets on or off (options().use_category_pep_offsets).
+  void UseCategoryPepOffsets(bool on);
   const EstimatorOptions& options() const { return options_; }
   const PadPepModel& model() const { return model_; }
 
@@ -352,6 +362,11 @@ class PadFilter {
   const PadFilterOptions& options() const { return options_; }
   // The category filter in use (temporal on, category prior), else null.
   const CategoryFilter* category_filter() const { return category_.get(); }
+  // Turns the category PEP offsets on or off from the next Update on (the
+  // estimator's and the category filter's), keeping the filter's state: the
+  // neutral the PEPs are measured against changed (e.g. a calibration ended).
+  void UseCategoryPepOffsets(bool on);
+  bool uses_category_pep_offsets() const { return estimator_.options().use_category_pep_offsets; }
 
  private:
   PadFilter(const PadEstimator& estimator, const PadFilterOptions& options);

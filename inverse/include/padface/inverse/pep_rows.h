@@ -7,6 +7,8 @@
 //   tracking_ok  optional; 1 or 0 (also true/false); 0 = face lost, PEPs ignored
 //   state        optional (track / analyze output); without tracking_ok,
 //                "lost" means tracking_ok 0
+//   neutral_mode optional (track / analyze output): given, calibrating or
+//                stranger, what the PEPs were measured against
 //   1.1L ... 4.2 the PEP values, one column per PEP code (PepFromCode
 //                spelling); at least one. Each in [-1, 1]; an empty cell, or a
 //                PEP without a column, is a missing observation (confidence 0).
@@ -22,6 +24,7 @@
 // THREAD SAFETY: pure functions.
 
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "padface/core/csv.h"
@@ -35,12 +38,16 @@ struct PepRow {
   std::optional<long> frame;          // when the table has a frame column
   std::optional<double> timestamp_s;  // when the table has a timestamp column
   bool tracking_ok = true;
+  // The neutral_mode cell when the table has that column (any text; the
+  // commands write given, calibrating or stranger), else empty.
+  std::string neutral_mode;
   PepObservation observation;  // confidence 0 = missing
 };
 
 struct PepRows {
   bool has_frame = false;
   bool has_timestamp = false;
+  bool has_neutral_mode = false;
   std::vector<PepId> pep_columns;  // PEPs with a column, in file order
   std::vector<PepRow> rows;
 };

@@ -81,9 +81,11 @@ struct TrainingResult {
 // misfit_inverse: how a validation image is inverted for pad_misfit_sd, given
 // the estimator of the other folds' model, the image's PEPs (confidence 1)
 // and the other folds' samples (e.g. for a prior from their labels); empty:
-// Estimate under the neutral prior. category_pep_offsets: every category
-// prior (the shipped model's and the misfit folds') also gets its PEP offsets
-// (SetCategoryPepOffsets, from the samples it is built from).
+// Estimate under the neutral prior. category_pep_offsets: the model's
+// category prior also gets its PEP offsets (SetCategoryPepOffsets, from
+// `samples`); its category_prior_misfit_sd is measured without them (as the
+// stranger path reads, EstimatorOptions::use_category_pep_offsets off), so a
+// model with offsets differs from one without in the offsets only.
 using MisfitInverse = std::function<PadEstimate(const PadEstimator&, const PepObservation&,
                                                 const std::vector<PadPepSample>&)>;
 Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>& samples,

@@ -30,6 +30,17 @@ struct PipelineOptions {
   // A neutral already known (e.g. the first pass of a two-pass analysis);
   // overrides neutral_images.
   std::optional<tracking::NeutralFace> neutral_face;
+  // neutral_face is an estimate from the clip (two-pass), not the person's
+  // own neutral: the category PEP offsets stay off with it.
+  bool neutral_face_estimated = false;
+  // The model's category PEP offsets (EstimatorOptions::use_category_pep_
+  // offsets), used on the frames whose PEPs are measured against the
+  // person's own neutral (NeutralMode::kGiven: neutral images, a profile, a
+  // neutral clip, a calibration window; not the stranger neutral, not the
+  // two-pass estimate), switched when the neutral mode changes (during a
+  // calibration window the previous frame's choice is kept: the neutral
+  // does not change until it ends). false: never (--no-category-pep-offsets).
+  bool category_pep_offsets = true;
   // An image folder is a sequence of one face (tracking state, temporal
   // prior, One Euro filter, adapting neutral), not a set of unrelated
   // stills (--sequence).
@@ -75,11 +86,16 @@ class FramePipeline {
   void Reset();
 
  private:
-  FramePipeline(tracking::FaceAnalyzer analyzer, inverse::PadFilter filter, bool is_still)
-      : analyzer_(std::move(analyzer)), filter_(std::move(filter)), is_still_(is_still) {}
+  FramePipeline(tracking::FaceAnalyzer analyzer, inverse::PadFilter filter, bool is_still,
+                bool offsets_when_given)
+      : analyzer_(std::move(analyzer)),
+        filter_(std::move(filter)),
+        is_still_(is_still),
+        offsets_when_given_(offsets_when_given) {}
   tracking::FaceAnalyzer analyzer_;
   inverse::PadFilter filter_;
   bool is_still_;
+  bool offsets_when_given_;  // PipelineOptions::category_pep_offsets, not with an estimated neutral
   double last_t_ = -1e300;
 };
 
