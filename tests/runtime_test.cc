@@ -348,5 +348,77 @@ TEST(RegressionManifest, SelectClipsKeepsTheNamedOnesWithTheOverrides) {
   EXPECT_NE(missing.error().message.find("m.json"), std::string::npos) << missing.error().message;
 }
 
+// The category PEP offsets of the shipped model are used only while the
+// PEPs are measured against the person's own neutral: with the stranger
+// neutral the run is the run without offsets (PipelineOptions::
+// category_pep_offsets false) frame for frame; a calibration window ending
+// mid-clip (stranger -> calibrating -> given) switches them on from the
+// first given frame, the filter's state kept (every estimate in range).
+TEST_F(RuntimePipeline, CategoryPepOffsetsOnlyAgainstTheOwnNeutral) {
+  bool shipped_has_offsets = false;
+  for (const auto& c : DefaultPadPepModel().category_prior)
+    for (double v : c.pep_offset) shipped_has_offsets = shipped_has_offsets || v != 0.0;
+  ASSERT_TRUE(shipped_has_offsets);
+  constexpr int kCalibrationEnd = 20;
+  auto run = [&](bool offsets, bool calibrate) {
+    std::vector<std::pair<tracking::NeutralMode, Pad>> out;
+    auto source = OpenRecording(kClip);
+    EXPECT_TRUE(source.ok());
+    if (!source.ok()) return out;
+    PipelineOptions o;
+    o.category_pep_offsets = offsets;
+    auto pipeline = FramePipeline::Create(o, DefaultPepFapTemplates(), DefaultPadPepModel(), false);
+    EXPECT_TRUE(pipeline.ok());
+    if (!pipeline.ok()) return out;
+    while (true) {
+      auto next = (*source)->Next();
+      EXPECT_TRUE(next.ok());
+      if (!next.ok() || !next->has_value()) break;
+      const Frame& f = **next;
+      if (calibrate && f.index == 5) pipeline->analyzer().neutral().BeginCalibration(f.timestamp_s);
+      if (calibrate && f.index == kCalibrationEnd) {
+        EXPECT_TRUE(pipeline->analyzer().neutral().EndCalibration(f.timestamp_s).ok());
+      }
+      auto p = pipeline->Process(f);
+      EXPECT_TRUE(p.ok());
+      if (!p.ok()) break;
+      out.emplace_back(p->analysis.neutral_mode, p->estimate.pad);
+    }
+    return out;
+  };
+  const auto stranger = run(true, false), stranger_off = run(false, false);
+  ASSERT_EQ(stranger.size(), stranger_off.size());
+  ASSERT_GT(stranger.size(), 40u);
+  for (size_t i = 0; i < stranger.size(); ++i) {
+    EXPECT_EQ(stranger[i].first, tracking::NeutralMode::kStranger);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(stranger[i].second[k], stranger_off[i].second[k]) << i;
+  }
+  const auto calibrated = run(true, true), calibrated_off = run(false, true);
+  ASSERT_EQ(calibrated.size(), calibrated_off.size());
+  double before = 0, after = 0, step = 0, step_off = 0;
+  int given = 0;
+  for (size_t i = 0; i < calibrated.size(); ++i) {
+    EXPECT_TRUE(calibrated[i].second.InUnitBox()) << i;
+    if (i > 0) {
+      step = std::max(step, Distance(calibrated[i].second, calibrated[i - 1].second));
+      step_off = std::max(step_off, Distance(calibrated_off[i].second, calibrated_off[i - 1].second));
+    }
+    const double d = Distance(calibrated[i].second, calibrated_off[i].second);
+    if (calibrated[i].first == tracking::NeutralMode::kGiven) {
+      ++given;
+      after = std::max(after, d);
+    } else {
+      before = std::max(before, d);
+    }
+  }
+  std::printf("[figures] warped astronaut, calibrated at frame %d: %d frames against the own "
+              "neutral; max |PAD offsets - without| before %.2g, after %.3f; largest frame "
+              "step %.3f with offsets, %.3f without\n",
+              kCalibrationEnd, given, before, after, step, step_off);
+  EXPECT_EQ(before, 0.0);  // the stranger and calibrating frames: no offsets
+  EXPECT_GT(given, 20);
+  EXPECT_GT(after, 1e-3);  // the given frames: the offsets
+}
+
 }  // namespace
 }  // namespace padface::runtime
