@@ -251,7 +251,8 @@ int RunEvaluate(const EvaluateOptions& o) {
     return kExitUsage;
   }
   if (o.category_pep_offsets && o.no_category_pep_offsets) {
-    std::cerr << "padface db evaluate: --category-pep-offsets and --no-category-pep-offsets exclude each other\n";
+    std::cerr << "padface db evaluate: --category-pep-offsets and --no-category-pep-offsets "
+                 "exclude each other\n";
     return kExitUsage;
   }
   auto db = database::LoadDatabaseCsv(o.db);

@@ -65,7 +65,8 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   fo.categories = options.categories;
   auto filter = PadFilter::Create(*estimator, fo);
   if (!filter) return filter.error();
-  const bool offsets = options.category_pep_offsets && !(options.neutral_face && options.neutral_face_estimated);
+  const bool offsets =
+      options.category_pep_offsets && !(options.neutral_face && options.neutral_face_estimated);
   return FramePipeline(std::move(*analyzer), std::move(*filter), is_still, offsets);
 }
 
