@@ -13,7 +13,7 @@
 'use strict';
 const fs = require('fs');
 const path = require('path');
-const { PNG } = require('pngjs');
+const { readRgbTensor } = require('./png_rgb');
 const tf = require('@tensorflow/tfjs');
 const wasm = require('@tensorflow/tfjs-backend-wasm');
 const faceapi = require(path.join(__dirname, 'node_modules', '@vladmandic', 'face-api', 'dist', 'face-api.node-wasm.js'));
@@ -37,19 +37,14 @@ async function main() {
   const options = new faceapi.SsdMobilenetv1Options({ minConfidence: 0.2, maxResults: 1 });
   let bad = 0;
   for (const f of files) {
-    let png;
+    let t;
     try {
-      png = PNG.sync.read(fs.readFileSync(f));
+      t = readRgbTensor(tf, f);
     } catch (e) {
-      console.error(`${f}: cannot read as PNG: ${e.message}`);
+      console.error(e.message);
       bad++;
       continue;
     }
-    const rgb = new Int32Array(png.width * png.height * 3);
-    for (let i = 0, j = 0; i < png.data.length; i += 4) {
-      rgb[j++] = png.data[i]; rgb[j++] = png.data[i + 1]; rgb[j++] = png.data[i + 2];
-    }
-    const t = tf.tensor3d(rgb, [png.height, png.width, 3], 'int32');
     const face = await faceapi.detectSingleFace(t, options).withFaceLandmarks().withFaceExpressions();
     tf.dispose(t);
     if (!face || !face.expressions) {

@@ -12,6 +12,7 @@
 const fs = require('fs');
 const path = require('path');
 const { PNG } = require('pngjs');
+const { readRgbTensor } = require('./png_rgb');
 const tf = require('@tensorflow/tfjs-core');
 require('@tensorflow/tfjs-converter');
 const wasm = require('@tensorflow/tfjs-backend-wasm');
@@ -98,19 +99,14 @@ async function main() {
   await human.load();
   let bad = 0;
   for (const f of files) {
-    let png;
+    let t;
     try {
-      png = PNG.sync.read(fs.readFileSync(f));
+      t = readRgbTensor(tf, f);
     } catch (e) {
-      console.error(`${f}: cannot read as PNG: ${e.message}`);
+      console.error(e.message);
       bad++;
       continue;
     }
-    const rgb = new Int32Array(png.width * png.height * 3);
-    for (let i = 0, j = 0; i < png.data.length; i += 4) {
-      rgb[j++] = png.data[i]; rgb[j++] = png.data[i + 1]; rgb[j++] = png.data[i + 2];
-    }
-    const t = tf.tensor3d(rgb, [png.height, png.width, 3], 'int32');
     const res = await human.detect(t);
     tf.dispose(t);
     const face = res.face && res.face[0];
