@@ -397,5 +397,61 @@ TEST(DbTools, ObservedPepsMatchByImageName) {
   EXPECT_EQ(kept.observations[1].value[PepId::k3_1], -0.5);
 }
 
+
+// `db evaluate --joint`'s input: the hypotheses of every sample per category,
+// in the samples' order, with their log posteriors; a bad weight named by
+// file and line, an image without a hypothesis named.
+TEST(DbTools, JointHypothesesLoadPerCategoryInTheSamplesOrder) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "padface_joint";
+  fs::create_directories(dir);
+  const std::string prefix = (dir / "h").string();
+  auto record = [](const std::string& name, double pep31) {
+    DbRecord r;
+    r.entry.name = name;
+    r.entry.subject = "KA";
+    r.entry.expression = "HAP";
+    r.pad = Pad{0.5, 0.2, 0.1};
+    r.measurement.observation.value[PepId::k3_1] = pep31;
+    r.measurement.observation.confidence[PepId::k3_1] = 1.0;
+    return r;
+  };
+  for (const auto& [cat, sign] : {std::pair<std::string, double>{"HAP", 1.0}, {"SAD", -1.0}}) {
+    DbBuildResult db;
+    db.records = {record("b.png", 0.2 * sign), record("a.png", 0.1 * sign)};
+    ASSERT_TRUE(WriteFileAtomic(prefix + "." + cat + ".csv", FormatDatabaseCsv(db)).ok());
+  }
+  ASSERT_TRUE(WriteFileAtomic(prefix + ".weights.csv",
+                              "image,category,log_posterior\na.png,HAP,-0.1\na.png,SAD,-2.5\n"
+                              "b.png,HAP,-3\nb.png,SAD,-0.05\n")
+                  .ok());
+  std::vector<PadPepSample> samples(2);
+  samples[0].name = "a.png";
+  samples[1].name = "b.png";
+  auto joint = LoadJointHypotheses(prefix, samples);
+  ASSERT_TRUE(joint.ok()) << joint.error().message;
+  ASSERT_EQ(joint->size(), 2u);
+  for (const inverse::JointHypotheses& j : *joint) {
+    ASSERT_EQ(j.observations.size(), 2u);
+    const double sign = j.category == (*joint)[0].category ? 1.0 : -1.0;
+    EXPECT_NEAR(j.observations[0].value[PepId::k3_1], 0.1 * sign, 1e-9) << j.category;  // a.png first
+    EXPECT_NEAR(j.observations[1].value[PepId::k3_1], 0.2 * sign, 1e-9) << j.category;
+  }
+  EXPECT_DOUBLE_EQ((*joint)[0].log_posterior[0], -0.1);
+  EXPECT_DOUBLE_EQ((*joint)[1].log_posterior[1], -0.05);
+
+  samples.push_back(samples[0]);
+  samples.back().name = "c.png";
+  auto missing = LoadJointHypotheses(prefix, samples);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("c.png"), std::string::npos) << missing.error().message;
+
+  ASSERT_TRUE(WriteFileAtomic(prefix + ".weights.csv",
+                              "image,category,log_posterior\na.png,HAP,nan\n").ok());
+  auto bad = LoadJointHypotheses(prefix, samples);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("h.weights.csv:2"), std::string::npos) << bad.error().message;
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace padface::database

@@ -305,48 +305,12 @@ int RunEvaluate(const EvaluateOptions& o) {
       std::cerr << "padface db evaluate: --joint needs --prior categories\n";
       return kExitUsage;
     }
-    auto wt = CsvTable::Load(o.joint + ".weights.csv");
-    if (!wt) {
-      std::cerr << "padface db evaluate: --joint: " << wt.error().message << "\n";
+    auto joint = database::LoadJointHypotheses(o.joint, db->samples);
+    if (!joint) {
+      std::cerr << "padface db evaluate: --joint: " << joint.error().message << "\n";
       return kExitFailure;
     }
-    auto ci = wt->Column("image"), cc = wt->Column("category"), cl = wt->Column("log_posterior");
-    if (!ci || !cc || !cl) {
-      std::cerr << "padface db evaluate: --joint: " << o.joint << ".weights.csv: expected columns image, category, log_posterior\n";
-      return kExitFailure;
-    }
-    std::map<std::string, std::map<std::string, double>> logp;  // category -> image -> log posterior
-    for (size_t r = 0; r < wt->rows(); ++r) {
-      auto v = ParseDouble(wt->At(r, *cl));
-      if (!v || !std::isfinite(*v)) {
-        std::cerr << "padface db evaluate: --joint: " << o.joint << ".weights.csv:" << wt->LineOf(r) << ": log_posterior: expected a finite number\n";
-        return kExitFailure;
-      }
-      logp[wt->At(r, *cc)][wt->At(r, *ci)] = *v;
-    }
-    for (const auto& [category, by_image] : logp) {
-      auto hdb = LoadDatabaseCsv(o.joint + "." + category + ".csv");
-      if (!hdb) {
-        std::cerr << "padface db evaluate: --joint: " << hdb.error().message << "\n";
-        return kExitFailure;
-      }
-      std::map<std::string, PepObservation> by_name;
-      for (size_t i = 0; i < hdb->samples.size(); ++i) by_name[hdb->samples[i].name] = hdb->observations[i];
-      JointHypotheses j;
-      auto canon = CanonicalCategory(category);
-      j.category = canon ? *canon : category;
-      for (const PadPepSample& sm : db->samples) {
-        auto it = by_name.find(sm.name);
-        auto lt = by_image.find(sm.name);
-        if (it == by_name.end() || lt == by_image.end()) {
-          std::cerr << "padface db evaluate: --joint: image " << sm.name << " has no " << category << " hypothesis\n";
-          return kExitFailure;
-        }
-        j.observations.push_back(it->second);
-        j.log_posterior.push_back(lt->second);
-      }
-      eo.joint.push_back(std::move(j));
-    }
+    eo.joint = std::move(*joint);
     eo.joint_shape_weight = o.joint_shape_weight;
     eo.joint_soft = o.joint_soft;
   }

@@ -9,6 +9,7 @@
 
 #include "padface/core/csv.h"
 #include "padface/core/io.h"
+#include "padface/core/text.h"
 #include "padface/database/database.h"
 #include "padface/inverse/fit.h"
 #include "padface/inverse/pep_rows.h"
@@ -193,6 +194,42 @@ LoadedDatabase WithObservedPeps(const LoadedDatabase& db, const LoadedDatabase& 
     }
     out.samples.push_back(sm);
     out.observations.push_back(it->second);
+  }
+  return out;
+}
+
+Expected<std::vector<inverse::JointHypotheses>> LoadJointHypotheses(
+    const std::string& prefix, const std::vector<PadPepSample>& samples) {
+  const std::string weights = prefix + ".weights.csv";
+  auto wt = CsvTable::Load(weights);
+  if (!wt) return wt.error();
+  auto ci = wt->Column("image"), cc = wt->Column("category"), cl = wt->Column("log_posterior");
+  if (!ci || !cc || !cl) return Error{weights + ": expected columns image, category, log_posterior"};
+  std::map<std::string, std::map<std::string, double>> logp;  // category -> image -> log posterior
+  for (size_t r = 0; r < wt->rows(); ++r) {
+    auto v = ParseDouble(wt->At(r, *cl));
+    if (!v || !std::isfinite(*v))
+      return Error{fmt::format("{}:{}: log_posterior: expected a finite number", weights, wt->LineOf(r))};
+    logp[wt->At(r, *cc)][wt->At(r, *ci)] = *v;
+  }
+  std::vector<inverse::JointHypotheses> out;
+  for (const auto& [category, by_image] : logp) {
+    auto hdb = LoadDatabaseCsv(prefix + "." + category + ".csv");
+    if (!hdb) return hdb.error();
+    std::map<std::string, PepObservation> by_name;
+    for (size_t i = 0; i < hdb->samples.size(); ++i) by_name[hdb->samples[i].name] = hdb->observations[i];
+    inverse::JointHypotheses j;
+    auto canon = CanonicalCategory(category);
+    j.category = canon ? *canon : category;
+    for (const PadPepSample& sm : samples) {
+      auto it = by_name.find(sm.name);
+      auto lt = by_image.find(sm.name);
+      if (it == by_name.end() || lt == by_image.end())
+        return Error{"image " + sm.name + " has no " + category + " hypothesis"};
+      j.observations.push_back(it->second);
+      j.log_posterior.push_back(lt->second);
+    }
+    out.push_back(std::move(j));
   }
   return out;
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "padface/core/status.h"
+#include "padface/inverse/evaluation.h"
 #include "padface/inverse/kmeans.h"
 #include "padface/inverse/fit.h"
 #include "padface/inverse/pad_labels.h"
@@ -71,5 +72,13 @@ Expected<LoadedDatabase> LoadDatabaseCsv(const std::string& path);
 // name), with `observed`'s PEPs; *left_out counts the others.
 LoadedDatabase WithObservedPeps(const LoadedDatabase& db, const LoadedDatabase& observed,
                                 size_t* left_out);
+
+// The category hypotheses of `db build --stranger-hypotheses PREFIX` for
+// `samples`, in order: PREFIX.weights.csv (image, category, log_posterior)
+// and one PREFIX.CATEGORY.csv database per category listed there. Fails
+// naming the file and line of a bad weight, or an image of `samples` that
+// a category has no hypothesis for.
+Expected<std::vector<inverse::JointHypotheses>> LoadJointHypotheses(
+    const std::string& prefix, const std::vector<inverse::PadPepSample>& samples);
 
 }  // namespace padface::database
