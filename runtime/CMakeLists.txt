@@ -16,6 +16,7 @@ find_package(glm REQUIRED)
 
 add_library(padface_runtime STATIC
   src/batch.cc
+  src/calibrate.cc
   src/frame_pipeline.cc
   src/frame_sink.cc
   src/faithful_retarget.cc

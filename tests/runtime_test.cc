@@ -18,6 +18,7 @@
 #include "padface/core/io.h"
 #include "padface/core/frame_columns.h"
 #include "padface/core/model_files.h"
+#include "padface/runtime/calibrate.h"
 #include "padface/runtime/frame_sink.h"
 #include "padface/runtime/regression.h"
 #include "test_support.h"
@@ -418,6 +419,33 @@ TEST_F(RuntimePipeline, CategoryPepOffsetsOnlyAgainstTheOwnNeutral) {
   EXPECT_EQ(before, 0.0);  // the stranger and calibrating frames: no offsets
   EXPECT_GT(given, 20);
   EXPECT_GT(after, 1e-3);  // the given frames: the offsets
+}
+
+
+// `calibrate` in-process: the avatar recording's first second is its face at
+// rest, which becomes a neutral of calm samples; the time limit and a stop
+// are kept to.
+TEST(CalibrateNeutral, TheRecordingsRestingSecondIsANeutralAndTheLimitsHold) {
+  const std::string clip = test::SourceRoot() + "/recordings/avatar_pad_track.mp4";
+  auto source = capture::OpenFrameSource(clip);
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  const double fps = (*source)->info().fps;
+  auto run = CalibrateNeutral(**source, 1.0);
+  ASSERT_TRUE(run.ok()) << run.error().message;
+  ASSERT_TRUE(run->neutral.has_value());
+  // Frames from 0 to 1.0 s inclusive.
+  EXPECT_NEAR(run->frames, std::floor(1.0 * fps) + 1, 1);
+  EXPECT_EQ(run->used, run->frames);
+  EXPECT_GT(run->samples, 0);
+  EXPECT_GT(run->calm_seconds, 0.0);
+  EXPECT_LE(run->calm_seconds, 1.0 + 1e-9);
+
+  auto again = capture::OpenFrameSource(clip);
+  ASSERT_TRUE(again.ok());
+  int asked = 0;
+  auto stopped = CalibrateNeutral(**again, 0.0, [&] { return ++asked > 3; });
+  ASSERT_TRUE(stopped.ok()) << stopped.error().message;
+  EXPECT_EQ(stopped->frames, 3);
 }
 
 }  // namespace

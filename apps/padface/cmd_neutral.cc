@@ -22,19 +22,15 @@
 #include <vector>
 
 #include "commands.h"
+#include "padface/runtime/calibrate.h"
 #include "padface/runtime/live_input.h"
 #include "padface/capture/frame_source.h"
 #include "padface/core/io.h"
 #include "padface/database/face_shapes.h"
-#include "padface/tracking/face_analyzer.h"
 #include "padface/tracking/stranger_model.h"
 
 namespace padface::app {
-using tracking::AnalyzerOptions;
-using tracking::FaceAnalyzer;
 using tracking::FormatShapeSamplesCsv;
-using tracking::FrameAnalysis;
-using tracking::NeutralEstimator;
 using tracking::NeutralProfileJson;
 using tracking::ParseShapeSamplesCsv;
 using tracking::ShapeSample;
@@ -43,7 +39,6 @@ using tracking::TrainStrangerNeutral;
 
 using runtime::LiveInput;
 using runtime::OpenLiveInput;
-using capture::Frame;
 using capture::FrameSource;
 using capture::OpenFrameSource;
 namespace {
@@ -160,47 +155,26 @@ int RunCalibrate(const CalibrateOptions& o) {
     source = std::move(*opened);
   }
   const double limit_s = o.seconds > 0 ? o.seconds : (camera ? 5.0 : 0.0);
-  auto templates = DefaultPepFapTemplates();
-  auto analyzer = FaceAnalyzer::Create(AnalyzerOptions{}, templates, NeutralEstimator::DefaultStranger());
-  if (!analyzer) {
-    std::cerr << "padface calibrate: " << analyzer.error().message << "\n";
+  std::signal(SIGINT, OnCalibrateSignal);
+  if (camera) std::cerr << "padface calibrate: keep a calm, neutral face toward the camera\n";
+  auto run = runtime::CalibrateNeutral(*source, limit_s, [] { return g_calibrate_stop.load(); });
+  if (!run) {
+    std::cerr << "padface calibrate: " << run.error().message << "\n";
     return kExitFailure;
   }
-  std::signal(SIGINT, OnCalibrateSignal);
-  const bool still = source->info().is_still;
-  int frames = 0, used = 0;
-  double first_t = -1;
-  if (camera) std::cerr << "padface calibrate: keep a calm, neutral face toward the camera\n";
-  while (!g_calibrate_stop) {
-    auto next = source->Next();
-    if (!next) {
-      std::cerr << "padface calibrate: " << next.error().message << "\n";
-      return kExitFailure;
-    }
-    if (!next->has_value()) break;
-    const Frame& f = **next;
-    if (first_t < 0) first_t = f.timestamp_s;
-    if (limit_s > 0 && f.timestamp_s - first_t > limit_s) break;
-    // A folder of images is several looks at one person: nominal times.
-    const FrameAnalysis a = analyzer->Analyze(f.image_bgr, f.index, f.timestamp_s, still);
-    ++frames;
-    if (a.has_peps) ++used;
-    if (still) analyzer->tracker().Reset();
-  }
-  const auto& neutral = analyzer->neutral().Current();
+  const auto& neutral = run->neutral;
   if (!neutral) {
     std::cerr << fmt::format(
         "padface calibrate: {}: no usable face in {} frames (a frontal, tracked face is needed)\n",
-        o.source, frames);
+        o.source, run->frames);
     return kExitFailure;
   }
   if (Status st = WriteFileAtomic(o.output, NeutralProfileJson(*neutral, o.source)); !st) {
     std::cerr << "padface calibrate: " << st.error().message << "\n";
     return kExitFailure;
   }
-  fmt::print("neutral from {} of {} frames ({} samples, {:.1f} s of calm face) of {} -> {}\n", used,
-             frames, analyzer->neutral().samples(), analyzer->neutral().calm_seconds(), o.source,
-             o.output);
+  fmt::print("neutral from {} of {} frames ({} samples, {:.1f} s of calm face) of {} -> {}\n",
+             run->used, run->frames, run->samples, run->calm_seconds, o.source, o.output);
   return kExitOk;
 }
 
