@@ -430,14 +430,22 @@ TEST(DbTools, JointHypothesesLoadPerCategoryInTheSamplesOrder) {
   auto joint = LoadJointHypotheses(prefix, samples);
   ASSERT_TRUE(joint.ok()) << joint.error().message;
   ASSERT_EQ(joint->size(), 2u);
+  EXPECT_EQ((*joint)[0].category, "HAP");
+  EXPECT_EQ((*joint)[1].category, "SAD");
   for (const inverse::JointHypotheses& j : *joint) {
     ASSERT_EQ(j.observations.size(), 2u);
-    const double sign = j.category == (*joint)[0].category ? 1.0 : -1.0;
+    const double sign = j.category == "HAP" ? 1.0 : -1.0;
     EXPECT_NEAR(j.observations[0].value[PepId::k3_1], 0.1 * sign, 1e-9) << j.category;  // a.png first
     EXPECT_NEAR(j.observations[1].value[PepId::k3_1], 0.2 * sign, 1e-9) << j.category;
   }
   EXPECT_DOUBLE_EQ((*joint)[0].log_posterior[0], -0.1);
   EXPECT_DOUBLE_EQ((*joint)[1].log_posterior[1], -0.05);
+
+  fs::rename(prefix + ".SAD.csv", prefix + ".SAD.csv.away");
+  auto no_file = LoadJointHypotheses(prefix, samples);
+  ASSERT_FALSE(no_file.ok());
+  EXPECT_NE(no_file.error().message.find("h.SAD.csv"), std::string::npos) << no_file.error().message;
+  fs::rename(prefix + ".SAD.csv.away", prefix + ".SAD.csv");
 
   samples.push_back(samples[0]);
   samples.back().name = "c.png";

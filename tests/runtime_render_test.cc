@@ -405,7 +405,7 @@ TEST_F(RuntimeRender, TrackInputWritesARowAndAnOverlayFramePerFrameAndCalibrates
   int progress = 0;
   o.on_frame = [&](int frames) { progress = frames; };
   std::string calibration_failure;
-  o.on_calibration_failure = [&](const std::string& why) { calibration_failure = why; };
+  o.on_calibration_failure = [&](const std::string& why, bool) { calibration_failure = why; };
   const TrackInputResult r = TrackInput(**source, *analyzer, o);
   ASSERT_FALSE(r.error) << r.error->message;
   EXPECT_FALSE(r.stopped);

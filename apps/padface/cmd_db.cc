@@ -295,7 +295,8 @@ int RunEvaluate(const EvaluateOptions& o) {
   if (o.prior == "categories") eo.prior = EvaluationPrior::kLabelMixture;
   eo.category_pep_offsets =
       o.category_pep_offsets ||
-      (!o.no_category_pep_offsets && o.prior == "categories" && o.observed.empty());
+      (!o.no_category_pep_offsets && o.prior == "categories" && o.observed.empty() &&
+       o.joint.empty());  // --joint's hypotheses are measured against strangers' neutrals
   if (o.label_prior && o.prior == "categories") {
     std::cerr << "padface db evaluate: --label-prior and --prior categories exclude each other\n";
     return kExitUsage;
@@ -467,10 +468,10 @@ void AddDbCommand(CLI::App& app, int* rc) {
   evaluate->add_flag("--category-pep-offsets", e->category_pep_offsets,
                      "train each held-out subject's model with category PEP offsets ('padface "
                      "train --category-pep-offsets'); used by --prior categories (its default "
-                     "without --observed: the database's PEPs are measured against each person's "
-                     "own neutral)");
+                     "without --observed and --joint: the database's PEPs are measured against "
+                     "each person's own neutral; --joint's hypotheses against strangers')");
   evaluate->add_flag("--no-category-pep-offsets", e->no_category_pep_offsets,
-                     "with --prior categories and without --observed: no category PEP offsets "
+                     "with --prior categories and without --observed or --joint: no category PEP offsets "
                      "(the default before issue 13's ninth round)");
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }

@@ -121,8 +121,9 @@ int RunTrack(const TrackOptions& o) {
   to.calibrate_s = o.calibrate_s;
   to.analyzer_options = ao;
   to.stop = [] { return StopRequested(); };
-  to.on_calibration_failure = [](const std::string& why) {
-    std::cerr << "padface track: calibration: " << why << " (using the stranger default)\n";
+  to.on_calibration_failure = [](const std::string& why, bool at_end) {
+    std::cerr << "padface track: calibration: " << why
+              << (at_end ? "\n" : " (using the stranger default)\n");
   };
   if (show_progress && info.frame_count > 0) {
     to.on_frame = [&](int frames) {

@@ -904,6 +904,8 @@ Expected<PadFilter> PadFilter::Create(const PadEstimator& estimator,
 }
 
 void PadEstimator::UseCategoryPepOffsets(bool on) {
+  if (on == options_.use_category_pep_offsets &&
+      categories_.pep_offsets.empty() == !on) return;  // unchanged: nothing to rebuild
   options_.use_category_pep_offsets = on;
   categories_.pep_offsets.clear();
   if (on) categories_.pep_offsets = MixtureOf(model_.category_prior).pep_offsets;

@@ -16,10 +16,10 @@ TrackInputResult TrackInput(capture::FrameSource& source, tracking::FaceAnalyzer
   TrackInputResult r;
   std::optional<VideoExporter> writer;
   bool calibrating = false;
-  auto end_calibration = [&](double t) {
+  auto end_calibration = [&](double t, bool at_end) {
     Status s = analyzer.neutral().EndCalibration(t);
     calibrating = false;
-    if (!s && o.on_calibration_failure) o.on_calibration_failure(s.error().message);
+    if (!s && o.on_calibration_failure) o.on_calibration_failure(s.error().message, at_end);
   };
   while (true) {
     if (o.stop && o.stop()) {
@@ -37,7 +37,7 @@ TrackInputResult TrackInput(capture::FrameSource& source, tracking::FaceAnalyzer
       analyzer.neutral().BeginCalibration(f.timestamp_s);
       calibrating = true;
     }
-    if (calibrating && f.timestamp_s >= o.calibrate_s) end_calibration(f.timestamp_s);
+    if (calibrating && f.timestamp_s >= o.calibrate_s) end_calibration(f.timestamp_s, false);
     const FrameAnalysis a = analyzer.Analyze(f.image_bgr, f.index, f.timestamp_s, info.is_still);
     ++r.frames;
     if (a.track.landmarks_px) ++r.with_face;
@@ -64,7 +64,7 @@ TrackInputResult TrackInput(capture::FrameSource& source, tracking::FaceAnalyzer
     }
     if (o.on_frame) o.on_frame(r.frames);
   }
-  if (calibrating) end_calibration(0);
+  if (calibrating) end_calibration(0, true);
   if (o.csv) o.csv->flush();
   if (writer) {
     if (Status st = writer->Close(); !st && !r.error) r.error = Error{"--overlay: " + st.error().message};

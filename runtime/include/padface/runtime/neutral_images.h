@@ -3,6 +3,7 @@
 // neutral (track, analyze, replay, live). Errors start "neutral_images: ".
 
 #include <algorithm>
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -13,12 +14,14 @@ namespace padface::runtime {
 
 // A single .json path is a profile from `padface calibrate`
 // (schema padface.neutral_profile); a single video file is a neutral clip
-// (FaceAnalyzer::NeutralFromClip: its first kMaxNeutralClipFrames frames
-// tracked as a video, the median shape; the rest of a longer clip is not
-// read, so a long file cannot fill the memory); images are read as stills
-// (FaceAnalyzer::NeutralFromImages). Fails naming the image that cannot be
-// read or has no face.
+// (FaceAnalyzer::NeutralFromClip: its first frames tracked as a video, the
+// median shape; at most kMaxNeutralClipFrames frames and
+// kMaxNeutralClipBytes of decoded pixels are read, so a long or large file
+// cannot fill the memory: 300 frames at 640x480, about 40 at 1080p); images
+// are read as stills (FaceAnalyzer::NeutralFromImages). Fails naming the
+// image that cannot be read or has no face.
 inline constexpr int kMaxNeutralClipFrames = 300;
+inline constexpr size_t kMaxNeutralClipBytes = size_t{256} << 20;
 inline Status UseNeutralImages(tracking::FaceAnalyzer& analyzer, const std::vector<std::string>& paths) {
   const auto is_json = [](const std::string& p) {
     return p.size() > 5 && p.compare(p.size() - 5, 5, ".json") == 0;
@@ -38,10 +41,12 @@ inline Status UseNeutralImages(tracking::FaceAnalyzer& analyzer, const std::vect
     if ((*source)->info().kind == capture::SourceKind::kVideoFile) {
       if (paths.size() != 1) return Error{"neutral_images: give one neutral clip or neutral images, not both: " + p};
       clip = true;
-      while (static_cast<int>(images.size()) < kMaxNeutralClipFrames) {
+      size_t bytes = 0;
+      while (static_cast<int>(images.size()) < kMaxNeutralClipFrames && bytes < kMaxNeutralClipBytes) {
         auto next = (*source)->Next();
         if (!next) return Error{"neutral_images: " + next.error().message};
         if (!next->has_value()) break;
+        bytes += (**next).image_bgr.total() * (**next).image_bgr.elemSize();
         images.push_back(std::move((**next).image_bgr));
       }
       break;

@@ -26,9 +26,10 @@ struct TrackInputOptions {
   tracking::AnalyzerOptions analyzer_options;
   std::function<bool()> stop;   // asked before every frame (may be empty)
   std::function<void(int frames)> on_frame;  // after every frame (e.g. progress)
-  // A calibration that could not make a neutral (the run goes on with the
-  // neutral it had); the message says why.
-  std::function<void(const std::string&)> on_calibration_failure;
+  // A calibration that could not make a neutral; the message says why.
+  // `at_end`: the input ended inside the calibration window (no frame is
+  // analysed after it); else the run goes on with the stranger neutral.
+  std::function<void(const std::string& why, bool at_end)> on_calibration_failure;
 };
 
 struct TrackInputResult {
