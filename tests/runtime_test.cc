@@ -355,6 +355,52 @@ TEST(RegressionManifest, SelectClipsKeepsTheNamedOnesWithTheOverrides) {
 // category_pep_offsets false) frame for frame; a calibration window ending
 // mid-clip (stranger -> calibrating -> given) switches them on from the
 // first given frame, the filter's state kept (every estimate in range).
+// The two-pass neutral (the clip's own estimate) is used as a fixed neutral
+// but is not the person's own: its rows say `estimated` (so `estimate`
+// reading them back takes no offsets either) and the PAD is that of the
+// same face given with the offsets off.
+TEST_F(RuntimePipeline, TheTwoPassNeutralIsMarkedEstimatedAndTakesNoOffsets) {
+  auto first = OpenRecording(kClip);
+  ASSERT_TRUE(first.ok());
+  auto neutral = ClipNeutral(**first, PipelineOptions{}, DefaultPepFapTemplates());
+  ASSERT_TRUE(neutral.ok()) << neutral.error().message;
+  ASSERT_TRUE(neutral->has_value());
+  auto run = [&](bool estimated, bool offsets) {
+    std::vector<std::pair<tracking::NeutralMode, Pad>> out;
+    auto source = OpenRecording(kClip);
+    EXPECT_TRUE(source.ok());
+    if (!source.ok()) return out;
+    PipelineOptions o;
+    o.neutral_face = **neutral;
+    o.neutral_face_estimated = estimated;
+    o.category_pep_offsets = offsets;
+    auto pipeline = FramePipeline::Create(o, DefaultPepFapTemplates(), DefaultPadPepModel(), false);
+    EXPECT_TRUE(pipeline.ok());
+    if (!pipeline.ok()) return out;
+    while (true) {
+      auto next = (*source)->Next();
+      if (!next.ok() || !next->has_value()) break;
+      auto p = pipeline->Process(**next);
+      EXPECT_TRUE(p.ok());
+      if (!p.ok()) break;
+      out.emplace_back(p->analysis.neutral_mode, p->estimate.pad);
+    }
+    return out;
+  };
+  const auto estimated = run(true, true), given_off = run(false, false), given_on = run(false, true);
+  ASSERT_EQ(estimated.size(), given_off.size());
+  ASSERT_GT(estimated.size(), 40u);
+  double differs_with_offsets = 0;
+  for (size_t i = 0; i < estimated.size(); ++i) {
+    EXPECT_EQ(estimated[i].first, tracking::NeutralMode::kEstimated) << i;
+    EXPECT_EQ(given_off[i].first, tracking::NeutralMode::kGiven) << i;
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(estimated[i].second[k], given_off[i].second[k]) << i;
+    differs_with_offsets = std::max(differs_with_offsets, Distance(given_on[i].second, given_off[i].second));
+  }
+  EXPECT_GT(differs_with_offsets, 0.0);  // the offsets do act on a given neutral
+  EXPECT_STREQ(tracking::NeutralModeName(tracking::NeutralMode::kEstimated), "estimated");
+}
+
 TEST_F(RuntimePipeline, CategoryPepOffsetsOnlyAgainstTheOwnNeutral) {
   bool shipped_has_offsets = false;
   for (const auto& c : DefaultPadPepModel().category_prior)

@@ -51,7 +51,9 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   auto analyzer = FaceAnalyzer::Create(options.analyzer, templates, std::move(*stranger));
   if (!analyzer) return analyzer.error();
   if (options.neutral_face) {
-    analyzer->neutral() = NeutralEstimator::Given(*options.neutral_face);
+    analyzer->neutral() = options.neutral_face_estimated
+                              ? NeutralEstimator::Estimated(*options.neutral_face)
+                              : NeutralEstimator::Given(*options.neutral_face);
   } else if (!options.neutral_images.empty()) {
     if (Status st = UseNeutralImages(*analyzer, options.neutral_images); !st) return st.error();
   }
@@ -83,7 +85,8 @@ Expected<PipelineFrame> FramePipeline::Process(const Frame& f) {
   // person's own neutral (PipelineOptions::category_pep_offsets).
   if (out.analysis.neutral_mode == tracking::NeutralMode::kGiven) {
     filter_.UseCategoryPepOffsets(offsets_when_given_);
-  } else if (out.analysis.neutral_mode == tracking::NeutralMode::kStranger) {
+  } else if (out.analysis.neutral_mode == tracking::NeutralMode::kStranger ||
+             out.analysis.neutral_mode == tracking::NeutralMode::kEstimated) {
     filter_.UseCategoryPepOffsets(false);
   }
   auto est = filter_.Update(t, out.analysis.peps, out.ok);

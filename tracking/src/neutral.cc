@@ -46,6 +46,7 @@ const char* NeutralModeName(NeutralMode m) {
     case NeutralMode::kGiven: return "given";
     case NeutralMode::kCalibrating: return "calibrating";
     case NeutralMode::kStranger: return "stranger";
+    case NeutralMode::kEstimated: return "estimated";
   }
   return "?";
 }
@@ -237,6 +238,12 @@ NeutralEstimator NeutralEstimator::Given(NeutralFace face) {
   return e;
 }
 
+NeutralEstimator NeutralEstimator::Estimated(NeutralFace face) {
+  NeutralEstimator e = Given(std::move(face));
+  e.mode_ = e.initial_mode_ = NeutralMode::kEstimated;
+  return e;
+}
+
 NeutralEstimator NeutralEstimator::Stranger(NeutralFacePrior prior, const StrangerNeutralOptions& o) {
   PADFACE_CHECK(o.sample_interval_s > 0 && o.max_samples >= 4 && o.expression_time_constant_s > 0,
                 "stranger neutral options out of range");
@@ -314,7 +321,7 @@ Status NeutralEstimator::EndCalibration(double) {
 
 void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optional<PupilPair>& pupils,
                                const std::optional<HeadPose>& pose, double confidence, bool still) {
-  if (mode_ == NeutralMode::kGiven) return;
+  if (mode_ == NeutralMode::kGiven || mode_ == NeutralMode::kEstimated) return;
   if (confidence < o_.min_confidence) return;
   if (pose && (std::abs(ViewYaw(*pose)) > o_.max_abs_yaw_rad ||
                std::abs(ViewPitch(*pose)) > o_.max_abs_pitch_rad)) {

@@ -90,7 +90,11 @@ std::string NeutralProfileJson(const NeutralFace& face, const std::string& sourc
 Expected<NeutralFace> ParseNeutralProfile(const std::string& json_text, const std::string& origin);
 Expected<NeutralFace> LoadNeutralProfile(const std::string& path);
 
-enum class NeutralMode { kGiven, kCalibrating, kStranger };
+// kGiven: the person's own neutral (images, a profile, a neutral clip, a
+// finished calibration); kEstimated: a fixed neutral estimated from the
+// clip itself (`analyze --two-pass`), used as a given one but not the
+// person's own; kStranger: the learned stranger neutral, adapting.
+enum class NeutralMode { kGiven, kCalibrating, kStranger, kEstimated };
 const char* NeutralModeName(NeutralMode m);
 
 struct StrangerNeutralOptions {
@@ -122,6 +126,8 @@ struct StrangerNeutralOptions {
 class NeutralEstimator {
  public:
   static NeutralEstimator Given(NeutralFace face);
+  // As Given, reporting NeutralMode::kEstimated.
+  static NeutralEstimator Estimated(NeutralFace face);
   static NeutralEstimator Stranger(NeutralFacePrior prior, const StrangerNeutralOptions& o = {});
   static NeutralEstimator Learned(std::shared_ptr<const StrangerNeutralModel> model,
                                   const StrangerNeutralOptions& o = {});
