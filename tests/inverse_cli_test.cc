@@ -214,6 +214,19 @@ TEST_F(EstimateCommand, DbEvaluateRefusesCategoryPepOffsetsWithoutTheCategoryPri
   EXPECT_NE(out.find("missing.csv"), std::string::npos) << out;
 }
 
+TEST_F(EstimateCommand, EstimateRefusesCategoryPepOffsetsWithoutTheCategoryPriorBeforeReading) {
+  std::string out;
+  // The usage errors come before the missing input is noticed (exit 2, not 1).
+  EXPECT_EQ(Run("estimate --peps " + Path("missing.csv") + " --category-pep-offsets", &out), 2);
+  EXPECT_NE(out.find("--category-pep-offsets needs --prior categories"), std::string::npos) << out;
+  EXPECT_EQ(Run("estimate --prior categories --peps " + Path("missing.csv") +
+                    " --category-pep-offsets --no-category-pep-offsets", &out), 2);
+  EXPECT_NE(out.find("exclude each other"), std::string::npos) << out;
+  EXPECT_EQ(Run("estimate --prior categories --peps " + Path("missing.csv") +
+                    " --category-pep-offsets", &out), 1);  // accepted; then the missing file
+  EXPECT_NE(out.find("missing.csv"), std::string::npos) << out;
+}
+
 TEST_F(EstimateCommand, LostTrackingRowsGetThePrior) {
   Write("lost.csv", "tracking_ok,1.1L,3.2\n1,0.6,0.5\n0,0.6,0.5\n");
   std::string out;

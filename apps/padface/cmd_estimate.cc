@@ -61,6 +61,16 @@ struct EstimateOptions {
 };
 
 int RunEstimate(const EstimateOptions& o) {
+  // Checked before any file is read, as `db evaluate` does.
+  if (o.category_pep_offsets && o.no_category_pep_offsets) {
+    std::cerr << "padface estimate: --category-pep-offsets and --no-category-pep-offsets exclude "
+                 "each other\n";
+    return kExitUsage;
+  }
+  if (o.category_pep_offsets && o.prior != PriorKind::kCategories) {
+    std::cerr << "padface estimate: --category-pep-offsets needs --prior categories\n";
+    return kExitUsage;
+  }
   const auto vocab = VocabularyFromName(o.vocabulary);
   if (!vocab) {
     std::cerr << "padface estimate: --vocabulary: unknown '" << o.vocabulary
@@ -87,11 +97,6 @@ int RunEstimate(const EstimateOptions& o) {
     std::cerr << "padface estimate: " << rows.error().message
               << (unknown_column ? " (--ignore-extra-columns reads past it)" : "") << "\n";
     return kExitFailure;
-  }
-  if (o.category_pep_offsets && o.no_category_pep_offsets) {
-    std::cerr << "padface estimate: --category-pep-offsets and --no-category-pep-offsets exclude "
-                 "each other\n";
-    return kExitUsage;
   }
   EstimatorOptions eo;
   eo.vocabulary = *vocab;
