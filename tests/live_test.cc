@@ -439,6 +439,14 @@ TEST(LiveCli, WithoutADisplayWritesTheSideBySideVideo) {
   while (cap.read(m)) ++n;
   EXPECT_GE(n, 25);
   EXPECT_LE(n, 31);
+  // live takes --no-category-pep-offsets as analyze and replay do.
+  const std::string video2 = (dir / "out2.mp4").string();
+  EXPECT_EQ(RunCommand("env -u DISPLAY -u WAYLAND_DISPLAY " + Bin() + " live --source " + clip +
+                           " --seconds 0.3 --no-category-pep-offsets -o " + video2,
+                       &out),
+            0)
+      << out;
+  EXPECT_TRUE(fs::exists(video2)) << out;
 }
 
 TEST(LiveCli, BadInputFailsWithNonZeroExit) {

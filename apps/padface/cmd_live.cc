@@ -148,6 +148,10 @@ void AddLiveCommand(CLI::App& app, int* rc) {
   sub->add_option("--neutral", o.neutral, "neutral image(s) of the person");
   AddPriorFlag(sub, &o.prior, " (categories: the category filter)");
   AddCategoryFilterFlags(sub, &o.categories, "--prior categories");
+  sub->add_flag_callback(
+      "--no-category-pep-offsets", [c] { c->live.category_pep_offsets = false; },
+      "--prior categories: never use the model's category PEP offsets (default: used against "
+      "the person's own neutral: --neutral or the n-key calibration)");
   sub->add_option("--seconds", o.seconds, "stop after this many seconds")
       ->check(FiniteNonNegative());
   sub->add_option("--screenshot", o.screenshot, "write the last window frame as PNG on exit");

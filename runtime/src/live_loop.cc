@@ -158,6 +158,7 @@ Expected<FramePipeline> MakePipeline(const LiveOptions& o, const PepFapTemplates
   po.neutral_images = o.neutral;
   po.prior = o.prior;
   po.categories = o.categories;
+  po.category_pep_offsets = o.category_pep_offsets;
   return FramePipeline::Create(po, templates, model, /*is_still=*/false);
 }
 

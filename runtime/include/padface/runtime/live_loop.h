@@ -33,6 +33,9 @@ struct LiveOptions {
   std::vector<std::string> neutral;  // --neutral images (else the stranger default)
   inverse::PriorKind prior = inverse::PriorKind::kCategories;  // --prior (categories: the category filter)
   inverse::CategoryFilterOptions categories;       // --category-hold, --category-tau
+  // The category PEP offsets against the person's own neutral
+  // (PipelineOptions::category_pep_offsets; --no-category-pep-offsets).
+  bool category_pep_offsets = true;
   double seconds = 0;      // > 0: stop after this long (wall clock; headless: source time)
   bool loop = false;       // --source: start again at the end
   std::string screenshot;  // PNG of the last window frame, written on exit
