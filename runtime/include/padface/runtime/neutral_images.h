@@ -51,7 +51,16 @@ inline Status UseNeutralImages(tracking::FaceAnalyzer& analyzer, const std::vect
       }
       break;
     }
-    auto img = capture::ReadImageBgr(p);
+    if ((*source)->info().kind == capture::SourceKind::kImage) {
+      // Opening decoded it already (with the pixel limit): take that frame.
+      auto next = (*source)->Next();
+      if (!next) return Error{"neutral_images: " + next.error().message};
+      if (next->has_value()) {
+        images.push_back(std::move((**next).image_bgr));
+        continue;
+      }
+    }
+    auto img = capture::ReadImageBgr(p);  // a folder or camera: refused here, naming it
     if (!img) return Error{"neutral_images: " + img.error().message};
     images.push_back(*img);
   }
