@@ -13,7 +13,7 @@
 'use strict';
 const fs = require('fs');
 const path = require('path');
-const { readRgbTensor } = require('./png_rgb');
+const { readRgbTensorOrReport } = require('./png_rgb');
 const tf = require('@tensorflow/tfjs');
 const wasm = require('@tensorflow/tfjs-backend-wasm');
 const faceapi = require(path.join(__dirname, 'node_modules', '@vladmandic', 'face-api', 'dist', 'face-api.node-wasm.js'));
@@ -37,11 +37,8 @@ async function main() {
   const options = new faceapi.SsdMobilenetv1Options({ minConfidence: 0.2, maxResults: 1 });
   let bad = 0;
   for (const f of files) {
-    let t;
-    try {
-      t = readRgbTensor(tf, f);
-    } catch (e) {
-      console.error(e.message);
+    const t = readRgbTensorOrReport(tf, f);
+    if (!t) {
       bad++;
       continue;
     }

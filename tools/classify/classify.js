@@ -12,7 +12,7 @@
 const fs = require('fs');
 const path = require('path');
 const { PNG } = require('pngjs');
-const { readRgbTensor } = require('./png_rgb');
+const { readRgbTensorOrReport } = require('./png_rgb');
 const tf = require('@tensorflow/tfjs-core');
 require('@tensorflow/tfjs-converter');
 const wasm = require('@tensorflow/tfjs-backend-wasm');
@@ -99,11 +99,8 @@ async function main() {
   await human.load();
   let bad = 0;
   for (const f of files) {
-    let t;
-    try {
-      t = readRgbTensor(tf, f);
-    } catch (e) {
-      console.error(e.message);
+    const t = readRgbTensorOrReport(tf, f);
+    if (!t) {
       bad++;
       continue;
     }

@@ -18,4 +18,14 @@ function readRgbTensor(tf, file) {
   return tf.tensor3d(rgb, [png.height, png.width, 3], 'int32');
 }
 
-module.exports = { readRgbTensor };
+// The same, or null after writing why to stderr (the caller counts it).
+function readRgbTensorOrReport(tf, file) {
+  try {
+    return readRgbTensor(tf, file);
+  } catch (e) {
+    console.error(e.message);
+    return null;
+  }
+}
+
+module.exports = { readRgbTensorOrReport };
