@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <sstream>
 
 #include "padface/capture/recording.h"
@@ -355,6 +356,33 @@ TEST(RegressionManifest, SelectClipsKeepsTheNamedOnesWithTheOverrides) {
 // category_pep_offsets false) frame for frame; a calibration window ending
 // mid-clip (stranger -> calibrating -> given) switches them on from the
 // first given frame, the filter's state kept (every estimate in range).
+// Every frame of kClip through a pipeline made with `o`: the neutral mode
+// and the PAD of each; `before` (may be empty) sees the pipeline and the
+// frame before it is processed (e.g. to calibrate).
+using ModesAndPads = std::vector<std::pair<tracking::NeutralMode, Pad>>;
+ModesAndPads RunModesAndPads(const PipelineOptions& o,
+                             const std::function<void(FramePipeline&, const Frame&)>& before = {}) {
+  ModesAndPads out;
+  auto source = OpenRecording(kClip);
+  EXPECT_TRUE(source.ok());
+  if (!source.ok()) return out;
+  auto pipeline = FramePipeline::Create(o, DefaultPepFapTemplates(), DefaultPadPepModel(), false);
+  EXPECT_TRUE(pipeline.ok());
+  if (!pipeline.ok()) return out;
+  while (true) {
+    auto next = (*source)->Next();
+    EXPECT_TRUE(next.ok());
+    if (!next.ok() || !next->has_value()) break;
+    const Frame& f = **next;
+    if (before) before(*pipeline, f);
+    auto p = pipeline->Process(f);
+    EXPECT_TRUE(p.ok());
+    if (!p.ok()) break;
+    out.emplace_back(p->analysis.neutral_mode, p->estimate.pad);
+  }
+  return out;
+}
+
 // The two-pass neutral (the clip's own estimate) is used as a fixed neutral
 // but is not the person's own: its rows say `estimated` (so `estimate`
 // reading them back takes no offsets either) and the PAD is that of the
@@ -366,26 +394,11 @@ TEST_F(RuntimePipeline, TheTwoPassNeutralIsMarkedEstimatedAndTakesNoOffsets) {
   ASSERT_TRUE(neutral.ok()) << neutral.error().message;
   ASSERT_TRUE(neutral->has_value());
   auto run = [&](bool estimated, bool offsets) {
-    std::vector<std::pair<tracking::NeutralMode, Pad>> out;
-    auto source = OpenRecording(kClip);
-    EXPECT_TRUE(source.ok());
-    if (!source.ok()) return out;
     PipelineOptions o;
     o.neutral_face = **neutral;
     o.neutral_face_estimated = estimated;
     o.category_pep_offsets = offsets;
-    auto pipeline = FramePipeline::Create(o, DefaultPepFapTemplates(), DefaultPadPepModel(), false);
-    EXPECT_TRUE(pipeline.ok());
-    if (!pipeline.ok()) return out;
-    while (true) {
-      auto next = (*source)->Next();
-      if (!next.ok() || !next->has_value()) break;
-      auto p = pipeline->Process(**next);
-      EXPECT_TRUE(p.ok());
-      if (!p.ok()) break;
-      out.emplace_back(p->analysis.neutral_mode, p->estimate.pad);
-    }
-    return out;
+    return RunModesAndPads(o);
   };
   const auto estimated = run(true, true), given_off = run(false, false), given_on = run(false, true);
   ASSERT_EQ(estimated.size(), given_off.size());
@@ -408,30 +421,15 @@ TEST_F(RuntimePipeline, CategoryPepOffsetsOnlyAgainstTheOwnNeutral) {
   ASSERT_TRUE(shipped_has_offsets);
   constexpr int kCalibrationEnd = 20;
   auto run = [&](bool offsets, bool calibrate) {
-    std::vector<std::pair<tracking::NeutralMode, Pad>> out;
-    auto source = OpenRecording(kClip);
-    EXPECT_TRUE(source.ok());
-    if (!source.ok()) return out;
     PipelineOptions o;
     o.category_pep_offsets = offsets;
-    auto pipeline = FramePipeline::Create(o, DefaultPepFapTemplates(), DefaultPadPepModel(), false);
-    EXPECT_TRUE(pipeline.ok());
-    if (!pipeline.ok()) return out;
-    while (true) {
-      auto next = (*source)->Next();
-      EXPECT_TRUE(next.ok());
-      if (!next.ok() || !next->has_value()) break;
-      const Frame& f = **next;
-      if (calibrate && f.index == 5) pipeline->analyzer().neutral().BeginCalibration(f.timestamp_s);
-      if (calibrate && f.index == kCalibrationEnd) {
-        EXPECT_TRUE(pipeline->analyzer().neutral().EndCalibration(f.timestamp_s).ok());
+    if (!calibrate) return RunModesAndPads(o);
+    return RunModesAndPads(o, [&](FramePipeline& pipeline, const Frame& f) {
+      if (f.index == 5) pipeline.analyzer().neutral().BeginCalibration(f.timestamp_s);
+      if (f.index == kCalibrationEnd) {
+        EXPECT_TRUE(pipeline.analyzer().neutral().EndCalibration(f.timestamp_s).ok());
       }
-      auto p = pipeline->Process(f);
-      EXPECT_TRUE(p.ok());
-      if (!p.ok()) break;
-      out.emplace_back(p->analysis.neutral_mode, p->estimate.pad);
-    }
-    return out;
+    });
   };
   const auto stranger = run(true, false), stranger_off = run(false, false);
   ASSERT_EQ(stranger.size(), stranger_off.size());
