@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -172,6 +173,28 @@ TEST(ShapeModel, CacheRebuiltWhenMissingStaleDamagedOrOfAnotherVersion) {
   }
   load(Source::kRebuilt, "stale");
   load(Source::kCache, "");
+  const auto hashed = [&] {
+    auto m = ShapeModel::Load(dat, cache_dir);
+    EXPECT_TRUE(m.ok());
+    return m.ok() && (*m)->load_info().source_hashed;
+  };
+  EXPECT_FALSE(hashed()) << "a valid cache of an untouched .dat does not read the .dat";
+  {  // the same size, one byte changed: the identity changed, so it is hashed: stale
+    std::fstream f(dat, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(dat)) - 1);
+    f.put(' ');
+  }
+  load(Source::kRebuilt, "stale");
+  // Touched, bytes unchanged: hashed once, the cache re-stamped and kept;
+  // the next load reads the .dat no more.
+  fs::last_write_time(dat, fs::last_write_time(dat) + std::chrono::hours(1));
+  load(Source::kCache, "re-stamped");
+  EXPECT_FALSE(hashed());
+  {
+    auto m = ShapeModel::Load(dat, cache_dir);
+    ASSERT_TRUE(m.ok());
+    EXPECT_EQ((*m)->load_info().note, "");
+  }
 }
 
 TEST(ShapeModel, UnwritableCacheDirectoryKeepsTheModelInMemory) {

@@ -23,6 +23,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -91,7 +92,7 @@ Expected<uint64_t> HashFile(const std::string& path) {
   return h.Final();
 }
 
-constexpr uint32_t kCacheVersion = 1;
+constexpr uint32_t kCacheVersion = 2;  // 2: the .dat's file identity in the header
 constexpr char kMagic[8] = {'P', 'A', 'D', 'F', 'S', 'H', 'P', '\n'};
 constexpr size_t kPayloadOffset = 128;
 
@@ -109,8 +110,57 @@ struct CacheHeader {
   uint32_t splits;    // split nodes per tree (leaves = splits + 1)
   uint32_t pixels;    // feature pixels per cascade level
   uint32_t reserved[3];
+  // The .dat's identity when source_hash was taken (SourceId).
+  int64_t source_mtime_ns;
+  int64_t source_ctime_ns;
+  uint64_t source_inode;
+  uint64_t source_device;
 };
-static_assert(sizeof(CacheHeader) == 80 && sizeof(CacheHeader) <= kPayloadOffset);
+static_assert(sizeof(CacheHeader) == 112 && sizeof(CacheHeader) <= kPayloadOffset);
+
+// What Load knows of the .dat: its size and identity from stat(2), and its
+// hash once computed (lazily: only when the identity differs from the
+// cache's or the cache is rebuilt).
+struct SourceId {
+  std::string path;
+  uint64_t size = 0;
+  int64_t mtime_ns = 0, ctime_ns = 0;
+  uint64_t inode = 0, device = 0;
+  std::optional<uint64_t> hash;
+
+  static Expected<SourceId> Of(const std::string& path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) return Error{path + ": cannot be read: " + std::strerror(errno)};
+    SourceId id;
+    id.path = path;
+    id.size = static_cast<uint64_t>(st.st_size);
+    id.mtime_ns = int64_t{st.st_mtim.tv_sec} * 1000000000 + st.st_mtim.tv_nsec;
+    id.ctime_ns = int64_t{st.st_ctim.tv_sec} * 1000000000 + st.st_ctim.tv_nsec;
+    id.inode = static_cast<uint64_t>(st.st_ino);
+    id.device = static_cast<uint64_t>(st.st_dev);
+    return id;
+  }
+  bool SameFileAs(const CacheHeader& h) const {
+    return h.source_mtime_ns == mtime_ns && h.source_ctime_ns == ctime_ns &&
+           h.source_inode == inode && h.source_device == device;
+  }
+  void Stamp(CacheHeader* h) const {
+    h->source_size = size;
+    h->source_hash = *hash;
+    h->source_mtime_ns = mtime_ns;
+    h->source_ctime_ns = ctime_ns;
+    h->source_inode = inode;
+    h->source_device = device;
+  }
+  Expected<uint64_t> Hash() {
+    if (!hash) {
+      auto h = HashFile(path);
+      if (!h) return h.error();
+      hash = *h;
+    }
+    return *hash;
+  }
+};
 
 struct SplitRecord {
   uint32_t idx1, idx2;
@@ -140,7 +190,7 @@ struct Layout {
 // the predictor's forests are not regular (every tree of one depth, every
 // level with as many trees and pixels) or hold non-finite values.
 Expected<std::vector<unsigned char>> Flatten(const dlib::shape_predictor& sp, const std::string& dat,
-                                             uint64_t source_size, uint64_t source_hash) {
+                                             const SourceId& source) {
   const auto& initial = sp.*Get(InitialShapeTag{});
   const auto& forests = sp.*Get(ForestsTag{});
   const auto& anchors = sp.*Get(AnchorsTag{});
@@ -149,8 +199,7 @@ Expected<std::vector<unsigned char>> Flatten(const dlib::shape_predictor& sp, co
   std::memcpy(h.magic, kMagic, sizeof(kMagic));
   h.version = kCacheVersion;
   h.header_bytes = sizeof(CacheHeader);
-  h.source_size = source_size;
-  h.source_hash = source_hash;
+  source.Stamp(&h);
   h.parts = static_cast<uint32_t>(initial.size() / 2);
   h.cascades = static_cast<uint32_t>(forests.size());
   const auto irregular = [&](const std::string& what) {
@@ -275,7 +324,10 @@ struct ShapeModel::Data {
 
   // Points the arrays into the file image `base` (`bytes` long) after
   // checking its header against the source; `why` says what failed.
-  bool Attach(const unsigned char* base, size_t bytes, uint64_t source_size, uint64_t source_hash,
+  // With `source`, the header must describe it: its size, and its identity
+  // or (hashing the .dat) its hash; `restamp` is set when only the identity
+  // differs. Without (a block just flattened from the .dat) that is known.
+  bool Attach(const unsigned char* base, size_t bytes, SourceId* source, bool* restamp,
               std::string* why) {
     if (bytes < kPayloadOffset) {
       *why = "the cache is truncated";
@@ -292,9 +344,23 @@ struct ShapeModel::Data {
              std::to_string(kCacheVersion);
       return false;
     }
-    if (h.source_size != source_size || h.source_hash != source_hash) {
-      *why = "the cache is stale (the .dat's size or hash changed)";
-      return false;
+    if (source != nullptr) {
+      if (h.source_size != source->size) {
+        *why = "the cache is stale (the .dat's size or hash changed)";
+        return false;
+      }
+      if (!source->SameFileAs(h)) {
+        auto hash = source->Hash();
+        if (!hash) {
+          *why = hash.error().message;
+          return false;
+        }
+        if (h.source_hash != *hash) {
+          *why = "the cache is stale (the .dat's size or hash changed)";
+          return false;
+        }
+        *restamp = true;
+      }
     }
     if (h.parts != kLandmarkCount || h.cascades == 0 || h.trees == 0 || h.pixels == 0 ||
         h.splits == 0 || h.splits > 1023) {
@@ -344,8 +410,7 @@ struct ShapeModel::Data {
   }
 
   // Maps `path` read-only and attaches it; false (with `why`) when missing or invalid.
-  bool MapFile(const std::string& path, uint64_t source_size, uint64_t source_hash,
-               std::string* why) {
+  bool MapFile(const std::string& path, SourceId* source, bool* restamp, std::string* why) {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) {
       *why = "no cache yet";
@@ -365,7 +430,7 @@ struct ShapeModel::Data {
     }
     map = m;
     map_bytes = static_cast<size_t>(st.st_size);
-    if (!Attach(static_cast<const unsigned char*>(m), map_bytes, source_size, source_hash, why)) {
+    if (!Attach(static_cast<const unsigned char*>(m), map_bytes, source, restamp, why)) {
       ::munmap(map, map_bytes);
       map = nullptr;
       map_bytes = 0;
@@ -426,24 +491,37 @@ Expected<std::shared_ptr<const ShapeModel>> ShapeModel::Load(const std::string& 
                                                              const std::string& cache_dir) {
   const auto t0 = std::chrono::steady_clock::now();
   if (Status s = CheckDat(dat_path); !s.ok()) return s.error();
+  auto source = SourceId::Of(dat_path);
+  if (!source) return source.error();
   std::error_code ec;
-  const uint64_t size = std::filesystem::file_size(dat_path, ec);
-  if (ec) return Error{dat_path + ": cannot be read: " + ec.message()};
-  auto hash = HashFile(dat_path);
-  if (!hash) return hash.error();
   auto data = std::make_unique<Data>();
   data->dat_path = dat_path;
   std::string why = "no cache directory";
   if (!cache_dir.empty()) {
     data->info.cache_path = CachePath(dat_path, cache_dir);
-    if (data->MapFile(data->info.cache_path, size, *hash, &why)) {
+    bool restamp = false;
+    if (data->MapFile(data->info.cache_path, &*source, &restamp, &why)) {
       data->info.source = ShapeModelLoadInfo::Source::kCache;
+      if (restamp) {
+        // The .dat was touched or reinstalled with the same bytes: the same
+        // payload under the new identity, so later loads skip the hash again.
+        const auto* base = static_cast<const unsigned char*>(data->map);
+        std::vector<unsigned char> bytes(base, base + data->map_bytes);
+        CacheHeader h = data->header;
+        source->Stamp(&h);
+        std::memcpy(bytes.data(), &h, sizeof(h));
+        const Status written = WriteAtomically(data->info.cache_path, bytes);
+        data->info.note = written.ok() ? "re-stamped (the .dat's identity changed, not its bytes)"
+                                       : "not re-stamped: " + written.error().message;
+      }
     }
   }
   if (!data->splits) {
+    auto hash = source->Hash();
+    if (!hash) return hash.error();
     auto sp = ParseDat(dat_path);
     if (!sp) return sp.error();
-    auto file = Flatten(*sp, dat_path, size, *hash);
+    auto file = Flatten(*sp, dat_path, *source);
     if (!file) return file.error();
     data->info.source = ShapeModelLoadInfo::Source::kMemory;
     data->info.note = why;
@@ -451,7 +529,8 @@ Expected<std::shared_ptr<const ShapeModel>> ShapeModel::Load(const std::string& 
       std::filesystem::create_directories(cache_dir, ec);
       const Status written = WriteAtomically(data->info.cache_path, *file);
       std::string map_why;
-      if (written.ok() && data->MapFile(data->info.cache_path, size, *hash, &map_why)) {
+      bool restamp = false;
+      if (written.ok() && data->MapFile(data->info.cache_path, &*source, &restamp, &map_why)) {
         data->info.source = ShapeModelLoadInfo::Source::kRebuilt;
       } else {
         data->info.note += "; not cached: " + (written.ok() ? map_why : written.error().message);
@@ -460,11 +539,12 @@ Expected<std::shared_ptr<const ShapeModel>> ShapeModel::Load(const std::string& 
     if (!data->splits) {
       data->memory = std::move(*file);
       std::string attach_why;
-      const bool attached =
-          data->Attach(data->memory.data(), data->memory.size(), size, *hash, &attach_why);
+      const bool attached = data->Attach(data->memory.data(), data->memory.size(), nullptr,
+                                         nullptr, &attach_why);
       PADFACE_CHECK(attached, ("a freshly flattened shape model must attach: " + attach_why).c_str());
     }
   }
+  data->info.source_hashed = source->hash.has_value();
   data->info.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return std::shared_ptr<const ShapeModel>(new ShapeModel(std::move(data)));

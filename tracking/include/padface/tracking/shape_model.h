@@ -11,11 +11,16 @@
 // the landmarks are identical to the .dat loaded by dlib (tested).
 //
 // THE CACHE: `<cache_dir>/<stem>-<path hash>.v<N>.padface-shape`. Its header
-// carries a format version, the source .dat's size and a 64-bit hash of its
-// bytes, and a hash of the payload. Load uses it when all of them match and
-// rebuilds it (parse the .dat with dlib, write to a temporary file, rename)
-// when it is missing, of another version, stale (the .dat changed) or
-// corrupt. Concurrent processes may rebuild at once: the rename is atomic and
+// carries a format version, the source .dat's size, file identity (device,
+// inode, modification and status-change times in ns) and a 64-bit hash of its
+// bytes, and a hash of the payload. When the .dat's size and identity are
+// those recorded, its 100 MB are not read again (the check make and ccache
+// use; a rewrite changes the status-change time, which no tool can set
+// back); otherwise the .dat is hashed, and a cache whose hash still matches
+// (the file touched or reinstalled unchanged) is re-stamped in place. Load
+// rebuilds the cache (parse the .dat with dlib, write to a temporary file,
+// rename) when it is missing, of another version, stale (the .dat's size or
+// hash changed) or corrupt (its payload hash, checked at every load). Concurrent processes may rebuild at once: the rename is atomic and
 // both write the same bytes. When the cache cannot be written the flat block is
 // kept in memory and LoadInfo says why.
 //
@@ -48,6 +53,8 @@ struct ShapeModelLoadInfo {
   Source source = Source::kMemory;
   std::string cache_path;  // empty without a cache directory
   std::string note;        // why it was rebuilt or not cached; empty when kCache
+                           // (except "re-stamped": the .dat touched, unchanged)
+  bool source_hashed = false;  // the .dat's bytes were read and hashed by this load
   double seconds = 0;      // wall time of Load
 };
 const char* ShapeModelSourceName(ShapeModelLoadInfo::Source s);  // "cache", "rebuilt", "memory"
