@@ -458,6 +458,13 @@ TEST(DbTools, JointHypothesesLoadPerCategoryInTheSamplesOrder) {
   auto bad = LoadJointHypotheses(prefix, samples);
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("h.weights.csv:2"), std::string::npos) << bad.error().message;
+
+  // A weights file with its header only: an error naming it, not an empty joint read.
+  ASSERT_TRUE(WriteFileAtomic(prefix + ".weights.csv", "image,category,log_posterior\n").ok());
+  auto empty = LoadJointHypotheses(prefix, samples);
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.error().message.find("h.weights.csv: no hypothesis rows"), std::string::npos)
+      << empty.error().message;
   fs::remove_all(dir);
 }
 

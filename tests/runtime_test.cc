@@ -243,6 +243,82 @@ TEST_F(RuntimePipeline, GoldenRewriteAndCompareWithTheTable) {
   EXPECT_EQ(DriftTable(*c, strict, false).find("FAIL"), std::string::npos);
 }
 
+// CheckGolden, what `padface replay --compare / --update-golden` prints per
+// clip: a missing golden fails naming it; --update-golden writes it (new),
+// rewrites it (unchanged); a replay within tolerance passes; one whose P
+// drifts past the tolerance fails naming the quantity, the frame and the
+// column; a replay that outputs NaN fails.
+TEST_F(RuntimePipeline, CheckGoldenReportsWrittenUnchangedPassAndFail) {
+  const std::string replay =
+      *ReadFile(test::SourceRoot() + "/recordings/golden/warped_astronaut.csv");
+  RegressionClip clip;
+  clip.name = "astronaut";
+  clip.clip = "astronaut.mkv";
+  clip.golden = (dir_ / "golden" / "astronaut.csv").string();
+  clip.tol = DefaultTolerances();
+  auto missing = CheckGolden(clip, replay, /*update=*/false);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find(clip.golden), std::string::npos) << missing.error().message;
+
+  auto written = CheckGolden(clip, replay, /*update=*/true);
+  ASSERT_TRUE(written.ok()) << written.error().message;
+  EXPECT_TRUE(written->pass);
+  EXPECT_NE(written->report.find("written:"), std::string::npos) << written->report;
+  EXPECT_NE(written->report.find("(new)"), std::string::npos) << written->report;
+  auto unchanged = CheckGolden(clip, replay, /*update=*/true);
+  ASSERT_TRUE(unchanged.ok());
+  EXPECT_NE(unchanged->report.find("rewritten: unchanged"), std::string::npos) << unchanged->report;
+
+  auto same = CheckGolden(clip, replay, /*update=*/false);
+  ASSERT_TRUE(same.ok()) << same.error().message;
+  EXPECT_TRUE(same->pass);
+  EXPECT_NE(same->report.find("PASS"), std::string::npos) << same->report;
+
+  // P of every frame after the first moved by 0.9 (past the pad tolerance),
+  // then P of frame 2 replaced by nan.
+  auto table = CsvTable::Parse(replay, "replay");
+  ASSERT_TRUE(table.ok());
+  const size_t p_col = *table->Column("P");
+  const auto with_p = [&](auto&& cell) {
+    std::istringstream in(replay);
+    std::string row, out;
+    for (size_t line = 0; std::getline(in, row); ++line) {
+      if (line > 1) {  // the header and frame 0 as they are
+        std::vector<std::string> cells;
+        std::istringstream r(row);
+        for (std::string c; std::getline(r, c, ',');) cells.push_back(c);
+        cells[p_col] = cell(line - 1, cells[p_col]);
+        row.clear();
+        for (size_t k = 0; k < cells.size(); ++k) row += (k ? "," : "") + cells[k];
+      }
+      out += row + "\n";
+    }
+    return out;
+  };
+  const std::string drifted = with_p([](size_t, const std::string& v) {
+    std::ostringstream o;
+    o.precision(6);
+    o << std::fixed << std::stod(v) + 0.9;
+    return o.str();
+  });
+  auto fail = CheckGolden(clip, drifted, /*update=*/false);
+  ASSERT_TRUE(fail.ok()) << fail.error().message;
+  EXPECT_FALSE(fail->pass);
+  EXPECT_NE(fail->report.find("FAIL: pad: drift 0.9"), std::string::npos) << fail->report;
+  EXPECT_NE(fail->report.find(" (P) exceeds tolerance 0.05"), std::string::npos) << fail->report;
+  EXPECT_EQ(fail->report.find("PASS"), std::string::npos) << fail->report;
+
+  const std::string with_nan = with_p([](size_t frame, const std::string& v) {
+    return frame == 2 ? std::string("nan") : v;
+  });
+  auto nan = CheckGolden(clip, with_nan, /*update=*/false);
+  if (nan.ok()) {
+    EXPECT_FALSE(nan->pass) << nan->report;
+  } else {
+    EXPECT_NE(nan.error().message.find("nan"), std::string::npos) << nan.error().message;
+  }
+}
+
 // The gtest front end of the regression suite: one test per manifest clip.
 std::vector<std::string> ManifestNames() {
   std::vector<std::string> missing;

@@ -212,6 +212,7 @@ Expected<std::vector<inverse::JointHypotheses>> LoadJointHypotheses(
       return Error{fmt::format("{}:{}: log_posterior: expected a finite number", weights, wt->LineOf(r))};
     logp[wt->At(r, *cc)][wt->At(r, *ci)] = *v;
   }
+  if (logp.empty()) return Error{weights + ": no hypothesis rows (only a header)"};
   std::vector<inverse::JointHypotheses> out;
   for (const auto& [category, by_image] : logp) {
     auto hdb = LoadDatabaseCsv(prefix + "." + category + ".csv");
