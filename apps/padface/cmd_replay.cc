@@ -27,16 +27,9 @@
 // frame that lost the face in one run and not in the other counts in state).
 #include <fmt/core.h>
 
-#include <algorithm>
-#include <chrono>
-#include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <iostream>
-#include <map>
 #include <memory>
-#include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,16 +37,10 @@
 #include "vmc_flags.h"
 #include "pipeline_flags.h"
 #include "model_options.h"
-#include "padface/capture/recording.h"
-#include "padface/core/csv.h"
-#include "padface/core/io.h"
-#include "padface/core/text.h"
 #include "padface/runtime/regression.h"
 
 namespace padface::app {
 namespace {
-
-using capture::RecordingSidecarPath;
 
 namespace fs = std::filesystem;
 using namespace runtime;  // the comparator's types
@@ -74,24 +61,9 @@ struct ReplayOptions {
   ModelPaths models;
 };
 
-// ---------------------------------------------------------------------------
-// One clip: replay, write the CSV, compare / update the golden.
-
-// A clip of the manifest (golden empty: no comparison) and its CSV output.
-struct ClipJob : RegressionClip {
-  std::string csv_out;  // empty: none
-};
-
 // 0 pass, 1 fail.
-int RunClip(const ReplayOptions& o, const ClipJob& job, const PepFapTemplates& templates,
+int RunClip(const ReplayOptions& o, const ReplayJob& job, const PepFapTemplates& templates,
             const PadPepModel& model) {
-  const std::vector<std::string> inputs = {job.clip, RecordingSidecarPath(job.clip)};
-  for (const auto& [path, option] : {std::pair{job.csv_out, "--csv"}, {job.golden, "--compare"}}) {
-    if (Status st = CheckOutputNotInput(path, option, inputs); !st) {
-      std::cerr << "padface replay: " << job.name << ": " << st.error().message << "\n";
-      return kExitFailure;
-    }
-  }
   auto vmc = MakeVmcSink(o.vmc, /*paced=*/true, model);
   if (!vmc) {
     std::cerr << "padface replay: " << vmc.error().message << "\n";
@@ -99,29 +71,19 @@ int RunClip(const ReplayOptions& o, const ClipJob& job, const PepFapTemplates& t
   }
   std::vector<runtime::FrameSink*> extra;
   if (*vmc) extra.push_back(vmc->get());
-  auto r = ReplayClip(job.clip, o.pipeline, templates, model, extra);
+  auto r = RunReplayJob(job, o.pipeline, o.update_golden, templates, model, extra);
   if (!r) {
     std::cerr << "padface replay: " << WithFlagNames(r.error().message) << "\n";
     return kExitFailure;
   }
+  const ReplayResult& replay = r->replay;
   fmt::print("{}: {} frames ({} with a face) in {:.2f} s ({:.1f} frames/s), {} timestamps\n",
-             job.name, r->frames, r->with_face, r->seconds, r->frames / r->seconds,
-             r->sidecar ? "recorded (sidecar)" : "container");
-  if (!job.csv_out.empty()) {
-    if (Status st = WriteFileAtomic(job.csv_out, r->csv); !st) {
-      std::cerr << "padface replay: " << st.error().message << "\n";
-      return kExitFailure;
-    }
-    fmt::print("  per-frame CSV: {}\n", job.csv_out);
-  }
-  if (job.golden.empty()) return kExitOk;
-  auto check = CheckGolden(job, r->csv, o.update_golden);
-  if (!check) {
-    std::cerr << "padface replay: " << check.error().message << "\n";
-    return kExitFailure;
-  }
-  fmt::print("{}", check->report);
-  return check->pass ? kExitOk : kExitFailure;
+             job.name, replay.frames, replay.with_face, replay.seconds,
+             replay.frames / replay.seconds, replay.sidecar ? "recorded (sidecar)" : "container");
+  if (!job.csv_out.empty()) fmt::print("  per-frame CSV: {}\n", job.csv_out);
+  if (!r->check) return kExitOk;
+  fmt::print("{}", r->check->report);
+  return r->check->pass ? kExitOk : kExitFailure;
 }
 
 int RunReplay(const ReplayOptions& o) {
@@ -142,8 +104,8 @@ int RunReplay(const ReplayOptions& o) {
                  "--compare and --csv name one clip's\n";
     return kExitUsage;
   }
-  Tolerances overrides;
-  if (Status st = ParseTolerances(o.tol, &overrides); !st) {
+  ReplayPlanRequest plan{o.clip, o.manifest, o.entries, o.data_root, o.output_dir, o.csv, o.compare, {}};
+  if (Status st = ParseTolerances(o.tol, &plan.overrides); !st) {
     std::cerr << "padface replay: --tol: " << st.error().message << "\n";
     return kExitUsage;
   }
@@ -154,62 +116,29 @@ int RunReplay(const ReplayOptions& o) {
               << "\n";
     return kExitFailure;
   }
-  std::vector<ClipJob> jobs;
-  std::vector<std::string> missing;
-  if (!o.manifest.empty()) {
-    const std::string data_root = o.data_root.empty() ? DefaultDataRoot(o.manifest) : o.data_root;
-    auto m = LoadManifest(o.manifest, data_root, &missing);
-    if (!m) {
-      std::cerr << "padface replay: " << m.error().message << "\n";
-      return kExitFailure;
-    }
-    auto selected = SelectClips(std::move(*m), o.entries, overrides, o.manifest);
-    if (!selected) {
-      std::cerr << "padface replay: " << selected.error().message << "\n";
-      return kExitUsage;
-    }
-    for (RegressionClip& c : *selected) {
-      ClipJob j;
-      static_cast<RegressionClip&>(j) = std::move(c);
-      if (!o.output_dir.empty())
-        j.csv_out = (fs::path(o.output_dir) / (j.name + ".pad.csv")).string();
-      jobs.push_back(std::move(j));
-    }
-  } else {
-    ClipJob j;
-    j.name = o.clip;
-    j.clip = o.clip;
-    j.golden = o.compare;
-    j.tol = DefaultTolerances();
-    for (const auto& [k, v] : overrides) j.tol[k] = v;
-    if (!o.csv.empty()) {
-      j.csv_out = o.csv;
-    } else if (!o.output_dir.empty() || o.compare.empty()) {
-      j.csv_out = (fs::path(o.output_dir.empty() ? "." : o.output_dir) /
-                   (fs::path(o.clip).stem().string() + ".pad.csv"))
-                      .string();
-    }
-    jobs.push_back(std::move(j));
+  bool unknown_entry = false;
+  auto jobs = PlanReplay(plan, &unknown_entry);
+  if (!jobs) {
+    std::cerr << "padface replay: " << jobs.error().message << "\n";
+    return unknown_entry ? kExitUsage : kExitFailure;
   }
   if (!o.output_dir.empty()) {
     std::error_code ec;
     fs::create_directories(o.output_dir, ec);
   }
   int passed = 0, failed = 0, skipped = 0;
-  for (const ClipJob& j : jobs) {
-    if (std::find(missing.begin(), missing.end(), j.name) != missing.end()) {
+  for (const ReplayJob& j : *jobs) {
+    if (j.data_missing) {
       fmt::print("{}: SKIP: {} not found (the data root; set PADFACE_DATA or --data-root)\n",
                  j.name, j.clip);
       ++skipped;
-      continue;
-    }
-    if (RunClip(o, j, *templates, *model) == kExitOk) {
+    } else if (RunClip(o, j, *templates, *model) == kExitOk) {
       ++passed;
     } else {
       ++failed;
     }
   }
-  if (jobs.size() > 1 || !o.manifest.empty()) {
+  if (jobs->size() > 1 || !o.manifest.empty()) {
     fmt::print("replay: {} {}, {} failed, {} skipped (data not found)\n", passed,
                o.update_golden ? "updated" : "passed", failed, skipped);
   }

@@ -429,4 +429,68 @@ Expected<GoldenCheck> CheckGolden(const RegressionClip& clip, const std::string&
   return out;
 }
 
+Expected<std::vector<ReplayJob>> PlanReplay(const ReplayPlanRequest& request, bool* unknown_entry) {
+  *unknown_entry = false;
+  std::vector<ReplayJob> jobs;
+  if (request.manifest.empty()) {
+    ReplayJob j;
+    j.name = request.clip;
+    j.clip = request.clip;
+    j.golden = request.compare;
+    j.tol = DefaultTolerances();
+    for (const auto& [k, v] : request.overrides) j.tol[k] = v;
+    if (!request.csv.empty()) {
+      j.csv_out = request.csv;
+    } else if (!request.output_dir.empty() || request.compare.empty()) {
+      j.csv_out = (fs::path(request.output_dir.empty() ? "." : request.output_dir) /
+                   (fs::path(request.clip).stem().string() + ".pad.csv"))
+                      .string();
+    }
+    jobs.push_back(std::move(j));
+    return jobs;
+  }
+  const std::string data_root =
+      request.data_root.empty() ? DefaultDataRoot(request.manifest) : request.data_root;
+  std::vector<std::string> missing;
+  auto m = LoadManifest(request.manifest, data_root, &missing);
+  if (!m) return m.error();
+  auto selected = SelectClips(std::move(*m), request.entries, request.overrides, request.manifest);
+  if (!selected) {
+    *unknown_entry = true;
+    return selected.error();
+  }
+  for (RegressionClip& c : *selected) {
+    ReplayJob j;
+    static_cast<RegressionClip&>(j) = std::move(c);
+    if (!request.output_dir.empty())
+      j.csv_out = (fs::path(request.output_dir) / (j.name + ".pad.csv")).string();
+    j.data_missing = std::find(missing.begin(), missing.end(), j.name) != missing.end();
+    jobs.push_back(std::move(j));
+  }
+  return jobs;
+}
+
+Expected<ReplayJobResult> RunReplayJob(const ReplayJob& job, const PipelineOptions& options,
+                                       bool update, const PepFapTemplates& templates,
+                                       const PadPepModel& model,
+                                       const std::vector<FrameSink*>& extra_sinks) {
+  const std::vector<std::string> inputs = {job.clip, capture::RecordingSidecarPath(job.clip)};
+  for (const auto& [path, option] : {std::pair{job.csv_out, "--csv"}, {job.golden, "--compare"}}) {
+    if (Status st = CheckOutputNotInput(path, option, inputs); !st)
+      return Error{job.name + ": " + st.error().message};
+  }
+  ReplayJobResult out;
+  auto r = ReplayClip(job.clip, options, templates, model, extra_sinks);
+  if (!r) return r.error();
+  out.replay = std::move(*r);
+  if (!job.csv_out.empty()) {
+    if (Status st = WriteFileAtomic(job.csv_out, out.replay.csv); !st) return st.error();
+  }
+  if (job.golden.empty()) return out;
+  auto check = CheckGolden(job, out.replay.csv, update);
+  if (!check) return check.error();
+  out.check = std::move(*check);
+  return out;
+}
+
 }  // namespace padface::runtime

@@ -152,4 +152,35 @@ Expected<ReplayResult> ReplayClip(const std::string& clip, const PipelineOptions
                                   const PepFapTemplates& templates, const PadPepModel& model,
                                   const std::vector<FrameSink*>& extra_sinks = {});
 
+// What `padface replay` runs: one clip, or the clips of a manifest.
+struct ReplayPlanRequest {
+  std::string clip;                  // one clip (with `compare`, `csv`), or
+  std::string manifest;              // every clip of a manifest (`entries`: only these)
+  std::vector<std::string> entries;
+  std::string data_root;             // the manifest's "data:" root; empty: DefaultDataRoot
+  std::string output_dir;            // <name>.pad.csv here (one clip: "." unless comparing)
+  std::string csv;                   // one clip: its CSV file
+  std::string compare;               // one clip: its golden
+  Tolerances overrides;              // over the manifest's or the default tolerances
+};
+struct ReplayJob : RegressionClip {
+  std::string csv_out;       // empty: no CSV
+  bool data_missing = false;  // a "data:" clip not in the data root: skipped
+};
+// The jobs in order; fails naming the manifest when it cannot be read, or an
+// entry it lacks (then *unknown_entry is set: a usage error).
+Expected<std::vector<ReplayJob>> PlanReplay(const ReplayPlanRequest& request, bool* unknown_entry);
+
+// One job: refuses a CSV or golden path naming the clip or its sidecar,
+// replays it, writes its CSV, then compares with (or with `update` rewrites)
+// its golden when it has one.
+struct ReplayJobResult {
+  ReplayResult replay;
+  std::optional<GoldenCheck> check;  // when the job has a golden
+};
+Expected<ReplayJobResult> RunReplayJob(const ReplayJob& job, const PipelineOptions& options,
+                                       bool update, const PepFapTemplates& templates,
+                                       const PadPepModel& model,
+                                       const std::vector<FrameSink*>& extra_sinks = {});
+
 }  // namespace padface::runtime
