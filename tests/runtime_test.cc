@@ -426,6 +426,66 @@ TEST(RegressionManifest, SelectClipsKeepsTheNamedOnesWithTheOverrides) {
   EXPECT_NE(missing.error().message.find("m.json"), std::string::npos) << missing.error().message;
 }
 
+// What `padface replay` runs (runtime::PlanReplay): one clip writes
+// ./<stem>.pad.csv unless it only compares; -o puts it in the folder; the
+// manifest's clips come in its order with its goldens, a "data:" clip
+// absent from the data root marked to skip, an unknown --entry a usage error.
+TEST(RegressionManifest, PlanReplayOneClipOrTheManifest) {
+  bool unknown = true;
+  ReplayPlanRequest one;
+  one.clip = "dir/take.mkv";
+  one.overrides = {{"pad", 0.5}};
+  auto plain = PlanReplay(one, &unknown);
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  EXPECT_FALSE(unknown);
+  ASSERT_EQ(plain->size(), 1u);
+  EXPECT_EQ((*plain)[0].csv_out, "./take.pad.csv");
+  EXPECT_EQ((*plain)[0].golden, "");
+  EXPECT_EQ((*plain)[0].tol.at("pad"), 0.5);
+  EXPECT_EQ((*plain)[0].tol.at("pep"), DefaultTolerances().at("pep"));
+  one.compare = "g.csv";
+  auto compare_only = PlanReplay(one, &unknown);
+  ASSERT_TRUE(compare_only.ok());
+  EXPECT_EQ((*compare_only)[0].csv_out, "") << "--compare alone writes no CSV";
+  EXPECT_EQ((*compare_only)[0].golden, "g.csv");
+  one.output_dir = "out";
+  EXPECT_EQ((*PlanReplay(one, &unknown))[0].csv_out, "out/take.pad.csv");
+
+  const fs::path dir = fs::path(::testing::TempDir()) / "padface_plan_replay";
+  fs::create_directories(dir / "data");
+  ASSERT_TRUE(WriteFileAtomic((dir / "data" / "here.mp4").string(), "x").ok());
+  const std::string manifest = (dir / "m.json").string();
+  ASSERT_TRUE(WriteFileAtomic(manifest, R"({"clips": [
+      {"name": "a", "clip": "a.mkv", "golden": "golden/a.csv", "tolerances": {"pep": 0.07}},
+      {"name": "gone", "clip": "data:absent.mp4", "golden": "golden/gone.csv"},
+      {"name": "here", "clip": "data:here.mp4", "golden": "golden/here.csv"}]})").ok());
+  ReplayPlanRequest m;
+  m.manifest = manifest;
+  m.data_root = (dir / "data").string();
+  m.output_dir = "o";
+  auto all = PlanReplay(m, &unknown);
+  ASSERT_TRUE(all.ok()) << all.error().message;
+  ASSERT_EQ(all->size(), 3u);
+  EXPECT_EQ((*all)[0].name, "a");
+  EXPECT_EQ((*all)[0].golden, (dir / "golden" / "a.csv").string());
+  EXPECT_DOUBLE_EQ((*all)[0].tol.at("pep"), 0.07);
+  EXPECT_EQ((*all)[0].csv_out, "o/a.pad.csv");
+  EXPECT_FALSE((*all)[0].data_missing);
+  EXPECT_TRUE((*all)[1].data_missing);
+  EXPECT_FALSE((*all)[2].data_missing);
+  m.entries = {"nope"};
+  auto bad = PlanReplay(m, &unknown);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_TRUE(unknown);
+  m.entries = {};
+  m.manifest = (dir / "none.json").string();
+  auto no_file = PlanReplay(m, &unknown);
+  ASSERT_FALSE(no_file.ok());
+  EXPECT_FALSE(unknown);
+  EXPECT_NE(no_file.error().message.find("none.json"), std::string::npos) << no_file.error().message;
+  fs::remove_all(dir);
+}
+
 // The category PEP offsets of the shipped model are used only while the
 // PEPs are measured against the person's own neutral: with the stranger
 // neutral the run is the run without offsets (PipelineOptions::
