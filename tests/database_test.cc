@@ -468,5 +468,34 @@ TEST(DbTools, JointHypothesesLoadPerCategoryInTheSamplesOrder) {
   fs::remove_all(dir);
 }
 
+// `neutral train --exclude SET:SUBJECT`: those people's shapes taken out
+// and counted; a malformed entry or one matching nobody is an error.
+TEST(FaceShapes, ExcludeSubjectsTakesThePeopleOutAndRefusesWhatMatchesNone) {
+  std::vector<tracking::ShapeSample> samples(4);
+  const char* who[4][2] = {{"jaffe", "KA"}, {"jaffe", "KL"}, {"london", "KA"}, {"jaffe", "KA"}};
+  for (int i = 0; i < 4; ++i) {
+    samples[i].set = who[i][0];
+    samples[i].subject = who[i][1];
+    samples[i].name = std::to_string(i);
+  }
+  size_t left_out = 99;
+  auto kept = ExcludeSubjects(samples, {"jaffe:KA"}, "s.csv", &left_out);
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  EXPECT_EQ(left_out, 2u);
+  ASSERT_EQ(kept->size(), 2u);
+  EXPECT_EQ((*kept)[0].name, "1");
+  EXPECT_EQ((*kept)[1].name, "2") << "london:KA is another person";
+  auto all = ExcludeSubjects(samples, {}, "s.csv", &left_out);
+  ASSERT_TRUE(all.ok());
+  EXPECT_EQ(all->size(), 4u);
+  EXPECT_EQ(left_out, 0u);
+  auto malformed = ExcludeSubjects(samples, {"KA"}, "s.csv", &left_out);
+  ASSERT_FALSE(malformed.ok());
+  EXPECT_NE(malformed.error().message.find("'KA': expected SET:SUBJECT"), std::string::npos);
+  auto nobody = ExcludeSubjects(samples, {"jaffe:ZZ"}, "s.csv", &left_out);
+  ASSERT_FALSE(nobody.ok());
+  EXPECT_NE(nobody.error().message.find("matched no shape in s.csv"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace padface::database

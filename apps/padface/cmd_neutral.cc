@@ -10,21 +10,16 @@
 //       model over the calm frames), as a profile that --neutral accepts.
 #include <fmt/core.h>
 
-#include <algorithm>
 #include <atomic>
 #include <csignal>
-#include <filesystem>
 #include <iostream>
-#include <map>
 #include <memory>
-#include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
 #include "commands.h"
 #include "padface/runtime/calibrate.h"
 #include "padface/runtime/live_input.h"
-#include "padface/capture/frame_source.h"
 #include "padface/core/io.h"
 #include "padface/database/face_shapes.h"
 #include "padface/tracking/stranger_model.h"
@@ -37,12 +32,7 @@ using tracking::ShapeSample;
 using tracking::StrangerTrainOptions;
 using tracking::TrainStrangerNeutral;
 
-using runtime::LiveInput;
-using runtime::OpenLiveInput;
-using capture::FrameSource;
-using capture::OpenFrameSource;
 namespace {
-namespace fs = std::filesystem;
 
 struct ShapesOptions {
   std::string jaffe, faces, output;
@@ -91,27 +81,13 @@ int RunTrain(const TrainOptions& o) {
     std::cerr << "padface neutral train: " << samples.error().message << "\n";
     return kExitFailure;
   }
-  std::vector<ShapeSample> kept;
-  for (const std::string& ex : o.exclude) {
-    if (ex.find(':') == std::string::npos) {
-      std::cerr << "padface neutral train: --exclude: '" << ex << "': expected SET:SUBJECT\n";
-      return kExitUsage;
-    }
-  }
   size_t left_out = 0;
-  for (const ShapeSample& s : *samples) {
-    const std::string key = s.set + ":" + s.subject;
-    if (std::find(o.exclude.begin(), o.exclude.end(), key) != o.exclude.end()) {
-      ++left_out;
-      continue;
-    }
-    kept.push_back(s);
-  }
-  if (!o.exclude.empty() && left_out == 0) {
-    std::cerr << "padface neutral train: --exclude matched no shape in " << o.shapes << "\n";
+  auto kept = database::ExcludeSubjects(*samples, o.exclude, o.shapes, &left_out);
+  if (!kept) {
+    std::cerr << "padface neutral train: " << kept.error().message << "\n";
     return kExitUsage;
   }
-  auto model = TrainStrangerNeutral(kept, o.train);
+  auto model = TrainStrangerNeutral(*kept, o.train);
   if (!model) {
     std::cerr << "padface neutral train: " << model.error().message << "\n";
     return kExitFailure;
@@ -135,29 +111,16 @@ struct CalibrateOptions {
 };
 
 int RunCalibrate(const CalibrateOptions& o) {
-  LiveInput in;
-  const bool camera = o.source.rfind("/dev/", 0) == 0;
-  (camera ? in.camera : in.file) = o.source;
-  std::unique_ptr<FrameSource> source;
-  if (camera) {
-    auto opened = OpenLiveInput(in);
-    if (!opened) {
-      std::cerr << "padface calibrate: --source: " << opened.error().message << "\n";
-      return kExitFailure;
-    }
-    source = std::move(opened->source);
-  } else {
-    auto opened = OpenFrameSource(o.source);
-    if (!opened) {
-      std::cerr << "padface calibrate: --source: " << opened.error().message << "\n";
-      return kExitFailure;
-    }
-    source = std::move(*opened);
+  bool camera = false;
+  auto source = runtime::OpenCameraOrFile(o.source, &camera);
+  if (!source) {
+    std::cerr << "padface calibrate: --source: " << source.error().message << "\n";
+    return kExitFailure;
   }
   const double limit_s = o.seconds > 0 ? o.seconds : (camera ? 5.0 : 0.0);
   std::signal(SIGINT, OnCalibrateSignal);
   if (camera) std::cerr << "padface calibrate: keep a calm, neutral face toward the camera\n";
-  auto run = runtime::CalibrateNeutral(*source, limit_s, [] { return g_calibrate_stop.load(); });
+  auto run = runtime::CalibrateNeutral(**source, limit_s, [] { return g_calibrate_stop.load(); });
   if (!run) {
     std::cerr << "padface calibrate: " << run.error().message << "\n";
     return kExitFailure;

@@ -100,4 +100,23 @@ Expected<std::vector<ShapeSample>> CollectFaceShapes(
   return samples;
 }
 
+Expected<std::vector<tracking::ShapeSample>> ExcludeSubjects(
+    const std::vector<tracking::ShapeSample>& samples, const std::vector<std::string>& exclude,
+    const std::string& origin, size_t* left_out) {
+  for (const std::string& ex : exclude) {
+    if (ex.find(':') == std::string::npos) return Error{"--exclude: '" + ex + "': expected SET:SUBJECT"};
+  }
+  *left_out = 0;
+  std::vector<tracking::ShapeSample> kept;
+  for (const tracking::ShapeSample& s : samples) {
+    if (std::find(exclude.begin(), exclude.end(), s.set + ":" + s.subject) != exclude.end()) {
+      ++*left_out;
+    } else {
+      kept.push_back(s);
+    }
+  }
+  if (!exclude.empty() && *left_out == 0) return Error{"--exclude matched no shape in " + origin};
+  return kept;
+}
+
 }  // namespace padface::database

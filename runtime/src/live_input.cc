@@ -47,4 +47,15 @@ Expected<OpenedInput> OpenLiveInput(const LiveInput& input) {
   return out;
 }
 
+Expected<std::unique_ptr<capture::FrameSource>> OpenCameraOrFile(const std::string& path,
+                                                                 bool* camera) {
+  *camera = path.rfind("/dev/", 0) == 0;
+  if (!*camera) return capture::OpenFrameSource(path);
+  LiveInput in;
+  in.camera = path;
+  auto opened = OpenLiveInput(in);
+  if (!opened) return opened.error();
+  return std::move(opened->source);
+}
+
 }  // namespace padface::runtime

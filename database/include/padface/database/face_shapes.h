@@ -26,4 +26,12 @@ Expected<std::vector<tracking::ShapeSample>> CollectFaceShapes(
     const std::string& jaffe_dir, const std::string& faces_dir, std::vector<std::string>* left_out,
     const std::function<void(size_t, size_t)>& progress = {});
 
+// `samples` without the people named in `exclude` ("SET:SUBJECT" each);
+// *left_out counts the shapes taken out. Fails naming an entry that is not
+// SET:SUBJECT, or (when `exclude` is not empty) when it matches no shape of
+// `origin`.
+Expected<std::vector<tracking::ShapeSample>> ExcludeSubjects(
+    const std::vector<tracking::ShapeSample>& samples, const std::vector<std::string>& exclude,
+    const std::string& origin, size_t* left_out);
+
 }  // namespace padface::database

@@ -32,4 +32,10 @@ struct OpenedInput {
 // not a capture device, no usable format, undecodable).
 Expected<OpenedInput> OpenLiveInput(const LiveInput& input);
 
+// A source named by one path, as `padface calibrate --source` takes it: a
+// path under /dev/ is a camera (OpenLiveInput, *camera set), anything else
+// a video file, an image or a folder of images (capture::OpenFrameSource).
+Expected<std::unique_ptr<capture::FrameSource>> OpenCameraOrFile(const std::string& path,
+                                                                 bool* camera);
+
 }  // namespace padface::runtime
