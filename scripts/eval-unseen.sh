@@ -14,6 +14,18 @@
 #      --prior neutral (the weak temporal prior, the default before round 4),
 #      --two-pass (the clip's neutral first), and the category prior per frame
 #      (two-pass).
+#   4. Across performers (issue 13's table run on the sets here, its command
+#      lines where they apply): London as a 2-category test (smiles nearest
+#      HAP, neutral photos nearest NEU) with each person's own neutral photo
+#      (db build --list, then estimate --prior categories and the default
+#      prior, the table's rows 1-2) and without any neutral (analyze, the
+#      default and --prior categories, the folds of 2.); the 40 Canada
+#      neutral photos without a neutral (4 folds of 10 people, a stranger
+#      model trained without them) nearest NEU; CREMA-D per clip is 3.
+#   5. Amplitude: JAFFE leave one subject out with every held-out image's
+#      expression 1.5 and 2 times as strong (db evaluate --pep-scale: the
+#      own-neutral PEPs scaled and clamped; without the neutral the stranger
+#      neutral's error kept as measured), with and without the neutral.
 # Usage: scripts/eval-unseen.sh [DATA_ROOT]   (default ../shared/data)
 # Outputs and intermediate files in build/eval-unseen/ (EVAL_UNSEEN_DIR to
 # change; the shapes and the with-neutral and old-prior databases are shared
@@ -116,6 +128,52 @@ fi
 "$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
 "$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass --prior categories --no-temporal "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
 
+echo "== 4. across performers ==" >&2
+# London with each person's own neutral photo: issue 13's table rows 1-2.
+dl="$(cd "$DATA" && pwd)"
+{
+  echo "image,subject,expression"
+  for id in "${people[@]}"; do
+    echo "$dl/faces/london/neutral/${id}_03.jpg,london$id,NEU"
+    [ -f "$dl/faces/london/smiling/${id}_08.jpg" ] && echo "$dl/faces/london/smiling/${id}_08.jpg,london$id,HAP"
+  done
+} >"$W/london_list.csv"
+[ -s "$W/london_db.csv" ] || "$P" db build --list "$W/london_list.csv" -o "$W/london_db.csv" >/dev/null 2>"$W/london_db.log"
+N=()
+[ "${EVAL_UNSEEN_PEP_OFFSETS:-}" = 1 ] && N=(--category-pep-offsets)
+"$P" estimate --peps "$W/london_db.csv" --prior categories --ignore-extra-columns "${M[@]}" "${N[@]}" -o "$W/london_with_categories.csv" 2>/dev/null
+"$P" estimate --peps "$W/london_db.csv" --ignore-extra-columns -o "$W/london_with_default.csv" 2>/dev/null
+# London without neutral, the default (no --prior: the category prior per still).
+for ((f = 0; f < folds; f++)); do
+  imgs=()
+  for ((i = f; i < ${#people[@]}; i += folds)); do
+    imgs+=("$DATA/faces/london/neutral/${people[i]}_03.jpg" "$DATA/faces/london/smiling/${people[i]}_08.jpg")
+  done
+  "$P" analyze "${imgs[@]}" --force --stranger-model "$W/london_fold$f.json" "${M[@]}" "${X[@]}" -o "$W/london_default" >/dev/null 2>"$W/london_default.log"
+done
+# The Canada neutral photos, 4 folds of 10 people, each a stranger model without them.
+mapfile -t canada < <(ls "$DATA/faces/canada/neutral" | sed -n 's/^\(.*\)\.jpg$/\1/p')
+cfolds=4
+for ((f = 0; f < cfolds; f++)); do
+  excl=(); imgs=()
+  for ((i = f; i < ${#canada[@]}; i += cfolds)); do
+    excl+=(--exclude "canada:${canada[i]}")
+    imgs+=("$DATA/faces/canada/neutral/${canada[i]}.jpg")
+  done
+  m="$W/canada_fold$f.json"
+  [ -s "$m" ] || "$P" neutral train "$S/face_shapes.csv" "${excl[@]}" "${T[@]}" -o "$m" >/dev/null
+  "$P" analyze "${imgs[@]}" --force --stranger-model "$m" "${M[@]}" "${X[@]}" -o "$W/canada_default" >/dev/null 2>"$W/canada_default.log"
+done
+
+echo "== 5. amplitude ==" >&2
+for scale in 1.5 2; do
+  for prior in neutral categories; do
+    e=(); [ $prior = categories ] && e=("${E[@]}")
+    "$P" db evaluate "$S/jaffe_db.csv" --prior $prior "${e[@]}" --pep-scale $scale >"$W/jaffe_with_${prior}_x$scale.md"
+    "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior "${e[@]}" --pep-scale $scale >"$W/jaffe_loso_${prior}_x$scale.md"
+  done
+done
+
 python3 - "$W" <<'PY'
 import csv, math, os, re, sys
 w = sys.argv[1]
@@ -184,4 +242,74 @@ for run, d in [("default (causal neutral, category filter)", "crema_one_pass"),
     cells = " | ".join(f"{means[e][0]:+.2f},{means[e][1]:+.2f},{means[e][2]:+.2f} ({nearest(means[e])})" for e in means)
     print(f"| {run} | {cells} | {means['NEU'][0]:+.3f} | {'yes' if hap_best else 'no'} | {right} / 6 |")
 print("\nCells: mean P,A,D (nearest category of the 7). Targets: NEU mean P within 0.1 of 0, HAP highest P, nearest category right for >= 4 of 6.")
+for run, d in [("default", "crema_one_pass"), ("--prior neutral", "crema_weak"), ("--two-pass", "crema_two_pass"),
+               ("--two-pass --prior categories --no-temporal", "crema_categories")]:
+    got = []
+    for emo, truth in [("ANG", "ANG"), ("DIS", "DIS"), ("FEA", "FEAR"), ("HAP", "HAP"), ("NEU", "NEU"), ("SAD", "SAD")]:
+        r = rows(f"{w}/{d}/1001_DFA_{emo}_XX.pad.csv")
+        m = tuple(sum(float(x[k]) for x in r) / len(r) for k in "PAD")
+        got.append(f"{emo} {'right' if nearest(m) == truth else 'as ' + nearest(m)}")
+    print(f"summary, CREMA-D per clip, {run}: " + ", ".join(got))
+
+print("\n## 4. Across performers: London as a 2-category test, Canada neutrals\n")
+print("| run | smiling photos nearest HAP | neutral photos nearest NEU | 2-category accuracy | smiles with P > 0 | photos without a face |")
+print("|---|---|---|---|---|---|")
+def two_cat(pairs):  # [(expression, PAD or None)]
+    hap = sum(1 for e, p in pairs if e == "HAP" and p and nearest(p) == "HAP")
+    neu = sum(1 for e, p in pairs if e == "NEU" and p and nearest(p) == "NEU")
+    nh = sum(1 for e, p in pairs if e == "HAP"); nn = sum(1 for e, p in pairs if e == "NEU")
+    pos = sum(1 for e, p in pairs if e == "HAP" and p and p[0] > 0)
+    miss = sum(1 for e, p in pairs if not p)
+    return hap, nh, neu, nn, pos, miss
+def with_neutral(est):
+    db = list(csv.DictReader(open(f"{w}/london_db.csv")))
+    e = list(csv.DictReader(open(f"{w}/{est}")))
+    return [(d["expression"], tuple(float(x[k]) for k in "PAD")) for d, x in zip(db, e)]
+def no_neutral(d):
+    out = []
+    for name in sorted(os.listdir(f"{w}/{d}")):
+        m = re.match(r"^\d{3}_(03|08)\.pad\.csv$", name)
+        if not m: continue
+        r = rows(f"{w}/{d}/{name}")
+        out.append(("NEU" if m.group(1) == "03" else "HAP", tuple(float(r[0][k]) for k in "PAD") if r else None))
+    return out
+summary = {}
+for run, pairs in [("own neutral photo: `db build --list`, `estimate --prior categories` (issue table row 1)", with_neutral("london_with_categories.csv")),
+                   ("own neutral photo: the same, default prior (row 2)", with_neutral("london_with_default.csv")),
+                   ("no neutral: `analyze` the photos, default (row 3; stills)", no_neutral("london_default")),
+                   ("no neutral: `analyze --prior categories`", no_neutral("london_categories")),
+                   ("no neutral: `analyze --prior neutral`", no_neutral("london_neutral"))]:
+    hap, nh, neu, nn, pos, miss = two_cat(pairs)
+    summary[run] = (hap, nh, neu, nn)
+    print(f"| {run} | {hap} / {nh} | {neu} / {nn} | {100 * (hap + neu) / (nh + nn):.1f}% | {pos} / {nh} | {miss} |")
+print("\nWith the own neutral photo the neutral photo is measured against itself (every PEP 0), so only the smiles test anything there.\n")
+can = []
+for name in sorted(os.listdir(f"{w}/canada_default")):
+    if not name.endswith(".pad.csv"): continue
+    r = rows(f"{w}/canada_default/{name}")
+    can.append(tuple(float(r[0][k]) for k in "PAD") if r else None)
+got = [p for p in can if p]
+cn = sum(1 for p in got if nearest(p) == "NEU")
+cd = sum(math.dist(p, CAT["NEU"]) for p in got) / len(got)
+from collections import Counter
+other = Counter(nearest(p) for p in got if nearest(p) != "NEU")
+print(f"Canada neutral photos, no neutral (`analyze`, default; 4 folds, stranger model without the fold): {cn} / {len(got)} nearest NEU, mean distance from NEU {cd:.3f}, mean P {sum(p[0] for p in got) / len(got):+.3f}; others read {dict(other)}; {len(can) - len(got)} without a face.\n")
+for run, (hap, nh, neu, nn) in summary.items():
+    print(f"summary, London 2-category, {run}: smiles HAP {hap}/{nh}, neutrals NEU {neu}/{nn}")
+print(f"summary, Canada neutrals without neutral: {cn}/{len(got)} NEU, {cd:.3f} from NEU")
+
+print("\n## 5. Amplitude: JAFFE leave one subject out, the held-out expression scaled (`db evaluate --pep-scale`)\n")
+print("| neutral | prior | scale | P | A | D | 7-class accuracy | inside 2 sigma P/A/D |")
+print("|---|---|---|---|---|---|---|---|")
+amp = []
+for what, f in [("own NE images", "with"), ("none (stranger, LOSO)", "loso")]:
+    for prior in ("neutral", "categories"):
+        for scale in ("1", "1.5", "2"):
+            path = f"{w}/jaffe_{f}_{prior}.md" if scale == "1" else f"{w}/jaffe_{f}_{prior}_x{scale}.md"
+            r, s1, s2, acc, n = jaffe(path)
+            print(f"| {what} | {prior} | {scale} | {r[0]} | {r[1]} | {r[2]} | {acc}% | {'/'.join(s2)}% |")
+            if prior == "categories":
+                amp.append(f"summary, amplitude, {what}, categories, x{scale}: P {r[0]} A {r[1]} D {r[2]} accuracy {acc}%")
+print("\nWith the own neutral the held-out PEPs are multiplied by the scale and clamped to [-1, 1]; without it the expression (the with-neutral PEPs) is scaled and the stranger neutral's error kept.\n")
+print("\n".join(amp))
 PY

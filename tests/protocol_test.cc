@@ -1,4 +1,5 @@
 // PAD labelling rule, the paper's split and protocol, k-means and purity.
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -442,6 +443,55 @@ TEST(Protocol, CategoryPepOffsetsSeparateCategoriesThatEq3CannotTellApart) {
   for (const auto& c : none->model.category_prior) {
     for (double v : c.pep_offset) EXPECT_EQ(v, 0.0);
   }
+}
+
+// The amplitude test (SubjectDisjointOptions::test_pep_scale): the held-out
+// expression (the samples' own PEPs) scaled and clamped, whatever the
+// observation adds to it kept; the same read as scaling the observations by
+// hand; training untouched; a scale <= 0 or with the joint read refused.
+TEST(Protocol, PepScaleReadsTheExpressionScaledAndKeepsTheNeutralsError) {
+  const auto samples = SyntheticDatabase(RandomQuadraticModel(5), 0.05, 7);
+  auto obs = FullConfidence(samples);
+  for (size_t i = 0; i < obs.size(); ++i) obs[i].value[PepId::k1_1L] += 0.1 * ((i % 3) - 1.0);
+  for (EvaluationPrior prior : {EvaluationPrior::kNeutral, EvaluationPrior::kLabelMixture}) {
+    SubjectDisjointOptions plain, scaled;
+    plain.prior = scaled.prior = prior;
+    scaled.test_pep_scale = 1.7;
+    std::vector<PepObservation> by_hand = obs;
+    int clamped = 0;
+    for (size_t i = 0; i < obs.size(); ++i) {
+      for (int p = 0; p < kPepCount; ++p) {
+        const double v = obs[i].value.values()[p] + 0.7 * samples[i].peps.values()[p];
+        clamped += std::abs(v) > 1.0;
+        by_hand[i].value.values()[p] = std::clamp(v, -1.0, 1.0);
+      }
+    }
+    auto a = EvaluateSubjectDisjoint(samples, by_hand, ModelOrder::kQuadratic, {}, plain);
+    auto b = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, scaled);
+    auto c = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, plain);
+    ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+    double moved = 0.0;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      for (int d = 0; d < 3; ++d) {
+        EXPECT_EQ(a->estimates[i].estimate.pad[d], b->estimates[i].estimate.pad[d]) << i;
+        moved = std::max(moved, std::abs(b->estimates[i].estimate.pad[d] -
+                                         c->estimates[i].estimate.pad[d]));
+      }
+    }
+    EXPECT_GT(moved, 0.05);  // the scale changes the read
+    EXPECT_GT(clamped, 0);   // and the clamp was exercised
+  }
+  SubjectDisjointOptions bad;
+  bad.test_pep_scale = 0.0;
+  EXPECT_FALSE(EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, bad).ok());
+  bad.test_pep_scale = std::nan("");
+  EXPECT_FALSE(EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, bad).ok());
+  bad.test_pep_scale = 2.0;
+  bad.prior = EvaluationPrior::kLabelMixture;
+  bad.joint.push_back({"ANG", obs, std::vector<double>(samples.size(), 0.0)});
+  auto refused = EvaluateSubjectDisjoint(samples, obs, ModelOrder::kQuadratic, {}, bad);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("joint"), std::string::npos);
 }
 
 // The joint read (SubjectDisjointOptions::joint): with every category's

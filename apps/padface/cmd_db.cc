@@ -236,6 +236,7 @@ struct EvaluateOptions {
   // --category-pep-offsets forces them on, --no-category-pep-offsets off.
   bool category_pep_offsets = false;
   bool no_category_pep_offsets = false;
+  double pep_scale = 1.0;  // --pep-scale: SubjectDisjointOptions::test_pep_scale
 };
 
 // Candidates of `--ridge auto` (FitPep's quadratic_ridge), chosen per held-out
@@ -291,6 +292,11 @@ int RunEvaluate(const EvaluateOptions& o) {
   }
   SubjectDisjointOptions eo;
   eo.ridge_candidates = ridge;
+  eo.test_pep_scale = o.pep_scale;
+  if (o.pep_scale != 1.0 && !o.joint.empty()) {
+    std::cerr << "padface db evaluate: --pep-scale does not apply to --joint\n";
+    return kExitUsage;
+  }
   if (o.label_prior || o.prior == "label") eo.prior = EvaluationPrior::kLabelGaussian;
   if (o.prior == "categories") eo.prior = EvaluationPrior::kLabelMixture;
   eo.category_pep_offsets =
@@ -473,6 +479,13 @@ void AddDbCommand(CLI::App& app, int* rc) {
   evaluate->add_flag("--no-category-pep-offsets", e->no_category_pep_offsets,
                      "with --prior categories and without --observed or --joint: no category PEP offsets "
                      "(the default before issue 13's ninth round)");
+  evaluate->add_option("--pep-scale", e->pep_scale,
+                       "a poser this many times as strong (an amplitude test): every held-out "
+                       "image's own-neutral PEPs (db's) scaled, clamped to [-1, 1]; with "
+                       "--observed, what its PEPs add to db's (a stranger neutral's error) "
+                       "kept; training untouched")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 100.0));
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 

@@ -172,6 +172,12 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
   if (samples.size() != observations.size()) {
     return Error{"samples and observations differ in number"};
   }
+  if (!(options.test_pep_scale > 0.0) || !std::isfinite(options.test_pep_scale)) {
+    return Error{"the test PEP scale must be a finite number > 0"};
+  }
+  if (options.test_pep_scale != 1.0 && !options.joint.empty()) {
+    return Error{"the test PEP scale does not apply to the joint read"};
+  }
   if (!options.joint.empty()) {
     if (options.prior != EvaluationPrior::kLabelMixture) {
       return Error{"the joint read needs the category prior"};
@@ -220,7 +226,17 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
       if (!options.joint.empty()) {
         h.estimate = JointEstimate(*estimator, options, i);
       } else {
-        h.estimate = EstimateWithPrior(*estimator, observations[i], options.prior, train);
+        PepObservation obs = observations[i];
+        if (options.test_pep_scale != 1.0) {
+          // The expression (the sample's own-neutral PEPs) scaled; what the
+          // observation adds to it (a stranger neutral's error) kept.
+          const double extra = options.test_pep_scale - 1.0;
+          for (int p = 0; p < kPepCount; ++p) {
+            double& v = obs.value.values()[p];
+            v = std::clamp(v + extra * samples[i].peps.values()[p], -1.0, 1.0);
+          }
+        }
+        h.estimate = EstimateWithPrior(*estimator, obs, options.prior, train);
       }
       h.nearest_category = std::string(NearestWords(h.estimate.pad, Vocabulary::kJaffe, 1)[0].word.name);
     }

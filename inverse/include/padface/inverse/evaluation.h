@@ -89,6 +89,15 @@ struct SubjectDisjointOptions {
   // subjects only); used by the category prior (kLabelMixture). (The nested
   // ridge choice, ChooseQuadraticRidge, trains without them.)
   bool category_pep_offsets = false;
+  // A poser s times as strong (an amplitude test; 1: as measured): each
+  // held-out observation becomes observation + (s - 1) x the sample's own
+  // PEPs (PadPepSample::peps, measured against the person's neutral),
+  // clamped to [-1, 1] as a measurement is (confidences unchanged). With
+  // the database's own PEPs as the observations that is s x the PEPs; with
+  // observations measured otherwise (a stranger's neutral) the expression
+  // is scaled and the neutral's error kept. Training is untouched. Needs
+  // > 0; not with joint.
+  double test_pep_scale = 1.0;
 };
 
 // N(mean, covariance + 1e-4 I) of the samples' PAD labels (>= 2 samples).
