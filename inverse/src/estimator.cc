@@ -216,13 +216,15 @@ Eigen::Vector3d ScreeningDescent(const FrameObjective& f, Eigen::Vector3d x,
   return x;
 }
 
-// obs as component k of `prior` sees it: its values less the component's PEP
-// offsets (f(x) + offset = y is f(x) = y - offset; the clamp of f stays).
-PepObservation ShiftedObservation(const PepObservation& obs, const PadPriorMixture& prior,
-                                  size_t k) {
-  if (k >= prior.pep_offsets.size()) return obs;
-  PepObservation out = obs;
-  for (int i = 0; i < kPepCount; ++i) out.value.values()[i] -= prior.pep_offsets[k][i];
+// The model as component k of `prior` sees it: Eq. 3's constant d_i plus the
+// component's PEP offset, so the component predicts clamp(f(x) + offset), the
+// PEP's range kept (a measured PEP is clamped to [-1, 1]; clamp(f(x)) +
+// offset could ask for a PEP outside it). Null without offsets for k.
+std::unique_ptr<PadPepModel> ShiftedModel(const PadPepModel& model, const PadPriorMixture& prior,
+                                          size_t k) {
+  if (k >= prior.pep_offsets.size()) return nullptr;
+  auto out = std::make_unique<PadPepModel>(model);
+  for (int i = 0; i < kPepCount; ++i) out->by_pep[i].d += prior.pep_offsets[k][i];
   return out;
 }
 
@@ -703,19 +705,21 @@ void CovarianceAt(const PadPepModel& model, const std::vector<UsedPep>& used,
 // prior mean), screening descents from them, the polish of the best, the fit
 // at the solution, its covariance.
 PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior,
-                                const Pad* warm_start, const std::array<double, 3>& misfit) const {
+                                const Pad* warm_start, const std::array<double, 3>& misfit,
+                                const PadPepModel* shifted) const {
   const EstimatorOptions& o = options_;
+  const PadPepModel& model = shifted ? *shifted : model_;
   const std::vector<UsedPep> used = UsedPeps(obs, o);
   const Eigen::Matrix3d sqrt_info = SqrtInformation(prior.covariance);
 
-  const ScreeningGrid grid = ScreenGrid(model_, used, o, prior, sqrt_info);
-  const std::vector<Pad> starts = DescentStarts(model_, used, o, prior, warm_start, grid);
+  const ScreeningGrid grid = ScreenGrid(model, used, o, prior, sqrt_info);
+  const std::vector<Pad> starts = DescentStarts(model, used, o, prior, warm_start, grid);
 
   PadEstimate est;
   est.solver.starts_considered = static_cast<int>(starts.size());
-  DescentResult best = ScreeningDescents(model_, used, o, prior, sqrt_info, starts, &est.solver);
+  DescentResult best = ScreeningDescents(model, used, o, prior, sqrt_info, starts, &est.solver);
   if (std::isfinite(best.cost)) {
-    PolishDescent(model_, used, o, prior, sqrt_info, &best, &est.solver);
+    PolishDescent(model, used, o, prior, sqrt_info, &best, &est.solver);
   }
   if (!std::isfinite(best.cost)) {  // nothing usable (cannot happen with a prior): the prior's mean
     best.cost = Objective(obs, prior, Pad{best.x(0), best.x(1), best.x(2)});
@@ -729,9 +733,9 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
   est.observed_peps = static_cast<int>(used.size());
   est.tracking_ok = true;
 
-  const Eigen::Matrix3d hessian = FitAtSolution(model_, used, o, sqrt_info, x, &est);
+  const Eigen::Matrix3d hessian = FitAtSolution(model, used, o, sqrt_info, x, &est);
   if (o.compute_covariance) {
-    CovarianceAt(model_, used, o, prior, sqrt_info, hessian, x, misfit, &est);
+    CovarianceAt(model, used, o, prior, sqrt_info, hessian, x, misfit, &est);
   }
 
   const WordMatch w = NearestWords(est.pad, o.vocabulary, 1).front();
@@ -763,6 +767,8 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
   // the lowest are then solved in full (multi-start, polish, covariance);
   // the lowest wins.
   const std::vector<UsedPep> used = UsedPeps(obs, options_);
+  std::vector<std::unique_ptr<PadPepModel>> shifted(n);
+  for (size_t k = 0; k < n; ++k) shifted[k] = ShiftedModel(model_, prior, k);
   std::vector<double> offset(n), screened(n);
   int screening_iterations = 0;
   std::vector<Eigen::Vector3d> screened_x(n);
@@ -779,10 +785,8 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
     const Eigen::Matrix3d s = SqrtInformation(c.covariance);
     FrameObjective objective(static_cast<int>(options_.loss), options_.loss_scale, c.mean,
                              s.transpose() * s);
-    const double* shift = k < prior.pep_offsets.size() ? prior.pep_offsets[k].data() : nullptr;
-    for (const UsedPep& u : used) {
-      objective.AddPep(model_.by_pep[u.index], u.y - (shift ? shift[u.index] : 0.0), u.confidence);
-    }
+    const PadPepModel& model_k = shifted[k] ? *shifted[k] : model_;
+    for (const UsedPep& u : used) objective.AddPep(model_k.by_pep[u.index], u.y, u.confidence);
     bool joined = false;
     double value = 0.0;
     screened_x[k] = ScreeningDescent(objective, Eigen::Vector3d(c.mean.p, c.mean.a, c.mean.d), {},
@@ -810,16 +814,14 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
     // (Its own multi-start. Adding the screening's end point as a start was
     // tried: it lost the exhaustive answer in 3 of 200 random tests, against
     // none without; the weights below stay <= 1 either way.)
-    solved[k] =
-        Solve(ShiftedObservation(obs, prior, k), prior.components[k], warm_start, misfit_sd);
+    solved[k] = Solve(obs, prior.components[k], warm_start, misfit_sd, shifted[k].get());
     solved[k].cost += offset[k];
     is_solved[k] = true;
     if (best == n || solved[k].cost < solved[best].cost) best = k;
   }
   if (best == n) {  // no finite screening value (cannot happen with finite input): the first
     best = 0;
-    solved[0] =
-        Solve(ShiftedObservation(obs, prior, 0), prior.components[0], warm_start, misfit_sd);
+    solved[0] = Solve(obs, prior.components[0], warm_start, misfit_sd, shifted[0].get());
     solved[0].cost += offset[0];
     is_solved[0] = true;
   }

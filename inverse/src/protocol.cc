@@ -199,19 +199,49 @@ std::vector<CategoryPriorComponent> CategoryPriorOf(const std::vector<PadPepSamp
   return out;
 }
 
+namespace {
+
+// The offset o with mean clamp(f_j + o) = mean y_j (the clamp to [-1, 1] as
+// the inverse predicts a PEP under a component): mean(y - f) when no
+// f_j + o leaves the range (exact), else found by bisection (the mean is
+// non-decreasing in o); +-2 bounds it (a PEP and f at the clamp differ by
+// at most 2).
+double ClampedMeanOffset(const std::vector<double>& f, const std::vector<double>& y) {
+  const double n = static_cast<double>(f.size());
+  double target = 0.0, o = 0.0;
+  for (size_t j = 0; j < f.size(); ++j) {
+    target += y[j];
+    o += y[j] - f[j];
+  }
+  target /= n;
+  o /= n;
+  auto mean_at = [&](double off) {
+    double m = 0.0;
+    for (double v : f) m += std::clamp(v + off, -1.0, 1.0) / n;
+    return m;
+  };
+  if (std::all_of(f.begin(), f.end(), [&](double v) { return std::abs(v + o) <= 1.0; })) return o;
+  double lo = -2.0, hi = 2.0;
+  for (int it = 0; it < 100; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (mean_at(mid) < target ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
 void SetCategoryPepOffsets(const std::vector<PadPepSample>& samples, PadPepModel* model) {
   for (CategoryPriorComponent& c : model->category_prior) {
     c.pep_offset.fill(0.0);
-    int n = 0;
-    for (const PadPepSample& s : samples) {
-      if (s.label != c.category) continue;
-      ++n;
-      for (int i = 0; i < kPepCount; ++i) {
-        c.pep_offset[i] += s.peps.values()[i] - Eq3Clamped<double>(model->by_pep[i], s.pad);
+    for (int i = 0; i < kPepCount; ++i) {
+      std::vector<double> f, y;
+      for (const PadPepSample& s : samples) {
+        if (s.label != c.category) continue;
+        f.push_back(Eq3<double>(model->by_pep[i], s.pad));
+        y.push_back(s.peps.values()[i]);
       }
-    }
-    if (n > 0) {
-      for (double& v : c.pep_offset) v /= n;
+      if (!f.empty()) c.pep_offset[i] = ClampedMeanOffset(f, y);
     }
   }
 }

@@ -123,10 +123,12 @@ struct CategoryPriorComponent {
   double weight = 0.0;                 // > 0: the category's share of the images
   std::array<double, 3> mean{};        // P, A, D, in [-1, 1]
   std::array<double, 9> covariance{};  // row-major 3x3, symmetric positive definite
-  // The mean residual of the category's training images under the model,
-  // PEP - f(label PAD), per PEP (PepId order), when the model was trained
-  // with category PEP offsets ('padface train --category-pep-offsets'):
-  // under this component the inverse explains the PEPs as f(x) + pep_offset.
+  // The category's PEP signature under the model, per PEP (PepId order),
+  // when the model was trained with category PEP offsets ('padface train
+  // --category-pep-offsets'): the o with mean clamp(f(label PAD) + o) = the
+  // mean PEP of the category's training images (mean PEP - f(label PAD)
+  // where nothing reaches the clamp); under this component the inverse
+  // explains the PEPs as clamp(f(x) + pep_offset).
   // Optional in the file ("pep_offset", an object of PEP code -> value);
   // all zero when absent.
   std::array<double, kPepCount> pep_offset{};

@@ -188,7 +188,7 @@ struct PadPriorMixture {
   std::vector<double> weights;
   std::vector<PadPrior> components;
   // Optional (empty, or one per component): under component k the PEPs are
-  // explained as f(x) + pep_offsets[k] (CategoryPriorComponent::pep_offset).
+  // explained as clamp(f(x) + pep_offsets[k]) (CategoryPriorComponent::pep_offset).
   std::vector<std::array<double, kPepCount>> pep_offsets;
 };
 
@@ -249,8 +249,9 @@ class PadEstimator {
   // component's; the covariance (and the sigmas from it) is the
   // responsibility-weighted second moment of every component's estimate
   // about the answer (which component explains the frame is uncertain too);
-  // cost is E above. With pep_offsets, component k's E_k is E of the PEPs
-  // less pep_offsets[k] (the component explains them as f(x) + offset).
+  // cost is E above. With pep_offsets, component k's E_k is E with Eq. 3's
+  // constants d_i + pep_offsets[k][i]: the component predicts each PEP as
+  // clamp(f(x) + offset), in the PEP's range as a measurement is.
   // Requires a valid mixture (checked: sizes, weights > 0, SPD covariances).
   PadEstimate Estimate(const PepObservation& obs, const PadPriorMixture& prior,
                        const Pad* warm_start) const;
@@ -279,9 +280,12 @@ class PadEstimator {
  private:
   PadEstimator(const PadPepModel& model, const EstimatorOptions& options)
       : model_(model), options_(options) {}
-  // Estimate under `prior`, reporting sigmas with `misfit` added.
+  // Estimate under `prior`, reporting sigmas with `misfit` added; with
+  // `shifted`, that model (a component's, its PEP offsets in Eq. 3's
+  // constants) instead of model().
   PadEstimate Solve(const PepObservation& obs, const PadPrior& prior, const Pad* warm_start,
-                    const std::array<double, 3>& misfit) const;
+                    const std::array<double, 3>& misfit,
+                    const PadPepModel* shifted = nullptr) const;
   PadEstimate SolveMixture(const PepObservation& obs, const PadPriorMixture& prior,
                            const Pad* warm_start, const std::array<double, 3>& misfit) const;
   PadPepModel model_;

@@ -101,9 +101,12 @@ Expected<TrainingResult> TrainWithPaperProtocol(const std::vector<PadPepSample>&
 std::vector<CategoryPriorComponent> CategoryPriorOf(const std::vector<PadPepSample>& samples);
 
 // Category PEP offsets (TrainWithPaperProtocol's category_pep_offsets): sets
-// each component of model->category_prior to the mean, over the samples
-// labelled with its category, of PEP - clamp(f(label PAD)) under model's
-// coefficients (Eq. 3); zero for a category with no sample. Eq. 3 has no
+// each component of model->category_prior, per PEP, to the offset o whose
+// clamped prediction matches the category's mean PEP over the samples
+// labelled with it: mean clamp(f(label PAD) + o) = mean PEP under model's
+// coefficients (Eq. 3; mean(PEP - f(label PAD)) where nothing reaches the
+// clamp), as the inverse uses it (clamp(f(x) + o)); zero for a category with
+// no sample. Eq. 3 has no
 // cross terms and is fitted to every category at once, so categories that lie
 // close in PAD (anger and disgust, 0.11 apart) but differ in the face get
 // nearly the same predicted PEPs; the offsets give the category prior's
