@@ -16,6 +16,7 @@
 #include "padface/database/db_tools.h"
 #include "padface/database/face_shapes.h"
 #include "padface/tracking/stranger_model.h"
+#include "padface/inverse/pep_rows.h"
 #include "padface/inverse/protocol.h"
 #include "padface/inverse/template_calibration.h"
 #include "test_support.h"
@@ -397,6 +398,41 @@ TEST(DbTools, ObservedPepsMatchByImageName) {
   EXPECT_EQ(kept.observations[1].value[PepId::k3_1], -0.5);
 }
 
+
+// The database CSV says which neutral each image was measured against
+// (neutral_mode: given, or stranger with DbBuildOptions::stranger), so that
+// `estimate --peps db.csv --prior categories` uses the category PEP offsets
+// only against the person's own neutral; the database still loads.
+TEST(DbTools, DatabaseCsvNamesTheNeutralAsTheFrameColumnsDo) {
+  DbBuildResult db;
+  for (const char* mode : {"given", "stranger"}) {
+    DbRecord r;
+    r.entry.name = std::string(mode) + ".png";
+    r.entry.subject = "KA";
+    r.entry.expression = "HAP";
+    r.pad = Pad{0.5, 0.2, 0.1};
+    r.measurement.observation.value[PepId::k3_2] = 0.4;
+    r.measurement.observation.confidence[PepId::k3_2] = 1.0;
+    r.neutral_mode = mode;
+    db.records.push_back(r);
+  }
+  EXPECT_EQ(DbRecord{}.neutral_mode, "given");
+  const std::string text = FormatDatabaseCsv(db);
+  auto table = CsvTable::Parse(text, "db.csv");
+  ASSERT_TRUE(table.ok()) << table.error().message;
+  auto rows = inverse::ParsePepRows(*table, /*allow_extra_columns=*/true);
+  ASSERT_TRUE(rows.ok()) << rows.error().message;
+  ASSERT_TRUE(rows->has_neutral_mode);
+  ASSERT_EQ(rows->rows.size(), 2u);
+  EXPECT_EQ(rows->rows[0].neutral_mode, "given");
+  EXPECT_EQ(rows->rows[1].neutral_mode, "stranger");
+  const fs::path path = fs::path(::testing::TempDir()) / "padface_db_neutral_mode.csv";
+  ASSERT_TRUE(WriteFileAtomic(path.string(), text).ok());
+  auto loaded = LoadDatabaseCsv(path.string());
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  ASSERT_EQ(loaded->observations.size(), 2u);
+  EXPECT_EQ(loaded->observations[1].value[PepId::k3_2], 0.4);
+}
 
 // `db evaluate --joint`'s input: the hypotheses of every sample per category,
 // in the samples' order, with their log posteriors; a bad weight named by

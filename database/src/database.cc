@@ -338,6 +338,7 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
     }
     rec.track_confidence = seen[i]->confidence;
     rec.pose = seen[i]->pose;
+    rec.neutral_mode = options.stranger ? "stranger" : "given";
     result.records.push_back(std::move(rec));
   }
   return result;
@@ -358,7 +359,7 @@ std::string FormatDatabaseCsv(const DbBuildResult& db) {
   for (const PepInfo& p : PepTable()) out << ",conf_" << p.code;
   for (const PepInfo& p : PepTable()) out << ",raw_" << p.code;
   for (int n : faps) out << ",F" << n;
-  out << ",track_confidence,yaw_deg,pitch_deg,roll_deg\n";
+  out << ",track_confidence,yaw_deg,pitch_deg,roll_deg,neutral_mode\n";
   const double deg = 180.0 / M_PI;
   for (const DbRecord& r : db.records) {
     out << CsvField(r.entry.name) << "," << CsvField(r.entry.subject) << ","
@@ -374,11 +375,12 @@ std::string FormatDatabaseCsv(const DbBuildResult& db) {
     for (int n : faps) out << fmt::format(",{:.3f}", r.measurement.observed_faps[n]);
     out << fmt::format(",{:.4f}", r.track_confidence);
     if (r.pose) {
-      out << fmt::format(",{:.2f},{:.2f},{:.2f}\n", r.pose->yaw_rad * deg, r.pose->pitch_rad * deg,
+      out << fmt::format(",{:.2f},{:.2f},{:.2f}", r.pose->yaw_rad * deg, r.pose->pitch_rad * deg,
                          r.pose->roll_rad * deg);
     } else {
-      out << ",,,\n";
+      out << ",,,";
     }
+    out << "," << r.neutral_mode << "\n";
   }
   return out.str();
 }

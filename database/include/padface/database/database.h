@@ -77,6 +77,11 @@ struct DbRecord {
   tracking::PepMeasurement measurement;    // PEPs (clamped + raw), confidences, observed FAPs
   double track_confidence = 0;
   std::optional<tracking::HeadPose> pose;
+  // Which neutral the PEPs are measured against, as the per-frame
+  // neutral_mode column says it: "given" (the subject's own NE images),
+  // "stranger" (DbBuildOptions::stranger). `padface estimate` reads it to
+  // use the category PEP offsets only against the person's own neutral.
+  std::string neutral_mode = "given";
 };
 
 struct DbBuildResult {
@@ -115,7 +120,7 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
 // The database as CSV: image, subject, expression, the six ratings (empty
 // when unknown), P, A, D, the 18 PEPs (clamped), conf_<PEP>, raw_<PEP>, the
 // observed FAPs F<n> (those non-zero in some record) in the subject's FAPU,
-// track_confidence, yaw_deg, pitch_deg, roll_deg.
+// track_confidence, yaw_deg, pitch_deg, roll_deg, neutral_mode.
 std::string FormatDatabaseCsv(const DbBuildResult& db);
 
 }  // namespace padface::database
