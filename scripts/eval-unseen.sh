@@ -51,7 +51,10 @@
 # evaluate --no-category-pep-offsets, analyze --no-category-pep-offsets: the
 # figures before the ninth round); 1: db evaluate --category-pep-offsets for
 # every JAFFE row, the no-neutral ones too (the eighth round's experiment;
-# London and CREMA-D as shipped).
+# London and CREMA-D as shipped). Section 4's London with its own neutral
+# (estimate on the db build --list database): unset, the database's
+# neutral_mode decides (given: the offsets on); 0 --no-category-pep-offsets;
+# 1 --category-pep-offsets.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA="${1:-${PADFACE_DATA:-../shared/data}}"
