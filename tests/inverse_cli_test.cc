@@ -217,8 +217,18 @@ TEST_F(EstimateCommand, DbEvaluateRefusesCategoryPepOffsetsWithoutTheCategoryPri
 TEST_F(EstimateCommand, EstimateRefusesCategoryPepOffsetsWithoutTheCategoryPriorBeforeReading) {
   std::string out;
   // The usage errors come before the missing input is noticed (exit 2, not 1).
-  EXPECT_EQ(Run("estimate --peps " + Path("missing.csv") + " --category-pep-offsets", &out), 2);
+  EXPECT_EQ(Run("estimate --prior neutral --peps " + Path("missing.csv") +
+                    " --category-pep-offsets", &out), 2);
   EXPECT_NE(out.find("--category-pep-offsets needs --prior categories"), std::string::npos) << out;
+  // Without --prior: the shipped model's category prior, so accepted; a
+  // model without one refuses the offsets, naming it.
+  EXPECT_EQ(Run("estimate --peps " + Path("missing.csv") + " --category-pep-offsets", &out), 1);
+  EXPECT_NE(out.find("missing.csv"), std::string::npos) << out;
+  Write("rows.csv", "1.1L,3.2\n0.1,0.2\n");
+  EXPECT_EQ(Run("estimate --peps " + Path("rows.csv") + " --pad-pep " + Path("model.json") +
+                    " --category-pep-offsets", &out), 2);
+  EXPECT_NE(out.find("needs a model with a category prior"), std::string::npos) << out;
+  EXPECT_NE(out.find("model.json has none"), std::string::npos) << out;
   EXPECT_EQ(Run("estimate --prior categories --peps " + Path("missing.csv") +
                     " --category-pep-offsets --no-category-pep-offsets", &out), 2);
   EXPECT_NE(out.find("exclude each other"), std::string::npos) << out;
@@ -230,13 +240,34 @@ TEST_F(EstimateCommand, EstimateRefusesCategoryPepOffsetsWithoutTheCategoryPrior
 TEST_F(EstimateCommand, LostTrackingRowsGetThePrior) {
   Write("lost.csv", "tracking_ok,1.1L,3.2\n1,0.6,0.5\n0,0.6,0.5\n");
   std::string out;
-  ASSERT_EQ(Run("estimate --peps " + Path("lost.csv") + " -o " + Path("out.csv"), &out), 0) << out;
+  ASSERT_EQ(Run("estimate --prior neutral --peps " + Path("lost.csv") + " -o " + Path("out.csv"), &out), 0) << out;
   auto t = CsvTable::Load(Path("out.csv"));
   ASSERT_TRUE(t.ok());
   EXPECT_EQ(t->At(1, *t->Column("tracking_ok")), "0");
   EXPECT_EQ(t->At(1, *t->Column("observed_peps")), "0");
   EXPECT_NEAR(std::stod(t->At(1, *t->Column("sigma_P"))), 0.6, 1e-6);
   EXPECT_EQ(t->At(1, *t->Column("residual")), "");
+}
+
+// The default prior of `estimate` is the one analyze, replay and live use:
+// the model's category prior (the shipped model has one), and the weak prior
+// toward neutral for a model without (the synthetic one of this fixture).
+TEST_F(EstimateCommand, DefaultPriorIsTheModelsCategoryPriorElseNeutral) {
+  Write("rows.csv", "1.1L,1.1R,3.2,3.3\n0.3,0.3,0.5,0.4\n-0.4,-0.4,-0.3,0.1\n");
+  std::string out;
+  const auto run = [&](const std::string& flags) {
+    EXPECT_EQ(Run("estimate --peps " + Path("rows.csv") + " -o " + Path("out.csv") + flags, &out), 0)
+        << out;
+    return *ReadFile(Path("out.csv"));
+  };
+  const std::string shipped = run(""), categories = run(" --prior categories"),
+                    neutral = run(" --prior neutral");
+  EXPECT_EQ(shipped, categories);
+  EXPECT_NE(shipped, neutral);
+  const std::string own = " --pad-pep " + Path("model.json");
+  EXPECT_EQ(run(own), run(own + " --prior neutral"));
+  EXPECT_EQ(Run("estimate --peps " + Path("rows.csv") + own + " --prior categories", &out), 1)
+      << "the synthetic model has no category prior";
 }
 
 // The category PEP offsets of `estimate` (shipped in models/pad_pep.json

@@ -10,16 +10,19 @@
 //   frame,timestamp,tracking_ok,P,A,D,sigma_P,sigma_A,sigma_D,residual,
 //   observed_peps,outlier_peps,nearest_word
 // frame: the input's, else the row index from 0; timestamp: the input's, else
-// frame / --fps. Without --temporal every row is estimated on its own (prior
-// toward neutral; rows may be unrelated); with --temporal the rows are one
+// frame / --fps. Without --temporal every row is estimated on its own (rows
+// may be unrelated); with --temporal the rows are one
 // clip in time order and the temporal prior links them (timestamps must
 // increase). The whole input is checked before anything is written, and the
 // output file is written atomically: on failure nothing is written.
+// The PAD prior is by default the model's category prior, as in analyze,
+// replay and live (the weak prior toward neutral for a model without one).
 #include <fmt/core.h>
 
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "commands.h"
@@ -52,7 +55,7 @@ struct EstimateOptions {
   double fps = 30.0;
   double drift = PadFilterOptions{}.drift_sd_per_sqrt_s;
   std::string vocabulary = "paper";
-  PriorKind prior = PriorKind::kNeutral;
+  std::optional<PriorKind> prior;    // --prior; unset: categories when the model has them
   CategoryFilterOptions categories;  // --temporal with --prior categories
   bool ignore_extra_columns = false;
   bool category_pep_offsets = false;     // --category-pep-offsets: on for every row
@@ -67,7 +70,7 @@ int RunEstimate(const EstimateOptions& o) {
                  "each other\n";
     return kExitUsage;
   }
-  if (o.category_pep_offsets && o.prior != PriorKind::kCategories) {
+  if (o.category_pep_offsets && o.prior == PriorKind::kNeutral) {
     std::cerr << "padface estimate: --category-pep-offsets needs --prior categories\n";
     return kExitUsage;
   }
@@ -98,9 +101,16 @@ int RunEstimate(const EstimateOptions& o) {
               << (unknown_column ? " (--ignore-extra-columns reads past it)" : "") << "\n";
     return kExitFailure;
   }
+  const PriorKind prior =
+      o.prior ? *o.prior : model->category_prior.empty() ? PriorKind::kNeutral : PriorKind::kCategories;
+  if (o.category_pep_offsets && prior != PriorKind::kCategories) {
+    std::cerr << "padface estimate: --category-pep-offsets needs a model with a category prior ("
+              << (o.models.pad_pep.empty() ? "the shipped one" : o.models.pad_pep) << " has none)\n";
+    return kExitUsage;
+  }
   EstimatorOptions eo;
   eo.vocabulary = *vocab;
-  eo.prior = o.prior;
+  eo.prior = prior;
   eo.use_category_pep_offsets = o.category_pep_offsets;
   auto estimator = PadEstimator::Create(*model, eo);
   if (!estimator) {
@@ -188,7 +198,15 @@ void AddEstimateCommand(CLI::App& app, int* rc) {
   AddCategoryFilterFlags(sub, &opts->categories, "--temporal --prior categories");
   sub->add_option("--vocabulary", opts->vocabulary, "nearest word from: paper, rm, jaffe")
       ->capture_default_str();
-  AddPriorFlag(sub, &opts->prior, "");
+  sub->add_option_function<std::string>(
+         "--prior",
+         [opts](const std::string& name) {
+           opts->prior = name == "categories" ? PriorKind::kCategories : PriorKind::kNeutral;
+         },
+         "PAD prior: neutral (weak, toward neutral) or categories (the model's category prior: "
+         "one Gaussian per expression category of its training labels); default: categories "
+         "when the model has a category prior (as analyze, replay and live), else neutral")
+      ->check(CLI::IsMember({"neutral", "categories"}));
   sub->add_flag("--category-pep-offsets", opts->category_pep_offsets,
                 "--prior categories: use the model's category PEP offsets on every row (default: "
                 "where the rows' neutral_mode column says 'given', none without that column)");
