@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <tuple>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -531,6 +532,61 @@ TEST(FaceShapes, ExcludeSubjectsTakesThePeopleOutAndRefusesWhatMatchesNone) {
   auto nobody = ExcludeSubjects(samples, {"jaffe:ZZ"}, "s.csv", &left_out);
   ASSERT_FALSE(nobody.ok());
   EXPECT_NE(nobody.error().message.find("matched no shape in s.csv"), std::string::npos);
+}
+
+// What `db build --stranger-hypotheses` writes, `db evaluate --joint` reads
+// back: per category its PEPs and the shape's log posterior, in the
+// samples' order.
+TEST(DbTools, WrittenJointHypothesesReadBack) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "padface_joint_write";
+  fs::create_directories(dir);
+  const std::string prefix = (dir / "h").string();
+  DbBuildResult db;
+  for (const char* name : {"x.png", "y.png"}) {
+    DbRecord r;
+    r.entry.name = name;
+    r.entry.subject = "KA";
+    r.entry.expression = "SAD";
+    r.pad = Pad{-0.4, -0.2, -0.3};
+    r.neutral_mode = "stranger";
+    for (const auto& [cat, v, lp] : {std::tuple<const char*, double, double>{"HAP", 0.3, -0.2},
+                                     {"SAD", -0.25, -1.7}}) {
+      DbHypothesis h;
+      h.category = cat;
+      h.log_posterior = lp + (name[0] == 'y' ? 0.5 : 0.0);
+      h.measurement.observation.value[PepId::k3_2] = v;
+      h.measurement.observation.confidence[PepId::k3_2] = 1.0;
+      r.hypotheses.push_back(h);
+    }
+    db.records.push_back(r);
+  }
+  auto n = WriteJointHypotheses(db, prefix);
+  ASSERT_TRUE(n.ok()) << n.error().message;
+  EXPECT_EQ(*n, 2u);
+  std::vector<PadPepSample> samples(2);
+  samples[0].name = "y.png";  // another order than the build's
+  samples[1].name = "x.png";
+  auto joint = LoadJointHypotheses(prefix, samples);
+  ASSERT_TRUE(joint.ok()) << joint.error().message;
+  ASSERT_EQ(joint->size(), 2u);
+  EXPECT_EQ((*joint)[0].category, "HAP");
+  EXPECT_EQ((*joint)[1].category, "SAD");
+  EXPECT_NEAR((*joint)[1].observations[0].value[PepId::k3_2], -0.25, 1e-6);
+  EXPECT_NEAR((*joint)[0].log_posterior[0], 0.3, 1e-6);   // y.png: -0.2 + 0.5
+  EXPECT_NEAR((*joint)[1].log_posterior[1], -1.7, 1e-6);  // x.png
+  EXPECT_FALSE(WriteJointHypotheses(db, (dir / "no" / "such" / "h").string()).ok());
+  fs::remove_all(dir);
+}
+
+// `db evaluate --ridge`: none, the auto grid, a list; a bad value named.
+TEST(DbTools, RidgeCandidates) {
+  EXPECT_TRUE(ParseRidgeCandidates("")->empty());
+  EXPECT_EQ(ParseRidgeCandidates("auto")->size(), 6u);
+  EXPECT_EQ(*ParseRidgeCandidates("0, 0.01"), (std::vector<double>{0.0, 0.01}));
+  auto bad = ParseRidgeCandidates("0.1,-1");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("'-1' is not a number >= 0"), std::string::npos);
+  EXPECT_FALSE(ParseRidgeCandidates("nan").ok());
 }
 
 }  // namespace

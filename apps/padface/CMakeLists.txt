@@ -11,6 +11,8 @@ add_executable(padface-full
   cmd_cameras.cc
   cmd_export_avatar.cc
   cmd_db.cc
+  cmd_db_build.cc
+  cmd_db_evaluate.cc
   cmd_fit.cc
   cmd_estimate.cc
   cmd_render.cc

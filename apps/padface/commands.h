@@ -18,6 +18,8 @@ void AddFitCommand(CLI::App& app, int* rc);
 void AddAnalyzeCommand(CLI::App& app, int* rc);
 void AddTrainCommand(CLI::App& app, int* rc);
 void AddDbCommand(CLI::App& app, int* rc);
+void AddDbBuildCommand(CLI::App* db, int* rc);     // cmd_db_build.cc
+void AddDbEvaluateCommand(CLI::App* db, int* rc);  // cmd_db_evaluate.cc
 void AddCamerasCommand(CLI::App& app, int* rc);
 void AddExportAvatarCommand(CLI::App& app, int* rc);
 void AddTrackCommand(CLI::App& app, int* rc);

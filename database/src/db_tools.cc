@@ -235,4 +235,78 @@ Expected<std::vector<inverse::JointHypotheses>> LoadJointHypotheses(
   return out;
 }
 
+Expected<size_t> WriteJointHypotheses(const DbBuildResult& db, const std::string& prefix) {
+  if (db.records.empty()) return size_t{0};
+  std::string weights = "image,category,log_posterior\n";
+  const size_t n = db.records.front().hypotheses.size();
+  for (size_t h = 0; h < n; ++h) {
+    DbBuildResult one = db;
+    for (DbRecord& r : one.records) {
+      r.measurement = r.hypotheses[h].measurement;
+      weights += fmt::format("{},{},{:.6f}\n", CsvField(r.entry.name), r.hypotheses[h].category,
+                             r.hypotheses[h].log_posterior);
+    }
+    const std::string path = prefix + "." + db.records.front().hypotheses[h].category + ".csv";
+    if (Status s = WriteFileAtomic(path, FormatDatabaseCsv(one)); !s) return s.error();
+  }
+  if (Status s = WriteFileAtomic(prefix + ".weights.csv", weights); !s) return s.error();
+  return n;
+}
+
+Expected<std::vector<double>> ParseRidgeCandidates(const std::string& text) {
+  static constexpr double kRidgeGrid[] = {0.0, 0.003, 0.01, 0.03, 0.1, 0.3};
+  std::vector<double> ridge;
+  if (text == "auto") return std::vector<double>(std::begin(kRidgeGrid), std::end(kRidgeGrid));
+  if (text.empty()) return ridge;
+  for (const std::string& t : SplitTrim(text, ',')) {
+    auto v = ParseDouble(t);
+    if (!v || !(*v >= 0.0) || !std::isfinite(*v)) return Error{"--ridge: '" + t + "' is not a number >= 0"};
+    ridge.push_back(*v);
+  }
+  return ridge;
+}
+
+std::string EvaluationReportMarkdown(const inverse::SubjectDisjointResult& result,
+                                     const EvaluationReportInputs& in) {
+  // The paper's perceptual PAD correlations (section 6.2), for comparison.
+  static constexpr double kPaperPerceptual[3] = {0.89, 0.68, 0.70};
+  std::string out = fmt::format(
+      "Subject-disjoint inverse on {} ({} images): train on the other subjects, estimate "
+      "each held-out subject's PAD from its PEPs{}.\n\n",
+      in.db, in.images,
+      in.observed.empty() ? std::string()
+                          : fmt::format(" as measured in {} ({} images not in it left out)",
+                                        in.observed, in.left_out));
+  const auto row = [&](const char* what, const std::array<double, 3>& v, double scale,
+                       const char* cell) {
+    out += fmt::format("| {} |", what);
+    for (double x : v) out += fmt::format(fmt::runtime(cell), scale * x);
+    out += "\n";
+  };
+  out += "| | P | A | D |\n|---|---|---|---|\n";
+  row("correlation, estimated vs labelled PAD", result.correlation, 1, " {:.2f} |");
+  row("paper: perceived vs intended PAD (section 6.2)",
+      {kPaperPerceptual[0], kPaperPerceptual[1], kPaperPerceptual[2]}, 1, " {:.2f} |");
+  row("labels inside +-1 sigma", result.within_1sigma, 100, " {:.0f}% |");
+  row("labels inside +-2 sigma", result.within_2sigma, 100, " {:.0f}% |");
+  out += fmt::format("\nnearest-category accuracy over the 7 expressions: {:.1f}%\n\n",
+                     100 * result.category_accuracy);
+  if (in.ridge_candidates > 0) {
+    out += fmt::format("ridge on the quadratic coefficients, per held-out subject{}:",
+                       in.ridge_candidates > 1 ? " (nested choice)" : "");
+    for (const auto& [subject, r] : result.ridge_by_subject) out += fmt::format(" {} {:g}", subject, r);
+    out += "\n\n";
+  }
+  static const char* kCats[] = {"ANG", "DIS", "FEAR", "HAP", "NEU", "SAD", "SUR"};
+  out += "| intended \\ estimated |";
+  for (const char* c : kCats) out += fmt::format(" {} |", c);
+  out += "\n|---|---|---|---|---|---|---|---|\n";
+  for (int a = 0; a < 7; ++a) {
+    out += fmt::format("| {} |", kCats[a]);
+    for (int b = 0; b < 7; ++b) out += fmt::format(" {} |", result.confusion[a][b]);
+    out += "\n";
+  }
+  return out;
+}
+
 }  // namespace padface::database

@@ -81,4 +81,31 @@ LoadedDatabase WithObservedPeps(const LoadedDatabase& db, const LoadedDatabase& 
 Expected<std::vector<inverse::JointHypotheses>> LoadJointHypotheses(
     const std::string& prefix, const std::vector<inverse::PadPepSample>& samples);
 
+// The files LoadJointHypotheses reads, written from a build with
+// hypotheses (`db build --stranger-hypotheses PREFIX`): PREFIX.<CATEGORY>.csv
+// per category and PREFIX.weights.csv. Returns the number of categories;
+// fails naming a file that cannot be written.
+struct DbBuildResult;
+Expected<size_t> WriteJointHypotheses(const DbBuildResult& db, const std::string& prefix);
+
+// `db evaluate --ridge`: "" (none), "auto" (kRidgeGrid: 0, 0.003, 0.01,
+// 0.03, 0.1, 0.3, chosen per held-out subject by nested leave-one-subject-
+// out) or comma-separated values >= 0; fails naming a bad value.
+Expected<std::vector<double>> ParseRidgeCandidates(const std::string& text);
+
+// What `db evaluate` prints: the correlations against the paper's
+// perceptual ones (section 6.2), the sigma coverage, the nearest-category
+// accuracy, the ridge per subject (when candidates were given) and the
+// confusion table, in Markdown. `observed` (may be empty) names the
+// database the held-out PEPs came from, with `left_out` images not in it.
+struct EvaluationReportInputs {
+  std::string db;
+  size_t images = 0;
+  std::string observed;
+  size_t left_out = 0;
+  size_t ridge_candidates = 0;
+};
+std::string EvaluationReportMarkdown(const inverse::SubjectDisjointResult& result,
+                                     const EvaluationReportInputs& in);
+
 }  // namespace padface::database
