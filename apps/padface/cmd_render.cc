@@ -77,15 +77,6 @@ struct RenderCmdOptions {
   ModelPaths models;
 };
 
-Expected<std::pair<int, int>> ParseSize(const std::string& s) {
-  const auto x = s.find('x');
-  if (x == std::string::npos) return Error{"--size must be WxH, got '" + s + "'"};
-  auto w = ParseInt(s.substr(0, x)), h = ParseInt(s.substr(x + 1));
-  if (!w || !h || *w < 64 || *h < 64 || *w > 4096 || *h > 4096)
-    return Error{"--size must be WxH with each in 64..4096, got '" + s + "'"};
-  return std::make_pair(static_cast<int>(*w), static_cast<int>(*h));
-}
-
 struct Models {
   PadPepModel pad_pep;
   PepFapTemplates pep_fap;
@@ -146,12 +137,11 @@ int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& 
 }
 
 int RunRender(const RenderCmdOptions& o) {
-  auto size = ParseSize(o.size);
-  if (!size) return Fail(size.error().message, kExitUsage);
+  auto camera = runtime::RenderCamera({o.size, o.yaw, o.pitch, o.roll, o.zoom});
+  if (!camera) return Fail(camera.error().message, kExitUsage);
+  const CameraOptions& cam = *camera;
   for (const auto& [name, v, lo, hi] :
-       {std::tuple{"--yaw", o.yaw, -90.0, 90.0}, {"--pitch", o.pitch, -90.0, 90.0},
-        {"--roll", o.roll, -180.0, 180.0}, {"--fps", o.fps, 1e-3, 240.0},
-        {"--seconds", o.seconds, 0.0, 1e6}}) {
+       {std::tuple{"--fps", o.fps, 1e-3, 240.0}, {"--seconds", o.seconds, 0.0, 1e6}}) {
     if (Status st = CheckNumberOption(name, v, lo, hi); !st)
       return Fail(st.error().message, kExitUsage);
   }
@@ -167,15 +157,6 @@ int RunRender(const RenderCmdOptions& o) {
 
   auto avatar = Avatar::Build();
   if (!avatar) return Fail(avatar.error().message);
-  CameraOptions cam;
-  cam.width = size->first;
-  cam.height = size->second;
-  cam.yaw_deg = o.yaw;
-  cam.pitch_deg = o.pitch;
-  cam.roll_deg = o.roll;
-  if (!(o.zoom >= 0.5 && o.zoom <= 8.0)) return Fail("--zoom must be in [0.5, 8]", kExitUsage);
-  cam.view_height_mm /= o.zoom;
-  if (o.zoom > 1.0) cam.look_at_mm = Eigen::Vector3d(0, -25, 60);  // centre on the face
 
   if (o.sheet || o.categories) {
     auto sheet = runtime::RenderExpressionSheet(
@@ -206,35 +187,12 @@ int RunRender(const RenderCmdOptions& o) {
   }
 
   // One expression (no input: the avatar's resting neutral face).
-  Faps faps = AvatarFaps(models.pep_fap, Peps{});
-  std::string label = "neutral";
-  if (!o.pad.empty() || !o.emotion.empty()) {
-    Pad pad;
-    if (!o.pad.empty()) {
-      auto p = ParsePad(o.pad);
-      if (!p) return Fail("--pad: " + p.error().message, kExitUsage);
-      pad = *p;
-    } else {
-      auto w = FindWord(o.emotion);
-      if (!w) return Fail("--emotion: " + w.error().message);
-      pad = w->pad;
-    }
-    if (!pad.InUnitBox()) return Fail("PAD must lie in [-1, 1]^3", kExitUsage);
-    faps = AvatarFaps(models.pep_fap, PadToPeps(models.pad_pep, pad));
-    label = "PAD " + FormatPad(pad);
-  } else if (!o.pep.empty()) {
-    auto p = ParsePepAssignments(o.pep);
-    if (!p) return Fail("--pep: " + p.error().message, kExitUsage);
-    for (double v : p->values())
-      if (std::abs(v) > 1.0) return Fail("--pep: values must lie in [-1, 1]", kExitUsage);
-    faps = AvatarFaps(models.pep_fap, *p);
-    label = "PEP " + o.pep;
-  } else if (!o.fap.empty()) {
-    auto f = ParseFapAssignments(o.fap);
-    if (!f) return Fail("--fap: " + f.error().message, kExitUsage);
-    faps = *f;
-    label = "FAP " + o.fap;
-  }
+  bool usage_error = false;
+  auto expression = runtime::ExpressionOf({o.pad, o.emotion, o.pep, o.fap}, models.pad_pep,
+                                          models.pep_fap, &usage_error);
+  if (!expression) return Fail(expression.error().message, usage_error ? kExitUsage : kExitFailure);
+  const Faps& faps = expression->faps;
+  const std::string& label = expression->label;
   if (o.window) {
     auto shown = runtime::ShowFapsInWindow(*avatar, faps, cam, "padface: " + label, o.seconds,
                                            !o.output.empty());

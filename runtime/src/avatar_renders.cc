@@ -5,12 +5,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <tuple>
 #include <opencv2/imgproc.hpp>
 
 #include "padface/capture/frame_source.h"
 #include "padface/core/csv.h"
 #include "padface/core/emotion_words.h"
+#include "padface/core/faps.h"
 #include "padface/core/frame_columns.h"
+#include "padface/core/pad.h"
+#include "padface/core/peps.h"
 #include "padface/core/text.h"
 #include "padface/runtime/faithful_retarget.h"
 #include "padface/runtime/frame_pipeline.h"
@@ -392,6 +396,65 @@ Expected<WindowShow> ShowFapsInWindow(const Avatar& avatar, const Faps& faps,
 void DrawLandmarkDots(const Landmarks68& landmarks_px, int radius, cv::Mat* image) {
   for (const Point2& p : landmarks_px)
     cv::circle(*image, cv::Point2d(p.x, p.y), radius, cv::Scalar(0, 255, 0), -1, cv::LINE_AA);
+}
+
+Expected<Expression> ExpressionOf(const ExpressionInput& in, const PadPepModel& pad_pep,
+                                  const PepFapTemplates& templates, bool* usage_error) {
+  *usage_error = true;
+  Expression e{AvatarFaps(templates, Peps{}), "neutral"};
+  if (!in.pad.empty() || !in.emotion.empty()) {
+    Pad pad;
+    if (!in.pad.empty()) {
+      auto p = ParsePad(in.pad);
+      if (!p) return Error{"--pad: " + p.error().message};
+      pad = *p;
+    } else {
+      auto w = FindWord(in.emotion);
+      if (!w) {
+        *usage_error = false;
+        return Error{"--emotion: " + w.error().message};
+      }
+      pad = w->pad;
+    }
+    if (!pad.InUnitBox()) return Error{"PAD must lie in [-1, 1]^3"};
+    e = {AvatarFaps(templates, PadToPeps(pad_pep, pad)), "PAD " + FormatPad(pad)};
+  } else if (!in.pep.empty()) {
+    auto p = ParsePepAssignments(in.pep);
+    if (!p) return Error{"--pep: " + p.error().message};
+    for (double v : p->values())
+      if (std::abs(v) > 1.0) return Error{"--pep: values must lie in [-1, 1]"};
+    e = {AvatarFaps(templates, *p), "PEP " + in.pep};
+  } else if (!in.fap.empty()) {
+    auto f = ParseFapAssignments(in.fap);
+    if (!f) return Error{"--fap: " + f.error().message};
+    e = {*f, "FAP " + in.fap};
+  }
+  *usage_error = false;
+  return e;
+}
+
+Expected<CameraOptions> RenderCamera(const ViewInput& view) {
+  const std::string& s = view.size;
+  const auto x = s.find('x');
+  if (x == std::string::npos) return Error{"--size must be WxH, got '" + s + "'"};
+  auto w = ParseInt(s.substr(0, x)), h = ParseInt(s.substr(x + 1));
+  if (!w || !h || *w < 64 || *h < 64 || *w > 4096 || *h > 4096)
+    return Error{"--size must be WxH with each in 64..4096, got '" + s + "'"};
+  for (const auto& [name, v, lo, hi] :
+       {std::tuple{"--yaw", view.yaw, -90.0, 90.0}, {"--pitch", view.pitch, -90.0, 90.0},
+        {"--roll", view.roll, -180.0, 180.0}}) {
+    if (Status st = CheckNumberOption(name, v, lo, hi); !st) return st.error();
+  }
+  if (!(view.zoom >= 0.5 && view.zoom <= 8.0)) return Error{"--zoom must be in [0.5, 8]"};
+  CameraOptions cam;
+  cam.width = static_cast<int>(*w);
+  cam.height = static_cast<int>(*h);
+  cam.yaw_deg = view.yaw;
+  cam.pitch_deg = view.pitch;
+  cam.roll_deg = view.roll;
+  cam.view_height_mm /= view.zoom;
+  if (view.zoom > 1.0) cam.look_at_mm = Eigen::Vector3d(0, -25, 60);  // centre on the face
+  return cam;
 }
 
 }  // namespace padface::runtime

@@ -141,6 +141,31 @@ Expected<WindowShow> ShowFapsInWindow(const synth::Avatar& avatar, const Faps& f
                                       const synth::CameraOptions& camera, const std::string& title,
                                       double seconds, bool keep_last);
 
+// One expression as `padface render` takes it: a PAD ("P,A,D", each in
+// [-1, 1]), an emotion word, PEP assignments ("3.1=0.6,1.1L=0.5", each in
+// [-1, 1], the others 0) or FAP assignments in the avatar's FAPU (drawn as
+// given); at most one, none: the resting neutral face. Errors name the
+// option (--pad, --emotion, --pep, --fap); *usage_error is set when the
+// value's form or range is wrong (an unknown emotion word is not).
+struct ExpressionInput {
+  std::string pad, emotion, pep, fap;
+};
+struct Expression {
+  Faps faps;
+  std::string label;  // "neutral", "PAD p,a,d", "PEP ...", "FAP ..."
+};
+Expected<Expression> ExpressionOf(const ExpressionInput& input, const PadPepModel& pad_pep,
+                                  const PepFapTemplates& templates, bool* usage_error);
+
+// The view of `padface render`: --size WxH (each 64..4096), --yaw / --pitch
+// (-90..90 degrees), --roll (-180..180), --zoom (0.5..8; above 1 centred on
+// the face). Fails naming the option.
+struct ViewInput {
+  std::string size = "640x480";
+  double yaw = 0, pitch = 0, roll = 0, zoom = 1.0;
+};
+Expected<synth::CameraOptions> RenderCamera(const ViewInput& view);
+
 // The 68 landmarks drawn on `image` as green dots of `radius` pixels.
 void DrawLandmarkDots(const Landmarks68& landmarks_px, int radius, cv::Mat* image);
 
