@@ -8,6 +8,8 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config ccache git
   libopencv-dev opencv-data
+  libavformat-dev libavcodec-dev libswscale-dev libavutil-dev  # capture/: video files (FFmpeg)
+  libpng-dev libjpeg-dev libtiff-dev  # capture/: still images
   libdlib-dev libdlib-data libblas-dev liblapack-dev
   libceres-dev libeigen3-dev
   libglfw3-dev libglm-dev

@@ -26,8 +26,8 @@ add_library(padface_render
 )
 target_include_directories(padface_render PUBLIC include PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(padface_render
-  PUBLIC padface_synth ${OpenCV_LIBS}
-  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw padface_capture)
+  PUBLIC padface_synth padface_capture ${OpenCV_LIBS}
+  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw)
 
 # padface_gltf: the avatar as glTF 2.0 with a morph target per FAP
 # (tinygltf, Debian's libtinygltf-dev), for `padface export-avatar`.

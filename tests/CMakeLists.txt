@@ -292,3 +292,10 @@ add_test(NAME cli.vmc
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vmc_cli_test.sh $<TARGET_FILE:padface>
                  ${PROJECT_SOURCE_DIR} ${PADFACE_DATA_ROOT})
 set_tests_properties(cli.vmc PROPERTIES TIMEOUT 600 LABELS vmc)
+
+# The codec layer (FFmpeg, libpng, libjpeg, libtiff) against OpenCV's videoio
+# and imgcodecs on every clip and image of the shared data; the writers.
+add_executable(padface_codec_tests codec_test.cc)
+target_link_libraries(padface_codec_tests PRIVATE
+  padface_capture padface_test_support opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+gtest_discover_tests(padface_codec_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,5 +1,6 @@
-// Frame sources over OpenCV: video files through the FFmpeg backend, still
-// images and folders of images through imgcodecs.
+// Frame sources: video files through FFmpeg (video_codec.h), still images and
+// folders of images through libpng/libjpeg/libtiff (image_codec.h), both
+// decoding as OpenCV's videoio and imgcodecs do.
 #include "padface/capture/frame_source.h"
 
 #include <algorithm>
@@ -14,9 +15,10 @@
 #include <system_error>
 #include <thread>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
+
+#include "padface/capture/image_codec.h"
+#include "padface/capture/video_codec.h"
 
 namespace padface::capture {
 namespace {
@@ -72,7 +74,7 @@ cv::Mat ToBgr8(const cv::Mat& in) {
 // ---------------------------------------------------------------------------
 class VideoFileSource final : public FrameSource {
  public:
-  VideoFileSource(cv::VideoCapture cap, SourceInfo info, cv::Mat first, double first_ms,
+  VideoFileSource(std::unique_ptr<VideoReader> cap, SourceInfo info, cv::Mat first, double first_ms,
                   double fallback_fps)
       : cap_(std::move(cap)), info_(std::move(info)), pending_(std::move(first)),
         first_ms_(first_ms), fps_(info_.fps > 0 ? info_.fps : fallback_fps) {}
@@ -86,9 +88,9 @@ class VideoFileSource final : public FrameSource {
       pending_ = cv::Mat();
       ms = first_ms_;
     } else {
-      if (!cap_.read(image) || image.empty()) {
+      if (!cap_->Read(&image) || image.empty()) {
         done_ = true;
-        cap_.release();
+        cap_.reset();
         // A container that announced clearly more frames than it gave is
         // truncated or corrupt: report where decoding stopped.
         const int expected = info_.frame_count;
@@ -99,7 +101,7 @@ class VideoFileSource final : public FrameSource {
         }
         return std::optional<Frame>();
       }
-      ms = cap_.get(cv::CAP_PROP_POS_MSEC);
+      ms = cap_->PositionMs();
     }
     Frame f;
     f.index = next_index_++;
@@ -120,7 +122,7 @@ class VideoFileSource final : public FrameSource {
   const SourceInfo& info() const override { return info_; }
 
  private:
-  cv::VideoCapture cap_;
+  std::unique_ptr<VideoReader> cap_;
   SourceInfo info_;
   cv::Mat pending_;
   double first_ms_ = 0.0;
@@ -172,23 +174,13 @@ class ImageListSource final : public FrameSource {
 
 Expected<std::unique_ptr<FrameSource>> OpenVideo(const std::string& path,
                                                  const SourceOptions& options) {
-  cv::VideoCapture cap;
-  try {
-    cap.open(path, cv::CAP_FFMPEG);
-  } catch (const cv::Exception& e) {
-    return Error{path + ": cannot open as a video: " + e.what()};
-  }
-  if (!cap.isOpened()) {
-    return Error{path + ": not a video or image that OpenCV's FFmpeg backend can decode"};
-  }
-  const double w = cap.get(cv::CAP_PROP_FRAME_WIDTH), h = cap.get(cv::CAP_PROP_FRAME_HEIGHT);
-  if (std::isfinite(w) && std::isfinite(h)) {
-    if (Status st = CheckImageSize(static_cast<long>(w), static_cast<long>(h), path + ": the video");
-        !st)
-      return st.error();
-  }
+  auto opened = VideoReader::Open(path);
+  if (!opened) return opened.error();
+  std::unique_ptr<VideoReader> cap = std::move(*opened);
+  if (Status st = CheckImageSize(cap->Width(), cap->Height(), path + ": the video"); !st)
+    return st.error();
   cv::Mat first;
-  if (!cap.read(first) || first.empty()) {
+  if (!cap->Read(&first) || first.empty()) {
     return Error{path + ": the video holds no decodable frame (corrupt or truncated file?)"};
   }
   SourceInfo info;
@@ -196,11 +188,11 @@ Expected<std::unique_ptr<FrameSource>> OpenVideo(const std::string& path,
   info.path = path;
   info.width_px = first.cols;
   info.height_px = first.rows;
-  const double fps = cap.get(cv::CAP_PROP_FPS);
+  const double fps = cap->Fps();
   info.fps = std::isfinite(fps) && fps > 0 && fps < 1000 ? fps : 0.0;
-  const double count = cap.get(cv::CAP_PROP_FRAME_COUNT);
+  const double count = cap->FrameCount();
   info.frame_count = std::isfinite(count) && count > 0 ? static_cast<int>(count) : -1;
-  const double ms = cap.get(cv::CAP_PROP_POS_MSEC);
+  const double ms = cap->PositionMs();
   return std::unique_ptr<FrameSource>(std::make_unique<VideoFileSource>(
       std::move(cap), info, ToBgr8(first), std::isfinite(ms) ? ms : 0.0,
       options.image_sequence_fps));
@@ -297,14 +289,10 @@ Expected<cv::Mat> ReadImageBgr(const std::string& path) {
         return st.error();
     }
   }
-  cv::Mat m;
-  try {
-    m = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
-  } catch (const cv::Exception& e) {
-    return Error{path + ": cannot decode image: " + e.what()};
-  }
-  if (m.empty()) return Error{path + ": not an image OpenCV can decode (corrupt or unsupported)"};
-  return ToBgr8(m);
+  auto m = DecodeImageFile(path);
+  if (!m) return m.error();
+  if (m->empty()) return Error{path + ": the image holds no pixels"};
+  return ToBgr8(*m);
 }
 
 namespace {

@@ -4,13 +4,13 @@
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
-#include <opencv2/videoio.hpp>
 
 #include <filesystem>
 #include <optional>
 #include <sys/stat.h>
 
 #include "padface/capture/video_check.h"
+#include "padface/capture/video_codec.h"
 #include "padface/core/io.h"
 
 namespace padface::capture {
@@ -19,7 +19,7 @@ struct RecordingWriter::Impl {
   std::string path;
   RecordingSource source;
   RecordingWriterOptions options;
-  cv::VideoWriter video;
+  std::unique_ptr<VideoWriter> video;
   std::vector<double> timestamps_s;
   std::vector<int> source_index;
   double first_timestamp_s = 0.0;
@@ -95,12 +95,12 @@ Expected<RecordingWriter> RecordingWriter::Open(const std::string& video_path,
   } else if (std::filesystem::path(video_path).filename().string().size() > 250) {
     return Error{video_path + ": cannot write: file name too long (the sidecar adds .json)"};
   }
-  impl->video.open(impl->WritePath(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
-                   source.fps, cv::Size(source.width_px, source.height_px), true);
-  if (!impl->video.isOpened())
-    return Error{video_path +
-                 ": cannot write FFV1/Matroska here (is the folder writable, and is OpenCV "
-                 "built with FFmpeg?)"};
+  auto video = VideoWriter::Open(impl->WritePath(), VideoCodec::kFfv1, source.fps,
+                                 source.width_px, source.height_px);
+  if (!video)
+    return Error{video_path + ": cannot write FFV1/Matroska here (is the folder writable?): " +
+                 video.error().message};
+  impl->video = std::move(*video);
   return RecordingWriter(std::move(impl));
 }
 
@@ -114,7 +114,7 @@ Status RecordingWriter::Add(const cv::Mat& image_bgr, double timestamp_s, int so
                  ", the recording " + std::to_string(m.source.width_px) + "x" +
                  std::to_string(m.source.height_px) + " BGR8"};
   if (m.timestamps_s.empty()) m.first_timestamp_s = timestamp_s;
-  m.video.write(image_bgr);
+  if (Status st = m.video->Write(image_bgr); !st) return st;
   m.timestamps_s.push_back(timestamp_s - m.first_timestamp_s);
   m.source_index.push_back(source_frame_index);
   if (m.timestamps_s.size() % static_cast<size_t>(m.options.flush_every_frames) == 0)
@@ -126,7 +126,7 @@ Status RecordingWriter::Close() {
   Impl& m = *impl_;
   if (m.closed) return Status::Ok();
   m.closed = true;
-  m.video.release();
+  const Status closed = m.video->Close();
   if (m.timestamps_s.empty()) {
     if (m.replace) {
       (void)std::remove(RecordingSidecarPath(m.WritePath()).c_str());
@@ -134,7 +134,8 @@ Status RecordingWriter::Close() {
     }
     return Status::Ok();
   }
-  // OpenCV's writer reports nothing on close: a full disk shows here.
+  if (!closed) return closed;
+  // The file is read back too: its first frame decodes and it holds every frame.
   if (Status st = VerifyVideoFile(m.WritePath(), m.path, static_cast<int>(m.timestamps_s.size()));
       !st)
     return st;

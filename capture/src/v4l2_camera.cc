@@ -10,8 +10,9 @@
 #include <linux/videodev2.h>
 #include <sys/mman.h>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "padface/capture/image_codec.h"
 
 namespace padface::capture {
 namespace {
@@ -340,8 +341,7 @@ Expected<CameraFrame> V4l2Camera::Grab() {
   cv::Mat bgr;
   switch (mode_.fourcc) {
     case V4L2_PIX_FMT_MJPEG:
-      bgr = cv::imdecode(cv::Mat(1, static_cast<int>(used), CV_8UC1, const_cast<uint8_t*>(data)),
-                         cv::IMREAD_COLOR);
+      if (auto decoded = DecodeJpegBgr(data, used)) bgr = std::move(*decoded);
       break;
     case V4L2_PIX_FMT_YUYV:
       if (used >= static_cast<size_t>(w) * h * 2) {

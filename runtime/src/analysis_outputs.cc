@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <utility>
 
+#include "padface/capture/image_codec.h"
 #include "padface/core/io.h"
 #include "padface/runtime/batch.h"
 #include "padface/runtime/frame_views.h"
@@ -87,10 +87,9 @@ cv::Mat FaceThumbnail(const cv::Mat& bgr, const std::optional<Landmarks68>& lm) 
 }
 
 Status WriteJpeg(const std::filesystem::path& path, const cv::Mat& bgr) {
-  std::vector<uchar> buf;
-  if (!cv::imencode(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, 88}))
-    return Error{path.string() + ": JPEG encoding failed"};
-  return WriteFileAtomic(path.string(), std::string(buf.begin(), buf.end()));
+  auto buf = capture::EncodeJpeg(bgr, 88);
+  if (!buf) return Error{path.string() + ": " + buf.error().message};
+  return WriteFileAtomic(path.string(), std::string(buf->begin(), buf->end()));
 }
 
 Expected<ResynthSink> ResynthSink::Create(const std::string& path, double fps,

@@ -1,7 +1,6 @@
 // PNG, contact-sheet and video export.
 #include "padface/synth/export.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <sys/stat.h>
@@ -9,7 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "padface/capture/image_codec.h"
 #include "padface/capture/video_check.h"
+#include "padface/capture/video_codec.h"
 
 namespace padface::synth {
 
@@ -17,10 +18,9 @@ using capture::VerifyVideoFile;
 
 Status WritePng(const std::string& path, const cv::Mat& bgr) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return Error{"WritePng: need a non-empty BGR8 image"};
-  std::vector<unsigned char> buf;
-  if (!cv::imencode(".png", bgr, buf, {cv::IMWRITE_PNG_COMPRESSION, 6}))
-    return Error{"PNG encoding failed for " + path};
-  return WriteFileAtomic(path, std::string(buf.begin(), buf.end()));
+  auto buf = capture::EncodePng(bgr, 6);
+  if (!buf) return Error{path + ": " + buf.error().message};
+  return WriteFileAtomic(path, std::string(buf->begin(), buf->end()));
 }
 
 Expected<cv::Mat> ComposeSheet(const std::vector<SheetCell>& cells, int columns,
@@ -68,17 +68,17 @@ Expected<VideoExporter> VideoExporter::Open(const std::string& path, int width, 
   if (width < 16 || height < 16) return Error{"video size must be at least 16x16"};
   if (!(fps > 0 && fps <= 240)) return Error{"video fps must be in (0, 240]"};
   const std::string ext = std::filesystem::path(path).extension().string();
-  int fourcc;
-  if (ext == ".mp4" || ext == ".m4v" || ext == ".mov") fourcc = cv::VideoWriter::fourcc('m', 'p', '4', 'v');
-  else if (ext == ".avi") fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+  capture::VideoCodec codec;
+  if (ext == ".mp4" || ext == ".m4v" || ext == ".mov") codec = capture::VideoCodec::kMpeg4;
+  else if (ext == ".avi") codec = capture::VideoCodec::kMjpeg;
   else return Error{"unsupported video extension '" + ext + "' (use .mp4 or .avi)"};
   auto out = AtomicOutput::Begin(path);
   if (!out) return out.error();
   VideoExporter v;
   v.output_ = std::make_unique<AtomicOutput>(std::move(*out));
-  v.writer_ = std::make_unique<cv::VideoWriter>(v.output_->write_path(), cv::CAP_FFMPEG, fourcc,
-                                                fps, cv::Size(width, height), true);
-  if (!v.writer_->isOpened()) return Error{path + ": cannot open a video writer"};
+  auto writer = capture::VideoWriter::Open(v.output_->write_path(), codec, fps, width, height);
+  if (!writer) return Error{path + ": cannot open a video writer: " + writer.error().message};
+  v.writer_ = std::move(*writer);
   v.path_ = path;
   v.width_ = width;
   v.height_ = height;
@@ -89,15 +89,19 @@ Status VideoExporter::Add(const cv::Mat& bgr) {
   if (!writer_) return Error{"video " + path_ + " is closed"};
   if (bgr.cols != width_ || bgr.rows != height_ || bgr.type() != CV_8UC3)
     return Error{"video frame must be BGR8 " + std::to_string(width_) + "x" + std::to_string(height_)};
-  writer_->write(bgr);
+  if (Status st = writer_->Write(bgr); !st) return st;
   ++frames_;
   return Status::Ok();
 }
 
 Status VideoExporter::Close() {
   if (!writer_) return Status::Ok();
-  writer_->release();
+  const Status closed = writer_->Close();
   writer_.reset();
+  if (!closed) {
+    output_->Abort();
+    return closed;
+  }
   struct stat st;
   const bool regular =
       ::stat(output_->write_path().c_str(), &st) == 0 && S_ISREG(st.st_mode);

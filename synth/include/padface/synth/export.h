@@ -1,5 +1,6 @@
 #pragma once
-// Image and video export of rendered avatar frames (OpenCV at the edge).
+// Image and video export of rendered avatar frames (libpng and FFmpeg through
+// padface_capture's codecs).
 // THREAD SAFETY: VideoExporter is a single-owner object; functions reentrant.
 
 #include <memory>
@@ -7,7 +8,8 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
-#include <opencv2/videoio.hpp>
+
+#include "padface/capture/video_codec.h"
 
 #include "padface/core/io.h"
 #include "padface/core/status.h"
@@ -43,7 +45,7 @@ class VideoExporter {
 
  private:
   VideoExporter() = default;
-  std::unique_ptr<cv::VideoWriter> writer_;
+  std::unique_ptr<capture::VideoWriter> writer_;
   std::unique_ptr<AtomicOutput> output_;
   std::string path_;
   int width_ = 0, height_ = 0, frames_ = 0;
