@@ -19,5 +19,5 @@ add_library(padface_capture
 target_include_directories(padface_capture PUBLIC include)
 target_link_libraries(padface_capture
   PUBLIC padface_core opencv_core
-  PRIVATE padface_warnings opencv_imgproc opencv_imgcodecs opencv_videoio
+  PRIVATE padface_warnings opencv_imgproc
           nlohmann_json::nlohmann_json PkgConfig::PADFACE_FFMPEG PNG::PNG JPEG::JPEG TIFF::TIFF)

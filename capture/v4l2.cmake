@@ -11,4 +11,4 @@ add_library(padface_camera
 target_include_directories(padface_camera PUBLIC ${CMAKE_CURRENT_LIST_DIR}/include)
 target_link_libraries(padface_camera
   PUBLIC padface_core padface_capture opencv_core
-  PRIVATE opencv_imgproc opencv_imgcodecs PkgConfig::LIBV4L2)
+  PRIVATE opencv_imgproc PkgConfig::LIBV4L2)

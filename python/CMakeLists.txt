@@ -20,7 +20,7 @@ endif()
 set(PADFACE_PYTHON_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "")
 pybind11_add_module(_padface MODULE src/module.cc)
 target_link_libraries(_padface PRIVATE padface_warnings padface_runtime padface_synth padface_render
-                      padface_capture padface_tracking padface_core fmt::fmt ${OpenCV_LIBS})
+                      padface_capture padface_tracking padface_core fmt::fmt opencv_core opencv_imgproc)
 set_target_properties(_padface PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PADFACE_PYTHON_DIR}/padface)
 foreach(f __init__.py dask.py)
   configure_file(padface/${f} ${PADFACE_PYTHON_DIR}/padface/${f} COPYONLY)

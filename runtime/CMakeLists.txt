@@ -46,7 +46,7 @@ target_link_libraries(padface_runtime_camera PUBLIC padface_runtime padface_came
 # the live window's panels; track_input.h: one input of `track` with its
 # overlay): EGL rendering and OpenCV drawing, apart, so that
 # padface_runtime itself needs neither.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
 add_library(padface_runtime_render STATIC
   src/analysis_outputs.cc
   src/analyze_input.cc
@@ -57,7 +57,7 @@ add_library(padface_runtime_render STATIC
 target_include_directories(padface_runtime_render PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(padface_runtime_render
   PUBLIC padface_runtime padface_render padface_report opencv_core
-  PRIVATE fmt::fmt opencv_imgproc opencv_imgcodecs)
+  PRIVATE fmt::fmt opencv_imgproc padface_capture)
 
 # `padface live` without its command line: the window (GLFW: keys ->
 # requests, the avatar with levels of detail, the panels) and the

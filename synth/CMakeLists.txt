@@ -14,10 +14,10 @@ target_link_libraries(padface_synth PUBLIC padface_core Eigen3::Eigen glm::glm)
 
 # padface_render: the GL half: OpenGL 3.3 core renderer with move-only RAII
 # handles, EGL surfaceless (headless) and GLFW window contexts, PNG and video
-# export (OpenCV).
+# export (padface_capture's codecs: no OpenCV videoio / imgcodecs).
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(glfw3 3.3 REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
 add_library(padface_render
   src/gl_context.cc
   src/renderer.cc
@@ -26,7 +26,7 @@ add_library(padface_render
 )
 target_include_directories(padface_render PUBLIC include PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(padface_render
-  PUBLIC padface_synth padface_capture ${OpenCV_LIBS}
+  PUBLIC padface_synth padface_capture opencv_core opencv_imgproc
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw)
 
 # padface_gltf: the avatar as glTF 2.0 with a morph target per FAP

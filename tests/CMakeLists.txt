@@ -120,7 +120,8 @@ gtest_discover_tests(padface_synth_tests DISCOVERY_TIMEOUT 60)
 add_executable(padface_render_tests
   render_test.cc
 )
-target_link_libraries(padface_render_tests PRIVATE padface_render padface_test_support)
+target_link_libraries(padface_render_tests PRIVATE padface_render padface_test_support
+  opencv_imgcodecs)
 target_compile_definitions(padface_render_tests PRIVATE
   PADFACE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/golden_failures")
 gtest_discover_tests(padface_render_tests DISCOVERY_TIMEOUT 60)
@@ -259,7 +260,8 @@ endforeach()
 # runner with a stand-in work function, and the regression comparator's gtest front end (every manifest clip replayed
 # in-process against its golden; label regression with the CLI's).
 add_executable(padface_runtime_tests runtime_test.cc puppeteer_test.cc batch_test.cc neutral_read_test.cc)
-target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test_support)
+target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test_support
+  opencv_imgcodecs)
 gtest_discover_tests(padface_runtime_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS runtime)
 

@@ -26,7 +26,7 @@ add_executable(padface-full
 target_link_libraries(padface-full PRIVATE
   padface_core padface_synth padface_render padface_inverse padface_capture padface_tracking
   padface_camera padface_database padface_gltf
-  padface_runtime padface_runtime_render padface_live padface_report opencv_imgproc opencv_imgcodecs opencv_videoio
+  padface_runtime padface_runtime_render padface_live padface_report opencv_imgproc
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
 # The heavy subcommands' names and summaries, as padface-full registers them
