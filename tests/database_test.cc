@@ -16,6 +16,7 @@
 #include "padface/database/db_tools.h"
 #include "padface/database/face_shapes.h"
 #include "padface/tracking/stranger_model.h"
+#include "padface/inverse/pep_rows.h"
 #include "padface/inverse/protocol.h"
 #include "padface/inverse/template_calibration.h"
 #include "test_support.h"
@@ -398,6 +399,41 @@ TEST(DbTools, ObservedPepsMatchByImageName) {
 }
 
 
+// The database CSV says which neutral each image was measured against
+// (neutral_mode: given, or stranger with DbBuildOptions::stranger), so that
+// `estimate --peps db.csv --prior categories` uses the category PEP offsets
+// only against the person's own neutral; the database still loads.
+TEST(DbTools, DatabaseCsvNamesTheNeutralAsTheFrameColumnsDo) {
+  DbBuildResult db;
+  for (const char* mode : {"given", "stranger"}) {
+    DbRecord r;
+    r.entry.name = std::string(mode) + ".png";
+    r.entry.subject = "KA";
+    r.entry.expression = "HAP";
+    r.pad = Pad{0.5, 0.2, 0.1};
+    r.measurement.observation.value[PepId::k3_2] = 0.4;
+    r.measurement.observation.confidence[PepId::k3_2] = 1.0;
+    r.neutral_mode = mode;
+    db.records.push_back(r);
+  }
+  EXPECT_EQ(DbRecord{}.neutral_mode, "given");
+  const std::string text = FormatDatabaseCsv(db);
+  auto table = CsvTable::Parse(text, "db.csv");
+  ASSERT_TRUE(table.ok()) << table.error().message;
+  auto rows = inverse::ParsePepRows(*table, /*allow_extra_columns=*/true);
+  ASSERT_TRUE(rows.ok()) << rows.error().message;
+  ASSERT_TRUE(rows->has_neutral_mode);
+  ASSERT_EQ(rows->rows.size(), 2u);
+  EXPECT_EQ(rows->rows[0].neutral_mode, "given");
+  EXPECT_EQ(rows->rows[1].neutral_mode, "stranger");
+  const fs::path path = fs::path(::testing::TempDir()) / "padface_db_neutral_mode.csv";
+  ASSERT_TRUE(WriteFileAtomic(path.string(), text).ok());
+  auto loaded = LoadDatabaseCsv(path.string());
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  ASSERT_EQ(loaded->observations.size(), 2u);
+  EXPECT_EQ(loaded->observations[1].value[PepId::k3_2], 0.4);
+}
+
 // `db evaluate --joint`'s input: the hypotheses of every sample per category,
 // in the samples' order, with their log posteriors; a bad weight named by
 // file and line, an image without a hypothesis named.
@@ -458,7 +494,43 @@ TEST(DbTools, JointHypothesesLoadPerCategoryInTheSamplesOrder) {
   auto bad = LoadJointHypotheses(prefix, samples);
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("h.weights.csv:2"), std::string::npos) << bad.error().message;
+
+  // A weights file with its header only: an error naming it, not an empty joint read.
+  ASSERT_TRUE(WriteFileAtomic(prefix + ".weights.csv", "image,category,log_posterior\n").ok());
+  auto empty = LoadJointHypotheses(prefix, samples);
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.error().message.find("h.weights.csv: no hypothesis rows"), std::string::npos)
+      << empty.error().message;
   fs::remove_all(dir);
+}
+
+// `neutral train --exclude SET:SUBJECT`: those people's shapes taken out
+// and counted; a malformed entry or one matching nobody is an error.
+TEST(FaceShapes, ExcludeSubjectsTakesThePeopleOutAndRefusesWhatMatchesNone) {
+  std::vector<tracking::ShapeSample> samples(4);
+  const char* who[4][2] = {{"jaffe", "KA"}, {"jaffe", "KL"}, {"london", "KA"}, {"jaffe", "KA"}};
+  for (int i = 0; i < 4; ++i) {
+    samples[i].set = who[i][0];
+    samples[i].subject = who[i][1];
+    samples[i].name = std::to_string(i);
+  }
+  size_t left_out = 99;
+  auto kept = ExcludeSubjects(samples, {"jaffe:KA"}, "s.csv", &left_out);
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  EXPECT_EQ(left_out, 2u);
+  ASSERT_EQ(kept->size(), 2u);
+  EXPECT_EQ((*kept)[0].name, "1");
+  EXPECT_EQ((*kept)[1].name, "2") << "london:KA is another person";
+  auto all = ExcludeSubjects(samples, {}, "s.csv", &left_out);
+  ASSERT_TRUE(all.ok());
+  EXPECT_EQ(all->size(), 4u);
+  EXPECT_EQ(left_out, 0u);
+  auto malformed = ExcludeSubjects(samples, {"KA"}, "s.csv", &left_out);
+  ASSERT_FALSE(malformed.ok());
+  EXPECT_NE(malformed.error().message.find("'KA': expected SET:SUBJECT"), std::string::npos);
+  auto nobody = ExcludeSubjects(samples, {"jaffe:ZZ"}, "s.csv", &left_out);
+  ASSERT_FALSE(nobody.ok());
+  EXPECT_NE(nobody.error().message.find("matched no shape in s.csv"), std::string::npos);
 }
 
 }  // namespace

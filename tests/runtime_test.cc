@@ -243,6 +243,82 @@ TEST_F(RuntimePipeline, GoldenRewriteAndCompareWithTheTable) {
   EXPECT_EQ(DriftTable(*c, strict, false).find("FAIL"), std::string::npos);
 }
 
+// CheckGolden, what `padface replay --compare / --update-golden` prints per
+// clip: a missing golden fails naming it; --update-golden writes it (new),
+// rewrites it (unchanged); a replay within tolerance passes; one whose P
+// drifts past the tolerance fails naming the quantity, the frame and the
+// column; a replay that outputs NaN fails.
+TEST_F(RuntimePipeline, CheckGoldenReportsWrittenUnchangedPassAndFail) {
+  const std::string replay =
+      *ReadFile(test::SourceRoot() + "/recordings/golden/warped_astronaut.csv");
+  RegressionClip clip;
+  clip.name = "astronaut";
+  clip.clip = "astronaut.mkv";
+  clip.golden = (dir_ / "golden" / "astronaut.csv").string();
+  clip.tol = DefaultTolerances();
+  auto missing = CheckGolden(clip, replay, /*update=*/false);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find(clip.golden), std::string::npos) << missing.error().message;
+
+  auto written = CheckGolden(clip, replay, /*update=*/true);
+  ASSERT_TRUE(written.ok()) << written.error().message;
+  EXPECT_TRUE(written->pass);
+  EXPECT_NE(written->report.find("written:"), std::string::npos) << written->report;
+  EXPECT_NE(written->report.find("(new)"), std::string::npos) << written->report;
+  auto unchanged = CheckGolden(clip, replay, /*update=*/true);
+  ASSERT_TRUE(unchanged.ok());
+  EXPECT_NE(unchanged->report.find("rewritten: unchanged"), std::string::npos) << unchanged->report;
+
+  auto same = CheckGolden(clip, replay, /*update=*/false);
+  ASSERT_TRUE(same.ok()) << same.error().message;
+  EXPECT_TRUE(same->pass);
+  EXPECT_NE(same->report.find("PASS"), std::string::npos) << same->report;
+
+  // P of every frame after the first moved by 0.9 (past the pad tolerance),
+  // then P of frame 2 replaced by nan.
+  auto table = CsvTable::Parse(replay, "replay");
+  ASSERT_TRUE(table.ok());
+  const size_t p_col = *table->Column("P");
+  const auto with_p = [&](auto&& cell) {
+    std::istringstream in(replay);
+    std::string row, out;
+    for (size_t line = 0; std::getline(in, row); ++line) {
+      if (line > 1) {  // the header and frame 0 as they are
+        std::vector<std::string> cells;
+        std::istringstream r(row);
+        for (std::string c; std::getline(r, c, ',');) cells.push_back(c);
+        cells[p_col] = cell(line - 1, cells[p_col]);
+        row.clear();
+        for (size_t k = 0; k < cells.size(); ++k) row += (k ? "," : "") + cells[k];
+      }
+      out += row + "\n";
+    }
+    return out;
+  };
+  const std::string drifted = with_p([](size_t, const std::string& v) {
+    std::ostringstream o;
+    o.precision(6);
+    o << std::fixed << std::stod(v) + 0.9;
+    return o.str();
+  });
+  auto fail = CheckGolden(clip, drifted, /*update=*/false);
+  ASSERT_TRUE(fail.ok()) << fail.error().message;
+  EXPECT_FALSE(fail->pass);
+  EXPECT_NE(fail->report.find("FAIL: pad: drift 0.9"), std::string::npos) << fail->report;
+  EXPECT_NE(fail->report.find(" (P) exceeds tolerance 0.05"), std::string::npos) << fail->report;
+  EXPECT_EQ(fail->report.find("PASS"), std::string::npos) << fail->report;
+
+  const std::string with_nan = with_p([](size_t frame, const std::string& v) {
+    return frame == 2 ? std::string("nan") : v;
+  });
+  auto nan = CheckGolden(clip, with_nan, /*update=*/false);
+  if (nan.ok()) {
+    EXPECT_FALSE(nan->pass) << nan->report;
+  } else {
+    EXPECT_NE(nan.error().message.find("nan"), std::string::npos) << nan.error().message;
+  }
+}
+
 // The gtest front end of the regression suite: one test per manifest clip.
 std::vector<std::string> ManifestNames() {
   std::vector<std::string> missing;
@@ -348,6 +424,66 @@ TEST(RegressionManifest, SelectClipsKeepsTheNamedOnesWithTheOverrides) {
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.error().message.find("'zz'"), std::string::npos) << missing.error().message;
   EXPECT_NE(missing.error().message.find("m.json"), std::string::npos) << missing.error().message;
+}
+
+// What `padface replay` runs (runtime::PlanReplay): one clip writes
+// ./<stem>.pad.csv unless it only compares; -o puts it in the folder; the
+// manifest's clips come in its order with its goldens, a "data:" clip
+// absent from the data root marked to skip, an unknown --entry a usage error.
+TEST(RegressionManifest, PlanReplayOneClipOrTheManifest) {
+  bool unknown = true;
+  ReplayPlanRequest one;
+  one.clip = "dir/take.mkv";
+  one.overrides = {{"pad", 0.5}};
+  auto plain = PlanReplay(one, &unknown);
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  EXPECT_FALSE(unknown);
+  ASSERT_EQ(plain->size(), 1u);
+  EXPECT_EQ((*plain)[0].csv_out, "./take.pad.csv");
+  EXPECT_EQ((*plain)[0].golden, "");
+  EXPECT_EQ((*plain)[0].tol.at("pad"), 0.5);
+  EXPECT_EQ((*plain)[0].tol.at("pep"), DefaultTolerances().at("pep"));
+  one.compare = "g.csv";
+  auto compare_only = PlanReplay(one, &unknown);
+  ASSERT_TRUE(compare_only.ok());
+  EXPECT_EQ((*compare_only)[0].csv_out, "") << "--compare alone writes no CSV";
+  EXPECT_EQ((*compare_only)[0].golden, "g.csv");
+  one.output_dir = "out";
+  EXPECT_EQ((*PlanReplay(one, &unknown))[0].csv_out, "out/take.pad.csv");
+
+  const fs::path dir = fs::path(::testing::TempDir()) / "padface_plan_replay";
+  fs::create_directories(dir / "data");
+  ASSERT_TRUE(WriteFileAtomic((dir / "data" / "here.mp4").string(), "x").ok());
+  const std::string manifest = (dir / "m.json").string();
+  ASSERT_TRUE(WriteFileAtomic(manifest, R"({"clips": [
+      {"name": "a", "clip": "a.mkv", "golden": "golden/a.csv", "tolerances": {"pep": 0.07}},
+      {"name": "gone", "clip": "data:absent.mp4", "golden": "golden/gone.csv"},
+      {"name": "here", "clip": "data:here.mp4", "golden": "golden/here.csv"}]})").ok());
+  ReplayPlanRequest m;
+  m.manifest = manifest;
+  m.data_root = (dir / "data").string();
+  m.output_dir = "o";
+  auto all = PlanReplay(m, &unknown);
+  ASSERT_TRUE(all.ok()) << all.error().message;
+  ASSERT_EQ(all->size(), 3u);
+  EXPECT_EQ((*all)[0].name, "a");
+  EXPECT_EQ((*all)[0].golden, (dir / "golden" / "a.csv").string());
+  EXPECT_DOUBLE_EQ((*all)[0].tol.at("pep"), 0.07);
+  EXPECT_EQ((*all)[0].csv_out, "o/a.pad.csv");
+  EXPECT_FALSE((*all)[0].data_missing);
+  EXPECT_TRUE((*all)[1].data_missing);
+  EXPECT_FALSE((*all)[2].data_missing);
+  m.entries = {"nope"};
+  auto bad = PlanReplay(m, &unknown);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_TRUE(unknown);
+  m.entries = {};
+  m.manifest = (dir / "none.json").string();
+  auto no_file = PlanReplay(m, &unknown);
+  ASSERT_FALSE(no_file.ok());
+  EXPECT_FALSE(unknown);
+  EXPECT_NE(no_file.error().message.find("none.json"), std::string::npos) << no_file.error().message;
+  fs::remove_all(dir);
 }
 
 // The category PEP offsets of the shipped model are used only while the
