@@ -120,7 +120,8 @@ gtest_discover_tests(padface_synth_tests DISCOVERY_TIMEOUT 60)
 add_executable(padface_render_tests
   render_test.cc
 )
-target_link_libraries(padface_render_tests PRIVATE padface_render padface_test_support)
+target_link_libraries(padface_render_tests PRIVATE padface_render padface_test_support
+  opencv_imgcodecs)
 target_compile_definitions(padface_render_tests PRIVATE
   PADFACE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/golden_failures")
 gtest_discover_tests(padface_render_tests DISCOVERY_TIMEOUT 60)
@@ -259,7 +260,8 @@ endforeach()
 # runner with a stand-in work function, and the regression comparator's gtest front end (every manifest clip replayed
 # in-process against its golden; label regression with the CLI's).
 add_executable(padface_runtime_tests runtime_test.cc puppeteer_test.cc batch_test.cc neutral_read_test.cc)
-target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test_support)
+target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test_support
+  opencv_imgcodecs)
 gtest_discover_tests(padface_runtime_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS runtime)
 
@@ -292,3 +294,10 @@ add_test(NAME cli.vmc
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vmc_cli_test.sh $<TARGET_FILE:padface>
                  ${PROJECT_SOURCE_DIR} ${PADFACE_DATA_ROOT})
 set_tests_properties(cli.vmc PROPERTIES TIMEOUT 600 LABELS vmc)
+
+# The codec layer (FFmpeg, libpng, libjpeg, libtiff) against OpenCV's videoio
+# and imgcodecs on every clip and image of the shared data; the writers.
+add_executable(padface_codec_tests codec_test.cc)
+target_link_libraries(padface_codec_tests PRIVATE
+  padface_capture padface_test_support opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+gtest_discover_tests(padface_codec_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
