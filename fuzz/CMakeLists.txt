@@ -27,7 +27,8 @@ set(_fuzz_regression_libs padface_runtime)
 set(_fuzz_regression_seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds/regression)
 set(_fuzz_frame_source_libs padface_capture)
 set(_fuzz_frame_source_seeds ${_root}/recordings/warped_astronaut.mp4
-    ${_root}/tests/golden/neutral.png ${_root}/docs/images/avatar_profile.png)
+    ${_root}/tests/golden/neutral.png ${_root}/docs/images/avatar_profile.png
+    ${CMAKE_CURRENT_SOURCE_DIR}/seeds/frame_source)
 
 foreach(_t model_files neutral_prior sidecar csv fap cli_values regression frame_source)
   set(_name padface_fuzz_${_t})
