@@ -31,7 +31,6 @@
 #include "commands.h"
 #include "model_options.h"
 #include "padface/core/io.h"
-#include "padface/inverse/estimator.h"
 #include "padface/report/analysis_page.h"
 #include "padface/runtime/analyze_input.h"
 #include "padface/runtime/batch.h"
@@ -43,7 +42,6 @@
 namespace padface::app {
 using synth::ApplyGain;
 using synth::Avatar;
-using inverse::PriorKind;
 namespace {
 
 std::atomic<bool> g_interrupted{false};
@@ -61,24 +59,6 @@ struct AnalyzeOptions {
   VmcFlags vmc;              // --vmc: each frame to a VTuber app, at the clip's pace
   ModelPaths models;
 };
-
-// What the results depend on besides the input, as written in <stem>.done:
-// a re-run with other settings redoes the input.
-std::string Settings(const AnalyzeOptions& o) {
-  std::string neutral;
-  for (const std::string& n : o.pipeline.neutral_images) neutral += " " + n;
-  return fmt::format("neutral{}\ntemporal {}\ndrift {}\npad_pep {}\npep_fap {}\n", neutral,
-                     o.pipeline.temporal ? 1 : 0, o.pipeline.drift_sd_per_sqrt_s, o.models.pad_pep,
-                     o.models.pep_fap) +
-         fmt::format("prior {}\ncategory_hold {}\ncategory_tau {}\n",
-                     o.pipeline.prior == PriorKind::kCategories ? "categories" : "neutral",
-                     o.pipeline.categories.category_hold_s,
-                     o.pipeline.categories.pad_time_constant_s) +
-         fmt::format("sequence {}\npasses {}\nstranger_model {}\ngain {}\n",
-                     o.pipeline.sequence ? 1 : 0, o.two_pass ? 2 : 1, o.pipeline.stranger_model,
-                     o.gain) +
-         fmt::format("neutral_noise_sd {}\n", o.pipeline.analyzer.measure.neutral_noise_reference_sd);
-}
 
 int RunAnalyze(const AnalyzeOptions& options) {
   AnalyzeOptions o = options;
@@ -103,17 +83,8 @@ int RunAnalyze(const AnalyzeOptions& options) {
     std::cerr << "padface analyze: --vmc sends one input at a time to one receiver: give -j 1\n";
     return kExitUsage;
   }
-  if (Status st = runtime::CheckDistinctStems(o.inputs); !st) {
+  if (Status st = runtime::CheckAnalyzeInputs(o.inputs, o.out); !st) {
     std::cerr << "padface analyze: " << st.error().message << "\n";
-    return kExitUsage;
-  }
-  if (Status st = CheckOutputNotInput(o.out.resynth, "--resynth", o.inputs); !st) {
-    std::cerr << "padface analyze: " << st.error().message << "\n";
-    return kExitUsage;
-  }
-  if (!o.out.resynth.empty() && o.inputs.size() != 1) {
-    std::cerr << "padface analyze: --resynth writes one video: give exactly one input (got "
-              << o.inputs.size() << ")\n";
     return kExitUsage;
   }
   std::unique_ptr<runtime::AvatarRendering> rendering;
@@ -144,7 +115,8 @@ int RunAnalyze(const AnalyzeOptions& options) {
   bo.force = o.force || !o.vmc.target.empty();  // --vmc: send it even if the files are done
   bo.jobs = o.jobs;
   bo.stop = &g_interrupted;
-  bo.settings = Settings(o);
+  bo.settings = runtime::AnalyzeSettings(o.pipeline, o.two_pass, o.models.pad_pep,
+                                         o.models.pep_fap, o.gain);
   bo.outputs = [&o](const std::string& input) { return runtime::AnalyzeOutputFiles(o.out, input); };
   bo.on_done = [&log](const runtime::BatchResult& r, size_t finished, size_t total) {
     std::lock_guard<std::mutex> lock(log);

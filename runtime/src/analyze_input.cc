@@ -8,6 +8,7 @@
 
 #include "padface/capture/frame_source.h"
 #include "padface/core/io.h"
+#include "padface/runtime/batch.h"
 
 namespace padface::runtime {
 namespace {
@@ -172,6 +173,30 @@ std::vector<report::IndexEntry> BatchIndexEntries(const std::vector<BatchResult>
     index.push_back(e);
   }
   return index;
+}
+
+std::string AnalyzeSettings(const PipelineOptions& p, bool two_pass, const std::string& pad_pep,
+                            const std::string& pep_fap, const std::string& gain) {
+  std::string neutral;
+  for (const std::string& n : p.neutral_images) neutral += " " + n;
+  return fmt::format("neutral{}\ntemporal {}\ndrift {}\npad_pep {}\npep_fap {}\n", neutral,
+                     p.temporal ? 1 : 0, p.drift_sd_per_sqrt_s, pad_pep, pep_fap) +
+         fmt::format("prior {}\ncategory_hold {}\ncategory_tau {}\n",
+                     p.prior == inverse::PriorKind::kCategories ? "categories" : "neutral",
+                     p.categories.category_hold_s, p.categories.pad_time_constant_s) +
+         fmt::format("sequence {}\npasses {}\nstranger_model {}\ngain {}\n", p.sequence ? 1 : 0,
+                     two_pass ? 2 : 1, p.stranger_model, gain) +
+         fmt::format("neutral_noise_sd {}\n", p.analyzer.measure.neutral_noise_reference_sd);
+}
+
+Status CheckAnalyzeInputs(const std::vector<std::string>& inputs, const AnalyzeOutputs& outputs) {
+  if (Status st = CheckDistinctStems(inputs); !st) return st;
+  if (Status st = CheckOutputNotInput(outputs.resynth, "--resynth", inputs); !st) return st;
+  if (!outputs.resynth.empty() && inputs.size() != 1) {
+    return Error{"--resynth writes one video: give exactly one input (got " +
+                 std::to_string(inputs.size()) + ")"};
+  }
+  return Status::Ok();
 }
 
 }  // namespace padface::runtime

@@ -61,6 +61,20 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
                          const PepFapTemplates& templates, const PadPepModel& model,
                          AvatarRendering* rendering);
 
+// What an input's results depend on besides the input itself, as
+// `<stem>.done` records it (BatchOptions::settings): a re-run with other
+// settings redoes the input. `pad_pep`, `pep_fap`: the model files' paths
+// (empty: the shipped ones); `gain`: the avatar's --gain.
+std::string AnalyzeSettings(const PipelineOptions& pipeline, bool two_pass,
+                            const std::string& pad_pep, const std::string& pep_fap,
+                            const std::string& gain);
+
+// The inputs of one `analyze` run, checked before anything is read: their
+// stems distinct (the outputs are named by them), `resynth` (may be empty)
+// naming none of them and given for exactly one input. Errors are usage
+// errors naming the option.
+Status CheckAnalyzeInputs(const std::vector<std::string>& inputs, const AnalyzeOutputs& outputs);
+
 // One line of progress for a finished input ("[2/6] clip.mp4: done, ...").
 std::string BatchProgressLine(const BatchResult& result, size_t finished, size_t total);
 
