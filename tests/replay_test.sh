@@ -55,7 +55,7 @@ head -n -1 "$TMP/g.csv" >"$TMP/short.csv"
 run "$CLIP" --compare "$TMP/short.csv"
 [ "$rc" -eq 1 ] && has "frame count mismatch: the golden has 49 frames, the replay 50" && ok || { bad "frame count mismatch: exit $rc"; cat "$TMP/out.txt"; }
 run "$CLIP" --compare "$TMP/none.csv"
-[ "$rc" -eq 1 ] && has "no such golden" && ok || bad "missing golden: exit $rc"
+[ "$rc" -eq 1 ] && has "no such golden" && has "50 frames (.* with a face) in" && ok || { bad "missing golden: exit $rc (or the replay's line missing before the error)"; cat "$TMP/out.txt"; }
 
 # Malformed tolerances: usage errors.
 for t in pep=abc foo=1 pep pad=-1 "pep=0.1,"; do

@@ -89,6 +89,13 @@ int RunEstimate(const EstimateOptions& o) {
     std::cerr << "padface estimate: " << model.error().message << "\n";
     return kExitFailure;
   }
+  const PriorKind prior =
+      o.prior ? *o.prior : model->category_prior.empty() ? PriorKind::kNeutral : PriorKind::kCategories;
+  if (o.category_pep_offsets && prior != PriorKind::kCategories) {
+    std::cerr << "padface estimate: --category-pep-offsets needs a model with a category prior ("
+              << (o.models.pad_pep.empty() ? "the shipped one" : o.models.pad_pep) << " has none)\n";
+    return kExitUsage;
+  }
   auto table = CsvTable::Load(o.peps);
   if (!table) {
     std::cerr << "padface estimate: " << table.error().message << "\n";
@@ -100,13 +107,6 @@ int RunEstimate(const EstimateOptions& o) {
     std::cerr << "padface estimate: " << rows.error().message
               << (unknown_column ? " (--ignore-extra-columns reads past it)" : "") << "\n";
     return kExitFailure;
-  }
-  const PriorKind prior =
-      o.prior ? *o.prior : model->category_prior.empty() ? PriorKind::kNeutral : PriorKind::kCategories;
-  if (o.category_pep_offsets && prior != PriorKind::kCategories) {
-    std::cerr << "padface estimate: --category-pep-offsets needs a model with a category prior ("
-              << (o.models.pad_pep.empty() ? "the shipped one" : o.models.pad_pep) << " has none)\n";
-    return kExitUsage;
   }
   EstimatorOptions eo;
   eo.vocabulary = *vocab;

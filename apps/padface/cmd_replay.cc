@@ -64,26 +64,27 @@ struct ReplayOptions {
 // 0 pass, 1 fail.
 int RunClip(const ReplayOptions& o, const ReplayJob& job, const PepFapTemplates& templates,
             const PadPepModel& model) {
-  auto vmc = MakeVmcSink(o.vmc, /*paced=*/true, model);
-  if (!vmc) {
-    std::cerr << "padface replay: " << vmc.error().message << "\n";
+  const auto fail = [](const std::string& message) {
+    std::cerr << "padface replay: " << message << "\n";
     return kExitFailure;
-  }
+  };
+  if (Status st = CheckReplayJobOutputs(job); !st) return fail(st.error().message);
+  auto vmc = MakeVmcSink(o.vmc, /*paced=*/true, model);
+  if (!vmc) return fail(vmc.error().message);
   std::vector<runtime::FrameSink*> extra;
   if (*vmc) extra.push_back(vmc->get());
   auto r = RunReplayJob(job, o.pipeline, o.update_golden, templates, model, extra);
-  if (!r) {
-    std::cerr << "padface replay: " << WithFlagNames(r.error().message) << "\n";
-    return kExitFailure;
-  }
+  if (!r) return fail(WithFlagNames(r.error().message));
   const ReplayResult& replay = r->replay;
   fmt::print("{}: {} frames ({} with a face) in {:.2f} s ({:.1f} frames/s), {} timestamps\n",
              job.name, replay.frames, replay.with_face, replay.seconds,
              replay.frames / replay.seconds, replay.sidecar ? "recorded (sidecar)" : "container");
+  if (!r->csv_written) return fail(r->csv_written.error().message);
   if (!job.csv_out.empty()) fmt::print("  per-frame CSV: {}\n", job.csv_out);
   if (!r->check) return kExitOk;
-  fmt::print("{}", r->check->report);
-  return r->check->pass ? kExitOk : kExitFailure;
+  if (!*r->check) return fail(r->check->error().message);
+  fmt::print("{}", (*r->check)->report);
+  return (*r->check)->pass ? kExitOk : kExitFailure;
 }
 
 int RunReplay(const ReplayOptions& o) {

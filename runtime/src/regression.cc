@@ -470,26 +470,27 @@ Expected<std::vector<ReplayJob>> PlanReplay(const ReplayPlanRequest& request, bo
   return jobs;
 }
 
-Expected<ReplayJobResult> RunReplayJob(const ReplayJob& job, const PipelineOptions& options,
-                                       bool update, const PepFapTemplates& templates,
-                                       const PadPepModel& model,
-                                       const std::vector<FrameSink*>& extra_sinks) {
+Status CheckReplayJobOutputs(const ReplayJob& job) {
   const std::vector<std::string> inputs = {job.clip, capture::RecordingSidecarPath(job.clip)};
   for (const auto& [path, option] : {std::pair{job.csv_out, "--csv"}, {job.golden, "--compare"}}) {
     if (Status st = CheckOutputNotInput(path, option, inputs); !st)
       return Error{job.name + ": " + st.error().message};
   }
+  return Status::Ok();
+}
+
+Expected<ReplayJobResult> RunReplayJob(const ReplayJob& job, const PipelineOptions& options,
+                                       bool update, const PepFapTemplates& templates,
+                                       const PadPepModel& model,
+                                       const std::vector<FrameSink*>& extra_sinks) {
+  if (Status st = CheckReplayJobOutputs(job); !st) return st.error();
   ReplayJobResult out;
   auto r = ReplayClip(job.clip, options, templates, model, extra_sinks);
   if (!r) return r.error();
   out.replay = std::move(*r);
-  if (!job.csv_out.empty()) {
-    if (Status st = WriteFileAtomic(job.csv_out, out.replay.csv); !st) return st.error();
-  }
-  if (job.golden.empty()) return out;
-  auto check = CheckGolden(job, out.replay.csv, update);
-  if (!check) return check.error();
-  out.check = std::move(*check);
+  if (!job.csv_out.empty()) out.csv_written = WriteFileAtomic(job.csv_out, out.replay.csv);
+  if (job.golden.empty() || !out.csv_written) return out;
+  out.check = CheckGolden(job, out.replay.csv, update);
   return out;
 }
 

@@ -171,12 +171,19 @@ struct ReplayJob : RegressionClip {
 // entry it lacks (then *unknown_entry is set: a usage error).
 Expected<std::vector<ReplayJob>> PlanReplay(const ReplayPlanRequest& request, bool* unknown_entry);
 
-// One job: refuses a CSV or golden path naming the clip or its sidecar,
-// replays it, writes its CSV, then compares with (or with `update` rewrites)
-// its golden when it has one.
+// A job's CSV or golden path naming the clip or its sidecar: refused,
+// naming the job and the option (--csv, --compare).
+Status CheckReplayJobOutputs(const ReplayJob& job);
+
+// One job: CheckReplayJobOutputs, the replay (these two fail the call),
+// then its CSV written, then (when it has a golden and the CSV was written)
+// the comparison with, or with `update` the rewrite of, its golden; the
+// last two report their own errors so that the caller can print the replay
+// first.
 struct ReplayJobResult {
   ReplayResult replay;
-  std::optional<GoldenCheck> check;  // when the job has a golden
+  Status csv_written;                           // ok when there is no CSV
+  std::optional<Expected<GoldenCheck>> check;   // when compared (or rewritten)
 };
 Expected<ReplayJobResult> RunReplayJob(const ReplayJob& job, const PipelineOptions& options,
                                        bool update, const PepFapTemplates& templates,
