@@ -150,7 +150,18 @@ TEST(ShapeModel, CacheRebuiltWhenMissingStaleDamagedOrOfAnotherVersion) {
         << ShapeModelSourceName((*m)->load_info().source) << ": " << (*m)->load_info().note;
     EXPECT_NE((*m)->load_info().note.find(note_has), std::string::npos) << (*m)->load_info().note;
   };
+  // A cache of another format version of the same .dat: removed once this
+  // version's is written.
   load(Source::kRebuilt, "no cache yet");
+  std::vector<fs::path> first;
+  for (const auto& e : fs::directory_iterator(cache_dir)) first.push_back(e.path());
+  ASSERT_EQ(first.size(), 1u);
+  std::string older = first[0].string();
+  older.replace(older.rfind(".v"), 3, ".v1");
+  std::ofstream(older) << "an old format";
+  fs::remove(first[0]);
+  load(Source::kRebuilt, "no cache yet");
+  EXPECT_FALSE(fs::exists(older)) << older;
   load(Source::kCache, "");
   std::vector<fs::path> caches;
   for (const auto& e : fs::directory_iterator(cache_dir)) caches.push_back(e.path());
@@ -172,12 +183,17 @@ TEST(ShapeModel, CacheRebuiltWhenMissingStaleDamagedOrOfAnotherVersion) {
     std::ofstream(dat, std::ios::app | std::ios::binary) << '\n';
   }
   load(Source::kRebuilt, "stale");
-  load(Source::kCache, "");
   const auto hashed = [&] {
     auto m = ShapeModel::Load(dat, cache_dir);
     EXPECT_TRUE(m.ok());
     return m.ok() && (*m)->load_info().source_hashed;
   };
+  // Just changed (within 2 s): its identity is not trusted, it is hashed
+  // again; once it has been still for 2 s the cache is stamped and the .dat
+  // no longer read.
+  EXPECT_TRUE(hashed()) << "a .dat changed within the last 2 s is hashed at every load";
+  std::this_thread::sleep_for(std::chrono::milliseconds(2100));
+  load(Source::kCache, "re-stamped");
   EXPECT_FALSE(hashed()) << "a valid cache of an untouched .dat does not read the .dat";
   {  // the same size, one byte changed: the identity changed, so it is hashed: stale
     std::fstream f(dat, std::ios::in | std::ios::out | std::ios::binary);
@@ -185,9 +201,11 @@ TEST(ShapeModel, CacheRebuiltWhenMissingStaleDamagedOrOfAnotherVersion) {
     f.put(' ');
   }
   load(Source::kRebuilt, "stale");
-  // Touched, bytes unchanged: hashed once, the cache re-stamped and kept;
-  // the next load reads the .dat no more.
-  fs::last_write_time(dat, fs::last_write_time(dat) + std::chrono::hours(1));
+  // Touched, bytes unchanged: hashed, the cache kept and (once the .dat has
+  // been still for 2 s) re-stamped; the next load reads the .dat no more.
+  fs::last_write_time(dat, fs::last_write_time(dat) - std::chrono::hours(1));
+  EXPECT_TRUE(hashed());
+  std::this_thread::sleep_for(std::chrono::milliseconds(2100));
   load(Source::kCache, "re-stamped");
   EXPECT_FALSE(hashed());
   {

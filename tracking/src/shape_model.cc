@@ -127,8 +127,17 @@ struct SourceId {
   int64_t mtime_ns = 0, ctime_ns = 0;
   uint64_t inode = 0, device = 0;
   std::optional<uint64_t> hash;
+  // A file modified (mtime or ctime) less than this before the stat may
+  // still be changing within one timestamp tick: its identity is not
+  // recorded ("racily clean", as git and ccache treat it), so the next load
+  // hashes it again.
+  static constexpr int64_t kRacyNs = 2'000'000'000;
+  bool racy = false;
 
   static Expected<SourceId> Of(const std::string& path) {
+    const int64_t now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count();
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0) return Error{path + ": cannot be read: " + std::strerror(errno)};
     SourceId id;
@@ -138,19 +147,22 @@ struct SourceId {
     id.ctime_ns = int64_t{st.st_ctim.tv_sec} * 1000000000 + st.st_ctim.tv_nsec;
     id.inode = static_cast<uint64_t>(st.st_ino);
     id.device = static_cast<uint64_t>(st.st_dev);
+    id.racy = id.mtime_ns >= now_ns - kRacyNs || id.ctime_ns >= now_ns - kRacyNs;
     return id;
   }
   bool SameFileAs(const CacheHeader& h) const {
-    return h.source_mtime_ns == mtime_ns && h.source_ctime_ns == ctime_ns &&
+    return h.source_inode != 0 && h.source_mtime_ns == mtime_ns && h.source_ctime_ns == ctime_ns &&
            h.source_inode == inode && h.source_device == device;
   }
+  // The size and hash always; the identity unless racy (then zero, which
+  // no file has: inode 0 is not a file's).
   void Stamp(CacheHeader* h) const {
     h->source_size = size;
     h->source_hash = *hash;
-    h->source_mtime_ns = mtime_ns;
-    h->source_ctime_ns = ctime_ns;
-    h->source_inode = inode;
-    h->source_device = device;
+    h->source_mtime_ns = racy ? 0 : mtime_ns;
+    h->source_ctime_ns = racy ? 0 : ctime_ns;
+    h->source_inode = racy ? 0 : inode;
+    h->source_device = racy ? 0 : device;
   }
   Expected<uint64_t> Hash() {
     if (!hash) {
@@ -482,6 +494,24 @@ std::string CachePath(const std::string& dat_path, const std::string& cache_dir)
       .string();
 }
 
+// The caches of the same .dat in other format versions
+// (<stem>-<hash>.v<M>.padface-shape beside `cache_path`), which no build of
+// this version reads again: removed once this version's is written.
+void RemoveOtherVersions(const std::string& cache_path) {
+  const std::filesystem::path p(cache_path);
+  const std::string name = p.filename().string();
+  const std::string prefix = name.substr(0, name.rfind(".v") + 2), suffix = ".padface-shape";
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(p.parent_path(), ec)) {
+    const std::string other = e.path().filename().string();
+    if (other != name && other.size() > prefix.size() + suffix.size() &&
+        other.compare(0, prefix.size(), prefix) == 0 &&
+        other.compare(other.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      std::filesystem::remove(e.path(), ec);
+    }
+  }
+}
+
 }  // namespace
 
 ShapeModel::ShapeModel(std::unique_ptr<Data> data) : data_(std::move(data)) {}
@@ -502,7 +532,7 @@ Expected<std::shared_ptr<const ShapeModel>> ShapeModel::Load(const std::string& 
     bool restamp = false;
     if (data->MapFile(data->info.cache_path, &*source, &restamp, &why)) {
       data->info.source = ShapeModelLoadInfo::Source::kCache;
-      if (restamp) {
+      if (restamp && !source->racy) {
         // The .dat was touched or reinstalled with the same bytes: the same
         // payload under the new identity, so later loads skip the hash again.
         const auto* base = static_cast<const unsigned char*>(data->map);
@@ -532,6 +562,7 @@ Expected<std::shared_ptr<const ShapeModel>> ShapeModel::Load(const std::string& 
       bool restamp = false;
       if (written.ok() && data->MapFile(data->info.cache_path, &*source, &restamp, &map_why)) {
         data->info.source = ShapeModelLoadInfo::Source::kRebuilt;
+        RemoveOtherVersions(data->info.cache_path);
       } else {
         data->info.note += "; not cached: " + (written.ok() ? map_why : written.error().message);
       }

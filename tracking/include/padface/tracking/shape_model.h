@@ -17,7 +17,11 @@
 // those recorded, its 100 MB are not read again (the check make and ccache
 // use; a rewrite changes the status-change time, which no tool can set
 // back); otherwise the .dat is hashed, and a cache whose hash still matches
-// (the file touched or reinstalled unchanged) is re-stamped in place. Load
+// (the file touched or reinstalled unchanged) is re-stamped in place. A .dat
+// modified less than 2 s before the load may still be changing within one
+// timestamp tick: its identity is not recorded, so the next load hashes it
+// again ("racily clean", as git and ccache treat it). Caches of the same
+// .dat in other format versions are removed when this version's is written. Load
 // rebuilds the cache (parse the .dat with dlib, write to a temporary file,
 // rename) when it is missing, of another version, stale (the .dat's size or
 // hash changed) or corrupt (its payload hash, checked at every load). Concurrent processes may rebuild at once: the rename is atomic and
@@ -53,7 +57,8 @@ struct ShapeModelLoadInfo {
   Source source = Source::kMemory;
   std::string cache_path;  // empty without a cache directory
   std::string note;        // why it was rebuilt or not cached; empty when kCache
-                           // (except "re-stamped": the .dat touched, unchanged)
+                           // (except "re-stamped" / "not re-stamped: ...": the
+                           // .dat touched, its bytes unchanged)
   bool source_hashed = false;  // the .dat's bytes were read and hashed by this load
   double seconds = 0;      // wall time of Load
 };
