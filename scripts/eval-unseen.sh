@@ -52,7 +52,8 @@
 # figures before the ninth round); 1: db evaluate --category-pep-offsets for
 # every JAFFE row, the no-neutral ones too (the eighth round's experiment;
 # London and CREMA-D as shipped). Section 4's London with its own neutral
-# (estimate on the db build --list database): unset, the database's
+# (estimate --prior categories on the db build --list database, row 1 only;
+# row 2, estimate's default, runs as shipped): unset, the database's
 # neutral_mode decides (given: the offsets on); 0 --no-category-pep-offsets;
 # 1 --category-pep-offsets.
 set -euo pipefail
@@ -141,7 +142,8 @@ dl="$(cd "$DATA" && pwd)"
     [ -f "$dl/faces/london/smiling/${id}_08.jpg" ] && echo "$dl/faces/london/smiling/${id}_08.jpg,london$id,HAP"
   done
 } >"$W/london_list.csv"
-[ -s "$W/london_db.csv" ] || "$P" db build --list "$W/london_list.csv" -o "$W/london_db.csv" >/dev/null 2>"$W/london_db.log"
+# A database built before the CSV named its neutral (no neutral_mode column) is rebuilt.
+{ [ -s "$W/london_db.csv" ] && head -1 "$W/london_db.csv" | grep -q neutral_mode; } || "$P" db build --list "$W/london_list.csv" -o "$W/london_db.csv" >/dev/null 2>"$W/london_db.log"
 N=()
 [ "${EVAL_UNSEEN_PEP_OFFSETS:-}" = 1 ] && N=(--category-pep-offsets)
 "$P" estimate --peps "$W/london_db.csv" --prior categories --ignore-extra-columns "${M[@]}" "${N[@]}" -o "$W/london_with_categories.csv" 2>/dev/null
