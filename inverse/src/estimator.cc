@@ -223,7 +223,13 @@ Eigen::Vector3d ScreeningDescent(const FrameObjective& f, Eigen::Vector3d x,
 std::unique_ptr<PadPepModel> ShiftedModel(const PadPepModel& model, const PadPriorMixture& prior,
                                           size_t k) {
   if (k >= prior.pep_offsets.size()) return nullptr;
-  auto out = std::make_unique<PadPepModel>(model);
+  // Only what the solver reads of a model (per frame and component: no
+  // copy of the description or the category prior).
+  auto out = std::make_unique<PadPepModel>();
+  out->order = model.order;
+  out->by_pep = model.by_pep;
+  out->pad_misfit_sd = model.pad_misfit_sd;
+  out->category_prior_misfit_sd = model.category_prior_misfit_sd;
   for (int i = 0; i < kPepCount; ++i) out->by_pep[i].d += prior.pep_offsets[k][i];
   return out;
 }
