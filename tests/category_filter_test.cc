@@ -367,10 +367,46 @@ TEST(CategoryFilter, TimeIsAnInputResetForgetsAndLostTrackingRelaxes) {
 // The category PEP offsets (EstimatorOptions::use_category_pep_offsets): a
 // model that carries them reads exactly as one without while they are off
 // (the library default, the stranger path); on, the category prior explains
-// the PEPs as f(x) + offset. Switched on mid-clip (a calibration ended), the
+// the PEPs as clamp(f(x) + offset) (tenth round: inside the clamp). Switched on mid-clip (a calibration ended), the
 // filter keeps its state: identical to the filter without offsets before,
 // joining the filter with offsets throughout within half a second after,
 // with no step at the switch beyond the gap between the two.
+// The offsets sit inside the clamp: with the same offset o on every
+// component, the mixture with offsets reads exactly as the model whose
+// constants are d + o, also where f(x) + o passes 1 and the PEP is read at
+// its clamp (y = 1). (The old form compared y - o with clamp(f(x)): the
+// two differ exactly where f(x) + o passes 1.)
+TEST(CategoryFilter, PepOffsetsAreInsideTheClamp) {
+  std::mt19937_64 rng(21);
+  PadPepModel m = CategoryModel(rng, 0.1);
+  PadPepModel shifted = m;
+  std::array<double, kPepCount> o{};
+  o[Index(PepId::k3_2)] = 0.35;   // mouth corners up
+  o[Index(PepId::k1_1L)] = -0.2;
+  // A PEP whose Eq. 3 already sits near the top of its range.
+  m.by_pep[Index(PepId::k3_2)].d = 0.8;
+  shifted.by_pep[Index(PepId::k3_2)].d = 0.8;
+  for (auto& c : m.category_prior) c.pep_offset = o;
+  for (int i = 0; i < kPepCount; ++i) shifted.by_pep[i].d += o[i];
+  EstimatorOptions eo;
+  eo.prior = PriorKind::kCategories;
+  eo.use_category_pep_offsets = true;
+  const PadEstimator with = *PadEstimator::Create(m, eo);
+  const PadEstimator moved = CategoryEstimator(shifted);
+  int clamped = 0;
+  for (const Pad& c : kTable6) {
+    PepObservation y = Observe(shifted, c, 1.0, rng);
+    y.value[PepId::k3_2] = 1.0;  // read at the clamp
+    ++clamped;
+    const PadEstimate a = with.Estimate(y), b = moved.Estimate(y);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(a.pad[k], b.pad[k], 1e-6) << "category at P " << c.p;
+      EXPECT_NEAR(a.sigma[k], b.sigma[k], 1e-6);
+    }
+  }
+  EXPECT_EQ(clamped, 7);
+}
+
 TEST(CategoryFilter, PepOffsetsOnlyWhenOnAndSwitchedMidClipKeepTheState) {
   std::mt19937_64 rng(9);
   PadPepModel m = CategoryModel(rng, 0.1);
