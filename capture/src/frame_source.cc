@@ -3,6 +3,8 @@
 // decoding as OpenCV's videoio and imgcodecs do.
 #include "padface/capture/frame_source.h"
 
+#include "pnm_header.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -221,14 +223,7 @@ std::optional<ImageSize> PnmSize(std::string_view b) {
   size_t i = 2;
   long v[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
-    for (;;) {
-      while (i < b.size() && std::isspace(static_cast<unsigned char>(b[i]))) ++i;
-      if (i < b.size() && b[i] == '#') {
-        while (i < b.size() && b[i] != '\n') ++i;
-        continue;
-      }
-      break;
-    }
+    internal::SkipPnmSpaceAndComments(b, &i);
     if (i >= b.size() || !std::isdigit(static_cast<unsigned char>(b[i]))) return std::nullopt;
     while (i < b.size() && std::isdigit(static_cast<unsigned char>(b[i]))) {
       if (v[k] > 1000000000L) return ImageSize{1L << 40, 1L << 40};  // absurd: over any limit

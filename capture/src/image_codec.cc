@@ -3,6 +3,8 @@
 // imread(IMREAD_ANYDEPTH | IMREAD_ANYCOLOR), so that the pixels are the same.
 #include "padface/capture/image_codec.h"
 
+#include "pnm_header.h"
+
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
@@ -320,14 +322,7 @@ Expected<cv::Mat> DecodePnm(std::string_view b, const std::string& name) {
   size_t i = 2;
   long v[3] = {0, 0, 0};
   for (long& value : v) {
-    for (;;) {
-      while (i < b.size() && std::isspace(static_cast<unsigned char>(b[i]))) ++i;
-      if (i < b.size() && b[i] == '#') {
-        while (i < b.size() && b[i] != '\n') ++i;
-        continue;
-      }
-      break;
-    }
+    internal::SkipPnmSpaceAndComments(b, &i);
     if (i >= b.size() || !std::isdigit(static_cast<unsigned char>(b[i])))
       return Error{name + ": malformed Netpbm header"};
     while (i < b.size() && std::isdigit(static_cast<unsigned char>(b[i]))) {

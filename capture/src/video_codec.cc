@@ -82,7 +82,12 @@ struct VideoReader::Impl {
   }
   int64_t TotalFrames() const {
     int64_t n = stream->nb_frames;
-    if (n == 0) n = static_cast<int64_t>(std::floor(DurationSec() * Fps() + 0.5));
+    if (n == 0) {
+      // A duration or rate a damaged file makes absurd (inf, NaN, past
+      // int64) is no count: 0, unknown (OpenCV's cast would be undefined).
+      const double d = std::floor(DurationSec() * Fps() + 0.5);
+      n = std::isfinite(d) && d >= 0.0 && d < 9.0e18 ? static_cast<int64_t>(d) : 0;
+    }
     return n;
   }
 
@@ -224,7 +229,15 @@ bool VideoReader::Read(cv::Mat* bgr) {
 double VideoReader::PositionMs() const {
   const Impl& m = *impl_;
   if (m.picture_pts == AV_NOPTS_VALUE) return 0.0;
-  return double(m.picture_pts - m.stream->start_time) * R2d(m.stream->time_base) * 1000.0;
+  // A stream without a start time counts from 0 (OpenCV subtracts
+  // AV_NOPTS_VALUE, an int64 overflow); a difference past int64 is taken in
+  // double (the same value wherever the int64 one is defined and exact).
+  const int64_t start = m.stream->start_time == AV_NOPTS_VALUE ? 0 : m.stream->start_time;
+  int64_t diff = 0;
+  const double ticks = __builtin_sub_overflow(m.picture_pts, start, &diff)
+                           ? double(m.picture_pts) - double(start)
+                           : double(diff);
+  return ticks * R2d(m.stream->time_base) * 1000.0;
 }
 double VideoReader::Fps() const { return impl_->Fps(); }
 double VideoReader::FrameCount() const { return double(impl_->TotalFrames()); }
