@@ -156,6 +156,80 @@ TEST(ImageCodec, TruncatedFilesAreErrorsNotCrashes) {
   EXPECT_NE(missing.error().message.find("/no/such/image.png"), std::string::npos);
 }
 
+// A header claiming more pixels than the limit (kMaxImagePixels) is refused
+// before the image is allocated, in every decoder, whatever calls it: a
+// 140-byte TIFF claiming 65270 x 25634 asked for 6.7 GB before (found by the
+// frame_source fuzz target, which the size peek of ReadImageBgr did not
+// cover for TIFF); a PNG and a JPEG header claiming 20000 x 20000 too.
+std::string TiffClaiming(uint32_t w, uint32_t h) {
+  std::string t("II*\0", 4);
+  const auto u16 = [&](uint16_t v) { t += static_cast<char>(v & 0xff); t += static_cast<char>(v >> 8); };
+  const auto u32 = [&](uint32_t v) { for (int k = 0; k < 4; ++k) t += static_cast<char>((v >> (8 * k)) & 0xff); };
+  u32(8);  // the first directory
+  const uint16_t tags[][2] = {{256, 4}, {257, 4}, {258, 3}, {259, 3}, {262, 3}, {273, 4}, {277, 3}, {278, 4}, {279, 4}};
+  const uint32_t values[] = {w, h, 8, 1, 1, 200, 1, h, 16};
+  u16(9);
+  for (int i = 0; i < 9; ++i) {
+    u16(tags[i][0]);
+    u16(tags[i][1]);
+    u32(1);
+    if (tags[i][1] == 3) {
+      u16(static_cast<uint16_t>(values[i]));
+      u16(0);
+    } else {
+      u32(values[i]);
+    }
+  }
+  u32(0);
+  t.resize(216, '\0');
+  return t;
+}
+
+TEST(ImageCodec, AHeaderOverThePixelLimitIsRefusedBeforeAllocating) {
+  auto tiff = DecodeImage(TiffClaiming(65270, 25634), "huge.tif");
+  ASSERT_FALSE(tiff.ok());
+  EXPECT_NE(tiff.error().message.find("huge.tif: the image is 65270x25634 pixels, over the limit"),
+            std::string::npos) << tiff.error().message;
+  auto small = DecodeImage(TiffClaiming(3, 2), "small.tif");  // the same header, 3 x 2: read
+  ASSERT_TRUE(small.ok()) << small.error().message;
+  EXPECT_EQ(small->cols, 3);
+  EXPECT_EQ(small->rows, 2);
+  // PNG and JPEG: a real small file whose header is rewritten to 20000 x 20000.
+  cv::Mat img(8, 8, CV_8UC3, cv::Scalar(10, 20, 30));
+  std::vector<uchar> png, jpg;
+  ASSERT_TRUE(cv::imencode(".png", img, png));
+  ASSERT_TRUE(cv::imencode(".jpg", img, jpg));
+  std::string p(png.begin(), png.end());
+  for (int k = 0; k < 2; ++k) {  // IHDR width and height, big-endian at 16 and 20
+    const uint32_t v = 20000;
+    for (int b = 0; b < 4; ++b) p[16 + 4 * k + b] = static_cast<char>((v >> (24 - 8 * b)) & 0xff);
+  }
+  {  // the IHDR chunk's CRC over its type and data (bytes 12..28), at 29
+    uint32_t crc = 0xffffffffu;
+    for (size_t i = 12; i < 29; ++i) {
+      crc ^= static_cast<uint8_t>(p[i]);
+      for (int b = 0; b < 8; ++b) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+    }
+    crc ^= 0xffffffffu;
+    for (int b = 0; b < 4; ++b) p[29 + b] = static_cast<char>((crc >> (24 - 8 * b)) & 0xff);
+  }
+  auto rp = DecodeImage(p, "huge.png");
+  ASSERT_FALSE(rp.ok());
+  EXPECT_NE(rp.error().message.find("huge.png: the image is 20000x20000 pixels, over the limit"),
+            std::string::npos) << rp.error().message;
+  std::string j(jpg.begin(), jpg.end());
+  const size_t sof = j.find("\xFF\xC0");
+  ASSERT_NE(sof, std::string::npos);
+  for (size_t at : {sof + 5, sof + 7}) {  // SOF0: height then width, big-endian
+    j[at] = static_cast<char>(20000 >> 8);
+    j[at + 1] = static_cast<char>(20000 & 0xff);
+  }
+  auto rj = DecodeImage(j, "huge.jpg");
+  ASSERT_FALSE(rj.ok());
+  EXPECT_NE(rj.error().message.find("huge.jpg: the image is 20000x20000 pixels, over the limit"),
+            std::string::npos) << rj.error().message;
+}
+
 TEST(VideoCodec, ANonVideoIsAnErrorNamingTheFile) {
   const std::string path = WriteTemp("padface_codec_test.mp4", std::string(4096, 'x'));
   auto r = VideoReader::Open(path);

@@ -28,14 +28,7 @@ namespace {
 namespace fs = std::filesystem;
 
 Status CheckImageSize(long width, long height, const std::string& what) {
-  if (width > kMaxImageSide || height > kMaxImageSide ||
-      (width > 0 && height > kMaxImagePixels / width)) {
-    return Error{what + " is " + std::to_string(width) + "x" + std::to_string(height) +
-                 " pixels, over the limit of " + std::to_string(kMaxImagePixels / 1000000) +
-                 " megapixels (" + std::to_string(kMaxImageSide) +
-                 " per side); refused before decoding"};
-  }
-  return Status::Ok();
+  return CheckImagePixels(width, height, what);
 }
 
 

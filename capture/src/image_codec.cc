@@ -3,6 +3,8 @@
 // imread(IMREAD_ANYDEPTH | IMREAD_ANYCOLOR), so that the pixels are the same.
 #include "padface/capture/image_codec.h"
 
+#include "padface/capture/frame_source.h"
+
 #include "pnm_header.h"
 
 #include <csetjmp>
@@ -18,6 +20,18 @@
 #include <tiffio.h>
 
 namespace padface::capture {
+
+Status CheckImagePixels(long width, long height, const std::string& what) {
+  if (width > kMaxImageSide || height > kMaxImageSide ||
+      (width > 0 && height > kMaxImagePixels / width)) {
+    return Error{what + " is " + std::to_string(width) + "x" + std::to_string(height) +
+                 " pixels, over the limit of " + std::to_string(kMaxImagePixels / 1000000) +
+                 " megapixels (" + std::to_string(kMaxImageSide) +
+                 " per side); refused before decoding"};
+  }
+  return Status::Ok();
+}
+
 namespace {
 
 const char kFormatsRead[] =
@@ -101,6 +115,13 @@ Expected<cv::Mat> DecodeJpeg(const uint8_t* data, size_t size, const std::string
   jpeg_mem_src(&cinfo, data, static_cast<unsigned long>(size));
   jpeg_save_markers(&cinfo, JPEG_APP0 + 1, 0xffff);
   jpeg_read_header(&cinfo, TRUE);
+  // The pixel limit before libjpeg allocates for the image (the temporary
+  // Status is gone before the next libjpeg call can long-jump).
+  if (!CheckImagePixels(cinfo.image_width, cinfo.image_height, name + ": the image").ok()) {
+    const long iw = cinfo.image_width, ih = cinfo.image_height;
+    jpeg_destroy_decompress(&cinfo);
+    return CheckImagePixels(iw, ih, name + ": the image").error();
+  }
   int orientation = 1;
   for (jpeg_saved_marker_ptr m = cinfo.marker_list; m; m = m->next) {
     if (m->marker == JPEG_APP0 + 1) {  // the first APP1, as OpenCV (Exif header: 6 bytes)
@@ -191,6 +212,10 @@ Expected<cv::Mat> DecodePng(const uint8_t* data, size_t size, const std::string&
   png_uint_32 w = 0, h = 0;
   int bit_depth = 0, color_type = 0;
   png_get_IHDR(png, info, &w, &h, &bit_depth, &color_type, nullptr, nullptr, nullptr);
+  if (!CheckImagePixels(static_cast<long>(w), static_cast<long>(h), name + ": the image").ok()) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    return CheckImagePixels(static_cast<long>(w), static_cast<long>(h), name + ": the image").error();
+  }
   const bool has_trns = png_get_valid(png, info, PNG_INFO_tRNS) != 0;
   int channels = 1;  // OpenCV's choice of the image type
   if (color_type == PNG_COLOR_TYPE_RGB || color_type == PNG_COLOR_TYPE_PALETTE)
@@ -290,6 +315,8 @@ Expected<cv::Mat> DecodeTiff(const uint8_t* data, size_t size, const std::string
   char why[1024] = {0};
   if (!TIFFRGBAImageOK(tif, why)) return Unsupported(name, std::string("TIFF: ") + why);
   if (w == 0 || h == 0) return Error{name + ": the TIFF has no pixels"};
+  if (Status st = CheckImagePixels(static_cast<long>(w), static_cast<long>(h), name + ": the image"); !st)
+    return st.error();
   const bool gray = photometric == PHOTOMETRIC_MINISWHITE || photometric == PHOTOMETRIC_MINISBLACK;
   // OpenCV's image type: grey stays one channel, a palette becomes BGR, else
   // the file's samples per pixel.

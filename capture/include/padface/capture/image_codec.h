@@ -27,6 +27,12 @@
 
 namespace padface::capture {
 
+// The decoded-pixel limit (kMaxImagePixels, kMaxImageSide of
+// frame_source.h): fails, naming `what` ("x.png: the image") and the size,
+// when width x height is over it. Every decoder below checks it on the
+// header's size before allocating the image.
+Status CheckImagePixels(long width, long height, const std::string& what);
+
 // `bytes` is the whole file; `name` only names it in errors.
 Expected<cv::Mat> DecodeImage(std::string_view bytes, const std::string& name);
 // Reads and decodes `path`.
