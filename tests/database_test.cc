@@ -119,6 +119,21 @@ TEST(Database, ListReportsImagesWithoutAFaceAndSubjectsWithoutANeutral) {
   EXPECT_NE(all.find("KL.HA1.158.tiff: subject KL has no neutral"), std::string::npos) << all;
   // Unrated images get the category PAD.
   EXPECT_DOUBLE_EQ(db->records[1].pad.p, FindWord("jaffe:HAP")->pad.p);
+  // Measured against the subject's own neutral: "given" in the CSV's
+  // neutral_mode; against a stranger's (--stranger): "stranger", KL's happy
+  // image kept too (no neutral image needed).
+  for (const DbRecord& r : db->records) EXPECT_EQ(r.neutral_mode, "given") << r.entry.name;
+  DbBuildOptions so;
+  auto factory = StrangerNeutralFactory("default", true);
+  ASSERT_TRUE(factory.ok()) << factory.error().message;
+  so.stranger = *factory;
+  auto sdb = BuildDatabase(*entries, HandTemplates(), so);
+  ASSERT_TRUE(sdb.ok()) << sdb.error().message;
+  ASSERT_EQ(sdb->records.size(), 3u);
+  for (const DbRecord& r : sdb->records) EXPECT_EQ(r.neutral_mode, "stranger") << r.entry.name;
+  const std::string csv = FormatDatabaseCsv(*sdb);
+  EXPECT_NE(csv.substr(0, csv.find('\n')).find("neutral_mode"), std::string::npos);
+  EXPECT_NE(csv.find(",stranger\n"), std::string::npos) << csv.substr(0, 400);
 }
 
 TEST(Database, ListAndLabelFilesRejectBadInput) {
