@@ -203,9 +203,14 @@ Expected<std::unique_ptr<VideoReader>> VideoReader::Open(const std::string& path
     m->frame_width = m->context->width;
     m->frame_height = m->context->height;
     if (const uint8_t* matrix = av_stream_get_side_data(st, AV_PKT_DATA_DISPLAYMATRIX, nullptr)) {
-      int angle = -cvRound(av_display_rotation_get(reinterpret_cast<const int32_t*>(matrix)));
-      if (angle < 0) angle += 360;
-      m->rotation_deg = angle;
+      // A degenerate matrix gives NaN (OpenCV rounds and negates it: undefined);
+      // it, or an angle outside a turn, is no rotation.
+      const double r = av_display_rotation_get(reinterpret_cast<const int32_t*>(matrix));
+      if (std::isfinite(r) && std::abs(r) <= 360.0) {
+        int angle = -cvRound(r);
+        if (angle < 0) angle += 360;
+        m->rotation_deg = angle;
+      }
     }
     break;
   }
