@@ -70,6 +70,71 @@ TEST(KeyframeSampler, StaysBoundedAndPicksFacesEvenlyInTime) {
   EXPECT_EQ(none.Pick(12).size(), 3u);
 }
 
+// `padface render`'s one expression and view, without a command line: the
+// FAPs of a PAD (Eq. 3 through the templates), a word, PEPs or FAPs; errors
+// naming the option, a usage error unless only a lookup failed; the view's
+// ranges named.
+bool SameFaps(const Faps& a, const Faps& b) {
+  for (int n = 1; n <= kFapCount; ++n)
+    if (a[n] != b[n]) return false;
+  return true;
+}
+
+TEST(RenderRequest, ExpressionOfAndRenderCamera) {
+  const PadPepModel& model = DefaultPadPepModel();
+  const PepFapTemplates& templates = DefaultPepFapTemplates();
+  bool usage = true;
+  auto rest = ExpressionOf({}, model, templates, &usage);
+  ASSERT_TRUE(rest.ok());
+  EXPECT_FALSE(usage);
+  EXPECT_EQ(rest->label, "neutral");
+  EXPECT_TRUE(SameFaps(rest->faps, synth::AvatarFaps(templates, Peps{})));
+  auto happy = ExpressionOf({"0.55,0.24,0.28", "", "", ""}, model, templates, &usage);
+  ASSERT_TRUE(happy.ok()) << happy.error().message;
+  EXPECT_TRUE(SameFaps(happy->faps,
+                       synth::AvatarFaps(templates, PadToPeps(model, Pad{0.55, 0.24, 0.28}))));
+  EXPECT_FALSE(SameFaps(happy->faps, rest->faps));
+  EXPECT_EQ(happy->label.rfind("PAD ", 0), 0u) << happy->label;
+  auto word = ExpressionOf({"", "happy", "", ""}, model, templates, &usage);
+  ASSERT_TRUE(word.ok()) << word.error().message;
+  EXPECT_TRUE(SameFaps(word->faps,
+                       synth::AvatarFaps(templates, PadToPeps(model, FindWord("happy")->pad))));
+  auto fap = ExpressionOf({"", "", "", "3=400"}, model, templates, &usage);
+  ASSERT_TRUE(fap.ok()) << fap.error().message;
+  EXPECT_EQ(fap->label, "FAP 3=400");
+  const struct {
+    ExpressionInput in;
+    const char* says;
+    bool usage;
+  } bad[] = {{{"2,0,0", "", "", ""}, "PAD must lie in [-1, 1]^3", true},
+             {{"x", "", "", ""}, "--pad: ", true},
+             {{"", "", "3.1=1.5", ""}, "--pep: values must lie in [-1, 1]", true},
+             {{"", "", "", "3=nan"}, "--fap: ", true},
+             {{"", "klingon-rage", "", ""}, "--emotion: ", false}};
+  for (const auto& b : bad) {
+    auto r = ExpressionOf(b.in, model, templates, &usage);
+    ASSERT_FALSE(r.ok()) << b.says;
+    EXPECT_NE(r.error().message.find(b.says), std::string::npos) << r.error().message;
+    EXPECT_EQ(usage, b.usage) << b.says;
+  }
+  auto cam = RenderCamera({"320x240", 10, -5, 3, 2.0});
+  ASSERT_TRUE(cam.ok()) << cam.error().message;
+  EXPECT_EQ(cam->width, 320);
+  EXPECT_EQ(cam->height, 240);
+  EXPECT_DOUBLE_EQ(cam->yaw_deg, 10);
+  EXPECT_DOUBLE_EQ(cam->view_height_mm, CameraOptions().view_height_mm / 2);
+  for (const auto& [view, says] :
+       {std::pair<ViewInput, const char*>{{"320", 0, 0, 0, 1}, "--size must be WxH"},
+        {{"32x4000", 0, 0, 0, 1}, "each in 64..4096"},
+        {{"640x480", 91, 0, 0, 1}, "--yaw"},
+        {{"640x480", 0, 0, 200, 1}, "--roll"},
+        {{"640x480", 0, 0, 0, 9}, "--zoom must be in [0.5, 8]"}}) {
+    auto r = RenderCamera(view);
+    ASSERT_FALSE(r.ok()) << says;
+    EXPECT_NE(r.error().message.find(says), std::string::npos) << r.error().message;
+  }
+}
+
 TEST(FaceThumbnail, CropsToTheLandmarksOrKeepsTheFrame) {
   cv::Mat frame(480, 640, CV_8UC3, cv::Scalar(40, 40, 40));
   const cv::Mat whole = FaceThumbnail(frame, std::nullopt);
