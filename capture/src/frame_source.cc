@@ -27,11 +27,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Status CheckImageSize(long width, long height, const std::string& what) {
-  return CheckImagePixels(width, height, what);
-}
-
-
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -172,7 +167,7 @@ Expected<std::unique_ptr<FrameSource>> OpenVideo(const std::string& path,
   auto opened = VideoReader::Open(path);
   if (!opened) return opened.error();
   std::unique_ptr<VideoReader> cap = std::move(*opened);
-  if (Status st = CheckImageSize(cap->Width(), cap->Height(), path + ": the video"); !st)
+  if (Status st = CheckImagePixels(cap->Width(), cap->Height(), path + ": the video"); !st)
     return st.error();
   cv::Mat first;
   if (!cap->Read(&first) || first.empty()) {
@@ -273,7 +268,7 @@ Expected<cv::Mat> ReadImageBgr(const std::string& path) {
     in.read(head.data(), static_cast<std::streamsize>(head.size()));
     head.resize(static_cast<size_t>(in.gcount()));
     if (auto size = PeekImageSize(head)) {
-      if (Status st = CheckImageSize(size->width, size->height, path + ": the image"); !st)
+      if (Status st = CheckImagePixels(size->width, size->height, path + ": the image"); !st)
         return st.error();
     }
   }
