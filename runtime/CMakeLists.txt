@@ -17,6 +17,7 @@ find_package(glm REQUIRED)
 add_library(padface_runtime STATIC
   src/batch.cc
   src/calibrate.cc
+  src/estimate_rows.cc
   src/frame_pipeline.cc
   src/frame_sink.cc
   src/faithful_retarget.cc

@@ -386,6 +386,17 @@ TEST_F(RuntimeRender, AnalyzeInputWritesTheFilesItNamesAndFeedsEverySink) {
   EXPECT_TRUE(index[0].html.empty());
   EXPECT_EQ(index[0].frames, r.frames);
   EXPECT_NE(BatchProgressLine(r, 1, 2).find("[1/2]"), std::string::npos);
+  ASSERT_TRUE(WriteBatchIndex({r}, o.outputs).ok());
+  auto page = ReadFile((dir_ / "index.html").string());
+  ASSERT_TRUE(page.ok()) << page.error().message;
+  EXPECT_NE(page->find("avatar_pad_track.mp4"), std::string::npos);
+  // Progress by tenths over this clip: 10, 20, ... 100, each once, in order.
+  std::vector<int> tenths;
+  for (int f = 1; f <= r.frames; ++f)
+    if (const int t = TenthPassed(f, r.frames)) tenths.push_back(t);
+  ASSERT_EQ(tenths.size(), 10u);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(tenths[i], 10 * (i + 1));
+  EXPECT_EQ(TenthPassed(5, 0), 0);  // frame count unknown: no progress
 }
 
 TEST_F(RuntimeRender, AnalyzeInputRefusesAnOutputNamingAnInput) {

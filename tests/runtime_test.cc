@@ -20,6 +20,7 @@
 #include "padface/core/frame_columns.h"
 #include "padface/core/model_files.h"
 #include "padface/runtime/calibrate.h"
+#include "padface/runtime/estimate_rows.h"
 #include "padface/runtime/frame_sink.h"
 #include "padface/runtime/regression.h"
 #include "test_support.h"
@@ -143,6 +144,59 @@ TEST_F(RuntimePipeline, AStopKeepsTheRowsAndSkipsEndOfRunOutputs) {
   ASSERT_TRUE(table.ok());
   EXPECT_EQ(table->rows(), 10u);          // the rows computed are kept
   EXPECT_FALSE(fs::exists(dir_ / "a.fap"));  // written only for a whole clip
+}
+
+// `estimate`'s rows without the command: one output row per input row with
+// the input's frame and time (else index and index / fps), a lost row's
+// PEPs ignored, the offsets forced on moving a row they would not otherwise
+// touch, and with the temporal prior a time going back named by its line.
+TEST(EstimateRows, OneRowPerInputAndTheTemporalErrorNamesTheLine) {
+  const PadPepModel& model = DefaultPadPepModel();
+  auto parse = [](const std::string& text) {
+    auto table = CsvTable::Parse(text, "rows.csv");
+    EXPECT_TRUE(table.ok());
+    auto rows = inverse::ParsePepRows(*table);
+    EXPECT_TRUE(rows.ok()) << (rows.ok() ? "" : rows.error().message);
+    return *rows;
+  };
+  const auto untimed = parse("3.2,1.3L,1.3R\n0.6,0.2,0.2\n0.6,0.2,0.2\n");
+  EstimateRowsOptions o;
+  o.fps = 4;
+  auto csv = EstimateRowsCsv(untimed, "rows.csv", model, o);
+  ASSERT_TRUE(csv.ok()) << csv.error().message;
+  auto out = CsvTable::Parse(*csv, "out");
+  ASSERT_TRUE(out.ok());
+  ASSERT_EQ(out->rows(), 2u);
+  EXPECT_EQ(out->At(1, *out->Column("frame")), "1");
+  EXPECT_EQ(out->At(1, *out->Column("timestamp")), "0.250000");
+  EXPECT_EQ(out->At(0, *out->Column("P")), out->At(1, *out->Column("P")));  // rows alone
+  EXPECT_GT(std::stod(out->At(0, *out->Column("P"))), 0.1);  // corners up reads pleasant
+
+  const auto timed = parse("frame,timestamp,tracking_ok,3.2\n7,1.0,1,0.6\n8,1.5,0,0.6\n9,1.2,1,0.6\n");
+  csv = EstimateRowsCsv(timed, "rows.csv", model, o);
+  ASSERT_TRUE(csv.ok()) << csv.error().message;
+  out = CsvTable::Parse(*csv, "out");
+  ASSERT_TRUE(out.ok());
+  ASSERT_EQ(out->rows(), 3u);
+  EXPECT_EQ(out->At(0, *out->Column("frame")), "7");
+  EXPECT_EQ(out->At(1, *out->Column("timestamp")), "1.500000");
+  EXPECT_EQ(out->At(1, *out->Column("observed_peps")), "0");  // lost: nothing observed
+  EXPECT_EQ(out->At(1, *out->Column("residual")), "");
+  o.filter.temporal = true;
+  csv = EstimateRowsCsv(timed, "rows.csv", model, o);
+  ASSERT_FALSE(csv.ok());
+  EXPECT_NE(csv.error().message.find("rows.csv:4"), std::string::npos) << csv.error().message;
+
+  o.filter.temporal = false;
+  o.estimator.prior = inverse::PriorKind::kCategories;
+  const auto plain = EstimateRowsCsv(untimed, "rows.csv", model, o);
+  o.category_pep_offsets = true;
+  const auto forced = EstimateRowsCsv(untimed, "rows.csv", model, o);
+  o.category_pep_offsets = false;
+  const auto never = EstimateRowsCsv(untimed, "rows.csv", model, o);
+  ASSERT_TRUE(plain.ok() && forced.ok() && never.ok());
+  EXPECT_EQ(*plain, *never);  // no neutral_mode column: off unless forced
+  EXPECT_NE(*plain, *forced);
 }
 
 TEST(RuntimeOptions, ErrorsNameTheOptionNotAFlag) {

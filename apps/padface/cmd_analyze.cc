@@ -18,9 +18,6 @@
 // inputs, DIR/index.html links the pages.
 #include <fmt/core.h>
 
-#include <atomic>
-#include <csignal>
-#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -30,22 +27,18 @@
 
 #include "commands.h"
 #include "model_options.h"
-#include "padface/core/io.h"
-#include "padface/report/analysis_page.h"
 #include "padface/runtime/analyze_input.h"
 #include "padface/runtime/batch.h"
 #include "padface/synth/avatar.h"
 #include "padface/synth/forward.h"
 #include "pipeline_flags.h"
+#include "stop_signal.h"
 #include "vmc_flags.h"
 
 namespace padface::app {
 using synth::ApplyGain;
 using synth::Avatar;
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-void OnSignal(int) { g_interrupted = true; }
 
 struct AnalyzeOptions {
   std::vector<std::string> inputs;
@@ -107,14 +100,13 @@ int RunAnalyze(const AnalyzeOptions& options) {
     std::cerr << "padface analyze: " << g.error().message << "\n";
     return kExitUsage;
   }
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  InstallStopSignals();
   std::mutex log;
   runtime::BatchOptions bo;
   bo.output_dir = o.out.output_dir;
   bo.force = o.force || !o.vmc.target.empty();  // --vmc: send it even if the files are done
   bo.jobs = o.jobs;
-  bo.stop = &g_interrupted;
+  bo.stop = &StopFlag();
   bo.settings = runtime::AnalyzeSettings(o.pipeline, o.two_pass, o.models.pad_pep,
                                          o.models.pep_fap, o.gain);
   bo.outputs = [&o](const std::string& input) { return runtime::AnalyzeOutputFiles(o.out, input); };
@@ -135,14 +127,12 @@ int RunAnalyze(const AnalyzeOptions& options) {
     if (!vmc) return vmc.error();
     return std::unique_ptr<runtime::FrameSink>(std::move(*vmc));
   };
-  ai.stop = &g_interrupted;
+  ai.stop = &StopFlag();
   ai.on_frame = [&log](const std::string& input, int frames, int64_t total) {
-    // 10%, 20%, ... of the input's frames: the lowest tenth this frame passed.
-    if (total <= 0) return;
-    const int64_t before = (frames - 1) * int64_t{10} / total, now = frames * int64_t{10} / total;
-    if (now == before) return;
-    std::lock_guard<std::mutex> lock(log);
-    std::cerr << fmt::format("padface analyze: {}: {}%\n", input, (before + 1) * 10);
+    if (const int percent = runtime::TenthPassed(frames, total)) {
+      std::lock_guard<std::mutex> lock(log);
+      std::cerr << fmt::format("padface analyze: {}: {}%\n", input, percent);
+    }
   };
   auto results = runtime::RunBatch(o.inputs, bo, [&](const std::string& input) {
     runtime::BatchResult r = runtime::AnalyzeInput(input, ai, *templates, *model, rendering.get());
@@ -156,15 +146,13 @@ int RunAnalyze(const AnalyzeOptions& options) {
   fmt::print("{}", runtime::BatchSummaryTable(*results, o.out));
   int failed = 0;
   for (const runtime::BatchResult& r : *results) failed += r.error.empty() ? 0 : 1;
-  if (o.out.report && o.inputs.size() > 1 && !g_interrupted) {
-    const std::string path = (std::filesystem::path(o.out.output_dir) / "index.html").string();
-    const std::string html = report::BatchIndexHtml(runtime::BatchIndexEntries(*results, o.out));
-    if (Status st = WriteFileAtomic(path, html); !st) {
+  if (o.out.report && o.inputs.size() > 1 && !StopRequested()) {
+    if (Status st = runtime::WriteBatchIndex(*results, o.out); !st) {
       std::cerr << "padface analyze: " << st.error().message << "\n";
       ++failed;
     }
   }
-  if (g_interrupted) {
+  if (StopRequested()) {
     std::cerr << "padface analyze: interrupted; the rows computed so far are in the CSVs\n";
     return kExitFailure;
   }

@@ -6,14 +6,10 @@
 // missing; optional conf_<code> in [0, 1]; other per-frame columns (the
 // output of track or analyze) read past; a column outside the per-frame
 // schema refused unless --ignore-extra-columns).
-// Output CSV, one row per input row (per-frame schema names):
-//   frame,timestamp,tracking_ok,P,A,D,sigma_P,sigma_A,sigma_D,residual,
-//   observed_peps,outlier_peps,nearest_word
-// frame: the input's, else the row index from 0; timestamp: the input's, else
-// frame / --fps. Without --temporal every row is estimated on its own (rows
-// may be unrelated); with --temporal the rows are one
-// clip in time order and the temporal prior links them (timestamps must
-// increase). The whole input is checked before anything is written, and the
+// Output CSV, one row per input row: runtime::EstimateRowsCsv
+// (padface/runtime/estimate_rows.h). Without --temporal every row is
+// estimated on its own (rows may be unrelated); with --temporal the rows are
+// one clip in time order and the temporal prior links them. The whole input is checked before anything is written, and the
 // output file is written atomically: on failure nothing is written.
 // The PAD prior is by default the model's category prior, as in analyze,
 // replay and live (the weak prior toward neutral for a model without one).
@@ -35,16 +31,12 @@
 #include "padface/core/io.h"
 #include "padface/inverse/estimator.h"
 #include "padface/inverse/pep_rows.h"
+#include "padface/runtime/estimate_rows.h"
 
 namespace padface::app {
 using inverse::CategoryFilterOptions;
-using inverse::EstimatorOptions;
-using inverse::PadEstimate;
-using inverse::PadEstimator;
-using inverse::PadFilter;
 using inverse::PadFilterOptions;
 using inverse::ParsePepRows;
-using inverse::PepRow;
 using inverse::PriorKind;
 namespace {
 
@@ -108,61 +100,21 @@ int RunEstimate(const EstimateOptions& o) {
               << (unknown_column ? " (--ignore-extra-columns reads past it)" : "") << "\n";
     return kExitFailure;
   }
-  EstimatorOptions eo;
-  eo.vocabulary = *vocab;
-  eo.prior = prior;
-  eo.use_category_pep_offsets = o.category_pep_offsets;
-  auto estimator = PadEstimator::Create(*model, eo);
-  if (!estimator) {
-    std::cerr << "padface estimate: " << estimator.error().message << "\n";
+  runtime::EstimateRowsOptions ro;
+  ro.estimator.vocabulary = *vocab;
+  ro.estimator.prior = prior;
+  ro.filter.temporal = o.temporal;
+  ro.filter.drift_sd_per_sqrt_s = o.drift;
+  ro.filter.categories = o.categories;
+  ro.fps = o.fps;
+  if (o.category_pep_offsets || o.no_category_pep_offsets)
+    ro.category_pep_offsets = o.category_pep_offsets;
+  auto out = runtime::EstimateRowsCsv(*rows, o.peps, *model, ro);
+  if (!out) {
+    std::cerr << "padface estimate: " << out.error().message << "\n";
     return kExitFailure;
   }
-  PadFilterOptions fo;
-  fo.temporal = o.temporal;
-  fo.drift_sd_per_sqrt_s = o.drift;
-  fo.categories = o.categories;
-  auto filter = PadFilter::Create(*estimator, fo);
-  if (!filter) {
-    std::cerr << "padface estimate: " << filter.error().message << "\n";
-    return kExitFailure;
-  }
-
-  std::string out =
-      "frame,timestamp,tracking_ok,P,A,D,sigma_P,sigma_A,sigma_D,residual,observed_peps,"
-      "outlier_peps,nearest_word\n";
-  for (size_t r = 0; r < rows->rows.size(); ++r) {
-    const PepRow& row = rows->rows[r];
-    const long frame = row.frame ? *row.frame : static_cast<long>(r);
-    const double t = row.timestamp_s ? *row.timestamp_s : static_cast<double>(frame) / o.fps;
-    PadEstimate e;
-    // The category PEP offsets follow the rows' neutral_mode (given: on;
-    // stranger: off; calibrating: as the row before), unless forced.
-    if (!o.category_pep_offsets && !o.no_category_pep_offsets && rows->has_neutral_mode &&
-        row.neutral_mode != "calibrating") {
-      const bool on = row.neutral_mode == "given";
-      filter->UseCategoryPepOffsets(on);
-      estimator->UseCategoryPepOffsets(on);
-    }
-    if (o.temporal) {
-      auto u = filter->Update(t, row.observation, row.tracking_ok);
-      if (!u) {
-        std::cerr << "padface estimate: " << o.peps << ":" << row.line << ": " << u.error().message
-                  << "\n";
-        return kExitFailure;
-      }
-      e = *u;
-    } else {
-      e = row.tracking_ok ? estimator->Estimate(row.observation)
-                          : estimator->Estimate(PepObservation{});
-      e.tracking_ok = row.tracking_ok;
-    }
-    out += fmt::format("{},{:.6f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{},{},{},{}\n",
-                       frame, t, row.tracking_ok ? 1 : 0, e.pad.p, e.pad.a, e.pad.d, e.sigma.p,
-                       e.sigma.a, e.sigma.d,
-                       e.observed_peps > 0 ? fmt::format("{:.6f}", e.residual_rms) : std::string(),
-                       e.observed_peps, e.outlier_peps, CsvField(std::string(e.nearest_word)));
-  }
-  Status s = WriteFileAtomic(o.output.empty() ? "-" : o.output, out);
+  Status s = WriteFileAtomic(o.output.empty() ? "-" : o.output, *out);
   if (!s) {
     std::cerr << "padface estimate: " << s.error().message << "\n";
     return kExitFailure;

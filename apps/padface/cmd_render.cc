@@ -1,22 +1,11 @@
 // padface render: draws the avatar for a PAD, an emotion word, PEPs or FAPs,
-// as a PNG, a labelled contact sheet (the paper's Figure 8) or a video of a
-// PAD/PEP trajectory; or shows it in a window.
-//
-// Trajectory CSV (--trajectory FILE.csv -o out.mp4|out.avi), a header row and
-// one row per key frame, times strictly increasing:
-//   time,P,A,D               seconds; PAD each in [-1, 1] (-> PEPs by Eq. 3)
-//   time,3.1,1.1L,1.1R,...   seconds; any subset of the 18 PEP codes, each in
-//                            [-1, 1], the others 0
-// Any file of the per-frame schema (padface/core/frame_columns.h) is read:
-// `timestamp` stands for `time`, and a file with both P,A,D and PEP columns
-// (`padface analyze` output) is drawn from its P,A,D; a column outside the
-// schema is refused unless --ignore-extra-columns.
-// Frames are rendered at --fps from the first to the last time, the PEPs
-// linearly interpolated between key frames (in PEP space, also for PAD rows).
-//
-// Every face goes through the avatar's expression synthesis (AvatarFaps:
-// the template file's resting face, secondary FAPs and gain; --gain
-// overrides the gain), except --fap, which draws the FAPs given as they are.
+// as a PNG, a labelled contact sheet (the paper's Figure 8 words, or the
+// seven JAFFE categories) or a video of a PAD/PEP trajectory (the CSV format:
+// runtime::LoadTrajectory in padface/runtime/avatar_renders.h; PEPs linearly
+// interpolated between key frames, rendered at --fps); or shows it in a
+// window. Every face goes through the avatar's expression synthesis
+// (AvatarFaps: the template file's resting face, secondary FAPs and gain;
+// --gain overrides the gain), except --fap, which draws the FAPs as given.
 // --peps-of IMAGE measures a photo (tracker, PEPs, PAD) and shows it beside
 // the avatar driven by its measured PEPs (raw) and by its estimated PAD
 // (clean).
@@ -87,14 +76,6 @@ int Fail(const std::string& msg, int code = kExitFailure) {
   return code;
 }
 
-// The output path with its extension replaced by `suffix` (".raw.png").
-std::string WithSuffix(const std::string& path, const std::string& suffix) {
-  const auto slash = path.find_last_of('/');
-  const auto dot = path.find_last_of('.');
-  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
-  return (has_ext ? path.substr(0, dot) : path) + suffix;
-}
-
 // --peps-of IMAGE [--neutral IMG...]: photo | avatar raw (measured PEPs) |
 // avatar clean (PEPs of the estimated PAD), one PNG; prints both.
 int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& avatar,
@@ -113,26 +94,9 @@ int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& 
   auto r = runtime::RenderPepsOf(po, models.pad_pep, models.pep_fap, avatar, cam,
                                  o.size == "640x480");
   if (!r) return Fail(WithFlagNames(r.error().message));
-  if (Status s = WritePng(o.output, r->sheet); !s) return Fail(s.error().message);
-  if (o.parts) {
-    // --landmarks: the tracker's landmarks on the photo part (what dlib saw).
-    if (o.landmarks) runtime::DrawLandmarkDots(r->landmarks_px, 2, &r->photo);
-    for (const auto& [suffix, img] :
-         {std::pair<std::string, const cv::Mat*>{".photo.png", &r->photo},
-          {".raw.png", &r->raw_full}, {".clean.png", &r->clean_full}}) {
-      if (Status s = WritePng(WithSuffix(o.output, suffix), *img); !s)
-        return Fail(s.error().message);
-    }
-  }
-  std::string peps_text;
-  for (int i = 0; i < kPepCount; ++i)
-    peps_text += fmt::format("{}{}={:+.2f}", i ? "," : "", Info(PepAt(i)).code, r->raw.values()[i]);
-  const Pad& pad = r->pad;
-  fmt::print("wrote {}\nmeasured PEPs {}\nestimated PAD {:+.2f},{:+.2f},{:+.2f} (nearest word {})\n",
-             o.output, peps_text, pad.p, pad.a, pad.d, r->word.empty() ? "-" : r->word);
-  if (!po.raw_from_peps)
-    fmt::print("raw avatar: landmark FAPs, misfit {:.4f} of a displacement of {:.4f} (RMS, eye distances)\n",
-               r->raw_residual_hf, r->raw_target_hf);
+  auto text = runtime::WritePepsOf(&*r, o.output, o.parts, o.landmarks, po.raw_from_peps);
+  if (!text) return Fail(text.error().message);
+  fmt::print("{}", *text);
   return kExitOk;
 }
 

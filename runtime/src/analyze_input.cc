@@ -175,6 +175,17 @@ std::vector<report::IndexEntry> BatchIndexEntries(const std::vector<BatchResult>
   return index;
 }
 
+Status WriteBatchIndex(const std::vector<BatchResult>& results, const AnalyzeOutputs& outputs) {
+  const std::string path = (std::filesystem::path(outputs.output_dir) / "index.html").string();
+  return WriteFileAtomic(path, report::BatchIndexHtml(BatchIndexEntries(results, outputs)));
+}
+
+int TenthPassed(int64_t frames, int64_t frame_count) {
+  if (frame_count <= 0 || frames <= 0) return 0;
+  const int64_t before = (frames - 1) * 10 / frame_count, now = frames * 10 / frame_count;
+  return now == before ? 0 : static_cast<int>((before + 1) * 10);
+}
+
 std::string AnalyzeSettings(const PipelineOptions& p, bool two_pass, const std::string& pad_pep,
                             const std::string& pep_fap, const std::string& gain) {
   std::string neutral;

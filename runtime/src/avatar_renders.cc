@@ -393,6 +393,41 @@ Expected<WindowShow> ShowFapsInWindow(const Avatar& avatar, const Faps& faps,
   return out;
 }
 
+namespace {
+// `path` with its extension (if any, after the last '/') replaced by `suffix`.
+std::string WithSuffix(const std::string& path, const std::string& suffix) {
+  const auto slash = path.find_last_of('/');
+  const auto dot = path.find_last_of('.');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  return (has_ext ? path.substr(0, dot) : path) + suffix;
+}
+}  // namespace
+
+Expected<std::string> WritePepsOf(PepsOf* r, const std::string& output, bool parts,
+                                  bool landmarks, bool raw_from_peps) {
+  if (Status s = synth::WritePng(output, r->sheet); !s) return s.error();
+  if (parts) {
+    if (landmarks) DrawLandmarkDots(r->landmarks_px, 2, &r->photo);
+    for (const auto& [suffix, img] :
+         {std::pair<std::string, const cv::Mat*>{".photo.png", &r->photo},
+          {".raw.png", &r->raw_full}, {".clean.png", &r->clean_full}}) {
+      if (Status s = synth::WritePng(WithSuffix(output, suffix), *img); !s) return s.error();
+    }
+  }
+  std::string peps_text;
+  for (int i = 0; i < kPepCount; ++i)
+    peps_text += fmt::format("{}{}={:+.2f}", i ? "," : "", Info(PepAt(i)).code, r->raw.values()[i]);
+  const Pad& pad = r->pad;
+  std::string text = fmt::format(
+      "wrote {}\nmeasured PEPs {}\nestimated PAD {:+.2f},{:+.2f},{:+.2f} (nearest word {})\n", output,
+      peps_text, pad.p, pad.a, pad.d, r->word.empty() ? "-" : r->word);
+  if (!raw_from_peps)
+    text += fmt::format(
+        "raw avatar: landmark FAPs, misfit {:.4f} of a displacement of {:.4f} (RMS, eye distances)\n",
+        r->raw_residual_hf, r->raw_target_hf);
+  return text;
+}
+
 void DrawLandmarkDots(const Landmarks68& landmarks_px, int radius, cv::Mat* image) {
   for (const Point2& p : landmarks_px)
     cv::circle(*image, cv::Point2d(p.x, p.y), radius, cv::Scalar(0, 255, 0), -1, cv::LINE_AA);

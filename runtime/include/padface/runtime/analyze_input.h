@@ -87,4 +87,12 @@ std::string BatchSummaryTable(const std::vector<BatchResult>& results,
 std::vector<report::IndexEntry> BatchIndexEntries(const std::vector<BatchResult>& results,
                                                   const AnalyzeOutputs& outputs);
 
+// Writes the batch's index page, `outputs.output_dir`/index.html (atomic),
+// from BatchIndexEntries.
+Status WriteBatchIndex(const std::vector<BatchResult>& results, const AnalyzeOutputs& outputs);
+
+// Progress by tenths: after frame `frames` of `frame_count` (<= 0: unknown),
+// the percentage (10, 20, ... 100) whose tenth this frame passed, else 0.
+int TenthPassed(int64_t frames, int64_t frame_count);
+
 }  // namespace padface::runtime

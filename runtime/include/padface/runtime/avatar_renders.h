@@ -23,9 +23,15 @@
 namespace padface::runtime {
 
 // A trajectory: times (strictly increasing) and per-key-frame PEPs, from a
-// CSV of the per-frame schema with columns time (or timestamp) + P,A,D
-// (-> PEPs by Eq. 3; a file with both is drawn from its P,A,D) or time + any
-// PEP codes (the others 0). Errors name the file and line.
+// CSV with a header row and one row per key frame:
+//   time,P,A,D               seconds; PAD each in [-1, 1] (-> PEPs by Eq. 3)
+//   time,3.1,1.1L,1.1R,...   seconds; any subset of the 18 PEP codes, each in
+//                            [-1, 1], the others 0
+// Any file of the per-frame schema (padface/core/frame_columns.h) is read:
+// `timestamp` stands for `time`, a file with both P,A,D and PEP columns
+// (`padface analyze` output) is drawn from its P,A,D, and a column outside
+// the schema is refused unless `ignore_extra_columns`. Errors name the file
+// and line.
 struct Trajectory {
   std::string path;
   std::vector<double> t;
@@ -123,6 +129,15 @@ struct PepsOf {
 Expected<PepsOf> RenderPepsOf(const PepsOfOptions& options, const PadPepModel& pad_pep,
                               const PepFapTemplates& templates, const synth::Avatar& avatar,
                               const synth::CameraOptions& camera, bool compact);
+
+// Writes a RenderPepsOf result: `output` (the sheet) and, with `parts`,
+// STEM.photo.png, STEM.raw.png and STEM.clean.png beside it (STEM: `output`
+// without its extension; with `landmarks`, the tracker's landmarks drawn on
+// the photo part). Returns the report a front end prints: the files, the
+// measured PEPs, the PAD and its nearest word, and for the faithful path
+// (`raw_from_peps` false) the raw avatar's misfit.
+Expected<std::string> WritePepsOf(PepsOf* result, const std::string& output, bool parts,
+                                  bool landmarks, bool raw_from_peps);
 
 // One expression: the avatar deformed by `faps` (in its FAPU, drawn as
 // given), rendered headless; with `landmarks`, its 68 projected landmarks
