@@ -52,6 +52,7 @@ add_library(padface_runtime_render STATIC
   src/analysis_outputs.cc
   src/analyze_input.cc
   src/avatar_renders.cc
+  src/render_job.cc
   src/frame_views.cc
   src/track_input.cc
 )

@@ -107,6 +107,13 @@ cp "$T/precious.mp4" "$T/precious.orig"
 check "record: -o an existing .mp4 (FFV1 needs .mkv)" 1 "name it .mkv" "$P" record --source "$CLIP" -o "$T/precious.mp4"
 same "$T/precious.mp4" "$T/precious.orig"
 check "estimate: -o names --peps" 2 "is the input" "$P" estimate --peps "$PEPS" -o "$PEPS"
+check "render --peps-of: -o names the photo" 2 "is the input" "$P" render --peps-of "$CLIP" -o "$CLIP"
+same "$CLIP" "$T/clip.orig"
+check "render --peps-of: -o names a --neutral" 2 "is the input" "$P" render --peps-of "$CLIP" --neutral "$CLIP" -o "$CLIP"
+same "$CLIP" "$T/clip.orig"
+cp "$CLIP" "$T/face.photo.png"
+check "render --peps-of --parts: a part names the photo" 2 "is the input" "$P" render --peps-of "$T/face.photo.png" --parts -o "$T/face.png"
+same "$T/face.photo.png" "$T/clip.orig"
 
 # --- 3. non-regular outputs ------------------------------------------------
 check "estimate -o /dev/null (a device)" 0 "" "$P" estimate --peps "$PEPS" -o /dev/null

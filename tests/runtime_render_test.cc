@@ -22,6 +22,7 @@
 #include "padface/runtime/analyze_input.h"
 #include "padface/runtime/avatar_renders.h"
 #include "padface/runtime/frame_views.h"
+#include "padface/runtime/render_job.h"
 #include "padface/runtime/track_csv.h"
 #include "padface/runtime/track_input.h"
 #include "test_support.h"
@@ -283,6 +284,71 @@ TEST_F(RuntimeRender, SheetsHoldOneCellPerExpression) {
   // 4 columns of 300 px cells for the categories, 5 for the words.
   EXPECT_GE(cats->image.cols, 4 * 300);
   EXPECT_GE(words->image.cols, 5 * 300);
+}
+
+// `render` as a request: one expression to a PNG of the view's size with the
+// report naming it; a value out of range or an output that would destroy an
+// input is a usage error and writes nothing; the window takes one expression
+// only; a failure to draw is not a usage error.
+TEST_F(RuntimeRender, RenderJobWritesTheRequestAndTellsUsageErrorsApart) {
+  const PadPepModel& model = DefaultPadPepModel();
+  const PepFapTemplates& templates = DefaultPepFapTemplates();
+  RenderJob job;
+  job.expression.emotion = "happy";
+  job.view.size = "160x120";
+  job.output = (dir_ / "happy.png").string();
+  bool usage = true;
+  auto report = RunRenderJob(job, model, templates, &usage);
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  EXPECT_FALSE(usage);
+  EXPECT_NE(report->find("wrote " + job.output + " (160x120, PAD "), std::string::npos) << *report;
+  const cv::Mat img = cv::imread(job.output);
+  EXPECT_EQ(img.cols, 160);
+  EXPECT_EQ(img.rows, 120);
+
+  const auto usage_error = [&](RenderJob j, const std::string& words) {
+    bool u = false;
+    auto r = RunRenderJob(j, model, templates, &u);
+    ASSERT_FALSE(r.ok()) << words;
+    EXPECT_TRUE(u) << r.error().message;
+    EXPECT_NE(r.error().message.find(words), std::string::npos) << r.error().message;
+  };
+  RenderJob bad = job;
+  bad.output = (dir_ / "never.png").string();
+  bad.view.yaw = 120;
+  usage_error(bad, "--yaw");
+  bad = job;
+  bad.output = (dir_ / "never.png").string();
+  bad.kind = RenderKind::kTrajectory;
+  bad.fps = 0;
+  usage_error(bad, "--fps");
+  bad = job;
+  bad.kind = RenderKind::kPepsOf;
+  bad.peps_of.photo = job.output;  // the PNG just written, as the photo
+  usage_error(bad, "is the input");
+  bad.output = (dir_ / "face.png").string();
+  bad.peps_of.photo = (dir_ / "face.photo.png").string();
+  fs::copy_file(job.output, bad.peps_of.photo);
+  bad.peps_of.parts = true;
+  usage_error(bad, "--parts");
+  bad = job;
+  bad.kind = RenderKind::kCategorySheet;
+  bad.window = true;
+  usage_error(bad, "--window shows one expression");
+  bad = job;
+  bad.output = (dir_ / "never.png").string();
+  bad.expression.emotion.clear();
+  bad.expression.pad = "0.5,2,0";
+  usage_error(bad, "PAD must lie in");
+  EXPECT_FALSE(fs::exists(dir_ / "never.png"));
+  EXPECT_FALSE(fs::exists(dir_ / "face.png"));
+
+  bad = job;
+  bad.output = (dir_ / "no_such_folder" / "x.png").string();
+  usage = true;
+  report = RunRenderJob(bad, model, templates, &usage);
+  ASSERT_FALSE(report.ok());
+  EXPECT_FALSE(usage) << report.error().message;
 }
 
 TEST_F(RuntimeRender, PepsOfAPhotoWithoutAFaceIsAnError) {

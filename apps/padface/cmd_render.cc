@@ -9,37 +9,22 @@
 // --peps-of IMAGE measures a photo (tracker, PEPs, PAD) and shows it beside
 // the avatar driven by its measured PEPs (raw) and by its estimated PAD
 // (clean).
-#include <algorithm>
-#include <cmath>
 #include <iostream>
 #include <memory>
 #include <string>
-#include <tuple>
 #include <vector>
 
 #include <fmt/core.h>
 
 #include "commands.h"
 #include "model_options.h"
-#include "pipeline_flags.h"
-#include "padface/runtime/avatar_renders.h"
-#include "padface/core/csv.h"
-#include "padface/core/frame_columns.h"
-#include "padface/core/emotion_words.h"
-#include "padface/core/io.h"
-#include "padface/core/text.h"
-#include "padface/synth/avatar.h"
-#include "padface/synth/export.h"
+#include "padface/runtime/render_job.h"
 #include "padface/synth/forward.h"
+#include "pipeline_flags.h"
 #include "stop_signal.h"
 
 namespace padface::app {
 using synth::ApplyGain;
-using synth::Avatar;
-using synth::AvatarFaps;
-using synth::CameraOptions;
-using synth::PadToPeps;
-using synth::WritePng;
 namespace {
 
 struct RenderCmdOptions {
@@ -66,111 +51,45 @@ struct RenderCmdOptions {
   ModelPaths models;
 };
 
-struct Models {
-  PadPepModel pad_pep;
-  PepFapTemplates pep_fap;
-};
-
 int Fail(const std::string& msg, int code = kExitFailure) {
   std::cerr << "padface render: " << msg << "\n";
   return code;
 }
 
-// --peps-of IMAGE [--neutral IMG...]: photo | avatar raw (measured PEPs) |
-// avatar clean (PEPs of the estimated PAD), one PNG; prints both.
-int RenderPepsOf(const RenderCmdOptions& o, const Models& models, const Avatar& avatar,
-                 const CameraOptions& cam) {
-  runtime::PepsOfOptions po;
-  po.photo = o.peps_of;
-  po.at = o.at;
-  po.neutral = o.neutral;
-  po.parts = o.parts;
+int RunRender(const RenderCmdOptions& o) {
+  using runtime::RenderKind;
+  runtime::RenderJob job;
+  job.kind = o.categories          ? RenderKind::kCategorySheet
+             : o.sheet             ? RenderKind::kWordSheet
+             : !o.peps_of.empty()    ? RenderKind::kPepsOf
+             : !o.trajectory.empty() ? RenderKind::kTrajectory
+                                     : RenderKind::kExpression;
+  job.expression = {o.pad, o.emotion, o.pep, o.fap};
+  job.view = {o.size, o.yaw, o.pitch, o.roll, o.zoom};
+  job.output = o.output;
+  job.window = o.window;
+  job.seconds = o.seconds;
+  job.landmarks = o.landmarks;
+  job.trajectory = o.trajectory;
+  job.ignore_extra_columns = o.ignore_extra_columns;
+  job.fps = o.fps;
+  job.peps_of = {o.peps_of, o.at, o.neutral, o.parts, o.raw == "peps", o.raw_gain};
   if (o.raw != "faps" && o.raw != "peps")
     return Fail("--raw: expected faps or peps, got '" + o.raw + "'", kExitUsage);
-  if (Status st = CheckNumberOption("--raw-gain", o.raw_gain, 1e-3, 4.0); !st)
-    return Fail(st.error().message, kExitUsage);
-  po.raw_from_peps = o.raw == "peps";
-  po.raw_gain = o.raw_gain;
-  auto r = runtime::RenderPepsOf(po, models.pad_pep, models.pep_fap, avatar, cam,
-                                 o.size == "640x480");
-  if (!r) return Fail(WithFlagNames(r.error().message));
-  auto text = runtime::WritePepsOf(&*r, o.output, o.parts, o.landmarks, po.raw_from_peps);
-  if (!text) return Fail(text.error().message);
-  fmt::print("{}", *text);
-  return kExitOk;
-}
-
-int RunRender(const RenderCmdOptions& o) {
-  auto camera = runtime::RenderCamera({o.size, o.yaw, o.pitch, o.roll, o.zoom});
-  if (!camera) return Fail(camera.error().message, kExitUsage);
-  const CameraOptions& cam = *camera;
-  for (const auto& [name, v, lo, hi] :
-       {std::tuple{"--fps", o.fps, 1e-3, 240.0}, {"--seconds", o.seconds, 0.0, 1e6}}) {
-    if (Status st = CheckNumberOption(name, v, lo, hi); !st)
-      return Fail(st.error().message, kExitUsage);
+  if (job.kind == RenderKind::kTrajectory) {
+    InstallStopSignals();
+    job.stop = [] { return StopRequested(); };
   }
-  if (Status st = CheckOutputNotInput(o.output, "-o", {o.trajectory}); !st)
-    return Fail(st.error().message, kExitUsage);
   auto pad_pep = LoadPadPep(o.models);
   if (!pad_pep) return Fail(pad_pep.error().message);
   auto pep_fap = LoadPepFap(o.models);
   if (!pep_fap) return Fail(pep_fap.error().message);
-  Status g = ApplyGain(o.gain, &*pep_fap);
-  if (!g) return Fail(g.error().message, kExitUsage);
-  const Models models{*pad_pep, *pep_fap};
-
-  auto avatar = Avatar::Build();
-  if (!avatar) return Fail(avatar.error().message);
-
-  if (o.sheet || o.categories) {
-    auto sheet = runtime::RenderExpressionSheet(
-        o.categories ? runtime::SheetKind::kCategories : runtime::SheetKind::kWords,
-        models.pad_pep, models.pep_fap, *avatar, cam, o.size == "640x480");
-    if (!sheet) return Fail(sheet.error().message);
-    if (Status s = WritePng(o.output, sheet->image); !s) return Fail(s.error().message);
-    fmt::print("wrote {} ({} expressions, {}x{})\n", o.output, sheet->cells, sheet->image.cols,
-               sheet->image.rows);
-    return kExitOk;
-  }
-
-  if (!o.peps_of.empty()) return RenderPepsOf(o, models, *avatar, cam);
-
-  if (!o.trajectory.empty()) {
-    auto tr = runtime::LoadTrajectory(o.trajectory, models.pad_pep, o.ignore_extra_columns);
-    if (!tr) return Fail(tr.error().message);
-    InstallStopSignals();
-    auto video = runtime::RenderTrajectoryVideo(*tr, models.pep_fap, *avatar, cam, o.fps, o.output,
-                                                [] { return StopRequested(); });
-    if (!video) return Fail(video.error().message);
-    if (video->stopped)
-      return Fail(fmt::format("interrupted: {} written with the first {} of {} frames", o.output,
-                              video->frames, video->planned));
-    fmt::print("wrote {} ({} frames at {} fps, {}x{})\n", o.output, video->planned, o.fps,
-               cam.width, cam.height);
-    return kExitOk;
-  }
-
-  // One expression (no input: the avatar's resting neutral face).
+  if (Status g = ApplyGain(o.gain, &*pep_fap); !g) return Fail(g.error().message, kExitUsage);
   bool usage_error = false;
-  auto expression = runtime::ExpressionOf({o.pad, o.emotion, o.pep, o.fap}, models.pad_pep,
-                                          models.pep_fap, &usage_error);
-  if (!expression) return Fail(expression.error().message, usage_error ? kExitUsage : kExitFailure);
-  const Faps& faps = expression->faps;
-  const std::string& label = expression->label;
-  if (o.window) {
-    auto shown = runtime::ShowFapsInWindow(*avatar, faps, cam, "padface: " + label, o.seconds,
-                                           !o.output.empty());
-    if (!shown) return Fail(shown.error().message);
-    if (!o.output.empty()) {
-      if (Status s = WritePng(o.output, shown->last); !s) return Fail(s.error().message);
-    }
-    fmt::print("window closed after {} frames ({})\n", shown->frames, shown->description);
-    return kExitOk;
-  }
-  auto img = runtime::RenderFaps(*avatar, faps, cam, o.landmarks);
-  if (!img) return Fail(img.error().message);
-  if (Status s = WritePng(o.output, *img); !s) return Fail(s.error().message);
-  fmt::print("wrote {} ({}x{}, {})\n", o.output, cam.width, cam.height, label);
+  auto report = runtime::RunRenderJob(job, *pad_pep, *pep_fap, &usage_error);
+  if (!report)
+    return Fail(WithFlagNames(report.error().message), usage_error ? kExitUsage : kExitFailure);
+  fmt::print("{}", *report);
   return kExitOk;
 }
 
@@ -235,12 +154,6 @@ void AddRenderCommand(CLI::App& app, int* rc) {
   sub->callback([o, rc, sub] {
     if (o->output.empty() && !o->window) {
       std::cerr << "padface render: give -o FILE (or --window)\n" << sub->help();
-      *rc = kExitUsage;
-      return;
-    }
-    if (o->window && (o->sheet || o->categories || !o->peps_of.empty() || !o->trajectory.empty())) {
-      std::cerr << "padface render: --window shows one expression (not --sheet/--categories/"
-                   "--peps-of/--trajectory)\n";
       *rc = kExitUsage;
       return;
     }

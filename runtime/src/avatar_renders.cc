@@ -403,15 +403,20 @@ std::string WithSuffix(const std::string& path, const std::string& suffix) {
 }
 }  // namespace
 
+std::vector<std::string> PepsOfPartPaths(const std::string& output) {
+  return {WithSuffix(output, ".photo.png"), WithSuffix(output, ".raw.png"),
+          WithSuffix(output, ".clean.png")};
+}
+
 Expected<std::string> WritePepsOf(PepsOf* r, const std::string& output, bool parts,
                                   bool landmarks, bool raw_from_peps) {
   if (Status s = synth::WritePng(output, r->sheet); !s) return s.error();
   if (parts) {
     if (landmarks) DrawLandmarkDots(r->landmarks_px, 2, &r->photo);
-    for (const auto& [suffix, img] :
-         {std::pair<std::string, const cv::Mat*>{".photo.png", &r->photo},
-          {".raw.png", &r->raw_full}, {".clean.png", &r->clean_full}}) {
-      if (Status s = synth::WritePng(WithSuffix(output, suffix), *img); !s) return s.error();
+    const std::vector<std::string> paths = PepsOfPartPaths(output);
+    const cv::Mat* images[] = {&r->photo, &r->raw_full, &r->clean_full};
+    for (size_t i = 0; i < paths.size(); ++i) {
+      if (Status s = synth::WritePng(paths[i], *images[i]); !s) return s.error();
     }
   }
   std::string peps_text;

@@ -138,6 +138,9 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& options, const PadPepModel& p
 // (`raw_from_peps` false) the raw avatar's misfit.
 Expected<std::string> WritePepsOf(PepsOf* result, const std::string& output, bool parts,
                                   bool landmarks, bool raw_from_peps);
+// The files `parts` adds beside `output`: STEM.photo.png, STEM.raw.png,
+// STEM.clean.png.
+std::vector<std::string> PepsOfPartPaths(const std::string& output);
 
 // One expression: the avatar deformed by `faps` (in its FAPU, drawn as
 // given), rendered headless; with `landmarks`, its 68 projected landmarks
