@@ -70,6 +70,7 @@ gtest_discover_tests(padface_category_filter_tests DISCOVERY_TIMEOUT 60)
 # Tracking: capture, landmarks, head pose, neutral, PEPs (unit tests need no
 # data; tracking_data_test.cc skips without ../shared/data).
 add_executable(padface_tracking_tests
+  pep_measure_stages_test.cc
   stranger_neutral_test.cc
   tracking_test.cc
   tracking_data_test.cc
@@ -78,6 +79,8 @@ add_executable(padface_tracking_tests
 target_link_libraries(padface_tracking_tests PRIVATE
   padface_tracking padface_capture padface_synth padface_test_support
   opencv_imgproc opencv_imgcodecs opencv_videoio)
+# MeasurePeps's stages are internal (tracking/src/pep_measure_stages.h).
+target_include_directories(padface_tracking_tests PRIVATE ${PROJECT_SOURCE_DIR}/tracking/src)
 gtest_discover_tests(padface_tracking_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # The shape model: cached vs dlib-loaded landmarks, the cache's life cycle,

@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 
 #include "median.h"
+#include "pep_measure_stages.h"
 
 namespace padface::tracking {
 namespace {
@@ -273,87 +274,71 @@ Expected<NeutralFace> NeutralFaceFromPixels(const Landmarks68& landmarks_px,
   return MakeNeutralFace({ToHeadFrame(t, landmarks_px)}, pupils, 1.0);
 }
 
-PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& neutral,
-                           const PepFapTemplates& templates, const PepMeasureExtras& extras,
-                           const PepMeasureOptions& o) {
-  PepMeasurement m;
-  const HeadFrameTransform t = HeadFrameOf(landmarks_px);
-  Landmarks68 c = ToHeadFrame(t, landmarks_px);
-  Landmarks68 c_view = c;  // not pose-corrected: the frame of the pupils
+namespace internal {
+
+std::optional<Landmarks68> PoseCorrectedLandmarks(const Landmarks68& c, const NeutralFace& neutral,
+                                                  const HeadPose& pose) {
   const Landmarks68& n = neutral.landmarks_hf;
-  const Fapu& u = neutral.fapu;
-
-  // 1. Pose correction (or foreshortening without a pose).
-  double vscale = 1.0;
-  if (o.correct_pose && extras.pose) {
-    const double yaw = ViewYaw(*extras.pose) - neutral.yaw_rad;
-    const double pitch = ViewPitch(*extras.pose) - neutral.pitch_rad;
-    const double cy = std::cos(yaw), sy = std::sin(yaw), cp = std::cos(pitch), sp = std::sin(pitch);
-    // R = Ry(yaw) Rx(pitch), first two rows (orthographic projection).
-    const double r00 = cy, r01 = sy * sp, r02 = sy * cp;
-    const double r10 = 0, r11 = cp, r12 = -sp;
-    const auto& tpl = HeadTemplateMm();
-    const double mm = 60.0;  // template eye-centre distance = 1 head-frame unit
-    // Camera distance in head-frame units (perspective); orthographic when
-    // unknown.
-    const double dist = extras.pose->translation_mm[2] > 0 ? extras.pose->translation_mm[2] / mm : 1e9;
-    // Neutral point (seen frontally, in perspective) -> posed view, image-
-    // like coordinates (y down) for HeadFrameOf.
-    const auto project = [&](double x, double y, double z) {
-      const double f0 = dist / (dist - z);  // the neutral's own perspective
-      x /= f0;
-      y /= f0;
-      const double X = r00 * x + r01 * y + r02 * z;
-      const double Y = r10 * x + r11 * y + r12 * z;
-      const double Z = -sy * x + cy * sp * y + cy * cp * z;
-      const double f = dist / (dist - Z);
-      return Point2{X * f, -Y * f};
-    };
-    Landmarks68 posed_img;
-    for (int i = 0; i < kLandmarkCount; ++i) {
-      posed_img[i] = project(n[i].x, n[i].y, tpl[i][2] / mm);
-    }
-    const HeadFrameTransform tp = HeadFrameOf(posed_img);
-    bool ok = true;
-    Landmarks68 out = c;
-    for (int i = 0; i < kLandmarkCount && ok; ++i) {
-      const double z = tpl[i][2] / mm, e = 1e-3;
-      const Point2 p0 = ToHeadFrame(tp, posed_img[i]);
-      const Point2 px = ToHeadFrame(tp, project(n[i].x + e, n[i].y, z));
-      const Point2 py = ToHeadFrame(tp, project(n[i].x, n[i].y + e, z));
-      const double a = (px.x - p0.x) / e, b = (py.x - p0.x) / e;
-      const double cc = (px.y - p0.y) / e, d = (py.y - p0.y) / e;
-      const double det = a * d - b * cc;
-      if (!(std::abs(det) > 1e-6)) {
-        ok = false;
-        break;
-      }
-      const double dx = c[i].x - p0.x, dy = c[i].y - p0.y;
-      out[i] = {n[i].x + (d * dx - b * dy) / det, n[i].y + (-cc * dx + a * dy) / det};
-    }
-    if (ok) {
-      c = out;
-      m.pose_corrected = true;
-    }
-  } else if (o.correct_foreshortening) {
-    const double cur = NoseBaseDepth(c), ref = NoseBaseDepth(n);
-    if (cur > 1e-6 && ref > 1e-6) vscale = Clamp(ref / cur, 0.6, 1.6);
+  const double yaw = ViewYaw(pose) - neutral.yaw_rad;
+  const double pitch = ViewPitch(pose) - neutral.pitch_rad;
+  const double cy = std::cos(yaw), sy = std::sin(yaw), cp = std::cos(pitch), sp = std::sin(pitch);
+  // R = Ry(yaw) Rx(pitch), first two rows (orthographic projection).
+  const double r00 = cy, r01 = sy * sp, r02 = sy * cp;
+  const double r10 = 0, r11 = cp, r12 = -sp;
+  const auto& tpl = HeadTemplateMm();
+  const double mm = 60.0;  // template eye-centre distance = 1 head-frame unit
+  // Camera distance in head-frame units (perspective); orthographic when
+  // unknown.
+  const double dist = pose.translation_mm[2] > 0 ? pose.translation_mm[2] / mm : 1e9;
+  // Neutral point (seen frontally, in perspective) -> posed view, image-
+  // like coordinates (y down) for HeadFrameOf.
+  const auto project = [&](double x, double y, double z) {
+    const double f0 = dist / (dist - z);  // the neutral's own perspective
+    x /= f0;
+    y /= f0;
+    const double X = r00 * x + r01 * y + r02 * z;
+    const double Y = r10 * x + r11 * y + r12 * z;
+    const double Z = -sy * x + cy * sp * y + cy * cp * z;
+    const double f = dist / (dist - Z);
+    return Point2{X * f, -Y * f};
+  };
+  Landmarks68 posed_img;
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    posed_img[i] = project(n[i].x, n[i].y, tpl[i][2] / mm);
   }
-  for (Point2& p : c) p.y *= vscale;
-  for (Point2& p : c_view) p.y *= vscale;
-  m.vertical_scale = vscale;
-  m.landmarks_hf = c;
+  const HeadFrameTransform tp = HeadFrameOf(posed_img);
+  Landmarks68 out = c;
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    const double z = tpl[i][2] / mm, e = 1e-3;
+    const Point2 p0 = ToHeadFrame(tp, posed_img[i]);
+    const Point2 px = ToHeadFrame(tp, project(n[i].x + e, n[i].y, z));
+    const Point2 py = ToHeadFrame(tp, project(n[i].x, n[i].y + e, z));
+    const double a = (px.x - p0.x) / e, b = (py.x - p0.x) / e;
+    const double cc = (px.y - p0.y) / e, d = (py.y - p0.y) / e;
+    const double det = a * d - b * cc;
+    if (!(std::abs(det) > 1e-6)) return std::nullopt;
+    const double dx = c[i].x - p0.x, dy = c[i].y - p0.y;
+    out[i] = {n[i].x + (d * dx - b * dy) / det, n[i].y + (-cc * dx + a * dy) / det};
+  }
+  return out;
+}
 
-  // 2. Observed FAPs.
-  const auto& obs = ObservedFaps();
-  for (const ObservedFap& f : obs) {
-    const Point2 pc = MeanOf(c, *f.fdp), pn = MeanOf(n, *f.fdp);
+double ForeshorteningScale(const Landmarks68& c, const Landmarks68& neutral_hf) {
+  const double cur = NoseBaseDepth(c), ref = NoseBaseDepth(neutral_hf);
+  return cur > 1e-6 && ref > 1e-6 ? Clamp(ref / cur, 0.6, 1.6) : 1.0;
+}
+
+void ObserveFaps(const Landmarks68& c, const NeutralFace& neutral, Faps* observed) {
+  for (const ObservedFap& f : ObservedFaps()) {
+    const Point2 pc = MeanOf(c, *f.fdp), pn = MeanOf(neutral.landmarks_hf, *f.fdp);
     const double d = f.axis == 0 ? pc.x - pn.x : pc.y - pn.y;
-    m.observed_faps[f.fap] = f.sign * d / u.Unit(FapTable(f.fap).unit);
+    (*observed)[f.fap] = f.sign * d / neutral.fapu.Unit(FapTable(f.fap).unit);
   }
+}
 
-  // 3. Least squares over the template matrix, residuals in head-frame
-  //    distance (FAP * unit / noise).
+void SolveTemplatePeps(const Faps& observed, const Fapu& u, const PepFapTemplates& templates,
+                       double ridge, Peps* raw) {
+  const auto& obs = ObservedFaps();
   std::vector<PepId> solved;
   for (int i = 0; i < kPepCount; ++i) {
     if (SolvedByTemplates(PepAt(i))) solved.push_back(PepAt(i));
@@ -363,69 +348,77 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
   for (size_t r = 0; r < obs.size(); ++r) {
     const double unit = u.Unit(FapTable(obs[r].fap).unit);
     const double w = unit / obs[r].noise;
-    b(r) = m.observed_faps[obs[r].fap] * w;
+    b(r) = observed[obs[r].fap] * w;
     for (size_t k = 0; k < solved.size(); ++k) {
       A(r, k) = TemplateCoefficient(templates.by_pep[Index(solved[k])], obs[r].fap) * w;
     }
   }
   Eigen::MatrixXd N = A.transpose() * A;
-  const double lambda = o.ridge * std::max(N.trace() / N.rows(), 1e-12);
+  const double lambda = ridge * std::max(N.trace() / N.rows(), 1e-12);
   N.diagonal().array() += lambda;
   const Eigen::VectorXd p = N.ldlt().solve(A.transpose() * b);
-  for (size_t k = 0; k < solved.size(); ++k) m.raw[solved[k]] = p(k);
+  for (size_t k = 0; k < solved.size(); ++k) (*raw)[solved[k]] = p(k);
+}
 
-  // 4. Gaze from pupils.
-  double gaze_conf[2] = {0, 0};  // right, left
-  if (extras.pupils_px) {
-    const PupilPair& pp = *extras.pupils_px;
-    for (int side = 0; side < 2; ++side) {
-      const bool left = side == 1;
-      Point2 pupil = ToHeadFrame(t, left ? pp.left : pp.right);
-      pupil.y *= vscale;
-      double w_cur = 0, w_neu = 0;
-      const Point2 off = PupilOffset(c_view, pupil, left, &w_cur);
-      Point2 off_n{0, 0};
-      double neutral_factor = 0.7;  // neutral pupil position assumed centred
-      if (neutral.pupils_hf) {
-        off_n = PupilOffset(n, left ? neutral.pupils_hf->left : neutral.pupils_hf->right, left,
-                            &w_neu);
-        neutral_factor = 1.0;
-      }
-      const double radius = o.eyeball_radius_eye_widths * w_cur;
-      if (radius <= 1e-9) continue;
-      const double yaw = std::asin(Clamp((off.x - off_n.x) / radius, -1, 1));
-      const double pitch = std::asin(Clamp(-(off.y - off_n.y) / radius, -1, 1));
-      const int fap_yaw = left ? 23 : 24, fap_pitch = left ? 25 : 26;
-      m.observed_faps[fap_yaw] = yaw / u.au;
-      m.observed_faps[fap_pitch] = pitch / u.au;
-      const PepId gy = left ? PepId::k2_2L : PepId::k2_2R;
-      const PepId gp = left ? PepId::k2_3L : PepId::k2_3R;
-      m.raw[gy] = m.observed_faps[fap_yaw] / templates.by_pep[Index(gy)].fmax;
-      m.raw[gp] = m.observed_faps[fap_pitch] / templates.by_pep[Index(gp)].fmax;
-      // A closing eye hides the pupil.
-      const double open = LidOpening(n, left) > 1e-9
-                              ? Clamp(LidOpening(c, left) / LidOpening(n, left), 0, 1)
-                              : 0.0;
-      const double pc = left ? pp.left_confidence : pp.right_confidence;
-      gaze_conf[side] = Clamp(pc, 0, 1) * open * open * neutral_factor;
+std::array<double, 2> MeasureGaze(const PupilPair& pp, const HeadFrameTransform& t, double vscale,
+                                  const Landmarks68& c_view, const Landmarks68& c,
+                                  const NeutralFace& neutral, const PepFapTemplates& templates,
+                                  const PepMeasureOptions& o, Faps* observed, Peps* raw) {
+  const Landmarks68& n = neutral.landmarks_hf;
+  const Fapu& u = neutral.fapu;
+  std::array<double, 2> gaze_conf = {0, 0};  // right, left
+  for (int side = 0; side < 2; ++side) {
+    const bool left = side == 1;
+    Point2 pupil = ToHeadFrame(t, left ? pp.left : pp.right);
+    pupil.y *= vscale;
+    double w_cur = 0, w_neu = 0;
+    const Point2 off = PupilOffset(c_view, pupil, left, &w_cur);
+    Point2 off_n{0, 0};
+    double neutral_factor = 0.7;  // neutral pupil position assumed centred
+    if (neutral.pupils_hf) {
+      off_n = PupilOffset(n, left ? neutral.pupils_hf->left : neutral.pupils_hf->right, left,
+                          &w_neu);
+      neutral_factor = 1.0;
     }
+    const double radius = o.eyeball_radius_eye_widths * w_cur;
+    if (radius <= 1e-9) continue;
+    const double yaw = std::asin(Clamp((off.x - off_n.x) / radius, -1, 1));
+    const double pitch = std::asin(Clamp(-(off.y - off_n.y) / radius, -1, 1));
+    const int fap_yaw = left ? 23 : 24, fap_pitch = left ? 25 : 26;
+    (*observed)[fap_yaw] = yaw / u.au;
+    (*observed)[fap_pitch] = pitch / u.au;
+    const PepId gy = left ? PepId::k2_2L : PepId::k2_2R;
+    const PepId gp = left ? PepId::k2_3L : PepId::k2_3R;
+    (*raw)[gy] = (*observed)[fap_yaw] / templates.by_pep[Index(gy)].fmax;
+    (*raw)[gp] = (*observed)[fap_pitch] / templates.by_pep[Index(gp)].fmax;
+    // A closing eye hides the pupil.
+    const double open = LidOpening(n, left) > 1e-9
+                            ? Clamp(LidOpening(c, left) / LidOpening(n, left), 0, 1)
+                            : 0.0;
+    const double pc = left ? pp.left_confidence : pp.right_confidence;
+    gaze_conf[side] = Clamp(pc, 0, 1) * open * open * neutral_factor;
   }
+  return gaze_conf;
+}
 
-  // 5. Lip pout proxy from the visible lip height.
-  {
-    const auto vermilion = [](const Landmarks68& l) {
-      return (l[51].y - l[62].y) + (l[66].y - l[57].y);
-    };
-    const PepFapTemplate& tp = templates.by_pep[Index(PepId::k3_3)];
-    const double alpha17 = TemplateCoefficient(tp, 17) / tp.fmax;
-    const double dv_mns = (vermilion(c) - vermilion(n)) / u.mns;
-    const double f16 = dv_mns / (o.pout_vermilion_gain * (1.0 + alpha17));
-    m.observed_faps[16] = f16;
-    m.observed_faps[17] = alpha17 * f16;
-    m.raw[PepId::k3_3] = f16 / tp.fmax;
-  }
+void MeasurePout(const Landmarks68& c, const NeutralFace& neutral,
+                 const PepFapTemplates& templates, const PepMeasureOptions& o, Faps* observed,
+                 Peps* raw) {
+  const auto vermilion = [](const Landmarks68& l) {
+    return (l[51].y - l[62].y) + (l[66].y - l[57].y);
+  };
+  const PepFapTemplate& tp = templates.by_pep[Index(PepId::k3_3)];
+  const double alpha17 = TemplateCoefficient(tp, 17) / tp.fmax;
+  const double dv_mns = (vermilion(c) - vermilion(neutral.landmarks_hf)) / neutral.fapu.mns;
+  const double f16 = dv_mns / (o.pout_vermilion_gain * (1.0 + alpha17));
+  (*observed)[16] = f16;
+  (*observed)[17] = alpha17 * f16;
+  (*raw)[PepId::k3_3] = f16 / tp.fmax;
+}
 
-  // 6. Values and confidences.
+PepObservation ObservationOf(Peps* raw, const std::array<double, 2>& gaze_conf,
+                             const PepMeasureExtras& extras, const NeutralFace& neutral,
+                             const PepFapTemplates& templates, const PepMeasureOptions& o) {
   double pose_all = 1.0, yaw_n = 0.0;
   if (extras.pose) {
     const double y = ViewYaw(*extras.pose) / o.max_yaw_rad;
@@ -437,6 +430,7 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
   const Peps neutral_sd = o.neutral_noise_reference_sd <= 0 ? Peps{}
                           : neutral.pep_sd                ? *neutral.pep_sd
                                                           : NeutralPepSd(neutral, neutral.uncertainty_hf, templates, o);
+  PepObservation observation;
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     double obsv = 1.0;
@@ -454,21 +448,62 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
     double side = 1.0;
     if (SideOf(id) == Side::kLeft) side = Clamp(1 - std::max(0.0, yaw_n), 0, 1);
     if (SideOf(id) == Side::kRight) side = Clamp(1 - std::max(0.0, -yaw_n), 0, 1);
-    const double raw = m.raw[id];
+    const double value = (*raw)[id];
     double conf = base * obsv * pose_all * side;
-    if (!std::isfinite(raw)) {
-      m.raw[id] = 0;
+    if (!std::isfinite(value)) {
+      (*raw)[id] = 0;
       conf = 0;
     }
-    if (std::abs(raw) > 1.5) conf *= 0.5;
+    if (std::abs(value) > 1.5) conf *= 0.5;
     const double sdn = neutral_sd[id];
     if (o.neutral_noise_reference_sd > 0 && sdn > 0 && std::isfinite(sdn)) {
       const double r2 = o.neutral_noise_reference_sd * o.neutral_noise_reference_sd;
       conf *= r2 / (r2 + sdn * sdn);
     }
-    m.observation.value[id] = Clamp(m.raw[id], -1, 1);
-    m.observation.confidence[id] = Clamp(conf, 0, 1);
+    observation.value[id] = Clamp((*raw)[id], -1, 1);
+    observation.confidence[id] = Clamp(conf, 0, 1);
   }
+  return observation;
+}
+
+}  // namespace internal
+
+PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& neutral,
+                           const PepFapTemplates& templates, const PepMeasureExtras& extras,
+                           const PepMeasureOptions& o) {
+  using namespace internal;
+  PepMeasurement m;
+  const HeadFrameTransform t = HeadFrameOf(landmarks_px);
+  Landmarks68 c = ToHeadFrame(t, landmarks_px);
+  Landmarks68 c_view = c;  // not pose-corrected: the frame of the pupils
+
+  // 1. Pose correction (or foreshortening without a pose).
+  double vscale = 1.0;
+  if (o.correct_pose && extras.pose) {
+    if (auto corrected = PoseCorrectedLandmarks(c, neutral, *extras.pose)) {
+      c = *corrected;
+      m.pose_corrected = true;
+    }
+  } else if (o.correct_foreshortening) {
+    vscale = ForeshorteningScale(c, neutral.landmarks_hf);
+  }
+  for (Point2& p : c) p.y *= vscale;
+  for (Point2& p : c_view) p.y *= vscale;
+  m.vertical_scale = vscale;
+  m.landmarks_hf = c;
+
+  // 2. Observed FAPs; 3. the template-solved PEPs from them.
+  ObserveFaps(c, neutral, &m.observed_faps);
+  SolveTemplatePeps(m.observed_faps, neutral.fapu, templates, o.ridge, &m.raw);
+  // 4. Gaze from pupils.
+  std::array<double, 2> gaze_conf = {0, 0};  // right, left
+  if (extras.pupils_px)
+    gaze_conf = MeasureGaze(*extras.pupils_px, t, vscale, c_view, c, neutral, templates, o,
+                            &m.observed_faps, &m.raw);
+  // 5. Lip pout proxy from the visible lip height.
+  MeasurePout(c, neutral, templates, o, &m.observed_faps, &m.raw);
+  // 6. Values and confidences.
+  m.observation = ObservationOf(&m.raw, gaze_conf, extras, neutral, templates, o);
   return m;
 }
 
