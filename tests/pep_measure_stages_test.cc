@@ -179,6 +179,35 @@ TEST(PepMeasureStages, GazeConfidenceFollowsTheLidAndTheNeutralPupil) {
   conf = MeasureGaze(pupils, t, 1.0, c, closed, n, HandTemplates(), PepMeasureOptions{}, &f, &raw);
   EXPECT_NEAR(conf[0], 0.0, 1e-9);
   EXPECT_NEAR(conf[1], 0.7, 1e-9);
+
+  // Both pupils moved as an eyeball of the options' radius turned 12 degrees
+  // to the subject's left (image right) and 8 down: FAPs 23-26 read those
+  // angles in AU (1e-5 rad), the gaze PEPs those over their Fmax.
+  const PepMeasureOptions o;
+  const double eye_w = std::hypot(px[45].x - px[42].x, px[45].y - px[42].y);
+  const double r = o.eyeball_radius_eye_widths * eye_w, yaw = 12 * 3.14159265358979323846 / 180,
+               pitch = 8 * 3.14159265358979323846 / 180;
+  PupilPair turned = pupils;
+  for (Point2* q : {&turned.right, &turned.left}) {
+    q->x += r * std::sin(yaw);
+    q->y += r * std::sin(pitch);
+  }
+  MeasureGaze(turned, t, 1.0, c, c, n, HandTemplates(), o, &f, &raw);
+  for (int fap : {23, 24}) EXPECT_NEAR(f[fap], yaw / n.fapu.au, 1e-3 * yaw / n.fapu.au) << fap;
+  for (int fap : {25, 26}) EXPECT_NEAR(f[fap], pitch / n.fapu.au, 1e-3 * pitch / n.fapu.au) << fap;
+  EXPECT_DOUBLE_EQ(raw[PepId::k2_2L], f[23] / HandTemplates().by_pep[Index(PepId::k2_2L)].fmax);
+  EXPECT_DOUBLE_EQ(raw[PepId::k2_3R], f[26] / HandTemplates().by_pep[Index(PepId::k2_3R)].fmax);
+  // The vertical scale (a nod's foreshortening undone) applies to the pupil
+  // as to the eye it sits in: with both stretched by 1.3 the yaw is the
+  // same and the pitch that of a vertical offset 1.3 times as large.
+  Landmarks68 tall = c;
+  for (Point2& p : tall) p.y *= 1.3;
+  Faps g;
+  Peps graw;
+  MeasureGaze(turned, t, 1.3, tall, tall, n, HandTemplates(), o, &g, &graw);
+  EXPECT_NEAR(g[23], f[23], 1e-3 * std::abs(f[23]));
+  const double stretched = std::asin(1.3 * std::sin(pitch)) / n.fapu.au;
+  EXPECT_NEAR(g[25], stretched, 1e-3 * stretched);
 }
 
 // Stage 6: a non-finite value is dropped (0, confidence 0, in raw too), a

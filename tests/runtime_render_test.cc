@@ -247,13 +247,22 @@ TEST_F(RuntimeRender, TrajectoryLoadsInterpolatesAndRenders) {
   cv::VideoCapture cap(video);
   ASSERT_TRUE(cap.isOpened());
   EXPECT_EQ(static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT)), 5);
-  // A stop after two frames: the video is closed with those.
+  // A stop after two frames (asked once before anything, then before every
+  // frame): the video is closed with those.
   int asked = 0;
   auto stopped = RenderTrajectoryVideo(*tr, DefaultPepFapTemplates(), *avatar, cam, 10.0, video,
-                                       [&] { return ++asked > 2; });
+                                       [&] { return ++asked > 3; });
   ASSERT_TRUE(stopped.ok()) << stopped.error().message;
   EXPECT_TRUE(stopped->stopped);
   EXPECT_EQ(stopped->frames, 2);
+  // A stop before the first frame writes nothing, not an empty video.
+  const std::string never = (dir_ / "never.avi").string();
+  stopped = RenderTrajectoryVideo(*tr, DefaultPepFapTemplates(), *avatar, cam, 10.0, never,
+                                  [] { return true; });
+  ASSERT_TRUE(stopped.ok()) << stopped.error().message;
+  EXPECT_TRUE(stopped->stopped);
+  EXPECT_EQ(stopped->frames, 0);
+  EXPECT_FALSE(fs::exists(never));
 }
 
 TEST_F(RuntimeRender, TrajectoryErrorsNameTheFileAndLine) {
@@ -463,6 +472,7 @@ TEST_F(RuntimeRender, AnalyzeInputWritesTheFilesItNamesAndFeedsEverySink) {
   ASSERT_EQ(tenths.size(), 10u);
   for (int i = 0; i < 10; ++i) EXPECT_EQ(tenths[i], 10 * (i + 1));
   EXPECT_EQ(TenthPassed(5, 0), 0);  // frame count unknown: no progress
+  EXPECT_EQ(TenthPassed(11, 10), 0);  // past an underestimated count: nothing above 100
 }
 
 TEST_F(RuntimeRender, AnalyzeInputRefusesAnOutputNamingAnInput) {

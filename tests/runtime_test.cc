@@ -197,6 +197,34 @@ TEST(EstimateRows, OneRowPerInputAndTheTemporalErrorNamesTheLine) {
   ASSERT_TRUE(plain.ok() && forced.ok() && never.ok());
   EXPECT_EQ(*plain, *never);  // no neutral_mode column: off unless forced
   EXPECT_NE(*plain, *forced);
+
+  // With the column: given on, stranger off, calibrating as the row before;
+  // forcing either way ignores the column.
+  const auto moded = parse(
+      "neutral_mode,3.2,1.3L,1.3R\ngiven,0.6,0.2,0.2\ncalibrating,0.6,0.2,0.2\n"
+      "stranger,0.6,0.2,0.2\ncalibrating,0.6,0.2,0.2\n");
+  const auto pads = [&](const std::optional<bool>& forced_offsets) {
+    EstimateRowsOptions mo = o;
+    mo.category_pep_offsets = forced_offsets;
+    auto text = EstimateRowsCsv(moded, "rows.csv", model, mo);
+    EXPECT_TRUE(text.ok());
+    auto t = CsvTable::Parse(*text, "out");
+    EXPECT_TRUE(t.ok());
+    std::vector<std::string> r;
+    for (size_t i = 0; i < t->rows(); ++i) r.push_back(t->At(i, *t->Column("P")));
+    return r;
+  };
+  const auto follow = pads(std::nullopt), on = pads(true), off = pads(false);
+  ASSERT_EQ(follow.size(), 4u);
+  const std::string p_on = CsvTable::Parse(*forced, "f")->At(0, 3);
+  const std::string p_off = CsvTable::Parse(*plain, "p")->At(0, 3);
+  ASSERT_NE(p_on, p_off);
+  EXPECT_EQ(follow[0], p_on);   // given
+  EXPECT_EQ(follow[1], p_on);   // calibrating after given
+  EXPECT_EQ(follow[2], p_off);  // stranger
+  EXPECT_EQ(follow[3], p_off);  // calibrating after stranger
+  for (const std::string& p : on) EXPECT_EQ(p, p_on);
+  for (const std::string& p : off) EXPECT_EQ(p, p_off);
 }
 
 TEST(RuntimeOptions, ErrorsNameTheOptionNotAFlag) {

@@ -76,6 +76,7 @@ int RunRender(const RenderCmdOptions& o) {
   job.peps_of = {o.peps_of, o.at, o.neutral, o.parts, o.raw == "peps", o.raw_gain};
   if (o.raw != "faps" && o.raw != "peps")
     return Fail("--raw: expected faps or peps, got '" + o.raw + "'", kExitUsage);
+  if (Status st = runtime::CheckRenderJob(job); !st) return Fail(st.error().message, kExitUsage);
   if (job.kind == RenderKind::kTrajectory) {
     InstallStopSignals();
     job.stop = [] { return StopRequested(); };

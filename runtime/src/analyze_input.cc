@@ -181,7 +181,7 @@ Status WriteBatchIndex(const std::vector<BatchResult>& results, const AnalyzeOut
 }
 
 int TenthPassed(int64_t frames, int64_t frame_count) {
-  if (frame_count <= 0 || frames <= 0) return 0;
+  if (frame_count <= 0 || frames <= 0 || frames > frame_count) return 0;
   const int64_t before = (frames - 1) * 10 / frame_count, now = frames * 10 / frame_count;
   return now == before ? 0 : static_cast<int>((before + 1) * 10);
 }

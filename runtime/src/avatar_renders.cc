@@ -113,11 +113,6 @@ Expected<TrajectoryVideo> RenderTrajectoryVideo(const Trajectory& tr,
                                                 const Avatar& avatar, const CameraOptions& cam,
                                                 double fps, const std::string& output,
                                                 const std::function<bool()>& stop) {
-  auto hr = HeadlessRenderer::Create(avatar);
-  if (!hr) return hr.error();
-  auto video = VideoExporter::Open(output, cam.width, cam.height, fps);
-  if (!video) return video.error();
-  const Camera camera(cam);
   const double t0 = tr.t.front(), t1 = tr.t.back();
   const double frames = std::floor((t1 - t0) * fps) + 1;
   if (!(frames <= kMaxTrajectoryFrames))
@@ -126,6 +121,15 @@ Expected<TrajectoryVideo> RenderTrajectoryVideo(const Trajectory& tr,
                              tr.path, t1 - t0, frames, fps, kMaxTrajectoryFrames)};
   TrajectoryVideo out;
   out.planned = std::max(1, static_cast<int>(frames));
+  if (stop && stop()) {  // before anything is written: no file at all
+    out.stopped = true;
+    return out;
+  }
+  auto hr = HeadlessRenderer::Create(avatar);
+  if (!hr) return hr.error();
+  auto video = VideoExporter::Open(output, cam.width, cam.height, fps);
+  if (!video) return video.error();
+  const Camera camera(cam);
   size_t seg = 0;
   for (; out.frames < out.planned; ++out.frames) {
     if (stop && stop()) {

@@ -13,7 +13,6 @@
 namespace padface::runtime {
 namespace {
 
-// The checks a front end's user can fix by changing the request.
 Status CheckJob(const RenderJob& job) {
   if (job.window && job.kind != RenderKind::kExpression)
     return Error{"--window shows one expression (not --sheet/--categories/--peps-of/--trajectory)"};
@@ -58,13 +57,18 @@ Expected<std::string> RenderExpression(const RenderJob& job, const PadPepModel& 
 
 }  // namespace
 
+
+Status CheckRenderJob(const RenderJob& job) {
+  if (auto camera = RenderCamera(job.view); !camera) return camera.error();
+  return CheckJob(job);
+}
+
 Expected<std::string> RunRenderJob(const RenderJob& job, const PadPepModel& pad_pep,
                                    const PepFapTemplates& templates, bool* usage_error) {
   *usage_error = true;
+  if (Status st = CheckRenderJob(job); !st) return st.error();
   auto camera = RenderCamera(job.view);
-  if (!camera) return camera.error();
   const synth::CameraOptions& cam = *camera;
-  if (Status st = CheckJob(job); !st) return st.error();
   *usage_error = false;
   auto avatar = synth::Avatar::Build();
   if (!avatar) return avatar.error();
@@ -92,6 +96,9 @@ Expected<std::string> RunRenderJob(const RenderJob& job, const PadPepModel& pad_
       if (!tr) return tr.error();
       auto video = RenderTrajectoryVideo(*tr, templates, *avatar, cam, job.fps, job.output, job.stop);
       if (!video) return video.error();
+      if (video->stopped && video->frames == 0)
+        return Error{fmt::format("interrupted before the first frame: {} not written",
+                                 job.output)};
       if (video->stopped)
         return Error{fmt::format("interrupted: {} written with the first {} of {} frames",
                                  job.output, video->frames, video->planned)};

@@ -92,7 +92,8 @@ std::vector<report::IndexEntry> BatchIndexEntries(const std::vector<BatchResult>
 Status WriteBatchIndex(const std::vector<BatchResult>& results, const AnalyzeOutputs& outputs);
 
 // Progress by tenths: after frame `frames` of `frame_count` (<= 0: unknown),
-// the percentage (10, 20, ... 100) whose tenth this frame passed, else 0.
+// the percentage (10, 20, ... 100) whose tenth this frame passed, else 0
+// (also past the end of an underestimated frame count: never above 100).
 int TenthPassed(int64_t frames, int64_t frame_count);
 
 }  // namespace padface::runtime

@@ -56,7 +56,8 @@ struct TrajectoryVideo {
 };
 // The trajectory rendered at `fps` from its first to its last time into
 // `output` (.mp4/.avi), the time written on each frame; `stop` (may be
-// empty) is asked before every frame and ends the video early (closed).
+// empty) is asked before every frame and ends the video early (closed; asked
+// before the first, nothing is written: frames 0 and no file).
 Expected<TrajectoryVideo> RenderTrajectoryVideo(const Trajectory& trajectory,
                                                 const PepFapTemplates& templates,
                                                 const synth::Avatar& avatar, const synth::CameraOptions& camera,

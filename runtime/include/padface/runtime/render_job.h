@@ -39,6 +39,12 @@ struct RenderJob {
   std::function<bool()> stop;         // kTrajectory: asked before every frame (may be empty)
 };
 
+// The checks of `job` that need no model, file or GL (the view, the rates,
+// the window, the outputs against the inputs): every error is a usage error
+// naming the option. RunRenderJob makes them first; a front end may make them
+// before loading its models.
+Status CheckRenderJob(const RenderJob& job);
+
 // Draws and writes `job`; returns the lines to print ("wrote ..."). Errors
 // name the option or file; *usage_error is set when a value's form or range
 // is wrong (a size, an angle, a rate, an output naming an input, a PAD),
