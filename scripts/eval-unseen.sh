@@ -101,8 +101,8 @@ echo "== 1. JAFFE ==" >&2
 [ -s "$S/jaffe_old.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger old -o "$S/jaffe_old.csv" >&2
 for prior in neutral categories; do
   e=(); [ $prior = categories ] && e=("${E[@]}")
-  "$P" db evaluate "$S/jaffe_db.csv" --prior $prior "${e[@]}" >"$W/jaffe_with_$prior.md"
-  "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior "${e[@]}" >"$W/jaffe_loso_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --prior $prior "${e[@]}" --estimates "$W/jaffe_with_$prior.estimates.csv" >"$W/jaffe_with_$prior.md"
+  "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior "${e[@]}" --estimates "$W/jaffe_loso_$prior.estimates.csv" >"$W/jaffe_loso_$prior.md"
   "$P" db evaluate "$S/jaffe_db.csv" --observed "$S/jaffe_old.csv" --prior $prior "${e[@]}" >"$W/jaffe_old_$prior.md"
 done
 
@@ -317,4 +317,52 @@ for what, f in [("own NE images", "with"), ("none (stranger, LOSO)", "loso")]:
                 amp.append(f"summary, amplitude, {what}, categories, x{scale}: P {r[0]} A {r[1]} D {r[2]} accuracy {acc}%")
 print("\nWith the own neutral the held-out PEPs are multiplied by the scale and clamped to [-1, 1]; without it the expression (the with-neutral PEPs) is scaled and the stranger neutral's error kept.\n")
 print("\n".join(amp))
+
+print("\n## 6. Where the category read goes: confusion matrices (true category x nearest category of the estimated PAD)\n")
+ORDER = ["ANG", "DIS", "FEAR", "HAP", "NEU", "SAD", "SUR"]
+JAFFE = {"AN": "ANG", "DI": "DIS", "FE": "FEAR", "HA": "HAP", "NE": "NEU", "SA": "SAD", "SU": "SUR"}
+def matrix(title, pairs, rows_order):  # pairs: [(true, PAD)]
+    print(f"{title}\n")
+    print("| true \\ nearest | " + " | ".join(ORDER) + " | right |")
+    print("|---" * (len(ORDER) + 2) + "|")
+    m = {t: Counter() for t in rows_order}
+    for t, p in pairs:
+        m[t][nearest(p)] += 1
+    for t in rows_order:
+        n = sum(m[t].values())
+        print(f"| {t} | " + " | ".join(str(m[t][c]) for c in ORDER) + f" | {m[t][t]} / {n} |")
+    wrong = Counter(); right = 0
+    for t, p in pairs:
+        if nearest(p) == t: right += 1
+        else: wrong[nearest(p)] += 1
+    nw = sum(wrong.values())
+    to = ", ".join(f"{c} {k}" for c, k in wrong.most_common())
+    print()
+    return right, len(pairs), nw, to, m
+def jaffe_pairs(path):
+    out = []
+    for r in csv.DictReader(open(path)):
+        out.append((JAFFE[r["expression"][:2].upper()], tuple(float(r[k]) for k in "PAD")))
+    return out
+summ = []
+for what, f in [("no neutral (stranger, LOSO)", "loso"), ("own neutral", "with")]:
+    pairs = jaffe_pairs(f"{w}/jaffe_{f}_categories.estimates.csv")
+    right, n, nw, to, m = matrix(f"JAFFE leave one subject out, category prior, {what} ({len(pairs)} images):", pairs, ORDER)
+    print("| true | n | mean estimated P, A, D | category P, A, D | estimated - category |")
+    print("|---|---|---|---|---|")
+    for t in ORDER:
+        ps = [p for c, p in pairs if c == t]
+        mu = [sum(p[i] for p in ps) / len(ps) for i in range(3)]
+        print(f"| {t} | {len(ps)} | {mu[0]:+.2f}, {mu[1]:+.2f}, {mu[2]:+.2f} | {CAT[t][0]:+.2f}, {CAT[t][1]:+.2f}, {CAT[t][2]:+.2f} | "
+              f"{mu[0] - CAT[t][0]:+.2f}, {mu[1] - CAT[t][1]:+.2f}, {mu[2] - CAT[t][2]:+.2f} |")
+    print()
+    summ.append(f"summary, confusion, JAFFE {what}: {right}/{n} right; the {nw} wrong go to {to}")
+lon = {}
+for run, pairs in [("no neutral, `analyze` default", no_neutral("london_default")),
+                   ("own neutral, `estimate --prior categories`", with_neutral("london_with_categories.csv"))]:
+    pairs = [(e, p) for e, p in pairs if p]
+    right, n, nw, to, m = matrix(f"London, {run} ({len(pairs)} photos):", pairs, ["HAP", "NEU"])
+    summ.append(f"summary, confusion, London {run}: missed smiles go to {dict(m['HAP'] - Counter({'HAP': m['HAP']['HAP']}))}, missed neutrals to {dict(m['NEU'] - Counter({'NEU': m['NEU']['NEU']}))}")
+print("CREMA-D actor 1001, default run: each clip's mean PAD and its nearest category (section 3's first row).\n")
+print("\n".join(summ))
 PY

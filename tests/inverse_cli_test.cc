@@ -3,6 +3,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <map>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -212,6 +214,79 @@ TEST_F(EstimateCommand, DbEvaluateRefusesCategoryPepOffsetsWithoutTheCategoryPri
   EXPECT_EQ(Run("db evaluate " + Path("missing.csv") + " --prior categories --category-pep-offsets",
                 &out), 1);  // accepted; then the missing database
   EXPECT_NE(out.find("missing.csv"), std::string::npos) << out;
+}
+
+// `db evaluate --estimates`: one row per image in database order, its
+// labels, the held-out estimate and its nearest category; the rows agree
+// with the report's accuracy. (A synthetic database: 4 subjects x 7
+// categories x 2 images, PADs near the Table 6 categories, PEPs from the
+// synthetic model plus noise.)
+TEST_F(EstimateCommand, DbEvaluateWritesEveryHeldOutEstimate) {
+  const std::pair<const char*, Pad> cats[] = {
+      {"AN", {-0.59, 0.08, 0.47}}, {"DI", {-0.59, -0.01, 0.40}}, {"FE", {-0.08, 0.18, -0.39}},
+      {"HA", {0.63, 0.40, 0.29}},  {"NE", {0.03, -0.04, -0.07}}, {"SA", {-0.28, -0.12, -0.37}},
+      {"SU", {0.41, 0.55, 0.19}}};
+  std::mt19937_64 rng(23);
+  std::normal_distribution<double> jitter(0.0, 0.03), noise(0.0, 0.03);
+  std::string text = "image,subject,expression,P,A,D";
+  for (const PepInfo& info : PepTable()) text += "," + std::string(info.code);
+  text += "\n";
+  std::vector<std::string> names, labels;
+  for (const char* subject : {"S1", "S2", "S3", "S4"}) {
+    for (const auto& [label, pad] : cats) {
+      for (int i = 0; i < 2; ++i) {
+        const Pad p{std::clamp(pad.p + jitter(rng), -1.0, 1.0), std::clamp(pad.a + jitter(rng), -1.0, 1.0),
+                    std::clamp(pad.d + jitter(rng), -1.0, 1.0)};
+        const Peps peps = PadToPeps(model_, p);
+        const std::string name = std::string(subject) + "." + label + std::to_string(i) + ".png";
+        names.push_back(name);
+        labels.push_back(label);
+        text += name + "," + subject + "," + label + "," + std::to_string(p.p) + "," +
+                std::to_string(p.a) + "," + std::to_string(p.d);
+        for (const PepInfo& info : PepTable())
+          text += "," + std::to_string(std::clamp(peps[info.id] + noise(rng), -1.0, 1.0));
+        text += "\n";
+      }
+    }
+  }
+  Write("db.csv", text);
+  std::string out;
+  ASSERT_EQ(Run("db evaluate " + Path("db.csv") + " --prior categories --estimates " +
+                    Path("est.csv"), &out), 0) << out;
+  const size_t at = out.find("nearest-category accuracy over the 7 expressions: ");
+  ASSERT_NE(at, std::string::npos) << out;
+  const double reported = std::stod(out.substr(at + 50));
+  auto t = CsvTable::Load(Path("est.csv"));
+  ASSERT_TRUE(t.ok()) << t.error().message;
+  ASSERT_EQ(t->rows(), names.size());
+  for (const char* c : {"image", "subject", "expression", "label_P", "label_A", "label_D", "P", "A", "D",
+                        "sigma_P", "sigma_A", "sigma_D", "nearest"}) {
+    ASSERT_TRUE(t->Column(c)) << c;
+  }
+  const std::map<std::string, std::string> canonical = {{"AN", "ANG"}, {"DI", "DIS"}, {"FE", "FEAR"},
+                                                        {"HA", "HAP"}, {"NE", "NEU"}, {"SA", "SAD"},
+                                                        {"SU", "SUR"}};
+  int right = 0;
+  double error = 0.0;
+  for (size_t r = 0; r < t->rows(); ++r) {
+    EXPECT_EQ(t->At(r, *t->Column("image")), names[r]);
+    EXPECT_EQ(t->At(r, *t->Column("expression")), labels[r]);
+    for (const char* k : {"P", "A", "D"}) {
+      const double v = std::stod(t->At(r, *t->Column(k)));
+      const double l = std::stod(t->At(r, *t->Column(std::string("label_") + k)));
+      const double sd = std::stod(t->At(r, *t->Column(std::string("sigma_") + k)));
+      EXPECT_TRUE(v >= -1.0 && v <= 1.0) << v;
+      EXPECT_GT(sd, 0.0);
+      error += std::abs(v - l);
+    }
+    right += t->At(r, *t->Column("nearest")) == canonical.at(labels[r]);
+  }
+  EXPECT_NEAR(100.0 * right / t->rows(), reported, 0.051);  // the report's one decimal
+  EXPECT_GT(right, 40);  // of 56: the synthetic PEPs say which category
+  EXPECT_LT(error / (3.0 * t->rows()), 0.15);
+  // An unwritable path: named, exit 1.
+  EXPECT_EQ(Run("db evaluate " + Path("db.csv") + " --estimates " + Path("no/such/dir/est.csv"), &out), 1);
+  EXPECT_NE(out.find("--estimates"), std::string::npos) << out;
 }
 
 TEST_F(EstimateCommand, EstimateRefusesCategoryPepOffsetsWithoutTheCategoryPriorBeforeReading) {

@@ -50,7 +50,25 @@ struct EvaluateOptions {
   bool category_pep_offsets = false;
   bool no_category_pep_offsets = false;
   double pep_scale = 1.0;  // --pep-scale: SubjectDisjointOptions::test_pep_scale
+  // --estimates FILE: every held-out image's estimate as CSV (for confusion
+  // and per-category breakdowns, scripts/eval-unseen.sh).
+  std::string estimates;
 };
+
+// One row per sample: its name, subject, label and labelled PAD, the
+// held-out estimate, its sigmas and the nearest category (JAFFE vocabulary).
+Status WriteEstimatesCsv(const std::string& path, const std::vector<inverse::PadPepSample>& samples,
+                         const inverse::SubjectDisjointResult& result) {
+  std::string out = "image,subject,expression,label_P,label_A,label_D,P,A,D,sigma_P,sigma_A,sigma_D,nearest\n";
+  for (const inverse::HeldOutEstimate& h : result.estimates) {
+    const inverse::PadPepSample& s = samples[h.sample];
+    const inverse::PadEstimate& e = h.estimate;
+    out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", s.name,
+                       s.subject, s.label, s.pad.p, s.pad.a, s.pad.d, e.pad.p, e.pad.a, e.pad.d,
+                       e.sigma.p, e.sigma.a, e.sigma.d, h.nearest_category);
+  }
+  return WriteFileAtomic(path, out);
+}
 
 int RunEvaluate(const EvaluateOptions& o) {
   if (o.category_pep_offsets && o.prior != "categories") {
@@ -124,6 +142,12 @@ int RunEvaluate(const EvaluateOptions& o) {
     std::cerr << "padface db evaluate: " << result.error().message << "\n";
     return kExitFailure;
   }
+  if (!o.estimates.empty()) {
+    if (Status st = WriteEstimatesCsv(o.estimates, *samples, *result); !st) {
+      std::cerr << "padface db evaluate: --estimates: " << st.error().message << "\n";
+      return kExitFailure;
+    }
+  }
   fmt::print("{}", database::EvaluationReportMarkdown(
                        *result, {o.db, samples->size(), o.observed, left_out, ridge->size()}));
   return kExitOk;
@@ -177,6 +201,9 @@ void AddDbEvaluateCommand(CLI::App* db, int* rc) {
                        "kept; training untouched")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 100.0));
+  evaluate->add_option("--estimates", e->estimates,
+                       "also write every held-out image's estimate to this CSV (image, subject, "
+                       "expression, label PAD, estimated PAD, sigmas, nearest category)");
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 
