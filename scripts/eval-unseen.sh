@@ -26,6 +26,15 @@
 #      expression 1.5 and 2 times as strong (db evaluate --pep-scale: the
 #      own-neutral PEPs scaled and clamped; without the neutral the stranger
 #      neutral's error kept as measured), with and without the neutral.
+#   6. Where the category read goes (eleventh round): confusion matrices,
+#      true category x nearest category of the estimated PAD (db evaluate
+#      --estimates), for JAFFE LOSO without and with the own neutral (and
+#      the per-category mean estimated PAD against the category PAD), London
+#      as 2 x 7 (no neutral, own neutral); CREMA-D per clip is section 3.
+#      The eleventh round's stranger PEP weights: EVAL_UNSEEN_FLAGS=
+#      --stranger-blanket-confidence gives every figure before it (the
+#      stranger neutral's blanket confidence applied on top of its per-PEP
+#      uncertainty).
 # Usage: scripts/eval-unseen.sh [DATA_ROOT]   (default ../shared/data)
 # Outputs and intermediate files in build/eval-unseen/ (EVAL_UNSEEN_DIR to
 # change; the shapes and the with-neutral and old-prior databases are shared

@@ -508,6 +508,10 @@ TEST(StrangerNeutralModel, NeutralUncertaintyIsThePosteriorOfTheNeutral) {
 // The neutral's uncertainty carried to the PEPs: every PEP's confidence is
 // the inverse-variance weight r^2 / (r^2 + sd^2) of the one measured against
 // a known neutral; more looks at the person (n_eff) leave the PEPs surer.
+// The carried uncertainty replaces the stranger neutral's blanket confidence
+// (0.7; issue 13, eleventh round), which the same neutral without its
+// uncertainty still gets; carried_uncertainty_replaces_confidence = false
+// applies both (the behaviour before).
 TEST(NeutralEstimator, NeutralUncertaintyWeighsThePeps) {
   const StrangerNeutralModel& m = DefaultStrangerNeutralModel();
   auto shared = std::make_shared<const StrangerNeutralModel>(m);
@@ -538,16 +542,27 @@ TEST(NeutralEstimator, NeutralUncertaintyWeighsThePeps) {
   const HeadFrameTransform t{{320.0, 240.0}, 0.0, 80.0};
   for (int i = 0; i < kLandmarkCount; ++i) px[i] = FromHeadFrame(t, x[i]);
   const PepMeasurement with = MeasurePeps(px, known, tpl);
+  PepMeasureOptions both;
+  both.carried_uncertainty_replaces_confidence = false;
+  const PepMeasurement with_both = MeasurePeps(px, known, tpl, {}, both);
+  const double blanket = known.confidence;
+  EXPECT_NEAR(blanket, tracking::StrangerNeutralOptions{}.neutral_confidence, 1e-12);
+  ASSERT_LT(blanket, 1.0);
   known.uncertainty_hf.clear();
   const PepMeasurement without = MeasurePeps(px, known, tpl);
   const double r = PepMeasureOptions{}.neutral_noise_reference_sd;
+  int weighed = 0;
   for (int k = 0; k < kPepCount; ++k) {
     const PepId id = PepAt(k);
     EXPECT_NEAR(with.raw[id], without.raw[id], 1e-12) << Info(id).code;
-    EXPECT_NEAR(with.observation.confidence[id],
-                without.observation.confidence[id] * r * r / (r * r + sd1[id] * sd1[id]), 1e-9)
+    const double w = r * r / (r * r + sd1[id] * sd1[id]);
+    EXPECT_NEAR(with.observation.confidence[id], without.observation.confidence[id] / blanket * w, 1e-9)
         << Info(id).code;
+    EXPECT_NEAR(with_both.observation.confidence[id], without.observation.confidence[id] * w, 1e-9)
+        << Info(id).code;
+    weighed += without.observation.confidence[id] > 0;
   }
+  EXPECT_GT(weighed, 12);  // the relations above are not all 0 = 0
 }
 
 TEST(NeutralEstimator, LearnedStillIsTheSingleFramePrediction) {

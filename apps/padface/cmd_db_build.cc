@@ -43,6 +43,7 @@ struct BuildOptions {
   // shapes without that subject).
   std::string stranger;
   double neutral_noise_sd = PepMeasureOptions{}.neutral_noise_reference_sd;  // --neutral-noise-sd
+  bool stranger_blanket_confidence = false;  // --stranger-blanket-confidence
   // --stranger-mixture / --no-stranger-mixture: loso models with the category
   // mixture; default the shipped model's kind (StrangerTrainOptions).
   bool stranger_mixture = StrangerTrainOptions{}.category_mixture;
@@ -74,6 +75,7 @@ int RunBuild(const BuildOptions& o) {
   database::DbBuildOptions options;
   options.labels.gain = o.label_gain;
   options.measure.neutral_noise_reference_sd = o.neutral_noise_sd;
+  options.measure.carried_uncertainty_replaces_confidence = !o.stranger_blanket_confidence;
   if (!o.stranger.empty()) {
     auto factory = database::StrangerNeutralFactory(o.stranger, o.stranger_mixture,
                                                     o.mixture_strength, o.stranger_mirror);
@@ -164,6 +166,10 @@ void AddDbBuildCommand(CLI::App* db, int* rc) {
                     "against (0: ignore that uncertainty)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  build->add_flag("--stranger-blanket-confidence", b->stranger_blanket_confidence,
+                  "with --stranger: also weaken every PEP by the stranger neutral's blanket "
+                  "confidence (0.7) on top of its per-PEP uncertainty (before issue 13's "
+                  "eleventh round)");
   build->add_flag("--stranger-mixture,!--no-stranger-mixture", b->stranger_mixture,
                   "with --stranger loso:...: train each model with the category mixture "
                   "expression prior ('padface neutral train --category-mixture'; the default, "

@@ -23,6 +23,11 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   sub->add_flag_callback(
+      "--stranger-blanket-confidence",
+      [options] { options->analyzer.measure.carried_uncertainty_replaces_confidence = false; },
+      "also weaken every PEP by the stranger neutral's blanket confidence (0.7) on top of its "
+      "per-PEP uncertainty (the behaviour before issue 13's eleventh round)");
+  sub->add_flag_callback(
       "--no-temporal", [options] { options->temporal = false; },
       "per-frame PAD, no temporal prior");
   sub->add_option("--drift", options->drift_sd_per_sqrt_s,

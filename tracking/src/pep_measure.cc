@@ -433,10 +433,16 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
     pose_all = std::max(0.0, 1 - y * y) * std::max(0.0, 1 - pt * pt);
     yaw_n = y;
   }
-  const double base = Clamp(extras.landmark_confidence, 0, 1) * Clamp(neutral.confidence, 0, 1);
   const Peps neutral_sd = o.neutral_noise_reference_sd <= 0 ? Peps{}
                           : neutral.pep_sd                ? *neutral.pep_sd
                                                           : NeutralPepSd(neutral, neutral.uncertainty_hf, templates, o);
+  // The neutral's own uncertainty, carried per PEP below, replaces its
+  // blanket confidence.
+  const bool carried = o.carried_uncertainty_replaces_confidence &&
+                       o.neutral_noise_reference_sd > 0 &&
+                       (neutral.pep_sd.has_value() || !neutral.uncertainty_hf.empty());
+  const double base = Clamp(extras.landmark_confidence, 0, 1) *
+                      (carried ? 1.0 : Clamp(neutral.confidence, 0, 1));
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     double obsv = 1.0;

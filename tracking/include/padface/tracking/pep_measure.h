@@ -54,7 +54,9 @@
 //      confidence (a proxy; a pure z push on a frontal orthographic render
 //      reads 0).
 //   6. value = clamp(raw, -1, 1). confidence = landmark confidence * neutral
-//      confidence * per-PEP observability * head-pose factor (falls with
+//      confidence (not when the neutral's uncertainty is carried per PEP:
+//      PepMeasureOptions::carried_uncertainty_replaces_confidence)
+//      * per-PEP observability * head-pose factor (falls with
 //      |yaw| and |pitch|, more on the side turned away) * 0.5 when |raw| > 1.5.
 // THREAD SAFETY: pure functions.
 
@@ -175,6 +177,15 @@ struct PepMeasureOptions {
   // residual spread, 0.17-0.40 on JAFFE, median 0.27) to r^2 + sd_n^2 (for a
   // Gaussian loss, exactly the inverse-variance weight). 0: ignore pep_sd.
   double neutral_noise_reference_sd = 0.27;
+  // A neutral whose uncertainty is carried per PEP (above: pep_sd or
+  // uncertainty_hf, with neutral_noise_reference_sd > 0) has already said
+  // how far each PEP can be trusted, so its blanket NeutralFace::confidence
+  // (0.7 for a stranger's neutral, StrangerNeutralOptions::neutral_confidence,
+  // made for the hand-made prior that carries no uncertainty) is not applied
+  // on top (issue 13, eleventh round: it weakened every stranger-measured PEP
+  // by 0.7 a second time, and the category prior read the weakened
+  // expressions as NEU). false: applied as before.
+  bool carried_uncertainty_replaces_confidence = true;
 };
 
 // The FAP numbers that step 2 measures from the landmarks (the in-plane
