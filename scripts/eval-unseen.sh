@@ -106,7 +106,14 @@ echo "== shapes (dlib on JAFFE and faces/) ==" >&2
 
 echo "== 1. JAFFE ==" >&2
 [ -s "$S/jaffe_db.csv" ] || "$P" db build --jaffe "$DATA/jaffe" -o "$S/jaffe_db.csv" >&2
-[ -s "$W/jaffe_loso.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" -o "$W/jaffe_loso.csv" >&2
+# The stranger-measured database is rebuilt when the options or the PEP
+# weighting (eleventh round: the stranger neutral's blanket confidence no
+# longer applied on top of its per-PEP uncertainty) differ from its stamp.
+stamp="pep-weights 11; ${B[*]:-} ${X[*]:-}"
+{ [ -s "$W/jaffe_loso.csv" ] && [ "$(cat "$W/jaffe_loso.stamp" 2>/dev/null)" = "$stamp" ]; } || {
+  "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" -o "$W/jaffe_loso.csv" >&2
+  echo "$stamp" >"$W/jaffe_loso.stamp"
+}
 [ -s "$S/jaffe_old.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger old -o "$S/jaffe_old.csv" >&2
 for prior in neutral categories; do
   e=(); [ $prior = categories ] && e=("${E[@]}")
