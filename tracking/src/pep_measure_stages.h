@@ -50,7 +50,8 @@ void MeasurePout(const Landmarks68& c, const NeutralFace& neutral,
                  Peps* raw);
 
 // 6. The observation: values clamped to [-1, 1] and confidences (the
-// landmarks' and the neutral's, each PEP's observability, the pose, the
+// landmarks' and the neutral's (not the neutral's blanket confidence when
+// its uncertainty is carried per PEP), each PEP's observability, the pose, the
 // side turned away, a value past 1.5 halved, the neutral's uncertainty);
 // a non-finite raw value becomes 0 with confidence 0 (in `raw` too).
 PepObservation ObservationOf(Peps* raw, const std::array<double, 2>& gaze_conf,
