@@ -5,9 +5,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "padface/tracking/neutral.h"
 #include "padface/tracking/pep_measure.h"
@@ -36,6 +39,7 @@ using tracking::ShapeComponent;
 using tracking::ShapeCovariance;
 using tracking::ShapeSample;
 using tracking::StrangerNeutralModel;
+using tracking::StrangerNeutralSolver;
 using tracking::StrangerTrainOptions;
 using tracking::TrainStrangerNeutral;
 using tracking::kShapeDims;
@@ -236,6 +240,69 @@ TEST(StrangerNeutralModel, ShippedModelLoads) {
               asymmetry, moved, m.noise_sd);
   EXPECT_LT(moved, 0.5 * asymmetry + 0.1 * m.noise_sd);
   EXPECT_LT(moved, 0.25 * m.noise_sd);
+}
+
+// The solver (dense matrices made once) is a cache, not a new method: for
+// the shipped model and variants of it (no mirror average, no categories, a
+// trained synthetic model), faces and n_eff values, its predictions and
+// uncertainties are the model's own to the last bit, also with the once-made
+// n_eff = 1 uncertainty read again, and from four threads sharing it.
+TEST(StrangerNeutralSolver, SameBitsAsTheModel) {
+  Synthetic syn;
+  std::vector<StrangerNeutralModel> models;
+  models.push_back(DefaultStrangerNeutralModel());
+  models.push_back(models[0]);
+  models.back().mirror_average = false;
+  models.push_back(models[1]);
+  models.back().categories.clear();
+  auto trained = TrainStrangerNeutral(syn.Samples(40));
+  ASSERT_TRUE(trained.ok());
+  models.push_back(*trained);
+  const std::vector<Landmarks68> faces = {
+      models[0].mean_hf, Synthetic::Express(syn.Person(0.05, -0.03, 0.02), 0.08, 0.0, 0.1),
+      syn.Noisy(syn.Person(-0.04, 0.05, -0.02, 0.01), 0.01)};
+  const auto same = [](const std::vector<ShapeComponent>& a, const std::vector<ShapeComponent>& b) {
+    if (a.size() != b.size()) return false;
+    for (size_t k = 0; k < a.size(); ++k) {
+      if (a[k].variance != b[k].variance || a[k].direction != b[k].direction) return false;
+    }
+    return true;
+  };
+  const auto bits = [](const Landmarks68& a, const Landmarks68& b) {
+    return std::memcmp(a.data(), b.data(), sizeof(Landmarks68)) == 0;
+  };
+  int compared = 0;
+  for (const StrangerNeutralModel& m : models) {
+    const StrangerNeutralSolver solver(std::make_shared<const StrangerNeutralModel>(m));
+    for (double n_eff : {1.0, 1.37, 12.5}) {
+      for (const Landmarks68& x : faces) {
+        EXPECT_TRUE(bits(solver.PredictNeutral(x, n_eff), m.PredictNeutral(x, n_eff))) << n_eff;
+        EXPECT_TRUE(bits(solver.PredictOne(x, n_eff), m.PredictOne(x, n_eff))) << n_eff;
+        compared += 2;
+      }
+      EXPECT_TRUE(same(solver.NeutralUncertainty(n_eff), m.NeutralUncertainty(n_eff))) << n_eff;
+      EXPECT_TRUE(same(solver.NeutralUncertainty(n_eff, 1.0, kShapeDims),
+                       m.NeutralUncertainty(n_eff, 1.0, kShapeDims)))
+          << n_eff;
+    }
+    EXPECT_TRUE(same(solver.NeutralUncertainty(1.0), m.NeutralUncertainty(1.0)));  // again
+    EXPECT_FALSE(solver.NeutralUncertainty(1.0).empty());
+  }
+  EXPECT_EQ(compared, 4 * 3 * 3 * 2);
+  // Shared by four threads, the once-made result first asked for by all.
+  const auto shared = std::make_shared<const StrangerNeutralSolver>(
+      std::make_shared<const StrangerNeutralModel>(models[0]));
+  const std::vector<ShapeComponent> u1 = models[0].NeutralUncertainty(1.0);
+  const Landmarks68 p = models[0].PredictNeutral(faces[1], 3.0);
+  std::vector<int> ok(4, 0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      ok[t] = same(shared->NeutralUncertainty(1.0), u1) && bits(shared->PredictNeutral(faces[1], 3.0), p);
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(ok, std::vector<int>(4, 1));
 }
 
 // The mirror average: a face and its mirror image are read as mirror images

@@ -258,19 +258,26 @@ NeutralEstimator NeutralEstimator::Stranger(NeutralFacePrior prior, const Strang
 NeutralEstimator NeutralEstimator::Learned(std::shared_ptr<const StrangerNeutralModel> model,
                                            const StrangerNeutralOptions& o) {
   PADFACE_CHECK(model != nullptr, "NeutralEstimator::Learned needs a model");
+  return Learned(std::make_shared<const StrangerNeutralSolver>(std::move(model)), o);
+}
+
+NeutralEstimator NeutralEstimator::Learned(std::shared_ptr<const StrangerNeutralSolver> solver,
+                                           const StrangerNeutralOptions& o) {
+  PADFACE_CHECK(solver != nullptr, "NeutralEstimator::Learned needs a model");
   PADFACE_CHECK(o.calm_fraction > 0 && o.calm_fraction <= 1 && o.learned_time_constant_s > 0 &&
                     o.calm_energy > 0,
                 "stranger neutral options out of range");
   NeutralEstimator e = Stranger(NeutralFacePrior{}, o);
   e.prior_.reset();
-  e.model_ = std::move(model);
+  e.solver_ = std::move(solver);
   return e;
 }
 
 NeutralEstimator NeutralEstimator::DefaultStranger(const StrangerNeutralOptions& o) {
-  static const std::shared_ptr<const StrangerNeutralModel> kModel =
-      std::make_shared<StrangerNeutralModel>(DefaultStrangerNeutralModel());
-  return Learned(kModel, o);
+  static const std::shared_ptr<const StrangerNeutralSolver> kSolver =
+      std::make_shared<const StrangerNeutralSolver>(
+          std::make_shared<const StrangerNeutralModel>(DefaultStrangerNeutralModel()));
+  return Learned(kSolver, o);
 }
 
 void NeutralEstimator::Reset() {
@@ -367,7 +374,7 @@ void NeutralEstimator::Observe(double t, const Landmarks68& hf, const std::optio
   // Rebuilding costs a median over all samples: every sample at first, then
   // every 5th (the neutral changes slowly by then).
   if (samples_.size() < 20 || samples_.size() % 5 == 0) {
-    if (model_) {
+    if (solver_) {
       RebuildLearned(still);
     } else {
       RebuildStranger();
@@ -383,7 +390,7 @@ void NeutralEstimator::RebuildLearned(bool still) {
   calm_seconds_ = 0;
   // The mirror average for stills only.
   const auto predict = [&](const Landmarks68& x, double n) {
-    return still ? model_->PredictNeutral(x, n) : model_->PredictOne(x, n);
+    return still ? solver_->PredictNeutral(x, n) : solver_->PredictOne(x, n);
   };
   if (samples_.size() == 1) {
     shape = predict(samples_[0], 1.0);
@@ -395,7 +402,7 @@ void NeutralEstimator::RebuildLearned(bool still) {
     // sample's share of the observed time, weighted exp(-energy /
     // calm_energy): an expression held for long does not count as calm).
     const Landmarks68 first = predict(MedianShape(samples_), 1.0);
-    const std::vector<double> energy = model_->ExpressionEnergies(samples_, first);
+    const std::vector<double> energy = solver_->model().ExpressionEnergies(samples_, first);
     std::vector<size_t> order(samples_.size());
     for (size_t k = 0; k < order.size(); ++k) order[k] = k;
     const size_t keep = std::max<size_t>(
@@ -416,7 +423,7 @@ void NeutralEstimator::RebuildLearned(bool still) {
   if (current_ && o_.neutral_uncertainty) {
     // The posterior depends on n_eff only: recomputed when it has moved.
     if (!(std::abs(n_eff - uncertainty_n_eff_) <= 0.02 * n_eff)) {
-      uncertainty_ = model_->NeutralUncertainty(n_eff);
+      uncertainty_ = solver_->NeutralUncertainty(n_eff);
       uncertainty_n_eff_ = n_eff;
     }
     current_->uncertainty_hf = uncertainty_;

@@ -132,19 +132,26 @@ Landmarks68 StrangerNeutralModel::PredictNeutral(const Landmarks68& xbar, double
   return PredictOne(xbar, n_eff);
 }
 
-Landmarks68 StrangerNeutralModel::PredictOne(const Landmarks68& xbar, double n_eff) const {
-  const Mat cid = Dense(identity);
-  const Mat r = ExpressionSpread(*this) / n_eff +
-                noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
-  const Vec mu = Flatten(mean_hf);
+namespace {
+
+// PredictOne's S = C_id + spread / n_eff + s^2 I, factorised.
+Eigen::LDLT<Mat> FactorS(const StrangerNeutralModel& m, const Mat& cid, const Mat& spread,
+                         double n_eff) {
+  const Mat r = spread / n_eff + m.noise_sd * m.noise_sd * Mat::Identity(kShapeDims, kShapeDims);
+  return Eigen::LDLT<Mat>(cid + r);
+}
+
+// PredictOne given C_id and S's factorisation.
+Landmarks68 PredictWith(const StrangerNeutralModel& model, const Mat& cid, const Eigen::LDLT<Mat>& s,
+                        const Landmarks68& xbar) {
+  const Vec mu = Flatten(model.mean_hf);
   Vec d = Flatten(xbar) - mu;
-  const Eigen::LDLT<Mat> s(cid + r);
-  if (!categories.empty()) {
+  if (!model.categories.empty()) {
     // Responsibilities of the categories (log-sum-exp), then the expected
     // category mean is taken off before the identity part is read.
     std::vector<double> logp;
     std::vector<Vec> means;
-    for (const ExpressionCategory& c : categories) {
+    for (const ExpressionCategory& c : model.categories) {
       means.push_back(Eigen::Map<const Vec>(c.mean.data(), kShapeDims));
       const Vec e = d - means.back();
       logp.push_back(std::log(c.weight) - 0.5 * e.dot(s.solve(e)));
@@ -154,9 +161,43 @@ Landmarks68 StrangerNeutralModel::PredictOne(const Landmarks68& xbar, double n_e
     for (double& l : logp) sum += (l = std::exp(l - top));
     Vec m = Vec::Zero(kShapeDims);
     for (size_t k = 0; k < means.size(); ++k) m += logp[k] / sum * means[k];
-    d -= mixture_strength * m;
+    d -= model.mixture_strength * m;
   }
   return Unflatten(mu + cid * s.solve(d));
+}
+
+// NeutralUncertainty given C_id and the expression spread.
+std::vector<ShapeComponent> UncertaintyWith(const StrangerNeutralModel& model, const Mat& cid,
+                                            const Mat& spread, double n_eff, double kept,
+                                            int max_components) {
+  PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff) && kept > 0 && kept <= 1 && max_components >= 1,
+                "NeutralUncertainty: n_eff >= 1, kept in (0, 1], max_components >= 1");
+  const Mat r =
+      spread / n_eff + model.noise_sd * model.noise_sd * Mat::Identity(kShapeDims, kShapeDims);
+  Mat post = cid - cid * (cid + r).ldlt().solve(cid);
+  post = 0.5 * (post + post.transpose());
+  Eigen::SelfAdjointEigenSolver<Mat> es(post);
+  const Vec ev = es.eigenvalues().cwiseMax(0.0);  // ascending
+  const double total = ev.sum();
+  std::vector<ShapeComponent> out;
+  double explained = 0;
+  for (int j = kShapeDims - 1; j >= 0 && static_cast<int>(out.size()) < max_components; --j) {
+    if (!(ev(j) > 0) || explained >= kept * total) break;
+    explained += ev(j);
+    ShapeComponent c;
+    c.variance = ev(j);
+    const Vec u = es.eigenvectors().col(j);
+    c.direction.assign(u.data(), u.data() + kShapeDims);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+}  // namespace
+
+Landmarks68 StrangerNeutralModel::PredictOne(const Landmarks68& xbar, double n_eff) const {
+  const Mat cid = Dense(identity);
+  return PredictWith(*this, cid, FactorS(*this, cid, ExpressionSpread(*this), n_eff), xbar);
 }
 
 std::vector<NeutralHypothesis> StrangerNeutralModel::NeutralHypotheses(const Landmarks68& xbar,
@@ -199,28 +240,53 @@ std::vector<NeutralHypothesis> StrangerNeutralModel::HypothesesOne(const Landmar
 
 std::vector<ShapeComponent> StrangerNeutralModel::NeutralUncertainty(double n_eff, double kept,
                                                                       int max_components) const {
-  PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff) && kept > 0 && kept <= 1 && max_components >= 1,
-                "NeutralUncertainty: n_eff >= 1, kept in (0, 1], max_components >= 1");
-  const Mat cid = Dense(identity);
-  const Mat r = ExpressionSpread(*this) / n_eff +
-                noise_sd * noise_sd * Mat::Identity(kShapeDims, kShapeDims);
-  Mat post = cid - cid * (cid + r).ldlt().solve(cid);
-  post = 0.5 * (post + post.transpose());
-  Eigen::SelfAdjointEigenSolver<Mat> es(post);
-  const Vec ev = es.eigenvalues().cwiseMax(0.0);  // ascending
-  const double total = ev.sum();
-  std::vector<ShapeComponent> out;
-  double explained = 0;
-  for (int j = kShapeDims - 1; j >= 0 && static_cast<int>(out.size()) < max_components; --j) {
-    if (!(ev(j) > 0) || explained >= kept * total) break;
-    explained += ev(j);
-    ShapeComponent c;
-    c.variance = ev(j);
-    const Vec u = es.eigenvectors().col(j);
-    c.direction.assign(u.data(), u.data() + kShapeDims);
-    out.push_back(std::move(c));
+  return UncertaintyWith(*this, Dense(identity), ExpressionSpread(*this), n_eff, kept,
+                         max_components);
+}
+
+struct StrangerNeutralSolver::Impl {
+  Mat cid;     // Dense(identity)
+  Mat spread;  // ExpressionSpread
+  Eigen::LDLT<Mat> s1;  // S at n_eff = 1
+};
+
+StrangerNeutralSolver::StrangerNeutralSolver(std::shared_ptr<const StrangerNeutralModel> model)
+    : model_(std::move(model)) {
+  PADFACE_CHECK(model_ != nullptr, "StrangerNeutralSolver needs a model");
+  auto impl = std::make_unique<Impl>();
+  impl->cid = Dense(model_->identity);
+  impl->spread = ExpressionSpread(*model_);
+  impl->s1 = FactorS(*model_, impl->cid, impl->spread, 1.0);
+  impl_ = std::move(impl);
+}
+
+StrangerNeutralSolver::~StrangerNeutralSolver() = default;
+
+Landmarks68 StrangerNeutralSolver::PredictNeutral(const Landmarks68& xbar, double n_eff) const {
+  PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff), "PredictNeutral: n_eff must be >= 1");
+  if (!model_->mirror_average) return PredictOne(xbar, n_eff);
+  // As StrangerNeutralModel::PredictNeutral, both reads with one factorisation.
+  const Eigen::LDLT<Mat> other =
+      n_eff == 1.0 ? Eigen::LDLT<Mat>() : FactorS(*model_, impl_->cid, impl_->spread, n_eff);
+  const Eigen::LDLT<Mat>& s = n_eff == 1.0 ? impl_->s1 : other;
+  return MeanShape(PredictWith(*model_, impl_->cid, s, xbar),
+                   MirrorShape(PredictWith(*model_, impl_->cid, s, MirrorShape(xbar))));
+}
+
+Landmarks68 StrangerNeutralSolver::PredictOne(const Landmarks68& xbar, double n_eff) const {
+  if (n_eff == 1.0) return PredictWith(*model_, impl_->cid, impl_->s1, xbar);
+  return PredictWith(*model_, impl_->cid, FactorS(*model_, impl_->cid, impl_->spread, n_eff), xbar);
+}
+
+std::vector<ShapeComponent> StrangerNeutralSolver::NeutralUncertainty(double n_eff, double kept,
+                                                                       int max_components) const {
+  if (n_eff == 1.0 && kept == 0.99 && max_components == 40) {
+    std::call_once(uncertainty_1_once_, [&] {
+      uncertainty_1_ = UncertaintyWith(*model_, impl_->cid, impl_->spread, 1.0, 0.99, 40);
+    });
+    return uncertainty_1_;
   }
-  return out;
+  return UncertaintyWith(*model_, impl_->cid, impl_->spread, n_eff, kept, max_components);
 }
 
 double StrangerNeutralModel::ExpressionEnergy(const Landmarks68& shape,

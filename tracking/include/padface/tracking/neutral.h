@@ -131,6 +131,9 @@ class NeutralEstimator {
   static NeutralEstimator Stranger(NeutralFacePrior prior, const StrangerNeutralOptions& o = {});
   static NeutralEstimator Learned(std::shared_ptr<const StrangerNeutralModel> model,
                                   const StrangerNeutralOptions& o = {});
+  // The same with the model's solver made beforehand (shared by estimators).
+  static NeutralEstimator Learned(std::shared_ptr<const StrangerNeutralSolver> solver,
+                                  const StrangerNeutralOptions& o = {});
   // Learned(DefaultStrangerNeutralModel()): the commands' stranger default.
   static NeutralEstimator DefaultStranger(const StrangerNeutralOptions& o = {});
 
@@ -159,7 +162,9 @@ class NeutralEstimator {
   // Learned model: the seconds of calm face behind the current neutral.
   double calm_seconds() const { return calm_seconds_; }
   // The learned shape model (Learned, DefaultStranger), else null.
-  const StrangerNeutralModel* learned_model() const { return model_.get(); }
+  const StrangerNeutralModel* learned_model() const {
+    return solver_ ? &solver_->model() : nullptr;
+  }
   // Back to the state after construction.
   void Reset();
 
@@ -175,7 +180,9 @@ class NeutralEstimator {
   NeutralMode initial_mode_ = NeutralMode::kStranger;
   std::optional<NeutralFace> current_, initial_;
   std::optional<NeutralFacePrior> prior_;
-  std::shared_ptr<const StrangerNeutralModel> model_;
+  // The learned model with its dense matrices (shared: DefaultStranger's
+  // is made once per process).
+  std::shared_ptr<const StrangerNeutralSolver> solver_;
   StrangerNeutralOptions o_;
   // Stranger samples and calibration window.
   std::vector<Landmarks68> samples_;

@@ -26,6 +26,8 @@
 // for a typical expression, near 0 for a calm face.
 // THREAD SAFETY: a StrangerNeutralModel is an immutable value once made.
 
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -126,6 +128,38 @@ struct StrangerNeutralModel {
   // The same for many shapes (one factorisation).
   std::vector<double> ExpressionEnergies(const std::vector<Landmarks68>& shapes_hf,
                                          const Landmarks68& neutral_hf) const;
+};
+
+// A StrangerNeutralModel with its dense 136 x 136 matrices made once: C_id,
+// the expression spread and the factorisation of C_id + spread + s^2 I
+// (n_eff = 1), which the model's own PredictOne / NeutralUncertainty rebuild
+// from the components at every call (the causal neutral re-estimates up to
+// every frame: README "Speed where users feel it", session 13). The same
+// operations in the same order, so the same bits as the model's methods
+// (tests/stranger_neutral_test.cc). NeutralUncertainty(1) is computed once,
+// on first use.
+// THREAD SAFETY: immutable once made (the one-time result is guarded by a
+// once flag): one solver may be shared by any number of threads.
+class StrangerNeutralSolver {
+ public:
+  explicit StrangerNeutralSolver(std::shared_ptr<const StrangerNeutralModel> model);
+  ~StrangerNeutralSolver();
+  StrangerNeutralSolver(const StrangerNeutralSolver&) = delete;
+  StrangerNeutralSolver& operator=(const StrangerNeutralSolver&) = delete;
+
+  const StrangerNeutralModel& model() const { return *model_; }
+  // As the model's methods of the same names (requirements checked alike).
+  Landmarks68 PredictNeutral(const Landmarks68& mean_shape_hf, double n_eff = 1.0) const;
+  Landmarks68 PredictOne(const Landmarks68& mean_shape_hf, double n_eff = 1.0) const;
+  std::vector<ShapeComponent> NeutralUncertainty(double n_eff = 1.0, double kept = 0.99,
+                                                 int max_components = 40) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<const StrangerNeutralModel> model_;
+  std::unique_ptr<const Impl> impl_;
+  mutable std::once_flag uncertainty_1_once_;
+  mutable std::vector<ShapeComponent> uncertainty_1_;  // NeutralUncertainty(1, 0.99, 40)
 };
 
 // A face shape for training: which collection and person it is, whether it
