@@ -93,10 +93,16 @@ EyeResult FindOne(const cv::Mat& gray, const Landmarks68& l, int first,
       double sum = 0;
       for (const G& g : grads) {
         const double dx = g.x - x, dy = g.y - y;
+        // Only gradients pointing away from (x, y) count (dot > 0): the
+        // sign is the numerator's (n > 0), so the others are skipped before
+        // the square root and division. dx = dy = 0 (n = 0) has a zero
+        // numerator and is skipped too. The same terms in the same order,
+        // so the same sum to the last bit.
+        const double num = dx * g.gx + dy * g.gy;
+        if (!(num > 0)) continue;
         const double n = std::sqrt(dx * dx + dy * dy);
-        if (n < 1e-9) continue;
-        const double dot = (dx * g.gx + dy * g.gy) / n;
-        if (dot > 0) sum += dot * dot;
+        const double dot = num / n;
+        sum += dot * dot;
       }
       orow[x] = wrow[x] * sum / grads.size();
     }

@@ -482,11 +482,14 @@ Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>&
   for (int i = 0; i < kLandmarkCount; ++i) px[i] = FromHeadFrame(t, neutral.landmarks_hf[i]);
   PepMeasureOptions o = options;
   o.neutral_noise_reference_sd = 0;
+  // The neutral without its uncertainty (copied once: its components are
+  // 40 x 136 numbers, and each shifted face is a copy of this).
+  NeutralFace base = neutral;
+  base.pep_sd = Peps{};
+  base.uncertainty_hf = {};
+  base.yaw_rad = base.pitch_rad = 0;
   const auto shifted = [&](const ShapeComponent& c, double sign) -> std::optional<NeutralFace> {
-    NeutralFace n = neutral;
-    n.pep_sd = Peps{};
-    n.uncertainty_hf = {};
-    n.yaw_rad = n.pitch_rad = 0;
+    NeutralFace n = base;
     const double s = sign * std::sqrt(c.variance);
     for (int i = 0; i < kLandmarkCount; ++i) {
       n.landmarks_hf[i].x += s * c.direction[2 * i];
