@@ -164,7 +164,10 @@ TEST(ShapeModel, CacheRebuiltWhenMissingStaleDamagedOrOfAnotherVersion) {
   EXPECT_FALSE(fs::exists(older)) << older;
   load(Source::kCache, "");
   std::vector<fs::path> caches;
-  for (const auto& e : fs::directory_iterator(cache_dir)) caches.push_back(e.path());
+  for (const auto& e : fs::directory_iterator(cache_dir)) {
+    // (and perhaps its .verified record: CachePayloadHashedOnceWhileUnchanged)
+    if (e.path().extension() != ".verified") caches.push_back(e.path());
+  }
   ASSERT_EQ(caches.size(), 1u) << "one cache file, no temporary left";
   const fs::path cache = caches[0];
   EXPECT_NE(cache.filename().string().find("shape_predictor_68_face_landmarks-"), std::string::npos);
@@ -213,6 +216,46 @@ TEST(ShapeModel, CacheRebuiltWhenMissingStaleDamagedOrOfAnotherVersion) {
     ASSERT_TRUE(m.ok());
     EXPECT_EQ((*m)->load_info().note, "");
   }
+}
+
+// The cache's own payload hash (66 MB) is taken once per cache file: a load
+// that hashed it right records the cache's identity in <cache>.verified
+// (unless the cache is under 2 s old), later loads of the unchanged file
+// skip the hash; a changed cache (its times move) is hashed again and found
+// damaged; a record of another identity or a garbled one is not trusted.
+TEST(ShapeModel, CachePayloadHashedOnceWhileUnchanged) {
+  TempDir dir;
+  const std::string cache_dir = (dir.path() / "cache").string();
+  const auto load = [&](Source want) {
+    auto m = ShapeModel::Load(kDefaultShapeModelPath, cache_dir);
+    EXPECT_TRUE(m.ok());
+    if (!m.ok()) return ShapeModelLoadInfo{};
+    EXPECT_EQ((*m)->load_info().source, want) << (*m)->load_info().note;
+    return (*m)->load_info();
+  };
+  const ShapeModelLoadInfo built = load(Source::kRebuilt);
+  EXPECT_TRUE(built.payload_hashed);
+  const fs::path verified = built.cache_path + ".verified";
+  EXPECT_FALSE(fs::exists(verified)) << "a cache just written is not recorded";
+  std::this_thread::sleep_for(std::chrono::milliseconds(2100));
+  EXPECT_TRUE(load(Source::kCache).payload_hashed);
+  ASSERT_TRUE(fs::exists(verified));
+  const ShapeModelLoadInfo trusted = load(Source::kCache);
+  EXPECT_FALSE(trusted.payload_hashed);
+  EXPECT_EQ(trusted.note, "");
+  EXPECT_FALSE(load(Source::kCache).payload_hashed);
+  {  // a garbled record: hashed again (and recorded again)
+    std::ofstream(verified) << "padface-shape-verified 2 0 0 0 0 0 0000000000000000\n";
+  }
+  EXPECT_TRUE(load(Source::kCache).payload_hashed);
+  EXPECT_FALSE(load(Source::kCache).payload_hashed);
+  {  // a leaf value changed: the cache's times move, so it is hashed: damaged
+    std::fstream f(built.cache_path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(built.cache_path)) - 5);
+    f.put(0x55);
+  }
+  const ShapeModelLoadInfo damaged = load(Source::kRebuilt);
+  EXPECT_NE(damaged.note.find("damaged"), std::string::npos) << damaged.note;
 }
 
 TEST(ShapeModel, UnwritableCacheDirectoryKeepsTheModelInMemory) {

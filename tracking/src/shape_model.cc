@@ -313,6 +313,53 @@ Status WriteAtomically(const std::string& path, const std::vector<unsigned char>
   return Status{};
 }
 
+// The cache file's own identity (stat(2): device, inode, size, modification
+// and status-change times) when its payload last hashed right, recorded in
+// <cache>.verified: a later load that finds the same identity and payload
+// hash does not hash the payload's 66 MB again (as make and ccache trust an
+// unchanged file; any write to the cache changes its times). Not recorded
+// while the cache is racily new (SourceId::kRacyNs).
+struct CacheFileId {
+  uint64_t device = 0, inode = 0, size = 0;
+  int64_t mtime_ns = 0, ctime_ns = 0;
+  bool racy = false;
+
+  static CacheFileId Of(const struct stat& st) {
+    const int64_t now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count();
+    CacheFileId id;
+    id.device = static_cast<uint64_t>(st.st_dev);
+    id.inode = static_cast<uint64_t>(st.st_ino);
+    id.size = static_cast<uint64_t>(st.st_size);
+    id.mtime_ns = int64_t{st.st_mtim.tv_sec} * 1000000000 + st.st_mtim.tv_nsec;
+    id.ctime_ns = int64_t{st.st_ctim.tv_sec} * 1000000000 + st.st_ctim.tv_nsec;
+    id.racy = id.mtime_ns >= now_ns - SourceId::kRacyNs || id.ctime_ns >= now_ns - SourceId::kRacyNs;
+    return id;
+  }
+  // The record's one line for this identity and payload hash.
+  std::string Record(uint64_t payload_hash) const {
+    char line[200];
+    std::snprintf(line, sizeof(line), "padface-shape-verified %u %llu %llu %llu %lld %lld %016llx\n",
+                  kCacheVersion, static_cast<unsigned long long>(device),
+                  static_cast<unsigned long long>(inode), static_cast<unsigned long long>(size),
+                  static_cast<long long>(mtime_ns), static_cast<long long>(ctime_ns),
+                  static_cast<unsigned long long>(payload_hash));
+    return line;
+  }
+};
+
+std::string VerifiedPath(const std::string& cache_path) { return cache_path + ".verified"; }
+
+// Whether <cache>.verified records exactly this identity and payload hash.
+bool RecordedAsVerified(const std::string& cache_path, const CacheFileId& id, uint64_t payload_hash) {
+  if (id.racy) return false;
+  std::ifstream in(VerifiedPath(cache_path), std::ios::binary);
+  std::string line;
+  if (!in || !std::getline(in, line)) return false;
+  return line + "\n" == id.Record(payload_hash);
+}
+
 }  // namespace
 
 struct ShapeModel::Data {
@@ -339,8 +386,10 @@ struct ShapeModel::Data {
   // With `source`, the header must describe it: its size, and its identity
   // or (hashing the .dat) its hash; `restamp` is set when only the identity
   // differs. Without (a block just flattened from the .dat) that is known.
+  // `payload_verified`: the payload is known to hash right (CacheFileId):
+  // not hashed again. `payload_hashed` (may be null) is set when it was.
   bool Attach(const unsigned char* base, size_t bytes, SourceId* source, bool* restamp,
-              std::string* why) {
+              std::string* why, bool payload_verified = false, bool* payload_hashed = nullptr) {
     if (bytes < kPayloadOffset) {
       *why = "the cache is truncated";
       return false;
@@ -385,11 +434,14 @@ struct ShapeModel::Data {
       return false;
     }
     const unsigned char* payload = base + kPayloadOffset;
-    Hash64 ph;
-    ph.Update(payload, l.bytes);
-    if (ph.Final() != h.payload_hash) {
-      *why = "the cache is damaged (payload hash mismatch)";
-      return false;
+    if (!payload_verified) {
+      Hash64 ph;
+      ph.Update(payload, l.bytes);
+      if (payload_hashed != nullptr) *payload_hashed = true;
+      if (ph.Final() != h.payload_hash) {
+        *why = "the cache is damaged (payload hash mismatch)";
+        return false;
+      }
     }
     splits = reinterpret_cast<const SplitRecord*>(payload + l.splits);
     leaves = reinterpret_cast<const float*>(payload + l.leaves);
@@ -442,11 +494,29 @@ struct ShapeModel::Data {
     }
     map = m;
     map_bytes = static_cast<size_t>(st.st_size);
-    if (!Attach(static_cast<const unsigned char*>(m), map_bytes, source, restamp, why)) {
+    // The header's payload hash, read before Attach copies the header (a
+    // file too short for it fails in Attach).
+    uint64_t payload_hash = 0;
+    if (map_bytes >= sizeof(CacheHeader)) {
+      CacheHeader h;
+      std::memcpy(&h, m, sizeof(h));
+      payload_hash = h.payload_hash;
+    }
+    const CacheFileId id = CacheFileId::Of(st);
+    const bool verified = RecordedAsVerified(path, id, payload_hash);
+    bool hashed = false;
+    if (!Attach(static_cast<const unsigned char*>(m), map_bytes, source, restamp, why, verified,
+                &hashed)) {
       ::munmap(map, map_bytes);
       map = nullptr;
       map_bytes = 0;
       return false;
+    }
+    info.payload_hashed = hashed;
+    if (hashed && !id.racy) {  // best effort: without the record the next load hashes again
+      const std::string record = id.Record(payload_hash);
+      (void)WriteAtomically(VerifiedPath(path),
+                            std::vector<unsigned char>(record.begin(), record.end()));
     }
     return true;
   }

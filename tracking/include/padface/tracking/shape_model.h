@@ -60,6 +60,10 @@ struct ShapeModelLoadInfo {
                            // (except "re-stamped" / "not re-stamped: ...": the
                            // .dat touched, its bytes unchanged)
   bool source_hashed = false;  // the .dat's bytes were read and hashed by this load
+  // The cache's payload was hashed by this load (false: the cache file's
+  // identity matched the one recorded when its payload last hashed right,
+  // in <cache>.verified beside it; or no cache was mapped).
+  bool payload_hashed = false;
   double seconds = 0;      // wall time of Load
 };
 const char* ShapeModelSourceName(ShapeModelLoadInfo::Source s);  // "cache", "rebuilt", "memory"
