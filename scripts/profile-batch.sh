@@ -32,6 +32,7 @@ import sys, collections
 STAGES = [
     ("neutral re-estimate: posterior (NeutralUncertainty)", "NeutralUncertainty"),
     ("neutral re-estimate: stranger prediction (PredictOne)", "StrangerNeutralModel::Predict"),
+    ("neutral re-estimate: stranger prediction (PredictOne)", "StrangerNeutralSolver::Predict"),
     ("neutral re-estimate: the rest (RebuildLearned)", "RebuildLearned"),
     ("neutral re-estimate: PEP sigmas (NeutralPepSd)", "NeutralPepSd"),
     ("start-up: shape model cache (map, payload hash)", "ShapeModel::Load"),

@@ -24,7 +24,12 @@
 // .dat in other format versions are removed when this version's is written. Load
 // rebuilds the cache (parse the .dat with dlib, write to a temporary file,
 // rename) when it is missing, of another version, stale (the .dat's size or
-// hash changed) or corrupt (its payload hash, checked at every load). Concurrent processes may rebuild at once: the rename is atomic and
+// hash changed) or corrupt (its payload hash). The payload hash is checked
+// once per cache file: after a good check, `<cache>.verified` records the
+// cache's own identity (device, inode, size, times; not while it is under
+// 2 s old), and a load finding that identity unchanged does not hash the
+// payload's 66 MB again (any write to the cache moves its times).
+// Concurrent processes may rebuild at once: the rename is atomic and
 // both write the same bytes. When the cache cannot be written the flat block is
 // kept in memory and LoadInfo says why.
 //
