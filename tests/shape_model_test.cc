@@ -15,6 +15,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include <iostream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -182,6 +184,7 @@ TEST(ShapeModel, CacheRebuiltWhenMissingStaleDamagedOrOfAnotherVersion) {
   load(Source::kRebuilt, "format version 99");
   fs::resize_file(cache, 1000);
   load(Source::kRebuilt, "size does not match");
+  const auto changed_at = std::chrono::steady_clock::now();
   {  // the .dat changes (dlib ignores what follows the model): stale
     std::ofstream(dat, std::ios::app | std::ios::binary) << '\n';
   }
@@ -194,7 +197,12 @@ TEST(ShapeModel, CacheRebuiltWhenMissingStaleDamagedOrOfAnotherVersion) {
   // Just changed (within 2 s): its identity is not trusted, it is hashed
   // again; once it has been still for 2 s the cache is stamped and the .dat
   // no longer read.
-  EXPECT_TRUE(hashed()) << "a .dat changed within the last 2 s is hashed at every load";
+  // (A machine so loaded that the rebuild above took most of the 2 s cannot
+  // show the window: then only the part after it is checked.)
+  if (std::chrono::steady_clock::now() - changed_at < std::chrono::milliseconds(1500))
+    EXPECT_TRUE(hashed()) << "a .dat changed within the last 2 s is hashed at every load";
+  else
+    std::cout << "note: the rebuild took over 1.5 s; the 2 s window not checked\n";
   std::this_thread::sleep_for(std::chrono::milliseconds(2100));
   load(Source::kCache, "re-stamped");
   EXPECT_FALSE(hashed()) << "a valid cache of an untouched .dat does not read the .dat";
