@@ -28,6 +28,9 @@ using synth::Avatar;
 using synth::AvatarFaps;
 using synth::AvatarFapsOfMeasured;
 using synth::AvatarFrame;
+using synth::CategorySignatureWeights;
+using synth::PadToPeps;
+using synth::SignatureWeightsOf;
 using synth::ExpressionGain;
 using synth::GainOf;
 using synth::MeasuredGainOf;
@@ -321,6 +324,9 @@ TEST(AvatarExpression, TemplateFileRejectsBadSecondaryAndAvatarFields) {
       {"\"why\": \"see", "\"whyy\": \"see", "avatar.whyy"},
       {"\"positive\": {", "\"positive\": {\"41\": 1e9, ", "secondary.positive.41"},
       {"\"negative\": {", "\"negative\": {\"0\": 1, ", "secondary.negative.0"},
+      {"\"disgust\": {", "\"disgust\": {\"70\": 1, ", "avatar.signatures.disgust.70"},
+      {"\"anger\": {", "\"anger\": {\"41\": 1e9, ", "avatar.signatures.anger.41"},
+      {"\"signatures\": {", "\"signatures\": {\"fear\": {}, ", "avatar.signatures.fear"},
   };
   for (const Case& c : cases) {
     auto r = load(c.from, c.to);
@@ -507,6 +513,219 @@ TEST(AvatarExpression, AClearBrowSlantDownGlaresAndATraceDoesNot) {
   EXPECT_LT(lid_fap(-0.20), lid_fap(0.0) - 50.0) << "not gated away by the narrowing";
   std::printf("[ measured ] narrowed eye (2.1 -0.37), '\\ /' 0 / -0.07 / -0.20: upper lid %.2f / %.2f / %.2f mm\n",
               flat, trace, anger);
+}
+
+
+// The category signatures of the squeeze (tenth round: avatar.signatures in
+// the template file): what a real face moves for disgust and for anger
+// (FACS prototypes), per FAP; the left side and central FAPs (the right side
+// by the mirror check below).
+struct SignatureExpect {
+  const char* category;  // "disgust" / "anger"
+  int fap;
+  Move move;
+  const char* why;
+};
+const SignatureExpect kSignatureExpected[] = {
+    {"disgust", 4, Move::kUp, "the upper lip raiser (AU10) lifts the upper lip's middle"},
+    {"disgust", 51, Move::kUp, "AU10 lifts the outer upper lip's middle"},
+    {"disgust", 8, Move::kUp, "AU10 lifts the upper lip's side (the upper teeth show)"},
+    {"disgust", 55, Move::kUp, "AU10 lifts the outer upper lip's side"},
+    {"disgust", 5, Move::kDown, "the lower lip depressor (AU16) draws the lower lip's middle down"},
+    {"disgust", 52, Move::kDown, "AU16 draws the outer lower lip down"},
+    {"disgust", 10, Move::kDown, "AU16 draws the lower lip's side down"},
+    {"disgust", 57, Move::kDown, "AU16 draws the outer lower lip's side down"},
+    {"disgust", 16, Move::kForward, "the depressed lower lip is pushed out (AU16/17)"},
+    {"disgust", 12, Move::kDown, "disgust's corners are drawn down (AU15)"},
+    {"disgust", 59, Move::kDown, "disgust's outer corners are drawn down (AU15)"},
+    {"disgust", 61, Move::kLateral, "the nose wrinkler (AU9) flares the nose side"},
+    {"disgust", 63, Move::kUp, "the nose wrinkler (AU9) lifts the nose tip a little"},
+    {"disgust", 37, Move::kLateral, "disgust's brows are lowered, less squeezed than anger's"},
+    {"disgust", 41, Move::kUp, "the nose wrinkler pushes the cheek up (the eye narrowed from below)"},
+    {"disgust", 21, Move::kUp, "the raised cheek pushes the lower lid up"},
+    {"anger", 37, Move::kMedial, "anger draws the brows together harder (AU4)"},
+    {"anger", 61, Move::kMedial, "no nose wrinkler in anger: the squeeze's nose flare is taken back"},
+    {"anger", 4, Move::kDown, "no upper-lip raiser in anger: the lip's middle stays down (AU23/24)"},
+    {"anger", 8, Move::kDown, "no upper-lip raiser in anger: the lip's side stays down"},
+    {"anger", 55, Move::kDown, "no upper-lip raiser in anger: the outer lip's side stays down"},
+};
+
+TEST(AvatarExpression, EverySignatureFapMovesItsPointTheWayARealFaceDoes) {
+  const AvatarExpressionProfile& av = DefaultPepFapTemplates().avatar;
+  ASSERT_FALSE(av.disgust_signature.empty()) << "the shipped file has a disgust signature";
+  ASSERT_FALSE(av.anger_signature.empty()) << "the shipped file has an anger signature";
+  int checked = 0;
+  for (const char* cat : {"disgust", "anger"}) {
+    const auto& sig = std::string(cat) == "disgust" ? av.disgust_signature : av.anger_signature;
+    for (const FapValue& f : sig) {
+      const FapInfo& fi = FapTable(f.fap);
+      if (fi.mirror != 0) {  // a left/right pair: check the left one
+        const Eigen::Vector3f p0 = *TheAvatar().FdpPosition(TheAvatar().NeutralFrame(), std::string(fi.fdp));
+        if (p0.x() < 0) continue;
+      }
+      SCOPED_TRACE(std::string(cat) + " F" + std::to_string(f.fap));
+      const SignatureExpect* e = nullptr;
+      for (const SignatureExpect& x : kSignatureExpected)
+        if (std::string(cat) == x.category && x.fap == f.fap) e = &x;
+      ASSERT_NE(e, nullptr) << cat << " F" << f.fap << " has no stated expectation in this test";
+      const Eigen::Vector3f d = FdpMotion(f.fap, f.value);
+      EXPECT_TRUE(MovesAs(d, e->move, 1.f)) << e->why << ": F" << f.fap << " = " << f.value
+                                            << " moves its FDP by (" << d.x() << ", " << d.y() << ", "
+                                            << d.z() << ") mm";
+      ++checked;
+    }
+    // Left and right mirror each other.
+    std::map<int, double> m;
+    for (const FapValue& f : sig) m[f.fap] = f.value;
+    for (const FapValue& f : sig) {
+      const int twin = FapTable(f.fap).mirror ? FapTable(f.fap).mirror : f.fap;
+      ASSERT_TRUE(m.count(twin)) << cat << " F" << f.fap << " has no mirror";
+      EXPECT_DOUBLE_EQ(m[twin], f.value) << cat << " F" << f.fap;
+    }
+  }
+  std::printf("[ measured ] %d signature FAPs checked for their sign\n", checked);
+}
+
+// Which category PAD draws which signature: disgust's mostly for the
+// disgust PAD, anger's for the anger PAD, neither for the other five (the
+// squeeze is weak there, or the brow is the grief / fear '/\').
+TEST(AvatarExpression, TheSignaturesGoToTheirCategoriesOnly) {
+  struct Cat { const char* name; Pad pad; };
+  const Cat cats[] = {{"neutral", {0.03, -0.04, -0.07}}, {"happy", {0.63, 0.40, 0.29}},
+                      {"sad", {-0.28, -0.12, -0.37}},    {"angry", {-0.59, 0.08, 0.47}},
+                      {"disgusted", {-0.59, -0.01, 0.40}}, {"fearful", {-0.08, 0.18, -0.39}},
+                      {"surprised", {0.41, 0.55, 0.19}}};
+  for (const Cat& c : cats) {
+    const CategorySignatureWeights w = SignatureWeightsOf(PadToPeps(DefaultPadPepModel(), c.pad));
+    std::printf("[ measured ] %-9s signature weights: disgust %.3f, anger %.3f\n", c.name, w.disgust, w.anger);
+    const std::string n = c.name;
+    if (n == "disgusted") {
+      EXPECT_GT(w.disgust, 0.7);
+      EXPECT_LT(w.anger, 0.15);
+    } else if (n == "angry") {
+      EXPECT_GT(w.anger, 0.6);
+      EXPECT_LT(w.disgust, 0.15);
+    } else {
+      EXPECT_LT(w.disgust, 0.01) << n;
+      EXPECT_LT(w.anger, 0.01) << n;
+    }
+  }
+  // The neutral PAD draws exactly the face it drew without signatures.
+  PepFapTemplates none = DefaultPepFapTemplates();
+  none.avatar.disgust_signature.clear();
+  none.avatar.anger_signature.clear();
+  const Peps zero = PadToPeps(DefaultPadPepModel(), Pad{0, 0, 0});
+  const Faps a = AvatarFaps(DefaultPepFapTemplates(), zero), b = AvatarFaps(none, zero);
+  for (int n = 1; n <= kFapCount; ++n) EXPECT_DOUBLE_EQ(a[n], b[n]) << "F" << n;
+}
+
+// On the mesh: the disgusted face's upper lip is raised and its nose
+// wrinkled, the angry face's lips are not raised and its brows are closer;
+// the same PEPs measured on a face (the raw path) draw the same difference:
+// a strong squeeze with a flat brow gives disgust's raised lip, with a clear
+// '\ /' anger's pressed one.
+TEST(AvatarExpression, AFlatBrowSqueezeRaisesTheUpperLipAndTheSlantPressesIt) {
+  const Avatar& a = TheAvatar();
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  PepFapTemplates none = t;
+  none.avatar.disgust_signature.clear();
+  none.avatar.anger_signature.clear();
+  struct Look { float lip, nose, brows; };
+  auto look = [&](const PepFapTemplates& tp, const Peps& p, bool measured) {
+    AvatarFrame f = a.NeutralFrame();
+    a.Deform(measured ? AvatarFapsOfMeasured(tp, p) : AvatarFaps(tp, p), &f);
+    return Look{a.FdpPosition(f, "8.5")->y(), a.FdpPosition(f, "9.1")->x() - a.FdpPosition(f, "9.2")->x(),
+                a.FdpPosition(f, "4.1")->x() - a.FdpPosition(f, "4.2")->x()};
+  };
+  const Peps dis = PadToPeps(DefaultPadPepModel(), Pad{-0.59, -0.01, 0.40});
+  const Peps ang = PadToPeps(DefaultPadPepModel(), Pad{-0.59, 0.08, 0.47});
+  const Look d = look(t, dis, false), g = look(t, ang, false);
+  const Look d0 = look(none, dis, false), g0 = look(none, ang, false);
+  EXPECT_GT(d.lip, d0.lip + 0.8f) << "disgust's upper lip raised further (AU10)";
+  EXPECT_GT(d.nose, d0.nose + 0.3f) << "disgust's nose wrinkled wider (AU9)";
+  EXPECT_LT(g.lip, g0.lip - 0.3f) << "anger's upper lip not raised";
+  EXPECT_LT(g.brows, g0.brows - 0.2f) << "anger's brows drawn closer";
+  EXPECT_GT(d.lip - g.lip, 2.0f * std::abs(d0.lip - g0.lip)) << "the two told apart more than before";
+  // Measured PEPs: a strong squeeze, flat brow vs a clear '\ /'.
+  Peps flat, slanted;
+  flat[PepId::k1_2L] = flat[PepId::k1_2R] = slanted[PepId::k1_2L] = slanted[PepId::k1_2R] = 0.7;
+  slanted[PepId::k1_3L] = slanted[PepId::k1_3R] = -0.35;
+  const Look mf = look(t, flat, true), ms = look(t, slanted, true);
+  const Look mf0 = look(none, flat, true), ms0 = look(none, slanted, true);
+  EXPECT_GT(mf.lip, mf0.lip + 0.3f) << "measured flat squeeze: disgust's lip raise";
+  EXPECT_LT(ms.lip, ms0.lip - 0.1f) << "measured squeeze with '\\ /': anger's lip";
+  std::printf("[ measured ] upper lip (8.5 y) disgusted %.2f (%.2f without signatures), angry %.2f (%.2f); "
+              "nose width %.2f (%.2f) / %.2f (%.2f); brow gap %.2f (%.2f) / %.2f (%.2f) mm\n",
+              d.lip, d0.lip, g.lip, g0.lip, d.nose, d0.nose, g.nose, g0.nose, d.brows, d0.brows, g.brows,
+              g0.brows);
+}
+
+// A PAD step of 0.01 (in P, A or D, from every point of a 0.1 grid over
+// [-1, 1]^3) changes each signature weight by at most 0.2 and the
+// signatures' FAPs (the avatar's FAPs with them minus without them) by at
+// most 1.5 mm of their FDP's motion (FAP units times the avatar's FAPU;
+// angles left out) at the default gain: about as much as Eq. 1 itself moves
+// (printed beside it; measured 0.17 and 1.27 mm, steepest at the PAD cube's
+// corner where Eq. 3's 1.3 changes 4x faster than between anger and
+// disgust). The whole avatar's figure is printed too: the older onsets (the
+// glare, fear's) are steeper.
+TEST(AvatarExpression, SignaturesChangeSmoothlyWithPad) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  PepFapTemplates none = t;
+  none.avatar.disgust_signature.clear();
+  none.avatar.anger_signature.clear();
+  const PadPepModel& m = DefaultPadPepModel();
+  auto sig = [&](const Peps& p) {
+    Faps a = AvatarFaps(t, p);
+    const Faps b = AvatarFaps(none, p);
+    for (int n = 1; n <= kFapCount; ++n) a[n] -= b[n];
+    return a;
+  };
+  double max_w = 0, max_sig = 0, max_all = 0, max_eq1 = 0;
+  int worst_fap = 0, eq1_fap = 0, eq1_axis = 0;
+  Pad worst{}, eq1_at{};
+  const double step = 0.01;
+  for (int i = -10; i <= 10; ++i)
+    for (int j = -10; j <= 10; ++j)
+      for (int k = -10; k <= 10; ++k) {
+        const Pad p0{0.1 * i, 0.1 * j, 0.1 * k};
+        const Peps e0 = PadToPeps(m, p0);
+        const CategorySignatureWeights w0 = SignatureWeightsOf(e0);
+        const Faps s0 = sig(e0), a0 = AvatarFaps(t, e0), q0 = AvatarFaps(t, e0, GainOf(t), false);
+        for (int axis = 0; axis < 3; ++axis) {
+          Pad p1 = p0;
+          double& c = axis == 0 ? p1.p : axis == 1 ? p1.a : p1.d;
+          c += c + step > 1.0 ? -step : step;
+          const Peps e1 = PadToPeps(m, p1);
+          const CategorySignatureWeights w1 = SignatureWeightsOf(e1);
+          max_w = std::max({max_w, std::abs(w1.disgust - w0.disgust), std::abs(w1.anger - w0.anger)});
+          const Faps s1 = sig(e1), a1 = AvatarFaps(t, e1), q1 = AvatarFaps(t, e1, GainOf(t), false);
+          for (int n = 1; n <= kFapCount; ++n) {
+            const FapuKind unit = FapTable(n).unit;
+            if (unit == FapuKind::kAu || unit == FapuKind::kNone) continue;  // angles: not in mm
+            const double mm = TheAvatar().fapu().Unit(unit);
+            if (mm * std::abs(s1[n] - s0[n]) > max_sig) {
+              max_sig = mm * std::abs(s1[n] - s0[n]);
+              worst_fap = n;
+              worst = p0;
+            }
+            max_all = std::max(max_all, mm * std::abs(a1[n] - a0[n]));
+            if (mm * std::abs(q1[n] - q0[n]) > max_eq1) {
+              max_eq1 = mm * std::abs(q1[n] - q0[n]);
+              eq1_fap = n;
+              eq1_at = p0;
+              eq1_axis = axis;
+            }
+          }
+        }
+      }
+  EXPECT_LE(max_w, 0.2);
+  EXPECT_LE(max_sig, 1.5) << "F" << worst_fap << " near PAD " << worst.p << " " << worst.a << " " << worst.d;
+  std::printf("[ measured ] per 0.01 PAD: signature weight <= %.3f, signature FAPs <= %.2f mm (F%d near %.1f %.1f %.1f); "
+              "all avatar FAPs <= %.2f, Eq. 1 with the gain alone <= %.2f mm\n",
+              max_w, max_sig, worst_fap, worst.p, worst.a, worst.d, max_all, max_eq1);
+  std::printf("[ measured ] Eq. 1's steepest: F%d near %.1f %.1f %.1f along axis %d\n", eq1_fap, eq1_at.p, eq1_at.a,
+              eq1_at.d, eq1_axis);
 }
 
 }  // namespace

@@ -184,8 +184,8 @@ Status ParseSecondary(const Ctx& ctx, const std::string& field, const Json& j,
 Status ParseAvatarProfile(const Ctx& ctx, const Json& j, AvatarExpressionProfile* out) {
   const std::string field = "avatar";
   if (!j.is_object())
-    return ctx.Fail(field, "expected an object with gain / group_gain / measured_group_gain / rest / why");
-  Status k = CheckKeys(ctx, field, j, {"gain", "group_gain", "measured_group_gain", "rest", "why"});
+    return ctx.Fail(field, "expected an object with gain / group_gain / measured_group_gain / rest / signatures / why");
+  Status k = CheckKeys(ctx, field, j, {"gain", "group_gain", "measured_group_gain", "rest", "signatures", "why"});
   if (!k) return k;
   auto in_range = [&](const std::string& path, const Json& v) -> Expected<double> {
     auto x = Number(ctx, path, v);
@@ -223,6 +223,24 @@ Status ParseAvatarProfile(const Ctx& ctx, const Json& j, AvatarExpressionProfile
   if (auto r = j.find("rest"); r != j.end()) {
     Status s = ParseFapValues(ctx, field + ".rest", *r, &out->rest);
     if (!s) return s;
+  }
+  if (auto sg = j.find("signatures"); sg != j.end()) {
+    const std::string sf = field + ".signatures";
+    if (!sg->is_object()) return ctx.Fail(sf, "expected an object with disgust / anger / why");
+    Status ks = CheckKeys(ctx, sf, *sg, {"disgust", "anger", "why"});
+    if (!ks) return ks;
+    if (auto d = sg->find("disgust"); d != sg->end()) {
+      Status s = ParseFapValues(ctx, sf + ".disgust", *d, &out->disgust_signature);
+      if (!s) return s;
+    }
+    if (auto a = sg->find("anger"); a != sg->end()) {
+      Status s = ParseFapValues(ctx, sf + ".anger", *a, &out->anger_signature);
+      if (!s) return s;
+    }
+    if (auto w = sg->find("why"); w != sg->end()) {
+      if (!w->is_string()) return ctx.Fail(sf + ".why", "expected a string");
+      out->signature_note = w->get<std::string>();
+    }
   }
   if (auto w = j.find("why"); w != j.end()) {
     if (!w->is_string()) return ctx.Fail(field + ".why", "expected a string");
@@ -586,6 +604,13 @@ std::string ToJson(const PepFapTemplates& templates) {
       av["measured_group_gain"] = mg;
     }
     av["rest"] = FapValuesJson(a.rest);
+    if (!a.disgust_signature.empty() || !a.anger_signature.empty() || !a.signature_note.empty()) {
+      Json sg = Json::object();
+      if (!a.disgust_signature.empty()) sg["disgust"] = FapValuesJson(a.disgust_signature);
+      if (!a.anger_signature.empty()) sg["anger"] = FapValuesJson(a.anger_signature);
+      if (!a.signature_note.empty()) sg["why"] = a.signature_note;
+      av["signatures"] = sg;
+    }
     if (!a.note.empty()) av["why"] = a.note;
     root["avatar"] = av;
   }

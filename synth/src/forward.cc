@@ -143,6 +143,31 @@ constexpr double kFearOnsetFull = 0.40;
 constexpr double kGlareOnsetFrom = 0.10;
 constexpr double kGlareOnsetFull = 0.18;
 
+// The category signatures of a strong brow squeeze (tenth round; the
+// template file's avatar.signatures, models/README.md): anger and disgust
+// are 0.11 apart in PAD and Eq. 3 gives both the same squeeze 1.2 (+0.52 /
+// +0.57); what tells them apart in the PEPs is the slant 1.3 (anger '\ /'
+// -0.20, disgust -0.03). The squeeze's strength s = max(0, mean 1.2 -
+// kSignatureSqueezeFrom) / kSignatureSqueezeSpan, at most 1 (0 for the
+// neutral PAD's +0.02, 0.21 for the sad PAD's +0.24, which the
+// responsibility below takes out, 0.93 for disgust, 0.82 for anger) times a soft responsibility of the mean slant t
+// with a fixed width kSignatureSlantWidth (logistic sigma):
+//   disgust: sigma((t - kSlantAngerDisgust) / w) * sigma((kSlantDisgustGrief - t) / w)
+//   anger:   sigma((kSlantAngerDisgust - t) / w)
+// kSlantAngerDisgust is the midpoint of the two PADs' slants; the second
+// factor of disgust keeps the grief / fear brow ('/\', sad +0.57, fear +0.44)
+// out of it. Both weights are smooth (Lipschitz: 1 / kSignatureSqueezeSpan in
+// 1.2, s / (4 w) in 1.3), so a small PAD step moves them little (test
+// AvatarExpression.SignaturesChangeSmoothlyWithPad).
+constexpr double kSignatureSqueezeFrom = 0.15;
+constexpr double kSignatureSqueezeSpan = 0.45;
+constexpr double kSlantAngerDisgust = -0.115;
+constexpr double kSlantDisgustGrief = 0.30;
+constexpr double kSignatureSlantWidth = 0.05;
+
+double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+double Finite(double v) { return std::isfinite(v) ? v : 0.0; }
+
 // 1 up to `full_below`, falling smoothly (smoothstep) to 0 at `gone_above`.
 double Yield(double v, double full_below, double gone_above) {
   const double t = std::clamp((v - full_below) / (gone_above - full_below), 0.0, 1.0);
@@ -184,6 +209,17 @@ int GatingEye(PepId id, bool positive, const FapValue& f) {
 }
 }  // namespace
 
+CategorySignatureWeights SignatureWeightsOf(const Peps& peps) {
+  const double squeeze = 0.5 * (Finite(peps[PepId::k1_2L]) + Finite(peps[PepId::k1_2R]));
+  const double slant = 0.5 * (Finite(peps[PepId::k1_3L]) + Finite(peps[PepId::k1_3R]));
+  const double s = std::clamp((squeeze - kSignatureSqueezeFrom) / kSignatureSqueezeSpan, 0.0, 1.0);
+  CategorySignatureWeights w;
+  w.disgust = s * Sigmoid((slant - kSlantAngerDisgust) / kSignatureSlantWidth) *
+              Sigmoid((kSlantDisgustGrief - slant) / kSignatureSlantWidth);
+  w.anger = s * Sigmoid((kSlantAngerDisgust - slant) / kSignatureSlantWidth);
+  return w;
+}
+
 Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const ExpressionGain& gain,
                 bool secondary) {
   Faps faps, closing, rest;
@@ -215,6 +251,19 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
       Faps& to = eye >= 0 ? by_eye[eye] : ClosesTheMouth(f) ? closing : faps;
       to[f.fap] += g * std::abs(pep) * f.value * (eye >= 0 ? onset : glare ? anger_onset : 1.0);
     }
+  }
+  // The category signatures of the squeeze (SignatureWeightsOf), at the
+  // squeeze's own gain (as its secondaries): the mouth-closing values among
+  // them yield to the jaw as the other secondaries do.
+  if (secondary) {
+    const CategorySignatureWeights w = SignatureWeightsOf(peps);
+    const double g = 0.5 * (gain.Of(PepId::k1_2L) + gain.Of(PepId::k1_2R));
+    auto add = [&](const std::vector<FapValue>& sig, double weight) {
+      if (weight == 0.0) return;
+      for (const FapValue& f : sig) (ClosesTheMouth(f) ? closing : faps)[f.fap] += g * weight * f.value;
+    };
+    add(templates.avatar.disgust_signature, w.disgust);
+    add(templates.avatar.anger_signature, w.anger);
   }
   // The lip press / narrowing and the jaw drop are antagonists: the closing
   // secondaries fade out as the jaw opens (F3 of everything else).

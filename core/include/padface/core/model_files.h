@@ -89,6 +89,16 @@ struct AvatarExpressionProfile {
   }();
   std::vector<FapValue> rest;                         // ascending FAP number
   std::string note;                                   // why these values ("why")
+  // "signatures" (tenth round of issue 14): the FACS prototype of disgust
+  // (AU9/10 with AU16/17, the brows lowered but less squeezed, the eye
+  // narrowed by the cheek) and of anger (AU4+5+7+23/24: squeezed brows, no
+  // upper-lip raise, no nose wrinkle) that a strong brow squeeze 1.2 draws,
+  // weighted by a soft responsibility of the brow slant 1.3 (disgust flat,
+  // anger '\ /'); each FAP's value at full weight, ascending FAP number.
+  // Empty: none (synth/src/forward.cc, models/README.md).
+  std::vector<FapValue> disgust_signature;
+  std::vector<FapValue> anger_signature;
+  std::string signature_note;                         // "signatures.why"
   // "measured_group_gain": the group / PEP factors for PEPs measured on a
   // face (the raw path, e.g. render --peps-of) in place of group_gain and
   // the PEP factors (keys as group_gain's, absent keys 1; the global gain

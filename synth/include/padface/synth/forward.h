@@ -62,6 +62,19 @@ Expected<ExpressionGain> ParseGain(const std::string& text, const ExpressionGain
 // no change.
 Status ApplyGain(const std::string& text, PepFapTemplates* templates);
 
+// How much of the template file's category signatures (avatar.signatures)
+// the avatar draws for `peps` (tenth round of issue 14): each is the brow
+// squeeze's strength (mean 1.2 beyond 0.15, per 0.45) times a soft
+// responsibility of the mean brow slant 1.3 (logistic, width 0.04; anger
+// with '\ /', disgust with a flat brow, neither with the grief / fear '/\').
+// Smooth in the PEPs, so in PAD. Before the gain (AvatarFaps multiplies by
+// the squeeze's gain). Non-finite PEPs count as 0.
+struct CategorySignatureWeights {
+  double disgust = 0.0;
+  double anger = 0.0;
+};
+CategorySignatureWeights SignatureWeightsOf(const Peps& peps);
+
 // The avatar's FAPs for `peps`: the resting face (templates.avatar.rest)
 // plus, per PEP, gain.Of(PEP) x (its Eq. 1 FAPs + its secondary FAPs for the
 // PEP's sign, scaled by |PEP|). With no "avatar" object, no secondaries and
