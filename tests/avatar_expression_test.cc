@@ -541,6 +541,8 @@ const SignatureExpect kSignatureExpected[] = {
     {"disgust", 61, Move::kLateral, "the nose wrinkler (AU9) flares the nose side"},
     {"disgust", 63, Move::kUp, "the nose wrinkler (AU9) lifts the nose tip a little"},
     {"disgust", 37, Move::kLateral, "disgust's brows are lowered, less squeezed than anger's"},
+    {"disgust", 31, Move::kUp, "disgust's inner brow is lowered less than anger's (the knit, oblique brow of the JAFFE DI faces)"},
+    {"disgust", 33, Move::kUp, "and the brow middle a little"},
     {"disgust", 41, Move::kUp, "the nose wrinkler pushes the cheek up (the eye narrowed from below)"},
     {"disgust", 21, Move::kUp, "the raised cheek pushes the lower lid up"},
     {"anger", 37, Move::kMedial, "anger draws the brows together harder (AU4)"},
@@ -665,7 +667,7 @@ TEST(AvatarExpression, AFlatBrowSqueezeRaisesTheUpperLipAndTheSlantPressesIt) {
 // signatures' FAPs (the avatar's FAPs with them minus without them) by at
 // most 1.5 mm of their FDP's motion (FAP units times the avatar's FAPU;
 // angles left out) at the default gain: about as much as Eq. 1 itself moves
-// (printed beside it; measured 0.17 and 1.27 mm, steepest at the PAD cube's
+// (printed beside it; measured 0.17 and 1.26 mm, steepest at the PAD cube's
 // corner where Eq. 3's 1.3 changes 4x faster than between anger and
 // disgust). The whole avatar's figure is printed too: the older onsets (the
 // glare, fear's) are steeper.
