@@ -667,7 +667,7 @@ TEST(AvatarExpression, AFlatBrowSqueezeRaisesTheUpperLipAndTheSlantPressesIt) {
 // signatures' FAPs (the avatar's FAPs with them minus without them) by at
 // most 1.5 mm of their FDP's motion (FAP units times the avatar's FAPU;
 // angles left out) at the default gain: about as much as Eq. 1 itself moves
-// (printed beside it; measured 0.17 and 1.26 mm, steepest at the PAD cube's
+// (printed beside it; measured 0.17 and 1.25 mm, steepest at the PAD cube's
 // corner where Eq. 3's 1.3 changes 4x faster than between anger and
 // disgust). The whole avatar's figure is printed too: the older onsets (the
 // glare, fear's) are steeper.

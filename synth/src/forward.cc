@@ -155,14 +155,15 @@ constexpr double kGlareOnsetFull = 0.18;
 //   disgust: sigma((t - kSlantAngerDisgust) / w) * sigma((kSlantDisgustGrief - t) / w)
 //   anger:   sigma((kSlantAngerDisgust - t) / w)
 // kSlantAngerDisgust is the midpoint of the two PADs' slants; the second
-// factor of disgust keeps the grief / fear brow ('/\', sad +0.57, fear +0.44)
-// out of it. Both weights are smooth (Lipschitz: 1 / kSignatureSqueezeSpan in
+// factor of disgust keeps the grief / fear brow ('/\', sad +0.57, fear +0.44,
+// the closed loop's sad pose +0.33 and the Figure 8 word Angry +0.20, which
+// with the edge at 0.30 got disgust's raised lip) out of it. Both weights are smooth (Lipschitz: 1 / kSignatureSqueezeSpan in
 // 1.2, s / (4 w) in 1.3), so a small PAD step moves them little (test
 // AvatarExpression.SignaturesChangeSmoothlyWithPad).
 constexpr double kSignatureSqueezeFrom = 0.15;
 constexpr double kSignatureSqueezeSpan = 0.45;
 constexpr double kSlantAngerDisgust = -0.115;
-constexpr double kSlantDisgustGrief = 0.30;
+constexpr double kSlantDisgustGrief = 0.12;
 constexpr double kSignatureSlantWidth = 0.05;
 
 double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
