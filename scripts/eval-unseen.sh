@@ -34,7 +34,11 @@
 #      The eleventh round's stranger PEP weights: EVAL_UNSEEN_FLAGS=
 #      --stranger-blanket-confidence gives every figure before it (the
 #      stranger neutral's blanket confidence applied on top of its per-PEP
-#      uncertainty).
+#      uncertainty). The twelfth round's options (measured, not shipped):
+#      EVAL_UNSEEN_FLAGS=--neutral-noise-per-pep-reference (each PEP's
+#      neutral uncertainty weighed against its own model residual spread,
+#      not 0.27) and/or --neutral-noise-correlated-pairs (a left / right pair
+#      weighed by its neutral errors' correlation).
 # Usage: scripts/eval-unseen.sh [DATA_ROOT]   (default ../shared/data)
 # Outputs and intermediate files in build/eval-unseen/ (EVAL_UNSEEN_DIR to
 # change; the shapes and the with-neutral and old-prior databases are shared
@@ -108,8 +112,9 @@ echo "== 1. JAFFE ==" >&2
 [ -s "$S/jaffe_db.csv" ] || "$P" db build --jaffe "$DATA/jaffe" -o "$S/jaffe_db.csv" >&2
 # The stranger-measured database is rebuilt when the options or the PEP
 # weighting (eleventh round: the stranger neutral's blanket confidence no
-# longer applied on top of its per-PEP uncertainty) differ from its stamp.
-stamp="pep-weights 11; ${B[*]:-} ${X[*]:-}"
+# longer applied on top of its per-PEP uncertainty; twelfth: each PEP's own
+# residual spread as the reference) differ from its stamp.
+stamp="pep-weights 12; ${B[*]:-} ${X[*]:-}"
 { [ -s "$W/jaffe_loso.csv" ] && [ "$(cat "$W/jaffe_loso.stamp" 2>/dev/null)" = "$stamp" ]; } || {
   "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" -o "$W/jaffe_loso.csv" >&2
   echo "$stamp" >"$W/jaffe_loso.stamp"

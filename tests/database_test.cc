@@ -16,6 +16,9 @@
 #include "padface/database/database.h"
 #include "padface/database/db_tools.h"
 #include "padface/database/face_shapes.h"
+#include "padface/inverse/estimator.h"
+#include "padface/tracking/neutral.h"
+#include "padface/tracking/pep_measure.h"
 #include "padface/tracking/stranger_model.h"
 #include "padface/inverse/pep_rows.h"
 #include "padface/inverse/protocol.h"
@@ -25,6 +28,7 @@
 namespace padface::database {
 using tracking::LoadStrangerNeutralModel;
 using tracking::TrainStrangerNeutral;
+using tracking::PepMeasureOptions;
 using inverse::CalibrateTemplates;
 using inverse::CalibrationOptions;
 using inverse::KMeansOptions;
@@ -594,6 +598,101 @@ TEST(DbTools, WrittenJointHypothesesReadBack) {
 }
 
 // `db evaluate --ridge`: none, the auto grid, a list; a bad value named.
+// Issue 13, twelfth round: a predicted neutral's per-PEP uncertainty sd_n is
+// weighed against the PEP's own model residual spread sigma_i, so that the
+// estimator's weight c_i / sigma_i^2 is the inverse of the total variance
+// sigma_i^2 + sd_n^2, and a PEP with a larger sd_n pulls PAD less, by exactly
+// that much (the closed-form MAP of one linear PEP under a Gaussian prior).
+TEST(PepMeasureNeutralNoise, PerPepReferenceIsTheInverseVarianceWeight) {
+  const PepFapTemplates& tpl = HandTemplates();
+  auto base = tracking::MakeNeutralFace({tracking::DefaultNeutralFacePrior().mean_hf});
+  ASSERT_TRUE(base.ok());
+  // A model in which every PEP has its own residual spread.
+  PadPepModel model;
+  model.order = 1;
+  for (int i = 0; i < kPepCount; ++i) model.by_pep[i].residual_sd = 0.15 + 0.015 * i;
+  const PepId k = PepId::k3_1;  // its spread: model.by_pep[Index(k)].residual_sd
+  model.by_pep[Index(k)].b = {0.5, 0.0, 0.0};
+  const double sigma = model.by_pep[Index(k)].residual_sd;
+  // The frame: the neutral itself, as pixels.
+  Landmarks68 px;
+  const tracking::HeadFrameTransform t{{320.0, 240.0}, 0.0, 80.0};
+  for (int i = 0; i < kLandmarkCount; ++i) px[i] = tracking::FromHeadFrame(t, base->landmarks_hf[i]);
+  const PepMeasureOptions per_pep = tracking::WithModelResidualReference({}, model);
+  ASSERT_TRUE(per_pep.neutral_noise_reference_per_pep.has_value());
+  EXPECT_FALSE(tracking::WithModelResidualReference(per_pep, model, false)
+                   .neutral_noise_reference_per_pep.has_value());
+  const auto measured = [&](double sd_scale, const PepMeasureOptions& o) {
+    tracking::NeutralFace n = *base;
+    Peps sd{};
+    for (int i = 0; i < kPepCount; ++i) sd[PepAt(i)] = sd_scale * (0.05 + 0.02 * i);
+    n.pep_sd = sd;
+    return std::pair{tracking::MeasurePeps(px, n, tpl, {}, o).observation, sd};
+  };
+  const PepObservation known = measured(0.0, per_pep).first;  // sd_n = 0: no factor
+  int weighed = 0;
+  for (double scale : {1.0, 3.0}) {
+    const auto [obs, sd] = measured(scale, per_pep);
+    const auto [single, sd_single] = measured(scale, PepMeasureOptions{});
+    for (int i = 0; i < kPepCount; ++i) {
+      const PepId id = PepAt(i);
+      const double s = model.by_pep[i].residual_sd, c0 = known.confidence[id];
+      // The weight the estimator gives: c / s^2 = c0 / (s^2 + sd_n^2).
+      EXPECT_NEAR(obs.confidence[id] / (s * s), c0 / (s * s + sd[id] * sd[id]), 1e-9) << i;
+      const double r = PepMeasureOptions{}.neutral_noise_reference_sd;
+      EXPECT_NEAR(single.confidence[id], c0 * r * r / (r * r + sd[id] * sd[id]), 1e-9) << i;
+      weighed += c0 > 0;
+    }
+  }
+  EXPECT_GT(weighed, 24);
+  // A left / right pair whose neutral errors correlate by rho: each of its
+  // PEPs weighed with (1 + rho) sd_n^2 when asked, the unpaired ones as before.
+  {
+    tracking::NeutralFace n = *base;
+    Peps sd{}, rho{};
+    for (int i = 0; i < kPepCount; ++i) {
+      sd[PepAt(i)] = 0.1 + 0.01 * i;
+      rho[PepAt(i)] = Info(PepAt(i)).code.back() == 'L' || Info(PepAt(i)).code.back() == 'R' ? 0.9 : 0.0;
+    }
+    n.pep_sd = sd;
+    n.pep_pair_correlation = rho;
+    PepMeasureOptions pairs = per_pep;
+    pairs.neutral_noise_pair_correlation = true;
+    const PepObservation with = tracking::MeasurePeps(px, n, tpl, {}, pairs).observation;
+    const PepObservation without = tracking::MeasurePeps(px, n, tpl, {}, per_pep).observation;
+    int paired = 0;
+    for (int i = 0; i < kPepCount; ++i) {
+      const PepId id = PepAt(i);
+      const double s2 = std::pow(model.by_pep[i].residual_sd, 2), v = sd[id] * sd[id];
+      EXPECT_NEAR(with.confidence[id], known.confidence[id] * s2 / (s2 + (1 + rho[id]) * v), 1e-9) << i;
+      EXPECT_NEAR(without.confidence[id], known.confidence[id] * s2 / (s2 + v), 1e-9) << i;
+      paired += rho[id] > 0 && known.confidence[id] > 0;
+    }
+    EXPECT_GE(paired, 8);
+  }
+  // The pull of PEP k alone on P, Gaussian loss, the weak prior N(0, s0^2).
+  inverse::EstimatorOptions eo;
+  eo.loss = inverse::RobustLoss::kNone;
+  auto estimator = inverse::PadEstimator::Create(model, eo);
+  ASSERT_TRUE(estimator.ok()) << estimator.error().message;
+  const double y = 0.2, b = 0.5, s0 = eo.neutral_sd;
+  double last_p = 1e9;
+  for (double scale : {0.0, 1.0, 3.0}) {
+    auto [obs, sd] = measured(scale, per_pep);
+    ASSERT_GT(obs.confidence[k], 0.0);
+    PepObservation one;
+    one.value[k] = y;
+    one.confidence[k] = obs.confidence[k] / known.confidence[k];  // base confidence 1
+    const inverse::PadEstimate e = estimator->Estimate(one);
+    const double var = sigma * sigma + sd[k] * sd[k];
+    const double info = b * b / var + 1.0 / (s0 * s0);
+    EXPECT_NEAR(e.pad.p, (b * y / var) / info, 1e-6) << scale;
+    EXPECT_NEAR(e.sigma.p, 1.0 / std::sqrt(info), 1e-6) << scale;
+    EXPECT_LT(e.pad.p, last_p);  // a larger sd_n pulls less
+    last_p = e.pad.p;
+  }
+}
+
 TEST(DbTools, RidgeCandidates) {
   EXPECT_TRUE(ParseRidgeCandidates("")->empty());
   EXPECT_EQ(ParseRidgeCandidates("auto")->size(), 6u);

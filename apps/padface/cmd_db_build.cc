@@ -44,6 +44,8 @@ struct BuildOptions {
   std::string stranger;
   double neutral_noise_sd = PepMeasureOptions{}.neutral_noise_reference_sd;  // --neutral-noise-sd
   bool stranger_blanket_confidence = false;  // --stranger-blanket-confidence
+  bool neutral_noise_per_pep = false;  // --neutral-noise-per-pep-reference
+  bool neutral_noise_pairs = false;    // --neutral-noise-correlated-pairs
   // --stranger-mixture / --no-stranger-mixture: loso models with the category
   // mixture; default the shipped model's kind (StrangerTrainOptions).
   bool stranger_mixture = StrangerTrainOptions{}.category_mixture;
@@ -75,6 +77,16 @@ int RunBuild(const BuildOptions& o) {
   database::DbBuildOptions options;
   options.labels.gain = o.label_gain;
   options.measure.neutral_noise_reference_sd = o.neutral_noise_sd;
+  options.measure.neutral_noise_pair_correlation = o.neutral_noise_pairs;
+  if (o.neutral_noise_per_pep && !o.stranger.empty()) {
+    // Each PEP's neutral uncertainty against its own model residual spread.
+    auto model = LoadPadPep(o.models);
+    if (!model) {
+      std::cerr << "padface db build: " << model.error().message << "\n";
+      return kExitFailure;
+    }
+    options.measure = tracking::WithModelResidualReference(options.measure, *model);
+  }
   options.measure.carried_uncertainty_replaces_confidence = !o.stranger_blanket_confidence;
   if (!o.stranger.empty()) {
     auto factory = database::StrangerNeutralFactory(o.stranger, o.stranger_mixture,
@@ -166,6 +178,12 @@ void AddDbBuildCommand(CLI::App* db, int* rc) {
                     "against (0: ignore that uncertainty)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  build->add_flag("--neutral-noise-per-pep-reference", b->neutral_noise_per_pep,
+                  "with --stranger: weigh the neutral's per-PEP uncertainty against each PEP's "
+                  "own residual spread in the PAD-PEP model, not the single --neutral-noise-sd");
+  build->add_flag("--neutral-noise-correlated-pairs", b->neutral_noise_pairs,
+                  "with --stranger: weigh a left / right PEP pair by the correlation of the "
+                  "neutral's errors, not as two independent measurements");
   build->add_flag("--stranger-blanket-confidence", b->stranger_blanket_confidence,
                   "with --stranger: also weaken every PEP by the stranger neutral's blanket "
                   "confidence (0.7) on top of its per-PEP uncertainty (before issue 13's "

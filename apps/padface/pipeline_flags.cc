@@ -23,6 +23,15 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   sub->add_flag_callback(
+      "--neutral-noise-per-pep-reference", [options] { options->neutral_noise_per_pep = true; },
+      "weigh a predicted neutral's per-PEP uncertainty against each PEP's own residual spread in "
+      "the PAD-PEP model (the inverse-variance weight), not the single --neutral-noise-sd");
+  sub->add_flag_callback(
+      "--neutral-noise-correlated-pairs",
+      [options] { options->analyzer.measure.neutral_noise_pair_correlation = true; },
+      "weigh a left / right PEP pair by the correlation of its predicted neutral's errors, not as "
+      "two independent measurements (honest sigmas; lower JAFFE accuracy)");
+  sub->add_flag_callback(
       "--stranger-blanket-confidence",
       [options] { options->analyzer.measure.carried_uncertainty_replaces_confidence = false; },
       "also weaken every PEP by the stranger neutral's blanket confidence (0.7) on top of its "

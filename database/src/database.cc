@@ -331,6 +331,7 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
         face->pitch_rad = neutral->pitch_rad;
         face->uncertainty_hf = neutral->uncertainty_hf;
         face->pep_sd = neutral->pep_sd;
+        face->pep_pair_correlation = neutral->pep_pair_correlation;
         rec.hypotheses.push_back(
             {h.category, h.log_posterior,
              MeasurePeps(seen[i]->landmarks_px, *face, templates, extras, options.measure)});

@@ -197,7 +197,12 @@ std::string AnalyzeSettings(const PipelineOptions& p, bool two_pass, const std::
                      p.categories.category_hold_s, p.categories.pad_time_constant_s) +
          fmt::format("sequence {}\npasses {}\nstranger_model {}\ngain {}\n", p.sequence ? 1 : 0,
                      two_pass ? 2 : 1, p.stranger_model, gain) +
-         fmt::format("neutral_noise_sd {}\n", p.analyzer.measure.neutral_noise_reference_sd);
+         fmt::format("neutral_noise_sd {}\nneutral_noise_reference {}\nneutral_noise_pairs {}\n"
+                     "blanket_confidence {}\n",
+                     p.analyzer.measure.neutral_noise_reference_sd,
+                     p.neutral_noise_per_pep ? "per_pep" : "single",
+                     p.analyzer.measure.neutral_noise_pair_correlation ? "correlated" : "independent",
+                     p.analyzer.measure.carried_uncertainty_replaces_confidence ? 0 : 1);
 }
 
 Status CheckAnalyzeInputs(const std::vector<std::string>& inputs, const AnalyzeOutputs& outputs) {

@@ -48,7 +48,9 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   is_still = is_still && !options.sequence;
   auto stranger = StrangerOf(options);
   if (!stranger) return stranger.error();
-  auto analyzer = FaceAnalyzer::Create(options.analyzer, templates, std::move(*stranger));
+  tracking::AnalyzerOptions ao = options.analyzer;
+  ao.measure = tracking::WithModelResidualReference(ao.measure, model, options.neutral_noise_per_pep);
+  auto analyzer = FaceAnalyzer::Create(ao, templates, std::move(*stranger));
   if (!analyzer) return analyzer.error();
   if (options.neutral_face) {
     analyzer->neutral() = options.neutral_face_estimated

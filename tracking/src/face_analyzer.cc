@@ -45,7 +45,9 @@ const NeutralFace& FaceAnalyzer::WithPepSd(const NeutralFace& n) {
   };
   if (!measured_neutral_ || !same(*measured_neutral_)) {
     measured_neutral_ = n;
-    measured_neutral_->pep_sd = NeutralPepSd(n, n.uncertainty_hf, templates_, o_.measure);
+    Peps pair_correlation{};
+    measured_neutral_->pep_sd = NeutralPepSd(n, n.uncertainty_hf, templates_, o_.measure, &pair_correlation);
+    measured_neutral_->pep_pair_correlation = pair_correlation;
   }
   return *measured_neutral_;
 }

@@ -130,6 +130,14 @@ Side SideOf(PepId id) {
   return Side::kCentre;
 }
 
+int MirrorPartner(int k) {
+  switch (SideOf(PepAt(k))) {
+    case Side::kLeft: return k + 1;   // 1.1L, 1.1R, ...: the partner follows
+    case Side::kRight: return k - 1;
+    default: return -1;
+  }
+}
+
 // Gaze of one eye: eyeball yaw (+ to the subject's left) and pitch (+ down),
 // radians, from the pupil's offset from the corner midpoint.
 struct EyeGaze {
@@ -426,9 +434,12 @@ PepObservation ObservationOf(Peps* raw, const std::array<double, 2>& gaze_conf,
     pose_all = std::max(0.0, 1 - y * y) * std::max(0.0, 1 - pt * pt);
     yaw_n = y;
   }
+  Peps pair_corr{};
+  if (neutral.pep_sd && neutral.pep_pair_correlation) pair_corr = *neutral.pep_pair_correlation;
   const Peps neutral_sd = o.neutral_noise_reference_sd <= 0 ? Peps{}
                           : neutral.pep_sd                ? *neutral.pep_sd
-                                                          : NeutralPepSd(neutral, neutral.uncertainty_hf, templates, o);
+                                                          : NeutralPepSd(neutral, neutral.uncertainty_hf, templates, o, &pair_corr);
+  if (!o.neutral_noise_pair_correlation) pair_corr = Peps{};
   // The neutral's own uncertainty, carried per PEP below, replaces its
   // blanket confidence.
   const bool carried = o.carried_uncertainty_replaces_confidence &&
@@ -463,8 +474,13 @@ PepObservation ObservationOf(Peps* raw, const std::array<double, 2>& gaze_conf,
     if (std::abs(value) > 1.5) conf *= 0.5;
     const double sdn = neutral_sd[id];
     if (o.neutral_noise_reference_sd > 0 && sdn > 0 && std::isfinite(sdn)) {
-      const double r2 = o.neutral_noise_reference_sd * o.neutral_noise_reference_sd;
-      conf *= r2 / (r2 + sdn * sdn);
+      // The PEP's own model spread when known (the inverse-variance weight of
+      // model residual + neutral uncertainty), else the single reference.
+      const double r = o.neutral_noise_reference_per_pep ? (*o.neutral_noise_reference_per_pep)[id]
+                                                         : o.neutral_noise_reference_sd;
+      const double r2 = r * r;
+      const double rho = std::isfinite(pair_corr[id]) ? Clamp(pair_corr[id], -1, 1) : 0.0;
+      conf *= r2 / (r2 + (1.0 + rho) * sdn * sdn);
     }
     observation.value[id] = Clamp((*raw)[id], -1, 1);
     observation.confidence[id] = Clamp(conf, 0, 1);
@@ -513,9 +529,28 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
   return m;
 }
 
+Peps ModelResidualSd(const PadPepModel& model) {
+  Peps sd{};
+  for (int i = 0; i < kPepCount; ++i) sd[PepAt(i)] = model.by_pep[i].residual_sd;
+  return sd;
+}
+
+PepMeasureOptions WithModelResidualReference(PepMeasureOptions o, const PadPepModel& model,
+                                             bool per_pep) {
+  if (per_pep) {
+    o.neutral_noise_reference_per_pep = ModelResidualSd(model);
+  } else {
+    o.neutral_noise_reference_per_pep.reset();
+  }
+  return o;
+}
+
 Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>& uncertainty_hf,
-                  const PepFapTemplates& templates, const PepMeasureOptions& options) {
+                  const PepFapTemplates& templates, const PepMeasureOptions& options,
+                  Peps* pair_correlation) {
   Peps var{};
+  Peps cov{};  // with the mirror partner
+  if (pair_correlation) *pair_correlation = Peps{};
   if (uncertainty_hf.empty()) return var;
   // The neutral face as a frontal image (any similarity frame will do).
   const HeadFrameTransform t{{500.0, 500.0}, 0.0, 100.0};
@@ -548,6 +583,18 @@ Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>&
       const PepId id = PepAt(k);
       const double d = 0.5 * (a[id] - b[id]);
       if (std::isfinite(d)) var[id] += d * d;
+      const int q = MirrorPartner(k);
+      if (q >= 0) {
+        const double dq = 0.5 * (a[PepAt(q)] - b[PepAt(q)]);
+        if (std::isfinite(d) && std::isfinite(dq)) cov[id] += d * dq;
+      }
+    }
+  }
+  if (pair_correlation) {
+    for (int k = 0; k < kPepCount; ++k) {
+      const int q = MirrorPartner(k);
+      const double den = std::sqrt(var[PepAt(k)]) * (q >= 0 ? std::sqrt(var[PepAt(q)]) : 0.0);
+      (*pair_correlation)[PepAt(k)] = den > 0 ? Clamp(cov[PepAt(k)] / den, -1, 1) : 0.0;
     }
   }
   for (int k = 0; k < kPepCount; ++k) {

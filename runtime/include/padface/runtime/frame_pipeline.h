@@ -58,6 +58,12 @@ struct PipelineOptions {
   // video".)
   inverse::PriorKind prior = inverse::PriorKind::kCategories;
   inverse::CategoryFilterOptions categories;  // the category filter's time constants
+  // true (--neutral-noise-per-pep-reference): a predicted neutral's per-PEP
+  // uncertainty is weighed against each PEP's own residual spread in `model`
+  // (PepMeasureOptions::neutral_noise_reference_per_pep, set by Create;
+  // issue 13, twelfth round). false (the default): the single
+  // analyzer.measure.neutral_noise_reference_sd for every PEP.
+  bool neutral_noise_per_pep = false;
   tracking::AnalyzerOptions analyzer;
 };
 

@@ -130,6 +130,14 @@ struct NeutralFace {
   // it from uncertainty_hf (80-odd measurements: callers measuring many
   // frames against one neutral set it once, as FaceAnalyzer does).
   std::optional<Peps> pep_sd;
+  // With pep_sd: each left / right PEP's correlation with its mirror partner
+  // (1.1L with 1.1R, ...) under the same uncertainty (0 for the unpaired
+  // PEPs), NeutralPepSd's pair_correlation. One identity shape moves both
+  // brows alike (measured on JAFFE, the stranger neutral's errors of the
+  // pairs correlate 0.92-0.97), so the pair is not two independent
+  // measurements of the neutral (PepMeasureOptions::
+  // neutral_noise_pair_correlation).
+  std::optional<Peps> pep_pair_correlation;
 };
 
 // FAPU of a neutral face in head-frame units (reference 1.1): IRISD0 = mean
@@ -177,6 +185,30 @@ struct PepMeasureOptions {
   // residual spread, 0.17-0.40 on JAFFE, median 0.27) to r^2 + sd_n^2 (for a
   // Gaussian loss, exactly the inverse-variance weight). 0: ignore pep_sd.
   double neutral_noise_reference_sd = 0.27;
+  // Each PEP's own model residual spread sigma_i (the PAD-PEP model's
+  // residual_sd, PadPepCoefficients::residual_sd), used in place of the single
+  // reference above when set (and neutral_noise_reference_sd > 0, which still
+  // switches the neutral's uncertainty on): conf *= sigma_i^2 / (sigma_i^2 +
+  // sd_n^2). The estimator weighs PEP i by c_i / sigma_i^2 (E = sum 1/2 c_i
+  // rho(r_i^2 / sigma_i^2), rho(s) ~ s near the fit), so the PEP's effective
+  // variance becomes (sigma_i^2 + sd_n^2) / c_base: exactly the model's
+  // residual variance plus the neutral's, the inverse-variance weight
+  // (issue 13, twelfth round). Unset (the default): the single reference for
+  // every PEP. The frame pipeline and `db build` set it from the model they
+  // use (WithModelResidualReference) when asked (--neutral-noise-per-pep-
+  // reference): measured, it did not clearly win (README "Unseen faces",
+  // twelfth round).
+  std::optional<Peps> neutral_noise_reference_per_pep;
+  // A left / right pair whose neutral errors correlate by rho (NeutralFace::
+  // pep_pair_correlation) and which the PAD model moves alike carries, under
+  // generalised least squares, the information 2 / (sigma^2 + (1 + rho)
+  // sd_n^2) about PAD, not the 2 / (sigma^2 + sd_n^2) of two independent
+  // PEPs: when on, each PEP of the pair is weighed with sd_n^2 (1 + rho) in
+  // place of sd_n^2 (rho clamped to [-1, 1]). Off by default (issue 13,
+  // twelfth round: it makes the sigmas honest, A inside 2 sigma 92 -> 95% on
+  // JAFFE without a neutral, but the brows then pull less and JAFFE's
+  // accuracy falls 61.5 -> 59.6%; README "Unseen faces").
+  bool neutral_noise_pair_correlation = false;
   // A neutral whose uncertainty is carried per PEP (above: pep_sd or
   // uncertainty_hf, with neutral_noise_reference_sd > 0) has already said
   // how far each PEP can be trusted, so its blanket NeutralFace::confidence
@@ -187,6 +219,14 @@ struct PepMeasureOptions {
   // expressions as NEU). false: applied as before.
   bool carried_uncertainty_replaces_confidence = true;
 };
+
+// Each PEP's residual spread of `model` (PadPepCoefficients::residual_sd),
+// for PepMeasureOptions::neutral_noise_reference_per_pep.
+Peps ModelResidualSd(const PadPepModel& model);
+// `o` with neutral_noise_reference_per_pep set from `model` (when `per_pep`;
+// else cleared: the single reference for every PEP).
+PepMeasureOptions WithModelResidualReference(PepMeasureOptions o, const PadPepModel& model,
+                                             bool per_pep = true);
 
 // The FAP numbers that step 2 measures from the landmarks (the in-plane
 // translation FAPs of groups 2, 3, 4 and 8 at an FDP with a dlib
@@ -226,7 +266,8 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
 // per-PEP variances of the (raw, first-order) PEP changes add up. Gaze (the
 // pupils are not part of the shape) gets 0.
 Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>& uncertainty_hf,
-                  const PepFapTemplates& templates, const PepMeasureOptions& options = {});
+                  const PepFapTemplates& templates, const PepMeasureOptions& options = {},
+                  Peps* pair_correlation = nullptr);
 
 // The 2D forward model of the measurement (for synthetic ground truth and
 // tests): moves each FDP landmark of `neutral_px` by the in-plane FAPs of
