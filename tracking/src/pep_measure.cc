@@ -130,14 +130,6 @@ Side SideOf(PepId id) {
   return Side::kCentre;
 }
 
-int MirrorPartner(int k) {
-  switch (SideOf(PepAt(k))) {
-    case Side::kLeft: return k + 1;   // 1.1L, 1.1R, ...: the partner follows
-    case Side::kRight: return k - 1;
-    default: return -1;
-  }
-}
-
 // Gaze of one eye: eyeball yaw (+ to the subject's left) and pitch (+ down),
 // radians, from the pupil's offset from the corner midpoint.
 struct EyeGaze {
@@ -586,18 +578,18 @@ Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>&
       const PepId id = PepAt(k);
       const double d = 0.5 * (a[id] - b[id]);
       if (std::isfinite(d)) var[id] += d * d;
-      const int q = MirrorPartner(k);
-      if (q >= 0) {
-        const double dq = 0.5 * (a[PepAt(q)] - b[PepAt(q)]);
+      const PepId q = Info(id).mirror;  // itself when central
+      if (q != id) {
+        const double dq = 0.5 * (a[q] - b[q]);
         if (std::isfinite(d) && std::isfinite(dq)) cov[id] += d * dq;
       }
     }
   }
   if (pair_correlation) {
     for (int k = 0; k < kPepCount; ++k) {
-      const int q = MirrorPartner(k);
-      const double den = std::sqrt(var[PepAt(k)]) * (q >= 0 ? std::sqrt(var[PepAt(q)]) : 0.0);
-      (*pair_correlation)[PepAt(k)] = den > 0 ? Clamp(cov[PepAt(k)] / den, -1, 1) : 0.0;
+      const PepId id = PepAt(k), q = Info(id).mirror;
+      const double den = std::sqrt(var[id]) * (q != id ? std::sqrt(var[q]) : 0.0);
+      (*pair_correlation)[id] = den > 0 ? Clamp(cov[id] / den, -1, 1) : 0.0;
     }
   }
   for (int k = 0; k < kPepCount; ++k) {
