@@ -172,9 +172,7 @@ std::vector<ShapeComponent> UncertaintyWith(const StrangerNeutralModel& model, c
                                             int max_components) {
   PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff) && kept > 0 && kept <= 1 && max_components >= 1,
                 "NeutralUncertainty: n_eff >= 1, kept in (0, 1], max_components >= 1");
-  const Mat r =
-      spread / n_eff + model.noise_sd * model.noise_sd * Mat::Identity(kShapeDims, kShapeDims);
-  Mat post = cid - cid * (cid + r).ldlt().solve(cid);
+  Mat post = cid - cid * FactorS(model, cid, spread, n_eff).solve(cid);
   post = 0.5 * (post + post.transpose());
   Eigen::SelfAdjointEigenSolver<Mat> es(post);
   const Vec ev = es.eigenvalues().cwiseMax(0.0);  // ascending
@@ -280,9 +278,10 @@ Landmarks68 StrangerNeutralSolver::PredictOne(const Landmarks68& xbar, double n_
 
 std::vector<ShapeComponent> StrangerNeutralSolver::NeutralUncertainty(double n_eff, double kept,
                                                                        int max_components) const {
-  if (n_eff == 1.0 && kept == 0.99 && max_components == 40) {
+  if (n_eff == 1.0 && kept == kNeutralUncertaintyKept &&
+      max_components == kNeutralUncertaintyMaxComponents) {
     std::call_once(uncertainty_1_once_, [&] {
-      uncertainty_1_ = UncertaintyWith(*model_, impl_->cid, impl_->spread, 1.0, 0.99, 40);
+      uncertainty_1_ = UncertaintyWith(*model_, impl_->cid, impl_->spread, 1.0, kept, max_components);
     });
     return uncertainty_1_;
   }

@@ -68,6 +68,11 @@ struct NeutralHypothesis {
   Landmarks68 neutral_hf{};
 };
 
+// NeutralUncertainty's defaults: the components explaining this much of
+// the posterior's trace, at most this many.
+inline constexpr double kNeutralUncertaintyKept = 0.99;
+inline constexpr int kNeutralUncertaintyMaxComponents = 40;
+
 struct StrangerNeutralModel {
   std::string description;
   Landmarks68 mean_hf{};
@@ -121,8 +126,9 @@ struct StrangerNeutralModel {
   // people differ in them as much as expressions move them) keep most of
   // their identity variance; rigid ones (eye corners, nose) almost none.
   // Requires n_eff >= 1, kept in (0, 1], max_components >= 1 (checked).
-  std::vector<ShapeComponent> NeutralUncertainty(double n_eff = 1.0, double kept = 0.99,
-                                                 int max_components = 40) const;
+  std::vector<ShapeComponent> NeutralUncertainty(
+      double n_eff = 1.0, double kept = kNeutralUncertaintyKept,
+      int max_components = kNeutralUncertaintyMaxComponents) const;
   // The expression energy of `shape_hf` relative to `neutral_hf` (above).
   double ExpressionEnergy(const Landmarks68& shape_hf, const Landmarks68& neutral_hf) const;
   // The same for many shapes (one factorisation).
@@ -151,15 +157,16 @@ class StrangerNeutralSolver {
   // As the model's methods of the same names (requirements checked alike).
   Landmarks68 PredictNeutral(const Landmarks68& mean_shape_hf, double n_eff = 1.0) const;
   Landmarks68 PredictOne(const Landmarks68& mean_shape_hf, double n_eff = 1.0) const;
-  std::vector<ShapeComponent> NeutralUncertainty(double n_eff = 1.0, double kept = 0.99,
-                                                 int max_components = 40) const;
+  std::vector<ShapeComponent> NeutralUncertainty(
+      double n_eff = 1.0, double kept = kNeutralUncertaintyKept,
+      int max_components = kNeutralUncertaintyMaxComponents) const;
 
  private:
   struct Impl;
   std::shared_ptr<const StrangerNeutralModel> model_;
   std::unique_ptr<const Impl> impl_;
   mutable std::once_flag uncertainty_1_once_;
-  mutable std::vector<ShapeComponent> uncertainty_1_;  // NeutralUncertainty(1, 0.99, 40)
+  mutable std::vector<ShapeComponent> uncertainty_1_;  // NeutralUncertainty(1) with the defaults
 };
 
 // A face shape for training: which collection and person it is, whether it
