@@ -121,12 +121,11 @@ static_assert(sizeof(CacheHeader) == 112 && sizeof(CacheHeader) <= kPayloadOffse
 // What Load knows of the .dat: its size and identity from stat(2), and its
 // hash once computed (lazily: only when the identity differs from the
 // cache's or the cache is rebuilt).
-struct SourceId {
-  std::string path;
-  uint64_t size = 0;
+// A file's identity as stat(2) gives it: device, inode, size, modification
+// and status-change times (what make and ccache trust for "unchanged").
+struct FileIdentity {
+  uint64_t device = 0, inode = 0, size = 0;
   int64_t mtime_ns = 0, ctime_ns = 0;
-  uint64_t inode = 0, device = 0;
-  std::optional<uint64_t> hash;
   // A file modified (mtime or ctime) less than this before the stat may
   // still be changing within one timestamp tick: its identity is not
   // recorded ("racily clean", as git and ccache treat it), so the next load
@@ -134,20 +133,32 @@ struct SourceId {
   static constexpr int64_t kRacyNs = 2'000'000'000;
   bool racy = false;
 
-  static Expected<SourceId> Of(const std::string& path) {
+  static FileIdentity Of(const struct stat& st) {
     const int64_t now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                                std::chrono::system_clock::now().time_since_epoch())
                                .count();
-    struct stat st {};
-    if (::stat(path.c_str(), &st) != 0) return Error{path + ": cannot be read: " + std::strerror(errno)};
-    SourceId id;
-    id.path = path;
+    FileIdentity id;
     id.size = static_cast<uint64_t>(st.st_size);
     id.mtime_ns = int64_t{st.st_mtim.tv_sec} * 1000000000 + st.st_mtim.tv_nsec;
     id.ctime_ns = int64_t{st.st_ctim.tv_sec} * 1000000000 + st.st_ctim.tv_nsec;
     id.inode = static_cast<uint64_t>(st.st_ino);
     id.device = static_cast<uint64_t>(st.st_dev);
     id.racy = id.mtime_ns >= now_ns - kRacyNs || id.ctime_ns >= now_ns - kRacyNs;
+    return id;
+  }
+};
+
+// The .dat: its path, identity and (once taken) hash.
+struct SourceId : FileIdentity {
+  std::string path;
+  std::optional<uint64_t> hash;
+
+  static Expected<SourceId> Of(const std::string& path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) return Error{path + ": cannot be read: " + std::strerror(errno)};
+    SourceId id;
+    static_cast<FileIdentity&>(id) = FileIdentity::Of(st);
+    id.path = path;
     return id;
   }
   bool SameFileAs(const CacheHeader& h) const {
@@ -313,28 +324,15 @@ Status WriteAtomically(const std::string& path, const std::vector<unsigned char>
   return Status{};
 }
 
-// The cache file's own identity (stat(2): device, inode, size, modification
-// and status-change times) when its payload last hashed right, recorded in
-// <cache>.verified: a later load that finds the same identity and payload
-// hash does not hash the payload's 66 MB again (as make and ccache trust an
-// unchanged file; any write to the cache changes its times). Not recorded
-// while the cache is racily new (SourceId::kRacyNs).
-struct CacheFileId {
-  uint64_t device = 0, inode = 0, size = 0;
-  int64_t mtime_ns = 0, ctime_ns = 0;
-  bool racy = false;
-
+// The cache file's own identity (FileIdentity) when its payload last hashed
+// right, recorded in <cache>.verified: a later load that finds the same
+// identity and payload hash does not hash the payload's 66 MB again (any
+// write to the cache changes its times). Not recorded while the cache is
+// racily new.
+struct CacheFileId : FileIdentity {
   static CacheFileId Of(const struct stat& st) {
-    const int64_t now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                               std::chrono::system_clock::now().time_since_epoch())
-                               .count();
     CacheFileId id;
-    id.device = static_cast<uint64_t>(st.st_dev);
-    id.inode = static_cast<uint64_t>(st.st_ino);
-    id.size = static_cast<uint64_t>(st.st_size);
-    id.mtime_ns = int64_t{st.st_mtim.tv_sec} * 1000000000 + st.st_mtim.tv_nsec;
-    id.ctime_ns = int64_t{st.st_ctim.tv_sec} * 1000000000 + st.st_ctim.tv_nsec;
-    id.racy = id.mtime_ns >= now_ns - SourceId::kRacyNs || id.ctime_ns >= now_ns - SourceId::kRacyNs;
+    static_cast<FileIdentity&>(id) = FileIdentity::Of(st);
     return id;
   }
   // The record's one line for this identity and payload hash.
