@@ -426,12 +426,15 @@ PepObservation ObservationOf(Peps* raw, const std::array<double, 2>& gaze_conf,
     pose_all = std::max(0.0, 1 - y * y) * std::max(0.0, 1 - pt * pt);
     yaw_n = y;
   }
+  // The pairs' correlation only where it is used (0 otherwise).
+  const bool pairs = o.neutral_noise_pair_correlation;
   Peps pair_corr{};
-  if (neutral.pep_sd && neutral.pep_pair_correlation) pair_corr = *neutral.pep_pair_correlation;
-  const Peps neutral_sd = o.neutral_noise_reference_sd <= 0 ? Peps{}
-                          : neutral.pep_sd                ? *neutral.pep_sd
-                                                          : NeutralPepSd(neutral, neutral.uncertainty_hf, templates, o, &pair_corr);
-  if (!o.neutral_noise_pair_correlation) pair_corr = Peps{};
+  if (pairs && neutral.pep_sd && neutral.pep_pair_correlation) pair_corr = *neutral.pep_pair_correlation;
+  const Peps neutral_sd =
+      o.neutral_noise_reference_sd <= 0 ? Peps{}
+      : neutral.pep_sd                  ? *neutral.pep_sd
+                                        : NeutralPepSd(neutral, neutral.uncertainty_hf, templates, o,
+                                                       pairs ? &pair_corr : nullptr);
   // The neutral's own uncertainty, carried per PEP below, replaces its
   // blanket confidence.
   const bool carried = o.carried_uncertainty_replaces_confidence &&
@@ -579,7 +582,7 @@ Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>&
       const double d = 0.5 * (a[id] - b[id]);
       if (std::isfinite(d)) var[id] += d * d;
       const PepId q = Info(id).mirror;  // itself when central
-      if (q != id) {
+      if (pair_correlation != nullptr && q != id) {
         const double dq = 0.5 * (a[q] - b[q]);
         if (std::isfinite(d) && std::isfinite(dq)) cov[id] += d * dq;
       }
