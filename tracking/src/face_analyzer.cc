@@ -46,8 +46,10 @@ const NeutralFace& FaceAnalyzer::WithPepSd(const NeutralFace& n) {
   if (!measured_neutral_ || !same(*measured_neutral_)) {
     measured_neutral_ = n;
     Peps pair_correlation{};
-    measured_neutral_->pep_sd = NeutralPepSd(n, n.uncertainty_hf, templates_, o_.measure, &pair_correlation);
-    measured_neutral_->pep_pair_correlation = pair_correlation;
+    const bool pairs = o_.measure.neutral_noise_pair_correlation;  // else not used
+    measured_neutral_->pep_sd = NeutralPepSd(n, n.uncertainty_hf, templates_, o_.measure,
+                                             pairs ? &pair_correlation : nullptr);
+    if (pairs) measured_neutral_->pep_pair_correlation = pair_correlation;
   }
   return *measured_neutral_;
 }
