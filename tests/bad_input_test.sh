@@ -114,6 +114,9 @@ check "render --peps-of: -o names a --neutral" 2 "is the input" "$P" render --pe
 same "$CLIP" "$T/clip.orig"
 check "render --peps-of --parts: a part names the photo" 2 "is the input" "$P" render --peps-of "$T/face.photo.png" --parts -o "$T/face.png"
 same "$T/face.photo.png" "$T/clip.orig"
+mkdir -p "$T/photos" && "$P" render --emotion happy -o "$T/photos/a.png" >/dev/null && cp "$T/photos/a.png" "$T/photos/b.png"
+check "render --peps-of a folder (which photo?)" 1 "is a folder of images: name one image" "$P" render --peps-of "$T/photos" -o "$T/folder.png"
+[ ! -e "$T/folder.png" ] && passed=$((passed + 1)) || { echo "FAIL: render --peps-of a folder wrote a sheet"; failed=$((failed + 1)); }
 
 # --- 3. non-regular outputs ------------------------------------------------
 check "estimate -o /dev/null (a device)" 0 "" "$P" estimate --peps "$PEPS" -o /dev/null
@@ -179,6 +182,8 @@ cp "$CLIP" "$T/ts.mp4"
 check "sidecar timestamp 1e300" 1 "must be in [-1e+07, 1e+07] seconds" "$P" replay "$T/ts.mp4"
 check "estimate --fps nan" 2 "not a finite number" "$P" estimate --peps "$PEPS" --fps nan
 check "estimate --fps -1" 2 "must be a number > 0, got -1" "$P" estimate --peps "$PEPS" --fps -1
+check "analyze --category-tau -1 (no DBL_MAX in full)" 2 "--category-tau: must be a number >= 0, got -1" "$P" analyze "$CLIP" --category-tau -1 -o "$T/tau"
+check "neutral train --variance-kept 0.2" 2 "--variance-kept: must be in [0.5, 1], got 0.2" "$P" neutral train "$PEPS" --variance-kept 0.2 -o "$T/vk.json"
 check "render --yaw nan" 2 "not a finite number" "$P" render --emotion happy --yaw nan -o "$T/y.png"
 check "render --pitch 1000" 2 "--pitch: must be a finite number in [-90, 90]" "$P" render --emotion happy --pitch 1000 -o "$T/y.png"
 printf 'time,P,A,D\n0,0,0,0\n1e308,0.5,0.2,0.3\n' >"$T/long.csv"

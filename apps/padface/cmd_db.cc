@@ -8,6 +8,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "number_options.h"
 #include "model_options.h"
 #include "padface/core/csv.h"
 #include "padface/core/io.h"
@@ -103,7 +104,7 @@ void AddDbCommand(CLI::App& app, int* rc) {
   calibrate->add_option("--quantile", c->calibration.quantile,
                         "quantile of |key FAP| over expressive images that becomes |fmax|")
       ->capture_default_str()
-      ->check(CLI::Range(0.5, 0.999));
+      ->check(FiniteIn(0.5, 0.999));
   AddModelOptions(calibrate, &c->models);
   calibrate->callback([c, rc] { *rc = RunCalibrate(*c); });
 

@@ -12,6 +12,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "number_options.h"
 #include "model_options.h"
 #include "padface/core/io.h"
 #include "padface/database/database.h"
@@ -159,7 +160,7 @@ void AddDbBuildCommand(CLI::App* db, int* rc) {
   build->add_option("--rejected", b->rejected, "CSV listing the images kept out and why");
   build->add_option("--label-gain", b->label_gain, "gain of the rating-driven PAD label rule")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 2.0));
+      ->check(FiniteIn(0.0, 2.0));
   build->add_option("--stranger", b->stranger,
                     "measure every image against a stranger's neutral from that image alone (no "
                     "neutral images): default (the shipped learned model), old (the per-coordinate "
@@ -177,7 +178,7 @@ void AddDbBuildCommand(CLI::App* db, int* rc) {
                     "with --stranger: the PEP noise a predicted neutral's uncertainty is weighed "
                     "against (0: ignore that uncertainty)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(FiniteNonNegative());
   build->add_flag("--neutral-noise-per-pep-reference", b->neutral_noise_per_pep,
                   "with --stranger: weigh the neutral's per-PEP uncertainty against each PEP's "
                   "own residual spread in the PAD-PEP model, not the single --neutral-noise-sd");
@@ -197,7 +198,7 @@ void AddDbBuildCommand(CLI::App* db, int* rc) {
                     "with the mixture: its strength ('padface neutral train "
                     "--mixture-strength')")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(FiniteIn(0.0, 1.0));
   AddModelOptions(build, &b->models);
   build->callback([b, rc, build] {
     if (b->jaffe.empty() == b->list.empty()) {

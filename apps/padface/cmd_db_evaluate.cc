@@ -11,6 +11,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "number_options.h"
 #include "model_options.h"
 #include "padface/core/io.h"
 #include "padface/database/database.h"
@@ -183,7 +184,7 @@ void AddDbEvaluateCommand(CLI::App* db, int* rc) {
   evaluate->add_option("--joint-shape-weight", e->joint_shape_weight,
                        "with --joint: the weight of the shape's log posterior of each category")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(FiniteNonNegative());
   evaluate->add_flag("--joint-soft", e->joint_soft,
                      "with --joint: the score-weighted mean of the hypotheses' PAD (default: the best)");
   evaluate->add_flag("--category-pep-offsets", e->category_pep_offsets,
@@ -200,7 +201,7 @@ void AddDbEvaluateCommand(CLI::App* db, int* rc) {
                        "--observed, what its PEPs add to db's (a stranger neutral's error) "
                        "kept; training untouched")
       ->capture_default_str()
-      ->check(CLI::Range(0.01, 100.0));
+      ->check(FiniteIn(0.01, 100.0));
   evaluate->add_option("--estimates", e->estimates,
                        "also write every held-out image's estimate to this CSV (image, subject, "
                        "expression, label PAD, estimated PAD, sigmas, nearest category)");

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "number_options.h"
 #include "padface/runtime/calibrate.h"
 #include "padface/runtime/live_input.h"
 #include "padface/core/io.h"
@@ -161,7 +162,7 @@ void AddNeutralCommand(CLI::App& app, int* rc) {
   train->add_option("--exclude", t->exclude, "leave a person out: SET:SUBJECT (repeatable)");
   train->add_option("--variance-kept", t->train.variance_kept, "share of variance in components")
       ->capture_default_str()
-      ->check(CLI::Range(0.5, 1.0));
+      ->check(FiniteIn(0.5, 1.0));
   train->add_flag("--category-mixture,!--no-category-mixture", t->train.category_mixture,
                   "also learn the expression prior as a mixture over the categories (the "
                   "neutral then read with the expression conditioned on its category; the default, "
@@ -171,7 +172,7 @@ void AddNeutralCommand(CLI::App& app, int* rc) {
                     "with --category-mixture: how far the mixture is trusted (0: the single "
                     "Gaussian, 1: the full mixture)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(FiniteIn(0.0, 1.0));
   train->add_flag("--mirror-average,!--no-mirror-average", t->train.mirror_average,
                   "read a still's neutral from the face and from its mirror image and average the "
                   "two; video frames are read once (the default, as models/stranger_neutral.json "
@@ -187,7 +188,7 @@ void AddCalibrateCommand(CLI::App& app, int* rc) {
   sub->add_option("--source", o->source, "video file, image folder or camera (/dev/videoN)")->required();
   sub->add_option("-o,--output", o->output, "profile JSON (e.g. me.neutral.json)")->required();
   sub->add_option("--seconds", o->seconds, "seconds to use (default: the whole file; camera: 5)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(FiniteNonNegative());
   sub->callback([o, rc] { *rc = RunCalibrate(*o); });
 }
 

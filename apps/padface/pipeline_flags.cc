@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "number_options.h"
+
 namespace padface::app {
 using inverse::CategoryFilterOptions;
 using inverse::PriorKind;
@@ -21,7 +23,7 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
                   "the PEP noise a predicted (stranger) neutral's uncertainty is weighed against "
                   "(0: ignore that uncertainty)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(FiniteNonNegative());
   sub->add_flag_callback(
       "--neutral-noise-per-pep-reference", [options] { options->neutral_noise_per_pep = true; },
       "weigh a predicted neutral's per-PEP uncertainty against each PEP's own residual spread in "
@@ -42,7 +44,7 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
   sub->add_option("--drift", options->drift_sd_per_sqrt_s,
                   "temporal prior: PAD drift per sqrt(second)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   AddCategoryFilterFlags(sub, &options->categories, "--prior categories on video");
   sub->add_flag_callback(
       "--no-category-pep-offsets", [options] { options->category_pep_offsets = false; },
@@ -58,12 +60,12 @@ void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
   sub->add_option("--category-hold", options->category_hold_s,
                   when + ": the category filter's mean seconds in one category (0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(FiniteNonNegative());
   sub->add_option("--category-tau", options->pad_time_constant_s,
                   when + ": the category filter's PAD time constant within a category, "
                   "seconds (0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(FiniteNonNegative());
 }
 
 void AddPriorFlag(CLI::App* sub, PriorKind* prior, const std::string& what) {

@@ -251,6 +251,8 @@ Expected<cv::Mat> ReadStillOrFrame(const std::string& path, double at) {
   auto src = OpenFrameSource(path);
   if (!src) return src.error();
   const SourceInfo info = (*src)->info();
+  if (info.kind == capture::SourceKind::kImageSequence)
+    return Error{path + " is a folder of images: name one image (or a video and --at)"};
   if (info.is_still && at >= 0) return Error{"--at is for a video, " + path + " is an image"};
   double want = at;
   if (want < 0 && !info.is_still) {
