@@ -117,6 +117,16 @@ same "$T/face.photo.png" "$T/clip.orig"
 mkdir -p "$T/photos" && "$P" render --emotion happy -o "$T/photos/a.png" >/dev/null && cp "$T/photos/a.png" "$T/photos/b.png"
 check "render --peps-of a folder (which photo?)" 1 "is a folder of images: name one image" "$P" render --peps-of "$T/photos" -o "$T/folder.png"
 [ ! -e "$T/folder.png" ] && passed=$((passed + 1)) || { echo "FAIL: render --peps-of a folder wrote a sheet"; failed=$((failed + 1)); }
+cp "$T/photos/a.png" "$T/photo.orig"
+check "calibrate: -o names the --source image" 2 "is the input" "$P" calibrate --source "$T/photos/a.png" -o "$T/photos/a.png"
+same "$T/photos/a.png" "$T/photo.orig"
+cp "$PEPS" "$T/peps.orig"
+check "db evaluate: --estimates names the database" 2 "is the input" "$P" db evaluate "$PEPS" --estimates "$PEPS"
+same "$PEPS" "$T/peps.orig"
+check "fit: -o names the rows CSV (through a symlink)" 2 "is the input" "ln -sf peps.csv $T/peps_link.csv; $P fit $T/peps_link.csv -o $PEPS"
+same "$PEPS" "$T/peps.orig"
+check "train: -o names the database" 2 "is the input" "$P" train "$PEPS" -o "$PEPS"
+same "$PEPS" "$T/peps.orig"
 
 # --- 3. non-regular outputs ------------------------------------------------
 check "estimate -o /dev/null (a device)" 0 "" "$P" estimate --peps "$PEPS" -o /dev/null

@@ -8,6 +8,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "output_options.h"
 #include "number_options.h"
 #include "model_options.h"
 #include "padface/core/csv.h"
@@ -100,7 +101,7 @@ void AddDbCommand(CLI::App& app, int* rc) {
   CLI::App* calibrate = db->add_subcommand(
       "calibrate", "calibrate the PEP-to-FAP templates (fmax, alpha) from a database's observed FAPs");
   calibrate->add_option("db", c->db, "database CSV from 'padface db build'")->required();
-  calibrate->add_option("-o,--output", c->output, "template file to write")->required();
+  RefuseInputs(calibrate->add_option("-o,--output", c->output, "template file to write"), calibrate)->required();
   calibrate->add_option("--quantile", c->calibration.quantile,
                         "quantile of |key FAP| over expressive images that becomes |fmax|")
       ->capture_default_str()

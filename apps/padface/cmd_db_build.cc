@@ -12,6 +12,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "output_options.h"
 #include "number_options.h"
 #include "model_options.h"
 #include "padface/core/io.h"
@@ -154,10 +155,10 @@ void AddDbBuildCommand(CLI::App* db, int* rc) {
                                  "CSV of image,subject,expression[,HAP..FEA ratings][,P,A,D]");
   jaffe->excludes(list);
   list->excludes(jaffe);
-  build->add_option("-o,--output", b->output, "database CSV to write")->required();
+  RefuseInputs(build->add_option("-o,--output", b->output, "database CSV to write"), build)->required();
   build->add_option("--pad-labels", b->pad_labels,
                     "CSV of image and P,A,D or q1..q12 (questionnaire) labels, overriding the ratings");
-  build->add_option("--rejected", b->rejected, "CSV listing the images kept out and why");
+  RefuseInputs(build->add_option("--rejected", b->rejected, "CSV listing the images kept out and why"), build);
   build->add_option("--label-gain", b->label_gain, "gain of the rating-driven PAD label rule")
       ->capture_default_str()
       ->check(FiniteIn(0.0, 2.0));

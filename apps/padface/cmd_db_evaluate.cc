@@ -11,6 +11,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "output_options.h"
 #include "number_options.h"
 #include "model_options.h"
 #include "padface/core/io.h"
@@ -202,9 +203,11 @@ void AddDbEvaluateCommand(CLI::App* db, int* rc) {
                        "kept; training untouched")
       ->capture_default_str()
       ->check(FiniteIn(0.01, 100.0));
-  evaluate->add_option("--estimates", e->estimates,
-                       "also write every held-out image's estimate to this CSV (image, subject, "
-                       "expression, label PAD, estimated PAD, sigmas, nearest category)");
+  RefuseInputs(evaluate->add_option("--estimates", e->estimates,
+                                    "also write every held-out image's estimate to this CSV "
+                                    "(image, subject, expression, label PAD, estimated PAD, "
+                                    "sigmas, nearest category)"),
+               evaluate);
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }
 

@@ -7,6 +7,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "output_options.h"
 #include "model_options.h"
 #include "padface/core/io.h"
 #include "padface/synth/avatar.h"
@@ -56,7 +57,7 @@ void AddExportAvatarCommand(CLI::App& app, int* rc) {
   auto o = std::make_shared<ExportOptions>();
   CLI::App* sub = app.add_subcommand(
       "export-avatar", "the avatar as glTF 2.0 (.glb) with one morph target per FAP");
-  sub->add_option("-o,--output", o->output, "the .glb file to write")->required();
+  RefuseInputs(sub->add_option("-o,--output", o->output, "the .glb file to write"), sub)->required();
   AddModelOptions(sub, &o->models);
   sub->callback([o, rc] { *rc = RunExport(*o); });
 }

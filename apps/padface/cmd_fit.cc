@@ -7,6 +7,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "output_options.h"
 #include "number_options.h"
 #include "padface/core/io.h"
 #include "padface/inverse/fit.h"
@@ -62,7 +63,7 @@ void AddFitCommand(CLI::App& app, int* rc) {
   CLI::App* sub = app.add_subcommand(
       "fit", "fit the PAD -> PEP model (Eq. 3) by least squares from a CSV of PAD and PEP rows");
   sub->add_option("rows", opts->rows, "CSV with columns P, A, D and 1.1L ... 4.2")->required();
-  sub->add_option("-o,--output", opts->output, "model file to write (JSON)")->required();
+  RefuseInputs(sub->add_option("-o,--output", opts->output, "model file to write (JSON)"), sub)->required();
   sub->add_option("--order", opts->order, "1 (linear) or 2 (quadratic, the paper's)")
       ->capture_default_str()
       ->check(CLI::IsMember({1, 2}));

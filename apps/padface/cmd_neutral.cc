@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "output_options.h"
 #include "number_options.h"
 #include "padface/runtime/calibrate.h"
 #include "padface/runtime/live_input.h"
@@ -152,13 +153,13 @@ void AddNeutralCommand(CLI::App& app, int* rc) {
       "shapes", "head-frame landmarks of labelled face images: the training cache of 'train'");
   shapes->add_option("--jaffe", s->jaffe, "JAFFE folder (images/ and the ratings CSV)");
   shapes->add_option("--faces", s->faces, "faces/ folder (london/neutral, london/smiling, canada/neutral)");
-  shapes->add_option("-o,--output", s->output, "shapes CSV")->required();
+  RefuseInputs(shapes->add_option("-o,--output", s->output, "shapes CSV"), shapes)->required();
   shapes->callback([s, rc] { *rc = RunShapes(*s); });
 
   auto t = std::make_shared<TrainOptions>();
   CLI::App* train = n->add_subcommand("train", "the identity / expression shape model from shapes");
   train->add_option("shapes", t->shapes, "shapes CSV from 'padface neutral shapes'")->required();
-  train->add_option("-o,--output", t->output, "model JSON (schema padface.stranger_neutral)")->required();
+  RefuseInputs(train->add_option("-o,--output", t->output, "model JSON (schema padface.stranger_neutral)"), train)->required();
   train->add_option("--exclude", t->exclude, "leave a person out: SET:SUBJECT (repeatable)");
   train->add_option("--variance-kept", t->train.variance_kept, "share of variance in components")
       ->capture_default_str()
@@ -186,7 +187,7 @@ void AddCalibrateCommand(CLI::App& app, int* rc) {
   CLI::App* sub = app.add_subcommand(
       "calibrate", "the person's neutral face from a recording or the camera -> a profile for --neutral");
   sub->add_option("--source", o->source, "video file, image folder or camera (/dev/videoN)")->required();
-  sub->add_option("-o,--output", o->output, "profile JSON (e.g. me.neutral.json)")->required();
+  RefuseInputs(sub->add_option("-o,--output", o->output, "profile JSON (e.g. me.neutral.json)"), sub)->required();
   sub->add_option("--seconds", o->seconds, "seconds to use (default: the whole file; camera: 5)")
       ->check(FiniteNonNegative());
   sub->callback([o, rc] { *rc = RunCalibrate(*o); });

@@ -9,6 +9,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "output_options.h"
 #include "padface/core/io.h"
 #include "padface/inverse/protocol.h"
 
@@ -166,7 +167,7 @@ void AddTrainCommand(CLI::App& app, int* rc) {
       "train", "train the PAD -> PEP model on a database with the paper's protocol (Table 7)");
   sub->add_option("db", o->db, "database CSV (subject, expression, P, A, D, 1.1L ... 4.2)")
       ->required();
-  sub->add_option("-o,--output", o->output, "model file to write")->required();
+  RefuseInputs(sub->add_option("-o,--output", o->output, "model file to write"), sub)->required();
   sub->add_option("--report", o->report, "Markdown report with Table 7 beside the paper's");
   sub->add_option("--order", o->order, "1 (linear) or 2 (quadratic, the paper's)")
       ->capture_default_str()

@@ -1,0 +1,43 @@
+#pragma once
+// Output options that must not name one of the command's inputs (README,
+// Reliability: "an output path that resolves to an input is refused").
+//
+// RefuseInputs(opt) adds a check to an output option: when its path names an
+// existing file that is also the value of another option or positional of the
+// same command (the same inode, so `./x.csv`, a hard link or a symlink count),
+// the command stops with a usage error before anything is read or written.
+// CLI11 checks an option's values after the whole command line is parsed, so
+// the other options' values are all known by then. A folder given as an
+// output (analyze's -o DIR) is not compared: it holds outputs beside inputs.
+
+#include <sys/stat.h>
+
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "padface/core/io.h"
+
+namespace padface::app {
+
+inline CLI::Option* RefuseInputs(CLI::Option* output, const CLI::App* command) {
+  output->check(CLI::Validator(
+      [output, command](std::string& path) -> std::string {
+        struct stat st;
+        if (path.empty() || path == "-" || ::stat(path.c_str(), &st) != 0 || S_ISDIR(st.st_mode))
+          return {};
+        for (const CLI::Option* other : command->get_options()) {
+          if (other == output) continue;
+          for (const std::string& in : other->results()) {
+            if (!SameFile(path, in)) continue;
+            return path + " is the input " + in + " (the same file, given to " + other->get_name() +
+                   "); writing it would destroy the input: choose another output path";
+          }
+        }
+        return {};
+      },
+      "", "output"));
+  return output;
+}
+
+}  // namespace padface::app
