@@ -2,6 +2,7 @@
 // shapes with a known identity / expression structure, the learned estimator
 // (still, causal convergence), and the neutral profile file. No data needed.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -716,6 +717,15 @@ TEST(NeutralProfile, RoundTripAndBadFiles) {
   std::string bad = text;
   bad.replace(bad.find("\"confidence\": "), 14, "\"confidence\": 3, \"x\": ");
   EXPECT_NE(err(bad).find("confidence: must lie in [0"), std::string::npos);
+  // A finite but absurd landmark (a jaw point, which no FAPU distance uses,
+  // so the degenerate-face check cannot see it) is refused by its index.
+  nlohmann::json j = nlohmann::json::parse(text);
+  j["landmarks"][3] = {1e300, 1e300};
+  EXPECT_NE(err(j.dump()).find("landmarks[3]: [1e+300, 1e+300] is outside the face"),
+            std::string::npos)
+      << err(j.dump());
+  j["landmarks"][3] = {-4.9, 4.9};  // inside the documented bound: read
+  EXPECT_EQ(err(j.dump()), "ok");
 }
 
 }  // namespace

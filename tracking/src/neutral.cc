@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "padface/core/io.h"
+#include "padface/core/text.h"
 #include "padface_tracking_embedded.h"
 #include "median.h"
 
@@ -17,6 +18,10 @@ using internal::MedianInPlace;
 using internal::MedianShape;
 
 constexpr int kPriorSchemaVersion = 1;
+// A profile's landmark further than this from the eye midpoint, in eye
+// distances (the head frame's unit), is not a face's: a real face's 68
+// landmarks lie within about 2 (a JAFFE profile: -1.67 to +1.04).
+constexpr double kMaxHeadFrameCoordinate = 5.0;
 
 }  // namespace
 
@@ -185,6 +190,11 @@ Expected<NeutralFace> ParseNeutralProfile(const std::string& text, const std::st
     if (!x) return x.error();
     auto y = finite(q[1], f);
     if (!y) return y.error();
+    if (std::abs(*x) > kMaxHeadFrameCoordinate || std::abs(*y) > kMaxHeadFrameCoordinate)
+      return Error{origin + ": " + f + ": [" + FormatNumber(*x) + ", " + FormatNumber(*y) +
+                   "] is outside the face (each coordinate within +-" +
+                   FormatNumber(kMaxHeadFrameCoordinate) +
+                   " eye distances of the eye midpoint, head frame)"};
     lm[i] = {*x, *y};
   }
   std::vector<PupilPair> pupils;
