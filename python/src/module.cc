@@ -33,6 +33,7 @@
 #include "padface/capture/frame_source.h"
 #include "padface/core/emotion_words.h"
 #include "padface/core/frame_columns.h"
+#include "padface/core/io.h"
 #include "padface/core/model_files.h"
 #include "padface/core/peps.h"
 #include "padface/runtime/frame_pipeline.h"
@@ -396,6 +397,8 @@ py::tuple AnalyzeVideoColumns(const std::string& path, const py::kwargs& kwargs)
 py::dict AnalyzeToCsv(const std::string& path, const std::string& csv_path,
                       const py::kwargs& kwargs) {
   const AnalysisOptions o = ParseOptions(kwargs, /*allow_two_pass=*/true);
+  // The CSV is opened in place: one naming the input would destroy it.
+  Check(CheckOutputNotInput(csv_path, "csv_path", {path}));
   const auto models = LoadModels(o.pad_pep, o.pep_fap);
   runtime::RunStats stats;
   {

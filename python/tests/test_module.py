@@ -130,6 +130,19 @@ def test_bad_input_raises_with_padfaces_message(tmp_path):
         padface.forward("happy", pad_pep=str(tmp_path / "no-such-pad_pep.json"))
 
 
+def test_analyze_to_csv_refuses_to_write_over_its_input(tmp_path):
+    # The CSV is written in place, so a csv_path naming the input (here by a
+    # symlink) would truncate the video before reading it.
+    clip = tmp_path / "clip.mp4"
+    original = open(data_path("videos", "clips", "single_face.mp4"), "rb").read()
+    clip.write_bytes(original)
+    link = tmp_path / "link.csv"
+    link.symlink_to(clip)
+    with pytest.raises(padface.Error, match="csv_path .*link.csv: is the input"):
+        padface.analyze_to_csv(str(clip), str(link))
+    assert clip.read_bytes() == original
+
+
 def test_analysis_releases_the_gil():
     clip = data_path("videos", "clips", "single_face.mp4")
     done = threading.Event()
