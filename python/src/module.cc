@@ -432,12 +432,12 @@ Pad PadArgument(const py::handle& value, const char* name) {
 
 Peps PepsArgument(const py::handle& value) {
   Peps peps;
-  py::dict d;
-  try {
-    d = value.cast<py::dict>();
-  } catch (const py::cast_error&) {
-    throw py::type_error("'peps' must be a dict {PEP code: value}");
-  }
+  // Not value.cast<py::dict>(): that calls dict(value), which turns a list
+  // of 18 numbers into Python's own unrelated TypeError.
+  if (!py::isinstance<py::dict>(value))
+    throw py::type_error("'peps' must be a dict {PEP code: value}, got " +
+                         std::string(py::str(py::type::of(value).attr("__name__"))));
+  const py::dict d = py::reinterpret_borrow<py::dict>(value);
   for (const auto& [key, v] : d) {
     const std::string code = py::str(key);
     const PepInfo* found = nullptr;

@@ -188,3 +188,8 @@ def test_render_pad_and_peps():
 def test_render_refuses_bad_input(kwargs, error):
     with pytest.raises(error):
         padface.render(**kwargs)
+
+
+def test_render_says_what_peps_must_be():
+    with pytest.raises(TypeError, match="'peps' must be a dict .PEP code: value., got list"):
+        padface.render(peps=[0.0] * 18)
