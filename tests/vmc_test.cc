@@ -233,6 +233,13 @@ TEST(VmcTarget, HostPortAndPortAlone) {
   EXPECT_EQ(o.host, "localhost");
   for (const char* bad : {"", ":39539", "host:", "host:0", "host:65536", "host:12a", "x:999999"})
     EXPECT_FALSE(ParseVmcTarget(bad, &o).ok()) << bad;
+  // IPv6 (liblo here sends IPv4 only) is refused when the option is read,
+  // not at the first frame with liblo's "Address family not supported".
+  for (const char* v6 : {"[::1]:39539", "::1:39539", "[fe80::1]:9000"}) {
+    const Status s = ParseVmcTarget(v6, &o);
+    ASSERT_FALSE(s.ok()) << v6;
+    EXPECT_NE(s.error().message.find("over IPv4"), std::string::npos) << s.error().message;
+  }
 }
 
 // oscdump on a free loopback port, its lines in a file.

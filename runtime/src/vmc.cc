@@ -314,6 +314,11 @@ Status ParseVmcTarget(const std::string& text, VmcOptions* options) {
     port = text.substr(colon + 1);
   }
   if (host.empty()) return Error{"'" + text + "': the host is empty (HOST:PORT or PORT)"};
+  // liblo as Debian builds it sends over IPv4 only ("Address family for
+  // hostname not supported" at the first frame): say so before any work.
+  if (host.find_first_of(":[]") != std::string::npos)
+    return Error{"'" + text + "': VMC is sent over IPv4 (liblo has no IPv6 here): give an IPv4 "
+                 "address or a host name, e.g. 127.0.0.1:39539"};
   int value = 0;
   if (port.empty() || port.size() > 5 || !std::all_of(port.begin(), port.end(), ::isdigit) ||
       (value = std::stoi(port)) < 1 || value > 65535)
