@@ -20,6 +20,7 @@ add_library(padface_runtime STATIC
   src/estimate_rows.cc
   src/frame_pipeline.cc
   src/frame_sink.cc
+  src/staged_run.cc
   src/faithful_retarget.cc
   src/puppet_state.cc
   src/puppeteer.cc

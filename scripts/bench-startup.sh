@@ -2,7 +2,8 @@
 # Start-up cost of padface-full (issue 18): the shared libraries it loads and
 # the wall time of whole processes, an old build beside the new one, in one
 # run (old and new runs alternate): `padface-full --version`, `padface analyze` of one JAFFE image, of one
-# CREMA-D clip, and of the six CREMA-D clips with -j 1 and -j 2. Best of N
+# CREMA-D clip, of the six CREMA-D clips with -j 1 and -j 2, and of one long
+# clip (472 frames) with -j 1 and -j 2. Best of N
 # (default 5) wall times; compare old with new within the run (the machine is
 # shared and noisy).
 #
@@ -18,7 +19,8 @@ N=${3:-5}
 DATA=${PADFACE_DATA:-$PWD/../shared/data}
 IMAGE=$DATA/jaffe/images/KA.HA1.29.tiff
 CLIPS=("$DATA"/videos/crema-d/*.flv)
-[ -f "$IMAGE" ] && [ ${#CLIPS[@]} -eq 6 ] || { echo "bench-startup: needs $DATA (JAFFE, 6 CREMA-D clips)" >&2; exit 1; }
+LONG=$DATA/videos/clips/WolfgangLanger_Pexels.mp4
+[ -f "$IMAGE" ] && [ -f "$LONG" ] && [ ${#CLIPS[@]} -eq 6 ] || { echo "bench-startup: needs $DATA (JAFFE, 6 CREMA-D clips)" >&2; exit 1; }
 
 TMP=$(mktemp -d /tmp/padface_bench_startup.XXXXXX)
 trap 'rm -rf "$TMP"' EXIT
@@ -44,7 +46,7 @@ row "shared libraries loaded (ldd lines)" "$(loaded "$OLD")" "$(loaded "$NEW")"
 # Old and new alternate within each repetition, so that a burst of load
 # from elsewhere hits both; the best of N is kept per figure.
 declare -A BEST
-FIGURES=(VERSION IMAGE CLIP J1 J2)
+FIGURES=(VERSION IMAGE CLIP J1 J2 L1 L2)
 for _ in $(seq "$N"); do
   for side in OLD NEW; do
     dir=${!side}
@@ -55,6 +57,8 @@ for _ in $(seq "$N"); do
         CLIP) t=$(wall "$dir/apps/padface/padface" analyze "${CLIPS[0]}" -o "$TMP/out") ;;
         J1) t=$(wall "$dir/apps/padface/padface" analyze "${CLIPS[@]}" -j 1 -o "$TMP/out") ;;
         J2) t=$(wall "$dir/apps/padface/padface" analyze "${CLIPS[@]}" -j 2 -o "$TMP/out") ;;
+        L1) t=$(wall "$dir/apps/padface/padface" analyze "$LONG" -j 1 -o "$TMP/out") ;;
+        L2) t=$(wall "$dir/apps/padface/padface" analyze "$LONG" -j 2 -o "$TMP/out") ;;
       esac
       [ -n "$t" ] || exit 1
       key=${side}_$f
@@ -67,6 +71,8 @@ OLD_IMAGE=${BEST[OLD_IMAGE]} NEW_IMAGE=${BEST[NEW_IMAGE]}
 OLD_CLIP=${BEST[OLD_CLIP]} NEW_CLIP=${BEST[NEW_CLIP]}
 OLD_J1=${BEST[OLD_J1]} NEW_J1=${BEST[NEW_J1]}
 OLD_J2=${BEST[OLD_J2]} NEW_J2=${BEST[NEW_J2]}
+OLD_L1=${BEST[OLD_L1]} NEW_L1=${BEST[NEW_L1]}
+OLD_L2=${BEST[OLD_L2]} NEW_L2=${BEST[NEW_L2]}
 row "padface-full --version, s" "$OLD_VERSION" "$NEW_VERSION"
 row "analyze one JAFFE image, s" "$OLD_IMAGE" "$NEW_IMAGE"
 row "analyze one CREMA-D clip, s" "$OLD_CLIP" "$NEW_CLIP"
@@ -74,3 +80,7 @@ row "analyze six CREMA-D clips -j 1, s" "$OLD_J1" "$NEW_J1"
 row "analyze six CREMA-D clips -j 2, s" "$OLD_J2" "$NEW_J2"
 awk -v o1="$OLD_J1" -v o2="$OLD_J2" -v n1="$NEW_J1" -v n2="$NEW_J2" \
   'BEGIN { printf "%-44s %9.2fx %9.2fx\n", "six clips: -j 1 / -j 2 speed-up", o1 / o2, n1 / n2 }'
+row "analyze one long clip (472 frames) -j 1, s" "$OLD_L1" "$NEW_L1"
+row "analyze one long clip (472 frames) -j 2, s" "$OLD_L2" "$NEW_L2"
+awk -v o1="$OLD_L1" -v o2="$OLD_L2" -v n1="$NEW_L1" -v n2="$NEW_L2" \
+  'BEGIN { printf "%-44s %9.2fx %9.2fx\n", "long clip: -j 1 / -j 2 speed-up", o1 / o2, n1 / n2 }'

@@ -262,7 +262,8 @@ endforeach()
 # puppeteer engine with a fake source and test sinks (no GL), the batch
 # runner with a stand-in work function, and the regression comparator's gtest front end (every manifest clip replayed
 # in-process against its golden; label regression with the CLI's).
-add_executable(padface_runtime_tests runtime_test.cc puppeteer_test.cc batch_test.cc neutral_read_test.cc)
+add_executable(padface_runtime_tests runtime_test.cc puppeteer_test.cc batch_test.cc neutral_read_test.cc
+  staged_run_test.cc)
 target_link_libraries(padface_runtime_tests PRIVATE padface_runtime padface_test_support
   opencv_imgcodecs)
 gtest_discover_tests(padface_runtime_tests DISCOVERY_TIMEOUT 60

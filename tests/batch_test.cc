@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -211,6 +212,36 @@ TEST_F(Batch, AStopLeavesTheRestNotStartedAndAnInterruptedInputNotDone) {
   EXPECT_FALSE(fs::exists(BatchOutputPath(out_, in[0], ".done")));
   EXPECT_TRUE((*results)[1].not_started);
   EXPECT_TRUE((*results)[2].not_started);
+}
+
+// BatchSpareJobs inside `work`: the jobs requested minus the inputs not yet
+// taken (this one counted), 0 with one job and outside the batch.
+TEST_F(Batch, SpareJobsCountTheJobsWithNoInputLeft) {
+  const std::vector<std::string> in = {Input("a.mp4"), Input("b.mp4"), Input("c.mp4")};
+  auto spare_of = [&](int jobs) {
+    std::mutex m;
+    std::map<std::string, int> spare;
+    BatchOptions o = Options();
+    o.jobs = jobs;
+    o.force = true;
+    auto results = RunBatch(in, o, [&](const std::string& input) {
+      std::lock_guard<std::mutex> lock(m);
+      spare[fs::path(input).stem().string()] = BatchSpareJobs();
+      BatchResult r;
+      r.frames = 1;
+      std::ofstream(BatchOutputPath(out_, input, ".pad.csv")) << "x";
+      return r;
+    });
+    EXPECT_TRUE(results.ok());
+    return spare;
+  };
+  const std::map<std::string, int> one = {{"a", 0}, {"b", 0}, {"c", 0}};
+  const std::map<std::string, int> two = {{"a", 0}, {"b", 0}, {"c", 1}};
+  const std::map<std::string, int> four = {{"a", 1}, {"b", 2}, {"c", 3}};
+  EXPECT_EQ(spare_of(1), one);
+  EXPECT_EQ(spare_of(2), two);
+  EXPECT_EQ(spare_of(4), four);
+  EXPECT_EQ(BatchSpareJobs(), 0);
 }
 
 }  // namespace

@@ -121,6 +121,7 @@ int RunAnalyze(const AnalyzeOptions& options) {
   // Decoding ahead pays only with a core to spare (see OpenAnalysisInput).
   ai.decode_ahead = runtime::BatchJobs(o.jobs, o.inputs.size()) <
                     static_cast<int>(std::thread::hardware_concurrency());
+  ai.staged_when_spare = true;  // one clip with -j 2, a batch's last input
   ai.inputs = o.inputs;
   ai.extra_sink = [&]() -> Expected<std::unique_ptr<runtime::FrameSink>> {
     auto vmc = MakeVmcSink(o.vmc, /*paced=*/true, *model);

@@ -9,6 +9,7 @@
 #include "padface/capture/frame_source.h"
 #include "padface/core/io.h"
 #include "padface/runtime/batch.h"
+#include "padface/runtime/staged_run.h"
 
 namespace padface::runtime {
 namespace {
@@ -114,7 +115,9 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
     ++frames;
     if (options.on_frame) options.on_frame(input, frames, info.frame_count);
   };
-  const RunStats run = RunPipeline(*opened->source, opened->pipeline, sinks, ro);
+  const RunStats run = options.staged_when_spare && BatchSpareJobs() > 0
+                           ? RunPipelineStaged(*opened->source, opened->pipeline, sinks, ro)
+                           : RunPipeline(*opened->source, opened->pipeline, sinks, ro);
   s.frames = run.frames;
   s.tracked = run.tracked;
   s.mean = run.mean_pad;

@@ -15,6 +15,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
+thread_local int spare_jobs = 0;  // BatchSpareJobs() of the input this thread runs
+
 std::string DonePath(const BatchOptions& o, const std::string& input) {
   return BatchOutputPath(o.output_dir, input, ".done");
 }
@@ -129,6 +131,8 @@ bool AlreadyDone(const BatchOptions& o, const std::string& input) {
 }
 
 
+int BatchSpareJobs() { return spare_jobs; }
+
 int BatchJobs(int requested, size_t inputs) {
   // More threads than inputs would only idle.
   const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -145,6 +149,8 @@ Expected<std::vector<BatchResult>> RunBatch(const std::vector<std::string>& inpu
   auto folder_lock = OutputLock::Acquire(o.output_dir, false);
   if (!folder_lock) return folder_lock.error();
   const int jobs = BatchJobs(o.jobs, inputs.size());
+  const int requested =
+      o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   std::vector<BatchResult> results(inputs.size());
   std::atomic<size_t> next{0};
   size_t finished = 0;  // guarded by `mutex`
@@ -159,7 +165,10 @@ Expected<std::vector<BatchResult>> RunBatch(const std::vector<std::string>& inpu
           results[i].error = "not started (interrupted)";
           continue;
         }
+        const size_t left = inputs.size() - i;  // this one and those not yet taken
+        spare_jobs = left < static_cast<size_t>(requested) ? requested - static_cast<int>(left) : 0;
         results[i] = RunOne(o, inputs[i], work);
+        spare_jobs = 0;
         std::lock_guard<std::mutex> lock(mutex);
         ++finished;
         if (o.on_done) o.on_done(results[i], finished, inputs.size());

@@ -75,10 +75,18 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
 }
 
 Expected<PipelineFrame> FramePipeline::Process(const Frame& f) {
-  PipelineFrame out;
   // Stills are stills: nothing of one image carries over to the next.
   if (is_still_) Reset();
-  out.analysis = analyzer_.Analyze(f.image_bgr, f.index, f.timestamp_s, is_still_);
+  return Finish(f, Track(f));
+}
+
+tracking::TrackedFrame FramePipeline::Track(const Frame& f) {
+  return analyzer_.Observe(f.image_bgr, f.index, f.timestamp_s, is_still_);
+}
+
+Expected<PipelineFrame> FramePipeline::Finish(const Frame& f, tracking::TrackedFrame tracked) {
+  PipelineFrame out;
+  out.analysis = analyzer_.Measure(std::move(tracked));
   // Stills of a folder carry increasing nominal timestamps; guard anyway.
   const double t = std::max(f.timestamp_s, last_t_ + 1e-6);
   last_t_ = t;

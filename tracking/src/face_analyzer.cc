@@ -62,27 +62,40 @@ void FaceAnalyzer::Reset() {
   measured_neutral_.reset();
 }
 
-FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, bool is_still) {
-  cv::Mat gray;
+TrackedFrame FaceAnalyzer::Observe(const cv::Mat& image, int index, double t, bool is_still) {
+  TrackedFrame f;
   if (image.channels() == 1) {
-    gray = image;
+    f.gray = image;
   } else {
-    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(image, f.gray, cv::COLOR_BGR2GRAY);
   }
+  f.index = index;
+  f.t = t;
+  f.is_still = is_still;
+  f.seen = ObserveTrack(tracker_, f.gray, index, t, is_still, last_pose_, o_.observation());
+  if (!f.seen.track.landmarks_px) {
+    last_pose_.reset();
+  } else {
+    last_pose_ = f.seen.pose;
+  }
+  return f;
+}
+
+FrameAnalysis FaceAnalyzer::Measure(TrackedFrame f) {
+  const double t = f.t;
+  const bool is_still = f.is_still;
   FrameAnalysis a;
-  FaceObservation seen =
-      ObserveFace(tracker_, gray, index, t, is_still, last_pose_, o_.observation());
+  FaceObservation& seen = f.seen;
+  CompleteObservation(f.gray, o_.observation(), &seen);  // the pupils, the head frame
   a.track = std::move(seen.track);
   a.neutral_mode = neutral_.mode();
   if (!a.track.landmarks_px) {
     filter_.Reset();
-    last_pose_.reset();
     return a;
   }
   const Landmarks68& l = *a.track.landmarks_px;
   if (a.track.state == TrackState::kReacquired) filter_.Reset();
   a.pose = seen.pose;
-  last_pose_ = seen.pose;
   a.pupils_px = seen.pupils_px;
   neutral_.Observe(t, seen.landmarks_hf, seen.pupils_hf, a.pose, a.track.confidence, is_still);
   a.neutral_mode = neutral_.mode();
@@ -100,6 +113,10 @@ FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, b
   a.peps = obs;
   a.has_peps = true;
   return a;
+}
+
+FrameAnalysis FaceAnalyzer::Analyze(const cv::Mat& image, int index, double t, bool is_still) {
+  return Measure(Observe(image, index, t, is_still));
 }
 
 namespace {

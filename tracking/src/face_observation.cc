@@ -4,9 +4,9 @@
 
 namespace padface::tracking {
 
-FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index, double t,
-                            bool is_still, const std::optional<HeadPose>& previous_pose,
-                            const FaceObservationOptions& options) {
+FaceObservation ObserveTrack(FaceTracker& tracker, const cv::Mat& gray, int index, double t,
+                             bool is_still, const std::optional<HeadPose>& previous_pose,
+                             const FaceObservationOptions& options) {
   FaceObservation o;
   o.track = tracker.Track(gray, index, t, is_still);
   if (!o.track.landmarks_px) return o;
@@ -16,15 +16,29 @@ FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index
                                    seeded ? previous_pose : std::nullopt, options.pose)) {
     o.pose = *pose;
   }
-  if (options.find_pupils) o.pupils_px = FindPupils(gray, l, options.eyes);
-  o.head_frame = HeadFrameOf(l);
-  o.landmarks_hf = ToHeadFrame(o.head_frame, l);
-  if (o.pupils_px) {
-    PupilPair p = *o.pupils_px;
-    p.right = ToHeadFrame(o.head_frame, p.right);
-    p.left = ToHeadFrame(o.head_frame, p.left);
-    o.pupils_hf = p;
+  return o;
+}
+
+void CompleteObservation(const cv::Mat& gray, const FaceObservationOptions& options,
+                         FaceObservation* o) {
+  if (!o->track.landmarks_px) return;
+  const Landmarks68& l = *o->track.landmarks_px;
+  if (options.find_pupils) o->pupils_px = FindPupils(gray, l, options.eyes);
+  o->head_frame = HeadFrameOf(l);
+  o->landmarks_hf = ToHeadFrame(o->head_frame, l);
+  if (o->pupils_px) {
+    PupilPair p = *o->pupils_px;
+    p.right = ToHeadFrame(o->head_frame, p.right);
+    p.left = ToHeadFrame(o->head_frame, p.left);
+    o->pupils_hf = p;
   }
+}
+
+FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index, double t,
+                            bool is_still, const std::optional<HeadPose>& previous_pose,
+                            const FaceObservationOptions& options) {
+  FaceObservation o = ObserveTrack(tracker, gray, index, t, is_still, previous_pose, options);
+  CompleteObservation(gray, options, &o);
   return o;
 }
 

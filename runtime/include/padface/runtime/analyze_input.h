@@ -42,6 +42,10 @@ struct AnalyzeInputOptions {
   PipelineOptions pipeline;
   bool two_pass = false;     // the clip's neutral first, then measure
   bool decode_ahead = false;  // decode on a thread of its own (pays with a core to spare)
+  // Inside RunBatch, with a job to spare for this input (BatchSpareJobs() >
+  // 0: one clip with -j 2, the last input of a batch): its frames run in
+  // two stages on two threads (RunPipelineStaged: the same rows).
+  bool staged_when_spare = false;
   // Every input of the batch: no output may name one of them.
   std::vector<std::string> inputs;
   // A further sink per input (e.g. VMC to a VTuber app); null: none. An

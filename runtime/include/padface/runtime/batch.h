@@ -56,6 +56,14 @@ int BatchJobs(int requested, size_t inputs);
 // error, interrupted of the result; the runner fills in the rest.
 using BatchWork = std::function<BatchResult(const std::string& input)>;
 
+// Called by `work` while RunBatch runs it: how many of the batch's jobs
+// (BatchOptions::jobs; 0: the cores) had no input left to take when this
+// input was taken: the requested jobs minus the inputs not yet taken,
+// counting this one, at least 0 (one clip with -j 2: 1; the last of six
+// with -j 2: 1; the others, and every input with -j 1: 0). A job `work` may
+// use for this input (RunPipelineStaged, staged_run.h). 0 outside RunBatch.
+int BatchSpareJobs();
+
 // Folders holding video files expand to those files (sorted by name); other
 // inputs stay as they are (a folder of images is one image sequence).
 std::vector<std::string> ExpandInputs(const std::vector<std::string>& inputs);

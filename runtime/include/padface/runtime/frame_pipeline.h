@@ -10,7 +10,8 @@
 // flags to it, apps/padface/pipeline_flags.h), and errors about an option
 // start with the option's field name ("neutral_images: ...",
 // "stranger_model: ...") for the apps to map to their flag names.
-// THREAD SAFETY: one thread per pipeline; move-only.
+// THREAD SAFETY: one thread per pipeline, or one per stage of Track / Finish
+// (see there); move-only.
 
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -86,6 +87,14 @@ class FramePipeline {
 
   // Timestamps must increase; a repeated one is nudged forward by 1 us.
   Expected<PipelineFrame> Process(const capture::Frame& frame);
+  // Process in two stages (FaceAnalyzer::Observe / Measure), for the staged
+  // run (staged_run.h): on a clip, Process(f) == Finish(f, Track(f)); Track
+  // of frame t+1 may run on one thread while Finish of frame t runs on
+  // another (each stage on one thread, Finish in Track's order). Not for
+  // stills (Process resets everything before each one).
+  tracking::TrackedFrame Track(const capture::Frame& frame);
+  Expected<PipelineFrame> Finish(const capture::Frame& frame, tracking::TrackedFrame tracked);
+  bool is_still() const { return is_still_; }
 
   tracking::FaceAnalyzer& analyzer() { return analyzer_; }
   // Forget the track and the PAD state (e.g. after a camera came back).

@@ -7,7 +7,8 @@
 //     --MeasurePeps--> PepObservation --PepFilter (One Euro, videos only)-->
 // Video, image and (later) live modes share this one path; stills only
 // differ in exhaustive detection and no temporal filter.
-// THREAD SAFETY: one thread per analyzer; move-only.
+// THREAD SAFETY: one thread per analyzer, or one thread per stage of
+// Observe / Measure (see there); move-only.
 
 #include <optional>
 #include <string>
@@ -57,6 +58,16 @@ struct FrameAnalysis {
   NeutralMode neutral_mode = NeutralMode::kStranger;
 };
 
+// One frame after the first of FaceAnalyzer's two stages (Observe): the
+// grey image, the track and the pose; Measure does the rest.
+struct TrackedFrame {
+  FaceObservation seen;  // track and pose (pupils and head frame not yet)
+  cv::Mat gray;          // the frame in grey (owned, or the caller's grey image)
+  int index = 0;
+  double t = 0;
+  bool is_still = false;
+};
+
 class FaceAnalyzer {
  public:
   // `neutral`: the estimator to use (Given for a known subject, Stranger for
@@ -67,6 +78,19 @@ class FaceAnalyzer {
 
   FrameAnalysis Analyze(const cv::Mat& image_bgr, int frame_index, double timestamp_s,
                         bool is_still);
+  // Analyze in two stages, for a caller that runs them on two threads
+  // (runtime/staged_run.h): Analyze(...) == Measure(Observe(...)), the same
+  // operations in the same order. Observe holds the state that carries
+  // from frame to frame in tracking (the tracker, the last pose); Measure
+  // the rest (pupils, head frame, neutral, PEPs, One Euro filter). They
+  // share no mutable state: Observe of frame t+1 may run on one thread
+  // while Measure of frame t runs on another, as long as each stage is
+  // called from one thread at a time and Measure gets the frames in
+  // Observe's order. Reset() and neutral() / tracker() only while neither
+  // stage runs.
+  TrackedFrame Observe(const cv::Mat& image_bgr, int frame_index, double timestamp_s,
+                       bool is_still);
+  FrameAnalysis Measure(TrackedFrame frame);
 
   // Neutral from neutral images of the subject (each analysed as a still;
   // the median shape). Fails naming the image without a face.

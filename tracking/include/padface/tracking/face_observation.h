@@ -43,6 +43,19 @@ FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index
                             bool is_still, const std::optional<HeadPose>& previous_pose,
                             const FaceObservationOptions& options);
 
+// ObserveFace in two steps, for a caller that runs them on two threads
+// (runtime's staged run): ObserveTrack is the part whose state carries from
+// frame to frame (the tracker; the pose, seeded by the previous one), and
+// CompleteObservation the stateless rest (the pupils on `gray`, the head
+// frame). ObserveFace(...) == CompleteObservation(gray, options,
+// &ObserveTrack(...)), the same operations in the same order.
+FaceObservation ObserveTrack(FaceTracker& tracker, const cv::Mat& gray, int index, double t,
+                             bool is_still, const std::optional<HeadPose>& previous_pose,
+                             const FaceObservationOptions& options);
+// Nothing without a face; reads only `gray`, `options` and `*o`.
+void CompleteObservation(const cv::Mat& gray, const FaceObservationOptions& options,
+                         FaceObservation* o);
+
 // One still image (BGR or gray) on its own: the tracker reset, then
 // ObserveFace as a still (exhaustive detection, refinement), no pose seed.
 FaceObservation ObserveStill(FaceTracker& tracker, const cv::Mat& image,

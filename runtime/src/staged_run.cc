@@ -1,0 +1,159 @@
+// RunPipelineStaged: see staged_run.h.
+#include "padface/runtime/staged_run.h"
+
+#include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace padface::runtime {
+namespace {
+
+using capture::Frame;
+using capture::FrameSource;
+
+// What the reading thread hands over, in order: a tracked frame, then the
+// source's end, its error, or an exception of the first stage.
+struct Item {
+  enum Kind { kFrame, kEnd, kError, kException } kind = kEnd;
+  Frame frame;
+  tracking::TrackedFrame tracked;
+  std::optional<Error> error;
+  std::exception_ptr exception;
+};
+
+// A bounded queue between the two stages. `quit` (set by the consumer when
+// it leaves) releases a producer waiting for space.
+class Handover {
+ public:
+  explicit Handover(size_t capacity) : capacity_(capacity) {}
+  // false: the consumer has left (the item is dropped).
+  bool Push(Item item) {
+    std::unique_lock<std::mutex> lock(mu_);
+    space_.wait(lock, [this] { return quit_ || queue_.size() < capacity_; });
+    if (quit_) return false;
+    queue_.push_back(std::move(item));
+    lock.unlock();
+    ready_.notify_one();
+    return true;
+  }
+  Item Pop() {
+    std::unique_lock<std::mutex> lock(mu_);
+    ready_.wait(lock, [this] { return !queue_.empty(); });
+    Item item = std::move(queue_.front());
+    queue_.pop_front();
+    lock.unlock();
+    space_.notify_one();
+    return item;
+  }
+  void Quit() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      quit_ = true;
+    }
+    space_.notify_all();
+  }
+  bool quitting() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return quit_;
+  }
+
+ private:
+  const size_t capacity_;
+  std::mutex mu_;
+  std::condition_variable ready_, space_;
+  std::deque<Item> queue_;  // guarded by mu_
+  bool quit_ = false;       // guarded by mu_
+};
+
+// The first stage: every frame of the source read and tracked, in order,
+// until the end, an error, an exception, or the consumer leaving.
+void ReadAndTrack(FrameSource& source, FramePipeline& pipeline, Handover& out) {
+  while (!out.quitting()) {
+    Item item;
+    try {
+      auto next = source.Next();
+      if (!next) {
+        item.kind = Item::kError;
+        item.error = next.error();
+      } else if (!next->has_value()) {
+        item.kind = Item::kEnd;
+      } else {
+        item.kind = Item::kFrame;
+        item.frame = std::move(**next);
+        item.tracked = pipeline.Track(item.frame);
+      }
+    } catch (...) {
+      item.kind = Item::kException;
+      item.exception = std::current_exception();
+    }
+    const bool last = item.kind != Item::kFrame;
+    if (!out.Push(std::move(item)) || last) return;
+  }
+}
+
+}  // namespace
+
+RunStats RunPipelineStaged(FrameSource& source, FramePipeline& pipeline,
+                           const std::vector<FrameSink*>& sinks, const RunOptions& options,
+                           int ahead) {
+  if (pipeline.is_still()) return RunPipeline(source, pipeline, sinks, options);
+  Handover handover(static_cast<size_t>(std::max(1, ahead)));
+  std::thread reader([&] { ReadAndTrack(source, pipeline, handover); });
+  // However this thread leaves (the end, an error, a stop, an exception),
+  // the reader is released and joined first.
+  struct Join {
+    Handover& h;
+    std::thread& t;
+    ~Join() {
+      h.Quit();
+      if (t.joinable()) t.join();
+    }
+  } join{handover, reader};
+
+  // From here on, RunPipeline's loop with Next() + Process() replaced by
+  // the handed-over item + Finish().
+  RunStats s;
+  while (!(options.stop && options.stop->load())) {
+    Item item = handover.Pop();
+    if (item.kind == Item::kException) std::rethrow_exception(item.exception);
+    if (item.kind == Item::kError) {
+      s.error = item.error;
+      break;
+    }
+    if (item.kind == Item::kEnd) break;
+    const Frame& f = item.frame;
+    auto processed = pipeline.Finish(f, std::move(item.tracked));
+    if (!processed) {
+      s.error = processed.error();
+      break;
+    }
+    ++s.frames;
+    for (FrameSink* sink : sinks) {
+      if (Status st = sink->Write(f, *processed); !st) {
+        s.error = st.error();
+        break;
+      }
+    }
+    if (s.error) break;
+    if (processed->ok) {
+      ++s.tracked;
+      for (int d = 0; d < 3; ++d) s.mean_pad[d] += processed->estimate.pad[d];
+    }
+    if (options.on_frame) options.on_frame(f, *processed);
+  }
+  handover.Quit();
+  reader.join();
+  s.stopped = options.stop && options.stop->load();
+  if (s.tracked > 0)
+    for (int d = 0; d < 3; ++d) s.mean_pad[d] /= s.tracked;
+  const bool complete = !s.error && !s.stopped && s.frames > 0;
+  for (FrameSink* sink : sinks) {
+    if (Status st = sink->Finish(complete); !st && !s.error) s.error = st.error();
+  }
+  return s;
+}
+
+}  // namespace padface::runtime
