@@ -684,6 +684,120 @@ TEST(NeutralEstimator, LearnedCausalNeutralConvergesOnCalmFace) {
   EXPECT_GT(smile[54].y - n[54].y, 0.5 * (smile[54].y - person[54].y));
 }
 
+// The clip neutral of `analyze`'s two-pass read (issue 13, thirteenth
+// round): the model's posterior of one identity given every frame.
+double Trace(const std::vector<ShapeComponent>& u) {
+  double t = 0;
+  for (const ShapeComponent& c : u) t += c.variance;
+  return t;
+}
+
+// A clip whose frames run through expressions over a known neutral (calm,
+// smile, brows raised with the mouth open, calm, ...) converges to that
+// neutral: closer than one frame of the calm face, than the causal neutral
+// of the same frames (StrangerNeutralOptions' calm weighting), and its
+// posterior narrower than one frame's; the estimator's ClipPosteriorNeutral
+// carries that uncertainty, with a stranger's confidence.
+TEST(StrangerNeutralSolver, ClipPosteriorOfAnExpressionSequenceConvergesToTheNeutral) {
+  Synthetic syn;
+  // The model's landmark noise at the frames' own (0.004), not the default
+  // floor (0.02, which the posterior does not average over frames and which
+  // would swamp every PEP's sd here).
+  StrangerTrainOptions o;
+  o.min_noise_sd = 0.004;
+  auto model = TrainStrangerNeutral(syn.Samples(80), o);
+  ASSERT_TRUE(model.ok());
+  auto shared = std::make_shared<const StrangerNeutralModel>(*model);
+  const StrangerNeutralSolver solver(shared);
+  const Landmarks68 person = syn.Person(0.1, 0.08, -0.05, 0.05);
+  const double err_one_frame = Rms(model->PredictOne(person), person);
+  NeutralEstimator e = NeutralEstimator::Learned(shared);
+  for (double t = 0; t < 4.0; t += 1.0 / 30) {
+    const int phase = static_cast<int>(t / 0.5) % 4;  // 0.5 s each
+    const Landmarks68 x = phase == 1   ? Synthetic::Express(person, 0.1, 0, 0)
+                          : phase == 3 ? Synthetic::Express(person, 0, 0.08, 0.15)
+                                       : person;
+    e.Observe(t, syn.Noisy(x, 0.004), std::nullopt, std::nullopt, 0.9);
+  }
+  ASSERT_TRUE(e.Current().has_value());
+  const double err_causal = Rms(e.Current()->landmarks_hf, person);
+  tracking::ClipNeutralPosterior post;
+  const auto clip = e.ClipPosteriorNeutral(&post);
+  ASSERT_TRUE(clip.has_value());
+  const double err_clip = Rms(clip->landmarks_hf, person);
+  std::printf("one frame %.4f, causal %.4f, clip posterior %.4f (%d iterations, %.1f looks, mean weight %.2f)\n",
+              err_one_frame, err_causal, err_clip, post.iterations, post.effective_looks, post.mean_weight);
+  EXPECT_LT(err_clip, 0.5 * err_one_frame);
+  EXPECT_LT(err_clip, err_causal);
+  EXPECT_LT(post.iterations, tracking::ClipNeutralOptions{}.max_iterations);  // converged
+  EXPECT_GT(post.effective_looks, 5.0);
+  // Narrower than one frame's posterior where the clip varies: the PEPs of
+  // the mouth and brows the expressions moved.
+  const PepFapTemplates& tpl = test::HandTemplates();
+  const Peps sd_clip = NeutralPepSd(*clip, post.uncertainty, tpl);
+  const Peps sd_one = NeutralPepSd(*clip, solver.NeutralUncertainty(1.0), tpl);
+  double sum_clip = 0, sum_one = 0;
+  std::printf("PEP sd, clip / one frame:");
+  for (int k = 0; k < kPepCount; ++k) {
+    const PepId id = PepAt(k);
+    std::printf(" %s %.3f/%.3f", std::string(Info(id).code).c_str(), sd_clip[id], sd_one[id]);
+    EXPECT_LE(sd_clip[id], 1.01 * sd_one[id] + 1e-9) << Info(id).code;
+    sum_clip += sd_clip[id];
+    sum_one += sd_one[id];
+  }
+  std::printf("\n");
+  EXPECT_LT(sum_clip, 0.9 * sum_one);
+  ASSERT_EQ(clip->uncertainty_hf.size(), post.uncertainty.size());
+  EXPECT_EQ(clip->uncertainty_hf[0].variance, post.uncertainty[0].variance);
+  EXPECT_EQ(clip->confidence, tracking::StrangerNeutralOptions{}.neutral_confidence);
+}
+
+// A clip of one held expression (a broad smile throughout, detector noise
+// only) is one look at the person however long it is: the neutral's
+// uncertainty stays that of one frame (every PEP's sd within 5% of the
+// single-frame value: the documented margin) and the smile is not taken for
+// the neutral (as in the causal test above). One frame is the single-frame
+// posterior exactly (NeutralUncertainty(1), the prediction within the
+// category offsets' re-estimation).
+TEST(StrangerNeutralSolver, ClipPosteriorOfOneHeldExpressionKeepsTheOneFrameUncertainty) {
+  Synthetic syn;
+  StrangerTrainOptions o;  // as in the test above
+  o.min_noise_sd = 0.004;
+  auto model = TrainStrangerNeutral(syn.Samples(80), o);
+  ASSERT_TRUE(model.ok());
+  auto shared = std::make_shared<const StrangerNeutralModel>(*model);
+  const StrangerNeutralSolver solver(shared);
+  const Landmarks68 person = syn.Person(0.1, 0.08, -0.05, 0.05);
+  const Landmarks68 smile = Synthetic::Express(person, 0.12, 0, 0);
+  std::vector<Landmarks68> frames;
+  for (int k = 0; k < 100; ++k) frames.push_back(syn.Noisy(smile, 0.004));  // 10 s at 0.1 s
+  tracking::ClipNeutralOptions co;
+  co.looks = 41;
+  const tracking::ClipNeutralPosterior held = solver.ClipPosterior(frames, co);
+  const std::vector<ShapeComponent> one = solver.NeutralUncertainty(1.0);
+  std::printf("held smile: trace %.3g vs one frame %.3g, %d iterations, corner 54 %.4f (smile %.4f, person %.4f)\n",
+              Trace(held.uncertainty), Trace(one), held.iterations, held.neutral_hf[54].y, smile[54].y,
+              person[54].y);
+  EXPECT_GT(Trace(held.uncertainty), 0.95 * Trace(one));
+  EXPECT_GT(smile[54].y - held.neutral_hf[54].y, 0.5 * (smile[54].y - person[54].y));
+  auto face = MakeNeutralFace({held.neutral_hf}, {}, 0.7);
+  ASSERT_TRUE(face.ok());
+  const PepFapTemplates& tpl = test::HandTemplates();
+  const Peps sd_held = NeutralPepSd(*face, held.uncertainty, tpl);
+  const Peps sd_one = NeutralPepSd(*face, one, tpl);
+  for (int k = 0; k < kPepCount; ++k) {
+    const PepId id = PepAt(k);
+    EXPECT_GE(sd_held[id], 0.95 * sd_one[id]) << Info(id).code;
+  }
+  // One frame: the single-frame posterior.
+  co.looks = 1;
+  const tracking::ClipNeutralPosterior single = solver.ClipPosterior(std::vector<Landmarks68>{frames[0]}, co);
+  ASSERT_EQ(single.uncertainty.size(), one.size());
+  for (size_t k = 0; k < one.size(); ++k)
+    EXPECT_NEAR(single.uncertainty[k].variance, one[k].variance, 1e-9 * one[0].variance) << k;
+  EXPECT_LT(Rms(single.neutral_hf, solver.PredictOne(frames[0])), 0.2 * Rms(frames[0], solver.PredictOne(frames[0])));
+}
+
 TEST(NeutralProfile, RoundTripAndBadFiles) {
   const Landmarks68 shape = DefaultNeutralFacePrior().mean_hf;
   PupilPair pupils;

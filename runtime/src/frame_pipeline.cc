@@ -122,6 +122,9 @@ Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const Pipe
     if (analyzer->Analyze(f.image_bgr, f.index, t, still).has_peps) ++used;
   }
   if (frames_used) *frames_used = used;
+  // The learned model's posterior given every frame kept (issue 13,
+  // thirteenth round); the causal estimate only without a learned model.
+  if (auto clip = analyzer->neutral().ClipPosteriorNeutral()) return clip;
   return analyzer->neutral().Current();
 }
 
@@ -133,10 +136,10 @@ Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const Pipelin
   const SourceInfo info = (*source)->info();
   PipelineOptions po = options;
   // Two passes, for a clip without a given neutral: the first finds the
-  // person's neutral from the whole clip (its calm frames and the learned
-  // prior), the second measures every frame against it. Not the default: on
-  // the CREMA-D clips it reads the neutral clip better but the happy one
-  // worse than the causal neutral (README, "Unseen faces").
+  // person's neutral from the whole clip (the learned model's posterior
+  // given every frame), the second measures every frame against it. Not the
+  // default: on the CREMA-D clips it reads 2 of 6 nearest right against the
+  // causal neutral's 4 (README, "Unseen faces", thirteenth round).
   if (po.neutral_images.empty() && two_pass && (!IsStills(info) || po.sequence)) {
     auto first = OpenFrameSource(path);
     if (!first) return first.error();

@@ -450,9 +450,9 @@ void NeutralEstimator::RebuildStranger() {
   SetStrangerNeutral(shape);
 }
 
-void NeutralEstimator::SetStrangerNeutral(const Landmarks68& shape) {
+std::optional<NeutralFace> NeutralEstimator::StrangerFace(const Landmarks68& shape) const {
   auto face = MakeNeutralFace({shape}, pupil_samples_, o_.neutral_confidence);
-  if (!face) return;
+  if (!face) return std::nullopt;
   // The priors are frontal; the person's samples carry their usual pose, for
   // the coordinates taken from them (rigid ones mostly).
   if (!yaw_samples_.empty()) {
@@ -460,7 +460,23 @@ void NeutralEstimator::SetStrangerNeutral(const Landmarks68& shape) {
     face->yaw_rad = MedianInPlace(y);
     face->pitch_rad = MedianInPlace(p);
   }
-  current_ = *face;
+  return *face;
+}
+
+void NeutralEstimator::SetStrangerNeutral(const Landmarks68& shape) {
+  if (auto face = StrangerFace(shape)) current_ = std::move(face);
+}
+
+std::optional<NeutralFace> NeutralEstimator::ClipPosteriorNeutral(ClipNeutralPosterior* detail) const {
+  if (!solver_ || samples_.empty()) return std::nullopt;
+  ClipNeutralOptions co;
+  co.looks = 1.0 + std::max(0.0, last_t_ - first_t_) / o_.learned_time_constant_s;
+  co.student_nu = o_.clip_student_nu;
+  ClipNeutralPosterior post = solver_->ClipPosterior(samples_, co);
+  auto face = StrangerFace(post.neutral_hf);
+  if (face && o_.neutral_uncertainty) face->uncertainty_hf = post.uncertainty;
+  if (detail) *detail = std::move(post);
+  return face;
 }
 
 }  // namespace padface::tracking

@@ -16,6 +16,7 @@
 #include "padface/core/io.h"
 #include "padface/core/text.h"
 #include "padface_tracking_embedded.h"
+#include "median.h"
 #include "mirror.h"
 
 namespace padface::tracking {
@@ -166,13 +167,21 @@ Landmarks68 PredictWith(const StrangerNeutralModel& model, const Mat& cid, const
   return Unflatten(mu + cid * s.solve(d));
 }
 
+std::vector<ShapeComponent> PosteriorComponents(Mat post, double kept, int max_components);
+
 // NeutralUncertainty given C_id and the expression spread.
 std::vector<ShapeComponent> UncertaintyWith(const StrangerNeutralModel& model, const Mat& cid,
                                             const Mat& spread, double n_eff, double kept,
                                             int max_components) {
   PADFACE_CHECK(n_eff >= 1.0 && std::isfinite(n_eff) && kept > 0 && kept <= 1 && max_components >= 1,
                 "NeutralUncertainty: n_eff >= 1, kept in (0, 1], max_components >= 1");
-  Mat post = cid - cid * FactorS(model, cid, spread, n_eff).solve(cid);
+  return PosteriorComponents(cid - cid * FactorS(model, cid, spread, n_eff).solve(cid), kept,
+                             max_components);
+}
+
+// A posterior covariance as its principal components, largest first, until
+// `kept` of its trace is explained (at most max_components).
+std::vector<ShapeComponent> PosteriorComponents(Mat post, double kept, int max_components) {
   post = 0.5 * (post + post.transpose());
   Eigen::SelfAdjointEigenSolver<Mat> es(post);
   const Vec ev = es.eigenvalues().cwiseMax(0.0);  // ascending
@@ -286,6 +295,136 @@ std::vector<ShapeComponent> StrangerNeutralSolver::NeutralUncertainty(double n_e
     return uncertainty_1_;
   }
   return UncertaintyWith(*model_, impl_->cid, impl_->spread, n_eff, kept, max_components);
+}
+
+ClipNeutralPosterior StrangerNeutralSolver::ClipPosterior(const std::vector<Landmarks68>& frames,
+                                                          const ClipNeutralOptions& o) const {
+  PADFACE_CHECK(!frames.empty() && o.looks >= 1 && std::isfinite(o.looks) && o.student_nu > 0 &&
+                    o.max_iterations >= 1 && o.tolerance >= 0,
+                "ClipPosterior: frames, looks >= 1, student_nu > 0, max_iterations >= 1");
+  const StrangerNeutralModel& m = *model_;
+  const Mat& cid = impl_->cid;
+  const Mat& spread = impl_->spread;
+  const double s2 = m.noise_sd * m.noise_sd;
+  const Mat noise = s2 * Mat::Identity(kShapeDims, kShapeDims);
+  const int n = static_cast<int>(frames.size());
+  const Vec mu = Flatten(m.mean_hf);
+  std::vector<Vec> d(n);
+  for (int t = 0; t < n; ++t) d[t] = Flatten(frames[t]) - mu;
+  // The expression directions: the principal directions of the spread
+  // along which the expression varies more than the landmark noise (the
+  // clip can tell its frames apart there), and its variance along each.
+  const Eigen::SelfAdjointEigenSolver<Mat> es(spread);
+  int k_dirs = 0;
+  for (int j = kShapeDims - 1; j >= 0 && es.eigenvalues()(j) > s2; --j) ++k_dirs;
+  const Mat u = es.eigenvectors().rightCols(k_dirs);
+  const Vec lam = es.eigenvalues().tail(k_dirs);
+  std::vector<Vec> cat_means;
+  for (const ExpressionCategory& c : m.categories)
+    cat_means.push_back(Eigen::Map<const Vec>(c.mean.data(), kShapeDims));
+  const double looks = std::min(o.looks, static_cast<double>(n));
+  const double dof = static_cast<double>(std::max<size_t>(1, m.expression.components.size()));
+
+  // The prior probability that what the clip holds is no expression: the
+  // neutral category's share of the mixture's weights.
+  double held_neutral_prior = 0;
+  double weights = 0;
+  for (const ExpressionCategory& c : m.categories) {
+    weights += c.weight;
+    if (c.name == "NEU") held_neutral_prior += c.weight;
+  }
+  if (weights > 0) held_neutral_prior /= weights;
+  ClipNeutralPosterior out;
+  out.shared.assign(k_dirs, 1.0);
+  // Start: the single-frame read of the frames' median.
+  Vec i_mean = Flatten(PredictOne(internal::MedianShape(frames), 1.0)) - mu;
+  Mat i_cov = cid - cid * impl_->s1.solve(cid);
+  std::vector<Vec> y(n);
+  std::vector<double> w(n, 1.0);
+  for (int it = 1; it <= o.max_iterations; ++it) {
+    // Each frame's category offset given the identity so far.
+    if (!cat_means.empty()) {
+      const Eigen::LDLT<Mat> r(i_cov + spread + noise);
+      for (int t = 0; t < n; ++t) {
+        const Vec e = d[t] - i_mean;
+        std::vector<double> logp;
+        for (size_t k = 0; k < cat_means.size(); ++k) {
+          const Vec ek = e - cat_means[k];
+          logp.push_back(std::log(m.categories[k].weight) - 0.5 * ek.dot(r.solve(ek)));
+        }
+        const double top = *std::max_element(logp.begin(), logp.end());
+        double sum = 0;
+        for (double& l : logp) sum += (l = std::exp(l - top));
+        Vec off = Vec::Zero(kShapeDims);
+        for (size_t k = 0; k < cat_means.size(); ++k) off += logp[k] / sum * cat_means[k];
+        y[t] = d[t] - m.mixture_strength * off;
+      }
+    } else {
+      y = d;
+    }
+    // Each frame's Student-t weight from its expression energy about the
+    // current neutral.
+    const std::vector<double> energy = m.ExpressionEnergies(frames, Unflatten(mu + i_mean));
+    double sum_w = 0;
+    Vec ybar = Vec::Zero(kShapeDims);
+    for (int t = 0; t < n; ++t) {
+      w[t] = (o.student_nu + dof) / (o.student_nu + dof * energy[t]);
+      sum_w += w[t];
+      ybar += w[t] * y[t];
+    }
+    ybar /= sum_w;
+    const double eff = std::clamp(looks / n * sum_w, 1.0, looks);
+    // The shared fraction of the expression along each direction.
+    Vec root_g(k_dirs);
+    for (int j = 0; j < k_dirs; ++j) {
+      double v = 0;
+      if (n > 1) {
+        for (int t = 0; t < n; ++t) {
+          const double p = u.col(j).dot(y[t] - ybar);
+          v += w[t] * p * p;
+        }
+        v = v / sum_w * n / (n - 1);
+      }
+      const double per_look = lam(j) > 0 ? std::clamp((v - s2) / lam(j), 0.0, 1.0) : 0.0;
+      out.shared[j] = 1.0 - per_look;
+      root_g(j) = std::sqrt(out.shared[j] + per_look / eff);
+    }
+    // G^1/2 = I + U diag(sqrt(g) - 1) U' (U's columns orthonormal).
+    const Mat gh = Mat::Identity(kShapeDims, kShapeDims) +
+                   u * (root_g.array() - 1.0).matrix().asDiagonal() * u.transpose();
+    const Eigen::LDLT<Mat> s(cid + gh * spread * gh + noise);
+    Vec next = cid * s.solve(ybar);
+    i_cov = cid - cid * s.solve(cid);
+    if (held_neutral_prior > 0) {
+      // The other hypothesis about what the clip holds: nothing (a = 0, the
+      // face at rest whenever it is not moving: every direction per look).
+      const Vec g0 = (1.0 / eff) * Vec::Ones(k_dirs);
+      const Mat sigma0 = spread + u * ((g0.array() - 1.0) * lam.array()).matrix().asDiagonal() * u.transpose();
+      const Eigen::LDLT<Mat> s0(cid + sigma0 + noise);
+      const auto log_lik = [&](const Eigen::LDLT<Mat>& f) {
+        return -0.5 * ybar.dot(f.solve(ybar)) - 0.5 * f.vectorD().array().abs().log().sum();
+      };
+      const double l0 = std::log(held_neutral_prior) + log_lik(s0);
+      const double l1 = std::log1p(-held_neutral_prior) + log_lik(s);
+      const double r0 = 1.0 / (1.0 + std::exp(std::clamp(l1 - l0, -700.0, 700.0)));
+      const Vec mean0 = cid * s0.solve(ybar);
+      const Mat cov0 = cid - cid * s0.solve(cid);
+      const Vec diff = mean0 - next;
+      i_cov = r0 * cov0 + (1 - r0) * i_cov + r0 * (1 - r0) * diff * diff.transpose();
+      next = r0 * mean0 + (1 - r0) * next;
+      out.held_neutral = r0;
+    }
+    const double move = std::sqrt((next - i_mean).squaredNorm() / kLandmarkCount);
+    i_mean = next;
+    out.iterations = it;
+    out.effective_looks = eff;
+    out.mean_weight = sum_w / n;
+    if (move <= o.tolerance) break;
+  }
+  out.neutral_hf = Unflatten(mu + i_mean);
+  out.uncertainty =
+      PosteriorComponents(i_cov, kNeutralUncertaintyKept, kNeutralUncertaintyMaxComponents);
+  return out;
 }
 
 double StrangerNeutralModel::ExpressionEnergy(const Landmarks68& shape,

@@ -113,9 +113,11 @@ inline bool IsStills(const capture::SourceInfo& info) {
 }
 
 // The first pass of a two-pass analysis: the person's neutral from a whole
-// source (every frame tracked and fed to the learned stranger neutral, which
-// keeps the calm frames; see NeutralEstimator::Learned). nullopt when no
-// usable face was seen. `frames_used` (optional) gets the count of frames
+// source (every frame tracked and fed to the learned stranger neutral; the
+// neutral is the model's posterior given all the frames it kept,
+// NeutralEstimator::ClipPosteriorNeutral, issue 13's thirteenth round, with
+// its uncertainty carried into the second pass's PEP weights). nullopt when
+// no usable face was seen. `frames_used` (optional) gets the count of frames
 // with a face.
 Expected<std::optional<tracking::NeutralFace>> ClipNeutral(capture::FrameSource& source, const PipelineOptions& options,
                                                  const PepFapTemplates& templates,

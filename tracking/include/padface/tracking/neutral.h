@@ -121,6 +121,9 @@ struct StrangerNeutralOptions {
   // NeutralUncertainty at the current n_eff), so that the PEPs it leaves
   // ambiguous count as noisy measurements (pep_measure.h).
   bool neutral_uncertainty = true;
+  // Learned model, ClipPosteriorNeutral only: the degrees of freedom of the
+  // Student-t expression (ClipNeutralOptions::student_nu).
+  double clip_student_nu = ClipNeutralOptions{}.student_nu;
 };
 
 class NeutralEstimator {
@@ -161,6 +164,15 @@ class NeutralEstimator {
   int samples() const { return static_cast<int>(samples_.size()); }
   // Learned model: the seconds of calm face behind the current neutral.
   double calm_seconds() const { return calm_seconds_; }
+  // The clip neutral (`analyze`'s two-pass read, issue 13's thirteenth
+  // round): StrangerNeutralSolver::ClipPosterior of every sample kept so far
+  // (the frames Observe used: tracked, near frontal), with looks = 1 +
+  // observed seconds / learned_time_constant_s, as a stranger's neutral
+  // face (the samples' pupils and pose, neutral_confidence) carrying the
+  // posterior's uncertainty (with neutral_uncertainty). nullopt without a
+  // learned model or without samples. `detail` (optional) gets the
+  // posterior's figures.
+  std::optional<NeutralFace> ClipPosteriorNeutral(ClipNeutralPosterior* detail = nullptr) const;
   // The learned shape model (Learned, DefaultStranger), else null.
   const StrangerNeutralModel* learned_model() const {
     return solver_ ? &solver_->model() : nullptr;
@@ -175,6 +187,7 @@ class NeutralEstimator {
   void RebuildLearned(bool still);
   // The stranger's neutral from its shape, with the samples' pupils and pose.
   void SetStrangerNeutral(const Landmarks68& shape);
+  std::optional<NeutralFace> StrangerFace(const Landmarks68& shape) const;
 
   NeutralMode mode_ = NeutralMode::kStranger;
   NeutralMode initial_mode_ = NeutralMode::kStranger;

@@ -136,6 +136,67 @@ struct StrangerNeutralModel {
                                          const Landmarks68& neutral_hf) const;
 };
 
+// The clip neutral (issue 13, thirteenth round: `analyze`'s two-pass read):
+// the model's posterior of the one identity behind all of a clip's frames,
+// each frame its own expression. The model per frame t (head frame, d_t =
+// x_t - mu):
+//     d_t = i + o_t + a + b_t + n,
+//   i    the identity, N(0, C_id), shared by every frame;
+//   o_t  the frame's category offset, lambda sum_k r_tk m_k (the tempered
+//        mixture's, r_tk the frame's category responsibilities given the
+//        identity so far; zero without categories);
+//   a    the part of the expression the whole clip holds (a smile kept
+//        throughout), shared; b_t the part that changes from look to look.
+//        Along each principal direction u_j of the expression spread E of
+//        PredictOne (those whose variance l_j exceeds the landmark noise
+//        s^2: elsewhere the clip cannot tell its frames apart, and they are
+//        taken as shared, no gain claimed), l_j splits into rho_j l_j shared
+//        and (1 - rho_j) l_j per look, 1 - rho_j the clip's own frame-to-
+//        frame variance along u_j (less s^2) over l_j, clamped to [0, 1];
+//   b_t  heavy tailed (a Student-t expression, nu degrees of freedom): a
+//        frame of expression energy E_t (ExpressionEnergy, K components)
+//        about the current neutral weighs w_t = (nu + K) / (nu + K E_t), so
+//        calm frames weigh more and expressive ones less;
+//   n    landmark noise s^2 I, not averaged over frames (the floor is a new
+//        face's systematic detector error).
+// Given the weights and offsets the identity is linear-Gaussian: with ybar
+// the w-weighted mean of d_t - o_t and W = max(1, min(T, (T / N) sum w_t))
+// effective independent looks (T = the looks the clip's duration holds, N
+// frames), the clip-mean expression's covariance is
+// Sigma = E + sum_j (g_j - 1) l_j u_j u_j', g_j = rho_j + (1 - rho_j) / W, and
+//     neutral = mu + C_id S^-1 ybar,  cov = C_id - C_id S^-1 C_id,
+//     S = C_id + Sigma + s^2 I.
+// Two hypotheses about the shared part, mixed by their evidence N(ybar; 0,
+// S): H1 as above, and H0 "the clip holds no expression" (a = 0: every
+// direction per look, g_j = 1 / W), of prior probability the neutral
+// category's share of the mixture's weights (0 without categories); the
+// neutral is the posterior-weighted mean of the two, its covariance their
+// mixture's (within plus between). So a calm clip converges to the
+// person's own neutral and one held smile stays a single-frame read.
+// The weights, offsets, shared fractions and the hypotheses' posterior are
+// re-estimated given that neutral until it moves less than `tolerance`
+// (alternating, from the single-frame prediction of the frames' median).
+// One frame, or a clip holding one expression (rho = 1) with H0 unlikely,
+// gives the single-frame posterior (NeutralUncertainty(1)); varied frames
+// shrink it where they vary.
+struct ClipNeutralOptions {
+  double looks = 1;            // T >= 1: independent looks in the clip
+  double student_nu = 4;       // > 0: the expression's degrees of freedom
+  int max_iterations = 30;     // >= 1
+  double tolerance = 1e-7;     // RMS landmark move (head-frame units) to stop
+};
+struct ClipNeutralPosterior {
+  Landmarks68 neutral_hf{};
+  // The posterior covariance of the neutral, as NeutralUncertainty's
+  // components (kNeutralUncertaintyKept, kNeutralUncertaintyMaxComponents).
+  std::vector<ShapeComponent> uncertainty;
+  double effective_looks = 1;       // W
+  std::vector<double> shared;       // rho_j per expression direction u_j (H1)
+  double mean_weight = 1;           // mean w_t
+  double held_neutral = 0;          // the posterior probability of H0
+  int iterations = 0;
+};
+
 // A StrangerNeutralModel with its dense 136 x 136 matrices made once: C_id,
 // the expression spread and the factorisation of C_id + spread + s^2 I
 // (n_eff = 1), which the model's own PredictOne / NeutralUncertainty rebuild
@@ -160,6 +221,10 @@ class StrangerNeutralSolver {
   std::vector<ShapeComponent> NeutralUncertainty(
       double n_eff = 1.0, double kept = kNeutralUncertaintyKept,
       int max_components = kNeutralUncertaintyMaxComponents) const;
+  // The clip neutral of `frames_hf` (not empty; see ClipNeutralOptions).
+  // Checks its options.
+  ClipNeutralPosterior ClipPosterior(const std::vector<Landmarks68>& frames_hf,
+                                     const ClipNeutralOptions& options = {}) const;
 
  private:
   struct Impl;
