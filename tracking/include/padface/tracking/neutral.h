@@ -36,8 +36,10 @@
 //                those samples stand for, each weighted exp(-E /
 //                calm_energy): seconds of calm face make the person's own
 //                shape the neutral, an expression held for long does not.
-//                One frame (a still) is the single-frame prediction; a whole
-//                clip fed before measuring is the two-pass offline neutral.
+//                One frame (a still) is the single-frame prediction. The
+//                two-pass offline neutral is not this causal estimate at the
+//                clip's end but ClipPosteriorNeutral: the model's posterior
+//                given every sample (issue 13, thirteenth round).
 // Memory is bounded: at most max_samples shapes are kept; when full, every
 // other one is dropped and the sampling interval doubles.
 // Time is an input; Reset() returns to the initial mode.
