@@ -40,6 +40,7 @@ using test::TheAvatar;
 
 // Named tolerances (8-bit levels).
 constexpr double kSymmetryMeanAbsLevels = 1.0;   // image vs its mirror, symmetric lights
+constexpr double kWrinkleAsymmetryFraction = 0.12;  // wrinkle shading vs its mirror, of its size (symmetric lights; 0.22 before the eleventh round)
 constexpr double kChangedLevel = 25.0;           // a pixel "changed" above this
 constexpr double kChangedInsideFraction = 0.9;   // of changed pixels inside the expected region
 constexpr double kGoldenMeanAbsLevels = 1.0;     // mean |actual - golden| over all channels (happy vs neutral: 1.47)
@@ -124,6 +125,47 @@ TEST(RenderHeadless, NeutralRenderIsLeftRightSymmetric) {
   cv::flip(studio, flipped, 1);
   cv::absdiff(studio, flipped, diff);
   EXPECT_GT(cv::mean(diff.reshape(1))[0], kSymmetryMeanAbsLevels);
+}
+
+// The expression wrinkles (glabella, crow's feet, nasolabial folds) of a
+// left/right symmetric expression are drawn symmetric too: under symmetric
+// lights what the wrinkles add to the image (the same face rendered with and
+// without them) matches its own mirror. Issue 14, eleventh round: the
+// furrows' normal bent toward +x on both sides, so the right side's frown
+// lines and crow's feet were lit as from the other side and the nasolabial
+// fold was a ridge on one side and a furrow on the other.
+TEST(RenderHeadless, ExpressionWrinklesAreLeftRightSymmetric) {
+  Peps p;
+  p[PepId::k3_2] = 0.6;    // smile: crow's feet, nasolabial folds
+  p[PepId::k1_2L] = 0.6;   // squeeze: glabella
+  p[PepId::k1_2R] = 0.6;
+  const Faps f = AvatarFaps(DefaultPepFapTemplates(), p);
+  AvatarFrame frame = TheAvatar().NeutralFrame();
+  TheAvatar().Deform(f, &frame);
+  const auto& wr = frame.wrinkles;
+  ASSERT_GT(wr[static_cast<int>(Wrinkle::kGlabella)], 0.3f) << "the test needs the frown lines";
+  ASSERT_GT(wr[static_cast<int>(Wrinkle::kNasolabialR)], 0.3f) << "and the nasolabial folds";
+  ASSERT_GT(wr[static_cast<int>(Wrinkle::kCrowsFeetR)], 0.1f) << "and the crow's feet";
+  CameraOptions co;  // 640x480, frontal
+  auto with = TheRenderer(/*symmetric=*/true).Render(frame, Camera(co));
+  ASSERT_TRUE(with.ok()) << with.error().message;
+  const cv::Mat img = with->clone();
+  frame.wrinkles.fill(0.f);
+  auto without = TheRenderer(/*symmetric=*/true).Render(frame, Camera(co));
+  ASSERT_TRUE(without.ok()) << without.error().message;
+  // What the wrinkles add (signed), and that against its mirror.
+  cv::Mat a, b, added, mirrored, asym;
+  img.convertTo(a, CV_32F);
+  without->convertTo(b, CV_32F);
+  added = a - b;
+  cv::flip(added, mirrored, 1);
+  asym = cv::abs(added - mirrored);
+  const double size = cv::sum(cv::abs(added))[0] + cv::sum(cv::abs(added))[1] + cv::sum(cv::abs(added))[2];
+  const double off = cv::sum(asym)[0] + cv::sum(asym)[1] + cv::sum(asym)[2];
+  ASSERT_GT(size, 0.0) << "the wrinkles change the image";
+  std::printf("[ measured ] expression wrinkles: |W - mirror(W)| / |W| = %.3f (W: what they add, %.0f levels)\n",
+              off / size, size);
+  EXPECT_LT(off / size, kWrinkleAsymmetryFraction);
 }
 
 // Fraction of changed pixels (vs neutral) inside `region`, and their count.

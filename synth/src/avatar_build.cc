@@ -63,10 +63,12 @@ Vector3f WrinkleRegion(const Vector3f& p, const Vector3f& n) {
     const double m = Smooth(46, 34, ax) * Smooth(27, 34, y) * Smooth(66, 56, y);
     return Vector3f(1.f, static_cast<float>(m), static_cast<float>(y - 0.0035 * x * x));
   }
-  // Glabella (frown lines): vertical, between the inner brow ends.
+  // Glabella (frown lines): vertical, between the inner brow ends. The
+  // coordinate is the signed x (the shader takes |x| for the lines and the
+  // sign for the side its normal bends toward, so the two sides mirror).
   if (y > 6 && y < 26 && ax < 11) {
     const double m = Smooth(11, 7.5, ax) * Smooth(6, 11, y) * Smooth(26, 21, y);
-    return Vector3f(2.f, static_cast<float>(m), static_cast<float>(ax));
+    return Vector3f(2.f, static_cast<float>(m), static_cast<float>(x));
   }
   // Nose wrinkle: short horizontal lines on the sides of the upper nose.
   if (y > -22 && y < 2 && ax > 1.5 && ax < 15) {

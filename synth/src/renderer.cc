@@ -61,6 +61,16 @@ float wrinkle(inout vec3 n) {
   float w = uWrinkle[r] * clamp(vAux.y, 0.0, 1.0);
   if (w < 0.01) return 1.0;
   float c = vAux.z, f = 0.0, slope = 0.0;
+  // The normal bends across each furrow along the gradient of its line
+  // coordinate (on the head's surface: x, y of the head frame), its walls
+  // facing into it. The coordinates grow away from the midline on both
+  // sides, so that gradient's x flips with the side of the face (+1 its
+  // left, +x; -1 its right). Before the eleventh round of issue 14 the bend
+  // was +x on both sides and the fold a ridge: the right side's glabella
+  // and crow's feet were lit as from the other side, and the nasolabial
+  // fold was a ridge on the left and a furrow on the right.
+  float side = (r == 4 || r == 6) ? -1.0 : 1.0;
+  if (r == 1) { side = c < 0.0 ? -1.0 : 1.0; c = abs(c); }
   if (r == 0) {                   // forehead: furrows every 7 mm
     float s = c / 7.0;
     f = pow(0.5 + 0.5 * cos(6.2832 * s), 6.0);
@@ -81,11 +91,16 @@ float wrinkle(inout vec3 n) {
     return 1.0 - 0.45 * w * smoothstep(2.0, 12.0, c);
   } else if (r == 8) {            // pressed lips: darker, most toward the seam (c = lip t)
     return 1.0 - 0.6 * w * (1.0 - 0.5 * smoothstep(0.0, 1.0, c));
-  } else {                        // nasolabial: one fold, the cheek bulging above it
+  } else {                        // nasolabial: one fold, its walls facing into it
     f = 0.7 * exp(-c * c / (2.0 * 1.7 * 1.7));
-    slope = 0.6 * clamp(c / 3.0, -1.0, 1.0) * exp(-c * c / 24.0);
+    slope = -0.6 * clamp(c / 3.0, -1.0, 1.0) * exp(-c * c / 24.0);
   }
-  vec3 across = (r == 1 || r >= 3) ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+  vec3 across = vec3(0.0, 1.0, 0.0);                         // forehead, nose: c ~ height
+  if (r == 1) across = vec3(side, 0.0, 0.0);                 // glabella: c = |x|
+  else if (r == 3 || r == 4)                                 // crow's feet: c = the fan's angle
+    across = vec3(-sin(c) * side, cos(c), 0.0);
+  else if (r == 5 || r == 6)                                 // nasolabial: c across the fold line
+    across = vec3(0.935 * side, 0.354, 0.0);
   n = normalize(n + across * (0.35 * w * slope));
   return 1.0 - 0.42 * w * f;
 }
