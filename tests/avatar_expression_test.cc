@@ -550,6 +550,13 @@ const SignatureExpect kSignatureExpected[] = {
     {"anger", 4, Move::kDown, "no upper-lip raiser in anger: the lip's middle stays down (AU23/24)"},
     {"anger", 8, Move::kDown, "no upper-lip raiser in anger: the lip's side stays down"},
     {"anger", 55, Move::kDown, "no upper-lip raiser in anger: the outer lip's side stays down"},
+    {"anger", 18, Move::kUp, "anger's chin raiser (AU17, with the lip presser AU24) pushes the chin up"},
+    {"anger", 5, Move::kUp, "the raised chin pushes the lower lip's middle up into the upper lip"},
+    {"anger", 10, Move::kUp, "and the lower lip's side"},
+    {"anger", 52, Move::kUp, "and the outer lower lip's middle"},
+    {"anger", 57, Move::kUp, "and the outer lower lip's side"},
+    {"anger", 12, Move::kDown, "the pressed lips bow over the raised chin: the corner below the middle"},
+    {"anger", 59, Move::kDown, "and the outer corner"},
 };
 
 TEST(AvatarExpression, EverySignatureFapMovesItsPointTheWayARealFaceDoes) {
