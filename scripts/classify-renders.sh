@@ -22,6 +22,10 @@
 # it (tools/classify/downscale.js): the same faces without one
 # rasterization's aliasing (seventh round: verdicts that flip between render
 # sizes are the ones that flip here).
+# CLASSIFY_MIRROR=1 (categories): each render is also classified mirrored
+# left/right (tools/classify/mirror.js, OUT/mirror_*.png), counted apart
+# (eleventh round: neither classifier is mirror-invariant, so a verdict that
+# changes with the mirror is the classifier's handedness, not the face's).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 what="${1:-all}"
@@ -81,6 +85,14 @@ if [ "$what" != photos ]; then
     fi
     files+=("$png")
   done
+  mirrored=()
+  if [ "${CLASSIFY_MIRROR:-0}" = 1 ]; then
+    for f in "${files[@]}"; do
+      m="$OUT/mirror_$(basename "$f")"
+      node tools/classify/mirror.js "$f" "$m"
+      mirrored+=("$m")
+    done
+  fi
   for who in "${WITH[@]}"; do
   echo "== category renders [$who]: intended -> classifier verdict (score; all scores)"
   classify "$who" "${files[@]}" | tee "$OUT/categories$(sfx "$who").tsv" | awk -v who="$who" -F'\t' '
@@ -88,6 +100,14 @@ if [ "$what" != photos ]; then
       ok = ($2 == want); hits += ok; total++;
       printf "  %-9s -> %-9s %s  %s%s\n", want, $2, $3, $4, ok ? "" : "   (miss)" }
     END { printf "  [%s] %d of %d category renders read as intended\n", who, hits, total }'
+  if [ ${#mirrored[@]} -gt 0 ]; then
+    echo "== the same renders mirrored [$who]"
+    classify "$who" "${mirrored[@]}" | tee "$OUT/categories_mirror$(sfx "$who").tsv" | awk -v who="$who" -F'\t' '
+      { n = split($1, p, "_"); want = p[n]; sub(/\.png$/, "", want);
+        ok = ($2 == want); hits += ok; total++;
+        printf "  %-9s -> %-9s %s%s\n", want, $2, $3, ok ? "" : "   (miss)" }
+      END { printf "  [%s] %d of %d mirrored category renders read as intended\n", who, hits, total }'
+  fi
   done
 fi
 
