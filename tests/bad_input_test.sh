@@ -127,6 +127,8 @@ check "fit: -o names the rows CSV (through a symlink)" 2 "is the input" "ln -sf 
 same "$PEPS" "$T/peps.orig"
 check "train: -o names the database" 2 "is the input" "$P" train "$PEPS" -o "$PEPS"
 same "$PEPS" "$T/peps.orig"
+check "train: --report names the database" 2 "is the input" "$P" train "$PEPS" -o "$T/m.json" --report "$PEPS"
+same "$PEPS" "$T/peps.orig"
 
 # --- 3. non-regular outputs ------------------------------------------------
 check "estimate -o /dev/null (a device)" 0 "" "$P" estimate --peps "$PEPS" -o /dev/null

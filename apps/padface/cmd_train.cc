@@ -168,7 +168,8 @@ void AddTrainCommand(CLI::App& app, int* rc) {
   sub->add_option("db", o->db, "database CSV (subject, expression, P, A, D, 1.1L ... 4.2)")
       ->required();
   RefuseInputs(sub->add_option("-o,--output", o->output, "model file to write"), sub)->required();
-  sub->add_option("--report", o->report, "Markdown report with Table 7 beside the paper's");
+  RefuseInputs(sub->add_option("--report", o->report, "Markdown report with Table 7 beside the paper's"),
+               sub);
   sub->add_option("--order", o->order, "1 (linear) or 2 (quadratic, the paper's)")
       ->capture_default_str()
       ->check(CLI::IsMember({1, 2}));

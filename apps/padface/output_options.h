@@ -8,10 +8,12 @@
 // the command stops with a usage error before anything is read or written.
 // CLI11 checks an option's values after the whole command line is parsed, so
 // the other options' values are all known by then. A folder given as an
-// output (analyze's -o DIR) is not compared: it holds outputs beside inputs.
+// output (analyze's -o DIR) is not compared: it holds outputs beside inputs;
+// nor is a device or FIFO (written in place), nor another output option.
 
 #include <sys/stat.h>
 
+#include <set>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -20,14 +22,23 @@
 
 namespace padface::app {
 
+// The options registered as outputs: not inputs of each other.
+inline std::set<const CLI::Option*>& OutputOptions() {
+  static std::set<const CLI::Option*> outputs;
+  return outputs;
+}
+
 inline CLI::Option* RefuseInputs(CLI::Option* output, const CLI::App* command) {
+  OutputOptions().insert(output);
   output->check(CLI::Validator(
       [output, command](std::string& path) -> std::string {
+        // Only a regular file can be destroyed: devices, FIFOs and `-` are
+        // written in place (WriteFileAtomic), a folder holds outputs.
         struct stat st;
-        if (path.empty() || path == "-" || ::stat(path.c_str(), &st) != 0 || S_ISDIR(st.st_mode))
+        if (path.empty() || path == "-" || ::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode))
           return {};
         for (const CLI::Option* other : command->get_options()) {
-          if (other == output) continue;
+          if (other == output || OutputOptions().count(other)) continue;
           for (const std::string& in : other->results()) {
             if (!SameFile(path, in)) continue;
             return path + " is the input " + in + " (the same file, given to " + other->get_name() +
