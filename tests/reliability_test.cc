@@ -11,6 +11,7 @@
 #include <fstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -62,6 +63,35 @@ TEST(OutputPolicy, OutputNamingTheInputIsRefused) {
   EXPECT_TRUE(CheckOutputNotInput((d / "y.mp4").string(), "-o", {(d / "x.mp4").string()}).ok());
   EXPECT_TRUE(CheckOutputNotInput("-", "-o", {(d / "x.mp4").string()}).ok());
   EXPECT_EQ(Slurp(d / "x.mp4"), "precious");
+}
+
+TEST(OutputPolicy, ConcurrentAtomicWritesKeepTheirNamesAndTheUmasksMode) {
+  // Batch jobs write files from several threads: each write's temporary
+  // name must be its own, and no file may get another mode than the umask
+  // gives (reading the umask by setting it to 0 would leak 0666 to a file
+  // another thread creates in that moment).
+  const fs::path d = TempDir("concurrent");
+  const mode_t old = ::umask(022);
+  std::vector<std::thread> jobs;
+  for (int t = 0; t < 4; ++t) {
+    jobs.emplace_back([&d, t] {
+      for (int i = 0; i < 50; ++i) {
+        const std::string name = "f" + std::to_string(t) + "_" + std::to_string(i) + ".csv";
+        ASSERT_TRUE(WriteFileAtomic((d / name).string(), name).ok());
+      }
+    });
+  }
+  for (std::thread& j : jobs) j.join();
+  ::umask(old);
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(d)) {
+    ++files;
+    struct stat st;
+    ASSERT_EQ(::stat(e.path().c_str(), &st), 0);
+    EXPECT_EQ(st.st_mode & 0777, 0644u) << e.path();
+    EXPECT_EQ(Slurp(e.path()), e.path().filename().string());
+  }
+  EXPECT_EQ(files, 200);  // no temporary left behind, none lost
 }
 
 TEST(OutputPolicy, AtomicWriteThroughASymlinkKeepsTheLink) {

@@ -1,10 +1,12 @@
 #include "padface/core/io.h"
 
+#include <atomic>
 #include <cerrno>
 #include <climits>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <iostream>
 
@@ -71,15 +73,27 @@ std::string CannotCreateIn(const std::string& target) {
   return "";
 }
 
-// The mode a new file gets from open(..., 0666) under the current umask.
-mode_t DefaultMode() {
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  return 0666 & ~mask;
+// The process's umask, read without changing it: umask(2) can only be read
+// by setting it, and setting it to 0 for a moment would give a file that
+// another thread (a batch job) creates in that moment mode 0666. Linux
+// reports it in /proc/self/status ("Umask:", since 4.7); without that line
+// it is set and restored, as before.
+mode_t ProcessUmask() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("Umask:", 0) == 0) return static_cast<mode_t>(std::stoul(line.substr(6), nullptr, 8));
+  }
+  const mode_t m = ::umask(0);
+  ::umask(m);
+  return m;
 }
 
+// The mode a new file gets from open(..., 0666) under the process's umask.
+mode_t DefaultMode() { return 0666 & ~ProcessUmask(); }
+
 std::string TempPathFor(const std::string& target) {
-  static int counter = 0;
+  static std::atomic<int> counter{0};  // batch jobs write files concurrently
   const fs::path p(target);
   const std::string dir = p.has_parent_path() ? p.parent_path().string() + "/" : "";
   // Short, so that a name near NAME_MAX still fits: ".<stem>.<pid>-<n>.tmp<ext>".
