@@ -397,8 +397,12 @@ py::tuple AnalyzeVideoColumns(const std::string& path, const py::kwargs& kwargs)
 py::dict AnalyzeToCsv(const std::string& path, const std::string& csv_path,
                       const py::kwargs& kwargs) {
   const AnalysisOptions o = ParseOptions(kwargs, /*allow_two_pass=*/true);
-  // The CSV is opened in place: one naming the input would destroy it.
-  Check(CheckOutputNotInput(csv_path, "csv_path", {path}));
+  // The CSV is opened in place: one naming an input (the video, a neutral
+  // image, a model file) would destroy it.
+  std::vector<std::string> inputs = o.pipeline.neutral_images;
+  for (const std::string& in : {path, o.pad_pep, o.pep_fap, o.pipeline.stranger_model})
+    if (!in.empty()) inputs.push_back(in);
+  Check(CheckOutputNotInput(csv_path, "csv_path", inputs));
   const auto models = LoadModels(o.pad_pep, o.pep_fap);
   runtime::RunStats stats;
   {

@@ -141,6 +141,17 @@ def test_analyze_to_csv_refuses_to_write_over_its_input(tmp_path):
     with pytest.raises(padface.Error, match="csv_path .*link.csv: is the input"):
         padface.analyze_to_csv(str(clip), str(link))
     assert clip.read_bytes() == original
+    # Nor a neutral image or a model file it is given.
+    photo = tmp_path / "me.png"
+    photo.write_bytes(b"precious")
+    with pytest.raises(padface.Error, match="csv_path .*me.png: is the input"):
+        padface.analyze_to_csv(str(clip), str(photo), neutral=str(photo))
+    assert photo.read_bytes() == b"precious"
+    model = tmp_path / "model.json"
+    model.write_bytes(b"{}")
+    with pytest.raises(padface.Error, match="is the input"):
+        padface.analyze_to_csv(str(clip), str(model), pad_pep=str(model))
+    assert model.read_bytes() == b"{}"
 
 
 def test_analysis_releases_the_gil():
