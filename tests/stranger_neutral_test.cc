@@ -840,6 +840,9 @@ TEST(NeutralProfile, RoundTripAndBadFiles) {
       << err(j.dump());
   j["landmarks"][3] = {-4.9, 4.9};  // inside the documented bound: read
   EXPECT_EQ(err(j.dump()), "ok");
+  j["pupils"]["left"] = {1e300, 0.0};  // the pupils are held to the same bound
+  EXPECT_NE(err(j.dump()).find("pupils.left: [1e+300, 0] is outside the face"), std::string::npos)
+      << err(j.dump());
 }
 
 }  // namespace

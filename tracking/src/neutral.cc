@@ -175,6 +175,20 @@ Expected<NeutralFace> ParseNeutralProfile(const std::string& text, const std::st
       return Error{origin + ": " + field + ": expected a finite number"};
     return v.get<double>();
   };
+  // A head-frame point: finite, and inside the face.
+  const auto point = [&](const nlohmann::json& jx, const nlohmann::json& jy,
+                         const std::string& field) -> Expected<Point2> {
+    auto x = finite(jx, field);
+    if (!x) return x.error();
+    auto y = finite(jy, field);
+    if (!y) return y.error();
+    if (std::abs(*x) > kMaxHeadFrameCoordinate || std::abs(*y) > kMaxHeadFrameCoordinate)
+      return Error{origin + ": " + field + ": [" + FormatNumber(*x) + ", " + FormatNumber(*y) +
+                   "] is outside the face (each coordinate within +-" +
+                   FormatNumber(kMaxHeadFrameCoordinate) +
+                   " eye distances of the eye midpoint, head frame)"};
+    return Point2{*x, *y};
+  };
   if (!j.is_object() || j.value("schema", "") != "padface.neutral_profile")
     return Error{origin + ": schema: expected \"padface.neutral_profile\""};
   if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != 1)
@@ -186,16 +200,9 @@ Expected<NeutralFace> ParseNeutralProfile(const std::string& text, const std::st
     const auto& q = j["landmarks"][i];
     const std::string f = "landmarks[" + std::to_string(i) + "]";
     if (!q.is_array() || q.size() != 2) return Error{origin + ": " + f + ": expected [x, y]"};
-    auto x = finite(q[0], f);
-    if (!x) return x.error();
-    auto y = finite(q[1], f);
-    if (!y) return y.error();
-    if (std::abs(*x) > kMaxHeadFrameCoordinate || std::abs(*y) > kMaxHeadFrameCoordinate)
-      return Error{origin + ": " + f + ": [" + FormatNumber(*x) + ", " + FormatNumber(*y) +
-                   "] is outside the face (each coordinate within +-" +
-                   FormatNumber(kMaxHeadFrameCoordinate) +
-                   " eye distances of the eye midpoint, head frame)"};
-    lm[i] = {*x, *y};
+    auto pt = point(q[0], q[1], f);
+    if (!pt) return pt.error();
+    lm[i] = *pt;
   }
   std::vector<PupilPair> pupils;
   if (j.contains("pupils")) {
@@ -204,11 +211,9 @@ Expected<NeutralFace> ParseNeutralProfile(const std::string& text, const std::st
     for (const char* side : {"right", "left"}) {
       if (!p.is_object() || !p.contains(side) || !p[side].is_array() || p[side].size() != 2)
         return Error{origin + ": pupils." + side + ": expected [x, y]"};
-      auto x = finite(p[side][0], std::string("pupils.") + side);
-      if (!x) return x.error();
-      auto y = finite(p[side][1], std::string("pupils.") + side);
-      if (!y) return y.error();
-      (std::string(side) == "right" ? pp.right : pp.left) = {*x, *y};
+      auto pt = point(p[side][0], p[side][1], std::string("pupils.") + side);
+      if (!pt) return pt.error();
+      (std::string(side) == "right" ? pp.right : pp.left) = *pt;
       const std::string ck = std::string(side) + "_confidence";
       auto c = finite(p.value(ck, nlohmann::json(1.0)), "pupils." + ck);
       if (!c) return c.error();
@@ -275,7 +280,7 @@ NeutralEstimator NeutralEstimator::Learned(std::shared_ptr<const StrangerNeutral
                                            const StrangerNeutralOptions& o) {
   PADFACE_CHECK(solver != nullptr, "NeutralEstimator::Learned needs a model");
   PADFACE_CHECK(o.calm_fraction > 0 && o.calm_fraction <= 1 && o.learned_time_constant_s > 0 &&
-                    o.calm_energy > 0,
+                    o.calm_energy > 0 && o.clip_student_nu > 0,
                 "stranger neutral options out of range");
   NeutralEstimator e = Stranger(NeutralFacePrior{}, o);
   e.prior_.reset();
