@@ -78,7 +78,9 @@ float wrinkle(inout vec3 n) {
   } else if (r == 1) {            // glabella: two vertical furrows per side
     float s = (c - 3.0) / 3.6;
     f = (c > 1.2 && c < 8.5) ? pow(0.5 + 0.5 * cos(6.2832 * s), 2.0) : 0.0;
-    slope = -sin(6.2832 * s);
+    // The bend only where the furrows are: ungated, it is -0.87 at the
+    // midline and flips with the side there (a crease between the brows).
+    slope = (c > 1.2 && c < 8.5) ? -sin(6.2832 * s) : 0.0;
   } else if (r == 2) {            // nose: short furrows every 2.6 mm
     float s = c / 2.6;
     f = pow(0.5 + 0.5 * cos(6.2832 * s), 4.0);
