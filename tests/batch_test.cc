@@ -214,33 +214,50 @@ TEST_F(Batch, AStopLeavesTheRestNotStartedAndAnInterruptedInputNotDone) {
   EXPECT_TRUE((*results)[2].not_started);
 }
 
-// BatchSpareJobs inside `work`: the jobs requested minus the inputs not yet
-// taken (this one counted), 0 with one job and outside the batch.
-TEST_F(Batch, SpareJobsCountTheJobsWithNoInputLeft) {
-  const std::vector<std::string> in = {Input("a.mp4"), Input("b.mp4"), Input("c.mp4")};
-  auto spare_of = [&](int jobs) {
-    std::mutex m;
-    std::map<std::string, int> spare;
+// BatchSpareJobs inside `work`: an input holds at most one idle job, and the
+// inputs at work plus the jobs they hold never exceed the jobs requested
+// (with instant work more inputs than jobs would have been staged at once:
+// -j 4 on three inputs gave each of them a spare). 0 outside the batch.
+TEST_F(Batch, SpareJobsNeverExceedTheJobsRequested) {
+  auto run = [&](int jobs, int inputs, int* max_busy, int* spares) {
+    std::vector<std::string> in;
+    for (int k = 0; k < inputs; ++k) in.push_back(Input("c" + std::to_string(k) + ".mp4"));
+    std::atomic<int> busy{0}, peak{0}, held{0};
     BatchOptions o = Options();
     o.jobs = jobs;
     o.force = true;
     auto results = RunBatch(in, o, [&](const std::string& input) {
-      std::lock_guard<std::mutex> lock(m);
-      spare[fs::path(input).stem().string()] = BatchSpareJobs();
+      const int spare = BatchSpareJobs();
+      EXPECT_TRUE(spare == 0 || spare == 1) << spare;
+      held += spare;
+      const int now = busy += 1 + spare;
+      for (int p = peak.load(); now > p && !peak.compare_exchange_weak(p, now);) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      busy -= 1 + spare;
       BatchResult r;
       r.frames = 1;
       std::ofstream(BatchOutputPath(out_, input, ".pad.csv")) << "x";
       return r;
     });
     EXPECT_TRUE(results.ok());
-    return spare;
+    *max_busy = peak.load();
+    *spares = held.load();
   };
-  const std::map<std::string, int> one = {{"a", 0}, {"b", 0}, {"c", 0}};
-  const std::map<std::string, int> two = {{"a", 0}, {"b", 0}, {"c", 1}};
-  const std::map<std::string, int> four = {{"a", 1}, {"b", 2}, {"c", 3}};
-  EXPECT_EQ(spare_of(1), one);
-  EXPECT_EQ(spare_of(2), two);
-  EXPECT_EQ(spare_of(4), four);
+  int busy = 0, spares = 0;
+  run(1, 3, &busy, &spares);  // one job: never a spare
+  EXPECT_EQ(busy, 1);
+  EXPECT_EQ(spares, 0);
+  run(2, 1, &busy, &spares);  // one input, two jobs: it holds the other
+  EXPECT_EQ(busy, 2);
+  EXPECT_EQ(spares, 1);
+  for (int jobs : {2, 3, 4}) {
+    run(jobs, 5, &busy, &spares);
+    EXPECT_LE(busy, jobs) << "-j " << jobs;
+  }
+  run(4, 3, &busy, &spares);  // three inputs at once hold the one idle job between them
+  EXPECT_LE(busy, 4);
+  EXPECT_GE(spares, 1);
   EXPECT_EQ(BatchSpareJobs(), 0);
 }
 

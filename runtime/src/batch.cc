@@ -152,6 +152,11 @@ Expected<std::vector<BatchResult>> RunBatch(const std::vector<std::string>& inpu
   const int requested =
       o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   std::vector<BatchResult> results(inputs.size());
+  // Jobs requested but idle: none started for want of inputs, and each
+  // worker that finds no input left. An input may claim one for itself
+  // (BatchSpareJobs) and gives it back when done, so the threads at work
+  // never exceed the jobs requested.
+  std::atomic<int> idle{requested - jobs};
   std::atomic<size_t> next{0};
   size_t finished = 0;  // guarded by `mutex`
   std::mutex mutex;
@@ -165,14 +170,19 @@ Expected<std::vector<BatchResult>> RunBatch(const std::vector<std::string>& inpu
           results[i].error = "not started (interrupted)";
           continue;
         }
-        const size_t left = inputs.size() - i;  // this one and those not yet taken
-        spare_jobs = left < static_cast<size_t>(requested) ? requested - static_cast<int>(left) : 0;
+        int available = idle.load();
+        bool claimed = false;
+        while (available > 0 && !(claimed = idle.compare_exchange_weak(available, available - 1))) {
+        }
+        spare_jobs = claimed ? 1 : 0;
         results[i] = RunOne(o, inputs[i], work);
         spare_jobs = 0;
+        if (claimed) ++idle;
         std::lock_guard<std::mutex> lock(mutex);
         ++finished;
         if (o.on_done) o.on_done(results[i], finished, inputs.size());
       }
+      ++idle;  // no input left for this job: a later input may use it
     });
   }
   for (std::thread& t : pool) t.join();

@@ -56,12 +56,15 @@ int BatchJobs(int requested, size_t inputs);
 // error, interrupted of the result; the runner fills in the rest.
 using BatchWork = std::function<BatchResult(const std::string& input)>;
 
-// Called by `work` while RunBatch runs it: how many of the batch's jobs
-// (BatchOptions::jobs; 0: the cores) had no input left to take when this
-// input was taken: the requested jobs minus the inputs not yet taken,
-// counting this one, at least 0 (one clip with -j 2: 1; the last of six
-// with -j 2: 1; the others, and every input with -j 1: 0). A job `work` may
-// use for this input (RunPipelineStaged, staged_run.h). 0 outside RunBatch.
+// Called by `work` while RunBatch runs it: 1 if this input holds one of the
+// batch's requested jobs (BatchOptions::jobs; 0: the cores) that would
+// otherwise idle, else 0. Idle jobs are those started for no input (fewer
+// inputs than jobs) and those whose worker found no input left; an input
+// claims one when it is taken and gives it back when done, so inputs at
+// work plus the jobs they hold never exceed the jobs requested (one clip
+// with -j 2: 1; with -j 1: 0; the last inputs of a batch: 1 if another job
+// has already finished). A job `work` may use for this input
+// (RunPipelineStaged, staged_run.h). 0 outside RunBatch. Thread-safe.
 int BatchSpareJobs();
 
 // Folders holding video files expand to those files (sorted by name); other
