@@ -2,7 +2,8 @@
 // the same inputs: the rows written (CSV and JSON Lines, byte for byte), the
 // counts and mean, a stop, a source error and a sink error midway, with and
 // without decoding ahead; the tracking of frame t+1 runs on another thread
-// while frame t is measured, so equal rows show the two stages share nothing.
+// while frame t is measured (equal rows are a check against a shared-state
+// bug, not a proof that there is no race).
 #include <gtest/gtest.h>
 
 #include <atomic>

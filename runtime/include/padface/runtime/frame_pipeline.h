@@ -127,7 +127,9 @@ inline bool IsStills(const capture::SourceInfo& info) {
 // NeutralEstimator::ClipPosteriorNeutral, issue 13's thirteenth round, with
 // its uncertainty carried into the second pass's PEP weights). nullopt when
 // no usable face was seen. `frames_used` (optional) gets the count of frames
-// with a face.
+// with a face. For video frames: a still's neutral is mirror-averaged
+// (PredictNeutral), which this clip posterior is not, so OpenAnalysisInput
+// never calls it on stills.
 Expected<std::optional<tracking::NeutralFace>> ClipNeutral(capture::FrameSource& source, const PipelineOptions& options,
                                                  const PepFapTemplates& templates,
                                                  int* frames_used = nullptr);
