@@ -8,7 +8,9 @@
 
 #include <atomic>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "padface/capture/frame_source.h"
 #include "padface/core/model_files.h"
@@ -59,6 +61,75 @@ class FailingSink final : public FrameSink {
  private:
   int fail_at_;
 };
+
+// Throws from Next after `frames` frames (the first stage's thread), or from
+// Write on frame `sink_at` (the second stage's): an exception, not an error.
+class ThrowingSource final : public FrameSource {
+ public:
+  ThrowingSource(std::unique_ptr<FrameSource> inner, int frames)
+      : inner_(std::move(inner)), left_(frames) {}
+  Expected<std::optional<Frame>> Next() override {
+    if (left_-- <= 0) throw std::runtime_error("source threw");
+    return inner_->Next();
+  }
+  const capture::SourceInfo& info() const override { return inner_->info(); }
+
+ private:
+  std::unique_ptr<FrameSource> inner_;
+  int left_;
+};
+
+class ThrowingSink final : public FrameSink {
+ public:
+  ThrowingSink(std::ostringstream* rows, int at) : rows_(rows), at_(at) {}
+  Status Write(const Frame& f, const PipelineFrame&) override {
+    if (f.index == at_) throw std::runtime_error("sink threw at " + std::to_string(f.index));
+    *rows_ << f.index << "\n";
+    return Status::Ok();
+  }
+
+ private:
+  std::ostringstream* rows_;
+  int at_;
+};
+
+// What a run that throws leaves: the exception's message and the rows the
+// sink wrote before it.
+std::pair<std::string, std::string> RunThrowing(bool staged, int source_after, int sink_at) {
+  auto opened = capture::OpenFrameSource(kClip);
+  EXPECT_TRUE(opened.ok());
+  if (!opened) return {};
+  std::unique_ptr<FrameSource> source = std::move(*opened);
+  if (source_after >= 0) source = std::make_unique<ThrowingSource>(std::move(source), source_after);
+  auto pipeline = FramePipeline::Create(PipelineOptions{}, DefaultPepFapTemplates(),
+                                        DefaultPadPepModel(), false);
+  EXPECT_TRUE(pipeline.ok());
+  if (!pipeline) return {};
+  std::ostringstream rows;
+  ThrowingSink sink(&rows, sink_at);
+  std::string message = "(no exception)";
+  try {
+    if (staged) {
+      RunPipelineStaged(*source, *pipeline, {&sink});
+    } else {
+      RunPipeline(*source, *pipeline, {&sink});
+    }
+  } catch (const std::exception& e) {
+    message = e.what();
+  }
+  return {message, rows.str()};
+}
+
+TEST(RuntimeStaged, AnExceptionOfEitherStageReachesTheCallerAfterTheFramesBeforeIt) {
+  for (const auto& [source_after, sink_at] : {std::pair{7, -1}, std::pair{-1, 5}}) {
+    const auto one = RunThrowing(false, source_after, sink_at);
+    const auto two = RunThrowing(true, source_after, sink_at);
+    EXPECT_EQ(one.first, source_after >= 0 ? "source threw" : "sink threw at 5");
+    EXPECT_EQ(two.first, one.first);
+    EXPECT_EQ(two.second, one.second);  // the same frames written before it
+    EXPECT_FALSE(one.second.empty());
+  }
+}
 
 struct Outcome {
   std::string csv, jsonl;

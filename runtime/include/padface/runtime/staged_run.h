@@ -20,8 +20,8 @@
 // only (after a stop the reader may have tracked up to `ahead` + 1 frames more,
 // which are dropped, as are the frames read after an error of the second
 // stage). An exception of either stage reaches the caller after the frames
-// before it, as with RunPipeline (by the code's structure: no test throws
-// from a stage yet).
+// before it, as with RunPipeline (test: RuntimeStaged.AnExceptionOfEither
+// StageReachesTheCallerAfterTheFramesBeforeIt).
 
 #include "padface/runtime/frame_sink.h"
 
