@@ -20,7 +20,7 @@ DATA=${PADFACE_DATA:-$PWD/../shared/data}
 IMAGE=$DATA/jaffe/images/KA.HA1.29.tiff
 CLIPS=("$DATA"/videos/crema-d/*.flv)
 LONG=$DATA/videos/clips/WolfgangLanger_Pexels.mp4
-[ -f "$IMAGE" ] && [ -f "$LONG" ] && [ ${#CLIPS[@]} -eq 6 ] || { echo "bench-startup: needs $DATA (JAFFE, 6 CREMA-D clips)" >&2; exit 1; }
+[ -f "$IMAGE" ] && [ -f "$LONG" ] && [ ${#CLIPS[@]} -eq 6 ] || { echo "bench-startup: needs $DATA (JAFFE, 6 CREMA-D clips, videos/clips/WolfgangLanger_Pexels.mp4)" >&2; exit 1; }
 
 TMP=$(mktemp -d /tmp/padface_bench_startup.XXXXXX)
 trap 'rm -rf "$TMP"' EXIT
