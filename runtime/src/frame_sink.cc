@@ -83,28 +83,37 @@ RunStats RunPipeline(FrameSource& source, FramePipeline& pipeline,
       s.error = processed.error();
       break;
     }
-    ++s.frames;
-    for (FrameSink* sink : sinks) {
-      if (Status st = sink->Write(f, *processed); !st) {
-        s.error = st.error();
-        break;
-      }
-    }
-    if (s.error) break;
-    if (processed->ok) {
-      ++s.tracked;
-      for (int d = 0; d < 3; ++d) s.mean_pad[d] += processed->estimate.pad[d];
-    }
-    if (options.on_frame) options.on_frame(f, *processed);
+    if (!DeliverFrame(f, *processed, sinks, options, &s)) break;
   }
-  s.stopped = options.stop && options.stop->load();
-  if (s.tracked > 0)
-    for (int d = 0; d < 3; ++d) s.mean_pad[d] /= s.tracked;
-  const bool complete = !s.error && !s.stopped && s.frames > 0;
-  for (FrameSink* sink : sinks) {
-    if (Status st = sink->Finish(complete); !st && !s.error) s.error = st.error();
-  }
+  EndRun(sinks, options, &s);
   return s;
+}
+
+bool DeliverFrame(const Frame& f, const PipelineFrame& processed,
+                  const std::vector<FrameSink*>& sinks, const RunOptions& options, RunStats* s) {
+  ++s->frames;
+  for (FrameSink* sink : sinks) {
+    if (Status st = sink->Write(f, processed); !st) {
+      s->error = st.error();
+      return false;
+    }
+  }
+  if (processed.ok) {
+    ++s->tracked;
+    for (int d = 0; d < 3; ++d) s->mean_pad[d] += processed.estimate.pad[d];
+  }
+  if (options.on_frame) options.on_frame(f, processed);
+  return true;
+}
+
+void EndRun(const std::vector<FrameSink*>& sinks, const RunOptions& options, RunStats* s) {
+  s->stopped = options.stop && options.stop->load();
+  if (s->tracked > 0)
+    for (int d = 0; d < 3; ++d) s->mean_pad[d] /= s->tracked;
+  const bool complete = !s->error && !s->stopped && s->frames > 0;
+  for (FrameSink* sink : sinks) {
+    if (Status st = sink->Finish(complete); !st && !s->error) s->error = st.error();
+  }
 }
 
 }  // namespace padface::runtime

@@ -130,29 +130,11 @@ RunStats RunPipelineStaged(FrameSource& source, FramePipeline& pipeline,
       s.error = processed.error();
       break;
     }
-    ++s.frames;
-    for (FrameSink* sink : sinks) {
-      if (Status st = sink->Write(f, *processed); !st) {
-        s.error = st.error();
-        break;
-      }
-    }
-    if (s.error) break;
-    if (processed->ok) {
-      ++s.tracked;
-      for (int d = 0; d < 3; ++d) s.mean_pad[d] += processed->estimate.pad[d];
-    }
-    if (options.on_frame) options.on_frame(f, *processed);
+    if (!DeliverFrame(f, *processed, sinks, options, &s)) break;
   }
   handover.Quit();
   reader.join();
-  s.stopped = options.stop && options.stop->load();
-  if (s.tracked > 0)
-    for (int d = 0; d < 3; ++d) s.mean_pad[d] /= s.tracked;
-  const bool complete = !s.error && !s.stopped && s.frames > 0;
-  for (FrameSink* sink : sinks) {
-    if (Status st = sink->Finish(complete); !st && !s.error) s.error = st.error();
-  }
+  EndRun(sinks, options, &s);
   return s;
 }
 

@@ -113,4 +113,13 @@ struct RunStats {
 RunStats RunPipeline(capture::FrameSource& source, FramePipeline& pipeline,
                      const std::vector<FrameSink*>& sinks, const RunOptions& options = {});
 
+// The two halves of a run that RunPipeline and RunPipelineStaged share.
+// DeliverFrame: one processed frame to every sink, counted in `s`, then
+// options.on_frame; false (the error in s->error) when a sink failed.
+// EndRun: the mean over the tracked frames, the stop, and Finish on every
+// sink (complete when no error or stop and at least one frame).
+bool DeliverFrame(const capture::Frame& f, const PipelineFrame& processed,
+                  const std::vector<FrameSink*>& sinks, const RunOptions& options, RunStats* s);
+void EndRun(const std::vector<FrameSink*>& sinks, const RunOptions& options, RunStats* s);
+
 }  // namespace padface::runtime
