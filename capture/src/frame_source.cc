@@ -8,12 +8,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
 #include <system_error>
 #include <thread>
 
@@ -21,6 +18,7 @@
 
 #include "padface/capture/image_codec.h"
 #include "padface/capture/video_codec.h"
+#include "padface/core/bounded_queue.h"
 
 namespace padface::capture {
 namespace {
@@ -312,31 +310,18 @@ namespace {
 class DecodeAheadSource final : public FrameSource {
  public:
   DecodeAheadSource(std::unique_ptr<FrameSource> inner, int frames)
-      : inner_(std::move(inner)), info_(inner_->info()), capacity_(static_cast<size_t>(frames)) {
+      : inner_(std::move(inner)), info_(inner_->info()), queue_(static_cast<size_t>(frames)) {
     thread_ = std::thread([this] { Run(); });
   }
   ~DecodeAheadSource() override {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      stop_ = true;
-    }
-    space_.notify_all();
+    queue_.Close();
     thread_.join();
   }
 
   Expected<std::optional<Frame>> Next() override {
-    std::unique_lock<std::mutex> lock(mu_);
-    ready_.wait(lock, [this] { return !queue_.empty(); });
-    Item item = std::move(queue_.front());
-    if (!item.ok()) {
-      queue_.front() = std::optional<Frame>();  // after an error, the end (as the file sources)
-    } else if (!item->has_value()) {
-      queue_.front() = std::optional<Frame>();  // the end stays at the head
-    } else {
-      queue_.pop_front();
-      lock.unlock();
-      space_.notify_one();
-    }
+    if (last_) return *last_;  // the end, again (also after an error, as the file sources)
+    Item item = queue_.Pop();
+    if (!item.ok() || !item->has_value()) last_ = Item(std::optional<Frame>());
     return item;
   }
   const SourceInfo& info() const override { return info_; }
@@ -348,23 +333,14 @@ class DecodeAheadSource final : public FrameSource {
     for (;;) {
       Item item = inner_->Next();
       const bool last = !item.ok() || !item->has_value();
-      std::unique_lock<std::mutex> lock(mu_);
-      space_.wait(lock, [this] { return stop_ || queue_.size() < capacity_; });
-      if (stop_) return;
-      queue_.push_back(std::move(item));
-      lock.unlock();
-      ready_.notify_one();
-      if (last) return;
+      if (!queue_.Push(std::move(item)) || last) return;
     }
   }
 
   std::unique_ptr<FrameSource> inner_;  // the decode thread's alone
   const SourceInfo info_;
-  const size_t capacity_;
-  std::mutex mu_;
-  std::condition_variable ready_, space_;
-  std::deque<Item> queue_;  // guarded by mu_
-  bool stop_ = false;       // guarded by mu_
+  BoundedQueue<Item> queue_;
+  std::optional<Item> last_;  // the consumer's: set once the end or an error was returned
   std::thread thread_;
 };
 

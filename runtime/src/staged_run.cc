@@ -2,11 +2,10 @@
 #include "padface/runtime/staged_run.h"
 
 #include <algorithm>
-#include <condition_variable>
-#include <deque>
 #include <exception>
-#include <mutex>
 #include <thread>
+
+#include "padface/core/bounded_queue.h"
 
 namespace padface::runtime {
 namespace {
@@ -24,54 +23,13 @@ struct Item {
   std::exception_ptr exception;
 };
 
-// A bounded queue between the two stages. `quit` (set by the consumer when
-// it leaves) releases a producer waiting for space.
-class Handover {
- public:
-  explicit Handover(size_t capacity) : capacity_(capacity) {}
-  // false: the consumer has left (the item is dropped).
-  bool Push(Item item) {
-    std::unique_lock<std::mutex> lock(mu_);
-    space_.wait(lock, [this] { return quit_ || queue_.size() < capacity_; });
-    if (quit_) return false;
-    queue_.push_back(std::move(item));
-    lock.unlock();
-    ready_.notify_one();
-    return true;
-  }
-  Item Pop() {
-    std::unique_lock<std::mutex> lock(mu_);
-    ready_.wait(lock, [this] { return !queue_.empty(); });
-    Item item = std::move(queue_.front());
-    queue_.pop_front();
-    lock.unlock();
-    space_.notify_one();
-    return item;
-  }
-  void Quit() {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      quit_ = true;
-    }
-    space_.notify_all();
-  }
-  bool quitting() {
-    std::lock_guard<std::mutex> lock(mu_);
-    return quit_;
-  }
-
- private:
-  const size_t capacity_;
-  std::mutex mu_;
-  std::condition_variable ready_, space_;
-  std::deque<Item> queue_;  // guarded by mu_
-  bool quit_ = false;       // guarded by mu_
-};
+// The queue between the two stages (the consumer closes it when it leaves).
+using Handover = BoundedQueue<Item>;
 
 // The first stage: every frame of the source read and tracked, in order,
 // until the end, an error, an exception, or the consumer leaving.
 void ReadAndTrack(FrameSource& source, FramePipeline& pipeline, Handover& out) {
-  while (!out.quitting()) {
+  while (!out.closed()) {
     Item item;
     try {
       auto next = source.Next();
@@ -108,7 +66,7 @@ RunStats RunPipelineStaged(FrameSource& source, FramePipeline& pipeline,
     Handover& h;
     std::thread& t;
     ~Join() {
-      h.Quit();
+      h.Close();
       if (t.joinable()) t.join();
     }
   } join{handover, reader};
@@ -132,7 +90,7 @@ RunStats RunPipelineStaged(FrameSource& source, FramePipeline& pipeline,
     }
     if (!DeliverFrame(f, *processed, sinks, options, &s)) break;
   }
-  handover.Quit();
+  handover.Close();
   reader.join();
   EndRun(sinks, options, &s);
   return s;
