@@ -142,28 +142,41 @@ Eigen::LDLT<Mat> FactorS(const StrangerNeutralModel& m, const Mat& cid, const Ma
   return Eigen::LDLT<Mat>(cid + r);
 }
 
+// The model's category means as vectors.
+std::vector<Vec> CategoryMeans(const StrangerNeutralModel& model) {
+  std::vector<Vec> means;
+  for (const ExpressionCategory& c : model.categories)
+    means.push_back(Eigen::Map<const Vec>(c.mean.data(), kShapeDims));
+  return means;
+}
+
+// The expected category mean of an expression offset `e` whose covariance
+// about each category's mean `cov` factorises: the categories'
+// responsibilities (their weights times the Gaussian of e - mean_k,
+// log-sum-exp) times their means.
+Vec ExpectedCategoryMean(const StrangerNeutralModel& model, const std::vector<Vec>& means,
+                         const Eigen::LDLT<Mat>& cov, const Vec& e) {
+  std::vector<double> logp;
+  for (size_t k = 0; k < means.size(); ++k) {
+    const Vec ek = e - means[k];
+    logp.push_back(std::log(model.categories[k].weight) - 0.5 * ek.dot(cov.solve(ek)));
+  }
+  const double top = *std::max_element(logp.begin(), logp.end());
+  double sum = 0;
+  for (double& l : logp) sum += (l = std::exp(l - top));
+  Vec m = Vec::Zero(kShapeDims);
+  for (size_t k = 0; k < means.size(); ++k) m += logp[k] / sum * means[k];
+  return m;
+}
+
 // PredictOne given C_id and S's factorisation.
 Landmarks68 PredictWith(const StrangerNeutralModel& model, const Mat& cid, const Eigen::LDLT<Mat>& s,
                         const Landmarks68& xbar) {
   const Vec mu = Flatten(model.mean_hf);
   Vec d = Flatten(xbar) - mu;
-  if (!model.categories.empty()) {
-    // Responsibilities of the categories (log-sum-exp), then the expected
-    // category mean is taken off before the identity part is read.
-    std::vector<double> logp;
-    std::vector<Vec> means;
-    for (const ExpressionCategory& c : model.categories) {
-      means.push_back(Eigen::Map<const Vec>(c.mean.data(), kShapeDims));
-      const Vec e = d - means.back();
-      logp.push_back(std::log(c.weight) - 0.5 * e.dot(s.solve(e)));
-    }
-    const double top = *std::max_element(logp.begin(), logp.end());
-    double sum = 0;
-    for (double& l : logp) sum += (l = std::exp(l - top));
-    Vec m = Vec::Zero(kShapeDims);
-    for (size_t k = 0; k < means.size(); ++k) m += logp[k] / sum * means[k];
-    d -= model.mixture_strength * m;
-  }
+  // The expected category mean is taken off before the identity part is read.
+  if (!model.categories.empty())
+    d -= model.mixture_strength * ExpectedCategoryMean(model, CategoryMeans(model), s, d);
   return Unflatten(mu + cid * s.solve(d));
 }
 
@@ -319,9 +332,7 @@ ClipNeutralPosterior StrangerNeutralSolver::ClipPosterior(const std::vector<Land
   for (int j = kShapeDims - 1; j >= 0 && es.eigenvalues()(j) > s2; --j) ++k_dirs;
   const Mat u = es.eigenvectors().rightCols(k_dirs);
   const Vec lam = es.eigenvalues().tail(k_dirs);
-  std::vector<Vec> cat_means;
-  for (const ExpressionCategory& c : m.categories)
-    cat_means.push_back(Eigen::Map<const Vec>(c.mean.data(), kShapeDims));
+  const std::vector<Vec> cat_means = CategoryMeans(m);
   const double looks = std::min(o.looks, static_cast<double>(n));
   const double dof = static_cast<double>(std::max<size_t>(1, m.expression.components.size()));
 
@@ -345,20 +356,8 @@ ClipNeutralPosterior StrangerNeutralSolver::ClipPosterior(const std::vector<Land
     // Each frame's category offset given the identity so far.
     if (!cat_means.empty()) {
       const Eigen::LDLT<Mat> r(i_cov + spread + noise);
-      for (int t = 0; t < n; ++t) {
-        const Vec e = d[t] - i_mean;
-        std::vector<double> logp;
-        for (size_t k = 0; k < cat_means.size(); ++k) {
-          const Vec ek = e - cat_means[k];
-          logp.push_back(std::log(m.categories[k].weight) - 0.5 * ek.dot(r.solve(ek)));
-        }
-        const double top = *std::max_element(logp.begin(), logp.end());
-        double sum = 0;
-        for (double& l : logp) sum += (l = std::exp(l - top));
-        Vec off = Vec::Zero(kShapeDims);
-        for (size_t k = 0; k < cat_means.size(); ++k) off += logp[k] / sum * cat_means[k];
-        y[t] = d[t] - m.mixture_strength * off;
-      }
+      for (int t = 0; t < n; ++t)
+        y[t] = d[t] - m.mixture_strength * ExpectedCategoryMean(m, cat_means, r, d[t] - i_mean);
     } else {
       y = d;
     }
