@@ -39,11 +39,10 @@ inline CLI::Option* RefuseInputs(CLI::Option* output, const CLI::App* command) {
           return {};
         for (const CLI::Option* other : command->get_options()) {
           if (other == output || OutputOptions().count(other)) continue;
-          for (const std::string& in : other->results()) {
-            if (!SameFile(path, in)) continue;
-            return path + " is the input " + in + " (the same file, given to " + other->get_name() +
-                   "); writing it would destroy the input: choose another output path";
-          }
+          // The project's one check, worded as every command's; CLI11 puts
+          // the option's name in front.
+          if (Status st = CheckOutputNotInput(path, "", other->results()); !st)
+            return st.error().message.substr(1);
         }
         return {};
       },
