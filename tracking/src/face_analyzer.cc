@@ -73,11 +73,7 @@ TrackedFrame FaceAnalyzer::Observe(const cv::Mat& image, int index, double t, bo
   f.t = t;
   f.is_still = is_still;
   f.seen = ObserveTrack(tracker_, f.gray, index, t, is_still, last_pose_, o_.observation());
-  if (!f.seen.track.landmarks_px) {
-    last_pose_.reset();
-  } else {
-    last_pose_ = f.seen.pose;
-  }
+  last_pose_ = f.seen.pose;  // none without landmarks (ObserveTrack sets it only with them)
   return f;
 }
 
