@@ -60,3 +60,9 @@ target_link_libraries(padface_mouth_landmarks PRIVATE
 add_executable(padface_neutral_modes neutral_modes.cc)
 target_link_libraries(padface_neutral_modes PRIVATE
   padface_runtime_render padface_tracking padface_synth padface_render padface_capture opencv_imgproc)
+
+# The closed loop PEP by PEP: drawn, geometric, dlib and tracked (issue 14,
+# twelfth round; scripts/loop-peps.sh).
+add_executable(padface_loop_peps loop_peps.cc)
+target_link_libraries(padface_loop_peps PRIVATE
+  padface_tracking padface_synth padface_render opencv_imgproc)
