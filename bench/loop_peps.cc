@@ -30,7 +30,9 @@
 // the reader, as a calibration), for `padface estimate` (scripts/loop-peps.sh), with the
 // tracked segment's mean confidences on every row (so each row's PAD differs
 // only by its PEP values) and neutral_mode 'given'.
-//   padface_loop_peps [--gain TEXT] [--size WxH] [--csv PAD_CSV] [--rows OUT] [--dlib]
+// `--gains` prints each PEP's gain (code,gain; after --gain) and exits
+// (scripts/closed-loop.sh divides the tracked PEPs by it).
+//   padface_loop_peps [--gain TEXT] [--size WxH] [--csv PAD_CSV] [--rows OUT] [--dlib] [--gains]
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -140,7 +142,7 @@ FrameAnalysis TrackAsVideo(FaceAnalyzer* an, const cv::Mat& img, int repeats) {
 int main(int argc, char** argv) {
   std::string gain_text, csv, rows_path;
   int w = 480, h = 360;
-  bool with_dlib = false;
+  bool with_dlib = false, gains_only = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--size") && i + 1 < argc) {
       if (std::sscanf(argv[++i], "%dx%d", &w, &h) != 2) Die("--size: expected WxH");
@@ -152,8 +154,10 @@ int main(int argc, char** argv) {
       rows_path = argv[++i];
     } else if (!std::strcmp(argv[i], "--dlib")) {
       with_dlib = true;
+    } else if (!std::strcmp(argv[i], "--gains")) {
+      gains_only = true;
     } else {
-      std::fprintf(stderr, "usage: %s [--gain TEXT] [--size WxH] [--csv PAD_CSV] [--rows OUT] [--dlib]\n",
+      std::fprintf(stderr, "usage: %s [--gain TEXT] [--size WxH] [--csv PAD_CSV] [--rows OUT] [--dlib] [--gains]\n",
                    argv[0]);
       return 2;
     }
@@ -162,6 +166,11 @@ int main(int argc, char** argv) {
   if (Status s = synth::ApplyGain(gain_text, &templates); !s) Die(s.error().message);
   const synth::ExpressionGain gain = synth::GainOf(templates);
   const PadPepModel& model = DefaultPadPepModel();
+  if (gains_only) {
+    std::printf("pep,gain\n");
+    for (int k = 0; k < kPepCount; ++k) std::printf("%s,%.6g\n", std::string(Info(PepAt(k)).code).c_str(), gain.Of(PepAt(k)));
+    return 0;
+  }
 
   auto avatar = synth::Avatar::Build();
   if (!avatar) Die("avatar: " + avatar.error().message);

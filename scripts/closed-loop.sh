@@ -21,9 +21,24 @@
 # since round 4 of issue 13); PADFACE_LOOP_FLAGS replaces the analyze flags
 # (e.g. "--no-temporal" for the per-frame category prior, "--prior neutral
 # --no-temporal" for the weak prior per frame, the earlier rounds' setting).
-# The loop is also run on the track re-rendered at --gain 1 (the templates'
-# own amplitude: Eq. 3's PEPs drawn as they are, not exaggerated; ~15 s;
-# LOOP_GAIN1=0 skips it); printed, not part of the exit status.
+# The loop is also run on the track re-rendered at --gain 1 (~15 s;
+# LOOP_GAIN1=0 skips it); printed, not part of the exit status. --gain 1 sets
+# the global gain only: the profile's group and PEP factors stay (brows 1.3,
+# the slant 1.3 2.6, eyes 0.7, 3.1 and the jaw 0.56, 3.3 0.35; twelfth round),
+# so it is not Eq. 3's amplitude; LOOP_GAIN1_TEXT replaces its --gain text
+# (e.g. 1,brow=1,eye=1,mouth=1,jaw=1,gaze=1,1.3=1,3.1=1,3.3=1 for every PEP
+# at Eq. 3's amplitude). Since the twelfth round its neutral clip is drawn
+# with the same gain (the avatar's own neutral at that profile: the neutral
+# PAD's small PEPs are drawn with the gain too, 1.3 +0.33 at the default
+# profile, +0.17 at --gain 1).
+# Each recording is also read with the avatar's expressiveness given as well
+# as its neutral (twelfth round; printed, not part of the exit status): the
+# tracked PEPs divided by the gain the profile gives each PEP
+# (build/bench/padface_loop_peps --gains), then `padface estimate
+# --temporal` (the same category filter and offsets as analyze, which it
+# reproduces exactly on the undivided columns), as a calibration of a
+# person's expressiveness would. scripts/loop-peps.sh breaks the loop down
+# PEP by PEP.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-out/closed_loop}"
@@ -39,6 +54,22 @@ else
   printf 'time,P,A,D\n0.0,0,0,0\n2.0,0,0,0\n' > "$OUT/avatar_neutral.csv"
   "$PADFACE" render --trajectory "$OUT/avatar_neutral.csv" --fps 15 --size "$SIZE" -o "$NEUTRAL" >/dev/null
 fi
+GAIN1_TEXT="${LOOP_GAIN1_TEXT:-1}"
+BENCH="${LOOP_PEPS_BENCH:-build/bench/padface_loop_peps}"
+
+# calibrated PAD_CSV OUT_CSV [GAIN TEXT]: the PEP columns of PAD_CSV divided by
+# each PEP's gain (clamped to [-1, 1], as the tracker clamps), read by
+# `padface estimate --temporal` into OUT_CSV.
+calibrated() {
+  local gains
+  gains=$("$BENCH" --gains ${3:+--gain "$3"}) || return 1
+  awk -F, -v OFS=, -v gains="$gains" '
+    BEGIN { n = split(gains, g, "\n"); for (i = 2; i <= n; i++) { split(g[i], f, ","); gain[f[1]] = f[2] } }
+    NR == 1 { for (i = 1; i <= NF; i++) if ($i in gain) div[i] = gain[$i]; print; next }
+    { for (i in div) if ($i != "") { v = $i / div[i]; $i = v > 1 ? 1 : v < -1 ? -1 : v } print }' \
+    "$1" > "$2.in.csv"
+  "$PADFACE" estimate --peps "$2.in.csv" --ignore-extra-columns --temporal -o "$2" >/dev/null 2>&1
+}
 
 segments() {
 # Segments: the hold of each key pose of the track (seconds); the sad pose is
@@ -78,14 +109,31 @@ awk -F, -v tol=0.15 '
 echo "  the bundled recording (default gain), the neutral given: $(basename "$NEUTRAL")"
 status=0
 segments "$OUT/avatar_pad_track.pad.csv" || status=1
+if [ -x "$BENCH" ] && calibrated "$OUT/avatar_pad_track.pad.csv" "$OUT/avatar_pad_track.calibrated.csv"; then
+  echo "  the same, the avatar's expressiveness given too (PEPs / gain; not in the exit status)"
+  segments "$OUT/avatar_pad_track.calibrated.csv" || true
+else
+  echo "  (the read with the avatar's expressiveness given needs $BENCH)"
+fi
 if [ "${LOOP_GAIN1:-1}" != 0 ]; then
   mkdir -p "$OUT/gain1"
-  "$PADFACE" render --trajectory recordings/avatar_pad_track.csv --fps 15 --size "$SIZE" --gain 1 \
+  NEUTRAL1="$NEUTRAL"
+  if [ "${LOOP_NEUTRAL:-clip}" != png ]; then
+    NEUTRAL1="$OUT/gain1/avatar_neutral_gain1.mp4"
+    "$PADFACE" render --trajectory "$OUT/avatar_neutral.csv" --fps 15 --size "$SIZE" --gain "$GAIN1_TEXT" \
+      -o "$NEUTRAL1" >/dev/null
+  fi
+  "$PADFACE" render --trajectory recordings/avatar_pad_track.csv --fps 15 --size "$SIZE" --gain "$GAIN1_TEXT" \
     -o "$OUT/gain1/avatar_pad_track_gain1.mp4" >/dev/null
-  "$PADFACE" analyze "$OUT/gain1/avatar_pad_track_gain1.mp4" --neutral "$NEUTRAL" --force \
+  "$PADFACE" analyze "$OUT/gain1/avatar_pad_track_gain1.mp4" --neutral "$NEUTRAL1" --force \
     "${FLAGS[@]}" -o "$OUT/gain1" >/dev/null 2>&1 ||
-    { echo "$0: padface analyze (gain 1) failed" >&2; exit 1; }
-  echo "  the track re-rendered at --gain 1 (the templates' own amplitude; not in the exit status)"
+    { echo "$0: padface analyze (gain $GAIN1_TEXT) failed" >&2; exit 1; }
+  echo "  the track re-rendered at --gain $GAIN1_TEXT, its neutral too (not in the exit status)"
   segments "$OUT/gain1/avatar_pad_track_gain1.pad.csv" || true
+  if [ -x "$BENCH" ] &&
+     calibrated "$OUT/gain1/avatar_pad_track_gain1.pad.csv" "$OUT/gain1/avatar_pad_track_gain1.calibrated.csv" "$GAIN1_TEXT"; then
+    echo "  the same, the avatar's expressiveness given too (PEPs / gain; not in the exit status)"
+    segments "$OUT/gain1/avatar_pad_track_gain1.calibrated.csv" || true
+  fi
 fi
 exit "$status"
