@@ -185,6 +185,8 @@ int main(int argc, char** argv) {
 
   std::optional<synth::HeadlessRenderer> renderer;
   std::optional<FaceAnalyzer> dlib_an;
+  Landmarks68 dlib_neutral_hf{};
+  const Landmarks68 proj_neutral_hf = ToHeadFrame(synth::ProjectLandmarks(*avatar, neutral_faps, camera));
   if (with_dlib) {
     auto hr = synth::HeadlessRenderer::Create(*avatar);
     if (!hr) Die("renderer: " + hr.error().message);
@@ -195,6 +197,7 @@ int main(int argc, char** argv) {
     if (!probe) Die("analyzer: " + probe.error().message);
     auto face = probe->NeutralFromClip(std::vector<cv::Mat>(8, *img), "the rendered PAD 0 face");
     if (!face) Die(face.error().message);
+    dlib_neutral_hf = face->landmarks_hf;
     auto an = FaceAnalyzer::Create({}, templates, NeutralEstimator::Given(*face));
     if (!an) Die("analyzer: " + an.error().message);
     dlib_an.emplace(std::move(*an));
@@ -227,12 +230,45 @@ int main(int argc, char** argv) {
     const PepMeasurement prim = MeasurePeps(synth::ProjectLandmarks(*avatar, prim_faps, camera), *prim_n, templates);
     Peps dlib;
     bool has_dlib = false;
+    std::string landmark_lines;
     if (with_dlib) {
       auto img = renderer->Render(faps, camera);
       if (!img) Die("render: " + img.error().message);
       const FrameAnalysis a = TrackAsVideo(&*dlib_an, *img, 8);
-      has_dlib = a.has_peps;
-      if (has_dlib) dlib = a.peps.value;
+      has_dlib = a.has_peps && a.track.landmarks_px;
+      if (has_dlib) {
+        dlib = a.peps.value;
+        // Where dlib moves the points against where the avatar moves them
+        // (head frame, % of the eye distance, each against its own neutral):
+        // y up, x toward the subject's left.
+        const Landmarks68 d = ToHeadFrame(*a.track.landmarks_px);
+        const Landmarks68 p = ToHeadFrame(synth::ProjectLandmarks(*avatar, faps, camera));
+        struct Probe { const char* name; std::vector<int> idx; int axis; };
+        const Probe probes[] = {{"upper lid R y", {37, 38}, 1}, {"lower lid R y", {40, 41}, 1},
+                                {"upper lid L y", {43, 44}, 1}, {"lower lid L y", {46, 47}, 1},
+                                {"inner brows y", {21, 22}, 1}, {"corner R x", {48}, 0},
+                                {"corner L x", {54}, 0},       {"corners y", {48, 54}, 1},
+                                {"inner lips gap", {62}, 1},  {"chin y", {8}, 1}};
+        std::string line = "  landmarks moved (drawn / dlib, % eye distance):";
+        for (const Probe& pr : probes) {
+          double md = 0, mp = 0;
+          for (int i : pr.idx) {
+            const double sd = (pr.axis ? d[i].y - dlib_neutral_hf[i].y : d[i].x - dlib_neutral_hf[i].x);
+            const double sp = (pr.axis ? p[i].y - proj_neutral_hf[i].y : p[i].x - proj_neutral_hf[i].x);
+            md += sd / pr.idx.size();
+            mp += sp / pr.idx.size();
+          }
+          if (pr.idx[0] == 62) {  // the inner lip gap: 62 minus 66
+            md = (d[62].y - d[66].y) - (dlib_neutral_hf[62].y - dlib_neutral_hf[66].y);
+            mp = (p[62].y - p[66].y) - (proj_neutral_hf[62].y - proj_neutral_hf[66].y);
+          }
+          char buf[96];
+          std::snprintf(buf, sizeof buf, "%s %s %+.1f / %+.1f", &", "[line.back() == ':' ? 2 : 0], pr.name,
+                        100 * mp, 100 * md);
+          line += (line.back() == ':' ? " " : "") + std::string(buf);
+        }
+        landmark_lines = line;
+      }
     }
     const bool has_track = !tracked.empty() && tracked[s].frames > 0;
     std::printf("\n%s (P %+.2f A %+.2f D %+.2f)%s\n", seg.name, seg.pad.p, seg.pad.a, seg.pad.d,
@@ -249,6 +285,7 @@ int main(int argc, char** argv) {
       if (has_track) std::printf("  %+10.2f", tracked[s].value[id] - geom.raw[id]);
       std::printf("\n");
     }
+    if (!landmark_lines.empty()) std::printf("%s\n", landmark_lines.c_str());
     if (!rows) continue;
     // Rows: frame = 10 * segment + column (0 E3, 1 drawn, 2 geom, 3 dlib,
     // 4 track, 5 track / gain: the tracked PEPs with the avatar's known
