@@ -71,6 +71,66 @@ TEST(AvatarTrackerConsistency, DrawnPepsAreReadBack) {
   EXPECT_LT(sum / n, kMeanTolerance);
 }
 
+// The avatar's own path (issue 14, twelfth round): AvatarFaps with the
+// template file's resting face and expressiveness profile, secondaries off,
+// read against the resting face, gives each PEP times the gain the profile
+// gives it (ExpressionGain::Of): the FAP -> mesh scale holds through the
+// rest and the gain, so the closed loop's PEP-by-PEP table
+// (scripts/loop-peps.sh, its "prim" column) can blame what differs on the
+// secondaries or the tracker, not on the mesh. Drawn at |gain x PEP| = 0.3
+// and 0.6 (the profile's 1.3 has gain 5.2, its 3.1 1.12). One known
+// exception, measured here rather than hidden: the eyelids (2.1). The
+// avatar moves its lids in the FAPU of the MPEG-4 neutral (IRISD0 = the
+// iris diameter: lids tangent to the iris), the tracker measures them in
+// the IRISD of the neutral it is given, here the resting face, whose upper
+// lids cover the top of the iris; so 2.1 reads larger than drawn by exactly
+// IRISD0 / IRISD(rest) (1.27 with the shipped rest), which the test computes
+// from the two faces' landmarks and expects.
+constexpr double kLidScaleTolerance = 0.03;
+TEST(AvatarTrackerConsistency, TheAvatarsGainScalesTheReadPeps) {
+  const Avatar& avatar = TheAvatar();
+  const Camera camera{CameraOptions{}};
+  const PepFapTemplates& templates = DefaultPepFapTemplates();
+  const synth::ExpressionGain gain = synth::GainOf(templates);
+  const Faps rest = synth::AvatarFaps(templates, Peps{}, gain, false);
+  auto neutral = NeutralFaceFromPixels(ProjectLandmarks(avatar, rest, camera));
+  ASSERT_TRUE(neutral.ok()) << neutral.error().message;
+  auto mpeg4 = NeutralFaceFromPixels(ProjectLandmarks(avatar, Faps{}, camera));
+  ASSERT_TRUE(mpeg4.ok()) << mpeg4.error().message;
+  const double lid_scale = mpeg4->fapu.irisd / neutral->fapu.irisd;
+  std::printf("IRISD of the MPEG-4 neutral / of the resting face: %.3f\n", lid_scale);
+  EXPECT_GT(lid_scale, 1.0) << "the resting upper lids cover the iris top, so the rest face's IRISD is smaller";
+  const PepId observed[] = {PepId::k1_1L, PepId::k1_1R, PepId::k1_2L, PepId::k1_2R, PepId::k1_3L,
+                            PepId::k1_3R, PepId::k2_1L, PepId::k2_1R, PepId::k3_1,  PepId::k3_2,
+                            PepId::k3_4,  PepId::k4_1,  PepId::k4_2};
+  double worst_all = 0;
+  for (PepId id : observed) {
+    const double g = gain.Of(id);
+    ASSERT_GT(g, 0.0) << Info(id).code;
+    EXPECT_NE(g, 1.0) << Info(id).code << ": the profile should scale it (the test would not see the gain)";
+    double worst = 0;
+    for (double target : {-0.6, -0.3, 0.3, 0.6}) {
+      if (id == PepId::k3_1 && target < 0) continue;  // lips already touch
+      if (id == PepId::k4_1 && target < 0) continue;  // F3 is unidirectional
+      Peps drawn;
+      drawn[id] = target / g;
+      const Landmarks68 px = ProjectLandmarks(avatar, synth::AvatarFaps(templates, drawn, gain, false), camera);
+      const PepMeasurement m = MeasurePeps(px, *neutral, templates);
+      const bool lid = id == PepId::k2_1L || id == PepId::k2_1R;
+      const double expected = lid ? target * lid_scale : target;
+      const double err = std::abs(m.raw[id] - expected);
+      worst = std::max(worst, err);
+      EXPECT_LT(err, lid ? kLidScaleTolerance : kSinglePepTolerance)
+          << Info(id).code << " PEP " << drawn[id] << " x gain " << g << " = " << target << ", read "
+          << m.raw[id] << " (expected " << expected << ")";
+    }
+    worst_all = std::max(worst_all, worst);
+    std::printf("  PEP %-4s gain %.2f worst |read - expected| %.3f\n", std::string(Info(id).code).c_str(), g,
+                worst);
+  }
+  std::printf("worst over the avatar's gain path: %.3f\n", worst_all);
+}
+
 TEST(AvatarTrackerConsistency, ForwardPathExpressionsAreReadBack) {
   const Avatar& avatar = TheAvatar();
   const Camera camera{CameraOptions{}};
