@@ -32,7 +32,17 @@
 // only by its PEP values) and neutral_mode 'given'.
 // `--gains` prints each PEP's gain (code,gain; after --gain) and exits
 // (scripts/closed-loop.sh divides the tracked PEPs by it).
+// `--pep-track TRACK.csv OUT.csv [--fps F] [--limit]` writes the PAD track
+// TRACK.csv (time,P,A,D keys) as a PEP trajectory with a row per frame at F
+// fps (default 15): Eq. 3 of the PAD interpolated linearly between the keys
+// (`render --trajectory` of the PAD keys interpolates Eq. 3's PEPs of the
+// keys instead, and Eq. 3 is quadratic: between keys it draws PEP mixtures
+// that no PAD of the line gives); --limit caps every PEP so that gain x PEP
+// stays in [-1, 1] (an experiment). Render it with `padface render
+// --trajectory OUT.csv --fps F`.
 //   padface_loop_peps [--gain TEXT] [--size WxH] [--csv PAD_CSV] [--rows OUT] [--dlib] [--gains]
+//   padface_loop_peps --pep-track TRACK.csv OUT.csv [--fps F] [--limit] [--gain TEXT]
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -142,7 +152,9 @@ FrameAnalysis TrackAsVideo(FaceAnalyzer* an, const cv::Mat& img, int repeats) {
 int main(int argc, char** argv) {
   std::string gain_text, csv, rows_path;
   int w = 480, h = 360;
-  bool with_dlib = false, gains_only = false;
+  bool with_dlib = false, gains_only = false, limit = false;
+  std::string pep_track_in, pep_track_out;
+  double fps = 15;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--size") && i + 1 < argc) {
       if (std::sscanf(argv[++i], "%dx%d", &w, &h) != 2) Die("--size: expected WxH");
@@ -156,9 +168,17 @@ int main(int argc, char** argv) {
       with_dlib = true;
     } else if (!std::strcmp(argv[i], "--gains")) {
       gains_only = true;
+    } else if (!std::strcmp(argv[i], "--pep-track") && i + 2 < argc) {
+      pep_track_in = argv[++i];
+      pep_track_out = argv[++i];
+    } else if (!std::strcmp(argv[i], "--fps") && i + 1 < argc) {
+      fps = std::atof(argv[++i]);
+      if (!(fps > 0)) Die("--fps: expected a positive number");
+    } else if (!std::strcmp(argv[i], "--limit")) {
+      limit = true;
     } else {
-      std::fprintf(stderr, "usage: %s [--gain TEXT] [--size WxH] [--csv PAD_CSV] [--rows OUT] [--dlib] [--gains]\n",
-                   argv[0]);
+      std::fprintf(stderr, "usage: %s [--gain TEXT] [--size WxH] [--csv PAD_CSV] [--rows OUT] [--dlib] [--gains]\n       %s --pep-track TRACK.csv OUT.csv [--fps F] [--limit] [--gain TEXT]\n",
+                   argv[0], argv[0]);
       return 2;
     }
   }
@@ -166,6 +186,53 @@ int main(int argc, char** argv) {
   if (Status s = synth::ApplyGain(gain_text, &templates); !s) Die(s.error().message);
   const synth::ExpressionGain gain = synth::GainOf(templates);
   const PadPepModel& model = DefaultPadPepModel();
+  if (!pep_track_in.empty()) {
+    std::ifstream in(pep_track_in);
+    if (!in) Die("cannot read " + pep_track_in);
+    std::string line;
+    std::getline(in, line);
+    if (line != "time,P,A,D") Die(pep_track_in + ": expected the header time,P,A,D");
+    std::vector<double> t;
+    std::vector<Pad> keys;
+    while (std::getline(in, line)) {
+      const auto f = SplitCsv(line);
+      if (f.size() != 4) Die(pep_track_in + ": expected 4 columns in '" + line + "'");
+      t.push_back(std::atof(f[0].c_str()));
+      keys.push_back(Pad{std::atof(f[1].c_str()), std::atof(f[2].c_str()), std::atof(f[3].c_str())});
+      if (t.size() > 1 && !(t.back() > t[t.size() - 2])) Die(pep_track_in + ": time must increase");
+    }
+    if (t.empty()) Die(pep_track_in + ": no keys");
+    std::ofstream out(pep_track_out);
+    if (!out) Die("cannot write " + pep_track_out);
+    out << "time";
+    for (int k = 0; k < kPepCount; ++k) out << "," << Info(PepAt(k)).code;
+    out << "\n";
+    size_t seg = 0;
+    const int frames = static_cast<int>(std::floor((t.back() - t.front()) * fps)) + 1;
+    for (int i = 0; i < frames; ++i) {
+      const double now = t.front() + i / fps;
+      while (seg + 1 < t.size() && t[seg + 1] < now) ++seg;
+      Pad pad = keys[seg];
+      if (seg + 1 < t.size()) {
+        const double a = std::clamp((now - t[seg]) / (t[seg + 1] - t[seg]), 0.0, 1.0);
+        for (int c = 0; c < 3; ++c) (c == 0 ? pad.p : c == 1 ? pad.a : pad.d) = (1 - a) * keys[seg][c] + a * keys[seg + 1][c];
+      }
+      const Peps peps = synth::PadToPeps(model, pad);
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.6f", now);
+      out << buf;
+      for (int k = 0; k < kPepCount; ++k) {
+        double v = peps[PepAt(k)];
+        const double g = gain.Of(PepAt(k));
+        if (limit && g > 0) v = std::clamp(g * v, -1.0, 1.0) / g;
+        std::snprintf(buf, sizeof buf, ",%.6f", v);
+        out << buf;
+      }
+      out << "\n";
+    }
+    std::printf("wrote %s (%d frames at %g fps%s)\n", pep_track_out.c_str(), frames, fps, limit ? ", limited" : "");
+    return 0;
+  }
   if (gains_only) {
     std::printf("pep,gain\n");
     for (int k = 0; k < kPepCount; ++k) std::printf("%s,%.6g\n", std::string(Info(PepAt(k)).code).c_str(), gain.Of(PepAt(k)));
