@@ -23,6 +23,17 @@ endif()
 set(PADFACE_DATA_ROOT "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Root of the shared real data (JAFFE, videos, landmarks)")
 
+# A build under AddressSanitizer (scripts/sanitize.sh): every step runs about
+# 3x slower, so the tests with a wall-clock budget get a longer one, and the
+# Python tests preload the ASan runtime (python/CMakeLists.txt).
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
+  set(PADFACE_SANITIZED ON)
+  set(PADFACE_TIMEOUT_SCALE 3)
+else()
+  set(PADFACE_SANITIZED OFF)
+  set(PADFACE_TIMEOUT_SCALE 1)
+endif()
+
 add_library(padface_warnings INTERFACE)
 target_compile_options(padface_warnings INTERFACE -Wall -Wextra -Wpedantic
                        -Wshadow -Wnon-virtual-dtor -Wno-sign-compare)

@@ -30,7 +30,14 @@ set(_fuzz_frame_source_seeds ${_root}/recordings/warped_astronaut.mp4
     ${_root}/tests/golden/neutral.png ${_root}/docs/images/avatar_profile.png
     ${CMAKE_CURRENT_SOURCE_DIR}/seeds/frame_source)
 
-foreach(_t model_files neutral_prior sidecar csv fap cli_values regression frame_source)
+set(_fuzz_profiles_libs padface_runtime padface_tracking)
+set(_fuzz_profiles_seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds/profiles ${_root}/models/stranger_neutral.json
+    ${_root}/models/vmc_blendshapes.json)
+set(_fuzz_options_libs padface_runtime padface_database padface_synth padface_core)
+set(_fuzz_options_seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds/options)
+
+foreach(_t model_files neutral_prior sidecar csv fap cli_values regression frame_source profiles
+        options)
   set(_name padface_fuzz_${_t})
   add_executable(${_name} fuzz_${_t}.cc)
   target_link_libraries(${_name} PRIVATE ${_fuzz_${_t}_libs})

@@ -42,8 +42,23 @@ if(BUILD_TESTING)
   add_test(NAME python.dask
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_dask.py)
+  # A sanitized build (scripts/sanitize.sh) puts an instrumented extension in
+  # an uninstrumented interpreter: the ASan runtime must be loaded first
+  # (LD_PRELOAD), and libstdc++ with it, or ASan's __cxa_throw interceptor
+  # finds no real __cxa_throw (libstdc++ is not loaded yet when it looks) and
+  # the first C++ exception raised into Python aborts without a report.
+  set(padface_python_preload "")
+  if(PADFACE_SANITIZED)
+    foreach(lib libasan.so libstdc++.so)
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${lib}
+                      OUTPUT_VARIABLE path OUTPUT_STRIP_TRAILING_WHITESPACE)
+      string(APPEND padface_python_preload " ${path}")
+    endforeach()
+    string(STRIP "${padface_python_preload}" padface_python_preload)
+    set(padface_python_preload ";LD_PRELOAD=${padface_python_preload}")
+  endif()
   set_tests_properties(python.module python.dask PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${PADFACE_PYTHON_DIR};PADFACE_BIN=$<TARGET_FILE:padface>;PADFACE_DATA_ROOT=${PADFACE_DATA_ROOT}"
+    ENVIRONMENT "PYTHONPATH=${PADFACE_PYTHON_DIR};PADFACE_BIN=$<TARGET_FILE:padface>;PADFACE_DATA_ROOT=${PADFACE_DATA_ROOT}${padface_python_preload}"
     SKIP_RETURN_CODE 77 LABELS "python")
   set_tests_properties(python.module PROPERTIES TIMEOUT 600)
   set_tests_properties(python.dask PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

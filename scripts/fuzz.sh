@@ -6,12 +6,14 @@
 # Outside CI: CTest runs the same targets briefly without libFuzzer.
 # Usage: scripts/fuzz.sh [SECONDS_PER_TARGET (default 60)] [TARGET ...]
 #   TARGET: model_files neutral_prior sidecar csv fap cli_values regression frame_source
+#           profiles options
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECS="${1:-60}"
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(model_files neutral_prior sidecar csv fap cli_values regression frame_source)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(model_files neutral_prior sidecar csv fap cli_values regression frame_source profiles
+                             options)
 B=build-fuzz
 command -v clang++ >/dev/null || { echo "fuzz.sh: needs clang (scripts/install-deps.sh)"; exit 1; }
 if [ ! -f "$B/build.ninja" ]; then

@@ -216,7 +216,8 @@ target_link_libraries(video_frames PRIVATE opencv_core opencv_videoio)
 add_test(NAME cli.interrupt
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh $<TARGET_FILE:padface>
                  $<TARGET_FILE:video_frames> ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.interrupt PROPERTIES TIMEOUT 600)
+math(EXPR padface_interrupt_timeout "600 * ${PADFACE_TIMEOUT_SCALE}")
+set_tests_properties(cli.interrupt PROPERTIES TIMEOUT ${padface_interrupt_timeout})
 
 # Write failures on a full file system (a tmpfs; needs root, else skipped).
 add_test(NAME cli.full_disk

@@ -107,7 +107,7 @@ TEST(RenderRequest, ExpressionOfAndRenderCamera) {
     ExpressionInput in;
     const char* says;
     bool usage;
-  } bad[] = {{{"2,0,0", "", "", ""}, "PAD must lie in [-1, 1]^3", true},
+  } bad[] = {{{"2,0,0", "", "", ""}, "--pad: PAD must lie in [-1, 1]^3, got 2.00", true},
              {{"x", "", "", ""}, "--pad: ", true},
              {{"", "", "3.1=1.5", ""}, "--pep: values must lie in [-1, 1]", true},
              {{"", "", "", "3=nan"}, "--fap: ", true},

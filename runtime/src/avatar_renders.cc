@@ -462,7 +462,8 @@ Expected<Expression> ExpressionOf(const ExpressionInput& in, const PadPepModel& 
       }
       pad = w->pad;
     }
-    if (!pad.InUnitBox()) return Error{"PAD must lie in [-1, 1]^3"};
+    if (!pad.InUnitBox())
+      return Error{"--pad: PAD must lie in [-1, 1]^3, got " + FormatPad(pad)};
     e = {AvatarFaps(templates, PadToPeps(pad_pep, pad)), "PAD " + FormatPad(pad)};
   } else if (!in.pep.empty()) {
     auto p = ParsePepAssignments(in.pep);
