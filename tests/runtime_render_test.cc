@@ -225,12 +225,21 @@ TEST_F(RuntimeRender, TrajectoryLoadsInterpolatesAndRenders) {
   ASSERT_TRUE(tr.ok()) << tr.error().message;
   ASSERT_EQ(tr->t.size(), 2u);
   EXPECT_EQ(tr->labels[1], "PAD " + FormatPad({0.6, 0.4, 0.2}));
-  // Halfway: the mean of the two key frames' PEPs (Eq. 3 at each end).
+  // Halfway: Eq. 3 of the PAD halfway between the keys, which is not the
+  // mean of the keys' PEPs (Eq. 3 is quadratic in PAD).
   size_t seg = 0;
   const Peps mid = TrajectoryPepsAt(*tr, 0.2, &seg);
   const Peps a = PadToPeps(model, {0, 0, 0}), b = PadToPeps(model, {0.6, 0.4, 0.2});
-  for (int i = 0; i < kPepCount; ++i)
-    EXPECT_NEAR(mid.values()[i], 0.5 * (a.values()[i] + b.values()[i]), 1e-12);
+  const Peps halfway = PadToPeps(model, {0.3, 0.2, 0.1});
+  double off_the_mean = 0;
+  for (int i = 0; i < kPepCount; ++i) {
+    EXPECT_NEAR(mid.values()[i], halfway.values()[i], 1e-12);
+    off_the_mean = std::max(off_the_mean,
+                            std::abs(mid.values()[i] - 0.5 * (a.values()[i] + b.values()[i])));
+  }
+  EXPECT_GT(off_the_mean, 1e-3);  // the model's quadratic terms matter on this ramp
+  size_t first = 0;
+  EXPECT_EQ(TrajectoryPepsAt(*tr, 0.0, &first).values(), a.values());  // at a key: its PEPs
   EXPECT_EQ(TrajectoryPepsAt(*tr, 5.0, &seg).values(), b.values());  // past the end: the last
 
   auto avatar = Avatar::Build();

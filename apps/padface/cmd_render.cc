@@ -1,8 +1,8 @@
 // padface render: draws the avatar for a PAD, an emotion word, PEPs or FAPs,
 // as a PNG, a labelled contact sheet (the paper's Figure 8 words, or the
 // seven JAFFE categories) or a video of a PAD/PEP trajectory (the CSV format:
-// runtime::LoadTrajectory in padface/runtime/avatar_renders.h; PEPs linearly
-// interpolated between key frames, rendered at --fps); or shows it in a
+// runtime::LoadTrajectory in padface/runtime/avatar_renders.h; PAD (or PEPs)
+// linearly interpolated between key frames, rendered at --fps); or shows it in a
 // window. Every face goes through the avatar's expression synthesis
 // (AvatarFaps: the template file's resting face, secondary FAPs and gain;
 // --gain overrides the gain), except --fap, which draws the FAPs as given.

@@ -79,6 +79,7 @@ Expected<Trajectory> LoadTrajectory(const std::string& path, const PadPepModel& 
       }
       if (!pad.InUnitBox()) return Error{where + ": PAD must lie in [-1, 1]^3"};
       peps = PadToPeps(pad_pep, pad);
+      tr.pads.push_back(pad);
       tr.labels.push_back("PAD " + FormatPad(pad));
     } else {
       for (const auto& [id, c] : pep_cols) {
@@ -93,18 +94,23 @@ Expected<Trajectory> LoadTrajectory(const std::string& path, const PadPepModel& 
     tr.peps.push_back(peps);
   }
   if (tr.t.empty()) return Error{path + ": no rows"};
+  if (pad_mode) tr.pad_pep = pad_pep;
   return tr;
 }
 
 Peps TrajectoryPepsAt(const Trajectory& tr, double t, size_t* segment) {
   size_t& seg = *segment;
   while (seg + 1 < tr.t.size() && tr.t[seg + 1] < t) ++seg;
-  Peps peps = tr.peps[seg];
-  if (seg + 1 < tr.t.size()) {
-    const double a = std::clamp((t - tr.t[seg]) / (tr.t[seg + 1] - tr.t[seg]), 0.0, 1.0);
-    for (int i = 0; i < kPepCount; ++i)
-      peps.values()[i] = (1 - a) * tr.peps[seg].values()[i] + a * tr.peps[seg + 1].values()[i];
+  if (seg + 1 >= tr.t.size()) return tr.peps[seg];
+  const double a = std::clamp((t - tr.t[seg]) / (tr.t[seg + 1] - tr.t[seg]), 0.0, 1.0);
+  if (!tr.pads.empty()) {
+    Pad pad;
+    for (int i = 0; i < 3; ++i) pad[i] = (1 - a) * tr.pads[seg][i] + a * tr.pads[seg + 1][i];
+    return PadToPeps(tr.pad_pep, pad);
   }
+  Peps peps = tr.peps[seg];
+  for (int i = 0; i < kPepCount; ++i)
+    peps.values()[i] = (1 - a) * tr.peps[seg].values()[i] + a * tr.peps[seg + 1].values()[i];
   return peps;
 }
 

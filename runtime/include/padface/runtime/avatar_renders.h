@@ -35,15 +35,20 @@ namespace padface::runtime {
 struct Trajectory {
   std::string path;
   std::vector<double> t;
-  std::vector<Peps> peps;
+  std::vector<Peps> peps;           // at each key frame (Eq. 3 of its PAD for PAD rows)
+  std::vector<Pad> pads;            // PAD rows: each key frame's PAD; PEP rows: empty
+  PadPepModel pad_pep;              // PAD rows: the model that maps a PAD to PEPs
   std::vector<std::string> labels;  // "PAD p,a,d" for PAD rows, else empty
 };
 Expected<Trajectory> LoadTrajectory(const std::string& path, const PadPepModel& pad_pep,
                                     bool ignore_extra_columns);
 
-// The PEPs at `t`, linearly interpolated (in PEP space) between the key
-// frames; `segment` carries the key frame reached over calls with
-// increasing t (start at 0).
+// The PEPs at `t`: for a PAD trajectory, Eq. 3 of the PAD linearly
+// interpolated between the key frames (the face drawn on a ramp is the face
+// of a PAD on the line between the keys; Eq. 3 is quadratic, so the mean of
+// the keys' PEPs would be no PAD's face); for a PEP trajectory, the PEPs
+// linearly interpolated. `segment` carries the key frame reached over calls
+// with increasing t (start at 0).
 Peps TrajectoryPepsAt(const Trajectory& trajectory, double t, size_t* segment);
 
 // The longest video a trajectory renders (about 67 minutes at 25 fps).
