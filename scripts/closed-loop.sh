@@ -39,11 +39,11 @@
 # reproduces exactly on the undivided columns), as a calibration of a
 # person's expressiveness would. scripts/loop-peps.sh breaks the loop down
 # PEP by PEP.
-# LOOP_PAD_LINE=1 also renders the track with Eq. 3 along the PAD line (a PEP
-# row per frame from the PAD interpolated between the keys,
-# padface_loop_peps --pep-track; `render --trajectory` of the PAD keys
-# interpolates the keys' PEPs instead, and Eq. 3 is quadratic) and reads it
-# the same way (twelfth round; printed, not part of the exit status; ~15 s).
+# Since session 15 `render --trajectory` draws a PAD track with Eq. 3 of the
+# PAD interpolated between the keys (it interpolated the keys' PEPs, and Eq. 3
+# is quadratic, so the ramps drew faces of no PAD on the line; the twelfth
+# round's LOOP_PAD_LINE experiment, padface_loop_peps --pep-track, is now what
+# the recording is).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-out/closed_loop}"
@@ -119,17 +119,6 @@ if [ -x "$BENCH" ] && calibrated "$OUT/avatar_pad_track.pad.csv" "$OUT/avatar_pa
   segments "$OUT/avatar_pad_track.calibrated.csv" || true
 else
   echo "  (the read with the avatar's expressiveness given needs $BENCH)"
-fi
-if [ "${LOOP_PAD_LINE:-0}" = 1 ]; then
-  mkdir -p "$OUT/pad_line"
-  "$BENCH" --pep-track recordings/avatar_pad_track.csv "$OUT/pad_line/avatar_pad_track_pad_line.csv" --fps 15 >/dev/null
-  "$PADFACE" render --trajectory "$OUT/pad_line/avatar_pad_track_pad_line.csv" --fps 15 --size "$SIZE" \
-    -o "$OUT/pad_line/avatar_pad_track_pad_line.mp4" >/dev/null
-  "$PADFACE" analyze "$OUT/pad_line/avatar_pad_track_pad_line.mp4" --neutral "$NEUTRAL" --force \
-    "${FLAGS[@]}" -o "$OUT/pad_line" >/dev/null 2>&1 ||
-    { echo "$0: padface analyze (the PAD line) failed" >&2; exit 1; }
-  echo "  the track drawn with Eq. 3 along the PAD line (not in the exit status)"
-  segments "$OUT/pad_line/avatar_pad_track_pad_line.pad.csv" || true
 fi
 if [ "${LOOP_GAIN1:-1}" != 0 ]; then
   mkdir -p "$OUT/gain1"
