@@ -516,6 +516,48 @@ TEST(AvatarExpression, AClearBrowSlantDownGlaresAndATraceDoesNot) {
 }
 
 
+// A smiling face does not glare (twelfth round): the '\ /' that the
+// tracker measures on a real smile (JAFFE TM.HA: 1.3 -0.24 with 3.2 +0.34,
+// the eyes narrowed 2.1 -0.3) draws the smile's face, not anger's: with a
+// clear smile (3.2 +0.45, past the gate's end at +0.40) no upper lid held
+// up, the cheek raise kept, the lips not pressed, no anger signature. The
+// same slant without the smile still glares.
+TEST(AvatarExpression, ASmileWithABrowSlantDownDoesNotGlare) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto faps = [&](double slant, double smile) {
+    Peps p;
+    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+    p[PepId::k2_1L] = p[PepId::k2_1R] = -0.30;
+    p[PepId::k3_2] = smile;
+    return AvatarFapsOfMeasured(t, p);
+  };
+  // The anger signature needs a strong squeeze too (1.2 +0.6).
+  auto anger = [&](double slant, double smile) {
+    Peps p;
+    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+    p[PepId::k1_2L] = p[PepId::k1_2R] = 0.6;
+    p[PepId::k3_2] = smile;
+    return SignatureWeightsOf(p).anger;
+  };
+  const double w_smile = anger(-0.24, 0.45), w_slant = anger(-0.24, 0.0);
+  const Faps smile_slant = faps(-0.24, 0.45), smile_flat = faps(0.0, 0.45);
+  const Faps slant_only = faps(-0.24, 0.0), flat_only = faps(0.0, 0.0);
+  // With the smile the slant adds no lid lift and takes no cheek raise back
+  // (its remaining secondaries: the lower lid up F21, the squeeze F37).
+  EXPECT_NEAR(smile_slant[19], smile_flat[19], 1e-9) << "no glare on a smile";
+  EXPECT_NEAR(smile_slant[41], smile_flat[41], 1e-9) << "the smile's cheek raise kept";
+  EXPECT_NEAR(smile_slant[4], smile_flat[4], 1e-9) << "the smiling lips not pressed";
+  EXPECT_EQ(w_smile, 0.0);
+  // Without it the glare is there (AClearBrowSlantDownGlaresAndATraceDoesNot).
+  EXPECT_LT(slant_only[19], flat_only[19] - 50.0) << "the upper lid held up";
+  EXPECT_LT(slant_only[41], flat_only[41]) << "the cheek raise taken back";
+  EXPECT_GT(w_slant, 0.5);
+  std::printf("[ measured ] '\\ /' -0.24 with / without the smile 3.2 +0.45: F19 %+.0f / %+.0f "
+              "(flat brow %+.0f / %+.0f), F41 %+.0f / %+.0f, anger signature %.2f / %.2f\n",
+              smile_slant[19], slant_only[19], smile_flat[19], flat_only[19], smile_slant[41], slant_only[41],
+              w_smile, w_slant);
+}
+
 // The category signatures of the squeeze (tenth round: avatar.signatures in
 // the template file): what a real face moves for disgust and for anger
 // (FACS prototypes), per FAP; the left side and central FAPs (the right side

@@ -142,6 +142,23 @@ constexpr double kFearOnsetFull = 0.40;
 // the disgust PAD -0.01 / -0.05 and the happy one -0.07 / -0.06 (none).
 constexpr double kGlareOnsetFrom = 0.10;
 constexpr double kGlareOnsetFull = 0.18;
+// A smiling face does not glare (twelfth round): the cheek raise and the
+// lip corners pulled up (AU6+12) exclude anger's read of the '\ /' brow
+// (AU4+5+7 with the lips pressed, AU23/24): on a real smile the tracker
+// measures a '\ /' from the brow's tail drawn down by the orbicularis
+// (AU6; JAFFE TM.HA: 1.3 -0.24 with 3.2 +0.34), and the avatar drew the
+// glare (upper lid held up, cheek raise taken back) and the lip press on a
+// smiling mouth. So the '\ /' brow's anger secondaries (the glare values
+// and the mouth-closing ones) and the anger signature yield to the corners
+// raised: whole up to 3.2 = kSmileGlareFrom, gone from kSmileGlareFull
+// (before the gain; smoothstep; the span keeps the anger signature as
+// smooth in PAD as before, AvatarExpression.SignaturesChangeSmoothlyWithPad:
+// Eq. 3 gives 3.2 +0.20 at the hostile corner P -1, D +0.9). The category
+// PADs have 3.2 at most +0.04 except happy (+0.57, whose brow is nearly
+// flat: 1.3 0.00 / -0.01, so only that trace's lip press goes, ~1 FAP
+// unit x the gain); anger's is -0.11.
+constexpr double kSmileGlareFrom = 0.10;
+constexpr double kSmileGlareFull = 0.40;
 
 // The category signatures of a strong brow squeeze (tenth round; the
 // template file's avatar.signatures, models/README.md): anger and disgust
@@ -208,6 +225,11 @@ int GatingEye(PepId id, bool positive, const FapValue& f) {
   if (positive && !brow && id == PepId::k1_3R) return 1;
   return -1;
 }
+
+// 1 without a smile, 0 with a clear one (kSmileGlareFrom above).
+double SmileKeepsNoGlare(const Peps& peps) {
+  return Yield(Finite(peps[PepId::k3_2]), kSmileGlareFrom, kSmileGlareFull);
+}
 }  // namespace
 
 CategorySignatureWeights SignatureWeightsOf(const Peps& peps) {
@@ -217,7 +239,8 @@ CategorySignatureWeights SignatureWeightsOf(const Peps& peps) {
   CategorySignatureWeights w;
   w.disgust = s * Sigmoid((slant - kSlantAngerDisgust) / kSignatureSlantWidth) *
               Sigmoid((kSlantDisgustGrief - slant) / kSignatureSlantWidth);
-  w.anger = s * Sigmoid((kSlantAngerDisgust - slant) / kSignatureSlantWidth);
+  w.anger = s * Sigmoid((kSlantAngerDisgust - slant) / kSignatureSlantWidth) *
+            SmileKeepsNoGlare(peps);
   return w;
 }
 
@@ -234,6 +257,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
                               (std::isfinite(peps[PepId::k1_3R]) ? peps[PepId::k1_3R] : 0.0));
   const double fear_onset = Onset(slant, kFearOnsetFrom, kFearOnsetFull);
   const double anger_onset = Onset(-slant, kGlareOnsetFrom, kGlareOnsetFull);
+  const double no_smile = SmileKeepsNoGlare(peps);
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
@@ -249,8 +273,11 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     for (const FapValue& f : sec) {
       const int eye = GatingEye(id, pep > 0, f);
       const bool glare = anger_brow && (f.fap == 19 || f.fap == 20 || f.fap == 41 || f.fap == 42) && f.value < 0;
-      Faps& to = eye >= 0 ? by_eye[eye] : ClosesTheMouth(f) ? closing : faps;
-      to[f.fap] += g * std::abs(pep) * f.value * (eye >= 0 ? onset : glare ? anger_onset : 1.0);
+      const bool closes = ClosesTheMouth(f);
+      Faps& to = eye >= 0 ? by_eye[eye] : closes ? closing : faps;
+      // The '\ /' brow's anger read (glare, lip press) yields to a smile.
+      const double smile = anger_brow && (glare || closes) ? no_smile : 1.0;
+      to[f.fap] += g * std::abs(pep) * f.value * smile * (eye >= 0 ? onset : glare ? anger_onset : 1.0);
     }
   }
   // The category signatures of the squeeze (SignatureWeightsOf), at the
