@@ -389,6 +389,33 @@ TEST(AvatarExpression, ADroppedJawRelaxesTheLipPressOfTheBrowSlant) {
               gap(-0.25, 0), open, open_slant);
 }
 
+// The chin raise (AU17, F18 > 0) of the corners-down PEP yields to the jaw
+// drop as the lip press does (twelfth round): with the jaw about closed
+// (the sad or anger PAD's ~0.15) the corners bent down raise the chin,
+// with it dropped as at the surprise PAD (~0.6) they do not, and the chin
+// point 2.1 goes down with the jaw by as much as without the corners.
+TEST(AvatarExpression, ADroppedJawTakesTheChinRaiseOfTheCornersDown) {
+  const Avatar& a = TheAvatar();
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto faps = [&](double corners, double jaw) {
+    Peps p;
+    p[PepId::k3_2] = corners;
+    p[PepId::k4_1] = p[PepId::k3_1] = jaw;
+    return AvatarFaps(t, p);
+  };
+  auto chin = [&](double corners, double jaw) {
+    AvatarFrame f = a.NeutralFrame();
+    a.Deform(faps(corners, jaw), &f);
+    return a.FdpPosition(f, "2.1")->y();
+  };
+  EXPECT_GT(faps(-0.5, 0.15)[18], faps(0, 0.15)[18] + 100.0) << "the chin raised with the jaw about closed";
+  EXPECT_NEAR(faps(-0.5, 0.6)[18], faps(0, 0.6)[18], 1e-9) << "no chin raise with the jaw dropped";
+  EXPECT_NEAR(chin(-0.5, 0.6), chin(0, 0.6), 0.05f);
+  std::printf("[ measured ] F18 corners -0.5 with jaw 0.15 / 0.6: %+.0f / %+.0f; chin 2.1 y with the jaw 0.6, "
+              "corners 0 / -0.5: %.2f / %.2f mm\n",
+              faps(-0.5, 0.15)[18], faps(-0.5, 0.6)[18], chin(0, 0.6), chin(-0.5, 0.6));
+}
+
 // The lid lift of a raised inner brow (fear's AU1+2+4+5) and the eye
 // narrowing (AU6/7) are antagonists: with the eye open as at rest the '/\\'
 // brow lifts the upper lid clear of the iris top and stretches the lips

@@ -197,9 +197,14 @@ double Onset(double v, double from, double full) { return 1.0 - Yield(v, from, f
 
 // A secondary FAP value that closes or narrows the mouth: the upper lip
 // down (F4, F8, F9, F51, F55, F56 > 0), the lower lip up (F5, F10, F11, F52,
-// F57, F58 > 0) or a corner drawn in (F6, F7, F53, F54 < 0).
+// F57, F58 > 0), a corner drawn in (F6, F7, F53, F54 < 0) or the chin
+// raised (F18 > 0: AU17 pushes the lower lip up; twelfth round: the chin
+// raise of the corners-down PEP and anger's signature stayed whole on a
+// dropped jaw, which cannot raise its chin).
 bool ClosesTheMouth(const FapValue& f) {
   switch (f.fap) {
+    case 18:
+      return f.value > 0;
     case 4: case 8: case 9: case 51: case 55: case 56:
     case 5: case 10: case 11: case 52: case 57: case 58:
       return f.value > 0;
