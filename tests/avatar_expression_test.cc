@@ -389,6 +389,33 @@ TEST(AvatarExpression, ADroppedJawRelaxesTheLipPressOfTheBrowSlant) {
               gap(-0.25, 0), open, open_slant);
 }
 
+// The chin raise (AU17, F18 > 0) of the corners-down PEP yields to the jaw
+// drop as the lip press does (twelfth round): with the jaw about closed
+// (the sad or anger PAD's ~0.15) the corners bent down raise the chin,
+// with it dropped as at the surprise PAD (~0.6) they do not, and the chin
+// point 2.1 goes down with the jaw by as much as without the corners.
+TEST(AvatarExpression, ADroppedJawTakesTheChinRaiseOfTheCornersDown) {
+  const Avatar& a = TheAvatar();
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto faps = [&](double corners, double jaw) {
+    Peps p;
+    p[PepId::k3_2] = corners;
+    p[PepId::k4_1] = p[PepId::k3_1] = jaw;
+    return AvatarFaps(t, p);
+  };
+  auto chin = [&](double corners, double jaw) {
+    AvatarFrame f = a.NeutralFrame();
+    a.Deform(faps(corners, jaw), &f);
+    return a.FdpPosition(f, "2.1")->y();
+  };
+  EXPECT_GT(faps(-0.5, 0.15)[18], faps(0, 0.15)[18] + 100.0) << "the chin raised with the jaw about closed";
+  EXPECT_NEAR(faps(-0.5, 0.6)[18], faps(0, 0.6)[18], 1e-9) << "no chin raise with the jaw dropped";
+  EXPECT_NEAR(chin(-0.5, 0.6), chin(0, 0.6), 0.05f);
+  std::printf("[ measured ] F18 corners -0.5 with jaw 0.15 / 0.6: %+.0f / %+.0f; chin 2.1 y with the jaw 0.6, "
+              "corners 0 / -0.5: %.2f / %.2f mm\n",
+              faps(-0.5, 0.15)[18], faps(-0.5, 0.6)[18], chin(0, 0.6), chin(-0.5, 0.6));
+}
+
 // The lid lift of a raised inner brow (fear's AU1+2+4+5) and the eye
 // narrowing (AU6/7) are antagonists: with the eye open as at rest the '/\\'
 // brow lifts the upper lid clear of the iris top and stretches the lips
@@ -515,6 +542,48 @@ TEST(AvatarExpression, AClearBrowSlantDownGlaresAndATraceDoesNot) {
               flat, trace, anger);
 }
 
+
+// A smiling face does not glare (twelfth round): the '\ /' that the
+// tracker measures on a real smile (JAFFE TM.HA: 1.3 -0.24 with 3.2 +0.34,
+// the eyes narrowed 2.1 -0.3) draws the smile's face, not anger's: with a
+// clear smile (3.2 +0.45, past the gate's end at +0.40) no upper lid held
+// up, the cheek raise kept, the lips not pressed, no anger signature. The
+// same slant without the smile still glares.
+TEST(AvatarExpression, ASmileWithABrowSlantDownDoesNotGlare) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto faps = [&](double slant, double smile) {
+    Peps p;
+    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+    p[PepId::k2_1L] = p[PepId::k2_1R] = -0.30;
+    p[PepId::k3_2] = smile;
+    return AvatarFapsOfMeasured(t, p);
+  };
+  // The anger signature needs a strong squeeze too (1.2 +0.6).
+  auto anger = [&](double slant, double smile) {
+    Peps p;
+    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+    p[PepId::k1_2L] = p[PepId::k1_2R] = 0.6;
+    p[PepId::k3_2] = smile;
+    return SignatureWeightsOf(p).anger;
+  };
+  const double w_smile = anger(-0.24, 0.45), w_slant = anger(-0.24, 0.0);
+  const Faps smile_slant = faps(-0.24, 0.45), smile_flat = faps(0.0, 0.45);
+  const Faps slant_only = faps(-0.24, 0.0), flat_only = faps(0.0, 0.0);
+  // With the smile the slant adds no lid lift and takes no cheek raise back
+  // (its remaining secondaries: the lower lid up F21, the squeeze F37).
+  EXPECT_NEAR(smile_slant[19], smile_flat[19], 1e-9) << "no glare on a smile";
+  EXPECT_NEAR(smile_slant[41], smile_flat[41], 1e-9) << "the smile's cheek raise kept";
+  EXPECT_NEAR(smile_slant[4], smile_flat[4], 1e-9) << "the smiling lips not pressed";
+  EXPECT_EQ(w_smile, 0.0);
+  // Without it the glare is there (AClearBrowSlantDownGlaresAndATraceDoesNot).
+  EXPECT_LT(slant_only[19], flat_only[19] - 50.0) << "the upper lid held up";
+  EXPECT_LT(slant_only[41], flat_only[41]) << "the cheek raise taken back";
+  EXPECT_GT(w_slant, 0.5);
+  std::printf("[ measured ] '\\ /' -0.24 with / without the smile 3.2 +0.45: F19 %+.0f / %+.0f "
+              "(flat brow %+.0f / %+.0f), F41 %+.0f / %+.0f, anger signature %.2f / %.2f\n",
+              smile_slant[19], slant_only[19], smile_flat[19], flat_only[19], smile_slant[41], slant_only[41],
+              w_smile, w_slant);
+}
 
 // The category signatures of the squeeze (tenth round: avatar.signatures in
 // the template file): what a real face moves for disgust and for anger
