@@ -564,9 +564,10 @@ TEST(AvatarExpression, ASmileWithABrowSlantDownDoesNotGlare) {
     p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
     p[PepId::k1_2L] = p[PepId::k1_2R] = 0.6;
     p[PepId::k3_2] = smile;
-    return SignatureWeightsOf(p).anger;
+    return SignatureWeightsOf(p, true).anger;
   };
   const double w_smile = anger(-0.24, 0.45), w_slant = anger(-0.24, 0.0);
+  const double w_ramp = anger(-0.24, 0.25);
   const Faps smile_slant = faps(-0.24, 0.45), smile_flat = faps(0.0, 0.45);
   const Faps slant_only = faps(-0.24, 0.0), flat_only = faps(0.0, 0.0);
   // With the smile the slant adds no lid lift and takes no cheek raise back
@@ -575,6 +576,9 @@ TEST(AvatarExpression, ASmileWithABrowSlantDownDoesNotGlare) {
   EXPECT_NEAR(smile_slant[41], smile_flat[41], 1e-9) << "the smile's cheek raise kept";
   EXPECT_NEAR(smile_slant[4], smile_flat[4], 1e-9) << "the smiling lips not pressed";
   EXPECT_EQ(w_smile, 0.0);
+  // Between kSmileGlareFrom and kSmileGlareFull (0.10, 0.40) it fades.
+  EXPECT_GT(w_ramp, 0.0);
+  EXPECT_LT(w_ramp, w_slant);
   // Without it the glare is there (AClearBrowSlantDownGlaresAndATraceDoesNot).
   EXPECT_LT(slant_only[19], flat_only[19] - 50.0) << "the upper lid held up";
   EXPECT_LT(slant_only[41], flat_only[41]) << "the cheek raise taken back";
@@ -583,6 +587,23 @@ TEST(AvatarExpression, ASmileWithABrowSlantDownDoesNotGlare) {
               "(flat brow %+.0f / %+.0f), F41 %+.0f / %+.0f, anger signature %.2f / %.2f\n",
               smile_slant[19], slant_only[19], smile_flat[19], flat_only[19], smile_slant[41], slant_only[41],
               w_smile, w_slant);
+}
+
+// PEPs from PAD keep anger's read whatever their 3.2: at the hostile corner
+// Eq. 3 raises the corners (3.2 about +0.4) on a '\ /' squeezed brow, and
+// that is no smile; measured PEPs of the same values would take it back.
+TEST(AvatarExpression, AHostilePadKeepsItsGlare) {
+  const Peps hostile = PadToPeps(DefaultPadPepModel(), Pad{-1.0, 0.0, 0.9});
+  ASSERT_GT(hostile[PepId::k3_2], 0.3) << "the model's corners rise here (the case this guards)";
+  const double from_pad = SignatureWeightsOf(hostile).anger;
+  const double if_measured = SignatureWeightsOf(hostile, true).anger;
+  EXPECT_GT(from_pad, 0.5);
+  EXPECT_LT(if_measured, 0.1 * from_pad);
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  Peps no_slant = hostile;
+  no_slant[PepId::k1_3L] = no_slant[PepId::k1_3R] = 0.0;
+  // The glare (F19 held up) is drawn for the PAD-driven face.
+  EXPECT_LT(AvatarFaps(t, hostile)[19], AvatarFaps(t, no_slant)[19] - 20.0);
 }
 
 // The category signatures of the squeeze (tenth round: avatar.signatures in

@@ -152,11 +152,11 @@ constexpr double kGlareOnsetFull = 0.18;
 // and the mouth-closing ones) and the anger signature yield to the corners
 // raised: whole up to 3.2 = kSmileGlareFrom, gone from kSmileGlareFull
 // (before the gain; smoothstep; the span keeps the anger signature as
-// smooth in PAD as before, AvatarExpression.SignaturesChangeSmoothlyWithPad:
-// Eq. 3 gives 3.2 +0.20 at the hostile corner P -1, D +0.9). The category
-// PADs have 3.2 at most +0.04 except happy (+0.57, whose brow is nearly
-// flat: 1.3 0.00 / -0.01, so only that trace's lip press goes, ~1 FAP
-// unit x the gain); anger's is -0.11.
+// smooth in PEPs). Only for PEPs measured on a face: Eq. 3 raises the
+// corners at the hostile corner of PAD too (3.2 +0.39, 1.3 -0.43, 1.2 +0.76
+// at P -1, D +0.9), where there is no smile to take the glare back, so PEPs
+// from PAD keep anger's read whatever their 3.2
+// (AvatarExpression.AHostilePadKeepsItsGlare).
 constexpr double kSmileGlareFrom = 0.10;
 constexpr double kSmileGlareFull = 0.40;
 
@@ -237,7 +237,7 @@ double SmileKeepsNoGlare(const Peps& peps) {
 }
 }  // namespace
 
-CategorySignatureWeights SignatureWeightsOf(const Peps& peps) {
+CategorySignatureWeights SignatureWeightsOf(const Peps& peps, bool measured) {
   const double squeeze = 0.5 * (Finite(peps[PepId::k1_2L]) + Finite(peps[PepId::k1_2R]));
   const double slant = 0.5 * (Finite(peps[PepId::k1_3L]) + Finite(peps[PepId::k1_3R]));
   const double s = std::clamp((squeeze - kSignatureSqueezeFrom) / kSignatureSqueezeSpan, 0.0, 1.0);
@@ -245,12 +245,12 @@ CategorySignatureWeights SignatureWeightsOf(const Peps& peps) {
   w.disgust = s * Sigmoid((slant - kSlantAngerDisgust) / kSignatureSlantWidth) *
               Sigmoid((kSlantDisgustGrief - slant) / kSignatureSlantWidth);
   w.anger = s * Sigmoid((kSlantAngerDisgust - slant) / kSignatureSlantWidth) *
-            SmileKeepsNoGlare(peps);
+            (measured ? SmileKeepsNoGlare(peps) : 1.0);
   return w;
 }
 
 Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const ExpressionGain& gain,
-                bool secondary) {
+                bool secondary, bool measured) {
   Faps faps, closing, rest;
   Faps by_eye[2];  // the secondaries the eye narrowing gates (GatingEye)
   for (const FapValue& r : templates.avatar.rest) rest[r.fap] += r.value;
@@ -262,7 +262,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
                               (std::isfinite(peps[PepId::k1_3R]) ? peps[PepId::k1_3R] : 0.0));
   const double fear_onset = Onset(slant, kFearOnsetFrom, kFearOnsetFull);
   const double anger_onset = Onset(-slant, kGlareOnsetFrom, kGlareOnsetFull);
-  const double no_smile = SmileKeepsNoGlare(peps);
+  const double no_smile = measured ? SmileKeepsNoGlare(peps) : 1.0;
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
@@ -289,7 +289,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   // squeeze's own gain (as its secondaries): the mouth-closing values among
   // them yield to the jaw as the other secondaries do.
   if (secondary) {
-    const CategorySignatureWeights w = SignatureWeightsOf(peps);
+    const CategorySignatureWeights w = SignatureWeightsOf(peps, measured);
     const double g = 0.5 * (gain.Of(PepId::k1_2L) + gain.Of(PepId::k1_2R));
     auto add = [&](const std::vector<FapValue>& sig, double weight) {
       if (weight == 0.0) return;
@@ -317,7 +317,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps) {
 }
 
 Faps AvatarFapsOfMeasured(const PepFapTemplates& templates, const Peps& peps) {
-  return AvatarFaps(templates, peps, MeasuredGainOf(templates));
+  return AvatarFaps(templates, peps, MeasuredGainOf(templates), true, true);
 }
 
 }  // namespace padface::synth

@@ -73,17 +73,23 @@ struct CategorySignatureWeights {
   double disgust = 0.0;
   double anger = 0.0;
 };
-CategorySignatureWeights SignatureWeightsOf(const Peps& peps);
+// `measured`: the PEPs were measured on a face (the raw path), where a smile
+// takes back anger's read of a '\ /' brow (forward.cc, kSmileGlareFrom); PEPs
+// from PAD (Eq. 3) keep it, since there the model's corners can rise on a
+// hostile PAD (3.2 +0.39 at P -1, D +0.9) without any smile.
+CategorySignatureWeights SignatureWeightsOf(const Peps& peps, bool measured = false);
 
 // The avatar's FAPs for `peps`: the resting face (templates.avatar.rest)
 // plus, per PEP, gain.Of(PEP) x (its Eq. 1 FAPs + its secondary FAPs for the
 // PEP's sign, scaled by |PEP|). With no "avatar" object, no secondaries and
 // gain 1 this is PepsToFaps. `secondary` = false leaves the secondaries out.
+// `measured` as in SignatureWeightsOf.
 Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const ExpressionGain& gain,
-                bool secondary = true);
+                bool secondary = true, bool measured = false);
 // As above with the template file's own gain.
 Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps);
-// As above for PEPs measured on a face, with MeasuredGainOf(templates).
+// As above for PEPs measured on a face, with MeasuredGainOf(templates) and
+// `measured` set.
 Faps AvatarFapsOfMeasured(const PepFapTemplates& templates, const Peps& peps);
 
 }  // namespace padface::synth
