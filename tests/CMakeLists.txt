@@ -85,7 +85,7 @@ gtest_discover_tests(padface_tracking_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIME
 
 # The shape model: cached vs dlib-loaded landmarks, the cache's life cycle,
 # one model shared by trackers on several threads.
-add_executable(padface_shape_model_tests shape_model_test.cc)
+add_executable(padface_shape_model_tests shape_model_test.cc linear_warp_test.cc)
 target_link_libraries(padface_shape_model_tests PRIVATE
   padface_tracking padface_capture padface_test_support opencv_imgproc opencv_imgcodecs)
 gtest_discover_tests(padface_shape_model_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

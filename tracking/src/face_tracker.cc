@@ -151,13 +151,21 @@ struct FaceTracker::Impl final : FrameEvidence {
     cv::Matx23d m(s * c, s * sn, 0, -s * sn, s * c, 0);
     m(0, 2) = qc - (m(0, 0) * cx + m(0, 1) * cy);
     m(1, 2) = qc - (m(1, 0) * cx + m(1, 1) * cy);
-    cv::Mat crop;
-    cv::warpAffine(gray, crop, m, cv::Size(n, n), s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR,
-                   cv::BORDER_REPLICATE);
     const double half_w = options.predict_box_px / 2, half_h = box.height * s / 2;
     const PixelRect r{std::lround(qc - half_w), std::lround(qc - half_h),
                       std::lround(qc + half_w) - 1, std::lround(qc + half_h) - 1};
-    std::array<Point2, kLandmarkCount> q = model->Predict(crop, r);
+    cv::Mat crop;
+    std::array<Point2, kLandmarkCount> q;
+    if (!refine && s >= 1) {
+      // Enlarged: only the pixels the trees read, each as cv::warpAffine's
+      // INTER_LINEAR would make it (LinearWarp: the same landmarks as on
+      // the whole crop, without resampling its n x n pixels).
+      q = model->Predict(LinearWarp(gray, m, n, n), r);
+    } else {
+      cv::warpAffine(gray, crop, m, cv::Size(n, n), s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR,
+                     cv::BORDER_REPLICATE);
+      q = model->Predict(crop, r);
+    }
     if (refine) {
       // Averaging over the predictor's start: the box and the box shifted by
       // 4% of its width left, right, up and down, each on the crop and on its

@@ -661,11 +661,50 @@ Expected<std::shared_ptr<const ShapeModel>> ShapeModel::Shared(const std::string
   return model;
 }
 
+namespace {
+
+// dlib::impl::extract_feature_pixel_values with the pixel read by `pixel(x,
+// y)` (x, y inside the cols x rows image; 0 outside, as dlib reads): the
+// same expression for each feature's position, with dlib's own types and
+// functions, so the same roundings.
+template <class PixelAt>
+void FeaturePixels(const PixelAt& pixel, long cols, long rows, const dlib::rectangle& rect,
+                   const dlib::matrix<float, 0, 1>& current,
+                   const dlib::matrix<float, 0, 1>& reference,
+                   const std::vector<unsigned long>& anchor_idx,
+                   const std::vector<dlib::vector<float, 2>>& deltas, std::vector<float>& out) {
+  const dlib::matrix<float, 2, 2> tform = dlib::matrix_cast<float>(
+      dlib::impl::find_tform_between_shapes(reference, current).get_m());
+  const dlib::point_transform_affine tform_to_img = dlib::impl::unnormalizing_tform(rect);
+  const dlib::rectangle area(0, 0, cols - 1, rows - 1);  // dlib's get_rect(img)
+  out.resize(deltas.size());
+  for (size_t i = 0; i < out.size(); ++i) {
+    const dlib::point p =
+        tform_to_img(tform * deltas[i] + dlib::impl::location(current, anchor_idx[i]));
+    out[i] = area.contains(p) ? static_cast<float>(pixel(p.x(), p.y())) : 0.0f;
+  }
+}
+
+}  // namespace
+
 Landmarks68 ShapeModel::Predict(const cv::Mat& gray, const PixelRect& box) const {
   PADFACE_CHECK(!gray.empty() && gray.type() == CV_8UC1, "ShapeModel::Predict needs 8-bit grey");
+  return PredictOn(
+      [&gray](long x, long y) { return gray.ptr<unsigned char>(static_cast<int>(y))[x]; },
+      gray.cols, gray.rows, box);
+}
+
+Landmarks68 ShapeModel::Predict(const LinearWarp& crop, const PixelRect& box) const {
+  return PredictOn(
+      [&crop](long x, long y) { return crop.At(static_cast<int>(x), static_cast<int>(y)); },
+      crop.cols(), crop.rows(), box);
+}
+
+template <class PixelAt>
+Landmarks68 ShapeModel::PredictOn(const PixelAt& pixel, long cols, long rows,
+                                  const PixelRect& box) const {
   const Data& d = *data_;
   const CacheHeader& h = d.header;
-  const dlib::cv_image<unsigned char> img(gray);
   const dlib::rectangle rect(box.left, box.top, box.right, box.bottom);
   // dlib::shape_predictor::operator(), over the flat trees: per cascade level
   // the feature pixels are read relative to the current shape, then every
@@ -675,9 +714,24 @@ Landmarks68 ShapeModel::Predict(const cv::Mat& gray, const PixelRect& box) const
   std::vector<float> pixels;
   const size_t dims = 2 * size_t{h.parts}, leaves_per_tree = size_t{h.splits} + 1;
   float* cur = &current(0);
+  // Within a cascade level the trees read only the level's pixels, so every
+  // tree's leaf is chosen first and the leaves are then added in tree order
+  // (the same additions in the same order as adding each leaf as its tree
+  // is walked), each leaf's cache lines requested kLeafAhead trees before
+  // they are added: the leaves are spread over the model's 66 MB, and
+  // waiting for them was most of the prediction's time.
+  constexpr uint32_t kLeafAhead = 4;
+  thread_local std::vector<const float*> chosen;
+  chosen.resize(h.trees);
+  const size_t leaf_bytes = dims * sizeof(float);
+  const auto prefetch = [leaf_bytes](const float* leaf) {
+    const char* b = reinterpret_cast<const char*>(leaf);
+    for (size_t o = 0; o < leaf_bytes; o += 64) __builtin_prefetch(b + o);
+    __builtin_prefetch(b + leaf_bytes - 1);
+  };
   for (uint32_t c = 0; c < h.cascades; ++c) {
-    dlib::impl::extract_feature_pixel_values(img, rect, current, d.initial_shape, d.anchor_idx[c],
-                                             d.deltas[c], pixels);
+    FeaturePixels(pixel, cols, rows, rect, current, d.initial_shape, d.anchor_idx[c], d.deltas[c],
+                  pixels);
     for (uint32_t t = 0; t < h.trees; ++t) {
       const size_t tree = size_t{c} * h.trees + t;
       const SplitRecord* s = d.splits + tree * h.splits;
@@ -685,7 +739,12 @@ Landmarks68 ShapeModel::Predict(const cv::Mat& gray, const PixelRect& box) const
       while (i < h.splits) {
         i = pixels[s[i].idx1] - pixels[s[i].idx2] > s[i].thresh ? 2 * i + 1 : 2 * i + 2;
       }
-      const float* leaf = d.leaves + (tree * leaves_per_tree + (i - h.splits)) * dims;
+      chosen[t] = d.leaves + (tree * leaves_per_tree + (i - h.splits)) * dims;
+      if (t < kLeafAhead) prefetch(chosen[t]);
+    }
+    for (uint32_t t = 0; t < h.trees; ++t) {
+      if (t + kLeafAhead < h.trees) prefetch(chosen[t + kLeafAhead]);
+      const float* leaf = chosen[t];
       for (size_t k = 0; k < dims; ++k) cur[k] += leaf[k];
     }
   }

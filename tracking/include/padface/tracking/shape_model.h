@@ -34,7 +34,8 @@
 // kept in memory and LoadInfo says why.
 //
 // THREAD SAFETY: every member is const after Load; any number of threads may
-// call Predict on one object at once (no shared scratch). Share it as
+// call Predict on one object at once (no shared scratch: what a prediction
+// keeps between its steps is on its own stack or thread_local). Share it as
 // std::shared_ptr<const ShapeModel>. Shared() is safe to call from any thread.
 
 #include <cstdint>
@@ -44,6 +45,7 @@
 
 #include "padface/core/landmarks.h"
 #include "padface/core/status.h"
+#include "padface/tracking/linear_warp.h"
 
 namespace padface::tracking {
 
@@ -95,6 +97,10 @@ class ShapeModel {
   // The 68 landmarks (whole pixels of `gray`, as dlib returns them) of the face
   // in `box`. Requires: `gray` 8-bit, one channel, non-empty (checked).
   Landmarks68 Predict(const cv::Mat& gray, const PixelRect& box) const;
+  // The same on the image `crop` stands for (cv::warpAffine's, INTER_LINEAR,
+  // BORDER_REPLICATE), reading only the pixels the trees use: the landmarks
+  // Predict(that image, box) gives, bit for bit, without making the image.
+  Landmarks68 Predict(const LinearWarp& crop, const PixelRect& box) const;
 
   const ShapeModelLoadInfo& load_info() const;
   const std::string& dat_path() const;
@@ -102,6 +108,8 @@ class ShapeModel {
  private:
   struct Data;
   explicit ShapeModel(std::unique_ptr<Data> data);
+  template <class PixelAt>
+  Landmarks68 PredictOn(const PixelAt& pixel, long cols, long rows, const PixelRect& box) const;
   std::unique_ptr<Data> data_;
 };
 
