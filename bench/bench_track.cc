@@ -137,8 +137,10 @@ int main(int argc, char** argv) {
   direct.direct_min_box_px = 0;
   auto floor_tracker = FaceTracker::Create(direct);
   // The same one prediction on the resampled crop the tracker uses for faces
-  // narrower than direct_min_box_px or tilted (warpAffine to a 384 px
-  // square), forced here whatever the face's size.
+  // narrower than direct_min_box_px or tilted (a 384 px square: since
+  // session 15 only the pixels the trees read, LinearWarp, for enlarged
+  // faces; cv::warpAffine for shrunk ones), forced here whatever the face's
+  // size.
   TrackerOptions always_crop;
   always_crop.direct_min_box_px = 1e9;
   auto crop_tracker = FaceTracker::Create(always_crop);
