@@ -150,6 +150,25 @@ struct VideoReader::Impl {
       frame_height = context->height;
       have_conversion = true;
     }
+    const int bw = context->coded_width, bh = context->coded_height;
+    if (out->empty() && rotation_deg == 0 && bw == frame_width && bh >= frame_height &&
+        bw == rgb->width && bh == rgb->height &&
+        frame_width % 16 == 0) {
+      // The frame is the converted picture's top rows: swscale writes the
+      // picture straight into the frame's own buffer (one row more than the
+      // picture, as av_frame_get_buffer pads `rgb`) instead of into `rgb`,
+      // from which the rows were then copied. The same bytes from the same
+      // code of swscale: rows as long as `rgb`'s, both buffers 32-byte
+      // aligned, whole 16-pixel groups.
+      cv::Mat whole(bh + 1, bw, CV_8UC3);
+      uint8_t* dst[4] = {whole.data, nullptr, nullptr, nullptr};
+      const int dst_linesize[4] = {static_cast<int>(whole.step[0]), 0, 0, 0};
+      if (dst_linesize[0] == rgb->linesize[0] && reinterpret_cast<uintptr_t>(whole.data) % 32 == 0) {
+        sws_scale(sws, picture->data, picture->linesize, 0, picture->height, dst, dst_linesize);
+        *out = whole.rowRange(0, frame_height);
+        return true;
+      }
+    }
     sws_scale(sws, picture->data, picture->linesize, 0, picture->height, rgb->data, rgb->linesize);
     const cv::Mat view(frame_height, frame_width, CV_8UC3, rgb->data[0],
                        static_cast<size_t>(rgb->linesize[0]));

@@ -9,7 +9,9 @@
 // source position in fixed point (1/1024 px, rounded to 1/32 px), and the
 // bilinear blend of the four source pixels (coordinates clamped to the image,
 // BORDER_REPLICATE) with 15-bit integer weights, rounded. LinearWarp.*
-// (tests/linear_warp_test.cc) compares every pixel with cv::warpAffine's.
+// (tests/linear_warp_test.cc) compares every pixel with cv::warpAffine's,
+// so an OpenCV that computes otherwise fails that test, not silently the
+// landmarks.
 //
 // Thread-safety: a LinearWarp holds a reference to `gray` (which must outlive
 // it and not change) and is immutable after construction; At() may be
