@@ -35,9 +35,9 @@
 // `--pep-track TRACK.csv OUT.csv [--fps F] [--limit]` writes the PAD track
 // TRACK.csv (time,P,A,D keys) as a PEP trajectory with a row per frame at F
 // fps (default 15): Eq. 3 of the PAD interpolated linearly between the keys
-// (`render --trajectory` of the PAD keys interpolates Eq. 3's PEPs of the
-// keys instead, and Eq. 3 is quadratic: between keys it draws PEP mixtures
-// that no PAD of the line gives); --limit caps every PEP so that gain x PEP
+// (what `render --trajectory` of the PAD keys itself does since session 15;
+// before, it interpolated Eq. 3's PEPs of the keys, PEP mixtures that no PAD
+// of the line gives); --limit caps every PEP so that gain x PEP
 // stays in [-1, 1] (an experiment). Render it with `padface render
 // --trajectory OUT.csv --fps F`.
 //   padface_loop_peps [--gain TEXT] [--size WxH] [--csv PAD_CSV] [--rows OUT] [--dlib] [--gains]
