@@ -1,19 +1,25 @@
 #!/usr/bin/env bash
-# The two-pass clip neutral of `padface analyze` (issue 13, thirteenth round)
-# against the causal read: the bundled recordings (recordings/*.mp4) and the
-# six CREMA-D clips (actor 1001, no neutral) analysed
-#   one_pass      the default: the causal stranger neutral (live and replay
-#                 read so too)
-#   two_pass      --two-pass (since the round): the learned model's
-#                 posterior given every frame (StrangerNeutralSolver::
-#                 ClipPosterior), then every frame measured against it
-#   old_two_pass  with PADFACE_OLD_BIN (a padface built before the round):
-#                 its --two-pass (the causal estimate at the clip's end used
-#                 as a known neutral)
+# The two-pass reads of `padface analyze` (issue 13, thirteenth and
+# fourteenth rounds) against the causal read: the bundled recordings
+# (recordings/*.mp4), the six CREMA-D clips (actor 1001, no neutral) and,
+# with ffmpeg, the joined clips of scripts/make-joined-clips.sh (the actor's
+# NEU clip before and after each expressive clip; made in OUT_DIR/joined,
+# never committed) analysed
+#   one_pass        --one-pass: the causal stranger neutral (live and replay
+#                   read so too; the default before the fourteenth round)
+#   two_pass        the default since the fourteenth round: the causal
+#                   neutral run over the whole clip first; a clip with both
+#                   calm face and expression measured against its calm
+#                   frames' neutral, any other read as one_pass
+#   clip_posterior  --clip-posterior (the thirteenth round's --two-pass): the
+#                   learned model's posterior given every frame
+#   old_two_pass    with PADFACE_OLD_BIN (a padface built before the
+#                   thirteenth round): its --two-pass
 # then per run the CREMA-D table of scripts/eval-unseen.sh section 3 (mean
 # PAD per clip over the tracked frames, NEU mean P, HAP highest, nearest
-# category right) and scripts/temporal_figures.py (jitter, the avatar track
-# against its drawn PAD, its sigma coverage).
+# category right), scripts/temporal_figures.py (jitter, the avatar track
+# against its drawn PAD, its sigma coverage) and scripts/joined_figures.py
+# (each joined clip's expressive part: mean PAD, nearest category).
 # Usage: scripts/eval-two-pass.sh [OUT_DIR]   (default out/eval-two-pass)
 # Needs build/ (scripts/build.sh) and the data root (../shared/data or PADFACE_DATA).
 set -euo pipefail
@@ -24,16 +30,24 @@ DATA=${PADFACE_DATA:-../shared/data}
 OUT=${1:-out/eval-two-pass}
 [ -x "$P" ] || { echo "eval-two-pass: no $P (run scripts/build.sh)" >&2; exit 1; }
 [ -d "$DATA/videos/crema-d" ] || { echo "eval-two-pass: no $DATA/videos/crema-d" >&2; exit 1; }
+mkdir -p "$OUT"
+configs=(one_pass two_pass clip_posterior)
+joined=()
+if command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null; then
+  [ -f "$OUT/joined/parts.csv" ] || scripts/make-joined-clips.sh "$OUT/joined"
+  joined=("$OUT/joined")
+else
+  echo "eval-two-pass: no ffmpeg: the joined clips are left out (apt-get install ffmpeg)" >&2
+fi
 run() {
   local name=$1 bin=$2
   shift 2
-  "$bin" analyze recordings/*.mp4 "$DATA/videos/crema-d" -o "$OUT/$name" --force "$@" \
+  "$bin" analyze recordings/*.mp4 "$DATA/videos/crema-d" "${joined[@]}" -o "$OUT/$name" --force "$@" \
     >"$OUT/$name.log" 2>&1 || { cat "$OUT/$name.log" >&2; exit 1; }
 }
-mkdir -p "$OUT"
-configs=(one_pass two_pass)
-run one_pass "$P"
-run two_pass "$P" --two-pass
+run one_pass "$P" --one-pass
+run two_pass "$P"
+run clip_posterior "$P" --clip-posterior
 if [ -n "$OLD" ]; then
   run old_two_pass "$OLD" --two-pass
   configs+=(old_two_pass)
@@ -66,3 +80,6 @@ for run in sys.argv[2:]:
 print()
 PY
 python3 scripts/temporal_figures.py "$OUT" recordings/avatar_pad_track.csv "${configs[@]}"
+if [ ${#joined[@]} -gt 0 ]; then
+  python3 scripts/joined_figures.py "$OUT" "$OUT/joined/parts.csv" "${configs[@]}"
+fi

@@ -12,8 +12,10 @@
 #   3. CREMA-D without neutral: the six clips of actor 1001 (not in the
 #      stranger model): the default (causal neutral, the category filter),
 #      --prior neutral (the weak temporal prior, the default before round 4),
-#      --two-pass (the clip's neutral first), and the category prior per frame
-#      (two-pass).
+#      --clip-posterior (the clip's neutral first: the thirteenth round's
+#      --two-pass), and the category prior per frame (the same); the
+#      default is two passes since the fourteenth round (the same rows as
+#      the causal read on these clips: scripts/eval-two-pass.sh).
 #   4. Across performers (issue 13's table run on the sets here, its command
 #      lines where they apply): London as a 2-category test (smiles nearest
 #      HAP, neutral photos nearest NEU) with each person's own neutral photo
@@ -150,8 +152,8 @@ if [ ${#T[@]} -gt 0 ]; then
 fi
 "$P" analyze "$DATA"/videos/crema-d/*.flv --force "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_one_pass" >/dev/null 2>"$W/crema.log"
 "$P" analyze "$DATA"/videos/crema-d/*.flv --force --prior neutral "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_weak" >/dev/null 2>>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --two-pass --prior categories --no-temporal "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --clip-posterior "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --clip-posterior --prior categories --no-temporal "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
 
 echo "== 4. across performers ==" >&2
 # London with each person's own neutral photo: issue 13's table rows 1-2.
@@ -254,10 +256,10 @@ print("\nTargets: smiling P above neutral P for >= 95 of 102; neutral photos wit
 print("## 3. CREMA-D actor 1001 without neutral (mean PAD over the tracked frames of each clip)\n")
 print("| run | " + " | ".join(["ANG", "DIS", "FEA", "HAP", "NEU", "SAD"]) + " | NEU mean P | HAP highest P | nearest category right |")
 print("|---|---|---|---|---|---|---|---|---|---|")
-for run, d in [("default (causal neutral, category filter)", "crema_one_pass"),
+for run, d in [("default (two passes: here the causal read, category filter)", "crema_one_pass"),
                ("--prior neutral (causal neutral, weak temporal prior; the default before round 4)", "crema_weak"),
-               ("--two-pass (the clip's neutral first, category filter)", "crema_two_pass"),
-               ("--two-pass --prior categories --no-temporal", "crema_categories")]:
+               ("--clip-posterior (the clip's neutral first, category filter)", "crema_two_pass"),
+               ("--clip-posterior --prior categories --no-temporal", "crema_categories")]:
     means = {}
     for emo in ["ANG", "DIS", "FEA", "HAP", "NEU", "SAD"]:
         r = rows(f"{w}/{d}/1001_DFA_{emo}_XX.pad.csv")
@@ -268,8 +270,8 @@ for run, d in [("default (causal neutral, category filter)", "crema_one_pass"),
     cells = " | ".join(f"{means[e][0]:+.2f},{means[e][1]:+.2f},{means[e][2]:+.2f} ({nearest(means[e])})" for e in means)
     print(f"| {run} | {cells} | {means['NEU'][0]:+.3f} | {'yes' if hap_best else 'no'} | {right} / 6 |")
 print("\nCells: mean P,A,D (nearest category of the 7). Targets: NEU mean P within 0.1 of 0, HAP highest P, nearest category right for >= 4 of 6.")
-for run, d in [("default", "crema_one_pass"), ("--prior neutral", "crema_weak"), ("--two-pass", "crema_two_pass"),
-               ("--two-pass --prior categories --no-temporal", "crema_categories")]:
+for run, d in [("default", "crema_one_pass"), ("--prior neutral", "crema_weak"), ("--clip-posterior", "crema_two_pass"),
+               ("--clip-posterior --prior categories --no-temporal", "crema_categories")]:
     got = []
     for emo, truth in [("ANG", "ANG"), ("DIS", "DIS"), ("FEA", "FEAR"), ("HAP", "HAP"), ("NEU", "NEU"), ("SAD", "SAD")]:
         r = rows(f"{w}/{d}/1001_DFA_{emo}_XX.pad.csv")

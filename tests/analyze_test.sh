@@ -53,15 +53,24 @@ weak, cat = jitter(sys.argv[1]), jitter(sys.argv[2])
 print(f"median |second difference| of PAD: weak temporal {weak:.4f}, category filter {cat:.4f}")
 sys.exit(0 if cat < weak else 1)
 PY
-# --two-pass (issue 13, thirteenth round: the clip neutral is the learned
-# model's posterior given every frame): every row reads against the clip's
-# estimated neutral, HAP still the highest mean P.
-"$PADFACE" analyze "$DIR"/*.flv -o "$TMP/two" --two-pass >"$TMP/two.txt" 2>&1 && ok || bad "analyze --two-pass exit $?"
+# The clip posterior (--clip-posterior, issue 13's thirteenth round: the
+# clip neutral is the learned model's posterior given every frame): every
+# row reads against the clip's estimated neutral, HAP still the highest mean P.
+"$PADFACE" analyze "$DIR"/*.flv -o "$TMP/two" --clip-posterior >"$TMP/two.txt" 2>&1 && ok || bad "analyze --clip-posterior exit $?"
 best=$(awk 'NR > 1 && $1 ~ /^1001/ { if ($4 > m || m == "") { m = $4; b = $1 } } END { print b }' "$TMP/two.txt")
-[ "$best" = "1001_DFA_HAP_XX.flv" ] && ok || bad "--two-pass: highest mean P is $best, not HAP"
+[ "$best" = "1001_DFA_HAP_XX.flv" ] && ok || bad "--clip-posterior: highest mean P is $best, not HAP"
 for f in "$TMP"/two/1001_DFA_*_XX.pad.csv; do
   awk -F, 'NR > 1 && $NF != "estimated" { bad = 1 } END { exit bad }' "$f" && ok || bad "$f: a row not against the estimated neutral"
 done
+# The default two-pass read (issue 13, fourteenth round) of a clip that
+# holds one look (each CREMA-D clip: calm face only, or an expression
+# without calm face) is the causal one-pass read, byte for byte.
+"$PADFACE" analyze "$DIR"/*.flv -o "$TMP/one" --one-pass >"$TMP/one.txt" 2>&1 && ok || bad "analyze --one-pass exit $?"
+for f in "$TMP"/one/1001_DFA_*_XX.pad.csv; do
+  cmp -s "$f" "$TMP/$(basename "$f")" && ok || bad "$f: --one-pass differs from the default on a clip of one look"
+done
+"$PADFACE" analyze "$DIR"/1001_DFA_HAP_XX.flv -o "$TMP/both" --one-pass --clip-posterior >/dev/null 2>&1
+[ $? -eq 2 ] && ok || bad "--one-pass with --clip-posterior must be a usage error (exit 2)"
 "$PADFACE" analyze "$TMP/none.mp4" -o "$TMP" >/dev/null 2>&1
 [ $? -eq 1 ] && ok || bad "missing input must exit 1"
 echo "analyze: $passed passed, $failed failed"

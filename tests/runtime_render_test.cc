@@ -169,7 +169,7 @@ class RuntimeRender : public ::testing::Test {
 TEST_F(RuntimeRender, ReportAndResynthSinksWriteTheirFilesOverAClip) {
   const PepFapTemplates& templates = DefaultPepFapTemplates();
   const PadPepModel& model = DefaultPadPepModel();
-  auto opened = OpenAnalysisInput(kClip, PipelineOptions{}, false, templates, model);
+  auto opened = OpenAnalysisInput(kClip, PipelineOptions{}, TwoPass::kOff, templates, model);
   ASSERT_TRUE(opened.ok()) << opened.error().message;
   auto avatar = Avatar::Build();
   ASSERT_TRUE(avatar.ok()) << avatar.error().message;

@@ -15,6 +15,7 @@
 
 #include "padface/capture/recording.h"
 #include "padface/core/csv.h"
+#include "padface/core/emotion_words.h"
 #include "padface/core/fap_file.h"
 #include "padface/core/io.h"
 #include "padface/core/frame_columns.h"
@@ -630,6 +631,170 @@ TEST_F(RuntimePipeline, TheTwoPassNeutralIsMarkedEstimatedAndTakesNoOffsets) {
   }
   EXPECT_GT(differs_with_offsets, 0.0);  // the offsets do act on a given neutral
   EXPECT_STREQ(tracking::NeutralModeName(tracking::NeutralMode::kEstimated), "estimated");
+}
+
+// Every row (PadCsvRow) of `path` as OpenAnalysisInput opens it with
+// `two_pass`, and the first pass's verdict.
+std::vector<std::string> AnalysisRows(const std::string& path, TwoPass two_pass) {
+  std::vector<std::string> rows;
+  auto opened = OpenAnalysisInput(path, PipelineOptions{}, two_pass, DefaultPepFapTemplates(),
+                                  DefaultPadPepModel());
+  EXPECT_TRUE(opened.ok()) << (opened.ok() ? "" : opened.error().message);
+  if (!opened.ok()) return rows;
+  while (true) {
+    auto next = opened->source->Next();
+    EXPECT_TRUE(next.ok());
+    if (!next.ok() || !next->has_value()) break;
+    auto p = opened->pipeline.Process(**next);
+    EXPECT_TRUE(p.ok());
+    if (!p.ok()) break;
+    rows.push_back(PadCsvRow(**next, *p));
+  }
+  return rows;
+}
+
+bool ShowsCalmAndExpression(capture::FrameSource& source) {
+  auto pass = ClipCausalState(source, PipelineOptions{}, DefaultPepFapTemplates());
+  EXPECT_TRUE(pass.ok()) << (pass.ok() ? "" : pass.error().message);
+  return pass.ok() && ClipShowsCalmAndExpressiveFace(*pass);
+}
+
+// The two-pass read (analyze's default for video files, issue 13's
+// fourteenth round) of a clip without calm face is the causal read, row for
+// row: the bundled warped clip's every frame is an expression by the
+// learned model's own reading, so there is no calm face to learn a neutral
+// from. (The thirteenth round's clip posterior does change it.)
+TEST_F(RuntimePipeline, TwoPassOfAClipWithoutCalmFaceIsTheCausalRead) {
+  auto first = OpenRecording(kClip);
+  ASSERT_TRUE(first.ok());
+  EXPECT_FALSE(ShowsCalmAndExpression(**first));
+  const auto one = AnalysisRows(kClip, TwoPass::kOff);
+  ASSERT_GT(one.size(), 40u);
+  EXPECT_EQ(AnalysisRows(kClip, TwoPass::kClipState), one);
+  EXPECT_NE(AnalysisRows(kClip, TwoPass::kClipPosterior), one);
+}
+
+// A source that plays `a` then `b` as one clip (b's indices and timestamps
+// continue a's), for a clip joined from two.
+class JoinedSource : public capture::FrameSource {
+ public:
+  JoinedSource(std::unique_ptr<capture::FrameSource> a, std::unique_ptr<capture::FrameSource> b)
+      : a_(std::move(a)), b_(std::move(b)), info_(a_->info()) {
+    info_.frame_count = -1;
+  }
+  Expected<std::optional<Frame>> Next() override {
+    if (a_) {
+      auto f = a_->Next();
+      if (!f.ok() || f->has_value()) {
+        if (f.ok()) {
+          last_index_ = (*f)->index;
+          last_t_ = (*f)->timestamp_s;
+          ++first_frames_;
+        }
+        return f;
+      }
+      a_.reset();
+      step_ = info_.fps > 0 ? 1.0 / info_.fps : 1.0 / 30;
+    }
+    auto f = b_->Next();
+    if (f.ok() && f->has_value()) {
+      (*f)->index += last_index_ + 1;
+      (*f)->timestamp_s += last_t_ + step_;
+    }
+    return f;
+  }
+  const capture::SourceInfo& info() const override { return info_; }
+  int first_frames() const { return first_frames_; }
+
+ private:
+  std::unique_ptr<capture::FrameSource> a_, b_;
+  capture::SourceInfo info_;
+  int last_index_ = -1, first_frames_ = 0;
+  double last_t_ = 0, step_ = 0;
+};
+
+std::unique_ptr<JoinedSource> Joined(const std::string& a, const std::string& b) {
+  auto sa = capture::OpenFrameSource(a);
+  auto sb = capture::OpenFrameSource(b);
+  EXPECT_TRUE(sa.ok() && sb.ok());
+  if (!sa.ok() || !sb.ok()) return nullptr;
+  return std::make_unique<JoinedSource>(std::move(*sa), std::move(*sb));
+}
+
+// Real data (CREMA-D actor 1001, no neutral given): the held HAP clip alone
+// shows no calm face and the NEU clip alone no expression, so the two-pass
+// read of each is the causal read; HAP joined before NEU (the calm face
+// last) shows both, and the two-pass read measures the HAP frames, before
+// any calm face, against the neutral of the calm frames that come after
+// them: the first frame already reads `estimated`, the HAP part stays
+// nearest HAP and the NEU part reads nearer NEU than the causal read,
+// whose neutral took in the smile (README "Unseen faces", fourteenth
+// round: 0.21 against 0.78 from NEU's PAD).
+TEST_F(RuntimePipeline, TwoPassMeasuresFramesBeforeTheCalmAgainstTheCalmFramesNeutral) {
+  PADFACE_REQUIRE_DATA_PATH(hap, "videos/crema-d/1001_DFA_HAP_XX.flv");
+  PADFACE_REQUIRE_DATA_PATH(neu, "videos/crema-d/1001_DFA_NEU_XX.flv");
+  for (const std::string& clip : {hap, neu}) {
+    auto alone = capture::OpenFrameSource(clip);
+    ASSERT_TRUE(alone.ok());
+    EXPECT_FALSE(ShowsCalmAndExpression(**alone)) << clip;
+  }
+  EXPECT_EQ(AnalysisRows(hap, TwoPass::kClipState), AnalysisRows(hap, TwoPass::kOff));
+
+  auto pass1 = Joined(hap, neu);
+  ASSERT_TRUE(pass1);
+  auto pass = ClipCausalState(*pass1, PipelineOptions{}, DefaultPepFapTemplates());
+  ASSERT_TRUE(pass.ok()) << pass.error().message;
+  ASSERT_TRUE(ClipShowsCalmAndExpressiveFace(*pass));
+  ASSERT_TRUE(pass->calm_neutral.has_value());
+  EXPECT_GT(pass->calm_n_eff, 2.0);
+  const int hap_frames = pass1->first_frames();
+  ASSERT_GT(hap_frames, 40);
+
+  // The clip read as OpenAnalysisInput reads it: against the calm neutral
+  // (two_pass), or causally. Mean PAD of each part over its measured frames.
+  auto read = [&](bool two_pass, Pad* hap_mean, Pad* neu_mean, tracking::NeutralMode* first_mode) {
+    PipelineOptions o;
+    if (two_pass) {
+      o.neutral_face = pass->calm_neutral;
+      o.neutral_face_estimated = true;
+    }
+    auto pipeline = FramePipeline::Create(o, DefaultPepFapTemplates(), DefaultPadPepModel(), false);
+    ASSERT_TRUE(pipeline.ok());
+    auto source = Joined(hap, neu);
+    ASSERT_TRUE(source);
+    Pad sum[2] = {};
+    int n[2] = {0, 0};
+    bool first = true;
+    while (true) {
+      auto next = source->Next();
+      ASSERT_TRUE(next.ok());
+      if (!next->has_value()) break;
+      auto p = pipeline->Process(**next);
+      ASSERT_TRUE(p.ok());
+      if (first) *first_mode = p->analysis.neutral_mode;
+      first = false;
+      if (!p->ok) continue;
+      const int part = (*next)->index < hap_frames ? 0 : 1;
+      for (int k = 0; k < 3; ++k) sum[part][k] += p->estimate.pad[k];
+      ++n[part];
+    }
+    ASSERT_GT(n[0], 40);
+    ASSERT_GT(n[1], 40);
+    for (int k = 0; k < 3; ++k) {
+      (*hap_mean)[k] = sum[0][k] / n[0];
+      (*neu_mean)[k] = sum[1][k] / n[1];
+    }
+  };
+  Pad hap2{}, neu2{}, hap1{}, neu1{};
+  tracking::NeutralMode mode2{}, mode1{};
+  read(true, &hap2, &neu2, &mode2);
+  read(false, &hap1, &neu1, &mode1);
+  EXPECT_EQ(mode2, tracking::NeutralMode::kEstimated);
+  EXPECT_EQ(mode1, tracking::NeutralMode::kStranger);
+  // Table 6's categories (the JAFFE vocabulary, DESIGN.md section 3).
+  EXPECT_EQ(NearestWords(hap2, Vocabulary::kJaffe)[0].word.name, "HAP");
+  const Pad neutral = FindWord("jaffe:neu")->pad;
+  EXPECT_LT(Distance(neu2, neutral), Distance(neu1, neutral));
 }
 
 TEST_F(RuntimePipeline, CategoryPepOffsetsOnlyAgainstTheOwnNeutral) {

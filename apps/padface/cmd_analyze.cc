@@ -46,7 +46,9 @@ struct AnalyzeOptions {
   bool force = false;
   std::string gain;          // --gain for the avatar of --resynth / --report
   PipelineOptions pipeline;  // --neutral, --no-temporal, --drift, --sequence
-  bool two_pass = false;     // --two-pass: the clip's neutral first, then measure
+  // Video files: the two-pass read (default), --one-pass, --clip-posterior.
+  runtime::TwoPass two_pass = runtime::TwoPass::kClipState;
+  bool one_pass = false, clip_posterior = false;
   int jobs = 0;
   std::string shard;         // --shard K/N: the K-th of N shares of the inputs
   VmcFlags vmc;              // --vmc: each frame to a VTuber app, at the clip's pace
@@ -102,6 +104,8 @@ int RunAnalyze(const AnalyzeOptions& options) {
   }
   InstallStopSignals();
   std::mutex log;
+  if (o.one_pass) o.two_pass = runtime::TwoPass::kOff;
+  if (o.clip_posterior) o.two_pass = runtime::TwoPass::kClipPosterior;
   runtime::BatchOptions bo;
   bo.output_dir = o.out.output_dir;
   bo.force = o.force || !o.vmc.target.empty();  // --vmc: send it even if the files are done
@@ -185,10 +189,20 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
       "(one input)");
   sub->add_option("--gain", o->gain,
                   "avatar expressiveness gain for --resynth / --report (as padface render --gain)");
-  sub->add_flag("--two-pass", o->two_pass,
-                "video without --neutral: first the person's neutral from the whole clip (its "
-                "calm frames and the learned stranger model), then every frame measured against "
-                "it; default: the neutral adapts causally as the clip plays (as in live, replay)");
+  auto* one = sub->add_flag(
+      "--one-pass,--no-two-pass", o->one_pass,
+      "video without --neutral: the causal read, the neutral adapting as the clip plays (as live "
+      "and replay read); default: two passes, the causal neutral run over the whole clip first "
+      "and, where the clip shows both calm face and expression, every frame (those before the "
+      "calm too) measured against its calm frames' neutral; any other clip reads as with "
+      "--one-pass, row for row");
+  auto* post = sub->add_flag(
+      "--clip-posterior", o->clip_posterior,
+      "video without --neutral: two passes, the neutral the learned model's posterior given "
+      "every frame of the clip (issue 13's thirteenth round; loses on CREMA-D)");
+  one->excludes(post);
+  sub->add_flag_callback("--two-pass", [] {},
+                         "the default two-pass read of video files, said explicitly");
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
   sub->add_option("--shard", o->shard,
                   "K/N: only the K-th of N shares of the inputs (after folders expand, in sorted "

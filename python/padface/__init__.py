@@ -40,8 +40,10 @@ def analyze_video(path, **options):
     per-frame CSV (frame, timestamp, state, confidence, yaw_deg, pitch_deg,
     roll_deg, the 18 PEPs, conf_<PEP>, P, A, D, sigma_P/A/D, residual,
     nearest_word, neutral_mode), values at full precision (NaN where the CSV
-    has an empty cell). Keywords: as Analyzer, plus two_pass=True for
-    `--two-pass` and sequence=True for `--sequence`.
+    has an empty cell). Keywords: as Analyzer, plus two_pass (True, the
+    default as in `padface analyze`: the two-pass read of a video file;
+    False: `--one-pass`; 'posterior': `--clip-posterior`) and sequence=True
+    for `--sequence`.
     """
     import pandas as pd
 

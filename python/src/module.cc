@@ -111,7 +111,9 @@ double FiniteNumber(const py::handle& value, const char* name, double lo, double
 struct AnalysisOptions {
   runtime::PipelineOptions pipeline;
   std::string pad_pep, pep_fap;
-  bool two_pass = false;
+  // two_pass: True (the default, as `padface analyze`), False (the causal
+  // one-pass read) or 'posterior' (--clip-posterior).
+  runtime::TwoPass two_pass = runtime::TwoPass::kClipState;
 };
 
 AnalysisOptions ParseOptions(const py::kwargs& kwargs, bool allow_two_pass) {
@@ -158,7 +160,14 @@ AnalysisOptions ParseOptions(const py::kwargs& kwargs, bool allow_two_pass) {
     } else if (name == "pep_fap") {
       o.pep_fap = value.is_none() ? "" : value.cast<std::string>();
     } else if (name == "two_pass" && allow_two_pass) {
-      o.two_pass = value.cast<bool>();
+      if (py::isinstance<py::str>(value)) {
+        if (value.cast<std::string>() != "posterior")
+          throw py::value_error("option 'two_pass' must be True, False or 'posterior', got '" +
+                                value.cast<std::string>() + "'");
+        o.two_pass = runtime::TwoPass::kClipPosterior;
+      } else {
+        o.two_pass = value.cast<bool>() ? runtime::TwoPass::kClipState : runtime::TwoPass::kOff;
+      }
     } else {
       throw py::type_error("unknown option '" + name + "'");
     }

@@ -189,7 +189,7 @@ int TenthPassed(int64_t frames, int64_t frame_count) {
   return now == before ? 0 : static_cast<int>((before + 1) * 10);
 }
 
-std::string AnalyzeSettings(const PipelineOptions& p, bool two_pass, const std::string& pad_pep,
+std::string AnalyzeSettings(const PipelineOptions& p, TwoPass two_pass, const std::string& pad_pep,
                             const std::string& pep_fap, const std::string& gain) {
   std::string neutral;
   for (const std::string& n : p.neutral_images) neutral += " " + n;
@@ -199,7 +199,10 @@ std::string AnalyzeSettings(const PipelineOptions& p, bool two_pass, const std::
                      p.prior == inverse::PriorKind::kCategories ? "categories" : "neutral",
                      p.categories.category_hold_s, p.categories.pad_time_constant_s) +
          fmt::format("sequence {}\npasses {}\nstranger_model {}\ngain {}\n", p.sequence ? 1 : 0,
-                     two_pass ? 2 : 1, p.stranger_model, gain) +
+                     two_pass == TwoPass::kOff           ? "1"
+                     : two_pass == TwoPass::kClipState ? "2 clip_state"
+                                                       : "2 clip_posterior",
+                     p.stranger_model, gain) +
          fmt::format("neutral_noise_sd {}\nneutral_noise_reference {}\nneutral_noise_pairs {}\n"
                      "blanket_confidence {}\n",
                      p.analyzer.measure.neutral_noise_reference_sd,

@@ -110,8 +110,13 @@ void FramePipeline::Reset() {
   filter_.Reset();
 }
 
-Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const PipelineOptions& options,
-                                                 const PepFapTemplates& templates, int* frames_used) {
+namespace {
+
+// A first pass: every frame of `source` tracked and fed to a stranger
+// neutral estimator (the one the causal read uses); the analyzer after the
+// last frame.
+Expected<FaceAnalyzer> FirstPass(FrameSource& source, const PipelineOptions& options,
+                                 const PepFapTemplates& templates, int* frames_used) {
   auto stranger = StrangerOf(options);
   if (!stranger) return stranger.error();
   auto analyzer = FaceAnalyzer::Create(options.analyzer, templates, std::move(*stranger));
@@ -130,33 +135,76 @@ Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const Pipe
     if (analyzer->Analyze(f.image_bgr, f.index, t, still).has_peps) ++used;
   }
   if (frames_used) *frames_used = used;
+  return analyzer;
+}
+
+}  // namespace
+
+Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const PipelineOptions& options,
+                                                 const PepFapTemplates& templates, int* frames_used) {
+  auto analyzer = FirstPass(source, options, templates, frames_used);
+  if (!analyzer) return analyzer.error();
   // The learned model's posterior given every frame kept (issue 13,
   // thirteenth round); the causal estimate only without a learned model.
   if (auto clip = analyzer->neutral().ClipPosteriorNeutral()) return clip;
   return analyzer->neutral().Current();
 }
 
+bool ClipShowsCalmAndExpressiveFace(const ClipFirstPass& pass) {
+  const NeutralEstimator::CausalState& state = pass.state;
+  int calm = 0, expressive = 0;
+  for (double e : state.own_energies) {
+    calm += e <= kTwoPassCalmEnergy;
+    expressive += e >= kTwoPassExpressiveEnergy;
+  }
+  return pass.calm_neutral && calm >= kTwoPassMinSamples && expressive >= kTwoPassMinSamples;
+}
+
+Expected<ClipFirstPass> ClipCausalState(FrameSource& source, const PipelineOptions& options,
+                                        const PepFapTemplates& templates, int* frames_used) {
+  auto analyzer = FirstPass(source, options, templates, frames_used);
+  if (!analyzer) return analyzer.error();
+  ClipFirstPass out;
+  out.state = analyzer->neutral().ClipEndState();
+  out.calm_neutral = analyzer->neutral().CalmFramesNeutral(kTwoPassCalmEnergy, &out.calm_n_eff);
+  return out;
+}
+
 Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
-                                bool two_pass, const PepFapTemplates& templates,
+                                TwoPass two_pass, const PepFapTemplates& templates,
                                 const PadPepModel& model, bool decode_ahead) {
   auto source = OpenFrameSource(path);
   if (!source) return source.error();
   const SourceInfo info = (*source)->info();
   PipelineOptions po = options;
-  // Two passes, for a clip without a given neutral: the first finds the
-  // person's neutral from the whole clip (the learned model's posterior
-  // given every frame), the second measures every frame against it. Not the
-  // default: on the CREMA-D clips it reads 2 of 6 nearest right against the
-  // causal neutral's 4 (README, "Unseen faces", thirteenth round).
-  if (po.neutral_images.empty() && two_pass && (!IsStills(info) || po.sequence)) {
+  // Two passes, for a clip without a given neutral (never on stills: each
+  // is read alone). kClipState (issue 13, fourteenth round): the first pass
+  // runs the causal neutral over the whole clip; when the clip shows both
+  // calm face and expression (ClipShowsCalmAndExpressiveFace), the second
+  // measures every frame, those before the calm too, against the neutral
+  // of the calm frames with the uncertainty their n_eff earns; any other
+  // clip is read by the second pass as the causal read reads it (the same
+  // rows). kClipPosterior (thirteenth round):
+  // every frame against the learned model's posterior given all frames.
+  if (po.neutral_images.empty() && !po.neutral_face && two_pass != TwoPass::kOff &&
+      (!IsStills(info) || po.sequence)) {
     auto first = OpenFrameSource(path);
     if (!first) return first.error();
     std::unique_ptr<FrameSource> pass1 = std::move(*first);
     if (decode_ahead) pass1 = DecodeAhead(std::move(pass1));
-    auto neutral = ClipNeutral(*pass1, po, templates);
-    if (!neutral) return neutral.error();
-    po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
-    po.neutral_face_estimated = true;  // the clip's estimate: no category PEP offsets
+    if (two_pass == TwoPass::kClipPosterior) {
+      auto neutral = ClipNeutral(*pass1, po, templates);
+      if (!neutral) return neutral.error();
+      po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
+      po.neutral_face_estimated = true;  // the clip's estimate: no category PEP offsets
+    } else {
+      auto state = ClipCausalState(*pass1, po, templates);
+      if (!state) return state.error();
+      if (ClipShowsCalmAndExpressiveFace(*state)) {
+        po.neutral_face = std::move(state->calm_neutral);
+        po.neutral_face_estimated = true;
+      }
+    }
   }
   auto pipeline = FramePipeline::Create(po, templates, model, IsStills(info));
   if (!pipeline) return pipeline.error();

@@ -482,6 +482,49 @@ void NeutralEstimator::SetStrangerNeutral(const Landmarks68& shape) {
   if (auto face = StrangerFace(shape)) current_ = std::move(face);
 }
 
+NeutralEstimator::CausalState NeutralEstimator::ClipEndState() const {
+  CausalState s;
+  s.samples = samples();
+  if (mode_ != NeutralMode::kStranger || samples_.empty()) {
+    s.neutral = current_;
+    return s;
+  }
+  NeutralEstimator end = *this;
+  if (solver_) {
+    end.RebuildLearned(/*still=*/false);
+    s.calm_seconds = end.calm_seconds_;
+    s.n_eff = 1.0 + end.calm_seconds_ / o_.learned_time_constant_s;
+  } else {
+    end.RebuildStranger();
+    s.n_eff = 1.0 + std::max(0.0, last_t_ - first_t_) / o_.expression_time_constant_s;
+  }
+  s.neutral = end.current_;
+  if (solver_) {
+    s.own_energies.reserve(samples_.size());
+    for (const Landmarks68& x : samples_)
+      s.own_energies.push_back(solver_->model().ExpressionEnergy(x, solver_->PredictOne(x, 1.0)));
+  }
+  return s;
+}
+
+std::optional<NeutralFace> NeutralEstimator::CalmFramesNeutral(double max_own_energy,
+                                                               double* n_eff_out) const {
+  if (!solver_ || samples_.empty()) return std::nullopt;
+  std::vector<Landmarks68> calm;
+  for (const Landmarks68& x : samples_)
+    if (solver_->model().ExpressionEnergy(x, solver_->PredictOne(x, 1.0)) <= max_own_energy)
+      calm.push_back(x);
+  if (calm.empty()) return std::nullopt;
+  const double per_sample_s =
+      std::max(0.0, last_t_ - first_t_) / static_cast<double>(samples_.size());
+  const double n_eff =
+      1.0 + per_sample_s * static_cast<double>(calm.size()) / o_.learned_time_constant_s;
+  auto face = StrangerFace(solver_->PredictOne(MedianShape(calm), n_eff));
+  if (face && o_.neutral_uncertainty) face->uncertainty_hf = solver_->NeutralUncertainty(n_eff);
+  if (n_eff_out) *n_eff_out = n_eff;
+  return face;
+}
+
 std::optional<NeutralFace> NeutralEstimator::ClipPosteriorNeutral(ClipNeutralPosterior* detail) const {
   if (!solver_ || samples_.empty()) return std::nullopt;
   ClipNeutralOptions co;

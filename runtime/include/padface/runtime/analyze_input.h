@@ -40,7 +40,10 @@ std::vector<std::string> AnalyzeOutputFiles(const AnalyzeOutputs& outputs,
 struct AnalyzeInputOptions {
   AnalyzeOutputs outputs;
   PipelineOptions pipeline;
-  bool two_pass = false;     // the clip's neutral first, then measure
+  // Video files without a given neutral: the two-pass read (the clip's
+  // causal neutral state first, then measure; OpenAnalysisInput), the one-
+  // pass causal read, or the clip posterior.
+  TwoPass two_pass = TwoPass::kClipState;
   bool decode_ahead = false;  // decode on a thread of its own (pays with a core to spare)
   // Inside RunBatch, with a job to spare for this input (BatchSpareJobs() >
   // 0: one clip with -j 2, the last input of a batch): its frames run in
@@ -69,7 +72,7 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
 // `<stem>.done` records it (BatchOptions::settings): a re-run with other
 // settings redoes the input. `pad_pep`, `pep_fap`: the model files' paths
 // (empty: the shipped ones); `gain`: the avatar's --gain.
-std::string AnalyzeSettings(const PipelineOptions& pipeline, bool two_pass,
+std::string AnalyzeSettings(const PipelineOptions& pipeline, TwoPass two_pass,
                             const std::string& pad_pep, const std::string& pep_fap,
                             const std::string& gain);
 

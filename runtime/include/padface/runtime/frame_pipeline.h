@@ -134,10 +134,60 @@ Expected<std::optional<tracking::NeutralFace>> ClipNeutral(capture::FrameSource&
                                                  const PepFapTemplates& templates,
                                                  int* frames_used = nullptr);
 
+// The first pass of the two-pass read that is `analyze`'s default for video
+// files (issue 13, fourteenth round): the causal stranger neutral (the one
+// the one-pass read adapts frame by frame) run over the whole source, its
+// state at the end (NeutralEstimator::ClipEndState: the neutral given every
+// frame kept, its uncertainty, the calm seconds and n_eff behind it, and
+// each sample's own expression energy), and the neutral of the clip's calm
+// frames alone (NeutralEstimator::CalmFramesNeutral at kTwoPassCalmEnergy,
+// with its n_eff): the one the second pass measures against when the clip
+// shows calm face and expression. (The end state's own neutral, the median
+// of every sample, is not: where half a clip smiles it takes in the smile,
+// and the calm half then reads DIS: README "Unseen faces", fourteenth round.)
+struct ClipFirstPass {
+  tracking::NeutralEstimator::CausalState state;
+  std::optional<tracking::NeutralFace> calm_neutral;
+  double calm_n_eff = 1;
+};
+Expected<ClipFirstPass> ClipCausalState(capture::FrameSource& source, const PipelineOptions& options,
+                                        const PepFapTemplates& templates,
+                                        int* frames_used = nullptr);
+
+// How `analyze` reads a video file without a given neutral.
+enum class TwoPass {
+  kOff,        // one pass: the neutral adapts causally (as live and replay read)
+  kClipState,  // ClipCausalState first; calm face and expression seen: every
+               // frame against the calm frames' neutral; else the causal read
+  kClipPosterior,  // ClipNeutral first (the thirteenth round's --two-pass)
+};
+// Whether kClipState measures a clip against its calm frames' neutral:
+// only when the clip shows both calm face and expression, each frame judged
+// alone by the learned model (CausalState::own_energies: its expression
+// energy against its own single-frame neutral): at least
+// kTwoPassMinSamples samples at or below kTwoPassCalmEnergy and as many at
+// or above kTwoPassExpressiveEnergy. A clip of calm face only is read by
+// the causal neutral from calm face from its first frame on, and one that
+// holds an expression has no calm face to learn the person's neutral from:
+// for both the second pass is the causal read (the same rows as one pass).
+// Only where calm and expression both occur does their order matter (an
+// expression before the calm: the causal read cannot use the calm for it).
+// What did not work (README "Unseen faces", fourteenth round): the calm
+// seconds (counted against the clip's own neutral: CREMA-D's held ANG
+// earns 1.0 s, its NEU 0.7 s) and the spread of the energies against the
+// clip's neutral (held ANG 2.6, held NEU 0.7, NEU joined to DIS 1.1).
+// The energies are set on CREMA-D actor 1001 (NEU frames 0.10 to 0.37;
+// HAP's least expressive 0.35, most 1.5; ANG, SAD, FEA overlap NEU).
+inline constexpr double kTwoPassCalmEnergy = 0.3;
+inline constexpr double kTwoPassExpressiveEnergy = 1.0;
+inline constexpr int kTwoPassMinSamples = 3;
+bool ClipShowsCalmAndExpressiveFace(const ClipFirstPass& pass);
+
 // One input as `analyze` runs it: the source opened and its pipeline (a
 // still or image folder each image alone unless options.sequence). With
-// two_pass and no neutral given, a clip's neutral is found first by a pass
-// of ClipNeutral over a second opening of the source. With decode_ahead the
+// two_pass (not kOff) and no neutral given, a clip is read first by a pass
+// of ClipCausalState (kClipState) or ClipNeutral (kClipPosterior) over a
+// second opening of the source. With decode_ahead the
 // next frames decode on their own thread (DecodeAhead; the same frames, so
 // the same results): worth it when a core is spare, e.g. one job on two
 // cores (six CREMA-D clips -j 1: about 14% less wall time), a loss when
@@ -149,7 +199,7 @@ struct AnalysisInput {
   FramePipeline pipeline;
 };
 Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
-                                bool two_pass, const PepFapTemplates& templates,
+                                TwoPass two_pass, const PepFapTemplates& templates,
                                 const PadPepModel& model, bool decode_ahead = false);
 
 // The per-frame CSV (header ends with a newline; a row too).

@@ -37,9 +37,11 @@
 //                calm_energy): seconds of calm face make the person's own
 //                shape the neutral, an expression held for long does not.
 //                One frame (a still) is the single-frame prediction. The
-//                two-pass offline neutral is not this causal estimate at the
-//                clip's end but ClipPosteriorNeutral: the model's posterior
-//                given every sample (issue 13, thirteenth round).
+//                two-pass offline reads use this estimator's state at the
+//                clip's end (ClipEndState, CalmFramesNeutral: `analyze`'s
+//                default since issue 13's fourteenth round) or
+//                ClipPosteriorNeutral (the model's posterior given every
+//                sample, the thirteenth round; `--clip-posterior`).
 // Memory is bounded: at most max_samples shapes are kept; when full, every
 // other one is dropped and the sampling interval doubles.
 // Time is an input; Reset() returns to the initial mode.
@@ -166,6 +168,30 @@ class NeutralEstimator {
   int samples() const { return static_cast<int>(samples_.size()); }
   // Learned model: the seconds of calm face behind the current neutral.
   double calm_seconds() const { return calm_seconds_; }
+  // The causal estimate given every sample kept so far (rebuilt now: the
+  // rebuild schedule of Observe may leave the last few samples out of
+  // Current()) with the evidence behind it: `analyze`'s two-pass read
+  // (issue 13, fourteenth round) runs the causal estimator over the whole
+  // clip and asks its own_energies whether the clip showed calm face and
+  // expression (runtime's ClipShowsCalmAndExpressiveFace). Outside the
+  // stranger mode: Current() and no calm seconds.
+  struct CausalState {
+    std::optional<NeutralFace> neutral;  // with its uncertainty at n_eff
+    double calm_seconds = 0;  // learned model: the seconds of calm face behind it
+    double n_eff = 1;         // the independent looks its uncertainty is for
+    int samples = 0;
+    // Learned model: each sample's expression energy relative to its own
+    // single-frame neutral (PredictOne at n_eff 1): how far the model reads
+    // that one frame as an expression, whatever the clip's other frames.
+    std::vector<double> own_energies;
+  };
+  CausalState ClipEndState() const;
+  // Learned model: the neutral from the samples whose own expression energy
+  // (CausalState::own_energies) is at most `max_own_energy`: the single-
+  // frame prediction from their median at n_eff = 1 + their seconds /
+  // learned_time_constant_s, with its uncertainty there. nullopt without a
+  // learned model or without such a sample. `n_eff` (optional) gets it.
+  std::optional<NeutralFace> CalmFramesNeutral(double max_own_energy, double* n_eff = nullptr) const;
   // The clip neutral (`analyze`'s two-pass read, issue 13's thirteenth
   // round): StrangerNeutralSolver::ClipPosterior of every sample kept so far
   // (the frames Observe used: tracked, near frontal), with looks = 1 +
