@@ -747,6 +747,31 @@ TEST_F(RuntimePipeline, TwoPassMeasuresFramesBeforeTheCalmAgainstTheCalmFramesNe
   ASSERT_TRUE(ClipShowsCalmAndExpressiveFace(*pass));
   ASSERT_TRUE(pass->calm_neutral.has_value());
   EXPECT_GT(pass->calm_n_eff, 2.0);
+  // `analyze` runs the causal read first and reads again only a clip that
+  // qualifies (AnalyzeInput): a finished causal read's analyzer holds the
+  // same first pass as ClipCausalState's, to the bit.
+  {
+    auto pipeline = FramePipeline::Create(PipelineOptions{}, DefaultPepFapTemplates(),
+                                          DefaultPadPepModel(), false);
+    ASSERT_TRUE(pipeline.ok());
+    auto source = Joined(hap, neu);
+    ASSERT_TRUE(source);
+    while (true) {
+      auto next = source->Next();
+      ASSERT_TRUE(next.ok());
+      if (!next->has_value()) break;
+      ASSERT_TRUE(pipeline->Process(**next).ok());
+    }
+    const ClipFirstPass from_read = ClipStateOf(pipeline->analyzer());
+    EXPECT_EQ(from_read.state.own_energies, pass->state.own_energies);
+    EXPECT_EQ(from_read.state.samples, pass->state.samples);
+    EXPECT_EQ(from_read.calm_n_eff, pass->calm_n_eff);
+    ASSERT_TRUE(from_read.calm_neutral.has_value());
+    for (int i = 0; i < 68; ++i) {
+      EXPECT_EQ(from_read.calm_neutral->landmarks_hf[i].x, pass->calm_neutral->landmarks_hf[i].x);
+      EXPECT_EQ(from_read.calm_neutral->landmarks_hf[i].y, pass->calm_neutral->landmarks_hf[i].y);
+    }
+  }
   const int hap_frames = pass1->first_frames();
   ASSERT_GT(hap_frames, 40);
 

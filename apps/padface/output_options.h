@@ -41,8 +41,8 @@ inline CLI::Option* RefuseInputs(CLI::Option* output, const CLI::App* command) {
           if (other == output || OutputOptions().count(other)) continue;
           // The project's one check, worded as every command's; CLI11 puts
           // the option's name in front.
-          if (Status st = CheckOutputNotInput(path, "", other->results()); !st)
-            return st.error().message.substr(1);
+          if (Status clash = CheckOutputNotInput(path, "", other->results()); !clash)
+            return clash.error().message.substr(1);
         }
         return {};
       },

@@ -18,6 +18,11 @@ std::string OutPath(const AnalyzeOutputs& o, const std::string& input, const std
   return BatchOutputPath(o.output_dir, input, suffix);
 }
 
+std::optional<RunStats> RunAnalysis(const std::string& input, AnalysisInput& opened,
+                                    const AnalyzeInputOptions& options,
+                                    const PepFapTemplates& templates, const PadPepModel& model,
+                                    AvatarRendering* rendering, BatchResult* result);
+
 }  // namespace
 
 std::vector<std::string> AnalyzeOutputFiles(const AnalyzeOutputs& o, const std::string& input) {
@@ -45,13 +50,56 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
     s.error = "the report and the re-synthesised video need the avatar (internal: no rendering)";
     return s;
   }
-  auto opened = OpenAnalysisInput(input, options.pipeline, options.two_pass, templates, model,
-                                  options.decode_ahead);
+  // The default two passes (TwoPass::kClipState) run as the causal read
+  // first, which is what the second pass gives for every clip that does not
+  // show both calm face and expression, so those are read once; a clip that
+  // does is read again against its calm frames' neutral (ClipStateOf the
+  // finished read: its analyzer's neutral estimator has seen the same frames
+  // as ClipCausalState's first pass), every output rewritten.
+  const bool deferred = options.two_pass == TwoPass::kClipState;
+  auto opened = OpenAnalysisInput(input, options.pipeline, deferred ? TwoPass::kOff : options.two_pass,
+                                  templates, model, options.decode_ahead);
   if (!opened) {
     s.error = opened.error().message;
     return s;
   }
-  const capture::SourceInfo& info = opened->info;
+  std::optional<RunStats> run = RunAnalysis(input, *opened, options, templates, model, rendering, &s);
+  if (run && deferred && !run->stopped && !run->error &&
+      TwoPassApplies(options.pipeline, opened->info)) {
+    ClipFirstPass pass = ClipStateOf(opened->pipeline.analyzer());
+    if (ClipShowsCalmAndExpressiveFace(pass)) {
+      PipelineOptions po = options.pipeline;
+      po.neutral_face = std::move(pass.calm_neutral);
+      po.neutral_face_estimated = true;
+      auto again = OpenAnalysisInput(input, po, TwoPass::kOff, templates, model, options.decode_ahead);
+      if (!again) {
+        s.error = again.error().message;
+        return s;
+      }
+      run = RunAnalysis(input, *again, options, templates, model, rendering, &s);
+    }
+  }
+  if (!run) return s;
+  s.frames = run->frames;
+  s.tracked = run->tracked;
+  s.mean = run->mean_pad;
+  s.interrupted = run->stopped;
+  if (run->error) s.error = run->error->message;
+  return s;
+}
+
+namespace {
+
+// One read of an opened input into every output of `options` (opened anew:
+// a second pass rewrites them); nullopt with s->error set when an output
+// cannot be opened.
+std::optional<RunStats> RunAnalysis(const std::string& input, AnalysisInput& opened,
+                                    const AnalyzeInputOptions& options,
+                                    const PepFapTemplates& templates, const PadPepModel& model,
+                                    AvatarRendering* rendering, BatchResult* result) {
+  BatchResult& s = *result;
+  const AnalyzeOutputs& o = options.outputs;
+  const capture::SourceInfo& info = opened.info;
   const std::string stem = std::filesystem::path(input).stem().string();
   // One sink per output; rows are flushed as they go, so an interruption
   // keeps what was computed.
@@ -60,14 +108,14 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
   auto csv = CsvSink::Open(OutPath(o, input, ".pad.csv"));
   if (!csv) {
     s.error = csv.error().message;
-    return s;
+    return std::nullopt;
   }
   sinks.push_back(csv->get());
   if (o.jsonl) {
     auto j = JsonlSink::Open(OutPath(o, input, ".pad.jsonl"));
     if (!j) {
       s.error = j.error().message;
-      return s;
+      return std::nullopt;
     }
     owned.push_back(std::move(*j));
     sinks.push_back(owned.back().get());
@@ -83,7 +131,7 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
     auto r = ResynthSink::Create(o.resynth, fps, templates, model, rendering->avatar);
     if (!r) {
       s.error = r.error().message;
-      return s;
+      return std::nullopt;
     }
     resynth.emplace(std::move(*r));
     sinks.push_back(&*resynth);
@@ -101,7 +149,7 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
     auto extra = options.extra_sink();
     if (!extra) {
       s.error = extra.error().message;
-      return s;
+      return std::nullopt;
     }
     if (*extra) {
       owned.push_back(std::move(*extra));
@@ -115,16 +163,12 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
     ++frames;
     if (options.on_frame) options.on_frame(input, frames, info.frame_count);
   };
-  const RunStats run = options.staged_when_spare && BatchSpareJobs() > 0
-                           ? RunPipelineStaged(*opened->source, opened->pipeline, sinks, ro)
-                           : RunPipeline(*opened->source, opened->pipeline, sinks, ro);
-  s.frames = run.frames;
-  s.tracked = run.tracked;
-  s.mean = run.mean_pad;
-  s.interrupted = run.stopped;
-  if (run.error) s.error = run.error->message;
-  return s;
+  return options.staged_when_spare && BatchSpareJobs() > 0
+             ? RunPipelineStaged(*opened.source, opened.pipeline, sinks, ro)
+             : RunPipeline(*opened.source, opened.pipeline, sinks, ro);
 }
+
+}  // namespace
 
 std::string BatchProgressLine(const BatchResult& r, size_t finished, size_t total) {
   const std::string count = fmt::format("[{}/{}]", finished, total);

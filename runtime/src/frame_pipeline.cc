@@ -160,14 +160,23 @@ bool ClipShowsCalmAndExpressiveFace(const ClipFirstPass& pass) {
   return pass.calm_neutral && calm >= kTwoPassMinSamples && expressive >= kTwoPassMinSamples;
 }
 
+ClipFirstPass ClipStateOf(const FaceAnalyzer& analyzer) {
+  ClipFirstPass out;
+  out.state = analyzer.neutral().ClipEndState();
+  out.calm_neutral = analyzer.neutral().CalmFramesNeutral(kTwoPassCalmEnergy, &out.calm_n_eff);
+  return out;
+}
+
 Expected<ClipFirstPass> ClipCausalState(FrameSource& source, const PipelineOptions& options,
                                         const PepFapTemplates& templates, int* frames_used) {
   auto analyzer = FirstPass(source, options, templates, frames_used);
   if (!analyzer) return analyzer.error();
-  ClipFirstPass out;
-  out.state = analyzer->neutral().ClipEndState();
-  out.calm_neutral = analyzer->neutral().CalmFramesNeutral(kTwoPassCalmEnergy, &out.calm_n_eff);
-  return out;
+  return ClipStateOf(*analyzer);
+}
+
+bool TwoPassApplies(const PipelineOptions& options, const SourceInfo& info) {
+  return options.neutral_images.empty() && !options.neutral_face &&
+         (!IsStills(info) || options.sequence);
 }
 
 Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
@@ -186,8 +195,7 @@ Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const Pipelin
   // clip is read by the second pass as the causal read reads it (the same
   // rows). kClipPosterior (thirteenth round):
   // every frame against the learned model's posterior given all frames.
-  if (po.neutral_images.empty() && !po.neutral_face && two_pass != TwoPass::kOff &&
-      (!IsStills(info) || po.sequence)) {
+  if (two_pass != TwoPass::kOff && TwoPassApplies(po, info)) {
     auto first = OpenFrameSource(path);
     if (!first) return first.error();
     std::unique_ptr<FrameSource> pass1 = std::move(*first);

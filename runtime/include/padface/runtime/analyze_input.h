@@ -40,9 +40,11 @@ std::vector<std::string> AnalyzeOutputFiles(const AnalyzeOutputs& outputs,
 struct AnalyzeInputOptions {
   AnalyzeOutputs outputs;
   PipelineOptions pipeline;
-  // Video files without a given neutral: the two-pass read (the clip's
-  // causal neutral state first, then measure; OpenAnalysisInput), the one-
-  // pass causal read, or the clip posterior.
+  // Video files without a given neutral: the two-pass read (kClipState: the
+  // causal read first, then, for a clip whose first pass shows calm face and
+  // expression, a second read against its calm frames' neutral with every
+  // output rewritten), the one-pass causal read, or the clip posterior
+  // (OpenAnalysisInput's first pass, then the read).
   TwoPass two_pass = TwoPass::kClipState;
   bool decode_ahead = false;  // decode on a thread of its own (pays with a core to spare)
   // Inside RunBatch, with a job to spare for this input (BatchSpareJobs() >

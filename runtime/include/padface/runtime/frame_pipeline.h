@@ -182,6 +182,13 @@ inline constexpr double kTwoPassCalmEnergy = 0.3;
 inline constexpr double kTwoPassExpressiveEnergy = 1.0;
 inline constexpr int kTwoPassMinSamples = 3;
 bool ClipShowsCalmAndExpressiveFace(const ClipFirstPass& pass);
+// The first pass's result from an analyzer that has seen the whole clip
+// (ClipCausalState's, or a finished causal read's: its neutral estimator
+// has seen the same frames).
+ClipFirstPass ClipStateOf(const tracking::FaceAnalyzer& analyzer);
+// Whether a second pass can apply: no neutral given, and a video (or a
+// folder read as a sequence).
+bool TwoPassApplies(const PipelineOptions& options, const capture::SourceInfo& info);
 
 // One input as `analyze` runs it: the source opened and its pipeline (a
 // still or image folder each image alone unless options.sequence). With

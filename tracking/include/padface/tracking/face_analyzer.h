@@ -107,6 +107,7 @@ class FaceAnalyzer {
   Expected<NeutralFace> NeutralFromClip(const std::vector<cv::Mat>& frames, const std::string& name);
 
   NeutralEstimator& neutral() { return neutral_; }
+  const NeutralEstimator& neutral() const { return neutral_; }
   FaceTracker& tracker() { return tracker_; }
   // Forgets the track, the filter state and a stranger's samples.
   void Reset();
