@@ -202,7 +202,10 @@ void AddAnalyzeCommand(CLI::App& app, int* rc) {
       "every frame of the clip (issue 13's thirteenth round; loses on CREMA-D)");
   one->excludes(post);
   sub->add_flag_callback("--two-pass", [] {},
-                         "the default two-pass read of video files, said explicitly");
+                         "the default two-pass read of video files, said explicitly (since "
+                         "session 15; the earlier --two-pass is --clip-posterior)")
+      ->excludes(one)
+      ->excludes(post);
   sub->add_flag("--force", o->force, "redo inputs an earlier run finished (<input>.done)");
   sub->add_option("--shard", o->shard,
                   "K/N: only the K-th of N shares of the inputs (after folders expand, in sorted "

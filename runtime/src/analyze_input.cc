@@ -56,7 +56,12 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
   // does is read again against its calm frames' neutral (ClipStateOf the
   // finished read: its analyzer's neutral estimator has seen the same frames
   // as ClipCausalState's first pass), every output rewritten.
-  const bool deferred = options.two_pass == TwoPass::kClipState;
+  // Outputs that cost more than the read itself or go out as the clip plays
+  // (the report's and the re-synthesised video's renders, a VMC receiver)
+  // would be made twice, or sent twice: with them the first pass is
+  // OpenAnalysisInput's own, which writes nothing.
+  const bool deferred = options.two_pass == TwoPass::kClipState && !options.outputs.report &&
+                        options.outputs.resynth.empty() && !options.extra_sink;
   auto opened = OpenAnalysisInput(input, options.pipeline, deferred ? TwoPass::kOff : options.two_pass,
                                   templates, model, options.decode_ahead);
   if (!opened) {
@@ -67,7 +72,10 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
   if (run && deferred && !run->stopped && !run->error &&
       TwoPassApplies(options.pipeline, opened->info)) {
     ClipFirstPass pass = ClipStateOf(opened->pipeline.analyzer());
-    if (ClipShowsCalmAndExpressiveFace(pass)) {
+    if (ClipShowsCalmAndExpressiveFace(pass) && !(options.stop && options.stop->load())) {
+      // (Stopped between the reads: the causal read's outputs stay, not
+      // marked done. Stopped during the second read: its rows so far stay,
+      // not marked done, and the message says which read it was.)
       PipelineOptions po = options.pipeline;
       po.neutral_face = std::move(pass.calm_neutral);
       po.neutral_face_estimated = true;
@@ -76,7 +84,9 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
         s.error = again.error().message;
         return s;
       }
+      opened->source.reset();  // the first read's decoder, no longer needed
       run = RunAnalysis(input, *again, options, templates, model, rendering, &s);
+      s.second_read = true;
     }
   }
   if (!run) return s;
@@ -173,8 +183,9 @@ std::optional<RunStats> RunAnalysis(const std::string& input, AnalysisInput& ope
 std::string BatchProgressLine(const BatchResult& r, size_t finished, size_t total) {
   const std::string count = fmt::format("[{}/{}]", finished, total);
   if (r.interrupted && r.error.empty())
-    return fmt::format("{} {}: interrupted after {} frames (rows kept; not marked done)", count,
-                       r.input, r.frames);
+    return fmt::format("{} {}: interrupted after {} frames{} (rows kept; not marked done)", count,
+                       r.input, r.frames,
+                       r.second_read ? " of the second read (against the clip's calm face)" : "");
   if (r.skipped) return fmt::format("{} {}: already done, skipped (--force redoes it)", count, r.input);
   if (!r.error.empty()) return fmt::format("{} {}: {}", count, r.input, r.error);
   return fmt::format("{} {}: done, {} frames, face in {}", count, r.input, r.frames, r.tracked);

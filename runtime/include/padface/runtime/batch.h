@@ -31,6 +31,7 @@ struct BatchResult {
   bool interrupted = false;     // the stop came while it ran (its rows kept, not marked done)
   bool skipped = false;         // already done by an earlier run with these settings
   bool not_started = false;     // the stop came before it began
+  bool second_read = false;     // analyze read it twice (the default two passes' second read)
 };
 
 struct BatchOptions {
