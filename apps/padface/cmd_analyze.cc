@@ -127,11 +127,13 @@ int RunAnalyze(const AnalyzeOptions& options) {
                     static_cast<int>(std::thread::hardware_concurrency());
   ai.staged_when_spare = true;  // one clip with -j 2, a batch's last input
   ai.inputs = o.inputs;
-  ai.extra_sink = [&]() -> Expected<std::unique_ptr<runtime::FrameSink>> {
-    auto vmc = MakeVmcSink(o.vmc, /*paced=*/true, *model);
-    if (!vmc) return vmc.error();
-    return std::unique_ptr<runtime::FrameSink>(std::move(*vmc));
-  };
+  if (!o.vmc.target.empty()) {  // only then: an extra sink makes the two passes read ahead
+    ai.extra_sink = [&]() -> Expected<std::unique_ptr<runtime::FrameSink>> {
+      auto vmc = MakeVmcSink(o.vmc, /*paced=*/true, *model);
+      if (!vmc) return vmc.error();
+      return std::unique_ptr<runtime::FrameSink>(std::move(*vmc));
+    };
+  }
   ai.stop = &StopFlag();
   ai.on_frame = [&log](const std::string& input, int frames, int64_t total) {
     if (const int percent = runtime::TenthPassed(frames, total)) {
