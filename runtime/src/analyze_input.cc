@@ -63,7 +63,7 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
   const bool deferred = options.two_pass == TwoPass::kClipState && !options.outputs.report &&
                         options.outputs.resynth.empty() && !options.extra_sink;
   auto opened = OpenAnalysisInput(input, options.pipeline, deferred ? TwoPass::kOff : options.two_pass,
-                                  templates, model, options.decode_ahead);
+                                  templates, model, options.decode_ahead, options.stop);
   if (!opened) {
     s.error = opened.error().message;
     return s;

@@ -116,7 +116,8 @@ namespace {
 // neutral estimator (the one the causal read uses); the analyzer after the
 // last frame.
 Expected<FaceAnalyzer> FirstPass(FrameSource& source, const PipelineOptions& options,
-                                 const PepFapTemplates& templates, int* frames_used) {
+                                 const PepFapTemplates& templates, int* frames_used,
+                                 const std::atomic<bool>* stop) {
   auto stranger = StrangerOf(options);
   if (!stranger) return stranger.error();
   auto analyzer = FaceAnalyzer::Create(options.analyzer, templates, std::move(*stranger));
@@ -124,7 +125,7 @@ Expected<FaceAnalyzer> FirstPass(FrameSource& source, const PipelineOptions& opt
   const bool still = IsStills(source.info()) && !options.sequence;
   int used = 0;
   double last_t = -1e300;
-  while (true) {
+  while (!(stop && stop->load())) {
     auto next = source.Next();
     if (!next) return next.error();
     if (!next->has_value()) break;
@@ -141,8 +142,9 @@ Expected<FaceAnalyzer> FirstPass(FrameSource& source, const PipelineOptions& opt
 }  // namespace
 
 Expected<std::optional<NeutralFace>> ClipNeutral(FrameSource& source, const PipelineOptions& options,
-                                                 const PepFapTemplates& templates, int* frames_used) {
-  auto analyzer = FirstPass(source, options, templates, frames_used);
+                                                 const PepFapTemplates& templates, int* frames_used,
+                                                 const std::atomic<bool>* stop) {
+  auto analyzer = FirstPass(source, options, templates, frames_used, stop);
   if (!analyzer) return analyzer.error();
   // The learned model's posterior given every frame kept (issue 13,
   // thirteenth round); the causal estimate only without a learned model.
@@ -168,8 +170,9 @@ ClipFirstPass ClipStateOf(const FaceAnalyzer& analyzer) {
 }
 
 Expected<ClipFirstPass> ClipCausalState(FrameSource& source, const PipelineOptions& options,
-                                        const PepFapTemplates& templates, int* frames_used) {
-  auto analyzer = FirstPass(source, options, templates, frames_used);
+                                        const PepFapTemplates& templates, int* frames_used,
+                                        const std::atomic<bool>* stop) {
+  auto analyzer = FirstPass(source, options, templates, frames_used, stop);
   if (!analyzer) return analyzer.error();
   return ClipStateOf(*analyzer);
 }
@@ -181,7 +184,8 @@ bool TwoPassApplies(const PipelineOptions& options, const SourceInfo& info) {
 
 Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
                                 TwoPass two_pass, const PepFapTemplates& templates,
-                                const PadPepModel& model, bool decode_ahead) {
+                                const PadPepModel& model, bool decode_ahead,
+                                const std::atomic<bool>* stop) {
   auto source = OpenFrameSource(path);
   if (!source) return source.error();
   const SourceInfo info = (*source)->info();
@@ -201,12 +205,12 @@ Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const Pipelin
     std::unique_ptr<FrameSource> pass1 = std::move(*first);
     if (decode_ahead) pass1 = DecodeAhead(std::move(pass1));
     if (two_pass == TwoPass::kClipPosterior) {
-      auto neutral = ClipNeutral(*pass1, po, templates);
+      auto neutral = ClipNeutral(*pass1, po, templates, nullptr, stop);
       if (!neutral) return neutral.error();
       po.neutral_face = *neutral;  // none found: the second pass stays a stranger's
       po.neutral_face_estimated = true;  // the clip's estimate: no category PEP offsets
     } else {
-      auto state = ClipCausalState(*pass1, po, templates);
+      auto state = ClipCausalState(*pass1, po, templates, nullptr, stop);
       if (!state) return state.error();
       if (ClipShowsCalmAndExpressiveFace(*state)) {
         po.neutral_face = std::move(state->calm_neutral);

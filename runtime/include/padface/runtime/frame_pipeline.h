@@ -14,6 +14,7 @@
 // (see there); move-only.
 
 #include <nlohmann/json.hpp>
+#include <atomic>
 #include <optional>
 #include <string>
 #include <vector>
@@ -130,9 +131,12 @@ inline bool IsStills(const capture::SourceInfo& info) {
 // with a face. For video frames: a still's neutral is mirror-averaged
 // (PredictNeutral), which this clip posterior is not, so OpenAnalysisInput
 // never calls it on stills.
+// `stop` (may be null): the first pass ends early when it is set (the
+// neutral from the frames seen so far; the read after it stops at once).
 Expected<std::optional<tracking::NeutralFace>> ClipNeutral(capture::FrameSource& source, const PipelineOptions& options,
                                                  const PepFapTemplates& templates,
-                                                 int* frames_used = nullptr);
+                                                 int* frames_used = nullptr,
+                                                 const std::atomic<bool>* stop = nullptr);
 
 // The first pass of the two-pass read that is `analyze`'s default for video
 // files (issue 13, fourteenth round): the causal stranger neutral (the one
@@ -152,7 +156,8 @@ struct ClipFirstPass {
 };
 Expected<ClipFirstPass> ClipCausalState(capture::FrameSource& source, const PipelineOptions& options,
                                         const PepFapTemplates& templates,
-                                        int* frames_used = nullptr);
+                                        int* frames_used = nullptr,
+                                        const std::atomic<bool>* stop = nullptr);
 
 // How `analyze` reads a video file without a given neutral.
 enum class TwoPass {
@@ -205,9 +210,11 @@ struct AnalysisInput {
   capture::SourceInfo info;
   FramePipeline pipeline;
 };
+// `stop` (may be null) as for ClipNeutral.
 Expected<AnalysisInput> OpenAnalysisInput(const std::string& path, const PipelineOptions& options,
                                 TwoPass two_pass, const PepFapTemplates& templates,
-                                const PadPepModel& model, bool decode_ahead = false);
+                                const PadPepModel& model, bool decode_ahead = false,
+                                const std::atomic<bool>* stop = nullptr);
 
 // The per-frame CSV (header ends with a newline; a row too).
 std::string PadCsvHeader();
