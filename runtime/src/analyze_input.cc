@@ -69,13 +69,18 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
     return s;
   }
   std::optional<RunStats> run = RunAnalysis(input, *opened, options, templates, model, rendering, &s);
+  bool stopped_between = false;
   if (run && deferred && !run->stopped && !run->error &&
       TwoPassApplies(options.pipeline, opened->info)) {
     ClipFirstPass pass = ClipStateOf(opened->pipeline.analyzer());
-    if (ClipShowsCalmAndExpressiveFace(pass) && !(options.stop && options.stop->load())) {
-      // (Stopped between the reads: the causal read's outputs stay, not
-      // marked done. Stopped during the second read: its rows so far stay,
-      // not marked done, and the message says which read it was.)
+    // Stopped between the reads: the causal read's outputs stay, not marked
+    // done (the clip was owed a second read). Stopped during the second
+    // read: its rows so far stay, not marked done, and the message says
+    // which read it was.
+    const bool qualifies = ClipShowsCalmAndExpressiveFace(pass);
+    if (qualifies && options.stop && options.stop->load()) {
+      stopped_between = true;
+    } else if (qualifies) {
       PipelineOptions po = options.pipeline;
       po.neutral_face = std::move(pass.calm_neutral);
       po.neutral_face_estimated = true;
@@ -93,7 +98,7 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
   s.frames = run->frames;
   s.tracked = run->tracked;
   s.mean = run->mean_pad;
-  s.interrupted = run->stopped;
+  s.interrupted = run->stopped || stopped_between;
   if (run->error) s.error = run->error->message;
   return s;
 }
