@@ -26,6 +26,8 @@
 #include "padface/runtime/track_csv.h"
 #include "padface/runtime/track_input.h"
 #include "test_support.h"
+#include "two_pass_clips.h"
+#include "padface/capture/video_codec.h"
 
 namespace padface::runtime {
 using synth::Avatar;
@@ -482,6 +484,103 @@ TEST_F(RuntimeRender, AnalyzeInputWritesTheFilesItNamesAndFeedsEverySink) {
   for (int i = 0; i < 10; ++i) EXPECT_EQ(tenths[i], 10 * (i + 1));
   EXPECT_EQ(TenthPassed(5, 0), 0);  // frame count unknown: no progress
   EXPECT_EQ(TenthPassed(11, 10), 0);  // past an underestimated count: nothing above 100
+}
+
+// `analyze` end to end (AnalyzeInput, the default two passes) on a video file
+// that qualifies: CREMA-D's HAP clip then its NEU clip, written as one
+// lossless file. It is read twice, and its CSV holds the second read's rows,
+// which are OpenAnalysisInput's two-pass rows of the same file (against the
+// calm frames' neutral) and not the causal read's. A stop during the second
+// read keeps the causal read's outputs whole (the second read is staged
+// beside them and dropped), not the second read's first rows.
+TEST_F(RuntimeRender, AnalyzeReadsAQualifyingFileTwiceAndAStopInTheSecondKeepsTheFirst) {
+  PADFACE_REQUIRE_DATA_PATH(hap, "videos/crema-d/1001_DFA_HAP_XX.flv");
+  PADFACE_REQUIRE_DATA_PATH(neu, "videos/crema-d/1001_DFA_NEU_XX.flv");
+  const std::string clip = (dir_ / "hap_then_neu.mkv").string();
+  {
+    auto joined = test::Joined(hap, neu);
+    ASSERT_TRUE(joined);
+    std::unique_ptr<capture::VideoWriter> writer;
+    while (true) {
+      auto next = joined->Next();
+      ASSERT_TRUE(next.ok());
+      if (!next->has_value()) break;
+      const cv::Mat& image = (*next)->image_bgr;
+      if (!writer) {
+        auto w = capture::VideoWriter::Open(clip, capture::VideoCodec::kFfv1, joined->info().fps,
+                                            image.cols, image.rows);
+        ASSERT_TRUE(w.ok()) << w.error().message;
+        writer = std::move(*w);
+      }
+      ASSERT_TRUE(writer->Write(image).ok());
+    }
+    ASSERT_TRUE(writer);
+    ASSERT_TRUE(writer->Close().ok());
+  }
+  const std::vector<std::string> two = test::AnalysisRows(clip, TwoPass::kClipState);
+  const std::vector<std::string> causal = test::AnalysisRows(clip, TwoPass::kOff);
+  ASSERT_GT(two.size(), 80u);
+  ASSERT_NE(two, causal);
+  auto csv_text = [](const std::vector<std::string>& rows) {
+    std::string text = PadCsvHeader();
+    for (const std::string& row : rows) text += row;
+    return text;
+  };
+
+  std::atomic<bool> stop{false};
+  bool second_started = false;
+  int stop_at = 0;  // 0: never
+  AnalyzeInputOptions o;
+  o.outputs.jsonl = true;
+  o.inputs = {clip};
+  o.stop = &stop;
+  o.on_second_read = [&](const std::string& input) {
+    EXPECT_EQ(input, clip);
+    second_started = true;
+  };
+  o.on_frame = [&](const std::string&, int frames, int64_t) {
+    if (second_started && frames == stop_at) stop = true;
+  };
+  const auto staged_left = [](const fs::path& dir) {
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().string().find(".second-read") != std::string::npos) return true;
+    return false;
+  };
+
+  const fs::path whole = dir_ / "whole";
+  fs::create_directories(whole);
+  o.outputs.output_dir = whole.string();
+  const BatchResult r = AnalyzeInput(clip, o, DefaultPepFapTemplates(), DefaultPadPepModel(), nullptr);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_TRUE(r.second_read);
+  EXPECT_TRUE(second_started);
+  EXPECT_FALSE(r.interrupted);
+  EXPECT_EQ(r.frames, static_cast<int>(two.size()));
+  auto got = ReadFile((whole / "hap_then_neu.pad.csv").string());
+  ASSERT_TRUE(got.ok());
+  EXPECT_EQ(*got, csv_text(two));
+  EXPECT_FALSE(staged_left(whole));
+
+  const fs::path cut = dir_ / "cut";
+  fs::create_directories(cut);
+  o.outputs.output_dir = cut.string();
+  second_started = false;
+  stop_at = 10;
+  const BatchResult s = AnalyzeInput(clip, o, DefaultPepFapTemplates(), DefaultPadPepModel(), nullptr);
+  EXPECT_TRUE(s.error.empty()) << s.error;
+  EXPECT_TRUE(s.second_read);
+  EXPECT_TRUE(s.interrupted);
+  EXPECT_EQ(s.frames, static_cast<int>(causal.size()));
+  got = ReadFile((cut / "hap_then_neu.pad.csv").string());
+  ASSERT_TRUE(got.ok());
+  EXPECT_EQ(*got, csv_text(causal));
+  auto jsonl = ReadFile((cut / "hap_then_neu.pad.jsonl").string());
+  ASSERT_TRUE(jsonl.ok());
+  EXPECT_EQ(static_cast<size_t>(std::count(jsonl->begin(), jsonl->end(), '\n')), causal.size());
+  EXPECT_FALSE(staged_left(cut));
+  const std::string line = BatchProgressLine(s, 1, 1);
+  EXPECT_NE(line.find("causal read"), std::string::npos) << line;
+  EXPECT_NE(line.find("not marked done"), std::string::npos) << line;
 }
 
 TEST_F(RuntimeRender, AnalyzeInputRefusesAnOutputNamingAnInput) {

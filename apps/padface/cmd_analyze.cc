@@ -141,6 +141,12 @@ int RunAnalyze(const AnalyzeOptions& options) {
       std::cerr << fmt::format("padface analyze: {}: {}%\n", input, percent);
     }
   };
+  ai.on_second_read = [&log](const std::string& input) {
+    std::lock_guard<std::mutex> lock(log);
+    std::cerr << fmt::format(
+        "padface analyze: {}: the clip shows calm face and expression: read again against its "
+        "calm frames' neutral (--one-pass: once)\n", input);
+  };
   auto results = runtime::RunBatch(o.inputs, bo, [&](const std::string& input) {
     runtime::BatchResult r = runtime::AnalyzeInput(input, ai, *templates, *model, rendering.get());
     r.error = WithFlagNames(r.error);

@@ -21,7 +21,30 @@ std::string OutPath(const AnalyzeOutputs& o, const std::string& input, const std
 std::optional<RunStats> RunAnalysis(const std::string& input, AnalysisInput& opened,
                                     const AnalyzeInputOptions& options,
                                     const PepFapTemplates& templates, const PadPepModel& model,
-                                    AvatarRendering* rendering, BatchResult* result);
+                                    AvatarRendering* rendering, BatchResult* result,
+                                    const std::string& staging = "");
+
+// The second read of the default two passes writes beside the causal read's
+// files (each name + this), which it replaces only once it has finished.
+constexpr const char* kSecondReadStaging = ".second-read";
+
+// Replaces each output of `input` by its staged second read (rename, in the
+// same folder); on failure the error names the file.
+Status CommitSecondRead(const AnalyzeOutputs& o, const std::string& input) {
+  for (const std::string& out : AnalyzeOutputFiles(o, input)) {
+    std::error_code ec;
+    std::filesystem::rename(out + kSecondReadStaging, out, ec);
+    if (ec) return Error{"cannot replace " + out + " by the second read: " + ec.message()};
+  }
+  return Status::Ok();
+}
+
+void DropSecondRead(const AnalyzeOutputs& o, const std::string& input) {
+  for (const std::string& out : AnalyzeOutputFiles(o, input)) {
+    std::error_code ec;
+    std::filesystem::remove(out + kSecondReadStaging, ec);
+  }
+}
 
 }  // namespace
 
@@ -69,36 +92,48 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
     return s;
   }
   std::optional<RunStats> run = RunAnalysis(input, *opened, options, templates, model, rendering, &s);
-  bool stopped_between = false;
+  bool stopped_in_second = false;
   if (run && deferred && !run->stopped && !run->error &&
       TwoPassApplies(options.pipeline, opened->info)) {
     ClipFirstPass pass = ClipStateOf(opened->pipeline.analyzer());
-    // Stopped between the reads: the causal read's outputs stay, not marked
-    // done (the clip was owed a second read). Stopped during the second
-    // read: its rows so far stay, not marked done, and the message says
-    // which read it was.
-    const bool qualifies = ClipShowsCalmAndExpressiveFace(pass);
-    if (qualifies && options.stop && options.stop->load()) {
-      stopped_between = true;
-    } else if (qualifies) {
-      PipelineOptions po = options.pipeline;
-      po.neutral_face = std::move(pass.calm_neutral);
-      po.neutral_face_estimated = true;
-      auto again = OpenAnalysisInput(input, po, TwoPass::kOff, templates, model, options.decode_ahead);
-      if (!again) {
-        s.error = again.error().message;
-        return s;
-      }
-      opened->source.reset();  // the first read's decoder, no longer needed
-      run = RunAnalysis(input, *again, options, templates, model, rendering, &s);
+    // Stopped between the reads, or during the second: the causal read's
+    // outputs stay whole (the second read is staged beside them and replaces
+    // them only once finished), not marked done (the clip was owed a second
+    // read); the message says so.
+    if (ClipShowsCalmAndExpressiveFace(pass)) {
       s.second_read = true;
+      if (options.stop && options.stop->load()) {
+        stopped_in_second = true;
+      } else {
+        PipelineOptions po = options.pipeline;
+        po.neutral_face = std::move(pass.calm_neutral);
+        po.neutral_face_estimated = true;
+        auto again = OpenAnalysisInput(input, po, TwoPass::kOff, templates, model, options.decode_ahead);
+        if (!again) {
+          s.error = again.error().message;
+          return s;
+        }
+        opened->source.reset();  // the first read's decoder, no longer needed
+        if (options.on_second_read) options.on_second_read(input);
+        std::optional<RunStats> second =
+            RunAnalysis(input, *again, options, templates, model, rendering, &s, kSecondReadStaging);
+        if (second && !second->stopped && !second->error) {
+          if (Status st = CommitSecondRead(o, input); !st) s.error = st.error().message;
+          run = second;
+        } else {
+          DropSecondRead(o, input);
+          if (!second) return s;  // an output could not be opened (s.error)
+          if (second->error) s.error = second->error->message;
+          stopped_in_second = second->stopped;
+        }
+      }
     }
   }
   if (!run) return s;
   s.frames = run->frames;
   s.tracked = run->tracked;
   s.mean = run->mean_pad;
-  s.interrupted = run->stopped || stopped_between;
+  s.interrupted = run->stopped || stopped_in_second;
   if (run->error) s.error = run->error->message;
   return s;
 }
@@ -111,23 +146,25 @@ namespace {
 std::optional<RunStats> RunAnalysis(const std::string& input, AnalysisInput& opened,
                                     const AnalyzeInputOptions& options,
                                     const PepFapTemplates& templates, const PadPepModel& model,
-                                    AvatarRendering* rendering, BatchResult* result) {
+                                    AvatarRendering* rendering, BatchResult* result,
+                                    const std::string& staging) {
   BatchResult& s = *result;
   const AnalyzeOutputs& o = options.outputs;
+  const auto out_path = [&](const char* suffix) { return OutPath(o, input, suffix) + staging; };
   const capture::SourceInfo& info = opened.info;
   const std::string stem = std::filesystem::path(input).stem().string();
   // One sink per output; rows are flushed as they go, so an interruption
   // keeps what was computed.
   std::vector<FrameSink*> sinks;
   std::vector<std::unique_ptr<FrameSink>> owned;
-  auto csv = CsvSink::Open(OutPath(o, input, ".pad.csv"));
+  auto csv = CsvSink::Open(out_path(".pad.csv"));
   if (!csv) {
     s.error = csv.error().message;
     return std::nullopt;
   }
   sinks.push_back(csv->get());
   if (o.jsonl) {
-    auto j = JsonlSink::Open(OutPath(o, input, ".pad.jsonl"));
+    auto j = JsonlSink::Open(out_path(".pad.jsonl"));
     if (!j) {
       s.error = j.error().message;
       return std::nullopt;
@@ -138,7 +175,7 @@ std::optional<RunStats> RunAnalysis(const std::string& input, AnalysisInput& ope
   const double fps = info.fps > 0 ? info.fps : capture::SourceOptions().image_sequence_fps;
   std::optional<FapSink> fap;
   if (o.fap) {
-    fap.emplace(OutPath(o, input, ".fap"), stem, fps, templates, model);
+    fap.emplace(out_path(".fap"), stem, fps, templates, model);
     sinks.push_back(&*fap);
   }
   std::optional<ResynthSink> resynth;
@@ -187,10 +224,13 @@ std::optional<RunStats> RunAnalysis(const std::string& input, AnalysisInput& ope
 
 std::string BatchProgressLine(const BatchResult& r, size_t finished, size_t total) {
   const std::string count = fmt::format("[{}/{}]", finished, total);
+  if (r.interrupted && r.error.empty() && r.second_read)
+    return fmt::format("{} {}: interrupted before its second read (against the clip's calm face) "
+                       "had finished: the causal read's {} rows kept; not marked done",
+                       count, r.input, r.frames);
   if (r.interrupted && r.error.empty())
-    return fmt::format("{} {}: interrupted after {} frames{} (rows kept; not marked done)", count,
-                       r.input, r.frames,
-                       r.second_read ? " of the second read (against the clip's calm face)" : "");
+    return fmt::format("{} {}: interrupted after {} frames (rows kept; not marked done)", count,
+                       r.input, r.frames);
   if (r.skipped) return fmt::format("{} {}: already done, skipped (--force redoes it)", count, r.input);
   if (!r.error.empty()) return fmt::format("{} {}: {}", count, r.input, r.error);
   return fmt::format("{} {}: done, {} frames, face in {}", count, r.input, r.frames, r.tracked);

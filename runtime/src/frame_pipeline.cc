@@ -165,7 +165,8 @@ bool ClipShowsCalmAndExpressiveFace(const ClipFirstPass& pass) {
 ClipFirstPass ClipStateOf(const FaceAnalyzer& analyzer) {
   ClipFirstPass out;
   out.state = analyzer.neutral().ClipEndState();
-  out.calm_neutral = analyzer.neutral().CalmFramesNeutral(kTwoPassCalmEnergy, &out.calm_n_eff);
+  out.calm_neutral = analyzer.neutral().CalmFramesNeutral(kTwoPassCalmEnergy, &out.calm_n_eff,
+                                                          &out.state.own_energies);
   return out;
 }
 

@@ -507,13 +507,17 @@ NeutralEstimator::CausalState NeutralEstimator::ClipEndState() const {
   return s;
 }
 
-std::optional<NeutralFace> NeutralEstimator::CalmFramesNeutral(double max_own_energy,
-                                                               double* n_eff_out) const {
+std::optional<NeutralFace> NeutralEstimator::CalmFramesNeutral(
+    double max_own_energy, double* n_eff_out, const std::vector<double>* own_energies) const {
   if (!solver_ || samples_.empty()) return std::nullopt;
+  if (own_energies && own_energies->size() != samples_.size()) own_energies = nullptr;
   std::vector<Landmarks68> calm;
-  for (const Landmarks68& x : samples_)
-    if (solver_->model().ExpressionEnergy(x, solver_->PredictOne(x, 1.0)) <= max_own_energy)
-      calm.push_back(x);
+  for (size_t i = 0; i < samples_.size(); ++i) {
+    const Landmarks68& x = samples_[i];
+    const double e = own_energies ? (*own_energies)[i]
+                                  : solver_->model().ExpressionEnergy(x, solver_->PredictOne(x, 1.0));
+    if (e <= max_own_energy) calm.push_back(x);
+  }
   if (calm.empty()) return std::nullopt;
   const double per_sample_s =
       std::max(0.0, last_t_ - first_t_) / static_cast<double>(samples_.size());

@@ -60,6 +60,12 @@ struct AnalyzeInputOptions {
   // count (<= 0: unknown), for progress. One options object serves every
   // input of a batch (its jobs call this concurrently).
   std::function<void(const std::string& input, int frames, int64_t frame_count)> on_frame;
+  // When the default two passes read an input again (its clip shows calm
+  // face and expression): on_frame then counts that read's frames from 1.
+  // The second read is written beside the causal read's outputs and
+  // replaces them only once it has finished, so a stop or an error during
+  // it keeps the causal read's files whole (not marked done).
+  std::function<void(const std::string& input)> on_second_read;
   const std::atomic<bool>* stop = nullptr;
 };
 

@@ -191,7 +191,10 @@ class NeutralEstimator {
   // frame prediction from their median at n_eff = 1 + their seconds /
   // learned_time_constant_s, with its uncertainty there. nullopt without a
   // learned model or without such a sample. `n_eff` (optional) gets it.
-  std::optional<NeutralFace> CalmFramesNeutral(double max_own_energy, double* n_eff = nullptr) const;
+  // `own_energies` (optional): ClipEndState's, for the same samples, not
+  // computed again.
+  std::optional<NeutralFace> CalmFramesNeutral(double max_own_energy, double* n_eff = nullptr,
+                                               const std::vector<double>* own_energies = nullptr) const;
   // The clip neutral (`analyze`'s two-pass read, issue 13's thirteenth
   // round): StrangerNeutralSolver::ClipPosterior of every sample kept so far
   // (the frames Observe used: tracked, near frontal), with looks = 1 +
