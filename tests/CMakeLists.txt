@@ -34,6 +34,11 @@ add_test(NAME cli.front_parity
                  $<TARGET_FILE:padface-full>
                  ${PROJECT_BINARY_DIR}/apps/padface/generated/heavy_commands.inc)
 
+# The CNN comparison's table (scripts/eval-cnn.sh, issue 13's fifteenth round):
+# verdict parsing, weighted / argmax PAD, correlation, 0.2 s sampling, bad input.
+add_test(NAME Python.eval_cnn_table
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/eval_cnn_table_test.py ${PROJECT_SOURCE_DIR})
+
 # The V4L2 camera through a fake device (no camera or V4L2 in this kernel).
 add_executable(padface_camera_tests
   fake_v4l2_device.cc
