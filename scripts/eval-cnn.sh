@@ -7,7 +7,9 @@
 #           its PAD; a CNN: its argmax), and the correlation of P, A, D with
 #           the labelled category's PAD (DESIGN.md, Table 6); a CNN's PAD is
 #           its probability-weighted category PAD ("weighted") and the PAD of
-#           its argmax category ("argmax").
+#           its argmax category ("argmax"); the CNNs also on the images
+#           mirrored left / right (a network that learnt the photos themselves
+#           loses more there than one that learnt expressions).
 #   London  102 neutral + 102 smiling photos: 2-class accuracy (each photo
 #           HAP or NEU, whichever is nearer / more probable) and the
 #           2-category test of scripts/eval-unseen.sh (nearest of all 7 / the
@@ -64,13 +66,16 @@ echo "== images as PNG, CREMA-D frames every 0.2 s ==" >&2
 import glob, os, sys
 from PIL import Image
 data, out = sys.argv[1:]
+from PIL import ImageOps
 for sub, pat in [("jaffe", "jaffe/images/*.tiff"), ("london_neutral", "faces/london/neutral/*.jpg"),
-                 ("london_smiling", "faces/london/smiling/*.jpg"), ("canada", "faces/canada/neutral/*.jpg")]:
+                 ("london_smiling", "faces/london/smiling/*.jpg"), ("canada", "faces/canada/neutral/*.jpg"),
+                 ("jaffe_mirror", "jaffe/images/*.tiff")]:
     os.makedirs(f"{out}/{sub}", exist_ok=True)
     for f in sorted(glob.glob(f"{data}/{pat}")):
         dst = f"{out}/{sub}/{os.path.splitext(os.path.basename(f))[0]}.png"
         if not os.path.exists(dst):
-            Image.open(f).convert("RGB").save(dst)
+            im = Image.open(f).convert("RGB")
+            (ImageOps.mirror(im) if sub.endswith("_mirror") else im).save(dst)
 PY
 for clip in "$DATA"/videos/crema-d/*.flv; do
   c=$(basename "$clip" .flv)
@@ -81,7 +86,7 @@ done
 echo "== the classifiers ==" >&2
 for who in human faceapi; do
   js=tools/classify/classify.js; [ $who = faceapi ] && js=tools/classify/classify-faceapi.js
-  for set in jaffe london_neutral london_smiling canada crema; do
+  for set in jaffe london_neutral london_smiling canada crema jaffe_mirror; do
     t="$O/${set}.$who.tsv"
     [ -s "$t" ] && [ "${EVAL_CNN_RERUN:-0}" != 1 ] && continue
     if [ $set = crema ]; then

@@ -88,11 +88,16 @@ def main(o, u, data):
     for key, label in CNNS:
         c = cnn(f"{o}/jaffe.{key}.tsv", o)
         got = {os.path.splitext(os.path.basename(k))[0]: v for k, v in c.items() if v}
-        cont = "**very likely** (mirrored JAFFE: 47 -> 33 of 60)" if key == "faceapi" else "not known"
+        cont = "**very likely** (see its mirrored row)" if key == "faceapi" else "not known"
         for how, f in [("weighted", weighted), ("argmax", lambda pr: CAT[argmax(pr)])]:
             pairs = [(truth[s], f(got[s]), argmax(got[s])) for s in jaffe_imgs if s in got]
             rr, acc = jaffe_row(f"{label}, PAD {how}", cont, pairs, len(jaffe_imgs))
             summary.append(f"summary, JAFFE, {label} {how}: P {rr[0]:.2f} A {rr[1]:.2f} D {rr[2]:.2f} accuracy {100 * acc:.1f}%")
+        if os.path.exists(f"{o}/jaffe_mirror.{key}.tsv"):
+            got = {os.path.splitext(os.path.basename(k))[0]: v for k, v in cnn(f"{o}/jaffe_mirror.{key}.tsv", o).items() if v}
+            pairs = [(truth[s], weighted(got[s]), argmax(got[s])) for s in jaffe_imgs if s in got]
+            rr, acc = jaffe_row(f"{label}, PAD weighted, the images mirrored", cont, pairs, len(jaffe_imgs))
+            summary.append(f"summary, JAFFE mirrored, {label} weighted: P {rr[0]:.2f} A {rr[1]:.2f} D {rr[2]:.2f} accuracy {100 * acc:.1f}%")
     print("\nAccuracy counts an image without a face as wrong; the correlations are over the images read. A CNN's accuracy is its argmax either way.\n")
 
     # ---- London
