@@ -33,7 +33,9 @@
 # verdicts (*.tsv), padface's extra runs and the table (table.md, also on
 # stdout). padface's fair runs are read from scripts/eval-unseen.sh's
 # directory (EVAL_UNSEEN_DIR, default build/eval-unseen), run first when
-# they are missing (EVAL_CNN_RERUN=1 to always run it).
+# they are missing: after a change to padface, EVAL_CNN_UNSEEN=1 (or remove
+# that directory) so they are padface's current figures; EVAL_CNN_RERUN=1
+# also re-runs the classifiers (cached in OUT/*.tsv: about 30 minutes).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA="${1:-${PADFACE_DATA:-../shared/data}}"
@@ -55,7 +57,7 @@ fi
 mkdir -p "$O"
 
 echo "== padface, leakage-free (scripts/eval-unseen.sh) ==" >&2
-if [ "${EVAL_CNN_RERUN:-0}" = 1 ] || [ ! -s "$U/jaffe_loso_categories.estimates.csv" ] ||
+if [ "${EVAL_CNN_RERUN:-0}" = 1 ] || [ "${EVAL_CNN_UNSEEN:-0}" = 1 ] || [ ! -s "$U/jaffe_loso_categories.estimates.csv" ] ||
    [ ! -s "$U/jaffe_with_categories.estimates.csv" ] || [ ! -s "$U/london_with_default.csv" ] ||
    [ ! -d "$U/london_default" ] || [ ! -d "$U/canada_default" ] || [ ! -d "$U/crema_one_pass" ]; then
   EVAL_UNSEEN_DIR="$U" scripts/eval-unseen.sh "$DATA" >"$O/eval-unseen.md"
