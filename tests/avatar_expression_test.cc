@@ -554,7 +554,9 @@ TEST(AvatarExpression, ASmileWithABrowSlantDownDoesNotGlare) {
   auto faps = [&](double slant, double smile) {
     Peps p;
     p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
-    p[PepId::k2_1L] = p[PepId::k2_1R] = -0.30;
+    // The eye a trace narrowed, not enough to take the glare back
+    // (AnEyeMeasuredNarrowedDoesNotGlare; was -0.30 before that rule).
+    p[PepId::k2_1L] = p[PepId::k2_1R] = -0.05;
     p[PepId::k3_2] = smile;
     return AvatarFapsOfMeasured(t, p);
   };
@@ -587,6 +589,43 @@ TEST(AvatarExpression, ASmileWithABrowSlantDownDoesNotGlare) {
               "(flat brow %+.0f / %+.0f), F41 %+.0f / %+.0f, anger signature %.2f / %.2f\n",
               smile_slant[19], slant_only[19], smile_flat[19], flat_only[19], smile_slant[41], slant_only[41],
               w_smile, w_slant);
+}
+
+// Thirteenth round of the raw path: on measured PEPs the eye's opening is
+// measured (2.1), so anger's glare (the '\ /' brow's upper lid lift) yields
+// to an eye measured narrowed, per eye; PEPs from PAD keep it.
+TEST(AvatarExpression, AnEyeMeasuredNarrowedDoesNotGlare) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto faps = [&](double slant, double left_eye, double right_eye, bool measured) {
+    Peps p;
+    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+    p[PepId::k2_1L] = left_eye;
+    p[PepId::k2_1R] = right_eye;
+    return measured ? AvatarFapsOfMeasured(t, p) : AvatarFaps(t, p);
+  };
+  // An open eye (2.1 0) glares under a clear '\ /' (the lid held up).
+  const Faps open_slant = faps(-0.5, 0.0, 0.0, true), open_flat = faps(0.0, 0.0, 0.0, true);
+  EXPECT_LT(open_slant[19], open_flat[19] - 100.0) << "the glare on an open eye";
+  EXPECT_LT(open_slant[20], open_flat[20] - 100.0);
+  // The left eye measured narrowed (2.1L -0.5), the right one open: the left
+  // lid is the measured one (no lift), the right still glares.
+  const Faps mixed_slant = faps(-0.5, -0.5, 0.0, true), mixed_flat = faps(0.0, -0.5, 0.0, true);
+  EXPECT_NEAR(mixed_slant[19], mixed_flat[19], 1e-9) << "no glare on the narrowed eye";
+  EXPECT_GT(mixed_slant[19], open_flat[19] + 50.0) << "the narrowed lid drawn down";
+  EXPECT_LT(mixed_slant[20], mixed_flat[20] - 100.0) << "the open eye keeps its glare";
+  // The glare's other value (the cheek raise taken back, F41) stays.
+  EXPECT_LT(mixed_slant[41], mixed_flat[41]) << "the cheek take-back is not the lid's";
+  // Half-way (2.1 -0.25, between kNarrowGlareFrom and kNarrowGlareFull) it fades.
+  const Faps half_slant = faps(-0.5, -0.25, -0.25, true), half_flat = faps(0.0, -0.25, -0.25, true);
+  const double lift_open = open_flat[19] - open_slant[19], lift_half = half_flat[19] - half_slant[19];
+  EXPECT_GT(lift_half, 0.0);
+  EXPECT_LT(lift_half, lift_open);
+  // PEPs from PAD glare whatever their 2.1 (the anger PAD narrows the eye).
+  const Faps pad_slant = faps(-0.5, -0.5, -0.5, false), pad_flat = faps(0.0, -0.5, -0.5, false);
+  EXPECT_LT(pad_slant[19], pad_flat[19] - 100.0) << "the PAD path keeps anger's glare";
+  std::printf("[ measured ] '\\ /' -0.5: glare lift of F19 %.0f (eye open), %.0f (2.1 -0.25), %.0f "
+              "(2.1 -0.5); PAD path %.0f\n",
+              lift_open, lift_half, mixed_flat[19] - mixed_slant[19], pad_flat[19] - pad_slant[19]);
 }
 
 // PEPs from PAD keep anger's read whatever their 3.2: at the hostile corner

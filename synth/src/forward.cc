@@ -159,6 +159,20 @@ constexpr double kGlareOnsetFull = 0.18;
 // (AvatarExpression.AHostilePadKeepsItsGlare).
 constexpr double kSmileGlareFrom = 0.10;
 constexpr double kSmileGlareFull = 0.40;
+// A narrowed eye does not glare (thirteenth round of the raw path): on
+// PEPs measured on a face the eye's opening is measured itself (2.1, from
+// the lids' landmarks), and anger's glare (the '\ /' brow's upper lid lift,
+// F19 / F20 < 0, AU5) on an eye measured narrowed (AU7, 2.1 < 0) draws a
+// lid the face does not have: on the JAFFE AN faces the tracker measures
+// 2.1 -0.2 to -0.8 under a '\ /' of -0.2 to -1.0, and the glare drew the
+// eyes wide open (the whole iris, read as surprise or fear). So for
+// measured PEPs the glare's lid lift of each eye yields to that eye's
+// measured narrowing: whole down to 2.1 = -kNarrowGlareFrom, gone at
+// -kNarrowGlareFull (before the gain; smoothstep). PEPs from PAD keep it
+// (Eq. 3 narrows the eye at the anger PAD, 2.1 -0.27, where the glare is
+// anger's AU5 the PAD path otherwise lacks).
+constexpr double kNarrowGlareFrom = 0.10;
+constexpr double kNarrowGlareFull = 0.40;
 
 // The category signatures of a strong brow squeeze (tenth round; the
 // template file's avatar.signatures, models/README.md): anger and disgust
@@ -263,6 +277,13 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   const double fear_onset = Onset(slant, kFearOnsetFrom, kFearOnsetFull);
   const double anger_onset = Onset(-slant, kGlareOnsetFrom, kGlareOnsetFull);
   const double no_smile = measured ? SmileKeepsNoGlare(peps) : 1.0;
+  // Per eye (0 left, 1 right): the glare's lid lift kept by the measured
+  // opening (kNarrowGlareFrom above); 1 for PEPs from PAD.
+  double open_keeps_glare[2] = {1.0, 1.0};
+  if (measured) {
+    open_keeps_glare[0] = Yield(-Finite(peps[PepId::k2_1L]), kNarrowGlareFrom, kNarrowGlareFull);
+    open_keeps_glare[1] = Yield(-Finite(peps[PepId::k2_1R]), kNarrowGlareFrom, kNarrowGlareFull);
+  }
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
@@ -282,7 +303,10 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
       Faps& to = eye >= 0 ? by_eye[eye] : closes ? closing : faps;
       // The '\ /' brow's anger read (glare, lip press) yields to a smile.
       const double smile = anger_brow && (glare || closes) ? no_smile : 1.0;
-      to[f.fap] += g * std::abs(pep) * f.value * smile * (eye >= 0 ? onset : glare ? anger_onset : 1.0);
+      // ... and its lid lift to the eye measured narrowed.
+      const double narrowed = glare && (f.fap == 19 || f.fap == 20) ? open_keeps_glare[f.fap == 19 ? 0 : 1] : 1.0;
+      to[f.fap] += g * std::abs(pep) * f.value * smile * narrowed *
+                   (eye >= 0 ? onset : glare ? anger_onset : 1.0);
     }
   }
   // The category signatures of the squeeze (SignatureWeightsOf), at the
