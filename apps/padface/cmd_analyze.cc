@@ -18,12 +18,16 @@
 // inputs, DIR/index.html links the pages.
 #include <fmt/core.h>
 
+#include <chrono>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <unistd.h>
 
 #include "commands.h"
 #include "model_options.h"
@@ -39,6 +43,37 @@ namespace padface::app {
 using synth::ApplyGain;
 using synth::Avatar;
 namespace {
+
+// PADFACE_TIMELINE=1: one line on stderr per event of the batch ("timeline
+// <CLOCK_MONOTONIC in ms> <thread> <event> [input]"; the first, "main pid
+// N", names the process), the clock `perf record
+// -k mono` and Python's time.monotonic read; threads
+// numbered in the order they first log, 0 the main thread), for
+// scripts/timeline-batch.sh: where a -j N batch leaves a core idle. Off by
+// default; reads the clock only when on.
+class Timeline {
+ public:
+  Timeline() : on_(std::getenv("PADFACE_TIMELINE") != nullptr) {}
+  bool on() const { return on_; }
+  void Log(const char* event, const std::string& input = {}) {
+    if (!on_) return;
+    const double ms = std::chrono::duration<double, std::milli>(
+                          std::chrono::steady_clock::now().time_since_epoch())
+                          .count();
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::thread::id me = std::this_thread::get_id();
+    size_t k = 0;
+    while (k < threads_.size() && threads_[k] != me) ++k;
+    if (k == threads_.size()) threads_.push_back(me);
+    std::cerr << fmt::format("timeline {:.3f} {} {}{}{}\n", ms, k, event, input.empty() ? "" : " ",
+                             input);
+  }
+
+ private:
+  const bool on_;
+  std::mutex mutex_;
+  std::vector<std::thread::id> threads_;
+};
 
 struct AnalyzeOptions {
   std::vector<std::string> inputs;
@@ -56,6 +91,8 @@ struct AnalyzeOptions {
 };
 
 int RunAnalyze(const AnalyzeOptions& options) {
+  Timeline timeline;
+  if (timeline.on()) timeline.Log("main", "pid " + std::to_string(getpid()));
   AnalyzeOptions o = options;
   o.inputs = runtime::ExpandInputs(options.inputs);
   if (!o.shard.empty()) {
@@ -102,6 +139,7 @@ int RunAnalyze(const AnalyzeOptions& options) {
     std::cerr << "padface analyze: " << g.error().message << "\n";
     return kExitUsage;
   }
+  timeline.Log("models-loaded");
   InstallStopSignals();
   std::mutex log;
   if (o.one_pass) o.two_pass = runtime::TwoPass::kOff;
@@ -135,17 +173,22 @@ int RunAnalyze(const AnalyzeOptions& options) {
     };
   }
   ai.stop = &StopFlag();
-  ai.on_frame = [&log](const std::string& input, int frames, int64_t total) {
+  ai.on_frame = [&log, &timeline](const std::string& input, int frames, int64_t total) {
+    if (frames == 1) timeline.Log("first-frame", input);
     if (const int percent = runtime::TenthPassed(frames, total)) {
       std::lock_guard<std::mutex> lock(log);
       std::cerr << fmt::format("padface analyze: {}: {}%\n", input, percent);
     }
   };
+  timeline.Log("batch-start");
   auto results = runtime::RunBatch(o.inputs, bo, [&](const std::string& input) {
+    timeline.Log(runtime::BatchSpareJobs() > 0 ? "take-staged" : "take", input);
     runtime::BatchResult r = runtime::AnalyzeInput(input, ai, *templates, *model, rendering.get());
+    timeline.Log(r.second_read ? "end-read-twice" : "end", input);
     r.error = WithFlagNames(r.error);
     return r;
   });
+  timeline.Log("batch-end");
   if (!results) {
     std::cerr << "padface analyze: " << results.error().message << "\n";
     return kExitFailure;

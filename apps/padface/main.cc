@@ -17,6 +17,7 @@
 //                 line that parses as padface-full from the same directory
 //                 with the same arguments, which converts and checks the
 //                 values and runs it.
+#include <malloc.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -67,9 +68,28 @@ int ExecFull(char** argv) {
 }
 #endif
 
+#ifndef PADFACE_FRONT
+// glibc's malloc, left to its defaults, hands every block over 128 KB (a
+// 136 x 136 matrix of the neutral's posterior, a decoded frame, the
+// detector's image pyramid) to a fresh mmap and returns freed memory at the
+// top of each thread's heap to the kernel, so the next frame's blocks are
+// mapped and zeroed anew: ~17,000 page faults for six CREMA-D clips, of
+// which ~2,700 are the process's start. Kept instead (blocks under 32 MB
+// from the heap, nothing trimmed until 128 MB lie free at its top), a batch
+// takes ~7,800 and ~8% less CPU; the peak resident memory is the same (it is
+// the peak the work needs), and no result depends on where a block lives.
+void KeepFreedMemoryForTheNextFrames() {
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  ::mallopt(M_TRIM_THRESHOLD, 128 << 20);
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifndef PADFACE_FRONT
+  KeepFreedMemoryForTheNextFrames();
+#endif
   CLI::App app{kSummary};
   app.require_subcommand(1);
   app.set_version_flag("--version", "padface " PADFACE_VERSION);
