@@ -38,7 +38,7 @@ for line in open(log):
         if f[3] == "main": pid = int(f[5])
         events.append((float(f[1]), int(f[2]), f[3], os.path.basename(f[4]) if f[3] != "main" and len(f) > 4 else ""))
 # --- the scheduler: which tids are ours, when each runs and waits
-line_re = re.compile(r"\s*(\d+)/(\d+)\s+([\d.]+):\s+sched:(\w+):\s*(.*)")
+line_re = re.compile(r"\s*(\d+)/(-?\d+)\s+([\d.]+):\s+sched:(\w+):\s*(.*)")
 rows = []
 for line in open(trace):
     m = line_re.match(line)
@@ -84,15 +84,20 @@ def overlap(intervals, a, b):
 print(f"process {pid}: exec -> exit {t_exit - t_exec:.0f} ms wall; threads {len(ours)}")
 print(f"CPU {sum(overlap(v, t_exec, t_exit) for v in run.values()):.0f} ms, runnable but waiting for a core {sum(overlap(v, t_exec, t_exit) for v in wait.values()):.0f} ms (other processes)")
 names = {0: "main"}
+# the jobs' threads numbered 1.. in the order they took their first input
+jobs_threads = []
+for ms, th, e, inp in events:
+    if th != pid and th not in jobs_threads: jobs_threads.append(th)
+num = {pid: 0}
+for k, th in enumerate(jobs_threads): num[th] = k + 1
 print("\nevents (ms after exec; thread 0 = main, 1.. = the jobs):")
 for ms, th, ev, inp in events:
-    print(f"  {ms - t_exec:8.1f}  thread {th}  {ev:15s} {inp}")
+    print(f"  {ms - t_exec:8.1f}  thread {num[th]}  {ev:15s} {inp}")
 # --- phases: the process's cores in use and waiting, per phase
 ev = {}
 for ms, th, e, inp in events: ev.setdefault(e, ms)
 takes = [ms for ms, th, e, inp in events if e.startswith("take")]
 ends = [ms for ms, th, e, inp in events if e.startswith("end")]
-jobs_threads = sorted({th for ms, th, e, inp in events if th > 0})
 last_end = {th: max(ms for ms, t2, e, inp in events if t2 == th and e.startswith("end")) for th in jobs_threads}
 first_firsts = [min(ms for ms, t2, e, inp in events if t2 == th and e == "first-frame") for th in jobs_threads]
 phases = [("exec -> main() of analyze (loader, static init, CLI)", t_exec, ev["main"]),
@@ -111,24 +116,18 @@ for name, a, b in phases:
     print(f"  {name:52s} {w:8.1f} {c:7.1f} {c / w if w > 0 else 0:6.2f} {q:8.1f}")
 # --- per input: its job thread's CPU in its set-up (taken -> first frame) and its frames
 print("\nper input, its job's thread (ms): set-up (taken -> first frame) wall / CPU, frames wall / CPU")
-tid_of = {}
-for th in jobs_threads:  # a job's thread: ours, on a core most during its first input
-    a = min(ms for ms, t2, e, inp in events if t2 == th and e.startswith("take"))
-    b = min(ms for ms, t2, e, inp in events if t2 == th and e.startswith("end"))
-    cand = [t for t in run if t != pid and t not in tid_of.values()]
-    tid_of[th] = max(cand, key=lambda t: overlap(run[t], a, b))
 for th in jobs_threads:
     mine = [(ms, e, inp) for ms, t2, e, inp in events if t2 == th]
     for i, (ms, e, inp) in enumerate(mine):
         if not e.startswith("take"): continue
         first = next(m for m, e2, i2 in mine[i:] if e2 == "first-frame" and i2 == inp)
         end = next(m for m, e2, i2 in mine[i:] if e2.startswith("end") and i2 == inp)
-        r = run[tid_of[th]]
-        print(f"  thread {th} {inp:22s} {first - ms:7.1f} / {overlap(r, ms, first):6.1f}   "
+        r = run[th]
+        print(f"  thread {num[th]} {inp:22s} {first - ms:7.1f} / {overlap(r, ms, first):6.1f}   "
               f"{end - first:7.1f} / {overlap(r, first, end):6.1f}")
 print("\nper thread: CPU and wait (ms), first and last time on a core (ms after exec)")
 role = {pid: "main"}
-for th, t in tid_of.items(): role[t] = f"job {th}"
+for th in jobs_threads: role[th] = f"job {num[th]}"
 a_end = max(last_end.values())
 for tid in sorted(run, key=lambda k: -overlap(run[k], t_exec, t_exit)):
     c = overlap(run[tid], t_exec, t_exit)

@@ -27,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include "commands.h"
@@ -45,12 +46,10 @@ using synth::Avatar;
 namespace {
 
 // PADFACE_TIMELINE=1: one line on stderr per event of the batch ("timeline
-// <CLOCK_MONOTONIC in ms> <thread> <event> [input]"; the first, "main pid
-// N", names the process), the clock `perf record
-// -k mono` and Python's time.monotonic read; threads
-// numbered in the order they first log, 0 the main thread), for
-// scripts/timeline-batch.sh: where a -j N batch leaves a core idle. Off by
-// default; reads the clock only when on.
+// <CLOCK_MONOTONIC in ms> <thread id> <event> [input]"; the first, "main pid
+// N", names the process), the clock and thread ids of `perf record -k mono`
+// and Python's time.monotonic, for scripts/timeline-batch.sh: where a -j N
+// batch leaves a core idle. Off by default; reads the clock only when on.
 class Timeline {
  public:
   Timeline() : on_(std::getenv("PADFACE_TIMELINE") != nullptr) {}
@@ -60,19 +59,15 @@ class Timeline {
     const double ms = std::chrono::duration<double, std::milli>(
                           std::chrono::steady_clock::now().time_since_epoch())
                           .count();
+    const long tid = static_cast<long>(::syscall(SYS_gettid));
     std::lock_guard<std::mutex> lock(mutex_);
-    const std::thread::id me = std::this_thread::get_id();
-    size_t k = 0;
-    while (k < threads_.size() && threads_[k] != me) ++k;
-    if (k == threads_.size()) threads_.push_back(me);
-    std::cerr << fmt::format("timeline {:.3f} {} {}{}{}\n", ms, k, event, input.empty() ? "" : " ",
+    std::cerr << fmt::format("timeline {:.3f} {} {}{}{}\n", ms, tid, event, input.empty() ? "" : " ",
                              input);
   }
 
  private:
   const bool on_;
   std::mutex mutex_;
-  std::vector<std::thread::id> threads_;
 };
 
 struct AnalyzeOptions {
