@@ -39,7 +39,7 @@ read -r -a RAW_FLAGS <<< "${PADFACE_RAW_FLAGS:-}"
 case "$what" in categories|photos|all) ;; *)
   echo "usage: $0 [categories|photos|all] [OUT]" >&2; exit 2 ;; esac
 [ -x "$PADFACE" ] || { echo "$0: $PADFACE not built (scripts/build.sh)" >&2; exit 1; }
-command -v node >/dev/null || { echo "$0: node is not installed (scripts/install-deps.sh)" >&2; exit 1; }
+command -v node >/dev/null || { echo "$0: node is not installed (apt-get install nodejs npm)" >&2; exit 1; }
 read -r -a WITH <<< "${CLASSIFY_WITH:-human faceapi}"
 for c in "${WITH[@]}"; do case "$c" in human|faceapi) ;; *)
   echo "$0: CLASSIFY_WITH: unknown classifier '$c' (human, faceapi)" >&2; exit 2 ;; esac; done

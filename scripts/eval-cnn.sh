@@ -46,11 +46,12 @@ PY="${PYTHON:-/usr/bin/python3}"
 for d in jaffe/images faces/london/neutral faces/london/smiling faces/canada/neutral videos/crema-d; do
   [ -d "$DATA/$d" ] || { echo "eval-cnn: $DATA/$d missing" >&2; exit 1; }
 done
-command -v node >/dev/null || { echo "eval-cnn: node is not installed (scripts/install-deps.sh)" >&2; exit 1; }
-command -v ffmpeg >/dev/null || { echo "eval-cnn: ffmpeg is not installed" >&2; exit 1; }
+command -v node >/dev/null || { echo "eval-cnn: node is not installed (apt-get install nodejs npm)" >&2; exit 1; }
+command -v ffmpeg >/dev/null || { echo "eval-cnn: ffmpeg is not installed (apt-get install ffmpeg)" >&2; exit 1; }
 "$PY" -c "import PIL" 2>/dev/null || { echo "eval-cnn: $PY has no PIL" >&2; exit 1; }
 [ -x "$P" ] || scripts/build.sh >/dev/null
-if [ ! -d tools/classify/node_modules/@vladmandic/human ] || [ ! -d tools/classify/node_modules/@vladmandic/face-api ]; then
+if [ ! -d tools/classify/node_modules/@vladmandic/human ] || [ ! -d tools/classify/node_modules/@vladmandic/face-api ] ||
+   [ ! -d tools/classify/node_modules/@tensorflow/tfjs ]; then
   (cd tools/classify && npm install --no-audit --no-fund >/dev/null) ||
     { echo "eval-cnn: npm install in tools/classify failed" >&2; exit 1; }
 fi
@@ -75,14 +76,18 @@ for sub, pat in [("jaffe", "jaffe/images/*.tiff"), ("london_neutral", "faces/lon
     os.makedirs(f"{out}/{sub}", exist_ok=True)
     for f in sorted(glob.glob(f"{data}/{pat}")):
         dst = f"{out}/{sub}/{os.path.splitext(os.path.basename(f))[0]}.png"
-        if not os.path.exists(dst):
+        if not os.path.exists(dst):  # written whole or not at all (an interrupt leaves no half PNG)
             im = Image.open(f).convert("RGB")
-            (ImageOps.mirror(im) if sub.endswith("_mirror") else im).save(dst)
+            (ImageOps.mirror(im) if sub.endswith("_mirror") else im).save(dst + ".tmp", format="PNG")
+            os.replace(dst + ".tmp", dst)
 PY
 for clip in "$DATA"/videos/crema-d/*.flv; do
   c=$(basename "$clip" .flv)
-  mkdir -p "$O/png/crema/$c"
-  [ -s "$O/png/crema/$c/f0001.png" ] || ffmpeg -loglevel error -y -i "$clip" -vf fps=5 "$O/png/crema/$c/f%04d.png"
+  if [ ! -s "$O/png/crema/$c/f0001.png" ]; then  # a clip's frames appear all at once (an interrupt leaves none)
+    rm -rf "$O/png/crema/$c" "$O/png/crema/$c.tmp" && mkdir -p "$O/png/crema/$c.tmp"
+    ffmpeg -loglevel error -y -i "$clip" -vf fps=5 "$O/png/crema/$c.tmp/f%04d.png"
+    mv "$O/png/crema/$c.tmp" "$O/png/crema/$c"
+  fi
 done
 
 echo "== the classifiers ==" >&2
@@ -101,8 +106,10 @@ for who in human faceapi; do
 done
 
 echo "== padface's shipped models on the JAFFE stills (contaminated), CREMA-D with the NEU clip as neutral ==" >&2
-"$P" analyze "$DATA"/jaffe/images/*.tiff --force -o "$O/padface_jaffe_shipped" >/dev/null 2>"$O/padface_jaffe_shipped.log"
+"$P" analyze "$DATA"/jaffe/images/*.tiff --force -o "$O/padface_jaffe_shipped" >/dev/null 2>"$O/padface_jaffe_shipped.log" ||
+  { tail -20 "$O/padface_jaffe_shipped.log" >&2; echo "eval-cnn: padface analyze of the JAFFE stills failed (log: $O/padface_jaffe_shipped.log)" >&2; exit 1; }
 neu=$(ls "$DATA"/videos/crema-d/*_NEU_*.flv | head -1)
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --neutral "$neu" -o "$O/padface_crema_neutral" >/dev/null 2>"$O/padface_crema_neutral.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --neutral "$neu" -o "$O/padface_crema_neutral" >/dev/null 2>"$O/padface_crema_neutral.log" ||
+  { tail -20 "$O/padface_crema_neutral.log" >&2; echo "eval-cnn: padface analyze of CREMA-D with --neutral failed (log: $O/padface_crema_neutral.log)" >&2; exit 1; }
 
 "$PY" scripts/eval_cnn_table.py "$O" "$U" "$DATA" | tee "$O/table.md"

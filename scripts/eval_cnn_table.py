@@ -35,12 +35,18 @@ def cnn(path, o):  # {path relative to o: {category: probability}, or None for n
             sys.exit(f"eval_cnn_table: {path}: not a classifier verdict line: {line.strip()!r}")
         if sorted(pr) != sorted(CAT):
             sys.exit(f"eval_cnn_table: {path}: needs a probability for each of the 7 categories: {line.strip()!r}")
+        if not all(math.isfinite(v) and 0.0 <= v <= 1.0 for v in pr.values()) or abs(sum(pr.values()) - 1.0) > 0.1:
+            sys.exit(f"eval_cnn_table: {path}: probabilities must be finite, in [0, 1] and sum to 1 (within 0.1: they are printed rounded): {line.strip()!r}")
         out[stem] = pr
     return out
 def weighted(pr):
     return tuple(sum(pr[c] * CAT[c][i] for c in pr) for i in range(3))
 def argmax(pr):
     return max(pr, key=pr.get)
+def mean(xs, what):  # the mean of a non-empty list; else a clear exit naming what is missing
+    xs = list(xs)
+    if not xs: sys.exit(f"eval_cnn_table: no rows for {what} (run scripts/eval-cnn.sh again)")
+    return sum(xs) / len(xs)
 def rows(path):
     if not os.path.exists(path): return []
     with open(path) as fh:
@@ -108,9 +114,9 @@ def main(o, u, data):
         both = [i for i in ids if neu.get(i) and smi.get(i)]
         above = sum(1 for i in both if smi[i][0][0] > neu[i][0][0])
         dn = [math.dist(neu[i][0], CAT["NEU"]) for i in ids if neu.get(i)]
-        nsm = sum(1 for i in ids if i in smi); 
-        print(f"| {name} | {cont} | {100 * n2 / (len(ids) + nsm):.1f}% | {h7} / {nsm} | {n7} / {len(ids)} | {above} / {len(both)} | {sum(dn) / len(dn):.3f} |")
-        summary.append(f"summary, London, {name}: 2-class {100 * n2 / (len(ids) + nsm):.1f}%, smiles HAP {h7}/{nsm}, neutrals NEU {n7}/{len(ids)}, smile P above neutral {above}/{len(both)}")
+        # Every photo counts (one without a face as wrong), smiles as neutrals.
+        print(f"| {name} | {cont} | {100 * n2 / (2 * len(ids)):.1f}% | {h7} / {len(ids)} | {n7} / {len(ids)} | {above} / {len(both)} | {mean(dn, f'London neutrals, {name}'):.3f} |")
+        summary.append(f"summary, London, {name}: 2-class {100 * n2 / (2 * len(ids)):.1f}%, smiles HAP {h7}/{len(ids)}, neutrals NEU {n7}/{len(ids)}, smile P above neutral {above}/{len(both)}")
     print("## London, 102 neutral + 102 smiling photos\n")
     print("| reader | trained on London? | 2-class accuracy (HAP vs NEU) | smiles argmax / nearest HAP (of 7) | neutrals NEU (of 7) | smile P > neutral P | neutral photos' mean distance from NEU |")
     print("|---|---|---|---|---|---|---|")
@@ -123,6 +129,8 @@ def main(o, u, data):
         if b: smi[i] = pf(pad(b[0]))
     london_row("padface, no neutral (`analyze`, 6 folds: stranger model without the fold)", "no (folds)", neu, smi)
     db = list(csv.DictReader(open(f"{u}/london_db.csv"))); est = list(csv.DictReader(open(f"{u}/london_with_default.csv")))
+    if len(db) != len(est):
+        sys.exit(f"eval_cnn_table: {u}/london_db.csv has {len(db)} rows but {u}/london_with_default.csv {len(est)}: run scripts/eval-cnn.sh again")
     neu = {}; smi = {}
     for d, x in zip(db, est):
         i = re.search(r"(\d{3})_0[38]\.jpg", d["image"]).group(1)
@@ -144,13 +152,13 @@ def main(o, u, data):
     got = [pad(r[0]) for r in (rows(f"{u}/canada_default/{n}.pad.csv") for n in names) if r]
     oth = Counter(nearest(p) for p in got if nearest(p) != "NEU")
     cn = sum(nearest(p) == "NEU" for p in got)
-    print(f"| padface, no neutral (4 folds, stranger model without the fold) | {cn} / {len(names)} | {sum(math.dist(p, CAT['NEU']) for p in got) / len(got):.3f} | {dict(oth)} |")
+    print(f"| padface, no neutral (4 folds, stranger model without the fold) | {cn} / {len(names)} | {mean((math.dist(p, CAT['NEU']) for p in got), 'Canada, padface'):.3f} | {dict(oth)} |")
     summary.append(f"summary, Canada, padface: {cn}/{len(names)} NEU")
     for key, label in CNNS:
         v = [x for x in cnn(f"{o}/canada.{key}.tsv", o).values() if x]
         cn = sum(argmax(x) == "NEU" for x in v)
         oth = Counter(argmax(x) for x in v if argmax(x) != "NEU")
-        print(f"| {label} (argmax; PAD weighted) | {cn} / {len(names)} | {sum(math.dist(weighted(x), CAT['NEU']) for x in v) / len(v):.3f} | {dict(oth)} |")
+        print(f"| {label} (argmax; PAD weighted) | {cn} / {len(names)} | {mean((math.dist(weighted(x), CAT['NEU']) for x in v), f'Canada, {label}'):.3f} | {dict(oth)} |")
         summary.append(f"summary, Canada, {label}: {cn}/{len(names)} NEU")
     print()
 
@@ -169,7 +177,7 @@ def main(o, u, data):
         means = {}
         for e, _ in EM6:
             r = at_times(rows(f"{d}/1001_DFA_{e}_XX.pad.csv"))
-            means[e] = tuple(sum(float(x[k]) for x in r) / len(r) for k in "PAD")
+            means[e] = tuple(mean((float(x[k]) for x in r), f"{d}/1001_DFA_{e}_XX.pad.csv") for k in "PAD")
         crema_row(name, means, {e: nearest(means[e]) for e in means})
     for key, label in CNNS:
         c = cnn(f"{o}/crema.{key}.tsv", o)
@@ -177,8 +185,8 @@ def main(o, u, data):
             means = {}; verdict = {}
             for e, _ in EM6:
                 v = [x for k, x in c.items() if f"1001_DFA_{e}_XX" in k and x]
-                mp = {cc: sum(x[cc] for x in v) / len(v) for cc in CAT}
-                means[e] = tuple(sum(weighted(x)[i] for x in v) / len(v) for i in range(3))
+                mp = {cc: mean((x[cc] for x in v), f"CREMA-D {e}, {label}") for cc in CAT}
+                means[e] = tuple(mean((weighted(x)[i] for x in v), f"CREMA-D {e}, {label}") for i in range(3))
                 verdict[e] = argmax(mp) if how.startswith("mean prob") else nearest(means[e])
             crema_row(f"{label}, {how}", means, verdict)
     print("\nCells: the clip's mean P,A,D (a CNN's probability-weighted) and its verdict. padface's PAD rows nearest the CNN frames' times (every 0.2 s).\n")

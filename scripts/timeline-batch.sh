@@ -25,7 +25,7 @@ PADFACE_TIMELINE=1 perf record -q -k mono -a -e sched:sched_switch -e sched:sche
   -e sched:sched_wakeup_new -e sched:sched_process_exec -e sched:sched_process_exit \
   -o "$TMP/sched.data" -- "$BUILD/apps/padface/padface-full" analyze "${CLIPS[@]}" -j "$JOBS" \
   -o "$TMP/out" >"$TMP/stdout" 2>"$TMP/log" || { cat "$TMP/log" >&2; exit 1; }
-perf script -i "$TMP/sched.data" -F pid,tid,time,event,trace 2>/dev/null >"$TMP/trace.txt"
+perf script -i "$TMP/sched.data" -F pid,tid,time,event,trace 2>"$TMP/perf-script.err" >"$TMP/trace.txt" || { cat "$TMP/perf-script.err" >&2; echo "timeline-batch: perf script failed" >&2; exit 1; }
 python3 - "$TMP/trace.txt" "$TMP/log" "$BUILD/apps/padface/padface-full" <<'PY'
 import re, sys, os, collections
 trace, log, binary = sys.argv[1], sys.argv[2], sys.argv[3]
@@ -82,7 +82,7 @@ def overlap(intervals, a, b):
     return sum(max(0.0, min(e, b) - max(s, a)) for s, e in intervals)
 # --- events per analyze thread, relative to exec
 print(f"process {pid}: exec -> exit {t_exit - t_exec:.0f} ms wall; threads {len(ours)}")
-print(f"CPU {sum(overlap(v, t_exec, t_exit) for v in run.values()):.0f} ms, runnable but waiting for a core {sum(overlap(v, t_exec, t_exit) for v in wait.values()):.0f} ms (other processes)")
+print(f"CPU {sum(overlap(v, t_exec, t_exit) for v in run.values()):.0f} ms, runnable but waiting for a core {sum(overlap(v, t_exec, t_exit) for v in wait.values()):.0f} ms (behind other processes or our own threads, e.g. a thread pool yielding)")
 names = {0: "main"}
 # the jobs' threads numbered 1.. in the order they took their first input
 jobs_threads = []

@@ -549,6 +549,8 @@ TEST_F(RuntimeRender, AnalyzeReadsAQualifyingFileTwiceAndAStopInTheSecondKeepsTh
 
   const fs::path whole = dir_ / "whole";
   fs::create_directories(whole);
+  // A staged file of a run killed in its second read goes.
+  ASSERT_TRUE(WriteFileAtomic((whole / "hap_then_neu.pad.csv.second-read").string(), "stale").ok());
   o.outputs.output_dir = whole.string();
   const BatchResult r = AnalyzeInput(clip, o, DefaultPepFapTemplates(), DefaultPadPepModel(), nullptr);
   ASSERT_TRUE(r.error.empty()) << r.error;
@@ -581,6 +583,26 @@ TEST_F(RuntimeRender, AnalyzeReadsAQualifyingFileTwiceAndAStopInTheSecondKeepsTh
   const std::string line = BatchProgressLine(s, 1, 1);
   EXPECT_NE(line.find("causal read"), std::string::npos) << line;
   EXPECT_NE(line.find("not marked done"), std::string::npos) << line;
+
+  // A rename that fails part-way (the JSON Lines' name taken by a folder
+  // while the second read runs): an error naming that file and saying where
+  // each read is; no staged file left.
+  const fs::path refused = dir_ / "refused";
+  fs::create_directories(refused);
+  o.outputs.output_dir = refused.string();
+  stop_at = 0;
+  stop = false;
+  const fs::path jsonl_path = refused / "hap_then_neu.pad.jsonl";
+  o.on_second_read = [&](const std::string&) {
+    fs::remove(jsonl_path);
+    fs::create_directories(jsonl_path / "taken");
+  };
+  const BatchResult f = AnalyzeInput(clip, o, DefaultPepFapTemplates(), DefaultPadPepModel(), nullptr);
+  EXPECT_NE(f.error.find("cannot replace " + jsonl_path.string()), std::string::npos) << f.error;
+  EXPECT_NE(f.error.find("the second read is in " + (refused / "hap_then_neu.pad.csv").string()),
+            std::string::npos)
+      << f.error;
+  EXPECT_FALSE(staged_left(refused));
 }
 
 TEST_F(RuntimeRender, AnalyzeInputRefusesAnOutputNamingAnInput) {

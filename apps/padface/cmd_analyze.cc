@@ -52,7 +52,10 @@ namespace {
 // batch leaves a core idle. Off by default; reads the clock only when on.
 class Timeline {
  public:
-  Timeline() : on_(std::getenv("PADFACE_TIMELINE") != nullptr) {}
+  Timeline() {
+    const char* v = std::getenv("PADFACE_TIMELINE");
+    on_ = v != nullptr && *v != '\0' && std::string(v) != "0";
+  }
   bool on() const { return on_; }
   void Log(const char* event, const std::string& input = {}) {
     if (!on_) return;
@@ -66,7 +69,7 @@ class Timeline {
   }
 
  private:
-  const bool on_;
+  bool on_ = false;
   std::mutex mutex_;
 };
 
@@ -148,8 +151,10 @@ int RunAnalyze(const AnalyzeOptions& options) {
                                          o.models.pep_fap, o.gain);
   bo.outputs = [&o](const std::string& input) { return runtime::AnalyzeOutputFiles(o.out, input); };
   bo.on_done = [&log](const runtime::BatchResult& r, size_t finished, size_t total) {
+    const std::string line =
+        "padface analyze: " + runtime::BatchProgressLine(r, finished, total) + "\n";
     std::lock_guard<std::mutex> lock(log);
-    std::cerr << "padface analyze: " << runtime::BatchProgressLine(r, finished, total) << "\n";
+    std::cerr << line;  // one write: the timeline's lines never land inside it
   };
   runtime::AnalyzeInputOptions ai;
   ai.outputs = o.out;
@@ -185,7 +190,7 @@ int RunAnalyze(const AnalyzeOptions& options) {
   auto results = runtime::RunBatch(o.inputs, bo, [&](const std::string& input) {
     timeline.Log(runtime::BatchSpareJobs() > 0 ? "take-staged" : "take", input);
     runtime::BatchResult r = runtime::AnalyzeInput(input, ai, *templates, *model, rendering.get());
-    timeline.Log(r.second_read ? "end-read-twice" : "end", input);
+    timeline.Log(r.second_read ? "end-second-read-owed" : "end", input);
     r.error = WithFlagNames(r.error);
     return r;
   });

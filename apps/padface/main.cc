@@ -76,7 +76,7 @@ int ExecFull(char** argv) {
 // mapped and zeroed anew: ~17,000 page faults for six CREMA-D clips, of
 // which ~2,700 are the process's start. Kept instead (blocks under 32 MB
 // from the heap, nothing trimmed until 128 MB lie free at its top), a batch
-// takes ~7,800 and ~8% less CPU; the peak resident memory is the same (it is
+// takes ~7,700 and ~7% less CPU (-4% at -j 1); the peak resident memory is the same (it is
 // the peak the work needs), and no result depends on where a block lives.
 void KeepFreedMemoryForTheNextFrames() {
   ::mallopt(M_MMAP_THRESHOLD, 32 << 20);

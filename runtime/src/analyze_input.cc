@@ -28,22 +28,32 @@ std::optional<RunStats> RunAnalysis(const std::string& input, AnalysisInput& ope
 // files (each name + this), which it replaces only once it has finished.
 constexpr const char* kSecondReadStaging = ".second-read";
 
-// Replaces each output of `input` by its staged second read (rename, in the
-// same folder); on failure the error names the file.
-Status CommitSecondRead(const AnalyzeOutputs& o, const std::string& input) {
-  for (const std::string& out : AnalyzeOutputFiles(o, input)) {
-    std::error_code ec;
-    std::filesystem::rename(out + kSecondReadStaging, out, ec);
-    if (ec) return Error{"cannot replace " + out + " by the second read: " + ec.message()};
-  }
-  return Status::Ok();
-}
-
 void DropSecondRead(const AnalyzeOutputs& o, const std::string& input) {
   for (const std::string& out : AnalyzeOutputFiles(o, input)) {
     std::error_code ec;
     std::filesystem::remove(out + kSecondReadStaging, ec);
   }
+}
+
+// Replaces each output of `input` by its staged second read (rename, in the
+// same folder). A rename that fails (a share that refuses rename-over) stops
+// there: the staged files left are removed, and the error names the file and
+// which outputs now hold which read (the input is not marked done).
+Status CommitSecondRead(const AnalyzeOutputs& o, const std::string& input) {
+  std::string replaced;
+  for (const std::string& out : AnalyzeOutputFiles(o, input)) {
+    std::error_code ec;
+    std::filesystem::rename(out + kSecondReadStaging, out, ec);
+    if (ec) {
+      DropSecondRead(o, input);
+      return Error{"cannot replace " + out + " by the second read: " + ec.message() + "; " +
+                   (replaced.empty() ? std::string("every output holds the causal read")
+                                     : "the second read is in " + replaced +
+                                           ", the causal read in the others")};
+    }
+    replaced += (replaced.empty() ? "" : ", ") + out;
+  }
+  return Status::Ok();
 }
 
 }  // namespace
@@ -85,6 +95,7 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
   // OpenAnalysisInput's own, which writes nothing.
   const bool deferred = options.two_pass == TwoPass::kClipState && !options.outputs.report &&
                         options.outputs.resynth.empty() && !options.extra_sink;
+  if (deferred) DropSecondRead(o, input);  // a stale one (a run killed in its second read)
   auto opened = OpenAnalysisInput(input, options.pipeline, deferred ? TwoPass::kOff : options.two_pass,
                                   templates, model, options.decode_ahead, options.stop);
   if (!opened) {
@@ -109,22 +120,25 @@ BatchResult AnalyzeInput(const std::string& input, const AnalyzeInputOptions& op
         po.neutral_face = std::move(pass.calm_neutral);
         po.neutral_face_estimated = true;
         auto again = OpenAnalysisInput(input, po, TwoPass::kOff, templates, model, options.decode_ahead);
-        if (!again) {
+        std::optional<RunStats> second;
+        if (again) {
+          opened->source.reset();  // the first read's decoder, no longer needed
+          if (options.on_second_read) options.on_second_read(input);
+          second = RunAnalysis(input, *again, options, templates, model, rendering, &s,
+                               kSecondReadStaging);
+        } else {
           s.error = again.error().message;
-          return s;
         }
-        opened->source.reset();  // the first read's decoder, no longer needed
-        if (options.on_second_read) options.on_second_read(input);
-        std::optional<RunStats> second =
-            RunAnalysis(input, *again, options, templates, model, rendering, &s, kSecondReadStaging);
         if (second && !second->stopped && !second->error) {
           if (Status st = CommitSecondRead(o, input); !st) s.error = st.error().message;
           run = second;
         } else {
           DropSecondRead(o, input);
-          if (!second) return s;  // an output could not be opened (s.error)
-          if (second->error) s.error = second->error->message;
-          stopped_in_second = second->stopped;
+          if (second && second->error) s.error = second->error->message;
+          if (second) stopped_in_second = second->stopped;
+          // An error of the second read (its open, an output, a frame):
+          // the causal read's outputs are whole.
+          if (!s.error.empty()) s.error += " (in the second read; the causal read's outputs kept)";
         }
       }
     }

@@ -64,7 +64,8 @@ struct AnalyzeInputOptions {
   // face and expression): on_frame then counts that read's frames from 1.
   // The second read is written beside the causal read's outputs and
   // replaces them only once it has finished, so a stop or an error during
-  // it keeps the causal read's files whole (not marked done).
+  // it keeps the causal read's files whole (not marked done; should a
+  // rename fail part-way, the error says which files hold which read).
   std::function<void(const std::string& input)> on_second_read;
   const std::atomic<bool>* stop = nullptr;
 };

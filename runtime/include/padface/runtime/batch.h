@@ -31,7 +31,8 @@ struct BatchResult {
   bool interrupted = false;     // the stop came while it ran (its rows kept, not marked done)
   bool skipped = false;         // already done by an earlier run with these settings
   bool not_started = false;     // the stop came before it began
-  bool second_read = false;     // analyze read it twice (the default two passes' second read)
+  bool second_read = false;     // analyze owed it a second read (its clip qualified; read twice
+                                // unless a stop or an error came first)
 };
 
 struct BatchOptions {
