@@ -78,7 +78,7 @@ const Expect kExpected[] = {
     {"1.3L", +1, 53, Move::kLateral, "fear's lip stretch (AU20) pulls the outer corner back"},
     {"1.3L", +1, 5, Move::kUp, "fear's stretched lips (AU20) hold the lower lip's middle flat, against the opening of 3.1"},
     {"1.3L", +1, 3, Move::kUp, "fear's mouth is only slightly open (no AU26 jaw drop): the jaw is held up"},
-    {"1.3L", +1, 21, Move::kDown, "fear's wide-open eye (AU5) bares the sclera below the iris: the lower lid drops"},
+    {"1.3L", +1, 21, Move::kUp, "fear's lower lid is tensed and drawn up (AU7; surprise's is relaxed, thirteenth round)"},
     {"1.3L", +1, 10, Move::kDown, "fear's lips part (AU25): the lower lip's side drops"},
     {"1.3L", +1, 57, Move::kDown, "fear's lips part (AU25): the outer lower lip drops"},
     {"1.3L", +1, 12, Move::kUp, "the stretch pulls the corner straight back, against its drop"},
@@ -488,11 +488,13 @@ TEST(AvatarExpression, WrinklesFollowTheirFaps) {
 namespace padface {
 namespace {
 
-// Fear's co-activations (the lid lift, the lower lid drop, the stretched,
-// barely open mouth) come with a clear inner brow raise, not with a trace of
-// one: at the neutral PAD's '/\\' (1.3 about +0.07) the eyes and mouth stay
-// as at rest; at the fear PAD's (~+0.45) the eye shows the sclera above and
-// below the iris and the mouth is wide and flat (wider than tall).
+// Fear's co-activations (the lid lift, the lower lid tensed up, the
+// stretched, barely open mouth) come with a clear inner brow raise, not with
+// a trace of one: at the neutral PAD's '/\\' (1.3 about +0.07) the eyes and
+// mouth stay as at rest; at the fear PAD's (~+0.45) the eye shows the sclera
+// above the iris under a lower lid drawn up (AU5+7: fear's tense eye; the
+// relaxed lower lid is surprise's, thirteenth round) and the mouth is wide
+// and flat (wider than tall).
 TEST(AvatarExpression, AFaintInnerBrowRaiseBringsNoFearEyesOrMouth) {
   const Avatar& a = TheAvatar();
   struct Face { float upper, lower, width, height; };
@@ -509,7 +511,7 @@ TEST(AvatarExpression, AFaintInnerBrowRaiseBringsNoFearEyesOrMouth) {
   EXPECT_NEAR(faint.lower, rest.lower, 0.05f);
   EXPECT_NEAR(faint.width, rest.width, 0.1f);
   EXPECT_GT(fear.upper, rest.upper + 1.5f);   // the upper lid lifted
-  EXPECT_LT(fear.lower, rest.lower - 0.5f);   // the lower lid dropped
+  EXPECT_GT(fear.lower, rest.lower + 0.3f);   // the lower lid tensed up (AU7)
   EXPECT_GT(fear.width, rest.width + 4.0f);   // the lips stretched
   std::printf("[ measured ] '/\\' 0 / 0.07 / 0.45: upper lid %.2f / %.2f / %.2f, lower lid %.2f / %.2f / %.2f, "
               "mouth width %.1f / %.1f / %.1f, inner lip gap %.2f / %.2f / %.2f mm\n",
