@@ -608,6 +608,46 @@ TEST(AvatarExpression, AHostilePadKeepsItsGlare) {
   EXPECT_LT(AvatarFaps(t, hostile)[19], AvatarFaps(t, no_slant)[19] - 20.0);
 }
 
+// A smile's corners go up and back, not straight out (thirteenth round): a
+// positive stretch 3.4 beside clear corners up (3.2 from +0.40) is drawn at
+// half its gain, so the smile's corners move out half as far for it; a
+// stretch without a smile (or with the corners down: fear's 3.2 -0.25) is
+// drawn whole. Measured on the mesh: the left corner 8.4's lateral motion
+// that the stretch adds.
+TEST(AvatarExpression, ASmileTakesHalfItsStretchBack) {
+  const Avatar& a = TheAvatar();
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto corner_x = [&](double smile, double stretch) {
+    Peps p;
+    p[PepId::k3_2] = smile;
+    p[PepId::k3_4] = stretch;
+    AvatarFrame f = a.NeutralFrame();
+    a.Deform(AvatarFaps(t, p), &f);
+    return a.FdpPosition(f, "8.4")->x() - a.FdpPosition(a.NeutralFrame(), "8.4")->x();
+  };
+  const float alone = corner_x(0.0, 0.6) - corner_x(0.0, 0.0);
+  const float fear = corner_x(-0.25, 0.6) - corner_x(-0.25, 0.0);
+  const float faint = corner_x(0.05, 0.6) - corner_x(0.05, 0.0);
+  const float smiling = corner_x(0.6, 0.6) - corner_x(0.6, 0.0);
+  ASSERT_GT(std::abs(alone), 2.0f) << "the stretch alone moves the corner out";
+  EXPECT_NEAR(fear, alone, 0.02f * std::abs(alone));
+  EXPECT_NEAR(faint, alone, 0.02f * std::abs(alone));
+  EXPECT_NEAR(smiling / alone, 0.5f, 0.05f);
+  // Both profiles: measured PEPs (the raw path) take it back too.
+  Peps m;
+  m[PepId::k3_2] = 0.6;
+  m[PepId::k3_4] = 0.6;
+  Peps m0 = m;
+  m0[PepId::k3_4] = 0.0;
+  Peps n;
+  n[PepId::k3_4] = 0.6;
+  EXPECT_NEAR((AvatarFapsOfMeasured(t, m)[6] - AvatarFapsOfMeasured(t, m0)[6]) /
+                  (AvatarFapsOfMeasured(t, n)[6] - AvatarFapsOfMeasured(t, Peps{})[6]),
+              0.5, 1e-9);
+  std::printf("[ measured ] the stretch 3.4 +0.6 moves the corner %.2f mm alone, %.2f with 3.2 -0.25, "
+              "%.2f with 3.2 +0.6\n", alone, fear, smiling);
+}
+
 // The category signatures of the squeeze (tenth round: avatar.signatures in
 // the template file): what a real face moves for disgust and for anger
 // (FACS prototypes), per FAP; the left side and central FAPs (the right side

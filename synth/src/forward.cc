@@ -159,6 +159,18 @@ constexpr double kGlareOnsetFull = 0.18;
 // (AvatarExpression.AHostilePadKeepsItsGlare).
 constexpr double kSmileGlareFrom = 0.10;
 constexpr double kSmileGlareFull = 0.40;
+// A smile's corners go up and back (AU12), not straight out (AU20, fear's
+// stretch; thirteenth round): Eq. 3 gives the happy PAD a stretch 3.4 of
+// +0.68 beside its corners up 3.2 +0.72, because on real smiles the
+// tracker measures AU12's own lateral pull as 3.4 too, and 3.2's template
+// already pulls the corners back (F6 / F7, F53 / F54 +40). Drawn at the
+// gain, the two together stretched the smile into a wide, thin grimace that
+// @vladmandic/human read as neutral at four of six conditions. So a
+// positive 3.4 is drawn at (1 - kSmileStretchTakeBack x the smile's onset)
+// of its gain: whole without a smile, half from 3.2 = kSmileGlareFull (the
+// same smoothstep span as the glare gate, before the gain). Fear (3.2
+// -0.25) and every other category PAD keep their stretch.
+constexpr double kSmileStretchTakeBack = 0.5;
 
 // The category signatures of a strong brow squeeze (tenth round; the
 // template file's avatar.signatures, models/README.md): anger and disgust
@@ -263,11 +275,13 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   const double fear_onset = Onset(slant, kFearOnsetFrom, kFearOnsetFull);
   const double anger_onset = Onset(-slant, kGlareOnsetFrom, kGlareOnsetFull);
   const double no_smile = measured ? SmileKeepsNoGlare(peps) : 1.0;
+  const double smile_stretch =
+      1.0 - kSmileStretchTakeBack * Onset(Finite(peps[PepId::k3_2]), kSmileGlareFrom, kSmileGlareFull);
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
     if (!std::isfinite(pep) || pep == 0.0) continue;
-    const double g = gain.Of(id);
+    const double g = gain.Of(id) * (id == PepId::k3_4 && pep > 0 ? smile_stretch : 1.0);
     const PepFapTemplate& t = templates.by_pep[i];
     AddPep(t, g * pep, &faps);
     if (!secondary) continue;
