@@ -610,7 +610,8 @@ TEST(AvatarExpression, AHostilePadKeepsItsGlare) {
 
 // A smile's corners go up and back, not straight out (thirteenth round): a
 // positive stretch 3.4 beside clear corners up (3.2 from +0.40) is drawn at
-// half its gain, so the smile's corners move out half as far for it; a
+// Eq. 3's amplitude (gain min(g, 1): half at the shipped 2.0), so the
+// smile's corners move out half as far for it; a
 // stretch without a smile (or with the corners down: fear's 3.2 -0.25) is
 // drawn whole. Measured on the mesh: the left corner 8.4's lateral motion
 // that the stretch adds.
@@ -644,6 +645,13 @@ TEST(AvatarExpression, ASmileTakesHalfItsStretchBack) {
   EXPECT_NEAR((AvatarFapsOfMeasured(t, m)[6] - AvatarFapsOfMeasured(t, m0)[6]) /
                   (AvatarFapsOfMeasured(t, n)[6] - AvatarFapsOfMeasured(t, Peps{})[6]),
               0.5, 1e-9);
+  // The take-back is of the exaggeration only: at --gain 1 (3.4 drawn at
+  // Eq. 3's amplitude) a smile keeps its whole stretch.
+  PepFapTemplates t1 = t;
+  ASSERT_TRUE(ApplyGain("1", &t1).ok());
+  ASSERT_DOUBLE_EQ(GainOf(t1).Of(PepId::k3_4), 1.0);
+  EXPECT_NEAR((AvatarFaps(t1, m)[6] - AvatarFaps(t1, m0)[6]) / (AvatarFaps(t1, n)[6] - AvatarFaps(t1, Peps{})[6]),
+              1.0, 1e-9);
   std::printf("[ measured ] the stretch 3.4 +0.6 moves the corner %.2f mm alone, %.2f with 3.2 -0.25, "
               "%.2f with 3.2 +0.6\n", alone, fear, smiling);
 }

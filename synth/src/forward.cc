@@ -165,12 +165,15 @@ constexpr double kSmileGlareFull = 0.40;
 // tracker measures AU12's own lateral pull as 3.4 too, and 3.2's template
 // already pulls the corners back (F6 / F7, F53 / F54 +40). Drawn at the
 // gain, the two together stretched the smile into a wide, thin grimace that
-// @vladmandic/human read as neutral at four of six conditions. So a
-// positive 3.4 is drawn at (1 - kSmileStretchTakeBack x the smile's onset)
-// of its gain: whole without a smile, half from 3.2 = kSmileGlareFull (the
-// same smoothstep span as the glare gate, before the gain). Fear (3.2
-// -0.25) and every other category PAD keep their stretch.
-constexpr double kSmileStretchTakeBack = 0.5;
+// @vladmandic/human read as neutral at four of six conditions. So with a
+// smile a positive 3.4 is drawn at Eq. 3's own amplitude, not exaggerated:
+// its gain g goes to min(g, 1) with the smile's onset (0 up to 3.2 =
+// kSmileGlareFrom, 1 from kSmileGlareFull, smoothstep, before the gain; at
+// the shipped profile's 2.0 that is half). Fear (3.2 -0.25) and every other
+// category PAD keep their stretch; at --gain 1 nothing changes.
+double SmileStretchGain(double g, double smile_onset) {
+  return g + (std::min(g, 1.0) - g) * smile_onset;
+}
 
 // The category signatures of a strong brow squeeze (tenth round; the
 // template file's avatar.signatures, models/README.md): anger and disgust
@@ -275,13 +278,12 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   const double fear_onset = Onset(slant, kFearOnsetFrom, kFearOnsetFull);
   const double anger_onset = Onset(-slant, kGlareOnsetFrom, kGlareOnsetFull);
   const double no_smile = measured ? SmileKeepsNoGlare(peps) : 1.0;
-  const double smile_stretch =
-      1.0 - kSmileStretchTakeBack * Onset(Finite(peps[PepId::k3_2]), kSmileGlareFrom, kSmileGlareFull);
+  const double smile_onset = Onset(Finite(peps[PepId::k3_2]), kSmileGlareFrom, kSmileGlareFull);
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
     if (!std::isfinite(pep) || pep == 0.0) continue;
-    const double g = gain.Of(id) * (id == PepId::k3_4 && pep > 0 ? smile_stretch : 1.0);
+    const double g = id == PepId::k3_4 && pep > 0 ? SmileStretchGain(gain.Of(id), smile_onset) : gain.Of(id);
     const PepFapTemplate& t = templates.by_pep[i];
     AddPep(t, g * pep, &faps);
     if (!secondary) continue;
