@@ -78,7 +78,7 @@ const Expect kExpected[] = {
     {"1.3L", +1, 53, Move::kLateral, "fear's lip stretch (AU20) pulls the outer corner back"},
     {"1.3L", +1, 5, Move::kUp, "fear's stretched lips (AU20) hold the lower lip's middle flat, against the opening of 3.1"},
     {"1.3L", +1, 3, Move::kUp, "fear's mouth is only slightly open (no AU26 jaw drop): the jaw is held up"},
-    {"1.3L", +1, 21, Move::kDown, "fear's wide-open eye (AU5) bares the sclera below the iris: the lower lid drops"},
+    {"1.3L", +1, 21, Move::kUp, "fear's lower lid is tensed and drawn up (AU7; surprise's is relaxed, thirteenth round)"},
     {"1.3L", +1, 10, Move::kDown, "fear's lips part (AU25): the lower lip's side drops"},
     {"1.3L", +1, 57, Move::kDown, "fear's lips part (AU25): the outer lower lip drops"},
     {"1.3L", +1, 12, Move::kUp, "the stretch pulls the corner straight back, against its drop"},
@@ -488,11 +488,13 @@ TEST(AvatarExpression, WrinklesFollowTheirFaps) {
 namespace padface {
 namespace {
 
-// Fear's co-activations (the lid lift, the lower lid drop, the stretched,
-// barely open mouth) come with a clear inner brow raise, not with a trace of
-// one: at the neutral PAD's '/\\' (1.3 about +0.07) the eyes and mouth stay
-// as at rest; at the fear PAD's (~+0.45) the eye shows the sclera above and
-// below the iris and the mouth is wide and flat (wider than tall).
+// Fear's co-activations (the lid lift, the lower lid tensed up, the
+// stretched, barely open mouth) come with a clear inner brow raise, not with
+// a trace of one: at the neutral PAD's '/\\' (1.3 about +0.07) the eyes and
+// mouth stay as at rest; at the fear PAD's (~+0.45) the eye shows the sclera
+// above the iris under a lower lid drawn up (AU5+7: fear's tense eye; the
+// relaxed lower lid is surprise's, thirteenth round) and the mouth is wide
+// and flat (wider than tall).
 TEST(AvatarExpression, AFaintInnerBrowRaiseBringsNoFearEyesOrMouth) {
   const Avatar& a = TheAvatar();
   struct Face { float upper, lower, width, height; };
@@ -509,7 +511,7 @@ TEST(AvatarExpression, AFaintInnerBrowRaiseBringsNoFearEyesOrMouth) {
   EXPECT_NEAR(faint.lower, rest.lower, 0.05f);
   EXPECT_NEAR(faint.width, rest.width, 0.1f);
   EXPECT_GT(fear.upper, rest.upper + 1.5f);   // the upper lid lifted
-  EXPECT_LT(fear.lower, rest.lower - 0.5f);   // the lower lid dropped
+  EXPECT_GT(fear.lower, rest.lower + 0.3f);   // the lower lid tensed up (AU7)
   EXPECT_GT(fear.width, rest.width + 4.0f);   // the lips stretched
   std::printf("[ measured ] '/\\' 0 / 0.07 / 0.45: upper lid %.2f / %.2f / %.2f, lower lid %.2f / %.2f / %.2f, "
               "mouth width %.1f / %.1f / %.1f, inner lip gap %.2f / %.2f / %.2f mm\n",
@@ -643,6 +645,54 @@ TEST(AvatarExpression, AHostilePadKeepsItsGlare) {
   no_slant[PepId::k1_3L] = no_slant[PepId::k1_3R] = 0.0;
   // The glare (F19 held up) is drawn for the PAD-driven face.
   EXPECT_LT(AvatarFaps(t, hostile)[19], AvatarFaps(t, no_slant)[19] - 20.0);
+}
+
+// A smile's corners go up and back, not straight out (thirteenth round): a
+// positive stretch 3.4 beside clear corners up (3.2 from +0.40) is drawn at
+// Eq. 3's amplitude (gain min(g, 1): half at the shipped 2.0), so the
+// smile's corners move out half as far for it; a
+// stretch without a smile (or with the corners down: fear's 3.2 -0.25) is
+// drawn whole. Measured on the mesh: the left corner 8.4's lateral motion
+// that the stretch adds.
+TEST(AvatarExpression, ASmileTakesHalfItsStretchBack) {
+  const Avatar& a = TheAvatar();
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto corner_x = [&](double smile, double stretch) {
+    Peps p;
+    p[PepId::k3_2] = smile;
+    p[PepId::k3_4] = stretch;
+    AvatarFrame f = a.NeutralFrame();
+    a.Deform(AvatarFaps(t, p), &f);
+    return a.FdpPosition(f, "8.4")->x() - a.FdpPosition(a.NeutralFrame(), "8.4")->x();
+  };
+  const float alone = corner_x(0.0, 0.6) - corner_x(0.0, 0.0);
+  const float fear = corner_x(-0.25, 0.6) - corner_x(-0.25, 0.0);
+  const float faint = corner_x(0.05, 0.6) - corner_x(0.05, 0.0);
+  const float smiling = corner_x(0.6, 0.6) - corner_x(0.6, 0.0);
+  ASSERT_GT(std::abs(alone), 2.0f) << "the stretch alone moves the corner out";
+  EXPECT_NEAR(fear, alone, 0.02f * std::abs(alone));
+  EXPECT_NEAR(faint, alone, 0.02f * std::abs(alone));
+  EXPECT_NEAR(smiling / alone, 0.5f, 0.05f);
+  // Both profiles: measured PEPs (the raw path) take it back too.
+  Peps m;
+  m[PepId::k3_2] = 0.6;
+  m[PepId::k3_4] = 0.6;
+  Peps m0 = m;
+  m0[PepId::k3_4] = 0.0;
+  Peps n;
+  n[PepId::k3_4] = 0.6;
+  EXPECT_NEAR((AvatarFapsOfMeasured(t, m)[6] - AvatarFapsOfMeasured(t, m0)[6]) /
+                  (AvatarFapsOfMeasured(t, n)[6] - AvatarFapsOfMeasured(t, Peps{})[6]),
+              0.5, 1e-9);
+  // The take-back is of the exaggeration only: at --gain 1 (3.4 drawn at
+  // Eq. 3's amplitude) a smile keeps its whole stretch.
+  PepFapTemplates t1 = t;
+  ASSERT_TRUE(ApplyGain("1", &t1).ok());
+  ASSERT_DOUBLE_EQ(GainOf(t1).Of(PepId::k3_4), 1.0);
+  EXPECT_NEAR((AvatarFaps(t1, m)[6] - AvatarFaps(t1, m0)[6]) / (AvatarFaps(t1, n)[6] - AvatarFaps(t1, Peps{})[6]),
+              1.0, 1e-9);
+  std::printf("[ measured ] the stretch 3.4 +0.6 moves the corner %.2f mm alone, %.2f with 3.2 -0.25, "
+              "%.2f with 3.2 +0.6\n", alone, fear, smiling);
 }
 
 // The category signatures of the squeeze (tenth round: avatar.signatures in

@@ -173,6 +173,21 @@ constexpr double kSmileGlareFull = 0.40;
 // anger's AU5 the PAD path otherwise lacks).
 constexpr double kNarrowGlareFrom = 0.10;
 constexpr double kNarrowGlareFull = 0.40;
+// A smile's corners go up and back (AU12), not straight out (AU20, fear's
+// stretch; thirteenth round): Eq. 3 gives the happy PAD a stretch 3.4 of
+// +0.68 beside its corners up 3.2 +0.72, because on real smiles the
+// tracker measures AU12's own lateral pull as 3.4 too, and 3.2's template
+// already pulls the corners back (F6 / F7, F53 / F54 +40). Drawn at the
+// gain, the two together stretched the smile into a wide, thin grimace that
+// @vladmandic/human read as neutral at four of six conditions. So with a
+// smile a positive 3.4 is drawn at Eq. 3's own amplitude, not exaggerated:
+// its gain g goes to min(g, 1) with the smile's onset (0 up to 3.2 =
+// kSmileGlareFrom, 1 from kSmileGlareFull, smoothstep, before the gain; at
+// the shipped profile's 2.0 that is half). Fear (3.2 -0.25) and every other
+// category PAD keep their stretch; at --gain 1 nothing changes.
+double SmileStretchGain(double g, double smile_onset) {
+  return g + (std::min(g, 1.0) - g) * smile_onset;
+}
 
 // The category signatures of a strong brow squeeze (tenth round; the
 // template file's avatar.signatures, models/README.md): anger and disgust
@@ -284,11 +299,12 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     open_keeps_glare[0] = Yield(-Finite(peps[PepId::k2_1L]), kNarrowGlareFrom, kNarrowGlareFull);
     open_keeps_glare[1] = Yield(-Finite(peps[PepId::k2_1R]), kNarrowGlareFrom, kNarrowGlareFull);
   }
+  const double smile_onset = Onset(Finite(peps[PepId::k3_2]), kSmileGlareFrom, kSmileGlareFull);
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
     if (!std::isfinite(pep) || pep == 0.0) continue;
-    const double g = gain.Of(id);
+    const double g = id == PepId::k3_4 && pep > 0 ? SmileStretchGain(gain.Of(id), smile_onset) : gain.Of(id);
     const PepFapTemplate& t = templates.by_pep[i];
     AddPep(t, g * pep, &faps);
     if (!secondary) continue;
