@@ -94,13 +94,16 @@ echo "analyze --resynth, SIGTERM: exit $rc, $n frames decode"
 mkdir -p "$T/an2"
 "$P" analyze "$T/in.mp4" "$T/second.mp4" -j 1 -o "$T/an2" >"$T/out.txt" 2>&1 &
 pid=$!
-for _ in $(seq 1 300); do [ -s "$T/an2/in.pad.csv" ] && break; sleep 0.1; done
-sleep 1
+# The interrupt while the first input is read: at its first progress line
+# (10% of 601 frames; the other 540 take about a second). A fixed sleep
+# after its CSV appeared raced with a faster batch (session 16: the first
+# input had finished, so the stop came in the second).
+for _ in $(seq 1 600); do grep -q "in.mp4: 10%" "$T/out.txt" 2>/dev/null && break; sleep 0.05; done
 kill -INT "$pid"
 wait "$pid"
 rc=$?
 [ "$rc" -eq 1 ] && ok || bad "analyze two inputs: exit $rc"
-grep -q "second.mp4.*done" "$T/out.txt" && bad "the input not started was reported done: $(cat "$T/out.txt")" || ok
+grep -q "second.mp4: done" "$T/out.txt" && bad "the input not started was reported done: $(cat "$T/out.txt")" || ok
 [ ! -e "$T/an2/second.pad.csv" ] && ok || bad "the input not started was opened"
 grep -q "not started (interrupted)" "$T/out.txt" && ok || bad "no 'not started': $(cat "$T/out.txt")"
 echo "analyze, two inputs, SIGINT: exit $rc; the second not opened"
