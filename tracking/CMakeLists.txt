@@ -22,6 +22,7 @@ add_library(padface_tracking
   src/face_tracker.cc
   src/head_pose.cc
   src/linear_warp.cc
+  src/lips_apart.cc
   src/neutral.cc
   src/one_euro.cc
   src/pep_measure.cc

@@ -47,6 +47,7 @@ struct BuildOptions {
   double neutral_noise_sd = PepMeasureOptions{}.neutral_noise_reference_sd;  // --neutral-noise-sd
   bool stranger_blanket_confidence = false;  // --stranger-blanket-confidence
   bool neutral_noise_per_pep = false;  // --neutral-noise-per-pep-reference
+  bool lips_from_image = false;        // --lips-from-image
   bool neutral_noise_pairs = false;    // --neutral-noise-correlated-pairs
   // --stranger-mixture / --no-stranger-mixture: loso models with the category
   // mixture; default the shipped model's kind (StrangerTrainOptions).
@@ -90,6 +91,7 @@ int RunBuild(const BuildOptions& o) {
     options.measure = tracking::WithModelResidualReference(options.measure, *model);
   }
   options.measure.carried_uncertainty_replaces_confidence = !o.stranger_blanket_confidence;
+  options.measure.lips_from_image = o.lips_from_image;
   if (!o.stranger.empty()) {
     auto factory = database::StrangerNeutralFactory(o.stranger, o.stranger_mixture,
                                                     o.mixture_strength, o.stranger_mirror);
@@ -180,6 +182,7 @@ void AddDbBuildCommand(CLI::App* db, int* rc) {
                     "against (0: ignore that uncertainty)")
       ->capture_default_str()
       ->check(FiniteNonNegative());
+  build->add_flag("--lips-from-image", b->lips_from_image, "cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the outer lips; off: the landmarks alone, as the shipped models were trained)");
   build->add_flag("--neutral-noise-per-pep-reference", b->neutral_noise_per_pep,
                   "with --stranger: weigh the neutral's per-PEP uncertainty against each PEP's "
                   "own residual spread in the PAD-PEP model, not the single --neutral-noise-sd");

@@ -47,6 +47,7 @@ struct RenderCmdOptions {
   double at = -1.0;                  // --at SECONDS: the video frame for --peps-of (< 0: middle)
   std::string raw = "peps";          // --raw peps|faps (with --peps-of)
   double raw_gain = 1.0;             // --raw-gain G (with --peps-of --raw faps)
+  bool lips_from_image = false;      // --lips-from-image (with --peps-of)
   bool parts = false;                // --parts: also STEM.photo.png, STEM.raw.png, STEM.clean.png
   ModelPaths models;
 };
@@ -73,7 +74,8 @@ int RunRender(const RenderCmdOptions& o) {
   job.trajectory = o.trajectory;
   job.ignore_extra_columns = o.ignore_extra_columns;
   job.fps = o.fps;
-  job.peps_of = {o.peps_of, o.at, o.neutral, o.parts, o.raw == "peps", o.raw_gain};
+  job.peps_of = {o.peps_of, o.at, o.neutral, o.parts, o.raw == "peps", o.raw_gain,
+                 o.lips_from_image};
   if (o.raw != "faps" && o.raw != "peps")
     return Fail("--raw: expected faps or peps, got '" + o.raw + "'", kExitUsage);
   if (Status st = runtime::CheckRenderJob(job); !st) return Fail(st.error().message, kExitUsage);
@@ -125,6 +127,8 @@ void AddRenderCommand(CLI::App& app, int* rc) {
   sub->add_option("--raw", o->raw,
                   "with --peps-of: the raw avatar from the measured PEPs (peps, default) or "
                   "from the landmarks' FAPs redrawn on the avatar (faps: faithful to the face)")
+      ->needs(of);
+  sub->add_flag("--lips-from-image", o->lips_from_image, "with --peps-of: " + std::string("cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the outer lips; off: the landmarks alone, as the shipped models were trained)"))
       ->needs(of);
   sub->add_option("--raw-gain", o->raw_gain,
                   "with --peps-of --raw faps: multiplies the face's displacements (default 1)")

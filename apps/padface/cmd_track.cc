@@ -48,6 +48,7 @@ struct TrackOptions {
   std::string shape_model = kDefaultShapeModelPath;
   bool no_filter = false;
   bool no_pupils = false;
+  bool lips_from_image = false;  // --lips-from-image
   bool progress = false;
   bool no_progress = false;
   ModelPaths models;
@@ -79,6 +80,7 @@ int RunTrack(const TrackOptions& o) {
   ao.tracker.shape_model_path = o.shape_model;
   ao.filter = !o.no_filter;
   ao.find_pupils = !o.no_pupils;
+  ao.measure.lips_from_image = o.lips_from_image;
   auto analyzer = FaceAnalyzer::Create(ao, *templates, NeutralEstimator::DefaultStranger(ao.stranger));
   if (!analyzer) {
     std::cerr << "padface track: " << analyzer.error().message << "\n";
@@ -189,6 +191,7 @@ void AddTrackCommand(CLI::App& app, int* rc) {
       ->capture_default_str();
   sub->add_flag("--no-filter", o->no_filter, "no temporal (One Euro) filter on the PEPs");
   sub->add_flag("--no-pupils", o->no_pupils, "no pupil search (gaze PEPs get confidence 0)");
+  sub->add_flag("--lips-from-image", o->lips_from_image, "cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the outer lips; off: the landmarks alone, as the shipped models were trained)");
   sub->add_flag("--progress", o->progress, "show a progress bar even when stderr is not a terminal");
   sub->add_flag("--no-progress", o->no_progress, "never show a progress bar");
   AddModelOptions(sub, &o->models);

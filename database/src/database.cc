@@ -23,6 +23,7 @@ using tracking::StrangerNeutralModel;
 using tracking::FaceObservation;
 using tracking::FaceTracker;
 using tracking::HeadPose;
+using tracking::LipsApart;
 using tracking::MakeNeutralFace;
 using tracking::MeasurePeps;
 using tracking::NeutralFace;
@@ -193,6 +194,7 @@ struct Observed {
   double confidence = 0;
   Landmarks68 landmarks_hf;
   std::optional<PupilPair> pupils_hf;
+  std::optional<LipsApart> lips_apart;
 };
 
 }  // namespace
@@ -232,6 +234,7 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
         o.landmarks_hf = face.landmarks_hf;
         o.pupils_px = face.pupils_px;
         o.pupils_hf = face.pupils_hf;
+        o.lips_apart = face.lips_apart;
         seen[i] = o;
       }
     }
@@ -311,6 +314,7 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
     extras.pupils_px = seen[i]->pupils_px;
     extras.pose = seen[i]->pose;
     extras.landmark_confidence = seen[i]->confidence;
+    extras.lips_apart = seen[i]->lips_apart;
     DbRecord rec;
     rec.entry = entries[i];
     rec.pad = entries[i].pad ? *entries[i].pad : (*labels)[i];

@@ -288,6 +288,7 @@ Expected<PepsOf> RenderPepsOf(const PepsOfOptions& o, const PadPepModel& pad_pep
   PipelineOptions po;
   po.neutral_images = o.neutral;
   po.temporal = false;
+  po.analyzer.measure.lips_from_image = o.lips_from_image;
   auto pipeline = FramePipeline::Create(po, templates, pad_pep, /*is_still=*/true);
   if (!pipeline) return pipeline.error();
   Frame frame;

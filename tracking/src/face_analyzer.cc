@@ -102,6 +102,7 @@ FrameAnalysis FaceAnalyzer::Measure(TrackedFrame f) {
   extras.pupils_px = a.pupils_px;
   extras.pose = a.pose;
   extras.landmark_confidence = a.track.confidence;
+  extras.lips_apart = seen.lips_apart;
   PepMeasurement measured = MeasurePeps(l, WithPepSd(*neutral), templates_, extras, o_.measure);
   a.observed_faps = measured.observed_faps;
   PepObservation obs = std::move(measured.observation);

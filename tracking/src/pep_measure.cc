@@ -328,6 +328,23 @@ double ForeshorteningScale(const Landmarks68& c, const Landmarks68& neutral_hf) 
   return cur > 1e-6 && ref > 1e-6 ? Clamp(ref / cur, 0.6, 1.6) : 1.0;
 }
 
+double CapInnerLipGap(const LipsApart& lips, const NeutralFace& neutral, Landmarks68* c) {
+  const double w = std::isfinite(lips.closed_confidence) ? Clamp(lips.closed_confidence, 0, 1) : 0;
+  const double apart = std::isfinite(lips.apart_hf) ? std::max(0.0, lips.apart_hf) : 0;
+  if (w <= 0) return 0;
+  const Landmarks68& n = neutral.landmarks_hf;
+  double raised_centre = 0;
+  constexpr std::array<std::array<int, 2>, 3> kPairs = {{{62, 66}, {61, 67}, {63, 65}}};
+  for (const auto& [up, lo] : kPairs) {
+    const double gap = (*c)[up].y - (*c)[lo].y;  // y up: upper minus lower
+    const double cap = std::max(0.0, n[up].y - n[lo].y) + apart;
+    const double raise = w * std::max(0.0, gap - cap);
+    (*c)[lo].y += raise;
+    if (lo == 66) raised_centre = raise;
+  }
+  return raised_centre;
+}
+
 void ObserveFaps(const Landmarks68& c, const NeutralFace& neutral, Faps* observed) {
   for (const ObservedFap& f : ObservedFaps()) {
     const Point2 pc = MeanOf(c, *f.fdp), pn = MeanOf(neutral.landmarks_hf, *f.fdp);
@@ -507,6 +524,10 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
   for (Point2& p : c) p.y *= vscale;
   for (Point2& p : c_view) p.y *= vscale;
   m.vertical_scale = vscale;
+  // 1c. The inner-lip gap capped where the image says the mouth is closed.
+  if (o.lips_from_image && extras.lips_apart) {
+    m.inner_lip_raised = CapInnerLipGap(*extras.lips_apart, neutral, &c);
+  }
   m.landmarks_hf = c;
 
   // 2. Observed FAPs; 3. the template-solved PEPs from them.

@@ -22,6 +22,14 @@ std::optional<Landmarks68> PoseCorrectedLandmarks(const Landmarks68& c, const Ne
 // clamped to [0.6, 1.6]; 1 when either is degenerate.
 double ForeshorteningScale(const Landmarks68& c, const Landmarks68& neutral_hf);
 
+// 1c. The lower inner lip points (65, 66, 67) raised where the image says
+// the mouth is closed (PepMeasureOptions::lips_from_image): each gap to the
+// upper inner point above (63, 62, 61) becomes gap - w * max(0, gap -
+// (neutral gap + lips.apart_hf)), w = lips.closed_confidence; heights in
+// the head frame (`c`, after step 1). Returns how far the centre point 66
+// was raised (head-frame units).
+double CapInnerLipGap(const LipsApart& lips, const NeutralFace& neutral, Landmarks68* c);
+
 // 2. The in-plane FAPs at the FDPs with a dlib counterpart: the current
 // FDP's displacement from the neutral's along the FAP's direction, in the
 // neutral's FAPU. Writes only those FAPs.

@@ -115,6 +115,7 @@ struct PepsOfOptions {
   // the faithful one (README, Expressive avatar, fifth round).
   bool raw_from_peps = true;
   double raw_gain = 1.0;             // FaithfulRetargetOptions::gain
+  bool lips_from_image = false;      // PepMeasureOptions::lips_from_image
 };
 struct PepsOf {
   cv::Mat sheet;  // photo | raw | clean

@@ -16,6 +16,7 @@
 #include "padface/tracking/eye_centre.h"
 #include "padface/tracking/face_tracker.h"
 #include "padface/tracking/head_pose.h"
+#include "padface/tracking/lips_apart.h"
 #include "padface/tracking/pep_measure.h"
 
 namespace padface::tracking {
@@ -33,6 +34,9 @@ struct FaceObservation {
   HeadFrameTransform head_frame{};
   Landmarks68 landmarks_hf{};
   std::optional<PupilPair> pupils_hf;
+  // The lips' opening read from the image (lips_apart.h); used by
+  // MeasurePeps only with PepMeasureOptions::lips_from_image.
+  std::optional<LipsApart> lips_apart;
   bool has_face() const { return track.landmarks_px.has_value(); }
 };
 
@@ -47,7 +51,7 @@ FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index
 // (runtime's staged run): ObserveTrack is the part whose state carries from
 // frame to frame (the tracker; the pose, seeded by the previous one), and
 // CompleteObservation the stateless rest (the pupils on `gray`, the head
-// frame). ObserveFace(...) == CompleteObservation(gray, options,
+// frame, the lips' opening on `gray`). ObserveFace(...) == CompleteObservation(gray, options,
 // &ObserveTrack(...)), the same operations in the same order.
 FaceObservation ObserveTrack(FaceTracker& tracker, const cv::Mat& gray, int index, double t,
                              bool is_still, const std::optional<HeadPose>& previous_pose,

@@ -2,7 +2,8 @@
 // PEP measurement from 2D landmarks: landmarks -> head frame -> MPEG-4 FDPs
 // -> observed FAPs (in the neutral face's FAPU) -> the 18 PEPs.
 //
-// Pure functions on value types; no images, no OpenCV, no dlib. The same
+// Pure functions on value types; no images, no OpenCV, no dlib (the one
+// image cue, the lips' opening, is measured by the caller: lips_apart.h). The same
 // function serves the tracker (landmarks from dlib) and the avatar checks
 // (the avatar's landmarks projected to 2D).
 //
@@ -29,6 +30,9 @@
 //      rescaled so that its eye-line-to-nose-base distance (iBUG 31-35)
 //      equals the neutral's (first-order pitch foreshortening; yaw's is
 //      undone by the eye-distance unit).
+//      With PepMeasureOptions::lips_from_image and the image's lip opening
+//      (extras.lips_apart, lips_apart.h), the lower inner lip points 65-67
+//      are then raised where the image says the mouth is closed (stage 1c).
 //   2. FDPs are read off the landmarks (reference section 2, FdpPoint()) and
 //      each observable low-level FAP is its FDP's displacement from neutral
 //      along the FAP's direction, in the FAP's unit (e.g. F33 = rise of 4.3 in
@@ -218,6 +222,14 @@ struct PepMeasureOptions {
   // by 0.7 a second time, and the category prior read the weakened
   // expressions as NEU). false: applied as before.
   bool carried_uncertainty_replaces_confidence = true;
+  // Cap dlib's inner-lip gap where the image says the mouth is closed
+  // (PepMeasureExtras::lips_apart, lips_apart.h; issue 14, session 16: dlib
+  // puts the lower inner lip in the middle of a closed lower lip): each
+  // lower inner lip point (65-67) is raised to at most the neutral's gap
+  // plus the image's opening, by the image's closed confidence. Step 1c of
+  // MeasurePeps, after the pose correction. Off by default (the shipped
+  // models were trained on PEPs measured without it).
+  bool lips_from_image = false;
 };
 
 // Each PEP's residual spread of `model` (PadPepCoefficients::residual_sd),
@@ -243,6 +255,18 @@ struct PepMeasurement {
                                 // the foreshortening correction
   double vertical_scale = 1.0;  // the foreshortening correction applied
   bool pose_corrected = false;  // the pose correction was applied
+  double inner_lip_raised = 0;  // step 1c: how far 66 was raised (head frame)
+};
+
+// The lips' opening read from the image (MeasureLipsApart, lips_apart.h):
+// the three profiles' openings and their median, in eye-centre distances,
+// and the confidence that the mouth is closed.
+struct LipsApart {
+  double centre = 0;             // 51 -> 57
+  double right = 0;              // 50 -> 58 (the subject's right quarter)
+  double left = 0;               // 52 -> 56
+  double apart_hf = 0;           // median of the three
+  double closed_confidence = 0;  // 1: closed for sure, 0: open or unsure
 };
 
 // Extra per-frame evidence; every field optional.
@@ -250,6 +274,9 @@ struct PepMeasureExtras {
   std::optional<PupilPair> pupils_px;  // same frame as the landmarks
   std::optional<HeadPose> pose;        // for the confidence (and nothing else)
   double landmark_confidence = 1.0;    // tracker's confidence in [0, 1]
+  // The lips' opening read from the image (MeasureLipsApart, same frame);
+  // used only with PepMeasureOptions::lips_from_image.
+  std::optional<LipsApart> lips_apart;
 };
 
 // Measures all 18 PEPs of `landmarks_px` against `neutral` with the Fmax and
