@@ -22,7 +22,7 @@
 // its seam (a run of a pixel or two), an open one its cavity and teeth. The
 // estimate is the median of the three profiles, in eye-centre distances
 // (the head frame's unit). About 3 x 3 x (lip height) + 27 pixels a frame
-// (~10 us).
+// (3-5 us on one core).
 //
 // How MeasurePeps uses it (PepMeasureOptions::lips_from_image): where the
 // image says closed with confidence w (1 below closed_below, 0 above
