@@ -485,25 +485,10 @@ void NeutralEstimator::SetStrangerNeutral(const Landmarks68& shape) {
 NeutralEstimator::CausalState NeutralEstimator::ClipEndState() const {
   CausalState s;
   s.samples = samples();
-  if (mode_ != NeutralMode::kStranger || samples_.empty()) {
-    s.neutral = current_;
-    return s;
-  }
-  NeutralEstimator end = *this;
-  if (solver_) {
-    end.RebuildLearned(/*still=*/false);
-    s.calm_seconds = end.calm_seconds_;
-    s.n_eff = 1.0 + end.calm_seconds_ / o_.learned_time_constant_s;
-  } else {
-    end.RebuildStranger();
-    s.n_eff = 1.0 + std::max(0.0, last_t_ - first_t_) / o_.expression_time_constant_s;
-  }
-  s.neutral = end.current_;
-  if (solver_) {
-    s.own_energies.reserve(samples_.size());
-    for (const Landmarks68& x : samples_)
-      s.own_energies.push_back(solver_->model().ExpressionEnergy(x, solver_->PredictOne(x, 1.0)));
-  }
+  if (mode_ != NeutralMode::kStranger || !solver_) return s;
+  s.own_energies.reserve(samples_.size());
+  for (const Landmarks68& x : samples_)
+    s.own_energies.push_back(solver_->model().ExpressionEnergy(x, solver_->PredictOne(x, 1.0)));
   return s;
 }
 

@@ -141,14 +141,13 @@ Expected<std::optional<tracking::NeutralFace>> ClipNeutral(capture::FrameSource&
 // The first pass of the two-pass read that is `analyze`'s default for video
 // files (issue 13, fourteenth round): the causal stranger neutral (the one
 // the one-pass read adapts frame by frame) run over the whole source, its
-// state at the end (NeutralEstimator::ClipEndState: the neutral given every
-// frame kept, its uncertainty, the calm seconds and n_eff behind it, and
-// each sample's own expression energy), and the neutral of the clip's calm
-// frames alone (NeutralEstimator::CalmFramesNeutral at kTwoPassCalmEnergy,
-// with its n_eff): the one the second pass measures against when the clip
-// shows calm face and expression. (The end state's own neutral, the median
-// of every sample, is not: where half a clip smiles it takes in the smile,
-// and the calm half then reads DIS: README "Unseen faces", fourteenth round.)
+// state at the end (NeutralEstimator::ClipEndState: its samples and each
+// one's own expression energy), and the neutral of the clip's calm frames
+// alone (NeutralEstimator::CalmFramesNeutral at kTwoPassCalmEnergy, with
+// its n_eff): the one the second pass measures against when the clip shows
+// calm face and expression. (Not the estimate given every sample, the
+// median of all: where half a clip smiles it takes in the smile, and the
+// calm half then reads DIS: README "Unseen faces", fourteenth round.)
 struct ClipFirstPass {
   tracking::NeutralEstimator::CausalState state;
   std::optional<tracking::NeutralFace> calm_neutral;

@@ -168,17 +168,16 @@ class NeutralEstimator {
   int samples() const { return static_cast<int>(samples_.size()); }
   // Learned model: the seconds of calm face behind the current neutral.
   double calm_seconds() const { return calm_seconds_; }
-  // The causal estimate given every sample kept so far (rebuilt now: the
-  // rebuild schedule of Observe may leave the last few samples out of
-  // Current()) with the evidence behind it: `analyze`'s two-pass read
-  // (issue 13, fourteenth round) runs the causal estimator over the whole
-  // clip and asks its own_energies whether the clip showed calm face and
-  // expression (runtime's ClipShowsCalmAndExpressiveFace). Outside the
-  // stranger mode: Current() and no calm seconds.
+  // What `analyze`'s two-pass read (issue 13, fourteenth round) asks of the
+  // causal estimator after it has seen the whole clip: its samples and each
+  // one's own expression energy, from which runtime's
+  // ClipShowsCalmAndExpressiveFace decides whether the clip showed calm face
+  // and expression, and CalmFramesNeutral takes the calm ones. (The
+  // estimate given every sample, its calm seconds and n_eff, are not asked:
+  // where half a clip smiles that neutral takes in the smile; they were
+  // rebuilt here once and read by no one.) Outside the stranger mode or
+  // without a learned model: no energies.
   struct CausalState {
-    std::optional<NeutralFace> neutral;  // with its uncertainty at n_eff
-    double calm_seconds = 0;  // learned model: the seconds of calm face behind it
-    double n_eff = 1;         // the independent looks its uncertainty is for
     int samples = 0;
     // Learned model: each sample's expression energy relative to its own
     // single-frame neutral (PredictOne at n_eff 1): how far the model reads
