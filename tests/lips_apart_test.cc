@@ -233,6 +233,7 @@ TEST(LipsApartData, JaffeClosedMouthsMeasureClosedAndOpenOnesOpen) {
   ASSERT_TRUE(templates.ok()) << templates.error().message;
   AnalyzerOptions ao;
   ao.filter = false;
+  ao.measure.lips_from_image = true;  // so the observation measures the lips (observation())
   auto tracker = FaceTracker::Create(ao.tracker);
   ASSERT_TRUE(tracker.ok()) << tracker.error().message;
   const auto observe = [&](const std::string& name) {

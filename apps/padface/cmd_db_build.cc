@@ -15,6 +15,7 @@
 #include "output_options.h"
 #include "number_options.h"
 #include "model_options.h"
+#include "pipeline_flags.h"
 #include "padface/core/io.h"
 #include "padface/database/database.h"
 #include "padface/database/db_tools.h"
@@ -182,7 +183,7 @@ void AddDbBuildCommand(CLI::App* db, int* rc) {
                     "against (0: ignore that uncertainty)")
       ->capture_default_str()
       ->check(FiniteNonNegative());
-  build->add_flag("--lips-from-image", b->lips_from_image, "cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the outer lips; off: the landmarks alone, as the shipped models were trained)");
+  build->add_flag("--lips-from-image", b->lips_from_image, kLipsFromImageHelp);
   build->add_flag("--neutral-noise-per-pep-reference", b->neutral_noise_per_pep,
                   "with --stranger: weigh the neutral's per-PEP uncertainty against each PEP's "
                   "own residual spread in the PAD-PEP model, not the single --neutral-noise-sd");

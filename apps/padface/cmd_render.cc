@@ -128,7 +128,7 @@ void AddRenderCommand(CLI::App& app, int* rc) {
                   "with --peps-of: the raw avatar from the measured PEPs (peps, default) or "
                   "from the landmarks' FAPs redrawn on the avatar (faps: faithful to the face)")
       ->needs(of);
-  sub->add_flag("--lips-from-image", o->lips_from_image, "with --peps-of: " + std::string("cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the outer lips; off: the landmarks alone, as the shipped models were trained)"))
+  sub->add_flag("--lips-from-image", o->lips_from_image, std::string("with --peps-of: ") + kLipsFromImageHelp)
       ->needs(of);
   sub->add_option("--raw-gain", o->raw_gain,
                   "with --peps-of --raw faps: multiplies the face's displacements (default 1)")

@@ -191,7 +191,7 @@ void AddTrackCommand(CLI::App& app, int* rc) {
       ->capture_default_str();
   sub->add_flag("--no-filter", o->no_filter, "no temporal (One Euro) filter on the PEPs");
   sub->add_flag("--no-pupils", o->no_pupils, "no pupil search (gaze PEPs get confidence 0)");
-  sub->add_flag("--lips-from-image", o->lips_from_image, "cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the outer lips; off: the landmarks alone, as the shipped models were trained)");
+  sub->add_flag("--lips-from-image", o->lips_from_image, kLipsFromImageHelp);
   sub->add_flag("--progress", o->progress, "show a progress bar even when stderr is not a terminal");
   sub->add_flag("--no-progress", o->no_progress, "never show a progress bar");
   AddModelOptions(sub, &o->models);

@@ -35,7 +35,7 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
       "two independent measurements (honest sigmas; lower JAFFE accuracy)");
   sub->add_flag_callback(
       "--lips-from-image", [options] { options->analyzer.measure.lips_from_image = true; },
-      "cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the outer lips; off: the landmarks alone, as the shipped models were trained)");
+      kLipsFromImageHelp);
   sub->add_flag_callback(
       "--stranger-blanket-confidence",
       [options] { options->analyzer.measure.carried_uncertainty_replaces_confidence = false; },

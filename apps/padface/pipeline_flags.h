@@ -22,6 +22,12 @@ using runtime::PipelineFrame;
 using runtime::PipelineOptions;
 using runtime::UseNeutralImages;
 
+// The help of --lips-from-image, the same on every command that measures
+// PEPs (analyze, replay, track, db build, render --peps-of).
+inline constexpr const char* kLipsFromImageHelp =
+    "cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the "
+    "outer lips; off: the landmarks alone, as the shipped models were trained)";
+
 // --neutral, --sequence, --stranger-model, --no-temporal, --drift, --prior,
 // --category-hold, --category-tau and --no-category-pep-offsets, the flags of the commands that run the
 // pipeline over whole clips (analyze, replay), bound to *options.

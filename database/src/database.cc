@@ -215,6 +215,9 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
   // 2. Landmarks of every image, as a still.
   DbBuildResult result;
   std::vector<std::optional<Observed>> seen(entries.size());
+  // The lips' opening measured only where the PEPs use it.
+  tracking::FaceObservationOptions observation = options.observation;
+  observation.measure_lips = options.measure.lips_from_image;
   for (size_t i = 0; i < entries.size(); ++i) {
     const DbEntry& e = entries[i];
     auto image = ReadImageBgr(e.path);
@@ -222,7 +225,7 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
       result.rejected.push_back(e.name + ": " + image.error().message +
                                 (e.origin.empty() ? "" : " (listed at " + e.origin + ")"));
     } else {
-      const FaceObservation face = ObserveStill(*tracker, *image, options.observation);
+      const FaceObservation face = ObserveStill(*tracker, *image, observation);
       if (!face.has_face()) {
         result.rejected.push_back(e.name + ": no face found" +
                                   (e.origin.empty() ? "" : " (listed at " + e.origin + ")"));

@@ -26,7 +26,7 @@ void CompleteObservation(const cv::Mat& gray, const FaceObservationOptions& opti
   if (options.find_pupils) o->pupils_px = FindPupils(gray, l, options.eyes);
   o->head_frame = HeadFrameOf(l);
   o->landmarks_hf = ToHeadFrame(o->head_frame, l);
-  o->lips_apart = MeasureLipsApart(gray, l);
+  if (options.measure_lips) o->lips_apart = MeasureLipsApart(gray, l);
   if (o->pupils_px) {
     PupilPair p = *o->pupils_px;
     p.right = ToHeadFrame(o->head_frame, p.right);

@@ -36,8 +36,11 @@ struct AnalyzerOptions {
   bool find_pupils = true;   // Timm & Barth gaze (2.2/2.3); off: zero confidence
   bool filter = true;        // One Euro filter on PEPs (never on stills)
   OneEuroOptions filter_options;
-  // pose, eyes and find_pupils, as ObserveFace / ObserveStill take them.
-  FaceObservationOptions observation() const { return {pose, eyes, find_pupils}; }
+  // pose, eyes and find_pupils, as ObserveFace / ObserveStill take them;
+  // the lips' opening measured only where the PEPs use it.
+  FaceObservationOptions observation() const {
+    return {pose, eyes, find_pupils, measure.lips_from_image};
+  }
 };
 
 struct FrameAnalysis {

@@ -25,6 +25,9 @@ struct FaceObservationOptions {
   HeadPoseOptions pose;
   EyeCentreOptions eyes;
   bool find_pupils = true;  // Timm & Barth gaze (2.2/2.3); off: no pupils
+  // The lips' opening from the image (lips_apart.h): only where the PEPs
+  // use it (PepMeasureOptions::lips_from_image); off: lips_apart stays empty.
+  bool measure_lips = false;
 };
 
 struct FaceObservation {
@@ -34,8 +37,9 @@ struct FaceObservation {
   HeadFrameTransform head_frame{};
   Landmarks68 landmarks_hf{};
   std::optional<PupilPair> pupils_hf;
-  // The lips' opening read from the image (lips_apart.h); used by
-  // MeasurePeps only with PepMeasureOptions::lips_from_image.
+  // The lips' opening read from the image (lips_apart.h), with
+  // FaceObservationOptions::measure_lips; used by MeasurePeps only with
+  // PepMeasureOptions::lips_from_image.
   std::optional<LipsApart> lips_apart;
   bool has_face() const { return track.landmarks_px.has_value(); }
 };
@@ -51,7 +55,7 @@ FaceObservation ObserveFace(FaceTracker& tracker, const cv::Mat& gray, int index
 // (runtime's staged run): ObserveTrack is the part whose state carries from
 // frame to frame (the tracker; the pose, seeded by the previous one), and
 // CompleteObservation the stateless rest (the pupils on `gray`, the head
-// frame, the lips' opening on `gray`). ObserveFace(...) == CompleteObservation(gray, options,
+// frame, with measure_lips the lips' opening on `gray`). ObserveFace(...) == CompleteObservation(gray, options,
 // &ObserveTrack(...)), the same operations in the same order.
 FaceObservation ObserveTrack(FaceTracker& tracker, const cv::Mat& gray, int index, double t,
                              bool is_still, const std::optional<HeadPose>& previous_pose,

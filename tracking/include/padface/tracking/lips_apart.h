@@ -31,8 +31,9 @@
 // each lower inner lip point (65, 66, 67) is raised so that its gap to the
 // upper inner point above it is at most the neutral's gap there plus the
 // image's opening: gap' = gap - w * max(0, gap - (gap_neutral + apart)).
-// Otherwise the landmarks stand. FaceObservation computes it on every face
-// (CompleteObservation); only the option uses it.
+// Otherwise the landmarks stand. CompleteObservation computes it only with
+// FaceObservationOptions::measure_lips, which the analyzer and db build set
+// from the option (off: not computed).
 // THREAD SAFETY: pure functions.
 
 #include <optional>
