@@ -291,7 +291,8 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
                               (std::isfinite(peps[PepId::k1_3R]) ? peps[PepId::k1_3R] : 0.0));
   const double fear_onset = Onset(slant, kFearOnsetFrom, kFearOnsetFull);
   const double anger_onset = Onset(-slant, kGlareOnsetFrom, kGlareOnsetFull);
-  const double no_smile = measured ? SmileKeepsNoGlare(peps) : 1.0;
+  const double smile_yield = SmileKeepsNoGlare(peps);  // 1: no smile, 0: a clear one
+  const double no_smile = measured ? smile_yield : 1.0;
   // Per eye (0 left, 1 right): the glare's lid lift kept by the measured
   // opening (kNarrowGlareFrom above); 1 for PEPs from PAD.
   double open_keeps_glare[2] = {1.0, 1.0};
@@ -299,7 +300,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     open_keeps_glare[0] = Yield(-Finite(peps[PepId::k2_1L]), kNarrowGlareFrom, kNarrowGlareFull);
     open_keeps_glare[1] = Yield(-Finite(peps[PepId::k2_1R]), kNarrowGlareFrom, kNarrowGlareFull);
   }
-  const double smile_onset = Onset(Finite(peps[PepId::k3_2]), kSmileGlareFrom, kSmileGlareFull);
+  const double smile_onset = 1.0 - smile_yield;  // Onset of 3.2 over the same span
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
