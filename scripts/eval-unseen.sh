@@ -40,7 +40,10 @@
 #      EVAL_UNSEEN_FLAGS=--neutral-noise-per-pep-reference (each PEP's
 #      neutral uncertainty weighed against its own model residual spread,
 #      not 0.27) and/or --neutral-noise-correlated-pairs (a left / right pair
-#      weighed by its neutral errors' correlation).
+#      weighed by its neutral errors' correlation). The seventeenth round's
+#      (measured, not shipped): EVAL_UNSEEN_FLAGS=--neutral-noise-full-covariance
+#      (every PEP pair weighed by the stranger neutral's error correlation:
+#      generalised least squares; use its own EVAL_UNSEEN_DIR).
 # Usage: scripts/eval-unseen.sh [DATA_ROOT]   (default ../shared/data)
 # Outputs and intermediate files in build/eval-unseen/ (EVAL_UNSEEN_DIR to
 # change; the shapes and the with-neutral and old-prior databases are shared

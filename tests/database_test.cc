@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <tuple>
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -691,6 +693,206 @@ TEST(PepMeasureNeutralNoise, PerPepReferenceIsTheInverseVarianceWeight) {
     EXPECT_LT(e.pad.p, last_p);  // a larger sd_n pulls less
     last_p = e.pad.p;
   }
+}
+
+// Issue 13, seventeenth round: the stranger neutral's error shared across
+// PEPs, weighed by generalised least squares (PepMeasureOptions::
+// neutral_noise_full_covariance, PepObservation::correlated_noise).
+// 1. On a linear toy under a Gaussian loss the estimate and its covariance
+//    are the closed-form GLS ones, x = (A^T C^-1 A + S0^-1)^-1 A^T C^-1 u, by
+//    either covariance method.
+// 2. Two PEPs that share all their error count as one measurement.
+// 3. MeasurePeps attaches the correlation where the neutral is uncertain
+//    (a component moving both brows: 1.1L with 1.1R near 1) with today's
+//    confidences, and nothing where it is known; the database CSV carries it
+//    back to ParsePepRows.
+TEST(PepMeasureNeutralNoise, FullCovarianceIsGeneralisedLeastSquares) {
+  // 1. Four linear PEPs, each its own spread.
+  PadPepModel model;
+  model.order = 1;
+  const std::array<PepId, 4> ids = {PepId::k1_1L, PepId::k1_1R, PepId::k1_2L, PepId::k3_2};
+  const std::array<std::array<double, 3>, 4> b = {
+      {{0.2, 0.5, -0.1}, {0.25, 0.45, -0.05}, {-0.4, 0.3, 0.2}, {0.6, 0.1, 0.3}}};
+  const std::array<double, 4> sd = {0.2, 0.25, 0.3, 0.22}, d = {0.05, -0.02, 0.0, 0.1};
+  const std::array<double, 4> y = {0.3, 0.1, -0.2, 0.4}, c = {0.9, 0.7, 0.8, 1.0};
+  const std::array<double, 4> share = {0.6, 0.5, 0.4, 0.3};
+  for (int a = 0; a < 4; ++a) {
+    PadPepCoefficients& k = model.by_pep[Index(ids[a])];
+    k.b = b[a];
+    k.d = d[a];
+    k.residual_sd = sd[a];
+  }
+  // A correlation from two shared components (positive semi-definite).
+  const std::array<std::array<double, 2>, 4> g = {{{1.0, 0.2}, {0.9, -0.3}, {-0.5, 0.8}, {0.3, 0.6}}};
+  Eigen::Matrix4d r;
+  for (int a = 0; a < 4; ++a)
+    for (int e = 0; e < 4; ++e) r(a, e) = g[a][0] * g[e][0] + g[a][1] * g[e][1];
+  const Eigen::Vector4d rd = r.diagonal().cwiseSqrt();
+  r = (rd.asDiagonal().inverse() * r * rd.asDiagonal().inverse()).eval();
+  PepObservation obs;
+  auto noise = std::make_shared<PepNoiseCorrelation>();
+  for (int i = 0; i < kPepCount; ++i) noise->correlation[i * kPepCount + i] = 1.0;
+  for (int a = 0; a < 4; ++a) {
+    obs.value[ids[a]] = y[a];
+    obs.confidence[ids[a]] = c[a];
+    noise->share[ids[a]] = share[a];
+    for (int e = 0; e < 4; ++e) noise->correlation[Index(ids[a]) * kPepCount + Index(ids[e])] = r(a, e);
+  }
+  PepObservation independent = obs;
+  obs.correlated_noise = noise;
+  // The closed form, in z units: z = A x - u, A_i = b_i / sigma_i, u = (y - d) / sigma.
+  Eigen::Matrix<double, 4, 3> am;
+  Eigen::Vector4d u;
+  Eigen::Matrix4d cz;
+  for (int a = 0; a < 4; ++a) {
+    for (int k = 0; k < 3; ++k) am(a, k) = b[a][k] / sd[a];
+    u(a) = (y[a] - d[a]) / sd[a];
+    for (int e = 0; e < 4; ++e) {
+      cz(a, e) = a == e ? 1.0 / c[a] : r(a, e) * std::sqrt(share[a] * share[e] / (c[a] * c[e]));
+    }
+  }
+  for (const auto method : {inverse::CovarianceMethod::kGaussNewton, inverse::CovarianceMethod::kCeres}) {
+    inverse::EstimatorOptions eo;
+    eo.loss = inverse::RobustLoss::kNone;
+    eo.covariance_method = method;
+    auto estimator = inverse::PadEstimator::Create(model, eo);
+    ASSERT_TRUE(estimator.ok()) << estimator.error().message;
+    const double s0 = eo.neutral_sd;
+    const Eigen::Matrix3d info = am.transpose() * cz.inverse() * am + Eigen::Matrix3d::Identity() / (s0 * s0);
+    const Eigen::Vector3d x = info.inverse() * (am.transpose() * cz.inverse() * u);
+    ASSERT_LT(x.cwiseAbs().maxCoeff(), 0.9);  // inside the box
+    const inverse::PadEstimate e = estimator->Estimate(obs);
+    EXPECT_NEAR(e.pad.p, x(0), 1e-6);
+    EXPECT_NEAR(e.pad.a, x(1), 1e-6);
+    EXPECT_NEAR(e.pad.d, x(2), 1e-6);
+    const Eigen::Matrix3d cov = info.inverse();
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) EXPECT_NEAR(e.covariance(i, j), cov(i, j), 1e-6) << i << j;
+    // E is 1/2 z^T C^-1 z + the prior there.
+    const Eigen::Vector3d xe(e.pad.p, e.pad.a, e.pad.d);
+    const Eigen::Vector4d z = am * xe - u;
+    EXPECT_NEAR(estimator->Objective(obs, estimator->NeutralPrior(), e.pad),
+                0.5 * z.dot(cz.inverse() * z) + 0.5 * xe.squaredNorm() / (s0 * s0), 1e-9);
+    // The correlation the identity: the independent weights exactly.
+    auto identity = std::make_shared<PepNoiseCorrelation>(*noise);
+    for (int i = 0; i < kPepCount; ++i)
+      for (int j = 0; j < kPepCount; ++j) identity->correlation[i * kPepCount + j] = i == j;
+    PepObservation same = independent;
+    same.correlated_noise = identity;
+    const inverse::PadEstimate a = estimator->Estimate(same), bi = estimator->Estimate(independent);
+    EXPECT_EQ(a.pad.p, bi.pad.p);
+    EXPECT_EQ(a.sigma.a, bi.sigma.a);
+    // Correlated, the estimate moved (the test is not vacuous).
+    EXPECT_GT(std::abs(e.pad.p - bi.pad.p) + std::abs(e.pad.a - bi.pad.a), 1e-3);
+    // The category prior's mixture path whitens too (runs, finite).
+    inverse::PadPriorMixture mix;
+    mix.weights = {1.0, 1.0};
+    mix.components = {inverse::PadPrior{{0.5, 0.2, 0.1}, Eigen::Matrix3d::Identity() * 0.04},
+                      inverse::PadPrior{{-0.4, 0.3, -0.2}, Eigen::Matrix3d::Identity() * 0.04}};
+    const inverse::PadEstimate m = estimator->Estimate(obs, mix, nullptr);
+    EXPECT_TRUE(std::isfinite(m.pad.p) && std::isfinite(m.sigma.p));
+  }
+  // 2. One PEP pair, the same model line and value, sharing (almost) all of
+  // its noise: the information about P is one PEP's, not two.
+  {
+    PadPepModel pair;
+    pair.order = 1;
+    for (PepId id : {PepId::k1_1L, PepId::k1_1R}) pair.by_pep[Index(id)].b = {0.5, 0.0, 0.0};
+    inverse::EstimatorOptions eo;
+    eo.loss = inverse::RobustLoss::kNone;
+    auto estimator = inverse::PadEstimator::Create(pair, eo);
+    ASSERT_TRUE(estimator.ok());
+    const double conf = 0.8, s = 0.999, s0 = eo.neutral_sd;
+    PepObservation two, one;
+    for (PepId id : {PepId::k1_1L, PepId::k1_1R}) {
+      two.value[id] = 0.2;
+      two.confidence[id] = conf;
+    }
+    one.value[PepId::k1_1L] = 0.2;
+    one.confidence[PepId::k1_1L] = conf;
+    auto n = std::make_shared<PepNoiseCorrelation>();
+    for (int i = 0; i < kPepCount; ++i) n->correlation[i * kPepCount + i] = 1.0;
+    n->share[PepId::k1_1L] = n->share[PepId::k1_1R] = s;
+    n->correlation[Index(PepId::k1_1L) * kPepCount + Index(PepId::k1_1R)] = 1.0;
+    n->correlation[Index(PepId::k1_1R) * kPepCount + Index(PepId::k1_1L)] = 1.0;
+    PepObservation shared = two;
+    shared.correlated_noise = n;
+    const auto info_p = [&](const PepObservation& o) {
+      const double sp = estimator->Estimate(o).sigma.p;
+      return 1.0 / (sp * sp) - 1.0 / (s0 * s0);  // the PEPs' part
+    };
+    const double i1 = info_p(one), i2 = info_p(two), ish = info_p(shared);
+    EXPECT_NEAR(i2, 2.0 * i1, 1e-6 * i1);                // independent: two measurements
+    EXPECT_NEAR(ish, 2.0 / (1.0 + s) * i1, 1e-6 * i1);  // 1^T C^-1 1 = 2 c / (1 + s)
+    EXPECT_NEAR(ish, i1, 1e-3 * i1);                    // one measurement
+  }
+  // 3. Measured: a neutral uncertain along one component that moves both
+  // brows alike, and one moving the mouth corners.
+  const PepFapTemplates& tpl = HandTemplates();
+  auto base = tracking::MakeNeutralFace({tracking::DefaultNeutralFacePrior().mean_hf});
+  ASSERT_TRUE(base.ok());
+  tracking::NeutralFace n = *base;
+  tracking::ShapeComponent brows, corners;
+  brows.direction.assign(2 * kLandmarkCount, 0.0);
+  corners.direction.assign(2 * kLandmarkCount, 0.0);
+  for (int i = 17; i <= 26; ++i) brows.direction[2 * i + 1] = 1.0 / std::sqrt(10.0);
+  corners.direction[2 * 48 + 1] = corners.direction[2 * 54 + 1] = -1.0 / std::sqrt(2.0);
+  brows.variance = corners.variance = 0.02 * 0.02;
+  n.uncertainty_hf = {brows, corners};
+  Landmarks68 px;
+  const tracking::HeadFrameTransform t{{320.0, 240.0}, 0.0, 80.0};
+  for (int i = 0; i < kLandmarkCount; ++i) px[i] = tracking::FromHeadFrame(t, base->landmarks_hf[i]);
+  PepMeasureOptions full;
+  full.neutral_noise_full_covariance = true;
+  const PepObservation with = tracking::MeasurePeps(px, n, tpl, {}, full).observation;
+  const PepObservation without = tracking::MeasurePeps(px, n, tpl, {}, {}).observation;
+  ASSERT_NE(with.correlated_noise, nullptr);
+  EXPECT_EQ(without.correlated_noise, nullptr);
+  EXPECT_EQ(tracking::MeasurePeps(px, *base, tpl, {}, full).observation.correlated_noise, nullptr);
+  const Peps pep_sd = tracking::NeutralPepSd(n, n.uncertainty_hf, tpl);
+  const double ref = full.neutral_noise_reference_sd;
+  for (int i = 0; i < kPepCount; ++i) {
+    const PepId id = PepAt(i);
+    EXPECT_EQ(with.confidence[id], without.confidence[id]) << i;
+    const double v = pep_sd[id] * pep_sd[id];
+    EXPECT_NEAR(with.correlated_noise->share[id], v / (ref * ref + v), 1e-12) << i;
+  }
+  const auto corr = [&](const PepObservation& o, PepId a, PepId e) {
+    return o.correlated_noise->correlation[Index(a) * kPepCount + Index(e)];
+  };
+  EXPECT_GT(pep_sd[PepId::k1_1L], 0.0);
+  EXPECT_GT(corr(with, PepId::k1_1L, PepId::k1_1R), 0.99);
+  EXPECT_EQ(corr(with, PepId::k1_1L, PepId::k1_1R), corr(with, PepId::k1_1R, PepId::k1_1L));
+  EXPECT_EQ(corr(with, PepId::k1_1L, PepId::k1_1L), 1.0);
+  EXPECT_NEAR(corr(with, PepId::k1_1L, PepId::k3_2), 0.0, 1e-9);  // other component
+  // The database CSV carries it back.
+  DbBuildResult db;
+  DbRecord rec;
+  rec.entry.name = "x.png";
+  rec.entry.subject = "S";
+  rec.entry.expression = "NEU";
+  rec.measurement.observation = with;
+  rec.neutral_mode = "stranger";
+  db.records.push_back(rec);
+  const std::string csv = FormatDatabaseCsv(db);
+  auto table = CsvTable::Parse(csv, "db.csv");
+  ASSERT_TRUE(table.ok()) << table.error().message;
+  auto rows = inverse::ParsePepRows(*table, true);
+  ASSERT_TRUE(rows.ok()) << rows.error().message;
+  ASSERT_EQ(rows->rows.size(), 1u);
+  const auto& back = rows->rows[0].observation.correlated_noise;
+  ASSERT_NE(back, nullptr);
+  EXPECT_NEAR(back->share[PepId::k1_1L], with.correlated_noise->share[PepId::k1_1L], 1e-5);
+  EXPECT_NEAR(corr(rows->rows[0].observation, PepId::k1_1R, PepId::k1_1L),
+              corr(with, PepId::k1_1L, PepId::k1_1R), 1e-4);
+  // A bad correlation cell is refused, named.
+  std::string bad = csv;
+  const size_t at = bad.rfind(',');
+  bad = bad.substr(0, at) + ",1.5\n";
+  auto bad_rows = inverse::ParsePepRows(*CsvTable::Parse(bad, "bad.csv"), true);
+  ASSERT_FALSE(bad_rows.ok());
+  EXPECT_NE(bad_rows.error().message.find("correlation must be a number in [-1, 1]"), std::string::npos)
+      << bad_rows.error().message;
 }
 
 TEST(DbTools, RidgeCandidates) {

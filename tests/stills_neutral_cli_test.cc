@@ -83,6 +83,35 @@ TEST_F(StillsCli, FolderOfTwoUnrelatedFacesGivesEachItsOwnPad) {
   EXPECT_EQ(PadRows(dir_ / "seq" / "two.pad.csv").size(), 2u);
 }
 
+// Issue 13, seventeenth round: --neutral-noise-full-covariance on a still
+// read without its neutral (the stranger's predicted neutral) changes the
+// read (the PEPs weighed by generalised least squares), and with the
+// person's own neutral photo it changes nothing (a known neutral keeps its
+// weights).
+TEST_F(StillsCli, FullCovarianceWeighsOnlyTheStrangerNeutral) {
+  PADFACE_REQUIRE_DATA_PATH(neutral, "faces/london/neutral");
+  PADFACE_REQUIRE_DATA_PATH(smiling, "faces/london/smiling");
+  const fs::path still = fs::path(smiling) / "001_08.jpg";
+  const fs::path own = fs::path(neutral) / "001_03.jpg";
+  ASSERT_TRUE(fs::exists(still) && fs::exists(own));
+  std::string log;
+  const auto read = [&](const std::string& flags, const std::string& name) {
+    const fs::path out = dir_ / name;
+    EXPECT_EQ(RunPadface("analyze " + still.string() + " " + flags + " -o " + out.string(), &log), 0)
+        << log;
+    return PadRows(out / "001_08.pad.csv");
+  };
+  const auto stranger = read("", "stranger");
+  const auto stranger_full = read("--neutral-noise-full-covariance", "stranger_full");
+  ASSERT_EQ(stranger.size(), 1u);
+  ASSERT_EQ(stranger_full.size(), 1u);
+  EXPECT_NE(stranger[0], stranger_full[0]);
+  const auto given = read("--neutral " + own.string(), "given");
+  const auto given_full = read("--neutral " + own.string() + " --neutral-noise-full-covariance", "given_full");
+  ASSERT_EQ(given.size(), 1u);
+  EXPECT_EQ(given, given_full);
+}
+
 TEST_F(StillsCli, CalibrateWritesAProfileThatNeutralAccepts) {
   PADFACE_REQUIRE_DATA_PATH(faces, "faces/london");
   const fs::path profile = dir_ / "me.neutral.json";

@@ -50,6 +50,7 @@ struct BuildOptions {
   bool neutral_noise_per_pep = false;  // --neutral-noise-per-pep-reference
   bool lips_from_image = false;        // --lips-from-image
   bool neutral_noise_pairs = false;    // --neutral-noise-correlated-pairs
+  bool neutral_noise_full = false;     // --neutral-noise-full-covariance
   // --stranger-mixture / --no-stranger-mixture: loso models with the category
   // mixture; default the shipped model's kind (StrangerTrainOptions).
   bool stranger_mixture = StrangerTrainOptions{}.category_mixture;
@@ -82,6 +83,7 @@ int RunBuild(const BuildOptions& o) {
   options.labels.gain = o.label_gain;
   options.measure.neutral_noise_reference_sd = o.neutral_noise_sd;
   options.measure.neutral_noise_pair_correlation = o.neutral_noise_pairs;
+  options.measure.neutral_noise_full_covariance = o.neutral_noise_full;
   if (o.neutral_noise_per_pep && !o.stranger.empty()) {
     // Each PEP's neutral uncertainty against its own model residual spread.
     auto model = LoadPadPep(o.models);
@@ -190,6 +192,10 @@ void AddDbBuildCommand(CLI::App* db, int* rc) {
   build->add_flag("--neutral-noise-correlated-pairs", b->neutral_noise_pairs,
                   "with --stranger: weigh a left / right PEP pair by the correlation of the "
                   "neutral's errors, not as two independent measurements");
+  build->add_flag("--neutral-noise-full-covariance", b->neutral_noise_full,
+                  std::string("with --stranger: ") + kNeutralNoiseFullCovarianceHelp +
+                      " (the database then carries nshare_ / ncorr_ columns, which db evaluate "
+                      "and estimate weigh so)");
   build->add_flag("--stranger-blanket-confidence", b->stranger_blanket_confidence,
                   "with --stranger: also weaken every PEP by the stranger neutral's blanket "
                   "confidence (0.7) on top of its per-PEP uncertainty (before issue 13's "

@@ -34,6 +34,10 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
       "weigh a left / right PEP pair by the correlation of its predicted neutral's errors, not as "
       "two independent measurements (honest sigmas; lower JAFFE accuracy)");
   sub->add_flag_callback(
+      "--neutral-noise-full-covariance",
+      [options] { options->analyzer.measure.neutral_noise_full_covariance = true; },
+      kNeutralNoiseFullCovarianceHelp);
+  sub->add_flag_callback(
       "--lips-from-image", [options] { options->analyzer.measure.lips_from_image = true; },
       kLipsFromImageHelp);
   sub->add_flag_callback(

@@ -28,6 +28,12 @@ inline constexpr const char* kLipsFromImageHelp =
     "cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the "
     "outer lips; off: the landmarks alone, as the shipped models were trained)";
 
+// The help of --neutral-noise-full-covariance (analyze, replay, live, db build).
+inline constexpr const char* kNeutralNoiseFullCovarianceHelp =
+    "weigh the PEPs measured against a predicted (stranger) neutral by the inverse of their full "
+    "noise covariance (generalised least squares: the neutral's error shared across PEPs, from "
+    "its shape uncertainty), not as independent measurements";
+
 // --neutral, --sequence, --stranger-model, --no-temporal, --drift, --prior,
 // --category-hold, --category-tau and --no-category-pep-offsets, the flags of the commands that run the
 // pipeline over whole clips (analyze, replay), bound to *options.

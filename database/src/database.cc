@@ -339,6 +339,7 @@ Expected<DbBuildResult> BuildDatabase(const std::vector<DbEntry>& entries,
         face->uncertainty_hf = neutral->uncertainty_hf;
         face->pep_sd = neutral->pep_sd;
         face->pep_pair_correlation = neutral->pep_pair_correlation;
+        face->pep_correlation = neutral->pep_correlation;
         rec.hypotheses.push_back(
             {h.category, h.log_posterior,
              MeasurePeps(seen[i]->landmarks_px, *face, templates, extras, options.measure)});
@@ -367,7 +368,22 @@ std::string FormatDatabaseCsv(const DbBuildResult& db) {
   for (const PepInfo& p : PepTable()) out << ",conf_" << p.code;
   for (const PepInfo& p : PepTable()) out << ",raw_" << p.code;
   for (int n : faps) out << ",F" << n;
-  out << ",track_confidence,yaw_deg,pitch_deg,roll_deg,neutral_mode\n";
+  out << ",track_confidence,yaw_deg,pitch_deg,roll_deg,neutral_mode";
+  // The stranger neutral's correlated error (PepMeasureOptions::
+  // neutral_noise_full_covariance), when any record carries it: each PEP's
+  // share (nshare_CODE) and each pair's correlation (ncorr_CODE_CODE, the
+  // upper triangle), read back by ParsePepRows (pep_rows.h).
+  const bool correlated =
+      std::any_of(db.records.begin(), db.records.end(), [](const DbRecord& r) {
+        return r.measurement.observation.correlated_noise != nullptr;
+      });
+  if (correlated) {
+    for (const PepInfo& p : PepTable()) out << ",nshare_" << p.code;
+    for (int i = 0; i < kPepCount; ++i)
+      for (int j = i + 1; j < kPepCount; ++j)
+        out << ",ncorr_" << Info(PepAt(i)).code << "_" << Info(PepAt(j)).code;
+  }
+  out << "\n";
   const double deg = 180.0 / M_PI;
   for (const DbRecord& r : db.records) {
     out << CsvField(r.entry.name) << "," << CsvField(r.entry.subject) << ","
@@ -388,7 +404,17 @@ std::string FormatDatabaseCsv(const DbBuildResult& db) {
     } else {
       out << ",,,";
     }
-    out << "," << r.neutral_mode << "\n";
+    out << "," << r.neutral_mode;
+    if (correlated) {
+      const auto& n = r.measurement.observation.correlated_noise;
+      for (const PepInfo& p : PepTable()) out << (n ? fmt::format(",{:.5f}", n->share[p.id]) : ",");
+      for (int i = 0; i < kPepCount; ++i) {
+        for (int j = i + 1; j < kPepCount; ++j) {
+          out << (n ? fmt::format(",{:.4f}", n->correlation[i * kPepCount + j]) : ",");
+        }
+      }
+    }
+    out << "\n";
   }
   return out.str();
 }

@@ -234,6 +234,121 @@ std::unique_ptr<PadPepModel> ShiftedModel(const PadPepModel& model, const PadPri
   return out;
 }
 
+// Generalised least squares of PepObservation::correlated_noise (estimator.h,
+// "Correlated noise"), as the per-PEP problem the solver already minimises.
+// Over the PEPs G it mixes (used, a shared share s_i in (0, 1), not observed
+// at the clamp), the normalised residuals z = (f(x) - y) / sigma have the
+// covariance C (peps.h). With C = L L^T (Cholesky, G in PepId order), the
+// innovations e = diag(L) L^-1 z are z_k less what the earlier PEPs' residuals
+// predict of it, uncorrelated, with the variances L_kk^2: so z^T C^-1 z =
+// sum_k e_k^2 / L_kk^2, and e_k is a PEP of its own, a linear combination of
+// Eq. 3's quadratics and so a quadratic of the same form, with confidence
+// 1 / L_kk^2 (<= c_k / (1 - s_k), the PEP's base confidence, <= 1 as
+// MeasurePeps makes them). Each is scaled
+// (sd'_k) so that neither its model nor its value can reach the clamp in the
+// box: the combination is not clamped (its PEPs' own clamps are dropped,
+// which is why a PEP observed at the clamp stays out of G). The robust loss
+// then acts on each innovation in its own units as on a PEP.
+struct Whitening {
+  bool active = false;
+  // Slot k's combination: e_k = sum_j w[k][j] (f_j - y_j), then x sd[k].
+  std::array<std::array<double, kPepCount>, kPepCount> w{};
+  std::array<double, kPepCount> sd{};
+  std::array<bool, kPepCount> mixed{};
+  PepObservation obs;  // the innovations' values and confidences, no correlated noise
+};
+
+Whitening MakeWhitening(const PepObservation& obs, const PadPepModel& model,
+                        const EstimatorOptions& o) {
+  Whitening out;
+  out.obs.value = obs.value;
+  out.obs.confidence = obs.confidence;
+  if (!obs.correlated_noise) return out;
+  const PepNoiseCorrelation& n = *obs.correlated_noise;
+  std::vector<UsedPep> g;
+  for (const UsedPep& u : UsedPeps(obs, o)) {
+    const double s = n.share[PepAt(u.index)];
+    if (std::isfinite(s) && s > 0.0 && s < 1.0 && std::abs(u.y) < 1.0) g.push_back(u);
+  }
+  const int m = static_cast<int>(g.size());
+  if (m < 2) return out;
+  Eigen::MatrixXd c(m, m);
+  bool correlated = false;
+  for (int a = 0; a < m; ++a) {
+    const double sa = n.share[PepAt(g[a].index)];
+    c(a, a) = 1.0 / g[a].confidence;
+    for (int b = 0; b < a; ++b) {
+      const double sb = n.share[PepAt(g[b].index)];
+      double r = n.correlation[g[a].index * kPepCount + g[b].index];
+      r = std::isfinite(r) ? std::clamp(r, -1.0, 1.0) : 0.0;
+      correlated = correlated || r != 0.0;
+      c(a, b) = c(b, a) = r * std::sqrt(sa * sb / (g[a].confidence * g[b].confidence));
+    }
+  }
+  if (!correlated) return out;  // the same problem
+  const Eigen::LLT<Eigen::MatrixXd> llt(c);
+  if (llt.info() != Eigen::Success) return out;  // not a covariance: independent weights
+  const Eigen::MatrixXd l = llt.matrixL();
+  const Eigen::MatrixXd l_inv =
+      l.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(m, m));
+  for (int a = 0; a < m; ++a) {
+    const int k = g[a].index;
+    // The confidence 1 / L_kk^2 is at most the PEP's independent share's,
+    // c_k / (1 - s_k) (a measurement's base confidence, <= 1); a larger one
+    // (an observation whose shares say otherwise) goes into the combination
+    // (e_k sqrt(conf) at confidence 1: the same weight).
+    const double conf = 1.0 / (l(a, a) * l(a, a));
+    const double scale = conf > 1.0 ? std::sqrt(conf) : 1.0;
+    double bound = 0.0, y = 0.0;
+    for (int b = 0; b <= a; ++b) {
+      const int j = g[b].index;
+      const PadPepCoefficients& cj = model.by_pep[j];
+      const double wkj = scale * l(a, a) * l_inv(a, b) / cj.residual_sd;
+      out.w[k][j] = wkj;
+      double reach = std::abs(cj.d) + 2.0;  // |f_j| in the box, a category's offset, |y_j|
+      for (int t = 0; t < 3; ++t) reach += std::abs(cj.a[t]) + std::abs(cj.b[t]);
+      bound += std::abs(wkj) * reach;
+      y += wkj * g[b].y;
+    }
+    out.mixed[k] = true;
+    out.sd[k] = 0.5 / bound;
+    out.obs.value[PepAt(k)] = out.sd[k] * y;
+    out.obs.confidence[PepAt(k)] = std::min(conf, 1.0);
+  }
+  out.active = true;
+  return out;
+}
+
+// `model`'s PEPs with the mixed slots replaced by their innovations (only
+// what the solver reads, as ShiftedModel).
+std::unique_ptr<PadPepModel> WhitenedModel(const Whitening& w, const PadPepModel& model) {
+  auto out = std::make_unique<PadPepModel>();
+  out->order = model.order;
+  out->by_pep = model.by_pep;
+  out->pad_misfit_sd = model.pad_misfit_sd;
+  out->category_prior_misfit_sd = model.category_prior_misfit_sd;
+  for (int k = 0; k < kPepCount; ++k) {
+    if (!w.mixed[k]) continue;
+    PadPepCoefficients c;
+    c.a = {0, 0, 0};
+    c.b = {0, 0, 0};
+    c.d = 0;
+    for (int j = 0; j < kPepCount; ++j) {
+      const double wkj = w.w[k][j] * w.sd[k];
+      if (wkj == 0.0) continue;
+      const PadPepCoefficients& cj = model.by_pep[j];
+      for (int t = 0; t < 3; ++t) {
+        c.a[t] += wkj * cj.a[t];
+        c.b[t] += wkj * cj.b[t];
+      }
+      c.d += wkj * cj.d;
+    }
+    c.residual_sd = w.sd[k];
+    out->by_pep[k] = c;
+  }
+  return out;
+}
+
 }  // namespace
 
 PadPriorMixture MixtureOf(const std::vector<CategoryPriorComponent>& components) {
@@ -327,6 +442,15 @@ PadPrior PadEstimator::NeutralPrior() const {
 
 double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
                                const Pad& pad) const {
+  if (obs.correlated_noise) {  // the generalised least squares (Whitening above)
+    const Whitening w = MakeWhitening(obs, model_, options_);
+    if (w.active) {
+      const std::unique_ptr<PadPepModel> wm = WhitenedModel(w, model_);
+      PadEstimator white = *this;
+      white.model_ = *wm;
+      return white.Objective(w.obs, prior, pad);
+    }
+  }
   const std::vector<UsedPep> used = UsedPeps(obs, options_);
   const double x[3] = {pad.p, pad.a, pad.d};
   double e = PriorCost(prior, SqrtInformation(prior.covariance), x);
@@ -713,6 +837,12 @@ void CovarianceAt(const PadPepModel& model, const std::vector<UsedPep>& used,
 PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior,
                                 const Pad* warm_start, const std::array<double, 3>& misfit,
                                 const PadPepModel* shifted) const {
+  if (obs.correlated_noise) {  // the generalised least squares (Whitening above)
+    const Whitening w = MakeWhitening(obs, model_, options_);
+    if (!w.active) return Solve(w.obs, prior, warm_start, misfit, shifted);
+    const std::unique_ptr<PadPepModel> wm = WhitenedModel(w, shifted ? *shifted : model_);
+    return Solve(w.obs, prior, warm_start, misfit, wm.get());
+  }
   const EstimatorOptions& o = options_;
   const PadPepModel& model = shifted ? *shifted : model_;
   const std::vector<UsedPep> used = UsedPeps(obs, o);
@@ -766,6 +896,26 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
                                               const std::array<double, 3>& misfit_sd) const {
   PADFACE_CHECK(!prior.components.empty() && prior.weights.size() == prior.components.size(),
                 "a prior mixture needs one weight per component and at least one component");
+  if (obs.correlated_noise) {  // the generalised least squares (Whitening above)
+    const Whitening w = MakeWhitening(obs, model_, options_);
+    if (!w.active) return EstimateMixture(w.obs, prior, warm_start, misfit_sd);
+    // Each component's model (its PEP offsets in it) whitened alike.
+    const std::unique_ptr<PadPepModel> wm = WhitenedModel(w, model_);
+    PadEstimator white = *this;
+    white.model_ = *wm;
+    PadPriorMixture p = prior;
+    for (auto& offsets : p.pep_offsets) {
+      std::array<double, kPepCount> mixed = offsets;
+      for (int k = 0; k < kPepCount; ++k) {
+        if (!w.mixed[k]) continue;
+        double v = 0.0;
+        for (int j = 0; j < kPepCount; ++j) v += w.w[k][j] * offsets[j];
+        mixed[k] = w.sd[k] * v;
+      }
+      offsets = mixed;
+    }
+    return white.EstimateMixture(w.obs, p, warm_start, misfit_sd);
+  }
   const size_t n = prior.components.size();
   // Screening: per component k, one Newton descent from its mean on
   // E_k(x) = E(x) under N(m_k, Sigma_k), plus c_k = -log w_k + 1/2 log|Sigma_k|.

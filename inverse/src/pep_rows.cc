@@ -1,6 +1,8 @@
 #include "padface/inverse/pep_rows.h"
 
+#include <algorithm>
 #include <array>
+#include <memory>
 #include <cctype>
 #include <cmath>
 #include <string>
@@ -14,7 +16,8 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
   const std::vector<std::string>& header = table.header();
   const std::string& origin = table.origin();
   std::optional<size_t> frame_col, time_col, track_col, state_col, neutral_col;
-  std::array<std::optional<size_t>, kPepCount> value_col, conf_col;
+  std::array<std::optional<size_t>, kPepCount> value_col, conf_col, share_col;
+  std::array<std::optional<size_t>, kPepCount * kPepCount> corr_col;  // i < j
   PepRows out;
   for (size_t c = 0; c < header.size(); ++c) {
     const std::string& name = header[c];
@@ -37,6 +40,28 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
     } else if (lower == "tracking_ok") {
       if (track_col) return dup("tracking_ok column");
       track_col = c;
+    } else if (lower.rfind("nshare_", 0) == 0) {
+      const std::optional<PepId> id = PepFromCode(name.substr(7));
+      if (!id) {
+        return Error{origin + ": header: column '" + name + "': no PEP code '" + name.substr(7) +
+                     "' (expected nshare_1.1L ... nshare_4.2)"};
+      }
+      if (share_col[Index(*id)]) return dup("neutral share of PEP " + std::string(Info(*id).code));
+      share_col[Index(*id)] = c;
+    } else if (lower.rfind("ncorr_", 0) == 0) {
+      const std::string rest = name.substr(6);
+      const size_t cut = rest.find('_');
+      const std::optional<PepId> a =
+          cut == std::string::npos ? std::nullopt : PepFromCode(rest.substr(0, cut));
+      const std::optional<PepId> b =
+          cut == std::string::npos ? std::nullopt : PepFromCode(rest.substr(cut + 1));
+      if (!a || !b || *a == *b) {
+        return Error{origin + ": header: column '" + name +
+                     "': expected ncorr_CODE_CODE of two different PEPs (e.g. ncorr_1.1L_1.1R)"};
+      }
+      const int i = std::min(Index(*a), Index(*b)), j = std::max(Index(*a), Index(*b));
+      if (corr_col[i * kPepCount + j]) return dup("correlation of that pair");
+      corr_col[i * kPepCount + j] = c;
     } else if (lower.rfind("conf_", 0) == 0) {
       const std::optional<PepId> id = PepFromCode(name.substr(5));
       if (!id) {
@@ -120,6 +145,35 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
       }
       row.observation.value[PepAt(i)] = *v;
       row.observation.confidence[PepAt(i)] = conf;
+    }
+    // The correlated noise (PepNoiseCorrelation), where the row has a share.
+    if (std::any_of(share_col.begin(), share_col.end(), [&](const auto& col) {
+          return col && !table.At(r, *col).empty();
+        })) {
+      auto n = std::make_shared<PepNoiseCorrelation>();
+      for (int i = 0; i < kPepCount; ++i) n->correlation[i * kPepCount + i] = 1.0;
+      for (int i = 0; i < kPepCount; ++i) {
+        if (!share_col[i] || table.At(r, *share_col[i]).empty()) continue;
+        auto v = ParseDouble(table.At(r, *share_col[i]));
+        if (!v || !(*v >= 0.0 && *v < 1.0)) {
+          return fail(*share_col[i], "neutral share must be a number in [0, 1), got '" +
+                                         table.At(r, *share_col[i]) + "'");
+        }
+        n->share[PepAt(i)] = *v;
+      }
+      for (int i = 0; i < kPepCount; ++i) {
+        for (int j = i + 1; j < kPepCount; ++j) {
+          const auto& col = corr_col[i * kPepCount + j];
+          if (!col || table.At(r, *col).empty()) continue;
+          auto v = ParseDouble(table.At(r, *col));
+          if (!v || !(std::abs(*v) <= 1.0)) {
+            return fail(*col, "correlation must be a number in [-1, 1], got '" +
+                                  table.At(r, *col) + "'");
+          }
+          n->correlation[i * kPepCount + j] = n->correlation[j * kPepCount + i] = *v;
+        }
+      }
+      row.observation.correlated_noise = std::move(n);
     }
     out.rows.push_back(row);
   }

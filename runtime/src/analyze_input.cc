@@ -324,7 +324,9 @@ std::string AnalyzeSettings(const PipelineOptions& p, TwoPass two_pass, const st
                      p.analyzer.measure.neutral_noise_pair_correlation ? "correlated" : "independent",
                      p.analyzer.measure.carried_uncertainty_replaces_confidence ? 0 : 1) +
          // Only when on, so that the digests of earlier runs stay valid.
-         (p.analyzer.measure.lips_from_image ? std::string("lips_from_image 1\n") : std::string());
+         (p.analyzer.measure.lips_from_image ? std::string("lips_from_image 1\n") : std::string()) +
+         (p.analyzer.measure.neutral_noise_full_covariance ? std::string("neutral_noise_full_covariance 1\n")
+                                                           : std::string());
 }
 
 Status CheckAnalyzeInputs(const std::vector<std::string>& inputs, const AnalyzeOutputs& outputs) {

@@ -47,9 +47,13 @@ const NeutralFace& FaceAnalyzer::WithPepSd(const NeutralFace& n) {
     measured_neutral_ = n;
     Peps pair_correlation{};
     const bool pairs = o_.measure.neutral_noise_pair_correlation;  // else not used
+    const bool full = o_.measure.neutral_noise_full_covariance;     // else not used
+    auto correlation = std::make_shared<std::array<double, kPepCount * kPepCount>>();
     measured_neutral_->pep_sd = NeutralPepSd(n, n.uncertainty_hf, templates_, o_.measure,
-                                             pairs ? &pair_correlation : nullptr);
+                                             pairs ? &pair_correlation : nullptr,
+                                             full ? correlation.get() : nullptr);
     if (pairs) measured_neutral_->pep_pair_correlation = pair_correlation;
+    if (full) measured_neutral_->pep_correlation = std::move(correlation);
   }
   return *measured_neutral_;
 }

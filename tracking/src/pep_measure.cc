@@ -444,14 +444,26 @@ PepObservation ObservationOf(Peps* raw, const std::array<double, 2>& gaze_conf,
     yaw_n = y;
   }
   // The pairs' correlation only where it is used (0 otherwise).
-  const bool pairs = o.neutral_noise_pair_correlation;
+  // The full covariance (neutral_noise_full_covariance) supersedes the pairs.
+  const bool full = o.neutral_noise_full_covariance && o.neutral_noise_reference_sd > 0;
+  const bool pairs = o.neutral_noise_pair_correlation && !full;
   Peps pair_corr{};
   if (pairs && neutral.pep_sd && neutral.pep_pair_correlation) pair_corr = *neutral.pep_pair_correlation;
+  auto correlation = std::make_shared<PepNoiseCorrelation>();
+  bool have_correlation = false;
+  if (full && neutral.pep_sd && neutral.pep_correlation) {
+    correlation->correlation = *neutral.pep_correlation;
+    have_correlation = true;
+  }
+  const bool compute_correlation = full && !have_correlation && !neutral.uncertainty_hf.empty();
   const Peps neutral_sd =
       o.neutral_noise_reference_sd <= 0 ? Peps{}
-      : neutral.pep_sd                  ? *neutral.pep_sd
-                                        : NeutralPepSd(neutral, neutral.uncertainty_hf, templates, o,
-                                                       pairs ? &pair_corr : nullptr);
+      : (neutral.pep_sd && !compute_correlation)
+          ? *neutral.pep_sd
+          : NeutralPepSd(neutral, neutral.uncertainty_hf, templates, o,
+                         pairs ? &pair_corr : nullptr,
+                         compute_correlation ? &correlation->correlation : nullptr);
+  have_correlation = have_correlation || compute_correlation;
   // The neutral's own uncertainty, carried per PEP below, replaces its
   // blanket confidence.
   const bool carried = o.carried_uncertainty_replaces_confidence &&
@@ -493,10 +505,12 @@ PepObservation ObservationOf(Peps* raw, const std::array<double, 2>& gaze_conf,
       const double r2 = r * r;
       const double rho = std::isfinite(pair_corr[id]) ? Clamp(pair_corr[id], -1, 1) : 0.0;
       conf *= r2 / (r2 + (1.0 + rho) * sdn * sdn);
+      if (have_correlation) correlation->share[id] = sdn * sdn / (r2 + sdn * sdn);
     }
     observation.value[id] = Clamp((*raw)[id], -1, 1);
     observation.confidence[id] = Clamp(conf, 0, 1);
   }
+  if (have_correlation) observation.correlated_noise = std::move(correlation);
   return observation;
 }
 
@@ -563,10 +577,16 @@ PepMeasureOptions WithModelResidualReference(PepMeasureOptions o, const PadPepMo
 
 Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>& uncertainty_hf,
                   const PepFapTemplates& templates, const PepMeasureOptions& options,
-                  Peps* pair_correlation) {
+                  Peps* pair_correlation,
+                  std::array<double, kPepCount * kPepCount>* correlation) {
   Peps var{};
   Peps cov{};  // with the mirror partner
+  std::array<double, kPepCount * kPepCount> full{};  // every pair's covariance
   if (pair_correlation) *pair_correlation = Peps{};
+  if (correlation) {
+    correlation->fill(0.0);
+    for (int k = 0; k < kPepCount; ++k) (*correlation)[k * kPepCount + k] = 1.0;
+  }
   if (uncertainty_hf.empty()) return var;
   // The neutral face as a frontal image (any similarity frame will do).
   const HeadFrameTransform t{{500.0, 500.0}, 0.0, 100.0};
@@ -598,6 +618,15 @@ Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>&
     if (!plus || !minus) continue;
     const Peps a = MeasurePeps(px, *plus, templates, {}, o).raw;
     const Peps b = MeasurePeps(px, *minus, templates, {}, o).raw;
+    if (correlation) {
+      std::array<double, kPepCount> g{};
+      for (int k = 0; k < kPepCount; ++k) {
+        const double d = 0.5 * (a[PepAt(k)] - b[PepAt(k)]);
+        g[k] = std::isfinite(d) ? d : 0.0;
+      }
+      for (int i = 0; i < kPepCount; ++i)
+        for (int j = 0; j < kPepCount; ++j) full[i * kPepCount + j] += g[i] * g[j];
+    }
     for (int k = 0; k < kPepCount; ++k) {
       const PepId id = PepAt(k);
       const double d = 0.5 * (a[id] - b[id]);
@@ -614,6 +643,15 @@ Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>&
       const PepId id = PepAt(k), q = Info(id).mirror;
       const double den = std::sqrt(var[id]) * (q != id ? std::sqrt(var[q]) : 0.0);
       (*pair_correlation)[id] = den > 0 ? Clamp(cov[id] / den, -1, 1) : 0.0;
+    }
+  }
+  if (correlation) {
+    for (int i = 0; i < kPepCount; ++i) {
+      for (int j = 0; j < kPepCount; ++j) {
+        if (i == j) continue;
+        const double den = std::sqrt(full[i * kPepCount + i] * full[j * kPepCount + j]);
+        (*correlation)[i * kPepCount + j] = den > 0 ? Clamp(full[i * kPepCount + j] / den, -1, 1) : 0.0;
+      }
     }
   }
   for (int k = 0; k < kPepCount; ++k) {

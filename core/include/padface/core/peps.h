@@ -11,6 +11,7 @@
 // THREAD SAFETY: the table is immutable; Peps is a plain value type.
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -71,9 +72,31 @@ class Peps {
 // A measurement of all 18 PEPs: each value with a confidence in [0, 1]
 // (0: not observed / missing, 1: fully trusted). Produced by tracking,
 // consumed by the inverse.
+//
+// Correlated noise (issue 13, seventeenth round): the noise of PEP i has
+// the variance sigma_i^2 / c_i the inverse weighs it with (sigma_i the PAD
+// model's residual spread, c_i its confidence). Without `correlated_noise`
+// the PEPs' noises are independent (the default, and what every measurement
+// against a known neutral is). With it, a share s_i in [0, 1) of that
+// variance is an error the PEPs have in common (a stranger's predicted
+// neutral: one identity shape moves several PEPs), correlated across PEPs
+// by `correlation` (row-major 18 x 18 in PepId order, symmetric, unit
+// diagonal, positive semi-definite): the noise of the normalised residuals
+// z_i = (f_i(x) - y_i) / sigma_i then has the covariance
+//   C_ii = 1 / c_i,   C_ij = correlation_ij sqrt(s_i s_j / (c_i c_j)),
+// and the inverse weighs them by C^-1 (generalised least squares,
+// estimator.h). correlation = identity gives back the independent weights
+// exactly.
+struct PepNoiseCorrelation {
+  Peps share;                                           // s_i
+  std::array<double, kPepCount * kPepCount> correlation{};  // R_ij
+};
+
 struct PepObservation {
   Peps value;
   Peps confidence;
+  // Shared (immutable once made; copies of an observation share it).
+  std::shared_ptr<const PepNoiseCorrelation> correlated_noise;
 };
 
 // Parses "1.1L=0.5,3.1=-0.2" into a Peps (others zero).

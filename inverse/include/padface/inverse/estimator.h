@@ -57,6 +57,25 @@
 // number. The covariance ignores the box bounds (a PAD on a bound gets the
 // sigma of its curvature there).
 //
+// Correlated noise (issue 13, seventeenth round): an observation that
+// carries PepObservation::correlated_noise (peps.h; the stranger neutral's
+// error, shared across PEPs, PepMeasureOptions::neutral_noise_full_covariance)
+// is weighed by generalised least squares: with the normalised residuals
+// z = (f(x) - y) / sigma of the PEPs that share the error and their noise
+// covariance C (1 / c_i on the diagonal, peps.h), E's PEP part is
+//   sum_k 1/2 c~_k rho(e_k^2),  e = diag(L) L^-1 z,  C = L L^T,  c~_k = 1 / L_kk^2,
+// for a Gaussian loss exactly 1/2 z^T C^-1 z: e_k is PEP k's residual less
+// what the earlier PEPs' residuals (PepId order) predict of it, its
+// conditional variance 1 / c~_k. A pair of PEPs that share all their error
+// (correlation 1, share -> 1) then counts as one measurement, not two, and
+// with the correlation the identity E is the independent one exactly. Each
+// e_k is a linear combination of Eq. 3's quadratics, so a PEP of the same
+// form: the solver (grid, starts, descents, covariance) runs unchanged on
+// these virtual PEPs (estimator.cc, Whitening). Their combinations are not
+// clamped (scaled never to reach the clamp in the box), so a PEP observed
+// at the clamp is left out of them, weighed alone as before; residual_rms
+// and outlier_peps then count the innovations.
+//
 // THREAD SAFETY: PadEstimator is immutable after Create; Estimate is const and
 // may be called from several threads. PadFilter holds per-stream state: one
 // per stream, not shared between threads.

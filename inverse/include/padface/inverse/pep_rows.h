@@ -14,6 +14,11 @@
 //                PEP without a column, is a missing observation (confidence 0).
 //   conf_1.1L .. optional confidence of that PEP, in [0, 1]; needs the PEP's
 //                column. Without it a present value has confidence 1.
+//   nshare_1.1L ..  optional (db build with --neutral-noise-full-covariance):
+//   ncorr_1.1L_1.1R the correlated noise of the row's PEPs (peps.h,
+//                PepNoiseCorrelation): each PEP's share in [0, 1), each pair's
+//                correlation in [-1, 1] (either order; an empty cell is 0);
+//                a row with no share has none.
 // Other columns of the per-frame schema (padface/core/frame_columns.h: P, A,
 // D, state, ...) are read past, so `track` and `analyze` output is accepted;
 // a column outside it is refused (a misspelt conf_ or timestamp would

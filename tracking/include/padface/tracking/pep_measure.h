@@ -65,6 +65,7 @@
 // THREAD SAFETY: pure functions.
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <string_view>
 #include <vector>
@@ -142,6 +143,10 @@ struct NeutralFace {
   // measurements of the neutral (PepMeasureOptions::
   // neutral_noise_pair_correlation).
   std::optional<Peps> pep_pair_correlation;
+  // With pep_sd: every pair of PEPs' correlation under the same uncertainty
+  // (NeutralPepSd's correlation), for PepMeasureOptions::
+  // neutral_noise_full_covariance; unset: computed from uncertainty_hf.
+  std::shared_ptr<const std::array<double, kPepCount * kPepCount>> pep_correlation;
 };
 
 // FAPU of a neutral face in head-frame units (reference 1.1): IRISD0 = mean
@@ -213,6 +218,24 @@ struct PepMeasureOptions {
   // JAFFE without a neutral, but the brows then pull less and JAFFE's
   // accuracy falls 61.5 -> 59.6%; README "Unseen faces").
   bool neutral_noise_pair_correlation = false;
+  // The stranger neutral's error weighed as one error (issue 13,
+  // seventeenth round): a neutral whose uncertainty is carried (pep_sd or
+  // uncertainty_hf, neutral_noise_reference_sd > 0) errs along its shape
+  // components, and one component moves many PEPs together (measured on 172
+  // held-out neutral faces: 1.1L with 1.1R 0.88, 1.1 with 1.3 +0.5-0.6, 1.1
+  // with 1.2 -0.34..-0.46, ...), so the PEPs are not independent
+  // measurements of PAD. When on, each PEP's confidence is today's (the
+  // neutral's share in it from the reference above: conf = c_0 r^2 / (r^2 +
+  // sd_n^2)), and the observation carries the correlated part
+  // (PepObservation::correlated_noise: each PEP's neutral share sd_n^2 /
+  // (r^2 + sd_n^2) of its noise variance, and the PEPs' correlation under
+  // the neutral's uncertainty, NeutralPepSd's correlation, J Sigma J^T of
+  // the model's landmark posterior): the inverse weighs the PEPs by the
+  // inverse of the full covariance (generalised least squares, estimator.h
+  // "Correlated noise"). Supersedes neutral_noise_pair_correlation (its
+  // pairs are part of it). A known neutral (no uncertainty) is unchanged.
+  // Off by default (README "Unseen faces", seventeenth round).
+  bool neutral_noise_full_covariance = false;
   // A neutral whose uncertainty is carried per PEP (above: pep_sd or
   // uncertainty_hf, with neutral_noise_reference_sd > 0) has already said
   // how far each PEP can be trusted, so its blanket NeutralFace::confidence
@@ -292,9 +315,14 @@ PepMeasurement MeasurePeps(const Landmarks68& landmarks_px, const NeutralFace& n
 // neutral by +-1 sd, the neutral face itself is measured against it, and the
 // per-PEP variances of the (raw, first-order) PEP changes add up. Gaze (the
 // pupils are not part of the shape) gets 0.
+// With `correlation`: every pair's correlation under the same uncertainty
+// (row-major 18 x 18 in PepId order; the components' PEP changes g_k give
+// the covariance sum_k g_k g_k^T, J Sigma J^T to first order; unit diagonal,
+// 0 for a PEP with no sd), PepNoiseCorrelation::correlation.
 Peps NeutralPepSd(const NeutralFace& neutral, const std::vector<ShapeComponent>& uncertainty_hf,
                   const PepFapTemplates& templates, const PepMeasureOptions& options = {},
-                  Peps* pair_correlation = nullptr);
+                  Peps* pair_correlation = nullptr,
+                  std::array<double, kPepCount * kPepCount>* correlation = nullptr);
 
 // The 2D forward model of the measurement (for synthetic ground truth and
 // tests): moves each FDP landmark of `neutral_px` by the in-plane FAPs of
