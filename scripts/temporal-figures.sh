@@ -14,17 +14,20 @@
 #   filter2s  the category filter with a 2 s hold and a 1 s PAD time constant
 # Usage: scripts/temporal-figures.sh [OUT_DIR]   (default out/temporal-figures)
 # Needs build/ (scripts/build.sh) and the data root (../shared/data or PADFACE_DATA).
+# TEMPORAL_FIGURES_FLAGS: extra options for every run (e.g.
+# --neutral-noise-full-covariance, issue 13's seventeenth round).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PADFACE=${PADFACE_BIN:-build/apps/padface/padface}
 DATA=${PADFACE_DATA:-../shared/data}
 OUT=${1:-out/temporal-figures}
+read -r -a X <<<"${TEMPORAL_FIGURES_FLAGS:-}"
 [ -x "$PADFACE" ] || { echo "temporal-figures: no $PADFACE (run scripts/build.sh)" >&2; exit 1; }
 [ -d "$DATA/videos/crema-d" ] || { echo "temporal-figures: no $DATA/videos/crema-d" >&2; exit 1; }
 run() {
   local name=$1
   shift
-  "$PADFACE" analyze recordings/*.mp4 "$DATA/videos/crema-d" -o "$OUT/$name" --force "$@" \
+  "$PADFACE" analyze recordings/*.mp4 "$DATA/videos/crema-d" -o "$OUT/$name" --force "$@" "${X[@]}" \
     >"$OUT/$name.log" 2>&1 || { cat "$OUT/$name.log" >&2; exit 1; }
 }
 mkdir -p "$OUT"
