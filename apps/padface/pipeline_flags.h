@@ -28,7 +28,7 @@ inline constexpr const char* kLipsFromImageHelp =
     "cap dlib's inner-lip gap where the image shows the mouth closed (grey profiles between the "
     "outer lips; off: the landmarks alone, as the shipped models were trained)";
 
-// The help of --neutral-noise-full-covariance (analyze, replay, live, db build).
+// The help of --neutral-noise-full-covariance (analyze, replay, db build).
 inline constexpr const char* kNeutralNoiseFullCovarianceHelp =
     "weigh the PEPs measured against a predicted (stranger) neutral by the inverse of their full "
     "noise covariance (generalised least squares: the neutral's error shared across PEPs, from "
