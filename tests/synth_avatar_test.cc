@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -323,6 +324,120 @@ TEST(AvatarDeform, InnerUpperLipStaysAboveInnerLowerLipForAllMouthPeps) {
   }
   std::printf("[ measured ] %d mouth PEP cases, worst lower-above-upper %.2g mm (<= 0: none)\n",
               cases, worst);
+}
+
+// The mouth cavity of `f` (its part transform applied to its mesh).
+std::vector<Vector3f> CavityVertices(const AvatarFrame& f) {
+  const Avatar& a = TheAvatar();
+  const auto& t = f.part_transforms[static_cast<int>(PartId::kMouth)];
+  std::vector<Vector3f> out;
+  for (const Vector3f& v : a.part(PartId::kMouth).positions) out.push_back(t * v);
+  return out;
+}
+
+// How many head triangles of `f` the ray from `o` toward -z crosses
+// (Moller-Trumbore): odd inside the closed skin, even outside it.
+int CrossingsBehind(const AvatarFrame& f, const Vector3f& o) {
+  const auto& idx = TheAvatar().part(PartId::kHead).indices;
+  const auto& p = f.head_positions;
+  const Vector3f d(0, 0, -1);
+  int n = 0;
+  for (size_t t = 0; t + 2 < idx.size(); t += 3) {
+    const Vector3f& v0 = p[idx[t]];
+    const Vector3f e1 = p[idx[t + 1]] - v0, e2 = p[idx[t + 2]] - v0;
+    const Vector3f h = d.cross(e2);
+    const float det = e1.dot(h);
+    if (std::abs(det) < 1e-9f) continue;
+    const Vector3f s = o - v0;
+    const float u = s.dot(h) / det;
+    if (u < 0.f || u > 1.f) continue;
+    const Vector3f q = s.cross(e1);
+    const float v = d.dot(q) / det;
+    if (v < 0.f || u + v > 1.f) continue;
+    if (e2.dot(q) / det > 0.f) ++n;
+  }
+  return n;
+}
+
+// Whether the lips of `f` are parted outside the cavity's front silhouette
+// (the ellipse of its x / y half-axes, mapped by its part transform): the
+// worst normalised radius of the parted lips' vertices (> 1: outside).
+float WorstOpenLipRadius(const AvatarFrame& f) {
+  const Avatar& a = TheAvatar();
+  const auto inv = f.part_transforms[static_cast<int>(PartId::kMouth)].inverse();
+  const Vector3f c = a.mouth_cavity_centre(), ax = a.mouth_cavity_axes();
+  float worst = 0.f;
+  for (const auto& pr : a.lip_pairs()) {
+    const Vector3f& u = f.head_positions[pr[0]];
+    const Vector3f& l = f.head_positions[pr[1]];
+    if (u.y() - l.y() <= 0.2f) continue;
+    for (const Vector3f& q : {u, l}) {
+      const Vector3f r = inv * q;
+      const float dx = (r.x() - c.x()) / ax.x(), dy = (r.y() - c.y()) / ax.y();
+      worst = std::max(worst, std::sqrt(dx * dx + dy * dy));
+    }
+  }
+  return worst;
+}
+
+// Seventeenth round of the raw path: a wide smile parted the lips outside
+// the rigid cavity (the background seen at the mouth's corners). The cavity
+// now widens to take the parted lips in, stays behind the lips (never
+// nearer the viewer than the parted lips' innermost points) and inside the
+// skin, and is left as built while the lips part within it.
+TEST(AvatarDeform, MouthCavityCoversTheWideSmileAndStaysBehindTheLipsInsideTheHead) {
+  const Avatar& a = TheAvatar();
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  // As built for the neutral, the category faces and a slightly open mouth.
+  EXPECT_TRUE(DeformWith(Faps{}).part_transforms[static_cast<int>(PartId::kMouth)].isApprox(
+      Eigen::Affine3f::Identity()));
+  {
+    Peps open;
+    open[PepId::k3_1] = 0.3;
+    const AvatarFrame f = DeformWith(synth::AvatarFaps(t, open));
+    EXPECT_TRUE(f.part_transforms[static_cast<int>(PartId::kMouth)].isApprox(Eigen::Affine3f::Identity()));
+    EXPECT_LE(WorstOpenLipRadius(f), 1.f);
+  }
+  struct Case { const char* what; Faps faps; };
+  std::vector<Case> cases;
+  for (const Pad& pad : {Pad{0.63, 0.40, 0.29}, Pad{0.8, 0.4, 0.3}, Pad{0.41, 0.55, 0.19}, Pad{-0.08, 0.18, -0.39}})
+    cases.push_back({"pad", synth::AvatarFaps(t, synth::PadToPeps(DefaultPadPepModel(), pad))});
+  {
+    Peps smile;  // a measured wide smile (JAFFE KM.HA's 3.2 / 3.4)
+    smile[PepId::k3_2] = 1.0;
+    smile[PepId::k3_4] = 1.0;
+    cases.push_back({"measured 3.2=1 3.4=1", synth::AvatarFapsOfMeasured(t, smile)});
+  }
+  bool widened = false;
+  for (const Case& c : cases) {
+    const AvatarFrame f = DeformWith(c.faps);
+    const auto& tr = f.part_transforms[static_cast<int>(PartId::kMouth)];
+    widened = widened || !tr.isApprox(Eigen::Affine3f::Identity());
+    // Covers: every parted lip vertex within the cavity's silhouette.
+    EXPECT_LE(WorstOpenLipRadius(f), 1.f) << c.what;
+    // Behind the lips: no cavity vertex nearer the viewer than the parted
+    // lips' innermost point.
+    float lips_back = 1e9f;
+    for (const auto& pr : a.lip_pairs())
+      if (f.head_positions[pr[0]].y() - f.head_positions[pr[1]].y() > 0.2f)
+        lips_back = std::min({lips_back, f.head_positions[pr[0]].z(), f.head_positions[pr[1]].z()});
+    float cavity_front = -1e9f;
+    const std::vector<Vector3f> cav = CavityVertices(f);
+    for (const Vector3f& v : cav) cavity_front = std::max(cavity_front, v.z());
+    EXPECT_LT(cavity_front, lips_back) << c.what;
+    // Inside the skin: a ray from each cavity vertex toward the back of the
+    // head crosses the skin an odd number of times.
+    int outside = 0;
+    // (Off the mesh's midline and grid lines by a few microns: a ray along
+    // a shared edge would count it twice.)
+    for (const Vector3f& v : cav) outside += CrossingsBehind(f, v + Vector3f(0.0037f, 0.0021f, 0.f)) % 2 == 0;
+    EXPECT_EQ(outside, 0) << c.what << ": cavity vertices outside the skin";
+    std::printf("[ measured ] %s: cavity x%.2f y%.2f z%.2f, open lips' radius %.2f, front %.1f mm behind "
+                "the lips' innermost, %d of %zu vertices outside the skin\n",
+                c.what, tr.linear()(0, 0), tr.linear()(1, 1), tr.linear()(2, 2), WorstOpenLipRadius(f),
+                lips_back - cavity_front, outside, cav.size());
+  }
+  EXPECT_TRUE(widened) << "no case parted the lips outside the cavity as built";
 }
 
 TEST(AvatarDeform, UpperLidStaysAboveLowerLidForAllEyePeps) {

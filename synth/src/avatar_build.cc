@@ -858,8 +858,10 @@ void AvatarBuilder::BuildRigidParts() {
       Ellipsoid(Vector3d(0, ym - 10.0, z_lip - 31), Vector3d(16, 5.0, 16), 16, 24,
                 Srgb(190, 92, 96, 0.5f), false);
   {
-    MeshPart m = Ellipsoid(Vector3d(0, ym - 3, z_lip - 33), Vector3d(27, 15, 22.5), 20, 28,
-                           Srgb(70, 22, 26, 0.05f), false);
+    const Vector3d centre(0, ym - 3, z_lip - 33), axes(27, 15, 22.5);
+    av_.cavity_centre_ = centre.cast<float>();
+    av_.cavity_axes_ = axes.cast<float>();
+    MeshPart m = Ellipsoid(centre, axes, 20, 28, Srgb(70, 22, 26, 0.05f), false);
     av_.parts_[static_cast<int>(PartId::kMouth)] = std::move(m);
   }
 }

@@ -1,5 +1,7 @@
 // Avatar::Deform: the per-frame FAP deformation (weights come precomputed).
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include "padface/synth/avatar.h"
 
@@ -46,6 +48,75 @@ void Contact(float yu, float yu0, float yl, float yl0, float* du, float* dl) {
   }
   *du = overlap * pl / sum;
   *dl = -overlap * pu / sum;
+}
+
+// The mouth cavity's transform (head frame, before the head rotation) for
+// the lips at `p`: identity while the parted lips lie within its silhouette
+// seen from the front (the ellipse of half-axes axes.x, axes.y about
+// centre), else the narrowest ellipse (least sx^2 sy: its sides, not its
+// top and bottom, are what come near the skin) that takes them in with
+// kCavityMargin to spare (the silhouette of a rim 33 mm behind the lips
+// shrinks a few percent in the perspective of the 16 degree camera): raised
+// to the middle of the parted lips' height when that is above the rest
+// centre, scaled in y to their height at least, and in x as far as they then
+// need; its depth scaled by 1 / (sx sy) about its centre, which is never
+// moved in z, so that the widened front stays behind the teeth and lips.
+// A pair of the inner lip contour counts once its lips are kCavityOpenFrom
+// apart, a corner of the mouth (the end of the contour) with its end pair.
+// Without it a wide smile (the corners stretched out and up, F6 / F7 / F12 /
+// F13 / F53 / F54 / F59 / F60) parted the lips outside the rigid cavity,
+// where there is nothing behind them: the background showed at the mouth's
+// corners; a uniform widening about the rest centre took them in but pushed
+// the cavity's lower sides out through the jaw's skin, and a widening
+// without the depth scaled by 1 / (sx sy) brought its front before the side
+// teeth (test AvatarDeform.MouthCavityCovers...).
+constexpr float kCavityOpenFrom = 0.2f;  // mm
+constexpr float kCavityMargin = 1.08f;
+Eigen::Affine3f CavityFit(const std::vector<Vector3f>& p, const std::vector<std::array<int, 2>>& pairs,
+                          int corner_first, int corner_last, const Vector3f& c, const Vector3f& axes) {
+  std::vector<Eigen::Vector2f> open;
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    const Vector3f& u = p[pairs[k][0]];
+    const Vector3f& l = p[pairs[k][1]];
+    if (u.y() - l.y() <= kCavityOpenFrom) continue;
+    open.emplace_back(u.x(), u.y());
+    open.emplace_back(l.x(), l.y());
+    if (k == 0 && corner_first >= 0) open.emplace_back(p[corner_first].x(), p[corner_first].y());
+    if (k + 1 == pairs.size() && corner_last >= 0) open.emplace_back(p[corner_last].x(), p[corner_last].y());
+  }
+  if (open.empty()) return Eigen::Affine3f::Identity();
+  // Within the rest silhouette: the cavity as built.
+  float need = 0.f;
+  float ymin = open[0].y(), ymax = open[0].y();
+  for (const auto& q : open) {
+    const float dx = (q.x() - c.x()) / axes.x(), dy = (q.y() - c.y()) / axes.y();
+    need = std::max(need, std::sqrt(dx * dx + dy * dy));
+    ymin = std::min(ymin, q.y());
+    ymax = std::max(ymax, q.y());
+  }
+  if (kCavityMargin * need <= 1.f) return Eigen::Affine3f::Identity();
+  const float cy = std::max(c.y(), 0.5f * (ymin + ymax));
+  const float sy0 = std::max(1.f, kCavityMargin * std::max(ymax - cy, cy - ymin) / axes.y());
+  float best_cost = std::numeric_limits<float>::infinity(), best_sx = 1.f, best_sy = sy0;
+  for (int step = 0; step <= 20; ++step) {
+    const float sy = sy0 * (1.f + 0.05f * static_cast<float>(step));
+    float sx = 1.f;
+    bool ok = true;
+    for (const auto& q : open) {
+      const float dy = kCavityMargin * (q.y() - cy) / (sy * axes.y());
+      const float room = 1.f - dy * dy;
+      if (room <= 0.01f) { ok = false; break; }
+      sx = std::max(sx, kCavityMargin * std::abs(q.x() - c.x()) / (axes.x() * std::sqrt(room)));
+    }
+    if (ok && sx * sx * sy < best_cost) {
+      best_cost = sx * sx * sy;
+      best_sx = sx;
+      best_sy = sy;
+    }
+  }
+  const Vector3f centre(c.x(), cy, c.z());
+  return Eigen::Translation3f(centre) * Eigen::Scaling(best_sx, best_sy, 1.f / (best_sx * best_sy)) *
+         Eigen::Translation3f(-c);
 }
 
 }  // namespace
@@ -281,7 +352,11 @@ void Avatar::Deform(const Faps& faps, AvatarFrame* frame) const {
     frame->part_transforms[static_cast<int>(PartId::kLowerTeeth)] = lower;
     frame->part_transforms[static_cast<int>(PartId::kTongue)] = lower;
     frame->part_transforms[static_cast<int>(PartId::kUpperTeeth)] = Eigen::Affine3f::Identity();
-    frame->part_transforms[static_cast<int>(PartId::kMouth)] = Eigen::Affine3f::Identity();
+    // The cavity widened where the lips part outside it (CavityFit); the
+    // contour's pairs run from the right corner (2.5) to the left (2.4).
+    frame->part_transforms[static_cast<int>(PartId::kMouth)] =
+        CavityFit(p, lip_pairs_, FdpVertex("2.5").value_or(-1), FdpVertex("2.4").value_or(-1),
+                  cavity_centre_, cavity_axes_);
   }
 
   // 7. Head rotation (F48 pitch, F49 yaw, F50 roll) about 7.1; the neck blends.

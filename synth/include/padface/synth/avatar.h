@@ -156,6 +156,13 @@ class Avatar {
   float eyeball_radius() const { return eyeball_radius_; }  // mm
   // Half the neutral lid opening (the lids are tangent to this iris), mm.
   float iris_radius() const { return iris_radius_; }
+  // The mouth cavity (PartId::kMouth) as built: an ellipsoid's centre and
+  // half-axes, head frame (mm). Deform widens it in x and y (and makes it
+  // shallower, so that it stays behind the teeth and lips) when the lips
+  // part outside its front silhouette, as in a wide smile (its part
+  // transform; avatar_deform.cc CavityFit).
+  Eigen::Vector3f mouth_cavity_centre() const { return cavity_centre_; }
+  Eigen::Vector3f mouth_cavity_axes() const { return cavity_axes_; }
 
   // A frame holding the neutral face (also: storage for Deform).
   AvatarFrame NeutralFrame() const;
@@ -216,6 +223,8 @@ class Avatar {
   float eyeball_radius_ = 13.f;
   float iris_radius_ = 6.f;
   float lid_clearance_ = 0.6f;
+  Eigen::Vector3f cavity_centre_ = Eigen::Vector3f::Zero();
+  Eigen::Vector3f cavity_axes_ = Eigen::Vector3f::Ones();
 };
 
 }  // namespace padface::synth
