@@ -630,6 +630,41 @@ TEST(AvatarExpression, AnEyeMeasuredNarrowedDoesNotGlare) {
               lift_open, lift_half, mixed_flat[19] - mixed_slant[19], pad_flat[19] - pad_slant[19]);
 }
 
+// Seventeenth round of the raw path: for measured PEPs a smile (3.2 > 0)
+// takes back the '/\' brow's fear co-activations (the upper lid lift, AU5,
+// and the lips stretched and parted, AU20/25), as it takes back the '\ /'
+// brow's glare; the brow itself stays; PEPs from PAD keep them.
+TEST(AvatarExpression, ASmilingFaceMeasuredDoesNotStare) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  auto faps = [&](double slant, double smile, bool measured) {
+    Peps p;
+    p[PepId::k1_3L] = p[PepId::k1_3R] = slant;
+    p[PepId::k3_2] = smile;
+    return measured ? AvatarFapsOfMeasured(t, p) : AvatarFaps(t, p);
+  };
+  // Without a smile the clear '/\' (0.8) lifts the upper lids (fear's stare).
+  const double lift_alone = faps(0.0, 0.0, true)[19] - faps(0.8, 0.0, true)[19];
+  EXPECT_GT(lift_alone, 100.0) << "fear's lid lift without a smile";
+  // With a clear smile (3.2 +1, MK.HA's) no lift and no fear stretch of the
+  // corners (F6, a '/\' secondary) beyond the smile's own.
+  const Faps smile_slant = faps(0.8, 1.0, true), smile_flat = faps(0.0, 1.0, true);
+  EXPECT_NEAR(smile_slant[19], smile_flat[19], 1e-9) << "no stare over a smile";
+  EXPECT_NEAR(smile_slant[20], smile_flat[20], 1e-9);
+  EXPECT_NEAR(smile_slant[6], smile_flat[6], 1e-9) << "no fear stretch over a smile";
+  // The brow's own raise stays (F31, the inner brow).
+  EXPECT_GT(smile_slant[31], smile_flat[31] + 10.0) << "the inner brow still drawn raised";
+  // A faint smile (3.2 +0.25, inside kSmileGlareFrom..Full) keeps part of it.
+  const double lift_half = faps(0.0, 0.25, true)[19] - faps(0.8, 0.25, true)[19];
+  EXPECT_GT(lift_half, 0.0);
+  EXPECT_LT(lift_half, lift_alone);
+  // PEPs from PAD keep the stare whatever their 3.2.
+  const double lift_pad = faps(0.0, 1.0, false)[19] - faps(0.8, 1.0, false)[19];
+  EXPECT_GT(lift_pad, 100.0) << "the PAD path keeps fear's lid lift";
+  std::printf("[ measured ] '/\\' +0.8: lid lift of F19 %.0f without a smile, %.0f with 3.2 +0.25, "
+              "%.0f with +1 (measured), %.0f with +1 from PAD\n",
+              lift_alone, lift_half, faps(0.0, 1.0, true)[19] - faps(0.8, 1.0, true)[19], lift_pad);
+}
+
 // PEPs from PAD keep anger's read whatever their 3.2: at the hostile corner
 // Eq. 3 raises the corners (3.2 about +0.4) on a '\ /' squeezed brow, and
 // that is no smile; measured PEPs of the same values would take it back.

@@ -172,6 +172,17 @@ constexpr double kSmileGlareFull = 0.40;
 // (Eq. 3 narrows the eye at the anger PAD, 2.1 -0.27, where the glare is
 // anger's AU5 the PAD path otherwise lacks).
 constexpr double kNarrowGlareFrom = 0.10;
+// A smiling face does not stare (seventeenth round of the raw path): the
+// same exclusion as the glare's above, for the '/\' brow. On a real smile
+// the tracker can measure an inner brow raise too (JAFFE MK.HA: 1.3 +0.85
+// with 3.2 +1.00), and the avatar drew the '/\' brow's fear co-activations
+// under the smile (the upper lid lifted off the iris, AU5, and the lips
+// stretched and parted, AU20/25): eyes staring over a grin, which face-api
+// read as fear. The cheek raise and the corners pulled up (AU6+12) exclude
+// fear's AU5+20, so for measured PEPs those gated secondaries (GatingEye)
+// are also scaled by SmileKeepsNoGlare (whole up to 3.2 = kSmileGlareFrom,
+// gone from kSmileGlareFull); the brow's own FAPs stay. PEPs from PAD keep
+// them (the fear PAD has 3.2 -0.25), so no category render moves.
 constexpr double kNarrowGlareFull = 0.40;
 // A smile's corners go up and back (AU12), not straight out (AU20, fear's
 // stretch; thirteenth round): Eq. 3 gives the happy PAD a stretch 3.4 of
@@ -312,7 +323,9 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     const auto& sec = pep > 0 ? t.secondary_positive : t.secondary_negative;
     const bool fear_brow = pep > 0 && (id == PepId::k1_3L || id == PepId::k1_3R);
     const bool anger_brow = pep < 0 && (id == PepId::k1_3L || id == PepId::k1_3R);
-    const double onset = fear_brow ? fear_onset : 1.0;
+    // ... and for measured PEPs they yield to a smile ("A smiling face does
+    // not stare" above).
+    const double onset = fear_brow ? fear_onset * no_smile : 1.0;
     for (const FapValue& f : sec) {
       const int eye = GatingEye(id, pep > 0, f);
       const bool glare = anger_brow && (f.fap == 19 || f.fap == 20 || f.fap == 41 || f.fap == 42) && f.value < 0;
