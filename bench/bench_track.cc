@@ -126,10 +126,12 @@ int main(int argc, char** argv) {
                    (cached ? parsed.error() : cached.error()).message.c_str());
       return 1;
     }
-    std::printf("loading the 68-point shape model alone: %.3f s from its cache (%s, %s), %.3f s "
+    std::printf("loading the 68-point shape model alone: %.3f s from its cache (%s, %s, %s), %.3f s "
                 "from the .dat parsed by dlib\n",
                 (*cached)->load_info().seconds, ShapeModelSourceName((*cached)->load_info().source),
-                (*cached)->load_info().cache_path.c_str(), (*parsed)->load_info().seconds);
+                (*cached)->load_info().cache_path.c_str(),
+                (*cached)->load_info().huge_pages ? "read into huge pages" : "memory-mapped",
+                (*parsed)->load_info().seconds);
   }
   // The floor predicts on the frame directly (no resampling), the cheapest
   // possible call of the shape predictor.

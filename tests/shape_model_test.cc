@@ -82,6 +82,15 @@ std::vector<cv::Mat> GreyFrames(const std::string& clip, int n) {
   return out;
 }
 
+// The kernel's transparent huge pages setting allows them for madvise'd
+// memory ("[always]" or "[madvise]").
+static bool HugePagesOffered() {
+  std::ifstream f("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string line;
+  std::getline(f, line);
+  return line.find("[always]") != std::string::npos || line.find("[madvise]") != std::string::npos;
+}
+
 TEST(ShapeModel, CachedModelGivesDlibsLandmarksExactly) {
   PADFACE_REQUIRE_DATA_PATH(clip, "videos/crema-d/1001_DFA_HAP_XX.flv");
   TempDir dir;
@@ -93,6 +102,12 @@ TEST(ShapeModel, CachedModelGivesDlibsLandmarksExactly) {
   auto cached = ShapeModel::Load(kDefaultShapeModelPath, dir.str());
   ASSERT_TRUE(cached.ok()) << cached.error().message;
   EXPECT_EQ((*cached)->load_info().source, Source::kCache) << (*cached)->load_info().note;
+  // Where the kernel offers transparent huge pages for madvise'd memory the
+  // cache is read into them (else mapped); the predictions below compare
+  // both loads from the cache with dlib's.
+  EXPECT_EQ((*cached)->load_info().huge_pages, HugePagesOffered());
+  EXPECT_EQ((*rebuilt)->load_info().huge_pages, HugePagesOffered());
+  EXPECT_FALSE((*rebuilt)->load_info().cache_path.empty());
   auto memory = ShapeModel::Load(kDefaultShapeModelPath, "");
   ASSERT_TRUE(memory.ok()) << memory.error().message;
   EXPECT_EQ((*memory)->load_info().source, Source::kMemory);

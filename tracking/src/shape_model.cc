@@ -15,8 +15,10 @@
 #include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -375,8 +377,69 @@ struct ShapeModel::Data {
   std::vector<std::vector<unsigned long>> anchor_idx;
   std::vector<std::vector<dlib::vector<float, 2>>> deltas;
 
-  ~Data() {
-    if (map) ::munmap(map, map_bytes);
+  // When the file was read into huge pages (ReadIntoHugePages): the whole
+  // anonymous region `map` lies in.
+  void* region = nullptr;
+  size_t region_bytes = 0;
+
+  ~Data() { Unmap(); }
+
+  void Unmap() {
+    if (region) {
+      ::munmap(region, region_bytes);
+    } else if (map) {
+      ::munmap(map, map_bytes);
+    }
+    region = nullptr;
+    map = nullptr;
+  }
+
+  // The cache file's `bytes` read into anonymous memory backed by
+  // transparent huge pages, or null (then the file is mapped as it was).
+  // Why: the leaves a prediction reads are spread over the whole file (66 MB,
+  // 16,000 pages of 4 KB), and the first read of each page in a process
+  // costs ~2 us of CPU on the benchmark machine (a VM), MAP_POPULATE or not:
+  // reading one byte of every page of the mapped file took 29-39 ms, of the
+  // same bytes read into 2 MB pages 20 ms for the read and 3 ms for the touch
+  // (33 pages), so a process's first prediction took ~35 ms instead of
+  // ~0.7. Only where the kernel offers huge pages for madvise'd memory (with
+  // 4 KB pages the copy is slower than the mapping: 176 ms).
+  void* ReadIntoHugePages(int fd, size_t bytes) {
+    static const bool offered = [] {
+      std::ifstream f("/sys/kernel/mm/transparent_hugepage/enabled");
+      std::string line;
+      std::getline(f, line);
+      return line.find("[always]") != std::string::npos ||
+             line.find("[madvise]") != std::string::npos;
+    }();
+    if (!offered || bytes == 0) return nullptr;
+    constexpr size_t kHuge = size_t{2} << 20;
+    const size_t reserved = bytes + kHuge;
+    void* r = ::mmap(nullptr, reserved, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (r == MAP_FAILED) return nullptr;
+    auto* aligned = reinterpret_cast<unsigned char*>(
+        (reinterpret_cast<uintptr_t>(r) + kHuge - 1) & ~uintptr_t{kHuge - 1});
+    const size_t span = (bytes + kHuge - 1) / kHuge * kHuge;
+    if (::madvise(aligned, span, MADV_HUGEPAGE) != 0) {
+      ::munmap(r, reserved);
+      return nullptr;
+    }
+    size_t done = 0;
+    while (done < bytes) {
+      const ssize_t got = ::pread(fd, aligned + done, bytes - done, static_cast<off_t>(done));
+      if (got <= 0) {
+        if (got < 0 && errno == EINTR) continue;
+        break;
+      }
+      done += static_cast<size_t>(got);
+    }
+    if (done != bytes || ::mprotect(r, reserved, PROT_READ) != 0) {
+      ::munmap(r, reserved);
+      return nullptr;
+    }
+    region = r;
+    region_bytes = reserved;
+    return aligned;
   }
 
   // Points the arrays into the file image `base` (`bytes` long) after
@@ -484,14 +547,16 @@ struct ShapeModel::Data {
       *why = "the cache is truncated";
       return false;
     }
-    void* m = ::mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+    const size_t n = static_cast<size_t>(st.st_size);
+    void* m = ReadIntoHugePages(fd, n);
+    if (!m) m = ::mmap(nullptr, n, PROT_READ, MAP_PRIVATE, fd, 0);
     ::close(fd);
     if (m == MAP_FAILED) {
       *why = std::string("the cache cannot be mapped: ") + std::strerror(errno);
       return false;
     }
     map = m;
-    map_bytes = static_cast<size_t>(st.st_size);
+    map_bytes = n;
     // The header's payload hash, read before Attach copies the header (a
     // file too short for it fails in Attach).
     uint64_t payload_hash = 0;
@@ -505,12 +570,12 @@ struct ShapeModel::Data {
     bool hashed = false;
     if (!Attach(static_cast<const unsigned char*>(m), map_bytes, source, restamp, why, verified,
                 &hashed)) {
-      ::munmap(map, map_bytes);
-      map = nullptr;
+      Unmap();
       map_bytes = 0;
       return false;
     }
     info.payload_hashed = hashed;
+    info.huge_pages = region != nullptr;
     if (hashed && !id.racy) {  // best effort: without the record the next load hashes again
       const std::string record = id.Record(payload_hash);
       (void)WriteAtomically(VerifiedPath(path),

@@ -4,9 +4,10 @@
 // once per process and shared read-only by every tracker and thread.
 //
 // WHAT THIS REPRESENTS: the trained predictor, immutable once loaded. The
-// trees live in one flat block: a binary cache file memory-mapped read-only
-// (the split features and leaf vectors as raw floats, so nothing is parsed at
-// start-up), written once from dlib's .dat. Prediction walks the trees exactly
+// trees live in one flat block: a binary cache file read into memory backed
+// by 2 MB transparent huge pages where the kernel offers them (else
+// memory-mapped), read-only (the split features and leaf vectors as raw
+// floats, so nothing is parsed at start-up), written once from dlib's .dat. Prediction walks the trees exactly
 // as dlib::shape_predictor does and calls dlib's own feature extraction, so
 // the landmarks are identical to the .dat loaded by dlib (tested).
 //
@@ -71,6 +72,11 @@ struct ShapeModelLoadInfo {
   // identity matched the one recorded when its payload last hashed right,
   // in <cache>.verified beside it; or no cache was mapped).
   bool payload_hashed = false;
+  // The cache file was read into 2 MB huge pages (false: memory-mapped, or no
+  // cache). A process's first prediction reads ~7,500 leaves spread over the
+  // file's 66 MB; the first touch of each 4 KB page of a mapping cost ~2 us
+  // on the benchmark machine (a VM), ~35 ms for that first prediction.
+  bool huge_pages = false;
   double seconds = 0;      // wall time of Load
 };
 const char* ShapeModelSourceName(ShapeModelLoadInfo::Source s);  // "cache", "rebuilt", "memory"
