@@ -414,12 +414,13 @@ struct ShapeModel::Data {
     }();
     if (!offered || bytes == 0) return nullptr;
     constexpr size_t kHuge = size_t{2} << 20;
-    const size_t reserved = bytes + kHuge;
+    // Whole huge pages from a 2 MB boundary inside the reservation.
+    const size_t span = (bytes + kHuge - 1) / kHuge * kHuge;
+    const size_t reserved = span + kHuge;
     void* r = ::mmap(nullptr, reserved, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
     if (r == MAP_FAILED) return nullptr;
     auto* aligned = reinterpret_cast<unsigned char*>(
         (reinterpret_cast<uintptr_t>(r) + kHuge - 1) & ~uintptr_t{kHuge - 1});
-    const size_t span = (bytes + kHuge - 1) / kHuge * kHuge;
     if (::madvise(aligned, span, MADV_HUGEPAGE) != 0) {
       ::munmap(r, reserved);
       return nullptr;
