@@ -630,6 +630,38 @@ TEST(AvatarExpression, AnEyeMeasuredNarrowedDoesNotGlare) {
               lift_open, lift_half, mixed_flat[19] - mixed_slant[19], pad_flat[19] - pad_slant[19]);
 }
 
+// Seventeenth round: the PAD path's glare holds the upper lid at the iris
+// top, not above it (kPadGlareLid = 180 / 280 of the template's F19 / F20
+// -280): the whole lift bared the sclera above the iris on the anger PAD's
+// face, surprise's cue. The measured path keeps the whole value (its lift
+// yields to the measured opening instead), so the same PEPs and gain give
+// the PAD path 180 / 280 of the measured path's lift, and the anger PAD's
+// face still glares.
+TEST(AvatarExpression, ThePadPathsGlareHoldsTheLidAtTheIrisTop) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  const ExpressionGain gain = GainOf(t);
+  Peps slant, flat;
+  slant[PepId::k1_3L] = slant[PepId::k1_3R] = -0.5;
+  auto lift = [&](bool measured, int fap) {
+    return AvatarFaps(t, flat, gain, true, measured)[fap] - AvatarFaps(t, slant, gain, true, measured)[fap];
+  };
+  for (int fap : {19, 20}) {
+    const double measured = lift(true, fap), from_pad = lift(false, fap);
+    EXPECT_GT(measured, 100.0) << "F" << fap << ": the measured path's glare on an open eye";
+    EXPECT_GT(from_pad, 0.0) << "F" << fap << ": the PAD path still lifts the lid";
+    EXPECT_NEAR(from_pad / measured, 180.0 / 280.0, 1e-9) << "F" << fap;
+  }
+  // The anger PAD's own face: the lid lifted by the glare, less than the
+  // whole template value would.
+  const Peps anger = PadToPeps(DefaultPadPepModel(), Pad{-0.59, 0.08, 0.47});
+  Peps anger_flat = anger;
+  anger_flat[PepId::k1_3L] = anger_flat[PepId::k1_3R] = 0.0;
+  const double pad_lift = AvatarFaps(t, anger_flat)[19] - AvatarFaps(t, anger)[19];
+  EXPECT_GT(pad_lift, 50.0) << "the angry face glares";
+  std::printf("[ pad glare ] '\\ /' -0.5: F19 lift %.0f measured path, %.0f PAD path; anger PAD %.0f\n",
+              lift(true, 19), lift(false, 19), pad_lift);
+}
+
 // PEPs from PAD keep anger's read whatever their 3.2: at the hostile corner
 // Eq. 3 raises the corners (3.2 about +0.4) on a '\ /' squeezed brow, and
 // that is no smile; measured PEPs of the same values would take it back.

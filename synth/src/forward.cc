@@ -173,6 +173,15 @@ constexpr double kSmileGlareFull = 0.40;
 // anger's AU5 the PAD path otherwise lacks).
 constexpr double kNarrowGlareFrom = 0.10;
 constexpr double kNarrowGlareFull = 0.40;
+// The PAD path's glare holds the upper lid at the iris top, not above it
+// (seventeenth round): at the template's F19 / F20 -280 (the value the
+// measured path keeps, where the lid lift yields to the measured opening
+// above) the anger PAD's face bared the sclera above the iris, surprise's
+// AU5 cue, and face-api read the angry render as surprise at four of six
+// conditions; in anger the lowered brow (AU4) presses the lid fold down on
+// the raised lid. So for PEPs from PAD the glare's lid lift is drawn at
+// kPadGlareLid of its template value (-280 -> -180 at 1.3 = -1).
+constexpr double kPadGlareLid = 180.0 / 280.0;
 // A smile's corners go up and back (AU12), not straight out (AU20, fear's
 // stretch; thirteenth round): Eq. 3 gives the happy PAD a stretch 3.4 of
 // +0.68 beside its corners up 3.2 +0.72, because on real smiles the
@@ -320,8 +329,11 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
       Faps& to = eye >= 0 ? by_eye[eye] : closes ? closing : faps;
       // The '\ /' brow's anger read (glare, lip press) yields to a smile.
       const double smile = anger_brow && (glare || closes) ? no_smile : 1.0;
-      // ... and its lid lift to the eye measured narrowed.
-      const double narrowed = glare && (f.fap == 19 || f.fap == 20) ? open_keeps_glare[f.fap == 19 ? 0 : 1] : 1.0;
+      // ... and its lid lift to the eye measured narrowed (on PEPs from PAD:
+      // held to the iris top, kPadGlareLid).
+      const double narrowed = glare && (f.fap == 19 || f.fap == 20)
+                                  ? (measured ? open_keeps_glare[f.fap == 19 ? 0 : 1] : kPadGlareLid)
+                                  : 1.0;
       to[f.fap] += g * std::abs(pep) * f.value * smile * narrowed *
                    (eye >= 0 ? onset : glare ? anger_onset : 1.0);
     }
