@@ -27,6 +27,10 @@ for a,b in pairs:
     p = [pred(r,a,b) for r in ne]; p=[x for x in p if x==x]
     print(f'| {a} with {b} | {m:+.2f} | {sum(p)/len(p):+.2f} |')
 rms = {c: math.sqrt(sum(float(r['raw_'+c])**2 for r in ne)/len(ne)) for c in codes}
-sh = {c: sum(float(r['nshare_'+c]) for r in ne)/len(ne) for c in codes}
+def mean_share(c):
+    # Rows without correlated noise (no stranger neutral) leave the cell empty.
+    v = [float(r['nshare_'+c]) for r in ne if r.get('nshare_'+c, '') != '']
+    return sum(v)/len(v) if v else float('nan')
+sh = {c: mean_share(c) for c in codes}
 print('RMS raw', {c: round(v,3) for c,v in rms.items()})
 print('mean share', {c: round(v,3) for c,v in sh.items()})

@@ -156,6 +156,10 @@ check "model file: 100000 nested [ in schema" 1 "nested deeper than" "$P" estima
 check "fit --min-residual-sd nan" 2 "not a finite number" "$P" fit "$PEPS" --min-residual-sd nan -o "$T/m.json"
 check "db calibrate --quantile nan" 2 "not a finite number" "$P" db calibrate "$PEPS" --quantile nan -o "$T/t.json"
 check "db build --label-gain nan" 2 "not a finite number" "$P" db build --list "$PEPS" --label-gain nan -o "$T/db.csv"
+printf 'image,subject,expression\nface.png,s1,HAP\n' >"$T/list1.csv"
+check "db build --neutral-noise-full-covariance without --stranger" 2 "needs --stranger" "$P" db build --list "$T/list1.csv" --neutral-noise-full-covariance -o "$T/db.csv"
+printf 'frame,1.1L,nshare_1.1L\n0,0.2,0.5\n' >"$T/nshare.csv"
+check "estimate: a correlated-noise column without --ignore-extra-columns" 1 "correlated-noise column" "$P" estimate --peps "$T/nshare.csv"
 check "analyze -j 100000" 2 "jobs" "$P" analyze "$CLIP" -j 100000 -o "$T/an"
 python3 - "$T/huge.png" <<'EOF'
 import struct, sys, zlib

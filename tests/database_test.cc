@@ -895,6 +895,59 @@ TEST(PepMeasureNeutralNoise, FullCovarianceIsGeneralisedLeastSquares) {
       << bad_rows.error().message;
 }
 
+// Correlated-noise columns whose cells are each in range but impossible
+// together (1.1L with 1.1R 1, 1.1L with 1.2L 1, 1.1R with 1.2L -1) are not a
+// covariance: refused by name, as a valid set is read; outside a database
+// table (no extra columns) the columns are refused, naming where they are
+// read; an observation built in code with such a correlation is weighed as
+// independent and the estimate says so.
+TEST(PepMeasureNeutralNoise, ImpossibleCorrelationsAreRefusedNotIgnored) {
+  const std::string head =
+      "frame,1.1L,1.1R,1.2L,nshare_1.1L,nshare_1.1R,nshare_1.2L,ncorr_1.1L_1.1R,ncorr_1.1L_1.2L,"
+      "ncorr_1.1R_1.2L\n";
+  const auto parse = [&](const std::string& cells, bool extra) {
+    return inverse::ParsePepRows(*CsvTable::Parse(head + "0,0.2,0.1,0.3,0.9,0.9,0.9," + cells + "\n",
+                                                  "n.csv"),
+                                 extra);
+  };
+  auto good = parse("0.9,0.5,0.5", true);
+  ASSERT_TRUE(good.ok()) << good.error().message;
+  ASSERT_NE(good->rows[0].observation.correlated_noise, nullptr);
+  auto bad = parse("1,1,-1", true);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("do not form a covariance"), std::string::npos)
+      << bad.error().message;
+  EXPECT_NE(bad.error().message.find("n.csv"), std::string::npos) << bad.error().message;
+  auto plain = parse("0.9,0.5,0.5", false);
+  ASSERT_FALSE(plain.ok());
+  EXPECT_NE(plain.error().message.find("'nshare_1.1L'"), std::string::npos) << plain.error().message;
+  EXPECT_NE(plain.error().message.find("--ignore-extra-columns"), std::string::npos)
+      << plain.error().message;
+  // Built in code: weighed as independent (the same PAD as without the
+  // correlation), with the solver's message saying why.
+  auto est = inverse::PadEstimator::Create(DefaultPadPepModel(), {});
+  ASSERT_TRUE(est.ok()) << est.error().message;
+  PepObservation o = good->rows[0].observation;
+  auto n = std::make_shared<PepNoiseCorrelation>(*o.correlated_noise);
+  const auto set = [&](PepId a, PepId b, double r) {
+    n->correlation[Index(a) * kPepCount + Index(b)] = n->correlation[Index(b) * kPepCount + Index(a)] = r;
+  };
+  set(PepId::k1_1L, PepId::k1_1R, 1.0);
+  set(PepId::k1_1L, PepId::k1_2L, 1.0);
+  set(PepId::k1_1R, PepId::k1_2L, -1.0);
+  o.correlated_noise = n;
+  PepObservation independent = o;
+  independent.correlated_noise = nullptr;
+  const inverse::PadEstimate a = est->Estimate(o), b = est->Estimate(independent);
+  EXPECT_EQ(a.pad.p, b.pad.p);
+  EXPECT_EQ(a.pad.a, b.pad.a);
+  EXPECT_EQ(a.pad.d, b.pad.d);
+  EXPECT_NE(a.solver.message.find("not a covariance"), std::string::npos) << a.solver.message;
+  // A valid correlation moves the estimate (the weighting is in use).
+  const inverse::PadEstimate c = est->Estimate(good->rows[0].observation);
+  EXPECT_NE(c.pad.p, b.pad.p);
+}
+
 TEST(DbTools, RidgeCandidates) {
   EXPECT_TRUE(ParseRidgeCandidates("")->empty());
   EXPECT_EQ(ParseRidgeCandidates("auto")->size(), 6u);

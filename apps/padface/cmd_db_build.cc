@@ -108,6 +108,18 @@ int RunBuild(const BuildOptions& o) {
     std::cerr << "padface db build: --stranger-hypotheses needs --stranger\n";
     return kExitUsage;
   }
+  // Without a predicted neutral, or with its uncertainty ignored, the option
+  // would do nothing: said, not silently accepted.
+  if (o.neutral_noise_full && o.stranger.empty()) {
+    std::cerr << "padface db build: --neutral-noise-full-covariance needs --stranger (it weighs "
+                 "the predicted neutral's shared error)\n";
+    return kExitUsage;
+  }
+  if (o.neutral_noise_full && !(o.neutral_noise_sd > 0)) {
+    std::cerr << "padface db build: --neutral-noise-full-covariance needs --neutral-noise-sd > 0 "
+                 "(0 ignores the neutral's uncertainty)\n";
+    return kExitUsage;
+  }
   const bool tty = ::isatty(2);
   auto db = database::BuildDatabase(*entries, *templates, options, [tty](size_t done, size_t total) {
     // A live counter on a terminal; a line per tenth in a log.

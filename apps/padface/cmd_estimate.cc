@@ -95,7 +95,9 @@ int RunEstimate(const EstimateOptions& o) {
   }
   auto rows = ParsePepRows(*table, o.ignore_extra_columns);
   if (!rows) {
-    const bool unknown_column = !o.ignore_extra_columns && !CheckFrameColumns(*table, false).ok();
+    // (The correlated-noise columns' message names the flag itself.)
+    const bool unknown_column = !o.ignore_extra_columns && !CheckFrameColumns(*table, false).ok() &&
+                                rows.error().message.find("--ignore-extra-columns") == std::string::npos;
     std::cerr << "padface estimate: " << rows.error().message
               << (unknown_column ? " (--ignore-extra-columns reads past it)" : "") << "\n";
     return kExitFailure;

@@ -32,7 +32,8 @@ inline constexpr const char* kLipsFromImageHelp =
 inline constexpr const char* kNeutralNoiseFullCovarianceHelp =
     "weigh the PEPs measured against a predicted (stranger) neutral by the inverse of their full "
     "noise covariance (generalised least squares: the neutral's error shared across PEPs, from "
-    "its shape uncertainty), not as independent measurements";
+    "its shape uncertainty), not as independent measurements; supersedes "
+    "--neutral-noise-correlated-pairs; no effect with --neutral-noise-sd 0";
 
 // --neutral, --sequence, --stranger-model, --no-temporal, --drift, --prior,
 // --category-hold, --category-tau and --no-category-pep-offsets, the flags of the commands that run the

@@ -256,6 +256,11 @@ struct Whitening {
   std::array<double, kPepCount> sd{};
   std::array<bool, kPepCount> mixed{};
   PepObservation obs;  // the innovations' values and confidences, no correlated noise
+  // The correlation given was not a covariance (not positive definite): the
+  // PEPs are weighed as independent and the estimate's solver message says
+  // so. MeasurePeps never makes one (a positive diagonal plus a Gram
+  // matrix); ParsePepRows refuses one.
+  bool not_covariance = false;
 };
 
 Whitening MakeWhitening(const PepObservation& obs, const PadPepModel& model,
@@ -287,7 +292,10 @@ Whitening MakeWhitening(const PepObservation& obs, const PadPepModel& model,
   }
   if (!correlated) return out;  // the same problem
   const Eigen::LLT<Eigen::MatrixXd> llt(c);
-  if (llt.info() != Eigen::Success) return out;  // not a covariance: independent weights
+  if (llt.info() != Eigen::Success) {  // not a covariance: independent weights, said so
+    out.not_covariance = true;
+    return out;
+  }
   const Eigen::MatrixXd l = llt.matrixL();
   const Eigen::MatrixXd l_inv =
       l.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(m, m));
@@ -440,6 +448,23 @@ PadPrior PadEstimator::NeutralPrior() const {
   return p;
 }
 
+namespace {
+
+// E(x) of `used` under `model` (the model solved: model_, shifted or
+// whitened) and `prior`.
+double ObjectiveOf(const PadPepModel& model, const std::vector<UsedPep>& used,
+                   const EstimatorOptions& o, const PadPrior& prior, const Pad& pad) {
+  const double x[3] = {pad.p, pad.a, pad.d};
+  double e = PriorCost(prior, SqrtInformation(prior.covariance), x);
+  for (const UsedPep& u : used) {
+    const double z = PepZ(model.by_pep[u.index], u, x);
+    e += 0.5 * u.confidence * Rho(o, z * z);
+  }
+  return e;
+}
+
+}  // namespace
+
 double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
                                const Pad& pad) const {
   if (obs.correlated_noise) {  // the generalised least squares (Whitening above)
@@ -451,14 +476,7 @@ double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
       return white.Objective(w.obs, prior, pad);
     }
   }
-  const std::vector<UsedPep> used = UsedPeps(obs, options_);
-  const double x[3] = {pad.p, pad.a, pad.d};
-  double e = PriorCost(prior, SqrtInformation(prior.covariance), x);
-  for (const UsedPep& u : used) {
-    const double z = PepZ(model_.by_pep[u.index], u, x);
-    e += 0.5 * u.confidence * Rho(options_, z * z);
-  }
-  return e;
+  return ObjectiveOf(model_, UsedPeps(obs, options_), options_, prior, pad);
 }
 
 // A mixture component is solved in full when one descent from its mean
@@ -839,7 +857,14 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
                                 const PadPepModel* shifted) const {
   if (obs.correlated_noise) {  // the generalised least squares (Whitening above)
     const Whitening w = MakeWhitening(obs, model_, options_);
-    if (!w.active) return Solve(w.obs, prior, warm_start, misfit, shifted);
+    if (!w.active) {
+      PadEstimate est = Solve(w.obs, prior, warm_start, misfit, shifted);
+      if (w.not_covariance) {
+        est.solver.message = "the correlated noise is not a covariance (not positive definite): "
+                             "the PEPs weighed as independent";
+      }
+      return est;
+    }
     const std::unique_ptr<PadPepModel> wm = WhitenedModel(w, shifted ? *shifted : model_);
     return Solve(w.obs, prior, warm_start, misfit, wm.get());
   }
@@ -858,7 +883,8 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
     PolishDescent(model, used, o, prior, sqrt_info, &best, &est.solver);
   }
   if (!std::isfinite(best.cost)) {  // nothing usable (cannot happen with a prior): the prior's mean
-    best.cost = Objective(obs, prior, Pad{best.x(0), best.x(1), best.x(2)});
+    // The model solved here (shifted or whitened), not model_.
+    best.cost = ObjectiveOf(model, used, o, prior, Pad{best.x(0), best.x(1), best.x(2)});
     est.solver.message = "no descent usable; the prior's mean";
   }
 

@@ -1,11 +1,14 @@
 #include "padface/inverse/pep_rows.h"
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <array>
 #include <memory>
 #include <cctype>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "padface/core/frame_columns.h"
 #include "padface/core/text.h"
@@ -75,6 +78,19 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
       value_col[Index(*id)] = c;
       out.pep_columns.push_back(*id);
     }  // any other name: CheckFrameColumns below
+  }
+  // The correlated-noise columns are a database table's (db build
+  // --neutral-noise-full-covariance), read with its other extra columns.
+  if (!allow_extra_columns) {
+    for (size_t c = 0; c < header.size(); ++c) {
+      const std::string lower = ToLower(header[c]);
+      if (lower.rfind("nshare_", 0) == 0 || lower.rfind("ncorr_", 0) == 0) {
+        return Error{origin + ": header: column '" + header[c] +
+                     "': a correlated-noise column of `db build --neutral-noise-full-covariance`; "
+                     "read with the database's extra columns (`db evaluate`, or `estimate "
+                     "--ignore-extra-columns`, which then uses it)"};
+      }
+    }
   }
   // After the PEP-specific messages above: any other unknown or misspelt name.
   if (Status s = CheckFrameColumns(table, allow_extra_columns); !s) return s.error();
@@ -172,6 +188,28 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
           }
           n->correlation[i * kPepCount + j] = n->correlation[j * kPepCount + i] = *v;
         }
+      }
+      // A covariance: the PEPs' noise in z units, 1 - s_i on the diagonal
+      // plus sqrt(s_i s_j) R_ij, must be positive definite (each cell in
+      // range is not enough: three PEPs' correlations 1, 1, -1 are
+      // impossible together).
+      std::vector<int> shared;
+      for (int i = 0; i < kPepCount; ++i) {
+        if (n->share[PepAt(i)] > 0.0) shared.push_back(i);
+      }
+      const int m = static_cast<int>(shared.size());
+      Eigen::MatrixXd c(m, m);
+      for (int a = 0; a < m; ++a) {
+        for (int b = 0; b < m; ++b) {
+          const double sa = n->share[PepAt(shared[a])], sb = n->share[PepAt(shared[b])];
+          c(a, b) = a == b ? 1.0
+                           : std::sqrt(sa * sb) * n->correlation[shared[a] * kPepCount + shared[b]];
+        }
+      }
+      if (m > 0 && Eigen::LLT<Eigen::MatrixXd>(c).info() != Eigen::Success) {
+        return fail(*share_col[shared[0]],
+                    "the row's nshare_ / ncorr_ columns do not form a covariance (not positive "
+                    "definite: some correlations are impossible together)");
       }
       row.observation.correlated_noise = std::move(n);
     }

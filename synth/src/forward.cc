@@ -172,6 +172,7 @@ constexpr double kSmileGlareFull = 0.40;
 // (Eq. 3 narrows the eye at the anger PAD, 2.1 -0.27, where the glare is
 // anger's AU5 the PAD path otherwise lacks).
 constexpr double kNarrowGlareFrom = 0.10;
+constexpr double kNarrowGlareFull = 0.40;
 // A smiling face does not stare (seventeenth round of the raw path): the
 // same exclusion as the glare's above, for the '/\' brow. On a real smile
 // the tracker can measure an inner brow raise too (JAFFE MK.HA: 1.3 +0.85
@@ -183,7 +184,6 @@ constexpr double kNarrowGlareFrom = 0.10;
 // are also scaled by SmileKeepsNoGlare (whole up to 3.2 = kSmileGlareFrom,
 // gone from kSmileGlareFull); the brow's own FAPs stay. PEPs from PAD keep
 // them (the fear PAD has 3.2 -0.25), so no category render moves.
-constexpr double kNarrowGlareFull = 0.40;
 // The PAD path's glare holds the upper lid at the iris top, not above it
 // (seventeenth round): at the template's F19 / F20 -280 (the value the
 // measured path keeps, where the lid lift yields to the measured opening

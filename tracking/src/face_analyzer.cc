@@ -48,7 +48,8 @@ const NeutralFace& FaceAnalyzer::WithPepSd(const NeutralFace& n) {
     Peps pair_correlation{};
     const bool pairs = o_.measure.neutral_noise_pair_correlation;  // else not used
     const bool full = o_.measure.neutral_noise_full_covariance;     // else not used
-    auto correlation = std::make_shared<std::array<double, kPepCount * kPepCount>>();
+    auto correlation =
+        full ? std::make_shared<std::array<double, kPepCount * kPepCount>>() : nullptr;
     measured_neutral_->pep_sd = NeutralPepSd(n, n.uncertainty_hf, templates_, o_.measure,
                                              pairs ? &pair_correlation : nullptr,
                                              full ? correlation.get() : nullptr);

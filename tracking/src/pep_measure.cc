@@ -449,7 +449,10 @@ PepObservation ObservationOf(Peps* raw, const std::array<double, 2>& gaze_conf,
   const bool pairs = o.neutral_noise_pair_correlation && !full;
   Peps pair_corr{};
   if (pairs && neutral.pep_sd && neutral.pep_pair_correlation) pair_corr = *neutral.pep_pair_correlation;
-  auto correlation = std::make_shared<PepNoiseCorrelation>();
+  // Made only where the option asks for it (every frame and hypothesis
+  // passes here).
+  std::shared_ptr<PepNoiseCorrelation> correlation =
+      full ? std::make_shared<PepNoiseCorrelation>() : nullptr;
   bool have_correlation = false;
   if (full && neutral.pep_sd && neutral.pep_correlation) {
     correlation->correlation = *neutral.pep_correlation;

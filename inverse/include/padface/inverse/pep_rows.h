@@ -18,7 +18,10 @@
 //   ncorr_1.1L_1.1R the correlated noise of the row's PEPs (peps.h,
 //                PepNoiseCorrelation): each PEP's share in [0, 1), each pair's
 //                correlation in [-1, 1] (either order; an empty cell is 0);
-//                a row with no share has none.
+//                a row with no share has none; the row's shares and
+//                correlations must form a covariance (positive definite).
+//                Read only with allow_extra_columns (a database table's
+//                columns); otherwise refused by name.
 // Other columns of the per-frame schema (padface/core/frame_columns.h: P, A,
 // D, state, ...) are read past, so `track` and `analyze` output is accepted;
 // a column outside it is refused (a misspelt conf_ or timestamp would

@@ -72,8 +72,12 @@ struct ShapeModelLoadInfo {
   // identity matched the one recorded when its payload last hashed right,
   // in <cache>.verified beside it; or no cache was mapped).
   bool payload_hashed = false;
-  // The cache file was read into 2 MB huge pages (false: memory-mapped, or no
-  // cache). A process's first prediction reads ~7,500 leaves spread over the
+  // The cache file was read into memory the kernel accepted as huge-page
+  // memory (madvise MADV_HUGEPAGE succeeded; the kernel may still back parts
+  // of it with 4 KB pages, e.g. when memory is fragmented: AnonHugePages in
+  // /proc/self/smaps says how much it did) (false: memory-mapped, or no
+  // cache). Each process holds its own copy (~64 MB of private memory; the
+  // threads of one process share it, ShapeModel::Shared). A process's first prediction reads ~7,500 leaves spread over the
   // file's 66 MB; the first touch of each 4 KB page of a mapping cost ~2 us
   // on the benchmark machine (a VM), ~35 ms for that first prediction.
   bool huge_pages = false;
