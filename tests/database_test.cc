@@ -946,6 +946,16 @@ TEST(PepMeasureNeutralNoise, ImpossibleCorrelationsAreRefusedNotIgnored) {
   // A valid correlation moves the estimate (the weighting is in use).
   const inverse::PadEstimate c = est->Estimate(good->rows[0].observation);
   EXPECT_NE(c.pad.p, b.pad.p);
+  // The same under the category prior (the mixture's path).
+  inverse::EstimatorOptions categories;
+  categories.prior = inverse::PriorKind::kCategories;
+  auto cat = inverse::PadEstimator::Create(DefaultPadPepModel(), categories);
+  ASSERT_TRUE(cat.ok()) << cat.error().message;
+  const inverse::PadEstimate ca = cat->Estimate(o), cb = cat->Estimate(independent);
+  EXPECT_EQ(ca.pad.p, cb.pad.p);
+  EXPECT_EQ(ca.pad.a, cb.pad.a);
+  EXPECT_EQ(ca.pad.d, cb.pad.d);
+  EXPECT_NE(ca.solver.message.find("not a covariance"), std::string::npos) << ca.solver.message;
 }
 
 TEST(DbTools, RidgeCandidates) {

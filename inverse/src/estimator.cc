@@ -327,6 +327,14 @@ Whitening MakeWhitening(const PepObservation& obs, const PadPepModel& model,
   return out;
 }
 
+// What an estimate says when its correlated noise was not a covariance.
+void SayIfNotCovariance(const Whitening& w, PadEstimate* est) {
+  if (w.not_covariance) {
+    est->solver.message = "the correlated noise is not a covariance (not positive definite): "
+                          "the PEPs weighed as independent";
+  }
+}
+
 // `model`'s PEPs with the mixed slots replaced by their innovations (only
 // what the solver reads, as ShiftedModel).
 std::unique_ptr<PadPepModel> WhitenedModel(const Whitening& w, const PadPepModel& model) {
@@ -470,10 +478,7 @@ double PadEstimator::Objective(const PepObservation& obs, const PadPrior& prior,
   if (obs.correlated_noise) {  // the generalised least squares (Whitening above)
     const Whitening w = MakeWhitening(obs, model_, options_);
     if (w.active) {
-      const std::unique_ptr<PadPepModel> wm = WhitenedModel(w, model_);
-      PadEstimator white = *this;
-      white.model_ = *wm;
-      return white.Objective(w.obs, prior, pad);
+      return ObjectiveOf(*WhitenedModel(w, model_), UsedPeps(w.obs, options_), options_, prior, pad);
     }
   }
   return ObjectiveOf(model_, UsedPeps(obs, options_), options_, prior, pad);
@@ -859,10 +864,7 @@ PadEstimate PadEstimator::Solve(const PepObservation& obs, const PadPrior& prior
     const Whitening w = MakeWhitening(obs, model_, options_);
     if (!w.active) {
       PadEstimate est = Solve(w.obs, prior, warm_start, misfit, shifted);
-      if (w.not_covariance) {
-        est.solver.message = "the correlated noise is not a covariance (not positive definite): "
-                             "the PEPs weighed as independent";
-      }
+      SayIfNotCovariance(w, &est);
       return est;
     }
     const std::unique_ptr<PadPepModel> wm = WhitenedModel(w, shifted ? *shifted : model_);
@@ -924,7 +926,11 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
                 "a prior mixture needs one weight per component and at least one component");
   if (obs.correlated_noise) {  // the generalised least squares (Whitening above)
     const Whitening w = MakeWhitening(obs, model_, options_);
-    if (!w.active) return EstimateMixture(w.obs, prior, warm_start, misfit_sd);
+    if (!w.active) {
+      MixtureEstimate m = EstimateMixture(w.obs, prior, warm_start, misfit_sd);
+      SayIfNotCovariance(w, &m.estimate);
+      return m;
+    }
     // Each component's model (its PEP offsets in it) whitened alike.
     const std::unique_ptr<PadPepModel> wm = WhitenedModel(w, model_);
     PadEstimator white = *this;

@@ -28,6 +28,20 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
     auto dup = [&](const std::string& what) {
       return Error{origin + ": header: column '" + name + "': duplicate " + what};
     };
+    // A per-PEP column "<prefix><PEP code>" (conf_, nshare_): its slot in
+    // `cols`, or the error naming the column.
+    auto per_pep = [&](const std::string& prefix, const std::string& what,
+                       std::array<std::optional<size_t>, kPepCount>* cols) -> std::optional<Error> {
+      const std::string code = name.substr(prefix.size());
+      const std::optional<PepId> id = PepFromCode(code);
+      if (!id) {
+        return Error{origin + ": header: column '" + name + "': no PEP code '" + code + "' (expected " +
+                     prefix + "1.1L ... " + prefix + "4.2)"};
+      }
+      if ((*cols)[Index(*id)]) return dup(what + " of PEP " + std::string(Info(*id).code));
+      (*cols)[Index(*id)] = c;
+      return std::nullopt;
+    };
     if (lower == "frame") {
       if (frame_col) return dup("frame column");
       frame_col = c;
@@ -44,13 +58,7 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
       if (track_col) return dup("tracking_ok column");
       track_col = c;
     } else if (lower.rfind("nshare_", 0) == 0) {
-      const std::optional<PepId> id = PepFromCode(name.substr(7));
-      if (!id) {
-        return Error{origin + ": header: column '" + name + "': no PEP code '" + name.substr(7) +
-                     "' (expected nshare_1.1L ... nshare_4.2)"};
-      }
-      if (share_col[Index(*id)]) return dup("neutral share of PEP " + std::string(Info(*id).code));
-      share_col[Index(*id)] = c;
+      if (auto e = per_pep("nshare_", "neutral share", &share_col)) return *e;
     } else if (lower.rfind("ncorr_", 0) == 0) {
       const std::string rest = name.substr(6);
       const size_t cut = rest.find('_');
@@ -66,13 +74,7 @@ Expected<PepRows> ParsePepRows(const CsvTable& table, bool allow_extra_columns) 
       if (corr_col[i * kPepCount + j]) return dup("correlation of that pair");
       corr_col[i * kPepCount + j] = c;
     } else if (lower.rfind("conf_", 0) == 0) {
-      const std::optional<PepId> id = PepFromCode(name.substr(5));
-      if (!id) {
-        return Error{origin + ": header: column '" + name + "': no PEP code '" + name.substr(5) +
-                     "' (expected conf_1.1L ... conf_4.2)"};
-      }
-      if (conf_col[Index(*id)]) return dup("confidence of PEP " + std::string(Info(*id).code));
-      conf_col[Index(*id)] = c;
+      if (auto e = per_pep("conf_", "confidence", &conf_col)) return *e;
     } else if (const std::optional<PepId> id = PepFromCode(name)) {
       if (value_col[Index(*id)]) return dup("PEP " + std::string(Info(*id).code));
       value_col[Index(*id)] = c;
