@@ -92,6 +92,10 @@ int RunAnalyze(const AnalyzeOptions& options) {
   Timeline timeline;
   if (timeline.on()) timeline.Log("main", "pid " + std::to_string(getpid()));
   AnalyzeOptions o = options;
+  if (const std::string conflict = PipelineFlagsConflict(o.pipeline); !conflict.empty()) {
+    std::cerr << "padface analyze: " << conflict << "\n";
+    return kExitUsage;
+  }
   o.inputs = runtime::ExpandInputs(options.inputs);
   if (!o.shard.empty()) {
     auto shard = runtime::ParseShard(o.shard);

@@ -92,6 +92,10 @@ int RunReplay(const ReplayOptions& o) {
     std::cerr << "padface replay: give a CLIP or --manifest FILE (one of them)\n";
     return kExitUsage;
   }
+  if (const std::string conflict = PipelineFlagsConflict(o.pipeline); !conflict.empty()) {
+    std::cerr << "padface replay: " << conflict << "\n";
+    return kExitUsage;
+  }
   if (!o.output_dir.empty() && !o.csv.empty()) {
     std::cerr << "padface replay: -o and --csv both name the output; give one\n";
     return kExitUsage;

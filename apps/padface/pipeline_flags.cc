@@ -62,6 +62,16 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
                "categories; per frame with --no-temporal)");
 }
 
+std::string PipelineFlagsConflict(const PipelineOptions& options) {
+  const auto& measure = options.analyzer.measure;
+  if (measure.neutral_noise_full_covariance && !(measure.neutral_noise_reference_sd > 0)) {
+    return "--neutral-noise-full-covariance needs --neutral-noise-sd > 0 (it weighs the "
+           "stranger neutral's shared error against that noise; 0 ignores the error, so the "
+           "option would do nothing)";
+  }
+  return "";
+}
+
 void AddCategoryFilterFlags(CLI::App* sub, CategoryFilterOptions* options,
                             const std::string& when) {
   sub->add_option("--category-hold", options->category_hold_s,

@@ -33,12 +33,17 @@ inline constexpr const char* kNeutralNoiseFullCovarianceHelp =
     "weigh the PEPs measured against a predicted (stranger) neutral by the inverse of their full "
     "noise covariance (generalised least squares: the neutral's error shared across PEPs, from "
     "its shape uncertainty), not as independent measurements; supersedes "
-    "--neutral-noise-correlated-pairs; no effect with --neutral-noise-sd 0";
+    "--neutral-noise-correlated-pairs; needs --neutral-noise-sd > 0";
 
 // --neutral, --sequence, --stranger-model, --no-temporal, --drift, --prior,
 // --category-hold, --category-tau and --no-category-pep-offsets, the flags of the commands that run the
 // pipeline over whole clips (analyze, replay), bound to *options.
 void AddPipelineFlags(CLI::App* sub, PipelineOptions* options);
+
+// The combinations of those flags that cannot mean what they say, as a
+// message naming the options ("" when the combination is fine): analyze and
+// replay refuse them with a usage error.
+std::string PipelineFlagsConflict(const PipelineOptions& options);
 
 // --category-hold and --category-tau bound to *options; `when` starts the help.
 void AddCategoryFilterFlags(CLI::App* sub, inverse::CategoryFilterOptions* options,
