@@ -47,7 +47,11 @@
 # Usage: scripts/eval-unseen.sh [DATA_ROOT]   (default ../shared/data)
 # Outputs and intermediate files in build/eval-unseen/ (EVAL_UNSEEN_DIR to
 # change; the shapes and the with-neutral and old-prior databases are shared
-# in build/eval-unseen/). EVAL_UNSEEN_FLAGS: extra
+# in build/eval-unseen/). EVAL_UNSEEN_DECISION_FLAGS: extra options of the
+# PAD estimate for every run under the category prior (db evaluate --prior
+# categories, with and without the neutral, and every analyze), e.g.
+# --mixture-evidence (the eighteenth round: the category chosen by the PEPs'
+# marginal likelihood). EVAL_UNSEEN_FLAGS: extra
 # options for every no-neutral run (db build --stranger loso and analyze),
 # e.g. EVAL_UNSEEN_FLAGS="--neutral-noise-sd 0" for the figures without the
 # neutral's uncertainty. Every stranger model (JAFFE's per subject, London's
@@ -81,6 +85,7 @@ P=build/apps/padface/padface
 S=build/eval-unseen
 W="${EVAL_UNSEEN_DIR:-$S}"
 read -r -a X <<<"${EVAL_UNSEEN_FLAGS:-}"
+read -r -a Y <<<"${EVAL_UNSEEN_DECISION_FLAGS:-}"
 T=(); B=(); C=()
 if [ "${EVAL_UNSEEN_MIXTURE:-}" = 0 ]; then
   [ -z "${EVAL_UNSEEN_MIXTURE_STRENGTH:-}" ] || { echo "eval-unseen: EVAL_UNSEEN_MIXTURE=0 (the single Gaussian) has no EVAL_UNSEEN_MIXTURE_STRENGTH" >&2; exit 1; }
@@ -121,12 +126,12 @@ echo "== 1. JAFFE ==" >&2
 # residual spread as the reference) differ from its stamp.
 stamp="pep-weights 12; ${B[*]:-} ${X[*]:-}"
 { [ -s "$W/jaffe_loso.csv" ] && [ "$(cat "$W/jaffe_loso.stamp" 2>/dev/null)" = "$stamp" ]; } || {
-  "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" -o "$W/jaffe_loso.csv" >&2
+  "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" "${Y[@]}" -o "$W/jaffe_loso.csv" >&2
   echo "$stamp" >"$W/jaffe_loso.stamp"
 }
 [ -s "$S/jaffe_old.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger old -o "$S/jaffe_old.csv" >&2
 for prior in neutral categories; do
-  e=(); [ $prior = categories ] && e=("${E[@]}")
+  e=(); [ $prior = categories ] && e=("${E[@]}" "${Y[@]}")
   "$P" db evaluate "$S/jaffe_db.csv" --prior $prior "${e[@]}" --estimates "$W/jaffe_with_$prior.estimates.csv" >"$W/jaffe_with_$prior.md"
   "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior "${e[@]}" --estimates "$W/jaffe_loso_$prior.estimates.csv" >"$W/jaffe_loso_$prior.md"
   "$P" db evaluate "$S/jaffe_db.csv" --observed "$S/jaffe_old.csv" --prior $prior "${e[@]}" >"$W/jaffe_old_$prior.md"
@@ -144,7 +149,7 @@ for ((f = 0; f < folds; f++)); do
   m="$W/london_fold$f.json"
   [ -s "$m" ] || "$P" neutral train "$S/face_shapes.csv" "${excl[@]}" "${T[@]}" -o "$m" >/dev/null
   for prior in neutral categories; do
-    "$P" analyze "${imgs[@]}" --force --stranger-model "$m" --prior $prior "${M[@]}" "${X[@]}" -o "$W/london_$prior" >/dev/null 2>"$W/london_$prior.log"
+    "$P" analyze "${imgs[@]}" --force --stranger-model "$m" --prior $prior "${M[@]}" "${X[@]}" "${Y[@]}" -o "$W/london_$prior" >/dev/null 2>"$W/london_$prior.log"
   done
 done
 
@@ -153,10 +158,10 @@ if [ ${#T[@]} -gt 0 ]; then
   "$P" neutral train "$S/face_shapes.csv" "${T[@]}" -o "$W/all_shapes_model.json" >/dev/null
   C=(--stranger-model "$W/all_shapes_model.json")
 fi
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_one_pass" >/dev/null 2>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --prior neutral "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_weak" >/dev/null 2>>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --clip-posterior "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
-"$P" analyze "$DATA"/videos/crema-d/*.flv --force --clip-posterior --prior categories --no-temporal "${C[@]}" "${M[@]}" "${X[@]}" -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force "${C[@]}" "${M[@]}" "${X[@]}" "${Y[@]}" -o "$W/crema_one_pass" >/dev/null 2>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --prior neutral "${C[@]}" "${M[@]}" "${X[@]}" "${Y[@]}" -o "$W/crema_weak" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --clip-posterior "${C[@]}" "${M[@]}" "${X[@]}" "${Y[@]}" -o "$W/crema_two_pass" >/dev/null 2>>"$W/crema.log"
+"$P" analyze "$DATA"/videos/crema-d/*.flv --force --clip-posterior --prior categories --no-temporal "${C[@]}" "${M[@]}" "${X[@]}" "${Y[@]}" -o "$W/crema_categories" >/dev/null 2>>"$W/crema.log"
 
 echo "== 4. across performers ==" >&2
 # London with each person's own neutral photo: issue 13's table rows 1-2.
@@ -180,7 +185,7 @@ for ((f = 0; f < folds; f++)); do
   for ((i = f; i < ${#people[@]}; i += folds)); do
     imgs+=("$DATA/faces/london/neutral/${people[i]}_03.jpg" "$DATA/faces/london/smiling/${people[i]}_08.jpg")
   done
-  "$P" analyze "${imgs[@]}" --force --stranger-model "$W/london_fold$f.json" "${M[@]}" "${X[@]}" -o "$W/london_default" >/dev/null 2>"$W/london_default.log"
+  "$P" analyze "${imgs[@]}" --force --stranger-model "$W/london_fold$f.json" "${M[@]}" "${X[@]}" "${Y[@]}" -o "$W/london_default" >/dev/null 2>"$W/london_default.log"
 done
 # The Canada neutral photos, 4 folds of 10 people, each a stranger model without them.
 mapfile -t canada < <(ls "$DATA/faces/canada/neutral" | sed -n 's/^\(.*\)\.jpg$/\1/p')
@@ -193,13 +198,13 @@ for ((f = 0; f < cfolds; f++)); do
   done
   m="$W/canada_fold$f.json"
   [ -s "$m" ] || "$P" neutral train "$S/face_shapes.csv" "${excl[@]}" "${T[@]}" -o "$m" >/dev/null
-  "$P" analyze "${imgs[@]}" --force --stranger-model "$m" "${M[@]}" "${X[@]}" -o "$W/canada_default" >/dev/null 2>"$W/canada_default.log"
+  "$P" analyze "${imgs[@]}" --force --stranger-model "$m" "${M[@]}" "${X[@]}" "${Y[@]}" -o "$W/canada_default" >/dev/null 2>"$W/canada_default.log"
 done
 
 echo "== 5. amplitude ==" >&2
 for scale in 1.5 2; do
   for prior in neutral categories; do
-    e=(); [ $prior = categories ] && e=("${E[@]}")
+    e=(); [ $prior = categories ] && e=("${E[@]}" "${Y[@]}")
     "$P" db evaluate "$S/jaffe_db.csv" --prior $prior "${e[@]}" --pep-scale $scale >"$W/jaffe_with_${prior}_x$scale.md"
     "$P" db evaluate "$S/jaffe_db.csv" --observed "$W/jaffe_loso.csv" --prior $prior "${e[@]}" --pep-scale $scale >"$W/jaffe_loso_${prior}_x$scale.md"
   done

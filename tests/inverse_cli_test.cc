@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <cstdio>
 #include <filesystem>
@@ -284,6 +285,32 @@ TEST_F(EstimateCommand, DbEvaluateWritesEveryHeldOutEstimate) {
   EXPECT_NEAR(100.0 * right / t->rows(), reported, 0.051);  // the report's one decimal
   EXPECT_GT(right, 40);  // of 56: the synthetic PEPs say which category
   EXPECT_LT(error / (3.0 * t->rows()), 0.15);
+  // Under the category prior each row names its winning component and every
+  // component's joint-MAP score and evidence (eighteenth round): the winner
+  // is the lowest score, or with --mixture-evidence the lowest evidence.
+  for (const bool evidence : {false, true}) {
+    if (evidence) {
+      ASSERT_EQ(Run("db evaluate " + Path("db.csv") + " --prior categories --mixture-evidence --estimates " +
+                        Path("est_evidence.csv"), &out), 0) << out;
+    }
+    auto e = CsvTable::Load(Path(evidence ? "est_evidence.csv" : "est.csv"));
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    ASSERT_TRUE(e->Column("winner") && e->Column("residual_rms"));
+    for (size_t r = 0; r < e->rows(); ++r) {
+      std::string lowest;
+      double best = std::numeric_limits<double>::infinity();
+      for (const auto& [code, name] : canonical) {
+        auto c = e->Column((evidence ? "evidence_" : "score_") + code);
+        ASSERT_TRUE(c) << code;
+        const double v = std::stod(e->At(r, *c));
+        if (v < best) best = v, lowest = code;
+      }
+      EXPECT_EQ(e->At(r, *e->Column("winner")), lowest) << r << (evidence ? " evidence" : " map");
+    }
+  }
+  // Without the category prior the decision does not apply: refused by name.
+  EXPECT_EQ(Run("db evaluate " + Path("db.csv") + " --mixture-evidence", &out), 2);
+  EXPECT_NE(out.find("--mixture-evidence needs --prior categories"), std::string::npos) << out;
   // An unwritable path: named, exit 1.
   EXPECT_EQ(Run("db evaluate " + Path("db.csv") + " --estimates " + Path("no/such/dir/est.csv"), &out), 1);
   EXPECT_NE(out.find("--estimates"), std::string::npos) << out;

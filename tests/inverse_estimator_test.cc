@@ -6,10 +6,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -696,6 +698,111 @@ TEST(InverseEstimator, MixturePriorIsTheBestComponentsEstimate) {
   // Same weight: the narrower component has the higher density.
   const PadEstimate narrow = est.Estimate(none, PadPriorMixture{{0.5, 0.5}, {far, near}}, nullptr);
   EXPECT_LT(Distance(narrow.pad, far.mean), kNoiseFreeTolerance);
+}
+
+// MixtureDecision::kEvidence (issue 13, eighteenth round): on a linear toy
+// under a Gaussian loss the PEPs' marginal likelihood under component k is
+// in closed form, y ~ N(F m_k + d, F Sigma_k F^T + R) (R the PEP noise, its
+// correlation too when the observation carries one); each component's
+// `evidence` differs from -log w_k N(y; ...) by one constant, and the
+// winner is the component of highest w_k N(y; ...). Weak PEPs between a
+// narrow component and a wide one: the joint MAP takes the narrow one (its
+// 1/2 log|Sigma_k|), the marginal likelihood the one that explains them.
+TEST(InverseEstimator, MixtureEvidenceIsTheMarginalLikelihood) {
+  PadPepModel model;
+  model.order = 1;
+  const std::array<PepId, 3> ids = {PepId::k1_1L, PepId::k1_1R, PepId::k3_2};
+  const std::array<std::array<double, 3>, 3> b = {{{0.3, 0.4, -0.1}, {0.35, 0.3, 0.0}, {0.5, 0.1, 0.3}}};
+  const std::array<double, 3> sd = {0.3, 0.3, 0.35}, d = {0.02, -0.01, 0.0};
+  const std::array<double, 3> y = {0.17, 0.15, 0.20}, c = {0.6, 0.6, 0.5};
+  for (int a = 0; a < 3; ++a) {
+    PadPepCoefficients& k = model.by_pep[Index(ids[a])];
+    k.b = b[a];
+    k.d = d[a];
+    k.residual_sd = sd[a];
+  }
+  PepObservation independent;
+  for (int a = 0; a < 3; ++a) {
+    independent.value[ids[a]] = y[a];
+    independent.confidence[ids[a]] = c[a];
+  }
+  // The same PEPs with the brows sharing part of their error.
+  PepObservation shared = independent;
+  auto noise = std::make_shared<PepNoiseCorrelation>();
+  for (int i = 0; i < kPepCount; ++i) noise->correlation[i * kPepCount + i] = 1.0;
+  const double rho = 0.8;
+  noise->correlation[Index(ids[0]) * kPepCount + Index(ids[1])] = rho;
+  noise->correlation[Index(ids[1]) * kPepCount + Index(ids[0])] = rho;
+  for (int a = 0; a < 3; ++a) noise->share[ids[a]] = 0.7;
+  shared.correlated_noise = noise;
+  PadPrior narrow, wide;
+  narrow.mean = Pad{0.0, 0.0, 0.0};
+  narrow.covariance = Eigen::Vector3d(0.05 * 0.05, 0.04 * 0.04, 0.04 * 0.04).asDiagonal();
+  wide.mean = Pad{0.45, 0.25, 0.1};
+  wide.covariance = Eigen::Vector3d(0.15 * 0.15, 0.12 * 0.12, 0.12 * 0.12).asDiagonal();
+  const PadPriorMixture mix{{0.5, 0.5}, {narrow, wide}, {}};
+  EstimatorOptions map_options, evidence_options;
+  map_options.loss = evidence_options.loss = RobustLoss::kNone;
+  evidence_options.mixture_decision = inverse::MixtureDecision::kEvidence;
+  const PadEstimator by_map = MakeEstimator(model, map_options);
+  const PadEstimator by_evidence = MakeEstimator(model, evidence_options);
+  for (const PepObservation* obs : {&independent, &shared}) {
+    const bool correlated = obs == &shared;
+    // Closed form in z units: z = A x - u, noise covariance Cz.
+    Eigen::Matrix3d am, cz;
+    Eigen::Vector3d u;
+    for (int a = 0; a < 3; ++a) {
+      for (int k = 0; k < 3; ++k) am(a, k) = b[a][k] / sd[a];
+      u(a) = (y[a] - d[a]) / sd[a];
+      for (int e = 0; e < 3; ++e) {
+        const double r = a == e ? 1.0 : correlated && a + e == 1 ? rho : 0.0;
+        cz(a, e) = a == e ? 1.0 / c[a] : r * std::sqrt(0.7 * 0.7 / (c[a] * c[e]));
+      }
+    }
+    std::array<double, 2> closed{};  // -log w_k N(u; A m_k, A Sigma_k A^T + Cz) + log(2 pi)^1.5
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector3d m(mix.components[k].mean.p, mix.components[k].mean.a, mix.components[k].mean.d);
+      const Eigen::Matrix3d s = am * mix.components[k].covariance * am.transpose() + cz;
+      const Eigen::Vector3d r = u - am * m;
+      closed[k] = -std::log(mix.weights[k]) + 0.5 * r.dot(s.inverse() * r) + 0.5 * std::log(s.determinant());
+    }
+    const inverse::MixtureEstimate me =
+        by_evidence.EstimateMixture(*obs, mix, nullptr, {0.0, 0.0, 0.0});
+    ASSERT_EQ(me.components.size(), 2u);
+    ASSERT_TRUE(me.components[0].covariance_ok && me.components[1].covariance_ok);
+    // Up to the constant 1/2 log|Cz| (the same for both), evidence_k = closed_k.
+    EXPECT_NEAR(me.components[1].evidence - me.components[0].evidence, closed[1] - closed[0], 1e-6)
+        << (correlated ? "correlated" : "independent");
+    const size_t best = closed[1] < closed[0] ? 1 : 0;
+    EXPECT_EQ(me.winner, best);
+    EXPECT_EQ(best, 1u);  // the toy's point: the PEPs are the wide component's
+    // The joint MAP chooses the narrow one here (the decisions differ: not vacuous).
+    const inverse::MixtureEstimate mm = by_map.EstimateMixture(*obs, mix, nullptr, {0.0, 0.0, 0.0});
+    EXPECT_EQ(mm.winner, 0u) << (correlated ? "correlated" : "independent");
+    // The estimate is the winner's minimum; its responsibilities are the
+    // evidences: the reported covariance mixes both components' parts.
+    EXPECT_NEAR(me.estimate.pad.p, me.components[1].pad.p, 1e-8);
+    const double r0 = 1.0 / (1.0 + std::exp(me.components[0].evidence - me.components[1].evidence));
+    const double dp = me.components[0].pad.p - me.components[1].pad.p;
+    ASSERT_GT(r0, 0.01);  // both parts count
+    EXPECT_NEAR(me.estimate.covariance(0, 0),
+                r0 * (me.components[0].covariance(0, 0) + dp * dp) +
+                    (1 - r0) * me.components[1].covariance(0, 0),
+                1e-8);
+  }
+  // No PEP observed: the evidence is the prior probability, the larger weight
+  // wins whatever the widths (the joint MAP: the narrow one's density).
+  PepObservation none = independent;
+  for (int i = 0; i < kPepCount; ++i) none.confidence[PepAt(i)] = 0.0;
+  const PadPriorMixture unequal{{0.4, 0.6}, {narrow, wide}, {}};
+  EXPECT_LT(Distance(by_evidence.Estimate(none, unequal, nullptr).pad, wide.mean), kNoiseFreeTolerance);
+  EXPECT_LT(Distance(by_map.Estimate(none, unequal, nullptr).pad, narrow.mean), kNoiseFreeTolerance);
+  // Without covariances the decision cannot be made: refused by name.
+  EstimatorOptions no_cov = evidence_options;
+  no_cov.compute_covariance = false;
+  auto refused = PadEstimator::Create(model, no_cov);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("mixture_decision"), std::string::npos) << refused.error().message;
 }
 
 // The mixture estimate solves in full only the components whose one

@@ -1,6 +1,7 @@
 // padface db evaluate: the subject-disjoint accuracy of the inverse (train
 // on the other subjects, estimate each held-out subject's PAD from its
 // PEPs), against the labels; the report is database::EvaluationReportMarkdown.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -12,6 +13,7 @@
 
 #include "commands.h"
 #include "output_options.h"
+#include "pipeline_flags.h"
 #include "number_options.h"
 #include "model_options.h"
 #include "padface/core/io.h"
@@ -55,19 +57,50 @@ struct EvaluateOptions {
   // --estimates FILE: every held-out image's estimate as CSV (for confusion
   // and per-category breakdowns, scripts/eval-unseen.sh).
   std::string estimates;
+  // --mixture-evidence: the category prior's component chosen by its
+  // marginal likelihood (EstimatorOptions::mixture_decision kEvidence).
+  bool mixture_evidence = false;
 };
 
 // One row per sample: its name, subject, label and labelled PAD, the
-// held-out estimate, its sigmas and the nearest category (JAFFE vocabulary).
+// held-out estimate, its sigmas, the nearest category (JAFFE vocabulary)
+// and the residual RMS (the whitened innovations' under the generalised
+// least squares); under the category prior also the winning component and,
+// per component K (the first row's order), score_K (the joint MAP's E_k + c_k)
+// and evidence_K (-log of its Laplace marginal likelihood, up to a shared
+// constant), empty where that row's model has no such component.
 Status WriteEstimatesCsv(const std::string& path, const std::vector<inverse::PadPepSample>& samples,
                          const inverse::SubjectDisjointResult& result) {
-  std::string out = "image,subject,expression,label_P,label_A,label_D,P,A,D,sigma_P,sigma_A,sigma_D,nearest\n";
+  std::vector<std::string> names;
+  for (const inverse::HeldOutEstimate& h : result.estimates) {
+    if (!h.component_categories.empty()) {
+      names = h.component_categories;
+      break;
+    }
+  }
+  std::string out = "image,subject,expression,label_P,label_A,label_D,P,A,D,sigma_P,sigma_A,sigma_D,nearest,residual_rms";
+  if (!names.empty()) out += ",winner";
+  for (const std::string& n : names) out += ",score_" + n + ",evidence_" + n;
+  out += "\n";
   for (const inverse::HeldOutEstimate& h : result.estimates) {
     const inverse::PadPepSample& s = samples[h.sample];
     const inverse::PadEstimate& e = h.estimate;
-    out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", s.name,
+    out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{},{:.6f}", s.name,
                        s.subject, s.label, s.pad.p, s.pad.a, s.pad.d, e.pad.p, e.pad.a, e.pad.d,
-                       e.sigma.p, e.sigma.a, e.sigma.d, h.nearest_category);
+                       e.sigma.p, e.sigma.a, e.sigma.d, h.nearest_category, e.residual_rms);
+    if (!names.empty()) {
+      out += "," + (h.winner < h.component_categories.size() ? h.component_categories[h.winner] : std::string());
+    }
+    for (const std::string& n : names) {
+      const auto at = std::find(h.component_categories.begin(), h.component_categories.end(), n);
+      if (at == h.component_categories.end()) {
+        out += ",,";
+        continue;
+      }
+      const inverse::MixtureComponentEstimate& c = h.components[at - h.component_categories.begin()];
+      out += fmt::format(",{:.6f},{:.6f}", c.score, c.evidence);
+    }
+    out += "\n";
   }
   return WriteFileAtomic(path, out);
 }
@@ -75,6 +108,10 @@ Status WriteEstimatesCsv(const std::string& path, const std::vector<inverse::Pad
 int RunEvaluate(const EvaluateOptions& o) {
   if (o.category_pep_offsets && o.prior != "categories") {
     std::cerr << "padface db evaluate: --category-pep-offsets needs --prior categories\n";
+    return kExitUsage;
+  }
+  if (o.mixture_evidence && o.prior != "categories") {
+    std::cerr << "padface db evaluate: --mixture-evidence needs --prior categories\n";
     return kExitUsage;
   }
   if (o.category_pep_offsets && o.no_category_pep_offsets) {
@@ -139,7 +176,10 @@ int RunEvaluate(const EvaluateOptions& o) {
     eo.joint_shape_weight = o.joint_shape_weight;
     eo.joint_soft = o.joint_soft;
   }
-  auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic, {}, eo);
+  inverse::EstimatorOptions estimator_options;
+  if (o.mixture_evidence) estimator_options.mixture_decision = inverse::MixtureDecision::kEvidence;
+  auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic,
+                                        estimator_options, eo);
   if (!result) {
     std::cerr << "padface db evaluate: " << result.error().message << "\n";
     return kExitFailure;
@@ -203,6 +243,7 @@ void AddDbEvaluateCommand(CLI::App* db, int* rc) {
                        "kept; training untouched")
       ->capture_default_str()
       ->check(FiniteIn(0.01, 100.0));
+  evaluate->add_flag("--mixture-evidence", e->mixture_evidence, kMixtureEvidenceHelp);
   RefuseInputs(evaluate->add_option("--estimates", e->estimates,
                                     "also write every held-out image's estimate to this CSV "
                                     "(image, subject, expression, label PAD, estimated PAD, "

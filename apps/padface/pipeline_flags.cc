@@ -38,6 +38,10 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
       [options] { options->analyzer.measure.neutral_noise_full_covariance = true; },
       kNeutralNoiseFullCovarianceHelp);
   sub->add_flag_callback(
+      "--mixture-evidence",
+      [options] { options->mixture_decision = inverse::MixtureDecision::kEvidence; },
+      kMixtureEvidenceHelp);
+  sub->add_flag_callback(
       "--lips-from-image", [options] { options->analyzer.measure.lips_from_image = true; },
       kLipsFromImageHelp);
   sub->add_flag_callback(

@@ -35,6 +35,12 @@ inline constexpr const char* kNeutralNoiseFullCovarianceHelp =
     "its shape uncertainty), not as independent measurements; supersedes "
     "--neutral-noise-correlated-pairs; no effect with --neutral-noise-sd 0";
 
+// The help of --mixture-evidence (analyze, replay, db evaluate).
+inline constexpr const char* kMixtureEvidenceHelp =
+    "--prior categories: choose the category by the marginal likelihood of the PEPs (PAD "
+    "integrated out under each category's Gaussian, Laplace), not the joint MAP whose "
+    "1/2 log|Sigma_k| favours a narrow category however little the PEPs say";
+
 // --neutral, --sequence, --stranger-model, --no-temporal, --drift, --prior,
 // --category-hold, --category-tau and --no-category-pep-offsets, the flags of the commands that run the
 // pipeline over whole clips (analyze, replay), bound to *options.

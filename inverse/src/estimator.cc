@@ -409,6 +409,9 @@ Status EstimatorOptions::Validate() const {
     return bad("max_iterations", "must be >= 1, got " + std::to_string(max_iterations));
   }
   if (!(outlier_z > 0.0)) return bad("outlier_z", "must be > 0, got " + Num(outlier_z));
+  if (mixture_decision == MixtureDecision::kEvidence && !compute_covariance) {
+    return bad("mixture_decision", "the marginal likelihood (kEvidence) needs compute_covariance");
+  }
   return Status::Ok();
 }
 
@@ -962,6 +965,17 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
   std::vector<Eigen::Vector3d> screened_x(n);
   std::vector<Eigen::Matrix3d> screened_cov(n);
   std::vector<bool> screened_cov_ok(n, false);
+  // The decision's score of a component at its minimum: the joint MAP's
+  // E_k + c_k, or with kEvidence that less 1/2 log|C_k| (C_k the posterior
+  // covariance there; a component without one cannot win on evidence).
+  const bool by_evidence = options_.mixture_decision == MixtureDecision::kEvidence;
+  auto decision = [by_evidence](double score, bool cov_ok, const Eigen::Matrix3d& cov) {
+    if (!by_evidence) return score;
+    const double det = cov_ok ? cov.determinant() : 0.0;
+    return det > 0.0 && std::isfinite(det) ? score - 0.5 * std::log(det)
+                                           : std::numeric_limits<double>::infinity();
+  };
+  std::vector<double> screened_decision(n);
   double lowest = std::numeric_limits<double>::infinity();
   for (size_t k = 0; k < n; ++k) {
     const double w = prior.weights[k];
@@ -981,8 +995,11 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
                                      {}, 0.0, options_.max_iterations, kScreeningTolerance,
                                      &screening_iterations, &joined, &value);
     screened[k] = value + offset[k];
-    lowest = std::min(lowest, screened[k]);
-    if (!options_.compute_covariance) continue;
+    screened_decision[k] = screened[k];
+    if (!options_.compute_covariance) {
+      lowest = std::min(lowest, screened_decision[k]);
+      continue;
+    }
     // Laplace approximation of the component's posterior there (for the
     // covariance below): the inverse of E_k's exact Hessian.
     Eigen::Vector3d g;
@@ -993,19 +1010,26 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
       screened_cov[k] = llt.solve(Eigen::Matrix3d::Identity());
       screened_cov_ok[k] = true;
     }
+    screened_decision[k] = decision(screened[k], screened_cov_ok[k], screened_cov[k]);
+    lowest = std::min(lowest, screened_decision[k]);
   }
   std::vector<PadEstimate> solved(n);
   std::vector<bool> is_solved(n, false);
+  std::vector<double> solved_decision(n, std::numeric_limits<double>::infinity());
   size_t best = n;
   for (size_t k = 0; k < n; ++k) {
-    if (!(screened[k] <= lowest + kMixtureMargin)) continue;
+    if (!(screened_decision[k] <= lowest + kMixtureMargin)) continue;
     // (Its own multi-start. Adding the screening's end point as a start was
     // tried: it lost the exhaustive answer in 3 of 200 random tests, against
     // none without; the weights below stay <= 1 either way.)
     solved[k] = Solve(obs, prior.components[k], warm_start, misfit_sd, shifted[k].get());
     solved[k].cost += offset[k];
     is_solved[k] = true;
-    if (best == n || solved[k].cost < solved[best].cost) best = k;
+    // The full solve's covariance; where it has none, the screening's.
+    const bool own = solved[k].solver.covariance_ok;
+    solved_decision[k] = decision(solved[k].cost, own || screened_cov_ok[k],
+                                  own ? solved[k].covariance : screened_cov[k]);
+    if (best == n || solved_decision[k] < solved_decision[best]) best = k;
   }
   if (best == n) {  // no finite screening value (cannot happen with finite input): the first
     best = 0;
@@ -1027,6 +1051,9 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
     ce.pad = from_solve ? solved[k].pad : Pad{screened_x[k](0), screened_x[k](1), screened_x[k](2)};
     ce.covariance_ok = full || screened_cov_ok[k];
     if (ce.covariance_ok) ce.covariance = full ? solved[k].covariance : screened_cov[k];
+    if (ce.covariance_ok && ce.covariance.determinant() > 0.0) {
+      ce.evidence = ce.score - 0.5 * std::log(ce.covariance.determinant());
+    }
   }
   PadEstimate& out = result.estimate;
   out = solved[best];
@@ -1039,25 +1066,34 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
   //   C = sum_k r_k [C_k + (x_k - x*)(x_k - x*)^T],
   // with the full solve's x_k, E_k, C_k where there is one, else the
   // screening descent's end, E_k there and its exact Hessian's inverse.
+  // With kEvidence the weights are the evidences, r_k ~ exp(-evidence_k)
+  // (the posterior probability of each component).
+  auto weight_of = [by_evidence](const MixtureComponentEstimate& ce) {
+    return by_evidence ? ce.evidence : ce.score;
+  };
   if (!used.empty() && out.solver.covariance_ok) {
-    double lowest_used = out.cost;  // weights relative to the lowest E: none exceeds 1
+    double lowest_used = std::numeric_limits<double>::infinity();  // none of the weights exceeds 1
     for (const MixtureComponentEstimate& ce : result.components) {
-      if (ce.covariance_ok) lowest_used = std::min(lowest_used, ce.score);
+      if (ce.covariance_ok && std::isfinite(weight_of(ce))) {
+        lowest_used = std::min(lowest_used, weight_of(ce));
+      }
     }
     double total = 0.0;
     Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
     const Eigen::Vector3d x(out.pad.p, out.pad.a, out.pad.d);
     for (const MixtureComponentEstimate& ce : result.components) {
-      if (!ce.covariance_ok) continue;
-      const double r = std::exp(-(ce.score - lowest_used));
+      if (!ce.covariance_ok || !std::isfinite(weight_of(ce))) continue;
+      const double r = std::exp(-(weight_of(ce) - lowest_used));
       const Eigen::Vector3d d = Eigen::Vector3d(ce.pad.p, ce.pad.a, ce.pad.d) - x;
       c += r * (ce.covariance + d * d.transpose());
       total += r;
     }
-    out.covariance = c / total;
-    out.sigma = Pad{std::sqrt(out.covariance(0, 0) + misfit_sd[0] * misfit_sd[0]),
-                    std::sqrt(out.covariance(1, 1) + misfit_sd[1] * misfit_sd[1]),
-                    std::sqrt(out.covariance(2, 2) + misfit_sd[2] * misfit_sd[2])};
+    if (total > 0.0) {  // (else no component has an evidence: the winner's own covariance)
+      out.covariance = c / total;
+      out.sigma = Pad{std::sqrt(out.covariance(0, 0) + misfit_sd[0] * misfit_sd[0]),
+                      std::sqrt(out.covariance(1, 1) + misfit_sd[1] * misfit_sd[1]),
+                      std::sqrt(out.covariance(2, 2) + misfit_sd[2] * misfit_sd[2])};
+    }
   }
   return result;
 }

@@ -326,7 +326,9 @@ std::string AnalyzeSettings(const PipelineOptions& p, TwoPass two_pass, const st
          // Only when on, so that the digests of earlier runs stay valid.
          (p.analyzer.measure.lips_from_image ? std::string("lips_from_image 1\n") : std::string()) +
          (p.analyzer.measure.neutral_noise_full_covariance ? std::string("neutral_noise_full_covariance 1\n")
-                                                           : std::string());
+                                                           : std::string()) +
+         (p.mixture_decision == inverse::MixtureDecision::kEvidence ? std::string("mixture_evidence 1\n")
+                                                                    : std::string());
 }
 
 Status CheckAnalyzeInputs(const std::vector<std::string>& inputs, const AnalyzeOutputs& outputs) {

@@ -61,6 +61,7 @@ Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
   }
   EstimatorOptions eo;
   eo.prior = options.prior;
+  eo.mixture_decision = options.mixture_decision;
   auto estimator = PadEstimator::Create(model, eo);
   if (!estimator) return estimator.error();
   PadFilterOptions fo;

@@ -108,6 +108,25 @@ enum class PriorKind {
                 // PEP observed, the prior toward neutral
 };
 
+// How a mixture prior's component is chosen (Estimate(obs, PadPriorMixture,
+// ...), the category prior and the category filter's estimate).
+enum class MixtureDecision {
+  // The joint MAP over (PAD, component): the lowest E_k(x_k) - log w_k +
+  // 1/2 log|Sigma_k| (the default; its 1/2 log|Sigma_k| favours a narrow
+  // component however little the PEPs say).
+  kJointMap,
+  // The component of highest marginal likelihood of the PEPs, PAD
+  // integrated out under it (Laplace): the lowest
+  //   E_k(x_k) - log w_k + 1/2 log|Sigma_k| - 1/2 log|C_k|,
+  // C_k the component's posterior (fit) covariance at x_k, i.e.
+  // -log w_k + min_x [PEP part + Mahalanobis part] + 1/2 log|I + Sigma_k H_k|
+  // up to a constant (H_k the PEPs' information): a component's width costs
+  // only as far as the PEPs resolve PAD inside it (issue 13, eighteenth
+  // round). The estimate is that component's minimum; its responsibilities
+  // (the reported covariance) are the same evidences. Needs compute_covariance.
+  kEvidence,
+};
+
 enum class CovarianceMethod {
   kGaussNewton,  // the 3x3 Gauss-Newton Hessian inverted in Eigen (fast)
   kCeres,        // ceres::Covariance (DENSE_SVD) on the bounded Ceres problem
@@ -155,6 +174,8 @@ struct EstimatorOptions {
   // "Unseen faces", eighth round); the frame pipeline turns them on where
   // the neutral is the person's own (PipelineOptions::category_pep_offsets).
   bool use_category_pep_offsets = false;
+  // How a mixture prior's component is chosen (MixtureDecision).
+  MixtureDecision mixture_decision = MixtureDecision::kJointMap;
 
   // Ok, or an error naming the first invalid field.
   Status Validate() const;
@@ -224,6 +245,10 @@ struct MixtureComponentEstimate {
   bool solved_in_full = false;
   // E_k(pad) - log w_k + 1/2 log|Sigma_k|: the mixture objective there.
   double score = std::numeric_limits<double>::quiet_NaN();
+  // score - 1/2 log|covariance|: -log of the component's Laplace marginal
+  // likelihood of the PEPs up to a constant common to all components
+  // (MixtureDecision::kEvidence); NaN without a covariance.
+  double evidence = std::numeric_limits<double>::quiet_NaN();
 };
 
 // A mixture estimate with every component's part.
@@ -270,7 +295,10 @@ class PadEstimator {
   // about the answer (which component explains the frame is uncertain too);
   // cost is E above. With pep_offsets, component k's E_k is E with Eq. 3's
   // constants d_i + pep_offsets[k][i]: the component predicts each PEP as
-  // clamp(f(x) + offset), in the PEP's range as a measurement is.
+  // clamp(f(x) + offset), in the PEPs' range as a measurement is. With
+  // options().mixture_decision kEvidence the winner (and the
+  // responsibilities) are by each component's Laplace marginal likelihood
+  // instead (MixtureDecision; the screening's margin on the same score).
   // Requires a valid mixture (checked: sizes, weights > 0, SPD covariances).
   PadEstimate Estimate(const PepObservation& obs, const PadPriorMixture& prior,
                        const Pad* warm_start) const;

@@ -36,6 +36,12 @@ struct HeldOutEstimate {
   size_t sample = 0;     // index into the samples
   PadEstimate estimate;  // PAD, sigmas, residual, nearest word
   std::string nearest_category;  // in the JAFFE vocabulary
+  // Under the category prior (kLabelMixture, not the joint read): every
+  // component's part of the estimate (PadEstimator::EstimateMixture), in
+  // the model's category_prior order; empty otherwise.
+  std::vector<MixtureComponentEstimate> components;
+  std::vector<std::string> component_categories;  // their labels (CategoryPriorComponent::category)
+  size_t winner = 0;  // the component whose minimum is the estimate
 };
 
 struct SubjectDisjointResult {

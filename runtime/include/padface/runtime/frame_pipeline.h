@@ -60,6 +60,9 @@ struct PipelineOptions {
   // video".)
   inverse::PriorKind prior = inverse::PriorKind::kCategories;
   inverse::CategoryFilterOptions categories;  // the category filter's time constants
+  // How the category prior's component is chosen (EstimatorOptions::
+  // mixture_decision; --mixture-evidence: by the PEPs' marginal likelihood).
+  inverse::MixtureDecision mixture_decision = inverse::MixtureDecision::kJointMap;
   // true (--neutral-noise-per-pep-reference): a predicted neutral's per-PEP
   // uncertainty is weighed against each PEP's own residual spread in `model`
   // (PepMeasureOptions::neutral_noise_reference_per_pep, set by Create;
