@@ -1,7 +1,6 @@
 // padface db evaluate: the subject-disjoint accuracy of the inverse (train
 // on the other subjects, estimate each held-out subject's PAD from its
 // PEPs), against the labels; the report is database::EvaluationReportMarkdown.
-#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -61,49 +60,6 @@ struct EvaluateOptions {
   // marginal likelihood (EstimatorOptions::mixture_decision kEvidence).
   bool mixture_evidence = false;
 };
-
-// One row per sample: its name, subject, label and labelled PAD, the
-// held-out estimate, its sigmas, the nearest category (JAFFE vocabulary)
-// and the residual RMS (the whitened innovations' under the generalised
-// least squares); under the category prior also the winning component and,
-// per component K (the first row's order), score_K (the joint MAP's E_k + c_k)
-// and evidence_K (-log of its Laplace marginal likelihood, up to a shared
-// constant), empty where that row's model has no such component.
-Status WriteEstimatesCsv(const std::string& path, const std::vector<inverse::PadPepSample>& samples,
-                         const inverse::SubjectDisjointResult& result) {
-  std::vector<std::string> names;
-  for (const inverse::HeldOutEstimate& h : result.estimates) {
-    if (!h.component_categories.empty()) {
-      names = h.component_categories;
-      break;
-    }
-  }
-  std::string out = "image,subject,expression,label_P,label_A,label_D,P,A,D,sigma_P,sigma_A,sigma_D,nearest,residual_rms";
-  if (!names.empty()) out += ",winner";
-  for (const std::string& n : names) out += ",score_" + n + ",evidence_" + n;
-  out += "\n";
-  for (const inverse::HeldOutEstimate& h : result.estimates) {
-    const inverse::PadPepSample& s = samples[h.sample];
-    const inverse::PadEstimate& e = h.estimate;
-    out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{},{:.6f}", s.name,
-                       s.subject, s.label, s.pad.p, s.pad.a, s.pad.d, e.pad.p, e.pad.a, e.pad.d,
-                       e.sigma.p, e.sigma.a, e.sigma.d, h.nearest_category, e.residual_rms);
-    if (!names.empty()) {
-      out += "," + (h.winner < h.component_categories.size() ? h.component_categories[h.winner] : std::string());
-    }
-    for (const std::string& n : names) {
-      const auto at = std::find(h.component_categories.begin(), h.component_categories.end(), n);
-      if (at == h.component_categories.end()) {
-        out += ",,";
-        continue;
-      }
-      const inverse::MixtureComponentEstimate& c = h.components[at - h.component_categories.begin()];
-      out += fmt::format(",{:.6f},{:.6f}", c.score, c.evidence);
-    }
-    out += "\n";
-  }
-  return WriteFileAtomic(path, out);
-}
 
 int RunEvaluate(const EvaluateOptions& o) {
   if (o.category_pep_offsets && o.prior != "categories") {
@@ -185,7 +141,7 @@ int RunEvaluate(const EvaluateOptions& o) {
     return kExitFailure;
   }
   if (!o.estimates.empty()) {
-    if (Status st = WriteEstimatesCsv(o.estimates, *samples, *result); !st) {
+    if (Status st = WriteFileAtomic(o.estimates, database::EstimatesCsv(*samples, *result)); !st) {
       std::cerr << "padface db evaluate: --estimates: " << st.error().message << "\n";
       return kExitFailure;
     }

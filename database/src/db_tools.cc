@@ -266,6 +266,43 @@ Expected<std::vector<double>> ParseRidgeCandidates(const std::string& text) {
   return ridge;
 }
 
+std::string EstimatesCsv(const std::vector<inverse::PadPepSample>& samples,
+                         const inverse::SubjectDisjointResult& result) {
+  std::vector<std::string> names;
+  for (const inverse::HeldOutEstimate& h : result.estimates) {
+    if (!h.component_categories.empty()) {
+      names = h.component_categories;
+      break;
+    }
+  }
+  std::string out = "image,subject,expression,label_P,label_A,label_D,P,A,D,sigma_P,sigma_A,sigma_D,nearest,residual_rms";
+  if (!names.empty()) out += ",winner";
+  for (const std::string& n : names) out += ",score_" + n + ",evidence_" + n;
+  out += "\n";
+  for (const inverse::HeldOutEstimate& h : result.estimates) {
+    const inverse::PadPepSample& s = samples[h.sample];
+    const inverse::PadEstimate& e = h.estimate;
+    out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{},{:.6f}", s.name,
+                       s.subject, s.label, s.pad.p, s.pad.a, s.pad.d, e.pad.p, e.pad.a, e.pad.d,
+                       e.sigma.p, e.sigma.a, e.sigma.d, h.nearest_category, e.residual_rms);
+    if (!names.empty()) {
+      out += "," + (h.winner < h.component_categories.size() ? h.component_categories[h.winner] : std::string());
+    }
+    for (const std::string& n : names) {
+      const auto at = std::find(h.component_categories.begin(), h.component_categories.end(), n);
+      if (at == h.component_categories.end()) {
+        out += ",,";
+        continue;
+      }
+      const inverse::MixtureComponentEstimate& c = h.components[at - h.component_categories.begin()];
+      out += fmt::format(",{:.6f},{:.6f}", c.score, c.evidence);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+
 std::string EvaluationReportMarkdown(const inverse::SubjectDisjointResult& result,
                                      const EvaluationReportInputs& in) {
   // The paper's perceptual PAD correlations (section 6.2), for comparison.

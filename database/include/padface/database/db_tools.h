@@ -108,4 +108,16 @@ struct EvaluationReportInputs {
 std::string EvaluationReportMarkdown(const inverse::SubjectDisjointResult& result,
                                      const EvaluationReportInputs& in);
 
+// What `db evaluate --estimates` writes, as CSV: one row per sample, its
+// name, subject, label and labelled PAD, the held-out estimate, its sigmas,
+// the nearest category (JAFFE vocabulary) and the residual RMS (the whitened
+// innovations' under the generalised least squares); under the category
+// prior also the winning component and, per component K (the first such
+// row's order), score_K (the joint MAP's E_k - log w_k + 1/2 log|Sigma_k|)
+// and evidence_K (-log of its Laplace marginal likelihood, up to a constant
+// shared by the components), empty where that row's model has no such
+// component.
+std::string EstimatesCsv(const std::vector<inverse::PadPepSample>& samples,
+                         const inverse::SubjectDisjointResult& result);
+
 }  // namespace padface::database
