@@ -112,6 +112,32 @@ TEST_F(StillsCli, FullCovarianceWeighsOnlyTheStrangerNeutral) {
   EXPECT_EQ(given, given_full);
 }
 
+// Issue 13, eighteenth round: --mixture-evidence (the category by the PEPs'
+// marginal likelihood) changes the category read of a weak smile without
+// its neutral (London 019: the joint MAP's HAP, P +0.54, the evidence's
+// NEU, P +0.06, with the shipped models in session 18), and a
+// run with it into the output folder of a run without it is analysed
+// again, not resumed (the flag is in the outputs' digest).
+TEST_F(StillsCli, MixtureEvidenceChangesTheReadAndIsNotResumedOver) {
+  PADFACE_REQUIRE_DATA_PATH(smiling, "faces/london/smiling");
+  const fs::path still = fs::path(smiling) / "019_08.jpg";
+  ASSERT_TRUE(fs::exists(still));
+  std::string log;
+  const fs::path out = dir_ / "evidence";
+  ASSERT_EQ(RunPadface("analyze " + still.string() + " -o " + out.string(), &log), 0) << log;
+  const auto map = PadRows(out / "019_08.pad.csv");
+  ASSERT_EQ(RunPadface("analyze " + still.string() + " --mixture-evidence -o " + out.string(), &log), 0)
+      << log;
+  const auto evidence = PadRows(out / "019_08.pad.csv");
+  ASSERT_EQ(RunPadface("analyze " + still.string() + " --mixture-evidence -o " + (dir_ / "fresh").string(), &log),
+            0)
+      << log;
+  ASSERT_EQ(map.size(), 1u);
+  ASSERT_EQ(evidence.size(), 1u);
+  EXPECT_NE(map, evidence);
+  EXPECT_EQ(evidence, PadRows(dir_ / "fresh" / "019_08.pad.csv"));
+}
+
 TEST_F(StillsCli, CalibrateWritesAProfileThatNeutralAccepts) {
   PADFACE_REQUIRE_DATA_PATH(faces, "faces/london");
   const fs::path profile = dir_ / "me.neutral.json";
