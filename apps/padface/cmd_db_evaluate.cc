@@ -12,6 +12,7 @@
 
 #include "commands.h"
 #include "output_options.h"
+#include "pipeline_flags.h"
 #include "number_options.h"
 #include "model_options.h"
 #include "padface/core/io.h"
@@ -55,26 +56,18 @@ struct EvaluateOptions {
   // --estimates FILE: every held-out image's estimate as CSV (for confusion
   // and per-category breakdowns, scripts/eval-unseen.sh).
   std::string estimates;
+  // --mixture-evidence: the category prior's component chosen by its
+  // marginal likelihood (EstimatorOptions::mixture_decision kEvidence).
+  bool mixture_evidence = false;
 };
-
-// One row per sample: its name, subject, label and labelled PAD, the
-// held-out estimate, its sigmas and the nearest category (JAFFE vocabulary).
-Status WriteEstimatesCsv(const std::string& path, const std::vector<inverse::PadPepSample>& samples,
-                         const inverse::SubjectDisjointResult& result) {
-  std::string out = "image,subject,expression,label_P,label_A,label_D,P,A,D,sigma_P,sigma_A,sigma_D,nearest\n";
-  for (const inverse::HeldOutEstimate& h : result.estimates) {
-    const inverse::PadPepSample& s = samples[h.sample];
-    const inverse::PadEstimate& e = h.estimate;
-    out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", s.name,
-                       s.subject, s.label, s.pad.p, s.pad.a, s.pad.d, e.pad.p, e.pad.a, e.pad.d,
-                       e.sigma.p, e.sigma.a, e.sigma.d, h.nearest_category);
-  }
-  return WriteFileAtomic(path, out);
-}
 
 int RunEvaluate(const EvaluateOptions& o) {
   if (o.category_pep_offsets && o.prior != "categories") {
     std::cerr << "padface db evaluate: --category-pep-offsets needs --prior categories\n";
+    return kExitUsage;
+  }
+  if (o.mixture_evidence && o.prior != "categories") {
+    std::cerr << "padface db evaluate: --mixture-evidence needs --prior categories\n";
     return kExitUsage;
   }
   if (o.category_pep_offsets && o.no_category_pep_offsets) {
@@ -139,13 +132,16 @@ int RunEvaluate(const EvaluateOptions& o) {
     eo.joint_shape_weight = o.joint_shape_weight;
     eo.joint_soft = o.joint_soft;
   }
-  auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic, {}, eo);
+  inverse::EstimatorOptions estimator_options;
+  if (o.mixture_evidence) estimator_options.mixture_decision = inverse::MixtureDecision::kEvidence;
+  auto result = EvaluateSubjectDisjoint(*samples, obs, o.order == 1 ? ModelOrder::kLinear : ModelOrder::kQuadratic,
+                                        estimator_options, eo);
   if (!result) {
     std::cerr << "padface db evaluate: " << result.error().message << "\n";
     return kExitFailure;
   }
   if (!o.estimates.empty()) {
-    if (Status st = WriteEstimatesCsv(o.estimates, *samples, *result); !st) {
+    if (Status st = WriteFileAtomic(o.estimates, database::EstimatesCsv(*samples, *result)); !st) {
       std::cerr << "padface db evaluate: --estimates: " << st.error().message << "\n";
       return kExitFailure;
     }
@@ -203,6 +199,7 @@ void AddDbEvaluateCommand(CLI::App* db, int* rc) {
                        "kept; training untouched")
       ->capture_default_str()
       ->check(FiniteIn(0.01, 100.0));
+  evaluate->add_flag("--mixture-evidence", e->mixture_evidence, kMixtureEvidenceHelp);
   RefuseInputs(evaluate->add_option("--estimates", e->estimates,
                                     "also write every held-out image's estimate to this CSV "
                                     "(image, subject, expression, label PAD, estimated PAD, "
