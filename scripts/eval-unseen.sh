@@ -126,7 +126,7 @@ echo "== 1. JAFFE ==" >&2
 # residual spread as the reference) differ from its stamp.
 stamp="pep-weights 12; ${B[*]:-} ${X[*]:-}"
 { [ -s "$W/jaffe_loso.csv" ] && [ "$(cat "$W/jaffe_loso.stamp" 2>/dev/null)" = "$stamp" ]; } || {
-  "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" "${Y[@]}" -o "$W/jaffe_loso.csv" >&2
+  "$P" db build --jaffe "$DATA/jaffe" --stranger "loso:$S/face_shapes.csv" "${B[@]}" "${X[@]}" -o "$W/jaffe_loso.csv" >&2
   echo "$stamp" >"$W/jaffe_loso.stamp"
 }
 [ -s "$S/jaffe_old.csv" ] || "$P" db build --jaffe "$DATA/jaffe" --stranger old -o "$S/jaffe_old.csv" >&2

@@ -162,6 +162,7 @@ printf 'frame,1.1L,nshare_1.1L\n0,0.2,0.5\n' >"$T/nshare.csv"
 check "estimate: a correlated-noise column without --ignore-extra-columns" 1 "correlated-noise column" "$P" estimate --peps "$T/nshare.csv"
 check "analyze --neutral-noise-full-covariance --neutral-noise-sd 0" 2 "needs --neutral-noise-sd > 0" "$P" analyze "$CLIP" --neutral-noise-full-covariance --neutral-noise-sd 0 -o "$T/an"
 check "replay --neutral-noise-full-covariance --neutral-noise-sd 0" 2 "needs --neutral-noise-sd > 0" "$P" replay "$CLIP" --neutral-noise-full-covariance --neutral-noise-sd 0 -o "$T/rp"
+check "analyze --mixture-evidence --prior neutral" 2 "needs --prior categories" "$P" analyze "$CLIP" --mixture-evidence --prior neutral -o "$T/an"
 check "analyze -j 100000" 2 "jobs" "$P" analyze "$CLIP" -j 100000 -o "$T/an"
 python3 - "$T/huge.png" <<'EOF'
 import struct, sys, zlib

@@ -288,29 +288,60 @@ TEST_F(EstimateCommand, DbEvaluateWritesEveryHeldOutEstimate) {
   // Under the category prior each row names its winning component and every
   // component's joint-MAP score and evidence (eighteenth round): the winner
   // is the lowest score, or with --mixture-evidence the lowest evidence.
-  for (const bool evidence : {false, true}) {
-    if (evidence) {
-      ASSERT_EQ(Run("db evaluate " + Path("db.csv") + " --prior categories --mixture-evidence --estimates " +
-                        Path("est_evidence.csv"), &out), 0) << out;
+  // Each run's winner is its own decision's lowest; and the option reaches
+  // the estimator: on these clear synthetic expressions both decisions pick
+  // the same winners, but the evidence weighs the components differently,
+  // so the reported sigmas must move on some row (a flag lost on its way
+  // would leave the two files identical).
+  auto winners = [&](const std::string& csv, bool evidence) {
+    std::vector<std::string> w;
+    auto e = CsvTable::Load(Path(csv));
+    EXPECT_TRUE(e.ok()) << e.error().message;
+    if (!e.ok() || !e->Column("winner") || !e->Column("residual_rms")) {
+      ADD_FAILURE() << csv << ": no winner / residual_rms column";
+      return w;
     }
-    auto e = CsvTable::Load(Path(evidence ? "est_evidence.csv" : "est.csv"));
-    ASSERT_TRUE(e.ok()) << e.error().message;
-    ASSERT_TRUE(e->Column("winner") && e->Column("residual_rms"));
     for (size_t r = 0; r < e->rows(); ++r) {
       std::string lowest;
       double best = std::numeric_limits<double>::infinity();
       for (const auto& [code, name] : canonical) {
         auto c = e->Column((evidence ? "evidence_" : "score_") + code);
-        ASSERT_TRUE(c) << code;
+        if (!c) {
+          ADD_FAILURE() << csv << ": no column for " << code;
+          return w;
+        }
         const double v = std::stod(e->At(r, *c));
         if (v < best) best = v, lowest = code;
       }
-      EXPECT_EQ(e->At(r, *e->Column("winner")), lowest) << r << (evidence ? " evidence" : " map");
+      w.push_back(e->At(r, *e->Column("winner")));
+      EXPECT_EQ(w.back(), lowest) << csv << " row " << r;
     }
-  }
+    return w;
+  };
+  ASSERT_EQ(Run("db evaluate " + Path("db.csv") + " --prior categories --mixture-evidence --estimates " +
+                    Path("est_evidence.csv"), &out), 0) << out;
+  EXPECT_EQ(winners("est.csv", false).size(), names.size());
+  EXPECT_EQ(winners("est_evidence.csv", true).size(), names.size());
+  auto sigmas = [&](const std::string& csv) {
+    std::vector<double> v;
+    auto e = CsvTable::Load(Path(csv));
+    if (!e.ok()) return v;
+    for (size_t r = 0; r < e->rows(); ++r)
+      for (const char* k : {"sigma_P", "sigma_A", "sigma_D"}) v.push_back(std::stod(e->At(r, *e->Column(k))));
+    return v;
+  };
+  const std::vector<double> map_sd = sigmas("est.csv"), evidence_sd = sigmas("est_evidence.csv");
+  ASSERT_EQ(map_sd.size(), evidence_sd.size());
+  int moved = 0;
+  for (size_t i = 0; i < map_sd.size(); ++i) moved += std::abs(map_sd[i] - evidence_sd[i]) > 1e-6;
+  EXPECT_GT(moved, 0) << "--mixture-evidence changed no sigma: the option did not reach the estimator";
   // Without the category prior the decision does not apply: refused by name.
   EXPECT_EQ(Run("db evaluate " + Path("db.csv") + " --mixture-evidence", &out), 2);
   EXPECT_NE(out.find("--mixture-evidence needs --prior categories"), std::string::npos) << out;
+  // Nor in the joint read (one category per hypothesis): refused by name.
+  EXPECT_EQ(Run("db evaluate " + Path("db.csv") + " --prior categories --mixture-evidence --joint " +
+                    Path("hyp"), &out), 2);
+  EXPECT_NE(out.find("--mixture-evidence and --joint exclude each other"), std::string::npos) << out;
   // An unwritable path: named, exit 1.
   EXPECT_EQ(Run("db evaluate " + Path("db.csv") + " --estimates " + Path("no/such/dir/est.csv"), &out), 1);
   EXPECT_NE(out.find("--estimates"), std::string::npos) << out;

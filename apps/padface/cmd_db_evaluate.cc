@@ -70,6 +70,12 @@ int RunEvaluate(const EvaluateOptions& o) {
     std::cerr << "padface db evaluate: --mixture-evidence needs --prior categories\n";
     return kExitUsage;
   }
+  if (o.mixture_evidence && !o.joint.empty()) {
+    std::cerr << "padface db evaluate: --mixture-evidence and --joint exclude each other (the "
+                 "joint read fits one category per hypothesis, so there is no component to "
+                 "choose)\n";
+    return kExitUsage;
+  }
   if (o.category_pep_offsets && o.no_category_pep_offsets) {
     std::cerr << "padface db evaluate: --category-pep-offsets and --no-category-pep-offsets "
                  "exclude each other\n";
@@ -203,7 +209,9 @@ void AddDbEvaluateCommand(CLI::App* db, int* rc) {
   RefuseInputs(evaluate->add_option("--estimates", e->estimates,
                                     "also write every held-out image's estimate to this CSV "
                                     "(image, subject, expression, label PAD, estimated PAD, "
-                                    "sigmas, nearest category)"),
+                                    "sigmas, nearest category; with --prior categories also "
+                                    "residual_rms, the winner and every component's score_K "
+                                    "and evidence_K)"),
                evaluate);
   evaluate->callback([e, rc] { *rc = RunEvaluate(*e); });
 }

@@ -73,6 +73,11 @@ std::string PipelineFlagsConflict(const PipelineOptions& options) {
            "stranger neutral's shared error against that noise; 0 ignores the error, so the "
            "option would do nothing)";
   }
+  if (options.mixture_decision == inverse::MixtureDecision::kEvidence &&
+      options.prior != PriorKind::kCategories) {
+    return "--mixture-evidence needs --prior categories (it chooses among the category "
+           "prior's components; the weak prior has none)";
+  }
   return "";
 }
 

@@ -39,7 +39,9 @@ inline constexpr const char* kNeutralNoiseFullCovarianceHelp =
 inline constexpr const char* kMixtureEvidenceHelp =
     "--prior categories: choose the category by the marginal likelihood of the PEPs (PAD "
     "integrated out under each category's Gaussian, Laplace), not the joint MAP whose "
-    "1/2 log|Sigma_k| favours a narrow category however little the PEPs say";
+    "1/2 log|Sigma_k| favours a narrow category however little the PEPs say; on video the "
+    "category filter's per-frame estimate and sigmas follow the same evidences (its category "
+    "probabilities already did)";
 
 // --neutral, --sequence, --stranger-model, --no-temporal, --drift, --prior,
 // --category-hold, --category-tau and --no-category-pep-offsets, the flags of the commands that run the

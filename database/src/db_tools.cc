@@ -266,6 +266,12 @@ Expected<std::vector<double>> ParseRidgeCandidates(const std::string& text) {
   return ridge;
 }
 
+namespace {
+// One number of the estimates CSV: six decimals, or an empty cell where
+// there is none (no PEP used, no covariance).
+std::string Cell(double v) { return std::isfinite(v) ? fmt::format("{:.6f}", v) : std::string(); }
+}  // namespace
+
 std::string EstimatesCsv(const std::vector<inverse::PadPepSample>& samples,
                          const inverse::SubjectDisjointResult& result) {
   std::vector<std::string> names;
@@ -282,9 +288,9 @@ std::string EstimatesCsv(const std::vector<inverse::PadPepSample>& samples,
   for (const inverse::HeldOutEstimate& h : result.estimates) {
     const inverse::PadPepSample& s = samples[h.sample];
     const inverse::PadEstimate& e = h.estimate;
-    out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{},{:.6f}", s.name,
+    out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{},{}", s.name,
                        s.subject, s.label, s.pad.p, s.pad.a, s.pad.d, e.pad.p, e.pad.a, e.pad.d,
-                       e.sigma.p, e.sigma.a, e.sigma.d, h.nearest_category, e.residual_rms);
+                       e.sigma.p, e.sigma.a, e.sigma.d, h.nearest_category, Cell(e.residual_rms));
     if (!names.empty()) {
       out += "," + (h.winner < h.component_categories.size() ? h.component_categories[h.winner] : std::string());
     }
@@ -295,13 +301,12 @@ std::string EstimatesCsv(const std::vector<inverse::PadPepSample>& samples,
         continue;
       }
       const inverse::MixtureComponentEstimate& c = h.components[at - h.component_categories.begin()];
-      out += fmt::format(",{:.6f},{:.6f}", c.score, c.evidence);
+      out += "," + Cell(c.score) + "," + Cell(c.evidence);
     }
     out += "\n";
   }
   return out;
 }
-
 
 std::string EvaluationReportMarkdown(const inverse::SubjectDisjointResult& result,
                                      const EvaluationReportInputs& in) {

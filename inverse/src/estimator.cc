@@ -967,13 +967,19 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
   std::vector<bool> screened_cov_ok(n, false);
   // The decision's score of a component at its minimum: the joint MAP's
   // E_k + c_k, or with kEvidence that less 1/2 log|C_k| (C_k the posterior
-  // covariance there; a component without one cannot win on evidence).
+  // covariance there). Where C_k is missing or not positive definite (the
+  // exact Hessian at a screening end point need not be), the component's
+  // prior covariance Sigma_k stands in: the PEPs only narrow the
+  // Gauss-Newton posterior, so |Sigma_k| bounds |C_k| from above and the
+  // component is screened optimistically, never dropped for a failed
+  // factorisation.
   const bool by_evidence = options_.mixture_decision == MixtureDecision::kEvidence;
-  auto decision = [by_evidence](double score, bool cov_ok, const Eigen::Matrix3d& cov) {
+  auto decision = [by_evidence, &prior](size_t k, double score, bool cov_ok,
+                                        const Eigen::Matrix3d& cov) {
     if (!by_evidence) return score;
-    const double det = cov_ok ? cov.determinant() : 0.0;
-    return det > 0.0 && std::isfinite(det) ? score - 0.5 * std::log(det)
-                                           : std::numeric_limits<double>::infinity();
+    double det = cov_ok ? cov.determinant() : 0.0;
+    if (!(det > 0.0 && std::isfinite(det))) det = prior.components[k].covariance.determinant();
+    return score - 0.5 * std::log(det);
   };
   std::vector<double> screened_decision(n);
   double lowest = std::numeric_limits<double>::infinity();
@@ -1010,7 +1016,7 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
       screened_cov[k] = llt.solve(Eigen::Matrix3d::Identity());
       screened_cov_ok[k] = true;
     }
-    screened_decision[k] = decision(screened[k], screened_cov_ok[k], screened_cov[k]);
+    screened_decision[k] = decision(k, screened[k], screened_cov_ok[k], screened_cov[k]);
     lowest = std::min(lowest, screened_decision[k]);
   }
   std::vector<PadEstimate> solved(n);
@@ -1027,7 +1033,7 @@ MixtureEstimate PadEstimator::EstimateMixture(const PepObservation& obs,
     is_solved[k] = true;
     // The full solve's covariance; where it has none, the screening's.
     const bool own = solved[k].solver.covariance_ok;
-    solved_decision[k] = decision(solved[k].cost, own || screened_cov_ok[k],
+    solved_decision[k] = decision(k, solved[k].cost, own || screened_cov_ok[k],
                                   own ? solved[k].covariance : screened_cov[k]);
     if (best == n || solved_decision[k] < solved_decision[best]) best = k;
   }
