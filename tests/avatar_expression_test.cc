@@ -630,6 +630,59 @@ TEST(AvatarExpression, AnEyeMeasuredNarrowedDoesNotGlare) {
               lift_open, lift_half, mixed_flat[19] - mixed_slant[19], pad_flat[19] - pad_slant[19]);
 }
 
+// Eighteenth round of the raw path: a measured knit (1.2 > 0) is drawn with
+// its own factor of the measured profile (measured_group_gain "1.2": the PAD
+// path's squeeze), except under the '/\' brow of grief and fear, where the
+// factor yields to fear's onset and the brow group's gain alone draws it.
+// PEPs from PAD keep their gain.
+TEST(AvatarExpression, AMeasuredKnitIsDrawnWholeUnlessTheBrowIsGriefs) {
+  const PepFapTemplates& t = DefaultPepFapTemplates();
+  const int k12 = Index(PepId::k1_2L);
+  ASSERT_GT(t.avatar.measured_pep_gain[k12], 1.0) << "the shipped measured profile draws the knit up";
+  PepFapTemplates plain = t;  // the same profile without the knit's own factor
+  plain.avatar.measured_pep_gain[k12] = plain.avatar.measured_pep_gain[Index(PepId::k1_2R)] = 1.0;
+  // The knit's own share of F37 / F38 (the inner brows toward the midline):
+  // with it minus without it, at a brow slant `slant`.
+  auto knit = [](const PepFapTemplates& tt, double slant, bool measured, int fap) {
+    Peps with, without;
+    with[PepId::k1_3L] = with[PepId::k1_3R] = without[PepId::k1_3L] = without[PepId::k1_3R] = slant;
+    with[PepId::k1_2L] = with[PepId::k1_2R] = 0.5;
+    const Faps a = measured ? AvatarFapsOfMeasured(tt, with) : AvatarFaps(tt, with);
+    const Faps b = measured ? AvatarFapsOfMeasured(tt, without) : AvatarFaps(tt, without);
+    return a[fap] - b[fap];
+  };
+  const double ratio_flat = knit(t, 0.0, true, 37) / knit(plain, 0.0, true, 37);
+  const double ratio_glare = knit(t, -0.3, true, 37) / knit(plain, -0.3, true, 37);
+  const double ratio_grief = knit(t, 0.5, true, 37) / knit(plain, 0.5, true, 37);
+  const double ratio_half = knit(t, 0.3, true, 37) / knit(plain, 0.3, true, 37);
+  EXPECT_GT(knit(t, 0.0, true, 37), 0.0) << "the knit draws the inner brows together";
+  EXPECT_NEAR(ratio_flat, t.avatar.measured_pep_gain[k12], 1e-9) << "whole on a flat brow";
+  EXPECT_NEAR(ratio_glare, t.avatar.measured_pep_gain[k12], 1e-9) << "whole under the '\\ /' brow";
+  EXPECT_NEAR(ratio_grief, 1.0, 1e-9) << "the brow group's alone under the grief brow";
+  EXPECT_GT(ratio_half, 1.0);
+  EXPECT_LT(ratio_half, ratio_flat) << "between, it fades";
+  EXPECT_NEAR(knit(t, 0.0, true, 38), knit(t, 0.0, true, 37), 1e-9) << "both sides alike";
+  // On the mesh: the inner brows (4.1, 4.2) closer together with the factor.
+  const Avatar& a = TheAvatar();
+  auto inner_gap = [&](const PepFapTemplates& tt) {
+    Peps p;
+    p[PepId::k1_2L] = p[PepId::k1_2R] = 0.5;
+    AvatarFrame f = a.NeutralFrame();
+    a.Deform(AvatarFapsOfMeasured(tt, p), &f);
+    return a.FdpPosition(f, "4.1")->x() - a.FdpPosition(f, "4.2")->x();
+  };
+  const float gap0 = a.FdpPosition(a.NeutralFrame(), "4.1")->x() - a.FdpPosition(a.NeutralFrame(), "4.2")->x();
+  EXPECT_LT(std::abs(inner_gap(t)), std::abs(inner_gap(plain)) - 0.5f) << "at least 0.5 mm more knit";
+  EXPECT_LT(std::abs(inner_gap(plain)), std::abs(gap0));
+  // PEPs from PAD do not use the measured profile.
+  for (double slant : {0.0, 0.5})
+    EXPECT_DOUBLE_EQ(knit(t, slant, false, 37), knit(plain, slant, false, 37));
+  std::printf("[ measured ] knit 1.2 +0.5: inner brows %.1f mm apart (%.1f without the factor, %.1f at "
+              "rest); factor %.2f flat, %.2f at 1.3 +0.3, %.2f at +0.5\n",
+              std::abs(inner_gap(t)), std::abs(inner_gap(plain)), std::abs(gap0), ratio_flat, ratio_half,
+              ratio_grief);
+}
+
 // Seventeenth round of the raw path: for measured PEPs a smile (3.2 > 0)
 // takes back the '/\' brow's fear co-activations (the upper lid lift, AU5,
 // and the lips stretched and parted, AU20/25), as it takes back the '\ /'

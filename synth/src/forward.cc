@@ -208,6 +208,23 @@ constexpr double kPadGlareLid = 180.0 / 280.0;
 double SmileStretchGain(double g, double smile_onset) {
   return g + (std::min(g, 1.0) - g) * smile_onset;
 }
+// The measured knit is anger's and disgust's, not grief's (eighteenth round
+// of the raw path): the measured profile draws the brows squeezed (1.2 > 0,
+// AU4's corrugator pull) with their own factor (measured_group_gain "1.2",
+// 2.1667 x the brow group's 0.6: the PAD path's 2.6 at the global 2.0),
+// where the fourth round's brow group of 0.6 had drawn it at under half the
+// PAD path's: on the JAFFE AN / DI faces the knit is the cue that both
+// classifiers read as anger, and face-api read none of the twelve faces it
+// calls angry as angry on the avatar. Under the '/\' brow (grief / fear,
+// AU1+4, whose own secondaries already squeeze, F37) the same knit at that
+// strength turned human's sad faces to fear, so the factor above the
+// group's yields to fear's onset of the slant (kFearOnsetFrom / Full): whole
+// for a flat or '\ /' brow, the group's alone from a mean 1.3 of +0.4.
+// Measured PEPs only; PEPs from PAD keep their gain.
+double MeasuredSqueezeGain(const ExpressionGain& gain, PepId id, double fear_onset) {
+  const double group = gain.global * gain.group[static_cast<int>(GroupOf(id))];
+  return group + (gain.Of(id) - group) * (1.0 - fear_onset);
+}
 
 // The category signatures of a strong brow squeeze (tenth round; the
 // template file's avatar.signatures, models/README.md): anger and disgust
@@ -325,7 +342,10 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     const PepId id = PepAt(i);
     const double pep = peps[id];
     if (!std::isfinite(pep) || pep == 0.0) continue;
-    const double g = id == PepId::k3_4 && pep > 0 ? SmileStretchGain(gain.Of(id), smile_onset) : gain.Of(id);
+    const bool squeeze = id == PepId::k1_2L || id == PepId::k1_2R;
+    const double g = id == PepId::k3_4 && pep > 0 ? SmileStretchGain(gain.Of(id), smile_onset)
+                     : measured && squeeze && pep > 0 ? MeasuredSqueezeGain(gain, id, fear_onset)
+                                                      : gain.Of(id);
     const PepFapTemplate& t = templates.by_pep[i];
     AddPep(t, g * pep, &faps);
     if (!secondary) continue;
@@ -356,7 +376,10 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   // them yield to the jaw as the other secondaries do.
   if (secondary) {
     const CategorySignatureWeights w = SignatureWeightsOf(peps, measured);
-    const double g = 0.5 * (gain.Of(PepId::k1_2L) + gain.Of(PepId::k1_2R));
+    const auto squeeze_gain = [&](PepId id) {
+      return measured ? MeasuredSqueezeGain(gain, id, fear_onset) : gain.Of(id);
+    };
+    const double g = 0.5 * (squeeze_gain(PepId::k1_2L) + squeeze_gain(PepId::k1_2R));
     auto add = [&](const std::vector<FapValue>& sig, double weight) {
       if (weight == 0.0) return;
       for (const FapValue& f : sig) (ClosesTheMouth(f) ? closing : faps)[f.fap] += g * weight * f.value;
