@@ -81,6 +81,7 @@ add_executable(padface_tracking_tests
   tracking_data_test.cc
   tracking_policy_test.cc
   lips_apart_test.cc
+  eye_centre_test.cc
 )
 target_link_libraries(padface_tracking_tests PRIVATE
   padface_tracking padface_capture padface_synth padface_test_support

@@ -7,8 +7,97 @@
 
 #include <opencv2/imgproc.hpp>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
+
 namespace padface::tracking {
 namespace {
+
+// The scalar objective, the reference: at every candidate the in-order
+// sum over the gradients of max(0, d . g)^2.
+void ObjectiveScalar(const std::vector<internal::EyeGradient>& grads, const cv::Mat& mask,
+                     const cv::Mat& weight, cv::Mat& obj) {
+  for (int y = 0; y < mask.rows; ++y) {
+    const uchar* mrow = mask.ptr<uchar>(y);
+    double* orow = obj.ptr<double>(y);
+    const double* wrow = weight.ptr<double>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (!mrow[x]) continue;
+      double sum = 0;
+      for (const internal::EyeGradient& g : grads) {
+        const double dx = g.x - x, dy = g.y - y;
+        // Only gradients pointing away from (x, y) count (dot > 0): the
+        // sign is the numerator's (n > 0), so the others are skipped before
+        // the square root and division. dx = dy = 0 (n = 0) has a zero
+        // numerator and is skipped too. The same terms in the same order,
+        // so the same sum to the last bit.
+        const double num = dx * g.gx + dy * g.gy;
+        if (!(num > 0)) continue;
+        const double n = std::sqrt(dx * dx + dy * dy);
+        const double dot = num / n;
+        sum += dot * dot;
+      }
+      orow[x] = wrow[x] * sum / grads.size();
+    }
+  }
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define PADFACE_EYE_OBJECTIVE_AVX 1
+// The same objective, four candidates of a row per AVX instruction (one
+// lane each), the gradients in the scalar loop's order. Each lane does the
+// scalar loop's operations on the same operands (multiply, multiply, add;
+// no fused multiply-add: this function's target is AVX alone, and
+// eye_centre.cc is built without -mfma), so every term has the scalar
+// bits; a term the scalar loop skips (d . g <= 0, or d = 0 where 0 / 0 is
+// NaN) is masked to +0.0, and adding +0.0 to a sum that starts at +0.0 and
+// only grows by non-negative terms leaves it bit for bit as it was. So the
+// same sums, without the skip's unpredictable branch, four square roots and
+// divisions at a time.
+__attribute__((target("avx"))) void ObjectiveAvx(const std::vector<internal::EyeGradient>& grads,
+                                                 const cv::Mat& mask, const cv::Mat& weight,
+                                                 cv::Mat& obj) {
+  const size_t ng = grads.size();
+  std::vector<double> px(ng), py(ng), ux(ng), uy(ng);
+  for (size_t i = 0; i < ng; ++i) {
+    px[i] = grads[i].x;
+    py[i] = grads[i].y;
+    ux[i] = grads[i].gx;
+    uy[i] = grads[i].gy;
+  }
+  const __m256d zero = _mm256_setzero_pd();
+  alignas(32) double sums[4];
+  for (int y = 0; y < mask.rows; ++y) {
+    const uchar* mrow = mask.ptr<uchar>(y);
+    double* orow = obj.ptr<double>(y);
+    const double* wrow = weight.ptr<double>(y);
+    int first = 0, last = mask.cols - 1;
+    while (first < mask.cols && !mrow[first]) ++first;
+    while (last >= first && !mrow[last]) --last;
+    for (int x0 = first; x0 <= last; x0 += 4) {
+      const __m256d xs = _mm256_set_pd(x0 + 3, x0 + 2, x0 + 1, x0);
+      __m256d sum = zero;
+      for (size_t i = 0; i < ng; ++i) {
+        const double dy = py[i] - y;
+        const __m256d dx = _mm256_sub_pd(_mm256_set1_pd(px[i]), xs);
+        const __m256d num =
+            _mm256_add_pd(_mm256_mul_pd(dx, _mm256_set1_pd(ux[i])), _mm256_set1_pd(dy * uy[i]));
+        const __m256d n =
+            _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_set1_pd(dy * dy)));
+        const __m256d dot = _mm256_div_pd(num, n);
+        const __m256d pos = _mm256_cmp_pd(num, zero, _CMP_GT_OQ);
+        sum = _mm256_add_pd(sum, _mm256_and_pd(pos, _mm256_mul_pd(dot, dot)));
+      }
+      _mm256_store_pd(sums, sum);
+      for (int l = 0; l < 4 && x0 + l <= last; ++l) {
+        const int x = x0 + l;
+        if (mrow[x]) orow[x] = wrow[x] * sums[l] / grads.size();
+      }
+    }
+  }
+}
+#endif
 
 struct EyeResult {
   Point2 centre_px;
@@ -69,8 +158,7 @@ EyeResult FindOne(const cv::Mat& gray, const Landmarks68& l, int first,
   cv::Scalar mean, sd;
   cv::meanStdDev(mag, mean, sd);
   const double thresh = o.gradient_threshold * sd[0] / std::sqrt(rows * cols) + mean[0];
-  struct G { double x, y, gx, gy; };
-  std::vector<G> grads;
+  std::vector<internal::EyeGradient> grads;
   for (int y = 0; y < rows; ++y) {
     for (int x = 0; x < cols; ++x) {
       const double m = mag.at<double>(y, x);
@@ -83,30 +171,7 @@ EyeResult FindOne(const cv::Mat& gray, const Landmarks68& l, int first,
   cv::GaussianBlur(eye, weight, cv::Size(k, k), 0, 0);
   weight = 255.0 - weight;
 
-  cv::Mat obj = cv::Mat::zeros(rows, cols, CV_64F);
-  for (int y = 0; y < rows; ++y) {
-    const uchar* mrow = mask.ptr<uchar>(y);
-    double* orow = obj.ptr<double>(y);
-    const double* wrow = weight.ptr<double>(y);
-    for (int x = 0; x < cols; ++x) {
-      if (!mrow[x]) continue;
-      double sum = 0;
-      for (const G& g : grads) {
-        const double dx = g.x - x, dy = g.y - y;
-        // Only gradients pointing away from (x, y) count (dot > 0): the
-        // sign is the numerator's (n > 0), so the others are skipped before
-        // the square root and division. dx = dy = 0 (n = 0) has a zero
-        // numerator and is skipped too. The same terms in the same order,
-        // so the same sum to the last bit.
-        const double num = dx * g.gx + dy * g.gy;
-        if (!(num > 0)) continue;
-        const double n = std::sqrt(dx * dx + dy * dy);
-        const double dot = num / n;
-        sum += dot * dot;
-      }
-      orow[x] = wrow[x] * sum / grads.size();
-    }
-  }
+  const cv::Mat obj = internal::EyeObjective(grads, mask, weight);
   double maxv = 0;
   cv::Point maxp;
   cv::minMaxLoc(obj, nullptr, &maxv, nullptr, &maxp, mask);
@@ -131,6 +196,27 @@ EyeResult FindOne(const cv::Mat& gray, const Landmarks68& l, int first,
 }
 
 }  // namespace
+
+namespace internal {
+
+cv::Mat EyeObjective(const std::vector<EyeGradient>& grads, const cv::Mat& mask,
+                     const cv::Mat& weight, bool vectorised) {
+  PADFACE_CHECK(mask.type() == CV_8UC1 && weight.type() == CV_64FC1 && mask.size() == weight.size(),
+                "EyeObjective: an 8-bit mask and a double weight image of one size");
+  cv::Mat obj = cv::Mat::zeros(mask.rows, mask.cols, CV_64F);
+  if (grads.empty()) return obj;
+#ifdef PADFACE_EYE_OBJECTIVE_AVX
+  static const bool avx = __builtin_cpu_supports("avx");
+  if (vectorised && avx) {
+    ObjectiveAvx(grads, mask, weight, obj);
+    return obj;
+  }
+#endif
+  ObjectiveScalar(grads, mask, weight, obj);
+  return obj;
+}
+
+}  // namespace internal
 
 PupilPair FindPupils(const cv::Mat& gray, const Landmarks68& l, const EyeCentreOptions& o) {
   PADFACE_CHECK(gray.type() == CV_8UC1, "FindPupils needs an 8-bit single-channel image");

@@ -9,6 +9,8 @@
 // flood fill.
 // THREAD SAFETY: pure function.
 
+#include <vector>
+
 #include <opencv2/core/mat.hpp>
 
 #include "padface/core/landmarks.h"
@@ -28,5 +30,24 @@ struct EyeCentreOptions {
 // closed or the region leaves the image). `gray` is 8-bit single channel.
 PupilPair FindPupils(const cv::Mat& gray, const Landmarks68& landmarks_px,
                      const EyeCentreOptions& options = {});
+
+namespace internal {
+
+// One image gradient of an eye region above the threshold: its position in
+// the resampled region's pixels and its unit direction.
+struct EyeGradient {
+  double x, y, gx, gy;
+};
+
+// The objective at every candidate (mask != 0): weight(c) times the sum over
+// `grads`, in their order, of max(0, d_i(c) . g_i)^2, divided by their
+// number; 0 elsewhere. CV_64F, the mask's size. `vectorised` (where the CPU
+// has AVX) computes four candidates at once with the same operations in the
+// same order, so the same bits as the scalar loop (vectorised = false;
+// tested on every eye region of a clip and on noise).
+cv::Mat EyeObjective(const std::vector<EyeGradient>& grads, const cv::Mat& mask,
+                     const cv::Mat& weight, bool vectorised = true);
+
+}  // namespace internal
 
 }  // namespace padface::tracking
