@@ -17,6 +17,7 @@
 // video files is read as an image sequence. With --report and several
 // inputs, DIR/index.html links the pages.
 #include <fmt/core.h>
+#include <opencv2/core/utility.hpp>
 
 #include <chrono>
 #include <cstdlib>
@@ -163,6 +164,16 @@ int RunAnalyze(const AnalyzeOptions& options) {
   // Decoding ahead pays only with a core to spare (see OpenAnalysisInput).
   ai.decode_ahead = runtime::BatchJobs(o.jobs, o.inputs.size()) <
                     static_cast<int>(std::thread::hardware_concurrency());
+  // OpenCV's own thread pool (TBB) off (issue 18, session 18): in a profile
+  // of six clips at -j 1 its worker took ~5% of the CPU samples, 3 of its
+  // 121 in OpenCV's code and the rest waiting in TBB and sched_yield, beside
+  // jobs that keep the cores busy. The same pixels either way (every OpenCV
+  // call here computes each output pixel alone, whatever the stripes).
+  // FFmpeg's decoder threads stay one per core whatever the jobs: an H.264
+  // decoder with one thread gives the frames drained at the end of a file
+  // their own time stamps where the threaded one (and OpenCV) gives none, so
+  // capping them per job would make the rows depend on -j.
+  cv::setNumThreads(1);
   ai.staged_when_spare = true;  // one clip with -j 2, a batch's last input
   ai.inputs = o.inputs;
   if (!o.vmc.target.empty()) {  // only then: an extra sink makes the two passes read ahead
