@@ -10,7 +10,8 @@
 #     core scales, the ceiling any `-j 2` / `-j 1` is judged against;
 #   - CPU per unit of work = task-clock(pair) / task-clock(alone): above 1
 #     when two busy cores slow each other down (shared caches, memory, the
-#     host's scheduling of the VM's two vCPUs: steal is not reported here);
+#     host's scheduling of the VM's two vCPUs; the kernel's steal ticks
+#     during the run are printed at the end);
 #   - on-CPU share = task-clock / wall of each process.
 #
 #   scripts/bench-two-cores.sh [BUILD_DIR] [N]
@@ -20,8 +21,13 @@
 # distort every figure: the load average is printed at the start and end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BUILD=$(cd "${1:-build}" && pwd)
+BUILD_ARG=${1:-build}
 N=${2:-5}
+[[ $N =~ ^[1-9][0-9]*$ ]] || { echo "bench-two-cores: N (repetitions) must be a positive integer, not '$N'" >&2; exit 2; }
+# A relative BUILD_DIR is the caller's, not the repository root's.
+case $BUILD_ARG in /*) ;; *) BUILD_ARG="$OLDPWD/$BUILD_ARG" ;; esac
+[ -d "$BUILD_ARG" ] || { echo "bench-two-cores: no build folder $BUILD_ARG" >&2; exit 1; }
+BUILD=$(cd "$BUILD_ARG" && pwd)
 DATA=${PADFACE_DATA:-$PWD/../shared/data}
 CLIP=$DATA/videos/crema-d/1001_DFA_HAP_XX.flv
 FULL=$BUILD/apps/padface/padface-full
@@ -30,7 +36,8 @@ FULL=$BUILD/apps/padface/padface-full
 command -v perf >/dev/null || { echo "bench-two-cores: needs perf (apt-get install linux-perf)" >&2; exit 1; }
 CC=${CC:-cc}
 TMP=$(mktemp -d /tmp/padface_two_cores.XXXXXX)
-trap 'rm -rf "$TMP"' EXIT
+BG=""  # the background copy of a pair, killed and waited for before $TMP goes
+trap '[ -n "$BG" ] && { kill "$BG" 2>/dev/null; wait "$BG" 2>/dev/null; }; rm -rf "$TMP"' EXIT
 
 # The control: a xorshift chain in registers, no memory traffic.
 cat >"$TMP/spin.c" <<'C'
@@ -50,7 +57,7 @@ cat >"$TMP/analyze.sh" <<SH
 set -e
 for k in 1 2 3 4; do
   rm -rf "\$1"
-  "$FULL" analyze "$CLIP" -j 1 -o "\$1" >/dev/null 2>&1
+  "$FULL" analyze "$CLIP" -j 1 -o "\$1" >/dev/null
 done
 SH
 chmod +x "$TMP/analyze.sh"
@@ -64,7 +71,7 @@ one() {
     { echo "bench-two-cores: failed: $*" >&2; cat "$TMP/$tag.err" >&2; exit 1; }
   awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.4f\n", b - a }' >"$TMP/$tag.wall"
 }
-cpu_ms() { awk -F, '$3 == "task-clock" { printf "%.1f\n", $1 }' "$TMP/$1.stat"; }
+cpu_ms() { awk -F, '$3 ~ /^task-clock/ { printf "%.1f\n", $1 }' "$TMP/$1.stat"; }
 median() { sort -g | awk '{ a[NR] = $1 } END { print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2 }'; }
 
 echo "machine: $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')), load average $(cut -d' ' -f1-3 /proc/loadavg); $N alternating repetitions, medians"
@@ -77,9 +84,10 @@ run_workload() {  # run_workload NAME CMD...
     one a "$@" "$TMP/out_a"
     w1+=("$(cat "$TMP/a.wall")"); c1+=("$(cpu_ms a)")
     one p "$@" "$TMP/out_p" &
-    local pid=$!
+    BG=$!
     one q "$@" "$TMP/out_q"
-    wait "$pid"
+    wait "$BG" || exit 1
+    BG=""
     for t in p q; do
       w2+=("$(cat "$TMP/$t.wall")"); c2+=("$(cpu_ms $t)")
       on+=("$(awk -v c="$(cpu_ms $t)" -v w="$(cat "$TMP/$t.wall")" 'BEGIN { printf "%.3f", c / 1000 / w }')")

@@ -643,10 +643,10 @@ TEST(AvatarExpression, AMeasuredKnitIsDrawnWholeUnlessTheBrowIsGriefs) {
   plain.avatar.measured_pep_gain[k12] = plain.avatar.measured_pep_gain[Index(PepId::k1_2R)] = 1.0;
   // The knit's own share of F37 / F38 (the inner brows toward the midline):
   // with it minus without it, at a brow slant `slant`.
-  auto knit = [](const PepFapTemplates& tt, double slant, bool measured, int fap) {
+  auto knit = [](const PepFapTemplates& tt, double slant, bool measured, int fap, double squeeze = 0.5) {
     Peps with, without;
     with[PepId::k1_3L] = with[PepId::k1_3R] = without[PepId::k1_3L] = without[PepId::k1_3R] = slant;
-    with[PepId::k1_2L] = with[PepId::k1_2R] = 0.5;
+    with[PepId::k1_2L] = with[PepId::k1_2R] = squeeze;
     const Faps a = measured ? AvatarFapsOfMeasured(tt, with) : AvatarFaps(tt, with);
     const Faps b = measured ? AvatarFapsOfMeasured(tt, without) : AvatarFaps(tt, without);
     return a[fap] - b[fap];
@@ -662,6 +662,18 @@ TEST(AvatarExpression, AMeasuredKnitIsDrawnWholeUnlessTheBrowIsGriefs) {
   EXPECT_GT(ratio_half, 1.0);
   EXPECT_LT(ratio_half, ratio_flat) << "between, it fades";
   EXPECT_NEAR(knit(t, 0.0, true, 38), knit(t, 0.0, true, 37), 1e-9) << "both sides alike";
+  // Brows drawn apart (1.2 < 0) are no knit: the brow group's gain, at any slant.
+  for (double slant : {0.0, -0.3, 0.5}) {
+    EXPECT_LT(knit(t, slant, true, 37, -0.5), 0.0) << "apart moves the inner brows outward";
+    EXPECT_NEAR(knit(t, slant, true, 37, -0.5) / knit(plain, slant, true, 37, -0.5), 1.0, 1e-9)
+        << "brows apart at slant " << slant;
+  }
+  // A per-PEP gain below the group's (--gain 1.2=0.5 on the measured profile)
+  // is kept as given, grief brow or not: only a factor above the group's fades.
+  PepFapTemplates low = t;
+  low.avatar.measured_pep_gain[k12] = low.avatar.measured_pep_gain[Index(PepId::k1_2R)] = 0.5;
+  for (double slant : {0.0, 0.5})
+    EXPECT_NEAR(knit(low, slant, true, 37) / knit(plain, slant, true, 37), 0.5, 1e-9) << slant;
   // On the mesh: the inner brows (4.1, 4.2) closer together with the factor.
   const Avatar& a = TheAvatar();
   auto inner_gap = [&](const PepFapTemplates& tt) {

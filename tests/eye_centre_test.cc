@@ -24,6 +24,11 @@ bool SameBits(const cv::Mat& a, const cv::Mat& b) {
 }
 
 TEST(EyeCentre, VectorisedObjectiveHasTheScalarBits) {
+#if defined(__x86_64__) || defined(__i386__)
+  if (!__builtin_cpu_supports("avx")) GTEST_SKIP() << "no AVX: both calls run the scalar loop";
+#else
+  GTEST_SKIP() << "not x86: both calls run the scalar loop";
+#endif
   std::mt19937 rng(18);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   int compared = 0, nonzero = 0;

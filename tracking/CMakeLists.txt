@@ -38,6 +38,11 @@ target_link_libraries(padface_tracking
   PRIVATE padface_warnings dlib::dlib Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt
           opencv_imgproc opencv_calib3d)
 
+# The eye-centre objective's AVX path gives the scalar loop's bits only if
+# neither loop is contracted into fused multiply-adds (tracking/src/eye_centre.cc):
+# kept so under -march=native or -mfma in CXXFLAGS too.
+set_source_files_properties(src/eye_centre.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+
 # Builds models/neutral_face.json (the stranger prior) from JAFFE.
 add_executable(padface_make_neutral_prior tools/make_neutral_prior.cc)
 target_link_libraries(padface_make_neutral_prior PRIVATE

@@ -220,10 +220,16 @@ double SmileStretchGain(double g, double smile_onset) {
 // strength turned human's sad faces to fear, so the factor above the
 // group's yields to fear's onset of the slant (kFearOnsetFrom / Full): whole
 // for a flat or '\ /' brow, the group's alone from a mean 1.3 of +0.4.
+// Only the knit (pep > 0) gets the factor: brows drawn apart (1.2 < 0, frequent
+// in measured data and no anger cue) keep the brow group's gain. Only the
+// part of the factor above the group's yields, so a per-PEP gain below the
+// group's (`--gain 1.2=G`) is kept as given under any brow.
 // Measured PEPs only; PEPs from PAD keep their gain.
-double MeasuredSqueezeGain(const ExpressionGain& gain, PepId id, double fear_onset) {
+double MeasuredSqueezeGain(const ExpressionGain& gain, PepId id, double pep, double fear_onset) {
   const double group = gain.global * gain.group[static_cast<int>(GroupOf(id))];
-  return group + (gain.Of(id) - group) * (1.0 - fear_onset);
+  const double own = gain.Of(id);
+  if (!(pep > 0.0)) return std::min(own, group);
+  return std::min(own, group) + std::max(own - group, 0.0) * (1.0 - fear_onset);
 }
 
 // The category signatures of a strong brow squeeze (tenth round; the
@@ -344,7 +350,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     if (!std::isfinite(pep) || pep == 0.0) continue;
     const bool squeeze = id == PepId::k1_2L || id == PepId::k1_2R;
     const double g = id == PepId::k3_4 && pep > 0 ? SmileStretchGain(gain.Of(id), smile_onset)
-                     : measured && squeeze && pep > 0 ? MeasuredSqueezeGain(gain, id, fear_onset)
+                     : measured && squeeze ? MeasuredSqueezeGain(gain, id, pep, fear_onset)
                                                       : gain.Of(id);
     const PepFapTemplate& t = templates.by_pep[i];
     AddPep(t, g * pep, &faps);
@@ -377,7 +383,7 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   if (secondary) {
     const CategorySignatureWeights w = SignatureWeightsOf(peps, measured);
     const auto squeeze_gain = [&](PepId id) {
-      return measured ? MeasuredSqueezeGain(gain, id, fear_onset) : gain.Of(id);
+      return measured ? MeasuredSqueezeGain(gain, id, Finite(peps[id]), fear_onset) : gain.Of(id);
     };
     const double g = 0.5 * (squeeze_gain(PepId::k1_2L) + squeeze_gain(PepId::k1_2R));
     auto add = [&](const std::vector<FapValue>& sig, double weight) {

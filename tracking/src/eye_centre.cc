@@ -211,6 +211,8 @@ cv::Mat EyeObjective(const std::vector<EyeGradient>& grads, const cv::Mat& mask,
     ObjectiveAvx(grads, mask, weight, obj);
     return obj;
   }
+#else
+  (void)vectorised;
 #endif
   ObjectiveScalar(grads, mask, weight, obj);
   return obj;

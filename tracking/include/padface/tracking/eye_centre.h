@@ -44,7 +44,9 @@ struct EyeGradient {
 // number; 0 elsewhere. CV_64F, the mask's size. `vectorised` (where the CPU
 // has AVX) computes four candidates at once with the same operations in the
 // same order, so the same bits as the scalar loop (vectorised = false;
-// tested on every eye region of a clip and on noise).
+// tested on 300 random regions; the six CREMA-D clips' outputs were
+// compared byte for byte when it was written). Compiled with
+// -ffp-contract=off (tracking/CMakeLists.txt) so no FMA breaks that.
 cv::Mat EyeObjective(const std::vector<EyeGradient>& grads, const cv::Mat& mask,
                      const cv::Mat& weight, bool vectorised = true);
 
