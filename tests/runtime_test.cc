@@ -664,7 +664,7 @@ TEST_F(RuntimePipeline, TwoPassOfAClipWithoutCalmFaceIsTheCausalRead) {
 // any calm face, against the neutral of the calm frames that come after
 // them: the first frame already reads `estimated`, the HAP part stays
 // nearest HAP and the NEU part reads nearer NEU than the causal read,
-// whose neutral took in the smile (README "Unseen faces", fourteenth
+// whose neutral took in the smile (docs/history/unseen-faces.md, fourteenth
 // round: 0.21 against 0.78 from NEU's PAD).
 TEST_F(RuntimePipeline, TwoPassMeasuresFramesBeforeTheCalmAgainstTheCalmFramesNeutral) {
   PADFACE_REQUIRE_DATA_PATH(hap, "videos/crema-d/1001_DFA_HAP_XX.flv");

@@ -63,7 +63,7 @@ enum class EvaluationPrior {
   kLabelMixture,   // LabelMixturePrior of the training samples
 };
 
-// The joint read of a no-neutral image (README "Unseen faces", sixth round):
+// The joint read of a no-neutral image (docs/history/unseen-faces.md, sixth round):
 // one hypothesis per expression category of the stranger shape model, the
 // image's PEPs measured against the neutral that category implies and the
 // shape's log posterior of the category, aligned with the samples.

@@ -110,7 +110,7 @@ std::vector<CategoryPriorComponent> CategoryPriorOf(const std::vector<PadPepSamp
 // cross terms and is fitted to every category at once, so categories that lie
 // close in PAD (anger and disgust, 0.11 apart) but differ in the face get
 // nearly the same predicted PEPs; the offsets give the category prior's
-// components their own PEP signature (README "Unseen faces", eighth round).
+// components their own PEP signature (docs/history/unseen-faces.md, eighth round).
 void SetCategoryPepOffsets(const std::vector<PadPepSample>& samples, PadPepModel* model);
 
 // Mean of the non-NaN values (NaN when none).

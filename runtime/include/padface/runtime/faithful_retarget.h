@@ -9,7 +9,7 @@
 // expressiveness gain and the PEP secondaries. What a face does outside the
 // templates' span is lost or turned into something else (an asymmetric lip
 // raise, one corner up, the upper lip raised with the lower one still, a lid
-// that narrows without the brow moving: README "Expressive avatar", fifth
+// that narrows without the brow moving: docs/history/expressive-avatar.md, fifth
 // round). This path skips the PEPs for everything 2D landmarks see:
 //
 //   1. target: the face's observed FAPs (FrameAnalysis::observed_faps, the

@@ -150,7 +150,7 @@ Expected<std::optional<tracking::NeutralFace>> ClipNeutral(capture::FrameSource&
 // its n_eff): the one the second pass measures against when the clip shows
 // calm face and expression. (Not the estimate given every sample, the
 // median of all: where half a clip smiles it takes in the smile, and the
-// calm half then reads DIS: README "Unseen faces", fourteenth round.)
+// calm half then reads DIS: docs/history/unseen-faces.md, fourteenth round.)
 struct ClipFirstPass {
   tracking::NeutralEstimator::CausalState state;
   std::optional<tracking::NeutralFace> calm_neutral;
@@ -179,7 +179,7 @@ enum class TwoPass {
 // for both the second pass is the causal read (the same rows as one pass).
 // Only where calm and expression both occur does their order matter (an
 // expression before the calm: the causal read cannot use the calm for it).
-// What did not work (README "Unseen faces", fourteenth round): the calm
+// What did not work (docs/history/unseen-faces.md, fourteenth round): the calm
 // seconds (counted against the clip's own neutral: CREMA-D's held ANG
 // earns 1.0 s, its NEU 0.7 s) and the spread of the energies against the
 // clip's neutral (held ANG 2.6, held NEU 0.7, NEU joined to DIS 1.1).

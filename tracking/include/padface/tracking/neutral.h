@@ -155,7 +155,7 @@ class NeutralEstimator {
   // `still`: the frame is a still image read alone (a photo, `db build`):
   // a learned model's mirror average (StrangerNeutralModel::mirror_average)
   // applies to stills only; video frames (not refined by the tracker's
-  // mirrored predictions) are read without it (README "Unseen faces", sixth
+  // mirrored predictions) are read without it (docs/history/unseen-faces.md, sixth
   // round: with it CREMA-D's neutral clip reads SAD).
   void Observe(double timestamp_s, const Landmarks68& landmarks_hf,
                const std::optional<PupilPair>& pupils_hf, const std::optional<HeadPose>& pose,

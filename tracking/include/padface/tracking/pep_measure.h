@@ -205,7 +205,7 @@ struct PepMeasureOptions {
   // (issue 13, twelfth round). Unset (the default): the single reference for
   // every PEP. The frame pipeline and `db build` set it from the model they
   // use (WithModelResidualReference) when asked (--neutral-noise-per-pep-
-  // reference): measured, it did not clearly win (README "Unseen faces",
+  // reference): measured, it did not clearly win (docs/history/unseen-faces.md,
   // twelfth round).
   std::optional<Peps> neutral_noise_reference_per_pep;
   // A left / right pair whose neutral errors correlate by rho (NeutralFace::
@@ -216,7 +216,7 @@ struct PepMeasureOptions {
   // place of sd_n^2 (rho clamped to [-1, 1]). Off by default (issue 13,
   // twelfth round: it makes the sigmas honest, A inside 2 sigma 92 -> 95% on
   // JAFFE without a neutral, but the brows then pull less and JAFFE's
-  // accuracy falls 61.5 -> 59.6%; README "Unseen faces").
+  // accuracy falls 61.5 -> 59.6%; docs/history/unseen-faces.md).
   bool neutral_noise_pair_correlation = false;
   // The stranger neutral's error weighed as one error (issue 13,
   // seventeenth round): a neutral whose uncertainty is carried (pep_sd or
@@ -234,7 +234,7 @@ struct PepMeasureOptions {
   // inverse of the full covariance (generalised least squares, estimator.h
   // "Correlated noise"). Supersedes neutral_noise_pair_correlation (its
   // pairs are part of it). A known neutral (no uncertainty) is unchanged.
-  // Off by default (README "Unseen faces", seventeenth round).
+  // Off by default (docs/history/unseen-faces.md, seventeenth round).
   bool neutral_noise_full_covariance = false;
   // A neutral whose uncertainty is carried per PEP (above: pep_sd or
   // uncertainty_hf, with neutral_noise_reference_sd > 0) has already said

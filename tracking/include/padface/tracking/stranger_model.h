@@ -107,7 +107,7 @@ struct StrangerNeutralModel {
   // neutral = mu + C_id (C_id + C_ex / n_eff + s^2 I)^-1 (xbar - mu);
   // requires n_eff >= 1 (checked). See the file comment.
   Landmarks68 PredictNeutral(const Landmarks68& mean_shape_hf, double n_eff = 1.0) const;
-  // The joint read's hypotheses (README "Unseen faces", sixth round): for
+  // The joint read's hypotheses (docs/history/unseen-faces.md, sixth round): for
   // each category k of the mixture, neutral_k = mu + C_id S^-1 (xbar - mu -
   // m_k), S = C_id + C_w / n_eff + s^2 I (the category's own spread, not
   // tempered), with log P(k | xbar) from weight_k N(xbar - mu - m_k; 0, S).
@@ -201,7 +201,7 @@ struct ClipNeutralPosterior {
 // the expression spread and the factorisation of C_id + spread + s^2 I
 // (n_eff = 1), which the model's own PredictOne / NeutralUncertainty rebuild
 // from the components at every call (the causal neutral re-estimates up to
-// every frame: README "Speed where users feel it", session 13). The same
+// every frame: docs/history/speed.md, session 13). The same
 // operations in the same order, so the same bits as the model's methods
 // (tests/stranger_neutral_test.cc). NeutralUncertainty(1) is computed once,
 // on first use.
@@ -260,7 +260,7 @@ struct StrangerTrainOptions {
   // 360-line video, low-resolution photos, a shape the linear model does not
   // span), and a noise too small makes the prediction take that error for
   // identity or expression. 0.02 (about 1 px at 50 px between the eye
-  // centres) from the no-neutral figures of README "Unseen faces", third
+  // centres) from the no-neutral figures of docs/history/unseen-faces.md, third
   // round (sweep 0.0083-0.025 on JAFFE, London and CREMA-D).
   double min_noise_sd = 0.02;
   // Weight of the neutral category in the expression prior relative to one
@@ -268,7 +268,7 @@ struct StrangerTrainOptions {
   double neutral_category_weight = 1.0;
   // Also learn the category mixture expression prior (categories, within).
   // On by default since the fifth round: models/stranger_neutral.json is the
-  // tempered mixture (strength below; README, "Unseen faces", fifth round);
+  // tempered mixture (strength below; docs/history/unseen-faces.md, fifth round);
   // false trains the single Gaussian of rounds 1-4.
   bool category_mixture = true;
   // The mixture's strength written to the model (mixture_strength above), in
@@ -277,7 +277,7 @@ struct StrangerTrainOptions {
   // CREMA-D together; 1 reads JAFFE best but loses CREMA-D and London.
   double mixture_strength = 0.25;
   // Write mirror_average = true into the model: the neutral read from the
-  // face and from its mirror image, averaged (README "Unseen faces", sixth
+  // face and from its mirror image, averaged (docs/history/unseen-faces.md, sixth
   // round: JAFFE no-neutral P 0.76 -> 0.81 with the category prior).
   bool mirror_average = true;
 };
