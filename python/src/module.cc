@@ -149,6 +149,13 @@ AnalysisOptions ParseOptions(const py::kwargs& kwargs, bool allow_two_pass) {
     } else if (name == "neutral_noise_sd") {
       o.pipeline.analyzer.measure.neutral_noise_reference_sd =
           FiniteNumber(value, "neutral_noise_sd", 0.0, 1e6);
+    } else if (name == "neutral_noise_full_covariance") {
+      o.pipeline.analyzer.measure.neutral_noise_full_covariance = value.cast<bool>();
+    } else if (name == "mixture_evidence") {
+      o.pipeline.mixture_decision = value.cast<bool>() ? inverse::MixtureDecision::kEvidence
+                                                       : inverse::MixtureDecision::kJointMap;
+    } else if (name == "lips_from_image") {
+      o.pipeline.analyzer.measure.lips_from_image = value.cast<bool>();
     } else if (name == "drift") {
       o.pipeline.drift_sd_per_sqrt_s = FiniteNumber(value, "drift", 1e-9, 1e6);
     } else if (name == "category_hold") {
@@ -172,6 +179,14 @@ AnalysisOptions ParseOptions(const py::kwargs& kwargs, bool allow_two_pass) {
       throw py::type_error("unknown option '" + name + "'");
     }
   }
+  // The combinations `padface analyze` refuses (PipelineFlagsConflict), by
+  // their keyword names.
+  if (o.pipeline.analyzer.measure.neutral_noise_full_covariance &&
+      !(o.pipeline.analyzer.measure.neutral_noise_reference_sd > 0))
+    throw py::value_error("option 'neutral_noise_full_covariance' needs neutral_noise_sd > 0");
+  if (o.pipeline.mixture_decision == inverse::MixtureDecision::kEvidence &&
+      o.pipeline.prior != PriorKind::kCategories)
+    throw py::value_error("option 'mixture_evidence' needs prior='categories'");
   return o;
 }
 
@@ -537,8 +552,9 @@ PYBIND11_MODULE(_padface, m) {
 A face-to-PAD pipeline for frames you supply (a webcam loop, a decoded video).
 
 Analyzer(neutral=None, prior="categories", temporal=True, stranger_model=None,
-         neutral_noise_sd=..., drift=..., category_hold=..., category_tau=...,
-         pad_pep=None, pep_fap=None)
+         neutral_noise_sd=..., neutral_noise_full_covariance=False,
+         mixture_evidence=False, lips_from_image=False, drift=...,
+         category_hold=..., category_tau=..., pad_pep=None, pep_fap=None)
 
 The keywords are `padface analyze`'s flags: neutral is a neutral image path,
 a list of them, or a profile from `padface calibrate`; without it the learned

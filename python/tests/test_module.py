@@ -64,6 +64,23 @@ def test_analyze_video_options_reach_the_pipeline(padface_bin, tmp_path):
     assert not np.allclose(default["P"], df["P"])
 
 
+def test_analyze_video_measured_options_are_the_commands(padface_bin, tmp_path):
+    # The options measured and not the default (README, "Unseen faces"):
+    # the same keywords as analyze's flags give analyze's CSV.
+    clip = data_path("videos", "clips", "single_face.mp4")
+    flags = {"neutral_noise_full_covariance": "--neutral-noise-full-covariance",
+             "mixture_evidence": "--mixture-evidence", "lips_from_image": "--lips-from-image"}
+    df = padface.analyze_video(clip, **{k: True for k in flags})
+    run_cli(padface_bin, "analyze", clip, "-o", str(tmp_path), *flags.values())
+    assert padface.to_csv_text(df) == (tmp_path / "single_face.pad.csv").read_text()
+    assert padface.to_csv_text(df) != padface.to_csv_text(padface.analyze_video(clip))
+    # The combinations analyze refuses, by their keywords.
+    with pytest.raises(ValueError, match="neutral_noise_full_covariance.*neutral_noise_sd"):
+        padface.Analyzer(neutral_noise_full_covariance=True, neutral_noise_sd=0)
+    with pytest.raises(ValueError, match="mixture_evidence.*prior='categories'"):
+        padface.Analyzer(mixture_evidence=True, prior="neutral")
+
+
 def test_analyzer_process_on_decoded_frames():
     import cv2
 
