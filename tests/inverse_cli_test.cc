@@ -179,6 +179,33 @@ TEST_F(EstimateCommand, WritesOnePadRowPerPepRow) {
   }
 }
 
+// --mixture-evidence on estimate (as on analyze / replay / db evaluate):
+// with the shipped model's category prior it reaches the estimator (the
+// rows' sigmas move with the evidences' weights); without the category
+// prior it is refused by name before anything is written.
+TEST_F(EstimateCommand, MixtureEvidenceReachesTheEstimateOrIsRefused) {
+  std::vector<Pad> pads(6, Pad{0.55, 0.24, 0.28});
+  pads.insert(pads.end(), 6, Pad{-0.4, 0.2, 0.1});
+  Write("in.csv", Clip(pads));
+  std::string out;
+  ASSERT_EQ(Run("estimate --peps " + Path("in.csv") + " -o " + Path("map.csv"), &out), 0) << out;
+  ASSERT_EQ(Run("estimate --peps " + Path("in.csv") + " -o " + Path("evidence.csv") + " --mixture-evidence",
+                &out), 0) << out;
+  auto a = CsvTable::Load(Path("map.csv")), b = CsvTable::Load(Path("evidence.csv"));
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->rows(), pads.size());
+  ASSERT_EQ(b->rows(), pads.size());
+  int moved = 0;
+  for (size_t r = 0; r < a->rows(); ++r)
+    for (const char* c : {"P", "A", "D", "sigma_P", "sigma_A", "sigma_D"})
+      moved += std::abs(std::stod(a->At(r, *a->Column(c))) - std::stod(b->At(r, *b->Column(c)))) > 1e-6;
+  EXPECT_GT(moved, 0) << "--mixture-evidence changed nothing: it did not reach the estimator";
+  EXPECT_EQ(Run("estimate --peps " + Path("in.csv") + " -o " + Path("refused.csv") +
+                    " --mixture-evidence --prior neutral", &out), 2);
+  EXPECT_NE(out.find("--mixture-evidence needs --prior categories"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(Path("refused.csv")));
+}
+
 TEST_F(EstimateCommand, BadInputFailsNamingLineAndColumnAndWritesNothing) {
   Write("bad.csv", "frame,1.1L,3.2\n0,0.1,0.2\n1,0.1,zzz\n");
   Write("out.csv", "previous contents\n");

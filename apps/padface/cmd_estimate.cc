@@ -52,6 +52,7 @@ struct EstimateOptions {
   bool ignore_extra_columns = false;
   bool category_pep_offsets = false;     // --category-pep-offsets: on for every row
   bool no_category_pep_offsets = false;  // --no-category-pep-offsets: off for every row
+  bool mixture_evidence = false;         // --mixture-evidence (EstimatorOptions::mixture_decision)
   ModelPaths models;
 };
 
@@ -88,6 +89,11 @@ int RunEstimate(const EstimateOptions& o) {
               << (o.models.pad_pep.empty() ? "the shipped one" : o.models.pad_pep) << " has none)\n";
     return kExitUsage;
   }
+  if (o.mixture_evidence && prior != PriorKind::kCategories) {
+    std::cerr << "padface estimate: --mixture-evidence needs --prior categories (and a model with "
+                 "a category prior)\n";
+    return kExitUsage;
+  }
   auto table = CsvTable::Load(o.peps);
   if (!table) {
     std::cerr << "padface estimate: " << table.error().message << "\n";
@@ -105,6 +111,7 @@ int RunEstimate(const EstimateOptions& o) {
   runtime::EstimateRowsOptions ro;
   ro.estimator.vocabulary = *vocab;
   ro.estimator.prior = prior;
+  if (o.mixture_evidence) ro.estimator.mixture_decision = inverse::MixtureDecision::kEvidence;
   ro.filter.temporal = o.temporal;
   ro.filter.drift_sd_per_sqrt_s = o.drift;
   ro.filter.categories = o.categories;
@@ -166,6 +173,7 @@ void AddEstimateCommand(CLI::App& app, int* rc) {
                 "where the rows' neutral_mode column says 'given', none without that column)");
   sub->add_flag("--no-category-pep-offsets", opts->no_category_pep_offsets,
                 "--prior categories: never use the category PEP offsets");
+  sub->add_flag("--mixture-evidence", opts->mixture_evidence, kMixtureEvidenceHelp);
   sub->add_option("--pad-pep", opts->models.pad_pep,
                   "PAD-to-PEP model file (default: the shipped models/pad_pep.json)");
   sub->callback([opts, rc] { *rc = RunEstimate(*opts); });

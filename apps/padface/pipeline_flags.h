@@ -35,7 +35,7 @@ inline constexpr const char* kNeutralNoiseFullCovarianceHelp =
     "its shape uncertainty), not as independent measurements; supersedes "
     "--neutral-noise-correlated-pairs; needs --neutral-noise-sd > 0";
 
-// The help of --mixture-evidence (analyze, replay, db evaluate).
+// The help of --mixture-evidence (analyze, replay, estimate, db evaluate).
 inline constexpr const char* kMixtureEvidenceHelp =
     "--prior categories: choose the category by the marginal likelihood of the PEPs (PAD "
     "integrated out under each category's Gaussian, Laplace), not the joint MAP whose "
