@@ -67,16 +67,16 @@ void AddPipelineFlags(CLI::App* sub, PipelineOptions* options) {
 }
 
 std::string PipelineFlagsConflict(const PipelineOptions& options) {
-  const auto& measure = options.analyzer.measure;
-  if (measure.neutral_noise_full_covariance && !(measure.neutral_noise_reference_sd > 0)) {
-    return "--neutral-noise-full-covariance needs --neutral-noise-sd > 0 (it weighs the "
-           "stranger neutral's shared error against that noise; 0 ignores the error, so the "
-           "option would do nothing)";
-  }
-  if (options.mixture_decision == inverse::MixtureDecision::kEvidence &&
-      options.prior != PriorKind::kCategories) {
-    return "--mixture-evidence needs --prior categories (it chooses among the category "
-           "prior's components; the weak prior has none)";
+  switch (runtime::ConflictOf(options)) {
+    case runtime::PipelineConflict::kNone:
+      break;
+    case runtime::PipelineConflict::kFullCovarianceWithoutNoise:
+      return "--neutral-noise-full-covariance needs --neutral-noise-sd > 0 (it weighs the "
+             "stranger neutral's shared error against that noise; 0 ignores the error, so the "
+             "option would do nothing)";
+    case runtime::PipelineConflict::kEvidenceWithoutCategories:
+      return "--mixture-evidence needs --prior categories (it chooses among the category "
+             "prior's components; the weak prior has none)";
   }
   return "";
 }

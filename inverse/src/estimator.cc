@@ -497,10 +497,14 @@ constexpr double kMixtureMargin = 1.0;
 constexpr double kScreeningTolerance = 1e-4;
 
 PadEstimate PadEstimator::Estimate(const PepObservation& obs, const Pad* warm_start) const {
-  if (options_.prior == PriorKind::kCategories && !UsedPeps(obs, options_).empty()) {
-    return SolveMixture(obs, categories_, warm_start, model_.category_prior_misfit_sd);
-  }
+  if (std::optional<MixtureEstimate> m = EstimateCategories(obs, warm_start)) return std::move(m->estimate);
   return Solve(obs, NeutralPrior(), warm_start, model_.pad_misfit_sd);
+}
+
+std::optional<MixtureEstimate> PadEstimator::EstimateCategories(const PepObservation& obs,
+                                                                const Pad* warm_start) const {
+  if (options_.prior != PriorKind::kCategories || UsedPeps(obs, options_).empty()) return std::nullopt;
+  return EstimateMixture(obs, categories_, warm_start, model_.category_prior_misfit_sd);
 }
 
 PadEstimate PadEstimator::Estimate(const PepObservation& obs, const PadPrior& prior,

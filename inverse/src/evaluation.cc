@@ -236,19 +236,14 @@ Expected<SubjectDisjointResult> EvaluateSubjectDisjoint(
             v = std::clamp(v + extra * samples[i].peps.values()[p], -1.0, 1.0);
           }
         }
-        const auto& conf = obs.confidence.values();
-        const bool any_pep = std::any_of(conf.begin(), conf.end(), [&](double c) {
-          return c >= estimator->options().min_confidence;
-        });
-        if (options.prior == EvaluationPrior::kLabelMixture &&
-            estimator->options().prior == PriorKind::kCategories && any_pep) {
-          // EstimateWithPrior's estimate (the model's category prior), with
-          // every component's part.
-          MixtureEstimate m = estimator->EstimateMixture(
-              obs, estimator->CategoryPrior(), nullptr, estimator->model().category_prior_misfit_sd);
-          h.estimate = std::move(m.estimate);
-          h.components = std::move(m.components);
-          h.winner = m.winner;
+        // EstimateWithPrior's estimate; under the model's category prior
+        // with every component's part.
+        std::optional<MixtureEstimate> m;
+        if (options.prior == EvaluationPrior::kLabelMixture) m = estimator->EstimateCategories(obs);
+        if (m) {
+          h.estimate = std::move(m->estimate);
+          h.components = std::move(m->components);
+          h.winner = m->winner;
           for (const CategoryPriorComponent& c : estimator->model().category_prior) {
             h.component_categories.push_back(c.category);
           }

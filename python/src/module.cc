@@ -179,14 +179,15 @@ AnalysisOptions ParseOptions(const py::kwargs& kwargs, bool allow_two_pass) {
       throw py::type_error("unknown option '" + name + "'");
     }
   }
-  // The combinations `padface analyze` refuses (PipelineFlagsConflict), by
-  // their keyword names.
-  if (o.pipeline.analyzer.measure.neutral_noise_full_covariance &&
-      !(o.pipeline.analyzer.measure.neutral_noise_reference_sd > 0))
-    throw py::value_error("option 'neutral_noise_full_covariance' needs neutral_noise_sd > 0");
-  if (o.pipeline.mixture_decision == inverse::MixtureDecision::kEvidence &&
-      o.pipeline.prior != PriorKind::kCategories)
-    throw py::value_error("option 'mixture_evidence' needs prior='categories'");
+  // The combinations `padface analyze` refuses, by their keyword names.
+  switch (runtime::ConflictOf(o.pipeline)) {
+    case runtime::PipelineConflict::kNone:
+      break;
+    case runtime::PipelineConflict::kFullCovarianceWithoutNoise:
+      throw py::value_error("option 'neutral_noise_full_covariance' needs neutral_noise_sd > 0");
+    case runtime::PipelineConflict::kEvidenceWithoutCategories:
+      throw py::value_error("option 'mixture_evidence' needs prior='categories'");
+  }
   return o;
 }
 

@@ -42,6 +42,16 @@ Expected<NeutralEstimator> StrangerOf(const PipelineOptions& options) {
 
 }  // namespace
 
+PipelineConflict ConflictOf(const PipelineOptions& options) {
+  const auto& measure = options.analyzer.measure;
+  if (measure.neutral_noise_full_covariance && !(measure.neutral_noise_reference_sd > 0))
+    return PipelineConflict::kFullCovarianceWithoutNoise;
+  if (options.mixture_decision == inverse::MixtureDecision::kEvidence &&
+      options.prior != inverse::PriorKind::kCategories)
+    return PipelineConflict::kEvidenceWithoutCategories;
+  return PipelineConflict::kNone;
+}
+
 Expected<FramePipeline> FramePipeline::Create(const PipelineOptions& options,
                                               const PepFapTemplates& templates,
                                               const PadPepModel& model, bool is_still) {

@@ -344,14 +344,19 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
     open_keeps_glare[1] = Yield(-Finite(peps[PepId::k2_1R]), kNarrowGlareFrom, kNarrowGlareFull);
   }
   const double smile_onset = 1.0 - smile_yield;  // Onset of 3.2 over the same span
+  // The squeeze's gain (1.2 L / R): for measured PEPs MeasuredSqueezeGain,
+  // for its FAPs, secondaries and the category signatures below alike.
+  const auto squeeze_gain = [&](PepId id) {
+    return measured ? MeasuredSqueezeGain(gain, id, Finite(peps[id]), fear_onset) : gain.Of(id);
+  };
   for (int i = 0; i < kPepCount; ++i) {
     const PepId id = PepAt(i);
     const double pep = peps[id];
     if (!std::isfinite(pep) || pep == 0.0) continue;
     const bool squeeze = id == PepId::k1_2L || id == PepId::k1_2R;
     const double g = id == PepId::k3_4 && pep > 0 ? SmileStretchGain(gain.Of(id), smile_onset)
-                     : measured && squeeze ? MeasuredSqueezeGain(gain, id, pep, fear_onset)
-                                                      : gain.Of(id);
+                     : squeeze                    ? squeeze_gain(id)
+                                                  : gain.Of(id);
     const PepFapTemplate& t = templates.by_pep[i];
     AddPep(t, g * pep, &faps);
     if (!secondary) continue;
@@ -382,9 +387,6 @@ Faps AvatarFaps(const PepFapTemplates& templates, const Peps& peps, const Expres
   // them yield to the jaw as the other secondaries do.
   if (secondary) {
     const CategorySignatureWeights w = SignatureWeightsOf(peps, measured);
-    const auto squeeze_gain = [&](PepId id) {
-      return measured ? MeasuredSqueezeGain(gain, id, Finite(peps[id]), fear_onset) : gain.Of(id);
-    };
     const double g = 0.5 * (squeeze_gain(PepId::k1_2L) + squeeze_gain(PepId::k1_2R));
     auto add = [&](const std::vector<FapValue>& sig, double weight) {
       if (weight == 0.0) return;

@@ -48,8 +48,8 @@ void ObjectiveScalar(const std::vector<internal::EyeGradient>& grads, const cv::
 // The same objective, four candidates of a row per AVX instruction (one
 // lane each), the gradients in the scalar loop's order. Each lane does the
 // scalar loop's operations on the same operands (multiply, multiply, add;
-// no fused multiply-add: this function's target is AVX alone, and
-// eye_centre.cc is built without -mfma), so every term has the scalar
+// no fused multiply-add: eye_centre.cc is built with -ffp-contract=off,
+// tracking/CMakeLists.txt, so neither loop is contracted), so every term has the scalar
 // bits; a term the scalar loop skips (d . g <= 0, or d = 0 where 0 / 0 is
 // NaN) is masked to +0.0, and adding +0.0 to a sum that starts at +0.0 and
 // only grows by non-negative terms leaves it bit for bit as it was. So the

@@ -52,7 +52,7 @@ const NeutralFace& FaceAnalyzer::WithPepSd(const NeutralFace& n) {
         full ? std::make_shared<std::array<double, kPepCount * kPepCount>>() : nullptr;
     measured_neutral_->pep_sd = NeutralPepSd(n, n.uncertainty_hf, templates_, o_.measure,
                                              pairs ? &pair_correlation : nullptr,
-                                             full ? correlation.get() : nullptr);
+                                             correlation.get());
     if (pairs) measured_neutral_->pep_pair_correlation = pair_correlation;
     if (full) measured_neutral_->pep_correlation = std::move(correlation);
   }

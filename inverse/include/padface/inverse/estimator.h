@@ -84,6 +84,7 @@
 #include <array>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -275,6 +276,14 @@ class PadEstimator {
   // >= min_confidence finite (checked: PADFACE_CHECK; parsers validate input).
   // warm_start: an extra start (e.g. the previous frame's PAD); may be null.
   PadEstimate Estimate(const PepObservation& obs, const Pad* warm_start = nullptr) const;
+
+  // Estimate(obs, warm_start)'s read where it is the category prior's, with
+  // every component's part (EstimateMixture on the model's category prior
+  // and its category_prior_misfit_sd): when options().prior is kCategories
+  // and a PEP is usable; else nothing (Estimate then uses the prior toward
+  // neutral).
+  std::optional<MixtureEstimate> EstimateCategories(const PepObservation& obs,
+                                                    const Pad* warm_start = nullptr) const;
 
   // The estimate under any Gaussian prior. Requires prior.covariance SPD
   // (checked).

@@ -72,6 +72,20 @@ struct PipelineOptions {
   tracking::AnalyzerOptions analyzer;
 };
 
+// The combinations of PipelineOptions that cannot mean what they say, which
+// `analyze`, `replay` and the Python module refuse (each naming its own
+// options).
+enum class PipelineConflict {
+  kNone,
+  // analyzer.measure.neutral_noise_full_covariance with
+  // neutral_noise_reference_sd 0 (the neutral's uncertainty ignored: nothing
+  // to weigh).
+  kFullCovarianceWithoutNoise,
+  // mixture_decision kEvidence without prior kCategories (no components).
+  kEvidenceWithoutCategories,
+};
+PipelineConflict ConflictOf(const PipelineOptions& options);
+
 struct PipelineFrame {
   tracking::FrameAnalysis analysis;
   inverse::PadEstimate estimate;
